@@ -1,0 +1,114 @@
+"""Command line: ``deltagen generate | check | presets``.
+
+Exit codes: 0 success, 1 a check failed, 2 a user error (bad robot file,
+unknown preset or model), reported in one line without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import check, generate
+from .params import RobotDescriptionError, RobotParams, load_preset, load_robot, PRESETS_DIR
+
+DEFAULT_PRESET = "autonox_rl5"
+REPO_DIR = Path(__file__).resolve().parents[2]
+SELF_CHECK_LIMIT = 1e-6
+
+
+def _robot(args: argparse.Namespace) -> RobotParams:
+    return load_robot(args.robot) if args.robot else load_preset(args.preset)
+
+
+def _progress(stage: str, seconds: float) -> None:
+    print(f"  {stage:<24} {seconds:7.2f} s", flush=True)
+
+
+def _print_operations(report: generate.GenerationReport) -> None:
+    print(f"\n{'kernel':<32}{'total':>7}{'add':>6}{'mul':>6}{'div':>6}{'sqrt':>6}{'trig':>6}")
+    for name, ops in report.operations.items():
+        print(f"{name:<32}{ops['total']:>7}{ops['add']:>6}{ops['mul']:>6}{ops['div']:>6}"
+              f"{ops['sqrt']:>6}{ops['trig']:>6}")
+
+
+def _self_check(out_dir: Path, robot: RobotParams, label: str) -> bool:
+    mod = check.load_module(out_dir / "python" / "delta_model.py")
+    errors = check.fd_self_check(mod, robot.as_tuple())
+    states = int(errors.pop("states"))
+    print(f"\nself-check on {label}, {states} seeded states (worst relative error):")
+    ok = True
+    for name, err in errors.items():
+        verdict = "ok" if err < SELF_CHECK_LIMIT else "FAIL"
+        ok &= err < SELF_CHECK_LIMIT
+        print(f"  {name:<22} {err:9.2e}  {verdict}")
+    return ok
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    robot = _robot(args)
+    models = tuple(m.strip() for m in args.models.split(",") if m.strip())
+    out = Path(args.out)
+    print(f"generating {', '.join(models)} into {out}")
+    report = generate.generate(generate.GenerationConfig(out_dir=out, models=models),
+                               progress=_progress)
+    if check.c_compiler():
+        _progress("compile-check C99", _timed_compile(out / "c"))
+    else:
+        print("  compile-check C99        skipped: no C compiler on PATH")
+    _print_operations(report)
+    ok = _self_check(out, robot, args.robot or args.preset)
+    return 0 if ok else 1
+
+
+def _timed_compile(c_dir: Path) -> float:
+    import time
+    start = time.perf_counter()
+    check.compile_check(c_dir)
+    return time.perf_counter() - start
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    robot = _robot(args)
+    return 0 if _self_check(Path(args.out), robot, args.robot or args.preset) else 1
+
+
+def cmd_presets(args: argparse.Namespace) -> int:
+    for path in sorted(PRESETS_DIR.glob("*.toml")):
+        robot = load_robot(path)
+        print(f"{path.stem:<16} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
+              f"l_a={robot.l_a:.4f} l_b={robot.l_b:.4f} m")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="deltagen", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name, fn, help_ in (("generate", cmd_generate, "derive and emit the kernels"),
+                            ("check", cmd_check, "verify emitted kernels on a robot"),
+                            ("presets", cmd_presets, "list the robot presets")):
+        sp_ = sub.add_parser(name, help=help_, description=help_)
+        sp_.set_defaults(func=fn)
+        if name != "presets":
+            sp_.add_argument("--robot", help="robot description (TOML) for the self-check")
+            sp_.add_argument("--preset", default=DEFAULT_PRESET,
+                             help=f"robot preset name (default {DEFAULT_PRESET})")
+            sp_.add_argument("--out", default=str(REPO_DIR / "generated"),
+                             help="output folder (default: the repository's generated/)")
+        if name == "generate":
+            sp_.add_argument("--models", default="lumped", help="comma-separated models")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (RobotDescriptionError, ValueError) as exc:
+        print(f"deltagen: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

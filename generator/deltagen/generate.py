@@ -1,0 +1,120 @@
+"""The generation pipeline: derive, lower, emit, then swap the output folder in place.
+
+The output is written into a temporary sibling folder and moved into place
+only when every stage has succeeded, so a failure leaves the previous
+``generated/`` untouched.  The same inputs give the same bytes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Callable
+
+from . import emit_c, emit_numpy, kernels, lowering, opcount
+from .templating import TEMPLATE_DIR
+
+MODELS: dict[str, Callable[[], kernels.ModelSpec]] = {"lumped": kernels.lumped_model}
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+@dataclass(frozen=True)
+class GenerationConfig:
+    """What to generate and where."""
+
+    out_dir: Path
+    models: tuple[str, ...] = ("lumped",)
+
+
+@dataclass
+class GenerationReport:
+    """Stage timings (s) and per-kernel operation counts of one generation."""
+
+    stages: list[tuple[str, float]] = field(default_factory=list)
+    operations: dict[str, dict[str, int]] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+
+
+def input_hash() -> str:
+    """SHA-256 over the generator's sources and the templates (what shapes the output)."""
+    digest = hashlib.sha256()
+    paths = sorted(PACKAGE_DIR.glob("*.py")) + sorted(TEMPLATE_DIR.glob("*.j2"))
+    for path in paths:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def manifest() -> dict[str, object]:
+    """Versions of the tools that shape the output, and the input hash (no dates)."""
+    tools = {name: metadata.version(name) for name in ("sympy", "casadi", "numpy", "jinja2")}
+    return {"generator": "deltagen", "input_sha256": input_hash(),
+            "python": ".".join(platform.python_version_tuple()[:2]), "tools": tools}
+
+
+def _timed(report: GenerationReport, stage: str, fn, *args, progress=None):
+    start = time.perf_counter()
+    result = fn(*args)
+    elapsed = time.perf_counter() - start
+    report.stages.append((stage, elapsed))
+    if progress:
+        progress(stage, elapsed)
+    return result
+
+
+def _emit_model(model: kernels.ModelSpec, tmp: Path, report: GenerationReport, progress):
+    lowered = _timed(report, f"lower {model.prefix}", lowering.lower_model, model,
+                     progress=progress)
+    for lk in lowered:
+        report.operations[f"{model.prefix}_{lk.spec.name}"] = opcount.count_operations(
+            lk.function)
+    report.files += _timed(report, f"emit C {model.prefix}", emit_c.emit_c, model, lowered,
+                           tmp / "c", progress=progress)
+    report.files += _timed(report, f"emit NumPy {model.prefix}", emit_numpy.emit_numpy, model,
+                           tmp / "python", progress=progress)
+
+
+def generate(config: GenerationConfig, progress=None,
+             fail_after: str | None = None) -> GenerationReport:
+    """Run every stage into a temporary folder, then replace ``config.out_dir`` with it.
+
+    ``fail_after`` names a stage after which to raise, to test that a failed
+    generation leaves the previous output in place.
+    """
+    unknown = [m for m in config.models if m not in MODELS]
+    if unknown:
+        raise ValueError(f"unknown model(s) {unknown}; known models: {sorted(MODELS)}")
+    out = config.out_dir.resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    report = GenerationReport()
+    with tempfile.TemporaryDirectory(prefix=f".{out.name}-", dir=out.parent) as tmp_name:
+        tmp = Path(tmp_name) / out.name
+        (tmp / "c").mkdir(parents=True)
+        (tmp / "python").mkdir()
+        for name in config.models:
+            model = _timed(report, f"derive {name}", MODELS[name], progress=progress)
+            _emit_model(model, tmp, report, progress)
+            if fail_after == f"emit {name}":
+                raise RuntimeError(f"generation stopped on purpose after 'emit {name}'")
+        (tmp / "manifest.json").write_text(json.dumps(manifest(), indent=2, sort_keys=True)
+                                           + "\n", encoding="utf-8")
+        _swap_in(tmp, out)
+    report.files = [out / f.relative_to(tmp) for f in report.files]
+    return report
+
+
+def _swap_in(new: Path, out: Path) -> None:
+    """Replace ``out`` by ``new`` with two renames; the old tree is removed last."""
+    old = new.parent / (out.name + ".old")
+    if out.exists():
+        out.rename(old)
+    new.rename(out)
+    if old.exists():
+        shutil.rmtree(old)

@@ -1,0 +1,220 @@
+"""Kernel specifications: the typed form between derivation and emission.
+
+Each kernel is a frozen ``KernelSpec`` (name, inputs, output, shapes, doc, the
+straight-line program and its validity checks).  A model registers all its
+kernels first; the backends then emit the whole ``ModelSpec`` in one batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import sympy as sp
+
+from . import dynamics, kinematics
+from .program import Check, Program
+from .symbols import PARAMS, QD, QDD, TAU, Q, X
+
+
+@dataclass(frozen=True)
+class Port:
+    """One argument or result: C name, shape, unit and meaning."""
+
+    name: str
+    shape: tuple[int, ...]
+    unit: str
+    doc: str
+
+    @property
+    def size(self) -> int:
+        n = 1
+        for d in self.shape:
+            n *= d
+        return n
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    """A kernel ready for emission: outputs are row-major entries of ``output``."""
+
+    name: str
+    doc: str
+    equation: str
+    inputs: tuple[Port, ...]
+    output: Port
+    input_symbols: tuple[tuple[sp.Symbol, ...], ...]
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    output_exprs: tuple[sp.Expr, ...]
+    checks: tuple[Check, ...]
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """All kernels of one model, emitted under ``prefix`` (C) and ``module`` (NumPy)."""
+
+    prefix: str
+    module: str
+    title: str
+    kernels: tuple[KernelSpec, ...]
+
+
+P_PORT = Port("p", (12,), "SI", "robot parameters (delta_params)")
+PORTS = {
+    "q": Port("q", (3,), "rad", "joint angles"),
+    "x": Port("x", (3,), "m", "plate position that goes with q (from fk)"),
+    "qd": Port("qd", (3,), "rad/s", "joint velocities"),
+    "qdd": Port("qdd", (3,), "rad/s^2", "joint accelerations"),
+    "tau": Port("tau", (3,), "N m", "motor torques"),
+}
+SYMBOLS = {"q": Q, "x": X, "qd": QD, "qdd": QDD, "tau": TAU}
+
+Builder = Callable[[Program], tuple[sp.Matrix, list[Check]]]
+
+
+def _closure(prog: Program, serial: bool = False, parallel: bool = True):
+    ct = kinematics.closure_terms(prog, Q, X)
+    return ct, kinematics.closure_checks(prog, ct, serial=serial, parallel=parallel)
+
+
+def _ik(prog: Program):
+    return kinematics.inverse_kinematics(prog, X)
+
+
+def _fk(prog: Program):
+    return kinematics.forward_kinematics(prog, Q)
+
+
+def _jacobian(prog: Program):
+    ct, checks = _closure(prog)
+    return kinematics.jacobian(prog, ct), checks
+
+
+def _jacobian_inverse(prog: Program):
+    ct, checks = _closure(prog, serial=True, parallel=False)
+    return kinematics.jacobian_inverse(prog, ct), checks
+
+
+def _jdot_qdot(prog: Program):
+    ct, checks = _closure(prog)
+    return kinematics.jdot_qdot(prog, ct, kinematics.jacobian(prog, ct), QD), checks
+
+
+def _mass_matrix(prog: Program):
+    ct, checks = _closure(prog)
+    jac = kinematics.jacobian(prog, ct)
+    return dynamics.mass_matrix(prog, dynamics.lumped_masses(prog), jac), checks
+
+
+def _coriolis(prog: Program):
+    ct, checks = _closure(prog)
+    jac = kinematics.jacobian(prog, ct)
+    jdqd = kinematics.jdot_qdot(prog, ct, jac, QD)
+    return dynamics.coriolis(prog, dynamics.lumped_masses(prog), jac, jdqd), checks
+
+
+def _coriolis_matrix(prog: Program):
+    ct, checks = _closure(prog)
+    jac = kinematics.jacobian(prog, ct)
+    jdot = kinematics.jacobian_rate(prog, ct, jac, QD)
+    return dynamics.coriolis_matrix(prog, dynamics.lumped_masses(prog), jac, jdot), checks
+
+
+def _gravity(prog: Program):
+    ct, checks = _closure(prog)
+    jac = kinematics.jacobian(prog, ct)
+    return dynamics.gravity(prog, dynamics.lumped_masses(prog), Q, X, jac), checks
+
+
+def _dynamics_terms(prog: Program):
+    """FK, then M, c and g at (q, fk(q), q-dot): shared by both dynamics kernels."""
+    x, checks = kinematics.forward_kinematics(prog, Q)
+    ct = kinematics.closure_terms(prog, Q, x)
+    checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False)
+    jac = kinematics.jacobian(prog, ct)
+    lm = dynamics.lumped_masses(prog)
+    m = dynamics.mass_matrix(prog, lm, jac)
+    c = dynamics.coriolis(prog, lm, jac, kinematics.jdot_qdot(prog, ct, jac, QD))
+    g = dynamics.gravity(prog, lm, Q, x, jac)
+    return m, c, g, checks
+
+
+def _inverse_dynamics(prog: Program):
+    m, c, g, checks = _dynamics_terms(prog)
+    return dynamics.inverse_dynamics(prog, m, c, g, QDD), checks
+
+
+def _forward_dynamics(prog: Program):
+    m, c, g, checks = _dynamics_terms(prog)
+    qdd, more = dynamics.forward_dynamics(prog, m, c, g, TAU)
+    return qdd, checks + more
+
+
+@dataclass(frozen=True)
+class KernelDef:
+    """What a model declares per kernel before derivation."""
+
+    name: str
+    inputs: tuple[str, ...]
+    output: Port
+    equation: str
+    doc: str
+    build: Builder
+
+
+LUMPED_KERNELS: tuple[KernelDef, ...] = (
+    KernelDef("ik", ("x",), Port("q", (3,), "rad", "joint angles, elbows out"),
+              "conventions 'Elbows out'; thesis eq. 1.10-1.11",
+              "Inverse kinematics: joint angles that place the plate at x.", _ik),
+    KernelDef("fk", ("q",), Port("x", (3,), "m", "plate position, below the elbows"),
+              "Codourey eq. 5-7 (sphere intersection)",
+              "Forward kinematics: plate position for joint angles q.", _fk),
+    KernelDef("jacobian", ("q", "x"), Port("J", (3, 3), "m/rad", "X-dot = J q-dot"),
+              "Codourey eq. 12-13", "Jacobian J = -(dPhi/dX)^-1 dPhi/dq.", _jacobian),
+    KernelDef("jacobian_inverse", ("q", "x"), Port("Jinv", (3, 3), "rad/m", "q-dot = J^-1 X-dot"),
+              "thesis eq. 2.3 (J_theta(x))",
+              "Inverse Jacobian -(dPhi/dq)^-1 dPhi/dX, without inverting J.", _jacobian_inverse),
+    KernelDef("jdot_qdot", ("q", "x", "qd"), Port("a", (3,), "m/s^2", "X-ddot - J q-ddot"),
+              "Codourey eq. 14, 25",
+              "Velocity-product acceleration J-dot q-dot of the plate.", _jdot_qdot),
+    KernelDef("mass_matrix", ("q", "x"), Port("M", (3, 3), "kg m^2", "symmetric positive definite"),
+              "Codourey eq. 27a, 34", "Mass matrix M = I_b 1 + m_nt J^T J.", _mass_matrix),
+    KernelDef("coriolis", ("q", "x", "qd"), Port("c", (3,), "N m", "C(q, q-dot) q-dot"),
+              "Codourey eq. 27b", "Coriolis and centrifugal torques m_nt J^T J-dot q-dot.", _coriolis),
+    KernelDef("coriolis_matrix", ("q", "x", "qd"),
+              Port("C", (3, 3), "N m s", "Christoffel form, C q-dot = c, M-dot - 2C skew"),
+              "Codourey eq. 27b (factored)", "Christoffel-form C(q, q-dot) = m_nt J^T J-dot.",
+              _coriolis_matrix),
+    KernelDef("gravity", ("q", "x"), Port("g", (3,), "N m", "holding torque dV/dq"),
+              "Codourey eq. 27c", "Gravity torque that holds the robot still.", _gravity),
+    KernelDef("inverse_dynamics", ("q", "qd", "qdd"), Port("tau", (3,), "N m", "motor torques"),
+              "Codourey eq. 24, 27",
+              "Inverse dynamics tau = M q-ddot + c + g; computes x = fk(q) itself.",
+              _inverse_dynamics),
+    KernelDef("forward_dynamics", ("q", "qd", "tau"),
+              Port("qdd", (3,), "rad/s^2", "joint accelerations"),
+              "Codourey eq. 27 solved for q-ddot",
+              "Forward dynamics q-ddot = M^-1 (tau - c - g); computes x = fk(q) itself.",
+              _forward_dynamics),
+)
+
+
+def build_kernel(kdef: KernelDef) -> KernelSpec:
+    """Derive one kernel: run its builder on a fresh program and freeze the result."""
+    prog = Program()
+    out, checks = kdef.build(prog)
+    flat = tuple(out[i, j] for i in range(out.shape[0]) for j in range(out.shape[1]))
+    assert len(flat) == kdef.output.size, kdef.name
+    return KernelSpec(
+        name=kdef.name, doc=kdef.doc, equation=kdef.equation,
+        inputs=(P_PORT,) + tuple(PORTS[n] for n in kdef.inputs),
+        output=kdef.output,
+        input_symbols=(tuple(PARAMS.vec),) + tuple(tuple(SYMBOLS[n]) for n in kdef.inputs),
+        steps=tuple(prog.steps), output_exprs=flat, checks=tuple(checks))
+
+
+def lumped_model() -> ModelSpec:
+    """Codourey's lumped-mass model, the default model (prefix ``delta``)."""
+    return ModelSpec(prefix="delta", module="delta_model",
+                     title="Codourey's lumped-mass Delta model",
+                     kernels=tuple(build_kernel(k) for k in LUMPED_KERNELS))

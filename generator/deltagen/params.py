@@ -1,0 +1,152 @@
+"""Robot description: the twelve parameters of a Delta, validated.
+
+The order of the fields is the order of the C struct ``delta_params`` and of
+the NumPy ``p`` sequence (conventions file, table "Parameters").  All values
+are SI: metres, kilograms, kg m^2, m/s^2; ``r_forearm`` is a ratio.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import astuple, dataclass, fields
+from pathlib import Path
+
+PARAM_NAMES: tuple[str, ...] = (
+    "r_a", "r_b", "l_a", "l_b",
+    "m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow", "i_motor",
+    "r_forearm", "g",
+)
+
+PARAM_UNITS: dict[str, str] = {
+    "r_a": "m", "r_b": "m", "l_a": "m", "l_b": "m",
+    "m_plate": "kg", "m_payload": "kg", "m_forearm": "kg", "m_arm": "kg",
+    "m_elbow": "kg", "i_motor": "kg m^2", "r_forearm": "1", "g": "m/s^2",
+}
+
+PRESETS_DIR = Path(__file__).resolve().parents[2] / "robots"
+
+
+class RobotDescriptionError(ValueError):
+    """A robot description names an unknown field, misses one, or breaks a rule."""
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The twelve parameters of a Delta robot (SI units).
+
+    r_a: base radius, origin to each motor axis (m).
+    r_b: plate radius, plate centre to each lower joint pair (m).
+    l_a: arm length, motor axis to elbow joint pair (m).
+    l_b: forearm length, elbow pair to plate pair (m).
+    m_plate, m_payload: plate and payload masses (kg).
+    m_forearm: one forearm, both rods (kg).  m_arm: one arm as a uniform rod (kg).
+    m_elbow: one elbow assembly, a point mass at l_a (kg).
+    i_motor: rotor and reflected gear inertia (kg m^2).
+    r_forearm: share of the forearm mass lumped at the elbow (Codourey: 2/3).
+    g: gravity magnitude (m/s^2), acting along -z.
+    """
+
+    r_a: float
+    r_b: float
+    l_a: float
+    l_b: float
+    m_plate: float
+    m_payload: float
+    m_forearm: float
+    m_arm: float
+    m_elbow: float
+    i_motor: float
+    r_forearm: float = 2.0 / 3.0
+    g: float = 9.81
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise RobotDescriptionError(
+                    f"{f.name} = {value!r}: must be a number ({PARAM_UNITS[f.name]})")
+            object.__setattr__(self, f.name, float(value))
+        for problem in parameter_problems(self.as_tuple()):
+            raise RobotDescriptionError(problem)
+
+    def as_tuple(self) -> tuple[float, ...]:
+        """The parameters in the order of ``PARAM_NAMES`` (the ``p`` of the kernels)."""
+        return tuple(astuple(self))
+
+    @classmethod
+    def from_mapping(cls, values: dict[str, object], source: str = "robot") -> "RobotParams":
+        """Build from a mapping of field names; unknown or missing names are errors."""
+        unknown = sorted(set(values) - set(PARAM_NAMES))
+        if unknown:
+            raise RobotDescriptionError(
+                f"{source}: unknown field(s) {', '.join(unknown)}; "
+                f"known fields are {', '.join(PARAM_NAMES)}")
+        required = [f.name for f in fields(cls) if f.name not in ("r_forearm", "g")]
+        missing = [n for n in required if n not in values]
+        if missing:
+            raise RobotDescriptionError(f"{source}: missing field(s) {', '.join(missing)}")
+        try:
+            return cls(**values)  # type: ignore[arg-type]
+        except RobotDescriptionError as exc:
+            raise RobotDescriptionError(f"{source}: {exc}") from None
+
+
+# Bound rules on single fields: (field, operator, bound).  The same table is
+# emitted into the C and NumPy kernels, where a broken rule is DELTA_BAD_INPUT.
+PARAM_RULES: tuple[tuple[str, str, float], ...] = (
+    ("r_a", ">=", 0.0), ("r_b", ">=", 0.0), ("l_a", ">", 0.0), ("l_b", ">", 0.0),
+    ("m_plate", ">=", 0.0), ("m_payload", ">=", 0.0), ("m_forearm", ">=", 0.0),
+    ("m_arm", ">=", 0.0), ("m_elbow", ">=", 0.0), ("i_motor", ">=", 0.0),
+    ("r_forearm", ">=", 0.0), ("r_forearm", "<=", 1.0), ("g", ">=", 0.0),
+)
+CLOSING_RULE = "l_a + l_b > |r_a - r_b|"
+
+_OPS = {">=": lambda a, b: a >= b, ">": lambda a, b: a > b, "<=": lambda a, b: a <= b}
+
+
+def parameter_problems(p: tuple[float, ...]) -> list[str]:
+    """Every rule the parameter tuple breaks, as readable sentences (empty if valid).
+
+    Rules: every value finite, ``PARAM_RULES``, and ``CLOSING_RULE`` (otherwise
+    the loops cannot close anywhere).  The kernels check the same rules.
+    """
+    v = dict(zip(PARAM_NAMES, p))
+    problems = [f"{n} = {x!r}: must be finite" for n, x in v.items() if not math.isfinite(x)]
+    if problems:
+        return problems
+    for name, op, bound in PARAM_RULES:
+        if not _OPS[op](v[name], bound):
+            problems.append(f"{name} = {v[name]!r} {PARAM_UNITS[name]}: must be {op} {bound!r}")
+    if not problems and not v["l_a"] + v["l_b"] > abs(v["r_a"] - v["r_b"]):
+        problems.append(
+            f"l_a + l_b = {v['l_a'] + v['l_b']!r} m, |r_a - r_b| = "
+            f"{abs(v['r_a'] - v['r_b'])!r} m: must have {CLOSING_RULE}, "
+            "otherwise the loops cannot close anywhere")
+    return problems
+
+
+def load_robot(path: str | Path) -> RobotParams:
+    """Read a robot description (TOML, table ``[params]``) and validate it."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise RobotDescriptionError(f"{path}: cannot read robot description: {exc}") from None
+    if "params" not in data or not isinstance(data["params"], dict):
+        raise RobotDescriptionError(f"{path}: missing table [params]")
+    return RobotParams.from_mapping(data["params"], source=str(path))
+
+
+def preset_path(name: str) -> Path:
+    """Path of the preset ``robots/NAME.toml``; an unknown name lists the known ones."""
+    path = PRESETS_DIR / f"{name}.toml"
+    if not path.is_file():
+        known = ", ".join(sorted(q.stem for q in PRESETS_DIR.glob("*.toml")))
+        raise RobotDescriptionError(f"unknown preset {name!r}; known presets: {known}")
+    return path
+
+
+def load_preset(name: str) -> RobotParams:
+    """Load the preset ``robots/NAME.toml``."""
+    return load_robot(preset_path(name))

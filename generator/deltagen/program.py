@@ -1,0 +1,116 @@
+"""Straight-line programs of SymPy assignments.
+
+A kernel is derived as an ordered list of assignments ``symbol = expression``
+whose right-hand sides refer to inputs and to earlier symbols.  Keeping the
+intermediate quantities (s_i, b_i, determinants, cofactors) as named symbols is
+what keeps the emitted code short: SymPy never expands a symbolic 3x3 inverse.
+Lowering (CasADi) and printing (NumPy) walk the same list in order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+
+@dataclass
+class Program:
+    """An ordered list of assignments with unique, readable symbol names."""
+
+    steps: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
+    _names: set[str] = field(default_factory=set)
+
+    def _fresh(self, name: str) -> sp.Symbol:
+        candidate, k = name, 1
+        while candidate in self._names:
+            k += 1
+            candidate = f"{name}_{k}"
+        self._names.add(candidate)
+        return sp.Symbol(candidate, real=True)
+
+    def define(self, name: str, expr: sp.Expr) -> sp.Expr:
+        """Assign ``expr`` to a new symbol and return it (constants and symbols pass through)."""
+        expr = sp.sympify(expr)
+        if expr.is_Atom:
+            return expr
+        sym = self._fresh(name)
+        self.steps.append((sym, expr))
+        return sym
+
+    def define_matrix(self, name: str, mat: sp.Matrix) -> sp.Matrix:
+        """Assign every entry of ``mat`` (entry names ``name_ij`` or ``name_i``)."""
+        rows, cols = mat.shape
+        out = sp.zeros(rows, cols)
+        for i in range(rows):
+            for j in range(cols):
+                suffix = f"{i}{j}" if cols > 1 else f"{i}"
+                out[i, j] = self.define(f"{name}_{suffix}", mat[i, j])
+        return out
+
+
+@dataclass(frozen=True)
+class Inverse3:
+    """The inverse of a 3x3 matrix kept as adjugate / determinant.
+
+    ``adj`` holds cofactor symbols, ``det`` the determinant symbol and
+    ``inv_det`` its reciprocal, so that A^-1 B = adj B * inv_det costs one
+    division for any right-hand side B.
+    """
+
+    adj: sp.Matrix
+    det: sp.Expr
+    inv_det: sp.Expr
+
+    def solve(self, prog: Program, name: str, rhs: sp.Matrix) -> sp.Matrix:
+        """A^-1 rhs as new symbols (shape of rhs)."""
+        return prog.define_matrix(name, (self.adj * rhs) * self.inv_det)
+
+
+def inverse3(prog: Program, name: str, a: sp.Matrix) -> Inverse3:
+    """Cofactors, determinant (Laplace along the first row) and its reciprocal."""
+    assert a.shape == (3, 3)
+    adj = prog.define_matrix(f"{name}_adj", a.adjugate())
+    det = prog.define(f"{name}_det", sum(a[0, k] * adj[k, 0] for k in range(3)))
+    inv_det = prog.define(f"{name}_inv_det", 1 / det)
+    return Inverse3(adj=adj, det=det, inv_det=inv_det)
+
+
+def time_derivative(expr: sp.Expr, coords: list[sp.Symbol], rates: list[sp.Expr]) -> sp.Expr:
+    """d/dt expr = sum_k d expr / d coord_k * rate_k (chain rule)."""
+    return sp.expand(sum(sp.diff(expr, c) * r for c, r in zip(coords, rates)))
+
+
+# Status codes shared by every backend (conventions "Public C contract").
+OK, UNREACHABLE, SINGULAR, BAD_INPUT = 0, 1, 2, 3
+STATUS_NAMES = {OK: "DELTA_OK", UNREACHABLE: "DELTA_UNREACHABLE",
+                SINGULAR: "DELTA_SINGULAR", BAD_INPUT: "DELTA_BAD_INPUT"}
+
+
+@dataclass(frozen=True)
+class Check:
+    """A validity condition of a kernel: the state is valid iff every value >= threshold.
+
+    A NaN value fails.  ``status`` is returned when the condition fails; the
+    checks of a kernel are tested in order and the first failing one wins.
+    """
+
+    name: str
+    values: tuple[sp.Expr, ...]
+    threshold: float
+    status: int
+    doc: str
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Dimensionless thresholds of the validity checks (independent of units and size).
+
+    singular: smallest accepted normalised singularity measure (type 1:
+    |s_i.b_i| / (l_a l_b); type 2: |det[s_1 s_2 s_3]| / l_b^3; mass matrix:
+    det M / (tr M / 3)^3).
+    closure: largest accepted |Phi_i| / l_b^2 for a plate position handed in with q.
+    """
+
+    singular: float = 1e-9
+    closure: float = 1e-6

@@ -1,0 +1,274 @@
+"""Shared fixtures of the numeric suite: ONE canonical set of robots, ONE seeded
+state sampler, the generated NumPy module (``model``) and the generated C
+library (``cmodel``).
+
+Every numeric test takes its robots from ``ROBOTS`` (through the ``robot``
+fixture) and its states from ``sample_states``; nothing else draws random
+numbers without a seed.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import importlib.util
+import shutil
+import subprocess
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import reference as ref
+
+ROOT = Path(__file__).resolve().parents[1]
+NUMPY_MODEL = ROOT / "generated" / "python" / "delta_model.py"
+C_DIR = ROOT / "generated" / "c"
+C_HEADER = C_DIR / "delta_model.h"
+
+TWO_THIRDS = 2.0 / 3.0
+
+
+# ------------------------------------------------------------------ robots
+def _sqrt3(k):
+    return float(np.sqrt(3.0)) * k
+
+
+#: Presets of the conventions file, parameters in the conventions order
+#: (r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor,
+#: r_forearm, g).
+PRESET_ROBOTS = [
+    # Autonox RL5, CAD-derived public model (testbedCIIRC/delta-robot-public):
+    # every number is published (conventions file); payload 0.  The uniform-arm
+    # parameterisation is an approximation (real arm CoM at 0.2463 m, not l_a/2).
+    ("autonox_rl5", (0.330, 0.125, 0.420, 1.055,
+                     3.594, 0.0, 1.05, 3.696, 0.226, 0.626175, TWO_THIRDS, 9.81)),
+    # IRB 360-like, Williams' geometry (Pieces98/Deltarobot_Kinematics):
+    # r_a = sqrt(3)/6 * 0.567, r_b = sqrt(3)/3 * 0.076, l_a = 0.524, l_b = 1.244.
+    # ASSUMED masses and inertia (none are published): plate 1.0, payload 0.5,
+    # forearm 0.5, arm 1.5, elbow 0.15 kg, i_motor 0.3 kg m^2.
+    ("irb360_like", (_sqrt3(0.567) / 6.0, _sqrt3(0.076) / 3.0, 0.524, 1.244,
+                     1.0, 0.5, 0.5, 1.5, 0.15, 0.3, TWO_THIRDS, 9.81)),
+    # Small Delta of the public kinematics tutorial: f = 457.3, e = 115, rf = 112,
+    # re = 232 mm; radii are inradii side/(2 sqrt 3).
+    # ASSUMED masses (geometry only is published): plate 0.05, payload 0.01,
+    # forearm 0.02, arm 0.03, elbow 0.005 kg, i_motor 1e-4 kg m^2.
+    ("hobby_tutorial", (0.4573 / (2.0 * float(np.sqrt(3.0))), 0.115 / (2.0 * float(np.sqrt(3.0))),
+                        0.112, 0.232, 0.05, 0.01, 0.02, 0.03, 0.005, 1e-4, TWO_THIRDS, 9.81)),
+    # Clavel's Delta, second-hand (public course project citing Clavel 1991, p. 63):
+    # arm 0.1, elbow 0.018, forearm 0.045, plate 0.1 kg, l_a = 0.2 m.
+    # ASSUMED: l_b = 2 l_a and r_a - r_b = 0.63 l_a (the project's assumptions),
+    # the split r_b = 0.05 m (ours), payload 0 and i_motor 5e-4 kg m^2 (ours).
+    ("clavel", (0.05 + 0.63 * 0.2, 0.05, 0.2, 2.0 * 0.2,
+                0.1, 0.0, 0.045, 0.1, 0.018, 5e-4, TWO_THIRDS, 9.81)),
+]
+
+
+def _random_robots(n=6, seed=20240611):
+    """Seeded random robots: r_a in [0.1, 0.4] m, r_b in [0.02, 0.6 r_a],
+    l_a in [0.15, 0.6] m, l_b in [1.8, 3] l_a, masses of plausible size, any
+    r_forearm in [0, 1], g = 9.81."""
+    rng = np.random.default_rng(seed)
+    robots = []
+    for k in range(n):
+        r_a = rng.uniform(0.1, 0.4)
+        r_b = rng.uniform(0.02, 0.6 * r_a)
+        l_a = rng.uniform(0.15, 0.6)
+        l_b = rng.uniform(1.8, 3.0) * l_a
+        scale = l_a / 0.4  # masses grow with the size of the robot
+        m_plate = scale * rng.uniform(0.2, 3.0)
+        m_payload = scale * rng.uniform(0.0, 1.0)
+        m_forearm = scale * rng.uniform(0.05, 1.0)
+        m_arm = scale * rng.uniform(0.1, 3.0)
+        m_elbow = scale * rng.uniform(0.01, 0.3)
+        i_motor = scale ** 2 * rng.uniform(1e-3, 0.6)
+        r_forearm = rng.uniform(0.0, 1.0)
+        robots.append((f"random{k}", tuple(float(v) for v in (
+            r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow,
+            i_motor, r_forearm, 9.81))))
+    return robots
+
+
+ROBOTS = PRESET_ROBOTS + _random_robots()
+ROBOT_IDS = [name for name, _ in ROBOTS]
+ROBOT_BY_NAME = dict(ROBOTS)
+
+
+@pytest.fixture(params=ROBOTS, ids=ROBOT_IDS)
+def robot(request):
+    """(name, p): every canonical robot in turn."""
+    return request.param
+
+
+# ------------------------------------------------------------------ sampler
+#: Range of the sampled joint angles (rad): from 40 deg up to 80 deg down.
+Q_RANGE = (-0.7, 1.4)
+#: Singularity margin of the sampled states, for both measures of the
+#: contract (|det S|/l_b^3 and min |s_i.b_i|/(l_a l_b)), computed by the reference.
+SING_MARGIN = 1e-3
+
+
+@functools.lru_cache(maxsize=None)
+def _sample(model, p, n, seed):
+    rng = np.random.default_rng(seed)
+    fk = ref.fk_newton if model is None else model.fk
+    q_all, x_all = [], []
+    have = 0
+    for _ in range(50):
+        q = rng.uniform(*Q_RANGE, size=(max(4 * n, 64), 3))
+        x = np.asarray(fk(p, q), dtype=float)
+        with np.errstate(invalid="ignore"):
+            sb = np.sum(ref.s_vectors(p, q, x) * ref.b_vectors(p, q), axis=-1)
+            v = ref.unpack(p)
+            # s_i.b_i < 0 on every arm is exactly the conventions' elbows-out
+            # test (P_u E_w - P_w E_u = -s_i.b_i / ...), so ik(fk(q)) = q holds.
+            elbows_out = np.all(sb / (v["l_a"] * v["l_b"]) < -SING_MARGIN, axis=-1)
+            keep = (np.all(np.isfinite(x), axis=-1) & elbows_out
+                    & (ref.sing_type2(p, q, x) > SING_MARGIN)
+                    & (ref.sing_type1(p, q, x) > SING_MARGIN))
+        q_all.append(q[keep])
+        x_all.append(x[keep])
+        have += int(keep.sum())
+        if have >= n:
+            break
+    if have < n:
+        raise RuntimeError(f"sampler found only {have} of {n} states for p = {p}")
+    q = np.concatenate(q_all)[:n]
+    x = np.concatenate(x_all)[:n]
+    qd = rng.uniform(-3.0, 3.0, size=(n, 3))       # a few rad/s
+    qdd = rng.uniform(-30.0, 30.0, size=(n, 3))    # tens of rad/s^2
+    for a in (q, x, qd, qdd):
+        a.setflags(write=False)
+    return q, x, qd, qdd
+
+
+def sample_states(model, p, n, seed):
+    """(q, x, qd, qdd), each (n, 3), for robot p.
+
+    q uniform in Q_RANGE, kept where ``fk`` (the generated ``model.fk``, or the
+    reference Newton FK when model is None) is finite, elbows out, and both
+    singularity measures (reference) exceed SING_MARGIN; x is that fk.
+    qd uniform in [-3, 3] rad/s, qdd uniform in [-30, 30] rad/s^2.
+    Deterministic for (model, p, n, seed); the arrays are read-only.
+    """
+    return _sample(model, tuple(float(v) for v in p), int(n), int(seed))
+
+
+# ------------------------------------------------------------------ numpy model
+def load_numpy_model(path=NUMPY_MODEL, name="delta_model"):
+    if not Path(path).is_file():
+        pytest.fail(f"{path} does not exist: run the generator first (make generate)")
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="session")
+def model():
+    """generated/python/delta_model.py, loaded from its path (no sys.path edits)."""
+    return load_numpy_model()
+
+
+# ------------------------------------------------------------------ C model
+class DeltaParams(ctypes.Structure):
+    """struct delta_params of generated/c/delta_model.h (field order is the ABI)."""
+    _fields_ = [(name, ctypes.c_double) for name in ref.PARAM_NAMES]
+
+
+def c_compiler():
+    for cc in ("cc", "gcc"):
+        path = shutil.which(cc)
+        if path:
+            return path
+    pytest.fail("no C compiler (cc or gcc) on PATH")
+
+
+C_FLAGS = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Wconversion", "-Werror",
+           "-O2", "-fPIC"]
+
+
+def compile_c(args, what):
+    """Run the compiler; on failure show its stderr."""
+    try:
+        return subprocess.run(args, check=True, capture_output=True, text=True)
+    except subprocess.CalledProcessError as exc:
+        pytest.fail(f"compiling {what} failed ({' '.join(exc.cmd)}):\n{exc.stderr}")
+
+
+def _wrap(lib, prefix, name):
+    n_in, out_shape = ref.KERNELS[name]
+    fn = getattr(lib, prefix + name)
+    dbl3 = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [ctypes.POINTER(DeltaParams)] + [dbl3] * (n_in + 1)
+    fn.restype = ctypes.c_int
+    n_out = int(np.prod(out_shape))
+
+    def call(p, *states):
+        if len(states) != n_in:
+            raise TypeError(f"{prefix}{name} takes p and {n_in} state vectors")
+        params = DeltaParams(*[float(v) for v in p])
+        ins = [np.ascontiguousarray(s, dtype=np.float64).reshape(3) for s in states]
+        out = np.full(n_out, 12345.0)  # sentinel: every element must be written
+        status = fn(ctypes.byref(params),
+                    *[a.ctypes.data_as(dbl3) for a in ins], out.ctypes.data_as(dbl3))
+        return out.reshape(out_shape), int(status)
+
+    call.__name__ = name
+    return call
+
+
+@pytest.fixture(scope="session")
+def c_library(tmp_path_factory):
+    """Compile every generated/c/*.c with the contract's flags into a shared library."""
+    sources = sorted(C_DIR.glob("*.c"))
+    if not C_HEADER.is_file() or not sources:
+        pytest.fail(f"{C_HEADER} or the .c files next to it do not exist: run the generator")
+    out = tmp_path_factory.mktemp("cbuild") / "libdelta.so"
+    compile_c([c_compiler(), *C_FLAGS, "-shared", *map(str, sources), "-lm", "-o", str(out)],
+              "generated/c/*.c")
+    return ctypes.CDLL(str(out))
+
+
+@pytest.fixture(scope="session")
+def cmodel(c_library):
+    """Python callables mirroring the NumPy kernels for ONE state:
+    cmodel.NAME(p, *states) -> (out ndarray, status int)."""
+    ns = types.SimpleNamespace(lib=c_library, OK=0, UNREACHABLE=1, SINGULAR=2, BAD_INPUT=3)
+    for name in ref.KERNELS:
+        setattr(ns, name, _wrap(c_library, "delta_", name))
+    return ns
+
+
+def pytest_report_header(config):
+    return [f"delta numpy model: {NUMPY_MODEL} (exists: {NUMPY_MODEL.is_file()})",
+            f"delta C header: {C_HEADER} (exists: {C_HEADER.is_file()}); "
+            f"compiler: {shutil.which('cc') or shutil.which('gcc')}",
+            f"robots: {', '.join(ROBOT_IDS)}"]
+
+
+
+# ------------------------------------------------------------------ one-state view
+def _numpy_single(module):
+    ns = types.SimpleNamespace(backend="numpy", OK=0, UNREACHABLE=1, SINGULAR=2, BAD_INPUT=3)
+    for name in ref.KERNELS:
+        fn = getattr(module, name + "_with_status")
+
+        def call(p, *states, _fn=fn):
+            out, status = _fn(p, *[np.asarray(s, dtype=float) for s in states])
+            return np.asarray(out, dtype=float), int(np.asarray(status))
+
+        setattr(ns, name, call)
+    return ns
+
+
+@pytest.fixture(params=["numpy", "c"])
+def impl(request):
+    """Both back ends behind one interface for a single state:
+    impl.NAME(p, *states) -> (out ndarray, status int)."""
+    if request.param == "numpy":
+        return _numpy_single(request.getfixturevalue("model"))
+    ns = request.getfixturevalue("cmodel")
+    ns.backend = "c"
+    return ns
