@@ -7,7 +7,6 @@ emitted FK (Codourey's numeric method, eq. 3-4, with central differences).
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
 import subprocess
 import tempfile
@@ -16,17 +15,9 @@ from types import ModuleType
 
 import numpy as np
 
+from .runtime import load_module
+
 STRICT_FLAGS = ("-std=c99", "-pedantic", "-Wall", "-Wextra", "-Wconversion", "-Werror", "-O2")
-
-
-def load_module(path: Path) -> ModuleType:
-    """Import an emitted NumPy module from its file (no sys.path change)."""
-    spec = importlib.util.spec_from_file_location(path.stem, path)
-    if spec is None or spec.loader is None:
-        raise ImportError(f"cannot load {path}")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def c_compiler() -> str | None:

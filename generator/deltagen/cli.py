@@ -7,11 +7,13 @@ unknown preset or model), reported in one line without a traceback.
 from __future__ import annotations
 
 import argparse
+import importlib
+import time
 import sys
 from pathlib import Path
 
 from . import check, generate
-from .params import RobotDescriptionError, RobotParams, load_preset, load_robot, PRESETS_DIR
+from .params import PRESETS_DIR, RobotDescriptionError, RobotParams, load_preset, load_robot
 
 DEFAULT_PRESET = "autonox_rl5"
 REPO_DIR = Path(__file__).resolve().parents[2]
@@ -63,7 +65,6 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def _timed_compile(c_dir: Path) -> float:
-    import time
     start = time.perf_counter()
     check.compile_check(c_dir)
     return time.perf_counter() - start
@@ -82,22 +83,37 @@ def cmd_presets(args: argparse.Namespace) -> int:
     return 0
 
 
-def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="deltagen", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+def _robot_args(sp_: argparse.ArgumentParser) -> None:
+    """--robot / --preset, shared by every command that needs a robot."""
+    sp_.add_argument("--robot", help="robot description (TOML)")
+    sp_.add_argument("--preset", default=DEFAULT_PRESET,
+                     help=f"robot preset name (default {DEFAULT_PRESET}); see `deltagen presets`")
+
+
+def _add_core_commands(sub) -> None:
     for name, fn, help_ in (("generate", cmd_generate, "derive and emit the kernels"),
                             ("check", cmd_check, "verify emitted kernels on a robot"),
                             ("presets", cmd_presets, "list the robot presets")):
         sp_ = sub.add_parser(name, help=help_, description=help_)
         sp_.set_defaults(func=fn)
         if name != "presets":
-            sp_.add_argument("--robot", help="robot description (TOML) for the self-check")
-            sp_.add_argument("--preset", default=DEFAULT_PRESET,
-                             help=f"robot preset name (default {DEFAULT_PRESET})")
+            _robot_args(sp_)
             sp_.add_argument("--out", default=str(REPO_DIR / "generated"),
                              help="output folder (default: the repository's generated/)")
         if name == "generate":
             sp_.add_argument("--models", default="lumped", help="comma-separated models")
+
+
+# Further commands live in their own modules, each with ``add_command(subparsers)``.
+_COMMAND_MODULES: tuple[str, ...] = ()
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="deltagen", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    _add_core_commands(sub)
+    for name in _COMMAND_MODULES:
+        importlib.import_module(f"deltagen.{name}").add_command(sub)
     return ap
 
 
