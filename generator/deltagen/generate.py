@@ -42,10 +42,18 @@ class GenerationReport:
     files: list[Path] = field(default_factory=list)
 
 
+# The modules whose source shapes the emitted files (the input hash covers them).
+SHAPING_MODULES: tuple[str, ...] = (
+    "params", "symbols", "geometry", "constraints", "program", "kinematics", "dynamics",
+    "kernels", "lowering", "emit_c", "emit_numpy", "templating", "generate",
+)
+
+
 def input_hash() -> str:
-    """SHA-256 over the generator's sources and the templates (what shapes the output)."""
+    """SHA-256 over the sources that shape the output: SHAPING_MODULES and the templates."""
     digest = hashlib.sha256()
-    paths = sorted(PACKAGE_DIR.glob("*.py")) + sorted(TEMPLATE_DIR.glob("*.j2"))
+    paths = ([PACKAGE_DIR / f"{m}.py" for m in sorted(SHAPING_MODULES)]
+             + sorted(TEMPLATE_DIR.glob("*.j2")))
     for path in paths:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
