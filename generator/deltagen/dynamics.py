@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from . import kinematics
 from .program import SINGULAR, Check, Program, Tolerances, inverse3
 from .symbols import PARAMS
 
@@ -76,10 +77,39 @@ def coriolis_matrix(prog: Program, lm: LumpedMasses, jac: sp.Matrix, jdot: sp.Ma
 def gravity(prog: Program, lm: LumpedMasses, q: sp.Matrix, x: sp.Matrix,
             jac: sp.Matrix) -> sp.Matrix:
     """g = dV/dq + J^T dV/dX (eq. 27c: -J^T G_n - Gamma_Gb), the holding torque (3,)."""
-    v = potential_energy(lm, q, x)
-    dv_dq = sp.Matrix([sp.diff(v, qi) for qi in q])
-    dv_dx = sp.Matrix([sp.diff(v, xi) for xi in x])
+    dv_dq, dv_dx = potential_gradients(lm, q, x)
     return prog.define_matrix("g", dv_dq + jac.T * dv_dx)
+
+
+def potential_gradients(lm: LumpedMasses, q: sp.Matrix, x: sp.Matrix
+                        ) -> tuple[sp.Matrix, sp.Matrix]:
+    """(dV/dq, dV/dX), each (3,), by SymPy from ``potential_energy``."""
+    v = potential_energy(lm, q, x)
+    return (sp.Matrix([sp.diff(v, qi) for qi in q]), sp.Matrix([sp.diff(v, xi) for xi in x]))
+
+
+def inverse_dynamics_virtual_work(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
+                                  qd: sp.Matrix, qdd: sp.Matrix) -> sp.Matrix:
+    """tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX) (Codourey eq. 24), (3,).
+
+    X-ddot = S^-1 (bias - D q-ddot) (eq. 25) and J^T w = -D S^-T w: J itself is
+    never formed, which makes this the cheapest form of eq. 24/27.
+    """
+    xdd = kinematics.plate_acceleration(prog, ct, qd, qdd)
+    dv_dq, dv_dx = potential_gradients(lm, ct.q, ct.x)
+    force = prog.define_matrix("F", lm.m_nt * xdd + dv_dx)
+    jtf = kinematics.jacobian_transpose_times(prog, ct, "JtF", force)
+    return prog.define_matrix("tau", lm.i_b * qdd + dv_dq + jtf)
+
+
+def bias_torque(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
+                qd: sp.Matrix) -> sp.Matrix:
+    """c + g = dV/dq + J^T (m_nt J-dot q-dot + dV/dX) (eq. 27b + 27c), one transposed solve (3,)."""
+    jdqd = kinematics.jdot_qdot(prog, ct, None, qd)
+    dv_dq, dv_dx = potential_gradients(lm, ct.q, ct.x)
+    force = prog.define_matrix("F", lm.m_nt * jdqd + dv_dx)
+    return prog.define_matrix("h", dv_dq + kinematics.jacobian_transpose_times(
+        prog, ct, "JtF", force))
 
 
 def inverse_dynamics(prog: Program, m: sp.Matrix, c: sp.Matrix, g: sp.Matrix,
@@ -88,17 +118,14 @@ def inverse_dynamics(prog: Program, m: sp.Matrix, c: sp.Matrix, g: sp.Matrix,
     return prog.define_matrix("tau", m * qdd + c + g)
 
 
-def forward_dynamics(prog: Program, m: sp.Matrix, c: sp.Matrix, g: sp.Matrix,
-                     tau: sp.Matrix, tol: Tolerances = Tolerances()
-                     ) -> tuple[sp.Matrix, list[Check]]:
-    """q-ddot = M^-1 (tau - c - g), M solved by its adjugate (3,); check M is regular."""
+def forward_dynamics(prog: Program, m: sp.Matrix, h: sp.Matrix, tau: sp.Matrix,
+                     tol: Tolerances = Tolerances()) -> tuple[sp.Matrix, list[Check]]:
+    """q-ddot = M^-1 (tau - h), h = c + g, M solved by its adjugate (3,); check M is regular."""
     inv = inverse3(prog, "M", m)
-    qdd = inv.solve(prog, "qdd", tau - c - g)
+    qdd = inv.solve(prog, "qdd", tau - h)
     trace = m[0, 0] + m[1, 1] + m[2, 2]
     check = Check("mass_matrix", (inv.det / (trace / 3) ** 3,), tol.singular, SINGULAR,
                   "det M / (tr M / 3)^3 (M regular)")
     return qdd, [check]
 
 
-__all__ = ["LumpedMasses", "lumped_masses", "potential_energy", "mass_matrix", "coriolis",
-           "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics"]

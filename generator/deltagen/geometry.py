@@ -31,3 +31,16 @@ def plate_joint(i: int, x: sp.Matrix) -> sp.Matrix:
 def to_arm_frame(i: int, x: sp.Matrix) -> sp.Matrix:
     """(x_i, y_i, z_i) = Rz(-phi_i) X, a point in arm i's frame (3,)."""
     return rot_z(ARM_ANGLES[i]).T * x
+
+
+def sphere_centre(i: int, qi: sp.Expr, radial: sp.Expr | None = None) -> sp.Matrix:
+    """P_i = C_i - Rz(phi_i)[r_b, 0, 0]^T = Rz(phi_i)[R + l_a cos q_i, 0, -l_a sin q_i]^T (3,).
+
+    The plate centre lies on the sphere of radius l_b about P_i (R = r_a - r_b,
+    Codourey's reduction of the plate to a point).  ``radial`` may replace the
+    radial distance R + l_a cos q_i by a symbol that holds it.
+    """
+    p = PARAMS
+    if radial is None:
+        radial = p.r_a - p.r_b + p.l_a * sp.cos(qi)
+    return rot_z(ARM_ANGLES[i]) * sp.Matrix([radial, 0, -p.l_a * sp.sin(qi)])

@@ -126,27 +126,23 @@ def _gravity(prog: Program):
     return dynamics.gravity(prog, dynamics.lumped_masses(prog), Q, X, jac), checks
 
 
-def _dynamics_terms(prog: Program):
-    """FK, then M, c and g at (q, fk(q), q-dot): shared by both dynamics kernels."""
+def _fk_closure(prog: Program):
+    """FK, then the closure terms at (q, fk(q)): the start of both dynamics kernels."""
     x, checks = kinematics.forward_kinematics(prog, Q)
     ct = kinematics.closure_terms(prog, Q, x)
     checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False)
-    jac = kinematics.jacobian(prog, ct)
-    lm = dynamics.lumped_masses(prog)
-    m = dynamics.mass_matrix(prog, lm, jac)
-    c = dynamics.coriolis(prog, lm, jac, kinematics.jdot_qdot(prog, ct, jac, QD))
-    g = dynamics.gravity(prog, lm, Q, x, jac)
-    return m, c, g, checks
+    return ct, dynamics.lumped_masses(prog), checks
 
 
 def _inverse_dynamics(prog: Program):
-    m, c, g, checks = _dynamics_terms(prog)
-    return dynamics.inverse_dynamics(prog, m, c, g, QDD), checks
+    ct, lm, checks = _fk_closure(prog)
+    return dynamics.inverse_dynamics_virtual_work(prog, lm, ct, QD, QDD), checks
 
 
 def _forward_dynamics(prog: Program):
-    m, c, g, checks = _dynamics_terms(prog)
-    qdd, more = dynamics.forward_dynamics(prog, m, c, g, TAU)
+    ct, lm, checks = _fk_closure(prog)
+    m = dynamics.mass_matrix(prog, lm, kinematics.jacobian(prog, ct))
+    qdd, more = dynamics.forward_dynamics(prog, m, dynamics.bias_torque(prog, lm, ct, QD), TAU)
     return qdd, checks + more
 
 

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from . import constraints
+from . import constraints, geometry
 from .program import (BAD_INPUT, SINGULAR, UNREACHABLE, Check, Inverse3, Program,
-                      Tolerances, inverse3, time_derivative)
+                      Tolerances, inverse3)
 from .symbols import PARAMS
 
 
@@ -60,7 +60,13 @@ def forward_kinematics(prog: Program, q: sp.Matrix, tol: Tolerances = Tolerances
     when the centres are level.  Returns X (3,) and the checks: the spheres meet
     (UNREACHABLE), the centres are not collinear (SINGULAR).
     """
-    centres = [prog.define_matrix(f"fk_c{i}", constraints.sphere_centre(i, q)) for i in range(3)]
+    p = PARAMS
+    centres = []
+    for i in range(3):
+        assert (geometry.sphere_centre(i, q[i]) - constraints.sphere_centre(i, q)
+                ).applyfunc(sp.expand).is_zero_matrix
+        radial = prog.define(f"rho{i}", p.r_a - p.r_b + p.l_a * sp.cos(q[i]))
+        centres.append(prog.define_matrix(f"P{i}", geometry.sphere_centre(i, q[i], radial)))
     a = prog.define_matrix("fk_a", centres[1] - centres[0])
     b = prog.define_matrix("fk_b", centres[2] - centres[0])
     n = prog.define_matrix("fk_n", a.cross(b))
@@ -68,11 +74,11 @@ def forward_kinematics(prog: Program, q: sp.Matrix, tol: Tolerances = Tolerances
     bb = prog.define("fk_bb", b.dot(b))
     nn = prog.define("fk_nn", n.dot(n))
     o = prog.define_matrix("fk_o", (aa * b.cross(n) + bb * n.cross(a)) / (2 * nn))
-    h2 = prog.define("fk_h2", PARAMS.l_b ** 2 - o.dot(o))
+    h2 = prog.define("fk_h2", p.l_b ** 2 - o.dot(o))
     t = prog.define("fk_t", sp.sign(n[2]) * sp.sqrt(h2 / nn))
     x = prog.define_matrix("fk_x", centres[0] + o - t * n)
     checks = [
-        Check("assembly", (h2 / PARAMS.l_b ** 2,), 0.0, UNREACHABLE,
+        Check("assembly", (h2 / p.l_b ** 2,), 0.0, UNREACHABLE,
               "the three forearm spheres meet (the loops close for this q)"),
         Check("centres", (nn / (aa * bb),), tol.singular ** 2, SINGULAR,
               "the three sphere centres are not collinear"),
@@ -82,23 +88,60 @@ def forward_kinematics(prog: Program, q: sp.Matrix, tol: Tolerances = Tolerances
 
 @dataclass(frozen=True)
 class ClosureTerms:
-    """dPhi/dX (rows 2 s_i^T), the diagonal of dPhi/dq (2 s_i^T b_i) and the inverse of dPhi/dX."""
+    """The closure's first and second derivatives at (q, x), kept in Codourey's structure.
+
+    With Phi_i = s_i . s_i - l_b^2 and s_i = X - P_i(q_i) (= B_i - C_i, eq. 7 corrected):
+    ``s`` (3, 3) has rows s_i^T = (1/2) dPhi_i/dX, ``d`` (3,) holds
+    D_i = s_i . b_i = (1/2) dPhi_i/dq_i with b_i = ds_i/dq_i (eq. 11), and
+    ``b2`` rows d^2 s_i / dq_i^2.  ``inv_s`` is S^-1 as adjugate / determinant.
+    """
 
     q: sp.Matrix
     x: sp.Matrix
-    phi_x: sp.Matrix
-    phi_q: sp.Matrix
-    inv_phi_x: Inverse3
-    raw_phi_x: sp.Matrix
-    raw_phi_q: sp.Matrix
+    s: sp.Matrix
+    b: sp.Matrix
+    b2: sp.Matrix
+    d: sp.Matrix
+    inv_s: Inverse3
+
+    @property
+    def phi_x(self) -> sp.Matrix:
+        """dPhi/dX = 2 S (3, 3)."""
+        return 2 * self.s
+
+    @property
+    def phi_q(self) -> sp.Matrix:
+        """dPhi/dq = 2 diag(D) (3, 3)."""
+        return 2 * sp.diag(*self.d)
 
 
 def closure_terms(prog: Program, q: sp.Matrix, x: sp.Matrix) -> ClosureTerms:
-    """Gradients of the closure at (q, x) (Codourey eq. 12)."""
-    raw_x, raw_q = constraints.closure_gradients(q, x)
-    phi_x = prog.define_matrix("phi_x", raw_x)
-    phi_q = sp.diag(*[prog.define(f"phi_q{i}", raw_q[i, i]) for i in range(3)])
-    return ClosureTerms(q, x, phi_x, phi_q, inverse3(prog, "phi_x", phi_x), raw_x, raw_q)
+    """s_i, b_i, d^2 s_i/dq_i^2 and D_i from the closure by the chain rule (Codourey eq. 7-12).
+
+    dPhi_i/dX = (dPhi_i/ds_i) (ds_i/dX) and dPhi_i/dq_i = (dPhi_i/ds_i) (ds_i/dq_i),
+    all derivatives taken by SymPy; the factor 2 of dPhi/ds = 2 s is divided out
+    (it cancels in every solve).
+    """
+    p = PARAMS
+    rows_s, rows_b, rows_b2, d = [], [], [], []
+    for i in range(3):
+        radial = prog.define(f"rho{i}", p.r_a - p.r_b + p.l_a * sp.cos(q[i]))
+        centre = prog.define_matrix(f"P{i}", geometry.sphere_centre(i, q[i], radial))
+        s_i = prog.define_matrix(f"s{i}", x - centre)
+        sym = sp.Matrix(sp.symbols(f"_s{i}_0:3", real=True))
+        half_grad = sp.Matrix([sp.diff(sym.dot(sym) - p.l_b ** 2, v) / 2 for v in sym])
+        s_expr = x - geometry.sphere_centre(i, q[i])
+        assert (s_expr.jacobian(x) - sp.eye(3)).is_zero_matrix
+        b_i = prog.define_matrix(f"b{i}", sp.diff(s_expr, q[i]))
+        b2_i = prog.define_matrix(f"bb{i}", sp.diff(s_expr, q[i], 2))
+        grad = half_grad.subs(dict(zip(sym, s_i)))
+        rows_s.append(grad.T * s_expr.jacobian(x))
+        rows_b.append(b_i.T)
+        rows_b2.append(b2_i.T)
+        d.append(prog.define(f"D{i}", (grad.T * b_i)[0, 0]))
+    smat = sp.Matrix.vstack(*rows_s)
+    return ClosureTerms(q, x, smat, sp.Matrix.vstack(*rows_b), sp.Matrix.vstack(*rows_b2),
+                        sp.Matrix(d), inverse3(prog, "S", smat))
 
 
 def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool,
@@ -109,56 +152,84 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
     p = PARAMS
     checks = []
     if residual:
-        phi = [prog.define(f"phi{i}", constraints.closure(i, ct.q, ct.x)) for i in range(3)]
+        phi = [prog.define(f"phi{i}", ct.s[i, :].dot(ct.s[i, :]) - p.l_b ** 2) for i in range(3)]
         checks.append(Check("closure", tuple(tol.closure - sp.Abs(r) / p.l_b ** 2 for r in phi),
                             0.0, BAD_INPUT, "|Phi_i(q, x)| / l_b^2 <= closure tolerance"))
     if parallel:
-        checks.append(Check("parallel", (sp.Abs(ct.inv_phi_x.det) / (8 * p.l_b ** 3),),
+        checks.append(Check("parallel", (sp.Abs(ct.inv_s.det) / p.l_b ** 3,),
                             tol.singular, SINGULAR, "|det[s_1 s_2 s_3]| / l_b^3 (type 2)"))
     if serial:
-        checks.append(Check("serial", tuple(sp.Abs(ct.phi_q[i, i]) / (2 * p.l_a * p.l_b)
-                                            for i in range(3)),
+        checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) / (p.l_a * p.l_b) for i in range(3)),
                             tol.singular, SINGULAR, "|s_i . b_i| / (l_a l_b) (type 1)"))
     return checks
 
 
 def jacobian(prog: Program, ct: ClosureTerms) -> sp.Matrix:
-    """J = -(dPhi/dX)^-1 dPhi/dq, X-dot = J q-dot (Codourey eq. 13 with its missing inverse), (3, 3)."""
-    return ct.inv_phi_x.solve(prog, "J", -ct.phi_q)
+    """J = -(dPhi/dX)^-1 dPhi/dq = -S^-1 diag(D), X-dot = J q-dot (Codourey eq. 13, whose
+    printed form lacks the inverse), (3, 3)."""
+    return ct.inv_s.solve(prog, "J", -sp.diag(*ct.d))
 
 
 def jacobian_inverse(prog: Program, ct: ClosureTerms) -> sp.Matrix:
     """J^-1 = -(dPhi/dq)^-1 dPhi/dX (the thesis's J_theta(x), eq. 2.3), (3, 3).
 
-    dPhi/dq is diagonal, so row i is -(dPhi_i/dX) / (dPhi_i/dq_i): J is never inverted.
+    dPhi/dq is diagonal, so row i is -s_i^T / D_i: J is never inverted.
     """
-    return prog.define_matrix(
-        "Jinv", sp.Matrix(3, 3, lambda i, j: -ct.phi_x[i, j] / ct.phi_q[i, i]))
+    inv_d = [prog.define(f"inv_D{i}", 1 / ct.d[i]) for i in range(3)]
+    return prog.define_matrix("Jinv", sp.Matrix(3, 3, lambda i, j: -ct.s[i, j] * inv_d[i]))
 
 
-def _closure_rates(ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
-    """Time derivatives of dPhi/dX and dPhi/dq along (q-dot, X-dot)."""
-    coords = list(ct.q) + list(ct.x)
-    rates = list(qd) + list(xd)
-    return (ct.raw_phi_x.applyfunc(lambda e: time_derivative(e, coords, rates)),
-            ct.raw_phi_q.applyfunc(lambda e: time_derivative(e, coords, rates)))
+def plate_velocity(prog: Program, ct: ClosureTerms, qd: sp.Matrix) -> sp.Matrix:
+    """X-dot = J q-dot = -S^-1 (D q-dot), without forming J (3,)."""
+    return ct.inv_s.solve(prog, "xd", -sp.Matrix([ct.d[i] * qd[i] for i in range(3)]))
 
 
-def jdot_qdot(prog: Program, ct: ClosureTerms, jac: sp.Matrix, qd: sp.Matrix) -> sp.Matrix:
-    """J-dot q-dot from the twice-differentiated closure (Codourey eq. 14), (3,).
+def _closure_rates(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix):
+    """s-dot_i = (ds_i/dX) X-dot + b_i q-dot_i (eq. 10) and b-dot_i = (d^2 s_i/dq_i^2) q-dot_i (eq. 15)."""
+    sd = prog.define_matrix("sd", sp.Matrix(3, 3, lambda i, j: xd[j] + ct.b[i, j] * qd[i]))
+    bd = prog.define_matrix("bd", sp.Matrix(3, 3, lambda i, j: ct.b2[i, j] * qd[i]))
+    return sd, bd
 
-    d/dt (Phi_X X-dot + Phi_q q-dot) = 0 gives X-ddot = J q-ddot + J-dot q-dot with
-    J-dot q-dot = -Phi_X^-1 (Phi_X-dot X-dot + Phi_q-dot q-dot), X-dot = J q-dot.
+
+def velocity_bias(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix) -> sp.Matrix:
+    """Velocity-product part of (1/2) Phi-ddot = 0 (3,).
+
+    (1/2) d^2 Phi_i/dt^2 = s-dot_i . s-dot_i + s_i . s-ddot_i with s-ddot_i = X-ddot +
+    b_i q-ddot_i + b-dot_i q-dot_i, so S X-ddot + D q-ddot = bias with
+    bias_i = -(s-dot_i . s-dot_i + s_i . b-dot_i q-dot_i)  (eq. 14, its K corrected).
     """
-    xd = prog.define_matrix("xd", jac * qd)
-    dphi_x, dphi_q = _closure_rates(ct, qd, xd)
-    bias = prog.define_matrix("bias", -(dphi_x * xd + dphi_q * qd))
-    return ct.inv_phi_x.solve(prog, "jdqd", bias)
+    sd, bd = _closure_rates(prog, ct, qd, xd)
+    return prog.define_matrix("bias", sp.Matrix(
+        [-(sd[i, :].dot(sd[i, :]) + ct.s[i, :].dot(bd[i, :]) * qd[i]) for i in range(3)]))
+
+
+def jdot_qdot(prog: Program, ct: ClosureTerms, jac: sp.Matrix | None, qd: sp.Matrix) -> sp.Matrix:
+    """J-dot q-dot = S^-1 bias (Codourey eq. 14 with q-ddot = 0), (3,); ``jac`` is unused."""
+    return ct.inv_s.solve(prog, "jdqd", velocity_bias(prog, ct, qd, plate_velocity(prog, ct, qd)))
+
+
+def plate_acceleration(prog: Program, ct: ClosureTerms, qd: sp.Matrix, qdd: sp.Matrix
+                       ) -> sp.Matrix:
+    """X-ddot = J q-ddot + J-dot q-dot = S^-1 (bias - D q-ddot) (eq. 25), (3,)."""
+    bias = velocity_bias(prog, ct, qd, plate_velocity(prog, ct, qd))
+    rhs = sp.Matrix([bias[i] - ct.d[i] * qdd[i] for i in range(3)])
+    return ct.inv_s.solve(prog, "xdd", rhs)
+
+
+def jacobian_transpose_times(prog: Program, ct: ClosureTerms, name: str, w: sp.Matrix
+                             ) -> sp.Matrix:
+    """J^T w = -diag(D) S^-T w, a joint torque from a plate force, without forming J (3,)."""
+    sw = prog.define_matrix(f"{name}_st", (ct.inv_s.adj.T * w) * ct.inv_s.inv_det)
+    return prog.define_matrix(name, sp.Matrix([-ct.d[i] * sw[i] for i in range(3)]))
 
 
 def jacobian_rate(prog: Program, ct: ClosureTerms, jac: sp.Matrix, qd: sp.Matrix) -> sp.Matrix:
-    """J-dot = -Phi_X^-1 (Phi_X-dot J + Phi_q-dot), the matrix with J-dot q-dot above (3, 3)."""
-    xd = prog.define_matrix("xd", jac * qd)
-    dphi_x, dphi_q = _closure_rates(ct, qd, xd)
-    rhs = prog.define_matrix("jdot_rhs", -(dphi_x * jac + dphi_q))
-    return ct.inv_phi_x.solve(prog, "Jdot", rhs)
+    """J-dot = -S^-1 (S-dot J + D-dot), D-dot_i = s-dot_i . b_i + s_i . b-dot_i (3, 3).
+
+    From d/dt (S J + diag D) = 0; J-dot q-dot equals ``jdot_qdot``.
+    """
+    sd, bd = _closure_rates(prog, ct, qd, jac * qd)
+    d_dot = [prog.define(f"Dd{i}", sd[i, :].dot(ct.b[i, :]) + ct.s[i, :].dot(bd[i, :]))
+             for i in range(3)]
+    rhs = prog.define_matrix("jdot_rhs", -(sd * jac + sp.diag(*d_dot)))
+    return ct.inv_s.solve(prog, "Jdot", rhs)
