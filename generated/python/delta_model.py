@@ -92,7 +92,7 @@ def ik_with_status(p, x):
         _t12 = _t9*r_b
         _t13 = _t9*r_a
         _t14 = _t4 - _t5 + _t8
-        _t15 = (1/4)/(_t6*_t7)
+        _t15 = -4.0e-18*_t6*_t7
         ik_a0 = _t1
         ik_b0 = -_t2 - 2*_t3 + 2*l_a*r_a
         ik_c0 = -2*_t4 + 2*_t5 + _t8
@@ -120,7 +120,7 @@ def ik_with_status(p, x):
             ik_q2,
         ), (3,), (
             (0.0, UNREACHABLE, (ik_disc0, ik_disc1, ik_disc2, )),  # A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable)
-            (1e-18, SINGULAR, (_t15*ik_rho2_0, _t15*ik_rho2_1, _t15*ik_rho2_2, )),  # the plate point is not on an arm's motor axis (A = B = 0)
+            (0.0, SINGULAR, (_t15 + ik_rho2_0, _t15 + ik_rho2_1, _t15 + ik_rho2_2, )),  # the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= 1e-18
         ))
 
 
@@ -144,7 +144,6 @@ def fk_with_status(p, q):
     with numpy.errstate(all="ignore"):
         q0, q1, q2 = numpy.moveaxis(q, -1, 0)
         _t0 = r_a - r_b
-        _t4 = l_b**2
         rho0 = _t0 + l_a*numpy.cos(q0)
         P0_2 = -l_a*numpy.sin(q0)
         rho1 = _t0 + l_a*numpy.cos(q1)
@@ -166,13 +165,12 @@ def fk_with_status(p, q):
         fk_aa = P1_1**2 + fk_a_0**2 + fk_a_2**2
         fk_bb = P2_1**2 + fk_b_0**2 + fk_b_2**2
         fk_nn = fk_n_0**2 + fk_n_1**2 + fk_n_2**2
-        _t2 = 1/fk_nn
-        _t3 = (1/2)*_t2
-        fk_o_0 = _t3*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
-        fk_o_1 = _t3*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
-        fk_o_2 = _t3*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = _t4 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
-        fk_t = numpy.sqrt(_t2*fk_h2)*numpy.sign(fk_n_2)
+        fk_half_inv_nn = (1/2)/fk_nn
+        fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
+        fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
+        fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
+        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
+        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
@@ -181,8 +179,8 @@ def fk_with_status(p, q):
             fk_x_1,
             fk_x_2,
         ), (3,), (
-            (0.0, UNREACHABLE, (fk_h2/_t4, )),  # the three forearm spheres meet (the loops close for this q)
-            (1e-18, SINGULAR, (fk_nn/(fk_aa*fk_bb), )),  # the three sphere centres are not collinear
+            (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= 1e-18
         ))
 
 
@@ -224,7 +222,7 @@ def jacobian_with_status(p, q, x):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t18 = 1/_t13
+        _t18 = 1.0e-6*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -291,8 +289,8 @@ def jacobian_with_status(p, q, x):
             J_21,
             J_22,
         ), (3, 3,), (
-            (0.0, BAD_INPUT, (-_t18*abs(phi0) + 1.0e-6, -_t18*abs(phi1) + 1.0e-6, -_t18*abs(phi2) + 1.0e-6, )),  # |Phi_i(q, x)| / l_b^2 <= closure tolerance
-            (1e-09, SINGULAR, (abs(S_det)/l_b**3, )),  # |det[s_1 s_2 s_3]| / l_b^3 (type 2)
+            (0.0, BAD_INPUT, (_t18 - abs(phi0), _t18 - abs(phi1), _t18 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06
+            (0.0, SINGULAR, (-1.0e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09
         ))
 
 
@@ -334,8 +332,8 @@ def jacobian_inverse_with_status(p, q, x):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t15 = 1/_t13
-        _t16 = 1/(l_a*l_b)
+        _t15 = 1.0e-6*_t13
+        _t16 = 1.0e-9*l_a*l_b
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -391,8 +389,8 @@ def jacobian_inverse_with_status(p, q, x):
             Jinv_21,
             Jinv_22,
         ), (3, 3,), (
-            (0.0, BAD_INPUT, (-_t15*abs(phi0) + 1.0e-6, -_t15*abs(phi1) + 1.0e-6, -_t15*abs(phi2) + 1.0e-6, )),  # |Phi_i(q, x)| / l_b^2 <= closure tolerance
-            (1e-09, SINGULAR, (_t16*abs(D0), _t16*abs(D1), _t16*abs(D2), )),  # |s_i . b_i| / (l_a l_b) (type 1)
+            (0.0, BAD_INPUT, (_t15 - abs(phi0), _t15 - abs(phi1), _t15 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06
+            (0.0, SINGULAR, (-_t16 + abs(D0), -_t16 + abs(D1), -_t16 + abs(D2), )),  # away from a type-1 (serial) singularity: |s_i . b_i| / (l_a l_b) >= 1e-09
         ))
 
 
@@ -438,7 +436,7 @@ def jdot_qdot_with_status(p, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t21 = 1/_t13
+        _t21 = 1.0e-6*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -523,8 +521,8 @@ def jdot_qdot_with_status(p, q, x, qd):
             jdqd_1,
             jdqd_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (-_t21*abs(phi0) + 1.0e-6, -_t21*abs(phi1) + 1.0e-6, -_t21*abs(phi2) + 1.0e-6, )),  # |Phi_i(q, x)| / l_b^2 <= closure tolerance
-            (1e-09, SINGULAR, (abs(S_det)/l_b**3, )),  # |det[s_1 s_2 s_3]| / l_b^3 (type 2)
+            (0.0, BAD_INPUT, (_t21 - abs(phi0), _t21 - abs(phi1), _t21 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06
+            (0.0, SINGULAR, (-1.0e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09
         ))
 
 
@@ -567,7 +565,7 @@ def mass_matrix_with_status(p, q, x):
         _t13 = l_b**2
         _t14 = -_t13
         _t18 = m_elbow + m_forearm*r_forearm
-        _t19 = 1/_t13
+        _t19 = 1.0e-6*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -642,8 +640,8 @@ def mass_matrix_with_status(p, q, x):
             M_12,
             M_22,
         ), (3, 3,), (
-            (0.0, BAD_INPUT, (-_t19*abs(phi0) + 1.0e-6, -_t19*abs(phi1) + 1.0e-6, -_t19*abs(phi2) + 1.0e-6, )),  # |Phi_i(q, x)| / l_b^2 <= closure tolerance
-            (1e-09, SINGULAR, (abs(S_det)/l_b**3, )),  # |det[s_1 s_2 s_3]| / l_b^3 (type 2)
+            (0.0, BAD_INPUT, (_t19 - abs(phi0), _t19 - abs(phi1), _t19 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06
+            (0.0, SINGULAR, (-1.0e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09
         ))
 
 
@@ -689,7 +687,7 @@ def coriolis_with_status(p, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t25 = 1/_t13
+        _t25 = 1.0e-6*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -793,8 +791,8 @@ def coriolis_with_status(p, q, x, qd):
             c_1,
             c_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (-_t25*abs(phi0) + 1.0e-6, -_t25*abs(phi1) + 1.0e-6, -_t25*abs(phi2) + 1.0e-6, )),  # |Phi_i(q, x)| / l_b^2 <= closure tolerance
-            (1e-09, SINGULAR, (abs(S_det)/l_b**3, )),  # |det[s_1 s_2 s_3]| / l_b^3 (type 2)
+            (0.0, BAD_INPUT, (_t25 - abs(phi0), _t25 - abs(phi1), _t25 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06
+            (0.0, SINGULAR, (-1.0e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09
         ))
 
 
@@ -840,7 +838,7 @@ def coriolis_matrix_with_status(p, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t31 = 1/_t13
+        _t31 = 1.0e-6*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -975,8 +973,8 @@ def coriolis_matrix_with_status(p, q, x, qd):
             C_21,
             C_22,
         ), (3, 3,), (
-            (0.0, BAD_INPUT, (-_t31*abs(phi0) + 1.0e-6, -_t31*abs(phi1) + 1.0e-6, -_t31*abs(phi2) + 1.0e-6, )),  # |Phi_i(q, x)| / l_b^2 <= closure tolerance
-            (1e-09, SINGULAR, (abs(S_det)/l_b**3, )),  # |det[s_1 s_2 s_3]| / l_b^3 (type 2)
+            (0.0, BAD_INPUT, (_t31 - abs(phi0), _t31 - abs(phi1), _t31 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06
+            (0.0, SINGULAR, (-1.0e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09
         ))
 
 
@@ -1022,7 +1020,7 @@ def gravity_with_status(p, q, x):
         _t16 = l_b**2
         _t17 = -_t16
         _t21 = m_elbow + m_forearm*r_forearm
-        _t24 = 1/_t16
+        _t24 = 1.0e-6*_t16
         rho0 = _t1 + _t2
         P0_2 = _t4
         s0_0 = -_t5 - rho0
@@ -1080,8 +1078,8 @@ def gravity_with_status(p, q, x):
             g_1,
             g_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (-_t24*abs(phi0) + 1.0e-6, -_t24*abs(phi1) + 1.0e-6, -_t24*abs(phi2) + 1.0e-6, )),  # |Phi_i(q, x)| / l_b^2 <= closure tolerance
-            (1e-09, SINGULAR, (abs(S_det)/l_b**3, )),  # |det[s_1 s_2 s_3]| / l_b^3 (type 2)
+            (0.0, BAD_INPUT, (_t24 - abs(phi0), _t24 - abs(phi1), _t24 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06
+            (0.0, SINGULAR, (-1.0e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09
         ))
 
 
@@ -1128,8 +1126,7 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         _t13 = _t12 + _t2
         _t14 = l_a*numpy.sin(q2)
         _t15 = -_t14
-        _t19 = l_b**2
-        _t23 = m_elbow + m_forearm*r_forearm
+        _t20 = m_elbow + m_forearm*r_forearm
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1170,8 +1167,8 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         bb2_1 = -0.86602540378443865*_t12
         bb2_2 = _t15
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
-        mb_rgb = l_a*(_t23 + (1/2)*m_arm)
-        i_b = i_motor + l_a**2*(_t23 + (1/3)*m_arm)
+        mb_rgb = l_a*(_t20 + (1/2)*m_arm)
+        i_b = i_motor + l_a**2*(_t20 + (1/3)*m_arm)
         bd_00 = bb0_0*qd0
         bd_02 = bb0_2*qd0
         bd_10 = bb1_0*qd1
@@ -1181,7 +1178,7 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         _t16 = -rho0
-        _t30 = g*mb_rgb
+        _t27 = g*mb_rgb
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1189,29 +1186,28 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         fk_aa = P1_1**2 + fk_a_0**2 + fk_a_2**2
         fk_bb = P2_1**2 + fk_b_0**2 + fk_b_2**2
         fk_nn = fk_n_0**2 + fk_n_1**2 + fk_n_2**2
-        _t17 = 1/fk_nn
-        _t18 = (1/2)*_t17
-        fk_o_0 = _t18*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
-        fk_o_1 = _t18*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
-        fk_o_2 = _t18*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = _t19 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
-        fk_t = numpy.sqrt(_t17*fk_h2)*numpy.sign(fk_n_2)
+        fk_half_inv_nn = (1/2)/fk_nn
+        fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
+        fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
+        fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
+        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
+        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
-        _t20 = -fk_x_2
-        _t21 = -fk_x_0
-        _t22 = -fk_x_1
-        s0_2 = -P0_2_2 - _t20
+        _t17 = -fk_x_2
+        _t18 = -fk_x_0
+        _t19 = -fk_x_1
+        s0_2 = -P0_2_2 - _t17
         D0 = b0_0*s0_0 + b0_2*s0_2
-        s1_0 = -P1_0_2 - _t21
-        s1_1 = -P1_1_2 - _t22
-        s1_2 = -P1_2_2 - _t20
+        s1_0 = -P1_0_2 - _t18
+        s1_1 = -P1_1_2 - _t19
+        s1_2 = -P1_2_2 - _t17
         D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
-        s2_0 = -P2_0_2 - _t21
-        s2_1 = -P2_1_2 - _t22
-        s2_2 = -P2_2_2 - _t20
+        s2_0 = -P2_0_2 - _t18
+        s2_1 = -P2_1_2 - _t19
+        s2_2 = -P2_2_2 - _t17
         D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
@@ -1224,12 +1220,12 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t24 = D0*qd0
-        _t25 = D1*qd1
-        _t26 = D2*qd2
-        xd_0 = S_inv_det*(-S_adj_00*_t24 - S_adj_01*_t25 - S_adj_02*_t26)
-        xd_1 = S_inv_det*(-S_adj_10*_t24 - S_adj_11*_t25 - S_adj_12*_t26)
-        xd_2 = S_inv_det*(-S_adj_20*_t24 - S_adj_21*_t25 - S_adj_22*_t26)
+        _t21 = D0*qd0
+        _t22 = D1*qd1
+        _t23 = D2*qd2
+        xd_0 = S_inv_det*(-S_adj_00*_t21 - S_adj_01*_t22 - S_adj_02*_t23)
+        xd_1 = S_inv_det*(-S_adj_10*_t21 - S_adj_11*_t22 - S_adj_12*_t23)
+        xd_2 = S_inv_det*(-S_adj_20*_t21 - S_adj_21*_t22 - S_adj_22*_t23)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1241,12 +1237,12 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
         bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
         bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        _t27 = -D0*qdd0 + bias_0
-        _t28 = -D1*qdd1 + bias_1
-        _t29 = -D2*qdd2 + bias_2
-        xdd_0 = S_inv_det*(S_adj_00*_t27 + S_adj_01*_t28 + S_adj_02*_t29)
-        xdd_1 = S_inv_det*(S_adj_10*_t27 + S_adj_11*_t28 + S_adj_12*_t29)
-        xdd_2 = S_inv_det*(S_adj_20*_t27 + S_adj_21*_t28 + S_adj_22*_t29)
+        _t24 = -D0*qdd0 + bias_0
+        _t25 = -D1*qdd1 + bias_1
+        _t26 = -D2*qdd2 + bias_2
+        xdd_0 = S_inv_det*(S_adj_00*_t24 + S_adj_01*_t25 + S_adj_02*_t26)
+        xdd_1 = S_inv_det*(S_adj_10*_t24 + S_adj_11*_t25 + S_adj_12*_t26)
+        xdd_2 = S_inv_det*(S_adj_20*_t24 + S_adj_21*_t25 + S_adj_22*_t26)
         F_0 = m_nt*xdd_0
         F_1 = m_nt*xdd_1
         F_2 = g*m_nt + m_nt*xdd_2
@@ -1256,17 +1252,17 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         JtF_0 = -D0*JtF_st_0
         JtF_1 = -D1*JtF_st_1
         JtF_2 = -D2*JtF_st_2
-        tau_0 = JtF_0 - _t0*_t30 + i_b*qdd0
-        tau_1 = JtF_1 - _t30*_t6 + i_b*qdd1
-        tau_2 = JtF_2 - _t11*_t30 + i_b*qdd2
+        tau_0 = JtF_0 - _t0*_t27 + i_b*qdd0
+        tau_1 = JtF_1 - _t27*_t6 + i_b*qdd1
+        tau_2 = JtF_2 - _t11*_t27 + i_b*qdd2
         return _finish(shape, valid, (
             tau_0,
             tau_1,
             tau_2,
         ), (3,), (
-            (0.0, UNREACHABLE, (fk_h2/_t19, )),  # the three forearm spheres meet (the loops close for this q)
-            (1e-18, SINGULAR, (fk_nn/(fk_aa*fk_bb), )),  # the three sphere centres are not collinear
-            (1e-09, SINGULAR, (abs(S_det)/l_b**3, )),  # |det[s_1 s_2 s_3]| / l_b^3 (type 2)
+            (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= 1e-18
+            (0.0, SINGULAR, (-1.0e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09
         ))
 
 
@@ -1313,8 +1309,7 @@ def forward_dynamics_with_status(p, q, qd, tau):
         _t13 = _t12 + _t2
         _t14 = l_a*numpy.sin(q2)
         _t15 = -_t14
-        _t19 = l_b**2
-        _t23 = m_elbow + m_forearm*r_forearm
+        _t20 = m_elbow + m_forearm*r_forearm
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1355,8 +1350,8 @@ def forward_dynamics_with_status(p, q, qd, tau):
         bb2_1 = -0.86602540378443865*_t12
         bb2_2 = _t15
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
-        mb_rgb = l_a*(_t23 + (1/2)*m_arm)
-        i_b = i_motor + l_a**2*(_t23 + (1/3)*m_arm)
+        mb_rgb = l_a*(_t20 + (1/2)*m_arm)
+        i_b = i_motor + l_a**2*(_t20 + (1/3)*m_arm)
         bd_00 = bb0_0*qd0
         bd_02 = bb0_2*qd0
         bd_10 = bb1_0*qd1
@@ -1366,7 +1361,7 @@ def forward_dynamics_with_status(p, q, qd, tau):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         _t16 = -rho0
-        _t30 = g*mb_rgb
+        _t27 = g*mb_rgb
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1374,29 +1369,28 @@ def forward_dynamics_with_status(p, q, qd, tau):
         fk_aa = P1_1**2 + fk_a_0**2 + fk_a_2**2
         fk_bb = P2_1**2 + fk_b_0**2 + fk_b_2**2
         fk_nn = fk_n_0**2 + fk_n_1**2 + fk_n_2**2
-        _t17 = 1/fk_nn
-        _t18 = (1/2)*_t17
-        fk_o_0 = _t18*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
-        fk_o_1 = _t18*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
-        fk_o_2 = _t18*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = _t19 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
-        fk_t = numpy.sqrt(_t17*fk_h2)*numpy.sign(fk_n_2)
+        fk_half_inv_nn = (1/2)/fk_nn
+        fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
+        fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
+        fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
+        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
+        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
-        _t20 = -fk_x_2
-        _t21 = -fk_x_0
-        _t22 = -fk_x_1
-        s0_2 = -P0_2_2 - _t20
+        _t17 = -fk_x_2
+        _t18 = -fk_x_0
+        _t19 = -fk_x_1
+        s0_2 = -P0_2_2 - _t17
         D0 = b0_0*s0_0 + b0_2*s0_2
-        s1_0 = -P1_0_2 - _t21
-        s1_1 = -P1_1_2 - _t22
-        s1_2 = -P1_2_2 - _t20
+        s1_0 = -P1_0_2 - _t18
+        s1_1 = -P1_1_2 - _t19
+        s1_2 = -P1_2_2 - _t17
         D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
-        s2_0 = -P2_0_2 - _t21
-        s2_1 = -P2_1_2 - _t22
-        s2_2 = -P2_2_2 - _t20
+        s2_0 = -P2_0_2 - _t18
+        s2_1 = -P2_1_2 - _t19
+        s2_2 = -P2_2_2 - _t17
         D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
@@ -1409,30 +1403,30 @@ def forward_dynamics_with_status(p, q, qd, tau):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t24 = D0*S_inv_det
-        _t25 = D1*S_inv_det
-        _t26 = D2*S_inv_det
-        _t27 = D0*qd0
-        _t28 = D1*qd1
-        _t29 = D2*qd2
-        J_00 = -S_adj_00*_t24
-        J_01 = -S_adj_01*_t25
-        J_02 = -S_adj_02*_t26
-        J_10 = -S_adj_10*_t24
-        J_11 = -S_adj_11*_t25
-        J_12 = -S_adj_12*_t26
-        J_20 = -S_adj_20*_t24
-        J_21 = -S_adj_21*_t25
-        J_22 = -S_adj_22*_t26
+        _t21 = D0*S_inv_det
+        _t22 = D1*S_inv_det
+        _t23 = D2*S_inv_det
+        _t24 = D0*qd0
+        _t25 = D1*qd1
+        _t26 = D2*qd2
+        J_00 = -S_adj_00*_t21
+        J_01 = -S_adj_01*_t22
+        J_02 = -S_adj_02*_t23
+        J_10 = -S_adj_10*_t21
+        J_11 = -S_adj_11*_t22
+        J_12 = -S_adj_12*_t23
+        J_20 = -S_adj_20*_t21
+        J_21 = -S_adj_21*_t22
+        J_22 = -S_adj_22*_t23
         M_00 = i_b + m_nt*(J_00**2 + J_10**2 + J_20**2)
         M_01 = m_nt*(J_00*J_01 + J_10*J_11 + J_20*J_21)
         M_02 = m_nt*(J_00*J_02 + J_10*J_12 + J_20*J_22)
         M_11 = i_b + m_nt*(J_01**2 + J_11**2 + J_21**2)
         M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
         M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
-        xd_0 = S_inv_det*(-S_adj_00*_t27 - S_adj_01*_t28 - S_adj_02*_t29)
-        xd_1 = S_inv_det*(-S_adj_10*_t27 - S_adj_11*_t28 - S_adj_12*_t29)
-        xd_2 = S_inv_det*(-S_adj_20*_t27 - S_adj_21*_t28 - S_adj_22*_t29)
+        xd_0 = S_inv_det*(-S_adj_00*_t24 - S_adj_01*_t25 - S_adj_02*_t26)
+        xd_1 = S_inv_det*(-S_adj_10*_t24 - S_adj_11*_t25 - S_adj_12*_t26)
+        xd_2 = S_inv_det*(-S_adj_20*_t24 - S_adj_21*_t25 - S_adj_22*_t26)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1456,38 +1450,38 @@ def forward_dynamics_with_status(p, q, qd, tau):
         JtF_0 = -D0*JtF_st_0
         JtF_1 = -D1*JtF_st_1
         JtF_2 = -D2*JtF_st_2
-        h_0 = JtF_0 - _t0*_t30
-        h_1 = JtF_1 - _t30*_t6
-        h_2 = JtF_2 - _t11*_t30
+        h_0 = JtF_0 - _t0*_t27
+        h_1 = JtF_1 - _t27*_t6
+        h_2 = JtF_2 - _t11*_t27
         M_adj_00 = M_11*M_22 - M_12**2
         M_adj_11 = M_00*M_22 - M_02**2
         M_adj_22 = M_00*M_11 - M_01**2
-        _t31 = -M_01*M_22 + M_02*M_12
-        _t32 = M_01*M_12 - M_02*M_11
-        _t33 = -M_00*M_12 + M_01*M_02
-        _t34 = -h_0 + tau0
-        _t35 = -h_1 + tau1
-        _t36 = -h_2 + tau2
-        M_adj_01 = _t31
-        M_adj_02 = _t32
-        M_adj_10 = _t31
-        M_adj_12 = _t33
-        M_adj_20 = _t32
-        M_adj_21 = _t33
+        _t28 = -M_01*M_22 + M_02*M_12
+        _t29 = M_01*M_12 - M_02*M_11
+        _t30 = -M_00*M_12 + M_01*M_02
+        _t31 = -h_0 + tau0
+        _t32 = -h_1 + tau1
+        _t33 = -h_2 + tau2
+        M_adj_01 = _t28
+        M_adj_02 = _t29
+        M_adj_10 = _t28
+        M_adj_12 = _t30
+        M_adj_20 = _t29
+        M_adj_21 = _t30
         M_det = M_00*M_adj_00 + M_01*M_adj_10 + M_02*M_adj_20
         M_inv_det = 1/M_det
-        qdd_0 = M_inv_det*(M_adj_00*_t34 + M_adj_01*_t35 + M_adj_02*_t36)
-        qdd_1 = M_inv_det*(M_adj_10*_t34 + M_adj_11*_t35 + M_adj_12*_t36)
-        qdd_2 = M_inv_det*(M_adj_20*_t34 + M_adj_21*_t35 + M_adj_22*_t36)
+        qdd_0 = M_inv_det*(M_adj_00*_t31 + M_adj_01*_t32 + M_adj_02*_t33)
+        qdd_1 = M_inv_det*(M_adj_10*_t31 + M_adj_11*_t32 + M_adj_12*_t33)
+        qdd_2 = M_inv_det*(M_adj_20*_t31 + M_adj_21*_t32 + M_adj_22*_t33)
         return _finish(shape, valid, (
             qdd_0,
             qdd_1,
             qdd_2,
         ), (3,), (
-            (0.0, UNREACHABLE, (fk_h2/_t19, )),  # the three forearm spheres meet (the loops close for this q)
-            (1e-18, SINGULAR, (fk_nn/(fk_aa*fk_bb), )),  # the three sphere centres are not collinear
-            (1e-09, SINGULAR, (abs(S_det)/l_b**3, )),  # |det[s_1 s_2 s_3]| / l_b^3 (type 2)
-            (1e-09, SINGULAR, (M_det/((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # det M / (tr M / 3)^3 (M regular)
+            (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= 1e-18
+            (0.0, SINGULAR, (-1.0e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09
+            (0.0, SINGULAR, (M_det - 1.0e-9*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= 1e-09
         ))
 
 

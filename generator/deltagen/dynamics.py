@@ -124,8 +124,8 @@ def forward_dynamics(prog: Program, m: sp.Matrix, h: sp.Matrix, tau: sp.Matrix,
     inv = inverse3(prog, "M", m)
     qdd = inv.solve(prog, "qdd", tau - h)
     trace = m[0, 0] + m[1, 1] + m[2, 2]
-    check = Check("mass_matrix", (inv.det / (trace / 3) ** 3,), tol.singular, SINGULAR,
-                  "det M / (tr M / 3)^3 (M regular)")
+    check = Check("mass_matrix", (inv.det - tol.singular * (trace / 3) ** 3,), 0.0, SINGULAR,
+                  f"M is regular: det M / (tr M / 3)^3 >= {tol.singular:g}")
     return qdd, [check]
 
 

@@ -38,12 +38,13 @@ def inverse_kinematics(prog: Program, x: sp.Matrix, tol: Tolerances = Tolerances
         w = prog.define(f"ik_w{i}", sp.sqrt(d))
         q.append(prog.define(f"ik_q{i}", sp.atan2(-a * c + b * w, -b * c - a * w)))
         disc.append(d)
-        axis.append(rho2 / (4 * p.l_a ** 2 * p.l_b ** 2))
+        axis.append(rho2 - tol.singular ** 2 * 4 * p.l_a ** 2 * p.l_b ** 2)
     checks = [
         Check("reach", tuple(disc), 0.0, UNREACHABLE,
               "A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable)"),
-        Check("motor_axis", tuple(axis), tol.singular ** 2, SINGULAR,
-              "the plate point is not on an arm's motor axis (A = B = 0)"),
+        Check("motor_axis", tuple(axis), 0.0, SINGULAR,
+              "the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2)"
+              f" >= {tol.singular ** 2:g}"),
     ]
     return sp.Matrix(q), checks
 
@@ -73,15 +74,17 @@ def forward_kinematics(prog: Program, q: sp.Matrix, tol: Tolerances = Tolerances
     aa = prog.define("fk_aa", a.dot(a))
     bb = prog.define("fk_bb", b.dot(b))
     nn = prog.define("fk_nn", n.dot(n))
-    o = prog.define_matrix("fk_o", (aa * b.cross(n) + bb * n.cross(a)) / (2 * nn))
+    half_inv_nn = prog.define("fk_half_inv_nn", 1 / (2 * nn))
+    o = prog.define_matrix("fk_o", (aa * b.cross(n) + bb * n.cross(a)) * half_inv_nn)
     h2 = prog.define("fk_h2", p.l_b ** 2 - o.dot(o))
-    t = prog.define("fk_t", sp.sign(n[2]) * sp.sqrt(h2 / nn))
+    t = prog.define("fk_t", sp.sign(n[2]) * sp.sqrt(2 * h2 * half_inv_nn))
     x = prog.define_matrix("fk_x", centres[0] + o - t * n)
     checks = [
-        Check("assembly", (h2 / p.l_b ** 2,), 0.0, UNREACHABLE,
+        Check("assembly", (h2,), 0.0, UNREACHABLE,
               "the three forearm spheres meet (the loops close for this q)"),
-        Check("centres", (nn / (aa * bb),), tol.singular ** 2, SINGULAR,
-              "the three sphere centres are not collinear"),
+        Check("centres", (nn - tol.singular ** 2 * aa * bb,), 0.0, SINGULAR,
+              f"the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= "
+              f"{tol.singular ** 2:g}"),
     ]
     return x, checks
 
@@ -153,14 +156,18 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
     checks = []
     if residual:
         phi = [prog.define(f"phi{i}", ct.s[i, :].dot(ct.s[i, :]) - p.l_b ** 2) for i in range(3)]
-        checks.append(Check("closure", tuple(tol.closure - sp.Abs(r) / p.l_b ** 2 for r in phi),
-                            0.0, BAD_INPUT, "|Phi_i(q, x)| / l_b^2 <= closure tolerance"))
+        checks.append(Check("closure", tuple(tol.closure * p.l_b ** 2 - sp.Abs(r) for r in phi),
+                            0.0, BAD_INPUT,
+                            f"x closes the loops with q: |Phi_i| / l_b^2 <= {tol.closure:g}"))
     if parallel:
-        checks.append(Check("parallel", (sp.Abs(ct.inv_s.det) / p.l_b ** 3,),
-                            tol.singular, SINGULAR, "|det[s_1 s_2 s_3]| / l_b^3 (type 2)"))
+        checks.append(Check("parallel", (sp.Abs(ct.inv_s.det) - tol.singular * p.l_b ** 3,),
+                            0.0, SINGULAR, "away from a type-2 (parallel) singularity: "
+                            f"|det[s_1 s_2 s_3]| / l_b^3 >= {tol.singular:g}"))
     if serial:
-        checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) / (p.l_a * p.l_b) for i in range(3)),
-                            tol.singular, SINGULAR, "|s_i . b_i| / (l_a l_b) (type 1)"))
+        checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) - tol.singular * p.l_a * p.l_b
+                                            for i in range(3)),
+                            0.0, SINGULAR, "away from a type-1 (serial) singularity: "
+                            f"|s_i . b_i| / (l_a l_b) >= {tol.singular:g}"))
     return checks
 
 

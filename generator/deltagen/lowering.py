@@ -98,6 +98,16 @@ def _integer_power(base: ca.SX, n: int) -> ca.SX:
     return sq * base if n % 2 else sq
 
 
+def _shared_reciprocal(base: ca.SX) -> ca.SX:
+    """1/base for a reciprocal that several products share, as 2/(2 base).
+
+    CasADi rewrites x * (1/y) into x / y, which would turn one division and n
+    multiplications into n divisions; a numerator other than 1 keeps the single
+    division.  Scaling by 2 is exact, so the value is bit-identical to 1/base.
+    """
+    return ca.SX(2.0) / (2 * base)
+
+
 @dataclass(frozen=True)
 class LoweredKernel:
     """A kernel's CasADi Function: inputs (p, ...), outputs (out, checks)."""
@@ -113,7 +123,10 @@ def lower_kernel(spec: KernelSpec, c_name: str) -> LoweredKernel:
            for j, s in enumerate(syms)}
     conv = SympyToSX(env)
     for sym, expr in spec.steps:
-        conv.env[sym] = conv(expr)
+        if isinstance(expr, sp.Pow) and expr.exp == -1:
+            conv.env[sym] = _shared_reciprocal(conv(expr.base))
+        else:
+            conv.env[sym] = conv(expr)
     out = ca.vertcat(*[conv(e) for e in spec.output_exprs])
     chk = ca.vertcat(*[conv(v) for c in spec.checks for v in c.values])
     out, chk = ca.vertsplit(ca.cse(ca.vertcat(out, chk)), [0, out.numel(), out.numel() + chk.numel()])

@@ -91,7 +91,8 @@ STATUS_NAMES = {OK: "DELTA_OK", UNREACHABLE: "DELTA_UNREACHABLE",
 class Check:
     """A validity condition of a kernel: the state is valid iff every value >= threshold.
 
-    A NaN value fails.  ``status`` is returned when the condition fails; the
+    Values are written scaled (e.g. |det S| - tol l_b^3 >= 0 rather than
+    |det S| / l_b^3 >= tol) so that checks cost no division.  A NaN value fails.  ``status`` is returned when the condition fails; the
     checks of a kernel are tested in order and the first failing one wins.
     """
 

@@ -1,0 +1,16 @@
+"""Control of Delta robots with the emitted kernels (issue 4).
+
+Modules, one concern each:
+
+* ``trajectories``: pick-and-place benchmark cycle, straight lines, conveyor
+  target, Cartesian-to-joint references.
+* ``workspace``: where in a preset's workspace to place the benchmarks.
+* ``plant``: closed-loop plant simulation (forward dynamics of a model module,
+  motor current lag, saturation, encoder quantisation, seeded noise).
+* ``controllers``: Codourey's (1996, section 5, Fig. 5-6) PD and feedforward
+  controllers with mass-matrix decoupling.
+* ``task_space``: the thesis's (Rodriguez 2012, chapter 3) task-function P and
+  PI controllers of a velocity-controlled Delta, and their robustness analysis.
+* ``experiments``: the runs that reproduce the papers' tables.
+* ``figures``: the PNG figures of the README.
+"""
