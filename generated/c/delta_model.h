@@ -27,7 +27,7 @@ extern "C" {
  *   out q     [3] rad: joint angles, elbows out
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);
- *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= 1e-18;
+ *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_ik(const delta_params *p, const double x[3], double q[3]);
@@ -39,7 +39,7 @@ int delta_ik(const delta_params *p, const double x[3], double q[3]);
  *   out x     [3] m: plate position, below the elbows
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
- *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= 1e-18;
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_fk(const delta_params *p, const double q[3], double x[3]);
@@ -51,8 +51,8 @@ int delta_fk(const delta_params *p, const double q[3], double x[3]);
  *   in  x     [3] m: plate position that goes with q (from fk)
  *   out J     [3x3] m/rad: X-dot = J q-dot
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
- *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_jacobian(const delta_params *p, const double q[3], const double x[3], double J[9]);
@@ -64,11 +64,23 @@ int delta_jacobian(const delta_params *p, const double q[3], const double x[3], 
  *   in  x     [3] m: plate position that goes with q (from fk)
  *   out Jinv  [3x3] rad/m: q-dot = J^-1 X-dot
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
- *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06;
- *   DELTA_SINGULAR unless away from a type-1 (serial) singularity: |s_i . b_i| / (l_a l_b) >= 1e-09;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless away from a type-1 (serial) singularity: |s_i . b_i| / (l_a l_b) >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_jacobian_inverse(const delta_params *p, const double q[3], const double x[3], double Jinv[9]);
+
+/*
+ * delta_singularity_measures: Distances to the serial and parallel singularities and the conditioning of J, so a controller can slow down before reaching them.
+ * Reference: Codourey eq. 12-13 (the two factors of J).
+ *   in  q     [3] rad: joint angles
+ *   in  x     [3] m: plate position that goes with q (from fk)
+ *   out mu    [3] 1: [type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, 1/(|J|_F |J^-1|_F)], 0 at a singularity
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR if the result overflows.
+ */
+int delta_singularity_measures(const delta_params *p, const double q[3], const double x[3], double mu[3]);
 
 /*
  * delta_jdot_qdot: Velocity-product acceleration J-dot q-dot of the plate.
@@ -78,8 +90,8 @@ int delta_jacobian_inverse(const delta_params *p, const double q[3], const doubl
  *   in  qd    [3] rad/s: joint velocities
  *   out a     [3] m/s^2: X-ddot - J q-ddot
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
- *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_jdot_qdot(const delta_params *p, const double q[3], const double x[3], const double qd[3], double a[3]);
@@ -91,8 +103,8 @@ int delta_jdot_qdot(const delta_params *p, const double q[3], const double x[3],
  *   in  x     [3] m: plate position that goes with q (from fk)
  *   out M     [3x3] kg m^2: symmetric positive definite
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
- *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_mass_matrix(const delta_params *p, const double q[3], const double x[3], double M[9]);
@@ -105,8 +117,8 @@ int delta_mass_matrix(const delta_params *p, const double q[3], const double x[3
  *   in  qd    [3] rad/s: joint velocities
  *   out c     [3] N m: C(q, q-dot) q-dot
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
- *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_coriolis(const delta_params *p, const double q[3], const double x[3], const double qd[3], double c[3]);
@@ -119,8 +131,8 @@ int delta_coriolis(const delta_params *p, const double q[3], const double x[3], 
  *   in  qd    [3] rad/s: joint velocities
  *   out C     [3x3] N m s: Christoffel form, C q-dot = c, M-dot - 2C skew
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
- *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_coriolis_matrix(const delta_params *p, const double q[3], const double x[3], const double qd[3], double C[9]);
@@ -132,8 +144,8 @@ int delta_coriolis_matrix(const delta_params *p, const double q[3], const double
  *   in  x     [3] m: plate position that goes with q (from fk)
  *   out g     [3] N m: holding torque dV/dq
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
- *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= 1e-06;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_gravity(const delta_params *p, const double q[3], const double x[3], double g[3]);
@@ -147,8 +159,8 @@ int delta_gravity(const delta_params *p, const double q[3], const double x[3], d
  *   out tau   [3] N m: motor torques
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
- *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= 1e-18;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09;
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_inverse_dynamics(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double tau[3]);
@@ -162,9 +174,9 @@ int delta_inverse_dynamics(const delta_params *p, const double q[3], const doubl
  *   out qdd   [3] rad/s^2: joint accelerations
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
- *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= 1e-18;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= 1e-09;
- *   DELTA_SINGULAR unless M is regular: det M / (tr M / 3)^3 >= 1e-09;
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless M is regular: det M / (tr M / 3)^3 >= tol_singular;
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_forward_dynamics(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double qdd[3]);

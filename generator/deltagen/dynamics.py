@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from . import kinematics
-from .program import SINGULAR, Check, Program, Tolerances, inverse3
+from .program import SINGULAR, TOL, Check, Program, inverse3
 from .symbols import PARAMS
 
 
@@ -118,14 +118,14 @@ def inverse_dynamics(prog: Program, m: sp.Matrix, c: sp.Matrix, g: sp.Matrix,
     return prog.define_matrix("tau", m * qdd + c + g)
 
 
-def forward_dynamics(prog: Program, m: sp.Matrix, h: sp.Matrix, tau: sp.Matrix,
-                     tol: Tolerances = Tolerances()) -> tuple[sp.Matrix, list[Check]]:
+def forward_dynamics(prog: Program, m: sp.Matrix, h: sp.Matrix, tau: sp.Matrix
+                     ) -> tuple[sp.Matrix, list[Check]]:
     """q-ddot = M^-1 (tau - h), h = c + g, M solved by its adjugate (3,); check M is regular."""
     inv = inverse3(prog, "M", m)
     qdd = inv.solve(prog, "qdd", tau - h)
     trace = m[0, 0] + m[1, 1] + m[2, 2]
-    check = Check("mass_matrix", (inv.det - tol.singular * (trace / 3) ** 3,), 0.0, SINGULAR,
-                  f"M is regular: det M / (tr M / 3)^3 >= {tol.singular:g}")
+    check = Check("mass_matrix", (inv.det - TOL.singular * (trace / 3) ** 3,), 0.0, SINGULAR,
+                  "M is regular: det M / (tr M / 3)^3 >= tol_singular")
     return qdd, [check]
 
 

@@ -27,7 +27,7 @@ _BODY = re.compile(
     r"static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
     r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n(?P<body>.*?)\n\}\n",
     re.DOTALL)
-_HELPERS = {"casadi_sq", "casadi_sign", "casadi_fabs"}
+_HELPERS = {"casadi_sq", "casadi_sign", "casadi_fabs", "casadi_fmin", "casadi_fmax"}
 
 
 @dataclass(frozen=True)

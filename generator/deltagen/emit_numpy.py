@@ -16,18 +16,31 @@ from sympy.printing.numpy import NumPyPrinter
 
 from .kernels import KernelSpec, ModelSpec
 from .params import CLOSING_RULE, PARAM_NAMES, PARAM_RULES
-from .program import STATUS_NAMES
+from .program import STATUS_NAMES, Tolerances
 from .templating import render
 
 
 class _Printer(NumPyPrinter):
-    """NumPy printer that writes 1/x rather than x**(-1.0)."""
+    """NumPy printer: 1/x rather than x**(-1.0); Min/Max as nested numpy.minimum/maximum."""
 
     def _print_Pow(self, expr, rational=False):
         if expr.exp.is_Integer and expr.exp < 0:
             base = self.parenthesize(expr.base ** -expr.exp, 0)
             return f"1/({base})" if expr.exp != -1 else f"1/{self.parenthesize(expr.base, 100)}"
         return super()._print_Pow(expr, rational=rational)
+
+
+    def _nested(self, fn: str, args) -> str:
+        text = self._print(args[0])
+        for a in args[1:]:
+            text = f"numpy.{fn}({text}, {self._print(a)})"
+        return text
+
+    def _print_Min(self, expr):
+        return self._nested("minimum", expr.args)
+
+    def _print_Max(self, expr):
+        return self._nested("maximum", expr.args)
 
 
 _PRINTER = _Printer({"fully_qualified_modules": True})
@@ -92,11 +105,12 @@ def _live(assignments: list[tuple[sp.Symbol, sp.Expr]], roots: list[sp.Expr]):
     return list(reversed(kept))
 
 
-def py_kernel(spec: KernelSpec) -> PyKernel:
-    """CSE over the whole kernel, then order, prune and print."""
+def py_kernel(spec: KernelSpec, tolerances: Tolerances = Tolerances()) -> PyKernel:
+    """Bind the tolerances, CSE over the whole kernel, then order, prune and print."""
     check_values = [v for c in spec.checks for v in c.values]
     exprs = [e for _, e in spec.steps] + list(spec.output_exprs) + check_values
-    repl, reduced = sp.cse([_numeric_constants(sp.sympify(e)) for e in exprs],
+    bind = {s: sp.Float(v, 17) for s, v in tolerances.bindings().items()}
+    repl, reduced = sp.cse([_numeric_constants(sp.sympify(e).xreplace(bind)) for e in exprs],
                            symbols=sp.numbered_symbols("_t"), order="canonical")
     n = len(spec.steps)
     assigns = list(repl) + [(s, r) for (s, _), r in zip(spec.steps, reduced[:n])]

@@ -95,6 +95,12 @@ def _jacobian_inverse(prog: Program):
     return kinematics.jacobian_inverse(prog, ct), checks
 
 
+def _singularity_measures(prog: Program):
+    ct = kinematics.closure_terms(prog, Q, X)
+    checks = kinematics.closure_checks(prog, ct, serial=False, parallel=False)
+    return kinematics.singularity_measures(prog, ct), checks
+
+
 def _jdot_qdot(prog: Program):
     ct, checks = _closure(prog)
     return kinematics.jdot_qdot(prog, ct, kinematics.jacobian(prog, ct), QD), checks
@@ -170,6 +176,12 @@ LUMPED_KERNELS: tuple[KernelDef, ...] = (
     KernelDef("jacobian_inverse", ("q", "x"), Port("Jinv", (3, 3), "rad/m", "q-dot = J^-1 X-dot"),
               "thesis eq. 2.3 (J_theta(x))",
               "Inverse Jacobian -(dPhi/dq)^-1 dPhi/dX, without inverting J.", _jacobian_inverse),
+    KernelDef("singularity_measures", ("q", "x"),
+              Port("mu", (3,), "1", "[type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, "
+                   "1/(|J|_F |J^-1|_F)], 0 at a singularity"),
+              "Codourey eq. 12-13 (the two factors of J)",
+              "Distances to the serial and parallel singularities and the conditioning of J, "
+              "so a controller can slow down before reaching them.", _singularity_measures),
     KernelDef("jdot_qdot", ("q", "x", "qd"), Port("a", (3,), "m/s^2", "X-ddot - J q-ddot"),
               "Codourey eq. 14, 25",
               "Velocity-product acceleration J-dot q-dot of the plate.", _jdot_qdot),

@@ -11,12 +11,12 @@ from dataclasses import dataclass
 import sympy as sp
 
 from . import constraints, geometry
-from .program import (BAD_INPUT, SINGULAR, UNREACHABLE, Check, Inverse3, Program,
-                      Tolerances, inverse3)
+from .program import (BAD_INPUT, SINGULAR, TOL, UNREACHABLE, Check, Inverse3, Program,
+                      inverse3)
 from .symbols import PARAMS
 
 
-def inverse_kinematics(prog: Program, x: sp.Matrix, tol: Tolerances = Tolerances()
+def inverse_kinematics(prog: Program, x: sp.Matrix
                        ) -> tuple[sp.Matrix, list[Check]]:
     """Elbows-out IK: per arm A sin q + B cos q + C = 0 (conventions, thesis eq. 1.10).
 
@@ -38,18 +38,18 @@ def inverse_kinematics(prog: Program, x: sp.Matrix, tol: Tolerances = Tolerances
         w = prog.define(f"ik_w{i}", sp.sqrt(d))
         q.append(prog.define(f"ik_q{i}", sp.atan2(-a * c + b * w, -b * c - a * w)))
         disc.append(d)
-        axis.append(rho2 - tol.singular ** 2 * 4 * p.l_a ** 2 * p.l_b ** 2)
+        axis.append(rho2 - TOL.singular ** 2 * 4 * p.l_a ** 2 * p.l_b ** 2)
     checks = [
         Check("reach", tuple(disc), 0.0, UNREACHABLE,
               "A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable)"),
         Check("motor_axis", tuple(axis), 0.0, SINGULAR,
               "the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2)"
-              f" >= {tol.singular ** 2:g}"),
+              " >= tol_singular^2"),
     ]
     return sp.Matrix(q), checks
 
 
-def forward_kinematics(prog: Program, q: sp.Matrix, tol: Tolerances = Tolerances()
+def forward_kinematics(prog: Program, q: sp.Matrix
                        ) -> tuple[sp.Matrix, list[Check]]:
     """Plate position from q: the lower intersection of the three spheres (conventions).
 
@@ -82,9 +82,9 @@ def forward_kinematics(prog: Program, q: sp.Matrix, tol: Tolerances = Tolerances
     checks = [
         Check("assembly", (h2,), 0.0, UNREACHABLE,
               "the three forearm spheres meet (the loops close for this q)"),
-        Check("centres", (nn - tol.singular ** 2 * aa * bb,), 0.0, SINGULAR,
-              f"the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= "
-              f"{tol.singular ** 2:g}"),
+        Check("centres", (nn - TOL.singular ** 2 * aa * bb,), 0.0, SINGULAR,
+              "the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= "
+              "tol_singular^2"),
     ]
     return x, checks
 
@@ -148,7 +148,7 @@ def closure_terms(prog: Program, q: sp.Matrix, x: sp.Matrix) -> ClosureTerms:
 
 
 def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool,
-                   residual: bool = True, tol: Tolerances = Tolerances()) -> list[Check]:
+                   residual: bool = True) -> list[Check]:
     """Checks of a kernel that takes (q, x): x closes the loops (BAD_INPUT, skipped
     when x comes from fk), then the type-2 (parallel) and type-1 (serial)
     singularity measures (SINGULAR)."""
@@ -156,18 +156,18 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
     checks = []
     if residual:
         phi = [prog.define(f"phi{i}", ct.s[i, :].dot(ct.s[i, :]) - p.l_b ** 2) for i in range(3)]
-        checks.append(Check("closure", tuple(tol.closure * p.l_b ** 2 - sp.Abs(r) for r in phi),
+        checks.append(Check("closure", tuple(TOL.closure * p.l_b ** 2 - sp.Abs(r) for r in phi),
                             0.0, BAD_INPUT,
-                            f"x closes the loops with q: |Phi_i| / l_b^2 <= {tol.closure:g}"))
+                            "x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure"))
     if parallel:
-        checks.append(Check("parallel", (sp.Abs(ct.inv_s.det) - tol.singular * p.l_b ** 3,),
+        checks.append(Check("parallel", (sp.Abs(ct.inv_s.det) - TOL.singular * p.l_b ** 3,),
                             0.0, SINGULAR, "away from a type-2 (parallel) singularity: "
-                            f"|det[s_1 s_2 s_3]| / l_b^3 >= {tol.singular:g}"))
+                            "|det[s_1 s_2 s_3]| / l_b^3 >= tol_singular"))
     if serial:
-        checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) - tol.singular * p.l_a * p.l_b
+        checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) - TOL.singular * p.l_a * p.l_b
                                             for i in range(3)),
                             0.0, SINGULAR, "away from a type-1 (serial) singularity: "
-                            f"|s_i . b_i| / (l_a l_b) >= {tol.singular:g}"))
+                            "|s_i . b_i| / (l_a l_b) >= tol_singular"))
     return checks
 
 
@@ -240,3 +240,25 @@ def jacobian_rate(prog: Program, ct: ClosureTerms, jac: sp.Matrix, qd: sp.Matrix
              for i in range(3)]
     rhs = prog.define_matrix("jdot_rhs", -(sd * jac + sp.diag(*d_dot)))
     return ct.inv_s.solve(prog, "Jdot", rhs)
+
+
+def singularity_measures(prog: Program, ct: ClosureTerms) -> sp.Matrix:
+    """Distances to both singularity kinds, dimensionless, 0 at the singularity (3,).
+
+    [min_i |s_i . b_i| / (l_a l_b)   (type 1, serial: J^-1 blows up),
+     |det[s_1 s_2 s_3]| / l_b^3      (type 2, parallel: J, M, dynamics blow up),
+     1 / (||J||_F ||J^-1||_F)        (inverse Frobenius condition number of J, <= 1/3)].
+    The last is formed as |det S| / (||adj(S) diag(D)||_F sqrt(sum_i |s_i|^2 / D_i^2)),
+    so it stays finite (0) at either singularity.
+    """
+    p = PARAMS
+    serial = [sp.Abs(ct.d[i]) / (p.l_a * p.l_b) for i in range(3)]
+    serial_min = prog.define("mu_serial", sp.Min(*serial))
+    det = sp.Abs(ct.inv_s.det)
+    parallel = prog.define("mu_parallel", det / p.l_b ** 3)
+    adj_d = ct.inv_s.adj * sp.diag(*ct.d)
+    norm_j = prog.define("mu_adj_d", sp.sqrt(sum(e ** 2 for e in adj_d)))
+    norm_jinv = prog.define("mu_jinv", sp.sqrt(sum(ct.s[i, :].dot(ct.s[i, :]) / ct.d[i] ** 2
+                                                   for i in range(3))))
+    inv_cond = prog.define("mu_inv_cond", det / (norm_j * norm_jinv))
+    return sp.Matrix([serial_min, parallel, inv_cond])

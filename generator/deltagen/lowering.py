@@ -15,6 +15,7 @@ import casadi as ca
 import sympy as sp
 
 from .kernels import KernelSpec, ModelSpec
+from .program import Tolerances
 
 _UNARY: dict[type, Callable[[ca.SX], ca.SX]] = {
     sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.acos: ca.acos, sp.asin: ca.asin,
@@ -51,6 +52,8 @@ class SympyToSX:
             return self._mul(e)
         if isinstance(e, sp.Pow):
             return self._pow(e)
+        if isinstance(e, (sp.Min, sp.Max)):
+            return _fold(ca.fmin if isinstance(e, sp.Min) else ca.fmax, [self(a) for a in e.args])
         if isinstance(e, sp.atan2):
             return ca.atan2(self(e.args[0]), self(e.args[1]))
         if type(e) in _UNARY:
@@ -116,11 +119,16 @@ class LoweredKernel:
     function: ca.Function
 
 
-def lower_kernel(spec: KernelSpec, c_name: str) -> LoweredKernel:
-    """Build the CasADi Function of one kernel under the name ``c_name``."""
+def lower_kernel(spec: KernelSpec, c_name: str,
+                 tolerances: Tolerances = Tolerances()) -> LoweredKernel:
+    """Build the CasADi Function of one kernel under the name ``c_name``.
+
+    The tolerance symbols of the checks are bound to ``tolerances``.
+    """
     inputs = [ca.SX.sym(port.name, port.size) for port in spec.inputs]
     env = {s: inputs[k][j] for k, syms in enumerate(spec.input_symbols)
            for j, s in enumerate(syms)}
+    env.update({s: ca.SX(v) for s, v in tolerances.bindings().items()})
     conv = SympyToSX(env)
     for sym, expr in spec.steps:
         if isinstance(expr, sp.Pow) and expr.exp == -1:
@@ -135,6 +143,8 @@ def lower_kernel(spec: KernelSpec, c_name: str) -> LoweredKernel:
     return LoweredKernel(spec, fun)
 
 
-def lower_model(model: ModelSpec) -> tuple[LoweredKernel, ...]:
-    """Every kernel of the model, named ``{prefix}_{kernel}_core``."""
-    return tuple(lower_kernel(k, f"{model.prefix}_{k.name}_core") for k in model.kernels)
+def lower_model(model: ModelSpec, prefix: str | None = None,
+                tolerances: Tolerances = Tolerances()) -> tuple[LoweredKernel, ...]:
+    """Every kernel of the model, named ``{prefix}_{kernel}_core`` (prefix: the model's)."""
+    prefix = prefix or model.prefix
+    return tuple(lower_kernel(k, f"{prefix}_{k.name}_core", tolerances) for k in model.kernels)

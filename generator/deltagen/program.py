@@ -104,6 +104,17 @@ class Check:
 
 
 @dataclass(frozen=True)
+class ToleranceSymbols:
+    """The thresholds as symbols: derivations use these, emitters bind numbers to them."""
+
+    singular: sp.Symbol = sp.Symbol("tol_singular", positive=True)
+    closure: sp.Symbol = sp.Symbol("tol_closure", positive=True)
+
+
+TOL = ToleranceSymbols()
+
+
+@dataclass(frozen=True)
 class Tolerances:
     """Dimensionless thresholds of the validity checks (independent of units and size).
 
@@ -115,3 +126,7 @@ class Tolerances:
 
     singular: float = 1e-9
     closure: float = 1e-6
+
+    def bindings(self) -> dict[sp.Symbol, float]:
+        """Values for the symbols of ``TOL``."""
+        return {TOL.singular: self.singular, TOL.closure: self.closure}

@@ -1,0 +1,195 @@
+"""The runs behind the README's tables: Codourey's four controllers on a fast
+pick-and-place cycle (his Fig. 6), and the mass matrix over a horizontal cut
+(his Fig. 4).  The thesis's robustness sweep lives in ``task_space``.
+
+Plant and controller models differ on purpose: the plant integrates the
+forward dynamics of ``plant_model`` (the forearms-as-rods model when it has
+been generated, otherwise the lumped model) with the true parameters, the
+controller uses the lumped ``delta_model`` with its own (possibly wrong)
+parameters, e.g. an unknown payload.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from types import ModuleType
+
+import numpy as np
+
+from ..params import RobotParams
+from ..runtime import GENERATED_DIR, generated_model
+from .controllers import CodoureyBank, CodoureyConfig, PDGains, ReferenceSamples, constant_inertia
+from .plant import Plant, PlantConfig
+from .trajectories import CartesianTrajectory, PickPlaceConfig, joint_reference, pick_and_place
+from .workspace import benchmark_scale, usable_disc
+
+CONTROLLER_MODEL = "delta_model"
+ROD_MODEL = "delta_rod_model"
+
+
+def default_plant_model() -> str:
+    """``delta_rod_model`` when generated/python/delta_rod_model.py exists, else ``delta_model``."""
+    return ROD_MODEL if (GENERATED_DIR / "python" / f"{ROD_MODEL}.py").is_file() else CONTROLLER_MODEL
+
+
+@dataclass(frozen=True)
+class TrackingSetup:
+    """One tracking experiment.
+
+    robot: true parameters of the plant.  payload_error: mass (kg) the plant
+    carries that the controller does not know (added to the plant's m_payload).
+    cycle_time: pick-and-place cycle (s); cycles: how many to run.
+    plant_model: generated module of the plant ('' picks ``default_plant_model``).
+    """
+
+    robot: RobotParams
+    cycle_time: float = 0.8
+    cycles: int = 2
+    payload_error: float = 0.5
+    gains: PDGains = PDGains()
+    decouple: bool = True
+    gravity: bool = False
+    plant: PlantConfig = PlantConfig(noise_std=2e-6)
+    plant_model: str = ""
+    kinds: tuple[str, ...] = ("pd", "ff-const", "ff-dyn", "ff-dyn-shift")
+
+    def __post_init__(self) -> None:
+        if int(self.cycles) != self.cycles or self.cycles < 1:
+            raise ValueError(f"TrackingSetup.cycles = {self.cycles!r}: must be an integer >= 1")
+        if not self.payload_error >= 0.0:
+            raise ValueError(f"TrackingSetup.payload_error = {self.payload_error!r} kg: must be >= 0")
+
+
+@dataclass
+class TrackingResult:
+    """Logs of a run: t (N,), per controller b: q (B, N, 3) plant joints, x (B, N, 3)
+    plate (plant fk), tau (B, N, 3) commands; the reference; and the table."""
+
+    setup: TrackingSetup
+    plant_model: str
+    trajectory: PickPlaceConfig
+    scale: float
+    t: np.ndarray
+    q_ref: np.ndarray
+    x_ref: np.ndarray
+    q: np.ndarray
+    x: np.ndarray
+    tau: np.ndarray
+    table: list[dict] = field(default_factory=list)
+
+
+def benchmark_cycle(model: ModuleType, robot: RobotParams, cycle_time: float) -> tuple[PickPlaceConfig, float]:
+    """The pick-and-place cycle placed at the widest usable disc of the robot,
+    shrunk by ``benchmark_scale`` if 305 mm does not fit.  Returns (config, scale)."""
+    z, radius = usable_disc(model, robot.as_tuple())
+    s = benchmark_scale(radius)
+    return PickPlaceConfig(centre=(0.0, 0.0, z - 0.025 * s), cycle_time=cycle_time,
+                           width=0.305 * s, height=0.025 * s), s
+
+
+def _error_table(kinds, q, x, q_ref, x_ref) -> list[dict]:
+    eq = q - q_ref[None]
+    ex = np.linalg.norm(x - x_ref[None], axis=-1)
+    rows = []
+    for b, kind in enumerate(kinds):
+        rows.append({"controller": kind,
+                     "rms_joint_mrad": 1e3 * float(np.sqrt(np.mean(eq[b] ** 2))),
+                     "peak_joint_mrad": 1e3 * float(np.max(np.abs(eq[b]))),
+                     "rms_plate_mm": 1e3 * float(np.sqrt(np.mean(ex[b] ** 2))),
+                     "peak_plate_mm": 1e3 * float(np.max(ex[b]))})
+    return rows
+
+
+def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) -> TrackingResult:
+    """Simulate every controller of ``setup.kinds`` side by side on the benchmark
+    cycle (or ``traj``) and tabulate RMS and peak tracking errors (joints, plate)."""
+    ctrl_model = generated_model(CONTROLLER_MODEL)
+    plant_name = setup.plant_model or default_plant_model()
+    plant_model = generated_model(plant_name)
+    pp, scale = benchmark_cycle(ctrl_model, setup.robot, setup.cycle_time)
+    traj = traj or pick_and_place(pp)
+    p_ctrl = setup.robot.as_tuple()
+    p_plant = replace(setup.robot, m_payload=setup.robot.m_payload + setup.payload_error).as_tuple()
+    dt, n = setup.plant.dt, int(round(setup.cycles * setup.cycle_time / setup.plant.dt))
+    t = np.arange(n + 1) * dt
+    configs = [CodoureyConfig(kind=k, gains=setup.gains, decouple=setup.decouple,
+                              gravity=setup.gravity) for k in setup.kinds]
+    shift = next((c.phase_shift for c in configs if c.kind == "ff-dyn-shift"), 0.0)
+    refs = ReferenceSamples(joint_reference(ctrl_model, p_ctrl, traj, t),
+                            joint_reference(ctrl_model, p_ctrl, traj, t + shift))
+    bank = CodoureyBank(ctrl_model, p_ctrl, configs, constant_inertia(ctrl_model, p_ctrl, refs.now))
+    b = len(configs)
+    plant = Plant(plant_model, p_plant, setup.plant, np.repeat(refs.now.q[:1], b, 0), np.zeros((b, 3)))
+    plant.hold_torque()
+    q_log, tau_log = np.empty((b, n + 1, 3)), np.empty((b, n + 1, 3))
+    q_log[:, 0] = plant.q
+    for k in range(n + 1):
+        q_m, qd_m = plant.measure()
+        if k == 0:
+            qd_m = np.zeros_like(qd_m)
+        tau_log[:, k] = bank.command(refs, k, q_m, qd_m)[0]
+        if k == n:
+            break
+        plant.step(tau_log[:, k])
+        q_log[:, k + 1] = plant.q
+    x_log = plant_model.fk(p_plant, q_log)
+    res = TrackingResult(setup, plant_name, pp, scale, t, refs.now.q, refs.now.x, q_log, x_log, tau_log)
+    res.table = _error_table(setup.kinds, q_log, x_log, refs.now.q, refs.now.x)
+    return res
+
+
+def format_table(rows: list[dict]) -> str:
+    """The error table as Markdown, with each RMS error's factor against ``pd``."""
+    base = next((r["rms_joint_mrad"] for r in rows if r["controller"] == "pd"), None)
+    lines = ["| controller | RMS joint (mrad) | peak joint (mrad) | RMS plate (mm) | "
+             "peak plate (mm) | PD / this (RMS joint) |", "|---|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        factor = f"{base / r['rms_joint_mrad']:.2f}" if base else "-"
+        lines.append(f"| {r['controller']} | {r['rms_joint_mrad']:.3f} | {r['peak_joint_mrad']:.3f} | "
+                     f"{r['rms_plate_mm']:.3f} | {r['peak_plate_mm']:.3f} | {factor} |")
+    return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class MassMatrixCut:
+    """M over a horizontal cut: grid xs, ys (m), height z (m), M (n, n, 3, 3)
+    with NaN where unreachable; summary numbers over the reachable points."""
+
+    xs: np.ndarray
+    ys: np.ndarray
+    z: float
+    m: np.ndarray
+    diag_ratio: float
+    coupling_ratio: float
+    coupling_mean_ratio: float
+
+
+def mass_matrix_cut(robot: RobotParams, n: int = 26, z: float | None = None,
+                    half_width: float | None = None) -> MassMatrixCut:
+    """Codourey's Fig. 4 on this robot: M at the n x n grid of a horizontal cut.
+
+    Default height and extent: the widest usable disc (``usable_disc``), the
+    square inscribed in it (Codourey: z = -230 mm, +-250 mm, 26 x 26).
+    diag_ratio: max / min of the diagonal entries over the cut (his ~2).
+    coupling_ratio: max over the cut of max_ij |M_ij| / M_ii (i != j);
+    coupling_mean_ratio: its mean over the cut.
+    """
+    if n < 2:
+        raise ValueError(f"n = {n!r}: the grid needs at least 2 points per side")
+    model, p = generated_model(CONTROLLER_MODEL), robot.as_tuple()
+    if z is None or half_width is None:
+        z0, radius = usable_disc(model, p)
+        z = z0 if z is None else z
+        half_width = radius / np.sqrt(2.0) if half_width is None else half_width
+    xs = ys = np.linspace(-half_width, half_width, n)
+    pts = np.stack([*np.meshgrid(xs, ys, indexing="xy"), np.full((n, n), z)], -1)
+    q = model.ik(p, pts)
+    m = model.mass_matrix(p, q, pts)
+    diag = np.diagonal(m, axis1=-2, axis2=-1)
+    off = np.abs(m - np.einsum("...i,ij->...ij", diag, np.eye(3)))
+    ratio = np.max(off, axis=-1) / diag
+    ok = np.all(np.isfinite(diag), axis=-1)
+    if not ok.any():
+        raise ValueError(f"no reachable point on the cut z = {z!r} m")
+    return MassMatrixCut(xs, ys, float(z), m, float(np.max(diag[ok]) / np.min(diag[ok])),
+                         float(np.max(ratio[ok])), float(np.mean(ratio[ok])))

@@ -1,0 +1,47 @@
+"""Axial forces in the forearms: the Lagrange multipliers of the closure (thesis eq. 2.12).
+
+The constraint force that forearm i's closure Phi_i = |s_i|^2 - l_b^2 puts on
+the plate is Phi_X,i^T lambda_i = 2 lambda_i s_i, s_i = B_i - C_i pointing from
+the elbow to the plate.  A forearm in tension pulls the plate towards the
+elbow, so the axial force, tension positive, is
+
+    f_i = -2 l_b lambda_i   (N),   lambda = (1/2) S^-T (A y-ddot + B y-dot + dV/dy)_X.
+
+Meaning per model:
+
+* lumped model: the forearm is massless between the two lumped masses, so
+  f_i is the force in the rod, the same at both joints;
+* rod model: a massive rod's axial force varies along it; f_i is the part of
+  the joint forces along the rod that the closure transmits (the energy of the
+  rod splits its inertia and weight between the end points, 2/3 + 1/6 and
+  1/2 + 1/2).  In statics it is the axial force at the middle of the rod.
+
+A real forearm pair is held on its balls by springs: a tension above their
+preload pulls a joint apart.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from . import lagrange
+from .program import Program
+from .symbols import PARAMS, QDD
+
+
+def forearm_forces(prog: Program, et: lagrange.EnergyTerms, ct, qdd: sp.Matrix) -> sp.Matrix:
+    """f = -2 l_b lambda (3,), N, tension positive, from the closure multipliers."""
+    lam = lagrange.closure_multipliers(prog, et, ct, qdd)
+    return prog.define_matrix("f", -2 * PARAMS.l_b * lam)
+
+
+def build_forearm_force(model: lagrange.EnergyModel, prog: Program) -> lagrange.Built:
+    """Kernel body of f(q, q-dot, q-ddot), x = fk(q); checks as inverse dynamics."""
+    ct, checks = lagrange.closure_at_fk(prog)
+    et = lagrange.energy_terms(prog, model, ct.x)
+    return forearm_forces(prog, et, ct, QDD), checks
+
+
+def build_lumped_forearm_force(prog: Program) -> lagrange.Built:
+    """Kernel body of the lumped model's forearm forces (Codourey's bodies as energies)."""
+    return build_forearm_force(lagrange.lumped_energy_model(), prog)
