@@ -1,0 +1,98 @@
+"""Codourey's controllers (deltagen.control.controllers, .experiments)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import PRESET_ROBOTS, ROBOT_BY_NAME, sample_states
+from deltagen.control.controllers import (CodoureyBank, CodoureyConfig, PDGains,
+                                          feedforward_eq24, lumped_masses)
+from deltagen.control.experiments import (TrackingSetup, format_table, mass_matrix_cut,
+                                          run_tracking)
+from deltagen.control.plant import PlantConfig
+from deltagen.control.trajectories import straight_line
+from deltagen.params import RobotParams
+
+RL5 = ROBOT_BY_NAME["autonox_rl5"]
+
+
+@pytest.mark.parametrize("name, p", PRESET_ROBOTS, ids=[n for n, _ in PRESET_ROBOTS])
+def test_eq24_equals_the_inverse_dynamics_kernel(model, name, p):
+    """Eq. 24 with X-ddot = J q-ddot + J-dot q-dot is the model's tau = M qdd + c + g."""
+    q, x, qd, qdd = sample_states(model, p, 64, seed=4)
+    jac = model.jacobian(p, q, x)
+    xdd = np.einsum("...ij,...j->...i", jac, qdd) + model.jdot_qdot(p, q, x, qd)
+    tau = feedforward_eq24(model, p, q, x, xdd, qdd)
+    ref = model.inverse_dynamics(p, q, qd, qdd)
+    assert np.max(np.abs(tau - ref)) < 1e-9 * np.max(np.abs(ref))
+
+
+def test_lumped_masses_match_the_conventions_numbers():
+    lm = lumped_masses(RL5)
+    assert float(lm["m_nt"]) == pytest.approx(4.644, abs=5e-4)
+    assert float(lm["I_b"]) == pytest.approx(1.006846, abs=5e-6)
+
+
+def test_decoupled_feedback_is_mass_matrix_times_pd(model):
+    gains = PDGains(omega=30.0, zeta=0.7)
+    bank = CodoureyBank(model, RL5, [CodoureyConfig("pd", gains),
+                                     CodoureyConfig("pd", gains, decouple=False)],
+                        inertia=np.array([1.5, 1.6, 1.7]))
+    q_m = np.array([[0.2, 0.3, 0.1], [0.2, 0.3, 0.1]])
+    qd_m = np.array([[0.5, -0.2, 0.1]] * 2)
+    q_d, qd_d = np.array([0.21, 0.29, 0.12]), np.array([0.4, -0.1, 0.0])
+    fb = bank.feedback(q_m, qd_m, q_d, qd_d)
+    a = 900.0 * (q_d - q_m[0]) + 42.0 * (qd_d - qd_m[0])
+    m = model.mass_matrix(RL5, q_m[0], model.fk(RL5, q_m[0]))
+    assert np.allclose(fb[0], m @ a, rtol=1e-12)
+    assert np.allclose(fb[1], np.array([1.5, 1.6, 1.7]) * a, rtol=1e-12)
+    assert abs(m[0, 1]) > 0.05 * m[0, 0]  # the coupling the decoupling removes is real
+
+
+def test_config_errors_name_the_field():
+    with pytest.raises(ValueError, match="kind = 'pid'"):
+        CodoureyConfig(kind="pid")
+    with pytest.raises(ValueError, match="omega = -1"):
+        PDGains(omega=-1.0)
+    with pytest.raises(ValueError, match="payload_error = -0.5"):
+        TrackingSetup(RobotParams(*RL5), payload_error=-0.5)
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    """A 0.25 s fast straight move, payload mismatch 0.5 kg, T_m = 2 ms, seeded noise."""
+    setup = TrackingSetup(RobotParams(*RL5), cycle_time=0.25, cycles=1, payload_error=0.5,
+                          plant=PlantConfig(noise_std=2e-6, seed=7), plant_model="delta_model")
+    traj = straight_line((-0.12, 0.0, -0.9), (0.12, 0.05, -0.88), 0.2)
+    return run_tracking(setup, traj)
+
+
+def test_feedforward_ordering(short_run):
+    rms = {r["controller"]: r["rms_joint_mrad"] for r in short_run.table}
+    plate = {r["controller"]: r["peak_plate_mm"] for r in short_run.table}
+    assert rms["pd"] > rms["ff-const"] > rms["ff-dyn"] > rms["ff-dyn-shift"]
+    assert plate["pd"] > plate["ff-dyn"] > plate["ff-dyn-shift"]
+    assert rms["pd"] / rms["ff-dyn-shift"] > 3.0
+    table = format_table(short_run.table)
+    assert table.count("\n") == 5 and "ff-dyn-shift" in table
+
+
+def test_plate_error_is_the_fk_of_the_joint_error(short_run, model):
+    x = model.fk(RL5[:5] + (0.5,) + RL5[6:], short_run.q[0])
+    assert np.allclose(x, short_run.x[0], atol=1e-12)
+    assert short_run.q.shape == (4, short_run.t.size, 3)
+
+
+def test_mass_matrix_cut_summary():
+    cut = mass_matrix_cut(RobotParams(*RL5), n=9)
+    m = cut.m
+    ok = np.isfinite(m[..., 0, 0])
+    assert ok.sum() > 40
+    assert np.allclose(m[ok], np.swapaxes(m[ok], -1, -2))
+    diag = np.diagonal(m[ok], axis1=-2, axis2=-1)
+    assert cut.diag_ratio == pytest.approx(diag.max() / diag.min())
+    assert cut.diag_ratio > 1.0 and 0.0 < cut.coupling_mean_ratio <= cut.coupling_ratio
+    # threefold symmetry: on the z axis (grid centre) all inertias and all couplings are equal
+    centre = m[4, 4]
+    assert np.allclose(np.diag(centre), centre[0, 0]) and np.allclose(centre[0, 1], centre[1, 2])
