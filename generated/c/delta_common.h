@@ -5,7 +5,9 @@
 #ifndef DELTA_COMMON_H
 #define DELTA_COMMON_H
 
-/* Robot parameters, SI units.  The field order is part of the ABI. */
+/* Robot parameters, SI units.  The field order is part of the ABI.
+ * delta_params (double) serves the delta_* kernels, deltaf_params (float,
+ * same fields) the single-precision deltaf_* kernels. */
 typedef struct delta_params {
     double r_a;        /* base radius: origin to each motor axis (m) */
     double r_b;        /* plate radius: plate centre to each lower joint pair (m) */
@@ -20,6 +22,21 @@ typedef struct delta_params {
     double r_forearm;  /* share of forearm mass lumped at the elbow, in [0, 1] */
     double g;          /* gravity magnitude (m/s^2), acting along -z */
 } delta_params;
+
+typedef struct deltaf_params {
+    float r_a;        /* base radius: origin to each motor axis (m) */
+    float r_b;        /* plate radius: plate centre to each lower joint pair (m) */
+    float l_a;        /* arm length: motor axis to elbow joint pair (m) */
+    float l_b;        /* forearm length: elbow pair to plate pair (m) */
+    float m_plate;    /* travelling plate mass (kg) */
+    float m_payload;  /* payload mass (kg) */
+    float m_forearm;  /* mass of one forearm, both rods (kg) */
+    float m_arm;      /* mass of one arm, uniform rod, without elbow (kg) */
+    float m_elbow;    /* mass of one elbow assembly, a point at l_a (kg) */
+    float i_motor;    /* rotor and reflected gear inertia (kg m^2) */
+    float r_forearm;  /* share of forearm mass lumped at the elbow, in [0, 1] */
+    float g;          /* gravity magnitude (m/s^2), acting along -z */
+} deltaf_params;
 
 /* Status codes: on any code but DELTA_OK every output element is NaN. */
 enum {

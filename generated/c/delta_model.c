@@ -2,18 +2,19 @@
  * change the generator or the template and run `make generate`.
  */
 /*
- * Codourey's lumped-mass Delta model.  Kernel bodies: CasADi's C code generator, from the
- * SymPy derivation lowered to SX.  Around them: the checks of the public contract.
+ * Codourey's lumped-mass Delta model.  Kernel bodies: CasADi's C
+ * code generator, from the SymPy derivation lowered to SX.  Around them: the
+ * checks of the public contract.
  */
 #include <math.h>
 #include <stddef.h>
 
 #include "delta_model.h"
 
-static double casadi_sq(double x) { return x * x; }
 static double casadi_fabs(double x) { return fabs(x); }
 static double casadi_fmin(double x, double y) { return fmin(x, y); }
-static double casadi_sign(double x) { return x < 0.0 ? -1.0 : (x > 0.0 ? 1.0 : x); }
+static double casadi_sign(double x) { return x < 0 ? -1 : (x > 0 ? 1 : x); }
+static double casadi_sq(double x) { return x * x; }
 
 /* 1 if all n values are finite. */
 static int all_finite(const double *v, int n) {
@@ -227,6 +228,18 @@ int delta_ik(const delta_params *p, const double x[3], double q[3]) {
     return status;
 }
 
+int delta_ik_batch(const delta_params *p, size_t n, const double *x, double *q) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (q == NULL || x == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_ik(p, x + 3 * i, q + 3 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+
 /* ---- fk: Forward kinematics: plate position for joint angles q. (Codourey eq. 5-7 (sphere intersection)) ---- */
 
 static int delta_fk_core(const double **arg, double **res) {
@@ -384,6 +397,18 @@ int delta_fk(const delta_params *p, const double q[3], double x[3]) {
     }
     store(x, out, 3, status);
     return status;
+}
+
+int delta_fk_batch(const delta_params *p, size_t n, const double *q, double *x) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (x == NULL || q == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_fk(p, q + 3 * i, x + 3 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
 }
 
 /* ---- jacobian: Jacobian J = -(dPhi/dX)^-1 dPhi/dq. (Codourey eq. 12-13) ---- */
@@ -595,6 +620,18 @@ int delta_jacobian(const delta_params *p, const double q[3], const double x[3], 
     return status;
 }
 
+int delta_jacobian_batch(const delta_params *p, size_t n, const double *q, const double *x, double *J) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (J == NULL || q == NULL || x == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_jacobian(p, q + 3 * i, x + 3 * i, J + 9 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+
 /* ---- jacobian_inverse: Inverse Jacobian -(dPhi/dq)^-1 dPhi/dX, without inverting J. (thesis eq. 2.3 (J_theta(x))) ---- */
 
 static int delta_jacobian_inverse_core(const double **arg, double **res) {
@@ -771,6 +808,18 @@ int delta_jacobian_inverse(const delta_params *p, const double q[3], const doubl
     }
     store(Jinv, out, 9, status);
     return status;
+}
+
+int delta_jacobian_inverse_batch(const delta_params *p, size_t n, const double *q, const double *x, double *Jinv) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (Jinv == NULL || q == NULL || x == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_jacobian_inverse(p, q + 3 * i, x + 3 * i, Jinv + 9 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
 }
 
 /* ---- singularity_measures: Distances to the serial and parallel singularities and the conditioning of J, so a controller can slow down before reaching them. (Codourey eq. 12-13 (the two factors of J)) ---- */
@@ -986,6 +1035,18 @@ int delta_singularity_measures(const delta_params *p, const double q[3], const d
     }
     store(mu, out, 3, status);
     return status;
+}
+
+int delta_singularity_measures_batch(const delta_params *p, size_t n, const double *q, const double *x, double *mu) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (mu == NULL || q == NULL || x == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_singularity_measures(p, q + 3 * i, x + 3 * i, mu + 3 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
 }
 
 /* ---- jdot_qdot: Velocity-product acceleration J-dot q-dot of the plate. (Codourey eq. 14, 25) ---- */
@@ -1279,6 +1340,18 @@ int delta_jdot_qdot(const delta_params *p, const double q[3], const double x[3],
     return status;
 }
 
+int delta_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *a) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (a == NULL || q == NULL || x == NULL || qd == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_jdot_qdot(p, q + 3 * i, x + 3 * i, qd + 3 * i, a + 3 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+
 /* ---- mass_matrix: Mass matrix M = I_b 1 + m_nt J^T J. (Codourey eq. 27a, 34) ---- */
 
 static int delta_mass_matrix_core(const double **arg, double **res) {
@@ -1539,6 +1612,18 @@ int delta_mass_matrix(const delta_params *p, const double q[3], const double x[3
     }
     store(M, out, 9, status);
     return status;
+}
+
+int delta_mass_matrix_batch(const delta_params *p, size_t n, const double *q, const double *x, double *M) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (M == NULL || q == NULL || x == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_mass_matrix(p, q + 3 * i, x + 3 * i, M + 9 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
 }
 
 /* ---- coriolis: Coriolis and centrifugal torques m_nt J^T J-dot q-dot. (Codourey eq. 27b) ---- */
@@ -1872,6 +1957,18 @@ int delta_coriolis(const delta_params *p, const double q[3], const double x[3], 
     }
     store(c, out, 3, status);
     return status;
+}
+
+int delta_coriolis_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *c) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (c == NULL || q == NULL || x == NULL || qd == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_coriolis(p, q + 3 * i, x + 3 * i, qd + 3 * i, c + 3 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
 }
 
 /* ---- coriolis_matrix: Christoffel-form C(q, q-dot) = m_nt J^T J-dot. (Codourey eq. 27b (factored)) ---- */
@@ -2347,6 +2444,18 @@ int delta_coriolis_matrix(const delta_params *p, const double q[3], const double
     return status;
 }
 
+int delta_coriolis_matrix_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *C) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (C == NULL || q == NULL || x == NULL || qd == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_coriolis_matrix(p, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+
 /* ---- gravity: Gravity torque that holds the robot still. (Codourey eq. 27c) ---- */
 
 static int delta_gravity_core(const double **arg, double **res) {
@@ -2552,6 +2661,18 @@ int delta_gravity(const delta_params *p, const double q[3], const double x[3], d
     }
     store(g, out, 3, status);
     return status;
+}
+
+int delta_gravity_batch(const delta_params *p, size_t n, const double *q, const double *x, double *g) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (g == NULL || q == NULL || x == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_gravity(p, q + 3 * i, x + 3 * i, g + 3 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
 }
 
 /* ---- inverse_dynamics: Inverse dynamics tau = M q-ddot + c + g; computes x = fk(q) itself. (Codourey eq. 24, 27) ---- */
@@ -2973,6 +3094,18 @@ int delta_inverse_dynamics(const delta_params *p, const double q[3], const doubl
     }
     store(tau, out, 3, status);
     return status;
+}
+
+int delta_inverse_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *tau) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (tau == NULL || q == NULL || qd == NULL || qdd == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_inverse_dynamics(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, tau + 3 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
 }
 
 /* ---- forward_dynamics: Forward dynamics q-ddot = M^-1 (tau - c - g); computes x = fk(q) itself. (Codourey eq. 27 solved for q-ddot) ---- */
@@ -3489,4 +3622,16 @@ int delta_forward_dynamics(const delta_params *p, const double q[3], const doubl
     }
     store(qdd, out, 3, status);
     return status;
+}
+
+int delta_forward_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *tau, double *qdd) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (qdd == NULL || q == NULL || qd == NULL || tau == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_forward_dynamics(p, q + 3 * i, qd + 3 * i, tau + 3 * i, qdd + 3 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
 }

@@ -10,9 +10,20 @@
  * Every function returns a status code (delta_common.h); on any code but
  * DELTA_OK every output element is NaN.  Arguments `x` are the plate
  * position that goes with `q` (from delta_fk): compute it once per cycle.
+ *
+ * Thresholds of the checks (dimensionless, independent of units and size):
+ *   tol_singular = 1e-09: smallest accepted normalised singularity measure;
+ *   tol_closure  = 1e-06: largest accepted |Phi_i(q, x)| / l_b^2.
+ *
+ * Each kernel NAME has a batch form NAME_batch(p, n, ...) over n states
+ * stored one after another (inputs and outputs of n times the sizes below);
+ * it returns DELTA_OK if every state succeeded, else the largest status
+ * code met, and the outputs of each failing state are NaN.
  */
 #ifndef DELTA_MODEL_H
 #define DELTA_MODEL_H
+
+#include <stddef.h>
 
 #include "delta_common.h"
 
@@ -31,6 +42,7 @@ extern "C" {
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_ik(const delta_params *p, const double x[3], double q[3]);
+int delta_ik_batch(const delta_params *p, size_t n, const double *x, double *q);
 
 /*
  * delta_fk: Forward kinematics: plate position for joint angles q.
@@ -43,6 +55,7 @@ int delta_ik(const delta_params *p, const double x[3], double q[3]);
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_fk(const delta_params *p, const double q[3], double x[3]);
+int delta_fk_batch(const delta_params *p, size_t n, const double *q, double *x);
 
 /*
  * delta_jacobian: Jacobian J = -(dPhi/dX)^-1 dPhi/dq.
@@ -56,6 +69,7 @@ int delta_fk(const delta_params *p, const double q[3], double x[3]);
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_jacobian(const delta_params *p, const double q[3], const double x[3], double J[9]);
+int delta_jacobian_batch(const delta_params *p, size_t n, const double *q, const double *x, double *J);
 
 /*
  * delta_jacobian_inverse: Inverse Jacobian -(dPhi/dq)^-1 dPhi/dX, without inverting J.
@@ -69,6 +83,7 @@ int delta_jacobian(const delta_params *p, const double q[3], const double x[3], 
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_jacobian_inverse(const delta_params *p, const double q[3], const double x[3], double Jinv[9]);
+int delta_jacobian_inverse_batch(const delta_params *p, size_t n, const double *q, const double *x, double *Jinv);
 
 /*
  * delta_singularity_measures: Distances to the serial and parallel singularities and the conditioning of J, so a controller can slow down before reaching them.
@@ -81,6 +96,7 @@ int delta_jacobian_inverse(const delta_params *p, const double q[3], const doubl
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_singularity_measures(const delta_params *p, const double q[3], const double x[3], double mu[3]);
+int delta_singularity_measures_batch(const delta_params *p, size_t n, const double *q, const double *x, double *mu);
 
 /*
  * delta_jdot_qdot: Velocity-product acceleration J-dot q-dot of the plate.
@@ -95,6 +111,7 @@ int delta_singularity_measures(const delta_params *p, const double q[3], const d
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_jdot_qdot(const delta_params *p, const double q[3], const double x[3], const double qd[3], double a[3]);
+int delta_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *a);
 
 /*
  * delta_mass_matrix: Mass matrix M = I_b 1 + m_nt J^T J.
@@ -108,6 +125,7 @@ int delta_jdot_qdot(const delta_params *p, const double q[3], const double x[3],
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_mass_matrix(const delta_params *p, const double q[3], const double x[3], double M[9]);
+int delta_mass_matrix_batch(const delta_params *p, size_t n, const double *q, const double *x, double *M);
 
 /*
  * delta_coriolis: Coriolis and centrifugal torques m_nt J^T J-dot q-dot.
@@ -122,6 +140,7 @@ int delta_mass_matrix(const delta_params *p, const double q[3], const double x[3
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_coriolis(const delta_params *p, const double q[3], const double x[3], const double qd[3], double c[3]);
+int delta_coriolis_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *c);
 
 /*
  * delta_coriolis_matrix: Christoffel-form C(q, q-dot) = m_nt J^T J-dot.
@@ -136,6 +155,7 @@ int delta_coriolis(const delta_params *p, const double q[3], const double x[3], 
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_coriolis_matrix(const delta_params *p, const double q[3], const double x[3], const double qd[3], double C[9]);
+int delta_coriolis_matrix_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *C);
 
 /*
  * delta_gravity: Gravity torque that holds the robot still.
@@ -149,6 +169,7 @@ int delta_coriolis_matrix(const delta_params *p, const double q[3], const double
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_gravity(const delta_params *p, const double q[3], const double x[3], double g[3]);
+int delta_gravity_batch(const delta_params *p, size_t n, const double *q, const double *x, double *g);
 
 /*
  * delta_inverse_dynamics: Inverse dynamics tau = M q-ddot + c + g; computes x = fk(q) itself.
@@ -164,6 +185,7 @@ int delta_gravity(const delta_params *p, const double q[3], const double x[3], d
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_inverse_dynamics(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double tau[3]);
+int delta_inverse_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *tau);
 
 /*
  * delta_forward_dynamics: Forward dynamics q-ddot = M^-1 (tau - c - g); computes x = fk(q) itself.
@@ -180,6 +202,7 @@ int delta_inverse_dynamics(const delta_params *p, const double q[3], const doubl
  *   DELTA_SINGULAR if the result overflows.
  */
 int delta_forward_dynamics(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double qdd[3]);
+int delta_forward_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *tau, double *qdd);
 
 #ifdef __cplusplus
 }

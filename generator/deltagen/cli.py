@@ -101,7 +101,7 @@ def _add_core_commands(sub) -> None:
             sp_.add_argument("--out", default=str(REPO_DIR / "generated"),
                              help="output folder (default: the repository's generated/)")
         if name == "generate":
-            sp_.add_argument("--models", default="lumped", help="comma-separated models")
+            sp_.add_argument("--models", default="lumped,rod", help="comma-separated models")
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.

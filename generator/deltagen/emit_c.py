@@ -19,7 +19,7 @@ import casadi as ca
 from .kernels import KernelSpec, ModelSpec
 from .lowering import LoweredKernel
 from .params import CLOSING_RULE, PARAM_NAMES, PARAM_RULES
-from .program import STATUS_NAMES
+from .program import STATUS_NAMES, Tolerances
 from .templating import render
 
 _BODY = re.compile(
@@ -28,6 +28,42 @@ _BODY = re.compile(
     r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n(?P<body>.*?)\n\}\n",
     re.DOTALL)
 _HELPERS = {"casadi_sq", "casadi_sign", "casadi_fabs", "casadi_fmin", "casadi_fmax"}
+
+
+@dataclass(frozen=True)
+class CVariant:
+    """One C flavour of a model: symbol prefix, file stem, floating type, tolerances."""
+
+    prefix: str
+    module: str
+    real: str = "double"
+    tolerances: Tolerances = Tolerances()
+
+    @property
+    def params_type(self) -> str:
+        return "delta_params" if self.real == "double" else "deltaf_params"
+
+    @property
+    def math_suffix(self) -> str:
+        """Suffix of the C99 math functions for this type (sinf, sqrtf, ...)."""
+        return "" if self.real == "double" else "f"
+
+    def literal(self, x: float) -> str:
+        return repr(float(x)) + self.math_suffix
+
+
+# Single precision: thresholds above the float round-off of the measures they bound.
+FLOAT_TOLERANCES = Tolerances(singular=1e-5, closure=1e-4)
+_MATH = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "fabs", "fmin", "fmax",
+         "exp", "log", "pow")
+_LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)")
+
+
+def to_single_precision(body: str) -> str:
+    """A double body as float: the type, the math functions (sinf, ...) and f-suffixed literals."""
+    body = body.replace("double", "float")
+    body = re.sub(r"\b(" + "|".join(_MATH) + r")\(", r"\1f(", body)
+    return _LITERAL.sub(r"\1f", body)
 
 
 @dataclass(frozen=True)
@@ -46,6 +82,7 @@ class CKernel:
     """Everything the C templates need about one kernel."""
 
     spec: KernelSpec
+    api_name: str
     c_name: str
     body: str
     n_checks: int
@@ -77,35 +114,36 @@ def _clean_body(name: str, body: str) -> str:
     return body
 
 
-def _float_literal(x: float) -> str:
-    return repr(float(x)).replace("inf", "HUGE_VAL")
-
-
-def c_kernels(model: ModelSpec, lowered: tuple[LoweredKernel, ...]) -> tuple[CKernel, ...]:
+def c_kernels(variant: CVariant, lowered: tuple[LoweredKernel, ...]) -> tuple[CKernel, ...]:
     """Pair each kernel spec with its CasADi body and check layout."""
     bodies = casadi_bodies(lowered)
     out = []
     for lk in lowered:
         offset, layout = 0, []
         for chk in lk.spec.checks:
-            layout.append(CheckLayout(offset, len(chk.values), _float_literal(chk.threshold),
+            layout.append(CheckLayout(offset, len(chk.values), variant.literal(chk.threshold),
                                       STATUS_NAMES[chk.status], chk.doc))
             offset += len(chk.values)
         name = lk.function.name()
-        out.append(CKernel(lk.spec, name, bodies[name], offset, tuple(layout)))
+        body = bodies[name] if variant.real == "double" else to_single_precision(bodies[name])
+        out.append(CKernel(lk.spec, f"{variant.prefix}_{lk.spec.name}", name, body, offset,
+                           tuple(layout)))
     return tuple(out)
 
 
-def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path) -> list[Path]:
-    """Write ``{module}.h`` and ``{module}.c`` (and the shared ``delta_common.h``)."""
-    kernels = c_kernels(model, lowered)
+def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
+           variant: CVariant) -> list[Path]:
+    """Write ``{variant.module}.h`` and ``.c`` (and the shared ``delta_common.h``)."""
+    kernels = c_kernels(variant, lowered)
     helpers = sorted({h for k in kernels for h in _HELPERS if h + "(" in k.body})
-    ctx = dict(model=model, kernels=kernels, helpers=helpers, param_names=PARAM_NAMES,
-               param_rules=PARAM_RULES, closing_rule=CLOSING_RULE)
+    ctx = dict(model=model, v=variant, real=variant.real, f=variant.math_suffix,
+               kernels=kernels, helpers=helpers, param_names=PARAM_NAMES,
+               param_rules=[(n, op, variant.literal(b)) for n, op, b in PARAM_RULES],
+               closing_rule=CLOSING_RULE)
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),
-        f"{model.module}.h": render("c_header.h.j2", ctx),
-        f"{model.module}.c": render("c_source.c.j2", ctx),
+        f"{variant.module}.h": render("c_header.h.j2", ctx),
+        f"{variant.module}.c": render("c_source.c.j2", ctx),
     }
     written = []
     for fname, text in files.items():

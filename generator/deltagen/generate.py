@@ -18,10 +18,13 @@ from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
-from . import emit_c, emit_numpy, kernels, lowering, opcount
+from . import emit_c, emit_numpy, kernels, lowering, opcount, rod
 from .templating import TEMPLATE_DIR
 
-MODELS: dict[str, Callable[[], kernels.ModelSpec]] = {"lumped": kernels.lumped_model}
+MODELS: dict[str, Callable[[], kernels.ModelSpec]] = {"lumped": kernels.lumped_model,
+                                                      "rod": rod.rod_model}
+# Models that also get a single-precision C flavour, and its prefix.
+SINGLE_PRECISION: dict[str, str] = {"lumped": "deltaf"}
 PACKAGE_DIR = Path(__file__).resolve().parent
 
 
@@ -30,7 +33,7 @@ class GenerationConfig:
     """What to generate and where."""
 
     out_dir: Path
-    models: tuple[str, ...] = ("lumped",)
+    models: tuple[str, ...] = ("lumped", "rod")
 
 
 @dataclass
@@ -46,6 +49,7 @@ class GenerationReport:
 SHAPING_MODULES: tuple[str, ...] = (
     "params", "symbols", "geometry", "constraints", "program", "kinematics", "dynamics",
     "kernels", "lowering", "emit_c", "emit_numpy", "templating", "generate",
+    "lagrange", "rod", "forces", "identification",
 )
 
 
@@ -77,14 +81,26 @@ def _timed(report: GenerationReport, stage: str, fn, *args, progress=None):
     return result
 
 
-def _emit_model(model: kernels.ModelSpec, tmp: Path, report: GenerationReport, progress):
-    lowered = _timed(report, f"lower {model.prefix}", lowering.lower_model, model,
-                     progress=progress)
-    for lk in lowered:
-        report.operations[f"{model.prefix}_{lk.spec.name}"] = opcount.count_operations(
-            lk.function)
-    report.files += _timed(report, f"emit C {model.prefix}", emit_c.emit_c, model, lowered,
-                           tmp / "c", progress=progress)
+def _emit_c_variant(model: kernels.ModelSpec, variant: emit_c.CVariant, tmp: Path,
+                    report: GenerationReport, progress) -> None:
+    lowered = _timed(report, f"lower {variant.prefix}", lowering.lower_model, model,
+                     variant.prefix, variant.tolerances, progress=progress)
+    if variant.real == "double":
+        for lk in lowered:
+            report.operations[f"{variant.prefix}_{lk.spec.name}"] = opcount.count_operations(
+                lk.function)
+    report.files += _timed(report, f"emit C {variant.prefix}", emit_c.emit_c, model, lowered,
+                           tmp / "c", variant, progress=progress)
+
+
+def _emit_model(name: str, model: kernels.ModelSpec, tmp: Path, report: GenerationReport,
+                progress) -> None:
+    _emit_c_variant(model, emit_c.CVariant(model.prefix, model.module), tmp, report, progress)
+    if name in SINGLE_PRECISION:
+        prefix = SINGLE_PRECISION[name]
+        variant = emit_c.CVariant(prefix, prefix + model.module.removeprefix(model.prefix),
+                                  "float", emit_c.FLOAT_TOLERANCES)
+        _emit_c_variant(model, variant, tmp, report, progress)
     report.files += _timed(report, f"emit NumPy {model.prefix}", emit_numpy.emit_numpy, model,
                            tmp / "python", progress=progress)
 
@@ -108,7 +124,7 @@ def generate(config: GenerationConfig, progress=None,
         (tmp / "python").mkdir()
         for name in config.models:
             model = _timed(report, f"derive {name}", MODELS[name], progress=progress)
-            _emit_model(model, tmp, report, progress)
+            _emit_model(name, model, tmp, report, progress)
             if fail_after == f"emit {name}":
                 raise RuntimeError(f"generation stopped on purpose after 'emit {name}'")
         (tmp / "manifest.json").write_text(json.dumps(manifest(), indent=2, sort_keys=True)

@@ -26,6 +26,7 @@ skew-symmetric.  Every quantity is built on the kinematics' program symbols
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
@@ -114,6 +115,14 @@ class EnergyTerms:
     grad_v: sp.Matrix
 
 
+@functools.lru_cache(maxsize=None)
+def raw_energy_terms(model: EnergyModel) -> tuple[sp.Matrix, tuple[sp.Matrix, ...], sp.Matrix]:
+    """A (6, 6), dA/dy_c (six (6, 6)) and dV/dy (6,) in (Q, X) and the placeholders (cached)."""
+    a, v = metric(model)
+    da = tuple(a.diff(y).applyfunc(sp.expand) for y in Y)
+    return a, da, sp.Matrix([sp.diff(v, y) for y in Y])
+
+
 def energy_terms(prog: Program, model: EnergyModel, x: sp.Matrix,
                  values: Mapping[sp.Symbol, sp.Expr] | None = None) -> EnergyTerms:
     """Metric, its derivatives and the potential gradient at (Q, x) as program symbols.
@@ -121,16 +130,14 @@ def energy_terms(prog: Program, model: EnergyModel, x: sp.Matrix,
     ``values`` replaces the placeholders (default: ``model.parameters(prog)``);
     the regressor passes unit vectors here.
     """
-    a_raw, v_raw = metric(model)
+    a_raw, da_raw, grad_raw = raw_energy_terms(model)
     if values is None:
         values = model.parameters(prog)
     subs = dict(values)
     subs.update(dict(zip(X, x)))
     a = prog.define_matrix("A", a_raw.xreplace(subs))
-    da = tuple(prog.define_matrix(f"dA{c}", a_raw.diff(y).applyfunc(sp.expand).xreplace(subs))
-               for c, y in enumerate(Y))
-    grad_v = prog.define_matrix("dV", sp.Matrix([sp.diff(v_raw, y) for y in Y]).xreplace(subs))
-    return EnergyTerms(a, da, grad_v)
+    da = tuple(prog.define_matrix(f"dA{c}", d.xreplace(subs)) for c, d in enumerate(da_raw))
+    return EnergyTerms(a, da, prog.define_matrix("dV", grad_raw.xreplace(subs)))
 
 
 def christoffel_matrix(prog: Program, et: EnergyTerms, yd: sp.Matrix) -> sp.Matrix:

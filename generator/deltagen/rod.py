@@ -68,6 +68,7 @@ def rod_energy_model() -> lagrange.EnergyModel:
 
 
 ROD = rod_energy_model()
+FORCE_PORT = Port("f", (3,), "N", "axial force of each forearm, tension positive")
 _KINEMATICS = ("ik", "fk", "jacobian", "jacobian_inverse", "jdot_qdot")
 _EQUATION = "thesis eq. 2.4-2.14 carried through the closure (lagrange.py)"
 _DOCS = {
@@ -97,7 +98,7 @@ def rod_kernel_defs() -> tuple[KernelDef, ...]:
     by_name = {k.name: k for k in kernels.LUMPED_KERNELS}
     kin = tuple(by_name[n] for n in _KINEMATICS)
     extra = (
-        KernelDef("forearm_force", ("q", "qd", "qdd"), forces.FORCE_PORT,
+        KernelDef("forearm_force", ("q", "qd", "qdd"), FORCE_PORT,
                   "thesis eq. 2.12 (Lagrange multipliers of the closure)",
                   "Axial force of each forearm (tension positive), rod model; "
                   "computes x = fk(q) itself.",
