@@ -1,0 +1,133 @@
+"""Batch kernels, the single-precision deltaf_ flavour and delta_singularity_measures."""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+
+import reference as ref
+from conftest import (PURE_TYPE2_ROBOT, PURE_TYPE2_STATE, ROBOTS, sample_states,
+                      type1_singular_state)
+
+PTR = ctypes.c_void_p
+
+
+class FloatParams(ctypes.Structure):
+    """struct deltaf_params (float fields, same order as delta_params)."""
+    _fields_ = [(name, ctypes.c_float) for name in ref.PARAM_NAMES]
+
+
+class DoubleParams(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_double) for name in ref.PARAM_NAMES]
+
+
+INPUTS = {
+    "ik": ("x",), "fk": ("q",), "jacobian": ("q", "x"), "jacobian_inverse": ("q", "x"),
+    "singularity_measures": ("q", "x"), "jdot_qdot": ("q", "x", "qd"),
+    "mass_matrix": ("q", "x"), "coriolis": ("q", "x", "qd"),
+    "coriolis_matrix": ("q", "x", "qd"), "gravity": ("q", "x"),
+    "inverse_dynamics": ("q", "qd", "qdd"), "forward_dynamics": ("q", "qd", "tau"),
+}
+SIZE = {"jacobian": 9, "jacobian_inverse": 9, "mass_matrix": 9, "coriolis_matrix": 9}
+
+
+def batch(lib, prefix, name, p, states, dtype):
+    """Call PREFIX_NAME_batch on n states; returns (out (n, size), status)."""
+    arrays = [np.ascontiguousarray(s, dtype=dtype) for s in states]
+    n = len(arrays[0])
+    out = np.full((n, SIZE.get(name, 3)), 12345.0, dtype=dtype)
+    params = (DoubleParams if dtype == np.float64 else FloatParams)(*[float(v) for v in p])
+    fn = getattr(lib, f"{prefix}_{name}_batch")
+    fn.restype = ctypes.c_int
+    status = fn(ctypes.byref(params), ctypes.c_size_t(n),
+                *[PTR(a.ctypes.data) for a in arrays], PTR(out.ctypes.data))
+    return out, status
+
+
+def _states(model, p, names, n=60, seed=11):
+    q, x, qd, qdd = sample_states(model, p, n, seed)
+    tau = model.inverse_dynamics(p, q, qd, qdd)
+    pool = dict(q=q, x=x, qd=qd, qdd=qdd, tau=tau)
+    return [pool[k] for k in names]
+
+
+@pytest.mark.parametrize("name", sorted(INPUTS))
+def test_batch_equals_numpy_state_by_state(c_library, model, robot, name):
+    _, p = robot
+    states = _states(model, p, INPUTS[name])
+    out, status = batch(c_library, "delta", name, p, states, np.float64)
+    expected = getattr(model, name)(p, *states).reshape(len(out), -1)
+    assert status == 0
+    # Same expressions, same order of operations up to CSE: a few ulps of the scale.
+    scale = np.abs(expected).max(axis=1, keepdims=True)
+    assert np.max(np.abs(out - expected) / scale) < 1e-12
+
+
+def test_batch_reports_the_worst_status_and_nans_only_the_failing_states(c_library, model):
+    p = ROBOTS[0][1]
+    q, _, _, _ = sample_states(model, p, 5, 3)
+    x = np.array(model.fk(p, q))
+    x[2] = [np.nan, 0.0, -1.0]          # BAD_INPUT
+    x[3] = [0.0, 0.0, -50.0]            # UNREACHABLE
+    out, status = batch(c_library, "delta", "ik", p, [x], np.float64)
+    assert status == 3
+    assert np.isnan(out[2]).all() and np.isnan(out[3]).all()
+    np.testing.assert_allclose(out[[0, 1, 4]], q[[0, 1, 4]], atol=1e-12)
+
+
+def test_batch_rejects_null_arrays_but_accepts_zero_states(c_library):
+    fn = c_library.delta_fk_batch
+    fn.restype = ctypes.c_int
+    params = DoubleParams(*ROBOTS[0][1])
+    out = np.zeros(3)
+    assert fn(ctypes.byref(params), ctypes.c_size_t(1), None, PTR(out.ctypes.data)) == 3
+    assert fn(ctypes.byref(params), ctypes.c_size_t(0), None, None) == 0
+
+
+@pytest.mark.parametrize("name", sorted(INPUTS))
+def test_single_precision_error_is_bounded(c_library, model, name):
+    """deltaf_ against delta_ over every canonical robot and sampled state.
+
+    The float kernels get float inputs, and plate positions from deltaf_fk (as
+    a float controller would).  Float round-off is 6e-8; the sampled states stay
+    1e-3 away from both singularities, where the kernels amplify input error by
+    at most ~1e3, so 1e-4 of each output's scale bounds what round-off can do.
+    """
+    worst = 0.0
+    for _, p in ROBOTS:
+        states = _states(model, p, INPUTS[name], n=100)
+        ref_out, status_d = batch(c_library, "delta", name, p, states, np.float64)
+        fstates = [np.asarray(s, dtype=np.float32) for s in states]
+        if "x" in INPUTS[name] and name != "ik":
+            i = INPUTS[name].index("x")
+            fstates[i], st = batch(c_library, "deltaf", "fk", p, [fstates[0]], np.float32)
+            assert st == 0
+        out, status_f = batch(c_library, "deltaf", name, p, fstates, np.float32)
+        assert status_d == 0 and status_f == 0, (p, name)
+        scale = np.abs(ref_out).max(axis=1, keepdims=True)
+        worst = max(worst, float(np.max(np.abs(out - ref_out) / scale)))
+    assert worst < 1e-4, worst
+
+
+def test_singularity_measures_match_the_reference(model, robot):
+    _, p = robot
+    q, x, _, _ = sample_states(model, p, 80, 5)
+    mu = model.singularity_measures(p, q, x)
+    np.testing.assert_allclose(mu[:, 0], ref.sing_type1(p, q, x), rtol=1e-10)
+    np.testing.assert_allclose(mu[:, 1], ref.sing_type2(p, q, x), rtol=1e-10)
+    jac = model.jacobian(p, q, x)
+    np.testing.assert_allclose(mu[:, 2], 1.0 / np.linalg.cond(jac, "fro"), rtol=1e-9)
+
+
+def test_singularity_measures_vanish_at_each_singularity(model):
+    q, x = PURE_TYPE2_STATE
+    mu, status = model.singularity_measures_with_status(PURE_TYPE2_ROBOT, q, x)
+    assert status == 0
+    assert mu[1] < 1e-12 and mu[2] < 1e-12 and mu[0] > 0.1
+    p = ROBOTS[0][1]
+    q, x = type1_singular_state(p)
+    mu, status = model.singularity_measures_with_status(p, q, x)
+    assert status == 0
+    assert mu[0] < 1e-9 and mu[2] < 1e-9 and mu[1] > 1e-2
