@@ -63,7 +63,8 @@ class TrackingSetup:
 @dataclass
 class TrackingResult:
     """Logs of a run: t (N,), per controller b: q (B, N, 3) plant joints, x (B, N, 3)
-    plate (plant fk), tau (B, N, 3) commands; the reference; and the table."""
+    plate (plant fk), tau (B, N, 3) commands, q_meas, qd_meas (B, N, 3) what the
+    controller saw; the reference (now and phase-shifted); and the table."""
 
     setup: TrackingSetup
     plant_model: str
@@ -75,6 +76,9 @@ class TrackingResult:
     q: np.ndarray
     x: np.ndarray
     tau: np.ndarray
+    q_meas: np.ndarray
+    qd_meas: np.ndarray
+    refs: ReferenceSamples
     table: list[dict] = field(default_factory=list)
 
 
@@ -121,19 +125,21 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
     b = len(configs)
     plant = Plant(plant_model, p_plant, setup.plant, np.repeat(refs.now.q[:1], b, 0), np.zeros((b, 3)))
     plant.hold_torque()
-    q_log, tau_log = np.empty((b, n + 1, 3)), np.empty((b, n + 1, 3))
+    q_log, tau_log, qm_log, qdm_log = (np.empty((b, n + 1, 3)) for _ in range(4))
     q_log[:, 0] = plant.q
     for k in range(n + 1):
         q_m, qd_m = plant.measure()
         if k == 0:
             qd_m = np.zeros_like(qd_m)
+        qm_log[:, k], qdm_log[:, k] = q_m, qd_m
         tau_log[:, k] = bank.command(refs, k, q_m, qd_m)[0]
         if k == n:
             break
         plant.step(tau_log[:, k])
         q_log[:, k + 1] = plant.q
     x_log = plant_model.fk(p_plant, q_log)
-    res = TrackingResult(setup, plant_name, pp, scale, t, refs.now.q, refs.now.x, q_log, x_log, tau_log)
+    res = TrackingResult(setup, plant_name, pp, scale, t, refs.now.q, refs.now.x, q_log, x_log,
+                         tau_log, qm_log, qdm_log, refs)
     res.table = _error_table(setup.kinds, q_log, x_log, refs.now.q, refs.now.x)
     return res
 
