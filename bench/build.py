@@ -1,0 +1,86 @@
+"""Compiling the contenders: one compiler, one set of flags, one object per source.
+
+Every source is compiled separately (no LTO), so no contender's calls can be
+inlined into the timing loop; the harness links the objects.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+BENCH_DIR = Path(__file__).resolve().parent
+CSRC = BENCH_DIR / "csrc"
+REPO_DIR = BENCH_DIR.parent
+GENERATED_C = REPO_DIR / "generated" / "c"
+OPT_FLAGS = ("-O2",)
+FLAGS = ("-std=c99", "-Wall", "-Wextra", *OPT_FLAGS)
+
+
+def compiler() -> str:
+    cc = next((c for c in ("cc", "gcc", "clang") if shutil.which(c)), None)
+    if cc is None:
+        raise RuntimeError("no C compiler on PATH (tried cc, gcc, clang)")
+    return cc
+
+
+def run(cmd: list[str], **kwargs) -> subprocess.CompletedProcess:
+    """subprocess.run with check=True; on failure the command's stderr is shown."""
+    try:
+        return subprocess.run(cmd, check=True, capture_output=True, text=True, **kwargs)
+    except subprocess.CalledProcessError as exc:
+        sys.stderr.write(f"command failed: {' '.join(cmd)}\n{exc.stdout}{exc.stderr}")
+        raise
+
+
+def compiler_version() -> str:
+    return run([compiler(), "--version"]).stdout.splitlines()[0].strip()
+
+
+def text_size(obj: Path) -> int | None:
+    """Bytes of code and read-only data (.text + .rodata*) of an object, or None without `size`."""
+    if not shutil.which("size"):
+        return None
+    total = 0
+    for line in run(["size", "-A", str(obj)]).stdout.splitlines():
+        parts = line.split()
+        if len(parts) >= 2 and (parts[0] == ".text" or parts[0].startswith(".rodata")):
+            total += int(parts[1])
+    return total
+
+
+@dataclass(frozen=True)
+class Objects:
+    """Object files by contender name, and their code sizes."""
+
+    paths: dict[str, Path]
+    sizes: dict[str, int | None]
+
+
+def compile_object(src: Path, out: Path, includes: list[Path]) -> Path:
+    run([compiler(), *FLAGS, *[f"-I{d}" for d in includes], "-c", str(src), "-o", str(out)])
+    return out
+
+
+def build_contenders(build_dir: Path, sympy_source: Path) -> Objects:
+    """Objects of the emitted model, the hand-written, paper and SymPy contenders."""
+    includes = [GENERATED_C, CSRC, build_dir]
+    sources = {"emitted": GENERATED_C / "delta_model.c",
+               "handwritten": CSRC / "handwritten.c",
+               "paper": CSRC / "paper_numeric.c",
+               "sympy": sympy_source}
+    paths = {name: compile_object(src, build_dir / f"{name}.o", includes)
+             for name, src in sources.items()}
+    return Objects(paths, {name: text_size(path) for name, path in paths.items()})
+
+
+def link(build_dir: Path, main_source: Path, objects: list[Path], name: str,
+         extra: tuple[str, ...] = ()) -> Path:
+    """Compile ``main_source`` with the same flags and link it with ``objects``."""
+    exe = build_dir / name
+    run([compiler(), *FLAGS, f"-I{GENERATED_C}", f"-I{CSRC}", f"-I{build_dir}",
+         str(main_source), *map(str, objects), "-o", str(exe), *extra, "-lm"])
+    return exe

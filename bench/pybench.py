@@ -1,0 +1,154 @@
+"""Contenders (d), from Python: the emitted NumPy module per call and batched,
+``sympy.lambdify`` without CSE, and a CasADi ``Function`` call.
+
+Per-call contenders run on the same states, interleaved over repetitions
+(the order rotates); each is warmed up first.  lambdify gets the kernel's
+outputs with every program step substituted, as a user who lambdifies the
+model's expressions would; where that tree is too large to print in
+reasonable time its size is reported instead.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import sympy as sp
+
+from . import states
+from .ctiming import Spread
+
+LAMBDIFY_MAX_NODES = 50_000
+KERNEL_INPUTS = {"ik": ("x",), "fk": ("q",), "jacobian": ("q", "x"),
+                 "jacobian_inverse": ("q", "x"), "jdot_qdot": ("q", "x", "qd"),
+                 "mass_matrix": ("q", "x"), "coriolis": ("q", "x", "qd"),
+                 "coriolis_matrix": ("q", "x", "qd"), "gravity": ("q", "x"),
+                 "inverse_dynamics": ("q", "qd", "qdd"), "forward_dynamics": ("q", "qd", "tau")}
+
+
+def substituted_outputs(spec) -> list[sp.Expr]:
+    """The outputs with every step substituted (no CSE): a DAG in memory, a tree in print."""
+    subs: dict[sp.Symbol, sp.Expr] = {}
+    for sym, expr in spec.steps:
+        subs[sym] = expr.xreplace(subs)
+    return [sp.sympify(o).xreplace(subs) for o in spec.output_exprs]
+
+
+def tree_size(exprs) -> int:
+    """Nodes of the expressions printed as trees (shared subtrees counted every time)."""
+    memo: dict[sp.Basic, int] = {}
+
+    def size(e: sp.Basic) -> int:
+        if e not in memo:
+            memo[e] = 1 + sum(size(a) for a in e.args)
+        return memo[e]
+
+    return sum(size(e) for e in exprs)
+
+
+def lambdified(spec):
+    """(callable(p, *vectors) -> list, tree size) or (None, tree size) when too large."""
+    outs = substituted_outputs(spec)
+    nodes = tree_size(outs)
+    if nodes > LAMBDIFY_MAX_NODES:
+        return None, nodes
+    args = [list(syms) for syms in spec.input_symbols]
+    return sp.lambdify(args, outs, modules="math", cse=False), nodes
+
+
+def _time_calls(fn, calls) -> float:
+    """ns per call of fn over the prepared argument tuples."""
+    t0 = time.perf_counter()
+    for args in calls:
+        fn(*args)
+    return 1e9 * (time.perf_counter() - t0) / len(calls)
+
+
+def per_call(contenders: dict[str, tuple], reps: int) -> dict[str, Spread]:
+    """Interleaved repetitions of every contender: name -> (fn, calls)."""
+    names = list(contenders)
+    for fn, calls in contenders.values():
+        _time_calls(fn, calls[: max(1, len(calls) // 10)])  # warm-up
+    ns: dict[str, list[float]] = {n: [] for n in names}
+    for r in range(reps):
+        for k in range(len(names)):
+            name = names[(k + r) % len(names)]
+            ns[name].append(_time_calls(*contenders[name]))
+    return {n: Spread.of(v) for n, v in ns.items()}
+
+
+def _vectors(st: states.States, names, n: int) -> list[tuple[np.ndarray, ...]]:
+    arrays = {"q": st.q, "x": st.x, "qd": st.qd, "qdd": st.qdd, "tau": st.tau}
+    return [tuple(np.array(arrays[a][i]) for a in names) for i in range(n)]
+
+
+def kernel_contenders(spec, fun, model, p, vecs):
+    """The per-call contenders of one kernel, all on the same states."""
+    lam, nodes = lambdified(spec)
+    pl = list(p)
+    contenders = {"numpy": (getattr(model, spec.name), [(p, *v) for v in vecs]),
+                  "casadi": (fun, [(np.array(pl), *v) for v in vecs])}
+    if lam is not None:
+        contenders["lambdify"] = (lam, [(pl, *[list(a) for a in v]) for v in vecs])
+    return contenders, nodes
+
+
+def batch(model, p, n: int, seed: int) -> tuple[float, float]:
+    """(seconds, ns per state) of inverse_dynamics on n states in one NumPy call (median of 3)."""
+    st = states.sample(model, p, min(n, 20_000), seed + 1)
+    reps = -(-n // st.n)
+    q, qd, qdd = (np.tile(a, (reps, 1))[:n] for a in (st.q, st.qd, st.qdd))
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        model.inverse_dynamics(p, q, qd, qdd)
+        times.append(time.perf_counter() - t0)
+    sec = float(np.median(times))
+    return sec, 1e9 * sec / n
+
+
+def section(cfg, work, model, res) -> list[str]:
+    from deltagen import kernels, lowering
+
+    spec_model = kernels.lumped_model()
+    funs = {lk.spec.name: lk.function for lk in lowering.lower_model(spec_model)}
+    st = states.sample(model, cfg.robot, cfg.py_calls, cfg.seed + 7)
+    rows = []
+    for spec in spec_model.kernels:
+        if spec.name not in KERNEL_INPUTS:
+            continue
+        vecs = _vectors(st, KERNEL_INPUTS[spec.name], cfg.py_calls)
+        contenders, nodes = kernel_contenders(spec, funs[spec.name], model, cfg.robot, vecs)
+        rows.append((spec.name, per_call(contenders, cfg.py_reps), nodes))
+    sec, ns_state = batch(model, cfg.robot, cfg.batch_states, cfg.seed)
+    return render(rows, res, cfg, sec, ns_state)
+
+
+def _vs_c(s: Spread | None, c_ns: float | None) -> str:
+    if s is None:
+        return "—"
+    text = f"{s.median / 1000:.1f} [{s.q1 / 1000:.1f}–{s.q3 / 1000:.1f}]"
+    return text + (f" ({s.median / c_ns:.0f}×)" if c_ns else "")
+
+
+def render(rows, res, cfg, sec: float, ns_state: float) -> list[str]:
+    lines = ["## From Python: µs per call (× the emitted C kernel's median)", "",
+             f"{cfg.py_calls} states per repetition, {cfg.py_reps} interleaved repetitions. "
+             "NumPy: the emitted module with shape-(3,) arrays; lambdify: `sympy.lambdify("
+             "..., modules='math', cse=False)` of the outputs with every step substituted; "
+             "CasADi: the lowered SX `Function` (outputs and checks) called with NumPy arrays.",
+             "", "| kernel | NumPy per call | lambdify, no CSE | expression tree nodes | CasADi Function |",
+             "|---|---|---|---|---|"]
+    for name, spreads, nodes in rows:
+        c = res.c.spread(name, "emitted") if res.c else None
+        c_ns = c.median if c else None
+        lam = _vs_c(spreads.get("lambdify"), c_ns) if "lambdify" in spreads else \
+            f"not printed (> {LAMBDIFY_MAX_NODES:,} nodes)"
+        lines.append(f"| `{name}` | {_vs_c(spreads['numpy'], c_ns)} | {lam} | {nodes:,} | "
+                     f"{_vs_c(spreads['casadi'], c_ns)} |")
+    c = res.c.spread("inverse_dynamics", "emitted") if res.c else None
+    ratio = f", {ns_state / c.median:.2f}× the emitted C per call" if c else ""
+    lines += ["", f"NumPy batch: `inverse_dynamics` on {cfg.batch_states:,} states in one call "
+              f"(FK included): {sec:.3f} s, {ns_state:.0f} ns per state{ratio} (median of 3; "
+              "target of issue 7: 10⁶ states under 1 s)."]
+    return lines

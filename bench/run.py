@@ -1,0 +1,137 @@
+"""Running the whole benchmark and writing bench/results.md.
+
+The report is rewritten after every part, so the C ratios are on disk while
+the slower parts still run.  ``Config.quick()`` is the test suite's setting:
+a few states, few repetitions, no MuJoCo simulation and no generation timing.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from . import build, ctiming, machine, report, states, sympy_c
+
+DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
+                 2.0 / 3.0, 9.81)  # Autonox RL5 (conventions file)
+RESULTS = build.BENCH_DIR / "results.md"
+
+
+@dataclass(frozen=True)
+class Config:
+    """Sizes of one benchmark run."""
+
+    robot: tuple[float, ...] = DEFAULT_ROBOT
+    robot_name: str = "autonox_rl5"
+    c_states: int = 4000
+    c_reps: int = 21
+    py_calls: int = 300
+    py_reps: int = 5
+    batch_states: int = 1_000_000
+    mujoco: bool = True
+    generate_timing: bool = True
+    seed: int = 20261213
+
+    @classmethod
+    def quick(cls) -> "Config":
+        return cls(c_states=64, c_reps=3, py_calls=5, py_reps=2, batch_states=2000,
+                   mujoco=False, generate_timing=False)
+
+
+@dataclass
+class Results:
+    """Everything measured so far (parts not run yet are None)."""
+
+    config: Config
+    machine: list[tuple[str, str]]
+    ops: dict[str, dict[str, int]]
+    c: ctiming.CTimings | None = None
+    sizes: dict[str, int | None] | None = None
+    python: list[str] | None = None
+    mujoco: list[str] | None = None
+    generate: list[str] | None = None
+
+
+def operation_counts() -> dict[str, dict[str, int]]:
+    """Operation count split of every lowered kernel (deltagen.opcount)."""
+    from deltagen import kernels, lowering, opcount
+
+    model = kernels.lumped_model()
+    return {lk.spec.name: opcount.count_operations(lk.function)
+            for lk in lowering.lower_model(model)}
+
+
+def render(res: Results) -> str:
+    cfg = res.config
+    lines = ["# deltagen benchmark", "",
+             "Written by `make bench` (bench/run.py). Numbers from one run on a shared "
+             "machine: read the ratios, not the absolute times.", "",
+             *report.machine_lines(res.machine), "",
+             f"Robot: {cfg.robot_name}, p = {tuple(round(v, 6) for v in cfg.robot)}.", ""]
+    if res.c is not None:
+        lines += report.c_section(res.c, res.ops, res.sizes or {}, " ".join(build.FLAGS))
+    for part in (res.python, res.mujoco, res.generate):
+        if part:
+            lines += part + [""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def write(res: Results, out: Path) -> None:
+    out.write_text(render(res), encoding="utf-8")
+
+
+def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, dict[str, int | None]]:
+    """States, SymPy C, objects, harness: the C timings (agreement asserted)."""
+    from deltagen import kernels
+
+    st = states.sample(model, cfg.robot, cfg.c_states, cfg.seed)
+    states_file = st.write(work / "states.bin")
+    _, sympy_src = sympy_c.write_sources(kernels.lumped_model(), work)
+    objs = build.build_contenders(work, sympy_src)
+    exe = build.link(work, build.CSRC / "harness.c", list(objs.paths.values()), "harness")
+    return ctiming.run_harness(exe, states_file, cfg.c_reps), objs.sizes
+
+
+def _log(msg: str) -> None:
+    print(f"[bench {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+
+
+def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) -> Results:
+    """Run every part in turn; rewrite ``out`` after each."""
+    from deltagen.runtime import generated_model
+
+    model = generated_model("delta_model")
+    with tempfile.TemporaryDirectory(prefix="deltagen-bench-") as tmp:
+        work = work or Path(tmp)
+        _log("operation counts")
+        res = Results(cfg, machine.description(), operation_counts())
+        _log(f"C kernels: {cfg.c_states} states x {cfg.c_reps} repetitions")
+        res.c, res.sizes = c_part(cfg, work, model)
+        write(res, out)
+        for name, part in _later_parts(cfg):
+            _log(name)
+            setattr(res, name, part(cfg, work, model, res))
+            write(res, out)
+    _log(f"wrote {out}")
+    return res
+
+
+def _later_parts(cfg: Config):
+    """(attribute, function) of the parts after the C timings, as far as they exist."""
+    from . import pybench
+
+    parts = [("python", pybench.section)]
+    if cfg.mujoco:
+        from . import mujoco_bench
+        parts.append(("mujoco", mujoco_bench.section))
+    if cfg.generate_timing:
+        from . import gentime
+        parts.append(("generate", gentime.section))
+    return parts
+
+
+def quick(out: Path) -> Results:
+    return main(replace(Config.quick()), out=out)

@@ -1,0 +1,58 @@
+"""``deltagen bench``: run the benchmark of bench/ and write bench/results.md.
+
+The harness lives in the repository's bench/ folder, not in the package: it
+is loaded from there as the package ``deltagen_bench`` (no sys.path change).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+from dataclasses import replace
+from pathlib import Path
+from types import ModuleType
+
+BENCH_DIR = Path(__file__).resolve().parents[2] / "bench"
+PACKAGE = "deltagen_bench"
+
+
+def load_bench(bench_dir: Path = BENCH_DIR) -> ModuleType:
+    """The bench/ folder as the package ``deltagen_bench``, with its module ``run``."""
+    if PACKAGE not in sys.modules:
+        init = bench_dir / "__init__.py"
+        if not init.is_file():
+            raise FileNotFoundError(f"{init} does not exist: bench/ is part of the repository")
+        spec = importlib.util.spec_from_file_location(
+            PACKAGE, init, submodule_search_locations=[str(bench_dir)])
+        assert spec is not None and spec.loader is not None
+        package = importlib.util.module_from_spec(spec)
+        sys.modules[PACKAGE] = package  # submodules import each other relatively
+        spec.loader.exec_module(package)
+    return importlib.import_module(f"{PACKAGE}.run")
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    run = load_bench()
+    cfg = run.Config.quick() if args.quick else run.Config()
+    changes = {k: v for k, v in (("c_states", args.states), ("c_reps", args.reps)) if v}
+    if args.no_mujoco:
+        changes["mujoco"] = False
+    run.main(replace(cfg, **changes), out=Path(args.out))
+    print(f"wrote {args.out}")
+    return 0
+
+
+def add_command(subparsers) -> None:
+    sp_ = subparsers.add_parser("bench", help="benchmark the emitted kernels (bench/)",
+                                description="benchmark the emitted kernels against "
+                                "hand-written C, the paper's numeric method, SymPy's C, "
+                                "Python contenders and MuJoCo; write a Markdown report")
+    sp_.add_argument("--out", default=str(BENCH_DIR / "results.md"), help="report file")
+    sp_.add_argument("--quick", action="store_true",
+                     help="a few states and repetitions, no MuJoCo run or generation timing")
+    sp_.add_argument("--states", type=int, help="states of the C loop")
+    sp_.add_argument("--reps", type=int, help="repetitions of the C loop")
+    sp_.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo part")
+    sp_.set_defaults(func=cmd_bench)

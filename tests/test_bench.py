@@ -1,0 +1,55 @@
+"""The benchmark harness (bench/) runs end to end on a few states, so it cannot rot.
+
+No speed is asserted here (timings are noisy); what is asserted is that every
+contender agrees with the emitted kernels (the harness raises otherwise) and
+that the report has its tables.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from deltagen.cli_bench import load_bench
+
+KERNELS = ("ik", "fk", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix", "coriolis",
+           "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics")
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    run = load_bench()
+    out = tmp_path_factory.mktemp("bench") / "results.md"
+    return run.main(run.Config.quick(), out=out), out.read_text(encoding="utf-8")
+
+
+def test_every_kernel_is_timed_for_every_c_contender(quick_run):
+    res, _ = quick_run
+    for kernel in KERNELS:
+        for contender in ("emitted", "handwritten", "sympy"):
+            assert len(res.c.ns[(kernel, contender)]) == res.config.c_reps, (kernel, contender)
+    assert ("coriolis_matrix", "paper") not in res.c.ns
+
+
+def test_contenders_agree_with_the_emitted_kernels(quick_run):
+    res, _ = quick_run
+    ctiming = load_bench().ctiming
+    assert ctiming.check_agreement(res.c) == []
+    assert {c for _, c in res.c.agreement} == {"emitted", "handwritten", "paper", "sympy"}
+
+
+def test_report_has_the_machine_and_the_tables(quick_run):
+    _, text = quick_run
+    assert "| CPU |" in text and "| C compiler |" in text
+    for kernel in KERNELS:
+        assert f"| `{kernel}` |" in text
+    assert "emitted ÷ hand-written" in text
+    assert "NumPy batch" in text
+
+
+def test_a_disagreeing_contender_is_reported():
+    ctiming = load_bench().ctiming
+    fake = ctiming.parse("meta 4 1\nagree fk handwritten 1.0e-3 0 0\n"
+                         "agree fk emitted 0 0 0\nagree gravity paper 1e-9 2 2\n")
+    problems = ctiming.check_agreement(fake)
+    assert len(problems) == 2
+    assert "fk/handwritten" in problems[0] and "gravity/paper" in problems[1]
