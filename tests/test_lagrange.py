@@ -1,0 +1,117 @@
+"""The general Lagrange path (generator/deltagen/lagrange.py).
+
+Proof: Codourey's lumped model written as energies (section 4.4) and pushed
+through the Lagrange path gives the same M, c, C, g, tau and q-ddot as the
+core's virtual-work kernels (section 4.3), to round-off, on every canonical
+robot.  The Lagrange kernels are evaluated through CasADi (lowering of their
+programs), the core's through the emitted NumPy module: two derivations and
+two evaluators share nothing but the closure terms.
+
+Also: the energy model rejects energies that are not what it assumes, and the
+metric of the rod model has the entries a hand calculation gives.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from conftest import ROBOTS, ROBOT_IDS, sample_states
+from deltagen import kernels, lagrange, lowering, rod
+from deltagen.symbols import PARAMS, QD, XD, Q, X
+
+N = 60
+SEED = 4242
+#: Round-off bound: the two derivations evaluate the same sums in a different
+#: order (e.g. I_b + m_nt (J^T J)_ij against the projection of A G); each entry
+#: is a few dozen operations on O(1) numbers, so 1e-15 relative per operation
+#: gives ~1e-14.  Measured worst over all robots: ~3e-15.
+ROUND_OFF = 1e-13
+
+
+@pytest.fixture(scope="module")
+def lagrange_lumped():
+    """CasADi Functions of the six dynamics kernels of the lumped model through lagrange.py."""
+    energy = lagrange.lumped_energy_model()
+    core = {k.name: k for k in kernels.LUMPED_KERNELS}
+    funs = {}
+    for name, builder in lagrange.DYNAMICS_BUILDERS.items():
+        kd = core[name]
+        spec = kernels.build_kernel(kernels.KernelDef(
+            name, kd.inputs, kd.output, kd.equation, kd.doc, functools.partial(builder, energy)))
+        funs[name] = (kd.inputs, lowering.lower_kernel(spec, f"lagrange_{name}").function)
+    return funs
+
+
+def _evaluate(fun, p, args):
+    """Evaluate a lowered kernel on n states: (n, size) of its first output."""
+    n = len(args[0])
+    mapped = fun.map(n)
+    out = mapped(np.array(p, dtype=float), *[np.asarray(a, dtype=float).T for a in args])[0]
+    return np.asarray(out).T
+
+
+@pytest.mark.parametrize("name", list(lagrange.DYNAMICS_BUILDERS))
+def test_lumped_model_from_energies_equals_virtual_work(model, lagrange_lumped, name):
+    """Worst relative error over all canonical robots and N seeded states, per kernel."""
+    inputs, fun = lagrange_lumped[name]
+    worst = 0.0
+    for robot_name, p in ROBOTS:
+        q, x, qd, qdd = sample_states(model, p, N, SEED)
+        tau = model.inverse_dynamics(p, q, qd, qdd)
+        values = {"q": q, "x": x, "qd": qd, "qdd": qdd, "tau": tau}
+        args = [values[n] for n in inputs]
+        got = _evaluate(fun, p, args)
+        want = getattr(model, name)(p, *args).reshape(len(q), -1)
+        scale = np.max(np.abs(want), axis=-1, keepdims=True)
+        err = float(np.max(np.abs(got - want) / scale))
+        assert err < ROUND_OFF, f"{robot_name}: {name} differs by {err:.2e} of its size"
+        worst = max(worst, err)
+    print(f"{name}: worst relative difference {worst:.2e} over {len(ROBOTS)} robots")
+
+
+def test_rod_metric_matches_hand_calculation():
+    """A of the rod model: A_qi,qi = I_a + m_f l_a^2 / 3 (|v_C|^2 = l_a^2 q-dot_i^2),
+    A_XX = (m_p + m_f) 1 (m_f/3 from each of three forearms), A_qi,X = (m_f/6) dC_i/dq_i,
+    no q_i-q_j coupling."""
+    a, v = lagrange.metric(rod.ROD)
+    p = PARAMS
+    for i in range(3):
+        assert sp.simplify(a[i, i] - (rod.I_A + rod.M_F * p.l_a ** 2 / 3)) == 0
+        dc = sp.diff(rod.geometry.elbow(i, Q[i]), Q[i])
+        for k in range(3):
+            assert sp.simplify(a[i, 3 + k] - rod.M_F / 6 * dc[k]) == 0
+        for j in range(3):
+            if j != i:
+                assert a[i, j] == 0
+            assert sp.simplify(a[3 + i, 3 + j] - (rod.M_P + rod.M_F) * int(i == j)) == 0
+    assert sp.simplify(sp.diff(v, X[2]) - (rod.M_P + 3 * rod.M_F / 2) * p.g) == 0
+
+
+def test_energy_model_rejects_bad_bodies():
+    """A kinetic energy with a linear term or a potential with a rate is refused by name."""
+    linear = lagrange.Body("pusher", QD[0] * sp.Symbol("k") + QD[1] ** 2, sp.Integer(0))
+    with pytest.raises(ValueError, match="pusher.*quadratic"):
+        lagrange.check_body(linear)
+    moving = lagrange.Body("drag", XD[0] ** 2, XD[1] * X[0])
+    with pytest.raises(ValueError, match="drag.*potential.*xd1"):
+        lagrange.check_body(moving)
+    lagrange.check_body(lagrange.Body("fine", Q[0] * QD[0] * XD[2], X[2] ** 2))
+
+
+@pytest.mark.parametrize("robot_id", ROBOT_IDS[:1])
+def test_lumped_energy_model_values(robot_id):
+    """The lumped placeholders take Codourey's values (eq. 16-18) from the same definitions."""
+    from deltagen import identification
+    p = dict(ROBOTS)[robot_id]
+    v = dict(zip(("r_a", "r_b", "l_a", "l_b", "m_plate", "m_payload", "m_forearm", "m_arm",
+                  "m_elbow", "i_motor", "r_forearm", "g"), p))
+    r = v["r_forearm"]
+    want = (v["i_motor"] + v["l_a"] ** 2 * (v["m_arm"] / 3 + v["m_elbow"] + r * v["m_forearm"]),
+            v["m_plate"] + v["m_payload"] + 3 * (1 - r) * v["m_forearm"],
+            v["l_a"] * (v["m_arm"] / 2 + v["m_elbow"] + r * v["m_forearm"]))
+    got = identification.base_parameters(lagrange.lumped_energy_model(), p)
+    np.testing.assert_allclose(got, want, rtol=1e-15)
