@@ -204,6 +204,38 @@ int delta_inverse_dynamics_batch(const delta_params *p, size_t n, const double *
 int delta_forward_dynamics(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double qdd[3]);
 int delta_forward_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *tau, double *qdd);
 
+/*
+ * delta_forearm_force: Axial force of each (massless) forearm, tension positive; computes x = fk(q) itself.
+ * Reference: thesis eq. 2.12 (Lagrange multipliers of the closure).
+ *   in  q     [3] rad: joint angles
+ *   in  qd    [3] rad/s: joint velocities
+ *   in  qdd   [3] rad/s^2: joint accelerations
+ *   out f     [3] N: axial force of each forearm, tension positive
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR if the result overflows.
+ */
+int delta_forearm_force(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double f[3]);
+int delta_forearm_force_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *f);
+
+/*
+ * delta_regressor: Identification regressor: tau = Y pi; computes x = fk(q) itself.
+ * Reference: Codourey eq. 24 linear in eq. 16-18 (identification.py).
+ *   in  q     [3] rad: joint angles
+ *   in  qd    [3] rad/s: joint velocities
+ *   in  qdd   [3] rad/s^2: joint accelerations
+ *   out Y     [3x3] SI: tau = Y pi, pi = (I_b, m_nt, m_b r_Gb)
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR if the result overflows.
+ */
+int delta_regressor(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double Y[9]);
+int delta_regressor_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *Y);
+
 #ifdef __cplusplus
 }
 #endif

@@ -12,6 +12,7 @@
 #include "delta_rod_model.h"
 
 static double casadi_fabs(double x) { return fabs(x); }
+static double casadi_fmin(double x, double y) { return fmin(x, y); }
 static double casadi_sign(double x) { return x < 0 ? -1 : (x > 0 ? 1 : x); }
 static double casadi_sq(double x) { return x * x; }
 
@@ -816,6 +817,233 @@ int delta_rod_jacobian_inverse_batch(const delta_params *p, size_t n, const doub
     if (Jinv == NULL || q == NULL || x == NULL) return DELTA_BAD_INPUT;
     for (i = 0; i < n; ++i) {
         status = delta_rod_jacobian_inverse(p, q + 3 * i, x + 3 * i, Jinv + 9 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+
+/* ---- singularity_measures: Distances to the serial and parallel singularities and the conditioning of J, so a controller can slow down before reaching them. (Codourey eq. 12-13 (the two factors of J)) ---- */
+
+static int delta_rod_singularity_measures_core(const double **arg, double **res) {
+  double a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  double a12, a13, a14, a15, a16, a17, a18, a19;
+  a00=arg[0]? arg[0][2] : 0;
+  a01=arg[1]? arg[1][0] : 0;
+  a02=sin(a01);
+  a02=(a00*a02);
+  a03=arg[2]? arg[2][0] : 0;
+  a04=arg[0]? arg[0][0] : 0;
+  a05=arg[0]? arg[0][1] : 0;
+  a04=(a04-a05);
+  a01=cos(a01);
+  a01=(a00*a01);
+  a05=(a04+a01);
+  a05=(a03-a05);
+  a06=(a02*a05);
+  a07=arg[2]? arg[2][2] : 0;
+  a02=(a07+a02);
+  a01=(a01*a02);
+  a06=(a06+a01);
+  a01=casadi_fabs(a06);
+  a08=arg[0]? arg[0][3] : 0;
+  a09=(a00*a08);
+  a01=(a01/a09);
+  a10=-5.0000000000000000e-01;
+  a11=(a10*a00);
+  a12=arg[1]? arg[1][1] : 0;
+  a13=sin(a12);
+  a14=(a11*a13);
+  a12=cos(a12);
+  a12=(a00*a12);
+  a15=(a04+a12);
+  a16=(a10*a15);
+  a16=(a03-a16);
+  a14=(a14*a16);
+  a17=8.6602540378443860e-01;
+  a18=(a17*a00);
+  a18=(a18*a13);
+  a19=arg[2]? arg[2][1] : 0;
+  a17=(a17*a15);
+  a17=(a19-a17);
+  a18=(a18*a17);
+  a14=(a14+a18);
+  a13=(a00*a13);
+  a13=(a07+a13);
+  a12=(a12*a13);
+  a14=(a14+a12);
+  a12=casadi_fabs(a14);
+  a12=(a12/a09);
+  a01=casadi_fmin(a01,a12);
+  a12=arg[1]? arg[1][2] : 0;
+  a18=sin(a12);
+  a11=(a11*a18);
+  a12=cos(a12);
+  a12=(a00*a12);
+  a04=(a04+a12);
+  a10=(a10*a04);
+  a03=(a03-a10);
+  a11=(a11*a03);
+  a10=-8.6602540378443860e-01;
+  a15=(a10*a00);
+  a15=(a15*a18);
+  a10=(a10*a04);
+  a10=(a19-a10);
+  a15=(a15*a10);
+  a11=(a11+a15);
+  a00=(a00*a18);
+  a07=(a07+a00);
+  a12=(a12*a07);
+  a11=(a11+a12);
+  a12=casadi_fabs(a11);
+  a12=(a12/a09);
+  a01=casadi_fmin(a01,a12);
+  if (res[0]!=0) res[0][0]=a01;
+  a01=(a17*a07);
+  a12=(a13*a10);
+  a01=(a01-a12);
+  a12=(a01*a05);
+  a09=(a13*a03);
+  a00=(a16*a07);
+  a09=(a09-a00);
+  a00=(a09*a19);
+  a12=(a12+a00);
+  a00=(a16*a10);
+  a18=(a17*a03);
+  a00=(a00-a18);
+  a18=(a00*a02);
+  a12=(a12+a18);
+  a12=casadi_fabs(a12);
+  a18=casadi_sq(a08);
+  a08=(a18*a08);
+  a08=(a12/a08);
+  if (res[0]!=0) res[0][1]=a08;
+  a06=casadi_sq(a06);
+  a01=casadi_sq(a01);
+  a01=(a06*a01);
+  a09=casadi_sq(a09);
+  a09=(a06*a09);
+  a01=(a01+a09);
+  a00=casadi_sq(a00);
+  a00=(a06*a00);
+  a01=(a01+a00);
+  a14=casadi_sq(a14);
+  a00=(a02*a10);
+  a09=(a07*a19);
+  a00=(a00-a09);
+  a00=casadi_sq(a00);
+  a00=(a14*a00);
+  a01=(a01+a00);
+  a00=(a05*a07);
+  a09=(a02*a03);
+  a00=(a00-a09);
+  a00=casadi_sq(a00);
+  a00=(a14*a00);
+  a01=(a01+a00);
+  a00=(a03*a19);
+  a09=(a05*a10);
+  a00=(a00-a09);
+  a00=casadi_sq(a00);
+  a00=(a14*a00);
+  a01=(a01+a00);
+  a11=casadi_sq(a11);
+  a00=(a13*a19);
+  a09=(a02*a17);
+  a00=(a00-a09);
+  a00=casadi_sq(a00);
+  a00=(a11*a00);
+  a01=(a01+a00);
+  a00=(a02*a16);
+  a09=(a05*a13);
+  a00=(a00-a09);
+  a00=casadi_sq(a00);
+  a00=(a11*a00);
+  a01=(a01+a00);
+  a00=(a05*a17);
+  a09=(a16*a19);
+  a00=(a00-a09);
+  a00=casadi_sq(a00);
+  a00=(a11*a00);
+  a01=(a01+a00);
+  a01=sqrt(a01);
+  a05=casadi_sq(a05);
+  a02=casadi_sq(a02);
+  a05=(a05+a02);
+  a19=casadi_sq(a19);
+  a05=(a05+a19);
+  a06=(a05/a06);
+  a16=casadi_sq(a16);
+  a17=casadi_sq(a17);
+  a16=(a16+a17);
+  a13=casadi_sq(a13);
+  a16=(a16+a13);
+  a14=(a16/a14);
+  a06=(a06+a14);
+  a03=casadi_sq(a03);
+  a10=casadi_sq(a10);
+  a03=(a03+a10);
+  a07=casadi_sq(a07);
+  a03=(a03+a07);
+  a11=(a03/a11);
+  a06=(a06+a11);
+  a06=sqrt(a06);
+  a01=(a01*a06);
+  a12=(a12/a01);
+  if (res[0]!=0) res[0][2]=a12;
+  a12=9.9999999999999995e-07;
+  a12=(a12*a18);
+  a05=(a05-a18);
+  a05=casadi_fabs(a05);
+  a05=(a12-a05);
+  if (res[1]!=0) res[1][0]=a05;
+  a16=(a16-a18);
+  a16=casadi_fabs(a16);
+  a16=(a12-a16);
+  if (res[1]!=0) res[1][1]=a16;
+  a03=(a03-a18);
+  a03=casadi_fabs(a03);
+  a12=(a12-a03);
+  if (res[1]!=0) res[1][2]=a12;
+  return 0;
+}
+
+static int delta_rod_singularity_measures_status(const double *chk) {
+    /* x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure */
+    if (!all_at_least(chk + 0, 3, 0.0)) return DELTA_BAD_INPUT;
+    return DELTA_OK;
+}
+
+int delta_rod_singularity_measures(const delta_params *p, const double q[3], const double x[3], double mu[3]) {
+    double pv[12];
+    double out[3];
+    double chk[3];
+    const double *arg[3];
+    double *res[2];
+    int status;
+    if (mu == NULL) return DELTA_BAD_INPUT;
+    status = load_params(p, pv);
+    if (status == DELTA_OK && (q == NULL || !all_finite(q, 3))) status = DELTA_BAD_INPUT;
+    if (status == DELTA_OK && (x == NULL || !all_finite(x, 3))) status = DELTA_BAD_INPUT;
+    if (status == DELTA_OK) {
+        arg[0] = pv;
+        arg[1] = q;
+        arg[2] = x;
+        res[0] = out;
+        res[1] = chk;
+        (void)delta_rod_singularity_measures_core(arg, res);
+        status = delta_rod_singularity_measures_status(chk);
+        if (status == DELTA_OK && !all_finite(out, 3)) status = DELTA_SINGULAR;
+    }
+    store(mu, out, 3, status);
+    return status;
+}
+
+int delta_rod_singularity_measures_batch(const delta_params *p, size_t n, const double *q, const double *x, double *mu) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (mu == NULL || q == NULL || x == NULL) return DELTA_BAD_INPUT;
+    for (i = 0; i < n; ++i) {
+        status = delta_rod_singularity_measures(p, q + 3 * i, x + 3 * i, mu + 3 * i);
         if (status > worst) worst = status;
     }
     return worst;

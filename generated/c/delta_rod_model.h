@@ -86,6 +86,19 @@ int delta_rod_jacobian_inverse(const delta_params *p, const double q[3], const d
 int delta_rod_jacobian_inverse_batch(const delta_params *p, size_t n, const double *q, const double *x, double *Jinv);
 
 /*
+ * delta_rod_singularity_measures: Distances to the serial and parallel singularities and the conditioning of J, so a controller can slow down before reaching them.
+ * Reference: Codourey eq. 12-13 (the two factors of J).
+ *   in  q     [3] rad: joint angles
+ *   in  x     [3] m: plate position that goes with q (from fk)
+ *   out mu    [3] 1: [type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, 1/(|J|_F |J^-1|_F)], 0 at a singularity
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR if the result overflows.
+ */
+int delta_rod_singularity_measures(const delta_params *p, const double q[3], const double x[3], double mu[3]);
+int delta_rod_singularity_measures_batch(const delta_params *p, size_t n, const double *q, const double *x, double *mu);
+
+/*
  * delta_rod_jdot_qdot: Velocity-product acceleration J-dot q-dot of the plate.
  * Reference: Codourey eq. 14, 25.
  *   in  q     [3] rad: joint angles

@@ -1591,3 +1591,364 @@ def forward_dynamics_with_status(p, q, qd, tau):
 def forward_dynamics(p, q, qd, tau):
     """Forward dynamics q-ddot = M^-1 (tau - c - g); computes x = fk(q) itself. NaN where the status is not OK; see forward_dynamics_with_status."""
     return forward_dynamics_with_status(p, q, qd, tau)[0]
+
+
+def forearm_force_with_status(p, q, qd, qdd):
+    """Axial force of each (massless) forearm, tension positive; computes x = fk(q) itself. (thesis eq. 2.12 (Lagrange multipliers of the closure))
+
+    q: (..., 3) rad, joint angles.
+    qd: (..., 3) rad/s, joint velocities.
+    qdd: (..., 3) rad/s^2, joint accelerations.
+    Returns (f, status): (..., 3) N, axial force of each forearm, tension positive;
+    status (...) int.
+    """
+    v, valid = _params(p)
+    r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
+    q = _state("q", q)
+    qd = _state("qd", qd)
+    qdd = _state("qdd", qdd)
+    shape = numpy.broadcast_shapes(q.shape[:-1], qd.shape[:-1], qdd.shape[:-1], valid.shape)
+    valid = valid & numpy.isfinite(q).all(axis=-1)
+    valid = valid & numpy.isfinite(qd).all(axis=-1)
+    valid = valid & numpy.isfinite(qdd).all(axis=-1)
+    with numpy.errstate(all="ignore"):
+        q0, q1, q2 = numpy.moveaxis(q, -1, 0)
+        qd0, qd1, qd2 = numpy.moveaxis(qd, -1, 0)
+        qdd0, qdd1, qdd2 = numpy.moveaxis(qdd, -1, 0)
+        _t0 = numpy.cos(q0)
+        _t1 = _t0*l_a
+        _t2 = r_a - r_b
+        _t3 = _t1 + _t2
+        _t4 = l_a*numpy.sin(q0)
+        _t5 = -_t4
+        _t6 = numpy.cos(q1)
+        _t7 = _t6*l_a
+        _t8 = _t2 + _t7
+        _t9 = l_a*numpy.sin(q1)
+        _t10 = -_t9
+        _t11 = numpy.cos(q2)
+        _t12 = _t11*l_a
+        _t13 = _t12 + _t2
+        _t14 = l_a*numpy.sin(q2)
+        _t15 = -_t14
+        _t29 = 2*l_b
+        rho0 = _t3
+        P0_2 = _t5
+        rho1 = _t8
+        P1_0 = -1/2*rho1
+        P1_1 = 0.86602540378443865*rho1
+        P1_2 = _t10
+        rho2 = _t13
+        P2_0 = -1/2*rho2
+        P2_1 = -0.86602540378443865*rho2
+        P2_2 = _t15
+        fk_a_2 = -P0_2 + P1_2
+        fk_b_2 = -P0_2 + P2_2
+        fk_n_0 = P1_1*fk_b_2 - P2_1*fk_a_2
+        rho0_2 = _t3
+        P0_2_2 = _t5
+        b0_0 = _t4
+        b0_2 = _t1
+        bb0_0 = _t1
+        bb0_2 = _t5
+        rho1_2 = _t8
+        P1_0_2 = -1/2*rho1_2
+        P1_1_2 = 0.86602540378443865*rho1_2
+        P1_2_2 = _t10
+        b1_0 = -1/2*_t9
+        b1_1 = 0.86602540378443865*_t9
+        b1_2 = _t7
+        bb1_0 = -1/2*_t7
+        bb1_1 = 0.86602540378443865*_t7
+        bb1_2 = _t10
+        rho2_2 = _t13
+        P2_0_2 = -1/2*rho2_2
+        P2_1_2 = -0.86602540378443865*rho2_2
+        P2_2_2 = _t15
+        b2_0 = -1/2*_t14
+        b2_1 = -0.86602540378443865*_t14
+        b2_2 = _t12
+        bb2_0 = -1/2*_t12
+        bb2_1 = -0.86602540378443865*_t12
+        bb2_2 = _t15
+        m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
+        dV_5 = g*m_nt
+        bd_00 = bb0_0*qd0
+        bd_02 = bb0_2*qd0
+        bd_10 = bb1_0*qd1
+        bd_11 = bb1_1*qd1
+        bd_12 = bb1_2*qd1
+        bd_20 = bb2_0*qd2
+        bd_21 = bb2_1*qd2
+        bd_22 = bb2_2*qd2
+        _t16 = -rho0
+        fk_a_0 = P1_0 + _t16
+        fk_b_0 = P2_0 + _t16
+        fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
+        fk_n_2 = -P1_1*fk_b_0 + P2_1*fk_a_0
+        fk_aa = P1_1**2 + fk_a_0**2 + fk_a_2**2
+        fk_bb = P2_1**2 + fk_b_0**2 + fk_b_2**2
+        fk_nn = fk_n_0**2 + fk_n_1**2 + fk_n_2**2
+        fk_half_inv_nn = (1/2)/fk_nn
+        fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
+        fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
+        fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
+        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
+        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
+        fk_x_1 = -fk_n_1*fk_t + fk_o_1
+        fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
+        s0_0 = fk_x_0 - rho0_2
+        _t17 = -fk_x_2
+        _t18 = -fk_x_0
+        _t19 = -fk_x_1
+        s0_2 = -P0_2_2 - _t17
+        D0 = b0_0*s0_0 + b0_2*s0_2
+        s1_0 = -P1_0_2 - _t18
+        s1_1 = -P1_1_2 - _t19
+        s1_2 = -P1_2_2 - _t17
+        D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
+        s2_0 = -P2_0_2 - _t18
+        s2_1 = -P2_1_2 - _t19
+        s2_2 = -P2_2_2 - _t17
+        D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
+        S_adj_00 = s1_1*s2_2 - s1_2*s2_1
+        S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
+        S_adj_02 = fk_x_1*s1_2 - s0_2*s1_1
+        S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
+        S_adj_11 = s0_0*s2_2 - s0_2*s2_0
+        S_adj_12 = -s0_0*s1_2 + s0_2*s1_0
+        S_adj_20 = s1_0*s2_1 - s1_1*s2_0
+        S_adj_21 = fk_x_1*s2_0 - s0_0*s2_1
+        S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
+        S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
+        S_inv_det = 1/S_det
+        _t22 = D0*qd0
+        _t23 = D1*qd1
+        _t24 = D2*qd2
+        _t28 = (1/2)*S_inv_det
+        xd_0 = S_inv_det*(-S_adj_00*_t22 - S_adj_01*_t23 - S_adj_02*_t24)
+        xd_1 = S_inv_det*(-S_adj_10*_t22 - S_adj_11*_t23 - S_adj_12*_t24)
+        xd_2 = S_inv_det*(-S_adj_20*_t22 - S_adj_21*_t23 - S_adj_22*_t24)
+        sd_00 = b0_0*qd0 + xd_0
+        sd_02 = b0_2*qd0 + xd_2
+        sd_10 = b1_0*qd1 + xd_0
+        sd_11 = b1_1*qd1 + xd_1
+        sd_12 = b1_2*qd1 + xd_2
+        sd_20 = b2_0*qd2 + xd_0
+        sd_21 = b2_1*qd2 + xd_1
+        sd_22 = b2_2*qd2 + xd_2
+        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
+        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
+        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
+        _t25 = -D0*qdd0 + bias_0
+        _t26 = -D1*qdd1 + bias_1
+        _t27 = -D2*qdd2 + bias_2
+        xdd_0 = S_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
+        xdd_1 = S_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
+        xdd_2 = S_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
+        Fy_3 = m_nt*xdd_0
+        Fy_4 = m_nt*xdd_1
+        Fy_5 = dV_5 + m_nt*xdd_2
+        lam_0 = _t28*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
+        lam_1 = _t28*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
+        lam_2 = _t28*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
+        f_0 = -_t29*lam_0
+        f_1 = -_t29*lam_1
+        f_2 = -_t29*lam_2
+        return _finish(shape, valid, (
+            f_0,
+            f_1,
+            f_2,
+        ), (3,), (
+            (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+        ))
+
+
+def forearm_force(p, q, qd, qdd):
+    """Axial force of each (massless) forearm, tension positive; computes x = fk(q) itself. NaN where the status is not OK; see forearm_force_with_status."""
+    return forearm_force_with_status(p, q, qd, qdd)[0]
+
+
+def regressor_with_status(p, q, qd, qdd):
+    """Identification regressor: tau = Y pi; computes x = fk(q) itself. (Codourey eq. 24 linear in eq. 16-18 (identification.py))
+
+    q: (..., 3) rad, joint angles.
+    qd: (..., 3) rad/s, joint velocities.
+    qdd: (..., 3) rad/s^2, joint accelerations.
+    Returns (Y, status): (..., 3, 3) SI, tau = Y pi, pi = (I_b, m_nt, m_b r_Gb);
+    status (...) int.
+    """
+    v, valid = _params(p)
+    r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
+    q = _state("q", q)
+    qd = _state("qd", qd)
+    qdd = _state("qdd", qdd)
+    shape = numpy.broadcast_shapes(q.shape[:-1], qd.shape[:-1], qdd.shape[:-1], valid.shape)
+    valid = valid & numpy.isfinite(q).all(axis=-1)
+    valid = valid & numpy.isfinite(qd).all(axis=-1)
+    valid = valid & numpy.isfinite(qdd).all(axis=-1)
+    with numpy.errstate(all="ignore"):
+        q0, q1, q2 = numpy.moveaxis(q, -1, 0)
+        qd0, qd1, qd2 = numpy.moveaxis(qd, -1, 0)
+        qdd0, qdd1, qdd2 = numpy.moveaxis(qdd, -1, 0)
+        _t0 = numpy.cos(q0)
+        _t1 = _t0*l_a
+        _t2 = r_a - r_b
+        _t3 = _t1 + _t2
+        _t4 = l_a*numpy.sin(q0)
+        _t5 = -_t4
+        _t6 = numpy.cos(q1)
+        _t7 = _t6*l_a
+        _t8 = _t2 + _t7
+        _t9 = l_a*numpy.sin(q1)
+        _t10 = -_t9
+        _t11 = numpy.cos(q2)
+        _t12 = _t11*l_a
+        _t13 = _t12 + _t2
+        _t14 = l_a*numpy.sin(q2)
+        _t15 = -_t14
+        rho0 = _t3
+        P0_2 = _t5
+        rho1 = _t8
+        P1_0 = -1/2*rho1
+        P1_1 = 0.86602540378443865*rho1
+        P1_2 = _t10
+        rho2 = _t13
+        P2_0 = -1/2*rho2
+        P2_1 = -0.86602540378443865*rho2
+        P2_2 = _t15
+        fk_a_2 = -P0_2 + P1_2
+        fk_b_2 = -P0_2 + P2_2
+        fk_n_0 = P1_1*fk_b_2 - P2_1*fk_a_2
+        rho0_2 = _t3
+        P0_2_2 = _t5
+        b0_0 = _t4
+        b0_2 = _t1
+        bb0_0 = _t1
+        bb0_2 = _t5
+        rho1_2 = _t8
+        P1_0_2 = -1/2*rho1_2
+        P1_1_2 = 0.86602540378443865*rho1_2
+        P1_2_2 = _t10
+        b1_0 = -1/2*_t9
+        b1_1 = 0.86602540378443865*_t9
+        b1_2 = _t7
+        bb1_0 = -1/2*_t7
+        bb1_1 = 0.86602540378443865*_t7
+        bb1_2 = _t10
+        rho2_2 = _t13
+        P2_0_2 = -1/2*rho2_2
+        P2_1_2 = -0.86602540378443865*rho2_2
+        P2_2_2 = _t15
+        b2_0 = -1/2*_t14
+        b2_1 = -0.86602540378443865*_t14
+        b2_2 = _t12
+        bb2_0 = -1/2*_t12
+        bb2_1 = -0.86602540378443865*_t12
+        bb2_2 = _t15
+        bd_00 = bb0_0*qd0
+        bd_02 = bb0_2*qd0
+        bd_10 = bb1_0*qd1
+        bd_11 = bb1_1*qd1
+        bd_12 = bb1_2*qd1
+        bd_20 = bb2_0*qd2
+        bd_21 = bb2_1*qd2
+        bd_22 = bb2_2*qd2
+        dV_0 = -_t0*g
+        dV_1 = -_t6*g
+        dV_2 = -_t11*g
+        _t16 = -rho0
+        fk_a_0 = P1_0 + _t16
+        fk_b_0 = P2_0 + _t16
+        fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
+        fk_n_2 = -P1_1*fk_b_0 + P2_1*fk_a_0
+        fk_aa = P1_1**2 + fk_a_0**2 + fk_a_2**2
+        fk_bb = P2_1**2 + fk_b_0**2 + fk_b_2**2
+        fk_nn = fk_n_0**2 + fk_n_1**2 + fk_n_2**2
+        fk_half_inv_nn = (1/2)/fk_nn
+        fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
+        fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
+        fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
+        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
+        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
+        fk_x_1 = -fk_n_1*fk_t + fk_o_1
+        fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
+        s0_0 = fk_x_0 - rho0_2
+        _t17 = -fk_x_2
+        _t18 = -fk_x_0
+        _t19 = -fk_x_1
+        s0_2 = -P0_2_2 - _t17
+        D0 = b0_0*s0_0 + b0_2*s0_2
+        s1_0 = -P1_0_2 - _t18
+        s1_1 = -P1_1_2 - _t19
+        s1_2 = -P1_2_2 - _t17
+        D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
+        s2_0 = -P2_0_2 - _t18
+        s2_1 = -P2_1_2 - _t19
+        s2_2 = -P2_2_2 - _t17
+        D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
+        S_adj_00 = s1_1*s2_2 - s1_2*s2_1
+        S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
+        S_adj_02 = fk_x_1*s1_2 - s0_2*s1_1
+        S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
+        S_adj_11 = s0_0*s2_2 - s0_2*s2_0
+        S_adj_12 = -s0_0*s1_2 + s0_2*s1_0
+        S_adj_20 = s1_0*s2_1 - s1_1*s2_0
+        S_adj_21 = fk_x_1*s2_0 - s0_0*s2_1
+        S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
+        S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
+        S_inv_det = 1/S_det
+        _t20 = D0*qd0
+        _t21 = D1*qd1
+        _t22 = D2*qd2
+        xd_0 = S_inv_det*(-S_adj_00*_t20 - S_adj_01*_t21 - S_adj_02*_t22)
+        xd_1 = S_inv_det*(-S_adj_10*_t20 - S_adj_11*_t21 - S_adj_12*_t22)
+        xd_2 = S_inv_det*(-S_adj_20*_t20 - S_adj_21*_t21 - S_adj_22*_t22)
+        sd_00 = b0_0*qd0 + xd_0
+        sd_02 = b0_2*qd0 + xd_2
+        sd_10 = b1_0*qd1 + xd_0
+        sd_11 = b1_1*qd1 + xd_1
+        sd_12 = b1_2*qd1 + xd_2
+        sd_20 = b2_0*qd2 + xd_0
+        sd_21 = b2_1*qd2 + xd_1
+        sd_22 = b2_2*qd2 + xd_2
+        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
+        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
+        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
+        _t23 = -D0*qdd0 + bias_0
+        _t24 = -D1*qdd1 + bias_1
+        _t25 = -D2*qdd2 + bias_2
+        xdd_0 = S_inv_det*(S_adj_00*_t23 + S_adj_01*_t24 + S_adj_02*_t25)
+        xdd_1 = S_inv_det*(S_adj_10*_t23 + S_adj_11*_t24 + S_adj_12*_t25)
+        xdd_2 = S_inv_det*(S_adj_20*_t23 + S_adj_21*_t24 + S_adj_22*_t25)
+        Fy_5 = g + xdd_2
+        Y1_JtF_st_0 = S_inv_det*(Fy_5*S_adj_20 + S_adj_00*xdd_0 + S_adj_10*xdd_1)
+        Y1_JtF_st_1 = S_inv_det*(Fy_5*S_adj_21 + S_adj_01*xdd_0 + S_adj_11*xdd_1)
+        Y1_JtF_st_2 = S_inv_det*(Fy_5*S_adj_22 + S_adj_02*xdd_0 + S_adj_12*xdd_1)
+        Y1_JtF_0 = -D0*Y1_JtF_st_0
+        Y1_JtF_1 = -D1*Y1_JtF_st_1
+        Y1_JtF_2 = -D2*Y1_JtF_st_2
+        return _finish(shape, valid, (
+            qdd0,
+            Y1_JtF_0,
+            dV_0,
+            qdd1,
+            Y1_JtF_1,
+            dV_1,
+            qdd2,
+            Y1_JtF_2,
+            dV_2,
+        ), (3, 3,), (
+            (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+        ))
+
+
+def regressor(p, q, qd, qdd):
+    """Identification regressor: tau = Y pi; computes x = fk(q) itself. NaN where the status is not OK; see regressor_with_status."""
+    return regressor_with_status(p, q, qd, qdd)[0]

@@ -399,6 +399,109 @@ def jacobian_inverse(p, q, x):
     return jacobian_inverse_with_status(p, q, x)[0]
 
 
+def singularity_measures_with_status(p, q, x):
+    """Distances to the serial and parallel singularities and the conditioning of J, so a controller can slow down before reaching them. (Codourey eq. 12-13 (the two factors of J))
+
+    q: (..., 3) rad, joint angles.
+    x: (..., 3) m, plate position that goes with q (from fk).
+    Returns (mu, status): (..., 3) 1, [type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, 1/(|J|_F |J^-1|_F)], 0 at a singularity;
+    status (...) int.
+    """
+    v, valid = _params(p)
+    r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
+    q = _state("q", q)
+    x = _state("x", x)
+    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], valid.shape)
+    valid = valid & numpy.isfinite(q).all(axis=-1)
+    valid = valid & numpy.isfinite(x).all(axis=-1)
+    with numpy.errstate(all="ignore"):
+        q0, q1, q2 = numpy.moveaxis(q, -1, 0)
+        x0, x1, x2 = numpy.moveaxis(x, -1, 0)
+        _t0 = l_a*numpy.cos(q0)
+        _t1 = r_a - r_b
+        _t2 = l_a*numpy.sin(q0)
+        _t3 = -_t2
+        _t4 = -x0
+        _t5 = -x2
+        _t6 = l_a*numpy.cos(q1)
+        _t7 = l_a*numpy.sin(q1)
+        _t8 = -_t7
+        _t9 = -x1
+        _t10 = l_a*numpy.cos(q2)
+        _t11 = l_a*numpy.sin(q2)
+        _t12 = -_t11
+        _t13 = l_b**2
+        _t14 = -_t13
+        _t18 = 1/(l_a*l_b)
+        _t23 = 9.9999999999999995e-7*_t13
+        rho0 = _t0 + _t1
+        P0_2 = _t3
+        s0_0 = -_t4 - rho0
+        s0_2 = -P0_2 - _t5
+        b0_0 = _t2
+        b0_2 = _t0
+        D0 = b0_0*s0_0 + b0_2*s0_2
+        rho1 = _t1 + _t6
+        P1_0 = -1/2*rho1
+        P1_1 = 0.86602540378443865*rho1
+        P1_2 = _t8
+        s1_0 = -P1_0 - _t4
+        s1_1 = -P1_1 - _t9
+        s1_2 = -P1_2 - _t5
+        b1_0 = -1/2*_t7
+        b1_1 = 0.86602540378443865*_t7
+        b1_2 = _t6
+        D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
+        rho2 = _t1 + _t10
+        P2_0 = -1/2*rho2
+        P2_1 = -0.86602540378443865*rho2
+        P2_2 = _t12
+        s2_0 = -P2_0 - _t4
+        s2_1 = -P2_1 - _t9
+        s2_2 = -P2_2 - _t5
+        b2_0 = -1/2*_t11
+        b2_1 = -0.86602540378443865*_t11
+        b2_2 = _t10
+        D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
+        S_adj_00 = s1_1*s2_2 - s1_2*s2_1
+        S_adj_01 = s0_2*s2_1 - s2_2*x1
+        S_adj_02 = -s0_2*s1_1 + s1_2*x1
+        S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
+        S_adj_11 = s0_0*s2_2 - s0_2*s2_0
+        S_adj_12 = -s0_0*s1_2 + s0_2*s1_0
+        S_adj_20 = s1_0*s2_1 - s1_1*s2_0
+        S_adj_21 = -s0_0*s2_1 + s2_0*x1
+        S_adj_22 = s0_0*s1_1 - s1_0*x1
+        S_det = S_adj_00*s0_0 + S_adj_10*x1 + S_adj_20*s0_2
+        mu_serial = numpy.minimum(numpy.minimum(_t18*abs(D0), _t18*abs(D1)), _t18*abs(D2))
+        _t15 = s0_0**2 + s0_2**2 + x1**2
+        _t16 = s1_0**2 + s1_1**2 + s1_2**2
+        _t17 = s2_0**2 + s2_1**2 + s2_2**2
+        _t19 = abs(S_det)
+        _t20 = D0**2
+        _t21 = D1**2
+        _t22 = D2**2
+        phi0 = _t14 + _t15
+        phi1 = _t14 + _t16
+        phi2 = _t14 + _t17
+        mu_parallel = _t19/l_b**3
+        mu_adj_d = numpy.sqrt(S_adj_00**2*_t20 + S_adj_01**2*_t21 + S_adj_02**2*_t22 + S_adj_10**2*_t20 + S_adj_11**2*_t21 + S_adj_12**2*_t22 + S_adj_20**2*_t20 + S_adj_21**2*_t21 + S_adj_22**2*_t22)
+        mu_jinv = numpy.sqrt(_t15/_t20 + _t16/_t21 + _t17/_t22)
+        mu_inv_cond = _t19/(mu_adj_d*mu_jinv)
+        return _finish(shape, valid, (
+            mu_serial,
+            mu_parallel,
+            mu_inv_cond,
+        ), (3,), (
+            (0.0, BAD_INPUT, (_t23 - abs(phi0), _t23 - abs(phi1), _t23 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+        ))
+
+
+def singularity_measures(p, q, x):
+    """Distances to the serial and parallel singularities and the conditioning of J, so a controller can slow down before reaching them. NaN where the status is not OK; see singularity_measures_with_status."""
+    return singularity_measures_with_status(p, q, x)[0]
+
+
 def jdot_qdot_with_status(p, q, x, qd):
     """Velocity-product acceleration J-dot q-dot of the plate. (Codourey eq. 14, 25)
 

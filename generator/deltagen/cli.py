@@ -105,7 +105,7 @@ def _add_core_commands(sub) -> None:
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
-_COMMAND_MODULES: tuple[str, ...] = ()
+_COMMAND_MODULES: tuple[str, ...] = ("cli_bench",)
 
 
 def parser() -> argparse.ArgumentParser:

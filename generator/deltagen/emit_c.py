@@ -132,8 +132,9 @@ def c_kernels(variant: CVariant, lowered: tuple[LoweredKernel, ...]) -> tuple[CK
 
 
 def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
-           variant: CVariant) -> list[Path]:
-    """Write ``{variant.module}.h`` and ``.c`` (and the shared ``delta_common.h``)."""
+           variant: CVariant) -> tuple[list[Path], tuple[CKernel, ...]]:
+    """Write ``{variant.module}.h`` and ``.c`` (and the shared ``delta_common.h``);
+    return the files and the kernels as emitted (for the fuzz target)."""
     kernels = c_kernels(variant, lowered)
     helpers = sorted({h for k in kernels for h in _HELPERS if h + "(" in k.body})
     ctx = dict(model=model, v=variant, real=variant.real, f=variant.math_suffix,
@@ -150,4 +151,25 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
         path = out_dir / fname
         path.write_text(text, encoding="utf-8")
         written.append(path)
-    return written
+    return written, kernels
+
+
+def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path) -> list[Path]:
+    """Write ``delta_fuzz.c``: a libFuzzer target over every kernel of every C variant."""
+    ports = sorted({port.name for _, ks in variants for k in ks for port in k.spec.inputs[1:]},
+                   key=lambda n: (n not in ("q", "x"), n))
+    widest_in = max(port.size for _, ks in variants for k in ks for port in k.spec.inputs[1:])
+    widest_out = max(k.spec.output.size for _, ks in variants for k in ks)
+    ctx = dict(variants=[_FuzzVariant(v.prefix, v.module, v.real, ks) for v, ks in variants],
+               ports=ports, pool=2 * widest_in, out_size=2 * widest_out)
+    path = out_dir / "delta_fuzz.c"
+    path.write_text(render("c_fuzz.c.j2", ctx), encoding="utf-8")
+    return [path]
+
+
+@dataclass(frozen=True)
+class _FuzzVariant:
+    prefix: str
+    module: str
+    real: str
+    kernels: tuple[CKernel, ...]

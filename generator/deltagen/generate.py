@@ -43,6 +43,7 @@ class GenerationReport:
     stages: list[tuple[str, float]] = field(default_factory=list)
     operations: dict[str, dict[str, int]] = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
+    c_variants: list = field(default_factory=list)
 
 
 # The modules whose source shapes the emitted files (the input hash covers them).
@@ -89,8 +90,10 @@ def _emit_c_variant(model: kernels.ModelSpec, variant: emit_c.CVariant, tmp: Pat
         for lk in lowered:
             report.operations[f"{variant.prefix}_{lk.spec.name}"] = opcount.count_operations(
                 lk.function)
-    report.files += _timed(report, f"emit C {variant.prefix}", emit_c.emit_c, model, lowered,
-                           tmp / "c", variant, progress=progress)
+    files, ckernels = _timed(report, f"emit C {variant.prefix}", emit_c.emit_c, model, lowered,
+                             tmp / "c", variant, progress=progress)
+    report.files += files
+    report.c_variants.append((variant, ckernels))
 
 
 def _emit_model(name: str, model: kernels.ModelSpec, tmp: Path, report: GenerationReport,
@@ -127,6 +130,8 @@ def generate(config: GenerationConfig, progress=None,
             _emit_model(name, model, tmp, report, progress)
             if fail_after == f"emit {name}":
                 raise RuntimeError(f"generation stopped on purpose after 'emit {name}'")
+        (tmp / "fuzz").mkdir()
+        report.files += emit_c.emit_fuzz(report.c_variants, tmp / "fuzz")
         (tmp / "manifest.json").write_text(json.dumps(manifest(), indent=2, sort_keys=True)
                                            + "\n", encoding="utf-8")
         _swap_in(tmp, out)

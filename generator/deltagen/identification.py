@@ -65,6 +65,11 @@ def build_regressor(model: lagrange.EnergyModel, prog: Program) -> lagrange.Buil
     return sp.Matrix.hstack(*cols), checks
 
 
+def build_lumped_regressor(prog: Program) -> lagrange.Built:
+    """Kernel body of the lumped model's regressor, pi = (I_b, m_nt, m_b r_Gb)."""
+    return build_regressor(lagrange.lumped_energy_model(), prog)
+
+
 def base_parameters(model: lagrange.EnergyModel, p) -> np.ndarray:
     """pi(p) of the model for the twelve parameters p, evaluated from the same
     SymPy definitions the kernels use (k,)."""

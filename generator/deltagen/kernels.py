@@ -12,7 +12,7 @@ from typing import Callable
 
 import sympy as sp
 
-from . import dynamics, kinematics
+from . import dynamics, forces, identification, kinematics
 from .program import Check, Program
 from .symbols import PARAMS, QD, QDD, TAU, Q, X
 
@@ -204,6 +204,16 @@ LUMPED_KERNELS: tuple[KernelDef, ...] = (
               "Codourey eq. 27 solved for q-ddot",
               "Forward dynamics q-ddot = M^-1 (tau - c - g); computes x = fk(q) itself.",
               _forward_dynamics),
+    KernelDef("forearm_force", ("q", "qd", "qdd"),
+              Port("f", (3,), "N", "axial force of each forearm, tension positive"),
+              "thesis eq. 2.12 (Lagrange multipliers of the closure)",
+              "Axial force of each (massless) forearm, tension positive; computes x = fk(q) "
+              "itself.", forces.build_lumped_forearm_force),
+    KernelDef("regressor", ("q", "qd", "qdd"),
+              Port("Y", (3, 3), "SI", "tau = Y pi, pi = (I_b, m_nt, m_b r_Gb)"),
+              "Codourey eq. 24 linear in eq. 16-18 (identification.py)",
+              "Identification regressor: tau = Y pi; computes x = fk(q) itself.",
+              identification.build_lumped_regressor),
 )
 
 

@@ -68,8 +68,7 @@ def rod_energy_model() -> lagrange.EnergyModel:
 
 
 ROD = rod_energy_model()
-FORCE_PORT = Port("f", (3,), "N", "axial force of each forearm, tension positive")
-_KINEMATICS = ("ik", "fk", "jacobian", "jacobian_inverse", "jdot_qdot")
+_KINEMATICS = ("ik", "fk", "jacobian", "jacobian_inverse", "singularity_measures", "jdot_qdot")
 _EQUATION = "thesis eq. 2.4-2.14 carried through the closure (lagrange.py)"
 _DOCS = {
     "mass_matrix": "Mass matrix M = G^T A G of the rod model, G = [1; J].",
@@ -96,9 +95,9 @@ def _dynamics_defs() -> tuple[KernelDef, ...]:
 def rod_kernel_defs() -> tuple[KernelDef, ...]:
     """The full kernel set of the conventions file, then forearm forces and the regressor."""
     by_name = {k.name: k for k in kernels.LUMPED_KERNELS}
-    kin = tuple(by_name[n] for n in _KINEMATICS)
+    kin = tuple(by_name[n] for n in _KINEMATICS if n in by_name)
     extra = (
-        KernelDef("forearm_force", ("q", "qd", "qdd"), FORCE_PORT,
+        KernelDef("forearm_force", ("q", "qd", "qdd"), by_name["forearm_force"].output,
                   "thesis eq. 2.12 (Lagrange multipliers of the closure)",
                   "Axial force of each forearm (tension positive), rod model; "
                   "computes x = fk(q) itself.",
