@@ -1,0 +1,128 @@
+"""The thesis's task-function controllers and their robustness analysis
+(deltagen.control.task_space, .robustness, .camera)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import reference as ref
+from conftest import ROBOT_BY_NAME, sample_states
+from deltagen.control.camera import StereoCamera
+from deltagen.control.robustness import analyse, compare, k_prime, sweep_cases
+from deltagen.control.task_space import (THESIS_BETA0, Estimates, TaskCase, TaskGains, TaskSim,
+                                         ThesisFrame, simulate)
+from deltagen.control.trajectories import conveyor
+from deltagen.params import RobotParams
+
+RL5 = ROBOT_BY_NAME["autonox_rl5"]
+CAMERA = StereoCamera(centre=(0.0, 0.0, -0.2))
+GAINS = TaskGains(kp=(10.0,) * 3, ki=(25.0,) * 3)
+
+
+def test_frame_mapping_reproduces_the_thesis_ik(model):
+    """theta from the thesis's (1.10)-(1.11) in its frame is -q (ours), with
+    x_th = Rz(beta0) x and beta_i = phi_i + beta0."""
+    q, x, _, _ = sample_states(model, RL5, 40, seed=11)
+    fr = ThesisFrame()
+    x_th = fr.to_thesis(x)
+    assert np.allclose(x_th, np.einsum("ab,nb->na", ref.rz(THESIS_BETA0), x))
+    a, b, c = ref.thesis_abc(RL5, x_th, ref.PHI + THESIS_BETA0)
+    theta = 2 * np.arctan((-a - np.sqrt(a * a + b * b - c * c)) / (c - b))
+    assert np.allclose(np.angle(np.exp(1j * (theta + q))), 0.0, atol=1e-9)
+    assert np.allclose(fr.from_thesis(x_th), x)
+
+
+def test_thesis_jacobians_are_inverse_and_signed(model):
+    q, x, qd, _ = sample_states(model, RL5, 20, seed=12)
+    fr = ThesisFrame()
+    jt, jx = fr.j_theta(model, RL5, q, x), fr.j_x(model, RL5, q, x)
+    assert np.allclose(jx @ jt, np.eye(3), atol=1e-10)
+    # theta-dot = -q-dot and x_th-dot = Rz x-dot: J_theta maps one to the other
+    xd = np.einsum("nij,nj->ni", model.jacobian(RL5, q, x), qd)
+    assert np.allclose(np.einsum("nij,nj->ni", jt, fr.to_thesis(xd)), -qd, atol=1e-10)
+
+
+def test_camera_signals_jacobian_and_inverse():
+    x = np.array([[0.1, -0.2, -0.9], [-0.3, 0.05, -1.1]])
+    s = CAMERA.signals(x)
+    assert np.allclose(CAMERA.position(s), x, atol=1e-12)
+    h = 1e-6
+    fd = np.stack([(CAMERA.signals(x + h * e) - CAMERA.signals(x - h * e)) / (2 * h)
+                   for e in np.eye(3)], -1)
+    assert np.allclose(CAMERA.jacobian(x), fd, rtol=1e-7, atol=1e-6)
+    assert np.all(np.linalg.det(CAMERA.jacobian(x)) != 0)
+    with pytest.raises(ValueError, match="not below the camera"):
+        CAMERA.signals([0.0, 0.0, 0.1])
+    with pytest.raises(ValueError, match="focal = -1"):
+        StereoCamera(focal=-1.0)
+
+
+@pytest.fixture(scope="module")
+def run():
+    robot = RobotParams(*RL5)
+    sim = TaskSim(robot, conveyor((-0.15, -0.07, -0.9), (0.2, 0.1, 0.0)), CAMERA,
+                  duration=1.5, start_offset=(0.0, 0.0, 0.0))
+    wrong = RobotParams(*RL5[:2], 1.08 * RL5[2], 0.95 * RL5[3], *RL5[4:])
+    d_c = (1.2, 0.8, 1.0)
+    cases = [TaskCase("p-cart", GAINS, Estimates(d_c, (0.005, -0.003, 0.002)), "dc"),
+             TaskCase("pi-cart", GAINS, Estimates(d_c, (0.005, -0.003, 0.002)), "dc"),
+             TaskCase("p-sensor", GAINS, Estimates(d_c, (4.0, -3.0, 2.0)), "dc"),
+             TaskCase("pi-sensor", GAINS, Estimates(d_c), "dc"),
+             TaskCase("p-cart", GAINS, Estimates(robot=wrong), "params"),
+             TaskCase("p-cart", GAINS, Estimates((1.0, -1.0, 1.0)), "flip"),
+             TaskCase("p-cart", TaskGains(kp=(900.0,) * 3), Estimates((2.5,) * 3), "fast")]
+    res = simulate(sim, cases)
+    return res, compare(res)
+
+
+def test_p_steady_error_matches_the_prediction(run):
+    _, rows = run
+    for r in rows[0], rows[2]:
+        assert np.linalg.norm(r["predicted"]) > 1.0  # mm or px: a real error
+        assert np.allclose(r["simulated"], r["predicted"], rtol=2e-3,
+                           atol=2e-3 * np.linalg.norm(r["predicted"]))
+    r = rows[4]  # wrong parameters: K' varies along the path, the prediction is quasi-static
+    assert np.linalg.norm(r["simulated"] - r["predicted"]) < 0.15 * np.linalg.norm(r["predicted"])
+
+
+def test_pi_removes_the_steady_error(run):
+    _, rows = run
+    for p_row, pi_row in ((rows[0], rows[1]), (rows[2], rows[3])):
+        assert np.all(pi_row["predicted"] == 0.0)
+        assert np.linalg.norm(pi_row["simulated"]) < 0.02 * np.linalg.norm(p_row["simulated"])
+
+
+def test_broken_conditions_diverge(run):
+    res, rows = run
+    flip, fast = rows[5], rows[6]
+    assert not flip["eigen"] and not flip["thesis"] and flip["diverged"]
+    assert fast["eigen"] and fast["thesis"] and not fast["sampled"] and fast["diverged"]
+    assert not res.alive[5] and not res.alive[6] and res.alive[:5].all()
+    assert all(not r["diverged"] and r["sampled"] for r in rows[:5])
+
+
+def test_k_prime_is_identity_without_model_errors(run, model):
+    res, _ = run
+    sim = res.sim
+    exact = TaskCase("p-cart", GAINS, Estimates(), "exact")
+    kk = k_prime(sim, exact, res.q[0, -1], res.x[0, -1])
+    assert np.allclose(kk, np.eye(3), atol=1e-10)
+    an = analyse(sim, exact, kk, np.array([0.2, 0.1, 0.0]))
+    assert np.allclose(an.predicted, 0.0, atol=1e-12)
+
+
+def test_sweep_contains_breaking_cases():
+    sim = TaskSim(RobotParams(*RL5), conveyor((0, 0, -0.9), (0.1, 0, 0)), CAMERA)
+    cases = sweep_cases(sim)
+    assert {c.law for c in cases} == {"p-cart", "pi-cart", "p-sensor", "pi-sensor"}
+    assert sum(np.any(np.asarray(c.est.d_c) < 0) for c in cases) == 4
+
+
+def test_bad_task_inputs_name_the_field():
+    with pytest.raises(ValueError, match="law = 'pd-cart'"):
+        TaskCase("pd-cart")
+    with pytest.raises(ValueError, match="kp"):
+        TaskGains(kp=(-1.0, 1.0, 1.0))
+    with pytest.raises(ValueError, match="duration = 0"):
+        TaskSim(RobotParams(*RL5), conveyor((0, 0, -0.9), (0.1, 0, 0)), CAMERA, duration=0)
