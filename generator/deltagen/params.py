@@ -102,6 +102,18 @@ PARAM_RULES: tuple[tuple[str, str, float], ...] = (
 )
 CLOSING_RULE = "l_a + l_b > |r_a - r_b|"
 
+# Plausible ranges in SI units, checked by the Python layer only (the kernels
+# accept any value that passes PARAM_RULES): a value outside is almost always
+# a unit mistake, such as millimetres for metres or grams for kilograms.
+PLAUSIBLE: dict[str, tuple[float, float, str]] = {
+    **{n: (1e-4, 10.0, "lengths are in metres (millimetres given?)")
+       for n in ("r_a", "r_b", "l_a", "l_b")},
+    **{n: (0.0, 1000.0, "masses are in kilograms (grams given?)")
+       for n in ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow")},
+    "i_motor": (0.0, 1000.0, "inertia is in kg m^2 (kg mm^2 or g cm^2 given?)"),
+    "g": (0.0, 100.0, "gravity is in m/s^2"),
+}
+
 _OPS = {">=": lambda a, b: a >= b, ">": lambda a, b: a > b, "<=": lambda a, b: a <= b}
 
 
@@ -109,7 +121,8 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
     """Every rule the parameter tuple breaks, as readable sentences (empty if valid).
 
     Rules: every value finite, ``PARAM_RULES``, and ``CLOSING_RULE`` (otherwise
-    the loops cannot close anywhere).  The kernels check the same rules.
+    the loops cannot close anywhere), which the kernels check too, and the
+    ``PLAUSIBLE`` unit ranges, which only the Python layer checks.
     """
     v = dict(zip(PARAM_NAMES, p))
     problems = [f"{n} = {x!r}: must be finite" for n, x in v.items() if not math.isfinite(x)]
@@ -118,6 +131,11 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
     for name, op, bound in PARAM_RULES:
         if not _OPS[op](v[name], bound):
             problems.append(f"{name} = {v[name]!r} {PARAM_UNITS[name]}: must be {op} {bound!r}")
+    for name, (lo, hi, hint) in PLAUSIBLE.items():
+        if not problems and not lo <= v[name] <= hi and (name not in ("r_a", "r_b")
+                                                          or v[name] != 0.0):
+            problems.append(f"{name} = {v[name]!r} {PARAM_UNITS[name]}: outside the plausible "
+                            f"range [{lo!r}, {hi!r}] {PARAM_UNITS[name]}; {hint}")
     if not problems and not v["l_a"] + v["l_b"] > abs(v["r_a"] - v["r_b"]):
         problems.append(
             f"l_a + l_b = {v['l_a'] + v['l_b']!r} m, |r_a - r_b| = "

@@ -1,0 +1,186 @@
+"""A friendly Python layer over the emitted NumPy kernels.
+
+``Delta`` holds validated parameters and the emitted module; its methods take
+and return NumPy arrays (broadcast over leading axes like the kernels) and
+raise an error that names the state, the kernel and what was wrong, where the
+raw kernels would put NaN:
+
+    >>> robot = Delta.from_preset("autonox_rl5")
+    >>> q = robot.ik([0.0, 0.0, -0.9])          # rad, elbows out
+    >>> robot.ik([0.0, 0.0, -5.0])               # raises UnreachableError
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .params import RobotParams, load_preset, load_robot
+from .program import BAD_INPUT, SINGULAR, UNREACHABLE
+from .runtime import generated_model
+from .symbols import ARM_ANGLES
+
+Array = NDArray[np.float64]
+
+
+class DeltaError(ValueError):
+    """A kernel had no valid result for some state."""
+
+
+class UnreachableError(DeltaError):
+    """No plate position for these angles, or no angles for this position."""
+
+
+class SingularError(DeltaError):
+    """The state is at (or numerically at) a singularity."""
+
+
+class BadInputError(DeltaError):
+    """A non-finite value, or a plate position that does not go with the angles."""
+
+
+_ERRORS = {UNREACHABLE: UnreachableError, SINGULAR: SingularError, BAD_INPUT: BadInputError}
+
+
+@dataclass(frozen=True)
+class Delta:
+    """A Delta robot: validated parameters (SI units) and its emitted kernels.
+
+    params: the twelve parameters (see ``RobotParams`` for fields and units).
+    module: the emitted NumPy module in generated/python (``delta_model`` is
+    Codourey's lumped model).
+    """
+
+    params: RobotParams
+    module: str = "delta_model"
+
+    @classmethod
+    def from_preset(cls, name: str, module: str = "delta_model") -> "Delta":
+        """A preset of robots/ (``deltagen presets`` lists them)."""
+        return cls(load_preset(name), module)
+
+    @classmethod
+    def from_file(cls, path: str | Path, module: str = "delta_model") -> "Delta":
+        """A robot description in TOML (table [params])."""
+        return cls(load_robot(path), module)
+
+    @property
+    def kernels(self) -> ModuleType:
+        """The emitted NumPy module."""
+        return generated_model(self.module)
+
+    @property
+    def p(self) -> tuple[float, ...]:
+        return self.params.as_tuple()
+
+    def _call(self, name: str, *args: ArrayLike) -> Array:
+        fn = getattr(self.kernels, f"{name}_with_status")
+        out, status = fn(self.p, *args)
+        status = np.asarray(status)
+        failed = np.argwhere(status != 0)
+        if not failed.shape[0]:
+            return out
+        index = tuple(int(i) for i in failed[0])
+        names = list(inspect.signature(fn).parameters)[1:]
+        values = [_at(a, index) for a in args]
+        state = ", ".join(f"{n} = {np.array2string(v, precision=6)}"
+                          for n, v in zip(names, values))
+        where = f" at index {index}" if index else ""
+        code = int(status[index])
+        raise _ERRORS[code](f"{name}{where}: {self._explain(name, code, values)} ({state}); "
+                            f"{failed.shape[0]} of {max(status.size, 1)} state(s) failed")
+
+    def _explain(self, name: str, code: int, values: list[Array]) -> str:
+        if code == UNREACHABLE and name == "ik":
+            arm, gap = ik_reach_gap(self.params, values[0])
+            return f"plate position out of reach of arm {arm + 1} by {gap:.6g} m"
+        if code == UNREACHABLE:
+            return "the three forearm spheres do not meet: no assembly for these angles"
+        if code == SINGULAR:
+            return "singular state (see singularity_measures)"
+        return ("non-finite input, or x does not close the loops with q "
+                "(pass the x that fk gives for this q)")
+
+    def ik(self, x: ArrayLike) -> Array:
+        """Joint angles (..., 3) rad, elbows out, for plate positions x (..., 3) m."""
+        return self._call("ik", x)
+
+    def fk(self, q: ArrayLike) -> Array:
+        """Plate positions (..., 3) m, below the elbows, for joint angles q (..., 3) rad."""
+        return self._call("fk", q)
+
+    def _x(self, q: ArrayLike, x: ArrayLike | None) -> ArrayLike:
+        return self.fk(q) if x is None else x
+
+    def jacobian(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """J (..., 3, 3) m/rad with X-dot = J q-dot; x defaults to fk(q)."""
+        return self._call("jacobian", q, self._x(q, x))
+
+    def jacobian_inverse(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """J^-1 (..., 3, 3) rad/m; x defaults to fk(q)."""
+        return self._call("jacobian_inverse", q, self._x(q, x))
+
+    def singularity_measures(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """(..., 3): type-1 and type-2 distances and 1/cond_F(J), dimensionless."""
+        return self._call("singularity_measures", q, self._x(q, x))
+
+    def jdot_qdot(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """J-dot q-dot (..., 3) m/s^2 for q (rad), qd (rad/s)."""
+        return self._call("jdot_qdot", q, self._x(q, x), qd)
+
+    def mass_matrix(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """M (..., 3, 3) kg m^2."""
+        return self._call("mass_matrix", q, self._x(q, x))
+
+    def coriolis(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """c = C(q, qd) qd (..., 3) N m."""
+        return self._call("coriolis", q, self._x(q, x), qd)
+
+    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """Christoffel C(q, qd) (..., 3, 3) N m s."""
+        return self._call("coriolis_matrix", q, self._x(q, x), qd)
+
+    def gravity(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """Holding torque g (..., 3) N m."""
+        return self._call("gravity", q, self._x(q, x))
+
+    def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        """Motor torques tau (..., 3) N m for q (rad), qd (rad/s), qdd (rad/s^2)."""
+        return self._call("inverse_dynamics", q, qd, qdd)
+
+    def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
+        """Joint accelerations (..., 3) rad/s^2 for torques tau (N m)."""
+        return self._call("forward_dynamics", q, qd, tau)
+
+
+def _at(a: ArrayLike, index: tuple[int, ...]) -> Array:
+    """The state vector of argument ``a`` at leading index ``index`` (broadcast-aware)."""
+    arr = np.asarray(a, dtype=float)
+    lead = arr.shape[:-1]
+    idx = tuple(i if d > 1 else 0 for i, d in zip(index[len(index) - len(lead):], lead))
+    return arr[idx]
+
+
+def ik_reach_gap(params: RobotParams, x: Array) -> tuple[int, float]:
+    """The arm that cannot reach plate position x, and by how much (m).
+
+    In arm i's frame the elbow runs on the circle of radius l_a about (R, 0, 0)
+    in the plane y_i = 0 (R = r_a - r_b); the distances from the plate point
+    to that circle span [d_min, d_max], and the arm closes iff l_b lies in it.
+    Returns the arm with the largest gap max(d_min - l_b, l_b - d_max).
+    """
+    gaps = []
+    for i, phi in enumerate(ARM_ANGLES):
+        c, s = np.cos(float(phi)), np.sin(float(phi))
+        xi, yi, zi = c * x[0] + s * x[1], -s * x[0] + c * x[1], x[2]
+        rho = np.hypot(xi - (params.r_a - params.r_b), zi)
+        d_min = np.hypot(rho - params.l_a, yi)
+        d_max = np.hypot(rho + params.l_a, yi)
+        gaps.append(max(d_min - params.l_b, params.l_b - d_max))
+    arm = int(np.argmax(gaps))
+    return arm, float(gaps[arm])

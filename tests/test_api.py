@@ -1,0 +1,121 @@
+"""The Python layer: robot descriptions, validation messages, errors with the state."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from deltagen.api import BadInputError, Delta, SingularError, UnreachableError, ik_reach_gap
+from deltagen.params import (PARAM_NAMES, PRESETS_DIR, RobotDescriptionError, RobotParams,
+                             load_preset, load_robot)
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+RL5 = load_preset("autonox_rl5")
+
+
+def test_readme_python_session_runs(capsys):
+    text = README.read_text(encoding="utf-8")
+    code = re.search(r"<!-- snippet: python-session.*?-->\n```python\n(.*?)```", text,
+                     re.DOTALL).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    printed = capsys.readouterr().out
+    assert printed.startswith("ik: plate position out of reach of arm")
+
+
+def test_every_preset_loads_and_matches_the_conventions_numbers():
+    names = sorted(p.stem for p in PRESETS_DIR.glob("*.toml"))
+    assert names == ["autonox_rl5", "clavel_delta", "hobby_delta", "irb360_like"]
+    assert RL5.as_tuple()[:4] == (0.330, 0.125, 0.420, 1.055)
+    irb = load_preset("irb360_like")
+    assert irb.r_a == pytest.approx(np.sqrt(3) / 6 * 0.567, rel=1e-15)
+
+
+VALID = dict(zip(PARAM_NAMES, RL5.as_tuple()))
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("l_a", -0.4, r"l_a = -0\.4 m: must be > 0\.0"),
+    ("l_b", 0.0, r"l_b = 0\.0 m: must be > 0\.0"),
+    ("m_arm", -1.0, r"m_arm = -1\.0 kg: must be >= 0\.0"),
+    ("i_motor", -0.1, r"i_motor = -0\.1 kg m\^2: must be >= 0\.0"),
+    ("r_forearm", 1.5, r"r_forearm = 1\.5 1: must be <= 1\.0"),
+    ("g", float("nan"), r"g = nan: must be finite"),
+    ("l_a", 420.0, r"l_a = 420\.0 m: outside the plausible range .*millimetres given\?"),
+    ("m_plate", 3594.0, r"m_plate = 3594\.0 kg: outside the plausible range .*grams given\?"),
+    ("l_b", 0.05, r"l_a \+ l_b = .* must have l_a \+ l_b > \|r_a - r_b\|"),
+    ("r_a", "0.33", r"r_a = '0\.33': must be a number \(m\)"),
+])
+def test_each_rule_names_field_value_and_rule(field, value, message):
+    values = dict(VALID, **{field: value})
+    if field == "l_b" and value == 0.05:
+        values.update(r_a=0.9, l_a=0.1)
+    with pytest.raises(RobotDescriptionError, match=message):
+        RobotParams.from_mapping(values)
+
+
+def test_unknown_and_missing_fields_are_listed(tmp_path):
+    with pytest.raises(RobotDescriptionError, match=r"unknown field\(s\) l_c; known fields"):
+        RobotParams.from_mapping(dict(VALID, l_c=1.0))
+    partial = {k: v for k, v in VALID.items() if k not in ("m_arm", "l_b")}
+    with pytest.raises(RobotDescriptionError, match=r"missing field\(s\) l_b, m_arm"):
+        RobotParams.from_mapping(partial)
+    bad = tmp_path / "robot.toml"
+    bad.write_text("[params\nr_a = 1\n")
+    with pytest.raises(RobotDescriptionError, match="cannot read robot description"):
+        load_robot(bad)
+    bad.write_text("r_a = 1\n")
+    with pytest.raises(RobotDescriptionError, match=r"missing table \[params\]"):
+        load_robot(bad)
+    with pytest.raises(RobotDescriptionError, match="unknown preset 'rl6'; known presets: "):
+        load_preset("rl6")
+
+
+def test_unreachable_ik_names_the_point_the_arm_and_the_gap():
+    robot = Delta(RL5)
+    x = np.array([[0.0, 0.0, -0.9], [0.0, 0.0, -3.0]])
+    with pytest.raises(UnreachableError) as err:
+        robot.ik(x)
+    text = str(err.value)
+    assert "index (1,)" in text and "x = [ 0.  0. -3.]" in text and "1 of 2" in text
+    gap = float(re.search(r"by ([0-9.e+-]+) m", text).group(1))
+    # Straight below the base, in every arm's plane: the nearest elbow position
+    # is l_a from the motor axis towards the point, which lies rho from the axis.
+    rho = np.hypot(RL5.r_a - RL5.r_b, 3.0)
+    assert gap == pytest.approx(rho - RL5.l_a - RL5.l_b, rel=1e-5)
+
+
+def test_reach_gap_is_zero_on_the_workspace_boundary():
+    robot = Delta(RL5)
+    q = np.array([0.4, 0.3, 0.5])
+    x = robot.fk(q)
+    arm, gap = ik_reach_gap(RL5, x)
+    assert gap < 0           # inside: every arm has slack
+    # Move along -z until arm reach fails; the gap there is the overshoot.
+    far = x + np.array([0.0, 0.0, -2.0])
+    arm, gap = ik_reach_gap(RL5, far)
+    assert gap > 0 and robot.kernels.ik_with_status(RL5.as_tuple(), far)[1] == 1
+
+
+def test_bad_x_and_singular_states_raise_their_own_errors():
+    robot = Delta(RL5)
+    q = np.array([0.2, 0.3, 0.4])
+    with pytest.raises(BadInputError, match="x does not close the loops with q"):
+        robot.jacobian(q, robot.fk(q) + 1e-3)
+    with pytest.raises(UnreachableError, match="no assembly"):
+        robot.fk([0.0, np.pi, 0.0])
+    pure = Delta(RobotParams(0.2, 0.05, 0.2, 0.15 + 0.2 * float(np.cos(0.5)),
+                             0.3, 0.0, 0.1, 0.2, 0.02, 1e-3))
+    with pytest.raises(SingularError, match="singular state"):
+        pure.jacobian(np.full(3, 0.5), [0.0, 0.0, -0.2 * float(np.sin(0.5))])
+
+
+def test_methods_agree_with_the_raw_kernels(model):
+    robot = Delta(RL5)
+    q = np.array([[0.1, 0.2, 0.3], [0.5, 0.4, 0.6]])
+    x = model.fk(RL5.as_tuple(), q)
+    np.testing.assert_array_equal(robot.mass_matrix(q), model.mass_matrix(RL5.as_tuple(), q, x))
+    np.testing.assert_array_equal(robot.inverse_dynamics(q, q, q),
+                                  model.inverse_dynamics(RL5.as_tuple(), q, q, q))
