@@ -126,3 +126,25 @@ def test_bad_task_inputs_name_the_field():
         TaskGains(kp=(-1.0, 1.0, 1.0))
     with pytest.raises(ValueError, match="duration = 0"):
         TaskSim(RobotParams(*RL5), conveyor((0, 0, -0.9), (0.1, 0, 0)), CAMERA, duration=0)
+
+
+def test_cli_simulate_thesis_and_bad_input(capsys):
+    from deltagen.cli import main
+
+    assert main(["simulate", "--controller", "p-cart", "--controller", "pi-cart",
+                 "--duration", "0.4", "--dc", "1.2,0.8,1"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("| p-cart |") == 1 and out.count("| pi-cart |") == 1
+    assert main(["simulate", "--controller", "p-cart", "--dc", "1,2"]) == 2
+    assert "--dc = '1,2'" in capsys.readouterr().err
+    assert main(["simulate", "--controller", "p-cart", "--param-error", "l_q=2"]) == 2
+    assert "unknown field 'l_q'" in capsys.readouterr().err
+
+
+def test_cli_figure_mass_matrix(tmp_path, capsys):
+    from deltagen.cli import main
+
+    out = tmp_path / "m.png"
+    assert main(["figure", "mass-matrix", "--grid", "8", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "diagonal max/min" in capsys.readouterr().out

@@ -18,9 +18,12 @@ import numpy as np
 
 from ..params import RobotParams
 from ..runtime import GENERATED_DIR, generated_model
+from .camera import StereoCamera
 from .controllers import CodoureyBank, CodoureyConfig, PDGains, ReferenceSamples, constant_inertia
 from .plant import Plant, PlantConfig
-from .trajectories import CartesianTrajectory, PickPlaceConfig, joint_reference, pick_and_place
+from .task_space import TaskSim
+from .trajectories import (CartesianTrajectory, PickPlaceConfig, conveyor, joint_reference,
+                           pick_and_place)
 from .workspace import benchmark_scale, usable_disc
 
 CONTROLLER_MODEL = "delta_model"
@@ -199,3 +202,18 @@ def mass_matrix_cut(robot: RobotParams, n: int = 26, z: float | None = None,
         raise ValueError(f"no reachable point on the cut z = {z!r} m")
     return MassMatrixCut(xs, ys, float(z), m, float(np.max(diag[ok]) / np.min(diag[ok])),
                          float(np.max(ratio[ok])), float(np.mean(ratio[ok])))
+
+
+def thesis_sim(robot: RobotParams, duration: float = 2.4, speed: float | None = None,
+               dt: float = 1e-3):
+    """The thesis's experiment on this robot: a conveyor crossing the widest usable
+    disc through its centre (direction (0.95, 0.31, 0) in {R}) at ``speed`` m/s
+    (default: 0.6 of the disc radius per run), a stereo camera 0.5 l_b above it."""
+    z, radius = usable_disc(generated_model(CONTROLLER_MODEL), robot.as_tuple())
+    speed = 0.6 * radius / duration if speed is None else speed
+    if not (np.isfinite(speed) and speed > 0.0):
+        raise ValueError(f"conveyor speed = {speed!r} m/s: must be finite and > 0")
+    direction = np.array([0.95, 0.31, 0.0]) / np.hypot(0.95, 0.31)
+    start = np.array([0.0, 0.0, z]) - direction * speed * duration / 2
+    cam = StereoCamera(focal=800.0, baseline=0.1 * robot.l_b, centre=(0.0, 0.0, z + 0.5 * robot.l_b))
+    return TaskSim(robot, conveyor(start, speed * direction), cam, duration=duration, dt=dt)
