@@ -106,8 +106,8 @@ CLOSING_RULE = "l_a + l_b > |r_a - r_b|"
 # accept any value that passes PARAM_RULES): a value outside is almost always
 # a unit mistake, such as millimetres for metres or grams for kilograms.
 PLAUSIBLE: dict[str, tuple[float, float, str]] = {
-    **{n: (1e-4, 10.0, "lengths are in metres (millimetres given?)")
-       for n in ("r_a", "r_b", "l_a", "l_b")},
+    **{n: (0.0 if n in ("r_a", "r_b") else 1e-4, 10.0,
+           "lengths are in metres (millimetres given?)") for n in ("r_a", "r_b", "l_a", "l_b")},
     **{n: (0.0, 1000.0, "masses are in kilograms (grams given?)")
        for n in ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow")},
     "i_motor": (0.0, 1000.0, "inertia is in kg m^2 (kg mm^2 or g cm^2 given?)"),
@@ -132,8 +132,7 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
         if not _OPS[op](v[name], bound):
             problems.append(f"{name} = {v[name]!r} {PARAM_UNITS[name]}: must be {op} {bound!r}")
     for name, (lo, hi, hint) in PLAUSIBLE.items():
-        if not problems and not lo <= v[name] <= hi and (name not in ("r_a", "r_b")
-                                                          or v[name] != 0.0):
+        if not problems and not lo <= v[name] <= hi:
             problems.append(f"{name} = {v[name]!r} {PARAM_UNITS[name]}: outside the plausible "
                             f"range [{lo!r}, {hi!r}] {PARAM_UNITS[name]}; {hint}")
     if not problems and not v["l_a"] + v["l_b"] > abs(v["r_a"] - v["r_b"]):
