@@ -9,6 +9,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -72,15 +73,31 @@ def build_contenders(build_dir: Path, sympy_source: Path) -> Objects:
                "handwritten": CSRC / "handwritten.c",
                "paper": CSRC / "paper_numeric.c",
                "sympy": sympy_source}
-    paths = {name: compile_object(src, build_dir / f"{name}.o", includes)
-             for name, src in sources.items()}
+    if "HAVE_FLOAT" in features():
+        sources["float"] = GENERATED_C / "deltaf_model.c"
+    with ThreadPoolExecutor(max_workers=2) as pool:  # two compilers at a time
+        jobs = {name: pool.submit(compile_object, src, build_dir / f"{name}.o", includes)
+                for name, src in sources.items()}
+        paths = {name: job.result() for name, job in jobs.items()}
     return Objects(paths, {name: text_size(path) for name, path in paths.items()})
+
+
+def features() -> tuple[str, ...]:
+    """Optional parts of the emitted C that the harness times when present."""
+    found = []
+    header = GENERATED_C / "delta_model.h"
+    if "delta_inverse_dynamics_batch(" in header.read_text(encoding="utf-8"):
+        found.append("HAVE_BATCH")
+    if (GENERATED_C / "deltaf_model.h").is_file() and (GENERATED_C / "deltaf_model.c").is_file():
+        found.append("HAVE_FLOAT")
+    return tuple(found)
 
 
 def link(build_dir: Path, main_source: Path, objects: list[Path], name: str,
          extra: tuple[str, ...] = ()) -> Path:
     """Compile ``main_source`` with the same flags and link it with ``objects``."""
     exe = build_dir / name
-    run([compiler(), *FLAGS, f"-I{GENERATED_C}", f"-I{CSRC}", f"-I{build_dir}",
+    run([compiler(), *FLAGS, *[f"-D{f}" for f in features()],
+         f"-I{GENERATED_C}", f"-I{CSRC}", f"-I{build_dir}",
          str(main_source), *map(str, objects), "-o", str(exe), *extra, "-lm"])
     return exe

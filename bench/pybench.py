@@ -15,7 +15,7 @@ import time
 import numpy as np
 import sympy as sp
 
-from . import states
+from . import specs, states
 from .ctiming import Spread
 
 LAMBDIFY_MAX_NODES = 50_000
@@ -46,11 +46,11 @@ def tree_size(exprs) -> int:
     return sum(size(e) for e in exprs)
 
 
-def lambdified(spec):
+def lambdified(spec, max_nodes: int = LAMBDIFY_MAX_NODES):
     """(callable(p, *vectors) -> list, tree size) or (None, tree size) when too large."""
     outs = substituted_outputs(spec)
     nodes = tree_size(outs)
-    if nodes > LAMBDIFY_MAX_NODES:
+    if nodes > max_nodes:
         return None, nodes
     args = [list(syms) for syms in spec.input_symbols]
     return sp.lambdify(args, outs, modules="math", cse=False), nodes
@@ -82,9 +82,9 @@ def _vectors(st: states.States, names, n: int) -> list[tuple[np.ndarray, ...]]:
     return [tuple(np.array(arrays[a][i]) for a in names) for i in range(n)]
 
 
-def kernel_contenders(spec, fun, model, p, vecs):
+def kernel_contenders(spec, fun, model, p, vecs, max_nodes: int):
     """The per-call contenders of one kernel, all on the same states."""
-    lam, nodes = lambdified(spec)
+    lam, nodes = lambdified(spec, max_nodes)
     pl = list(p)
     contenders = {"numpy": (getattr(model, spec.name), [(p, *v) for v in vecs]),
                   "casadi": (fun, [(np.array(pl), *v) for v in vecs])}
@@ -108,17 +108,15 @@ def batch(model, p, n: int, seed: int) -> tuple[float, float]:
 
 
 def section(cfg, work, model, res) -> list[str]:
-    from deltagen import kernels, lowering
-
-    spec_model = kernels.lumped_model()
-    funs = {lk.spec.name: lk.function for lk in lowering.lower_model(spec_model)}
+    spec_model, funs = specs.model_spec(), specs.lowered()
     st = states.sample(model, cfg.robot, cfg.py_calls, cfg.seed + 7)
     rows = []
     for spec in spec_model.kernels:
         if spec.name not in KERNEL_INPUTS:
             continue
         vecs = _vectors(st, KERNEL_INPUTS[spec.name], cfg.py_calls)
-        contenders, nodes = kernel_contenders(spec, funs[spec.name], model, cfg.robot, vecs)
+        contenders, nodes = kernel_contenders(spec, funs[spec.name], model, cfg.robot, vecs,
+                                              cfg.lambdify_max_nodes)
         rows.append((spec.name, per_call(contenders, cfg.py_reps), nodes))
     sec, ns_state = batch(model, cfg.robot, cfg.batch_states, cfg.seed)
     return render(rows, res, cfg, sec, ns_state)
@@ -143,7 +141,7 @@ def render(rows, res, cfg, sec: float, ns_state: float) -> list[str]:
         c = res.c.spread(name, "emitted") if res.c else None
         c_ns = c.median if c else None
         lam = _vs_c(spreads.get("lambdify"), c_ns) if "lambdify" in spreads else \
-            f"not printed (> {LAMBDIFY_MAX_NODES:,} nodes)"
+            f"not printed (> {cfg.lambdify_max_nodes:,} nodes)"
         lines.append(f"| `{name}` | {_vs_c(spreads['numpy'], c_ns)} | {lam} | {nodes:,} | "
                      f"{_vs_c(spreads['casadi'], c_ns)} |")
     c = res.c.spread("inverse_dynamics", "emitted") if res.c else None

@@ -44,6 +44,23 @@ def c_table(t: CTimings, ops: dict[str, dict[str, int]]) -> list[str]:
     return lines
 
 
+def variants_table(t: CTimings) -> list[str]:
+    """Batch (one call over all states) and single precision against the per-call double kernels."""
+    if not any(c in ("batch", "float") for _, c in t.ns):
+        return ["(the emitted code has neither batch kernels nor a `deltaf_` variant)"]
+    lines = ["| kernel | emitted per call ns | `_batch` ns per state | batch ÷ per call "
+             "| `deltaf_` (float) ns | float ÷ double | float's max rel. difference |",
+             "|---|---|---|---|---|---|---|"]
+    for kernel in t.kernels():
+        ratios = [t.ratio(kernel, c, "emitted") for c in ("batch", "float")]
+        err = t.agreement.get((kernel, "float"))
+        lines.append(f"| `{kernel}` | {_cell(t.spread(kernel, 'emitted'))} | "
+                     f"{_cell(t.spread(kernel, 'batch'))} | {_cell(ratios[0], 2)} | "
+                     f"{_cell(t.spread(kernel, 'float'))} | {_cell(ratios[1], 2)} | "
+                     f"{'—' if err is None else f'{err[0]:.1e}'} |")
+    return lines
+
+
 def agreement_lines(t: CTimings) -> list[str]:
     worst: dict[str, float] = {}
     for (_, contender), (err, _, _) in t.agreement.items():
@@ -63,9 +80,12 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str) -> lis
         "## C kernels: ns per call",
         "",
         f"{t.states} seeded random states of the robot, every contender on the same states, "
-        f"in a C loop; {t.reps} repetitions, interleaved (contender order rotates), after "
-        "one warm-up pass each. Cells: median [interquartile range] over the repetitions; "
-        "ratios are taken per repetition (contenders ran back to back), then reduced. "
+        f"in a C loop; {t.reps} repetitions after a warm-up one. Within a repetition the "
+        "states go in chunks of 250, each chunk timed for every contender in turn (order "
+        "rotating), and the repetition's ns per call is the median over its chunks (drops "
+        "the chunks in which the shared machine preempted the harness). Cells: median "
+        "[interquartile range] over the repetitions; ratios are taken per repetition, then "
+        "reduced. "
         f"Compiler flags for every contender: `{flags}`, each source its own translation unit. "
         "Emitted kernels include the contract's parameter and input validation; the "
         "hand-written and paper contenders validate only reachability and singularity "
@@ -78,5 +98,13 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str) -> lis
         *agreement_lines(t),
         "",
         f"Compiled size (.text + .rodata, `-O2`): {size_txt}.",
+        "",
+        "### Batch kernels and single precision",
+        "",
+        "Same states and repetitions; `_batch` is one call over all states. The float "
+        "kernels get the states rounded to float; their difference is relative to the "
+        "largest double output of the kernel over all states.",
+        "",
+        *variants_table(t),
         "",
     ]

@@ -13,7 +13,7 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from . import build, ctiming, machine, report, states, sympy_c
+from . import build, ctiming, machine, report, specs, states, sympy_c
 
 DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
                  2.0 / 3.0, 9.81)  # Autonox RL5 (conventions file)
@@ -31,6 +31,7 @@ class Config:
     py_calls: int = 300
     py_reps: int = 5
     batch_states: int = 1_000_000
+    lambdify_max_nodes: int = 50_000
     mujoco: bool = True
     generate_timing: bool = True
     seed: int = 20261213
@@ -38,7 +39,7 @@ class Config:
     @classmethod
     def quick(cls) -> "Config":
         return cls(c_states=64, c_reps=3, py_calls=5, py_reps=2, batch_states=2000,
-                   mujoco=False, generate_timing=False)
+                   lambdify_max_nodes=3000, mujoco=False, generate_timing=False)
 
 
 @dataclass
@@ -57,11 +58,9 @@ class Results:
 
 def operation_counts() -> dict[str, dict[str, int]]:
     """Operation count split of every lowered kernel (deltagen.opcount)."""
-    from deltagen import kernels, lowering, opcount
+    from deltagen import opcount
 
-    model = kernels.lumped_model()
-    return {lk.spec.name: opcount.count_operations(lk.function)
-            for lk in lowering.lower_model(model)}
+    return {name: opcount.count_operations(fun) for name, fun in specs.lowered().items()}
 
 
 def render(res: Results) -> str:
@@ -85,11 +84,9 @@ def write(res: Results, out: Path) -> None:
 
 def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, dict[str, int | None]]:
     """States, SymPy C, objects, harness: the C timings (agreement asserted)."""
-    from deltagen import kernels
-
     st = states.sample(model, cfg.robot, cfg.c_states, cfg.seed)
     states_file = st.write(work / "states.bin")
-    _, sympy_src = sympy_c.write_sources(kernels.lumped_model(), work)
+    _, sympy_src = sympy_c.write_sources(specs.model_spec(), work)
     objs = build.build_contenders(work, sympy_src)
     exe = build.link(work, build.CSRC / "harness.c", list(objs.paths.values()), "harness")
     return ctiming.run_harness(exe, states_file, cfg.c_reps), objs.sizes

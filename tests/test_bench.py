@@ -34,7 +34,7 @@ def test_contenders_agree_with_the_emitted_kernels(quick_run):
     res, _ = quick_run
     ctiming = load_bench().ctiming
     assert ctiming.check_agreement(res.c) == []
-    assert {c for _, c in res.c.agreement} == {"emitted", "handwritten", "paper", "sympy"}
+    assert {"emitted", "handwritten", "paper", "sympy"} <= {c for _, c in res.c.agreement}
 
 
 def test_report_has_the_machine_and_the_tables(quick_run):

@@ -33,12 +33,12 @@ typedef struct arms {
     double d[3];       /* s_i . b_i */
 } arms;
 
-static void nan_fill(double *v, int n) {
+static inline void nan_fill(double *v, int n) {
     int i;
     for (i = 0; i < n; ++i) v[i] = (double)NAN;
 }
 
-static void centres(const delta_params *p, const double q[3], arms *a) {
+static inline void centres(const delta_params *p, const double q[3], arms *a) {
     const double R = p->r_a - p->r_b;
     int i;
     for (i = 0; i < 3; ++i) {
@@ -53,7 +53,7 @@ static void centres(const delta_params *p, const double q[3], arms *a) {
     }
 }
 
-static void forearms(const delta_params *p, const double x[3], arms *a) {
+static inline void forearms(const delta_params *p, const double x[3], arms *a) {
     int i;
     for (i = 0; i < 3; ++i) {
         const double ls = p->l_a * a->s[i];
@@ -69,7 +69,7 @@ static void forearms(const delta_params *p, const double x[3], arms *a) {
 }
 
 /* inv = m^-1 by the adjugate; returns det(m). */
-static double inverse3(const double m[9], double inv[9]) {
+static inline double inverse3(const double m[9], double inv[9]) {
     double det, r;
     inv[0] = m[4] * m[8] - m[5] * m[7];
     inv[3] = m[5] * m[6] - m[3] * m[8];
@@ -88,33 +88,33 @@ static double inverse3(const double m[9], double inv[9]) {
     return det;
 }
 
-static void mul3v(const double m[9], const double v[3], double out[3]) {
+static inline void mul3v(const double m[9], const double v[3], double out[3]) {
     out[0] = m[0] * v[0] + m[1] * v[1] + m[2] * v[2];
     out[1] = m[3] * v[0] + m[4] * v[1] + m[5] * v[2];
     out[2] = m[6] * v[0] + m[7] * v[1] + m[8] * v[2];
 }
 
-static void mul3tv(const double m[9], const double v[3], double out[3]) {
+static inline void mul3tv(const double m[9], const double v[3], double out[3]) {
     out[0] = m[0] * v[0] + m[3] * v[1] + m[6] * v[2];
     out[1] = m[1] * v[0] + m[4] * v[1] + m[7] * v[2];
     out[2] = m[2] * v[0] + m[5] * v[1] + m[8] * v[2];
 }
 
 /* S^-1 of the arms, with the type-2 test |det S| / l_b^3. */
-static int s_inverse(const delta_params *p, const arms *a, double Si[9]) {
+static inline int s_inverse(const delta_params *p, const arms *a, double Si[9]) {
     const double det = inverse3(a->S, Si);
     const double lb3 = p->l_b * p->l_b * p->l_b;
     return fabs(det) >= SING_TOL * lb3 ? DELTA_OK : DELTA_SINGULAR;
 }
 
-static void jacobian_of(const arms *a, const double Si[9], double J[9]) {
+static inline void jacobian_of(const arms *a, const double Si[9], double J[9]) {
     int i, j;
     for (i = 0; i < 3; ++i)
         for (j = 0; j < 3; ++j) J[3 * i + j] = -Si[3 * i + j] * a->d[j];
 }
 
 /* Plate velocity X-dot = J q-dot = -S^-1 D q-dot and s-dot_i = X-dot + b_i q-dot_i. */
-static void forearm_rates(const arms *a, const double Si[9], const double qd[3], double xd[3],
+static inline void forearm_rates(const arms *a, const double Si[9], const double qd[3], double xd[3],
                           double sd[9]) {
     double dq[3];
     int i, k;
@@ -125,14 +125,14 @@ static void forearm_rates(const arms *a, const double Si[9], const double qd[3],
 }
 
 /* s_i . e_i, with e_i = d b_i / d q_i. */
-static double s_dot_e(const delta_params *p, const arms *a, int i) {
+static inline double s_dot_e(const delta_params *p, const arms *a, int i) {
     const double lc = p->l_a * a->c[i];
     const double *s = a->S + 3 * i;
     return lc * (s[0] * CPHI[i] + s[1] * SPHI[i]) - p->l_a * a->s[i] * s[2];
 }
 
 /* r_i = |s-dot_i|^2 + q-dot_i^2 (s_i . e_i): the right-hand side of S a = -r. */
-static void velocity_products(const delta_params *p, const arms *a, const double sd[9],
+static inline void velocity_products(const delta_params *p, const arms *a, const double sd[9],
                               const double qd[3], double r[3]) {
     int i;
     for (i = 0; i < 3; ++i) {
@@ -142,7 +142,7 @@ static void velocity_products(const delta_params *p, const arms *a, const double
 }
 
 /* Lumped quantities: m_nt, m_b r_Gb g and I_b (conventions, "Parameters"). */
-static void lumped(const delta_params *p, double *m_nt, double *mrg, double *i_b) {
+static inline void lumped(const delta_params *p, double *m_nt, double *mrg, double *i_b) {
     const double r = p->r_forearm, la = p->l_a;
     *m_nt = p->m_plate + p->m_payload + 3.0 * (1.0 - r) * p->m_forearm;
     *mrg = la * (0.5 * p->m_arm + p->m_elbow + r * p->m_forearm) * p->g;
@@ -175,7 +175,7 @@ int hw_ik(const delta_params *p, const double x[3], double q[3]) {
 }
 
 /* Sphere intersection from the centres in a->P; the lower of the two points. */
-static int intersect(const delta_params *p, const arms *a, double x[3]) {
+static inline int intersect(const delta_params *p, const arms *a, double x[3]) {
     const double *p3 = a->P + 6;
     double u[3], v[3], n[3], w[3], c[3], nn, uu, vv, h2, t, inv;
     int k;
@@ -245,7 +245,7 @@ int hw_jacobian_inverse(const delta_params *p, const double q[3], const double x
 }
 
 /* a = J-dot q-dot = -S^-1 r; also J when wanted (J may be NULL). */
-static int accel_terms(const delta_params *p, const arms *a, const double qd[3], double acc[3],
+static inline int accel_terms(const delta_params *p, const arms *a, const double qd[3], double acc[3],
                        double J[9]) {
     double Si[9], xd[3], sd[9], r[3];
     if (s_inverse(p, a, Si) != DELTA_OK) return DELTA_SINGULAR;
@@ -272,7 +272,7 @@ int hw_jdot_qdot(const delta_params *p, const double q[3], const double x[3],
 }
 
 /* M = I_b 1 + m_nt J^T J (symmetric). */
-static void mass_of(double m_nt, double i_b, const double J[9], double M[9]) {
+static inline void mass_of(double m_nt, double i_b, const double J[9], double M[9]) {
     int i, j;
     for (i = 0; i < 3; ++i) {
         for (j = i; j < 3; ++j) {
