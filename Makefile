@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.deltagen-installed
 
-.PHONY: generate test check clean-venv
+.PHONY: generate test check bench clean-venv
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +19,10 @@ test: $(STAMP)
 
 check: $(STAMP)
 	$(VENV)/bin/deltagen check
+
+# Benchmark of issue 7 (bench/): writes bench/results.md, a few minutes on two cores.
+bench: $(STAMP)
+	$(VENV)/bin/deltagen bench
 
 clean-venv:
 	rm -rf $(VENV)
