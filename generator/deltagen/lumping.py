@@ -1,0 +1,123 @@
+"""How wrong is Codourey's lumping?  Lumped against rod model along a fast cycle.
+
+For a robot, the pick-and-place benchmark cycle (control.trajectories, 25 /
+305 / 25 mm there and back) is placed on the widest well-conditioned disc of
+its workspace (control.experiments.benchmark_cycle; shrunk where it does not
+fit) and run in ``cycle_time`` s at full size (times scale with the square
+root of the size, so the accelerations are those of the full cycle).  Along it
+
+    share_peak = max |tau_lumped - tau_rod| / max |tau_rod|,
+    share_rms  = rms (tau_lumped - tau_rod) / max |tau_rod|,
+
+over all samples and axes, with tau from each model's emitted inverse dynamics
+(rod: forearms as uniform rods, the reference; lumped: Codourey's 2/3 - 1/3
+split, r_forearm of the robot).  The same shares over seeded random states
+(q-dot up to 3 rad/s, q-ddot up to 30 rad/s^2) and for gravity alone complete
+the picture; the rod model's forearm forces along the cycle show whether a
+spring-held joint is unloaded (a negative force is compression).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import ModuleType
+
+import numpy as np
+
+from .control import experiments, trajectories
+from .params import RobotParams
+
+FULL_CYCLE_TIME = 0.5  # s, at full size (peak plate acceleration ~72 m/s^2)
+
+
+@dataclass(frozen=True)
+class LumpingError:
+    """Shares (1) of the peak rod-model torque; peak torque (N m) and plate
+    acceleration (m/s^2) of the cycle; forearm force range (N) of the rod model."""
+
+    name: str
+    cycle_peak: float
+    cycle_rms: float
+    random_peak: float
+    random_rms: float
+    gravity_peak: float
+    peak_torque: float
+    peak_acceleration: float
+    scale: float
+    force_range: tuple[float, float]
+
+
+def _shares(tau_l: np.ndarray, tau_r: np.ndarray) -> tuple[float, float]:
+    diff = tau_l - tau_r
+    peak = float(np.max(np.abs(tau_r)))
+    return float(np.max(np.abs(diff))) / peak, float(np.sqrt(np.mean(diff ** 2))) / peak
+
+
+def cycle(lumped: ModuleType, robot: RobotParams, cycle_time: float = FULL_CYCLE_TIME,
+          samples: int = 2001):
+    """(joint reference of one period, scale) of the fast benchmark cycle for the robot,
+    placed by ``control.experiments.benchmark_cycle``; time scaled by sqrt(scale)."""
+    _, scale = experiments.benchmark_cycle(lumped, robot, cycle_time)
+    cfg, _ = experiments.benchmark_cycle(lumped, robot, cycle_time * np.sqrt(scale))
+    t = np.linspace(0.0, cfg.cycle_time, samples)
+    return trajectories.joint_reference(lumped, robot.as_tuple(),
+                                        trajectories.pick_and_place(cfg), t), scale
+
+
+def random_states(lumped: ModuleType, p, n: int = 2000, seed: int = 20261213):
+    """Seeded (q, q-dot, q-ddot) with a valid fk: q in [-0.5, 1.2] rad."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-0.5, 1.2, size=(4 * n, 3))
+    q = q[np.all(np.isfinite(lumped.inverse_dynamics(p, q, 0 * q, 0 * q)), axis=-1)][:n]
+    return q, rng.uniform(-3.0, 3.0, q.shape), rng.uniform(-30.0, 30.0, q.shape)
+
+
+def lumping_error(name: str, robot: RobotParams, lumped: ModuleType, rod: ModuleType,
+                  cycle_time: float = FULL_CYCLE_TIME) -> LumpingError:
+    """All figures of the module docstring for one robot."""
+    p = robot.as_tuple()
+    ref, scale = cycle(lumped, robot, cycle_time)
+    tau_l = lumped.inverse_dynamics(p, ref.q, ref.qd, ref.qdd)
+    tau_r = rod.inverse_dynamics(p, ref.q, ref.qd, ref.qdd)
+    c_peak, c_rms = _shares(tau_l, tau_r)
+    q, qd, qdd = random_states(lumped, p)
+    r_peak, r_rms = _shares(lumped.inverse_dynamics(p, q, qd, qdd),
+                            rod.inverse_dynamics(p, q, qd, qdd))
+    x = lumped.fk(p, q)
+    g_peak, _ = _shares(lumped.gravity(p, q, x), rod.gravity(p, q, x))
+    forces = rod.forearm_force(p, ref.q, ref.qd, ref.qdd)
+    return LumpingError(name, c_peak, c_rms, r_peak, r_rms, g_peak,
+                        float(np.max(np.abs(tau_r))),
+                        float(np.max(np.linalg.norm(ref.xdd, axis=-1))), scale,
+                        (float(np.min(forces)), float(np.max(forces))))
+
+
+def markdown_table(rows: list[LumpingError]) -> str:
+    """The README table, two significant digits."""
+    head = ("| robot | cycle: peak | cycle: RMS | random states: peak | random: RMS | "
+            "gravity alone: peak | peak torque (N m) | peak plate acc. (m/s²) | "
+            "cycle size | rod forearm force (N) |\n|---|---|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for r in rows:
+        lines.append(
+            f"| {r.name} | {100 * r.cycle_peak:.2g} % | {100 * r.cycle_rms:.2g} % | "
+            f"{100 * r.random_peak:.2g} % | {100 * r.random_rms:.2g} % | "
+            f"{100 * r.gravity_peak:.2g} % | {r.peak_torque:.3g} | {r.peak_acceleration:.3g} | "
+            f"{r.scale:.2g} | {r.force_range[0]:.3g} .. {r.force_range[1]:.3g} |")
+    return "\n".join(lines)
+
+
+PRESETS = ("autonox_rl5", "irb360_like", "clavel_delta", "hobby_delta")
+
+
+def preset_rows(cycle_time: float = FULL_CYCLE_TIME) -> list[LumpingError]:
+    """``lumping_error`` of every preset with the emitted modules of generated/."""
+    from .params import load_preset
+    from .runtime import generated_model
+
+    lumped, rod = generated_model("delta_model"), generated_model("delta_rod_model")
+    return [lumping_error(n, load_preset(n), lumped, rod, cycle_time) for n in PRESETS]
+
+
+if __name__ == "__main__":
+    print(markdown_table(preset_rows()))
