@@ -71,6 +71,7 @@ def build_contenders(build_dir: Path, sympy_source: Path) -> Objects:
     includes = [GENERATED_C, CSRC, build_dir]
     sources = {"emitted": GENERATED_C / "delta_model.c",
                "handwritten": CSRC / "handwritten.c",
+               "contract_checks": CSRC / "contract_checks.c",
                "paper": CSRC / "paper_numeric.c",
                "sympy": sympy_source}
     if "HAVE_FLOAT" in features():

@@ -42,18 +42,25 @@ class CTimings:
     states: int = 0
     reps: int = 0
     ns: dict[tuple[str, str], list[float]] = field(default_factory=lambda: defaultdict(list))
+    latency: dict[tuple[str, str], list[float]] = field(
+        default_factory=lambda: defaultdict(list))
     agreement: dict[tuple[str, str], tuple[float, int, int]] = field(default_factory=dict)
 
     def kernels(self) -> list[str]:
         return list(dict.fromkeys(k for k, _ in self.ns))
 
-    def spread(self, kernel: str, contender: str) -> Spread | None:
-        values = self.ns.get((kernel, contender))
+    def _table(self, latency: bool):
+        return self.latency if latency else self.ns
+
+    def spread(self, kernel: str, contender: str, latency: bool = False) -> Spread | None:
+        values = self._table(latency).get((kernel, contender))
         return Spread.of(values) if values else None
 
-    def ratio(self, kernel: str, contender: str, base: str) -> Spread | None:
-        """time(contender) / time(base), per repetition (the pair ran back to back)."""
-        a, b = self.ns.get((kernel, contender)), self.ns.get((kernel, base))
+    def ratio(self, kernel: str, contender: str, base: str, latency: bool = False
+              ) -> Spread | None:
+        """time(contender) / time(base), per repetition (the pair ran chunk by chunk)."""
+        table = self._table(latency)
+        a, b = table.get((kernel, contender)), table.get((kernel, base))
         if not a or not b:
             return None
         return Spread.of(np.asarray(a) / np.asarray(b))
@@ -69,8 +76,8 @@ def parse(text: str) -> CTimings:
             out.states, out.reps = int(rec[1]), int(rec[2])
         elif rec[0] == "agree":
             out.agreement[(rec[1], rec[2])] = (float(rec[3]), int(rec[4]), int(rec[5]))
-        elif rec[0] == "time":
-            out.ns[(rec[1], rec[2])].append(float(rec[4]))
+        elif rec[0] in ("time", "latency"):
+            out._table(rec[0] == "latency")[(rec[1], rec[2])].append(float(rec[4]))
     return out
 
 

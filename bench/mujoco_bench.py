@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import build, mujoco_mjcf
+from . import build
 from .ctiming import Spread
 
 TIMESTEP = 1e-4                      # mj_step at 10 kHz
@@ -45,9 +45,25 @@ def build_exe(work: Path) -> Path:
                       extra=(f"-I{include}", str(lib), f"-Wl,-rpath,{lib.parent}"))
 
 
-def mjcf_builder():
-    """The project's MJCF builder if it exists, else bench/mujoco_mjcf.py."""
-    return mujoco_mjcf.mjcf, "bench/mujoco_mjcf.py (generator/deltagen/mujoco_model.py absent)"
+# MuJoCo flavours: (integrator, solref, solimp); stiff = the project peer's defaults.
+FLAVOURS = {
+    "stiff": ("Euler", (2 * TIMESTEP, 1.0), (0.9999, 0.9999, 0.001, 0.5, 2.0)),
+    "stiff_rk4": ("RK4", (2 * TIMESTEP, 1.0), (0.9999, 0.9999, 0.001, 0.5, 2.0)),
+    "default": ("Euler", (0.02, 1.0), (0.9, 0.95, 0.001, 0.5, 2.0)),
+}
+LABELS = {"stiff": "Euler, stiff equalities (solref 2·dt, solimp 0.9999)",
+          "stiff_rk4": "RK4, stiff equalities (solref 2·dt, solimp 0.9999)",
+          "default": "Euler, MuJoCo's default solref/solimp"}
+
+
+def mjcf_text(p, flavour: str) -> str:
+    """The lumped model of the project's MuJoCo peer (generator/deltagen/mujoco_model.py)."""
+    from deltagen import mujoco_model
+
+    integrator, solref, solimp = FLAVOURS[flavour]
+    opts = mujoco_model.SimOptions(timestep=TIMESTEP, integrator=integrator, solref=solref,
+                                   solimp=solimp)
+    return mujoco_model.mjcf(p, "lumped", opts)
 
 
 @dataclass(frozen=True)
@@ -103,21 +119,17 @@ def matching_step(records: list[SimRecord], target_err: float) -> SimRecord | No
     return max(ok, key=lambda r: r.dt) if ok else None
 
 
-LABELS = {"stiff": "stiff equalities (solref 2·dt, solimp 0.9999, tolerance 1e-12)",
-          "default": "MuJoCo's defaults (solref, solimp, solver tolerance)"}
-
-
 def section(cfg, work, model, res) -> list[str]:
     exe = build_exe(work)
-    builder, source = mjcf_builder()
     states_file = work / "states.bin"
     evals, sims = {}, {}
-    for name in LABELS:
+    for name in FLAVOURS:
         xml = work / f"delta_{name}.xml"
-        xml.write_text(builder(cfg.robot, TIMESTEP, stiff=name == "stiff"), encoding="utf-8")
-        evals[name] = evaluation(exe, xml, states_file, cfg.c_reps, check=name == "stiff")
+        xml.write_text(mjcf_text(cfg.robot, name), encoding="utf-8")
+        if name != "stiff_rk4":  # mj_forward does not depend on the integrator
+            evals[name] = evaluation(exe, xml, states_file, cfg.c_reps, check=name == "stiff")
         sims[name] = simulate(exe, xml, states_file, model, cfg.robot)
-    return render(source, evals, sims)
+    return render(evals, sims)
 
 
 def _sim_rows(sims) -> list[str]:
@@ -142,11 +154,12 @@ def _eval_rows(evals) -> list[str]:
     return rows
 
 
-def render(source, evals, sims) -> list[str]:
+def render(evals, sims) -> list[str]:
     return [
         "## MuJoCo on the same robot", "",
-        f"MJCF from {source}: three hinged arms, the plate on three slide joints, each loop "
-        "closed by a tendon equality (forearm length). Timed in C against libmujoco, the "
+        "MJCF: the lumped model of the project's MuJoCo peer (`deltagen.mujoco_model`): "
+        "three hinged arms, the plate on three slide joints, each loop closed by a tendon "
+        "equality (forearm length). Timed in C against libmujoco, the "
         "two contenders alternating over chunks of 100 states, median over the chunks per "
         "repetition. mj_forward includes setting qpos, qvel and qfrc_applied.", "",
         "| MuJoCo model | mj_forward ns | emitted forward dynamics ns | mj_forward ÷ emitted "

@@ -7,11 +7,27 @@ from .ctiming import CTimings, Spread
 C_CONTENDERS = (("handwritten", "hand-written C"), ("paper", "paper's numeric method"),
                 ("sympy", "SymPy ccode + cse"))
 TARGETS = {"inverse_dynamics": 0.8}  # emitted / hand-written, issue 7; every other kernel 1.0
+VALIDATION = "contract_checks"  # the harness's replica of the emitted wrapper's checks
 
 
-def _ratio(t: CTimings, kernel: str, contender: str) -> Spread | None:
+def kernels(t: CTimings) -> list[str]:
+    return [k for k in t.kernels() if k != VALIDATION]
+
+
+def validation_line(t: CTimings) -> str:
+    s = t.spread(VALIDATION, "handwritten")
+    if s is None:
+        return ""
+    share = t.spread("inverse_dynamics", "emitted")
+    of = f" ({s.median / share.median:.0%} of `inverse_dynamics`)" if share else ""
+    return (f"The contract's validation alone (a replica of the emitted wrapper's parameter "
+            f"rules, input finiteness and NaN store, bench/csrc/contract_checks.c): "
+            f"{s.fmt()} ns per call{of}.")
+
+
+def _ratio(t: CTimings, kernel: str, contender: str, latency: bool = False) -> Spread | None:
     """emitted / contender per repetition: below 1, the emitted kernel is faster."""
-    r = t.ratio(kernel, contender, "emitted")
+    r = t.ratio(kernel, contender, "emitted", latency)
     return None if r is None else Spread(1 / r.median, 1 / r.q3, 1 / r.q1)
 
 
@@ -25,19 +41,21 @@ def _ops(ops: dict[str, int] | None) -> str:
     return f"{ops['total']} ({ops['add']}/{ops['mul']}/{ops['div']}/{ops['sqrt']}/{ops['trig']})"
 
 
-def c_table(t: CTimings, ops: dict[str, dict[str, int]]) -> list[str]:
+def c_table(t: CTimings, ops: dict[str, dict[str, int]], latency: bool = False) -> list[str]:
     """ns per call and the ratios emitted ÷ contender, median [interquartile range]."""
     head = ["kernel", "ops total (+/×/÷/√/trig)", "emitted ns"]
     for _, label in C_CONTENDERS:
         head += [f"{label} ns", f"emitted ÷ {label.split()[0]}"]
     head.append("target (emitted ÷ hand)")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for kernel in t.kernels():
-        row = [f"`{kernel}`", _ops(ops.get(kernel)), _cell(t.spread(kernel, "emitted"))]
+    for kernel in kernels(t):
+        row = [f"`{kernel}`", _ops(ops.get(kernel)),
+               _cell(t.spread(kernel, "emitted", latency))]
         for contender, _ in C_CONTENDERS:
-            row += [_cell(t.spread(kernel, contender)), _cell(_ratio(t, kernel, contender), 2)]
+            row += [_cell(t.spread(kernel, contender, latency)),
+                    _cell(_ratio(t, kernel, contender, latency), 2)]
         target = TARGETS.get(kernel, 1.0)
-        hand = _ratio(t, kernel, "handwritten")
+        hand = _ratio(t, kernel, "handwritten", latency)
         verdict = "" if hand is None else (" met" if hand.median <= target else " **not met**")
         row.append(f"≤ {target}{verdict}")
         lines.append("| " + " | ".join(row) + " |")
@@ -51,7 +69,7 @@ def variants_table(t: CTimings) -> list[str]:
     lines = ["| kernel | emitted per call ns | `_batch` ns per state | batch ÷ per call "
              "| `deltaf_` (float) ns | float ÷ double | float's max rel. difference |",
              "|---|---|---|---|---|---|---|"]
-    for kernel in t.kernels():
+    for kernel in kernels(t):
         ratios = [t.ratio(kernel, c, "emitted") for c in ("batch", "float")]
         err = t.agreement.get((kernel, "float"))
         lines.append(f"| `{kernel}` | {_cell(t.spread(kernel, 'emitted'))} | "
@@ -75,7 +93,8 @@ def machine_lines(rows: list[tuple[str, str]]) -> list[str]:
 
 
 def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str) -> list[str]:
-    size_txt = ", ".join(f"{k} {v / 1024:.1f} KiB" for k, v in sizes.items() if v)
+    size_txt = ", ".join(f"{k} {v / 1024:.1f} KiB" for k, v in sizes.items()
+                         if v and k != VALIDATION)
     return [
         "## C kernels: ns per call",
         "",
@@ -93,6 +112,15 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str) -> lis
         "kernels' validation. The paper's method has no Christoffel matrix.",
         "",
         *c_table(t, ops),
+        "",
+        "### Latency: every call waits for the previous one",
+        "",
+        "The same, but each call's input address depends on the previous call's output, "
+        "so calls cannot overlap in the CPU: the time a controller waits for one result.",
+        "",
+        *(c_table(t, ops, latency=True) if t.latency else ["(not measured)"]),
+        "",
+        validation_line(t),
         "",
         "Agreement with the emitted kernels (asserted by the harness before timing):",
         *agreement_lines(t),

@@ -16,7 +16,8 @@
  * Output, one record a line (parsed by bench/ctiming.py):
  *   meta <states> <reps>
  *   agree <kernel> <contender> <max |diff| / max |emitted|> <status mismatches> <not ok>
- *   time <kernel> <contender> <rep> <ns per call>
+ *   time <kernel> <contender> <rep> <ns per call>       (independent calls: throughput)
+ *   latency <kernel> <contender> <rep> <ns per call>    (each call waits for the last)
  *
  * With -DHAVE_BATCH the emitted batch kernels (delta_<kernel>_batch, one call over
  * all states, ns per state) and with -DHAVE_FLOAT the single-precision kernels
@@ -103,6 +104,9 @@ static const kernel KERNELS[] = {
     ROW2(gravity, IN_Q, IN_X, 3),
     ROW3(inverse_dynamics, IN_Q, IN_QD, IN_QDD, 3),
     ROW3(forward_dynamics, IN_Q, IN_QD, IN_TAU, 3),
+    /* not a kernel: the emitted wrapper's validation alone, in the hand-written slot */
+    {"contract_checks", 3, {IN_Q, IN_QD, IN_QDD}, 3,
+     {{.f3 = NULL}, {.f3 = contract_checks}, {.f3 = NULL}, {.f3 = NULL}}, {.b3 = NULL}},
 };
 #define N_KERNELS (sizeof KERNELS / sizeof KERNELS[0])
 
@@ -190,18 +194,23 @@ static double chunk_batch(const kernel *k, const states *s, size_t lo, size_t hi
     return t1 - t0;
 }
 
-/* Seconds of the calls on states lo..hi-1, every output summed into the sink. */
-static double chunk(const kernel *k, int c, const states *s, size_t lo, size_t hi) {
+/* Seconds of the calls on states lo..hi-1, every output summed into the sink.
+ * dependent: each call's input address depends on the previous call's output
+ * ((size_t)(out[0] * 0.0) is 0, but only once out[0] is known: x * 0.0 cannot be
+ * folded without -ffast-math), so the calls cannot overlap: latency, not throughput. */
+static double chunk(const kernel *k, int c, const states *s, size_t lo, size_t hi,
+                    int dependent) {
     double out[9], acc = 0.0, t0, t1;
     int st = 0, j;
-    size_t i;
+    size_t i, dep = 0;
     if (c == C_BATCH) return chunk_batch(k, s, lo, hi);
     t0 = now();
     for (i = lo; i < hi; ++i) {
         double t = 0.0;
-        st |= call(k, c, s, i, out);
+        st |= call(k, c, s, i + dep, out);
         for (j = 0; j < k->nout; ++j) t += out[j];
         acc += t;
+        if (dependent) dep = (size_t)(out[0] * 0.0);
     }
     t1 = now();
     sink = acc + (double)st;
@@ -217,7 +226,8 @@ static int by_value(const void *a, const void *b) {
  * contender in turn (order rotated by rep).  A chunk lasts tens of microseconds, so
  * when the shared machine preempts the harness, the time slice lands in one chunk of
  * one contender; the median over the chunks drops it.  ns per call in ns_out. */
-static void repetition(const kernel *k, const states *s, int rep, double ns_out[N_CONTENDERS]) {
+static void repetition(const kernel *k, const states *s, int rep, int dependent,
+                       double ns_out[N_CONTENDERS]) {
     static double ns[N_CONTENDERS][MAX_CHUNKS];
     size_t lo, m = 0;
     int ci, c;
@@ -225,11 +235,12 @@ static void repetition(const kernel *k, const states *s, int rep, double ns_out[
         const size_t hi = lo + CHUNK < s->n ? lo + CHUNK : s->n;
         for (ci = 0; ci < N_CONTENDERS; ++ci) {
             c = (ci + rep) % N_CONTENDERS;
-            if (available(k, c)) ns[c][m] = 1e9 * chunk(k, c, s, lo, hi) / (double)(hi - lo);
+            if (available(k, c) && !(dependent && c == C_BATCH))
+                ns[c][m] = 1e9 * chunk(k, c, s, lo, hi, dependent) / (double)(hi - lo);
         }
     }
     for (c = 0; c < N_CONTENDERS; ++c) {
-        if (!available(k, c)) continue;
+        if (!available(k, c) || (dependent && c == C_BATCH)) continue;
         qsort(ns[c], m, sizeof(double), by_value);
         ns_out[c] = m % 2 ? ns[c][m / 2] : 0.5 * (ns[c][m / 2 - 1] + ns[c][m / 2]);
     }
@@ -329,16 +340,21 @@ int main(int argc, char **argv) {
     reps = atoi(argv[2]);
     printf("meta %lu %d\n", (unsigned long)s.n, reps);
     for (k = 0; k < N_KERNELS; ++k)
-        if (selected(only, KERNELS[k].name)) agree(&KERNELS[k], &s);
+        if (selected(only, KERNELS[k].name) && available(&KERNELS[k], C_EMITTED))
+            agree(&KERNELS[k], &s);
     for (k = 0; k < N_KERNELS; ++k) {
         double ns[N_CONTENDERS];
+        int dependent;
         if (!selected(only, KERNELS[k].name)) continue;
-        repetition(&KERNELS[k], &s, 0, ns); /* warm-up */
-        for (r = 0; r < reps; ++r) {
-            repetition(&KERNELS[k], &s, r, ns);
-            for (c = 0; c < N_CONTENDERS; ++c)
-                if (available(&KERNELS[k], c))
-                    printf("time %s %s %d %.3f\n", KERNELS[k].name, CONTENDER_NAMES[c], r, ns[c]);
+        repetition(&KERNELS[k], &s, 0, 0, ns); /* warm-up */
+        for (dependent = 0; dependent < 2; ++dependent) {
+            for (r = 0; r < reps; ++r) {
+                repetition(&KERNELS[k], &s, r, dependent, ns);
+                for (c = 0; c < N_CONTENDERS; ++c)
+                    if (available(&KERNELS[k], c) && !(dependent && c == C_BATCH))
+                        printf("%s %s %s %d %.3f\n", dependent ? "latency" : "time",
+                               KERNELS[k].name, CONTENDER_NAMES[c], r, ns[c]);
+            }
         }
     }
     return 0;
