@@ -34,8 +34,7 @@ def python_run():
 def test_c_torques_agree_with_python_to_round_off(exe, python_run):
     setup, run = python_run
     out, timing = c_example.replay(exe, RL5, setup.gains.kp, setup.gains.kd,
-                                   run.q_meas[0], run.qd_meas[0], run.refs.now, run.refs.ahead,
-                                   repeats=3)
+                                   run.q_meas[0], run.qd_meas[0], run.refs, repeats=3)
     tau_py = run.tau[0]
     scale = np.max(np.abs(tau_py))
     assert scale > 10.0  # a real motion, not a robot at rest
@@ -52,5 +51,4 @@ def test_c_controller_reports_a_failed_cycle(exe, python_run):
     q_far = run.q_meas[0][:3].copy()
     q_far[1, 1] = np.pi
     with pytest.raises(RuntimeError, match="status 1"):
-        c_example.replay(exe, RL5, 1.0, 1.0, q_far, run.qd_meas[0][:3],
-                         run.refs.now, run.refs.ahead)
+        c_example.replay(exe, RL5, 1.0, 1.0, q_far, run.qd_meas[0][:3], run.refs)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from conftest import PRESET_ROBOTS, ROBOT_BY_NAME, sample_states
+from conftest import PRESET_ROBOTS, ROBOT_BY_NAME, ROOT, sample_states
 from deltagen.control.controllers import (CodoureyBank, CodoureyConfig, PDGains,
                                           feedforward_eq24, lumped_masses)
 from deltagen.control.experiments import (TrackingSetup, format_table, mass_matrix_cut,
@@ -96,3 +98,39 @@ def test_mass_matrix_cut_summary():
     # threefold symmetry: on the z axis (grid centre) all inertias and all couplings are equal
     centre = m[4, 4]
     assert np.allclose(np.diag(centre), centre[0, 0]) and np.allclose(centre[0, 1], centre[1, 2])
+
+
+ROD_MODULE = ROOT / "generated" / "python" / "delta_rod_model.py"
+
+
+@pytest.mark.skipif(not ROD_MODULE.is_file(), reason="the forearms-as-rods model is not generated")
+def test_rod_plant_is_the_default_and_keeps_the_ordering():
+    """The plant is the rod model (a model the controller does not have) and the
+    dynamic feedforward still wins over the PD."""
+    setup = TrackingSetup(RobotParams(*RL5), cycle_time=0.25, cycles=1, payload_error=0.5,
+                          plant=PlantConfig(noise_std=2e-6, seed=7),
+                          kinds=("pd", "ff-dyn", "ff-dyn-shift"))
+    traj = straight_line((-0.12, 0.0, -0.9), (0.12, 0.05, -0.88), 0.2)
+    rod = run_tracking(setup, traj)
+    assert rod.plant_model == "delta_rod_model"
+    rms = {r["controller"]: r["rms_joint_mrad"] for r in rod.table}
+    assert rms["pd"] > rms["ff-dyn"] > rms["ff-dyn-shift"]
+    lumped = run_tracking(replace(setup, plant_model="delta_model"), traj)
+    assert np.max(np.abs(rod.q - lumped.q)) > 1e-4  # rad: the two plants really differ
+
+
+def test_exact_model_and_matched_shift_track_almost_perfectly():
+    """Plant = controller model, no payload error, no noise: the only delays
+    are the zero-order hold (dt/2) and the current rise T_m.  Advancing the
+    feedforward by exactly those leaves an error orders below the PD's."""
+    traj = straight_line((-0.12, 0.0, -0.9), (0.12, 0.05, -0.88), 0.2)
+    rows = {}
+    for lag, shift in ((0.0, 0.5e-3), (2e-3, 2e-3), (2e-3, 2.5e-3)):
+        setup = TrackingSetup(RobotParams(*RL5), cycle_time=0.25, cycles=1, payload_error=0.0,
+                              plant=PlantConfig(noise_std=0.0, motor_lag=lag),
+                              plant_model="delta_model", kinds=("pd", "ff-dyn-shift"),
+                              phase_shift=shift)
+        rows[lag, shift] = {r["controller"]: r["rms_joint_mrad"]
+                            for r in run_tracking(setup, traj).table}
+    assert rows[0.0, 0.5e-3]["ff-dyn-shift"] < 1e-3 * rows[0.0, 0.5e-3]["pd"]
+    assert rows[2e-3, 2.5e-3]["ff-dyn-shift"] < 0.5 * rows[2e-3, 2e-3]["ff-dyn-shift"]

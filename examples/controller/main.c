@@ -5,7 +5,7 @@
  *   header: the 12 parameters of delta_params (in ABI order), kp, kd, repeats
  *   then one record per control cycle k (36 numbers):
  *     q_m[3] qd_m[3]                      measurement (rad, rad/s)
- *     ref_pd: q qd qdd x xdd  (5 x 3)     reference at t_k
+ *     ref_pd: q qd qdd x xdd  (5 x 3)     reference at t_k, qd differenced like q_m
  *     ref_ff: q qd qdd x xdd  (5 x 3)     feedforward reference (t_k + T_m)
  * stdout: per cycle "tau[3] tau_ff[3] tau_fb[3]" (N m, %.17g).
  * stderr: compute time per cycle over `repeats` passes (ns: median, p05, p95, max).

@@ -63,7 +63,8 @@ def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
     return TrackingSetup(robot, cycle_time=args.cycle_time, cycles=args.cycles,
                          payload_error=args.payload_error, gains=PDGains(args.omega, args.zeta),
                          decouple=not args.no_decouple, gravity=args.gravity, plant=plant,
-                         plant_model=args.plant_model, kinds=tuple(kinds))
+                         plant_model=args.plant_model, kinds=tuple(kinds),
+                         phase_shift=args.phase_shift)
 
 
 def _print_tracking(args, robot: RobotParams, kinds) -> None:
@@ -72,7 +73,9 @@ def _print_tracking(args, robot: RobotParams, kinds) -> None:
     print(f"plant: {res.plant_model} (+{args.payload_error} kg payload unknown to the controller); "
           f"controller: delta_model; {1e3 * pp.width:.0f}/{1e3 * pp.height:.0f} mm cycle "
           f"at z = {1e3 * pp.centre[2]:.0f} mm, {pp.cycle_time} s x {args.cycles}, "
-          f"{args.rate:.0f} Hz, T_m = {1e3 * args.motor_lag:.1f} ms, omega = {args.omega} rad/s, "
+          f"{args.rate:.0f} Hz, T_m = {1e3 * args.motor_lag:.1f} ms, shift = "
+          f"{1e3 * (args.motor_lag if args.phase_shift is None else args.phase_shift):.1f} ms, "
+          f"omega = {args.omega} rad/s, "
           f"decoupled: {not args.no_decouple}, gravity in 1-2: {args.gravity}")
     print(format_table(res.table))
     print(f"peak |tau| per controller (N m): "
@@ -150,6 +153,8 @@ def _common(sp: argparse.ArgumentParser) -> None:
     g.add_argument("--no-decouple", action="store_true", help="no mass-matrix decoupling")
     g.add_argument("--gravity", action="store_true", help="gravity feedforward in pd, ff-const")
     g.add_argument("--motor-lag", type=float, default=2e-3, help="current rise T_m (s), 0.002")
+    g.add_argument("--phase-shift", type=float, default=None,
+                   help="feedforward advance of ff-dyn-shift (s), default: --motor-lag")
     g.add_argument("--tau-max", type=float, default=np.inf, help="torque limit (N m), none")
     g.add_argument("--encoder-counts", type=int, default=2 ** 20, help="counts/rev, 2^20")
     g.add_argument("--noise", type=float, default=2e-6, help="position noise std (rad), 2e-6")

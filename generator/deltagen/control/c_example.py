@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..check import STRICT_FLAGS, c_compiler
+from .controllers import ReferenceSamples
 from .trajectories import JointReference
 
 REPO_DIR = Path(__file__).resolve().parents[3]
@@ -38,19 +39,21 @@ def build(out: Path) -> Path:
     return out
 
 
-def _ref_rows(ref: JointReference, k: slice) -> np.ndarray:
-    return np.concatenate([ref.q[k], ref.qd[k], ref.qdd[k], ref.x[k], ref.xdd[k]], axis=1)
+def _ref_rows(ref: JointReference, qd: np.ndarray, k: slice) -> np.ndarray:
+    return np.concatenate([ref.q[k], qd[k], ref.qdd[k], ref.x[k], ref.xdd[k]], axis=1)
 
 
 def replay(exe: Path, p, kp: float, kd: float, q_m: np.ndarray, qd_m: np.ndarray,
-           ref_pd: JointReference, ref_ff: JointReference, repeats: int = 1
-           ) -> tuple[np.ndarray, dict[str, int]]:
-    """Run the C loop over N cycles: q_m, qd_m (N, 3) and the two references
-    sampled at the same N ticks.  Returns (out (N, 9): tau, tau_ff, tau_fb in
-    N m, timing in ns per cycle: median, p05, p95, max over repeats passes)."""
+           refs: ReferenceSamples, repeats: int = 1) -> tuple[np.ndarray, dict[str, int]]:
+    """Run the C loop over the first N cycles of ``refs``: q_m, qd_m (N, 3) are
+    the measurements, the PD reference is refs.now with its velocity
+    differenced like the measurement (``qd_backward_all``), the feedforward
+    reference refs.ahead.  Returns (out (N, 9): tau, tau_ff, tau_fb in N m,
+    timing in ns per cycle: median, p05, p95, max over ``repeats`` passes)."""
     n = q_m.shape[0]
     k = slice(0, n)
-    rows = np.concatenate([q_m, qd_m, _ref_rows(ref_pd, k), _ref_rows(ref_ff, k)], axis=1)
+    rows = np.concatenate([q_m, qd_m, _ref_rows(refs.now, refs.qd_backward_all(), k),
+                           _ref_rows(refs.ahead, refs.ahead.qd, k)], axis=1)
     head = " ".join(repr(float(v)) for v in (*p, kp, kd, repeats))
     body = "\n".join(" ".join(repr(float(v)) for v in row) for row in rows)
     try:

@@ -4,7 +4,7 @@ Each control tick, from the measured q_m, qd_m and the reference
 (q_d, qd_d, qdd_d, X_d, Xdd_d) of the controller's model (``delta_model``,
 Codourey's lumped masses, parameters p_c):
 
-    a_fb  = K_p (q_d - q_m) + K_d (qd_d - qd_m)             PD, in rad/s^2
+    a_fb  = K_p (q_d - q_m) + K_d (e_k - e_{k-1}) / dt      PD, in rad/s^2
     tau_fb = M(q_m) a_fb           with mass-matrix decoupling (Fig. 5, eq. 34)
            = diag(I_c) a_fb        without (constant diagonal inertia I_c)
     tau    = tau_fb + tau_ff
@@ -18,7 +18,11 @@ and the four feedforwards of Fig. 6:
 4. ``ff-dyn-shift``: eq. 24 evaluated on the reference at t + T_m, the
                      "phase shift" that absorbs the current rise time T_m.
 
-Gains are in acceleration units (K_p = omega^2, K_d = 2 zeta omega) so that
+The derivative acts on the backward difference of the error e = q_d - q_m,
+as a sampled PD does: the measured velocity (q_m,k - q_m,k-1) / dt lags the
+true one by dt/2, and comparing it with the exact q-dot_d(t_k) would feed
+K_d (dt/2) q-ddot_d back as a spurious error (0.9 mrad RMS on the RL5 cycle
+with a perfect model).  Gains are in acceleration units (K_p = omega^2, K_d = 2 zeta omega) so that
 with decoupling every axis is the same second-order loop.  Torques in N m.
 """
 
@@ -126,6 +130,18 @@ class ReferenceSamples:
     now: JointReference
     ahead: JointReference
 
+    def qd_backward(self, k: int) -> np.ndarray:
+        """(q_d[k] - q_d[k-1]) / (t[k] - t[k-1]) (rad/s), the reference velocity
+        differenced like the measurement; q-dot_d[0] at k = 0."""
+        if k == 0:
+            return self.now.qd[0]
+        q, t = self.now.q, self.now.t
+        return (q[k] - q[k - 1]) / (t[k] - t[k - 1])
+
+    def qd_backward_all(self) -> np.ndarray:
+        """``qd_backward`` at every tick, (N, 3) rad/s."""
+        return np.array([self.qd_backward(k) for k in range(self.now.t.size)])
+
 
 class CodoureyBank:
     """B controllers side by side (one per batch row of the plant), sharing the
@@ -169,7 +185,8 @@ class CodoureyBank:
         return np.where(self.decouple[:, None], decoupled, self.inertia * a_fb)
 
     def command(self, refs: ReferenceSamples, k: int, q_m, qd_m) -> tuple[np.ndarray, ...]:
-        """(tau, tau_ff, tau_fb), each (B, 3) N m, at tick k."""
+        """(tau, tau_ff, tau_fb), each (B, 3) N m, at tick k; qd_m is the backward
+        difference of the measurements (Plant.measure)."""
         ff = self.feedforward(refs, k)
-        fb = self.feedback(q_m, qd_m, refs.now.q[k], refs.now.qd[k])
+        fb = self.feedback(q_m, qd_m, refs.now.q[k], refs.qd_backward(k))
         return ff + fb, ff, fb

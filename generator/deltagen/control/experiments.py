@@ -43,6 +43,7 @@ class TrackingSetup:
     carries that the controller does not know (added to the plant's m_payload).
     cycle_time: pick-and-place cycle (s); cycles: how many to run.
     plant_model: generated module of the plant ('' picks ``default_plant_model``).
+    phase_shift: advance of ``ff-dyn-shift`` (s); None: the motor lag T_m (Codourey).
     """
 
     robot: RobotParams
@@ -55,6 +56,7 @@ class TrackingSetup:
     plant: PlantConfig = PlantConfig(noise_std=2e-6)
     plant_model: str = ""
     kinds: tuple[str, ...] = ("pd", "ff-const", "ff-dyn", "ff-dyn-shift")
+    phase_shift: float | None = None
 
     def __post_init__(self) -> None:
         if int(self.cycles) != self.cycles or self.cycles < 1:
@@ -120,7 +122,9 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
     dt, n = setup.plant.dt, int(round(setup.cycles * setup.cycle_time / setup.plant.dt))
     t = np.arange(n + 1) * dt
     configs = [CodoureyConfig(kind=k, gains=setup.gains, decouple=setup.decouple,
-                              gravity=setup.gravity) for k in setup.kinds]
+                              gravity=setup.gravity,
+                              phase_shift=(setup.plant.motor_lag if setup.phase_shift is None
+                                           else setup.phase_shift)) for k in setup.kinds]
     shift = next((c.phase_shift for c in configs if c.kind == "ff-dyn-shift"), 0.0)
     refs = ReferenceSamples(joint_reference(ctrl_model, p_ctrl, traj, t),
                             joint_reference(ctrl_model, p_ctrl, traj, t + shift))
