@@ -272,3 +272,55 @@ def impl(request):
     ns = request.getfixturevalue("cmodel")
     ns.backend = "c"
     return ns
+
+
+# ------------------------------------------------------------------ special states
+#: The contract's example of a type-2 singularity: at q = 0 the elbows are at
+#: radius r_a + l_a = 0.4 and the plate joints at r_b = 0.05, so with x = 0 every
+#: forearm is horizontal with length 0.35 = l_b (det S = 0).  The forearms are
+#: then also perpendicular to b_i (vertical at q = 0): a type-1 singularity too.
+#: Masses of plausible size (arbitrary).
+TYPE2_ROBOT = (0.2, 0.05, 0.2, 0.35, 0.3, 0.0, 0.1, 0.2, 0.02, 1e-3, TWO_THIRDS, 9.81)
+TYPE2_STATE = (np.zeros(3), np.zeros(3))
+
+#: A type-2 singularity that is *not* type-1: q_i = 0.5 on every arm, plate in
+#: the plane of the elbows (forearms horizontal, l_b chosen so that they close),
+#: so s_i ⟂ z but s_i·b_i = -l_a sin(0.5)·l_b ≠ 0.
+PURE_TYPE2_ROBOT = (0.2, 0.05, 0.2, 0.15 + 0.2 * float(np.cos(0.5)),
+                    0.3, 0.0, 0.1, 0.2, 0.02, 1e-3, TWO_THIRDS, 9.81)
+PURE_TYPE2_STATE = (np.full(3, 0.5), np.array([0.0, 0.0, -0.2 * float(np.sin(0.5))]))
+
+
+def type1_singular_state(p, q1_candidates=np.linspace(1.5, 2.5, 21)):
+    """(q, x) with the forearm of arm 1 aligned with arm 1 (s_1 ∥ C_1 - A_1, so
+    s_1·b_1 = 0), arms 2 and 3 solved by the reference closed-form ik (elbows
+    out); the first q1 of the candidates for which that works with a type-2
+    measure > 1e-2.  Arm 1 stretched is as far from motor 1 as the plate can
+    go, so the other arms reach it only when it points down and inwards
+    (q1 > pi/2)."""
+    v = ref.unpack(p)
+    for q1 in q1_candidates:
+        reach = v["l_a"] + v["l_b"]
+        b1 = np.array([v["r_a"] + reach * np.cos(q1), 0.0, -reach * np.sin(q1)])
+        x = b1 - np.array([v["r_b"], 0.0, 0.0])
+        q = ref.ik_closed_form(p, x)
+        q[0] = q1
+        if np.all(np.isfinite(q)) and ref.sing_type2(p, q, x) > 1e-2:
+            return q, x
+    raise RuntimeError("no type-1 singular state found")
+
+
+def no_assembly_q():
+    """(p, q) of the RL5 with arm 2 folded inwards (q_2 = pi): the triangle of
+    sphere centres has a circumradius 1.47 l_b, so the three spheres do not meet."""
+    return ROBOT_BY_NAME["autonox_rl5"], np.array([0.0, np.pi, 0.0])
+
+
+def circumradius_of_centres(p, q):
+    """Circumradius of the triangle of sphere centres P_i = C_i - Rz(phi_i)[r_b,0,0]."""
+    v = ref.unpack(p)
+    off = np.stack([v["r_b"] * np.cos(ref.PHI), v["r_b"] * np.sin(ref.PHI), np.zeros(3)], -1)
+    c = ref.elbows(p, q) - off
+    a, b, d = (np.linalg.norm(c[i] - c[j]) for i, j in ((1, 2), (0, 2), (0, 1)))
+    area = 0.5 * np.linalg.norm(np.cross(c[1] - c[0], c[2] - c[0]))
+    return a * b * d / (4.0 * area)

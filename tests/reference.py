@@ -224,6 +224,22 @@ def central_diff(f, x0, direction, h, order=1):
     return (4.0 * est(h) - est(2.0 * h)) / 3.0
 
 
+def ik_fd_step(p, q, x):
+    """Per-state step h (m, shape (n, 1)) for differences of ik, and the growth
+    factor of the achievable FD accuracy, both from the type-1 measure μ₁.
+
+    Near a serial singularity q_i ≈ acos(c) with 1 - c ≈ μ₁²/2: the workspace
+    boundary is only d ≈ l_a μ₁²/2 away, ∂q/∂x ~ 1/(l_a μ₁), and ik itself is
+    noisy by ε/μ₁ (acos).  With u = h/l_a the relative FD error is then
+    ~ ε/u (rounding) + 16 u⁴/μ₁⁸ (truncation of the Richardson step), minimal
+    for u ≈ 4e-4 μ₁^1.6, where both are ~5e-13 μ₁^-1.6: 5e-13 at μ₁ = 1,
+    1e-9 at 1e-2, 3.5e-8 at 1e-3 (measured: 5e-9 at μ₁ = 1.5e-3).  The growth
+    factor max(1, (1e-2/μ₁)^1.6) scales a tolerance set for μ₁ ≥ 1e-2."""
+    mu1 = np.minimum(sing_type1(p, q, x), 1.0)
+    h = 4e-4 * unpack(p)["l_a"] * mu1 ** 1.6
+    return h[..., None], np.maximum(1.0, (1e-2 / mu1) ** 1.6)
+
+
 def jacobian_fd(f, x0, h):
     """J[..., :, k] = d f / d x0_k by ``central_diff``; f: (..., 3) -> (..., 3)."""
     x0 = np.asarray(x0, dtype=float)

@@ -92,8 +92,9 @@ def christoffel_fd(model, p, q, qd):
     the derivatives by central differences with x following fk."""
     f = mass_along_fk(model, p)
     dm = np.stack([ref.central_diff(f, q, np.eye(3)[k], H_Q) for k in range(3)], axis=-1)
-    gamma = 0.5 * (dm + np.swapaxes(dm, -1, -2) - np.moveaxis(dm, -3, -1))
-    # dm[..., i, j, k] = ∂M_ij/∂q_k;  swapaxes -> ∂M_ik/∂q_j;  moveaxis -> ∂M_jk/∂q_i
+    # dm[..., i, j, k] = ∂M_ij/∂q_k;  swapaxes -> [i,j,k] = ∂M_ik/∂q_j;
+    # moveaxis(-1 -> -3) -> [i,j,k] = dm[j,k,i] = ∂M_jk/∂q_i
+    gamma = 0.5 * (dm + np.swapaxes(dm, -1, -2) - np.moveaxis(dm, -1, -3))
     return np.einsum("...ijk,...k->...ij", gamma, qd)
 
 
@@ -107,29 +108,30 @@ def test_coriolis_matrix_is_christoffel_form(model, robot):
 
 
 def test_christoffel_helper_is_right():
-    """The test's own Christoffel construction on a known case: M(q) = diag-free
-    quadratic M = 1 + a aᵀ with a = (sin q1, q2 q3, cos q3), C by hand."""
-    def mfun(qq):
-        a = np.stack([np.sin(qq[..., 0]), qq[..., 1] * qq[..., 2], np.cos(qq[..., 2])], -1)
-        return np.eye(3) + a[..., :, None] * a[..., None, :]
+    """The test's own Christoffel construction on a case known by hand:
+    M = 1 + a aᵀ with a = ∇φ, φ = q2 sin q1 + q2 q3², i.e. T = ½|q̇|² + ½(φ̇)²,
+    whose Christoffel matrix is C = a (H q̇)ᵀ, H the Hessian of φ."""
+    def grad_phi(qq):
+        q1, q2, q3 = qq[..., 0], qq[..., 1], qq[..., 2]
+        return np.stack([q2 * np.cos(q1), np.sin(q1) + q3 ** 2, 2 * q2 * q3], -1)
 
     class Fake:
         @staticmethod
         def mass_matrix(p, qq, xx):
-            return mfun(qq)
+            a = grad_phi(qq)
+            return np.eye(3) + a[..., :, None] * a[..., None, :]
 
         @staticmethod
         def fk(p, qq):
             return qq
 
-    q = np.array([[0.3, -0.4, 0.7]])
+    q1, q2, q3 = 0.3, -0.4, 0.7
+    q = np.array([[q1, q2, q3]])
     qd = np.array([[1.1, 0.5, -2.0]])
-    a = np.array([np.sin(0.3), -0.4 * 0.7, np.cos(0.7)])
-    da = np.array([[np.cos(0.3), 0, 0], [0, 0.7, -0.4], [0, 0, -np.sin(0.7)]])  # ∂a_i/∂q_k
-    ad = da @ qd[0]
-    # M = 1 + a aᵀ is JᵀJ-like with J = aᵀ (one row): C = a (∂a/∂q q̇)ᵀ... from T = ½(aᵀq̇)²:
-    # Christoffel: C_ij = a_i Σ_k (∂a_j/∂q_k q̇_k)  (the row-map rule C = Jᵀ J̇).
-    want = np.outer(a, ad)
+    hess = np.array([[-q2 * np.sin(q1), np.cos(q1), 0.0],
+                     [np.cos(q1), 0.0, 2 * q3],
+                     [0.0, 2 * q3, 2 * q2]])
+    want = np.outer(grad_phi(q[0]), hess @ qd[0])
     got = christoffel_fd(Fake, None, q, qd)[0]
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-10)
 
@@ -203,7 +205,7 @@ def test_forward_dynamics_inverts_inverse_dynamics(model, robot):
 # ------------------------------------------------------------------ energy
 ENERGY_ROBOTS = ["autonox_rl5", "clavel", "random1"]
 T_END = 0.3        # s
-DT = 2.5e-4        # s, fixed RK4 step
+DT = 5e-4          # s, fixed RK4 step
 N_TRAJ = 6
 
 
@@ -243,11 +245,14 @@ def start_states(model, p):
 
 @pytest.mark.parametrize("name", ENERGY_ROBOTS)
 def test_free_motion_conserves_energy(model, name):
-    """τ = 0: E = ½q̇ᵀMq̇ + V is constant.  RK4 with dt = 0.25 ms has a global
-    error ~ (dt/τ_c)⁴ with the fastest time scale τ_c ≳ 10 ms of these robots
-    (‖q̇‖ ≤ 10 rad/s, q̈ ≲ 1e3 rad/s²), i.e. ≲ 4e-7 of the energy exchanged;
-    asserted: |E(t) - E(0)| ≤ 1e-6 · max_t (T + |V - V(0)|).  An inconsistent
-    c or g (e.g. a wrong sign of one term) drifts by O(1) of that scale."""
+    """τ = 0: E = ½q̇ᵀMq̇ + V is constant up to the integrator's error.
+    Classical RK4 with dt = 0.5 ms: its energy error scales as dt⁴ (halving dt
+    divides the drift by ~16 on these robots, so it is in its asymptotic range)
+    and stays below 3e-8 of the energy exchanged on the fastest of them (the
+    light Clavel Delta, 2 rad of travel in 0.3 s).  Asserted:
+    |E(t) - E(0)| ≤ 1e-6 · max_t (T + |V - V(0)|), 30x above that.  The test
+    is sensitive: q̈ computed with 0.999 c drifts by 5e-5 .. 1.6e-3, with
+    1.0001 g by 5e-5, of that scale (measured by perturbing the kernels)."""
     p = ROBOT_BY_NAME[name]
     q0, qd0 = start_states(model, p)
     qs, qds = rk4(model, p, q0, qd0, np.zeros_like(q0))

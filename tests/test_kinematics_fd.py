@@ -22,7 +22,6 @@ from conftest import ROBOTS, sample_states
 N = 200
 SEED = 11
 H_Q = 1e-3          # rad, step of the differences in joint space
-H_X = 1e-3          # x l_a (m), step of the differences of ik (see ik_step)
 
 #: Tolerance on first derivatives (J, J⁻¹): see the module docstring — the FD
 #: error is ~1e-12 relative away from singularities; 1e-8 leaves 1e4 of room for
@@ -54,16 +53,6 @@ def worst(label, errors):
     return best
 
 
-def ik_step(p, q, x):
-    """Per-state step (m) of the differences of ik: H_X l_a μ₁², μ₁ the type-1
-    measure.  Near a serial singularity q_i ~ acos(c) with 1 - c ≈ μ₁²/2, so the
-    workspace boundary is only ~ l_a μ₁²/2 away and the derivatives of ik grow
-    like that distance to the power -k+1/2; with h/distance ≈ 2e-3 the O(h⁴)
-    truncation is ~1e-11 and the rounding ε q / (h ∂q/∂x) ≈ 2e-13/μ₁ ≤ 2e-10."""
-    mu1 = np.minimum(ref.sing_type1(p, q, x), 1.0)
-    return (H_X * ref.unpack(p)["l_a"] * mu1 ** 2)[:, None]
-
-
 def fd_jacobian_of_fk(model, p, q):
     return ref.jacobian_fd(lambda qq: model.fk(p, qq), q, H_Q)
 
@@ -79,14 +68,18 @@ def test_jacobian_vs_fd_of_fk(model):
 
 
 def test_jacobian_inverse_vs_fd_of_ik(model):
+    """Step and tolerance per state from the type-1 measure: reference.ik_fd_step."""
     errors = []
     for name, p in ROBOTS:
         q, x, _, _ = sample_states(model, p, N, SEED)
-        fd = ref.jacobian_fd(lambda xx: model.ik(p, xx), x, ik_step(p, q, x))
-        errors.append((name, rel_err(model.jacobian_inverse(p, q, x), fd)))
+        h, growth = ref.ik_fd_step(p, q, x)
+        tol = TOL_FIRST * growth
+        fd = ref.jacobian_fd(lambda xx: model.ik(p, xx), x, h)
+        errors.append((name, rel_err(model.jacobian_inverse(p, q, x), fd) / tol))
     value, where = worst("J^-1", errors)
-    print(f"worst relative error of J^-1 vs FD(ik): {value:.2e} ({where})")
-    assert value < TOL_FIRST, f"J^-1 vs FD of ik: worst relative error {value:.3e} at {where}"
+    print(f"worst (relative error / tolerance) of J^-1 vs FD(ik): {value:.2e} ({where})")
+    assert value < 1.0, (f"J^-1 vs FD of ik: relative error {value:.3e} x its tolerance "
+                         f"(TOL_FIRST = {TOL_FIRST:.0e} x reference.ik_fd_step's growth) at {where}")
 
 
 def test_jacobian_inverse_vs_fd_of_fk(model):

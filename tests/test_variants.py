@@ -131,3 +131,19 @@ def test_singularity_measures_vanish_at_each_singularity(model):
     mu, status = model.singularity_measures_with_status(p, q, x)
     assert status == 0
     assert mu[0] < 1e-9 and mu[2] < 1e-9 and mu[1] > 1e-2
+
+
+def test_dynamics_at_an_exactly_singular_q_are_never_ok(model, cmodel):
+    """At the tangent assembly fk is only sqrt(eps) accurate; the kernels built on
+    it must still refuse: no OK with a 1e26 N m torque."""
+    q, _ = PURE_TYPE2_STATE
+    qd = np.array([0.3, -0.2, 0.1])
+    for impl in (model.inverse_dynamics_with_status, cmodel.inverse_dynamics,
+                 model.forward_dynamics_with_status, cmodel.forward_dynamics):
+        out, status = impl(PURE_TYPE2_ROBOT, q, qd, qd)
+        assert int(status) in (1, 2) and np.isnan(out).all()
+    x = model.fk(PURE_TYPE2_ROBOT, q)
+    if np.isfinite(x).all():
+        for name in ("jacobian", "mass_matrix", "gravity"):
+            out, status = getattr(model, f"{name}_with_status")(PURE_TYPE2_ROBOT, q, x)
+            assert int(status) == 2, name

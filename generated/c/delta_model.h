@@ -12,7 +12,7 @@
  * position that goes with `q` (from delta_fk): compute it once per cycle.
  *
  * Thresholds of the checks (dimensionless, independent of units and size):
- *   tol_singular = 1e-09: smallest accepted normalised singularity measure;
+ *   tol_singular = 1e-06: smallest accepted normalised singularity measure;
  *   tol_closure  = 1e-06: largest accepted |Phi_i(q, x)| / l_b^2.
  *
  * Each kernel NAME has a batch form NAME_batch(p, n, ...) over n states

@@ -12,7 +12,7 @@
  * position that goes with `q` (from deltaf_fk): compute it once per cycle.
  *
  * Thresholds of the checks (dimensionless, independent of units and size):
- *   tol_singular = 1e-05: smallest accepted normalised singularity measure;
+ *   tol_singular = 0.0001: smallest accepted normalised singularity measure;
  *   tol_closure  = 0.0001: largest accepted |Phi_i(q, x)| / l_b^2.
  *
  * Each kernel NAME has a batch form NAME_batch(p, n, ...) over n states

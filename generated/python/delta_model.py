@@ -92,7 +92,7 @@ def ik_with_status(p, x):
         _t12 = _t9*r_b
         _t13 = _t9*r_a
         _t14 = _t4 - _t5 + _t8
-        _t15 = -4.0000000000000005e-18*_t6*_t7
+        _t15 = -3.9999999999999996e-12*_t6*_t7
         ik_a0 = _t1
         ik_b0 = -_t2 - 2*_t3 + 2*l_a*r_a
         ik_c0 = -2*_t4 + 2*_t5 + _t8
@@ -180,7 +180,7 @@ def fk_with_status(p, q):
             fk_x_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
         ))
 
 
@@ -266,18 +266,19 @@ def jacobian_with_status(p, q, x):
         phi0 = _t14 + s0_0**2 + s0_2**2 + x1**2
         phi1 = _t14 + s1_0**2 + s1_1**2 + s1_2**2
         phi2 = _t14 + s2_0**2 + s2_1**2 + s2_2**2
-        _t15 = D0*S_inv_det
-        _t16 = D1*S_inv_det
-        _t17 = D2*S_inv_det
-        J_00 = -S_adj_00*_t15
-        J_01 = -S_adj_01*_t16
-        J_02 = -S_adj_02*_t17
-        J_10 = -S_adj_10*_t15
-        J_11 = -S_adj_11*_t16
-        J_12 = -S_adj_12*_t17
-        J_20 = -S_adj_20*_t15
-        J_21 = -S_adj_21*_t16
-        J_22 = -S_adj_22*_t17
+        J_neg_inv_det = -S_inv_det
+        _t15 = D0*J_neg_inv_det
+        _t16 = D1*J_neg_inv_det
+        _t17 = D2*J_neg_inv_det
+        J_00 = S_adj_00*_t15
+        J_01 = S_adj_01*_t16
+        J_02 = S_adj_02*_t17
+        J_10 = S_adj_10*_t15
+        J_11 = S_adj_11*_t16
+        J_12 = S_adj_12*_t17
+        J_20 = S_adj_20*_t15
+        J_21 = S_adj_21*_t16
+        J_22 = S_adj_22*_t17
         return _finish(shape, valid, (
             J_00,
             J_01,
@@ -290,7 +291,7 @@ def jacobian_with_status(p, q, x):
             J_22,
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t18 - abs(phi0), _t18 - abs(phi1), _t18 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -333,7 +334,7 @@ def jacobian_inverse_with_status(p, q, x):
         _t13 = l_b**2
         _t14 = -_t13
         _t15 = 9.9999999999999995e-7*_t13
-        _t16 = 1.0000000000000001e-9*l_a*l_b
+        _t16 = 9.9999999999999995e-7*l_a*l_b
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -366,18 +367,18 @@ def jacobian_inverse_with_status(p, q, x):
         phi0 = _t14 + s0_0**2 + s0_2**2 + x1**2
         phi1 = _t14 + s1_0**2 + s1_1**2 + s1_2**2
         phi2 = _t14 + s2_0**2 + s2_1**2 + s2_2**2
-        inv_D0 = 1/D0
-        inv_D1 = 1/D1
-        inv_D2 = 1/D2
-        Jinv_00 = -inv_D0*s0_0
-        Jinv_01 = -inv_D0*x1
-        Jinv_02 = -inv_D0*s0_2
-        Jinv_10 = -inv_D1*s1_0
-        Jinv_11 = -inv_D1*s1_1
-        Jinv_12 = -inv_D1*s1_2
-        Jinv_20 = -inv_D2*s2_0
-        Jinv_21 = -inv_D2*s2_1
-        Jinv_22 = -inv_D2*s2_2
+        neg_inv_D0 = -1/D0
+        neg_inv_D1 = -1/D1
+        neg_inv_D2 = -1/D2
+        Jinv_00 = neg_inv_D0*s0_0
+        Jinv_01 = neg_inv_D0*x1
+        Jinv_02 = neg_inv_D0*s0_2
+        Jinv_10 = neg_inv_D1*s1_0
+        Jinv_11 = neg_inv_D1*s1_1
+        Jinv_12 = neg_inv_D1*s1_2
+        Jinv_20 = neg_inv_D2*s2_0
+        Jinv_21 = neg_inv_D2*s2_1
+        Jinv_22 = neg_inv_D2*s2_2
         return _finish(shape, valid, (
             Jinv_00,
             Jinv_01,
@@ -539,7 +540,7 @@ def jdot_qdot_with_status(p, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t21 = 9.9999999999999995e-7*_t13
+        _t22 = 9.9999999999999995e-7*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -599,12 +600,14 @@ def jdot_qdot_with_status(p, q, x, qd):
         bd_20 = bb2_0*qd2
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
-        _t18 = D0*qd0
-        _t19 = D1*qd1
-        _t20 = D2*qd2
-        xd_0 = S_inv_det*(-S_adj_00*_t18 - S_adj_01*_t19 - S_adj_02*_t20)
-        xd_1 = S_inv_det*(-S_adj_10*_t18 - S_adj_11*_t19 - S_adj_12*_t20)
-        xd_2 = S_inv_det*(-S_adj_20*_t18 - S_adj_21*_t19 - S_adj_22*_t20)
+        _t15 = -S_inv_det
+        _t19 = D0*qd0
+        _t20 = D1*qd1
+        _t21 = D2*qd2
+        xd_neg_inv_det = _t15
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t19 + S_adj_01*_t20 + S_adj_02*_t21)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t19 + S_adj_11*_t20 + S_adj_12*_t21)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t19 + S_adj_21*_t20 + S_adj_22*_t21)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -613,19 +616,20 @@ def jdot_qdot_with_status(p, q, x, qd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        jdqd_0 = S_inv_det*(S_adj_00*bias_0 + S_adj_01*bias_1 + S_adj_02*bias_2)
-        jdqd_1 = S_inv_det*(S_adj_10*bias_0 + S_adj_11*bias_1 + S_adj_12*bias_2)
-        jdqd_2 = S_inv_det*(S_adj_20*bias_0 + S_adj_21*bias_1 + S_adj_22*bias_2)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        jdqd_neg_inv_det = _t15
+        jdqd_0 = jdqd_neg_inv_det*(S_adj_00*vprod_0 + S_adj_01*vprod_1 + S_adj_02*vprod_2)
+        jdqd_1 = jdqd_neg_inv_det*(S_adj_10*vprod_0 + S_adj_11*vprod_1 + S_adj_12*vprod_2)
+        jdqd_2 = jdqd_neg_inv_det*(S_adj_20*vprod_0 + S_adj_21*vprod_1 + S_adj_22*vprod_2)
         return _finish(shape, valid, (
             jdqd_0,
             jdqd_1,
             jdqd_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (_t21 - abs(phi0), _t21 - abs(phi1), _t21 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, BAD_INPUT, (_t22 - abs(phi0), _t22 - abs(phi1), _t22 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -712,20 +716,21 @@ def mass_matrix_with_status(p, q, x):
         phi0 = _t14 + s0_0**2 + s0_2**2 + x1**2
         phi1 = _t14 + s1_0**2 + s1_1**2 + s1_2**2
         phi2 = _t14 + s2_0**2 + s2_1**2 + s2_2**2
+        J_neg_inv_det = -S_inv_det
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
         i_b = i_motor + l_a**2*(_t18 + (1/3)*m_arm)
-        _t15 = D0*S_inv_det
-        _t16 = D1*S_inv_det
-        _t17 = D2*S_inv_det
-        J_00 = -S_adj_00*_t15
-        J_01 = -S_adj_01*_t16
-        J_02 = -S_adj_02*_t17
-        J_10 = -S_adj_10*_t15
-        J_11 = -S_adj_11*_t16
-        J_12 = -S_adj_12*_t17
-        J_20 = -S_adj_20*_t15
-        J_21 = -S_adj_21*_t16
-        J_22 = -S_adj_22*_t17
+        _t15 = D0*J_neg_inv_det
+        _t16 = D1*J_neg_inv_det
+        _t17 = D2*J_neg_inv_det
+        J_00 = S_adj_00*_t15
+        J_01 = S_adj_01*_t16
+        J_02 = S_adj_02*_t17
+        J_10 = S_adj_10*_t15
+        J_11 = S_adj_11*_t16
+        J_12 = S_adj_12*_t17
+        J_20 = S_adj_20*_t15
+        J_21 = S_adj_21*_t16
+        J_22 = S_adj_22*_t17
         M_00 = i_b + m_nt*(J_00**2 + J_10**2 + J_20**2)
         M_01 = m_nt*(J_00*J_01 + J_10*J_11 + J_20*J_21)
         M_02 = m_nt*(J_00*J_02 + J_10*J_12 + J_20*J_22)
@@ -744,7 +749,7 @@ def mass_matrix_with_status(p, q, x):
             M_22,
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t19 - abs(phi0), _t19 - abs(phi1), _t19 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -790,7 +795,7 @@ def coriolis_with_status(p, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t25 = 9.9999999999999995e-7*_t13
+        _t26 = 9.9999999999999995e-7*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -851,24 +856,15 @@ def coriolis_with_status(p, q, x, qd):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
-        _t15 = D0*S_inv_det
-        _t16 = D1*S_inv_det
-        _t17 = D2*S_inv_det
-        _t18 = D0*qd0
-        _t19 = D1*qd1
-        _t20 = D2*qd2
-        J_00 = -S_adj_00*_t15
-        J_01 = -S_adj_01*_t16
-        J_02 = -S_adj_02*_t17
-        J_10 = -S_adj_10*_t15
-        J_11 = -S_adj_11*_t16
-        J_12 = -S_adj_12*_t17
-        J_20 = -S_adj_20*_t15
-        J_21 = -S_adj_21*_t16
-        J_22 = -S_adj_22*_t17
-        xd_0 = S_inv_det*(-S_adj_00*_t18 - S_adj_01*_t19 - S_adj_02*_t20)
-        xd_1 = S_inv_det*(-S_adj_10*_t18 - S_adj_11*_t19 - S_adj_12*_t20)
-        xd_2 = S_inv_det*(-S_adj_20*_t18 - S_adj_21*_t19 - S_adj_22*_t20)
+        _t15 = -S_inv_det
+        _t19 = D0*qd0
+        _t20 = D1*qd1
+        _t21 = D2*qd2
+        J_neg_inv_det = _t15
+        xd_neg_inv_det = _t15
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t19 + S_adj_01*_t20 + S_adj_02*_t21)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t19 + S_adj_11*_t20 + S_adj_12*_t21)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t19 + S_adj_21*_t20 + S_adj_22*_t21)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -877,25 +873,38 @@ def coriolis_with_status(p, q, x, qd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        jdqd_0 = S_inv_det*(S_adj_00*bias_0 + S_adj_01*bias_1 + S_adj_02*bias_2)
-        jdqd_1 = S_inv_det*(S_adj_10*bias_0 + S_adj_11*bias_1 + S_adj_12*bias_2)
-        jdqd_2 = S_inv_det*(S_adj_20*bias_0 + S_adj_21*bias_1 + S_adj_22*bias_2)
-        _t22 = jdqd_0*m_nt
-        _t23 = jdqd_1*m_nt
-        _t24 = jdqd_2*m_nt
-        c_0 = J_00*_t22 + J_10*_t23 + J_20*_t24
-        c_1 = J_01*_t22 + J_11*_t23 + J_21*_t24
-        c_2 = J_02*_t22 + J_12*_t23 + J_22*_t24
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        jdqd_neg_inv_det = _t15
+        jdqd_0 = jdqd_neg_inv_det*(S_adj_00*vprod_0 + S_adj_01*vprod_1 + S_adj_02*vprod_2)
+        jdqd_1 = jdqd_neg_inv_det*(S_adj_10*vprod_0 + S_adj_11*vprod_1 + S_adj_12*vprod_2)
+        jdqd_2 = jdqd_neg_inv_det*(S_adj_20*vprod_0 + S_adj_21*vprod_1 + S_adj_22*vprod_2)
+        _t16 = D0*J_neg_inv_det
+        _t17 = D1*J_neg_inv_det
+        _t18 = D2*J_neg_inv_det
+        _t23 = jdqd_0*m_nt
+        _t24 = jdqd_1*m_nt
+        _t25 = jdqd_2*m_nt
+        J_00 = S_adj_00*_t16
+        J_01 = S_adj_01*_t17
+        J_02 = S_adj_02*_t18
+        J_10 = S_adj_10*_t16
+        J_11 = S_adj_11*_t17
+        J_12 = S_adj_12*_t18
+        J_20 = S_adj_20*_t16
+        J_21 = S_adj_21*_t17
+        J_22 = S_adj_22*_t18
+        c_0 = J_00*_t23 + J_10*_t24 + J_20*_t25
+        c_1 = J_01*_t23 + J_11*_t24 + J_21*_t25
+        c_2 = J_02*_t23 + J_12*_t24 + J_22*_t25
         return _finish(shape, valid, (
             c_0,
             c_1,
             c_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (_t25 - abs(phi0), _t25 - abs(phi1), _t25 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, BAD_INPUT, (_t26 - abs(phi0), _t26 - abs(phi1), _t26 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -941,7 +950,7 @@ def coriolis_matrix_with_status(p, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t31 = 9.9999999999999995e-7*_t13
+        _t32 = 9.9999999999999995e-7*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -1002,69 +1011,72 @@ def coriolis_matrix_with_status(p, q, x, qd):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
-        _t15 = D0*S_inv_det
-        _t16 = D1*S_inv_det
-        _t17 = D2*S_inv_det
-        J_00 = -S_adj_00*_t15
-        J_01 = -S_adj_01*_t16
-        J_02 = -S_adj_02*_t17
-        J_10 = -S_adj_10*_t15
-        J_11 = -S_adj_11*_t16
-        J_12 = -S_adj_12*_t17
-        J_20 = -S_adj_20*_t15
-        J_21 = -S_adj_21*_t16
-        J_22 = -S_adj_22*_t17
-        _t18 = J_00*qd0 + J_01*qd1 + J_02*qd2
-        _t19 = J_10*qd0 + J_11*qd1 + J_12*qd2
-        _t20 = J_20*qd0 + J_21*qd1 + J_22*qd2
-        _t22 = J_00*m_nt
-        _t23 = J_10*m_nt
-        _t24 = J_20*m_nt
-        _t25 = J_01*m_nt
-        _t26 = J_11*m_nt
-        _t27 = J_21*m_nt
-        _t28 = J_02*m_nt
-        _t29 = J_12*m_nt
-        _t30 = J_22*m_nt
-        sd_00 = _t18 + b0_0*qd0
-        sd_01 = _t19
-        sd_02 = _t20 + b0_2*qd0
-        sd_10 = _t18 + b1_0*qd1
-        sd_11 = _t19 + b1_1*qd1
-        sd_12 = _t20 + b1_2*qd1
-        sd_20 = _t18 + b2_0*qd2
-        sd_21 = _t19 + b2_1*qd2
-        sd_22 = _t20 + b2_2*qd2
+        _t15 = -S_inv_det
+        J_neg_inv_det = _t15
+        Jdot_neg_inv_det = _t15
+        _t16 = D0*J_neg_inv_det
+        _t17 = D1*J_neg_inv_det
+        _t18 = D2*J_neg_inv_det
+        J_00 = S_adj_00*_t16
+        J_01 = S_adj_01*_t17
+        J_02 = S_adj_02*_t18
+        J_10 = S_adj_10*_t16
+        J_11 = S_adj_11*_t17
+        J_12 = S_adj_12*_t18
+        J_20 = S_adj_20*_t16
+        J_21 = S_adj_21*_t17
+        J_22 = S_adj_22*_t18
+        _t19 = J_00*qd0 + J_01*qd1 + J_02*qd2
+        _t20 = J_10*qd0 + J_11*qd1 + J_12*qd2
+        _t21 = J_20*qd0 + J_21*qd1 + J_22*qd2
+        _t23 = J_00*m_nt
+        _t24 = J_10*m_nt
+        _t25 = J_20*m_nt
+        _t26 = J_01*m_nt
+        _t27 = J_11*m_nt
+        _t28 = J_21*m_nt
+        _t29 = J_02*m_nt
+        _t30 = J_12*m_nt
+        _t31 = J_22*m_nt
+        sd_00 = _t19 + b0_0*qd0
+        sd_01 = _t20
+        sd_02 = _t21 + b0_2*qd0
+        sd_10 = _t19 + b1_0*qd1
+        sd_11 = _t20 + b1_1*qd1
+        sd_12 = _t21 + b1_2*qd1
+        sd_20 = _t19 + b2_0*qd2
+        sd_21 = _t20 + b2_1*qd2
+        sd_22 = _t21 + b2_2*qd2
         Dd0 = b0_0*sd_00 + b0_2*sd_02 + bd_00*s0_0 + bd_02*s0_2
         Dd1 = b1_0*sd_10 + b1_1*sd_11 + b1_2*sd_12 + bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2
         Dd2 = b2_0*sd_20 + b2_1*sd_21 + b2_2*sd_22 + bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2
-        jdot_rhs_00 = -Dd0 - J_00*sd_00 - J_10*sd_01 - J_20*sd_02
-        jdot_rhs_01 = -J_01*sd_00 - J_11*sd_01 - J_21*sd_02
-        jdot_rhs_02 = -J_02*sd_00 - J_12*sd_01 - J_22*sd_02
-        jdot_rhs_10 = -J_00*sd_10 - J_10*sd_11 - J_20*sd_12
-        jdot_rhs_11 = -Dd1 - J_01*sd_10 - J_11*sd_11 - J_21*sd_12
-        jdot_rhs_12 = -J_02*sd_10 - J_12*sd_11 - J_22*sd_12
-        jdot_rhs_20 = -J_00*sd_20 - J_10*sd_21 - J_20*sd_22
-        jdot_rhs_21 = -J_01*sd_20 - J_11*sd_21 - J_21*sd_22
-        jdot_rhs_22 = -Dd2 - J_02*sd_20 - J_12*sd_21 - J_22*sd_22
-        Jdot_00 = S_inv_det*(S_adj_00*jdot_rhs_00 + S_adj_01*jdot_rhs_10 + S_adj_02*jdot_rhs_20)
-        Jdot_01 = S_inv_det*(S_adj_00*jdot_rhs_01 + S_adj_01*jdot_rhs_11 + S_adj_02*jdot_rhs_21)
-        Jdot_02 = S_inv_det*(S_adj_00*jdot_rhs_02 + S_adj_01*jdot_rhs_12 + S_adj_02*jdot_rhs_22)
-        Jdot_10 = S_inv_det*(S_adj_10*jdot_rhs_00 + S_adj_11*jdot_rhs_10 + S_adj_12*jdot_rhs_20)
-        Jdot_11 = S_inv_det*(S_adj_10*jdot_rhs_01 + S_adj_11*jdot_rhs_11 + S_adj_12*jdot_rhs_21)
-        Jdot_12 = S_inv_det*(S_adj_10*jdot_rhs_02 + S_adj_11*jdot_rhs_12 + S_adj_12*jdot_rhs_22)
-        Jdot_20 = S_inv_det*(S_adj_20*jdot_rhs_00 + S_adj_21*jdot_rhs_10 + S_adj_22*jdot_rhs_20)
-        Jdot_21 = S_inv_det*(S_adj_20*jdot_rhs_01 + S_adj_21*jdot_rhs_11 + S_adj_22*jdot_rhs_21)
-        Jdot_22 = S_inv_det*(S_adj_20*jdot_rhs_02 + S_adj_21*jdot_rhs_12 + S_adj_22*jdot_rhs_22)
-        C_00 = Jdot_00*_t22 + Jdot_10*_t23 + Jdot_20*_t24
-        C_01 = Jdot_01*_t22 + Jdot_11*_t23 + Jdot_21*_t24
-        C_02 = Jdot_02*_t22 + Jdot_12*_t23 + Jdot_22*_t24
-        C_10 = Jdot_00*_t25 + Jdot_10*_t26 + Jdot_20*_t27
-        C_11 = Jdot_01*_t25 + Jdot_11*_t26 + Jdot_21*_t27
-        C_12 = Jdot_02*_t25 + Jdot_12*_t26 + Jdot_22*_t27
-        C_20 = Jdot_00*_t28 + Jdot_10*_t29 + Jdot_20*_t30
-        C_21 = Jdot_01*_t28 + Jdot_11*_t29 + Jdot_21*_t30
-        C_22 = Jdot_02*_t28 + Jdot_12*_t29 + Jdot_22*_t30
+        jdot_rhs_00 = Dd0 + J_00*sd_00 + J_10*sd_01 + J_20*sd_02
+        jdot_rhs_01 = J_01*sd_00 + J_11*sd_01 + J_21*sd_02
+        jdot_rhs_02 = J_02*sd_00 + J_12*sd_01 + J_22*sd_02
+        jdot_rhs_10 = J_00*sd_10 + J_10*sd_11 + J_20*sd_12
+        jdot_rhs_11 = Dd1 + J_01*sd_10 + J_11*sd_11 + J_21*sd_12
+        jdot_rhs_12 = J_02*sd_10 + J_12*sd_11 + J_22*sd_12
+        jdot_rhs_20 = J_00*sd_20 + J_10*sd_21 + J_20*sd_22
+        jdot_rhs_21 = J_01*sd_20 + J_11*sd_21 + J_21*sd_22
+        jdot_rhs_22 = Dd2 + J_02*sd_20 + J_12*sd_21 + J_22*sd_22
+        Jdot_00 = Jdot_neg_inv_det*(S_adj_00*jdot_rhs_00 + S_adj_01*jdot_rhs_10 + S_adj_02*jdot_rhs_20)
+        Jdot_01 = Jdot_neg_inv_det*(S_adj_00*jdot_rhs_01 + S_adj_01*jdot_rhs_11 + S_adj_02*jdot_rhs_21)
+        Jdot_02 = Jdot_neg_inv_det*(S_adj_00*jdot_rhs_02 + S_adj_01*jdot_rhs_12 + S_adj_02*jdot_rhs_22)
+        Jdot_10 = Jdot_neg_inv_det*(S_adj_10*jdot_rhs_00 + S_adj_11*jdot_rhs_10 + S_adj_12*jdot_rhs_20)
+        Jdot_11 = Jdot_neg_inv_det*(S_adj_10*jdot_rhs_01 + S_adj_11*jdot_rhs_11 + S_adj_12*jdot_rhs_21)
+        Jdot_12 = Jdot_neg_inv_det*(S_adj_10*jdot_rhs_02 + S_adj_11*jdot_rhs_12 + S_adj_12*jdot_rhs_22)
+        Jdot_20 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_00 + S_adj_21*jdot_rhs_10 + S_adj_22*jdot_rhs_20)
+        Jdot_21 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_01 + S_adj_21*jdot_rhs_11 + S_adj_22*jdot_rhs_21)
+        Jdot_22 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_02 + S_adj_21*jdot_rhs_12 + S_adj_22*jdot_rhs_22)
+        C_00 = Jdot_00*_t23 + Jdot_10*_t24 + Jdot_20*_t25
+        C_01 = Jdot_01*_t23 + Jdot_11*_t24 + Jdot_21*_t25
+        C_02 = Jdot_02*_t23 + Jdot_12*_t24 + Jdot_22*_t25
+        C_10 = Jdot_00*_t26 + Jdot_10*_t27 + Jdot_20*_t28
+        C_11 = Jdot_01*_t26 + Jdot_11*_t27 + Jdot_21*_t28
+        C_12 = Jdot_02*_t26 + Jdot_12*_t27 + Jdot_22*_t28
+        C_20 = Jdot_00*_t29 + Jdot_10*_t30 + Jdot_20*_t31
+        C_21 = Jdot_01*_t29 + Jdot_11*_t30 + Jdot_21*_t31
+        C_22 = Jdot_02*_t29 + Jdot_12*_t30 + Jdot_22*_t31
         return _finish(shape, valid, (
             C_00,
             C_01,
@@ -1076,8 +1088,8 @@ def coriolis_matrix_with_status(p, q, x, qd):
             C_21,
             C_22,
         ), (3, 3,), (
-            (0.0, BAD_INPUT, (_t31 - abs(phi0), _t31 - abs(phi1), _t31 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, BAD_INPUT, (_t32 - abs(phi0), _t32 - abs(phi1), _t32 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -1163,16 +1175,17 @@ def gravity_with_status(p, q, x):
         phi0 = _t17 + s0_0**2 + s0_2**2 + x1**2
         phi1 = _t17 + s1_0**2 + s1_1**2 + s1_2**2
         phi2 = _t17 + s2_0**2 + s2_1**2 + s2_2**2
+        J_neg_inv_det = -S_inv_det
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
         mb_rgb = l_a*(_t21 + (1/2)*m_arm)
-        _t18 = D0*S_inv_det
-        _t19 = D1*S_inv_det
-        _t20 = D2*S_inv_det
+        _t18 = D0*J_neg_inv_det
+        _t19 = D1*J_neg_inv_det
+        _t20 = D2*J_neg_inv_det
         _t22 = g*m_nt
         _t23 = g*mb_rgb
-        J_20 = -S_adj_20*_t18
-        J_21 = -S_adj_21*_t19
-        J_22 = -S_adj_22*_t20
+        J_20 = S_adj_20*_t18
+        J_21 = S_adj_21*_t19
+        J_22 = S_adj_22*_t20
         g_0 = J_20*_t22 - _t0*_t23
         g_1 = J_21*_t22 - _t23*_t7
         g_2 = J_22*_t22 - _t12*_t23
@@ -1182,7 +1195,7 @@ def gravity_with_status(p, q, x):
             g_2,
         ), (3,), (
             (0.0, BAD_INPUT, (_t24 - abs(phi0), _t24 - abs(phi1), _t24 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -1281,7 +1294,7 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         _t16 = -rho0
-        _t27 = g*mb_rgb
+        _t28 = g*mb_rgb
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1323,12 +1336,14 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t21 = D0*qd0
-        _t22 = D1*qd1
-        _t23 = D2*qd2
-        xd_0 = S_inv_det*(-S_adj_00*_t21 - S_adj_01*_t22 - S_adj_02*_t23)
-        xd_1 = S_inv_det*(-S_adj_10*_t21 - S_adj_11*_t22 - S_adj_12*_t23)
-        xd_2 = S_inv_det*(-S_adj_20*_t21 - S_adj_21*_t22 - S_adj_22*_t23)
+        _t21 = -S_inv_det
+        _t22 = D0*qd0
+        _t23 = D1*qd1
+        _t24 = D2*qd2
+        xd_neg_inv_det = _t21
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t22 + S_adj_01*_t23 + S_adj_02*_t24)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t22 + S_adj_11*_t23 + S_adj_12*_t24)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t22 + S_adj_21*_t23 + S_adj_22*_t24)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1337,35 +1352,37 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        _t24 = -D0*qdd0 + bias_0
-        _t25 = -D1*qdd1 + bias_1
-        _t26 = -D2*qdd2 + bias_2
-        xdd_0 = S_inv_det*(S_adj_00*_t24 + S_adj_01*_t25 + S_adj_02*_t26)
-        xdd_1 = S_inv_det*(S_adj_10*_t24 + S_adj_11*_t25 + S_adj_12*_t26)
-        xdd_2 = S_inv_det*(S_adj_20*_t24 + S_adj_21*_t25 + S_adj_22*_t26)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        xdd_neg_inv_det = _t21
+        JtF_neg_inv_det = _t21
+        _t25 = D0*qdd0 + vprod_0
+        _t26 = D1*qdd1 + vprod_1
+        _t27 = D2*qdd2 + vprod_2
+        xdd_0 = xdd_neg_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
+        xdd_1 = xdd_neg_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
+        xdd_2 = xdd_neg_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
         F_0 = m_nt*xdd_0
         F_1 = m_nt*xdd_1
         F_2 = g*m_nt + m_nt*xdd_2
-        JtF_st_0 = S_inv_det*(F_0*S_adj_00 + F_1*S_adj_10 + F_2*S_adj_20)
-        JtF_st_1 = S_inv_det*(F_0*S_adj_01 + F_1*S_adj_11 + F_2*S_adj_21)
-        JtF_st_2 = S_inv_det*(F_0*S_adj_02 + F_1*S_adj_12 + F_2*S_adj_22)
-        JtF_0 = -D0*JtF_st_0
-        JtF_1 = -D1*JtF_st_1
-        JtF_2 = -D2*JtF_st_2
-        tau_0 = JtF_0 - _t0*_t27 + i_b*qdd0
-        tau_1 = JtF_1 - _t27*_t6 + i_b*qdd1
-        tau_2 = JtF_2 - _t11*_t27 + i_b*qdd2
+        JtF_st_0 = JtF_neg_inv_det*(F_0*S_adj_00 + F_1*S_adj_10 + F_2*S_adj_20)
+        JtF_st_1 = JtF_neg_inv_det*(F_0*S_adj_01 + F_1*S_adj_11 + F_2*S_adj_21)
+        JtF_st_2 = JtF_neg_inv_det*(F_0*S_adj_02 + F_1*S_adj_12 + F_2*S_adj_22)
+        JtF_0 = D0*JtF_st_0
+        JtF_1 = D1*JtF_st_1
+        JtF_2 = D2*JtF_st_2
+        tau_0 = JtF_0 - _t0*_t28 + i_b*qdd0
+        tau_1 = JtF_1 - _t28*_t6 + i_b*qdd1
+        tau_2 = JtF_2 - _t11*_t28 + i_b*qdd2
         return _finish(shape, valid, (
             tau_0,
             tau_1,
             tau_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -1464,7 +1481,7 @@ def forward_dynamics_with_status(p, q, qd, tau):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         _t16 = -rho0
-        _t27 = g*mb_rgb
+        _t28 = g*mb_rgb
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1506,30 +1523,15 @@ def forward_dynamics_with_status(p, q, qd, tau):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t21 = D0*S_inv_det
-        _t22 = D1*S_inv_det
-        _t23 = D2*S_inv_det
-        _t24 = D0*qd0
-        _t25 = D1*qd1
-        _t26 = D2*qd2
-        J_00 = -S_adj_00*_t21
-        J_01 = -S_adj_01*_t22
-        J_02 = -S_adj_02*_t23
-        J_10 = -S_adj_10*_t21
-        J_11 = -S_adj_11*_t22
-        J_12 = -S_adj_12*_t23
-        J_20 = -S_adj_20*_t21
-        J_21 = -S_adj_21*_t22
-        J_22 = -S_adj_22*_t23
-        M_00 = i_b + m_nt*(J_00**2 + J_10**2 + J_20**2)
-        M_01 = m_nt*(J_00*J_01 + J_10*J_11 + J_20*J_21)
-        M_02 = m_nt*(J_00*J_02 + J_10*J_12 + J_20*J_22)
-        M_11 = i_b + m_nt*(J_01**2 + J_11**2 + J_21**2)
-        M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
-        M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
-        xd_0 = S_inv_det*(-S_adj_00*_t24 - S_adj_01*_t25 - S_adj_02*_t26)
-        xd_1 = S_inv_det*(-S_adj_10*_t24 - S_adj_11*_t25 - S_adj_12*_t26)
-        xd_2 = S_inv_det*(-S_adj_20*_t24 - S_adj_21*_t25 - S_adj_22*_t26)
+        _t21 = -S_inv_det
+        _t25 = D0*qd0
+        _t26 = D1*qd1
+        _t27 = D2*qd2
+        J_neg_inv_det = _t21
+        xd_neg_inv_det = _t21
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1538,53 +1540,73 @@ def forward_dynamics_with_status(p, q, qd, tau):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        jdqd_0 = S_inv_det*(S_adj_00*bias_0 + S_adj_01*bias_1 + S_adj_02*bias_2)
-        jdqd_1 = S_inv_det*(S_adj_10*bias_0 + S_adj_11*bias_1 + S_adj_12*bias_2)
-        jdqd_2 = S_inv_det*(S_adj_20*bias_0 + S_adj_21*bias_1 + S_adj_22*bias_2)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        jdqd_neg_inv_det = _t21
+        jdqd_0 = jdqd_neg_inv_det*(S_adj_00*vprod_0 + S_adj_01*vprod_1 + S_adj_02*vprod_2)
+        jdqd_1 = jdqd_neg_inv_det*(S_adj_10*vprod_0 + S_adj_11*vprod_1 + S_adj_12*vprod_2)
+        jdqd_2 = jdqd_neg_inv_det*(S_adj_20*vprod_0 + S_adj_21*vprod_1 + S_adj_22*vprod_2)
         F_0 = jdqd_0*m_nt
         F_1 = jdqd_1*m_nt
         F_2 = g*m_nt + jdqd_2*m_nt
-        JtF_st_0 = S_inv_det*(F_0*S_adj_00 + F_1*S_adj_10 + F_2*S_adj_20)
-        JtF_st_1 = S_inv_det*(F_0*S_adj_01 + F_1*S_adj_11 + F_2*S_adj_21)
-        JtF_st_2 = S_inv_det*(F_0*S_adj_02 + F_1*S_adj_12 + F_2*S_adj_22)
-        JtF_0 = -D0*JtF_st_0
-        JtF_1 = -D1*JtF_st_1
-        JtF_2 = -D2*JtF_st_2
-        h_0 = JtF_0 - _t0*_t27
-        h_1 = JtF_1 - _t27*_t6
-        h_2 = JtF_2 - _t11*_t27
+        JtF_neg_inv_det = _t21
+        JtF_st_0 = JtF_neg_inv_det*(F_0*S_adj_00 + F_1*S_adj_10 + F_2*S_adj_20)
+        JtF_st_1 = JtF_neg_inv_det*(F_0*S_adj_01 + F_1*S_adj_11 + F_2*S_adj_21)
+        JtF_st_2 = JtF_neg_inv_det*(F_0*S_adj_02 + F_1*S_adj_12 + F_2*S_adj_22)
+        JtF_0 = D0*JtF_st_0
+        JtF_1 = D1*JtF_st_1
+        JtF_2 = D2*JtF_st_2
+        h_0 = JtF_0 - _t0*_t28
+        h_1 = JtF_1 - _t28*_t6
+        h_2 = JtF_2 - _t11*_t28
+        _t22 = D0*J_neg_inv_det
+        _t23 = D1*J_neg_inv_det
+        _t24 = D2*J_neg_inv_det
+        _t32 = -h_0 + tau0
+        _t33 = -h_1 + tau1
+        _t34 = -h_2 + tau2
+        J_00 = S_adj_00*_t22
+        J_01 = S_adj_01*_t23
+        J_02 = S_adj_02*_t24
+        J_10 = S_adj_10*_t22
+        J_11 = S_adj_11*_t23
+        J_12 = S_adj_12*_t24
+        J_20 = S_adj_20*_t22
+        J_21 = S_adj_21*_t23
+        J_22 = S_adj_22*_t24
+        M_00 = i_b + m_nt*(J_00**2 + J_10**2 + J_20**2)
+        M_01 = m_nt*(J_00*J_01 + J_10*J_11 + J_20*J_21)
+        M_02 = m_nt*(J_00*J_02 + J_10*J_12 + J_20*J_22)
+        M_11 = i_b + m_nt*(J_01**2 + J_11**2 + J_21**2)
+        M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
+        M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
         M_adj_00 = M_11*M_22 - M_12**2
         M_adj_11 = M_00*M_22 - M_02**2
         M_adj_22 = M_00*M_11 - M_01**2
-        _t28 = -M_01*M_22 + M_02*M_12
-        _t29 = M_01*M_12 - M_02*M_11
-        _t30 = -M_00*M_12 + M_01*M_02
-        _t31 = -h_0 + tau0
-        _t32 = -h_1 + tau1
-        _t33 = -h_2 + tau2
-        M_adj_01 = _t28
-        M_adj_02 = _t29
-        M_adj_10 = _t28
-        M_adj_12 = _t30
-        M_adj_20 = _t29
-        M_adj_21 = _t30
+        _t29 = -M_01*M_22 + M_02*M_12
+        _t30 = M_01*M_12 - M_02*M_11
+        _t31 = -M_00*M_12 + M_01*M_02
+        M_adj_01 = _t29
+        M_adj_02 = _t30
+        M_adj_10 = _t29
+        M_adj_12 = _t31
+        M_adj_20 = _t30
+        M_adj_21 = _t31
         M_det = M_00*M_adj_00 + M_01*M_adj_10 + M_02*M_adj_20
         M_inv_det = 1/M_det
-        qdd_0 = M_inv_det*(M_adj_00*_t31 + M_adj_01*_t32 + M_adj_02*_t33)
-        qdd_1 = M_inv_det*(M_adj_10*_t31 + M_adj_11*_t32 + M_adj_12*_t33)
-        qdd_2 = M_inv_det*(M_adj_20*_t31 + M_adj_21*_t32 + M_adj_22*_t33)
+        qdd_0 = M_inv_det*(M_adj_00*_t32 + M_adj_01*_t33 + M_adj_02*_t34)
+        qdd_1 = M_inv_det*(M_adj_10*_t32 + M_adj_11*_t33 + M_adj_12*_t34)
+        qdd_2 = M_inv_det*(M_adj_20*_t32 + M_adj_21*_t33 + M_adj_22*_t34)
         return _finish(shape, valid, (
             qdd_0,
             qdd_1,
             qdd_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (M_det - 1.0000000000000001e-9*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (M_det - 9.9999999999999995e-7*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= tol_singular
         ))
 
 
@@ -1723,13 +1745,14 @@ def forearm_force_with_status(p, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
+        xd_neg_inv_det = -S_inv_det
         _t22 = D0*qd0
         _t23 = D1*qd1
         _t24 = D2*qd2
         _t28 = (1/2)*S_inv_det
-        xd_0 = S_inv_det*(-S_adj_00*_t22 - S_adj_01*_t23 - S_adj_02*_t24)
-        xd_1 = S_inv_det*(-S_adj_10*_t22 - S_adj_11*_t23 - S_adj_12*_t24)
-        xd_2 = S_inv_det*(-S_adj_20*_t22 - S_adj_21*_t23 - S_adj_22*_t24)
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t22 + S_adj_01*_t23 + S_adj_02*_t24)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t22 + S_adj_11*_t23 + S_adj_12*_t24)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t22 + S_adj_21*_t23 + S_adj_22*_t24)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1738,12 +1761,12 @@ def forearm_force_with_status(p, q, qd, qdd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        _t25 = -D0*qdd0 + bias_0
-        _t26 = -D1*qdd1 + bias_1
-        _t27 = -D2*qdd2 + bias_2
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        _t25 = -D0*qdd0 - vprod_0
+        _t26 = -D1*qdd1 - vprod_1
+        _t27 = -D2*qdd2 - vprod_2
         xdd_0 = S_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
         xdd_1 = S_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
         xdd_2 = S_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
@@ -1762,8 +1785,8 @@ def forearm_force_with_status(p, q, qd, qdd):
             f_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -1902,12 +1925,14 @@ def regressor_with_status(p, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t20 = D0*qd0
-        _t21 = D1*qd1
-        _t22 = D2*qd2
-        xd_0 = S_inv_det*(-S_adj_00*_t20 - S_adj_01*_t21 - S_adj_02*_t22)
-        xd_1 = S_inv_det*(-S_adj_10*_t20 - S_adj_11*_t21 - S_adj_12*_t22)
-        xd_2 = S_inv_det*(-S_adj_20*_t20 - S_adj_21*_t21 - S_adj_22*_t22)
+        _t20 = -S_inv_det
+        _t21 = D0*qd0
+        _t22 = D1*qd1
+        _t23 = D2*qd2
+        xd_neg_inv_det = _t20
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t21 + S_adj_01*_t22 + S_adj_02*_t23)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t21 + S_adj_11*_t22 + S_adj_12*_t23)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t21 + S_adj_21*_t22 + S_adj_22*_t23)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1916,22 +1941,23 @@ def regressor_with_status(p, q, qd, qdd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        _t23 = -D0*qdd0 + bias_0
-        _t24 = -D1*qdd1 + bias_1
-        _t25 = -D2*qdd2 + bias_2
-        xdd_0 = S_inv_det*(S_adj_00*_t23 + S_adj_01*_t24 + S_adj_02*_t25)
-        xdd_1 = S_inv_det*(S_adj_10*_t23 + S_adj_11*_t24 + S_adj_12*_t25)
-        xdd_2 = S_inv_det*(S_adj_20*_t23 + S_adj_21*_t24 + S_adj_22*_t25)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        Y1_JtF_neg_inv_det = _t20
+        _t24 = -D0*qdd0 - vprod_0
+        _t25 = -D1*qdd1 - vprod_1
+        _t26 = -D2*qdd2 - vprod_2
+        xdd_0 = S_inv_det*(S_adj_00*_t24 + S_adj_01*_t25 + S_adj_02*_t26)
+        xdd_1 = S_inv_det*(S_adj_10*_t24 + S_adj_11*_t25 + S_adj_12*_t26)
+        xdd_2 = S_inv_det*(S_adj_20*_t24 + S_adj_21*_t25 + S_adj_22*_t26)
         Fy_5 = g + xdd_2
-        Y1_JtF_st_0 = S_inv_det*(Fy_5*S_adj_20 + S_adj_00*xdd_0 + S_adj_10*xdd_1)
-        Y1_JtF_st_1 = S_inv_det*(Fy_5*S_adj_21 + S_adj_01*xdd_0 + S_adj_11*xdd_1)
-        Y1_JtF_st_2 = S_inv_det*(Fy_5*S_adj_22 + S_adj_02*xdd_0 + S_adj_12*xdd_1)
-        Y1_JtF_0 = -D0*Y1_JtF_st_0
-        Y1_JtF_1 = -D1*Y1_JtF_st_1
-        Y1_JtF_2 = -D2*Y1_JtF_st_2
+        Y1_JtF_st_0 = Y1_JtF_neg_inv_det*(Fy_5*S_adj_20 + S_adj_00*xdd_0 + S_adj_10*xdd_1)
+        Y1_JtF_st_1 = Y1_JtF_neg_inv_det*(Fy_5*S_adj_21 + S_adj_01*xdd_0 + S_adj_11*xdd_1)
+        Y1_JtF_st_2 = Y1_JtF_neg_inv_det*(Fy_5*S_adj_22 + S_adj_02*xdd_0 + S_adj_12*xdd_1)
+        Y1_JtF_0 = D0*Y1_JtF_st_0
+        Y1_JtF_1 = D1*Y1_JtF_st_1
+        Y1_JtF_2 = D2*Y1_JtF_st_2
         return _finish(shape, valid, (
             qdd0,
             Y1_JtF_0,
@@ -1944,8 +1970,8 @@ def regressor_with_status(p, q, qd, qdd):
             dV_2,
         ), (3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 

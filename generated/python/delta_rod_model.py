@@ -92,7 +92,7 @@ def ik_with_status(p, x):
         _t12 = _t9*r_b
         _t13 = _t9*r_a
         _t14 = _t4 - _t5 + _t8
-        _t15 = -4.0000000000000005e-18*_t6*_t7
+        _t15 = -3.9999999999999996e-12*_t6*_t7
         ik_a0 = _t1
         ik_b0 = -_t2 - 2*_t3 + 2*l_a*r_a
         ik_c0 = -2*_t4 + 2*_t5 + _t8
@@ -180,7 +180,7 @@ def fk_with_status(p, q):
             fk_x_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
         ))
 
 
@@ -266,18 +266,19 @@ def jacobian_with_status(p, q, x):
         phi0 = _t14 + s0_0**2 + s0_2**2 + x1**2
         phi1 = _t14 + s1_0**2 + s1_1**2 + s1_2**2
         phi2 = _t14 + s2_0**2 + s2_1**2 + s2_2**2
-        _t15 = D0*S_inv_det
-        _t16 = D1*S_inv_det
-        _t17 = D2*S_inv_det
-        J_00 = -S_adj_00*_t15
-        J_01 = -S_adj_01*_t16
-        J_02 = -S_adj_02*_t17
-        J_10 = -S_adj_10*_t15
-        J_11 = -S_adj_11*_t16
-        J_12 = -S_adj_12*_t17
-        J_20 = -S_adj_20*_t15
-        J_21 = -S_adj_21*_t16
-        J_22 = -S_adj_22*_t17
+        J_neg_inv_det = -S_inv_det
+        _t15 = D0*J_neg_inv_det
+        _t16 = D1*J_neg_inv_det
+        _t17 = D2*J_neg_inv_det
+        J_00 = S_adj_00*_t15
+        J_01 = S_adj_01*_t16
+        J_02 = S_adj_02*_t17
+        J_10 = S_adj_10*_t15
+        J_11 = S_adj_11*_t16
+        J_12 = S_adj_12*_t17
+        J_20 = S_adj_20*_t15
+        J_21 = S_adj_21*_t16
+        J_22 = S_adj_22*_t17
         return _finish(shape, valid, (
             J_00,
             J_01,
@@ -290,7 +291,7 @@ def jacobian_with_status(p, q, x):
             J_22,
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t18 - abs(phi0), _t18 - abs(phi1), _t18 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -333,7 +334,7 @@ def jacobian_inverse_with_status(p, q, x):
         _t13 = l_b**2
         _t14 = -_t13
         _t15 = 9.9999999999999995e-7*_t13
-        _t16 = 1.0000000000000001e-9*l_a*l_b
+        _t16 = 9.9999999999999995e-7*l_a*l_b
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -366,18 +367,18 @@ def jacobian_inverse_with_status(p, q, x):
         phi0 = _t14 + s0_0**2 + s0_2**2 + x1**2
         phi1 = _t14 + s1_0**2 + s1_1**2 + s1_2**2
         phi2 = _t14 + s2_0**2 + s2_1**2 + s2_2**2
-        inv_D0 = 1/D0
-        inv_D1 = 1/D1
-        inv_D2 = 1/D2
-        Jinv_00 = -inv_D0*s0_0
-        Jinv_01 = -inv_D0*x1
-        Jinv_02 = -inv_D0*s0_2
-        Jinv_10 = -inv_D1*s1_0
-        Jinv_11 = -inv_D1*s1_1
-        Jinv_12 = -inv_D1*s1_2
-        Jinv_20 = -inv_D2*s2_0
-        Jinv_21 = -inv_D2*s2_1
-        Jinv_22 = -inv_D2*s2_2
+        neg_inv_D0 = -1/D0
+        neg_inv_D1 = -1/D1
+        neg_inv_D2 = -1/D2
+        Jinv_00 = neg_inv_D0*s0_0
+        Jinv_01 = neg_inv_D0*x1
+        Jinv_02 = neg_inv_D0*s0_2
+        Jinv_10 = neg_inv_D1*s1_0
+        Jinv_11 = neg_inv_D1*s1_1
+        Jinv_12 = neg_inv_D1*s1_2
+        Jinv_20 = neg_inv_D2*s2_0
+        Jinv_21 = neg_inv_D2*s2_1
+        Jinv_22 = neg_inv_D2*s2_2
         return _finish(shape, valid, (
             Jinv_00,
             Jinv_01,
@@ -539,7 +540,7 @@ def jdot_qdot_with_status(p, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t21 = 9.9999999999999995e-7*_t13
+        _t22 = 9.9999999999999995e-7*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -599,12 +600,14 @@ def jdot_qdot_with_status(p, q, x, qd):
         bd_20 = bb2_0*qd2
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
-        _t18 = D0*qd0
-        _t19 = D1*qd1
-        _t20 = D2*qd2
-        xd_0 = S_inv_det*(-S_adj_00*_t18 - S_adj_01*_t19 - S_adj_02*_t20)
-        xd_1 = S_inv_det*(-S_adj_10*_t18 - S_adj_11*_t19 - S_adj_12*_t20)
-        xd_2 = S_inv_det*(-S_adj_20*_t18 - S_adj_21*_t19 - S_adj_22*_t20)
+        _t15 = -S_inv_det
+        _t19 = D0*qd0
+        _t20 = D1*qd1
+        _t21 = D2*qd2
+        xd_neg_inv_det = _t15
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t19 + S_adj_01*_t20 + S_adj_02*_t21)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t19 + S_adj_11*_t20 + S_adj_12*_t21)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t19 + S_adj_21*_t20 + S_adj_22*_t21)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -613,19 +616,20 @@ def jdot_qdot_with_status(p, q, x, qd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        jdqd_0 = S_inv_det*(S_adj_00*bias_0 + S_adj_01*bias_1 + S_adj_02*bias_2)
-        jdqd_1 = S_inv_det*(S_adj_10*bias_0 + S_adj_11*bias_1 + S_adj_12*bias_2)
-        jdqd_2 = S_inv_det*(S_adj_20*bias_0 + S_adj_21*bias_1 + S_adj_22*bias_2)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        jdqd_neg_inv_det = _t15
+        jdqd_0 = jdqd_neg_inv_det*(S_adj_00*vprod_0 + S_adj_01*vprod_1 + S_adj_02*vprod_2)
+        jdqd_1 = jdqd_neg_inv_det*(S_adj_10*vprod_0 + S_adj_11*vprod_1 + S_adj_12*vprod_2)
+        jdqd_2 = jdqd_neg_inv_det*(S_adj_20*vprod_0 + S_adj_21*vprod_1 + S_adj_22*vprod_2)
         return _finish(shape, valid, (
             jdqd_0,
             jdqd_1,
             jdqd_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (_t21 - abs(phi0), _t21 - abs(phi1), _t21 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, BAD_INPUT, (_t22 - abs(phi0), _t22 - abs(phi1), _t22 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -745,26 +749,27 @@ def mass_matrix_with_status(p, q, x):
         A_50 = _t25
         A_51 = _t29
         A_52 = _t33
+        J_neg_inv_det = -S_inv_det
         _t21 = I_a + (1/3)*_t20*m_forearm
         _t34 = m_forearm + m_p
-        _t45 = D0*S_inv_det
-        _t46 = D1*S_inv_det
-        _t47 = D2*S_inv_det
+        _t45 = D0*J_neg_inv_det
+        _t46 = D1*J_neg_inv_det
+        _t47 = D2*J_neg_inv_det
         A_00 = _t21
         A_11 = _t21
         A_22 = _t21
         A_33 = _t34
         A_44 = _t34
         A_55 = _t34
-        J_00 = -S_adj_00*_t45
-        J_01 = -S_adj_01*_t46
-        J_02 = -S_adj_02*_t47
-        J_10 = -S_adj_10*_t45
-        J_11 = -S_adj_11*_t46
-        J_12 = -S_adj_12*_t47
-        J_20 = -S_adj_20*_t45
-        J_21 = -S_adj_21*_t46
-        J_22 = -S_adj_22*_t47
+        J_00 = S_adj_00*_t45
+        J_01 = S_adj_01*_t46
+        J_02 = S_adj_02*_t47
+        J_10 = S_adj_10*_t45
+        J_11 = S_adj_11*_t46
+        J_12 = S_adj_12*_t47
+        J_20 = S_adj_20*_t45
+        J_21 = S_adj_21*_t46
+        J_22 = S_adj_22*_t47
         M_00 = A_00 + A_03*J_00 + A_05*J_20 + A_30*J_00 + A_33*J_00**2 + A_44*J_10**2 + A_50*J_20 + A_55*J_20**2
         M_11 = A_11 + A_13*J_01 + A_14*J_11 + A_15*J_21 + A_31*J_01 + A_33*J_01**2 + A_41*J_11 + A_44*J_11**2 + A_51*J_21 + A_55*J_21**2
         M_12 = A_13*J_02 + A_14*J_12 + A_15*J_22 + A_32*J_01 + A_33*J_01*J_02 + A_42*J_11 + A_44*J_11*J_12 + A_52*J_21 + A_55*J_21*J_22
@@ -786,7 +791,7 @@ def mass_matrix_with_status(p, q, x):
             M_22,
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t51 - abs(phi0), _t51 - abs(phi1), _t51 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -857,7 +862,7 @@ def coriolis_with_status(p, q, x, qd):
         _t40 = (1/12)*_t39
         _t41 = 0.14433756729740644*_t39
         _t42 = _t15*_t22
-        _t48 = 9.9999999999999995e-7*_t18
+        _t49 = 9.9999999999999995e-7*_t18
         rho0 = _t1 + _t2
         P0_2 = _t4
         s0_0 = -_t5 - rho0
@@ -959,15 +964,17 @@ def coriolis_with_status(p, q, x, qd):
         B_51 = dA1_51*qd1
         B_52 = dA2_52*qd2
         _t34 = m_forearm + m_p
-        _t45 = D0*qd0
-        _t46 = D1*qd1
-        _t47 = D2*qd2
+        _t45 = -S_inv_det
+        _t46 = D0*qd0
+        _t47 = D1*qd1
+        _t48 = D2*qd2
         A_33 = _t34
         A_44 = _t34
         A_55 = _t34
-        xd_0 = S_inv_det*(-S_adj_00*_t45 - S_adj_01*_t46 - S_adj_02*_t47)
-        xd_1 = S_inv_det*(-S_adj_10*_t45 - S_adj_11*_t46 - S_adj_12*_t47)
-        xd_2 = S_inv_det*(-S_adj_20*_t45 - S_adj_21*_t46 - S_adj_22*_t47)
+        xd_neg_inv_det = _t45
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t46 + S_adj_01*_t47 + S_adj_02*_t48)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t46 + S_adj_11*_t47 + S_adj_12*_t48)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t46 + S_adj_21*_t47 + S_adj_22*_t48)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -976,24 +983,25 @@ def coriolis_with_status(p, q, x, qd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        xdd_0 = S_inv_det*(S_adj_00*bias_0 + S_adj_01*bias_1 + S_adj_02*bias_2)
-        xdd_1 = S_inv_det*(S_adj_10*bias_0 + S_adj_11*bias_1 + S_adj_12*bias_2)
-        xdd_2 = S_inv_det*(S_adj_20*bias_0 + S_adj_21*bias_1 + S_adj_22*bias_2)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        xdd_0 = S_inv_det*(-S_adj_00*vprod_0 - S_adj_01*vprod_1 - S_adj_02*vprod_2)
+        xdd_1 = S_inv_det*(-S_adj_10*vprod_0 - S_adj_11*vprod_1 - S_adj_12*vprod_2)
+        xdd_2 = S_inv_det*(-S_adj_20*vprod_0 - S_adj_21*vprod_1 - S_adj_22*vprod_2)
         Fy_0 = A_03*xdd_0 + A_05*xdd_2 + B_03*xd_0 + B_05*xd_2
         Fy_1 = A_13*xdd_0 + A_14*xdd_1 + A_15*xdd_2 + B_13*xd_0 + B_14*xd_1 + B_15*xd_2
         Fy_2 = A_23*xdd_0 + A_24*xdd_1 + A_25*xdd_2 + B_23*xd_0 + B_24*xd_1 + B_25*xd_2
         Fy_3 = A_33*xdd_0 + B_30*qd0 + B_31*qd1 + B_32*qd2
         Fy_4 = A_44*xdd_1 + B_41*qd1 + B_42*qd2
         Fy_5 = A_55*xdd_2 + B_50*qd0 + B_51*qd1 + B_52*qd2
-        c_JtF_st_0 = S_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
-        c_JtF_st_1 = S_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
-        c_JtF_st_2 = S_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
-        c_JtF_0 = -D0*c_JtF_st_0
-        c_JtF_1 = -D1*c_JtF_st_1
-        c_JtF_2 = -D2*c_JtF_st_2
+        c_JtF_neg_inv_det = _t45
+        c_JtF_st_0 = c_JtF_neg_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
+        c_JtF_st_1 = c_JtF_neg_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
+        c_JtF_st_2 = c_JtF_neg_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
+        c_JtF_0 = D0*c_JtF_st_0
+        c_JtF_1 = D1*c_JtF_st_1
+        c_JtF_2 = D2*c_JtF_st_2
         c_0 = Fy_0 + c_JtF_0
         c_1 = Fy_1 + c_JtF_1
         c_2 = Fy_2 + c_JtF_2
@@ -1002,8 +1010,8 @@ def coriolis_with_status(p, q, x, qd):
             c_1,
             c_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (_t48 - abs(phi0), _t48 - abs(phi1), _t48 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, BAD_INPUT, (_t49 - abs(phi0), _t49 - abs(phi1), _t49 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -1074,7 +1082,7 @@ def coriolis_matrix_with_status(p, q, x, qd):
         _t40 = (1/12)*_t39
         _t41 = 0.14433756729740644*_t39
         _t42 = _t15*_t22
-        _t51 = 9.9999999999999995e-7*_t18
+        _t52 = 9.9999999999999995e-7*_t18
         rho0 = _t1 + _t2
         P0_2 = _t4
         s0_0 = -_t5 - rho0
@@ -1176,54 +1184,57 @@ def coriolis_matrix_with_status(p, q, x, qd):
         B_51 = dA1_51*qd1
         B_52 = dA2_52*qd2
         _t34 = m_forearm + m_p
-        _t45 = D0*S_inv_det
-        _t46 = D1*S_inv_det
-        _t47 = D2*S_inv_det
+        _t45 = -S_inv_det
         A_33 = _t34
         A_44 = _t34
         A_55 = _t34
-        J_00 = -S_adj_00*_t45
-        J_01 = -S_adj_01*_t46
-        J_02 = -S_adj_02*_t47
-        J_10 = -S_adj_10*_t45
-        J_11 = -S_adj_11*_t46
-        J_12 = -S_adj_12*_t47
-        J_20 = -S_adj_20*_t45
-        J_21 = -S_adj_21*_t46
-        J_22 = -S_adj_22*_t47
-        _t48 = J_00*qd0 + J_01*qd1 + J_02*qd2
-        _t49 = J_10*qd0 + J_11*qd1 + J_12*qd2
-        _t50 = J_20*qd0 + J_21*qd1 + J_22*qd2
-        sd_00 = _t48 + b0_0*qd0
-        sd_01 = _t49
-        sd_02 = _t50 + b0_2*qd0
-        sd_10 = _t48 + b1_0*qd1
-        sd_11 = _t49 + b1_1*qd1
-        sd_12 = _t50 + b1_2*qd1
-        sd_20 = _t48 + b2_0*qd2
-        sd_21 = _t49 + b2_1*qd2
-        sd_22 = _t50 + b2_2*qd2
+        J_neg_inv_det = _t45
+        Jdot_neg_inv_det = _t45
+        _t46 = D0*J_neg_inv_det
+        _t47 = D1*J_neg_inv_det
+        _t48 = D2*J_neg_inv_det
+        J_00 = S_adj_00*_t46
+        J_01 = S_adj_01*_t47
+        J_02 = S_adj_02*_t48
+        J_10 = S_adj_10*_t46
+        J_11 = S_adj_11*_t47
+        J_12 = S_adj_12*_t48
+        J_20 = S_adj_20*_t46
+        J_21 = S_adj_21*_t47
+        J_22 = S_adj_22*_t48
+        _t49 = J_00*qd0 + J_01*qd1 + J_02*qd2
+        _t50 = J_10*qd0 + J_11*qd1 + J_12*qd2
+        _t51 = J_20*qd0 + J_21*qd1 + J_22*qd2
+        sd_00 = _t49 + b0_0*qd0
+        sd_01 = _t50
+        sd_02 = _t51 + b0_2*qd0
+        sd_10 = _t49 + b1_0*qd1
+        sd_11 = _t50 + b1_1*qd1
+        sd_12 = _t51 + b1_2*qd1
+        sd_20 = _t49 + b2_0*qd2
+        sd_21 = _t50 + b2_1*qd2
+        sd_22 = _t51 + b2_2*qd2
         Dd0 = b0_0*sd_00 + b0_2*sd_02 + bd_00*s0_0 + bd_02*s0_2
         Dd1 = b1_0*sd_10 + b1_1*sd_11 + b1_2*sd_12 + bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2
         Dd2 = b2_0*sd_20 + b2_1*sd_21 + b2_2*sd_22 + bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2
-        jdot_rhs_00 = -Dd0 - J_00*sd_00 - J_10*sd_01 - J_20*sd_02
-        jdot_rhs_01 = -J_01*sd_00 - J_11*sd_01 - J_21*sd_02
-        jdot_rhs_02 = -J_02*sd_00 - J_12*sd_01 - J_22*sd_02
-        jdot_rhs_10 = -J_00*sd_10 - J_10*sd_11 - J_20*sd_12
-        jdot_rhs_11 = -Dd1 - J_01*sd_10 - J_11*sd_11 - J_21*sd_12
-        jdot_rhs_12 = -J_02*sd_10 - J_12*sd_11 - J_22*sd_12
-        jdot_rhs_20 = -J_00*sd_20 - J_10*sd_21 - J_20*sd_22
-        jdot_rhs_21 = -J_01*sd_20 - J_11*sd_21 - J_21*sd_22
-        jdot_rhs_22 = -Dd2 - J_02*sd_20 - J_12*sd_21 - J_22*sd_22
-        Jdot_00 = S_inv_det*(S_adj_00*jdot_rhs_00 + S_adj_01*jdot_rhs_10 + S_adj_02*jdot_rhs_20)
-        Jdot_01 = S_inv_det*(S_adj_00*jdot_rhs_01 + S_adj_01*jdot_rhs_11 + S_adj_02*jdot_rhs_21)
-        Jdot_02 = S_inv_det*(S_adj_00*jdot_rhs_02 + S_adj_01*jdot_rhs_12 + S_adj_02*jdot_rhs_22)
-        Jdot_10 = S_inv_det*(S_adj_10*jdot_rhs_00 + S_adj_11*jdot_rhs_10 + S_adj_12*jdot_rhs_20)
-        Jdot_11 = S_inv_det*(S_adj_10*jdot_rhs_01 + S_adj_11*jdot_rhs_11 + S_adj_12*jdot_rhs_21)
-        Jdot_12 = S_inv_det*(S_adj_10*jdot_rhs_02 + S_adj_11*jdot_rhs_12 + S_adj_12*jdot_rhs_22)
-        Jdot_20 = S_inv_det*(S_adj_20*jdot_rhs_00 + S_adj_21*jdot_rhs_10 + S_adj_22*jdot_rhs_20)
-        Jdot_21 = S_inv_det*(S_adj_20*jdot_rhs_01 + S_adj_21*jdot_rhs_11 + S_adj_22*jdot_rhs_21)
-        Jdot_22 = S_inv_det*(S_adj_20*jdot_rhs_02 + S_adj_21*jdot_rhs_12 + S_adj_22*jdot_rhs_22)
+        jdot_rhs_00 = Dd0 + J_00*sd_00 + J_10*sd_01 + J_20*sd_02
+        jdot_rhs_01 = J_01*sd_00 + J_11*sd_01 + J_21*sd_02
+        jdot_rhs_02 = J_02*sd_00 + J_12*sd_01 + J_22*sd_02
+        jdot_rhs_10 = J_00*sd_10 + J_10*sd_11 + J_20*sd_12
+        jdot_rhs_11 = Dd1 + J_01*sd_10 + J_11*sd_11 + J_21*sd_12
+        jdot_rhs_12 = J_02*sd_10 + J_12*sd_11 + J_22*sd_12
+        jdot_rhs_20 = J_00*sd_20 + J_10*sd_21 + J_20*sd_22
+        jdot_rhs_21 = J_01*sd_20 + J_11*sd_21 + J_21*sd_22
+        jdot_rhs_22 = Dd2 + J_02*sd_20 + J_12*sd_21 + J_22*sd_22
+        Jdot_00 = Jdot_neg_inv_det*(S_adj_00*jdot_rhs_00 + S_adj_01*jdot_rhs_10 + S_adj_02*jdot_rhs_20)
+        Jdot_01 = Jdot_neg_inv_det*(S_adj_00*jdot_rhs_01 + S_adj_01*jdot_rhs_11 + S_adj_02*jdot_rhs_21)
+        Jdot_02 = Jdot_neg_inv_det*(S_adj_00*jdot_rhs_02 + S_adj_01*jdot_rhs_12 + S_adj_02*jdot_rhs_22)
+        Jdot_10 = Jdot_neg_inv_det*(S_adj_10*jdot_rhs_00 + S_adj_11*jdot_rhs_10 + S_adj_12*jdot_rhs_20)
+        Jdot_11 = Jdot_neg_inv_det*(S_adj_10*jdot_rhs_01 + S_adj_11*jdot_rhs_11 + S_adj_12*jdot_rhs_21)
+        Jdot_12 = Jdot_neg_inv_det*(S_adj_10*jdot_rhs_02 + S_adj_11*jdot_rhs_12 + S_adj_12*jdot_rhs_22)
+        Jdot_20 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_00 + S_adj_21*jdot_rhs_10 + S_adj_22*jdot_rhs_20)
+        Jdot_21 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_01 + S_adj_21*jdot_rhs_11 + S_adj_22*jdot_rhs_21)
+        Jdot_22 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_02 + S_adj_21*jdot_rhs_12 + S_adj_22*jdot_rhs_22)
         W_00 = A_03*Jdot_00 + A_05*Jdot_20 + B_03*J_00 + B_05*J_20
         W_01 = A_03*Jdot_01 + A_05*Jdot_21 + B_03*J_01 + B_05*J_21
         W_02 = A_03*Jdot_02 + A_05*Jdot_22 + B_03*J_02 + B_05*J_22
@@ -1262,8 +1273,8 @@ def coriolis_matrix_with_status(p, q, x, qd):
             C_21,
             C_22,
         ), (3, 3,), (
-            (0.0, BAD_INPUT, (_t51 - abs(phi0), _t51 - abs(phi1), _t51 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, BAD_INPUT, (_t52 - abs(phi0), _t52 - abs(phi1), _t52 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -1354,17 +1365,18 @@ def gravity_with_status(p, q, x):
         m_p = m_payload + m_plate
         mr_a = l_a*((1/2)*m_arm + m_elbow)
         dV_5 = (3/2)*_t44 + g*m_p
+        g_JtF_neg_inv_det = -S_inv_det
         _t43 = g*mr_a
-        _t45 = S_inv_det*dV_5
+        _t45 = dV_5*g_JtF_neg_inv_det
         dV_0 = -_t0*_t43 - 1/2*_t1*_t44
         dV_1 = -_t12*_t44 - _t43*_t7
         dV_2 = -_t13*_t43 - _t17*_t44
         g_JtF_st_0 = S_adj_20*_t45
         g_JtF_st_1 = S_adj_21*_t45
         g_JtF_st_2 = S_adj_22*_t45
-        g_JtF_0 = -D0*g_JtF_st_0
-        g_JtF_1 = -D1*g_JtF_st_1
-        g_JtF_2 = -D2*g_JtF_st_2
+        g_JtF_0 = D0*g_JtF_st_0
+        g_JtF_1 = D1*g_JtF_st_1
+        g_JtF_2 = D2*g_JtF_st_2
         g_0 = dV_0 + g_JtF_0
         g_1 = dV_1 + g_JtF_1
         g_2 = dV_2 + g_JtF_2
@@ -1374,7 +1386,7 @@ def gravity_with_status(p, q, x):
             g_2,
         ), (3,), (
             (0.0, BAD_INPUT, (_t46 - abs(phi0), _t46 - abs(phi1), _t46 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -1598,12 +1610,14 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t47 = D0*qd0
-        _t48 = D1*qd1
-        _t49 = D2*qd2
-        xd_0 = S_inv_det*(-S_adj_00*_t47 - S_adj_01*_t48 - S_adj_02*_t49)
-        xd_1 = S_inv_det*(-S_adj_10*_t47 - S_adj_11*_t48 - S_adj_12*_t49)
-        xd_2 = S_inv_det*(-S_adj_20*_t47 - S_adj_21*_t48 - S_adj_22*_t49)
+        _t47 = -S_inv_det
+        _t48 = D0*qd0
+        _t49 = D1*qd1
+        _t50 = D2*qd2
+        xd_neg_inv_det = _t47
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t48 + S_adj_01*_t49 + S_adj_02*_t50)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t48 + S_adj_11*_t49 + S_adj_12*_t50)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t48 + S_adj_21*_t49 + S_adj_22*_t50)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1612,27 +1626,28 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        _t50 = -D0*qdd0 + bias_0
-        _t51 = -D1*qdd1 + bias_1
-        _t52 = -D2*qdd2 + bias_2
-        xdd_0 = S_inv_det*(S_adj_00*_t50 + S_adj_01*_t51 + S_adj_02*_t52)
-        xdd_1 = S_inv_det*(S_adj_10*_t50 + S_adj_11*_t51 + S_adj_12*_t52)
-        xdd_2 = S_inv_det*(S_adj_20*_t50 + S_adj_21*_t51 + S_adj_22*_t52)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        tau_JtF_neg_inv_det = _t47
+        _t51 = -D0*qdd0 - vprod_0
+        _t52 = -D1*qdd1 - vprod_1
+        _t53 = -D2*qdd2 - vprod_2
+        xdd_0 = S_inv_det*(S_adj_00*_t51 + S_adj_01*_t52 + S_adj_02*_t53)
+        xdd_1 = S_inv_det*(S_adj_10*_t51 + S_adj_11*_t52 + S_adj_12*_t53)
+        xdd_2 = S_inv_det*(S_adj_20*_t51 + S_adj_21*_t52 + S_adj_22*_t53)
         Fy_0 = A_00*qdd0 + A_03*xdd_0 + A_05*xdd_2 + B_03*xd_0 + B_05*xd_2 + dV_0
         Fy_1 = A_11*qdd1 + A_13*xdd_0 + A_14*xdd_1 + A_15*xdd_2 + B_13*xd_0 + B_14*xd_1 + B_15*xd_2 + dV_1
         Fy_2 = A_22*qdd2 + A_23*xdd_0 + A_24*xdd_1 + A_25*xdd_2 + B_23*xd_0 + B_24*xd_1 + B_25*xd_2 + dV_2
         Fy_3 = A_30*qdd0 + A_31*qdd1 + A_32*qdd2 + A_33*xdd_0 + B_30*qd0 + B_31*qd1 + B_32*qd2
         Fy_4 = A_41*qdd1 + A_42*qdd2 + A_44*xdd_1 + B_41*qd1 + B_42*qd2
         Fy_5 = A_50*qdd0 + A_51*qdd1 + A_52*qdd2 + A_55*xdd_2 + B_50*qd0 + B_51*qd1 + B_52*qd2 + dV_5
-        tau_JtF_st_0 = S_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
-        tau_JtF_st_1 = S_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
-        tau_JtF_st_2 = S_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
-        tau_JtF_0 = -D0*tau_JtF_st_0
-        tau_JtF_1 = -D1*tau_JtF_st_1
-        tau_JtF_2 = -D2*tau_JtF_st_2
+        tau_JtF_st_0 = tau_JtF_neg_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
+        tau_JtF_st_1 = tau_JtF_neg_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
+        tau_JtF_st_2 = tau_JtF_neg_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
+        tau_JtF_0 = D0*tau_JtF_st_0
+        tau_JtF_1 = D1*tau_JtF_st_1
+        tau_JtF_2 = D2*tau_JtF_st_2
         tau_0 = Fy_0 + tau_JtF_0
         tau_1 = Fy_1 + tau_JtF_1
         tau_2 = Fy_2 + tau_JtF_2
@@ -1642,8 +1657,8 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
             tau_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -1867,28 +1882,15 @@ def forward_dynamics_with_status(p, q, qd, tau):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t47 = D0*S_inv_det
-        _t48 = D1*S_inv_det
-        _t49 = D2*S_inv_det
-        _t53 = D0*qd0
-        _t54 = D1*qd1
-        _t55 = D2*qd2
-        J_00 = -S_adj_00*_t47
-        J_01 = -S_adj_01*_t48
-        J_02 = -S_adj_02*_t49
-        J_10 = -S_adj_10*_t47
-        J_11 = -S_adj_11*_t48
-        J_12 = -S_adj_12*_t49
-        J_20 = -S_adj_20*_t47
-        J_21 = -S_adj_21*_t48
-        J_22 = -S_adj_22*_t49
-        M_00 = A_00 + A_03*J_00 + A_05*J_20 + A_30*J_00 + A_33*J_00**2 + A_44*J_10**2 + A_50*J_20 + A_55*J_20**2
-        M_11 = A_11 + A_13*J_01 + A_14*J_11 + A_15*J_21 + A_31*J_01 + A_33*J_01**2 + A_41*J_11 + A_44*J_11**2 + A_51*J_21 + A_55*J_21**2
-        M_12 = A_13*J_02 + A_14*J_12 + A_15*J_22 + A_32*J_01 + A_33*J_01*J_02 + A_42*J_11 + A_44*J_11*J_12 + A_52*J_21 + A_55*J_21*J_22
-        M_22 = A_22 + A_23*J_02 + A_24*J_12 + A_25*J_22 + A_32*J_02 + A_33*J_02**2 + A_42*J_12 + A_44*J_12**2 + A_52*J_22 + A_55*J_22**2
-        xd_0 = S_inv_det*(-S_adj_00*_t53 - S_adj_01*_t54 - S_adj_02*_t55)
-        xd_1 = S_inv_det*(-S_adj_10*_t53 - S_adj_11*_t54 - S_adj_12*_t55)
-        xd_2 = S_inv_det*(-S_adj_20*_t53 - S_adj_21*_t54 - S_adj_22*_t55)
+        _t47 = -S_inv_det
+        _t54 = D0*qd0
+        _t55 = D1*qd1
+        _t56 = D2*qd2
+        J_neg_inv_det = _t47
+        xd_neg_inv_det = _t47
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t54 + S_adj_01*_t55 + S_adj_02*_t56)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t54 + S_adj_11*_t55 + S_adj_12*_t56)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t54 + S_adj_21*_t55 + S_adj_22*_t56)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1897,61 +1899,78 @@ def forward_dynamics_with_status(p, q, qd, tau):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        xdd_0 = S_inv_det*(S_adj_00*bias_0 + S_adj_01*bias_1 + S_adj_02*bias_2)
-        xdd_1 = S_inv_det*(S_adj_10*bias_0 + S_adj_11*bias_1 + S_adj_12*bias_2)
-        xdd_2 = S_inv_det*(S_adj_20*bias_0 + S_adj_21*bias_1 + S_adj_22*bias_2)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        xdd_0 = S_inv_det*(-S_adj_00*vprod_0 - S_adj_01*vprod_1 - S_adj_02*vprod_2)
+        xdd_1 = S_inv_det*(-S_adj_10*vprod_0 - S_adj_11*vprod_1 - S_adj_12*vprod_2)
+        xdd_2 = S_inv_det*(-S_adj_20*vprod_0 - S_adj_21*vprod_1 - S_adj_22*vprod_2)
         Fy_0 = A_03*xdd_0 + A_05*xdd_2 + B_03*xd_0 + B_05*xd_2 + dV_0
         Fy_1 = A_13*xdd_0 + A_14*xdd_1 + A_15*xdd_2 + B_13*xd_0 + B_14*xd_1 + B_15*xd_2 + dV_1
         Fy_2 = A_23*xdd_0 + A_24*xdd_1 + A_25*xdd_2 + B_23*xd_0 + B_24*xd_1 + B_25*xd_2 + dV_2
         Fy_3 = A_33*xdd_0 + B_30*qd0 + B_31*qd1 + B_32*qd2
         Fy_4 = A_44*xdd_1 + B_41*qd1 + B_42*qd2
         Fy_5 = A_55*xdd_2 + B_50*qd0 + B_51*qd1 + B_52*qd2 + dV_5
-        h_JtF_st_0 = S_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
-        h_JtF_st_1 = S_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
-        h_JtF_st_2 = S_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
-        h_JtF_0 = -D0*h_JtF_st_0
-        h_JtF_1 = -D1*h_JtF_st_1
-        h_JtF_2 = -D2*h_JtF_st_2
+        h_JtF_neg_inv_det = _t47
+        h_JtF_st_0 = h_JtF_neg_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
+        h_JtF_st_1 = h_JtF_neg_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
+        h_JtF_st_2 = h_JtF_neg_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
+        h_JtF_0 = D0*h_JtF_st_0
+        h_JtF_1 = D1*h_JtF_st_1
+        h_JtF_2 = D2*h_JtF_st_2
         h_0 = Fy_0 + h_JtF_0
         h_1 = Fy_1 + h_JtF_1
         h_2 = Fy_2 + h_JtF_2
+        _t48 = D0*J_neg_inv_det
+        _t49 = D1*J_neg_inv_det
+        _t50 = D2*J_neg_inv_det
+        _t60 = -h_0 + tau0
+        _t61 = -h_1 + tau1
+        _t62 = -h_2 + tau2
+        J_00 = S_adj_00*_t48
+        J_01 = S_adj_01*_t49
+        J_02 = S_adj_02*_t50
+        J_10 = S_adj_10*_t48
+        J_11 = S_adj_11*_t49
+        J_12 = S_adj_12*_t50
+        J_20 = S_adj_20*_t48
+        J_21 = S_adj_21*_t49
+        J_22 = S_adj_22*_t50
+        M_00 = A_00 + A_03*J_00 + A_05*J_20 + A_30*J_00 + A_33*J_00**2 + A_44*J_10**2 + A_50*J_20 + A_55*J_20**2
+        M_11 = A_11 + A_13*J_01 + A_14*J_11 + A_15*J_21 + A_31*J_01 + A_33*J_01**2 + A_41*J_11 + A_44*J_11**2 + A_51*J_21 + A_55*J_21**2
+        M_12 = A_13*J_02 + A_14*J_12 + A_15*J_22 + A_32*J_01 + A_33*J_01*J_02 + A_42*J_11 + A_44*J_11*J_12 + A_52*J_21 + A_55*J_21*J_22
+        M_22 = A_22 + A_23*J_02 + A_24*J_12 + A_25*J_22 + A_32*J_02 + A_33*J_02**2 + A_42*J_12 + A_44*J_12**2 + A_52*J_22 + A_55*J_22**2
         M_adj_00 = M_11*M_22 - M_12**2
-        _t50 = A_33*J_00
-        _t51 = A_44*J_10
-        _t52 = A_55*J_20
-        _t59 = -h_0 + tau0
-        _t60 = -h_1 + tau1
-        _t61 = -h_2 + tau2
-        M_01 = A_03*J_01 + A_05*J_21 + A_31*J_00 + A_41*J_10 + A_51*J_20 + J_01*_t50 + J_11*_t51 + J_21*_t52
-        M_02 = A_03*J_02 + A_05*J_22 + A_32*J_00 + A_42*J_10 + A_52*J_20 + J_02*_t50 + J_12*_t51 + J_22*_t52
+        _t51 = A_33*J_00
+        _t52 = A_44*J_10
+        _t53 = A_55*J_20
+        M_01 = A_03*J_01 + A_05*J_21 + A_31*J_00 + A_41*J_10 + A_51*J_20 + J_01*_t51 + J_11*_t52 + J_21*_t53
+        M_02 = A_03*J_02 + A_05*J_22 + A_32*J_00 + A_42*J_10 + A_52*J_20 + J_02*_t51 + J_12*_t52 + J_22*_t53
         M_adj_11 = M_00*M_22 - M_02**2
         M_adj_22 = M_00*M_11 - M_01**2
-        _t56 = -M_01*M_22 + M_02*M_12
-        _t57 = M_01*M_12 - M_02*M_11
-        _t58 = -M_00*M_12 + M_01*M_02
-        M_adj_01 = _t56
-        M_adj_02 = _t57
-        M_adj_10 = _t56
-        M_adj_12 = _t58
-        M_adj_20 = _t57
-        M_adj_21 = _t58
+        _t57 = -M_01*M_22 + M_02*M_12
+        _t58 = M_01*M_12 - M_02*M_11
+        _t59 = -M_00*M_12 + M_01*M_02
+        M_adj_01 = _t57
+        M_adj_02 = _t58
+        M_adj_10 = _t57
+        M_adj_12 = _t59
+        M_adj_20 = _t58
+        M_adj_21 = _t59
         M_det = M_00*M_adj_00 + M_01*M_adj_10 + M_02*M_adj_20
         M_inv_det = 1/M_det
-        qdd_0 = M_inv_det*(M_adj_00*_t59 + M_adj_01*_t60 + M_adj_02*_t61)
-        qdd_1 = M_inv_det*(M_adj_10*_t59 + M_adj_11*_t60 + M_adj_12*_t61)
-        qdd_2 = M_inv_det*(M_adj_20*_t59 + M_adj_21*_t60 + M_adj_22*_t61)
+        qdd_0 = M_inv_det*(M_adj_00*_t60 + M_adj_01*_t61 + M_adj_02*_t62)
+        qdd_1 = M_inv_det*(M_adj_10*_t60 + M_adj_11*_t61 + M_adj_12*_t62)
+        qdd_2 = M_inv_det*(M_adj_20*_t60 + M_adj_21*_t61 + M_adj_22*_t62)
         return _finish(shape, valid, (
             qdd_0,
             qdd_1,
             qdd_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (M_det - 1.0000000000000001e-9*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (M_det - 9.9999999999999995e-7*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= tol_singular
         ))
 
 
@@ -2141,13 +2160,14 @@ def forearm_force_with_status(p, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
+        xd_neg_inv_det = -S_inv_det
         _t47 = D0*qd0
         _t48 = D1*qd1
         _t49 = D2*qd2
         _t53 = (1/2)*S_inv_det
-        xd_0 = S_inv_det*(-S_adj_00*_t47 - S_adj_01*_t48 - S_adj_02*_t49)
-        xd_1 = S_inv_det*(-S_adj_10*_t47 - S_adj_11*_t48 - S_adj_12*_t49)
-        xd_2 = S_inv_det*(-S_adj_20*_t47 - S_adj_21*_t48 - S_adj_22*_t49)
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t47 + S_adj_01*_t48 + S_adj_02*_t49)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t47 + S_adj_11*_t48 + S_adj_12*_t49)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t47 + S_adj_21*_t48 + S_adj_22*_t49)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -2156,12 +2176,12 @@ def forearm_force_with_status(p, q, qd, qdd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        _t50 = -D0*qdd0 + bias_0
-        _t51 = -D1*qdd1 + bias_1
-        _t52 = -D2*qdd2 + bias_2
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        _t50 = -D0*qdd0 - vprod_0
+        _t51 = -D1*qdd1 - vprod_1
+        _t52 = -D2*qdd2 - vprod_2
         xdd_0 = S_inv_det*(S_adj_00*_t50 + S_adj_01*_t51 + S_adj_02*_t52)
         xdd_1 = S_inv_det*(S_adj_10*_t50 + S_adj_11*_t51 + S_adj_12*_t52)
         xdd_2 = S_inv_det*(S_adj_20*_t50 + S_adj_21*_t51 + S_adj_22*_t52)
@@ -2180,8 +2200,8 @@ def forearm_force_with_status(p, q, qd, qdd):
             f_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 
@@ -2230,22 +2250,22 @@ def regressor_with_status(p, q, qd, qdd):
         _t15 = -_t14
         _t20 = (1/2)*_t7
         _t21 = (1/2)*_t12
-        _t28 = (1/3)*l_a**2
-        _t29 = (1/6)*_t4
-        _t30 = -_t29
-        _t31 = -1/6*_t1
-        _t32 = (1/12)*_t9
-        _t33 = -0.14433756729740644*_t9
-        _t34 = -1/6*_t7
-        _t35 = (1/12)*_t14
-        _t36 = 0.14433756729740644*_t14
-        _t37 = -1/6*_t12
-        _t38 = (1/12)*_t7
-        _t39 = -0.14433756729740644*_t7
-        _t40 = (1/6)*_t9
-        _t41 = (1/12)*_t12
-        _t42 = 0.14433756729740644*_t12
-        _t43 = (1/6)*_t14
+        _t29 = (1/3)*l_a**2
+        _t30 = (1/6)*_t4
+        _t31 = -_t30
+        _t32 = -1/6*_t1
+        _t33 = (1/12)*_t9
+        _t34 = -0.14433756729740644*_t9
+        _t35 = -1/6*_t7
+        _t36 = (1/12)*_t14
+        _t37 = 0.14433756729740644*_t14
+        _t38 = -1/6*_t12
+        _t39 = (1/12)*_t7
+        _t40 = -0.14433756729740644*_t7
+        _t41 = (1/6)*_t9
+        _t42 = (1/12)*_t12
+        _t43 = 0.14433756729740644*_t12
+        _t44 = (1/6)*_t14
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2293,41 +2313,41 @@ def regressor_with_status(p, q, qd, qdd):
         bd_20 = bb2_0*qd2
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
-        A_00 = _t28
-        A_03 = _t30
-        A_05 = _t31
-        A_11 = _t28
-        A_13 = _t32
-        A_14 = _t33
-        A_15 = _t34
-        A_22 = _t28
-        A_23 = _t35
-        A_24 = _t36
-        A_25 = _t37
-        A_30 = _t30
-        A_31 = _t32
-        A_32 = _t35
-        A_41 = _t33
-        A_42 = _t36
-        A_50 = _t31
-        A_51 = _t34
-        A_52 = _t37
-        dA0_03 = _t31
-        dA0_05 = _t29
-        dA0_30 = _t31
-        dA0_50 = _t29
-        dA1_13 = _t38
-        dA1_14 = _t39
-        dA1_15 = _t40
-        dA1_31 = _t38
-        dA1_41 = _t39
-        dA1_51 = _t40
-        dA2_23 = _t41
-        dA2_24 = _t42
-        dA2_25 = _t43
-        dA2_32 = _t41
-        dA2_42 = _t42
-        dA2_52 = _t43
+        A_00 = _t29
+        A_03 = _t31
+        A_05 = _t32
+        A_11 = _t29
+        A_13 = _t33
+        A_14 = _t34
+        A_15 = _t35
+        A_22 = _t29
+        A_23 = _t36
+        A_24 = _t37
+        A_25 = _t38
+        A_30 = _t31
+        A_31 = _t33
+        A_32 = _t36
+        A_41 = _t34
+        A_42 = _t37
+        A_50 = _t32
+        A_51 = _t35
+        A_52 = _t38
+        dA0_03 = _t32
+        dA0_05 = _t30
+        dA0_30 = _t32
+        dA0_50 = _t30
+        dA1_13 = _t39
+        dA1_14 = _t40
+        dA1_15 = _t41
+        dA1_31 = _t39
+        dA1_41 = _t40
+        dA1_51 = _t41
+        dA2_23 = _t42
+        dA2_24 = _t43
+        dA2_25 = _t44
+        dA2_32 = _t42
+        dA2_42 = _t43
+        dA2_52 = _t44
         dV_0 = -1/2*_t1*g
         dV_1 = -_t20*g
         dV_2 = -_t21*g
@@ -2393,12 +2413,14 @@ def regressor_with_status(p, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t22 = D0*qd0
-        _t23 = D1*qd1
-        _t24 = D2*qd2
-        xd_0 = S_inv_det*(-S_adj_00*_t22 - S_adj_01*_t23 - S_adj_02*_t24)
-        xd_1 = S_inv_det*(-S_adj_10*_t22 - S_adj_11*_t23 - S_adj_12*_t24)
-        xd_2 = S_inv_det*(-S_adj_20*_t22 - S_adj_21*_t23 - S_adj_22*_t24)
+        _t22 = -S_inv_det
+        _t23 = D0*qd0
+        _t24 = D1*qd1
+        _t25 = D2*qd2
+        xd_neg_inv_det = _t22
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t23 + S_adj_01*_t24 + S_adj_02*_t25)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t23 + S_adj_11*_t24 + S_adj_12*_t25)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t23 + S_adj_21*_t24 + S_adj_22*_t25)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -2407,34 +2429,36 @@ def regressor_with_status(p, q, qd, qdd):
         sd_20 = b2_0*qd2 + xd_0
         sd_21 = b2_1*qd2 + xd_1
         sd_22 = b2_2*qd2 + xd_2
-        bias_0 = -qd0*(bd_00*s0_0 + bd_02*s0_2) - sd_00**2 - sd_02**2 - xd_1**2
-        bias_1 = -qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) - sd_10**2 - sd_11**2 - sd_12**2
-        bias_2 = -qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) - sd_20**2 - sd_21**2 - sd_22**2
-        _t25 = -D0*qdd0 + bias_0
-        _t26 = -D1*qdd1 + bias_1
-        _t27 = -D2*qdd2 + bias_2
-        xdd_0 = S_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
-        xdd_1 = S_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
-        xdd_2 = S_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        Y1_JtF_neg_inv_det = _t22
+        Y2_JtF_neg_inv_det = _t22
+        _t26 = -D0*qdd0 - vprod_0
+        _t27 = -D1*qdd1 - vprod_1
+        _t28 = -D2*qdd2 - vprod_2
+        xdd_0 = S_inv_det*(S_adj_00*_t26 + S_adj_01*_t27 + S_adj_02*_t28)
+        xdd_1 = S_inv_det*(S_adj_10*_t26 + S_adj_11*_t27 + S_adj_12*_t28)
+        xdd_2 = S_inv_det*(S_adj_20*_t26 + S_adj_21*_t27 + S_adj_22*_t28)
         Fy_5 = g + xdd_2
-        Y1_JtF_st_0 = S_inv_det*(Fy_5*S_adj_20 + S_adj_00*xdd_0 + S_adj_10*xdd_1)
-        Y1_JtF_st_1 = S_inv_det*(Fy_5*S_adj_21 + S_adj_01*xdd_0 + S_adj_11*xdd_1)
-        Y1_JtF_st_2 = S_inv_det*(Fy_5*S_adj_22 + S_adj_02*xdd_0 + S_adj_12*xdd_1)
-        Y1_JtF_0 = -D0*Y1_JtF_st_0
-        Y1_JtF_1 = -D1*Y1_JtF_st_1
-        Y1_JtF_2 = -D2*Y1_JtF_st_2
+        Y1_JtF_st_0 = Y1_JtF_neg_inv_det*(Fy_5*S_adj_20 + S_adj_00*xdd_0 + S_adj_10*xdd_1)
+        Y1_JtF_st_1 = Y1_JtF_neg_inv_det*(Fy_5*S_adj_21 + S_adj_01*xdd_0 + S_adj_11*xdd_1)
+        Y1_JtF_st_2 = Y1_JtF_neg_inv_det*(Fy_5*S_adj_22 + S_adj_02*xdd_0 + S_adj_12*xdd_1)
+        Y1_JtF_0 = D0*Y1_JtF_st_0
+        Y1_JtF_1 = D1*Y1_JtF_st_1
+        Y1_JtF_2 = D2*Y1_JtF_st_2
         Fy_0 = A_00*qdd0 + A_03*xdd_0 + A_05*xdd_2 + B_03*xd_0 + B_05*xd_2 + dV_0
         Fy_1 = A_11*qdd1 + A_13*xdd_0 + A_14*xdd_1 + A_15*xdd_2 + B_13*xd_0 + B_14*xd_1 + B_15*xd_2 + dV_1
         Fy_2 = A_22*qdd2 + A_23*xdd_0 + A_24*xdd_1 + A_25*xdd_2 + B_23*xd_0 + B_24*xd_1 + B_25*xd_2 + dV_2
         Fy_3 = A_30*qdd0 + A_31*qdd1 + A_32*qdd2 + B_30*qd0 + B_31*qd1 + B_32*qd2 + xdd_0
         Fy_4 = A_41*qdd1 + A_42*qdd2 + B_41*qd1 + B_42*qd2 + xdd_1
         Fy_5_2 = A_50*qdd0 + A_51*qdd1 + A_52*qdd2 + B_50*qd0 + B_51*qd1 + B_52*qd2 + dV_5 + xdd_2
-        Y2_JtF_st_0 = S_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5_2*S_adj_20)
-        Y2_JtF_st_1 = S_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5_2*S_adj_21)
-        Y2_JtF_st_2 = S_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5_2*S_adj_22)
-        Y2_JtF_0 = -D0*Y2_JtF_st_0
-        Y2_JtF_1 = -D1*Y2_JtF_st_1
-        Y2_JtF_2 = -D2*Y2_JtF_st_2
+        Y2_JtF_st_0 = Y2_JtF_neg_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5_2*S_adj_20)
+        Y2_JtF_st_1 = Y2_JtF_neg_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5_2*S_adj_21)
+        Y2_JtF_st_2 = Y2_JtF_neg_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5_2*S_adj_22)
+        Y2_JtF_0 = D0*Y2_JtF_st_0
+        Y2_JtF_1 = D1*Y2_JtF_st_1
+        Y2_JtF_2 = D2*Y2_JtF_st_2
         Y2_0 = Fy_0 + Y2_JtF_0
         Y2_1 = Fy_1 + Y2_JtF_1
         Y2_2 = Fy_2 + Y2_JtF_2
@@ -2453,8 +2477,8 @@ def regressor_with_status(p, q, qd, qdd):
             dV_2_2,
         ), (3, 4,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-1.0000000000000001e-18*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-1.0000000000000001e-9*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
         ))
 
 

@@ -53,7 +53,7 @@ class CVariant:
 
 
 # Single precision: thresholds above the float round-off of the measures they bound.
-FLOAT_TOLERANCES = Tolerances(singular=1e-5, closure=1e-4)
+FLOAT_TOLERANCES = Tolerances(singular=1e-4, closure=1e-4)
 _MATH = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "fabs", "fmin", "fmax",
          "exp", "log", "pow")
 _LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)")

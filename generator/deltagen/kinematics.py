@@ -174,7 +174,7 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
 def jacobian(prog: Program, ct: ClosureTerms) -> sp.Matrix:
     """J = -(dPhi/dX)^-1 dPhi/dq = -S^-1 diag(D), X-dot = J q-dot (Codourey eq. 13, whose
     printed form lacks the inverse), (3, 3)."""
-    return ct.inv_s.solve(prog, "J", -sp.diag(*ct.d))
+    return ct.inv_s.neg_solve(prog, "J", sp.diag(*ct.d))
 
 
 def jacobian_inverse(prog: Program, ct: ClosureTerms) -> sp.Matrix:
@@ -182,13 +182,13 @@ def jacobian_inverse(prog: Program, ct: ClosureTerms) -> sp.Matrix:
 
     dPhi/dq is diagonal, so row i is -s_i^T / D_i: J is never inverted.
     """
-    inv_d = [prog.define(f"inv_D{i}", 1 / ct.d[i]) for i in range(3)]
-    return prog.define_matrix("Jinv", sp.Matrix(3, 3, lambda i, j: -ct.s[i, j] * inv_d[i]))
+    neg_inv_d = [prog.define(f"neg_inv_D{i}", -1 / ct.d[i]) for i in range(3)]
+    return prog.define_matrix("Jinv", sp.Matrix(3, 3, lambda i, j: ct.s[i, j] * neg_inv_d[i]))
 
 
 def plate_velocity(prog: Program, ct: ClosureTerms, qd: sp.Matrix) -> sp.Matrix:
     """X-dot = J q-dot = -S^-1 (D q-dot), without forming J (3,)."""
-    return ct.inv_s.solve(prog, "xd", -sp.Matrix([ct.d[i] * qd[i] for i in range(3)]))
+    return ct.inv_s.neg_solve(prog, "xd", sp.Matrix([ct.d[i] * qd[i] for i in range(3)]))
 
 
 def _closure_rates(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix):
@@ -198,36 +198,44 @@ def _closure_rates(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix
     return sd, bd
 
 
-def velocity_bias(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix) -> sp.Matrix:
-    """Velocity-product part of (1/2) Phi-ddot = 0 (3,).
+def velocity_products(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix
+                      ) -> sp.Matrix:
+    """Velocity-product part v of (1/2) Phi-ddot = S X-ddot + D q-ddot + v = 0 (3,).
 
     (1/2) d^2 Phi_i/dt^2 = s-dot_i . s-dot_i + s_i . s-ddot_i with s-ddot_i = X-ddot +
-    b_i q-ddot_i + b-dot_i q-dot_i, so S X-ddot + D q-ddot = bias with
-    bias_i = -(s-dot_i . s-dot_i + s_i . b-dot_i q-dot_i)  (eq. 14, its K corrected).
+    b_i q-ddot_i + b-dot_i q-dot_i, so v_i = s-dot_i . s-dot_i + s_i . b-dot_i q-dot_i
+    (Codourey eq. 14, its K corrected).
     """
     sd, bd = _closure_rates(prog, ct, qd, xd)
-    return prog.define_matrix("bias", sp.Matrix(
-        [-(sd[i, :].dot(sd[i, :]) + ct.s[i, :].dot(bd[i, :]) * qd[i]) for i in range(3)]))
+    return prog.define_matrix("vprod", sp.Matrix(
+        [sd[i, :].dot(sd[i, :]) + ct.s[i, :].dot(bd[i, :]) * qd[i] for i in range(3)]))
+
+
+def velocity_bias(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix) -> sp.Matrix:
+    """bias = -v, so that S X-ddot + D q-ddot = bias (3,)."""
+    return -velocity_products(prog, ct, qd, xd)
 
 
 def jdot_qdot(prog: Program, ct: ClosureTerms, jac: sp.Matrix | None, qd: sp.Matrix) -> sp.Matrix:
-    """J-dot q-dot = S^-1 bias (Codourey eq. 14 with q-ddot = 0), (3,); ``jac`` is unused."""
-    return ct.inv_s.solve(prog, "jdqd", velocity_bias(prog, ct, qd, plate_velocity(prog, ct, qd)))
+    """J-dot q-dot = -S^-1 v (Codourey eq. 14 with q-ddot = 0), (3,); ``jac`` is unused."""
+    v = velocity_products(prog, ct, qd, plate_velocity(prog, ct, qd))
+    return ct.inv_s.neg_solve(prog, "jdqd", v)
 
 
 def plate_acceleration(prog: Program, ct: ClosureTerms, qd: sp.Matrix, qdd: sp.Matrix
                        ) -> sp.Matrix:
-    """X-ddot = J q-ddot + J-dot q-dot = S^-1 (bias - D q-ddot) (eq. 25), (3,)."""
-    bias = velocity_bias(prog, ct, qd, plate_velocity(prog, ct, qd))
-    rhs = sp.Matrix([bias[i] - ct.d[i] * qdd[i] for i in range(3)])
-    return ct.inv_s.solve(prog, "xdd", rhs)
+    """X-ddot = J q-ddot + J-dot q-dot = -S^-1 (v + D q-ddot) (eq. 25), (3,)."""
+    v = velocity_products(prog, ct, qd, plate_velocity(prog, ct, qd))
+    rhs = sp.Matrix([v[i] + ct.d[i] * qdd[i] for i in range(3)])
+    return ct.inv_s.neg_solve(prog, "xdd", rhs)
 
 
 def jacobian_transpose_times(prog: Program, ct: ClosureTerms, name: str, w: sp.Matrix
                              ) -> sp.Matrix:
     """J^T w = -diag(D) S^-T w, a joint torque from a plate force, without forming J (3,)."""
-    sw = prog.define_matrix(f"{name}_st", (ct.inv_s.adj.T * w) * ct.inv_s.inv_det)
-    return prog.define_matrix(name, sp.Matrix([-ct.d[i] * sw[i] for i in range(3)]))
+    neg = prog.define(f"{name}_neg_inv_det", -ct.inv_s.inv_det)
+    sw = prog.define_matrix(f"{name}_st", (ct.inv_s.adj.T * w) * neg)
+    return prog.define_matrix(name, sp.Matrix([ct.d[i] * sw[i] for i in range(3)]))
 
 
 def jacobian_rate(prog: Program, ct: ClosureTerms, jac: sp.Matrix, qd: sp.Matrix) -> sp.Matrix:
@@ -238,8 +246,8 @@ def jacobian_rate(prog: Program, ct: ClosureTerms, jac: sp.Matrix, qd: sp.Matrix
     sd, bd = _closure_rates(prog, ct, qd, jac * qd)
     d_dot = [prog.define(f"Dd{i}", sd[i, :].dot(ct.b[i, :]) + ct.s[i, :].dot(bd[i, :]))
              for i in range(3)]
-    rhs = prog.define_matrix("jdot_rhs", -(sd * jac + sp.diag(*d_dot)))
-    return ct.inv_s.solve(prog, "Jdot", rhs)
+    rhs = prog.define_matrix("jdot_rhs", sd * jac + sp.diag(*d_dot))
+    return ct.inv_s.neg_solve(prog, "Jdot", rhs)
 
 
 def singularity_measures(prog: Program, ct: ClosureTerms) -> sp.Matrix:

@@ -66,6 +66,11 @@ class Inverse3:
         """A^-1 rhs as new symbols (shape of rhs)."""
         return prog.define_matrix(name, (self.adj * rhs) * self.inv_det)
 
+    def neg_solve(self, prog: Program, name: str, rhs: sp.Matrix) -> sp.Matrix:
+        """-A^-1 rhs, the sign folded into the reciprocal (one negation, not one per entry)."""
+        neg = prog.define(f"{name}_neg_inv_det", -self.inv_det)
+        return prog.define_matrix(name, (self.adj * rhs) * neg)
+
 
 def inverse3(prog: Program, name: str, a: sp.Matrix) -> Inverse3:
     """Cofactors, determinant (Laplace along the first row) and its reciprocal."""
@@ -122,9 +127,14 @@ class Tolerances:
     |s_i.b_i| / (l_a l_b); type 2: |det[s_1 s_2 s_3]| / l_b^3; mass matrix:
     det M / (tr M / 3)^3).
     closure: largest accepted |Phi_i| / l_b^2 for a plate position handed in with q.
+
+    Why 1e-6 for ``singular``: at a parallel singularity two assemblies merge and
+    fk's plate position is only accurate to ~sqrt(eps) = 1.5e-8 (relative), so
+    after fk the type-2 measure cannot fall below ~1e-8 even at the exact
+    singular q; near the threshold the kernels amplify round-off by ~1/measure^2.
     """
 
-    singular: float = 1e-9
+    singular: float = 1e-6
     closure: float = 1e-6
 
     def bindings(self) -> dict[sp.Symbol, float]:
