@@ -185,6 +185,15 @@ def c_compiler():
     pytest.fail("no C compiler (cc or gcc) on PATH")
 
 
+SANITIZE_FLAGS = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g"]
+
+
+def pytest_addoption(parser):
+    parser.addoption("--c-sanitize", action="store_true", default=False,
+                     help="build the generated C with ASan and UBSan (needs the runtimes "
+                          "preloaded: see `make test`)")
+
+
 C_FLAGS = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Wconversion", "-Werror",
            "-O2", "-fPIC"]
 
@@ -220,14 +229,20 @@ def _wrap(lib, prefix, name):
 
 
 @pytest.fixture(scope="session")
-def c_library(tmp_path_factory):
-    """Compile every generated/c/*.c with the contract's flags into a shared library."""
+def c_library(tmp_path_factory, request):
+    """Compile every generated/c/*.c with the contract's flags into a shared library.
+
+    With ``--c-sanitize`` the library is built with AddressSanitizer and
+    UndefinedBehaviorSanitizer (``make test`` runs the C tests once that way,
+    with the sanitizer runtimes preloaded into Python).
+    """
     sources = sorted(C_DIR.glob("*.c"))
     if not C_HEADER.is_file() or not sources:
         pytest.fail(f"{C_HEADER} or the .c files next to it do not exist: run the generator")
     out = tmp_path_factory.mktemp("cbuild") / "libdelta.so"
-    compile_c([c_compiler(), *C_FLAGS, "-shared", *map(str, sources), "-lm", "-o", str(out)],
-              "generated/c/*.c")
+    sanitize = SANITIZE_FLAGS if request.config.getoption("--c-sanitize") else []
+    compile_c([c_compiler(), *C_FLAGS, *sanitize, "-shared", *map(str, sources), "-lm",
+               "-o", str(out)], "generated/c/*.c")
     return ctypes.CDLL(str(out))
 
 

@@ -60,3 +60,10 @@ def test_libfuzzer_finds_no_contract_violation(tmp_path):
                           str(corpus)], capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-4000:]
     assert "Done" in res.stderr and "cov:" in res.stderr
+
+
+def test_sanitized_build_is_instrumented(request, c_library):
+    """Under --c-sanitize the library the C tests use really carries ASan (else skip)."""
+    if not request.config.getoption("--c-sanitize"):
+        pytest.skip("only meaningful in the sanitized pass of `make test`")
+    assert hasattr(c_library, "__asan_report_load8") or hasattr(c_library, "__asan_init")
