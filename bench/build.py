@@ -53,12 +53,25 @@ def text_size(obj: Path) -> int | None:
     return total
 
 
+def function_sizes(obj: Path) -> dict[str, int]:
+    """Bytes of every global function of an object (`nm -S`), empty without `nm`."""
+    if not shutil.which("nm"):
+        return {}
+    sizes = {}
+    for line in run(["nm", "-S", "--defined-only", str(obj)]).stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[2] == "T":
+            sizes[parts[3]] = int(parts[1], 16)
+    return sizes
+
+
 @dataclass(frozen=True)
 class Objects:
-    """Object files by contender name, and their code sizes."""
+    """Object files by contender name, their code sizes and their functions' sizes."""
 
     paths: dict[str, Path]
     sizes: dict[str, int | None]
+    functions: dict[str, dict[str, int]]
 
 
 def compile_object(src: Path, out: Path, includes: list[Path]) -> Path:
@@ -80,7 +93,8 @@ def build_contenders(build_dir: Path, sympy_source: Path) -> Objects:
         jobs = {name: pool.submit(compile_object, src, build_dir / f"{name}.o", includes)
                 for name, src in sources.items()}
         paths = {name: job.result() for name, job in jobs.items()}
-    return Objects(paths, {name: text_size(path) for name, path in paths.items()})
+    return Objects(paths, {name: text_size(path) for name, path in paths.items()},
+                   {name: function_sizes(path) for name, path in paths.items()})
 
 
 def features() -> tuple[str, ...]:

@@ -136,3 +136,23 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str) -> lis
         *variants_table(t),
         "",
     ]
+
+
+SIZE_PREFIX = {"emitted": "delta_", "handwritten": "hw_", "paper": "paper_", "sympy": "sy_",
+               "float": "deltaf_"}
+
+
+def size_table(names: list[str], functions: dict[str, dict[str, int]]) -> list[str]:
+    """Bytes of each kernel's public function per contender (helpers the compiler did
+    not inline are not counted)."""
+    present = [c for c in SIZE_PREFIX if functions.get(c)]
+    if not present:
+        return []
+    lines = ["### Code size per kernel", "",
+             "Bytes of each kernel's public function (`nm -S`, `-O2`; static helpers that "
+             "were not inlined are not counted, so the hand-written sizes are lower bounds).",
+             "", "| kernel | " + " | ".join(present) + " |", "|---|" + "---|" * len(present)]
+    for name in names:
+        cells = [str(functions[c].get(SIZE_PREFIX[c] + name, "—")) for c in present]
+        lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
+    return lines + [""]

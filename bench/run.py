@@ -51,6 +51,7 @@ class Results:
     ops: dict[str, dict[str, int]]
     c: ctiming.CTimings | None = None
     sizes: dict[str, int | None] | None = None
+    functions: dict[str, dict[str, int]] | None = None
     python: list[str] | None = None
     mujoco: list[str] | None = None
     generate: list[str] | None = None
@@ -72,6 +73,7 @@ def render(res: Results) -> str:
              f"Robot: {cfg.robot_name}, p = {tuple(round(v, 6) for v in cfg.robot)}.", ""]
     if res.c is not None:
         lines += report.c_section(res.c, res.ops, res.sizes or {}, " ".join(build.FLAGS))
+        lines += report.size_table(report.kernels(res.c), res.functions or {})
     for part in (res.python, res.mujoco, res.generate):
         if part:
             lines += part + [""]
@@ -82,14 +84,14 @@ def write(res: Results, out: Path) -> None:
     out.write_text(render(res), encoding="utf-8")
 
 
-def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, dict[str, int | None]]:
+def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, build.Objects]:
     """States, SymPy C, objects, harness: the C timings (agreement asserted)."""
     st = states.sample(model, cfg.robot, cfg.c_states, cfg.seed)
     states_file = st.write(work / "states.bin")
     _, sympy_src = sympy_c.write_sources(specs.model_spec(), work)
     objs = build.build_contenders(work, sympy_src)
     exe = build.link(work, build.CSRC / "harness.c", list(objs.paths.values()), "harness")
-    return ctiming.run_harness(exe, states_file, cfg.c_reps), objs.sizes
+    return ctiming.run_harness(exe, states_file, cfg.c_reps), objs
 
 
 def _log(msg: str) -> None:
@@ -106,7 +108,8 @@ def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) 
         _log("operation counts")
         res = Results(cfg, machine.description(), operation_counts())
         _log(f"C kernels: {cfg.c_states} states x {cfg.c_reps} repetitions")
-        res.c, res.sizes = c_part(cfg, work, model)
+        res.c, objs = c_part(cfg, work, model)
+        res.sizes, res.functions = objs.sizes, objs.functions
         write(res, out)
         for name, part in _later_parts(cfg):
             _log(name)
