@@ -10,6 +10,8 @@
  * Every function returns a status code (delta_common.h); on any code but
  * DELTA_OK every output element is NaN.  Arguments `x` are the plate
  * position that goes with `q` (from delta_rod_fk): compute it once per cycle.
+ * Do not compile with -ffast-math or -ffinite-math-only: the NaN and
+ * infinity checks of the contract need IEEE arithmetic.
  *
  * Thresholds of the checks (dimensionless, independent of units and size):
  *   tol_singular = 1e-06: smallest accepted normalised singularity measure;
@@ -235,6 +237,39 @@ int delta_rod_forearm_force_batch(const delta_params *p, size_t n, const double 
  */
 int delta_rod_regressor(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double Y[12]);
 int delta_rod_regressor_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *Y);
+
+/*
+ * delta_rod_inverse_dynamics_derivatives: Partial derivatives of tau with respect to q, q-dot and q-ddot; x = fk(q) inside.
+ * Reference: CasADi AD of inverse_dynamics.
+ *   in  q     [3] rad: joint angles
+ *   in  qd    [3] rad/s: joint velocities
+ *   in  qdd   [3] rad/s^2: joint accelerations
+ *   out dtau  [3x3x3] SI: [0] d tau/dq (N m/rad), [1] d tau/dq-dot (N m s/rad), [2] d tau/dq-ddot = M
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR if the result overflows.
+ */
+int delta_rod_inverse_dynamics_derivatives(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double dtau[27]);
+int delta_rod_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *dtau);
+
+/*
+ * delta_rod_forward_dynamics_derivatives: Partial derivatives of q-ddot with respect to q, q-dot and tau; x = fk(q) inside.
+ * Reference: CasADi AD of forward_dynamics.
+ *   in  q     [3] rad: joint angles
+ *   in  qd    [3] rad/s: joint velocities
+ *   in  tau   [3] N m: motor torques
+ *   out dqdd  [3x3x3] SI: [0] d q-ddot/dq (1/s^2), [1] d q-ddot/dq-dot (1/s), [2] d q-ddot/dtau = M^-1
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless M is regular: det M / (tr M / 3)^3 >= tol_singular;
+ *   DELTA_SINGULAR if the result overflows.
+ */
+int delta_rod_forward_dynamics_derivatives(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double dqdd[27]);
+int delta_rod_forward_dynamics_derivatives_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *tau, double *dqdd);
 
 #ifdef __cplusplus
 }

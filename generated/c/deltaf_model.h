@@ -10,6 +10,8 @@
  * Every function returns a status code (delta_common.h); on any code but
  * DELTA_OK every output element is NaN.  Arguments `x` are the plate
  * position that goes with `q` (from deltaf_fk): compute it once per cycle.
+ * Do not compile with -ffast-math or -ffinite-math-only: the NaN and
+ * infinity checks of the contract need IEEE arithmetic.
  *
  * Thresholds of the checks (dimensionless, independent of units and size):
  *   tol_singular = 0.0001: smallest accepted normalised singularity measure;
@@ -235,6 +237,39 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
  */
 int deltaf_regressor(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float Y[9]);
 int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *Y);
+
+/*
+ * deltaf_inverse_dynamics_derivatives: Partial derivatives of tau with respect to q, q-dot and q-ddot; x = fk(q) inside.
+ * Reference: CasADi AD of inverse_dynamics.
+ *   in  q     [3] rad: joint angles
+ *   in  qd    [3] rad/s: joint velocities
+ *   in  qdd   [3] rad/s^2: joint accelerations
+ *   out dtau  [3x3x3] SI: [0] d tau/dq (N m/rad), [1] d tau/dq-dot (N m s/rad), [2] d tau/dq-ddot = M
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR if the result overflows.
+ */
+int deltaf_inverse_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float dtau[27]);
+int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *dtau);
+
+/*
+ * deltaf_forward_dynamics_derivatives: Partial derivatives of q-ddot with respect to q, q-dot and tau; x = fk(q) inside.
+ * Reference: CasADi AD of forward_dynamics.
+ *   in  q     [3] rad: joint angles
+ *   in  qd    [3] rad/s: joint velocities
+ *   in  tau   [3] N m: motor torques
+ *   out dqdd  [3x3x3] SI: [0] d q-ddot/dq (1/s^2), [1] d q-ddot/dq-dot (1/s), [2] d q-ddot/dtau = M^-1
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless M is regular: det M / (tr M / 3)^3 >= tol_singular;
+ *   DELTA_SINGULAR if the result overflows.
+ */
+int deltaf_forward_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float tau[3], float dqdd[27]);
+int deltaf_forward_dynamics_derivatives_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *tau, float *dqdd);
 
 #ifdef __cplusplus
 }

@@ -22,7 +22,7 @@
 #include "delta_rod_model.h"
 
 #define POOL 6
-#define OUT 24
+#define OUT 54
 
 typedef struct reader { const uint8_t *data; size_t size; } reader;
 
@@ -229,6 +229,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     check_outputs(status, out, 9);
     status = delta_regressor_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 9);
+    status = delta_inverse_dynamics_derivatives(&p, q, qd, qdd, out);
+    check_outputs(status, out, 27);
+    status = delta_inverse_dynamics_derivatives_batch(&p, 2, q, qd, qdd, out);
+    check_batch(status, out, 27);
+    status = delta_forward_dynamics_derivatives(&p, q, qd, tau, out);
+    check_outputs(status, out, 27);
+    status = delta_forward_dynamics_derivatives_batch(&p, 2, q, qd, tau, out);
+    check_batch(status, out, 27);
     status = deltaf_ik(&pf, xf, outf);
     check_outputs_f(status, outf, 3);
     status = deltaf_ik_batch(&pf, 2, xf, outf);
@@ -285,6 +293,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     check_outputs_f(status, outf, 9);
     status = deltaf_regressor_batch(&pf, 2, qf, qdf, qddf, outf);
     check_batch_f(status, outf, 9);
+    status = deltaf_inverse_dynamics_derivatives(&pf, qf, qdf, qddf, outf);
+    check_outputs_f(status, outf, 27);
+    status = deltaf_inverse_dynamics_derivatives_batch(&pf, 2, qf, qdf, qddf, outf);
+    check_batch_f(status, outf, 27);
+    status = deltaf_forward_dynamics_derivatives(&pf, qf, qdf, tauf, outf);
+    check_outputs_f(status, outf, 27);
+    status = deltaf_forward_dynamics_derivatives_batch(&pf, 2, qf, qdf, tauf, outf);
+    check_batch_f(status, outf, 27);
     status = delta_rod_ik(&p, x, out);
     check_outputs(status, out, 3);
     status = delta_rod_ik_batch(&p, 2, x, out);
@@ -341,6 +357,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     check_outputs(status, out, 12);
     status = delta_rod_regressor_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 12);
+    status = delta_rod_inverse_dynamics_derivatives(&p, q, qd, qdd, out);
+    check_outputs(status, out, 27);
+    status = delta_rod_inverse_dynamics_derivatives_batch(&p, 2, q, qd, qdd, out);
+    check_batch(status, out, 27);
+    status = delta_rod_forward_dynamics_derivatives(&p, q, qd, tau, out);
+    check_outputs(status, out, 27);
+    status = delta_rod_forward_dynamics_derivatives_batch(&p, 2, q, qd, tau, out);
+    check_batch(status, out, 27);
     return 0;
 }
 

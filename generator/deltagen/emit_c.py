@@ -173,3 +173,17 @@ class _FuzzVariant:
     module: str
     real: str
     kernels: tuple[CKernel, ...]
+
+
+def emit_build_files(variants: list[tuple[CVariant, tuple[CKernel, ...]]],
+                     out_dir: Path) -> list[Path]:
+    """CMakeLists.txt (static library), its pkg-config template and a Makefile fragment."""
+    ctx = dict(variants=[v for v, _ in variants])
+    files = {"CMakeLists.txt": "c_cmake.txt.j2", "delta_kernels.pc.in": "c_pkgconfig.pc.j2",
+             "delta_kernels.mk": "c_make.mk.j2"}
+    written = []
+    for fname, template in files.items():
+        path = out_dir / fname
+        path.write_text(render(template, ctx), encoding="utf-8")
+        written.append(path)
+    return written

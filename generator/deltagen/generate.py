@@ -18,11 +18,12 @@ from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
-from . import emit_c, emit_numpy, kernels, lowering, opcount, rod
+from . import derivatives, emit_c, emit_numpy, kernels, lowering, opcount, rod
 from .templating import TEMPLATE_DIR
 
-MODELS: dict[str, Callable[[], kernels.ModelSpec]] = {"lumped": kernels.lumped_model,
-                                                      "rod": rod.rod_model}
+MODELS: dict[str, Callable[[], kernels.ModelSpec]] = {
+    "lumped": derivatives.extended(kernels.lumped_model),
+    "rod": derivatives.extended(rod.rod_model)}
 # Models that also get a single-precision C flavour, and its prefix.
 SINGLE_PRECISION: dict[str, str] = {"lumped": "deltaf"}
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -50,7 +51,7 @@ class GenerationReport:
 SHAPING_MODULES: tuple[str, ...] = (
     "params", "symbols", "geometry", "constraints", "program", "kinematics", "dynamics",
     "kernels", "lowering", "emit_c", "emit_numpy", "templating", "generate",
-    "lagrange", "rod", "forces", "identification",
+    "lagrange", "rod", "forces", "identification", "derivatives",
 )
 
 
@@ -132,6 +133,7 @@ def generate(config: GenerationConfig, progress=None,
                 raise RuntimeError(f"generation stopped on purpose after 'emit {name}'")
         (tmp / "fuzz").mkdir()
         report.files += emit_c.emit_fuzz(report.c_variants, tmp / "fuzz")
+        report.files += emit_c.emit_build_files(report.c_variants, tmp / "c")
         (tmp / "manifest.json").write_text(json.dumps(manifest(), indent=2, sort_keys=True)
                                            + "\n", encoding="utf-8")
         _swap_in(tmp, out)
