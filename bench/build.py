@@ -10,7 +10,7 @@ import shutil
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 BENCH_DIR = Path(__file__).resolve().parent
@@ -72,6 +72,7 @@ class Objects:
     paths: dict[str, Path]
     sizes: dict[str, int | None]
     functions: dict[str, dict[str, int]]
+    notes: dict[str, str] = field(default_factory=dict)
 
 
 def compile_object(src: Path, out: Path, includes: list[Path]) -> Path:
@@ -79,12 +80,14 @@ def compile_object(src: Path, out: Path, includes: list[Path]) -> Path:
     return out
 
 
-def build_contenders(build_dir: Path, sympy_source: Path) -> Objects:
-    """Objects of the emitted model, the hand-written, paper and SymPy contenders."""
+def build_contenders(build_dir: Path, sympy_source: Path, validation_source: Path) -> Objects:
+    """Objects of the emitted model, the hand-written, paper and SymPy contenders, and of
+    the two pseudo-kernels (the wrapper's validation alone, the sin/cos floor)."""
     includes = [GENERATED_C, CSRC, build_dir]
     sources = {"emitted": GENERATED_C / "delta_model.c",
                "handwritten": CSRC / "handwritten.c",
-               "contract_checks": CSRC / "contract_checks.c",
+               "contract_checks": validation_source,
+               "trig_floor": CSRC / "trig_floor.c",
                "paper": CSRC / "paper_numeric.c",
                "sympy": sympy_source}
     if "HAVE_FLOAT" in features():

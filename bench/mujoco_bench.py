@@ -141,7 +141,9 @@ def _sim_rows(sims) -> list[str]:
             rows.append(f"| {LABELS[name]} | {mj.cpu * 1e3:.1f} | {mj.err:.1e} | none of the "
                         "ladder | — | — | — |")
             continue
-        rows.append(f"| {LABELS[name]} | {mj.cpu * 1e3:.1f} | {mj.err:.1e} | {rk.dt:g} | "
+        top = rk.dt == max(r.dt for r in records if r.integrator == "rk4_emitted")
+        rows.append(f"| {LABELS[name]} | {mj.cpu * 1e3:.1f} | {mj.err:.1e} | "
+                    f"{rk.dt:g}{' (top of the ladder)' if top else ''} | "
                     f"{rk.cpu * 1e3:.3f} | {rk.err:.1e} | {mj.cpu / rk.cpu:.0f}× |")
     return rows
 

@@ -8,21 +8,27 @@ C_CONTENDERS = (("handwritten", "hand-written C"), ("paper", "paper's numeric me
                 ("sympy", "SymPy ccode + cse"))
 TARGETS = {"inverse_dynamics": 0.8}  # emitted / hand-written, issue 7; every other kernel 1.0
 VALIDATION = "contract_checks"  # the harness's replica of the emitted wrapper's checks
+FLOOR = "trig_floor"            # sin and cos of the three angles alone
+PSEUDO = (VALIDATION, FLOOR)
 
 
 def kernels(t: CTimings) -> list[str]:
-    return [k for k in t.kernels() if k != VALIDATION]
+    return [k for k in t.kernels() if k not in PSEUDO]
 
 
-def validation_line(t: CTimings) -> str:
-    s = t.spread(VALIDATION, "handwritten")
-    if s is None:
+def validation_line(t: CTimings, how: str = "") -> str:
+    """What the contract's validation and the unavoidable sin/cos cost, as shares of ID."""
+    val, floor = t.spread(VALIDATION, "handwritten"), t.spread(FLOOR, "handwritten")
+    ref = t.spread("inverse_dynamics", "emitted")
+    if val is None or floor is None or ref is None:
         return ""
-    share = t.spread("inverse_dynamics", "emitted")
-    of = f" ({s.median / share.median:.0%} of `inverse_dynamics`)" if share else ""
-    return (f"The contract's validation alone (a replica of the emitted wrapper's parameter "
-            f"rules, input finiteness and NaN store, bench/csrc/contract_checks.c): "
-            f"{s.fmt()} ns per call{of}.")
+    how = f"; {how}" if how else ""
+    return (f"Parts of the time, in the same loop: the contract's validation alone (the "
+            f"wrapper's parameter rules, input finiteness, status and NaN store without the "
+            f"model{how}) {val.fmt()} ns per call, "
+            f"{val.median / ref.median:.0%} of the emitted `inverse_dynamics`; sin and cos of "
+            f"the three joint angles alone (one sincos each, needed by every kernel of q) "
+            f"{floor.fmt()} ns, {floor.median / ref.median:.0%}.")
 
 
 def _ratio(t: CTimings, kernel: str, contender: str, latency: bool = False) -> Spread | None:
@@ -92,9 +98,10 @@ def machine_lines(rows: list[tuple[str, str]]) -> list[str]:
     return ["| | |", "|---|---|"] + [f"| {k} | {v} |" for k, v in rows]
 
 
-def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str) -> list[str]:
+def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str,
+              validation_how: str = "") -> list[str]:
     size_txt = ", ".join(f"{k} {v / 1024:.1f} KiB" for k, v in sizes.items()
-                         if v and k != VALIDATION)
+                         if v and k not in PSEUDO)
     return [
         "## C kernels: ns per call",
         "",
@@ -120,7 +127,7 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str) -> lis
         "",
         *(c_table(t, ops, latency=True) if t.latency else ["(not measured)"]),
         "",
-        validation_line(t),
+        validation_line(t, validation_how),
         "",
         "Agreement with the emitted kernels (asserted by the harness before timing):",
         *agreement_lines(t),

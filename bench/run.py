@@ -13,7 +13,7 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from . import build, ctiming, machine, report, specs, states, sympy_c
+from . import build, ctiming, machine, report, specs, states, sympy_c, validation
 
 DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
                  2.0 / 3.0, 9.81)  # Autonox RL5 (conventions file)
@@ -52,6 +52,7 @@ class Results:
     c: ctiming.CTimings | None = None
     sizes: dict[str, int | None] | None = None
     functions: dict[str, dict[str, int]] | None = None
+    validation_note: str = ""
     python: list[str] | None = None
     mujoco: list[str] | None = None
     generate: list[str] | None = None
@@ -72,7 +73,8 @@ def render(res: Results) -> str:
              *report.machine_lines(res.machine), "",
              f"Robot: {cfg.robot_name}, p = {tuple(round(v, 6) for v in cfg.robot)}.", ""]
     if res.c is not None:
-        lines += report.c_section(res.c, res.ops, res.sizes or {}, " ".join(build.FLAGS))
+        lines += report.c_section(res.c, res.ops, res.sizes or {}, " ".join(build.FLAGS),
+                                  res.validation_note)
         lines += report.size_table(report.kernels(res.c), res.functions or {})
     for part in (res.python, res.mujoco, res.generate):
         if part:
@@ -89,7 +91,9 @@ def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, build.Obje
     st = states.sample(model, cfg.robot, cfg.c_states, cfg.seed)
     states_file = st.write(work / "states.bin")
     _, sympy_src = sympy_c.write_sources(specs.model_spec(), work)
-    objs = build.build_contenders(work, sympy_src)
+    validation_src, how = validation.replica_source(work)
+    objs = build.build_contenders(work, sympy_src, validation_src)
+    objs.notes["validation"] = how
     exe = build.link(work, build.CSRC / "harness.c", list(objs.paths.values()), "harness")
     return ctiming.run_harness(exe, states_file, cfg.c_reps), objs
 
@@ -110,6 +114,7 @@ def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) 
         _log(f"C kernels: {cfg.c_states} states x {cfg.c_reps} repetitions")
         res.c, objs = c_part(cfg, work, model)
         res.sizes, res.functions = objs.sizes, objs.functions
+        res.validation_note = objs.notes.get("validation", "")
         write(res, out)
         for name, part in _later_parts(cfg):
             _log(name)

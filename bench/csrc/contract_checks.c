@@ -3,6 +3,8 @@
  * load_params, the finiteness of the inputs, the NaN-or-copy store), without any model
  * computation: timed on its own, it is the share of an emitted kernel's time that the
  * public contract costs.  Three input vectors, three outputs (as delta_inverse_dynamics).
+ * The benchmark prefers a replica extracted from the emitted file itself (bench/validation.py);
+ * this hand-written one is the fallback when that extraction fails.
  */
 #include <math.h>
 #include <stddef.h>

@@ -107,6 +107,9 @@ static const kernel KERNELS[] = {
     /* not a kernel: the emitted wrapper's validation alone, in the hand-written slot */
     {"contract_checks", 3, {IN_Q, IN_QD, IN_QDD}, 3,
      {{.f3 = NULL}, {.f3 = contract_checks}, {.f3 = NULL}, {.f3 = NULL}}, {.b3 = NULL}},
+    /* not a kernel: sin and cos of the three angles, the transcendental floor */
+    {"trig_floor", 3, {IN_Q, IN_QD, IN_QDD}, 3,
+     {{.f3 = NULL}, {.f3 = trig_floor}, {.f3 = NULL}, {.f3 = NULL}}, {.b3 = NULL}},
 };
 #define N_KERNELS (sizeof KERNELS / sizeof KERNELS[0])
 

@@ -245,7 +245,7 @@ static double mujoco_run(const mjModel *m, mjData *d, const motion *mo, double q
     return cpu() - t0;
 }
 
-static const double LADDER[] = {5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4};
+static const double LADDER[] = {1e-1, 5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4};
 
 static int sim(const char *xml, motion *mo) {
     mjModel *m = load(xml);

@@ -50,5 +50,8 @@ BENCH_DECLARE(paper_)
 /* The emitted wrapper's validation alone (contract_checks.c). */
 int contract_checks(const delta_params *p, const double a[3], const double b[3],
                     const double c[3], double out[3]);
+/* sin and cos of the three joint angles alone (contract_checks.c). */
+int trig_floor(const delta_params *p, const double q[3], const double b[3], const double c[3],
+               double out[3]);
 
 #endif /* BENCH_REFERENCE_C_H */
