@@ -27,7 +27,10 @@ def test_every_kernel_is_timed_for_every_c_contender(quick_run):
     for kernel in KERNELS:
         for contender in ("emitted", "handwritten", "sympy"):
             assert len(res.c.ns[(kernel, contender)]) == res.config.c_reps, (kernel, contender)
+        assert len(res.c.latency[(kernel, "emitted")]) == res.config.c_reps, kernel
     assert ("coriolis_matrix", "paper") not in res.c.ns
+    for part in ("contract_checks", "trig_floor"):  # the pseudo-kernels of the floor line
+        assert res.c.ns[(part, "handwritten")]
 
 
 def test_contenders_agree_with_the_emitted_kernels(quick_run):
@@ -53,3 +56,10 @@ def test_a_disagreeing_contender_is_reported():
     problems = ctiming.check_agreement(fake)
     assert len(problems) == 2
     assert "fk/handwritten" in problems[0] and "gravity/paper" in problems[1]
+
+
+def test_cli_registers_bench():
+    from deltagen import cli
+
+    args = cli.parser().parse_args(["bench", "--quick", "--preset", "clavel_delta"])
+    assert args.func.__name__ == "cmd_bench" and args.quick and args.preset == "clavel_delta"
