@@ -32,6 +32,7 @@ class Config:
     py_reps: int = 5
     batch_states: int = 1_000_000
     lambdify_max_nodes: int = 50_000
+    python: bool = True
     mujoco: bool = True
     generate_timing: bool = True
     seed: int = 20261213
@@ -128,7 +129,7 @@ def _later_parts(cfg: Config):
     """(attribute, function) of the parts after the C timings, as far as they exist."""
     from . import pybench
 
-    parts = [("python", pybench.section)]
+    parts = [("python", pybench.section)] if cfg.python else []
     if cfg.mujoco:
         from . import mujoco_bench
         parts.append(("mujoco", mujoco_bench.section))
