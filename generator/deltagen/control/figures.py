@@ -53,13 +53,14 @@ def tracking_figure(res: TrackingResult, title: str, out: Path) -> Path:
     for b, row in enumerate(res.table):
         ax_q.plot(res.t, eq[b], lw=1, label=row["controller"])
         ax_x.plot(res.t, ex[b], lw=1)
-    ax_q.set_yscale("log")
-    ax_x.set_yscale("log")
+    for ax, e in ((ax_q, eq), (ax_x, ex)):
+        ax.set_yscale("log")
+        ax.set_ylim(1e-3 * np.max(e), 2 * np.max(e))
     ax_q.set_ylabel("|q_d - q| (mrad)")
     ax_x.set_ylabel("|X_d - X| (mm)")
     ax_q.legend(ncol=4, fontsize=8)
-    ax_z.plot(res.t, 1e3 * res.x_ref[:, 0], label="x_d")
-    ax_z.plot(res.t, 1e3 * res.x_ref[:, 2], label="z_d")
+    for k, name in ((0, "x_d"), (1, "y_d"), (2, "z_d")):
+        ax_z.plot(res.t, 1e3 * (res.x_ref[:, k] - res.x_ref[0, k]), label=f"{name} - {name}(0)")
     ax_z.set_ylabel("reference (mm)")
     ax_z.set_xlabel("t (s)")
     ax_z.legend(fontsize=8)
@@ -69,28 +70,30 @@ def tracking_figure(res: TrackingResult, title: str, out: Path) -> Path:
 
 def robustness_figure(res: TaskResult, rows: list[dict], title: str, out: Path) -> Path:
     """Thesis chapter 3: predicted against simulated steady-state error for the
-    stable P cases, and |e(t)| of every case (diverged runs end early)."""
-    fig = Figure(figsize=(11, 5), layout="constrained")
-    ax_pred, ax_t = fig.subplots(1, 2)
+    stable P cases, and |e(t)| of the Cartesian P and PI cases (diverged runs
+    end where they left the 0.3 m band around the target)."""
+    fig = Figure(figsize=(14, 5), layout="constrained")
+    ax_pred, ax_p, ax_pi = fig.subplots(1, 3)
     for unit, marker in (("mm", "o"), ("px", "s")):
         sel = [r for r in rows if r["unit"] == unit and r["law"].startswith("p-")
                and np.all(np.isfinite(r["predicted"])) and not r["diverged"]]
         if sel:
             pred = np.concatenate([r["predicted"] for r in sel])
             simd = np.concatenate([r["simulated"] for r in sel])
-            ax_pred.plot(pred, simd, marker, ls="none", label=f"P components ({unit})")
+            ax_pred.plot(pred, simd, marker, ls="none", label=f"P, x/y/z components ({unit})")
     lim = ax_pred.get_xlim()
     ax_pred.plot(lim, lim, "k-", lw=0.6)
     ax_pred.set_xlabel("predicted (K'K_pD_c)^-1 (I - K'D_c) alpha")
     ax_pred.set_ylabel("simulated, mean of the last 10 %")
     ax_pred.legend(fontsize=8)
-    scale = np.array([1.0 if c.law.endswith("sensor") else 1e3 for c in res.cases])
-    for b, case in enumerate(res.cases):
-        err = scale[b] * np.linalg.norm(res.e[b], axis=-1)
-        ax_t.plot(res.t, err, lw=0.8, ls="-" if case.law.startswith("p-") else "--")
-    ax_t.set_yscale("log")
-    ax_t.set_xlabel("t (s)")
-    ax_t.set_ylabel("|e| (mm, Cartesian; px, sensor)")
-    ax_t.set_title("solid: P, dashed: PI; curves that stop diverged", fontsize=9)
+    for ax, law in ((ax_p, "p-cart"), (ax_pi, "pi-cart")):
+        for b, case in enumerate(res.cases):
+            if case.law == law:
+                ax.plot(res.t, 1e3 * np.linalg.norm(res.e[b], axis=-1), lw=1, label=case.label)
+        ax.set_yscale("log")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("|e_x| (mm)")
+        ax.set_title(law, fontsize=10)
+    ax_pi.legend(fontsize=7)
     fig.suptitle(title)
     return _save(fig, out)

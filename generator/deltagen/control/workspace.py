@@ -3,8 +3,10 @@
 A horizontal disc at height z is usable when every point of it (sampled on
 rings) has an inverse kinematics solution, finite J and J^-1, and a
 condition number of J no worse than ``cond_max`` times the best one found at
-the centre line.  ``usable_disc`` scans z and returns the height with the
-largest usable radius: the benchmarks are placed there.
+the centre line.  ``usable_disc`` scans z, keeps the heights whose usable
+radius is at least ``keep`` times the largest, and returns the middle one of
+those: the widest disc itself lies at the top edge of the workspace, where a
+few centimetres up already meet the arms' singularity.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ class WorkspaceProbe:
     radius_steps: int = 60
     ring_points: int = 36
     cond_max: float = 3.0
+    keep: float = 0.8
 
     def __post_init__(self) -> None:
         for name in ("z_steps", "radius_steps", "ring_points"):
@@ -33,6 +36,8 @@ class WorkspaceProbe:
                 raise ValueError(f"WorkspaceProbe.{name} = {getattr(self, name)!r}: must be >= 2")
         if not self.cond_max > 1.0:
             raise ValueError(f"WorkspaceProbe.cond_max = {self.cond_max!r}: must be > 1")
+        if not 0.0 < self.keep <= 1.0:
+            raise ValueError(f"WorkspaceProbe.keep = {self.keep!r}: must be in (0, 1]")
 
 
 def _conditioning(model: ModuleType, p, x: np.ndarray) -> np.ndarray:
@@ -48,7 +53,8 @@ def _conditioning(model: ModuleType, p, x: np.ndarray) -> np.ndarray:
 
 def usable_disc(model: ModuleType, p, probe: WorkspaceProbe = WorkspaceProbe()
                 ) -> tuple[float, float]:
-    """(z, radius) in m of the widest usable horizontal disc centred on the z axis."""
+    """(z, radius) in m: the middle of the heights whose usable disc (centred on
+    the z axis) is at least ``probe.keep`` times the widest, and its radius."""
     la, lb = float(p[2]), float(p[3])
     zs = -np.linspace(0.02 * lb, la + lb, 4 * probe.z_steps)
     axis = np.stack([np.zeros_like(zs), np.zeros_like(zs), zs], -1)
@@ -68,7 +74,8 @@ def usable_disc(model: ModuleType, p, probe: WorkspaceProbe = WorkspaceProbe()
     # usable radius at each z: the last radius before the first bad ring
     first_bad = np.where(np.all(good, axis=1), radii.size, np.argmin(good, axis=1))
     r_usable = np.where(first_bad > 0, radii[np.maximum(first_bad - 1, 0)], 0.0)
-    k = int(np.argmax(r_usable))
+    wide = np.flatnonzero(r_usable >= probe.keep * r_usable.max())
+    k = int(wide[wide.size // 2])
     return float(z_grid[k]), float(r_usable[k])
 
 
