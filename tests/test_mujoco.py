@@ -142,14 +142,15 @@ STEPS = (1e-4, 5e-5)  # MuJoCo time steps (s); solref time constant 2 steps
 
 def _batched(cases, modules, kind):
     """Start states, torque laws and the emitted reference for all cases at once
-    (the NumPy kernels broadcast over p as well as over states)."""
+    (the NumPy kernels broadcast over p as well as over states).  The torque law
+    is the same for both models (built on the lumped model's gravity)."""
     mod = modules[kind]
     ps = [ROBOT_BY_NAME[n] for n, _ in cases]
     starts = [start_state(mod, p) for p in ps]
     q0 = np.array([s[0] for s in starts])
     qd0 = np.array([s[1] for s in starts])
     pb = tuple(np.array(col) for col in zip(*ps))
-    g0 = mod.gravity(pb, q0, mod.fk(pb, q0))
+    g0 = modules["lumped"].gravity(pb, q0, mod.fk(pb, q0))
     on = np.array([float(d) for _, d in cases])[:, None]
     amp = 0.2 * np.max(np.abs(g0), axis=-1, keepdims=True)
     phase = np.array([0.0, 2.0, 4.0])
@@ -199,13 +200,13 @@ def test_trajectories_follow_mujoco(kind, case):
 
 
 @pytest.mark.parametrize("case", CASES, ids=CASE_IDS)
-def test_comparison_tells_the_models_apart(modules, case):
+def test_comparison_tells_the_models_apart(case):
     """The comparison can tell the models apart: the lumped model's trajectory is
     farther from MuJoCo's rod model than 100x the rod model's own difference."""
     ref, q_dt, _ = _runs("rod")[case]
-    _, _, _, _, other = _batched([case], modules, "lumped")
+    other = _runs("lumped")[case][0]
     own = float(np.max(np.abs(q_dt - ref)))
-    assert np.max(np.abs(q_dt - other[:, 0])) > 100 * own
+    assert np.max(np.abs(q_dt - other)) > 100 * own
 
 
 @pytest.mark.parametrize("kind", mm.KINDS)
