@@ -30,7 +30,7 @@ def compile_strict(c_dir: Path, output: Path, extra_flags: tuple[str, ...] = ())
     cc = c_compiler()
     if cc is None:
         raise RuntimeError("no C compiler found (tried cc, gcc, clang)")
-    sources = sorted(str(p) for p in c_dir.glob("*.c"))
+    sources = sorted(str(p.resolve()) for p in c_dir.glob("*.c"))
     cmd = [cc, *STRICT_FLAGS, *extra_flags, "-fPIC", "-shared", *sources,
            "-o", str(output), "-lm"]
     result = subprocess.run(cmd, capture_output=True, text=True, cwd=output.parent)
@@ -74,3 +74,46 @@ def fd_self_check(mod: ModuleType, p: tuple[float, ...], n: int = 200,
     err_a = float(np.max(np.abs(acc - acc_fd)) / np.max(np.abs(acc)))
     return {"states": float(len(q)), "J vs FD(fk)": err_j, "J^-1 J - I": err_inv,
             "Jdot qdot vs FD(fk)": err_a}
+
+
+def _ctypes_params(p: tuple[float, ...]):
+    import ctypes
+
+    class Params(ctypes.Structure):
+        _fields_ = [(f"p{k}", ctypes.c_double) for k in range(12)]
+    return Params(*p)
+
+
+def c_vs_numpy(c_dir: Path, mod: ModuleType, prefix: str, p: tuple[float, ...],
+               n: int = 200, seed: int = 20261213) -> dict[str, float]:
+    """Worst relative difference, C batch kernel against NumPy, per kernel of ``mod``.
+
+    The C of ``c_dir`` is compiled with the strict flags; states are seeded and
+    valid (fk succeeds); every kernel of the module with a ``_with_status``
+    companion is compared on the same states.
+    """
+    import ctypes
+    import inspect
+
+    q, x, qd = sample_states(mod, p, n, seed)
+    qdd = np.random.default_rng(seed + 1).uniform(-30.0, 30.0, size=q.shape)
+    pool = {"q": q, "x": x, "qd": qd, "qdd": qdd}
+    pool["tau"] = mod.inverse_dynamics(p, q, qd, pool["qdd"])
+    names = sorted(n[:-12] for n in dir(mod) if n.endswith("_with_status"))
+    with tempfile.TemporaryDirectory() as tmp:
+        lib = ctypes.CDLL(str(compile_strict(c_dir, Path(tmp) / "libcheck.so")))
+        params = _ctypes_params(p)
+        worst = {}
+        for name in names:
+            args = list(inspect.signature(getattr(mod, name)).parameters)[1:]
+            if not set(args) <= set(pool):
+                continue
+            ins = [np.ascontiguousarray(pool[a]) for a in args]
+            ref = np.asarray(getattr(mod, name)(p, *ins)).reshape(len(q), -1)
+            out = np.full_like(ref, np.nan)
+            fn = getattr(lib, f"{prefix}_{name}_batch")
+            fn(ctypes.byref(params), ctypes.c_size_t(len(q)),
+               *[ctypes.c_void_p(a.ctypes.data) for a in ins], ctypes.c_void_p(out.ctypes.data))
+            scale = np.maximum(np.abs(ref).max(axis=1, keepdims=True), 1e-300)
+            worst[name] = float(np.max(np.abs(out - ref) / scale))
+    return worst

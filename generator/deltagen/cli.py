@@ -1,4 +1,4 @@
-"""Command line: ``deltagen generate | check | presets``.
+"""Command line of deltagen: generate, check, presets, workspace, report, simulate, figure, bench.
 
 Exit codes: 0 success, 1 a check failed, 2 a user error (bad robot file,
 unknown preset or model), reported in one line without a traceback.
@@ -18,6 +18,7 @@ from .params import PRESETS_DIR, RobotDescriptionError, RobotParams, load_preset
 DEFAULT_PRESET = "autonox_rl5"
 REPO_DIR = Path(__file__).resolve().parents[2]
 SELF_CHECK_LIMIT = 1e-6
+C_VS_NUMPY_LIMIT = 1e-12  # same expressions, CSE in another order: a few ulps
 
 
 def _robot(args: argparse.Namespace) -> RobotParams:
@@ -35,7 +36,8 @@ def _print_operations(report: generate.GenerationReport) -> None:
               f"{ops['sqrt']:>6}{ops['trig']:>6}")
 
 
-def _self_check(out_dir: Path, robot: RobotParams, label: str) -> bool:
+def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = False) -> bool:
+    """FD self-check of the default model (and C against NumPy for every model)."""
     mod = check.load_module(out_dir / "python" / "delta_model.py")
     errors = check.fd_self_check(mod, robot.as_tuple())
     states = int(errors.pop("states"))
@@ -45,6 +47,16 @@ def _self_check(out_dir: Path, robot: RobotParams, label: str) -> bool:
         verdict = "ok" if err < SELF_CHECK_LIMIT else "FAIL"
         ok &= err < SELF_CHECK_LIMIT
         print(f"  {name:<22} {err:9.2e}  {verdict}")
+    if with_c and check.c_compiler():
+        for path in sorted((out_dir / "python").glob("*.py")):
+            prefix = path.stem.removesuffix("_model")
+            worst = check.c_vs_numpy(out_dir / "c", check.load_module(path), prefix,
+                                     robot.as_tuple())
+            print(f"\nC ({prefix}_*) against NumPy ({path.name}), worst relative difference:")
+            for name, err in worst.items():
+                verdict = "ok" if err < C_VS_NUMPY_LIMIT else "FAIL"
+                ok &= err < C_VS_NUMPY_LIMIT
+                print(f"  {name:<30} {err:9.2e}  {verdict}")
     return ok
 
 
@@ -72,7 +84,7 @@ def _timed_compile(c_dir: Path) -> float:
 
 def cmd_check(args: argparse.Namespace) -> int:
     robot = _robot(args)
-    return 0 if _self_check(Path(args.out), robot, args.robot or args.preset) else 1
+    return 0 if _self_check(Path(args.out), robot, args.robot or args.preset, with_c=True) else 1
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -105,7 +117,7 @@ def _add_core_commands(sub) -> None:
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
-_COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control")
+_COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_tools")
 
 
 def parser() -> argparse.ArgumentParser:

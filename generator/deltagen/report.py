@@ -1,0 +1,126 @@
+"""``deltagen report``: one Markdown page per robot that lets a reader check the model.
+
+The page holds the parameters and the lumped quantities, the derived equations
+in LaTeX (printed from the same SymPy expressions the kernels are built from),
+the operation counts, a verification table measured on this robot, and the
+workspace figures.  No dates: the same robot and generator give the same page.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from . import check, constraints, dynamics, figures, geometry, kernels, lowering, opcount
+from . import workspace
+from .params import PARAM_NAMES, PARAM_UNITS, RobotParams
+from .program import Program
+from .runtime import GENERATED_DIR, generated_model
+from .symbols import Q, X
+
+
+_NAMES = {Q[0]: "q_1", X[0]: "x", X[1]: "y", X[2]: "z"}
+
+
+def _eq(lhs: str, rhs: sp.Expr) -> str:
+    return f"$$ {lhs} = {sp.latex(rhs, symbol_names=_NAMES)} $$"
+
+
+def equations() -> list[str]:
+    """The derivation, step by step, as LaTeX display equations."""
+    q1 = Q[0]
+    s1 = X - geometry.sphere_centre(0, q1)
+    a, b, c = constraints.trig_coefficients(0)
+    prog = Program()
+    lm = dynamics.lumped_masses(prog)
+    lumped = {sym: expr for sym, expr in prog.steps}
+    v = dynamics.potential_energy(lm, Q, X).xreplace(lumped)
+    return [
+        "Closure of arm i (Codourey eq. 5-7, corrected), with the plate centre X:",
+        r"$$ \Phi_i(q, X) = s_i^\top s_i - l_b^2 = 0, \qquad s_i = X - P_i(q_i) $$",
+        "Arm 1 (the others are rotated by 120 and 240 degrees):",
+        _eq(r"s_1", s1), _eq(r"b_1 = \partial s_1 / \partial q_1", sp.diff(s1, q1)),
+        r"Inverse kinematics, per arm $A \sin q_i + B \cos q_i + C = 0$, arm 1:",
+        _eq("A", a), _eq("B", b), _eq("C", c),
+        r"$$ q_i = \operatorname{atan2}(-AC + Bw,\; -BC - Aw), \quad w = \sqrt{A^2 + B^2 - C^2} $$",
+        r"Velocities and accelerations, with $S$ the matrix of rows $s_i^\top$ and "
+        r"$D = \operatorname{diag}(s_i^\top b_i)$ (Codourey eq. 12-14):",
+        r"$$ J = -S^{-1} D, \qquad J^{-1} = -D^{-1} S $$",
+        r"$$ \dot J \dot q = -S^{-1} v, \qquad v_i = \dot s_i^\top \dot s_i "
+        r"+ s_i^\top \frac{\partial b_i}{\partial q_i} \dot q_i^2, \quad \dot s_i = \dot X + b_i \dot q_i $$",
+        "Lumped masses (Codourey eq. 16-18) and potential energy:",
+        _eq("m_{nt}", lumped[lm.m_nt]), _eq("m_b r_{Gb}", lumped[lm.mb_rgb]),
+        _eq("I_b", lumped[lm.i_b]), _eq("V", v),
+        "Dynamics (Codourey eq. 24, 27):",
+        r"$$ M = I_b \mathbf{1} + m_{nt} J^\top J, \quad c = m_{nt} J^\top \dot J \dot q, "
+        r"\quad g = \frac{\partial V}{\partial q} + J^\top \frac{\partial V}{\partial X}, "
+        r"\quad \tau = M \ddot q + c + g $$",
+    ]
+
+
+def _parameter_table(robot: RobotParams) -> list[str]:
+    rows = ["| parameter | value | unit |", "|---|---|---|"]
+    rows += [f"| `{n}` | {v:.6g} | {PARAM_UNITS[n]} |" for n, v in zip(PARAM_NAMES,
+                                                                       robot.as_tuple())]
+    return rows
+
+
+def _operation_table() -> list[str]:
+    rows = ["| kernel | total | + − | × | ÷ | √ | trig |", "|---|---|---|---|---|---|---|"]
+    for lk in lowering.lower_model(kernels.lumped_model()):
+        o = opcount.count_operations(lk.function)
+        rows.append(f"| `delta_{lk.spec.name}` | {o['total']} | {o['add']} | {o['mul']} | "
+                    f"{o['div']} | {o['sqrt']} | {o['trig']} |")
+    return rows
+
+
+def _verification_table(robot: RobotParams) -> list[str]:
+    mod = generated_model("delta_model")
+    p = robot.as_tuple()
+    rows = ["| check | worst relative error |", "|---|---|"]
+    fd = check.fd_self_check(mod, p)
+    n = int(fd.pop("states"))
+    rows += [f"| {name} ({n} seeded states) | {err:.1e} |" for name, err in fd.items()]
+    if check.c_compiler():
+        cvn = check.c_vs_numpy(GENERATED_DIR / "c", mod, "delta", p)
+        rows.append(f"| C against NumPy, worst over {len(cvn)} kernels | {max(cvn.values()):.1e} |")
+    q, x, _ = check.sample_states(mod, p, 200, 1)
+    mass = mod.mass_matrix(p, q, x)
+    eig = np.linalg.eigvalsh(mass)
+    asym = np.abs(mass - np.swapaxes(mass, -1, -2)).max() / np.abs(mass).max()
+    rows.append(f"| M symmetric: max asymmetry / max entry | {asym:.1e} |")
+    rows.append(f"| M positive definite: smallest eigenvalue (kg m²), 200 states | "
+                f"{eig.min():.4g} |")
+    return rows
+
+
+def write_report(robot: RobotParams, name: str, out_dir: Path) -> Path:
+    """Write ``out_dir/<name>.md`` and its figures ``out_dir/<name>_*.png``."""
+    mod = generated_model("delta_model")
+    wmap = workspace.workspace_map(mod, robot)
+    z = workspace.best_height(wmap)
+    cut = workspace.horizontal_slice(mod, robot, z)
+    slice_png = figures.workspace_slice_figure(cut, name, out_dir / f"{name}_workspace_slice.png")
+    view_png = figures.workspace_3d_figure(wmap, name, out_dir / f"{name}_workspace_3d.png")
+    summary = wmap.summary()
+    lines = [f"# Model report: {name}", "",
+             "Written by `deltagen report` from the generator's own SymPy derivation and the "
+             "emitted kernels in generated/.", "", "## Parameters", "",
+             *_parameter_table(robot), "", "## Derivation", "", *equations(), "",
+             "## Operation counts of the emitted C", "", *_operation_table(), "",
+             "## Verification on this robot", "", *_verification_table(robot), "",
+             "## Workspace", "",
+             f"Reachable volume {summary['volume_m3']:.3f} m³ (grid of plate positions, plate "
+             f"below the elbows), z from {summary['z_min_m']:.3f} to {summary['z_max_m']:.3f} m; "
+             f"{100 * summary['near_serial_share']:.1f} % of it within "
+             f"{workspace.NEAR_SINGULAR} of a type-1 and "
+             f"{100 * summary['near_parallel_share']:.1f} % within {workspace.NEAR_SINGULAR} "
+             "of a type-2 singularity.", "",
+             f"![workspace slice]({slice_png.name})", "", f"![workspace 3-D]({view_png.name})", ""]
+    path = out_dir / f"{name}.md"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
+
+

@@ -1,0 +1,85 @@
+"""Workspace map, figures, the model report and the CLI commands around them."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import reference as ref
+from deltagen import figures, report, workspace
+from deltagen.params import load_preset
+
+RL5 = load_preset("autonox_rl5")
+
+
+@pytest.fixture(scope="module")
+def wmap(model):
+    return workspace.workspace_map(model, RL5, workspace.WorkspaceGrid(21, 17))
+
+
+def test_reachable_cells_are_exactly_the_closing_assemblies_below_the_elbows(model, wmap):
+    zz, yy, xx = np.meshgrid(wmap.zs, wmap.ys, wmap.xs, indexing="ij")
+    x = np.stack([xx, yy, zz], -1)
+    q = ref.ik_closed_form(RL5.as_tuple(), x)                  # independent IK
+    with np.errstate(invalid="ignore"):
+        closes = np.all(np.isfinite(q), axis=-1)
+        below = np.linalg.norm(ref.fk_newton(RL5.as_tuple(), np.nan_to_num(q)) - x, axis=-1) < 1e-7
+    agree = wmap.reachable == (closes & below)
+    assert agree.mean() > 0.995, agree.mean()      # cells on the boundary may differ
+    assert wmap.reachable.sum() > 100
+    for field in (wmap.serial, wmap.parallel, wmap.inv_cond):
+        vals = field[wmap.reachable]
+        assert np.all(vals >= 0) and np.all(np.isnan(field[~wmap.reachable]))
+    assert np.nanmax(wmap.inv_cond) <= 1 / 3 + 1e-12
+
+
+def test_summary_is_consistent_with_the_grid(wmap):
+    s = wmap.summary()
+    assert s["volume_m3"] == pytest.approx(wmap.reachable.sum() * wmap.cell_volume)
+    assert s["z_min_m"] < -RL5.l_b < s["z_max_m"]
+    assert 0 <= s["near_serial_share"] <= 1 and 0 <= s["near_parallel_share"] <= 1
+
+
+def test_figures_are_written_deterministically(model, wmap, tmp_path):
+    cut = workspace.horizontal_slice(model, RL5, workspace.best_height(wmap), n=41)
+    a = figures.workspace_slice_figure(cut, "RL5", tmp_path / "a.png").read_bytes()
+    b = figures.workspace_slice_figure(cut, "RL5", tmp_path / "b.png").read_bytes()
+    assert a == b and a[:8] == b"\x89PNG\r\n\x1a\n"
+    c = figures.workspace_3d_figure(wmap, "RL5", tmp_path / "c.png").read_bytes()
+    assert len(c) > 10_000
+
+
+def test_report_holds_equations_counts_checks_and_figures(tmp_path):
+    path = report.write_report(RL5, "rl5", tmp_path)
+    text = path.read_text()
+    for needle in (r"\Phi_i", "J = -S^{-1} D", "| `delta_inverse_dynamics` |",
+                   "J vs FD(fk)", "C against NumPy", "rl5_workspace_slice.png"):
+        assert needle in text, needle
+    assert "nan" not in text.lower()
+    assert (tmp_path / "rl5_workspace_3d.png").is_file()
+    worst = [float(row.split("|")[2]) for row in text.splitlines()
+             if row.startswith("| J") or row.startswith("| C against")]
+    assert worst and max(worst) < 1e-6
+
+
+@pytest.mark.parametrize("args", [["workspace", "--grid", "9"], ["report"], ["presets"]])
+def test_cli_commands_run(args, tmp_path):
+    out = [] if args == ["presets"] else ["--out", str(tmp_path)]
+    res = subprocess.run([sys.executable, "-m", "deltagen", *args, *out],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip()
+
+
+def test_cli_help_for_every_command():
+    res = subprocess.run([sys.executable, "-m", "deltagen", "--help"], capture_output=True,
+                         text=True, check=True)
+    commands = res.stdout.split("{")[1].split("}")[0].split(",")
+    assert {"generate", "check", "workspace", "report"} <= set(commands)
+    for cmd in commands:
+        sub = subprocess.run([sys.executable, "-m", "deltagen", cmd, "--help"],
+                             capture_output=True, text=True)
+        assert sub.returncode == 0 and "usage:" in sub.stdout, cmd
