@@ -93,18 +93,26 @@ def kernel_contenders(spec, fun, model, p, vecs, max_nodes: int):
     return contenders, nodes
 
 
+BATCH_CHUNK = 10_000
+
+
 def batch(model, p, n: int, seed: int) -> tuple[float, float]:
-    """(seconds, ns per state) of inverse_dynamics on n states in one NumPy call (median of 3)."""
+    """(seconds in one call, seconds in chunks of BATCH_CHUNK states) of inverse_dynamics
+    on n states (median of 3 each, alternating)."""
     st = states.sample(model, p, min(n, 20_000), seed + 1)
     reps = -(-n // st.n)
     q, qd, qdd = (np.tile(a, (reps, 1))[:n] for a in (st.q, st.qd, st.qdd))
-    times = []
+    whole, chunked = [], []
     for _ in range(3):
         t0 = time.perf_counter()
         model.inverse_dynamics(p, q, qd, qdd)
-        times.append(time.perf_counter() - t0)
-    sec = float(np.median(times))
-    return sec, 1e9 * sec / n
+        whole.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        for lo in range(0, n, BATCH_CHUNK):
+            model.inverse_dynamics(p, q[lo:lo + BATCH_CHUNK], qd[lo:lo + BATCH_CHUNK],
+                                   qdd[lo:lo + BATCH_CHUNK])
+        chunked.append(time.perf_counter() - t0)
+    return float(np.median(whole)), float(np.median(chunked))
 
 
 def section(cfg, work, model, res) -> list[str]:
@@ -118,8 +126,7 @@ def section(cfg, work, model, res) -> list[str]:
         contenders, nodes = kernel_contenders(spec, funs[spec.name], model, cfg.robot, vecs,
                                               cfg.lambdify_max_nodes)
         rows.append((spec.name, per_call(contenders, cfg.py_reps), nodes))
-    sec, ns_state = batch(model, cfg.robot, cfg.batch_states, cfg.seed)
-    return render(rows, res, cfg, sec, ns_state)
+    return render(rows, res, cfg, *batch(model, cfg.robot, cfg.batch_states, cfg.seed))
 
 
 def _vs_c(s: Spread | None, c_ns: float | None) -> str:
@@ -129,7 +136,7 @@ def _vs_c(s: Spread | None, c_ns: float | None) -> str:
     return text + (f" ({s.median / c_ns:.0f}×)" if c_ns else "")
 
 
-def render(rows, res, cfg, sec: float, ns_state: float) -> list[str]:
+def render(rows, res, cfg, sec: float, chunked: float) -> list[str]:
     lines = ["## From Python: µs per call (× the emitted C kernel's median)", "",
              f"{cfg.py_calls} states per repetition, {cfg.py_reps} interleaved repetitions. "
              "NumPy: the emitted module with shape-(3,) arrays; lambdify: `sympy.lambdify("
@@ -145,8 +152,11 @@ def render(rows, res, cfg, sec: float, ns_state: float) -> list[str]:
         lines.append(f"| `{name}` | {_vs_c(spreads['numpy'], c_ns)} | {lam} | {nodes:,} | "
                      f"{_vs_c(spreads['casadi'], c_ns)} |")
     c = res.c.spread("inverse_dynamics", "emitted") if res.c else None
-    ratio = f", {ns_state / c.median:.2f}× the emitted C per call" if c else ""
-    lines += ["", f"NumPy batch: `inverse_dynamics` on {cfg.batch_states:,} states in one call "
-              f"(FK included): {sec:.3f} s, {ns_state:.0f} ns per state{ratio} (median of 3; "
-              "target of issue 7: 10⁶ states under 1 s)."]
+    n = cfg.batch_states
+    vs_c = (lambda sec: f", {1e9 * sec / n / c.median:.1f}× the emitted C per call") if c else \
+        (lambda sec: "")
+    lines += ["", f"NumPy batch, `inverse_dynamics` (FK included) on {n:,} states: in one call "
+              f"{sec:.3f} s ({1e9 * sec / n:.0f} ns per state{vs_c(sec)}); in chunks of "
+              f"{BATCH_CHUNK:,} states {chunked:.3f} s ({1e9 * chunked / n:.0f} ns per state"
+              f"{vs_c(chunked)}). Median of 3; target of issue 7: 10⁶ states under 1 s."]
     return lines
