@@ -17,8 +17,11 @@ BENCH_DIR = Path(__file__).resolve().parent
 CSRC = BENCH_DIR / "csrc"
 REPO_DIR = BENCH_DIR.parent
 GENERATED_C = REPO_DIR / "generated" / "c"
-OPT_FLAGS = ("-O2",)
-FLAGS = ("-std=c99", "-Wall", "-Wextra", *OPT_FLAGS)
+OPT = "-O2"  # the benchmark's optimisation level for every contender (issue 7)
+
+
+def flags(opt: str = OPT) -> tuple[str, ...]:
+    return ("-std=c99", "-Wall", "-Wextra", opt)
 
 
 def compiler() -> str:
@@ -75,12 +78,13 @@ class Objects:
     notes: dict[str, str] = field(default_factory=dict)
 
 
-def compile_object(src: Path, out: Path, includes: list[Path]) -> Path:
-    run([compiler(), *FLAGS, *[f"-I{d}" for d in includes], "-c", str(src), "-o", str(out)])
+def compile_object(src: Path, out: Path, includes: list[Path], opt: str = OPT) -> Path:
+    run([compiler(), *flags(opt), *[f"-I{d}" for d in includes], "-c", str(src), "-o", str(out)])
     return out
 
 
-def build_contenders(build_dir: Path, sympy_source: Path, validation_source: Path) -> Objects:
+def build_contenders(build_dir: Path, sympy_source: Path, validation_source: Path,
+                     opt: str = OPT) -> Objects:
     """Objects of the emitted model, the hand-written, paper and SymPy contenders, and of
     the two pseudo-kernels (the wrapper's validation alone, the sin/cos floor)."""
     includes = [GENERATED_C, CSRC, build_dir]
@@ -93,7 +97,7 @@ def build_contenders(build_dir: Path, sympy_source: Path, validation_source: Pat
     if "HAVE_FLOAT" in features():
         sources["float"] = GENERATED_C / "deltaf_model.c"
     with ThreadPoolExecutor(max_workers=2) as pool:  # two compilers at a time
-        jobs = {name: pool.submit(compile_object, src, build_dir / f"{name}.o", includes)
+        jobs = {name: pool.submit(compile_object, src, build_dir / f"{name}.o", includes, opt)
                 for name, src in sources.items()}
         paths = {name: job.result() for name, job in jobs.items()}
     return Objects(paths, {name: text_size(path) for name, path in paths.items()},
@@ -112,10 +116,10 @@ def features() -> tuple[str, ...]:
 
 
 def link(build_dir: Path, main_source: Path, objects: list[Path], name: str,
-         extra: tuple[str, ...] = ()) -> Path:
+         extra: tuple[str, ...] = (), opt: str = OPT) -> Path:
     """Compile ``main_source`` with the same flags and link it with ``objects``."""
     exe = build_dir / name
-    run([compiler(), *FLAGS, *[f"-D{f}" for f in features()],
+    run([compiler(), *flags(opt), *[f"-D{f}" for f in features()],
          f"-I{GENERATED_C}", f"-I{CSRC}", f"-I{build_dir}",
          str(main_source), *map(str, objects), "-o", str(exe), *extra, "-lm"])
     return exe

@@ -132,7 +132,7 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str,
         "Agreement with the emitted kernels (asserted by the harness before timing):",
         *agreement_lines(t),
         "",
-        f"Compiled size (.text + .rodata, `-O2`): {size_txt}.",
+        f"Compiled size (.text + .rodata, `{flags.split()[-1]}`): {size_txt}.",
         "",
         "### Batch kernels and single precision",
         "",
@@ -156,7 +156,7 @@ def size_table(names: list[str], functions: dict[str, dict[str, int]]) -> list[s
     if not present:
         return []
     lines = ["### Code size per kernel", "",
-             "Bytes of each kernel's public function (`nm -S`, `-O2`; static helpers that "
+             "Bytes of each kernel's public function (`nm -S`, the flags above; static helpers that "
              "were not inlined are not counted, so the hand-written sizes are lower bounds).",
              "", "| kernel | " + " | ".join(present) + " |", "|---|" + "---|" * len(present)]
     for name in names:

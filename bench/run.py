@@ -32,6 +32,7 @@ class Config:
     py_reps: int = 5
     batch_states: int = 1_000_000
     lambdify_max_nodes: int = 50_000
+    opt: str = build.OPT
     python: bool = True
     mujoco: bool = True
     generate_timing: bool = True
@@ -39,8 +40,10 @@ class Config:
 
     @classmethod
     def quick(cls) -> "Config":
+        """The test suite's run: checks that everything builds, runs and agrees; -O0
+        because its timings mean nothing anyway (the report says which flags it used)."""
         return cls(c_states=64, c_reps=3, py_calls=5, py_reps=2, batch_states=2000,
-                   lambdify_max_nodes=3000, mujoco=False, generate_timing=False)
+                   lambdify_max_nodes=3000, opt="-O0", mujoco=False, generate_timing=False)
 
 
 @dataclass
@@ -74,8 +77,8 @@ def render(res: Results) -> str:
              *report.machine_lines(res.machine), "",
              f"Robot: {cfg.robot_name}, p = {tuple(round(v, 6) for v in cfg.robot)}.", ""]
     if res.c is not None:
-        lines += report.c_section(res.c, res.ops, res.sizes or {}, " ".join(build.FLAGS),
-                                  res.validation_note)
+        lines += report.c_section(res.c, res.ops, res.sizes or {},
+                                  " ".join(build.flags(cfg.opt)), res.validation_note)
         lines += report.size_table(report.kernels(res.c), res.functions or {})
     for part in (res.python, res.mujoco, res.generate):
         if part:
@@ -93,9 +96,10 @@ def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, build.Obje
     states_file = st.write(work / "states.bin")
     _, sympy_src = sympy_c.write_sources(specs.model_spec(), work)
     validation_src, how = validation.replica_source(work)
-    objs = build.build_contenders(work, sympy_src, validation_src)
+    objs = build.build_contenders(work, sympy_src, validation_src, cfg.opt)
     objs.notes["validation"] = how
-    exe = build.link(work, build.CSRC / "harness.c", list(objs.paths.values()), "harness")
+    exe = build.link(work, build.CSRC / "harness.c", list(objs.paths.values()), "harness",
+                     opt=cfg.opt)
     return ctiming.run_harness(exe, states_file, cfg.c_reps), objs
 
 
