@@ -145,3 +145,15 @@ def test_exported_casadi_functions_load_and_evaluate(model, tmp_path):
 def test_export_names_unknown_models(tmp_path):
     with pytest.raises(ValueError, match="unknown model.*'rigid'"):
         derivatives.export_casadi(["rigid"], tmp_path)
+
+
+def test_cli_export(tmp_path):
+    """`deltagen export-casadi` writes the Functions of the named models."""
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "deltagen", "export-casadi", "--models", "rod",
+                          "--out", str(tmp_path)], check=True, capture_output=True, text=True)
+    assert "CasADi Functions" in res.stdout
+    files = sorted(p.name for p in tmp_path.glob("*.casadi"))
+    assert "delta_rod_forearm_force.casadi" in files and len(files) >= 16

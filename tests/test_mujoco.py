@@ -33,7 +33,7 @@ DT_REF = 5e-4
 #: Stated tolerance (rad) of MuJoCo (step 0.1 ms) against the emitted models over
 #: 0.25 s.  Measured worst: 3.1e-5 rad on the light Clavel's free fall (1.4 rad,
 #: ending in a poorly conditioned region, which amplifies MuJoCo's step error),
-#: <= 6e-8 rad on every other case.
+#: <= 8e-8 rad on every other case.
 TRAJ_TOL = 1e-4
 #: After Richardson extrapolation over MuJoCo's step: measured <= 1.7e-7 rad
 #: (Clavel free fall, third-order terms), <= 7e-10 rad elsewhere.

@@ -11,10 +11,12 @@ Meaning per model:
 
 * lumped model: the forearm is massless between the two lumped masses, so
   f_i is the force in the rod, the same at both joints;
-* rod model: a massive rod's axial force varies along it; f_i is the part of
-  the joint forces along the rod that the closure transmits (the energy of the
-  rod splits its inertia and weight between the end points, 2/3 + 1/6 and
-  1/2 + 1/2).  In statics it is the axial force at the middle of the rod.
+* rod model: a massive rod's axial force varies along it, and its joints also
+  carry the rod's own inertia and weight.  The force forearm i puts on the
+  plate is F_i = -f_i e_i - m_f (a_C/6 + a_B/3 + g z-hat/2), e_i = s_i / l_b
+  (the X rows of eq. 2.4 with the rod energy; the rod's moment balance about
+  the elbow makes F_i + m_f (...) lie along e_i).  In statics f_i is exactly
+  the axial force at the middle of the rod.
 
 A real forearm pair is held on its balls by springs: a tension above their
 preload pulls a joint apart.
