@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime
 import os
 import platform
+import subprocess
 from importlib import metadata
 from pathlib import Path
 
@@ -28,7 +29,7 @@ def git_commit() -> str:
         head = run(["git", "-C", str(REPO_DIR), "rev-parse", "--short", "HEAD"]).stdout.strip()
         dirty = run(["git", "-C", str(REPO_DIR), "status", "--porcelain", "--",
                      "generated", "generator", "templates"]).stdout.strip()
-    except (OSError, RuntimeError, Exception):  # no git: not an error for a benchmark
+    except (OSError, subprocess.CalledProcessError):  # no git: not an error for a benchmark
         return "unknown"
     return head + (" (generator or generated/ modified)" if dirty else "")
 

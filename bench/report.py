@@ -47,6 +47,18 @@ def _ops(ops: dict[str, int] | None) -> str:
     return f"{ops['total']} ({ops['add']}/{ops['mul']}/{ops['div']}/{ops['sqrt']}/{ops['trig']})"
 
 
+def _verdict(t: CTimings, kernel: str, latency: bool) -> str:
+    """The target of issue 7 and where the kernel stands: met, or the ns still to cut."""
+    target = TARGETS.get(kernel, 1.0)
+    ratio = _ratio(t, kernel, "handwritten", latency)
+    hand, emitted = (t.spread(kernel, c, latency) for c in ("handwritten", "emitted"))
+    if ratio is None or hand is None or emitted is None:
+        return f"≤ {target}"
+    if ratio.median <= target:
+        return f"≤ {target} met"
+    return f"≤ {target} **not met** (cut {emitted.median - target * hand.median:.0f} ns)"
+
+
 def c_table(t: CTimings, ops: dict[str, dict[str, int]], latency: bool = False) -> list[str]:
     """ns per call and the ratios emitted ÷ contender, median [interquartile range]."""
     head = ["kernel", "ops total (+/×/÷/√/trig)", "emitted ns"]
@@ -60,10 +72,7 @@ def c_table(t: CTimings, ops: dict[str, dict[str, int]], latency: bool = False) 
         for contender, _ in C_CONTENDERS:
             row += [_cell(t.spread(kernel, contender, latency)),
                     _cell(_ratio(t, kernel, contender, latency), 2)]
-        target = TARGETS.get(kernel, 1.0)
-        hand = _ratio(t, kernel, "handwritten", latency)
-        verdict = "" if hand is None else (" met" if hand.median <= target else " **not met**")
-        row.append(f"≤ {target}{verdict}")
+        row.append(_verdict(t, kernel, latency))
         lines.append("| " + " | ".join(row) + " |")
     return lines
 
