@@ -193,3 +193,34 @@ def test_forces_nan_where_fk_fails(both):
     q = np.array([0.0, np.pi, 0.0])
     f, status = mod.forearm_force_with_status(p, q, np.zeros(3), np.zeros(3))
     assert np.all(np.isnan(f)) and int(status) == mod.UNREACHABLE
+
+
+@pytest.mark.parametrize("kernel", ["forearm_force", "regressor"])
+def test_c_kernels_match_numpy(both, c_library, kernel):
+    """forearm_force and regressor of the C library, per state and in batch,
+    against NumPy (1e-12 of the output's size); the batch writes every element."""
+    import ctypes
+
+    from conftest import DeltaParams
+    kind, mod = both
+    prefix = "delta" if kind == "lumped" else "delta_rod"
+    p = ROBOT_BY_NAME["random3"]
+    q, _, qd, qdd = sample_states(mod, p, 6, SEED + 5)
+    want = getattr(mod, kernel)(p, q, qd, qdd).reshape(len(q), -1)
+    dbl = ctypes.POINTER(ctypes.c_double)
+    single = getattr(c_library, f"{prefix}_{kernel}")
+    single.argtypes = [ctypes.POINTER(DeltaParams), dbl, dbl, dbl, dbl]
+    batch = getattr(c_library, f"{prefix}_{kernel}_batch")
+    batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl, dbl, dbl]
+    params = DeltaParams(*p)
+    ins = [np.ascontiguousarray(a) for a in (q, qd, qdd)]
+    out = np.full_like(want, 12345.0)
+    assert batch(ctypes.byref(params), len(q), *[a.ctypes.data_as(dbl) for a in ins],
+                 out.ctypes.data_as(dbl)) == 0
+    tol = 1e-12 * np.max(np.abs(want))
+    np.testing.assert_allclose(out, want, rtol=0, atol=tol)
+    for k in range(len(q)):
+        one = np.full(want.shape[1], 12345.0)
+        assert single(ctypes.byref(params), *[a[k].ctypes.data_as(dbl) for a in ins],
+                      one.ctypes.data_as(dbl)) == 0
+        np.testing.assert_allclose(one, want[k], rtol=0, atol=tol)

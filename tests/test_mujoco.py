@@ -237,3 +237,14 @@ def test_forces_along_a_trajectory(modules, kind):
 def test_bad_kind_is_refused():
     with pytest.raises(ValueError, match="kind = 'springy'"):
         mm.mjcf(ROBOT_BY_NAME["autonox_rl5"], "springy")
+
+
+def test_bad_states_are_refused():
+    """A malformed q names itself; a q where the loops cannot close says so."""
+    sim = mm.DeltaSim(ROBOT_BY_NAME["autonox_rl5"], "rod")
+    with pytest.raises(ValueError, match=r"q = .*3 finite numbers \(rad\)"):
+        sim.set_state([0.1, np.nan, 0.2], np.zeros(3))
+    with pytest.raises(ValueError, match="qd = "):
+        sim.set_state(np.zeros(3), np.zeros(2))
+    with pytest.raises(RuntimeError, match="loops do not close"):
+        sim.set_state(np.array([0.0, np.pi, 0.0]), np.zeros(3))

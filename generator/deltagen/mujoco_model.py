@@ -149,6 +149,14 @@ def _addresses(m: mujoco.MjModel, names: Sequence[str], field: str) -> np.ndarra
     return np.array([int(getattr(m.joint(n), field)[0]) for n in names])
 
 
+def _state3(name: str, value, unit: str) -> np.ndarray:
+    """A state argument as 3 finite floats; ValueError naming it otherwise."""
+    a = np.asarray(value, dtype=float)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} = {value!r}: must be 3 finite numbers ({unit})")
+    return a
+
+
 def _rot_z(phi: float) -> np.ndarray:
     return np.array([[np.cos(phi), -np.sin(phi), 0], [np.sin(phi), np.cos(phi), 0], [0, 0, 1]])
 
@@ -215,10 +223,11 @@ class DeltaSim:
         Passive joints (plate, forearms) by Newton on MuJoCo's own closure
         residuals, their rates from efc_J v = 0.  ``x_guess`` (m) starts the
         plate; the default, l_b below the centroid of the sphere centres,
-        finds the plate below the elbows.  RuntimeError if the loops stay open.
+        finds the plate below the elbows.  ValueError for a q or q-dot that is
+        not 3 finite numbers; RuntimeError if the loops stay open.
         """
         r, m, d = self.robot, self.model, self.data
-        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        q, qd = _state3("q", q, "rad"), _state3("qd", qd, "rad/s")
         mujoco.mj_resetData(m, d)
         d.qpos[self._arm_qpos] = q
         if x_guess is None:
