@@ -152,3 +152,33 @@ def test_malformed_data_are_refused(models):
     with pytest.raises(ValueError, match="m_arm"):
         idn.base_parameters(energy, ROBOT_BY_NAME["autonox_rl5"][:7] + (-1.0,)
                             + ROBOT_BY_NAME["autonox_rl5"][8:])
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_identification_from_a_measured_cycle(models, kind):
+    """A realistic data set: the fast benchmark cycle (deltagen.lumping.cycle, one
+    period, 2001 samples) run at two headings, torques with 2 % noise.  The cycle
+    excites every base parameter (condition reported, < 100); each estimate lies
+    within 4 standard errors of the truth."""
+    from deltagen import lumping
+    from deltagen.params import load_preset
+
+    mod, energy = models[kind]
+    robot = load_preset("autonox_rl5")
+    p = robot.as_tuple()
+    ref, _ = lumping.cycle(models["lumped"][0], robot)
+    turn = np.array([[np.cos(2.0), -np.sin(2.0), 0], [np.sin(2.0), np.cos(2.0), 0], [0, 0, 1]])
+    x2, xd2, xdd2 = (a @ turn.T for a in (ref.x, ref.xd, ref.xdd))
+    q2 = mod.ik(p, x2)
+    jinv = mod.jacobian_inverse(p, q2, x2)
+    qd2 = np.einsum("nij,nj->ni", jinv, xd2)
+    qdd2 = np.einsum("nij,nj->ni", jinv, xdd2 - mod.jdot_qdot(p, q2, x2, qd2))
+    q, qd, qdd = (np.concatenate(a) for a in ((ref.q, q2), (ref.qd, qd2), (ref.qdd, qdd2)))
+    tau = mod.inverse_dynamics(p, q, qd, qdd)
+    rng = np.random.default_rng(SEED + 9)
+    noisy = tau + rng.normal(0.0, 0.02 * np.sqrt(np.mean(tau ** 2)), tau.shape)
+    fit = idn.identify_with_model(mod, p, q, qd, qdd, noisy, idn.parameter_names(energy))
+    print(f"{kind}, two benchmark cycles:\n{fit.report()}")
+    truth = idn.base_parameters(energy, p)
+    assert fit.condition < 100
+    assert np.all(np.abs(fit.estimate - truth) < 4.0 * fit.std_error), fit.report()
