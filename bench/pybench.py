@@ -125,8 +125,24 @@ def section(cfg, work, model, res) -> list[str]:
         vecs = _vectors(st, KERNEL_INPUTS[spec.name], cfg.py_calls)
         contenders, nodes = kernel_contenders(spec, funs[spec.name], model, cfg.robot, vecs,
                                               cfg.lambdify_max_nodes)
-        rows.append((spec.name, per_call(contenders, cfg.py_reps), nodes))
+        spreads = per_call(contenders, cfg.py_reps)
+        if cfg.lambdify_max_nodes < nodes <= cfg.lambdify_slow_max_nodes:
+            spreads["lambdify_slow"] = slow_lambdify(spec, vecs[:SLOW_CALLS], cfg.robot)
+        rows.append((spec.name, spreads, nodes))
     return render(rows, res, cfg, *batch(model, cfg.robot, cfg.batch_states, cfg.seed))
+
+
+SLOW_CALLS = 10
+
+
+def slow_lambdify(spec, vecs, p) -> tuple[float, float]:
+    """(seconds to build, ns per call over a few calls) of a large lambdify: one pass,
+    no interleaving (a call takes milliseconds)."""
+    t0 = time.perf_counter()
+    fn, _ = lambdified(spec, max_nodes=10 ** 9)
+    built = time.perf_counter() - t0
+    calls = [(list(p), *[list(a) for a in v]) for v in vecs]
+    return built, _time_calls(fn, calls)
 
 
 def _vs_c(s: Spread | None, c_ns: float | None) -> str:
@@ -147,8 +163,14 @@ def render(rows, res, cfg, sec: float, chunked: float) -> list[str]:
     for name, spreads, nodes in rows:
         c = res.c.spread(name, "emitted") if res.c else None
         c_ns = c.median if c else None
-        lam = _vs_c(spreads.get("lambdify"), c_ns) if "lambdify" in spreads else \
-            f"not printed (> {cfg.lambdify_max_nodes:,} nodes)"
+        if "lambdify" in spreads:
+            lam = _vs_c(spreads["lambdify"], c_ns)
+        elif "lambdify_slow" in spreads:
+            built, ns = spreads["lambdify_slow"]
+            lam = (f"{ns / 1000:.0f} ({ns / c_ns:.0f}×), {SLOW_CALLS} calls; lambdify took "
+                   f"{built:.0f} s" if c_ns else f"{ns / 1000:.0f}")
+        else:
+            lam = f"not printed (> {cfg.lambdify_slow_max_nodes:,} nodes)"
         lines.append(f"| `{name}` | {_vs_c(spreads['numpy'], c_ns)} | {lam} | {nodes:,} | "
                      f"{_vs_c(spreads['casadi'], c_ns)} |")
     c = res.c.spread("inverse_dynamics", "emitted") if res.c else None

@@ -31,7 +31,8 @@ class Config:
     py_calls: int = 300
     py_reps: int = 5
     batch_states: int = 1_000_000
-    lambdify_max_nodes: int = 50_000
+    lambdify_max_nodes: int = 50_000          # interleaved per-call timing up to this size
+    lambdify_slow_max_nodes: int = 400_000    # built and called a few times up to this size
     opt: str = build.OPT
     python: bool = True
     mujoco: bool = True
@@ -43,7 +44,8 @@ class Config:
         """The test suite's run: checks that everything builds, runs and agrees; -O0
         because its timings mean nothing anyway (the report says which flags it used)."""
         return cls(c_states=64, c_reps=3, py_calls=5, py_reps=2, batch_states=2000,
-                   lambdify_max_nodes=3000, opt="-O0", mujoco=False, generate_timing=False)
+                   lambdify_max_nodes=3000, lambdify_slow_max_nodes=3000, opt="-O0",
+                   mujoco=False, generate_timing=False)
 
 
 @dataclass
