@@ -147,3 +147,17 @@ def test_dynamics_at_an_exactly_singular_q_are_never_ok(model, cmodel):
         for name in ("jacobian", "mass_matrix", "gravity"):
             out, status = getattr(model, f"{name}_with_status")(PURE_TYPE2_ROBOT, q, x)
             assert int(status) == 2, name
+
+
+def test_numpy_block_evaluation_is_exact_and_keeps_shapes(model):
+    """Above 8192 states the NumPy kernels work in blocks: same numbers, same shapes."""
+    p = ROBOTS[0][1]
+    q, x, qd, qdd = sample_states(model, p, 50, 4)
+    big_q = np.tile(q, (400, 1)).reshape(100, 200, 3)        # 20 000 states, 2 leading axes
+    big_q[3, 7] = np.nan
+    tau, status = model.inverse_dynamics_with_status(p, big_q, qd[0], qdd[0])
+    assert tau.shape == (100, 200, 3) and status.shape == (100, 200)
+    small, small_status = model.inverse_dynamics_with_status(p, big_q[:2], qd[0], qdd[0])
+    np.testing.assert_array_equal(tau[:2], small)
+    assert status[3, 7] == model.BAD_INPUT and np.isnan(tau[3, 7]).all()
+    assert (status == 0).sum() == 20_000 - 1

@@ -228,7 +228,7 @@ int delta_rod_forearm_force_batch(const delta_params *p, size_t n, const double 
  *   in  q     [3] rad: joint angles
  *   in  qd    [3] rad/s: joint velocities
  *   in  qdd   [3] rad/s^2: joint accelerations
- *   out Y     [3x4] SI: tau = Y pi, pi = (I_a, m_p, m_forearm, m_a r_a)
+ *   out Y     [3x4] SI: tau = Y pi, pi = (I_a, m_p, m_f, mr_a)
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;

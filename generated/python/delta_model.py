@@ -49,6 +49,30 @@ def _state(name, value):
     return a
 
 
+_BLOCK = 8192  # states per block: keeps every temporary of a kernel in cache
+
+
+def _blocked(block, v, valid, states, out_shape):
+    """Evaluate ``block`` over the broadcast leading shape, in blocks of _BLOCK states."""
+    shape = numpy.broadcast_shapes(valid.shape, *(s.shape[:-1] for s in states))
+    n = 1
+    for d in shape:
+        n *= d
+    if n <= _BLOCK:
+        return block(shape, v, valid, *states)
+    flat_v = [numpy.broadcast_to(a, shape).reshape(n) if a.ndim else a for a in v]
+    flat_valid = numpy.broadcast_to(valid, shape).reshape(n)
+    flat = [numpy.broadcast_to(s, shape + s.shape[-1:]).reshape(n, s.shape[-1]) for s in states]
+    out = numpy.empty((n,) + out_shape)
+    status = numpy.empty(n, dtype=int)
+    for start in range(0, n, _BLOCK):
+        sl = slice(start, min(start + _BLOCK, n))
+        m = sl.stop - sl.start
+        part_v = [a[sl] if a.ndim else a for a in flat_v]
+        out[sl], status[sl] = block((m,), part_v, flat_valid[sl], *(s[sl] for s in flat))
+    return out.reshape(shape + out_shape), status.reshape(shape)
+
+
 def _finish(shape, valid, entries, out_shape, checks):
     """Stack the output, apply the checks in order, and put NaN where the status is not OK."""
     status = numpy.where(numpy.broadcast_to(valid, shape), OK, BAD_INPUT)
@@ -71,9 +95,12 @@ def ik_with_status(p, x):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("x", x), )
+    return _blocked(_ik_block, v, valid, states, (3,))
+
+
+def _ik_block(shape, v, valid, x):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    x = _state("x", x)
-    shape = numpy.broadcast_shapes(x.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     with numpy.errstate(all="ignore"):
         x0, x1, x2 = numpy.moveaxis(x, -1, 0)
@@ -137,9 +164,12 @@ def fk_with_status(p, q):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), )
+    return _blocked(_fk_block, v, valid, states, (3,))
+
+
+def _fk_block(shape, v, valid, q):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    shape = numpy.broadcast_shapes(q.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     with numpy.errstate(all="ignore"):
         q0, q1, q2 = numpy.moveaxis(q, -1, 0)
@@ -198,10 +228,12 @@ def jacobian_with_status(p, q, x):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("x", x), )
+    return _blocked(_jacobian_block, v, valid, states, (3, 3,))
+
+
+def _jacobian_block(shape, v, valid, q, x):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    x = _state("x", x)
-    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     with numpy.errstate(all="ignore"):
@@ -309,10 +341,12 @@ def jacobian_inverse_with_status(p, q, x):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("x", x), )
+    return _blocked(_jacobian_inverse_block, v, valid, states, (3, 3,))
+
+
+def _jacobian_inverse_block(shape, v, valid, q, x):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    x = _state("x", x)
-    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     with numpy.errstate(all="ignore"):
@@ -409,10 +443,12 @@ def singularity_measures_with_status(p, q, x):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("x", x), )
+    return _blocked(_singularity_measures_block, v, valid, states, (3,))
+
+
+def _singularity_measures_block(shape, v, valid, q, x):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    x = _state("x", x)
-    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     with numpy.errstate(all="ignore"):
@@ -513,11 +549,12 @@ def jdot_qdot_with_status(p, q, x, qd):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("x", x), _state("qd", qd), )
+    return _blocked(_jdot_qdot_block, v, valid, states, (3,))
+
+
+def _jdot_qdot_block(shape, v, valid, q, x, qd):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    x = _state("x", x)
-    qd = _state("qd", qd)
-    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], qd.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
@@ -647,10 +684,12 @@ def mass_matrix_with_status(p, q, x):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("x", x), )
+    return _blocked(_mass_matrix_block, v, valid, states, (3, 3,))
+
+
+def _mass_matrix_block(shape, v, valid, q, x):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    x = _state("x", x)
-    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     with numpy.errstate(all="ignore"):
@@ -768,11 +807,12 @@ def coriolis_with_status(p, q, x, qd):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("x", x), _state("qd", qd), )
+    return _blocked(_coriolis_block, v, valid, states, (3,))
+
+
+def _coriolis_block(shape, v, valid, q, x, qd):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    x = _state("x", x)
-    qd = _state("qd", qd)
-    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], qd.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
@@ -923,11 +963,12 @@ def coriolis_matrix_with_status(p, q, x, qd):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("x", x), _state("qd", qd), )
+    return _blocked(_coriolis_matrix_block, v, valid, states, (3, 3,))
+
+
+def _coriolis_matrix_block(shape, v, valid, q, x, qd):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    x = _state("x", x)
-    qd = _state("qd", qd)
-    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], qd.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
@@ -1107,10 +1148,12 @@ def gravity_with_status(p, q, x):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("x", x), )
+    return _blocked(_gravity_block, v, valid, states, (3,))
+
+
+def _gravity_block(shape, v, valid, q, x):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    x = _state("x", x)
-    shape = numpy.broadcast_shapes(q.shape[:-1], x.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(x).all(axis=-1)
     with numpy.errstate(all="ignore"):
@@ -1214,11 +1257,12 @@ def inverse_dynamics_with_status(p, q, qd, qdd):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("qd", qd), _state("qdd", qdd), )
+    return _blocked(_inverse_dynamics_block, v, valid, states, (3,))
+
+
+def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    qd = _state("qd", qd)
-    qdd = _state("qdd", qdd)
-    shape = numpy.broadcast_shapes(q.shape[:-1], qd.shape[:-1], qdd.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
     valid = valid & numpy.isfinite(qdd).all(axis=-1)
@@ -1401,11 +1445,12 @@ def forward_dynamics_with_status(p, q, qd, tau):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("qd", qd), _state("tau", tau), )
+    return _blocked(_forward_dynamics_block, v, valid, states, (3,))
+
+
+def _forward_dynamics_block(shape, v, valid, q, qd, tau):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    qd = _state("qd", qd)
-    tau = _state("tau", tau)
-    shape = numpy.broadcast_shapes(q.shape[:-1], qd.shape[:-1], tau.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
     valid = valid & numpy.isfinite(tau).all(axis=-1)
@@ -1625,11 +1670,12 @@ def forearm_force_with_status(p, q, qd, qdd):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("qd", qd), _state("qdd", qdd), )
+    return _blocked(_forearm_force_block, v, valid, states, (3,))
+
+
+def _forearm_force_block(shape, v, valid, q, qd, qdd):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    qd = _state("qd", qd)
-    qdd = _state("qdd", qdd)
-    shape = numpy.broadcast_shapes(q.shape[:-1], qd.shape[:-1], qdd.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
     valid = valid & numpy.isfinite(qdd).all(axis=-1)
@@ -1805,11 +1851,12 @@ def regressor_with_status(p, q, qd, qdd):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("qd", qd), _state("qdd", qdd), )
+    return _blocked(_regressor_block, v, valid, states, (3, 3,))
+
+
+def _regressor_block(shape, v, valid, q, qd, qdd):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    qd = _state("qd", qd)
-    qdd = _state("qdd", qdd)
-    shape = numpy.broadcast_shapes(q.shape[:-1], qd.shape[:-1], qdd.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
     valid = valid & numpy.isfinite(qdd).all(axis=-1)
@@ -1990,11 +2037,12 @@ def inverse_dynamics_derivatives_with_status(p, q, qd, qdd):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("qd", qd), _state("qdd", qdd), )
+    return _blocked(_inverse_dynamics_derivatives_block, v, valid, states, (3, 3, 3,))
+
+
+def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    qd = _state("qd", qd)
-    qdd = _state("qdd", qdd)
-    shape = numpy.broadcast_shapes(q.shape[:-1], qd.shape[:-1], qdd.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
     valid = valid & numpy.isfinite(qdd).all(axis=-1)
@@ -2549,11 +2597,12 @@ def forward_dynamics_derivatives_with_status(p, q, qd, tau):
     status (...) int.
     """
     v, valid = _params(p)
+    states = (_state("q", q), _state("qd", qd), _state("tau", tau), )
+    return _blocked(_forward_dynamics_derivatives_block, v, valid, states, (3, 3, 3,))
+
+
+def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    q = _state("q", q)
-    qd = _state("qd", qd)
-    tau = _state("tau", tau)
-    shape = numpy.broadcast_shapes(q.shape[:-1], qd.shape[:-1], tau.shape[:-1], valid.shape)
     valid = valid & numpy.isfinite(q).all(axis=-1)
     valid = valid & numpy.isfinite(qd).all(axis=-1)
     valid = valid & numpy.isfinite(tau).all(axis=-1)
