@@ -102,7 +102,13 @@ def _print_thesis(args, robot: RobotParams, laws) -> None:
     print(format_rows(compare(res)))
 
 
+def _check_rate(args) -> None:
+    if not (np.isfinite(args.rate) and args.rate > 0.0):
+        raise ValueError(f"--rate = {args.rate!r} Hz: must be finite and > 0")
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
+    _check_rate(args)
     robot = _robot(args)
     chosen = args.controller or list(KINDS)
     kinds = [c for c in chosen if c in KINDS]
@@ -117,6 +123,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_figure(args: argparse.Namespace) -> int:
     from .control import figures
 
+    _check_rate(args)
     robot = _robot(args)
     name = args.robot and Path(args.robot).stem or args.preset
     out = Path(args.out) if args.out else FIGURES_DIR / f"{args.kind}_{name}.png"

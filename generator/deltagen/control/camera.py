@@ -19,6 +19,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from ._checks import check_positive
+
 
 @lru_cache(maxsize=None)
 def _symbolic():
@@ -41,10 +43,8 @@ class StereoCamera:
     centre: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.focal) and self.focal > 0.0):
-            raise ValueError(f"StereoCamera.focal = {self.focal!r} px: must be finite and > 0")
-        if not (np.isfinite(self.baseline) and self.baseline > 0.0):
-            raise ValueError(f"StereoCamera.baseline = {self.baseline!r} m: must be finite and > 0")
+        check_positive(self, "focal", unit="px")
+        check_positive(self, "baseline", unit="m")
 
     def _args(self, x):
         x = np.asarray(x, dtype=float)

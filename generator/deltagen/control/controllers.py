@@ -33,6 +33,7 @@ from types import ModuleType
 
 import numpy as np
 
+from ._checks import check_positive
 from .trajectories import JointReference
 
 KINDS = ("pd", "ff-const", "ff-dyn", "ff-dyn-shift")
@@ -46,10 +47,8 @@ class PDGains:
     zeta: float = 1.0
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.omega) and self.omega > 0.0):
-            raise ValueError(f"PDGains.omega = {self.omega!r} rad/s: must be finite and > 0")
-        if not (np.isfinite(self.zeta) and self.zeta > 0.0):
-            raise ValueError(f"PDGains.zeta = {self.zeta!r}: must be finite and > 0")
+        check_positive(self, "omega", unit="rad/s")
+        check_positive(self, "zeta")
 
     @property
     def kp(self) -> float:

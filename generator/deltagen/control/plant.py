@@ -24,6 +24,8 @@ from types import ModuleType
 
 import numpy as np
 
+from ._checks import check_positive
+
 
 @dataclass(frozen=True)
 class PlantConfig:
@@ -46,8 +48,7 @@ class PlantConfig:
     seed: int = 20261213
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.dt) and self.dt > 0.0):
-            raise ValueError(f"PlantConfig.dt = {self.dt!r} s: must be finite and > 0")
+        check_positive(self, "dt", unit="s")
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ValueError(f"PlantConfig.substeps = {self.substeps!r}: must be an integer >= 1")
         if not (np.isfinite(self.motor_lag) and self.motor_lag >= 0.0):

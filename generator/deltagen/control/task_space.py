@@ -33,6 +33,7 @@ from types import ModuleType
 
 import numpy as np
 
+from ._checks import check_positive
 from ..params import RobotParams
 from ..runtime import generated_model
 from .camera import StereoCamera
@@ -131,10 +132,7 @@ class TaskSim:
     diverged_at: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("duration", "dt"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0.0):
-                raise ValueError(f"TaskSim.{name} = {v!r} s: must be finite and > 0")
+        check_positive(self, "duration", "dt", unit="s")
         if not self.velocity_lag >= 0.0:
             raise ValueError(f"TaskSim.velocity_lag = {self.velocity_lag!r} s: must be >= 0")
 

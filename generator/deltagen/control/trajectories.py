@@ -19,6 +19,8 @@ from types import ModuleType
 
 import numpy as np
 
+from ._checks import check_positive
+
 
 def smoothstep7(u: np.ndarray) -> tuple[np.ndarray, ...]:
     """s(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7 and its first three derivatives in u.
@@ -44,8 +46,7 @@ class Move:
     delta: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.duration) and self.duration > 0.0):
-            raise ValueError(f"Move.duration = {self.duration!r} s: must be finite and > 0")
+        check_positive(self, "duration", unit="s")
         if not np.isfinite(self.start):
             raise ValueError(f"Move.start = {self.start!r} s: must be finite")
 
@@ -119,10 +120,8 @@ class PickPlaceConfig:
     dwell: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("cycle_time", "width", "height"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0.0):
-                raise ValueError(f"PickPlaceConfig.{name} = {v!r}: must be finite and > 0")
+        check_positive(self, "cycle_time", unit="s")
+        check_positive(self, "width", "height", unit="m")
         if not 0.0 <= self.overlap < 1.0:
             raise ValueError(f"PickPlaceConfig.overlap = {self.overlap!r}: must be in [0, 1)")
         if not self.vertical_share > 0.0:
