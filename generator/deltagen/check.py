@@ -7,9 +7,11 @@ emitted FK (Codourey's numeric method, eq. 3-4, with central differences).
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from types import ModuleType
 
@@ -40,9 +42,20 @@ def compile_strict(c_dir: Path, output: Path, extra_flags: tuple[str, ...] = ())
 
 
 def compile_check(c_dir: Path) -> None:
-    """Raise with the compiler's messages unless ``c_dir`` builds as strict C99."""
+    """Raise with the compiler's messages unless every .c of ``c_dir`` compiles as strict
+    C99 (one compiler process per file, run concurrently)."""
+    cc = c_compiler()
+    if cc is None:
+        raise RuntimeError("no C compiler found (tried cc, gcc, clang)")
     with tempfile.TemporaryDirectory() as tmp:
-        compile_strict(c_dir, Path(tmp) / "libcheck.so")
+        cmds = [[cc, *STRICT_FLAGS, "-c", str(src.resolve()), "-o", str(Path(tmp) / f"{src.stem}.o")]
+                for src in sorted(c_dir.glob("*.c"))]
+        with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+            results = list(pool.map(lambda c: subprocess.run(c, capture_output=True, text=True),
+                                    cmds))
+    failed = [(c, r) for c, r in zip(cmds, results) if r.returncode != 0]
+    if failed:
+        raise RuntimeError("\n".join(f"{' '.join(c)} failed:\n{r.stderr}" for c, r in failed))
 
 
 def sample_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: int):
