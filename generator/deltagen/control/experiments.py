@@ -87,9 +87,11 @@ class TrackingResult:
     table: list[dict] = field(default_factory=list)
 
 
-def benchmark_cycle(model: ModuleType, robot: RobotParams, cycle_time: float) -> tuple[PickPlaceConfig, float]:
-    """The pick-and-place cycle placed at the widest usable disc of the robot,
-    shrunk by ``benchmark_scale`` if 305 mm does not fit.  Returns (config, scale)."""
+def benchmark_cycle(model: ModuleType, robot: RobotParams,
+                    cycle_time: float) -> tuple[PickPlaceConfig, float]:
+    """The pick-and-place cycle with its top on the usable disc of the robot
+    (``usable_disc``), shrunk by ``benchmark_scale`` if 305 mm do not fit.
+    Returns (config, scale)."""
     z, radius = usable_disc(model, robot.as_tuple())
     s = benchmark_scale(radius)
     return PickPlaceConfig(centre=(0.0, 0.0, z - 0.025 * s), cycle_time=cycle_time,
@@ -181,7 +183,7 @@ def mass_matrix_cut(robot: RobotParams, n: int = 26, z: float | None = None,
                     half_width: float | None = None) -> MassMatrixCut:
     """Codourey's Fig. 4 on this robot: M at the n x n grid of a horizontal cut.
 
-    Default height and extent: the widest usable disc (``usable_disc``), the
+    Default height and extent: the usable disc (``usable_disc``) and the
     square inscribed in it (Codourey: z = -230 mm, +-250 mm, 26 x 26).
     diag_ratio: max / min of the diagonal entries over the cut (his ~2).
     coupling_ratio: max over the cut of max_ij |M_ij| / M_ii (i != j);
@@ -210,7 +212,7 @@ def mass_matrix_cut(robot: RobotParams, n: int = 26, z: float | None = None,
 
 def thesis_sim(robot: RobotParams, duration: float = 2.4, speed: float | None = None,
                dt: float = 1e-3):
-    """The thesis's experiment on this robot: a conveyor crossing the widest usable
+    """The thesis's experiment on this robot: a conveyor crossing the usable
     disc through its centre (direction (0.95, 0.31, 0) in {R}) at ``speed`` m/s
     (default: 0.6 of the disc radius per run), a stereo camera 0.5 l_b above it."""
     z, radius = usable_disc(generated_model(CONTROLLER_MODEL), robot.as_tuple())
