@@ -145,7 +145,7 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str,
         "",
         "### Batch kernels and single precision",
         "",
-        "Same states and repetitions; `_batch` is one call over all states. The float "
+        "Same states and repetitions; `_batch` is one call per chunk of 250 states. The float "
         "kernels get the states rounded to float; their difference is relative to the "
         "largest double output of the kernel over all states.",
         "",

@@ -8,9 +8,9 @@
  * chunk is timed for every contender in turn (the order rotates from one
  * repetition to the next); a repetition's time per call is the median over its
  * chunks, which drops the chunks in which the shared machine preempted the
- * harness.  One untimed repetition warms every kernel up first.  Every output element is summed and the sums go to a
- * volatile sink, so no call can be dropped (the contenders live in other
- * translation units and are compiled without LTO anyway).
+ * harness.  One untimed repetition warms every kernel up first.  Every output
+ * element is summed and the sums go to a volatile sink, so no call can be dropped
+ * (the contenders live in other translation units, compiled without LTO anyway).
  *
  * Before timing, every contender's outputs are compared with the emitted ones.
  * Output, one record a line (parsed by bench/ctiming.py):
@@ -19,8 +19,8 @@
  *   time <kernel> <contender> <rep> <ns per call>       (independent calls: throughput)
  *   latency <kernel> <contender> <rep> <ns per call>    (each call waits for the last)
  *
- * With -DHAVE_BATCH the emitted batch kernels (delta_<kernel>_batch, one call over
- * all states, ns per state) and with -DHAVE_FLOAT the single-precision kernels
+ * With -DHAVE_BATCH the emitted batch kernels (delta_<kernel>_batch, one call per
+ * chunk, ns per state) and with -DHAVE_FLOAT the single-precision kernels
  * (deltaf_<kernel>, on the states rounded to float) are contenders too.
  */
 #define _POSIX_C_SOURCE 199309L
