@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from .ctiming import CTimings, Spread
 
 C_CONTENDERS = (("handwritten", "hand-written C"), ("paper", "paper's numeric method"),
@@ -57,6 +59,20 @@ def _verdict(t: CTimings, kernel: str, latency: bool) -> str:
     if ratio.median <= target:
         return f"≤ {target} met"
     return f"≤ {target} **not met** (cut {emitted.median - target * hand.median:.0f} ns)"
+
+
+def ops_fit_line(t: CTimings, ops: dict[str, dict[str, int]]) -> str:
+    """Least-squares ns = a + b ops over the emitted kernels: the fixed cost and ns per op."""
+    names = [k for k in kernels(t) if k in ops and t.spread(k, "emitted")]
+    if len(names) < 3:
+        return ""
+    x = np.array([ops[k]["total"] for k in names], dtype=float)
+    y = np.array([t.spread(k, "emitted").median for k in names])
+    b, a = np.polyfit(x, y, 1)
+    r2 = 1 - np.sum((y - (a + b * x)) ** 2) / np.sum((y - y.mean()) ** 2)
+    return (f"Time against operation count over the emitted kernels (least squares): "
+            f"ns ≈ {a:.0f} + {b:.2f} × ops (R² = {r2:.2f}); the constant is what every "
+            "kernel pays whatever its size (validation, sin/cos, call).")
 
 
 def c_table(t: CTimings, ops: dict[str, dict[str, int]], latency: bool = False) -> list[str]:
@@ -137,6 +153,8 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str,
         *(c_table(t, ops, latency=True) if t.latency else ["(not measured)"]),
         "",
         validation_line(t, validation_how),
+        "",
+        ops_fit_line(t, ops),
         "",
         "Agreement with the emitted kernels (asserted by the harness before timing):",
         *agreement_lines(t),
