@@ -34,6 +34,22 @@ def git_commit() -> str:
     return head + (" (generator or generated/ modified)" if dirty else "")
 
 
+def generated_state() -> str:
+    """Whether generated/ comes from the current generator source (its manifest's hash)."""
+    import json
+
+    from deltagen.generate import input_hash
+
+    try:
+        manifest = json.loads((REPO_DIR / "generated" / "manifest.json").read_text("utf-8"))
+    except (OSError, ValueError):
+        return "no manifest"
+    if manifest.get("input_sha256") == input_hash():
+        return "up to date with the generator source"
+    return ("stale: made by another generator source than the current one (the operation "
+            "counts, from the current source, may not match the timed code)")
+
+
 def description() -> list[tuple[str, str]]:
     """(label, value) rows for the report."""
     versions = []
@@ -49,4 +65,5 @@ def description() -> list[tuple[str, str]]:
         ("C compiler", compiler_version()),
         ("Python", f"{platform.python_version()}; " + ", ".join(versions)),
         ("commit", git_commit()),
+        ("generated/", generated_state()),
     ]
