@@ -9,9 +9,9 @@ from .ctiming import CTimings, Spread
 C_CONTENDERS = (("handwritten", "hand-written C"), ("paper", "paper's numeric method"),
                 ("sympy", "SymPy ccode + cse"))
 TARGETS = {"inverse_dynamics": 0.8}  # emitted / hand-written, issue 7; every other kernel 1.0
-VALIDATION = "contract_checks"  # the harness's replica of the emitted wrapper's checks
-FLOOR = "trig_floor"            # sin and cos of the three angles alone
-PSEUDO = (VALIDATION, FLOOR)
+VALIDATION = "validation"  # contender timed beside inverse dynamics: the wrapper's checks alone
+FLOOR = "trig_floor"       # contender timed beside inverse dynamics: sin and cos alone
+PSEUDO = ("contract_checks", "trig_floor")
 
 
 def kernels(t: CTimings) -> list[str]:
@@ -19,18 +19,20 @@ def kernels(t: CTimings) -> list[str]:
 
 
 def validation_line(t: CTimings, how: str = "") -> str:
-    """What the contract's validation and the unavoidable sin/cos cost, as shares of ID."""
-    val, floor = t.spread(VALIDATION, "handwritten"), t.spread(FLOOR, "handwritten")
-    ref = t.spread("inverse_dynamics", "emitted")
-    if val is None or floor is None or ref is None:
+    """What the contract's validation and the unavoidable sin/cos cost, as shares of the
+    emitted inverse dynamics (timed chunk by chunk beside it)."""
+    kernel = "inverse_dynamics"
+    val, floor = t.spread(kernel, VALIDATION), t.spread(kernel, FLOOR)
+    val_share, floor_share = (t.ratio(kernel, c, "emitted") for c in (VALIDATION, FLOOR))
+    if val is None or floor is None or val_share is None or floor_share is None:
         return ""
     how = f"; {how}" if how else ""
-    return (f"Parts of the time, in the same loop: the contract's validation alone (the "
-            f"wrapper's parameter rules, input finiteness, status and NaN store without the "
-            f"model{how}) {val.fmt()} ns per call, "
-            f"{val.median / ref.median:.0%} of the emitted `inverse_dynamics`; sin and cos of "
-            f"the three joint angles alone (one sincos each, needed by every kernel of q) "
-            f"{floor.fmt()} ns, {floor.median / ref.median:.0%}.")
+    return (f"Parts of the time, timed chunk by chunk beside `inverse_dynamics`: the "
+            f"contract's validation alone (the wrapper's parameter rules, input finiteness, "
+            f"status and NaN store without the model{how}) {val.fmt()} ns per call, "
+            f"{val_share.fmt(2)} of the emitted `inverse_dynamics`; sin and cos of the three "
+            f"joint angles alone (one sincos each, needed by every kernel of q) "
+            f"{floor.fmt()} ns, {floor_share.fmt(2)}.")
 
 
 def _ratio(t: CTimings, kernel: str, contender: str, latency: bool = False) -> Spread | None:

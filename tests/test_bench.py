@@ -29,8 +29,8 @@ def test_every_kernel_is_timed_for_every_c_contender(quick_run):
             assert len(res.c.ns[(kernel, contender)]) == res.config.c_reps, (kernel, contender)
         assert len(res.c.latency[(kernel, "emitted")]) == res.config.c_reps, kernel
     assert ("coriolis_matrix", "paper") not in res.c.ns
-    for part in ("contract_checks", "trig_floor"):  # the pseudo-kernels of the floor line
-        assert res.c.ns[(part, "handwritten")]
+    for part in ("validation", "trig_floor"):  # parts of the time, beside inverse dynamics
+        assert len(res.c.ns[("inverse_dynamics", part)]) == res.config.c_reps
 
 
 def test_contenders_agree_with_the_emitted_kernels(quick_run):

@@ -38,9 +38,12 @@
 #endif
 
 enum { IN_Q, IN_X, IN_QD, IN_QDD, IN_TAU, N_IN };
-enum { C_EMITTED, C_HAND, C_PAPER, C_SYMPY, C_BATCH, C_FLOAT, N_CONTENDERS };
+/* C_VALID and C_TRIG are not kernels but parts of one, timed beside inverse dynamics
+ * only: the emitted wrapper's validation alone, and sin/cos of the three angles alone. */
+enum { C_EMITTED, C_HAND, C_PAPER, C_SYMPY, C_VALID, C_TRIG, C_BATCH, C_FLOAT, N_CONTENDERS };
 static const char *CONTENDER_NAMES[N_CONTENDERS] = {"emitted", "handwritten", "paper", "sympy",
-                                                    "batch", "float"};
+                                                    "validation", "trig_floor", "batch",
+                                                    "float"};
 
 typedef int (*fn1)(const delta_params *, const double *, double *);
 typedef int (*fn2)(const delta_params *, const double *, const double *, double *);
@@ -102,14 +105,11 @@ static const kernel KERNELS[] = {
      {{.f3 = delta_coriolis_matrix}, {.f3 = hw_coriolis_matrix}, {.f3 = NULL},
       {.f3 = sy_coriolis_matrix}}, BATCH(coriolis_matrix, b3) FLOAT(coriolis_matrix, f3)},
     ROW2(gravity, IN_Q, IN_X, 3),
-    ROW3(inverse_dynamics, IN_Q, IN_QD, IN_QDD, 3),
+    {"inverse_dynamics", 3, {IN_Q, IN_QD, IN_QDD}, 3,
+     {{.f3 = delta_inverse_dynamics}, {.f3 = hw_inverse_dynamics},
+      {.f3 = paper_inverse_dynamics}, {.f3 = sy_inverse_dynamics}, {.f3 = contract_checks},
+      {.f3 = trig_floor}}, BATCH(inverse_dynamics, b3) FLOAT(inverse_dynamics, f3)},
     ROW3(forward_dynamics, IN_Q, IN_QD, IN_TAU, 3),
-    /* not a kernel: the emitted wrapper's validation alone, in the hand-written slot */
-    {"contract_checks", 3, {IN_Q, IN_QD, IN_QDD}, 3,
-     {{.f3 = NULL}, {.f3 = contract_checks}, {.f3 = NULL}, {.f3 = NULL}}, {.b3 = NULL}},
-    /* not a kernel: sin and cos of the three angles, the transcendental floor */
-    {"trig_floor", 3, {IN_Q, IN_QD, IN_QDD}, 3,
-     {{.f3 = NULL}, {.f3 = trig_floor}, {.f3 = NULL}, {.f3 = NULL}}, {.b3 = NULL}},
 };
 #define N_KERNELS (sizeof KERNELS / sizeof KERNELS[0])
 
@@ -265,7 +265,7 @@ static void agree(const kernel *k, const states *s) {
     for (c = 1; c < N_CONTENDERS; ++c) {
         double worst = 0.0;
         long mismatch = 0, bad = 0;
-        if (!available(k, c)) continue;
+        if (!available(k, c) || c == C_VALID || c == C_TRIG) continue;
         if (c == C_BATCH) (void)call_batch(k, s, 0, s->n);
         for (i = 0; i < s->n; ++i) {
             int st;
@@ -343,8 +343,7 @@ int main(int argc, char **argv) {
     reps = atoi(argv[2]);
     printf("meta %lu %d\n", (unsigned long)s.n, reps);
     for (k = 0; k < N_KERNELS; ++k)
-        if (selected(only, KERNELS[k].name) && available(&KERNELS[k], C_EMITTED))
-            agree(&KERNELS[k], &s);
+        if (selected(only, KERNELS[k].name)) agree(&KERNELS[k], &s);
     for (k = 0; k < N_KERNELS; ++k) {
         double ns[N_CONTENDERS];
         int dependent;
