@@ -7,8 +7,10 @@ robot.  The Lagrange kernels are evaluated through CasADi (lowering of their
 programs), the core's through the emitted NumPy module: two derivations and
 two evaluators share nothing but the closure terms.
 
-Also: the energy model rejects energies that are not what it assumes, and the
-metric of the rod model has the entries a hand calculation gives.
+Also: the energy model rejects energies that are not what it assumes, the
+metric of the rod model has the entries a hand calculation gives, and a model
+a user writes from integrated energies (rod.model_from_energies) is the
+emitted rod model.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ SEED = 4242
 #: Round-off bound: the two derivations evaluate the same sums in a different
 #: order (e.g. I_b + m_nt (J^T J)_ij against the projection of A G); each entry
 #: is a few dozen operations on O(1) numbers, so 1e-15 relative per operation
-#: gives ~1e-14.  Measured worst over all robots: ~3e-15.
+#: gives ~1e-14.  Measured worst over all robots: 4.5e-15.
 ROUND_OFF = 1e-13
 
 
@@ -115,3 +117,60 @@ def test_lumped_energy_model_values(robot_id):
             v["l_a"] * (v["m_arm"] / 2 + v["m_elbow"] + r * v["m_forearm"]))
     got = identification.base_parameters(lagrange.lumped_energy_model(), p)
     np.testing.assert_allclose(got, want, rtol=1e-15)
+
+
+def _integrated_rod_model():
+    """The rod model written the way a user would: each forearm's energy as the
+    integral over its length (s in [0, 1]) of a point's energy, arms and plate
+    straight from the twelve parameters, no placeholders."""
+    from deltagen import geometry
+    p = PARAMS
+    s = sp.Symbol("s", real=True)
+    bodies = []
+    for i in range(3):
+        c, b = geometry.elbow(i, Q[i]), geometry.plate_joint(i, X)
+        v = (1 - s) * lagrange.point_velocity(c) + s * lagrange.point_velocity(b)
+        z = (1 - s) * c[2] + s * b[2]
+        bodies.append(lagrange.Body(f"forearm{i}",
+                                    sp.integrate(p.m_forearm / 2 * v.dot(v), (s, 0, 1)),
+                                    sp.integrate(p.m_forearm * p.g * z, (s, 0, 1))))
+        inertia = p.i_motor + p.l_a ** 2 * (p.m_arm / 3 + p.m_elbow)
+        bodies.append(lagrange.Body(f"arm{i}", inertia * QD[i] ** 2 / 2,
+                                    p.g * (p.m_arm / 2 + p.m_elbow) * c[2]))
+    bodies.append(lagrange.Body("plate", (p.m_plate + p.m_payload) * XD.dot(XD) / 2,
+                                (p.m_plate + p.m_payload) * p.g * X[2]))
+    return lagrange.EnergyModel("integrated rod", tuple(bodies), (), lambda prog: {})
+
+
+@pytest.fixture(scope="module")
+def user_model():
+    return rod.model_from_energies(_integrated_rod_model(), "user", "user_model", "user")
+
+
+@pytest.mark.parametrize("name", ["mass_matrix", "coriolis_matrix", "gravity",
+                                  "inverse_dynamics", "forward_dynamics", "forearm_force"])
+def test_a_user_model_from_energies_is_the_rod_model(model, user_model, name):
+    """rod.model_from_energies on the integrated energies gives the emitted rod
+    model's kernels to round-off (1e-13; measured <= 1.7e-15) on every canonical
+    robot: the general path does not depend on how the energies are written.  A
+    model without placeholders gets no regressor."""
+    from test_rod import ROD_PATH
+    from conftest import load_numpy_model
+
+    spec = user_model
+    assert "regressor" not in [k.name for k in spec.kernels]
+    kernel = next(k for k in spec.kernels if k.name == name)
+    fun = lowering.lower_kernel(kernel, f"user_{name}").function
+    emitted = load_numpy_model(ROD_PATH, "delta_rod_model")
+    inputs = [port.name for port in kernel.inputs[1:]]
+    worst = 0.0
+    for robot_name, p in ROBOTS:
+        q, x, qd, qdd = sample_states(model, p, 30, SEED + 1)
+        values = {"q": q, "x": x, "qd": qd, "qdd": qdd, "tau": 10 * qdd}
+        args = [values[n] for n in inputs]
+        want = getattr(emitted, name)(p, *args).reshape(len(q), -1)
+        got = _evaluate(fun, p, args)
+        err = float(np.max(np.abs(got - want) / np.max(np.abs(want), axis=-1, keepdims=True)))
+        worst = max(worst, err)
+    print(f"{name}: worst {worst:.1e}")
+    assert worst < ROUND_OFF, f"{name}: {worst:.2e}"

@@ -26,8 +26,9 @@ import numpy as np
 import sympy as sp
 
 from . import lagrange
+from .params import PARAM_NAMES, parameter_problems
 from .program import Program
-from .symbols import QDD
+from .symbols import PARAMS, QDD
 
 #: Above this condition number of the column-scaled regressor, the data do not
 #: determine the parameters (12 of 16 digits would be lost).
@@ -73,9 +74,6 @@ def build_lumped_regressor(prog: Program) -> lagrange.Built:
 def base_parameters(model: lagrange.EnergyModel, p) -> np.ndarray:
     """pi(p) of the model for the twelve parameters p, evaluated from the same
     SymPy definitions the kernels use (k,)."""
-    from .params import PARAM_NAMES, parameter_problems
-    from .symbols import PARAMS
-
     p = tuple(float(v) for v in p)
     if len(p) != len(PARAM_NAMES):
         raise ValueError(f"p has {len(p)} entries, expected {len(PARAM_NAMES)}")
