@@ -273,3 +273,30 @@ def test_readme_lumping_table_is_current():
         "README lumping table is stale: run python -m deltagen.lumping --update-readme")
     for r in rows:
         assert 0 < r.cycle_rms < r.cycle_peak, r
+
+
+# ------------------------------------------------------------------ status codes
+def test_rod_kernels_report_status_like_the_default_model(rod_model, model, c_library):
+    """Same guarantees as delta_*: a bad parameter is BAD_INPUT (NumPy and C), a
+    type-2 singular (q, x) is SINGULAR, an unassembled q is UNREACHABLE, and the
+    output is NaN whenever the status is not OK; statuses equal the default model's."""
+    from conftest import PURE_TYPE2_ROBOT, PURE_TYPE2_STATE, no_assembly_q
+
+    p = ROBOT_BY_NAME["autonox_rl5"]
+    bad = (p[0], p[1], -0.42) + p[3:]
+    q, x, qd, qdd = states(rod_model, p, n=3)
+    p2, q_open = no_assembly_q()
+    cases = [
+        ("mass_matrix", bad, (q[0], x[0]), rod_model.BAD_INPUT),
+        ("inverse_dynamics", bad, (q[0], qd[0], qdd[0]), rod_model.BAD_INPUT),
+        ("mass_matrix", PURE_TYPE2_ROBOT, PURE_TYPE2_STATE, rod_model.SINGULAR),
+        ("coriolis", PURE_TYPE2_ROBOT, PURE_TYPE2_STATE + (qd[0],), rod_model.SINGULAR),
+        ("forward_dynamics", p2, (q_open, qd[0], qdd[0]), rod_model.UNREACHABLE),
+    ]
+    for name, pp, args, want in cases:
+        out, status = getattr(rod_model, name + "_with_status")(pp, *args)
+        _, status_lumped = getattr(model, name + "_with_status")(pp, *args)
+        assert int(status) == want == int(status_lumped), (name, int(status))
+        assert np.all(np.isnan(out)), name
+        c_out, c_status = _wrap(c_library, "delta_rod_", name)(pp, *args)
+        assert c_status == want and np.all(np.isnan(c_out)), (name, c_status)
