@@ -17,11 +17,12 @@ BENCH_DIR = Path(__file__).resolve().parent
 CSRC = BENCH_DIR / "csrc"
 REPO_DIR = BENCH_DIR.parent
 GENERATED_C = REPO_DIR / "generated" / "c"
-OPT = "-O2"  # the benchmark's optimisation level for every contender (issue 7)
+OPT = "-O2"  # the benchmark's optimisation flags for every contender (issue 7)
 
 
 def flags(opt: str = OPT) -> tuple[str, ...]:
-    return ("-std=c99", "-Wall", "-Wextra", opt)
+    """The compiler flags; ``opt`` may hold several, separated by spaces."""
+    return ("-std=c99", "-Wall", "-Wextra", *opt.split())
 
 
 def compiler() -> str:

@@ -43,6 +43,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         changes["mujoco"] = False
     if args.c_only:
         changes.update(python=False, mujoco=False, generate_timing=False)
+    if args.opt:
+        changes["opt"] = args.opt
     if args.preset:
         changes.update(robot=load_preset(args.preset).as_tuple(), robot_name=args.preset)
     run.main(replace(cfg, **changes), out=Path(args.out))
@@ -63,6 +65,8 @@ def add_command(subparsers) -> None:
     sp_.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo part")
     sp_.add_argument("--c-only", action="store_true",
                      help="only the C kernels (about 30 s: the loop for tuning the emitted code)")
+    sp_.add_argument("--opt", help="optimisation flags for every contender instead of -O2, "
+                     "e.g. '-O3 -march=native' (issue 7's targets are at -O2)")
     sp_.add_argument("--preset", help="robot preset (default: autonox_rl5, the RL5 of the "
                      "conventions file); see `deltagen presets`")
     sp_.set_defaults(func=cmd_bench)
