@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from . import build, ctiming, machine, report, specs, states, sympy_c, validation
@@ -132,7 +132,7 @@ def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) 
 
 
 def _later_parts(cfg: Config):
-    """(attribute, function) of the parts after the C timings, as far as they exist."""
+    """(attribute, function) of the parts after the C timings that the config asks for."""
     from . import pybench
 
     parts = [("python", pybench.section)] if cfg.python else []
@@ -143,7 +143,3 @@ def _later_parts(cfg: Config):
         from . import gentime
         parts.append(("generate", gentime.section))
     return parts
-
-
-def quick(out: Path) -> Results:
-    return main(replace(Config.quick()), out=out)
