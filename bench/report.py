@@ -48,7 +48,9 @@ def _cell(s: Spread | None, digits: int = 1) -> str:
 def _ops(ops: dict[str, int] | None) -> str:
     if not ops:
         return "—"
-    return f"{ops['total']} ({ops['add']}/{ops['mul']}/{ops['div']}/{ops['sqrt']}/{ops['trig']})"
+    other = f", {ops['other']} other" if ops.get("other") else ""
+    return (f"{ops['total']} ({ops['add']}/{ops['mul']}/{ops['div']}/{ops['sqrt']}/"
+            f"{ops['trig']}{other})")
 
 
 def _verdict(t: CTimings, kernel: str, latency: bool) -> str:

@@ -7,6 +7,7 @@ a few states, few repetitions, no MuJoCo simulation and no generation timing.
 
 from __future__ import annotations
 
+import json
 import sys
 import tempfile
 import time
@@ -88,8 +89,31 @@ def render(res: Results) -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
+def summary(res: Results) -> dict:
+    """Medians and ratios of the C part, machine-readable (written next to the report)."""
+    if res.c is None:
+        return {}
+    kernels = {}
+    for kernel in report.kernels(res.c):
+        entry = {}
+        for (k, contender), _ in res.c.ns.items():
+            if k != kernel:
+                continue
+            entry[contender] = {"ns": res.c.spread(k, contender).median}
+            if contender != "emitted":
+                ratio = res.c.ratio(k, contender, "emitted")
+                entry[contender]["contender_over_emitted"] = ratio.median
+        entry["ops"] = res.ops.get(kernel)
+        kernels[kernel] = entry
+    return {"machine": dict(res.machine), "flags": " ".join(build.flags(res.config.opt)),
+            "states": res.c.states, "reps": res.c.reps, "kernels": kernels}
+
+
 def write(res: Results, out: Path) -> None:
+    """The Markdown report, and its C part as JSON beside it (same name, .json)."""
     out.write_text(render(res), encoding="utf-8")
+    out.with_suffix(".json").write_text(json.dumps(summary(res), indent=1) + "\n",
+                                        encoding="utf-8")
 
 
 def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, build.Objects]:
