@@ -16,10 +16,15 @@ KERNELS = ("ik", "fk", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix
 
 
 @pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
+def work_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("bench-work")
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory, work_dir):
     run = load_bench()
     out = tmp_path_factory.mktemp("bench") / "results.md"
-    return run.main(run.Config.quick(), out=out), out.read_text(encoding="utf-8")
+    return run.main(run.Config.quick(), out=out, work=work_dir), out.read_text(encoding="utf-8")
 
 
 def test_every_kernel_is_timed_for_every_c_contender(quick_run):
@@ -63,3 +68,17 @@ def test_cli_registers_bench():
 
     args = cli.parser().parse_args(["bench", "--quick", "--preset", "clavel_delta"])
     assert args.func.__name__ == "cmd_bench" and args.quick and args.preset == "clavel_delta"
+
+
+@pytest.mark.parametrize("preset", ["irb360_like", "clavel_delta", "hobby_delta"])
+def test_contenders_agree_on_other_robots(quick_run, work_dir, tmp_path, preset):
+    """The harness built by the quick run, on states of another robot (it reads p from
+    the states file); run_harness raises if any contender disagrees."""
+    from deltagen.params import load_preset
+    from deltagen.runtime import generated_model
+
+    run = load_bench()
+    p = load_preset(preset).as_tuple()
+    st = run.states.sample(generated_model("delta_model"), p, 32, seed=7)
+    timings = run.ctiming.run_harness(work_dir / "harness", st.write(tmp_path / "s.bin"), 1)
+    assert timings.states == 32 and timings.agreement
