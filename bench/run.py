@@ -120,7 +120,7 @@ def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, build.Obje
     """States, SymPy C, objects, harness: the C timings (agreement asserted)."""
     st = states.sample(model, cfg.robot, cfg.c_states, cfg.seed)
     states_file = st.write(work / "states.bin")
-    _, sympy_src = sympy_c.write_sources(specs.model_spec(), work)
+    _, sympy_src = sympy_c.write_sources(specs.model_spec(), work, validation.emitted_prelude())
     validation_src, how = validation.replica_source(work)
     objs = build.build_contenders(work, sympy_src, validation_src, cfg.opt)
     objs.notes["validation"] = how

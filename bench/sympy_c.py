@@ -4,7 +4,8 @@ Per kernel, the program's assignments, outputs and check values go through
 ``sympy.cse`` together (as the NumPy backend does) and are printed with SymPy's
 C99 printer, unchanged.  The wrapper around the body is the contract's: the
 same parameter rules and finiteness checks of the inputs, the same status
-thresholds, NaN on failure, so only the printer differs from the emitted code.
+thresholds, NaN on failure; its helpers are taken from the emitted file itself
+when they can be (``validation.emitted_prelude``), so only the printer differs.
 Functions ``sy_<kernel>`` with the signatures of ``delta_<kernel>``.
 """
 
@@ -131,8 +132,20 @@ def c_function(spec: KernelSpec) -> str:
     return "\n".join(head + _body(spec) + tail) + "\n"
 
 
-def write_sources(model: ModelSpec, out_dir: Path) -> tuple[Path, Path]:
-    """Write ``sympy_kernels.h`` and ``sympy_kernels.c`` into ``out_dir``."""
+_ADAPTER = """
+#include "sympy_kernels.h"
+
+static int params_ok(const delta_params *p) {
+    double pv[12];
+    return load_params(p, pv) == DELTA_OK;
+}
+"""
+
+
+def write_sources(model: ModelSpec, out_dir: Path, prelude: str | None = None
+                  ) -> tuple[Path, Path]:
+    """Write ``sympy_kernels.h`` and ``sympy_kernels.c`` into ``out_dir``; ``prelude``:
+    the emitted file's helpers to use (else this module's copy of the first ones)."""
     header = out_dir / "sympy_kernels.h"
     decls = "\n".join(_signature(k) + ";" for k in model.kernels)
     header.write_text("#ifndef SYMPY_KERNELS_H\n#define SYMPY_KERNELS_H\n#include \"delta_common.h\"\n"
@@ -140,6 +153,10 @@ def write_sources(model: ModelSpec, out_dir: Path) -> tuple[Path, Path]:
     rules = "\n".join(f"    if (!(p->{n} {op} {b!r})) return 0;" for n, op, b in PARAM_RULES)
     source = out_dir / "sympy_kernels.c"
     fields = ", ".join(f"p->{n}" for n in PARAM_NAMES)
-    source.write_text(_PRELUDE % (fields, rules) + "\n" + "\n".join(c_function(k) for k in model.kernels),
+    head = (_PRELUDE % (fields, rules) if prelude is None else
+            "/* bench/sympy_c.py: SymPy's C99 printer, helpers of the emitted file. */\n"
+            "#define _XOPEN_SOURCE 700 /* SymPy prints constants such as M_SQRT2 */\n"
+            + prelude + _ADAPTER)
+    source.write_text(head + "\n" + "\n".join(c_function(k) for k in model.kernels),
                       encoding="utf-8")
     return header, source

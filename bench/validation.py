@@ -21,6 +21,20 @@ _STATUS = re.compile(r"status = delta_inverse_dynamics_status\(chk\);")
 _NCHK = re.compile(r"double chk\[(\d+)\];")
 
 
+_HELPERS = ("static int all_finite(const double *v, int n)",
+            "static int all_at_least(const double *v, int n, double threshold)",
+            "static int load_params(const delta_params *p, double pv[12])")
+
+
+def emitted_prelude() -> str | None:
+    """The emitted file's helpers (finiteness, thresholds, parameter rules), or None when
+    it no longer has them under these signatures."""
+    text = (GENERATED_C / "delta_model.c").read_text(encoding="utf-8")
+    marker = text.find("\n/* ---- ")
+    prelude = text[:marker] if marker >= 0 else ""
+    return prelude if all(h in prelude for h in _HELPERS) else None
+
+
 def replica_source(build_dir: Path) -> tuple[Path, str]:
     """(source file, how it was made) of ``contract_checks``."""
     text = (GENERATED_C / "delta_model.c").read_text(encoding="utf-8")
