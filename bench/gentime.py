@@ -18,6 +18,8 @@ def section(cfg, work, model, res) -> list[str]:
         t0 = time.perf_counter()
         run([sys.executable, "-m", "deltagen", "generate", "--models", models, "--out", str(out)])
         times.append(time.perf_counter() - t0)
+    res.targets["`deltagen generate` for all models < 30 s"] = (
+        f"{min(times):.1f} s {'met' if min(times) < 30 else '**not met**'}")
     return ["## Generation", "",
             f"`deltagen generate --models {models}` (derivation, lowering, C and NumPy "
             "emission, strict C99 compile check, self-check), into a scratch folder, wall "

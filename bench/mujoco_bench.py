@@ -129,7 +129,23 @@ def section(cfg, work, model, res) -> list[str]:
         if name != "stiff_rk4":  # mj_forward does not depend on the integrator
             evals[name] = evaluation(exe, xml, states_file, cfg.c_reps, check=name == "stiff")
         sims[name] = simulate(exe, xml, states_file, model, cfg.robot)
+    record_targets(res, evals, sims)
     return render(evals, sims)
+
+
+def record_targets(res, evals, sims) -> None:
+    """The two MuJoCo targets of issue 7, against the stiff (accurate) MuJoCo model."""
+    if res is None:
+        return
+    ratio = evals["stiff"][2].median
+    res.targets["≥ 20× faster than mj_forward per evaluation"] = (
+        f"{ratio:.1f}× {'met' if ratio >= 20 else '**not met**'}")
+    records = sims["stiff"]
+    mj = next(r for r in records if r.integrator == "mj_step")
+    rk = matching_step(records, mj.err)
+    cpu = mj.cpu / rk.cpu if rk else 0.0
+    res.targets["≥ 50× less CPU than MuJoCo (mj_step, 10 kHz) for the same accuracy"] = (
+        f"{cpu:.0f}× {'met' if cpu >= 50 else '**not met**'}")
 
 
 def _sim_rows(sims) -> list[str]:

@@ -177,6 +177,10 @@ def render(rows, res, cfg, sec: float, chunked: float) -> list[str]:
     n = cfg.batch_states
     vs_c = (lambda sec: f", {1e9 * sec / n / c.median:.1f}× the emitted C per call") if c else \
         (lambda sec: "")
+    best = min(sec, chunked) * 1e6 / n
+    res.targets["NumPy batch, 10⁶ inverse-dynamics states < 1 s"] = (
+        f"{best:.2f} s {'met' if best < 1 else '**not met**'} (best of one call and chunks, "
+        f"scaled to 10⁶)")
     lines += ["", f"NumPy batch, `inverse_dynamics` (FK included) on {n:,} states: in one call "
               f"{sec:.3f} s ({1e9 * sec / n:.0f} ns per state{vs_c(sec)}); in chunks of "
               f"{BATCH_CHUNK:,} states {chunked:.3f} s ({1e9 * chunked / n:.0f} ns per state"

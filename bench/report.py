@@ -194,3 +194,23 @@ def size_table(names: list[str], functions: dict[str, dict[str, int]]) -> list[s
         cells = [str(functions[c].get(SIZE_PREFIX[c] + name, "—")) for c in present]
         lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
     return lines + [""]
+
+
+def targets_section(t: CTimings | None, later: dict[str, str]) -> list[str]:
+    """Issue 7's targets and where this run stands, first in the report."""
+    lines = ["## Targets of issue 7 in this run", ""]
+    if t is not None:
+        met = []
+        for kernel in kernels(t):
+            verdict = _verdict(t, kernel, latency=False)
+            ratio = _ratio(t, kernel, "handwritten")
+            if kernel in TARGETS:
+                lines.append(f"- `{kernel}` ≤ {TARGETS[kernel]}× hand-written: "
+                             f"{ratio.median:.2f}× — {verdict.split(' ', 2)[-1]}")
+            elif "not met" not in verdict:
+                met.append(kernel)
+        others = [k for k in kernels(t) if k not in TARGETS]
+        lines.append(f"- every other kernel ≤ 1.0× hand-written: {len(met)} of {len(others)} "
+                     f"met ({', '.join(f'`{k}`' for k in met) or 'none'})")
+    lines += [f"- {name}: {value}" for name, value in later.items()]
+    return lines + [""]

@@ -11,7 +11,7 @@ import json
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import build, ctiming, machine, report, specs, states, sympy_c, validation
@@ -60,6 +60,7 @@ class Results:
     sizes: dict[str, int | None] | None = None
     functions: dict[str, dict[str, int]] | None = None
     validation_note: str = ""
+    targets: dict[str, str] = field(default_factory=dict)  # issue 7 target -> measured
     python: list[str] | None = None
     mujoco: list[str] | None = None
     generate: list[str] | None = None
@@ -79,6 +80,7 @@ def render(res: Results) -> str:
              "machine: read the ratios, not the absolute times.", "",
              *report.machine_lines(res.machine), "",
              f"Robot: {cfg.robot_name}, p = {tuple(round(v, 6) for v in cfg.robot)}.", ""]
+    lines += report.targets_section(res.c, res.targets)
     if res.c is not None:
         lines += report.c_section(res.c, res.ops, res.sizes or {},
                                   " ".join(build.flags(cfg.opt)), res.validation_note)
