@@ -134,3 +134,15 @@ def test_exact_model_and_matched_shift_track_almost_perfectly():
                             for r in run_tracking(setup, traj).table}
     assert rows[0.0, 0.5e-3]["ff-dyn-shift"] < 1e-3 * rows[0.0, 0.5e-3]["pd"]
     assert rows[2e-3, 2.5e-3]["ff-dyn-shift"] < 0.5 * rows[2e-3, 2e-3]["ff-dyn-shift"]
+
+
+def test_cli_simulate_prints_the_table(capsys):
+    from deltagen.cli import main
+
+    assert main(["simulate", "--cycle-time", "0.3", "--cycles", "1", "--plant-model",
+                 "delta_model", "--tau-max", "400"]) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.startswith("| ") and "mrad" not in line]
+    assert [r.split("|")[1].strip() for r in rows] == ["pd", "ff-const", "ff-dyn", "ff-dyn-shift"]
+    assert main(["simulate", "--cycles", "0"]) == 2
+    assert "cycles = 0" in capsys.readouterr().err

@@ -148,3 +148,24 @@ def test_cli_figure_mass_matrix(tmp_path, capsys):
     assert main(["figure", "mass-matrix", "--grid", "8", "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "diagonal max/min" in capsys.readouterr().out
+
+
+def test_velocity_lag_shifts_the_p_steady_state_by_its_bound(model):
+    """A first-order inner velocity loop (T_v = 20 ms) breaks theta-dot = u: the
+    joints lag their command by about T_v q-ddot, so the plate's velocity is
+    short by about T_v J q-ddot = -T_v Jdot q-dot on a straight conveyor, which
+    the P loop turns into an extra steady error of at most
+    T_v |Jdot q-dot| / min(K_p D_c).  Measure it against that bound."""
+    robot = RobotParams(*RL5)
+    target = conveyor((-0.15, -0.07, -0.9), (0.2, 0.1, 0.0))
+    case = [TaskCase("p-cart", GAINS, Estimates((1.2, 0.8, 1.0)), "dc")]
+    runs = [simulate(TaskSim(robot, target, CAMERA, duration=1.5, start_offset=(0.0, 0.0, 0.0),
+                             velocity_lag=lag), case) for lag in (0.0, 0.02)]
+    ideal, lagged = (compare(r)[0] for r in runs)
+    q, x = runs[1].q[0], runs[1].x[0]
+    qd = (q[-1] - q[-2]) / 1e-3
+    bound = 0.02 * np.linalg.norm(model.jdot_qdot(RL5, q[-1], x[-1], qd)) / (10.0 * 0.8)
+    shift = 1e-3 * np.linalg.norm(lagged["simulated"] - ideal["simulated"])  # m
+    assert 0.0 < shift <= bound
+    assert np.linalg.norm(ideal["simulated"] - ideal["predicted"]) < 0.01 * np.linalg.norm(
+        ideal["predicted"])

@@ -3,8 +3,9 @@ CC ?= cc
 CFLAGS = -std=c99 -pedantic -Wall -Wextra -Wconversion -Werror -O2
 GEN = ../../generated/c
 
-controller: main.c delta_controller.c delta_controller.h $(wildcard $(GEN)/*.c $(GEN)/*.h)
-	$(CC) $(CFLAGS) -I$(GEN) main.c delta_controller.c $(GEN)/*.c -lm -o $@
+# The example uses the lumped model only: delta_model.c and its headers.
+controller: main.c delta_controller.c delta_controller.h $(GEN)/delta_model.c $(GEN)/delta_model.h $(GEN)/delta_common.h
+	$(CC) $(CFLAGS) -I$(GEN) main.c delta_controller.c $(GEN)/delta_model.c -lm -o $@
 
 clean:
 	rm -f controller

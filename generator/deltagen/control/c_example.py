@@ -24,13 +24,14 @@ _TIMING = re.compile(r"median (\d+) p05 (\d+) p95 (\d+) max (\d+)")
 
 
 def build(out: Path) -> Path:
-    """Compile the example with the strict C99 flags into the executable ``out``;
-    a compiler error raises RuntimeError with the compiler's messages."""
+    """Compile the example and the lumped model's kernels (generated/c/delta_model.c,
+    the only emitted file it uses) with the strict C99 flags into the executable
+    ``out``; a compiler error raises RuntimeError with the compiler's messages."""
     cc = c_compiler()
     if cc is None:
         raise RuntimeError("no C compiler found (tried cc, gcc, clang)")
     sources = [EXAMPLE_DIR / "main.c", EXAMPLE_DIR / "delta_controller.c",
-               *sorted(GENERATED_C.glob("*.c"))]
+               GENERATED_C / "delta_model.c"]
     cmd = [cc, *STRICT_FLAGS, f"-I{GENERATED_C}", *map(str, sources), "-lm", "-o", str(out)]
     try:
         subprocess.run(cmd, check=True, capture_output=True, text=True)
