@@ -18,9 +18,15 @@ no limits).  MuJoCo's constraints are soft (a spring-damper of time constant
 ``solref[0]`` pulls the loops closed, and a share 1 - solimp[0] of the
 constraint force is given up): compare trajectories, not single accelerations.
 
-API: ``mjcf`` (the XML text), ``build_model``, ``set_state`` (closes the loops
-for given q, q-dot by Newton on MuJoCo's own constraint residuals),
-``joint_state``, ``plate_position``, ``forearm_forces``, ``simulate``.
+API: ``mjcf(robot, kind, options)`` (the XML text), ``build_model`` (the
+compiled MjModel), and ``DeltaSim(robot, kind, options)``, which holds model
+and data and offers ``set_state`` (closes the loops for given q, q-dot by
+Newton on MuJoCo's own constraint residuals), ``step``, ``simulate`` (a
+``Trajectory``), ``joint_state``, ``plate_position``, ``closure_residual`` and
+``forearm_forces``.  ``robot`` is a RobotParams or the twelve parameters.
+
+    sim = DeltaSim(load_preset("autonox_rl5"), "rod")
+    traj = sim.simulate(q0, qd0, lambda t, q, qd: tau, t_end=0.3)
 """
 
 from __future__ import annotations
