@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import build, ctiming, machine, report, specs, states, sympy_c, validation
+from . import build, ctiming, machine, pybench, report, specs, states, sympy_c, validation
 
 DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
                  2.0 / 3.0, 9.81)  # Autonox RL5 (conventions file)
@@ -35,6 +35,7 @@ class Config:
     lambdify_max_nodes: int = 50_000          # interleaved per-call timing up to this size
     lambdify_slow_max_nodes: int = 400_000    # built and called a few times up to this size
     opt: str = build.OPT
+    kernels: tuple[str, ...] = ()                # C kernels to time (empty: all)
     python: bool = True
     mujoco: bool = True
     generate_timing: bool = True
@@ -128,7 +129,7 @@ def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, build.Obje
     objs.notes["validation"] = how
     exe = build.link(work, build.CSRC / "harness.c", list(objs.paths.values()), "harness",
                      opt=cfg.opt)
-    return ctiming.run_harness(exe, states_file, cfg.c_reps), objs
+    return ctiming.run_harness(exe, states_file, cfg.c_reps, list(cfg.kernels)), objs
 
 
 def _log(msg: str) -> None:
@@ -159,8 +160,6 @@ def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) 
 
 def _later_parts(cfg: Config):
     """(attribute, function) of the parts after the C timings that the config asks for."""
-    from . import pybench
-
     parts = [("python", pybench.section)] if cfg.python else []
     if cfg.mujoco:
         from . import mujoco_bench

@@ -45,6 +45,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
         changes.update(python=False, mujoco=False, generate_timing=False)
     if args.opt:
         changes["opt"] = args.opt
+    if args.kernels:
+        names = tuple(k.strip() for k in args.kernels.split(",") if k.strip())
+        known = run.pybench.KERNEL_INPUTS
+        unknown = [k for k in names if k not in known]
+        if unknown:
+            raise ValueError(f"unknown kernel(s) {', '.join(unknown)}; the benchmark times "
+                             f"{', '.join(known)}")
+        changes["kernels"] = names
     if args.preset:
         changes.update(robot=load_preset(args.preset).as_tuple(), robot_name=args.preset)
     run.main(replace(cfg, **changes), out=Path(args.out))
@@ -67,6 +75,7 @@ def add_command(subparsers) -> None:
                      help="only the C kernels (about 30 s: the loop for tuning the emitted code)")
     sp_.add_argument("--opt", help="optimisation flags for every contender instead of -O2, "
                      "e.g. '-O3 -march=native' (issue 7's targets are at -O2)")
+    sp_.add_argument("--kernels", help="comma-separated C kernels to time (default: all)")
     sp_.add_argument("--preset", help="robot preset (default: autonox_rl5, the RL5 of the "
                      "conventions file); see `deltagen presets`")
     sp_.set_defaults(func=cmd_bench)
