@@ -52,6 +52,12 @@ def test_camera_signals_jacobian_and_inverse():
                    for e in np.eye(3)], -1)
     assert np.allclose(CAMERA.jacobian(x), fd, rtol=1e-7, atol=1e-6)
     assert np.all(np.linalg.det(CAMERA.jacobian(x)) != 0)
+    turned = StereoCamera(centre=(0.05, -0.02, -0.2), yaw=0.7)
+    assert np.allclose(turned.position(turned.signals(x)), x, atol=1e-12)
+    fd = np.stack([(turned.signals(x + h * e) - turned.signals(x - h * e)) / (2 * h)
+                   for e in np.eye(3)], -1)
+    assert np.allclose(turned.jacobian(x), fd, rtol=1e-7, atol=1e-6)
+    assert not np.allclose(turned.signals(x), StereoCamera(centre=(0.05, -0.02, -0.2)).signals(x))
     with pytest.raises(ValueError, match="not below the camera"):
         CAMERA.signals([0.0, 0.0, 0.1])
     with pytest.raises(ValueError, match="focal = -1"):
@@ -71,7 +77,9 @@ def run():
              TaskCase("pi-sensor", GAINS, Estimates(d_c), "dc"),
              TaskCase("p-cart", GAINS, Estimates(robot=wrong), "params"),
              TaskCase("p-cart", GAINS, Estimates((1.0, -1.0, 1.0)), "flip"),
-             TaskCase("p-cart", TaskGains(kp=(900.0,) * 3), Estimates((2.5,) * 3), "fast")]
+             TaskCase("p-cart", TaskGains(kp=(900.0,) * 3), Estimates((2.5,) * 3), "fast"),
+             TaskCase("p-sensor", GAINS, Estimates((0.25, 4.0, 0.25), camera=StereoCamera(
+                 centre=CAMERA.centre, yaw=np.radians(35.0))), "yaw")]
     res = simulate(sim, cases)
     return res, compare(res)
 
@@ -99,6 +107,17 @@ def test_broken_conditions_diverge(run):
     assert not flip["eigen"] and not flip["thesis"] and flip["diverged"]
     assert fast["eigen"] and fast["thesis"] and not fast["sampled"] and fast["diverged"]
     assert not res.alive[5] and not res.alive[6] and res.alive[:5].all()
+
+
+def test_thesis_condition_is_sufficient_not_necessary(run):
+    """Camera model turned by 35 degrees, D_c = (0.25, 4, 0.25): K'K_pD_c has an
+    indefinite symmetric part (the thesis's test fails) but eigenvalues with
+    positive real parts, and the loop converges to the predicted error."""
+    res, rows = run
+    yaw = rows[7]
+    assert not yaw["thesis"] and yaw["eigen"] and yaw["sampled"] and res.alive[7]
+    assert np.allclose(yaw["simulated"], yaw["predicted"], rtol=0.0,
+                       atol=0.01 * np.linalg.norm(yaw["predicted"]))
     assert all(not r["diverged"] and r["sampled"] for r in rows[:5])
 
 
@@ -117,6 +136,7 @@ def test_sweep_contains_breaking_cases():
     cases = sweep_cases(sim)
     assert {c.law for c in cases} == {"p-cart", "pi-cart", "p-sensor", "pi-sensor"}
     assert sum(np.any(np.asarray(c.est.d_c) < 0) for c in cases) == 4
+    assert sum(c.est.camera is not None and c.est.camera.yaw != 0.0 for c in cases) == 2
 
 
 def test_bad_task_inputs_name_the_field():

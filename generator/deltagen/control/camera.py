@@ -1,8 +1,9 @@
 """A stereo camera as the thesis's sensor s(x) (Rodriguez 2012, section 3.2.3).
 
-A rectified stereo pair looks straight down (optical axis -z) from ``centre``;
-in camera coordinates X_c = x - c_x, Y_c = -(y - c_y), Z_c = c_z - z (m) the
-three sensor signals (pixels) are
+A rectified stereo pair looks straight down (optical axis -z) from ``centre``,
+turned by ``yaw`` about its optical axis; in camera coordinates
+X_c = cos(yaw) dx + sin(yaw) dy, Y_c = sin(yaw) dx - cos(yaw) dy, Z_c = c_z - z
+(m, with dx = x - c_x, dy = y - c_y) the three sensor signals (pixels) are
 
     s = ( f (X_c + b/2) / Z_c,   f Y_c / Z_c,   f (X_c - b/2) / Z_c )
 
@@ -26,21 +27,24 @@ from ._checks import check_positive
 def _symbolic():
     import sympy as sp  # deferred: only the sensor-space laws need it
 
-    x, y, z, f, b, cx, cy, cz = sp.symbols("x y z f b c_x c_y c_z", real=True)
-    xc, yc, zc = x - cx, -(y - cy), cz - z
+    x, y, z, f, b, cx, cy, cz, yaw = sp.symbols("x y z f b c_x c_y c_z yaw", real=True)
+    dx, dy = x - cx, y - cy
+    xc, yc, zc = sp.cos(yaw) * dx + sp.sin(yaw) * dy, sp.sin(yaw) * dx - sp.cos(yaw) * dy, cz - z
     s = sp.Matrix([f * (xc + b / 2) / zc, f * yc / zc, f * (xc - b / 2) / zc])
     js = s.jacobian(sp.Matrix([x, y, z]))
-    args = (x, y, z, f, b, cx, cy, cz)
+    args = (x, y, z, f, b, cx, cy, cz, yaw)
     return sp.lambdify(args, list(s), "numpy"), sp.lambdify(args, js.tolist(), "numpy")
 
 
 @dataclass(frozen=True)
 class StereoCamera:
-    """focal: f (px); baseline: b (m); centre: optical centre (m, frame {R}), looking down."""
+    """focal: f (px); baseline: b (m); centre: optical centre (m, frame {R}),
+    looking down; yaw: rotation about the optical axis (rad)."""
 
     focal: float = 800.0
     baseline: float = 0.12
     centre: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    yaw: float = 0.0
 
     def __post_init__(self) -> None:
         check_positive(self, "focal", unit="px")
@@ -51,7 +55,8 @@ class StereoCamera:
         if np.any(x[..., 2] >= self.centre[2]):
             raise ValueError("StereoCamera: a point is not below the camera (z >= "
                              f"{self.centre[2]!r} m)")
-        return (x[..., 0], x[..., 1], x[..., 2], self.focal, self.baseline, *self.centre)
+        return (x[..., 0], x[..., 1], x[..., 2], self.focal, self.baseline, *self.centre,
+                self.yaw)
 
     def signals(self, x) -> np.ndarray:
         """s(x): (..., 3) m -> (..., 3) px."""
@@ -78,4 +83,5 @@ class StereoCamera:
         xc = s[..., 0] * zc / self.focal - self.baseline / 2
         yc = s[..., 1] * zc / self.focal
         cx, cy, cz = self.centre
-        return np.stack([xc + cx, cy - yc, cz - zc], axis=-1)
+        c, sn = np.cos(self.yaw), np.sin(self.yaw)
+        return np.stack([c * xc + sn * yc + cx, sn * xc - c * yc + cy, cz - zc], axis=-1)

@@ -134,12 +134,15 @@ def format_rows(rows: list[dict]) -> str:
 def sweep_cases(sim: TaskSim, laws=("p-cart", "pi-cart", "p-sensor", "pi-sensor")) -> list[TaskCase]:
     """The README's sweep: exact estimates, D_c scale errors, parameter errors
     (l_a +8 %, l_b -5 %, r_a +5 %), both, a camera model 10 % off (sensor
-    laws), and cases that break the conditions: a D_c entry of the wrong sign,
+    laws), a camera model turned by 35 degrees with an anisotropic D_c (sensor
+    laws: breaks the thesis's symmetric-part condition, not the eigenvalue
+    one), and cases that break the conditions: a D_c entry of the wrong sign,
     and gains that the 1 kHz loop cannot follow."""
     r = sim.robot
     wrong = replace(r, l_a=1.08 * r.l_a, l_b=0.95 * r.l_b, r_a=1.05 * r.r_a)
     cam = sim.camera
     cam_hat = replace(cam, focal=0.9 * cam.focal, baseline=1.05 * cam.baseline)
+    cam_yaw = replace(cam, yaw=cam.yaw + np.radians(35.0))
     cases: list[TaskCase] = []
     for law in laws:
         sensor = law.endswith("sensor")
@@ -153,6 +156,8 @@ def sweep_cases(sim: TaskSim, laws=("p-cart", "pi-cart", "p-sensor", "pi-sensor"
                     ("D_c = (1, 1, -0.3)", Estimates((1.0, 1.0, -0.3)))]
         if sensor:
             variants.insert(4, ("camera f -10 %, b +5 %", Estimates(camera=cam_hat)))
+            variants.insert(6, ("camera yaw 35 deg, D_c = (0.25, 4, 0.25)",
+                                Estimates((0.25, 4.0, 0.25), camera=cam_yaw)))
         for label, est in variants:
             cases.append(TaskCase(law, gains, est, label))
         fast = TaskGains(kp=(900.0,) * 3, ki=(1.0e4,) * 3)
