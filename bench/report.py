@@ -196,6 +196,17 @@ def size_table(names: list[str], functions: dict[str, dict[str, int]]) -> list[s
     return lines + [""]
 
 
+def _without_validation(t: CTimings, kernel: str) -> str:
+    """(emitted − its wrapper's validation alone) ÷ hand-written, per repetition."""
+    parts = [t.ns.get((kernel, c)) for c in ("emitted", VALIDATION, "handwritten")]
+    if not all(parts):
+        return ""
+    em, val, hand = (np.asarray(v) for v in parts)
+    r = Spread.of((em - val) / hand)
+    return (f"; without the wrapper's validation (timed beside it) it would be "
+            f"{r.fmt(2)}×")
+
+
 def targets_section(t: CTimings | None, later: dict[str, str]) -> list[str]:
     """Issue 7's targets and where this run stands, first in the report."""
     lines = ["## Targets of issue 7 in this run", ""]
@@ -206,11 +217,13 @@ def targets_section(t: CTimings | None, later: dict[str, str]) -> list[str]:
             ratio = _ratio(t, kernel, "handwritten")
             if kernel in TARGETS:
                 lines.append(f"- `{kernel}` ≤ {TARGETS[kernel]}× hand-written: "
-                             f"{ratio.median:.2f}× — {verdict.split(' ', 2)[-1]}")
+                             f"{ratio.median:.2f}× — {verdict.split(' ', 2)[-1]}"
+                             f"{_without_validation(t, kernel)}")
             elif "not met" not in verdict:
                 met.append(kernel)
         others = [k for k in kernels(t) if k not in TARGETS]
-        lines.append(f"- every other kernel ≤ 1.0× hand-written: {len(met)} of {len(others)} "
-                     f"met ({', '.join(f'`{k}`' for k in met) or 'none'})")
+        if others:
+            lines.append(f"- every other kernel ≤ 1.0× hand-written: {len(met)} of "
+                         f"{len(others)} met ({', '.join(f'`{k}`' for k in met) or 'none'})")
     lines += [f"- {name}: {value}" for name, value in later.items()]
     return lines + [""]
