@@ -56,10 +56,11 @@ def test_report_holds_equations_counts_checks_and_figures(tmp_path):
     path = report.write_report(RL5, "rl5", tmp_path)
     text = path.read_text()
     for needle in (r"\Phi_i", "J = -S^{-1} D", "| `delta_inverse_dynamics` |",
-                   "J vs FD(fk)", "C against NumPy", "rl5_workspace_slice.png"):
+                   "J vs FD(fk)", "C against NumPy", "rl5_workspace_slice.png", "rl5_cycle.png"):
         assert needle in text, needle
     assert "nan" not in text.lower()
     assert (tmp_path / "rl5_workspace_3d.png").is_file()
+    assert (tmp_path / "rl5_cycle.png").stat().st_size > 10_000
     worst = [float(row.split("|")[2]) for row in text.splitlines()
              if row.startswith("| J") or row.startswith("| C against")]
     assert worst and max(worst) < 1e-6

@@ -76,3 +76,30 @@ def workspace_3d_figure(wmap: WorkspaceMap, title: str, out: Path, max_points: i
     ax.set_title(f"{title}: reachable workspace")
     ax.legend(loc="upper left", fontsize=8)
     return save(fig, out)
+
+
+def cycle_figure(t: np.ndarray, tau_lumped: np.ndarray, tau_rod: np.ndarray,
+                 forces: np.ndarray, title: str, out: Path) -> Path:
+    """Motor torques (lumped and rod model) and forearm forces along one cycle.
+
+    t (N,) s; tau_* (N, 3) N m; forces (N, 3) N, tension positive.
+    """
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True)
+    colours = ("tab:blue", "tab:orange", "tab:green")
+    for i, colour in enumerate(colours):
+        top.plot(t, tau_rod[:, i], color=colour, label=f"motor {i + 1}, rod model")
+        top.plot(t, tau_lumped[:, i], color=colour, linestyle="--",
+                 label=f"motor {i + 1}, lumped model")
+        bottom.plot(t, forces[:, i], color=colour, label=f"forearm {i + 1}")
+    top.set_ylabel("torque (N m)")
+    top.legend(fontsize=7, ncol=2)
+    top.set_title(f"{title}: fast pick-and-place cycle")
+    bottom.axhline(0.0, color="0.5", linewidth=0.8)
+    bottom.set_ylabel("forearm force (N)\ntension > 0")
+    bottom.set_xlabel("time (s)")
+    bottom.legend(fontsize=7)
+    if np.allclose(tau_rod[:, 1], tau_rod[:, 2], rtol=1e-6, atol=1e-9 * np.abs(tau_rod).max()):
+        top.text(0.01, 0.02, "motors 2 and 3 coincide: the cycle runs on their mirror line",
+                 transform=top.transAxes, fontsize=7)
+    fig.tight_layout()
+    return save(fig, out)

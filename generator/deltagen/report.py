@@ -96,9 +96,23 @@ def _verification_table(robot: RobotParams) -> list[str]:
     return rows
 
 
+def cycle_plot(robot: RobotParams, name: str, out_dir: Path) -> Path:
+    """Torques of both models and the rod model's forearm forces along the benchmark cycle."""
+    from .lumping import cycle
+
+    lumped, rod = generated_model("delta_model"), generated_model("delta_rod_model")
+    ref, _ = cycle(lumped, robot)
+    p = robot.as_tuple()
+    return figures.cycle_figure(
+        ref.t, lumped.inverse_dynamics(p, ref.q, ref.qd, ref.qdd),
+        rod.inverse_dynamics(p, ref.q, ref.qd, ref.qdd),
+        rod.forearm_force(p, ref.q, ref.qd, ref.qdd), name, out_dir / f"{name}_cycle.png")
+
+
 def write_report(robot: RobotParams, name: str, out_dir: Path) -> Path:
     """Write ``out_dir/<name>.md`` and its figures ``out_dir/<name>_*.png``."""
     mod = generated_model("delta_model")
+    cycle_png = cycle_plot(robot, name, out_dir)
     wmap = workspace.workspace_map(mod, robot)
     z = workspace.best_height(wmap)
     cut = workspace.horizontal_slice(mod, robot, z)
@@ -118,7 +132,13 @@ def write_report(robot: RobotParams, name: str, out_dir: Path) -> Path:
              f"{workspace.NEAR_SINGULAR} of a type-1 and "
              f"{100 * summary['near_parallel_share']:.1f} % within {workspace.NEAR_SINGULAR} "
              "of a type-2 singularity.", "",
-             f"![workspace slice]({slice_png.name})", "", f"![workspace 3-D]({view_png.name})", ""]
+             f"![workspace slice]({slice_png.name})", "", f"![workspace 3-D]({view_png.name})", "",
+             "## Torques and forearm forces along a fast cycle", "",
+             "The 25/305/25 mm pick-and-place cycle, there and back, placed and timed as the "
+             "project's benchmarks (`control.experiments.benchmark_cycle`): motor torques of "
+             "the lumped and the rod model, and the rod model's forearm forces (tension "
+             "positive: a negative force pushes the ball joints together).", "",
+             f"![cycle]({cycle_png.name})", ""]
     path = out_dir / f"{name}.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
