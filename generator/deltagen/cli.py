@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.func(args)
-    except (RobotDescriptionError, ValueError) as exc:
+    except (RobotDescriptionError, ValueError, OSError) as exc:
         print(f"deltagen: error: {exc}", file=sys.stderr)
         return 2
 
