@@ -300,3 +300,29 @@ def test_rod_kernels_report_status_like_the_default_model(rod_model, model, c_li
         assert np.all(np.isnan(out)), name
         c_out, c_status = _wrap(c_library, "delta_rod_", name)(pp, *args)
         assert c_status == want and np.all(np.isnan(c_out)), (name, c_status)
+
+
+# ------------------------------------------------------------------ the thesis's route
+def test_thesis_route_leaves_a_non_symmetric_matrix(rod_model):
+    """The thesis (eq. 2.12-2.14) solves the X rows of eq. 2.4 for lambda and puts it
+    into the q rows with X-ddot kept as a separate quantity: tau = M_th q-ddot +
+    N_th X-ddot + ..., M_th = A_qq + J^T A_Xq, N_th = A_qX + J^T A_XX (J^T =
+    -Phi_q^T Phi_X^-T).  With the rod energies M_th is not symmetric (on the RL5
+    |M_th - M_th^T| / |M_th| = 2e-4 .. 2e-2, against 1e-16 of rounding; asserted
+    > 1e-6), the missing serial-robot property the thesis reports after (2.14).  Carrying
+    the closure through, X-ddot = J q-ddot + J-dot q-dot, gives M = M_th + N_th J:
+    the kernel's symmetric mass matrix, to 1e-12.  A from the NumPy energies of
+    test_forces.py (polarisation), J from the kernel."""
+    from test_forces import metric6
+
+    p = ROBOT_BY_NAME["autonox_rl5"]
+    q, x, _, _ = states(rod_model, p, n=40)
+    a = metric6("rod", p, np.concatenate([q, x], axis=-1))
+    jac = rod_model.jacobian(p, q, x)
+    jt = np.swapaxes(jac, -1, -2)
+    m_th = a[:, :3, :3] + jt @ a[:, 3:, :3]
+    n_th = a[:, :3, 3:] + jt @ a[:, 3:, 3:]
+    asym = fro(m_th - np.swapaxes(m_th, -1, -2)) / fro(m_th)
+    assert np.min(asym) > 1e-6, f"M_th is nearly symmetric: {np.min(asym):.2e}"
+    mass = rod_model.mass_matrix(p, q, x)
+    assert np.max(fro(m_th + n_th @ jac - mass) / fro(mass)) < 1e-12
