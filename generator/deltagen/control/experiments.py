@@ -73,7 +73,7 @@ class TrackingResult:
 
     setup: TrackingSetup
     plant_model: str
-    trajectory: PickPlaceConfig
+    trajectory: PickPlaceConfig | None
     scale: float
     t: np.ndarray
     q_ref: np.ndarray
@@ -113,12 +113,16 @@ def _error_table(kinds, q, x, q_ref, x_ref) -> list[dict]:
 
 def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) -> TrackingResult:
     """Simulate every controller of ``setup.kinds`` side by side on the benchmark
-    cycle (or ``traj``) and tabulate RMS and peak tracking errors (joints, plate)."""
+    cycle (or on ``traj``, for cycles x cycle_time seconds; then ``trajectory``
+    of the result is None) and tabulate RMS and peak tracking errors (joints,
+    plate)."""
     ctrl_model = generated_model(CONTROLLER_MODEL)
     plant_name = setup.plant_model or default_plant_model()
     plant_model = generated_model(plant_name)
-    pp, scale = benchmark_cycle(ctrl_model, setup.robot, setup.cycle_time)
-    traj = traj or pick_and_place(pp)
+    pp, scale = None, 1.0
+    if traj is None:
+        pp, scale = benchmark_cycle(ctrl_model, setup.robot, setup.cycle_time)
+        traj = pick_and_place(pp)
     p_ctrl = setup.robot.as_tuple()
     p_plant = replace(setup.robot, m_payload=setup.robot.m_payload + setup.payload_error).as_tuple()
     dt, n = setup.plant.dt, int(round(setup.cycles * setup.cycle_time / setup.plant.dt))
