@@ -6,7 +6,9 @@
   forward_dynamics, its d/dtau block against M^-1, and the implicit-function
   relation d q-ddot/d(q, q-dot) = -M^-1 d tau/d(q, q-dot);
 * the C library against NumPy; NaN and the base kernel's status where fk fails;
-* export_casadi writes Functions that load and evaluate to the kernels.
+* export_casadi writes Functions that load and evaluate to the kernels;
+* the single-precision deltaf_ flavour of the derivative, force and regressor
+  kernels stays within the float bound of the other deltaf_ kernels.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 import pytest
 
 import reference as ref
-from conftest import ROBOT_BY_NAME, DeltaParams, load_numpy_model, sample_states
+from conftest import ROBOT_BY_NAME, ROBOTS, DeltaParams, load_numpy_model, sample_states
 from deltagen import derivatives, kernels
 from test_rod import ROD_PATH
 
@@ -157,3 +159,34 @@ def test_cli_export(tmp_path):
     assert "CasADi Functions" in res.stdout
     files = sorted(p.name for p in tmp_path.glob("*.casadi"))
     assert "delta_rod_forearm_force.casadi" in files and len(files) >= 16
+
+
+class FloatParams(ctypes.Structure):
+    """struct deltaf_params: the twelve parameters as float, conventions order."""
+    _fields_ = [(name, ctypes.c_float) for name in ref.PARAM_NAMES]
+
+
+@pytest.mark.parametrize("kernel,size,last", [
+    ("inverse_dynamics_derivatives", 27, "qdd"), ("forward_dynamics_derivatives", 27, "tau"),
+    ("forearm_force", 3, "qdd"), ("regressor", 9, "qdd")])
+def test_single_precision_flavour(model, c_library, kernel, size, last):
+    """The deltaf_ flavour of the kernels of this issue against the double NumPy
+    kernels on every canonical robot: within 1e-4 of each output's scale, the
+    bound of the other deltaf_ kernels (measured <= 1.9e-6)."""
+    fn = getattr(c_library, f"deltaf_{kernel}_batch")
+    ptr = ctypes.c_void_p
+    fn.restype = ctypes.c_int
+    worst = 0.0
+    for name, p in ROBOTS:
+        q, _, qd, qdd = sample_states(model, p, 30, SEED + 4)
+        third = model.inverse_dynamics(p, q, qd, qdd) if last == "tau" else qdd
+        want = getattr(model, kernel)(p, q, qd, third).reshape(len(q), -1)
+        ins = [np.ascontiguousarray(a, dtype=np.float32) for a in (q, qd, third)]
+        out = np.full((len(q), size), 12345.0, dtype=np.float32)
+        status = fn(ctypes.byref(FloatParams(*p)), ctypes.c_size_t(len(q)),
+                    *[ptr(a.ctypes.data) for a in ins], ptr(out.ctypes.data))
+        assert status == 0, f"{kernel} {name}: status {status}"
+        err = np.max(np.abs(out - want) / np.max(np.abs(want), axis=-1, keepdims=True))
+        worst = max(worst, float(err))
+    print(f"deltaf_{kernel}: worst {worst:.1e}")
+    assert worst < 1e-4
