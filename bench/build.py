@@ -85,7 +85,7 @@ def compile_object(src: Path, out: Path, includes: list[Path], opt: str = OPT) -
 
 
 def build_contenders(build_dir: Path, sympy_source: Path, validation_source: Path,
-                     opt: str = OPT) -> Objects:
+                     opt: str = OPT, unvalidated_source: Path | None = None) -> Objects:
     """Objects of the emitted model, the hand-written, paper and SymPy contenders, and of
     the two pseudo-kernels (the wrapper's validation alone, the sin/cos floor)."""
     includes = [GENERATED_C, CSRC, build_dir]
@@ -95,6 +95,8 @@ def build_contenders(build_dir: Path, sympy_source: Path, validation_source: Pat
                "trig_floor": CSRC / "trig_floor.c",
                "paper": CSRC / "paper_numeric.c",
                "sympy": sympy_source}
+    if unvalidated_source is not None:
+        sources["unvalidated"] = unvalidated_source
     if "HAVE_FLOAT" in features():
         sources["float"] = GENERATED_C / "deltaf_model.c"
     with ThreadPoolExecutor(max_workers=2) as pool:  # two compilers at a time
@@ -117,10 +119,10 @@ def features() -> tuple[str, ...]:
 
 
 def link(build_dir: Path, main_source: Path, objects: list[Path], name: str,
-         extra: tuple[str, ...] = (), opt: str = OPT) -> Path:
+         extra: tuple[str, ...] = (), opt: str = OPT, defines: tuple[str, ...] = ()) -> Path:
     """Compile ``main_source`` with the same flags and link it with ``objects``."""
     exe = build_dir / name
-    run([compiler(), *flags(opt), *[f"-D{f}" for f in features()],
+    run([compiler(), *flags(opt), *[f"-D{f}" for f in (*features(), *defines)],
          f"-I{GENERATED_C}", f"-I{CSRC}", f"-I{build_dir}",
          str(main_source), *map(str, objects), "-o", str(exe), *extra, "-lm"])
     return exe

@@ -14,7 +14,7 @@ from .build import run
 # differentiates numerically: first differences are good to ~1e-8, second to ~1e-6;
 # the single-precision kernels get a loose bound, their error is measured in tests).
 AGREEMENT = {"handwritten": 1e-9, "sympy": 1e-9, "paper": 1e-5, "batch": 1e-12,
-             "float": 1e-2}
+             "unvalidated": 1e-12, "float": 1e-2}
 
 
 @dataclass(frozen=True)

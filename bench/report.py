@@ -29,7 +29,8 @@ def validation_line(t: CTimings, how: str = "") -> str:
     how = f"; {how}" if how else ""
     return (f"Parts of the time, timed chunk by chunk beside `inverse_dynamics`: the "
             f"contract's validation alone (the wrapper's parameter rules, input finiteness, "
-            f"status and NaN store without the model{how}) {val.fmt()} ns per call, "
+            f"status and NaN store without the model{how}; alone it cannot overlap with "
+            f"the model, so this bounds its share from above) {val.fmt()} ns per call, "
             f"{val_share.fmt(2)} of the emitted `inverse_dynamics`; sin and cos of the three "
             f"joint angles alone (one sincos each, needed by every kernel of q) "
             f"{floor.fmt()} ns, {floor_share.fmt(2)}.")
@@ -197,14 +198,26 @@ def size_table(names: list[str], functions: dict[str, dict[str, int]]) -> list[s
 
 
 def _without_validation(t: CTimings, kernel: str) -> str:
-    """(emitted − its wrapper's validation alone) ÷ hand-written, per repetition."""
-    parts = [t.ns.get((kernel, c)) for c in ("emitted", VALIDATION, "handwritten")]
-    if not all(parts):
+    """The emitted kernel without the contract's validation ÷ hand-written (measured)."""
+    r = t.ratio(kernel, "unvalidated", "handwritten")
+    if r is None:
         return ""
-    em, val, hand = (np.asarray(v) for v in parts)
-    r = Spread.of((em - val) / hand)
-    return (f"; without the wrapper's validation (timed beside it) it would be "
-            f"{r.fmt(2)}×")
+    return f"; the same kernel without the contract's validation: {r.fmt(2)}×"
+
+
+def unvalidated_line(t: CTimings) -> str:
+    """Every kernel's ratio to the hand-written code with and without the validation."""
+    cells = []
+    for kernel in kernels(t):
+        r, full = t.ratio(kernel, "unvalidated", "handwritten"), _ratio(t, kernel, "handwritten")
+        if r is not None and full is not None:
+            cells.append(f"`{kernel}` {full.median:.2f} → {r.median:.2f}")
+    if not cells:
+        return ""
+    return ("- emitted ÷ hand-written, with → without the contract's validation (the emitted "
+            "file with its parameter rules and finiteness checks of parameters, inputs and "
+            "outputs removed, timed beside the others; its model checks stay): "
+            + ", ".join(cells))
 
 
 def targets_section(t: CTimings | None, later: dict[str, str]) -> list[str]:
@@ -225,5 +238,8 @@ def targets_section(t: CTimings | None, later: dict[str, str]) -> list[str]:
         if others:
             lines.append(f"- every other kernel ≤ 1.0× hand-written: {len(met)} of "
                          f"{len(others)} met ({', '.join(f'`{k}`' for k in met) or 'none'})")
+        line = unvalidated_line(t)
+        if line:
+            lines.append(line)
     lines += [f"- {name}: {value}" for name, value in later.items()]
     return lines + [""]

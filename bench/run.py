@@ -124,11 +124,14 @@ def c_part(cfg: Config, work: Path, model) -> tuple[ctiming.CTimings, build.Obje
     st = states.sample(model, cfg.robot, cfg.c_states, cfg.seed)
     states_file = st.write(work / "states.bin")
     _, sympy_src = sympy_c.write_sources(specs.model_spec(), work, validation.emitted_prelude())
-    validation_src, how = validation.replica_source(work)
-    objs = build.build_contenders(work, sympy_src, validation_src, cfg.opt)
+    validation_src, have, how = validation.replica_sources(work)
+    unvalidated = validation.unvalidated_source(work)
+    objs = build.build_contenders(work, sympy_src, validation_src, cfg.opt, unvalidated)
     objs.notes["validation"] = how
+    defines = (("HAVE_REPLICAS",) if set(have) == set(validation.KERNELS) else ()) + (
+        ("HAVE_UNVALIDATED",) if unvalidated else ())
     exe = build.link(work, build.CSRC / "harness.c", list(objs.paths.values()), "harness",
-                     opt=cfg.opt)
+                     opt=cfg.opt, defines=defines)
     return ctiming.run_harness(exe, states_file, cfg.c_reps, list(cfg.kernels)), objs
 
 

@@ -1,11 +1,13 @@
-"""The emitted wrapper's validation alone, as a function ``contract_checks``.
+"""The emitted wrappers' validation alone, as functions ``vr_<kernel>``.
 
-Extracted from generated/c/delta_model.c itself, so that it follows the
+Extracted from generated/c/delta_model.c itself, so that they follow the
 template: the file's prelude (helpers, parameter rules, store) and the body of
-``delta_inverse_dynamics`` with the core replaced by copying the inputs and the
-status function by one threshold test over its check values.  When the emitted
-file no longer has that shape, bench/csrc/contract_checks.c (a hand replica of
-the first template) is used instead.
+each public kernel ``delta_<kernel>`` with its core replaced by copying the
+first input into the outputs and its status function by one threshold test
+over the check values.  Timed beside each kernel, ``vr_<kernel>`` is the share
+of its time that the public contract costs.  A kernel whose wrapper no longer
+has that shape gets no replica (and, for inverse dynamics,
+bench/csrc/contract_checks.c, a hand replica of the first template, stands in).
 """
 
 from __future__ import annotations
@@ -15,43 +17,89 @@ from pathlib import Path
 
 from .build import CSRC, GENERATED_C
 
-_WRAPPER = re.compile(r"^int delta_inverse_dynamics\(.*?^\}\n", re.S | re.M)
-_CORE = re.compile(r"\(void\)delta_inverse_dynamics_core\(arg, res\);")
-_STATUS = re.compile(r"status = delta_inverse_dynamics_status\(chk\);")
-_NCHK = re.compile(r"double chk\[(\d+)\];")
-
-
+KERNELS = ("ik", "fk", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix", "coriolis",
+           "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics")
 _HELPERS = ("static int all_finite(const double *v, int n)",
             "static int all_at_least(const double *v, int n, double threshold)",
             "static int load_params(const delta_params *p, double pv[12])")
 
 
-def emitted_prelude() -> str | None:
+def _emitted_text() -> str:
+    return (GENERATED_C / "delta_model.c").read_text(encoding="utf-8")
+
+
+def emitted_prelude(text: str | None = None) -> str | None:
     """The emitted file's helpers (finiteness, thresholds, parameter rules), or None when
     it no longer has them under these signatures."""
-    text = (GENERATED_C / "delta_model.c").read_text(encoding="utf-8")
+    text = _emitted_text() if text is None else text
     marker = text.find("\n/* ---- ")
     prelude = text[:marker] if marker >= 0 else ""
     return prelude if all(h in prelude for h in _HELPERS) else None
 
 
-def replica_source(build_dir: Path) -> tuple[Path, str]:
-    """(source file, how it was made) of ``contract_checks``."""
-    text = (GENERATED_C / "delta_model.c").read_text(encoding="utf-8")
-    wrapper, nchk = _WRAPPER.search(text), _NCHK.search(text)
-    marker = text.find("\n/* ---- ")
-    if wrapper is None or nchk is None or marker < 0:
-        return CSRC / "contract_checks.c", "a hand replica of the wrapper"
-    body = wrapper.group(0).replace("int delta_inverse_dynamics(", "int contract_checks(", 1)
-    n = int(nchk.group(1))
-    copy = ("out[0] = q[0]; out[1] = qd[1]; out[2] = qdd[2]; (void)arg; (void)res; "
-            f"{{ int j_; for (j_ = 0; j_ < {n}; ++j_) chk[j_] = 1.0; }}")
-    body, hits_core = _CORE.subn(copy, body)
-    body, hits_status = _STATUS.subn(
-        f"status = all_at_least(chk, {n}, 0.0) ? DELTA_OK : DELTA_SINGULAR;", body)
+def replica(text: str, kernel: str) -> str | None:
+    """The wrapper of ``delta_<kernel>`` without its model, as ``vr_<kernel>``, or None."""
+    wrapper = re.search(rf"^int delta_{kernel}\(.*?^\}}\n", text, re.S | re.M)
+    if wrapper is None:
+        return None
+    body = wrapper.group(0)
+    nout, nchk = re.search(r"double out\[(\d+)\];", body), re.search(r"double chk\[(\d+)\];", body)
+    if nout is None or nchk is None:
+        return None
+    n, m = int(nout.group(1)), int(nchk.group(1))
+    copy = (f"{{ int j_; for (j_ = 0; j_ < {n}; ++j_) out[j_] = arg[1][j_ % 3]; "
+            f"for (j_ = 0; j_ < {m}; ++j_) chk[j_] = 1.0; }} (void)res;")
+    body, hits_core = re.subn(rf"\(void\)delta_{kernel}_core\(arg, res\);", copy, body)
+    body, hits_status = re.subn(
+        rf"status = delta_{kernel}_status\(chk\);",
+        f"status = all_at_least(chk, {m}, 0.0) ? DELTA_OK : DELTA_SINGULAR;", body)
     if hits_core != 1 or hits_status != 1:
-        return CSRC / "contract_checks.c", "a hand replica of the wrapper"
-    out = build_dir / "contract_checks.c"
+        return None
+    return body.replace(f"int delta_{kernel}(", f"int vr_{kernel}(", 1)
+
+
+def replica_sources(build_dir: Path) -> tuple[Path, tuple[str, ...], str]:
+    """(source file, kernels that have a replica, how it was made).
+
+    The source defines ``vr_<kernel>`` for the kernels listed, and always
+    ``contract_checks`` (the inverse-dynamics replica, or the hand one)."""
+    text = _emitted_text()
+    prelude = emitted_prelude(text)
+    bodies = {k: replica(text, k) for k in KERNELS} if prelude else {}
+    have = tuple(k for k, b in bodies.items() if b)
+    if "inverse_dynamics" not in have:
+        return CSRC / "contract_checks.c", (), "a hand replica of the wrapper"
+    alias = ("int contract_checks(const delta_params *p, const double a[3], const double b[3], "
+             "const double c[3], double out[3]) { return vr_inverse_dynamics(p, a, b, c, out); }\n")
+    out = build_dir / "validation_replicas.c"
     out.write_text("/* Generated by bench/validation.py from generated/c/delta_model.c. */\n"
-                   + text[:marker] + "\n\n" + body, encoding="utf-8")
-    return out, "extracted from the emitted `delta_inverse_dynamics` wrapper"
+                   + prelude + '\n#include "reference_c.h"\n\n'
+                   + "\n".join(bodies[k] for k in have) + "\n" + alias, encoding="utf-8")
+    return out, have, "extracted from the emitted wrappers"
+
+
+_RULE = re.compile(r"^[ \t]*if \(!\(p->[^\n]*\)\) return DELTA_BAD_INPUT;\n", re.M)
+_PARAMS_FINITE = "    if (!all_finite(pv, 12)) return DELTA_BAD_INPUT;\n"
+_INPUT_FINITE = re.compile(r" \|\| !all_finite\(\w+, 3\)\)")
+_OUTPUT_FINITE = re.compile(r"^[ \t]*if \(status == DELTA_OK && !all_finite\(out, \d+\)\) "
+                            r"status = DELTA_SINGULAR;\n", re.M)
+_NAME = re.compile(r"\bdelta_(?!params\b|model\.h\b|common\.h\b)(\w+)")
+
+
+def unvalidated_source(build_dir: Path) -> Path | None:
+    """A copy of the emitted file without the contract's validation (parameter rules,
+    finiteness of parameters, inputs and outputs; the model's own reachability and
+    singularity checks stay), its functions renamed ``nv_<kernel>``; None when the
+    file no longer has the expected shape."""
+    text = _emitted_text()
+    text, rules = _RULE.subn("", text)
+    finite = text.count(_PARAMS_FINITE)
+    text = text.replace(_PARAMS_FINITE, "")
+    text, inputs = _INPUT_FINITE.subn(")", text)
+    text, outputs = _OUTPUT_FINITE.subn("", text)
+    if not (rules and finite == 1 and inputs and outputs):
+        return None
+    out = build_dir / "unvalidated.c"
+    out.write_text("/* Generated by bench/validation.py: generated/c/delta_model.c without the "
+                   "contract's validation. */\n" + _NAME.sub(r"nv_\1", text), encoding="utf-8")
+    return out

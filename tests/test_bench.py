@@ -30,7 +30,7 @@ def quick_run(tmp_path_factory, work_dir):
 def test_every_kernel_is_timed_for_every_c_contender(quick_run):
     res, _ = quick_run
     for kernel in KERNELS:
-        for contender in ("emitted", "handwritten", "sympy"):
+        for contender in ("emitted", "handwritten", "sympy", "unvalidated"):
             assert len(res.c.ns[(kernel, contender)]) == res.config.c_reps, (kernel, contender)
         assert len(res.c.latency[(kernel, "emitted")]) == res.config.c_reps, kernel
     assert ("coriolis_matrix", "paper") not in res.c.ns

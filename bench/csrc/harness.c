@@ -38,12 +38,14 @@
 #endif
 
 enum { IN_Q, IN_X, IN_QD, IN_QDD, IN_TAU, N_IN };
-/* C_VALID and C_TRIG are not kernels but parts of one, timed beside inverse dynamics
- * only: the emitted wrapper's validation alone, and sin/cos of the three angles alone. */
-enum { C_EMITTED, C_HAND, C_PAPER, C_SYMPY, C_VALID, C_TRIG, C_BATCH, C_FLOAT, N_CONTENDERS };
+/* C_VALID and C_TRIG are not kernels but parts of one: the emitted wrapper's validation
+ * alone (beside every kernel with -DHAVE_REPLICAS, else beside inverse dynamics only),
+ * and sin/cos of the three angles alone (beside inverse dynamics). */
+enum { C_EMITTED, C_HAND, C_PAPER, C_SYMPY, C_VALID, C_TRIG, C_NOVAL, C_BATCH, C_FLOAT,
+       N_CONTENDERS };
 static const char *CONTENDER_NAMES[N_CONTENDERS] = {"emitted", "handwritten", "paper", "sympy",
-                                                    "validation", "trig_floor", "batch",
-                                                    "float"};
+                                                    "validation", "trig_floor", "unvalidated",
+                                                    "batch", "float"};
 
 typedef int (*fn1)(const delta_params *, const double *, double *);
 typedef int (*fn2)(const delta_params *, const double *, const double *, double *);
@@ -82,15 +84,25 @@ typedef struct kernel {
 #else
 #define FLOAT(k, m)
 #endif
+#ifdef HAVE_REPLICAS
+#define VALID(k, m) , [C_VALID] = {.m = vr_##k}
+#else
+#define VALID(k, m)
+#endif
+#ifdef HAVE_UNVALIDATED /* the emitted kernels without the contract's validation */
+#define NOVAL(k, m) , [C_NOVAL] = {.m = nv_##k}
+#else
+#define NOVAL(k, m)
+#endif
 
 #define ROW1(k, a, n) {#k, 1, {a, 0, 0}, n, \
-    {{.f1 = delta_##k}, {.f1 = hw_##k}, {.f1 = paper_##k}, {.f1 = sy_##k}}, \
+    {{.f1 = delta_##k}, {.f1 = hw_##k}, {.f1 = paper_##k}, {.f1 = sy_##k} VALID(k, f1) NOVAL(k, f1)}, \
     BATCH(k, b1) FLOAT(k, f1)}
 #define ROW2(k, a, b, n) {#k, 2, {a, b, 0}, n, \
-    {{.f2 = delta_##k}, {.f2 = hw_##k}, {.f2 = paper_##k}, {.f2 = sy_##k}}, \
+    {{.f2 = delta_##k}, {.f2 = hw_##k}, {.f2 = paper_##k}, {.f2 = sy_##k} VALID(k, f2) NOVAL(k, f2)}, \
     BATCH(k, b2) FLOAT(k, f2)}
 #define ROW3(k, a, b, c, n) {#k, 3, {a, b, c}, n, \
-    {{.f3 = delta_##k}, {.f3 = hw_##k}, {.f3 = paper_##k}, {.f3 = sy_##k}}, \
+    {{.f3 = delta_##k}, {.f3 = hw_##k}, {.f3 = paper_##k}, {.f3 = sy_##k} VALID(k, f3) NOVAL(k, f3)}, \
     BATCH(k, b3) FLOAT(k, f3)}
 
 static const kernel KERNELS[] = {
@@ -103,12 +115,14 @@ static const kernel KERNELS[] = {
     ROW3(coriolis, IN_Q, IN_X, IN_QD, 3),
     {"coriolis_matrix", 3, {IN_Q, IN_X, IN_QD}, 9,
      {{.f3 = delta_coriolis_matrix}, {.f3 = hw_coriolis_matrix}, {.f3 = NULL},
-      {.f3 = sy_coriolis_matrix}}, BATCH(coriolis_matrix, b3) FLOAT(coriolis_matrix, f3)},
+      {.f3 = sy_coriolis_matrix} VALID(coriolis_matrix, f3) NOVAL(coriolis_matrix, f3)},
+     BATCH(coriolis_matrix, b3) FLOAT(coriolis_matrix, f3)},
     ROW2(gravity, IN_Q, IN_X, 3),
     {"inverse_dynamics", 3, {IN_Q, IN_QD, IN_QDD}, 3,
      {{.f3 = delta_inverse_dynamics}, {.f3 = hw_inverse_dynamics},
       {.f3 = paper_inverse_dynamics}, {.f3 = sy_inverse_dynamics}, {.f3 = contract_checks},
-      {.f3 = trig_floor}}, BATCH(inverse_dynamics, b3) FLOAT(inverse_dynamics, f3)},
+      {.f3 = trig_floor} NOVAL(inverse_dynamics, f3)},
+     BATCH(inverse_dynamics, b3) FLOAT(inverse_dynamics, f3)},
     ROW3(forward_dynamics, IN_Q, IN_QD, IN_TAU, 3),
 };
 #define N_KERNELS (sizeof KERNELS / sizeof KERNELS[0])

@@ -46,6 +46,10 @@
 
 BENCH_DECLARE(hw_)
 BENCH_DECLARE(paper_)
+/* The emitted wrappers without their model, and the emitted kernels without the
+ * contract's validation (bench/validation.py writes both). */
+BENCH_DECLARE(vr_)
+BENCH_DECLARE(nv_)
 
 /* The emitted wrapper's validation alone (contract_checks.c). */
 int contract_checks(const delta_params *p, const double a[3], const double b[3],
