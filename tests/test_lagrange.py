@@ -94,7 +94,8 @@ def test_rod_metric_matches_hand_calculation():
 
 
 def test_energy_model_rejects_bad_bodies():
-    """A kinetic energy with a linear term or a potential with a rate is refused by name."""
+    """A kinetic energy with a linear term, a potential with a rate, or an energy
+    with a symbol the kernels cannot bind is refused by name."""
     linear = lagrange.Body("pusher", QD[0] * sp.Symbol("k") + QD[1] ** 2, sp.Integer(0))
     with pytest.raises(ValueError, match="pusher.*quadratic"):
         lagrange.check_body(linear)
@@ -102,6 +103,9 @@ def test_energy_model_rejects_bad_bodies():
     with pytest.raises(ValueError, match="drag.*potential.*xd1"):
         lagrange.check_body(moving)
     lagrange.check_body(lagrange.Body("fine", Q[0] * QD[0] * XD[2], X[2] ** 2))
+    stray = lagrange.Body("spring", QD[0] ** 2, sp.Symbol("k_spring") * Q[0] ** 2)
+    with pytest.raises(ValueError, match="spring.*potential.*unknown symbol.*k_spring"):
+        lagrange.metric(lagrange.EnergyModel("custom", (stray,), (), lambda prog: {}))
 
 
 @pytest.mark.parametrize("robot_id", ROBOT_IDS[:1])

@@ -96,8 +96,22 @@ def check_body(body: Body) -> None:
                          "homogeneous quadratic form in (q-dot, X-dot)")
 
 
+def check_symbols(model: EnergyModel) -> None:
+    """Raise ValueError naming the body and symbol if an energy uses a symbol other
+    than q, q-dot, X, X-dot, the twelve parameters and the model's placeholders."""
+    known = set(Y) | set(YD) | set(PARAMS.vec) | set(model.placeholders)
+    for body in model.bodies:
+        for label, e in (("kinetic", body.kinetic), ("potential", body.potential)):
+            unknown = sorted(map(str, e.free_symbols - known))
+            if unknown:
+                raise ValueError(f"body {body.name!r}: {label} energy uses unknown symbol(s) "
+                                 f"{', '.join(unknown)}; known: q, qd, x, xd, the parameters "
+                                 "and the placeholders")
+
+
 def metric(model: EnergyModel) -> tuple[sp.Matrix, sp.Expr]:
     """A(y) = d^2 T / dy-dot^2 (6, 6) and V(y) of the whole robot, raw SymPy."""
+    check_symbols(model)
     for body in model.bodies:
         check_body(body)
     kinetic = sum((b.kinetic for b in model.bodies), sp.Integer(0))
