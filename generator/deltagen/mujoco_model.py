@@ -13,6 +13,7 @@ closure constraints and does its own dynamics.  Two flavours, one per model:
   with m_nt, forearms massless: a spatial tendon between elbow and plate site
   whose length an equality holds at l_b.
 
+Needs the ``mujoco`` package (a test dependency: ``pip install -e '.[test]'``).
 Contacts are off; gravity is (0, 0, -g); motor i is actuator i (torque, N m,
 no limits).  MuJoCo's constraints are soft (a spring-damper of time constant
 ``solref[0]`` pulls the loops closed, and a share 1 - solimp[0] of the
