@@ -190,15 +190,32 @@ def update_readme(path, table: str) -> bool:
     return True
 
 
+def _arguments(ap) -> None:
+    ap.add_argument("--update-readme", action="store_true", help="rewrite the table in README.md")
+    ap.add_argument("--figure", help="also draw the torque differences into this PNG")
+
+
+def add_command(sub) -> None:
+    """``deltagen lumping``: the lumped-against-rod table (and figure) of the README."""
+    help_ = "torque error of Codourey's lumping against the rod model, on the presets"
+    sp_ = sub.add_parser("lumping", help=help_, description=help_)
+    _arguments(sp_)
+    sp_.set_defaults(func=_run)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print the table; --update-readme writes it into README.md, --figure draws a PNG."""
     import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m deltagen.lumping",
+                                 description=__doc__.splitlines()[0])
+    _arguments(ap)
+    return _run(ap.parse_args(argv))
+
+
+def _run(args) -> int:
     from pathlib import Path
 
-    ap = argparse.ArgumentParser(prog="python -m deltagen.lumping", description=__doc__.splitlines()[0])
-    ap.add_argument("--update-readme", action="store_true", help="rewrite the table in README.md")
-    ap.add_argument("--figure", help="also draw the torque differences into this PNG")
-    args = ap.parse_args(argv)
     table = markdown_table(preset_rows())
     print(table)
     if args.figure:
