@@ -37,12 +37,12 @@ def mujoco_paths() -> tuple[Path, Path]:
     return root / "include", libs[-1]
 
 
-def build_exe(work: Path) -> Path:
+def build_exe(work: Path, opt: str = build.OPT) -> Path:
     include, lib = mujoco_paths()
     emitted = build.compile_object(build.GENERATED_C / "delta_model.c", work / "emitted_mj.o",
-                                   [build.GENERATED_C])
+                                   [build.GENERATED_C], opt)
     return build.link(work, build.CSRC / "mujoco_bench.c", [emitted], "mujoco_bench",
-                      extra=(f"-I{include}", str(lib), f"-Wl,-rpath,{lib.parent}"))
+                      extra=(f"-I{include}", str(lib), f"-Wl,-rpath,{lib.parent}"), opt=opt)
 
 
 # MuJoCo flavours: (integrator, solref, solimp); stiff = the project peer's defaults.
@@ -104,11 +104,12 @@ def evaluation(exe: Path, xml: Path, states_file: Path, reps: int, check: bool =
     return Spread.of(ns["mj_forward"]), Spread.of(ns["emitted"]), ratio, agree
 
 
-def simulate(exe: Path, xml: Path, states_file: Path, model, p) -> list[SimRecord]:
+def simulate(exe: Path, xml: Path, states_file: Path, model, p, t_end: float = T_END
+             ) -> list[SimRecord]:
     x0 = model.fk(p, Q0)
     tau = model.gravity(p, Q0, x0)
     args = [f"{v:.17g}" for v in (*Q0, *QD0, *tau)]
-    text = build.run([str(exe), "sim", str(xml), str(states_file), *args, str(T_END)]).stdout
+    text = build.run([str(exe), "sim", str(xml), str(states_file), *args, str(t_end)]).stdout
     return parse_sim(text)
 
 
@@ -120,7 +121,7 @@ def matching_step(records: list[SimRecord], target_err: float) -> SimRecord | No
 
 
 def section(cfg, work, model, res) -> list[str]:
-    exe = build_exe(work)
+    exe = build_exe(work, cfg.opt)
     states_file = work / "states.bin"
     evals, sims = {}, {}
     for name in FLAVOURS:

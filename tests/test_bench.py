@@ -7,6 +7,8 @@ that the report has its tables.
 
 from __future__ import annotations
 
+import importlib
+
 import pytest
 
 from deltagen.cli_bench import load_bench
@@ -82,3 +84,22 @@ def test_contenders_agree_on_other_robots(quick_run, work_dir, tmp_path, preset)
     st = run.states.sample(generated_model("delta_model"), p, 32, seed=7)
     timings = run.ctiming.run_harness(work_dir / "harness", st.write(tmp_path / "s.bin"), 1)
     assert timings.states == 32 and timings.agreement
+
+
+def test_mujoco_harness_runs(quick_run, work_dir):
+    """The MuJoCo part on the quick run's states: per evaluation (which asserts that the
+    stiff MuJoCo model agrees with the emitted dynamics at rest) and a short free motion."""
+    run = load_bench()
+    mb = importlib.import_module(run.__package__ + ".mujoco_bench")
+    from deltagen.runtime import generated_model
+
+    res, _ = quick_run
+    exe = mb.build_exe(work_dir, "-O0")
+    xml = work_dir / "stiff.xml"
+    xml.write_text(mb.mjcf_text(res.config.robot, "stiff"), encoding="utf-8")
+    mj, em, ratio, agree = mb.evaluation(exe, xml, work_dir / "states.bin", 1)
+    assert mj.median > 0 and em.median > 0 and agree["mj_forward_at_rest"] < 1e-3
+    records = mb.simulate(exe, xml, work_dir / "states.bin", generated_model("delta_model"),
+                          res.config.robot, t_end=0.02)
+    assert {r.integrator for r in records} == {"mj_step", "rk4_emitted"}
+    assert mb.matching_step(records, next(r.err for r in records if r.integrator == "mj_step"))
