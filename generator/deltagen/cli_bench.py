@@ -74,7 +74,8 @@ def add_command(subparsers) -> None:
     sp_.add_argument("--c-only", action="store_true",
                      help="only the C kernels (about 30 s: the loop for tuning the emitted code)")
     sp_.add_argument("--opt", help="optimisation flags for every contender instead of -O2, "
-                     "e.g. '-O3 -march=native' (issue 7's targets are at -O2)")
+                     "e.g. --opt=-O3 or --opt='-O3 -march=native' (issue 7's targets are "
+                     "at -O2)")
     sp_.add_argument("--kernels", help="comma-separated C kernels to time (default: all)")
     sp_.add_argument("--preset", help="robot preset (default: autonox_rl5, the RL5 of the "
                      "conventions file); see `deltagen presets`")
