@@ -19,6 +19,11 @@ base parameters pi = (I_a, m_p, m_forearm, m_a r_a) with m_a r_a = l_a (m_arm/2
 + m_elbow): they are the placeholders of the energy model and the columns of
 the identification regressor.  The kinematics kernels are those of the lumped
 model; the dynamics kernels come out of the general Lagrange path (lagrange.py).
+
+``model_from_energies(energy, prefix, module, title)`` does the same for any
+``lagrange.EnergyModel``: a user who describes other bodies (a forearm with
+heavy end fittings, a tool on the plate) gets the full kernel set, ready for
+the emitters.
 """
 
 from __future__ import annotations
