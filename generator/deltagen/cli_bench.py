@@ -55,7 +55,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         changes["kernels"] = names
     if args.preset:
         changes.update(robot=load_preset(args.preset).as_tuple(), robot_name=args.preset)
-    run.main(replace(cfg, **changes), out=Path(args.out))
+    res = run.main(replace(cfg, **changes), out=Path(args.out))
+    print("\n".join(run.report.targets_section(res.c, res.targets)))
     print(f"wrote {args.out}")
     return 0
 
