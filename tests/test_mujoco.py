@@ -248,3 +248,18 @@ def test_bad_states_are_refused():
         sim.set_state(np.zeros(3), np.zeros(2))
     with pytest.raises(RuntimeError, match="loops do not close"):
         sim.set_state(np.array([0.0, np.pi, 0.0]), np.zeros(3))
+
+
+def test_massless_forearms_need_the_lumped_flavour():
+    """The rod flavour refuses m_forearm = 0 by name; the lumped flavour (tendons)
+    simulates it and follows the emitted lumped model."""
+    p = ROBOT_BY_NAME["autonox_rl5"]
+    light = p[:6] + (0.0,) + p[7:]
+    with pytest.raises(ValueError, match="m_forearm = 0.0 kg.*kind='lumped'"):
+        mm.mjcf(light, "rod")
+    sim = mm.DeltaSim(light, "lumped")
+    q0, qd0 = np.full(3, 0.4), np.zeros(3)
+    traj = sim.simulate(q0, qd0, lambda t, q, qd: np.zeros(3), 0.1, every=5)
+    mod = load_numpy_model()
+    ref = reference_rk4(mod, light, q0, qd0, lambda t: np.zeros(3), t_end=0.1)
+    assert np.max(np.abs(traj.q - ref)) < TRAJ_TOL

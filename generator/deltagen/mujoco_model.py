@@ -90,11 +90,11 @@ def _arm(r: RobotParams, i: int, kind: str) -> str:
             _arm_inertial(mass, com, r.l_a ** 2 * second),
             f'<site name="elbow{i}" pos="{r.l_a!r} 0 0"/>']
     if kind == "rod":
-        i_rod = max(r.m_forearm * r.l_b ** 2 / 12.0, 1e-12)
+        i_rod = r.m_forearm * r.l_b ** 2 / 12.0
         body += [f'<body name="forearm{i}" pos="{r.l_a!r} 0 0">',
                  f'<joint name="u{i}a" type="hinge" axis="0 1 0"/>',
                  f'<joint name="u{i}b" type="hinge" axis="1 0 0"/>',
-                 f'<inertial pos="0 0 {-r.l_b / 2!r}" mass="{max(r.m_forearm, 1e-9)!r}" '
+                 f'<inertial pos="0 0 {-r.l_b / 2!r}" mass="{r.m_forearm!r}" '
                  f'diaginertia="{i_rod!r} {i_rod!r} {1e-9 * i_rod!r}"/>',
                  f'<site name="end{i}" pos="0 0 {-r.l_b!r}"/>', '</body>']
     return "\n".join(body + ["</body>"])
@@ -133,10 +133,16 @@ def _closures(r: RobotParams, kind: str, opt: SimOptions) -> str:
 
 def mjcf(robot: RobotParams | Sequence[float], kind: str = "rod",
          options: SimOptions = SimOptions()) -> str:
-    """The MJCF text of the Delta ``robot`` as model ``kind`` ("rod" or "lumped")."""
+    """The MJCF text of the Delta ``robot`` as model ``kind`` ("rod" or "lumped").
+
+    ValueError for an unknown kind, or for the rod flavour of massless forearms.
+    """
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r}: must be one of {', '.join(KINDS)}")
     r = _robot(robot)
+    if kind == "rod" and not r.m_forearm > 0:
+        raise ValueError(f"m_forearm = {r.m_forearm!r} kg: the rod flavour needs forearms with "
+                         "mass (MuJoCo bodies); use kind='lumped' for massless forearms")
     motors = "\n".join(f'<motor name="motor{i}" joint="q{i}" gear="1"/>' for i in range(3))
     return "\n".join([
         f'<mujoco model="delta_{kind}">',
