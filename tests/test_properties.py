@@ -35,6 +35,9 @@ def robots(draw):
 
 
 angles = st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3).map(np.array)
+# Where elbows-out assemblies live on every robot (arms from 30 deg up to 70 deg down):
+# drawing there keeps the round-trip test from discarding most examples.
+working_angles = st.lists(st.floats(-0.5, 1.2), min_size=3, max_size=3).map(np.array)
 
 
 @SETTINGS
@@ -69,7 +72,7 @@ def test_ik_fails_exactly_where_an_arm_cannot_reach(model, p, x):
 
 
 @SETTINGS
-@given(p=robots(), q=angles)
+@given(p=robots(), q=working_angles)
 def test_ik_of_fk_returns_q_for_elbows_out_angles(model, p, q):
     x, status = model.fk_with_status(p, q)
     assume(status == model.OK)
