@@ -182,3 +182,28 @@ def test_identification_from_a_measured_cycle(models, kind):
     truth = idn.base_parameters(energy, p)
     assert fit.condition < 100
     assert np.all(np.abs(fit.estimate - truth) < 4.0 * fit.std_error), fit.report()
+
+
+def test_friction_is_identified_beside_the_base_parameters(models):
+    """Rod-model torques plus joint friction (f_v = 2 N m s/rad, f_c = 3 N m) and 1 %
+    noise on the RL5: without friction columns the residual is far above the noise
+    and the estimates are off by more than 5 % (measured: residual 14 %, m_f off
+    by 24 %); with them the residual is the noise and every parameter, friction
+    included, lies within 4 standard errors of the truth."""
+    mod, energy = models["rod"]
+    p = ROBOT_BY_NAME["autonox_rl5"]
+    q, _, qd, qdd = sample_states(mod, p, N, SEED + 6)
+    tau = mod.inverse_dynamics(p, q, qd, qdd) + 2.0 * qd + 3.0 * np.sign(qd)
+    rng = np.random.default_rng(SEED + 7)
+    tau = tau + rng.normal(0.0, 0.01 * np.sqrt(np.mean(tau ** 2)), tau.shape)
+    names = idn.parameter_names(energy)
+    truth = idn.base_parameters(energy, p)
+    plain = idn.identify_with_model(mod, p, q, qd, qdd, tau, names)
+    fit = idn.identify_with_model(mod, p, q, qd, qdd, tau, names, friction=True)
+    print(f"{plain.report()}\n{fit.report()}")
+    assert plain.relative_residual > 5 * fit.relative_residual
+    assert np.max(np.abs(plain.estimate - truth) / truth) > 0.05
+    assert 0.008 < fit.relative_residual < 0.012
+    assert fit.names[-2:] == idn.FRICTION_NAMES
+    want = np.concatenate([truth, [2.0, 3.0]])
+    assert np.all(np.abs(fit.estimate - want) < 4 * fit.std_error), fit.report()

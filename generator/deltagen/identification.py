@@ -16,6 +16,9 @@ show by the rank of stacked regressors.
 ``identify`` stacks sampled (Y, tau), scales the columns to unit norm, solves
 the least-squares problem by SVD and reports the condition number, the
 residual and the standard errors (sigma^2 (W^T W)^-1, sigma^2 = |r|^2/(n - k)).
+A built robot's torques also carry joint friction, which the rigid-body
+models lack: ``identify_with_model(..., friction=True)`` fits a viscous and a
+Coulomb coefficient beside pi.
 """
 
 from __future__ import annotations
@@ -147,10 +150,27 @@ def identify(regressor, tau, names: tuple[str, ...]) -> Identification:
                           float(np.linalg.norm(r) / np.linalg.norm(rhs)), len(t))
 
 
-def identify_with_model(module, p, q, qd, qdd, tau, names: tuple[str, ...]) -> Identification:
+FRICTION_NAMES = ("f_viscous", "f_coulomb")
+
+
+def friction_columns(qd) -> np.ndarray:
+    """Regressor columns of joint friction tau_f = f_v q-dot + f_c sign(q-dot), the
+    same f_v (N m s/rad) and f_c (N m) on every motor: (n, 3, 2).  A built robot's
+    torques carry it; the rigid-body models do not."""
+    qd = np.asarray(qd, dtype=float)
+    return np.stack([qd, np.sign(qd)], axis=-1)
+
+
+def identify_with_model(module, p, q, qd, qdd, tau, names: tuple[str, ...],
+                        friction: bool = False) -> Identification:
     """``identify`` with Y from an emitted module's ``regressor`` kernel.
 
     p: the twelve parameters; only the geometry and g enter Y (masses may be any
-    valid guess).  q, qd, qdd, tau: (n, 3) samples of a trajectory.
+    valid guess).  q, qd, qdd, tau: (n, 3) samples of a trajectory.  friction:
+    also fit f_v and f_c (``friction_columns``), appended to the names.
     """
-    return identify(module.regressor(p, q, qd, qdd), tau, names)
+    y = module.regressor(p, q, qd, qdd)
+    if friction:
+        return identify(np.concatenate([y, friction_columns(qd)], axis=-1), tau,
+                        tuple(names) + FRICTION_NAMES)
+    return identify(y, tau, names)
