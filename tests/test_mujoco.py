@@ -226,9 +226,8 @@ def test_forces_along_a_trajectory(modules, kind):
     for k in range(1, 2001):
         sim.step(torque(k * sim.model.opt.timestep))
         if k % 500 == 0:
-            mujoco.mj_forward(sim.model, sim.data)
             q, qd = sim.joint_state()
-            f = mod.forearm_force(p, q, qd, sim.data.qacc[sim._arm_dof])
+            f = mod.forearm_force(p, q, qd, sim.joint_accelerations())
             worst = max(worst, float(np.max(np.abs(sim.forearm_forces() - f)) / np.max(np.abs(f))))
     print(f"{kind}: forces differ by {worst:.2e} of the largest")
     assert worst < 5e-3

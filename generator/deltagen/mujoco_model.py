@@ -23,8 +23,8 @@ API: ``mjcf(robot, kind, options)`` (the XML text), ``build_model`` (the
 compiled MjModel), and ``DeltaSim(robot, kind, options)``, which holds model
 and data and offers ``set_state`` (closes the loops for given q, q-dot by
 Newton on MuJoCo's own constraint residuals), ``step``, ``simulate`` (a
-``Trajectory``), ``joint_state``, ``plate_position``, ``closure_residual`` and
-``forearm_forces``.  ``robot`` is a RobotParams or the twelve parameters.
+``Trajectory``), ``joint_state``, ``joint_accelerations``, ``plate_position``,
+``closure_residual`` and ``forearm_forces``.  ``robot`` is a RobotParams or the twelve parameters.
 
     sim = DeltaSim(load_preset("autonox_rl5"), "rod")
     traj = sim.simulate(q0, qd0, lambda t, q, qd: tau, t_end=0.3)
@@ -265,6 +265,13 @@ class DeltaSim:
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q-dot) of the arms, rad and rad/s."""
         return self.data.qpos[self._arm_qpos].copy(), self.data.qvel[self._arm_dof].copy()
+
+    def joint_accelerations(self) -> np.ndarray:
+        """q-ddot of the arms (rad/s^2) from mj_forward at the current state and ctrl.
+        MuJoCo's soft constraints make it differ from the exact one right after
+        ``set_state`` (no J-dot q-dot term); along a trajectory it settles."""
+        mujoco.mj_forward(self.model, self.data)
+        return self.data.qacc[self._arm_dof].copy()
 
     def plate_position(self) -> np.ndarray:
         """X (m)."""
