@@ -6,8 +6,8 @@ each public kernel ``delta_<kernel>`` with its core replaced by copying the
 first input into the outputs and its status function by one threshold test
 over the check values.  Timed beside each kernel, ``vr_<kernel>`` is the share
 of its time that the public contract costs.  A kernel whose wrapper no longer
-has that shape gets no replica (and, for inverse dynamics,
-bench/csrc/contract_checks.c, a hand replica of the first template, stands in).
+has that shape gets no replica; without one for inverse dynamics the benchmark
+stops with an error that says so (a stale hand copy would time the wrong thing).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from .build import CSRC, GENERATED_C
+from .build import GENERATED_C
 
 KERNELS = ("ik", "fk", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix", "coriolis",
            "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics")
@@ -62,13 +62,16 @@ def replica_sources(build_dir: Path) -> tuple[Path, tuple[str, ...], str]:
     """(source file, kernels that have a replica, how it was made).
 
     The source defines ``vr_<kernel>`` for the kernels listed, and always
-    ``contract_checks`` (the inverse-dynamics replica, or the hand one)."""
+    ``contract_checks`` (the inverse-dynamics replica).  Raises RuntimeError when
+    the emitted file no longer has the shape this module extracts."""
     text = _emitted_text()
     prelude = emitted_prelude(text)
     bodies = {k: replica(text, k) for k in KERNELS} if prelude else {}
     have = tuple(k for k, b in bodies.items() if b)
     if "inverse_dynamics" not in have:
-        return CSRC / "contract_checks.c", (), "a hand replica of the wrapper"
+        raise RuntimeError("bench/validation.py: generated/c/delta_model.c no longer has the "
+                           "wrapper shape it extracts (helpers or delta_inverse_dynamics); "
+                           "update the extraction to the template")
     alias = ("int contract_checks(const delta_params *p, const double a[3], const double b[3], "
              "const double c[3], double out[3]) { return vr_inverse_dynamics(p, a, b, c, out); }\n")
     out = build_dir / "validation_replicas.c"

@@ -17,23 +17,10 @@
 #include <math.h>
 #include <stddef.h>
 
-#include "reference_c.h"
+#include "contender_common.h"
 
 #define FD_STEP 1.4901161193847656e-08   /* sqrt(2^-52) */
 #define FD2_STEP 1.220703125e-04         /* (2^-52)^(1/4) */
-#define SING_TOL 1e-9
-
-static void nan_fill(double *v, int n) {
-    int i;
-    for (i = 0; i < n; ++i) v[i] = (double)NAN;
-}
-
-static void lumped(const delta_params *p, double *m_nt, double *mrg, double *i_b) {
-    const double r = p->r_forearm, la = p->l_a;
-    *m_nt = p->m_plate + p->m_payload + 3.0 * (1.0 - r) * p->m_forearm;
-    *mrg = la * (0.5 * p->m_arm + p->m_elbow + r * p->m_forearm) * p->g;
-    *i_b = p->i_motor + la * la * (p->m_arm / 3.0 + p->m_elbow + r * p->m_forearm);
-}
 
 /* J by forward differences of FK around (q, x = f(q)); 3 FK evaluations. */
 static int fd_jacobian(const delta_params *p, const double q[3], const double x[3], double J[9]) {
@@ -68,39 +55,6 @@ static int fd_accel(const delta_params *p, const double q[3], const double x[3],
     if (hw_fk(p, qp, xp) != DELTA_OK || hw_fk(p, qm, xm) != DELTA_OK) return DELTA_SINGULAR;
     for (k = 0; k < 3; ++k) acc[k] = (xp[k] - 2.0 * x[k] + xm[k]) / (h * h);
     return DELTA_OK;
-}
-
-static double inverse3(const double m[9], double inv[9]) {
-    double det, r;
-    inv[0] = m[4] * m[8] - m[5] * m[7];
-    inv[3] = m[5] * m[6] - m[3] * m[8];
-    inv[6] = m[3] * m[7] - m[4] * m[6];
-    det = m[0] * inv[0] + m[1] * inv[3] + m[2] * inv[6];
-    r = 1.0 / det;
-    inv[0] *= r;
-    inv[3] *= r;
-    inv[6] *= r;
-    inv[1] = (m[2] * m[7] - m[1] * m[8]) * r;
-    inv[2] = (m[1] * m[5] - m[2] * m[4]) * r;
-    inv[4] = (m[0] * m[8] - m[2] * m[6]) * r;
-    inv[5] = (m[2] * m[3] - m[0] * m[5]) * r;
-    inv[7] = (m[1] * m[6] - m[0] * m[7]) * r;
-    inv[8] = (m[0] * m[4] - m[1] * m[3]) * r;
-    return det;
-}
-
-static void jtv(const double J[9], const double v[3], double out[3]) {
-    out[0] = J[0] * v[0] + J[3] * v[1] + J[6] * v[2];
-    out[1] = J[1] * v[0] + J[4] * v[1] + J[7] * v[2];
-    out[2] = J[2] * v[0] + J[5] * v[1] + J[8] * v[2];
-}
-
-static void mass_of(double m_nt, double i_b, const double J[9], double M[9]) {
-    int i, j;
-    for (i = 0; i < 3; ++i)
-        for (j = 0; j < 3; ++j)
-            M[3 * i + j] = m_nt * (J[i] * J[j] + J[3 + i] * J[3 + j] + J[6 + i] * J[6 + j])
-                           + (i == j ? i_b : 0.0);
 }
 
 int paper_ik(const delta_params *p, const double x[3], double q[3]) { return hw_ik(p, x, q); }
@@ -155,7 +109,7 @@ int paper_coriolis(const delta_params *p, const double q[3], const double x[3],
         return st;
     }
     lumped(p, &m_nt, &mrg, &i_b);
-    jtv(J, a, c);
+    mul3tv(J, a, c);
     for (k = 0; k < 3; ++k) c[k] *= m_nt;
     return DELTA_OK;
 }
@@ -184,7 +138,7 @@ int paper_inverse_dynamics(const delta_params *p, const double q[3], const doubl
     }
     lumped(p, &m_nt, &mrg, &i_b);
     xdd[2] += p->g;
-    jtv(J, xdd, f);
+    mul3tv(J, xdd, f);
     for (k = 0; k < 3; ++k) tau[k] = i_b * qdd[k] + m_nt * f[k] - mrg * cos(q[k]);
     return DELTA_OK;
 }
@@ -202,7 +156,7 @@ int paper_forward_dynamics(const delta_params *p, const double q[3], const doubl
     lumped(p, &m_nt, &mrg, &i_b);
     mass_of(m_nt, i_b, J, M);
     a[2] += p->g;
-    jtv(J, a, f);
+    mul3tv(J, a, f);
     for (k = 0; k < 3; ++k) rhs[k] = tau[k] - m_nt * f[k] + mrg * cos(q[k]);
     det = inverse3(M, Mi);
     tr = (M[0] + M[4] + M[8]) / 3.0;
