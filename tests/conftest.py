@@ -16,6 +16,7 @@ import shutil
 import subprocess
 import types
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -24,6 +25,7 @@ import reference as ref
 
 ROOT = Path(__file__).resolve().parents[1]
 NUMPY_MODEL = ROOT / "generated" / "python" / "delta_model.py"
+ROD_NUMPY_MODEL = ROOT / "generated" / "python" / "delta_rod_model.py"
 C_DIR = ROOT / "generated" / "c"
 C_HEADER = C_DIR / "delta_model.h"
 
@@ -165,10 +167,37 @@ def load_numpy_model(path=NUMPY_MODEL, name="delta_model"):
     return module
 
 
+def load_rod_model():
+    """generated/python/delta_rod_model.py (the forearms-as-rods model)."""
+    return load_numpy_model(ROD_NUMPY_MODEL, "delta_rod_model")
+
+
 @pytest.fixture(scope="session")
 def model():
     """generated/python/delta_model.py, loaded from its path (no sys.path edits)."""
     return load_numpy_model()
+
+
+@pytest.fixture(scope="session")
+def rod_model():
+    """generated/python/delta_rod_model.py."""
+    return load_rod_model()
+
+
+class ModelUnderTest(NamedTuple):
+    """One emitted model: its kind, its C prefix and its NumPy module."""
+
+    kind: str    # "lumped" or "rod"
+    prefix: str  # "delta" or "delta_rod"
+    module: types.ModuleType
+
+
+@pytest.fixture(scope="session", params=["lumped", "rod"])
+def both_models(request, model, rod_model):
+    """Each emitted model in turn, for the tests that hold for both."""
+    if request.param == "lumped":
+        return ModelUnderTest("lumped", "delta", model)
+    return ModelUnderTest("rod", "delta_rod", rod_model)
 
 
 # ------------------------------------------------------------------ C model

@@ -247,6 +247,21 @@ def jacobian_fd(f, x0, h):
     return np.stack(cols, axis=-1)
 
 
+def quadratic_form_matrix(energy, batch_shape, n):
+    """A (batch_shape + (n, n)) of an energy exactly quadratic in its velocity,
+    T(u) = ½ uᵀ A u, by polarisation: A_ij = (T(e_i + e_j) - T(e_i - e_j)) / 2.
+    ``energy(u)`` takes velocities of shape batch_shape + (n,).  Exact up to
+    rounding, since T has no higher-order terms to truncate."""
+    e = np.eye(n)
+    a = np.empty(tuple(batch_shape) + (n, n))
+    for i in range(n):
+        for j in range(n):
+            plus, minus = (energy(np.broadcast_to(u, tuple(batch_shape) + (n,)))
+                           for u in (e[i] + e[j], e[i] - e[j]))
+            a[..., i, j] = (plus - minus) / 2.0
+    return a
+
+
 # ---------------------------------------------------------------- energies
 def kinetic_energy(p, qd, jac):
     """T = ½ I_b |qd|² + ½ m_nt |J qd|² (Codourey §4.4, eq. 29-33)."""

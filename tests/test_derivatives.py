@@ -20,20 +20,14 @@ import numpy as np
 import pytest
 
 import reference as ref
-from conftest import ROBOT_BY_NAME, ROBOTS, DeltaParams, load_numpy_model, sample_states
+from conftest import ROBOT_BY_NAME, ROBOTS, DeltaParams, sample_states
 from deltagen import derivatives, kernels
-from test_rod import ROD_PATH
 
 N = 40
 SEED = 8080
 H = 1e-4
 
 
-@pytest.fixture(scope="session", params=["lumped", "rod"])
-def both(request, model):
-    if request.param == "lumped":
-        return "delta", model
-    return "delta_rod", load_numpy_model(ROD_PATH, "delta_rod_model")
 
 
 def fd_blocks(fun, p, args):
@@ -56,9 +50,9 @@ def rel(a, b):
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
-def test_inverse_dynamics_derivatives(both, robot):
+def test_inverse_dynamics_derivatives(both_models, robot):
     """Against FD: 1e-8 of the block's size (measured 2e-10); d/dq-ddot = M to 1e-13."""
-    prefix, mod = both
+    prefix, mod = both_models.prefix, both_models.module
     name, p = robot
     q, x, qd, qdd = sample_states(mod, p, N, SEED)
     d = mod.inverse_dynamics_derivatives(p, q, qd, qdd)
@@ -70,10 +64,10 @@ def test_inverse_dynamics_derivatives(both, robot):
     assert rel(d[:, 2], mod.mass_matrix(p, q, x)) < 1e-13
 
 
-def test_forward_dynamics_derivatives(both, robot):
+def test_forward_dynamics_derivatives(both_models, robot):
     """Against FD, 1e-8 (measured 2.1e-10 over all robots); d/dtau = M^-1 and
     d q-ddot/d(q, q-dot) = -M^-1 d tau/d(q, q-dot) at q-ddot = FD(tau), both 1e-10."""
-    prefix, mod = both
+    prefix, mod = both_models.prefix, both_models.module
     name, p = robot
     q, x, qd, qdd = sample_states(mod, p, N, SEED + 1)
     tau = mod.inverse_dynamics(p, q, qd, qdd)
@@ -89,9 +83,9 @@ def test_forward_dynamics_derivatives(both, robot):
         assert rel(d[:, k], -minv @ dtau[:, k]) < 1e-10, f"{prefix} {name}: block {k}"
 
 
-def test_derivatives_fail_like_their_base(both):
+def test_derivatives_fail_like_their_base(both_models):
     """Where fk fails (arm 2 folded in) the derivatives are NaN with UNREACHABLE."""
-    _, mod = both
+    mod = both_models.module
     p = ROBOT_BY_NAME["autonox_rl5"]
     q = np.array([0.0, np.pi, 0.0])
     for fn in (mod.inverse_dynamics_derivatives_with_status,
@@ -102,9 +96,9 @@ def test_derivatives_fail_like_their_base(both):
 
 @pytest.mark.parametrize("kernel", ["inverse_dynamics_derivatives",
                                     "forward_dynamics_derivatives"])
-def test_c_library_matches_numpy(both, c_library, kernel):
+def test_c_library_matches_numpy(both_models, c_library, kernel):
     """delta{,_rod}_*_derivatives in C against NumPy, 1e-12 of the output's size."""
-    prefix, mod = both
+    prefix, mod = both_models.prefix, both_models.module
     fn = getattr(c_library, f"{prefix}_{kernel}")
     dbl = ctypes.POINTER(ctypes.c_double)
     fn.argtypes = [ctypes.POINTER(DeltaParams), dbl, dbl, dbl, dbl]

@@ -144,13 +144,7 @@ def test_mass_matrix_is_hessian_of_kinetic_energy(model, robot):
     name, p = robot
     q, x, _, _ = states(model, p)
     jac = ref.jacobian_fd(lambda qq: model.fk(p, qq), q, H_Q)
-    e = np.eye(3)
-    hess = np.empty(q.shape + (3,))
-    for i in range(3):
-        for j in range(3):
-            t = [ref.kinetic_energy(p, np.broadcast_to(si * e[i] + sj * e[j], q.shape), jac)
-                 for si, sj in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
-            hess[:, i, j] = (t[0] - t[1] - t[2] + t[3]) / 4.0
+    hess = ref.quadratic_form_matrix(lambda u: ref.kinetic_energy(p, u, jac), q.shape[:-1], 3)
     mass = model.mass_matrix(p, q, x)
     err = fro(mass - hess) / fro(hess)
     assert np.max(err) < 1e-8, f"{name}: ‖M - ∂²T/∂q̇²‖/‖M‖ = {np.max(err):.3e}"

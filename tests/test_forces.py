@@ -23,20 +23,14 @@ import numpy as np
 import pytest
 
 import reference as ref
-from conftest import ROBOT_BY_NAME, ROBOTS, load_numpy_model, sample_states
-from test_rod import ROD_PATH, rod_base
+from conftest import ROBOT_BY_NAME, ROBOTS, sample_states
+from test_rod import rod_base
 
 N = 40
 SEED = 77
 H = 1e-4
 
 
-@pytest.fixture(scope="session", params=["lumped", "rod"])
-def both(request, model):
-    """(name, module) of each model."""
-    if request.param == "lumped":
-        return "lumped", model
-    return "rod", load_numpy_model(ROD_PATH, "delta_rod_model")
 
 
 def plate_load(kind, p):
@@ -48,9 +42,9 @@ def plate_load(kind, p):
 
 
 @pytest.mark.parametrize("q0", [0.1, 0.5, 0.9])
-def test_symmetric_static_forces_by_hand(both, robot, q0):
+def test_symmetric_static_forces_by_hand(both_models, robot, q0):
     """f_i = m_eff g l_b / (3 (C_z - z)) on every arm, z from the reference FK."""
-    kind, mod = both
+    kind, mod = both_models.kind, both_models.module
     name, p = robot
     v = ref.unpack(p)
     q = np.full(3, q0)
@@ -63,9 +57,9 @@ def test_symmetric_static_forces_by_hand(both, robot, q0):
     np.testing.assert_allclose(got, want, rtol=1e-12, err_msg=f"{kind} {name}")
 
 
-def test_static_forces_in_any_pose(both, robot):
+def test_static_forces_in_any_pose(both_models, robot):
     """At rest sum_i f_i (C_i - B_i) / l_b = m_eff g z-hat: a 3x3 solve per state."""
-    kind, mod = both
+    kind, mod = both_models.kind, both_models.module
     name, p = robot
     v = ref.unpack(p)
     q, x, _, _ = sample_states(mod, p, N, SEED)
@@ -105,14 +99,8 @@ def potential6(kind, p, y):
 
 def metric6(kind, p, y):
     """A(y) (..., 6, 6) by polarisation of the exactly quadratic T."""
-    e = np.eye(6)
-    a = np.empty(y.shape[:-1] + (6, 6))
-    for i in range(6):
-        for j in range(6):
-            t = [kinetic6(kind, p, y[..., :3], u[:3], u[3:])
-                 for u in (e[i] + e[j], e[i] - e[j])]
-            a[..., i, j] = (t[0] - t[1]) / 2.0  # T(u) = u^T A u / 2
-    return a
+    return ref.quadratic_form_matrix(
+        lambda u: kinetic6(kind, p, y[..., :3], u[..., :3], u[..., 3:]), y.shape[:-1], 6)
 
 
 def constraint_jacobian(p, y):
@@ -154,13 +142,13 @@ def saddle_point_solution(kind, p, q, x, qd, tau):
 
 
 @pytest.mark.parametrize("name", ["autonox_rl5", "irb360_like", "clavel", "random2", "random4"])
-def test_forces_are_multipliers_of_the_constrained_equations(both, name):
+def test_forces_are_multipliers_of_the_constrained_equations(both_models, name):
     """The saddle-point system returns the q-ddot tau was computed for and the
     kernel's lambda.  Budget: FD of A and Phi_y (step 1e-4 with a Richardson
     step, ~1e-10) and of V; J by FD of the Newton FK (~1e-11); cond of the
     9x9 system ~1e4.  Measured <= 1.2e-11 over both models; asserted 1e-9 of the
     largest force / q-ddot."""
-    kind, mod = both
+    kind, mod = both_models.kind, both_models.module
     p = ROBOT_BY_NAME[name]
     q, x, qd, qdd = sample_states(mod, p, N, SEED + 1)
     tau = mod.inverse_dynamics(p, q, qd, qdd)
@@ -186,9 +174,9 @@ def test_fast_motion_can_push_a_forearm(model):
     assert np.min(f) < 0, f"forces {f}"
 
 
-def test_forces_nan_where_fk_fails(both):
+def test_forces_nan_where_fk_fails(both_models):
     """No assembly: NaN forces and status UNREACHABLE, as every dynamics kernel."""
-    _, mod = both
+    mod = both_models.module
     p = ROBOTS[0][1]
     q = np.array([0.0, np.pi, 0.0])
     f, status = mod.forearm_force_with_status(p, q, np.zeros(3), np.zeros(3))
@@ -196,14 +184,13 @@ def test_forces_nan_where_fk_fails(both):
 
 
 @pytest.mark.parametrize("kernel", ["forearm_force", "regressor"])
-def test_c_kernels_match_numpy(both, c_library, kernel):
+def test_c_kernels_match_numpy(both_models, c_library, kernel):
     """forearm_force and regressor of the C library, per state and in batch,
     against NumPy (1e-12 of the output's size); the batch writes every element."""
     import ctypes
 
     from conftest import DeltaParams
-    kind, mod = both
-    prefix = "delta" if kind == "lumped" else "delta_rod"
+    prefix, mod = both_models.prefix, both_models.module
     p = ROBOT_BY_NAME["random3"]
     q, _, qd, qdd = sample_states(mod, p, 6, SEED + 5)
     want = getattr(mod, kernel)(p, q, qd, qdd).reshape(len(q), -1)

@@ -17,11 +17,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import ROBOT_BY_NAME, ROBOTS, load_numpy_model, sample_states
+from conftest import ROBOT_BY_NAME, ROBOTS, sample_states
 from deltagen import identification as idn
-from deltagen import lagrange, rod as rod_model
+from deltagen import lagrange, rod
 from deltagen.params import RobotParams
-from test_rod import ROD_PATH
 
 N = 400
 SEED = 5150
@@ -29,10 +28,10 @@ DRAWS = 30
 
 
 @pytest.fixture(scope="session")
-def models(model):
+def models(model, rod_model):
     """(module, energy model) of each model."""
     return {"lumped": (model, lagrange.lumped_energy_model()),
-            "rod": (load_numpy_model(ROD_PATH, "delta_rod_model"), rod_model.ROD)}
+            "rod": (rod_model, rod.ROD)}
 
 
 @pytest.mark.parametrize("kind", ["lumped", "rod"])

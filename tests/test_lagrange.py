@@ -158,14 +158,13 @@ def test_a_user_model_from_energies_is_the_rod_model(model, user_model, name):
     model's kernels to round-off (1e-13; measured <= 1.7e-15) on every canonical
     robot: the general path does not depend on how the energies are written.  A
     model without placeholders gets no regressor."""
-    from test_rod import ROD_PATH
-    from conftest import load_numpy_model
+    from conftest import load_rod_model
 
     spec = user_model
     assert "regressor" not in [k.name for k in spec.kernels]
     kernel = next(k for k in spec.kernels if k.name == name)
     fun = lowering.lower_kernel(kernel, f"user_{name}").function
-    emitted = load_numpy_model(ROD_PATH, "delta_rod_model")
+    emitted = load_rod_model()
     inputs = [port.name for port in kernel.inputs[1:]]
     worst = 0.0
     for robot_name, p in ROBOTS:

@@ -23,9 +23,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from conftest import ROBOT_BY_NAME, load_numpy_model, sample_states
+from conftest import ROBOT_BY_NAME, load_numpy_model, load_rod_model, sample_states
 from deltagen import mujoco_model as mm
-from test_rod import ROD_PATH
 
 ROBOTS = ["autonox_rl5", "clavel", "random1"]
 T_END = 0.25
@@ -41,8 +40,8 @@ EXTRAP_TOL = 1e-6
 
 
 @pytest.fixture(scope="module")
-def modules(model):
-    return {"lumped": model, "rod": load_numpy_model(ROD_PATH, "delta_rod_model")}
+def modules(model, rod_model):
+    return {"lumped": model, "rod": rod_model}
 
 
 def start_state(mod, p, seed=3):
@@ -163,7 +162,7 @@ def _batched(cases, modules, kind):
 @functools.lru_cache(maxsize=None)
 def _runs(kind):
     """(reference, MuJoCo at each of STEPS) trajectories of every case: (n_t, 3) each."""
-    modules = {"lumped": load_numpy_model(), "rod": load_numpy_model(ROD_PATH, "delta_rod_model")}
+    modules = {"lumped": load_numpy_model(), "rod": load_rod_model()}
     ps, q0, qd0, torque, ref = _batched(CASES, modules, kind)
     out = {}
     for k, case in enumerate(CASES):

@@ -21,18 +21,11 @@ import numpy as np
 import pytest
 
 import reference as ref
-from conftest import ROBOT_BY_NAME, ROOT, _wrap, load_numpy_model, sample_states
+from conftest import ROBOT_BY_NAME, ROOT, _wrap, sample_states
 
-ROD_PATH = ROOT / "generated" / "python" / "delta_rod_model.py"
 N = 120
 SEED = 31
 H_Q = 1e-3
-
-
-@pytest.fixture(scope="session")
-def rod_model():
-    """generated/python/delta_rod_model.py."""
-    return load_numpy_model(ROD_PATH, "delta_rod_model")
 
 
 # ------------------------------------------------------------------ independent rod energies
@@ -91,13 +84,7 @@ def test_mass_matrix_is_hessian_of_rod_kinetic_energy(rod_model, robot):
     name, p = robot
     q, x, _, _ = states(rod_model, p)
     jac = ref.jacobian_fd(lambda qq: ref.fk_newton(p, qq), q, H_Q)
-    e = np.eye(3)
-    hess = np.empty(q.shape + (3,))
-    for i in range(3):
-        for j in range(3):
-            t = [rod_kinetic(p, q, np.broadcast_to(si * e[i] + sj * e[j], q.shape), jac)
-                 for si, sj in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
-            hess[:, i, j] = (t[0] - t[1] - t[2] + t[3]) / 4.0
+    hess = ref.quadratic_form_matrix(lambda u: rod_kinetic(p, q, u, jac), q.shape[:-1], 3)
     err = fro(rod_model.mass_matrix(p, q, x) - hess) / fro(hess)
     assert np.max(err) < 1e-8, f"{name}: |M - d2T/dqd2| / |M| = {np.max(err):.3e}"
 
