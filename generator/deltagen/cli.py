@@ -30,9 +30,10 @@ def _progress(stage: str, seconds: float) -> None:
 
 
 def _print_operations(report: generate.GenerationReport) -> None:
-    print(f"\n{'kernel':<32}{'total':>7}{'add':>6}{'mul':>6}{'div':>6}{'sqrt':>6}{'trig':>6}")
+    w = max([len("kernel"), *map(len, report.operations)]) + 2
+    print(f"\n{'kernel':<{w}}{'total':>7}{'add':>6}{'mul':>6}{'div':>6}{'sqrt':>6}{'trig':>6}")
     for name, ops in report.operations.items():
-        print(f"{name:<32}{ops['total']:>7}{ops['add']:>6}{ops['mul']:>6}{ops['div']:>6}"
+        print(f"{name:<{w}}{ops['total']:>7}{ops['add']:>6}{ops['mul']:>6}{ops['div']:>6}"
               f"{ops['sqrt']:>6}{ops['trig']:>6}")
 
 
