@@ -250,7 +250,9 @@ def test_bad_states_are_refused():
 
 def test_massless_forearms_need_the_lumped_flavour():
     """The rod flavour refuses m_forearm = 0 by name; the lumped flavour (tendons)
-    simulates it and follows the emitted lumped model."""
+    simulates it and follows the emitted lumped model: 0.1 s of free fall, 0.06 rad
+    of travel, measured 4e-10 rad apart (the tendons are stiff and there is no
+    forearm inertia to lump); asserted 1e-8 rad (a 0.1 % error in q-ddot gives 6e-5)."""
     p = ROBOT_BY_NAME["autonox_rl5"]
     light = p[:6] + (0.0,) + p[7:]
     with pytest.raises(ValueError, match="m_forearm = 0.0 kg.*kind='lumped'"):
@@ -260,4 +262,5 @@ def test_massless_forearms_need_the_lumped_flavour():
     traj = sim.simulate(q0, qd0, lambda t, q, qd: np.zeros(3), 0.1, every=5)
     mod = load_numpy_model()
     ref = reference_rk4(mod, light, q0, qd0, lambda t: np.zeros(3), t_end=0.1)
-    assert np.max(np.abs(traj.q - ref)) < TRAJ_TOL
+    err = np.max(np.abs(traj.q - ref))
+    assert err < 1e-8, f"massless forearms: MuJoCo and the emitted model part by {err:.2e} rad"

@@ -44,10 +44,14 @@ def test_fk_of_ik_is_identity(model, robot):
 
 
 def test_fk_matches_reference_newton(model, robot):
+    """The states are drawn with the reference Newton FK (not the emitted one, which
+    would hide every state where it wrongly fails): the emitted fk must succeed on
+    all of them and agree to 1e-9 l_b."""
     name, p = robot
-    q, x, _, _ = sample_states(model, p, N, SEED)
-    x_ref = ref.fk_newton(p, q)
-    assert np.all(np.isfinite(x_ref)), f"{name}: reference Newton FK failed on sampled states"
+    q, x_ref, _, _ = sample_states(None, p, N, SEED)
+    x, status = model.fk_with_status(p, q)
+    bad = np.flatnonzero(status != model.OK)
+    assert bad.size == 0, f"{name}: fk fails on {bad.size} reference states, e.g. q = {q[bad[0]]}"
     err = np.max(np.abs(x - x_ref))
     lb = ref.unpack(p)["l_b"]
     assert err < 1e-9 * lb, f"{name}: max |fk - Newton fk| = {err:.3e} m"

@@ -28,7 +28,8 @@ def test_reachable_cells_are_exactly_the_closing_assemblies_below_the_elbows(mod
         closes = np.all(np.isfinite(q), axis=-1)
         below = np.linalg.norm(ref.fk_newton(RL5.as_tuple(), np.nan_to_num(q)) - x, axis=-1) < 1e-7
     agree = wmap.reachable == (closes & below)
-    assert agree.mean() > 0.995, agree.mean()      # cells on the boundary may differ
+    # a grid point lands on the boundary with probability zero: every cell must agree
+    assert agree.all(), f"{(~agree).sum()} cells differ, e.g. x = {x[~agree][0]}"
     assert wmap.reachable.sum() > 100
     for field in (wmap.serial, wmap.parallel, wmap.inv_cond):
         vals = field[wmap.reachable]

@@ -157,7 +157,9 @@ def test_numpy_block_evaluation_is_exact_and_keeps_shapes(model):
     big_q[3, 7] = np.nan
     tau, status = model.inverse_dynamics_with_status(p, big_q, qd[0], qdd[0])
     assert tau.shape == (100, 200, 3) and status.shape == (100, 200)
-    small, small_status = model.inverse_dynamics_with_status(p, big_q[:2], qd[0], qdd[0])
-    np.testing.assert_array_equal(tau[:2], small)
+    one_block = model.inverse_dynamics(p, q, qd[0], qdd[0])    # the 50 states, one block
+    want = np.tile(one_block, (400, 1)).reshape(100, 200, 3)
+    want[3, 7] = np.nan
+    np.testing.assert_array_equal(tau, want)                  # every block, bit for bit
     assert status[3, 7] == model.BAD_INPUT and np.isnan(tau[3, 7]).all()
     assert (status == 0).sum() == 20_000 - 1
