@@ -173,7 +173,7 @@ def test_eq13_needs_the_inverse(model, robot):
     sb = np.sum(s * b_vec(p, q), -1)
     printed = -s @ (sb[..., :, None] * np.eye(3))
     assert_wrong(rel(printed, kernel, (-2, -1)), f"{name}: (13)")
-    assert_right(rel(jac_right(p, q, x), kernel, (-2, -1)), 1e-9, f"{name}: -S⁻¹ diag(sᵀb)")
+    assert_right(rel(jac_right(p, q, x), kernel, (-2, -1)), 1e-12, f"{name}: -S⁻¹ diag(sᵀb)")
 
 
 # ------------------------------------------------------------------ (14)
@@ -196,7 +196,7 @@ def test_eq14(model, robot):
     name, p = robot
     q, x, qd, _ = states(model, p)
     kernel = model.jdot_qdot(p, q, x, qd)
-    assert_right(rel(jdot_qdot_14(p, q, x, qd), kernel), 1e-9, f"{name}: (14) with K dotted")
+    assert_right(rel(jdot_qdot_14(p, q, x, qd), kernel), 1e-12, f"{name}: (14) with K dotted")
     assert_wrong(rel(jdot_qdot_14(p, q, x, qd, k_form="printed"), kernel),
                  f"{name}: (14) with the printed K")
     assert_wrong(rel(jdot_qdot_14(p, q, x, qd, sign_outer=+1.0), kernel),
@@ -246,7 +246,8 @@ def test_eq24_with_xdd_from_fd_is_inverse_dynamics(model, robot):
 
 def test_eq27_terms(model, robot):
     """(27a) A = I_b + m_nt JᵀJ, (27b) m_nt Jᵀ J̇q̇, (27c) -Jᵀ m_nt[0,0,-g] - Γ_Gb,
-    with J and J̇q̇ from the corrected (13), (14): equal the kernels to 1e-9."""
+    with J and J̇q̇ from the corrected (13), (14): equal the kernels to 1e-12
+    (closed forms on both sides; measured ≤ 7e-15)."""
     name, p = robot
     q, x, qd, _ = states(model, p)
     v = ref.unpack(p)
@@ -256,6 +257,6 @@ def test_eq27_terms(model, robot):
     cc = m_nt * np.einsum("...ki,...k->...i", jac, jdot_qdot_14(p, q, x, qd))
     grav = (-np.einsum("...ki,k->...i", jac, m_nt * np.array([0, 0, -v["g"]]))
             - m_b * r_gb * v["g"] * np.cos(q))
-    assert_right(rel(a, model.mass_matrix(p, q, x), (-2, -1)), 1e-9, f"{name}: (27a)")
-    assert_right(rel(cc, model.coriolis(p, q, x, qd)), 1e-9, f"{name}: (27b)")
-    assert_right(rel(grav, model.gravity(p, q, x)), 1e-9, f"{name}: (27c)")
+    assert_right(rel(a, model.mass_matrix(p, q, x), (-2, -1)), 1e-12, f"{name}: (27a)")
+    assert_right(rel(cc, model.coriolis(p, q, x, qd)), 1e-12, f"{name}: (27b)")
+    assert_right(rel(grav, model.gravity(p, q, x)), 1e-12, f"{name}: (27c)")

@@ -184,13 +184,13 @@ def test_inverse_dynamics_is_m_qdd_plus_c_plus_g(model, robot):
 
 def test_forward_dynamics_inverts_inverse_dynamics(model, robot):
     """q̈ = M⁻¹(τ - c - g): rounding amplified by cond(M) ≤ (I_b + m_nt‖J‖²)/I_b
-    (≤ ~1e3 at the margin) → 1e-10 relative."""
+    (≤ ~1e3 at the margin, so ≤ ~2e-13; measured 4e-15) → 1e-12 relative."""
     name, p = robot
     q, _, qd, qdd = states(model, p)
     tau = model.inverse_dynamics(p, q, qd, qdd)
     back = model.forward_dynamics(p, q, qd, tau)
     err = np.linalg.norm(back - qdd, axis=-1) / np.linalg.norm(qdd, axis=-1)
-    assert np.max(err) < 1e-10, f"{name}: ‖FD(ID(q̈)) - q̈‖/‖q̈‖ = {np.max(err):.3e}"
+    assert np.max(err) < 1e-12, f"{name}: ‖FD(ID(q̈)) - q̈‖/‖q̈‖ = {np.max(err):.3e}"
     tau2 = model.inverse_dynamics(p, q, qd, model.forward_dynamics(p, q, qd, qdd * 0.7))
     err2 = np.linalg.norm(tau2 - 0.7 * qdd, axis=-1) / np.linalg.norm(0.7 * qdd, axis=-1)
     assert np.max(err2) < 1e-10, f"{name}: ‖ID(FD(τ)) - τ‖/‖τ‖ = {np.max(err2):.3e}"
@@ -198,6 +198,10 @@ def test_forward_dynamics_inverts_inverse_dynamics(model, robot):
 
 # ------------------------------------------------------------------ energy
 ENERGY_ROBOTS = ["autonox_rl5", "clavel", "random1"]
+#: Relative energy error allowed per robot: the RK4 error of each run with a margin.
+#: Measured drift: RL5 2.6e-13, random1 8e-14 (slow, RK4 error at round-off);
+#: Clavel 2.7e-8 (2 rad in 0.3 s, the dt^4 error of the integrator).
+ENERGY_TOL = {"autonox_rl5": 1e-10, "clavel": 1e-6, "random1": 1e-10}
 T_END = 0.3        # s
 DT = 5e-4          # s, fixed RK4 step
 N_TRAJ = 6
@@ -244,9 +248,11 @@ def test_free_motion_conserves_energy(model, name):
     divides the drift by ~16 on these robots, so it is in its asymptotic range)
     and stays below 3e-8 of the energy exchanged on the fastest of them (the
     light Clavel Delta, 2 rad of travel in 0.3 s).  Asserted:
-    |E(t) - E(0)| ≤ 1e-6 · max_t (T + |V - V(0)|), 30x above that.  The test
-    is sensitive: q̈ computed with 0.999 c drifts by 5e-5 .. 1.6e-3, with
-    1.0001 g by 5e-5, of that scale (measured by perturbing the kernels)."""
+    |E(t) - E(0)| ≤ ENERGY_TOL · max_t (T + |V - V(0)|), per robot 30x (Clavel)
+    to 400x (the slow robots, whose RK4 error is at round-off) above the
+    measured drift.  The test is sensitive: q̈ computed with 0.999 c drifts by
+    5e-5 .. 1.6e-3, with 1.0001 g by 5e-5, of that scale (measured by
+    perturbing the kernels)."""
     p = ROBOT_BY_NAME[name]
     q0, qd0 = start_states(model, p)
     qs, qds = rk4(model, p, q0, qd0, np.zeros_like(q0))
@@ -258,7 +264,7 @@ def test_free_motion_conserves_energy(model, name):
     travel = np.max(np.abs(qs[-1] - qs[0]))
     print(f"{name}: max relative energy drift {np.max(drift):.2e}, max joint travel {travel:.2f} rad")
     assert travel > 0.05, "the trajectories hardly move: the test would prove nothing"
-    assert np.max(drift) < 1e-6, f"{name}: relative drift of T + V = {np.max(drift):.3e}"
+    assert np.max(drift) < ENERGY_TOL[name], f"{name}: relative drift of T + V {np.max(drift):.3e}"
 
 
 @pytest.mark.parametrize("name", ENERGY_ROBOTS)
@@ -278,4 +284,5 @@ def test_energy_balance_with_torque(model, name):
     scale = np.max(t + np.abs(v - v[0]) + np.abs(work), axis=0)
     imbalance = np.max(np.abs((t + v) - (t[0] + v[0]) - work), axis=0) / scale
     assert np.max(np.abs(work[-1]) / scale) > 0.05, "torque does little work: test too weak"
-    assert np.max(imbalance) < 1e-6, f"{name}: |ΔE - τᵀΔq| / scale = {np.max(imbalance):.3e}"
+    print(f"{name}: energy imbalance {np.max(imbalance):.2e}")
+    assert np.max(imbalance) < ENERGY_TOL[name], f"{name}: |ΔE - τᵀΔq| / scale {np.max(imbalance):.2e}"

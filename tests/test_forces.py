@@ -58,7 +58,8 @@ def test_symmetric_static_forces_by_hand(both_models, robot, q0):
 
 
 def test_static_forces_in_any_pose(both_models, robot):
-    """At rest sum_i f_i (C_i - B_i) / l_b = m_eff g z-hat: a 3x3 solve per state."""
+    """At rest sum_i f_i (C_i - B_i) / l_b = m_eff g z-hat: a 3x3 solve per state
+    (rounding only: measured 9e-16, asserted 1e-12)."""
     kind, mod = both_models.kind, both_models.module
     name, p = robot
     v = ref.unpack(p)
@@ -68,7 +69,7 @@ def test_static_forces_in_any_pose(both_models, robot):
     want = np.linalg.solve(np.swapaxes(-s / v["l_b"], -1, -2), rhs[..., None])[..., 0]
     got = mod.forearm_force(p, q, np.zeros_like(q), np.zeros_like(q))
     err = np.max(np.abs(got - want), axis=-1) / np.max(np.abs(want), axis=-1)
-    assert np.max(err) < 1e-10, f"{kind} {name}: static forces off by {np.max(err):.2e}"
+    assert np.max(err) < 1e-12, f"{kind} {name}: static forces off by {np.max(err):.2e}"
 
 
 # ------------------------------------------------------------------ the constrained equations

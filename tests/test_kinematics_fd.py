@@ -95,7 +95,8 @@ def test_jacobian_inverse_vs_fd_of_fk(model):
 
 def test_jacobian_inverse_times_jacobian_is_identity(model):
     """Both kernels are evaluated in closed form: the product is the identity to
-    rounding, amplified by cond(J) (≤ ~1e3·l_a/l_b-ish at the margin); 1e-10."""
+    rounding, amplified by cond(J) (≤ ~1e3 at the sampler's margin, so ≤ ~2e-13;
+    measured 1e-15); 1e-12."""
     errors = []
     for name, p in ROBOTS:
         q, x, _, _ = sample_states(model, p, N, SEED)
@@ -104,7 +105,7 @@ def test_jacobian_inverse_times_jacobian_is_identity(model):
                        * np.sqrt(3.0)))
     value, where = worst("JinvJ", errors)
     print(f"worst ‖J⁻¹J - 1‖: {value:.2e} ({where})")
-    assert value < 1e-10, f"‖J⁻¹ J - 1‖ = {value:.3e} at {where}"
+    assert value < 1e-12, f"‖J⁻¹ J - 1‖ = {value:.3e} at {where}"
 
 
 def test_jdot_qdot_vs_second_derivative_of_fk(model):

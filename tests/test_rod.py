@@ -203,7 +203,7 @@ def test_energy_balance(rod_model, name, driven):
     """E(t) - E(0) = W(t) (W = 0 in free motion), E = 1/2 q-dot^T M q-dot + V_reference.
     RK4 with dt = 0.5 ms: its error is O(dt^4), ~1e-8 of the energy exchanged
     measured <= 3e-11 of the energy exchanged (Clavel), <= 1e-13 on the others;
-    asserted 1e-8 (a wrong term of c or g gives 1e-2 .. 1).
+    asserted 1e-8 on Clavel, 1e-11 on the others (a wrong term of c or g gives 1e-2 .. 1).
     Driven: tau(t) = 0.6 g(q0) (1 + 0.5 sin 20 t) + a seeded torque of the same
     size, so the work is a sizeable part of the exchange."""
     p = ROBOT_BY_NAME[name]
@@ -224,7 +224,8 @@ def test_energy_balance(rod_model, name, driven):
     if driven:
         assert np.min(np.abs(work[-1]) / scale) > 0.02, "torque does little work"
     print(f"{name} {'driven' if driven else 'free'}: imbalance {np.max(imbalance):.2e}")
-    assert np.max(imbalance) < 1e-8, f"{name}: |dE - W| / scale = {np.max(imbalance):.3e}"
+    tol = 1e-8 if name == "clavel" else 1e-11    # >= 100x the measured imbalance
+    assert np.max(imbalance) < tol, f"{name}: |dE - W| / scale = {np.max(imbalance):.3e}"
 
 
 # ------------------------------------------------------------------ C library

@@ -41,8 +41,12 @@ Margins: a "wrong" formula must be off by more than 1e-3 (relative, on every
 sampled state, and by more than 0.1 on the worst one); a "right" one must
 agree to 1e-7 with central differences (one Richardson step, per-state step
 and tolerance growth near serial singularities from reference.ik_fd_step:
-~1e-12 .. 1e-9 expected) and to 1e-9 with the kernels (closed forms on both
-sides; ~1e-13 expected).
+~1e-12 .. 1e-9 expected) and to 1e-9 with the kernels.  Both sides are closed
+forms, but (2.3) is evaluated from x alone through the half-angle quantities
+h = -A ± R and D = C - B, which cancel where they are small against A and R: the
+error follows eps (|A| + |R|) / sqrt(D^2 + h^2) (the ratio stays below 1e-13) and
+reaches 4e-10 on random1 in well-conditioned states (cond J ~ 2), where the kernel
+agrees with a 40-digit evaluation of -(dPhi/dq)^-1 dPhi/dX to 1e-16.
 """
 
 import numpy as np
