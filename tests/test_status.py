@@ -4,12 +4,14 @@
   (l_a <= 0, l_b <= 0, r_a < 0, r_b < 0, a negative mass or inertia,
   r_forearm outside [0, 1], g < 0, l_a + l_b <= |r_a - r_b|); for the kernels
   taking x, an x that does not close the loops with q
-  (max_i |‖B_i - C_i‖² - l_b²| / l_b² > 1e-6).
+  (max_i |‖B_i - C_i‖² - l_b²| / l_b² > 1e-6); finite inputs so large that
+  the result overflows.
 * UNREACHABLE (1): ik with no real root on some arm; fk where the three
   spheres do not meet (and the dynamics kernels that compute fk themselves).
-* SINGULAR (2): type-2, |det[s1 s2 s3]| / l_b³ < 1e-9, for every kernel but
-  ik, fk and jacobian_inverse; type-1, min_i |s_i·b_i| / (l_a l_b) < 1e-9, for
-  jacobian_inverse only; forward_dynamics also when M is singular.
+* SINGULAR (2): type-2, |det[s1 s2 s3]| / l_b³ < 1e-6, for every kernel but
+  ik, fk and jacobian_inverse; type-1, min_i |s_i·b_i| / (l_a l_b) < 1e-6, for
+  jacobian_inverse only; forward_dynamics also when M is singular (its
+  measure 9 det M / (tr M · Σ principal 2×2 minors) < 1e-6, or M = 0).
 * On every code but OK every output element is NaN.  NumPy: never a warning,
   the status array has the leading shape and is right element by element.
 
@@ -260,7 +262,47 @@ def test_forward_dynamics_singular_mass_matrix(impl, model):
     assert_status(impl, "forward_dynamics", p, [q, qd, qdd], SINGULAR, "M = 0")
 
 
+def test_forward_dynamics_accepts_a_regular_m_with_spread_eigenvalues(impl, model):
+    """RL5 with arms 2 and 3 far apart: M's eigenvalues 1.03, 1.33, 6238 (cond 6e3,
+    harmless for the solve), type-2 measure 1e-2.  det M / (tr M / 3)^3 = 9.5e-7
+    would call it singular; the M check must not: forward dynamics is OK and
+    inverts inverse dynamics."""
+    q, qd, qdd = np.array([1.45402, 2.37634, -0.62731]), np.array([0.3, 0.1, -0.2]), \
+        np.array([1.0, -2.0, 0.5])
+    x = assert_status(impl, "fk", BASE, [q], OK)
+    mass = assert_status(impl, "mass_matrix", BASE, [q, x], OK).reshape(3, 3)
+    assert np.linalg.det(mass) / (np.trace(mass) / 3) ** 3 < 1e-6     # the case in question
+    assert np.linalg.cond(mass) < 1e4
+    tau = assert_status(impl, "inverse_dynamics", BASE, [q, qd, qdd], OK)
+    back = assert_status(impl, "forward_dynamics", BASE, [q, qd, tau], OK)
+    np.testing.assert_allclose(back, qdd, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("name, index, value", [
+    ("inverse_dynamics", 1, [1e200, 0.0, 0.0]),      # q-dot squared overflows
+    ("coriolis", 2, [1e300, 0.0, 0.0]),
+    ("forward_dynamics", 2, [1e308, 1e308, 1e308]),  # tau - h, then M^-1
+])
+def test_overflow_is_bad_input(impl, model, name, index, value):
+    """Finite inputs so large that the result overflows are BAD_INPUT with NaN (the
+    state is not singular: its measures are fine)."""
+    args = state_args(model, name)
+    args[index] = np.array(value)
+    assert_status(impl, name, BASE, args, BAD_INPUT, f"argument {index} = {value}")
+
+
 # ------------------------------------------------------------------ NumPy batches
+def test_empty_batches_keep_their_shapes(model):
+    """Zero states in, zero states out, with the trailing shape of the output."""
+    p = BASE
+    x, status = model.fk_with_status(p, np.zeros((0, 3)))
+    assert x.shape == (0, 3) and status.shape == (0,)
+    mass, status = model.mass_matrix_with_status(p, np.zeros((5, 0, 3)), np.zeros((5, 0, 3)))
+    assert mass.shape == (5, 0, 3, 3) and status.shape == (5, 0)
+    tau = model.inverse_dynamics(p, np.zeros((0, 3)), np.zeros(3), np.zeros(3))
+    assert tau.shape == (0, 3)
+
+
 def test_module_constants(model):
     assert (model.OK, model.UNREACHABLE, model.SINGULAR, model.BAD_INPUT) == (0, 1, 2, 3)
     assert tuple(model.PARAMS) == ref.PARAM_NAMES

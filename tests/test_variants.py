@@ -77,13 +77,23 @@ def test_batch_reports_the_worst_status_and_nans_only_the_failing_states(c_libra
     np.testing.assert_allclose(out[[0, 1, 4]], q[[0, 1, 4]], atol=1e-12)
 
 
-def test_batch_rejects_null_arrays_but_accepts_zero_states(c_library):
-    fn = c_library.delta_fk_batch
-    fn.restype = ctypes.c_int
+def test_batch_rejects_null_arrays_but_accepts_zero_states(c_library, model):
+    """A NULL input array is BAD_INPUT and every one of the n outputs is NaN (not the
+    caller's stale values); a NULL output is BAD_INPUT; n = 0 is OK whatever the pointers."""
     params = DoubleParams(*ROBOTS[0][1])
-    out = np.zeros(3)
-    assert fn(ctypes.byref(params), ctypes.c_size_t(1), None, PTR(out.ctypes.data)) == 3
-    assert fn(ctypes.byref(params), ctypes.c_size_t(0), None, None) == 0
+    q, x, _, _ = sample_states(model, ROBOTS[0][1], 2, 5)
+    fk, jac = c_library.delta_fk_batch, c_library.delta_jacobian_batch
+    fk.restype = jac.restype = ctypes.c_int
+    out = np.ones(6)
+    assert fk(ctypes.byref(params), ctypes.c_size_t(2), None, PTR(out.ctypes.data)) == 3
+    assert np.isnan(out).all(), out
+    qa, xa, big = np.ascontiguousarray(q), np.ascontiguousarray(x), np.ones(18)
+    for args in ((PTR(qa.ctypes.data), None), (None, PTR(xa.ctypes.data))):
+        big[:] = 1.0
+        assert jac(ctypes.byref(params), ctypes.c_size_t(2), *args, PTR(big.ctypes.data)) == 3
+        assert np.isnan(big).all(), big
+    assert fk(ctypes.byref(params), ctypes.c_size_t(1), PTR(qa.ctypes.data), None) == 3
+    assert fk(ctypes.byref(params), ctypes.c_size_t(0), None, None) == 0
 
 
 @pytest.mark.parametrize("name", sorted(INPUTS))

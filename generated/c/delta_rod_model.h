@@ -20,7 +20,8 @@
  * Each kernel NAME has a batch form NAME_batch(p, n, ...) over n states
  * stored one after another (inputs and outputs of n times the sizes below);
  * it returns DELTA_OK if every state succeeded, else the largest status
- * code met, and the outputs of each failing state are NaN.
+ * code met, and the outputs of each failing state are NaN (all n of them
+ * when an input pointer is NULL).
  */
 #ifndef DELTA_ROD_MODEL_H
 #define DELTA_ROD_MODEL_H
@@ -41,7 +42,7 @@ extern "C" {
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);
  *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_ik(const delta_params *p, const double x[3], double q[3]);
 int delta_rod_ik_batch(const delta_params *p, size_t n, const double *x, double *q);
@@ -54,7 +55,7 @@ int delta_rod_ik_batch(const delta_params *p, size_t n, const double *x, double 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_fk(const delta_params *p, const double q[3], double x[3]);
 int delta_rod_fk_batch(const delta_params *p, size_t n, const double *q, double *x);
@@ -68,7 +69,7 @@ int delta_rod_fk_batch(const delta_params *p, size_t n, const double *q, double 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_jacobian(const delta_params *p, const double q[3], const double x[3], double J[9]);
 int delta_rod_jacobian_batch(const delta_params *p, size_t n, const double *q, const double *x, double *J);
@@ -82,7 +83,7 @@ int delta_rod_jacobian_batch(const delta_params *p, size_t n, const double *q, c
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-1 (serial) singularity: |s_i . b_i| / (l_a l_b) >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_jacobian_inverse(const delta_params *p, const double q[3], const double x[3], double Jinv[9]);
 int delta_rod_jacobian_inverse_batch(const delta_params *p, size_t n, const double *q, const double *x, double *Jinv);
@@ -95,7 +96,7 @@ int delta_rod_jacobian_inverse_batch(const delta_params *p, size_t n, const doub
  *   out mu    [3] 1: [type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, 1/(|J|_F |J^-1|_F)], 0 at a singularity
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_singularity_measures(const delta_params *p, const double q[3], const double x[3], double mu[3]);
 int delta_rod_singularity_measures_batch(const delta_params *p, size_t n, const double *q, const double *x, double *mu);
@@ -110,7 +111,7 @@ int delta_rod_singularity_measures_batch(const delta_params *p, size_t n, const 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_jdot_qdot(const delta_params *p, const double q[3], const double x[3], const double qd[3], double a[3]);
 int delta_rod_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *a);
@@ -124,7 +125,7 @@ int delta_rod_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_mass_matrix(const delta_params *p, const double q[3], const double x[3], double M[9]);
 int delta_rod_mass_matrix_batch(const delta_params *p, size_t n, const double *q, const double *x, double *M);
@@ -139,7 +140,7 @@ int delta_rod_mass_matrix_batch(const delta_params *p, size_t n, const double *q
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_coriolis(const delta_params *p, const double q[3], const double x[3], const double qd[3], double c[3]);
 int delta_rod_coriolis_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *c);
@@ -154,7 +155,7 @@ int delta_rod_coriolis_batch(const delta_params *p, size_t n, const double *q, c
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_coriolis_matrix(const delta_params *p, const double q[3], const double x[3], const double qd[3], double C[9]);
 int delta_rod_coriolis_matrix_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *C);
@@ -168,7 +169,7 @@ int delta_rod_coriolis_matrix_batch(const delta_params *p, size_t n, const doubl
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_gravity(const delta_params *p, const double q[3], const double x[3], double g[3]);
 int delta_rod_gravity_batch(const delta_params *p, size_t n, const double *q, const double *x, double *g);
@@ -184,7 +185,7 @@ int delta_rod_gravity_batch(const delta_params *p, size_t n, const double *q, co
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_inverse_dynamics(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double tau[3]);
 int delta_rod_inverse_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *tau);
@@ -200,8 +201,8 @@ int delta_rod_inverse_dynamics_batch(const delta_params *p, size_t n, const doub
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR unless M is regular: det M / (tr M / 3)^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_SINGULAR unless M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M));
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_forward_dynamics(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double qdd[3]);
 int delta_rod_forward_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *tau, double *qdd);
@@ -217,7 +218,7 @@ int delta_rod_forward_dynamics_batch(const delta_params *p, size_t n, const doub
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_forearm_force(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double f[3]);
 int delta_rod_forearm_force_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *f);
@@ -233,7 +234,7 @@ int delta_rod_forearm_force_batch(const delta_params *p, size_t n, const double 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_regressor(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double Y[12]);
 int delta_rod_regressor_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *Y);
@@ -249,7 +250,7 @@ int delta_rod_regressor_batch(const delta_params *p, size_t n, const double *q, 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_inverse_dynamics_derivatives(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double dtau[27]);
 int delta_rod_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *dtau);
@@ -265,8 +266,8 @@ int delta_rod_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR unless M is regular: det M / (tr M / 3)^3 >= tol_singular;
- *   DELTA_SINGULAR if the result overflows.
+ *   DELTA_SINGULAR unless M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M));
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_forward_dynamics_derivatives(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double dqdd[27]);
 int delta_rod_forward_dynamics_derivatives_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *tau, double *dqdd);

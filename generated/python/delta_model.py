@@ -81,8 +81,9 @@ def _finish(shape, valid, entries, out_shape, checks):
         status = numpy.where((status == OK) & ~held, code, status)
     out = numpy.stack([numpy.broadcast_to(numpy.asarray(e, dtype=float), shape) for e in entries], axis=-1)
     out = out.reshape(shape + out_shape)
-    finite = numpy.isfinite(out).reshape(shape + (-1,)).all(axis=-1)
-    status = numpy.where((status == OK) & ~finite, SINGULAR, status)
+    finite = numpy.isfinite(out).reshape(shape + (int(numpy.prod(out_shape)),)).all(axis=-1)
+    # a finite state that passed every check and still overflows: inputs too large
+    status = numpy.where((status == OK) & ~finite, BAD_INPUT, status)
     out[status != OK] = numpy.nan
     return out, status
 
@@ -1651,7 +1652,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (M_det - 9.9999999999999995e-7*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= tol_singular
+            (0.0, SINGULAR, (M_det*M_inv_det*(9*M_det - 9.9999999999999995e-7*(M_00 + M_11 + M_22)*(M_adj_00 + M_adj_11 + M_adj_22)), )),  # M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M))
         ))
 
 
@@ -2966,6 +2967,8 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
         M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
         M_adj_00 = M_11*M_22 - M_12**2
+        M_adj_11 = M_00*M_22 - M_02**2
+        M_adj_22 = M_00*M_11 - M_01**2
         ad160 = 2*_t50
         ad278 = ad160*ad277
         ad290 = ad160*ad289
@@ -3039,6 +3042,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         M_adj_10 = _t36
         M_adj_20 = _t37
         M_det = M_00*M_adj_00 + M_01*M_adj_10 + M_02*M_adj_20
+        M_inv_det = 1/M_det
         ad161 = _t51
         ad162 = ad145*ad161
         ad164 = ad151*ad161
@@ -3310,7 +3314,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (M_det - 9.9999999999999995e-7*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= tol_singular
+            (0.0, SINGULAR, (M_det*M_inv_det*(9*M_det - 9.9999999999999995e-7*(M_00 + M_11 + M_22)*(M_adj_00 + M_adj_11 + M_adj_22)), )),  # M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M))
         ))
 
 

@@ -81,8 +81,9 @@ def _finish(shape, valid, entries, out_shape, checks):
         status = numpy.where((status == OK) & ~held, code, status)
     out = numpy.stack([numpy.broadcast_to(numpy.asarray(e, dtype=float), shape) for e in entries], axis=-1)
     out = out.reshape(shape + out_shape)
-    finite = numpy.isfinite(out).reshape(shape + (-1,)).all(axis=-1)
-    status = numpy.where((status == OK) & ~finite, SINGULAR, status)
+    finite = numpy.isfinite(out).reshape(shape + (int(numpy.prod(out_shape)),)).all(axis=-1)
+    # a finite state that passed every check and still overflows: inputs too large
+    status = numpy.where((status == OK) & ~finite, BAD_INPUT, status)
     out[status != OK] = numpy.nan
     return out, status
 
@@ -2015,7 +2016,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (M_det - 9.9999999999999995e-7*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= tol_singular
+            (0.0, SINGULAR, (M_det*M_inv_det*(9*M_det - 9.9999999999999995e-7*(M_00 + M_11 + M_22)*(M_adj_00 + M_adj_11 + M_adj_22)), )),  # M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M))
         ))
 
 
@@ -3695,6 +3696,8 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t121 = 2*ad433
         M_01 = A_03*J_01 + A_05*J_21 + A_31*J_00 + A_41*J_10 + A_51*J_20 + J_01*_t56 + J_11*_t57 + J_21*_t58
         M_02 = A_03*J_02 + A_05*J_22 + A_32*J_00 + A_42*J_10 + A_52*J_20 + J_02*_t56 + J_12*_t57 + J_22*_t58
+        M_adj_11 = M_00*M_22 - M_02**2
+        M_adj_22 = M_00*M_11 - M_01**2
         ad156 = _t78
         ad157 = ad140*ad156
         ad158 = ad157*ad20
@@ -3866,6 +3869,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         M_adj_10 = _t62
         M_adj_20 = _t63
         M_det = M_00*M_adj_00 + M_01*M_adj_10 + M_02*M_adj_20
+        M_inv_det = 1/M_det
         ad341 = _t83*ad179 + _t84*ad333 + _t85*ad338
         ad755 = _t107*ad531 + _t108*ad747 + _t109*ad752 - 2*ad719 - 2*ad730 - 2*ad742
         ad814 = _t110*ad775 + _t111*ad788 + _t112*ad800 - 2*ad778 - 2*ad789 - 2*ad801
@@ -4058,7 +4062,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (M_det - 9.9999999999999995e-7*((1/3)*M_00 + (1/3)*M_11 + (1/3)*M_22)**3, )),  # M is regular: det M / (tr M / 3)^3 >= tol_singular
+            (0.0, SINGULAR, (M_det*M_inv_det*(9*M_det - 9.9999999999999995e-7*(M_00 + M_11 + M_22)*(M_adj_00 + M_adj_11 + M_adj_22)), )),  # M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M))
         ))
 
 

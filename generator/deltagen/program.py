@@ -125,7 +125,7 @@ class Tolerances:
 
     singular: smallest accepted normalised singularity measure (type 1:
     |s_i.b_i| / (l_a l_b); type 2: |det[s_1 s_2 s_3]| / l_b^3; mass matrix:
-    det M / (tr M / 3)^3).
+    9 det M / (tr M * sum of its principal 2x2 minors), at least 1/cond(M)).
     closure: largest accepted |Phi_i| / l_b^2 for a plate position handed in with q.
 
     Why 1e-6 for ``singular``: at a parallel singularity two assemblies merge and
