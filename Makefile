@@ -19,10 +19,10 @@ generate: $(STAMP)
 SANITIZED_TESTS := tests/test_c_vs_numpy.py tests/test_status.py tests/test_variants.py \
                    tests/test_fuzz.py::test_sanitized_build_is_instrumented
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest -q
+	$(VENV)/bin/python -m pytest -q -rs
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" \
 	ASAN_OPTIONS=detect_leaks=0 \
-	$(VENV)/bin/python -m pytest -q -p no:cacheprovider --c-sanitize $(SANITIZED_TESTS)
+	$(VENV)/bin/python -m pytest -q -rs -p no:cacheprovider --c-sanitize $(SANITIZED_TESTS)
 
 check: $(STAMP)
 	$(VENV)/bin/deltagen check
