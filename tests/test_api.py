@@ -16,13 +16,23 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 RL5 = load_preset("autonox_rl5")
 
 
-def test_readme_python_session_runs(capsys):
+def _readme_block(tag: str, lang: str) -> str:
     text = README.read_text(encoding="utf-8")
-    code = re.search(r"<!-- snippet: python-session.*?-->\n```python\n(.*?)```", text,
-                     re.DOTALL).group(1)
-    exec(compile(code, "README.md", "exec"), {})
+    match = re.search(rf"<!-- snippet: {tag}(?![\w-])[^>]*-->\n```{lang}\n(.*?)```", text,
+                      re.DOTALL)
+    assert match, f"README has no {lang} block tagged {tag!r}"
+    return match.group(1)
+
+
+def test_readme_python_session_prints_what_the_readme_shows(capsys):
+    """The session runs, and prints exactly the README's output block (the gap
+    it once showed as a comment, 1.6292 m, was never compared and was wrong)."""
+    exec(compile(_readme_block("python-session", "python"), "README.md", "exec"), {})
     printed = capsys.readouterr().out
-    assert printed.startswith("ik: plate position out of reach of arm")
+    assert printed == _readme_block("python-session-output", "text")
+    # and the number is the hand calculation straight below the base
+    gap = float(re.search(r"by ([0-9.]+) m", printed).group(1))
+    assert gap == pytest.approx(np.hypot(RL5.r_a - RL5.r_b, 3.0) - RL5.l_a - RL5.l_b, abs=5e-4)
 
 
 def test_every_preset_loads_and_matches_the_conventions_numbers():
@@ -73,6 +83,84 @@ def test_unknown_and_missing_fields_are_listed(tmp_path):
         load_preset("rl6")
 
 
+def _toml(path: Path, top: str = "", values: dict | None = None) -> Path:
+    body = "\n".join(f"{k} = {v!r}" for k, v in (values or VALID).items())
+    path.write_text(f"{top}[params]\n{body}\n", encoding="utf-8")
+    return path
+
+
+def test_keys_above_the_params_table_are_an_error_naming_them(tmp_path):
+    assert load_robot(_toml(tmp_path / "ok.toml", 'name = "RL5"\n')) == RL5
+    stray = _toml(tmp_path / "mars.toml", 'name = "Mars"\ng = 3.71\nr_forearm = 0.5\n')
+    with pytest.raises(RobotDescriptionError,
+                       match=r"mars\.toml: top-level key\(s\) g, r_forearm outside the table "
+                             r"\[params\]"):
+        load_robot(stray)
+
+
+def test_an_integer_too_large_for_a_float_names_the_field(tmp_path):
+    from dataclasses import replace
+    with pytest.raises(RobotDescriptionError, match=r"l_a = 10000000\.\.\. \(401 digits\): "
+                                                    r"too large for a float \(m\)"):
+        replace(RL5, l_a=10 ** 400)
+    big = tmp_path / "big.toml"
+    text = _toml(tmp_path / "t.toml").read_text()
+    big.write_text(text.replace("l_a = 0.42", "l_a = 1" + "0" * 400))
+    with pytest.raises(RobotDescriptionError, match=r"big\.toml: l_a = .*too large for a float"):
+        load_robot(big)
+    huge = tmp_path / "huge.toml"  # beyond Python's int-to-str limit of 4300 digits
+    huge.write_text(big.read_text().replace("1" + "0" * 400, "1" + "0" * 5000))
+    with pytest.raises(RobotDescriptionError, match=r"huge\.toml: cannot read robot description"):
+        load_robot(huge)
+
+
+def test_numpy_scalars_are_numbers_but_bool_str_complex_are_not():
+    from dataclasses import replace
+    assert replace(RL5, l_a=np.float32(0.42)).l_a == float(np.float32(0.42))
+    robot = replace(RL5, l_a=np.int64(1), m_payload=np.float64(0.5))
+    assert type(robot.l_a) is float and robot.l_a == 1.0 and robot.m_payload == 0.5
+    for bad in (True, np.bool_(True), "0.42", 0.42j, np.complex128(0.42)):
+        with pytest.raises(RobotDescriptionError, match=r"l_a = .*: must be a number \(m\)"):
+            replace(RL5, l_a=bad)
+
+
+def test_a_file_that_is_not_utf8_is_named(tmp_path):
+    bad = tmp_path / "utf16.toml"
+    bad.write_bytes(_toml(tmp_path / "t.toml").read_text().encode("utf-16"))
+    with pytest.raises(RobotDescriptionError, match=r"utf16\.toml: cannot read robot "
+                                                    r"description: not UTF-8"):
+        load_robot(bad)
+
+
+def test_a_robot_without_any_mass_or_inertia_is_rejected():
+    """With every mass and i_motor 0, I_b = m_nt = 0 and M = 0: the kernels would
+    give NaN dynamics (they accept it: a Python-side rule like the unit ranges)."""
+    zero = dict(VALID, **{n: 0.0 for n in ("m_plate", "m_payload", "m_forearm", "m_arm",
+                                             "m_elbow", "i_motor")})
+    with pytest.raises(RobotDescriptionError, match=r"are all 0: the lumped joint inertia I_b "
+                                                    r"and the plate mass m_nt cannot both be 0"):
+        RobotParams.from_mapping(zero)
+    # one inertia is enough: M = I_b 1 (only i_motor) or m_nt J^T J (only the plate)
+    assert RobotParams.from_mapping(dict(zero, i_motor=1e-4)).i_motor == 1e-4
+    assert RobotParams.from_mapping(dict(zero, m_plate=0.1)).m_plate == 0.1
+
+
+def test_presets_are_names_not_paths():
+    for name in ("/tmp/x/int", "../robots/autonox_rl5", str(PRESETS_DIR / "autonox_rl5")):
+        with pytest.raises(RobotDescriptionError, match=r"a preset is a name, not a path: give "
+                                                        r"a robot file with --robot FILE\); "
+                                                        r"known presets: autonox_rl5, "):
+            load_preset(name)
+
+
+def test_an_unknown_model_module_is_named_with_the_emitted_ones(model):
+    for module, why in (("bogus", "unknown model module 'bogus'"),
+                        ("../python/delta_model", "must be a module name, not a path")):
+        with pytest.raises(ValueError, match=rf"Delta\.module: .*{re.escape(why)}.*"
+                                             r"emitted modules in .*: delta_model"):
+            Delta(RL5, module)
+
+
 def test_unreachable_ik_names_the_point_the_arm_and_the_gap():
     robot = Delta(RL5)
     x = np.array([[0.0, 0.0, -0.9], [0.0, 0.0, -3.0]])
@@ -104,6 +192,12 @@ def test_bad_x_and_singular_states_raise_their_own_errors():
     q = np.array([0.2, 0.3, 0.4])
     with pytest.raises(BadInputError, match="x does not close the loops with q"):
         robot.jacobian(q, robot.fk(q) + 1e-3)
+    with pytest.raises(BadInputError, match=r"inverse_dynamics: non-finite input \(q = "):
+        robot.inverse_dynamics([0.1, np.nan, 0.2], np.zeros(3), np.zeros(3))
+    try:
+        robot.inverse_dynamics([0.1, np.inf, 0.2], np.zeros(3), np.zeros(3))
+    except BadInputError as exc:  # the kernel takes no x: the message does not mention one
+        assert "x does not close" not in str(exc) and "x =" not in str(exc)
     with pytest.raises(UnreachableError, match="no assembly"):
         robot.fk([0.0, np.pi, 0.0])
     pure = Delta(RobotParams(0.2, 0.05, 0.2, 0.15 + 0.2 * float(np.cos(0.5)),

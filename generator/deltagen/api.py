@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .params import RobotParams, load_preset, load_robot
 from .program import BAD_INPUT, SINGULAR, UNREACHABLE
-from .runtime import generated_model
+from .runtime import check_model_name, generated_model
 from .symbols import ARM_ANGLES
 
 Array = NDArray[np.float64]
@@ -59,6 +59,14 @@ class Delta:
     params: RobotParams
     module: str = "delta_model"
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.params, RobotParams):
+            raise TypeError(f"Delta.params = {self.params!r}: must be a RobotParams")
+        try:
+            check_model_name(self.module)
+        except (ValueError, FileNotFoundError) as exc:
+            raise ValueError(f"Delta.module: {exc}") from None
+
     @classmethod
     def from_preset(cls, name: str, module: str = "delta_model") -> "Delta":
         """A preset of robots/ (``deltagen presets`` lists them)."""
@@ -92,10 +100,11 @@ class Delta:
                           for n, v in zip(names, values))
         where = f" at index {index}" if index else ""
         code = int(status[index])
-        raise _ERRORS[code](f"{name}{where}: {self._explain(name, code, values)} ({state}); "
+        explain = self._explain(name, code, values, "x" in names)
+        raise _ERRORS[code](f"{name}{where}: {explain} ({state}); "
                             f"{failed.shape[0]} of {max(status.size, 1)} state(s) failed")
 
-    def _explain(self, name: str, code: int, values: list[Array]) -> str:
+    def _explain(self, name: str, code: int, values: list[Array], takes_x: bool) -> str:
         if code == UNREACHABLE and name == "ik":
             arm, gap = ik_reach_gap(self.params, values[0])
             return f"plate position out of reach of arm {arm + 1} by {gap:.6g} m"
@@ -103,6 +112,8 @@ class Delta:
             return "the three forearm spheres do not meet: no assembly for these angles"
         if code == SINGULAR:
             return "singular state (see singularity_measures)"
+        if not takes_x:
+            return "non-finite input"
         return ("non-finite input, or x does not close the loops with q "
                 "(pass the x that fk gives for this q)")
 

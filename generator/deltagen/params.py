@@ -8,6 +8,7 @@ are SI: metres, kilograms, kg m^2, m/s^2; ``r_forearm`` is a ratio.
 from __future__ import annotations
 
 import math
+import numbers
 import tomllib
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
@@ -62,11 +63,7 @@ class RobotParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise RobotDescriptionError(
-                    f"{f.name} = {value!r}: must be a number ({PARAM_UNITS[f.name]})")
-            object.__setattr__(self, f.name, float(value))
+            object.__setattr__(self, f.name, _as_float(f.name, getattr(self, f.name)))
         for problem in parameter_problems(self.as_tuple()):
             raise RobotDescriptionError(problem)
 
@@ -92,6 +89,26 @@ class RobotParams:
             raise RobotDescriptionError(f"{source}: {exc}") from None
 
 
+def _as_float(name: str, value: object) -> float:
+    """``value`` as a float: any real number (int, float, NumPy scalar) but bool."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise RobotDescriptionError(f"{name} = {value!r}: must be a number ({PARAM_UNITS[name]})")
+    try:
+        return float(value)
+    except OverflowError:
+        raise RobotDescriptionError(
+            f"{name} = {_short(value)}: too large for a float ({PARAM_UNITS[name]})") from None
+
+
+def _short(value: object) -> str:
+    """A huge integer as its first digits and its length (the repr can be thousands long)."""
+    try:
+        text = str(value)
+    except ValueError:  # beyond Python's int-to-str digit limit
+        return "an integer of more than 4300 digits"
+    return text if len(text) <= 20 else f"{text[:8]}... ({len(text.lstrip('-'))} digits)"
+
+
 # Bound rules on single fields: (field, operator, bound).  The same table is
 # emitted into the C and NumPy kernels, where a broken rule is DELTA_BAD_INPUT.
 PARAM_RULES: tuple[tuple[str, str, float], ...] = (
@@ -114,6 +131,12 @@ PLAUSIBLE: dict[str, tuple[float, float, str]] = {
     "g": (0.0, 100.0, "gravity is in m/s^2"),
 }
 
+# Python-side rule on the inertias (the kernels accept it, and return NaN):
+# with every mass and i_motor zero, I_b and m_nt are both zero and M = 0.
+INERTIA_FIELDS = ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow", "i_motor")
+INERTIA_RULE = ("the lumped joint inertia I_b and the plate mass m_nt cannot both be 0 "
+                "(the mass matrix would be 0, the dynamics undefined)")
+
 _OPS = {">=": lambda a, b: a >= b, ">": lambda a, b: a > b, "<=": lambda a, b: a <= b}
 
 
@@ -122,7 +145,8 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
 
     Rules: every value finite, ``PARAM_RULES``, and ``CLOSING_RULE`` (otherwise
     the loops cannot close anywhere), which the kernels check too, and the
-    ``PLAUSIBLE`` unit ranges, which only the Python layer checks.
+    ``PLAUSIBLE`` unit ranges and ``INERTIA_RULE``, which only the Python
+    layer checks.
     """
     v = dict(zip(PARAM_NAMES, p))
     problems = [f"{n} = {x!r}: must be finite" for n, x in v.items() if not math.isfinite(x)]
@@ -140,6 +164,9 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
             f"l_a + l_b = {v['l_a'] + v['l_b']!r} m, |r_a - r_b| = "
             f"{abs(v['r_a'] - v['r_b'])!r} m: must have {CLOSING_RULE}, "
             "otherwise the loops cannot close anywhere")
+    if not problems and not any(v[n] > 0.0 for n in INERTIA_FIELDS):
+        problems.append(f"{', '.join(INERTIA_FIELDS)} are all 0: {INERTIA_RULE}; "
+                        "give the robot a mass or a motor inertia")
     return problems
 
 
@@ -148,20 +175,36 @@ def load_robot(path: str | Path) -> RobotParams:
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+    except UnicodeDecodeError as exc:
+        raise RobotDescriptionError(f"{path}: cannot read robot description: not UTF-8 "
+                                    f"text ({exc.reason} at byte {exc.start})") from None
+    except (OSError, ValueError) as exc:  # TOMLDecodeError is a ValueError
         raise RobotDescriptionError(f"{path}: cannot read robot description: {exc}") from None
     if "params" not in data or not isinstance(data["params"], dict):
         raise RobotDescriptionError(f"{path}: missing table [params]")
+    stray = sorted(set(data) - {"name", "params"})
+    if stray:
+        raise RobotDescriptionError(
+            f"{path}: top-level key(s) {', '.join(stray)} outside the table [params]; "
+            "parameters belong below [params], only 'name' may stand above it")
     return RobotParams.from_mapping(data["params"], source=str(path))
 
 
+def preset_names() -> list[str]:
+    """The presets: stems of ``robots/*.toml``, sorted."""
+    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml"))
+
+
 def preset_path(name: str) -> Path:
-    """Path of the preset ``robots/NAME.toml``; an unknown name lists the known ones."""
-    path = PRESETS_DIR / f"{name}.toml"
-    if not path.is_file():
-        known = ", ".join(sorted(q.stem for q in PRESETS_DIR.glob("*.toml")))
-        raise RobotDescriptionError(f"unknown preset {name!r}; known presets: {known}")
-    return path
+    """Path of the preset ``robots/NAME.toml``.  NAME is a name of ``preset_names``,
+    never a path; anything else is an error that lists the presets."""
+    known = preset_names()
+    if name not in known:
+        hint = (" (a preset is a name, not a path: give a robot file with --robot FILE)"
+                if any(c in str(name) for c in "/\\.") else "")
+        raise RobotDescriptionError(
+            f"unknown preset {name!r}{hint}; known presets: {', '.join(known)}")
+    return PRESETS_DIR / f"{name}.toml"
 
 
 def load_preset(name: str) -> RobotParams:

@@ -20,10 +20,26 @@ def load_module(path: Path) -> ModuleType:
     return module
 
 
+def available_models(root: Path = GENERATED_DIR) -> list[str]:
+    """Names of the emitted NumPy modules in ``root/python`` (sorted)."""
+    return sorted(q.stem for q in (root / "python").glob("*.py") if q.stem.isidentifier())
+
+
+def check_model_name(module: object, root: Path = GENERATED_DIR) -> str:
+    """``module`` if it names an emitted module of ``root/python``; otherwise a
+    ValueError (a path or a non-name) or FileNotFoundError listing the modules."""
+    known = available_models(root)
+    listing = (f"emitted modules in {root / 'python'}: {', '.join(known)}" if known
+               else f"no module is emitted in {root / 'python'}: run `make generate`")
+    if not isinstance(module, str) or not module.isidentifier():
+        raise ValueError(f"model module {module!r}: must be a module name, not a path; "
+                         f"{listing}")
+    if module not in known:
+        raise FileNotFoundError(f"unknown model module {module!r}; {listing}")
+    return module
+
+
 @lru_cache(maxsize=None)
 def generated_model(module: str = "delta_model", root: Path = GENERATED_DIR) -> ModuleType:
     """The emitted NumPy module ``root/python/<module>.py`` (cached per process)."""
-    path = root / "python" / f"{module}.py"
-    if not path.is_file():
-        raise FileNotFoundError(f"{path} does not exist: run `make generate`")
-    return load_module(path)
+    return load_module(root / "python" / f"{check_model_name(module, root)}.py")
