@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,12 +32,10 @@ def compiler() -> str:
 
 
 def run(cmd: list[str], **kwargs) -> subprocess.CompletedProcess:
-    """subprocess.run with check=True; on failure the command's stderr is shown."""
-    try:
-        return subprocess.run(cmd, check=True, capture_output=True, text=True, **kwargs)
-    except subprocess.CalledProcessError as exc:
-        sys.stderr.write(f"command failed: {' '.join(cmd)}\n{exc.stdout}{exc.stderr}")
-        raise
+    """subprocess.run with check=True and captured output; a failure raises
+    CalledProcessError carrying the command's stdout and stderr (``deltagen
+    bench`` reports them in one line)."""
+    return subprocess.run(cmd, check=True, capture_output=True, text=True, **kwargs)
 
 
 def compiler_version() -> str:

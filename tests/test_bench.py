@@ -103,3 +103,33 @@ def test_mujoco_harness_runs(quick_run, work_dir):
                           res.config.robot, t_end=0.02)
     assert {r.integrator for r in records} == {"mj_step", "rk4_emitted"}
     assert mb.matching_step(records, next(r.err for r in records if r.integrator == "mj_step"))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--reps", "-3"], "--reps = -3: must be an integer in [1, 10000]"),
+    (["--reps", "0"], "--reps = 0: must be an integer in [1, 10000]"),
+    (["--states", "0"], "--states = 0: must be an integer in [1, 1000000]"),
+    (["--opt", ""], "--opt = '': empty"),
+])
+def test_cli_bench_refuses_non_positive_counts(args, message, tmp_path, capsys):
+    from deltagen.cli import main
+
+    assert main(["bench", "--quick", "--c-only", *args, "--out", str(tmp_path / "r.md")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert not (tmp_path / "r.md").exists()
+
+
+def test_cli_bench_reports_a_refused_compiler_flag_in_one_line(tmp_path, capsys):
+    import shutil
+
+    from deltagen.cli import main
+
+    if not any(shutil.which(c) for c in ("cc", "gcc", "clang")):
+        pytest.skip("no C compiler")
+    assert main(["bench", "--quick", "--c-only", "--opt=-fbogus-flag",
+                 "--out", str(tmp_path / "r.md")]) == 2
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if not ln.startswith("[bench ")]
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("deltagen: error: ") and "failed with --opt=-fbogus-flag" in lines[0]
+    assert "-fbogus-flag" in lines[0].split("):", 1)[1]  # the compiler's own complaint

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -14,7 +15,7 @@ from deltagen.control.experiments import (TrackingSetup, format_table, mass_matr
                                           run_tracking)
 from deltagen.control.plant import PlantConfig
 from deltagen.control.trajectories import straight_line
-from deltagen.params import RobotParams
+from deltagen.params import PARAM_NAMES, RobotParams
 
 RL5 = ROBOT_BY_NAME["autonox_rl5"]
 
@@ -146,3 +147,87 @@ def test_cli_simulate_prints_the_table(capsys):
     assert [r.split("|")[1].strip() for r in rows] == ["pd", "ff-const", "ff-dyn", "ff-dyn-shift"]
     assert main(["simulate", "--cycles", "0"]) == 2
     assert "cycles = 0" in capsys.readouterr().err
+
+
+def _one_line_error(capsys) -> str:
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    return err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--cycle-time", "1e6"], r"--cycles 2 x --cycle-time 1000000\.0 s at --rate 1000 Hz: "
+                              r"2e\+09 control steps, more than the limit of 100000"),
+    (["--rate", "1e7"], r"at --rate 1e\+07 Hz: 1\.6e\+07 control steps, more than the limit"),
+    (["--cycles", "100000"], r"--cycles 100000 x .* more than the limit of 100000"),
+    (["--cycle-time", "0.001"], r"--cycle-time = 0\.001 s at --rate 1000 Hz: 1 control steps "
+                                r"per cycle, need >= 100"),
+    (["--cycle-time", "0"], r"--cycle-time = 0\.0 s: must be finite and > 0"),
+    (["--rate", "10"], r"--rate 10 Hz: 8 control steps per cycle"),
+    (["--rate", "150", "--motor-lag", "0.001"], r"--rate = 150 Hz: too slow for --motor-lag "
+                                                r"0\.001 s .*need --rate >= 200 Hz"),
+    (["--seed", "-1"], r"--seed = -1: must be an integer >= 0"),
+    (["--plant-model", "../python/delta_model"], r"--plant-model = '\.\./python/delta_model': "
+                                                 r".*must be a module name, not a path"),
+    (["--plant-model", "bogus"], r"--plant-model = 'bogus': unknown model module 'bogus'; "
+                                 r"emitted modules in .*delta_model"),
+    (["--robot", ""], r"--robot = '': empty"),
+    (["--preset", "../robots/autonox_rl5"], r"a preset is a name, not a path"),
+])
+def test_cli_simulate_refuses_bad_options_naming_them(capsys, args, message):
+    from deltagen.cli import main
+
+    assert main(["simulate", "--controller", "pd", *args]) == 2
+    assert re.search(message, _one_line_error(capsys))
+
+
+def test_cli_simulate_reports_a_diverged_loop_in_one_line_with_exit_1(capsys):
+    from deltagen.cli import main
+
+    assert main(["simulate", "--controller", "pd", "--cycles", "1", "--noise", "10"]) == 1
+    err = _one_line_error(capsys)
+    assert re.match(r"deltagen: the closed loop diverged before t = 0\.00\d+ s \(controller pd\)",
+                    err), err
+
+
+def test_the_applied_torque_is_the_saturated_command(capsys):
+    from deltagen.cli import main
+
+    setup = TrackingSetup(RobotParams(*RL5), cycle_time=0.3, cycles=1, kinds=("pd",),
+                          plant=PlantConfig(tau_max=50.0), plant_model="delta_model")
+    res = run_tracking(setup)
+    assert np.max(np.abs(res.tau)) > 100.0          # the command exceeds the limit ...
+    assert np.max(np.abs(res.tau_applied)) == 50.0  # ... the motors get at most the limit
+    np.testing.assert_array_equal(res.tau_applied, np.clip(res.tau, -50.0, 50.0))
+    assert main(["simulate", "--controller", "pd", "--cycle-time", "0.3", "--cycles", "1",
+                 "--plant-model", "delta_model", "--tau-max", "50"]) == 0
+    line = capsys.readouterr().out.splitlines()[-1]
+    assert re.fullmatch(r"peak \|tau\| per controller \(N m\), commanded / applied \(limit "
+                        r"--tau-max 50\): pd \d+\.\d / 50\.0", line), line
+
+
+def test_tracking_setup_needs_enough_steps_per_cycle():
+    with pytest.raises(ValueError, match=r"TrackingSetup\.cycle_time = 0\.05 s with plant\.dt = "
+                                         r"0\.001 s: 50 control steps per cycle, need >= 100"):
+        TrackingSetup(RobotParams(*RL5), cycle_time=0.05)
+    with pytest.raises(ValueError, match=r"PlantConfig\.seed = -1: must be an integer >= 0"):
+        PlantConfig(seed=-1)
+
+
+def test_cli_figure_out_directory_grid_bound_and_robot_without_disc(tmp_path, capsys):
+    from deltagen.cli import main
+
+    assert main(["figure", "mass-matrix", "--grid", "8", "--out", str(tmp_path)]) == 0
+    written = tmp_path / "mass-matrix_autonox_rl5.png"
+    assert f"wrote {written}\n" in capsys.readouterr().out and written.is_file()
+    assert main(["figure", "mass-matrix", "--grid", "8", "--out", str(tmp_path / "m")]) == 2
+    assert "must be a .png file or an existing directory" in _one_line_error(capsys)
+    assert not (tmp_path / "m.png").exists()
+    for grid in ("100000", "1"):
+        assert main(["figure", "mass-matrix", "--grid", grid, "--out", str(tmp_path)]) == 2
+        assert f"--grid = {grid}: must be an integer in [2, 1001]" in _one_line_error(capsys)
+    tight = tmp_path / "tight.toml"  # closes only in a thin shell: no usable disc
+    values = dict(zip(PARAM_NAMES, RL5), l_a=0.1, l_b=0.106)
+    tight.write_text("[params]\n" + "".join(f"{k} = {v!r}\n" for k, v in values.items()))
+    assert main(["figure", "mass-matrix", "--robot", str(tight), "--out", str(tmp_path)]) == 2
+    assert "the workspace probe found no disc" in _one_line_error(capsys)

@@ -116,3 +116,31 @@ def test_cli_check_passes_on_default_robot():
     res = subprocess.run([sys.executable, "-m", "deltagen", "check"],
                          capture_output=True, text=True, check=True)
     assert "J vs FD(fk)" in res.stdout and "FAIL" not in res.stdout
+
+
+@pytest.mark.parametrize("models, message", [
+    ("", "--models = '': empty"),
+    (",", "--models = ',': no model; known models: lumped, rod"),
+    ("lumped,rigid",
+     "--models = 'lumped,rigid': unknown model(s) rigid; known models: lumped, rod"),
+])
+def test_cli_generate_names_the_models_option(models, message, tmp_path):
+    res = subprocess.run([sys.executable, "-m", "deltagen", "generate", "--models", models,
+                          "--out", str(tmp_path / "g")], capture_output=True, text=True)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
+    assert message in res.stderr
+    assert not (tmp_path / "g").exists()
+
+
+def test_self_check_uses_the_models_that_were_generated(tmp_path, capsys):
+    """`generate --models rod` emits only delta_rod_model.py: the self-check
+    checks its kinematics instead of looking for delta_model.py."""
+    from deltagen.cli import _self_check
+    from deltagen.params import load_preset
+
+    (tmp_path / "python").mkdir()
+    rod = GENERATED / "python" / "delta_rod_model.py"
+    (tmp_path / "python" / rod.name).write_bytes(rod.read_bytes())
+    assert _self_check(tmp_path, load_preset("autonox_rl5"), "autonox_rl5")
+    out = capsys.readouterr().out
+    assert "self-check of delta_rod_model.py on autonox_rl5" in out and "FAIL" not in out

@@ -189,3 +189,33 @@ def test_velocity_lag_shifts_the_p_steady_state_by_its_bound(model):
     assert 0.0 < shift <= bound
     assert np.linalg.norm(ideal["simulated"] - ideal["predicted"]) < 0.01 * np.linalg.norm(
         ideal["predicted"])
+
+
+@pytest.mark.parametrize("args, message", [
+    (["simulate", "--controller", "p-cart", "--duration", "0"],
+     "--duration = 0.0 s: must be finite and > 0"),
+    (["figure", "robustness", "--duration", "0"], "--duration = 0.0 s: must be finite and > 0"),
+    (["simulate", "--controller", "p-cart", "--duration", "1e7"],
+     "1e+10 control steps, more than the limit of 100000"),
+    (["simulate", "--controller", "p-cart", "--kp", "0"], "--kp = 0.0 1/s: must be finite and > 0"),
+    (["simulate", "--controller", "pi-cart", "--ki", "-1"], "--ki = -1.0 1/s^2: must be"),
+    (["simulate", "--controller", "p-cart", "--dc", "0,0,0"],
+     "--dc = '0,0,0': every entry must be nonzero"),
+])
+def test_cli_thesis_options_are_checked_before_the_run(capsys, args, message):
+    from deltagen.cli import main
+
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+
+
+def test_thesis_sim_names_a_zero_duration_and_a_singular_gain_predicts_no_steady_state():
+    from deltagen.control.experiments import thesis_sim
+
+    with pytest.raises(ValueError, match=r"duration = 0\.0 s: must be finite and > 0"):
+        thesis_sim(RobotParams(*RL5), duration=0.0)
+    sim = TaskSim(RobotParams(*RL5), conveyor((0, 0, -0.9), (0.1, 0, 0)), CAMERA)
+    case = TaskCase("p-cart", TaskGains(kp=(0.0,) * 3, ki=(0.0,) * 3), Estimates((1, 1, 1)))
+    ans = analyse(sim, case, np.eye(3), np.array([0.1, 0.0, 0.0]))  # was: LinAlgError
+    assert not ans.eigen_condition and np.all(np.isinf(ans.predicted))

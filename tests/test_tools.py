@@ -85,3 +85,27 @@ def test_cli_help_for_every_command():
         sub = subprocess.run([sys.executable, "-m", "deltagen", cmd, "--help"],
                              capture_output=True, text=True)
         assert sub.returncode == 0 and "usage:" in sub.stdout, cmd
+
+
+@pytest.mark.parametrize("args, message", [
+    (["workspace", "--z", "nan"], "--z = nan m: must be finite"),
+    (["workspace", "--z", "inf"], "--z = inf m: must be finite"),
+    (["workspace", "--z", "5", "--grid", "9"],
+     "--z = 5.0 m: the cut holds no reachable plate position (reachable heights on the grid:"),
+    (["workspace", "--grid", "100000"], "--grid = 100000: must be an integer in [3, 151]"),
+    (["report", "--preset", "PRESET_AS_PATH"], "a preset is a name, not a path"),
+    (["report", "--preset", "../robots/autonox_rl5"], "a preset is a name, not a path"),
+    (["report", "--robot", ""], "--robot = '': empty"),
+    (["report", "--out", ""], "--out = '': empty"),
+])
+def test_cli_bad_values_exit_2_in_one_line_and_write_nothing(args, message, tmp_path):
+    from deltagen.params import PRESETS_DIR
+
+    args = [str(PRESETS_DIR / "autonox_rl5") if a == "PRESET_AS_PATH" else a for a in args]
+    out = [] if "--out" in args else ["--out", str(tmp_path / "out")]
+    res = subprocess.run([sys.executable, "-m", "deltagen", *args, *out],
+                         capture_output=True, text=True)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
+    assert not (tmp_path / "out").exists()
+    assert not list(PRESETS_DIR.glob("*.md")) and not list(PRESETS_DIR.glob("*.png"))

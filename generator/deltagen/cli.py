@@ -1,7 +1,8 @@
 """Command line of deltagen: generate, check, presets, workspace, report, simulate, figure, bench.
 
-Exit codes: 0 success, 1 a check failed, 2 a user error (bad robot file,
-unknown preset or model), reported in one line without a traceback.
+Exit codes: 0 success, 1 a check failed (or a simulated closed loop
+diverged), 2 a user error (bad robot file, unknown preset or model, an option
+out of range), reported in one line without a traceback.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ import time
 import sys
 from pathlib import Path
 
-from . import check, generate
+from . import check, cli_checks, generate
+from .control.plant import DivergedError
 from .params import PRESETS_DIR, RobotDescriptionError, RobotParams, load_preset, load_robot
 
 DEFAULT_PRESET = "autonox_rl5"
@@ -37,12 +39,24 @@ def _print_operations(report: generate.GenerationReport) -> None:
               f"{ops['sqrt']:>6}{ops['trig']:>6}")
 
 
+def _kinematics_module(out_dir: Path) -> Path:
+    """The emitted module whose kinematics the FD self-check uses: delta_model.py,
+    else the first one there (the kinematics of every model are the same)."""
+    modules = sorted((out_dir / "python").glob("*.py"))
+    if not modules:
+        raise FileNotFoundError(f"no emitted NumPy module in {out_dir / 'python'}: "
+                                "run `deltagen generate --out` there first")
+    lumped = out_dir / "python" / "delta_model.py"
+    return lumped if lumped in modules else modules[0]
+
+
 def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = False) -> bool:
-    """FD self-check of the default model (and C against NumPy for every model)."""
-    mod = check.load_module(out_dir / "python" / "delta_model.py")
-    errors = check.fd_self_check(mod, robot.as_tuple())
+    """FD self-check of the kinematics (and C against NumPy for every model)."""
+    path = _kinematics_module(out_dir)
+    errors = check.fd_self_check(check.load_module(path), robot.as_tuple())
     states = int(errors.pop("states"))
-    print(f"\nself-check on {label}, {states} seeded states (worst relative error):")
+    print(f"\nself-check of {path.name} on {label}, {states} seeded states "
+          "(worst relative error):")
     ok = True
     for name, err in errors.items():
         verdict = "ok" if err < SELF_CHECK_LIMIT else "FAIL"
@@ -64,6 +78,11 @@ def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = Fa
 def cmd_generate(args: argparse.Namespace) -> int:
     robot = _robot(args)
     models = tuple(m.strip() for m in args.models.split(",") if m.strip())
+    unknown = [m for m in models if m not in generate.MODELS]
+    if unknown or not models:
+        raise ValueError(f"--models = {args.models!r}: "
+                         + (f"unknown model(s) {', '.join(unknown)}; " if unknown else "no model; ")
+                         + f"known models: {', '.join(generate.MODELS)}")
     out = Path(args.out)
     print(f"generating {', '.join(models)} into {out}")
     report = generate.generate(generate.GenerationConfig(out_dir=out, models=models),
@@ -114,7 +133,9 @@ def _add_core_commands(sub) -> None:
             sp_.add_argument("--out", default=str(REPO_DIR / "generated"),
                              help="output folder (default: the repository's generated/)")
         if name == "generate":
-            sp_.add_argument("--models", default="lumped,rod", help="comma-separated models")
+            sp_.add_argument("--models", default="lumped,rod",
+                             help=f"comma-separated models of {', '.join(generate.MODELS)} "
+                             "(default lumped,rod)")
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
@@ -134,7 +155,11 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
+        cli_checks.nonempty(args)
         return args.func(args)
+    except DivergedError as exc:  # a result of the run, not a bad option: exit 1
+        print(f"deltagen: {exc}", file=sys.stderr)
+        return 1
     except (RobotDescriptionError, ValueError, OSError) as exc:
         print(f"deltagen: error: {exc}", file=sys.stderr)
         return 2

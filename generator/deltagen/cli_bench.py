@@ -9,15 +9,20 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import subprocess
 import sys
 from dataclasses import replace
 from pathlib import Path
 from types import ModuleType
 
+from . import cli_checks
 from .params import load_preset
 
 BENCH_DIR = Path(__file__).resolve().parents[2] / "bench"
 PACKAGE = "deltagen_bench"
+#: Bounds of --states and --reps (the full run uses 4000 states x 21 repetitions).
+MAX_STATES = 1_000_000
+MAX_REPS = 10_000
 
 
 def load_bench(bench_dir: Path = BENCH_DIR) -> ModuleType:
@@ -38,7 +43,10 @@ def load_bench(bench_dir: Path = BENCH_DIR) -> ModuleType:
 def cmd_bench(args: argparse.Namespace) -> int:
     run = load_bench()
     cfg = run.Config.quick() if args.quick else run.Config()
-    changes = {k: v for k, v in (("c_states", args.states), ("c_reps", args.reps)) if v}
+    changes = {key: cli_checks.count(option, value, 1, limit)
+               for key, option, value, limit in (("c_states", "--states", args.states, MAX_STATES),
+                                                 ("c_reps", "--reps", args.reps, MAX_REPS))
+               if value is not None}
     if args.no_mujoco:
         changes["mujoco"] = False
     if args.c_only:
@@ -55,10 +63,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
         changes["kernels"] = names
     if args.preset:
         changes.update(robot=load_preset(args.preset).as_tuple(), robot_name=args.preset)
-    res = run.main(replace(cfg, **changes), out=Path(args.out))
+    try:
+        res = run.main(replace(cfg, **changes), out=Path(args.out))
+    except subprocess.CalledProcessError as exc:
+        raise ValueError(_failed_command(exc, args.opt)) from None
     print("\n".join(run.report.targets_section(res.c, res.targets)))
     print(f"wrote {args.out}")
     return 0
+
+
+def _failed_command(exc: subprocess.CalledProcessError, opt: str | None) -> str:
+    """One line: the program that failed, its exit status and its stderr."""
+    cmd = exc.cmd if isinstance(exc.cmd, (list, tuple)) else str(exc.cmd).split()
+    err = " | ".join(line.strip() for line in (exc.stderr or "").splitlines() if line.strip())
+    flags = f" with --opt={opt}" if opt else ""
+    return (f"{Path(str(cmd[0])).name} failed{flags} (exit status {exc.returncode}): "
+            f"{err or 'no message on stderr'}")
 
 
 def add_command(subparsers) -> None:
@@ -69,8 +89,8 @@ def add_command(subparsers) -> None:
     sp_.add_argument("--out", default=str(BENCH_DIR / "results.md"), help="report file")
     sp_.add_argument("--quick", action="store_true",
                      help="a few states and repetitions, no MuJoCo run or generation timing")
-    sp_.add_argument("--states", type=int, help="states of the C loop")
-    sp_.add_argument("--reps", type=int, help="repetitions of the C loop")
+    sp_.add_argument("--states", type=int, help=f"states of the C loop, 1 to {MAX_STATES}")
+    sp_.add_argument("--reps", type=int, help=f"repetitions of the C loop, 1 to {MAX_REPS}")
     sp_.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo part")
     sp_.add_argument("--c-only", action="store_true",
                      help="only the C kernels (about 30 s: the loop for tuning the emitted code)")

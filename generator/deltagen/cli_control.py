@@ -13,17 +13,21 @@ from pathlib import Path
 
 import numpy as np
 
+from . import cli_checks as checks
 from .control.controllers import KINDS, PDGains
-from .control.experiments import (TrackingSetup, default_plant_model, format_table,
-                                  mass_matrix_cut, run_tracking, thesis_sim)
+from .control.experiments import (MIN_STEPS_PER_CYCLE, TrackingSetup, default_plant_model,
+                                  format_table, mass_matrix_cut, run_tracking, thesis_sim)
 from .control.plant import PlantConfig
 from .control.robustness import compare, format_rows, sweep_cases
 from .control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
 from .params import PARAM_NAMES, RobotParams, load_preset, load_robot
+from .runtime import check_model_name
 
 REPO_DIR = Path(__file__).resolve().parents[2]
 FIGURES_DIR = REPO_DIR / "docs" / "figures"
 FIGURES = ("mass-matrix", "tracking", "robustness")
+EXIT_CODES = ("exit codes: 0 success; 1 a simulated closed loop diverged (one line says when "
+              "and which controller); 2 a bad option or robot file")
 
 
 def _triple(text: str, what: str) -> tuple[float, float, float]:
@@ -57,7 +61,32 @@ def _robot(args) -> RobotParams:
     return load_robot(args.robot) if args.robot else load_preset(args.preset)
 
 
+def _check_tracking(args) -> None:
+    """The options of the pick-and-place runs, named in every error."""
+    checks.positive("--cycle-time", args.cycle_time, "s")
+    checks.count("--cycles", args.cycles, 1)
+    checks.count("--seed", args.seed, 0)
+    if args.plant_model:
+        try:
+            check_model_name(args.plant_model)
+        except (ValueError, FileNotFoundError) as exc:
+            raise ValueError(f"--plant-model = {args.plant_model!r}: {exc}") from None
+    per_cycle = args.cycle_time * args.rate
+    if per_cycle < MIN_STEPS_PER_CYCLE:
+        raise ValueError(f"--cycle-time = {args.cycle_time!r} s at --rate {args.rate:g} Hz: "
+                         f"{per_cycle:.3g} control steps per cycle, need >= "
+                         f"{MIN_STEPS_PER_CYCLE}")
+    checks.steps(f"--cycles {args.cycles} x --cycle-time {args.cycle_time!r} s at --rate "
+                 f"{args.rate:g} Hz", args.cycles * per_cycle)
+    lag = args.motor_lag
+    if np.isfinite(lag) and lag > 0.0 and 1.0 / (2.0 * args.rate) > 2.5 * lag:
+        raise ValueError(f"--rate = {args.rate:g} Hz: too slow for --motor-lag {lag!r} s (the "
+                         "plant's two RK4 steps per period must each be <= 2.5 motor lags: "
+                         f"need --rate >= {1.0 / (5.0 * lag):.4g} Hz)")
+
+
 def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
+    _check_tracking(args)
     plant = PlantConfig(dt=1.0 / args.rate, motor_lag=args.motor_lag, tau_max=args.tau_max,
                         encoder_counts=args.encoder_counts, noise_std=args.noise, seed=args.seed)
     return TrackingSetup(robot, cycle_time=args.cycle_time, cycles=args.cycles,
@@ -78,8 +107,36 @@ def _print_tracking(args, robot: RobotParams, kinds) -> None:
           f"omega = {args.omega} rad/s, "
           f"decoupled: {not args.no_decouple}, gravity in 1-2: {args.gravity}")
     print(format_table(res.table))
-    print(f"peak |tau| per controller (N m): "
-          + ", ".join(f"{k} {np.max(np.abs(res.tau[b])):.1f}" for b, k in enumerate(kinds)))
+    print(_peak_torques(res, kinds, args.tau_max))
+
+
+def _peak_torques(res, kinds, tau_max: float) -> str:
+    """Peak |tau| per controller; with a limit, the command and what was applied."""
+    def peak(tau, b):
+        return np.max(np.abs(tau[b]))
+
+    if not np.isfinite(tau_max):
+        return "peak |tau| per controller (N m): " + ", ".join(
+            f"{k} {peak(res.tau, b):.1f}" for b, k in enumerate(kinds))
+    return (f"peak |tau| per controller (N m), commanded / applied (limit --tau-max "
+            f"{tau_max:g}): " + ", ".join(f"{k} {peak(res.tau, b):.1f} / "
+                                         f"{peak(res.tau_applied, b):.1f}"
+                                         for b, k in enumerate(kinds)))
+
+
+def _check_thesis(args, rate: float, gains: bool) -> None:
+    """The options of the conveyor runs (``gains``: also --kp, --ki, --dc), named
+    in every error."""
+    checks.positive("--duration", args.duration, "s")
+    checks.steps(f"--duration {args.duration!r} s at {rate:g} Hz", args.duration * rate)
+    if not gains:
+        return
+    checks.positive("--kp", args.kp, "1/s")
+    if not (np.isfinite(args.ki) and args.ki >= 0.0):
+        raise ValueError(f"--ki = {args.ki!r} 1/s^2: must be finite and >= 0")
+    if 0.0 in _triple(args.dc, "--dc"):
+        raise ValueError(f"--dc = {args.dc!r}: every entry must be nonzero (a zero entry of "
+                         "D_c removes the feedback on that axis)")
 
 
 def _thesis_cases(args, sim, laws) -> list[TaskCase]:
@@ -114,6 +171,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     kinds = [c for c in chosen if c in KINDS]
     laws = [c for c in chosen if c in LAWS]
     if kinds:
+        _check_tracking(args)
+    if laws:
+        _check_thesis(args, args.rate, gains=not args.sweep)
+    if kinds:
         _print_tracking(args, robot, kinds)
     if laws:
         _print_thesis(args, robot, laws)
@@ -126,22 +187,25 @@ def cmd_figure(args: argparse.Namespace) -> int:
     _check_rate(args)
     robot = _robot(args)
     name = args.robot and Path(args.robot).stem or args.preset
-    out = Path(args.out) if args.out else FIGURES_DIR / f"{args.kind}_{name}.png"
+    out = checks.png_path(args.out, FIGURES_DIR / f"{args.kind}_{name}.png",
+                          f"{args.kind}_{name}.png")
     if args.kind == "mass-matrix":
-        cut = mass_matrix_cut(robot, n=args.grid)
-        figures.mass_matrix_figure(cut, name, out)
+        cut = mass_matrix_cut(robot, n=checks.count("--grid", args.grid, *checks.MASS_MATRIX_GRID))
+        out = figures.mass_matrix_figure(cut, name, out)
         print(f"diagonal max/min {cut.diag_ratio:.3f}, max |M_ij|/M_ii {cut.coupling_ratio:.3f}, "
               f"mean {cut.coupling_mean_ratio:.3f}")
     elif args.kind == "tracking":
         res = run_tracking(_tracking_setup(args, robot, KINDS))
-        figures.tracking_figure(res, f"{name}: plant {res.plant_model}, "
-                                f"{res.trajectory.cycle_time} s pick-and-place cycle", out)
+        out = figures.tracking_figure(res, f"{name}: plant {res.plant_model}, "
+                                      f"{res.trajectory.cycle_time} s pick-and-place cycle", out)
         print(format_table(res.table))
     else:
+        _check_thesis(args, 1e3, gains=False)
         sim = thesis_sim(robot, duration=args.duration, speed=args.conveyor_speed)
         res = simulate(sim, sweep_cases(sim))
         rows = compare(res)
-        figures.robustness_figure(res, rows, f"{name}: thesis chapter 3, conveyor target", out)
+        out = figures.robustness_figure(res, rows, f"{name}: thesis chapter 3, conveyor target",
+                                        out)
         print(format_rows(rows))
     print(f"wrote {out}")
     return 0
@@ -151,8 +215,12 @@ def _common(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--robot", help="robot description (TOML)")
     sp.add_argument("--preset", default="autonox_rl5", help="robot preset (default autonox_rl5)")
     g = sp.add_argument_group("Codourey's controllers (pick-and-place cycle)")
-    g.add_argument("--cycle-time", type=float, default=0.8, help="cycle time (s), default 0.8")
-    g.add_argument("--cycles", type=int, default=2, help="cycles to run (default 2)")
+    g.add_argument("--cycle-time", type=float, default=0.8,
+                   help=f"cycle time (s), default 0.8; at least {MIN_STEPS_PER_CYCLE} control "
+                   "steps per cycle")
+    g.add_argument("--cycles", type=int, default=2,
+                   help=f"cycles to run (default 2); cycles x cycle time x rate is at most "
+                   f"{checks.MAX_STEPS} control steps")
     g.add_argument("--payload-error", type=float, default=0.5,
                    help="payload the controller does not know (kg), default 0.5")
     g.add_argument("--omega", type=float, default=40.0, help="PD bandwidth (rad/s), default 40")
@@ -165,16 +233,19 @@ def _common(sp: argparse.ArgumentParser) -> None:
     g.add_argument("--tau-max", type=float, default=np.inf, help="torque limit (N m), none")
     g.add_argument("--encoder-counts", type=int, default=2 ** 20, help="counts/rev, 2^20")
     g.add_argument("--noise", type=float, default=2e-6, help="position noise std (rad), 2e-6")
-    g.add_argument("--seed", type=int, default=20261213, help="noise seed")
+    g.add_argument("--seed", type=int, default=20261213, help="noise seed (>= 0)")
     g.add_argument("--plant-model", default="",
                    help=f"generated module of the plant (default now: {default_plant_model()})")
-    g.add_argument("--rate", type=float, default=1000.0, help="controller rate (Hz), 1000")
+    g.add_argument("--rate", type=float, default=1000.0,
+                   help="controller rate (Hz), 1000; at least 1 / (5 motor lag)")
     t = sp.add_argument_group("the thesis's task-space laws (conveyor target)")
-    t.add_argument("--duration", type=float, default=2.4, help="run length (s), 2.4")
+    t.add_argument("--duration", type=float, default=2.4,
+                   help=f"run length (s), 2.4; duration x rate is at most {checks.MAX_STEPS} "
+                   "control steps")
     t.add_argument("--conveyor-speed", type=float, default=None, help="m/s (default: fits the disc)")
-    t.add_argument("--kp", type=float, default=10.0, help="K_p (1/s), 10")
-    t.add_argument("--ki", type=float, default=25.0, help="K_i (1/s^2), 25")
-    t.add_argument("--dc", default="1,1,1", help="diagonal of D_c, e.g. 1.2,0.8,1")
+    t.add_argument("--kp", type=float, default=10.0, help="K_p (1/s, > 0), 10")
+    t.add_argument("--ki", type=float, default=25.0, help="K_i (1/s^2, >= 0), 25")
+    t.add_argument("--dc", default="1,1,1", help="diagonal of D_c (nonzero), e.g. 1.2,0.8,1")
     t.add_argument("--offset", default="0,0,0", help="c_x (m) or c_s (px)")
     t.add_argument("--param-error", default="", help="estimate factors, e.g. l_a=1.08,l_b=0.95")
     t.add_argument("--sweep", action="store_true", help="run the README's robustness sweep")
@@ -186,11 +257,16 @@ def add_command(sub) -> None:
                         description=__doc__.splitlines()[0])
     sp.add_argument("--controller", action="append", choices=(*KINDS, *LAWS),
                     help="repeatable; default: the four controllers of Codourey's Fig. 6")
+    sp.epilog = EXIT_CODES
     _common(sp)
     sp.set_defaults(func=cmd_simulate)
     fp = sub.add_parser("figure", help="write a PNG figure of the README")
     fp.add_argument("kind", choices=FIGURES)
-    fp.add_argument("--out", help="PNG path (default docs/figures/KIND_PRESET.png)")
-    fp.add_argument("--grid", type=int, default=26, help="mass-matrix grid points per side")
+    fp.epilog = EXIT_CODES
+    fp.add_argument("--out", help="PNG path, or a directory to write KIND_PRESET.png into "
+                    "(default docs/figures/KIND_PRESET.png)")
+    lo, hi = checks.MASS_MATRIX_GRID
+    fp.add_argument("--grid", type=int, default=26,
+                    help=f"mass-matrix grid points per side, {lo} to {hi} (default 26)")
     _common(fp)
     fp.set_defaults(func=cmd_figure)

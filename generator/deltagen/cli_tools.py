@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from . import figures, report, workspace
+import math
+
+from . import cli_checks, figures, report, workspace
 from .params import load_preset, load_robot
 from .runtime import generated_model
 
@@ -17,14 +19,24 @@ def _robot(args: argparse.Namespace):
 
 
 def cmd_workspace(args: argparse.Namespace) -> int:
+    if args.z is not None and not math.isfinite(args.z):
+        raise ValueError(f"--z = {args.z!r} m: must be finite")
+    n = cli_checks.count("--grid", args.grid, *cli_checks.WORKSPACE_GRID)
     robot, name = _robot(args)
     mod = generated_model("delta_model")
-    wmap = workspace.workspace_map(mod, robot, workspace.WorkspaceGrid(args.grid, args.grid))
+    wmap = workspace.workspace_map(mod, robot, workspace.WorkspaceGrid(n, n))
+    if not wmap.reachable.any():
+        raise ValueError(f"no reachable plate position on the {n}^3 grid: try a finer --grid")
+    z = workspace.best_height(wmap) if args.z is None else args.z
+    cut = workspace.horizontal_slice(mod, robot, z)
+    if not cut.reachable.any():
+        summary = wmap.summary()
+        raise ValueError(f"--z = {z!r} m: the cut holds no reachable plate position "
+                         f"(reachable heights on the grid: {summary['z_min_m']:.4g} to "
+                         f"{summary['z_max_m']:.4g} m)")
     for key, value in wmap.summary().items():
         print(f"{key:<22} {value:.4g}")
-    z = workspace.best_height(wmap) if args.z is None else args.z
     out = Path(args.out)
-    cut = workspace.horizontal_slice(mod, robot, z)
     print(figures.workspace_slice_figure(cut, name, out / f"{name}_workspace_slice.png"))
     print(figures.workspace_3d_figure(wmap, name, out / f"{name}_workspace_3d.png"))
     return 0
@@ -50,4 +62,6 @@ def add_command(sub) -> None:
                          help="output folder")
         if name == "workspace":
             sp_.add_argument("--z", type=float, help="height of the cut (m); default: widest")
-            sp_.add_argument("--grid", type=int, default=41, help="grid points per axis")
+            lo, hi = cli_checks.WORKSPACE_GRID
+            sp_.add_argument("--grid", type=int, default=41,
+                             help=f"grid points per axis, {lo} to {hi} (default 41)")

@@ -20,7 +20,7 @@ from ..params import RobotParams
 from ..runtime import GENERATED_DIR, generated_model
 from .camera import StereoCamera
 from .controllers import CodoureyBank, CodoureyConfig, PDGains, ReferenceSamples, constant_inertia
-from .plant import Plant, PlantConfig
+from .plant import DivergedError, Plant, PlantConfig
 from .task_space import TaskSim
 from .trajectories import (CartesianTrajectory, PickPlaceConfig, conveyor, joint_reference,
                            pick_and_place)
@@ -28,6 +28,8 @@ from .workspace import benchmark_scale, usable_disc
 
 CONTROLLER_MODEL = "delta_model"
 ROD_MODEL = "delta_rod_model"
+#: Fewest control steps per pick-and-place cycle: below, the run says nothing.
+MIN_STEPS_PER_CYCLE = 100
 
 
 def default_plant_model() -> str:
@@ -61,6 +63,14 @@ class TrackingSetup:
     def __post_init__(self) -> None:
         if int(self.cycles) != self.cycles or self.cycles < 1:
             raise ValueError(f"TrackingSetup.cycles = {self.cycles!r}: must be an integer >= 1")
+        if not (np.isfinite(self.cycle_time) and self.cycle_time > 0.0):
+            raise ValueError(f"TrackingSetup.cycle_time = {self.cycle_time!r} s: must be finite "
+                             "and > 0")
+        if self.cycle_time / self.plant.dt < MIN_STEPS_PER_CYCLE:
+            raise ValueError(
+                f"TrackingSetup.cycle_time = {self.cycle_time!r} s with plant.dt = "
+                f"{self.plant.dt!r} s: {self.cycle_time / self.plant.dt:.3g} control steps per "
+                f"cycle, need >= {MIN_STEPS_PER_CYCLE}")
         if not self.payload_error >= 0.0:
             raise ValueError(f"TrackingSetup.payload_error = {self.payload_error!r} kg: must be >= 0")
 
@@ -68,8 +78,10 @@ class TrackingSetup:
 @dataclass
 class TrackingResult:
     """Logs of a run: t (N,), per controller b: q (B, N, 3) plant joints, x (B, N, 3)
-    plate (plant fk), tau (B, N, 3) commands, q_meas, qd_meas (B, N, 3) what the
-    controller saw; the reference (now and phase-shifted); and the table."""
+    plate (plant fk), tau (B, N, 3) the controllers' commands, tau_applied (B, N, 3)
+    the commands after the plant's saturation at +-tau_max (what drives the motor
+    lag), q_meas, qd_meas (B, N, 3) what the controller saw; the reference (now
+    and phase-shifted); and the table."""
 
     setup: TrackingSetup
     plant_model: str
@@ -84,6 +96,7 @@ class TrackingResult:
     q_meas: np.ndarray
     qd_meas: np.ndarray
     refs: ReferenceSamples
+    tau_applied: np.ndarray
     table: list[dict] = field(default_factory=list)
 
 
@@ -148,13 +161,24 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
         tau_log[:, k] = bank.command(refs, k, q_m, qd_m)[0]
         if k == n:
             break
-        plant.step(tau_log[:, k])
+        _step(plant, tau_log[:, k], t[k + 1], setup.kinds)
         q_log[:, k + 1] = plant.q
     x_log = plant_model.fk(p_plant, q_log)
     res = TrackingResult(setup, plant_name, pp, scale, t, refs.now.q, refs.now.x, q_log, x_log,
-                         tau_log, qm_log, qdm_log, refs)
+                         tau_log, qm_log, qdm_log, refs, plant.saturate(tau_log))
     res.table = _error_table(setup.kinds, q_log, x_log, refs.now.q, refs.now.x)
     return res
+
+
+def _step(plant: Plant, tau_cmd: np.ndarray, t_next: float, kinds: tuple[str, ...]) -> None:
+    """``plant.step``; a divergence names the time and the controllers."""
+    try:
+        plant.step(tau_cmd)
+    except DivergedError as exc:
+        names = ", ".join(kinds[b] for b in exc.rows)
+        raise DivergedError(f"the closed loop diverged before t = {t_next:.4g} s (controller "
+                            f"{names}): the plant left its assembly or met a singularity",
+                            exc.rows) from None
 
 
 def format_table(rows: list[dict]) -> str:
@@ -219,6 +243,8 @@ def thesis_sim(robot: RobotParams, duration: float = 2.4, speed: float | None = 
     """The thesis's experiment on this robot: a conveyor crossing the usable
     disc through its centre (direction (0.95, 0.31, 0) in {R}) at ``speed`` m/s
     (default: 0.6 of the disc radius per run), a stereo camera 0.5 l_b above it."""
+    if not (np.isfinite(duration) and duration > 0.0):
+        raise ValueError(f"duration = {duration!r} s: must be finite and > 0")
     z, radius = usable_disc(generated_model(CONTROLLER_MODEL), robot.as_tuple())
     speed = 0.6 * radius / duration if speed is None else speed
     if not (np.isfinite(speed) and speed > 0.0):

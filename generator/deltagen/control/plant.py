@@ -27,6 +27,14 @@ import numpy as np
 from ._checks import check_positive
 
 
+class DivergedError(FloatingPointError):
+    """The plant state became non-finite; ``rows``: the batch rows that did."""
+
+    def __init__(self, message: str, rows: tuple[int, ...]):
+        super().__init__(message)
+        self.rows = rows
+
+
 @dataclass(frozen=True)
 class PlantConfig:
     """Simulation settings (SI units).
@@ -64,6 +72,8 @@ class PlantConfig:
                 f"PlantConfig.encoder_counts = {self.encoder_counts!r}: must be an integer >= 0")
         if not (np.isfinite(self.noise_std) and self.noise_std >= 0.0):
             raise ValueError(f"PlantConfig.noise_std = {self.noise_std!r} rad: must be >= 0")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise ValueError(f"PlantConfig.seed = {self.seed!r}: must be an integer >= 0")
 
 
 def batch_params(params: list) -> tuple:
@@ -135,7 +145,7 @@ class Plant:
 
     def step(self, tau_cmd: np.ndarray) -> None:
         """Advance one control period dt with tau_cmd (B, 3) held; raises
-        FloatingPointError when a robot leaves its assembly (NaN dynamics)."""
+        DivergedError when a robot leaves its assembly (NaN dynamics)."""
         cmd = self.saturate(np.asarray(tau_cmd, dtype=float))
         if self.config.motor_lag == 0.0:
             self.tau = cmd
@@ -148,7 +158,9 @@ class Plant:
             k4 = self._deriv(*(a + h * b for a, b in zip(y, k3)), cmd)
             y = tuple(a + h / 6.0 * (b1 + 2 * b2 + 2 * b3 + b4)
                       for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4))
-        if not all(np.all(np.isfinite(a)) for a in y):
-            raise FloatingPointError("plant state became NaN: a robot left its workspace "
-                                     "or met a singularity")
+        bad = ~np.all(np.isfinite(np.concatenate(y, axis=-1)), axis=-1)
+        if bad.any():
+            rows = tuple(int(b) for b in np.flatnonzero(bad))
+            raise DivergedError(f"plant state became NaN in row(s) {rows}: a robot left "
+                                "its workspace or met a singularity", rows)
         self.q, self.qd, self.tau = (np.asarray(a, dtype=float) for a in y)

@@ -79,7 +79,10 @@ def analyse(sim: TaskSim, case: TaskCase, kk: np.ndarray, a: np.ndarray) -> Anal
     sym_pd = bool(np.all(np.linalg.eigvalsh(0.5 * (a_p + a_p.T)) > 0))
     eig_pos = bool(np.all(np.linalg.eigvals(a_p).real > 0))
     sampled = bool(np.max(np.abs(np.linalg.eigvals(eye - sim.dt * a_p))) < 1)
-    pred = np.linalg.solve(a_p, (eye - kk @ d) @ a)
+    try:
+        pred = np.linalg.solve(a_p, (eye - kk @ d) @ a)
+    except np.linalg.LinAlgError:  # K_p or D_c singular: no feedback, no steady state
+        pred = np.full(3, np.inf)
     return Analysis(sym_pd, eig_pos, sampled, pred)
 
 

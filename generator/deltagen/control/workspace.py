@@ -54,7 +54,8 @@ def _conditioning(model: ModuleType, p, x: np.ndarray) -> np.ndarray:
 def usable_disc(model: ModuleType, p, probe: WorkspaceProbe = WorkspaceProbe()
                 ) -> tuple[float, float]:
     """(z, radius) in m: the middle of the heights whose usable disc (centred on
-    the z axis) is at least ``probe.keep`` times the widest, and its radius."""
+    the z axis) is at least ``probe.keep`` times the widest, and its radius.
+    ValueError when there is no usable disc at any height."""
     la, lb = float(p[2]), float(p[3])
     zs = -np.linspace(0.02 * lb, la + lb, 4 * probe.z_steps)
     axis = np.stack([np.zeros_like(zs), np.zeros_like(zs), zs], -1)
@@ -74,6 +75,10 @@ def usable_disc(model: ModuleType, p, probe: WorkspaceProbe = WorkspaceProbe()
     # usable radius at each z: the last radius before the first bad ring
     first_bad = np.where(np.all(good, axis=1), radii.size, np.argmin(good, axis=1))
     r_usable = np.where(first_bad > 0, radii[np.maximum(first_bad - 1, 0)], 0.0)
+    if not r_usable.max() > 0.0:
+        raise ValueError("usable radius = 0.0 m: the workspace probe found no disc (no ring "
+                         f"of radius {radii[0]:.3g} m about the z axis is reachable and "
+                         "well-conditioned at any height)")
     wide = np.flatnonzero(r_usable >= probe.keep * r_usable.max())
     k = int(wide[wide.size // 2])
     return float(z_grid[k]), float(r_usable[k])
