@@ -84,8 +84,8 @@ def replica_sources(build_dir: Path) -> tuple[Path, tuple[str, ...], str]:
 _RULE = re.compile(r"^[ \t]*if \(!\(p->[^\n]*\)\) return DELTA_BAD_INPUT;\n", re.M)
 _PARAMS_FINITE = "    if (!all_finite(pv, 12)) return DELTA_BAD_INPUT;\n"
 _INPUT_FINITE = re.compile(r" \|\| !all_finite\(\w+, 3\)\)")
-_OUTPUT_FINITE = re.compile(r"^[ \t]*if \(status == DELTA_OK && !all_finite\(out, \d+\)\) "
-                            r"status = DELTA_SINGULAR;\n", re.M)
+_OUTPUT_FINITE = re.compile(r"^(?:[ \t]*/\*[^\n]*\*/\n)?[ \t]*if \(status == DELTA_OK && "
+                            r"!all_finite\(out, \d+\)\) status = DELTA_BAD_INPUT;\n", re.M)
 _NAME = re.compile(r"\bdelta_(?!params\b|model\.h\b|common\.h\b)(\w+)")
 
 

@@ -140,6 +140,18 @@ static void make_states(reader *r, int raw, const delta_params *p,
     }
 }
 
+/* A parallel (type-2) singular family: every q_i = a, the plate in the plane of
+ * the elbows and l_b set so that the forearms lie horizontal there; the s_i are
+ * then coplanar (det[s_1 s_2 s_3] = 0).  The plate is moved off by up to 1e-9 l_b
+ * so that the checks are met at and near the threshold. */
+static void make_type2(reader *r, delta_params *p, double *q, double *x) {
+    const double a = take_scaled(r, 1.2), off = take_scaled(r, 1e-9);
+    int k;
+    p->l_b = fabs(p->r_a - p->r_b + p->l_a * cos(a));
+    for (k = 0; k < 6; ++k) q[k] = a;
+    for (k = 0; k < 6; ++k) x[k] = (k % 3 == 2) ? -p->l_a * sin(a) + off * p->l_b : 0.0;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
@@ -165,6 +177,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     mode = take_byte(&r);
     make_params(&r, (mode & 1u) != 0, &p);
     make_states(&r, (mode & 2u) != 0, &p, q, x, qd, qdd, tau);
+    if ((mode & 7u) == 4u) make_type2(&r, &p, q, x);
     to_float_params(&p, &pf);
     for (k = 0; k < POOL; ++k) {
         qf[k] = (float)q[k];
