@@ -190,6 +190,9 @@ def test_reach_gap_is_zero_on_the_workspace_boundary():
 def test_bad_x_and_singular_states_raise_their_own_errors():
     robot = Delta(RL5)
     q = np.array([0.2, 0.3, 0.4])
+    with pytest.raises(BadInputError, match=r"inverse_dynamics: inputs so large that the result "
+                                            r"overflows \(q = "):
+        robot.inverse_dynamics(q, [1e200, 0.0, 0.0], np.zeros(3))
     with pytest.raises(BadInputError, match="x does not close the loops with q"):
         robot.jacobian(q, robot.fk(q) + 1e-3)
     with pytest.raises(BadInputError, match=r"inverse_dynamics: non-finite input \(q = "):

@@ -112,10 +112,13 @@ class Delta:
             return "the three forearm spheres do not meet: no assembly for these angles"
         if code == SINGULAR:
             return "singular state (see singularity_measures)"
-        if not takes_x:
+        if not all(np.isfinite(v).all() for v in values):
             return "non-finite input"
-        return ("non-finite input, or x does not close the loops with q "
-                "(pass the x that fk gives for this q)")
+        overflow = "inputs so large that the result overflows"
+        if not takes_x:
+            return overflow
+        return (f"x does not close the loops with q (pass the x that fk gives for this q), "
+                f"or {overflow}")
 
     def ik(self, x: ArrayLike) -> Array:
         """Joint angles (..., 3) rad, elbows out, for plate positions x (..., 3) m."""
