@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import reference as ref
 from conftest import PRESET_ROBOTS, ROBOT_BY_NAME, ROOT, sample_states
 from deltagen.control.controllers import (CodoureyBank, CodoureyConfig, PDGains,
                                           feedforward_eq24, lumped_masses)
@@ -62,13 +63,15 @@ def test_config_errors_name_the_field():
         TrackingSetup(RobotParams(*RL5), payload_error=-0.5)
 
 
+SHORT_MOVE = straight_line((-0.12, 0.0, -0.9), (0.12, 0.05, -0.88), 0.2)
+
+
 @pytest.fixture(scope="module")
 def short_run():
     """A 0.25 s fast straight move, payload mismatch 0.5 kg, T_m = 2 ms, seeded noise."""
     setup = TrackingSetup(RobotParams(*RL5), cycle_time=0.25, cycles=1, payload_error=0.5,
                           plant=PlantConfig(noise_std=2e-6, seed=7), plant_model="delta_model")
-    traj = straight_line((-0.12, 0.0, -0.9), (0.12, 0.05, -0.88), 0.2)
-    return run_tracking(setup, traj)
+    return run_tracking(setup, SHORT_MOVE)
 
 
 def test_feedforward_ordering(short_run):
@@ -81,10 +84,18 @@ def test_feedforward_ordering(short_run):
     assert table.count("\n") == 5 and "ff-dyn-shift" in table
 
 
-def test_plate_error_is_the_fk_of_the_joint_error(short_run, model):
-    x = model.fk(RL5[:5] + (0.5,) + RL5[6:], short_run.q[0])
-    assert np.allclose(x, short_run.x[0], atol=1e-12)
+def test_plate_error_is_the_fk_of_the_joint_error(short_run):
+    """The table's plate errors, recomputed independently: the plate from the
+    reference Newton FK of the logged joints, the target from the Cartesian
+    trajectory itself (not from the run's own fk or reference samples)."""
     assert short_run.q.shape == (4, short_run.t.size, 3)
+    x = ref.fk_newton(RL5, short_run.q)
+    assert np.allclose(x, short_run.x, atol=1e-12)
+    target = SHORT_MOVE.evaluate(short_run.t)[0]
+    err = np.linalg.norm(x - target, axis=-1)
+    for b, row in enumerate(short_run.table):
+        assert row["peak_plate_mm"] == pytest.approx(1e3 * err[b].max(), rel=1e-9)
+        assert row["rms_plate_mm"] == pytest.approx(1e3 * np.sqrt(np.mean(err[b] ** 2)), rel=1e-9)
 
 
 def test_mass_matrix_cut_summary():
