@@ -9,7 +9,7 @@ import pytest
 import reference as ref
 from conftest import ROBOT_BY_NAME, sample_states
 from deltagen.control.camera import StereoCamera
-from deltagen.control.robustness import analyse, compare, k_prime, sweep_cases
+from deltagen.control.robustness import analyse, compare, format_rows, k_prime, sweep_cases
 from deltagen.control.task_space import (THESIS_BETA0, Estimates, TaskCase, TaskGains, TaskSim,
                                          ThesisFrame, simulate)
 from deltagen.control.trajectories import conveyor
@@ -79,7 +79,8 @@ def run():
              TaskCase("p-cart", GAINS, Estimates((1.0, -1.0, 1.0)), "flip"),
              TaskCase("p-cart", TaskGains(kp=(900.0,) * 3), Estimates((2.5,) * 3), "fast"),
              TaskCase("p-sensor", GAINS, Estimates((0.25, 4.0, 0.25), camera=StereoCamera(
-                 centre=CAMERA.centre, yaw=np.radians(35.0))), "yaw")]
+                 centre=CAMERA.centre, yaw=np.radians(35.0))), "yaw"),
+             TaskCase("p-cart", TaskGains(kp=(0.05,) * 3), Estimates(d_c), "slow")]
     res = simulate(sim, cases)
     return res, compare(res)
 
@@ -119,6 +120,27 @@ def test_thesis_condition_is_sufficient_not_necessary(run):
     assert np.allclose(yaw["simulated"], yaw["predicted"], rtol=0.0,
                        atol=0.01 * np.linalg.norm(yaw["predicted"]))
     assert all(not r["diverged"] and r["sampled"] for r in rows[:5])
+
+
+def test_unsettled_runs_are_marked(run):
+    """K_p = 0.05/s: after 1.35 s the slow mode still holds (1 + lt) e^-lt ~ 99.8 %
+    of the start error, the simulation is far from the steady-state prediction,
+    and the table says so; the P rows at 10/s have decayed (transient < 1e-3).
+    PI with D_c = (1.2, 0.8, 1): per axis s^2 + 10 d s + 25 d, slowest root
+    (d = 1.2) 6 - sqrt(6) = 3.55/s, so (1 + lt) e^-lt = 4.8 % is left."""
+    _, rows = run
+    slow = rows[8]
+    assert slow["eigen"] and slow["transient"] > 0.99 and not slow["diverged"]
+    assert np.linalg.norm(slow["simulated"] - slow["predicted"]) > 0.5 * np.linalg.norm(
+        slow["predicted"])
+    assert "**not settled**" in format_rows([slow])
+    for r in rows[0], rows[2], rows[4]:
+        assert r["transient"] < 1e-3, r["case"]
+        assert "not settled" not in format_rows([r])
+    res, _ = run
+    lt = (6.0 - np.sqrt(6.0)) * (res.t[int(0.9 * res.t.size)] - res.t[0])
+    assert rows[1]["transient"] == pytest.approx((1 + lt) * np.exp(-lt), rel=1e-9)
+    assert format_rows([rows[5]]).endswith("| - |")   # diverged: no transient to speak of
 
 
 def test_k_prime_is_identity_without_model_errors(run, model):

@@ -19,6 +19,13 @@ K' = J_s(x) J_x(theta) J^_theta(x) J^_s^-1(x) (sensor space, the thesis's
   thesis); sampled: [[I, dt I], [-dt K' K_i D_c, I - dt K' K_p D_c]] Schur.
   Steady-state error 0.
 
+The prediction is a steady state: the slowest mode of the frozen loop decays
+as exp(-lambda t) (lambda the smallest real part of the eigenvalues of
+K' K_p D_c, or of minus the PI block), so a run of length t has
+(1 + lambda t) exp(-lambda t) of its initial error left (the factor 1 + lambda t
+covers a double eigenvalue, as for the PI gains of the README); ``compare``
+reports it beside the errors.
+
 alpha is x-dot_d in the thesis frame (m/s) or s-dot_d = J_s x-dot_d (px/s).
 """
 
@@ -62,6 +69,7 @@ class Analysis:
     eigen_condition: bool
     sampled_condition: bool
     predicted: np.ndarray
+    decay_rate: float  # 1/s, slowest mode of the frozen continuous loop (<= 0: none)
 
 
 def analyse(sim: TaskSim, case: TaskCase, kk: np.ndarray, a: np.ndarray) -> Analysis:
@@ -73,24 +81,28 @@ def analyse(sim: TaskSim, case: TaskCase, kk: np.ndarray, a: np.ndarray) -> Anal
         a_i = kk @ np.diag(case.gains.ki) @ d
         cont = np.block([[np.zeros((3, 3)), eye], [-a_i, -a_p]])
         disc = np.block([[eye, sim.dt * eye], [-sim.dt * a_i, eye - sim.dt * a_p]])
-        hurwitz = bool(np.all(np.linalg.eigvals(cont).real < 0))
-        return Analysis(hurwitz, hurwitz, bool(np.max(np.abs(np.linalg.eigvals(disc))) < 1),
-                        np.zeros(3))
+        rate = float(np.min(-np.linalg.eigvals(cont).real))
+        return Analysis(rate > 0, rate > 0, bool(np.max(np.abs(np.linalg.eigvals(disc))) < 1),
+                        np.zeros(3), rate)
     sym_pd = bool(np.all(np.linalg.eigvalsh(0.5 * (a_p + a_p.T)) > 0))
-    eig_pos = bool(np.all(np.linalg.eigvals(a_p).real > 0))
+    rate = float(np.min(np.linalg.eigvals(a_p).real))
+    eig_pos = rate > 0
     sampled = bool(np.max(np.abs(np.linalg.eigvals(eye - sim.dt * a_p))) < 1)
     try:
         pred = np.linalg.solve(a_p, (eye - kk @ d) @ a)
     except np.linalg.LinAlgError:  # K_p or D_c singular: no feedback, no steady state
         pred = np.full(3, np.inf)
-    return Analysis(sym_pd, eig_pos, sampled, pred)
+    return Analysis(sym_pd, eig_pos, sampled, pred, rate)
 
 
 def compare(result: TaskResult, tail: float = 0.1, samples: int = 5) -> list[dict]:
     """Prediction next to simulation for every case of a run, both averaged over
     the last ``tail`` of the run (the prediction at ``samples`` states there,
     with K' and alpha of each state).  Conditions at the last state (the last
-    one before divergence).  Errors in mm (Cartesian, thesis frame) or px."""
+    one before divergence).  Errors in mm (Cartesian, thesis frame) or px.
+    "transient": the share of the initial error the slowest mode still holds
+    where the averaging starts, (1 + lambda t) exp(-lambda t); a prediction
+    compares with the simulation only where it is small."""
     sim, rows = result.sim, []
     k0 = int((1.0 - tail) * result.t.size)
     for b, case in enumerate(result.cases):
@@ -105,10 +117,12 @@ def compare(result: TaskResult, tail: float = 0.1, samples: int = 5) -> list[dic
         if not (last.eigen_condition and last.sampled_condition):
             pred = np.full(3, np.inf)
         sim_e = np.mean(result.e[b, k0:], axis=0) * scale if result.alive[b] else np.full(3, np.nan)
+        lt = last.decay_rate * (result.t[k0] - result.t[0])
+        transient = float((1.0 + lt) * np.exp(-lt)) if lt > 0 else 1.0
         rows.append({"law": case.law, "case": case.label, "thesis": last.thesis_condition,
                      "eigen": last.eigen_condition, "sampled": last.sampled_condition,
                      "predicted": pred, "simulated": sim_e,
-                     "diverged": not bool(result.alive[b]),
+                     "diverged": not bool(result.alive[b]), "transient": transient,
                      "unit": "px" if case.law.endswith("sensor") else "mm"})
     return rows
 
@@ -125,12 +139,17 @@ def format_rows(rows: list[dict]) -> str:
     def yes(b):
         return "yes" if b else "**no**"
 
-    out = ["| law | case | thesis cond. | eig. cond. | 1 kHz cond. | predicted e | simulated e |",
-           "|---|---|---|---|---|---|---|"]
+    def left(r):
+        if r["diverged"] or not r["eigen"]:
+            return "-"
+        return f"{100 * r['transient']:.2g} %" + (" **not settled**" if r["transient"] > 0.01 else "")
+
+    out = ["| law | case | thesis cond. | eig. cond. | 1 kHz cond. | predicted e | simulated e | "
+           "transient left |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['law']} | {r['case']} | {yes(r['thesis'])} | {yes(r['eigen'])} | "
                    f"{yes(r['sampled'])} | {vec(r['predicted'], r['unit'])} | "
-                   f"{vec(r['simulated'], r['unit'])} |")
+                   f"{vec(r['simulated'], r['unit'])} | {left(r)} |")
     return "\n".join(out)
 
 
