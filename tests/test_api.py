@@ -47,8 +47,8 @@ VALID = dict(zip(PARAM_NAMES, RL5.as_tuple()))
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("l_a", -0.4, r"l_a = -0\.4 m: must be > 0\.0"),
-    ("l_b", 0.0, r"l_b = 0\.0 m: must be > 0\.0"),
+    ("l_a", -0.4, r"l_a = -0\.4 m: must be >= 1e-30"),
+    ("l_b", 0.0, r"l_b = 0\.0 m: must be >= 1e-30"),
     ("m_arm", -1.0, r"m_arm = -1\.0 kg: must be >= 0\.0"),
     ("i_motor", -0.1, r"i_motor = -0\.1 kg m\^2: must be >= 0\.0"),
     ("r_forearm", 1.5, r"r_forearm = 1\.5 1: must be <= 1\.0"),

@@ -18,7 +18,7 @@ import casadi as ca
 
 from .kernels import KernelSpec, ModelSpec
 from .lowering import LoweredKernel
-from .params import CLOSING_RULE, PARAM_NAMES, PARAM_RULES
+from .params import CLOSING_RULE, PARAM_NAMES, param_rules
 from .program import STATUS_NAMES, Tolerances
 from .templating import render
 
@@ -139,7 +139,7 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
     helpers = sorted({h for k in kernels for h in _HELPERS if h + "(" in k.body})
     ctx = dict(model=model, v=variant, real=variant.real, f=variant.math_suffix,
                kernels=kernels, helpers=helpers, param_names=PARAM_NAMES,
-               param_rules=[(n, op, variant.literal(b)) for n, op, b in PARAM_RULES],
+               param_rules=[(n, op, variant.literal(b)) for n, op, b in param_rules(variant.real)],
                closing_rule=CLOSING_RULE)
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),

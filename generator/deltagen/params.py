@@ -109,14 +109,30 @@ def _short(value: object) -> str:
     return text if len(text) <= 20 else f"{text[:8]}... ({len(text.lstrip('-'))} digits)"
 
 
-# Bound rules on single fields: (field, operator, bound).  The same table is
-# emitted into the C and NumPy kernels, where a broken rule is DELTA_BAD_INPUT.
-PARAM_RULES: tuple[tuple[str, str, float], ...] = (
-    ("r_a", ">=", 0.0), ("r_b", ">=", 0.0), ("l_a", ">", 0.0), ("l_b", ">", 0.0),
-    ("m_plate", ">=", 0.0), ("m_payload", ">=", 0.0), ("m_forearm", ">=", 0.0),
-    ("m_arm", ">=", 0.0), ("m_elbow", ">=", 0.0), ("i_motor", ">=", 0.0),
-    ("r_forearm", ">=", 0.0), ("r_forearm", "<=", 1.0), ("g", ">=", 0.0),
-)
+#: (smallest arm and forearm length, largest magnitude of any length, mass,
+#: inertia or g) that the kernels of each floating type accept.  Inside,
+#: every power of a length the kernels form (up to the eighth, in fk's sphere
+#: intersection) and det M (up to (m l^2)^3) stay normal numbers; outside, a
+#: length scale of 1e-70 m gives fk plate positions off by 50 % with DELTA_OK.
+SCALE_LIMITS = {"double": (1e-30, 1e30), "float": (1e-3, 1e3)}
+
+
+def param_rules(real: str = "double") -> tuple[tuple[str, str, float], ...]:
+    """Bound rules on single fields, (field, operator, bound), for the kernels of
+    floating type ``real``; a broken rule is DELTA_BAD_INPUT."""
+    small, big = SCALE_LIMITS[real]
+    rules: list[tuple[str, str, float]] = []
+    for name in ("r_a", "r_b"):
+        rules += [(name, ">=", 0.0), (name, "<=", big)]
+    for name in ("l_a", "l_b"):
+        rules += [(name, ">=", small), (name, "<=", big)]
+    for name in ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow", "i_motor", "g"):
+        rules += [(name, ">=", 0.0), (name, "<=", big)]
+    return tuple(rules) + (("r_forearm", ">=", 0.0), ("r_forearm", "<=", 1.0))
+
+
+# The double kernels' rules (C delta_, NumPy), which the Python layer checks too.
+PARAM_RULES = param_rules("double")
 CLOSING_RULE = "l_a + l_b > |r_a - r_b|"
 
 # Plausible ranges in SI units, checked by the Python layer only (the kernels
