@@ -352,6 +352,15 @@ def test_empty_batches_keep_their_shapes(model):
     assert tau.shape == (0, 3)
 
 
+def test_masked_states_are_refused_by_name(model):
+    """numpy.asarray would drop the mask and compute on the hidden values."""
+    q = np.ma.masked_array(np.zeros((2, 3)), mask=[[False] * 3, [True, False, False]])
+    with pytest.raises(ValueError, match="q is a masked array with masked entries"):
+        model.fk(BASE, q)
+    x = model.fk(BASE, np.ma.masked_array(np.zeros((2, 3))))   # nothing masked: fine
+    assert x.shape == (2, 3) and np.isfinite(x).all()
+
+
 def test_module_constants(model):
     assert (model.OK, model.UNREACHABLE, model.SINGULAR, model.BAD_INPUT) == (0, 1, 2, 3)
     assert tuple(model.PARAMS) == ref.PARAM_NAMES

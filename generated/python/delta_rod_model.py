@@ -54,6 +54,8 @@ def _params(p):
 
 def _state(name, value):
     """A state argument as a float array of shape (..., 3)."""
+    if numpy.ma.is_masked(value):
+        raise ValueError(f"{name} is a masked array with masked entries: fill or drop them first")
     a = numpy.asarray(value, dtype=float)
     if a.ndim == 0 or a.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (..., 3), got {a.shape}")
