@@ -125,9 +125,9 @@ def forward_dynamics(prog: Program, m: sp.Matrix, h: sp.Matrix, tau: sp.Matrix
     The check is mu = 9 det M / (tr M * m2) >= tol_singular, m2 the sum of the
     principal 2x2 minors (the adjugate's diagonal).  For the symmetric positive
     semi-definite M, with eigenvalues l1 <= l2 <= l3, tr M <= 3 l3 and
-    m2 <= 3 l2 l3 give mu >= l1 / l3 = 1 / cond(M), and mu <= 9 / cond(M) when
-    l3 dominates: only an M whose condition number exceeds 1 / tol_singular is
-    refused, however far apart its eigenvalues are otherwise.  The value is
+    m2 <= 3 l2 l3 give mu >= l1 / l3 = 1 / cond(M), and tr M >= l3, m2 >= l2 l3
+    give mu <= 9 / cond(M): only an M whose condition number exceeds
+    1 / tol_singular is refused, and every M beyond 9 / tol_singular is.  The value is
     multiplied by det M * (1 / det M), which is 1 unless det M = 0 (then NaN, and
     the check fails): M = 0, a robot without mass, is singular too.
     """
