@@ -47,8 +47,8 @@ VALID = dict(zip(PARAM_NAMES, RL5.as_tuple()))
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("l_a", -0.4, r"l_a = -0\.4 m: must be >= 1e-30"),
-    ("l_b", 0.0, r"l_b = 0\.0 m: must be >= 1e-30"),
+    ("l_a", -0.4, r"l_a = -0\.4 m: must be >= 1e-15"),
+    ("l_b", 0.0, r"l_b = 0\.0 m: must be >= 1e-15"),
     ("m_arm", -1.0, r"m_arm = -1\.0 kg: must be >= 0\.0"),
     ("i_motor", -0.1, r"i_motor = -0\.1 kg m\^2: must be >= 0\.0"),
     ("r_forearm", 1.5, r"r_forearm = 1\.5 1: must be <= 1\.0"),
@@ -190,17 +190,19 @@ def test_reach_gap_is_zero_on_the_workspace_boundary():
 def test_bad_x_and_singular_states_raise_their_own_errors():
     robot = Delta(RL5)
     q = np.array([0.2, 0.3, 0.4])
-    with pytest.raises(BadInputError, match=r"inverse_dynamics: inputs so large that the result "
-                                            r"overflows \(q = "):
+    with pytest.raises(BadInputError, match=r"inverse_dynamics: the result overflows \(inputs, or "
+                                            r"parameters, far outside the robot's scale\) \(q = "):
         robot.inverse_dynamics(q, [1e200, 0.0, 0.0], np.zeros(3))
     with pytest.raises(BadInputError, match="x does not close the loops with q"):
         robot.jacobian(q, robot.fk(q) + 1e-3)
     with pytest.raises(BadInputError, match=r"inverse_dynamics: non-finite input \(q = "):
         robot.inverse_dynamics([0.1, np.nan, 0.2], np.zeros(3), np.zeros(3))
-    try:
-        robot.inverse_dynamics([0.1, np.inf, 0.2], np.zeros(3), np.zeros(3))
-    except BadInputError as exc:  # the kernel takes no x: the message does not mention one
-        assert "x does not close" not in str(exc) and "x =" not in str(exc)
+    with pytest.raises(BadInputError) as exc:   # finite inputs: the message's x branch
+        robot.inverse_dynamics(q, [1e200, 0.0, 0.0], np.zeros(3))
+    assert "x does not close" not in str(exc.value) and "x =" not in str(exc.value)
+    with pytest.raises(BadInputError, match=r"x does not close the loops with q \(pass the x that "
+                                            r"fk gives for this q\), or the result overflows"):
+        robot.jacobian(q, robot.fk(q) + 1e-3)
     with pytest.raises(UnreachableError, match="no assembly"):
         robot.fk([0.0, np.pi, 0.0])
     pure = Delta(RobotParams(0.2, 0.05, 0.2, 0.15 + 0.2 * float(np.cos(0.5)),

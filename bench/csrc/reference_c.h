@@ -51,10 +51,10 @@ BENCH_DECLARE(paper_)
 BENCH_DECLARE(vr_)
 BENCH_DECLARE(nv_)
 
-/* The emitted wrapper's validation alone (contract_checks.c). */
+/* The emitted wrapper's validation alone (validation_replicas.c, written by bench/validation.py). */
 int contract_checks(const delta_params *p, const double a[3], const double b[3],
                     const double c[3], double out[3]);
-/* sin and cos of the three joint angles alone (contract_checks.c). */
+/* sin and cos of the three joint angles alone (trig_floor.c). */
 int trig_floor(const delta_params *p, const double q[3], const double b[3], const double c[3],
                double out[3]);
 

@@ -142,10 +142,12 @@ static void make_states(reader *r, int raw, const delta_params *p,
 
 /* A parallel (type-2) singular family: every q_i = a, the plate in the plane of
  * the elbows and l_b set so that the forearms lie horizontal there; the s_i are
- * then coplanar (det[s_1 s_2 s_3] = 0).  The plate is moved off by up to 1e-9 l_b
- * so that the checks are met at and near the threshold. */
+ * then coplanar (det[s_1 s_2 s_3] = 0).  The plate is moved off by up to 1e-4 l_b:
+ * the type-2 measure grows as ~2.6 off / l_b, so the draws straddle both the
+ * double (1e-6) and the float (1e-4) threshold, while the closure residual,
+ * (off / l_b)^2 <= 1e-8, stays within both closure tolerances. */
 static void make_type2(reader *r, delta_params *p, double *q, double *x) {
-    const double a = take_scaled(r, 1.2), off = take_scaled(r, 1e-9);
+    const double a = take_scaled(r, 1.2), off = take_scaled(r, 1e-4);
     int k;
     p->l_b = fabs(p->r_a - p->r_b + p->l_a * cos(a));
     for (k = 0; k < 6; ++k) q[k] = a;

@@ -114,7 +114,7 @@ class Delta:
             return "singular state (see singularity_measures)"
         if not all(np.isfinite(v).all() for v in values):
             return "non-finite input"
-        overflow = "inputs so large that the result overflows"
+        overflow = "the result overflows (inputs, or parameters, far outside the robot's scale)"
         if not takes_x:
             return overflow
         return (f"x does not close the loops with q (pass the x that fk gives for this q), "

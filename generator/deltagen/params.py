@@ -110,11 +110,14 @@ def _short(value: object) -> str:
 
 
 #: (smallest arm and forearm length, largest magnitude of any length, mass,
-#: inertia or g) that the kernels of each floating type accept.  Inside,
-#: every power of a length the kernels form (up to the eighth, in fk's sphere
-#: intersection) and det M (up to (m l^2)^3) stay normal numbers; outside, a
-#: length scale of 1e-70 m gives fk plate positions off by 50 % with DELTA_OK.
-SCALE_LIMITS = {"double": (1e-30, 1e30), "float": (1e-3, 1e3)}
+#: inertia or g) that the kernels of each floating type accept.  Inside, the
+#: powers of a length and of det M that the kernels form, up to those of the
+#: derivative kernels, stay normal numbers (tests/test_units.py runs every kernel
+#: at both ends); far outside, an RL5 scaled to 1e-70 m got fk plate positions
+#: off by 50 % with DELTA_OK.  Masses have no lower bound (0 is valid): below
+#: about 1e-90 kg det M underflows and forward dynamics returns DELTA_BAD_INPUT
+#: or DELTA_SINGULAR, never a number.
+SCALE_LIMITS = {"double": (1e-15, 1e15), "float": (1e-3, 1e3)}
 
 
 def param_rules(real: str = "double") -> tuple[tuple[str, str, float], ...]:
