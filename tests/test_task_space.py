@@ -123,24 +123,51 @@ def test_thesis_condition_is_sufficient_not_necessary(run):
 
 
 def test_unsettled_runs_are_marked(run):
-    """K_p = 0.05/s: after 1.35 s the slow mode still holds (1 + lt) e^-lt ~ 99.8 %
-    of the start error, the simulation is far from the steady-state prediction,
-    and the table says so; the P rows at 10/s have decayed (transient < 1e-3).
-    PI with D_c = (1.2, 0.8, 1): per axis s^2 + 10 d s + 25 d, slowest root
-    (d = 1.2) 6 - sqrt(6) = 3.55/s, so (1 + lt) e^-lt = 4.8 % is left."""
-    _, rows = run
+    """K_p = 0.05/s, D_c = (1.2, 0.8, 1): after 1.35 s the slowest mode (0.04/s)
+    still holds e^-lt = 95 % of the start error, the simulation is far from the
+    steady-state prediction, and the table says so; the P rows at 10/s have
+    decayed (transient < 1e-3).  PI with the same D_c: per axis
+    s^2 + 10 d s + 25 d, the norm of the error block of exp(A t) (scipy)."""
+    res, rows = run
     slow = rows[8]
-    assert slow["eigen"] and slow["transient"] > 0.99 and not slow["diverged"]
+    assert slow["eigen"] and not slow["diverged"]
+    assert slow["transient"] == pytest.approx(np.exp(-0.05 * 0.8 * (res.t[int(0.9 * res.t.size)]
+                                                                    - res.t[0])), rel=1e-6)
     assert np.linalg.norm(slow["simulated"] - slow["predicted"]) > 0.5 * np.linalg.norm(
         slow["predicted"])
     assert "**not settled**" in format_rows([slow])
     for r in rows[0], rows[2], rows[4]:
         assert r["transient"] < 1e-3, r["case"]
         assert "not settled" not in format_rows([r])
-    res, _ = run
-    lt = (6.0 - np.sqrt(6.0)) * (res.t[int(0.9 * res.t.size)] - res.t[0])
-    assert rows[1]["transient"] == pytest.approx((1 + lt) * np.exp(-lt), rel=1e-9)
+    import scipy.linalg
+    t0 = res.t[int(0.9 * res.t.size)] - res.t[0]
+    d = np.diag([1.2, 0.8, 1.0])
+    block = np.block([[np.zeros((3, 3)), np.eye(3)], [-25.0 * d, -10.0 * d]])
+    want = np.linalg.norm(scipy.linalg.expm(block * t0)[-3:, -3:], 2)
+    assert rows[1]["transient"] == pytest.approx(want, rel=1e-6)
     assert format_rows([rows[5]]).endswith("| - |")   # diverged: no transient to speak of
+
+
+def test_transient_is_the_norm_of_the_state_transition():
+    """Analysis.transient against scipy's expm (an independent implementation):
+    the PI block per axis s^2 + K_p s + K_i, critically damped (K_p = 10,
+    K_i = 25, a defective double root) and overdamped (K_i = 21); a non-normal
+    P loop.  The error part of exp(A t) is what is left of a start error."""
+    import scipy.linalg
+
+    from deltagen.control.robustness import Analysis, expm
+    eye, zero = np.eye(3), np.zeros((3, 3))
+    rng = np.random.default_rng(4)
+    skew = np.array([[2.0, 30.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]])
+    loops = [np.block([[zero, eye], [-ki * eye, -10.0 * eye]]) for ki in (25.0, 21.0)]
+    for a in loops + [-skew, -(2.0 * eye + rng.normal(size=(3, 3)))]:
+        for t in (0.05, 0.5, 2.0):
+            want = np.linalg.norm(scipy.linalg.expm(a * t)[-3:, -3:], 2)
+            got = Analysis(True, True, True, np.zeros(3), a).transient(t)
+            assert got == pytest.approx(want, rel=1e-12), (a[-1], t)
+        assert np.allclose(expm(a * 2.0), scipy.linalg.expm(a * 2.0), rtol=1e-12, atol=1e-15)
+    crit = Analysis(True, True, True, np.zeros(3), loops[0])
+    assert crit.transient(1.0) > np.exp(-5.0)       # the double root decays slower than e^-5t
 
 
 def test_k_prime_is_identity_without_model_errors(run, model):

@@ -19,12 +19,13 @@ K' = J_s(x) J_x(theta) J^_theta(x) J^_s^-1(x) (sensor space, the thesis's
   thesis); sampled: [[I, dt I], [-dt K' K_i D_c, I - dt K' K_p D_c]] Schur.
   Steady-state error 0.
 
-The prediction is a steady state: the slowest mode of the frozen loop decays
-as exp(-lambda t) (lambda the smallest real part of the eigenvalues of
-K' K_p D_c, or of minus the PI block), so a run of length t has
-(1 + lambda t) exp(-lambda t) of its initial error left (the factor 1 + lambda t
-covers a double eigenvalue, as for the PI gains of the README); ``compare``
-reports it beside the errors.
+The prediction is a steady state.  Without the target's motion the frozen loop
+is e-dot = A e (A = -K' K_p D_c), or (sigma, e)-dot = A (sigma, e) with the PI
+block A, so after a time t at most ||exp(A t)|| (spectral norm; for PI the
+block that maps the initial e to e(t)) of the initial error is left; ``compare``
+reports that share beside the errors.  It covers what eigenvalues alone do not:
+repeated eigenvalues (critical damping, as for the README's PI gains,
+K_p^2 = 4 K_i) and a non-normal K'.
 
 alpha is x-dot_d in the thesis frame (m/s) or s-dot_d = J_s x-dot_d (px/s).
 """
@@ -69,7 +70,26 @@ class Analysis:
     eigen_condition: bool
     sampled_condition: bool
     predicted: np.ndarray
-    decay_rate: float  # 1/s, slowest mode of the frozen continuous loop (<= 0: none)
+    loop: np.ndarray   # A of the frozen continuous loop (3x3 for P, 6x6 for PI)
+
+    def transient(self, t: float) -> float:
+        """||exp(A t)||_2 restricted to the error: the largest share of an initial
+        error still present after t seconds without the target's motion."""
+        return float(np.linalg.norm(expm(self.loop * t)[-3:, -3:], 2))
+
+
+def expm(a: np.ndarray) -> np.ndarray:
+    """exp(a) by scaling and squaring of a degree-16 Taylor series (numpy only):
+    with a / 2^k of norm <= 1/2 the series' remainder is below 1e-22."""
+    k = max(0, int(np.ceil(np.log2(max(np.linalg.norm(a, 1), 1e-300) / 0.5))))
+    b = a / 2.0 ** k
+    term, out = np.eye(a.shape[0]), np.eye(a.shape[0])
+    for n in range(1, 17):
+        term = term @ b / n
+        out = out + term
+    for _ in range(k):
+        out = out @ out
+    return out
 
 
 def analyse(sim: TaskSim, case: TaskCase, kk: np.ndarray, a: np.ndarray) -> Analysis:
@@ -81,18 +101,17 @@ def analyse(sim: TaskSim, case: TaskCase, kk: np.ndarray, a: np.ndarray) -> Anal
         a_i = kk @ np.diag(case.gains.ki) @ d
         cont = np.block([[np.zeros((3, 3)), eye], [-a_i, -a_p]])
         disc = np.block([[eye, sim.dt * eye], [-sim.dt * a_i, eye - sim.dt * a_p]])
-        rate = float(np.min(-np.linalg.eigvals(cont).real))
-        return Analysis(rate > 0, rate > 0, bool(np.max(np.abs(np.linalg.eigvals(disc))) < 1),
-                        np.zeros(3), rate)
+        hurwitz = bool(np.all(np.linalg.eigvals(cont).real < 0))
+        return Analysis(hurwitz, hurwitz, bool(np.max(np.abs(np.linalg.eigvals(disc))) < 1),
+                        np.zeros(3), cont)
     sym_pd = bool(np.all(np.linalg.eigvalsh(0.5 * (a_p + a_p.T)) > 0))
-    rate = float(np.min(np.linalg.eigvals(a_p).real))
-    eig_pos = rate > 0
+    eig_pos = bool(np.all(np.linalg.eigvals(a_p).real > 0))
     sampled = bool(np.max(np.abs(np.linalg.eigvals(eye - sim.dt * a_p))) < 1)
     try:
         pred = np.linalg.solve(a_p, (eye - kk @ d) @ a)
     except np.linalg.LinAlgError:  # K_p or D_c singular: no feedback, no steady state
         pred = np.full(3, np.inf)
-    return Analysis(sym_pd, eig_pos, sampled, pred, rate)
+    return Analysis(sym_pd, eig_pos, sampled, pred, -a_p)
 
 
 def compare(result: TaskResult, tail: float = 0.1, samples: int = 5) -> list[dict]:
@@ -100,8 +119,8 @@ def compare(result: TaskResult, tail: float = 0.1, samples: int = 5) -> list[dic
     the last ``tail`` of the run (the prediction at ``samples`` states there,
     with K' and alpha of each state).  Conditions at the last state (the last
     one before divergence).  Errors in mm (Cartesian, thesis frame) or px.
-    "transient": the share of the initial error the slowest mode still holds
-    where the averaging starts, (1 + lambda t) exp(-lambda t); a prediction
+    "transient": ``Analysis.transient`` where the averaging starts, the largest
+    share of the start error the loop can still hold there; a prediction
     compares with the simulation only where it is small."""
     sim, rows = result.sim, []
     k0 = int((1.0 - tail) * result.t.size)
@@ -117,8 +136,7 @@ def compare(result: TaskResult, tail: float = 0.1, samples: int = 5) -> list[dic
         if not (last.eigen_condition and last.sampled_condition):
             pred = np.full(3, np.inf)
         sim_e = np.mean(result.e[b, k0:], axis=0) * scale if result.alive[b] else np.full(3, np.nan)
-        lt = last.decay_rate * (result.t[k0] - result.t[0])
-        transient = float((1.0 + lt) * np.exp(-lt)) if lt > 0 else 1.0
+        transient = last.transient(result.t[k0] - result.t[0]) if last.eigen_condition else 1.0
         rows.append({"law": case.law, "case": case.label, "thesis": last.thesis_condition,
                      "eigen": last.eigen_condition, "sampled": last.sampled_condition,
                      "predicted": pred, "simulated": sim_e,
