@@ -121,6 +121,32 @@ def test_single_precision_error_is_bounded(c_library, model, name):
     assert worst < 1e-4, worst
 
 
+@pytest.mark.parametrize("s, mass", [(0.01, 1.0), (0.01, 250.0), (30.0, 1.0), (30.0, 250.0)])
+def test_single_precision_near_the_ends_of_its_range(c_library, model, s, mass):
+    """The float range is lengths 1e-3 .. 1e3 m, masses, inertia and g up to 1e3
+    (deltagen.params.SCALE_LIMITS): the RL5 with its lengths scaled by s
+    (4.2 mm arms at 0.01, 32 m forearms at 30; g and i_motor scaled with it) and
+    its masses by ``mass`` (924 kg arms at 250), float against double: every
+    kernel OK, within 1e-4 of each output's scale as on the canonical robots."""
+    v = np.array(ROBOTS[0][1], dtype=float)
+    v[:4] *= s
+    v[4:9] *= mass
+    v[9] *= s * s
+    v[11] *= s
+    p = tuple(v)
+    for name in sorted(INPUTS):
+        states = _states(model, p, INPUTS[name], n=40)
+        ref_out, status_d = batch(c_library, "delta", name, p, states, np.float64)
+        fstates = [np.asarray(a, dtype=np.float32) for a in states]
+        if "x" in INPUTS[name] and name != "ik":
+            fstates[INPUTS[name].index("x")], _ = batch(c_library, "deltaf", "fk", p,
+                                                         [fstates[0]], np.float32)
+        out, status_f = batch(c_library, "deltaf", name, p, fstates, np.float32)
+        assert status_d == 0 and status_f == 0, (name, s, mass, status_d, status_f)
+        err = np.max(np.abs(out - ref_out) / np.abs(ref_out).max(axis=1, keepdims=True))
+        assert err < 1e-4, (name, s, mass, err)
+
+
 def test_singularity_measures_match_the_reference(model, robot):
     _, p = robot
     q, x, _, _ = sample_states(model, p, 80, 5)
