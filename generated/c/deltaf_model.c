@@ -47,7 +47,7 @@ static int load_params(const deltaf_params *p, float pv[12]) {
     pv[9] = p->i_motor;
     pv[10] = p->r_forearm;
     pv[11] = p->g;
-    if (!all_finite(pv, 12)) return DELTA_BAD_INPUT;
+    /* every parameter has a finite lower and upper bound below: NaN and Inf fail them */
     if (!(p->r_a >= 0.0f)) return DELTA_BAD_INPUT;
     if (!(p->r_a <= 1000.0f)) return DELTA_BAD_INPUT;
     if (!(p->r_b >= 0.0f)) return DELTA_BAD_INPUT;

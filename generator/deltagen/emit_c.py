@@ -49,7 +49,12 @@ class CVariant:
         return "" if self.real == "double" else "f"
 
     def literal(self, x: float) -> str:
-        return repr(float(x)) + self.math_suffix
+        """A C floating literal of x that reads back exactly, e.g. 1e+15 (not
+        1000000000000000.0), 0.0 (never the integer 0)."""
+        text, short = repr(float(x)), f"{float(x):g}"
+        if float(short) == float(x) and len(short) < len(text) and ("e" in short or "." in short):
+            text = short
+        return text + self.math_suffix
 
 
 # Single precision: thresholds above the float round-off of the measures they bound.
@@ -131,15 +136,25 @@ def c_kernels(variant: CVariant, lowered: tuple[LoweredKernel, ...]) -> tuple[CK
     return tuple(out)
 
 
+def _bounded_both_ways(rules: tuple[tuple[str, str, float], ...]) -> bool:
+    """Whether every parameter has a finite lower and a finite upper bound, so that
+    the rules alone refuse NaN and Inf (no separate finiteness check needed)."""
+    lower = {n for n, op, b in rules if op in (">", ">=") and b > float("-inf")}
+    upper = {n for n, op, b in rules if op in ("<", "<=") and b < float("inf")}
+    return set(PARAM_NAMES) <= (lower & upper)
+
+
 def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
            variant: CVariant) -> tuple[list[Path], tuple[CKernel, ...]]:
     """Write ``{variant.module}.h`` and ``.c`` (and the shared ``delta_common.h``);
     return the files and the kernels as emitted (for the fuzz target)."""
     kernels = c_kernels(variant, lowered)
     helpers = sorted({h for k in kernels for h in _HELPERS if h + "(" in k.body})
+    rules = param_rules(variant.real)
     ctx = dict(model=model, v=variant, real=variant.real, f=variant.math_suffix,
                kernels=kernels, helpers=helpers, param_names=PARAM_NAMES,
-               param_rules=[(n, op, variant.literal(b)) for n, op, b in param_rules(variant.real)],
+               param_rules=[(n, op, variant.literal(b)) for n, op, b in rules],
+               params_bounded=_bounded_both_ways(rules),
                closing_rule=CLOSING_RULE)
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),
