@@ -195,9 +195,9 @@ def test_cli_simulate_refuses_bad_options_naming_them(capsys, args, message):
 def test_cli_simulate_reports_a_diverged_loop_in_one_line_with_exit_1(capsys):
     from deltagen.cli import main
 
-    assert main(["simulate", "--controller", "pd", "--cycles", "1", "--noise", "10"]) == 1
+    assert main(["simulate", "--controller", "pd", "--cycles", "1", "--noise", "0.5"]) == 1
     err = _one_line_error(capsys)
-    assert re.match(r"deltagen: the closed loop diverged before t = 0\.00\d+ s \(controller pd\)",
+    assert re.match(r"deltagen: the closed loop diverged before t = 0\.0\d+ s \(controller pd\)",
                     err), err
 
 

@@ -109,3 +109,37 @@ def test_cli_bad_values_exit_2_in_one_line_and_write_nothing(args, message, tmp_
     assert res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
     assert not (tmp_path / "out").exists()
     assert not list(PRESETS_DIR.glob("*.md")) and not list(PRESETS_DIR.glob("*.png"))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["simulate", "--controller", "pd", "--cycles", "1", "--omega", "1e200"],
+     "--omega = 1e+200 rad/s: magnitude above the limit of 100000 rad/s"),
+    (["simulate", "--controller", "p-cart", "--duration", "0.2", "--kp", "1e308"],
+     "--kp = 1e+308 1/s: magnitude above the limit"),
+    (["simulate", "--controller", "p-cart", "--duration", "0.2", "--dc", "1e308,1,1"],
+     "--dc = '1e308,1,1': entry 1e308 above the limit of 1000 in magnitude"),
+    (["simulate", "--controller", "pd", "--cycles", "1", "--noise", "1e308"],
+     "--noise = 1e+308 rad: magnitude above the limit of 1 rad"),
+    (["export-casadi", "--models", ",", "--out", "OUT"], "--models = ',': expected comma-separated"),
+    (["bench", "--quick", "--c-only", "--out", "OUT/missing/results.md"],
+     "must be a file in an existing folder"),
+    (["lumping", "--figure", ""], "--figure = '': empty"),
+])
+def test_cli_out_of_range_values_exit_2_before_running(args, message, tmp_path):
+    """Values far outside any useful setting are refused by name before the run
+    (they used to end in an OverflowError traceback or in NumPy's messages)."""
+    args = [a.replace("OUT", str(tmp_path)) for a in args]
+    res = subprocess.run([sys.executable, "-m", "deltagen", *args], capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_lumping_figure_into_a_directory(tmp_path):
+    """--figure DIR writes DIR/lumping_error.png and says so (as figure --out DIR)."""
+    res = subprocess.run([sys.executable, "-m", "deltagen", "lumping", "--figure", str(tmp_path)],
+                         capture_output=True, text=True, check=True, timeout=300)
+    png = tmp_path / "lumping_error.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"wrote {png}" in res.stdout

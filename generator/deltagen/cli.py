@@ -156,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         cli_checks.nonempty(args)
+        cli_checks.magnitudes(args)
         return args.func(args)
     except DivergedError as exc:  # a result of the run, not a bad option: exit 1
         print(f"deltagen: {exc}", file=sys.stderr)

@@ -63,8 +63,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
         changes["kernels"] = names
     if args.preset:
         changes.update(robot=load_preset(args.preset).as_tuple(), robot_name=args.preset)
+    out = Path(args.out)
+    if out.is_dir() or not out.parent.is_dir():
+        raise ValueError(f"--out = {args.out!r}: must be a file in an existing folder "
+                         "(checked before the run, which takes minutes)")
     try:
-        res = run.main(replace(cfg, **changes), out=Path(args.out))
+        res = run.main(replace(cfg, **changes), out=out)
     except subprocess.CalledProcessError as exc:
         raise ValueError(_failed_command(exc, args.opt)) from None
     print("\n".join(run.report.targets_section(res.c, res.targets)))

@@ -17,7 +17,7 @@ MAX_STEPS = 100_000
 WORKSPACE_GRID = (3, 151)
 MASS_MATRIX_GRID = (2, 1001)
 #: Options that take a path or a name, where an empty string is a slip, not a default.
-NONEMPTY = ("robot", "preset", "out", "models", "kernels", "opt")
+NONEMPTY = ("robot", "preset", "out", "models", "kernels", "opt", "figure")
 
 
 def count(option: str, value: int, lo: int, hi: int | None = None) -> int:
@@ -41,6 +41,37 @@ def steps(what: str, n: float) -> int:
         raise ValueError(f"{what}: {n:.4g} control steps, more than the limit of "
                          f"{MAX_STEPS} (100 s at 1 kHz)")
     return int(round(n))
+
+
+#: Largest magnitude accepted per numeric option of ``simulate`` and ``figure``:
+#: far beyond any useful setting, below where the simulation's arithmetic overflows.
+MAGNITUDES = {"omega": (1e5, "rad/s"), "zeta": (1e3, "1"), "noise": (1.0, "rad"),
+              "kp": (1e6, "1/s"), "ki": (1e9, "1/s^2"), "payload_error": (1e3, "kg"),
+              "phase_shift": (1.0, "s"), "motor_lag": (1.0, "s"), "tau_max": (1e9, "N m"),
+              "conveyor_speed": (100.0, "m/s")}
+TRIPLES = {"dc": 1e3, "offset": 1e3}
+
+
+def magnitudes(args) -> None:
+    """Every option of ``MAGNITUDES`` and ``TRIPLES`` that ``args`` has, finite values
+    within their bound (non-finite values are the other checks' business)."""
+    for name, (hi, unit) in MAGNITUDES.items():
+        value = getattr(args, name, None)
+        if isinstance(value, float) and math.isfinite(value) and abs(value) > hi:
+            raise ValueError(f"--{name.replace('_', '-')} = {value!r} {unit}: "
+                             f"magnitude above the limit of {hi:g} {unit}")
+    for name, hi in TRIPLES.items():
+        text = getattr(args, name, None)
+        if not isinstance(text, str):
+            continue
+        for part in text.split(","):
+            try:
+                v = float(part)
+            except ValueError:
+                continue   # the option's own parser names the malformed value
+            if math.isfinite(v) and abs(v) > hi:
+                raise ValueError(f"--{name} = {text!r}: entry {part.strip()} above the "
+                                 f"limit of {hi:g} in magnitude")
 
 
 def nonempty(args) -> None:

@@ -26,8 +26,9 @@ from .runtime import check_model_name
 REPO_DIR = Path(__file__).resolve().parents[2]
 FIGURES_DIR = REPO_DIR / "docs" / "figures"
 FIGURES = ("mass-matrix", "tracking", "robustness")
-EXIT_CODES = ("exit codes: 0 success; 1 a simulated closed loop diverged (one line says when "
-              "and which controller); 2 a bad option or robot file")
+EXIT_CODES = ("exit codes: 0 success; 1 a closed loop of Codourey's controllers diverged (one "
+              "line says when and which controller; the task-space laws list a diverged "
+              "case as a row of their table instead); 2 a bad option or robot file")
 
 
 def _triple(text: str, what: str) -> tuple[float, float, float]:

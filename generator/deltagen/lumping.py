@@ -219,7 +219,9 @@ def _run(args) -> int:
     table = markdown_table(preset_rows())
     print(table)
     if args.figure:
-        print(f"wrote {lumping_figure(args.figure)}")
+        from .cli_checks import png_path
+        path = png_path(args.figure, Path(args.figure), "lumping_error.png")
+        print(f"wrote {lumping_figure(path)}")
     if args.update_readme:
         readme = Path(__file__).resolve().parents[2] / "README.md"
         print(f"{readme}: {'updated' if update_readme(readme, table) else 'already current'}")
