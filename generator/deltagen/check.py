@@ -58,12 +58,38 @@ def compile_check(c_dir: Path) -> None:
         raise RuntimeError("\n".join(f"{' '.join(c)} failed:\n{r.stderr}" for c, r in failed))
 
 
+#: Smallest accepted singularity measures (both kinds, and the spread of fk's
+#: sphere centres) of a checked state: near a singularity the kernels amplify
+#: round-off by ~1/measure^2, which the 1e-12 limit of the C-against-NumPy
+#: table would report as a discrepancy of the kernels themselves (at 1e-2 the
+#: amplification is ~1e4 of eps).
+SING_MARGIN = 1e-2
+
+
+def _centres_spread(p: tuple[float, ...], q: np.ndarray) -> np.ndarray:
+    """|a x b|^2 / (|a|^2 |b|^2) of fk's sphere centres P_i = Rz(phi_i) [r_a - r_b +
+    l_a cos q_i, 0, -l_a sin q_i] (a = P_2 - P_1, b = P_3 - P_1): near 0 the three
+    centres are nearly collinear and fk amplifies round-off."""
+    phi = np.radians([0.0, 120.0, 240.0])
+    rho = p[0] - p[1] + p[2] * np.cos(q)
+    pts = np.stack([rho * np.cos(phi), rho * np.sin(phi), -p[2] * np.sin(q)], axis=-1)
+    a, b = pts[..., 1, :] - pts[..., 0, :], pts[..., 2, :] - pts[..., 0, :]
+    cross = np.sum(np.cross(a, b) ** 2, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return cross / (np.sum(a * a, axis=-1) * np.sum(b * b, axis=-1))
+
+
 def sample_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: int):
-    """Seeded (q, x, qd) with a valid FK, drawn in q in [-0.5, 1.2] rad."""
+    """Seeded (q, x, qd): q in [-0.5, 1.2] rad with a valid FK, both singularity
+    measures and the spread of fk's sphere centres above SING_MARGIN (up to n
+    states; fewer where the robot has few)."""
     rng = np.random.default_rng(seed)
-    q = rng.uniform(-0.5, 1.2, size=(4 * n, 3))
+    q = rng.uniform(-0.5, 1.2, size=(8 * n, 3))
     x, status = mod.fk_with_status(p, q)
-    keep = status == mod.OK
+    mu, mu_status = mod.singularity_measures_with_status(p, q, np.where(np.isnan(x), 0.0, x))
+    with np.errstate(invalid="ignore"):
+        far = np.all(mu[..., :2] > SING_MARGIN, axis=-1) & (_centres_spread(p, q) > SING_MARGIN)
+    keep = (status == mod.OK) & (mu_status == mod.OK) & far
     q, x = q[keep][:n], x[keep][:n]
     qd = rng.uniform(-3.0, 3.0, size=q.shape)
     return q, x, qd
@@ -127,6 +153,8 @@ def c_vs_numpy(c_dir: Path, mod: ModuleType, prefix: str, p: tuple[float, ...],
             fn = getattr(lib, f"{prefix}_{name}_batch")
             fn(ctypes.byref(params), ctypes.c_size_t(len(q)),
                *[ctypes.c_void_p(a.ctypes.data) for a in ins], ctypes.c_void_p(out.ctypes.data))
-            scale = np.maximum(np.abs(ref).max(axis=1, keepdims=True), 1e-300)
-            worst[name] = float(np.max(np.abs(out - ref) / scale))
+            # relative to the kernel's largest output over the states (a per-state
+            # scale would blow up where an output passes through zero)
+            scale = max(float(np.abs(ref).max()), 1e-300)
+            worst[name] = float(np.max(np.abs(out - ref)) / scale)
     return worst
