@@ -268,3 +268,20 @@ def test_thesis_sim_names_a_zero_duration_and_a_singular_gain_predicts_no_steady
     case = TaskCase("p-cart", TaskGains(kp=(0.0,) * 3, ki=(0.0,) * 3), Estimates((1, 1, 1)))
     ans = analyse(sim, case, np.eye(3), np.array([0.1, 0.0, 0.0]))  # was: LinAlgError
     assert not ans.eigen_condition and np.all(np.isinf(ans.predicted))
+
+
+def test_figure_robustness_honours_rate(tmp_path):
+    """--rate sets the control period of the sweep behind the figure (it was
+    ignored, so both runs printed the same table)."""
+    import subprocess
+    import sys
+
+    outs = []
+    for rate in ("1000", "250"):
+        res = subprocess.run([sys.executable, "-m", "deltagen", "figure", "robustness",
+                              "--duration", "0.3", "--rate", rate,
+                              "--out", str(tmp_path / f"r{rate}.png")],
+                             capture_output=True, text=True, check=True, timeout=300)
+        outs.append([line for line in res.stdout.splitlines() if line.startswith("| p-cart")])
+    assert len(outs[0]) == len(outs[1]) > 3
+    assert outs[0] != outs[1]

@@ -201,8 +201,9 @@ def cmd_figure(args: argparse.Namespace) -> int:
                                       f"{res.trajectory.cycle_time} s pick-and-place cycle", out)
         print(format_table(res.table))
     else:
-        _check_thesis(args, 1e3, gains=False)
-        sim = thesis_sim(robot, duration=args.duration, speed=args.conveyor_speed)
+        _check_thesis(args, args.rate, gains=False)
+        sim = thesis_sim(robot, duration=args.duration, speed=args.conveyor_speed,
+                         dt=1.0 / args.rate)
         res = simulate(sim, sweep_cases(sim))
         rows = compare(res)
         out = figures.robustness_figure(res, rows, f"{name}: thesis chapter 3, conveyor target",
