@@ -96,6 +96,22 @@ def test_batch_rejects_null_arrays_but_accepts_zero_states(c_library, model):
     assert fk(ctypes.byref(params), ctypes.c_size_t(0), None, None) == 0
 
 
+def _float_against_double(c_library, model, p, name, n):
+    """Worst |deltaf_ - delta_| relative to each state's largest double output, on n
+    sampled states: the float kernel gets float inputs and its x from deltaf_fk (as a
+    float controller would).  Both must return OK on every state."""
+    states = _states(model, p, INPUTS[name], n=n)
+    ref_out, status_d = batch(c_library, "delta", name, p, states, np.float64)
+    fstates = [np.asarray(s, dtype=np.float32) for s in states]
+    if "x" in INPUTS[name] and name != "ik":
+        fstates[INPUTS[name].index("x")], st = batch(c_library, "deltaf", "fk", p,
+                                                      [fstates[0]], np.float32)
+        assert st == 0, (p, "fk")
+    out, status_f = batch(c_library, "deltaf", name, p, fstates, np.float32)
+    assert status_d == 0 and status_f == 0, (p, name, status_d, status_f)
+    return float(np.max(np.abs(out - ref_out) / np.abs(ref_out).max(axis=1, keepdims=True)))
+
+
 @pytest.mark.parametrize("name", sorted(INPUTS))
 def test_single_precision_error_is_bounded(c_library, model, name):
     """deltaf_ against delta_ over every canonical robot and sampled state.
@@ -105,19 +121,7 @@ def test_single_precision_error_is_bounded(c_library, model, name):
     1e-3 away from both singularities, where the kernels amplify input error by
     at most ~1e3, so 1e-4 of each output's scale bounds what round-off can do.
     """
-    worst = 0.0
-    for _, p in ROBOTS:
-        states = _states(model, p, INPUTS[name], n=100)
-        ref_out, status_d = batch(c_library, "delta", name, p, states, np.float64)
-        fstates = [np.asarray(s, dtype=np.float32) for s in states]
-        if "x" in INPUTS[name] and name != "ik":
-            i = INPUTS[name].index("x")
-            fstates[i], st = batch(c_library, "deltaf", "fk", p, [fstates[0]], np.float32)
-            assert st == 0
-        out, status_f = batch(c_library, "deltaf", name, p, fstates, np.float32)
-        assert status_d == 0 and status_f == 0, (p, name)
-        scale = np.abs(ref_out).max(axis=1, keepdims=True)
-        worst = max(worst, float(np.max(np.abs(out - ref_out) / scale)))
+    worst = max(_float_against_double(c_library, model, p, name, 100) for _, p in ROBOTS)
     assert worst < 1e-4, worst
 
 
@@ -135,15 +139,7 @@ def test_single_precision_near_the_ends_of_its_range(c_library, model, s, mass):
     v[11] *= s
     p = tuple(v)
     for name in sorted(INPUTS):
-        states = _states(model, p, INPUTS[name], n=40)
-        ref_out, status_d = batch(c_library, "delta", name, p, states, np.float64)
-        fstates = [np.asarray(a, dtype=np.float32) for a in states]
-        if "x" in INPUTS[name] and name != "ik":
-            fstates[INPUTS[name].index("x")], _ = batch(c_library, "deltaf", "fk", p,
-                                                         [fstates[0]], np.float32)
-        out, status_f = batch(c_library, "deltaf", name, p, fstates, np.float32)
-        assert status_d == 0 and status_f == 0, (name, s, mass, status_d, status_f)
-        err = np.max(np.abs(out - ref_out) / np.abs(ref_out).max(axis=1, keepdims=True))
+        err = _float_against_double(c_library, model, p, name, 40)
         assert err < 1e-4, (name, s, mass, err)
 
 

@@ -77,12 +77,7 @@ def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = Fa
 
 def cmd_generate(args: argparse.Namespace) -> int:
     robot = _robot(args)
-    models = tuple(m.strip() for m in args.models.split(",") if m.strip())
-    unknown = [m for m in models if m not in generate.MODELS]
-    if unknown or not models:
-        raise ValueError(f"--models = {args.models!r}: "
-                         + (f"unknown model(s) {', '.join(unknown)}; " if unknown else "no model; ")
-                         + f"known models: {', '.join(generate.MODELS)}")
+    models = cli_checks.model_names("--models", args.models, generate.MODELS)
     out = Path(args.out)
     print(f"generating {', '.join(models)} into {out}")
     report = generate.generate(generate.GenerationConfig(out_dir=out, models=models),

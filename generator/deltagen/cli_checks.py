@@ -74,6 +74,17 @@ def magnitudes(args) -> None:
                                  f"limit of {hi:g} in magnitude")
 
 
+def model_names(option: str, text: str, known) -> tuple[str, ...]:
+    """The comma-separated model names of ``text``, each one of ``known``, at least one."""
+    models = tuple(m.strip() for m in text.split(",") if m.strip())
+    unknown = [m for m in models if m not in known]
+    if unknown or not models:
+        raise ValueError(f"{option} = {text!r}: "
+                         + (f"unknown model(s) {', '.join(unknown)}; " if unknown else "no model; ")
+                         + f"known models: {', '.join(known)}")
+    return models
+
+
 def nonempty(args) -> None:
     """No option of ``NONEMPTY`` given as an empty string."""
     for name in NONEMPTY:

@@ -87,7 +87,7 @@ def _check_tracking(args) -> None:
 
 
 def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
-    _check_tracking(args)
+    """The run of the options (checked by the caller, ``_check_tracking``)."""
     plant = PlantConfig(dt=1.0 / args.rate, motor_lag=args.motor_lag, tau_max=args.tau_max,
                         encoder_counts=args.encoder_counts, noise_std=args.noise, seed=args.seed)
     return TrackingSetup(robot, cycle_time=args.cycle_time, cycles=args.cycles,
@@ -196,6 +196,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
         print(f"diagonal max/min {cut.diag_ratio:.3f}, max |M_ij|/M_ii {cut.coupling_ratio:.3f}, "
               f"mean {cut.coupling_mean_ratio:.3f}")
     elif args.kind == "tracking":
+        _check_tracking(args)
         res = run_tracking(_tracking_setup(args, robot, KINDS))
         out = figures.tracking_figure(res, f"{name}: plant {res.plant_model}, "
                                       f"{res.trajectory.cycle_time} s pick-and-place cycle", out)

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
-
 import math
+from pathlib import Path
 
 from . import cli_checks, figures, report, workspace
 from .params import load_preset, load_robot

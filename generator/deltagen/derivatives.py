@@ -183,12 +183,10 @@ def export_casadi(models: Sequence[str], out_dir: Path) -> list[Path]:
 
 
 def _cmd_export(args) -> int:
+    from .cli_checks import model_names
     from .generate import MODELS
 
-    models = tuple(m.strip() for m in args.models.split(",") if m.strip())
-    if not models or any(m not in MODELS for m in models):
-        raise ValueError(f"--models = {args.models!r}: expected comma-separated names of "
-                         f"{', '.join(MODELS)}")
+    models = model_names("--models", args.models, MODELS)
     paths = export_casadi(models, Path(args.out))
     print(f"wrote {len(paths)} CasADi Functions to {args.out} "
           "(load each with casadi.Function.load; inputs (p, state...), outputs (out, checks))")
