@@ -3,13 +3,23 @@
 #
 """Delta model with forearms as uniform rods (thesis eq. 2.4-2.14): vectorised NumPy kernels.
 
-Imports only numpy.  ``p`` is a sequence of the twelve parameters in the
-order of ``PARAMS`` (SI units).  State arguments have shape (..., 3) and
-broadcast over their leading axes; results have shape (..., 3) or
-(..., 3, 3).  Where a state has no valid result the output is NaN; each
-kernel ``name`` has a companion ``name_with_status`` that also returns the
-status array (OK, UNREACHABLE, SINGULAR, BAD_INPUT, as in the C API).
+Imports only numpy and the standard library.  ``p`` holds the twelve
+parameters in the order of ``PARAMS`` (SI units), each a real number or an
+array that broadcasts with the states: a list, tuple or numpy array (a
+sequence in ``PARAMS`` order), or any object with an ``as_tuple()`` method
+that returns such a sequence (deltagen's ``RobotParams`` has one).  A dict or
+other mapping is refused (its order need not be ``PARAMS``), and so is a set
+(it has no order).  State arguments have shape (..., 3) and broadcast over
+their leading axes; results have shape (..., 3) or (..., 3, 3).  Every value
+must be a real number: complex, object, boolean and string arrays are
+refused with an error naming the argument and its dtype, never truncated.
+Where a state has no valid result the output is NaN; each kernel ``name``
+has a companion ``name_with_status`` that also returns the status array
+(OK, UNREACHABLE, SINGULAR, BAD_INPUT, as in the C API).  No kernel emits a
+floating-point warning, whatever its input.
 """
+
+import collections.abc
 
 import numpy
 
@@ -17,46 +27,83 @@ PARAMS = ("r_a", "r_b", "l_a", "l_b", "m_plate", "m_payload", "m_forearm", "m_ar
 OK, UNREACHABLE, SINGULAR, BAD_INPUT = 0, 1, 2, 3
 
 
-def _params(p):
-    """The parameters as float arrays and the mask where every parameter rule holds."""
+_REFUSED_KINDS = {
+    "c": "complex values are refused, not truncated (pass numpy.real(...) if that is meant)",
+    "O": "convert to float first (Decimal, Fraction, SymPy numbers, ragged lists and integers "
+         "too large for a float make object arrays)",
+}
+
+
+def _real(name, value):
+    """``value`` as a float array; masked entries and any dtype but integer or
+    floating point are refused by ``name``."""
+    if numpy.ma.is_masked(value):
+        raise ValueError(f"{name} is a masked array with masked entries: fill or drop them first")
+    a = numpy.asarray(value)
+    if a.dtype.kind not in "iuf":
+        hint = _REFUSED_KINDS.get(a.dtype.kind, "expected real numbers (integer or floating dtype)")
+        raise TypeError(f"{name} has dtype {a.dtype}: {hint}")
+    return a.astype(float, copy=False)
+
+
+_HOW = f"pass a sequence in the order of PARAMS ({', '.join(PARAMS)}) or an object with as_tuple()"
+
+
+def _param_sequence(p):
+    """``p`` as a sequence in PARAMS order: ``p.as_tuple()`` if it has one; a
+    mapping, a set or anything but a sequence or array is refused."""
+    if callable(getattr(p, "as_tuple", None)):
+        p = p.as_tuple()
+    if isinstance(p, collections.abc.Mapping):
+        raise TypeError(f"p is a {type(p).__name__}: a mapping's order need not be the order of "
+                        f"PARAMS; {_HOW}, such as [p[name] for name in PARAMS] or a RobotParams")
+    if isinstance(p, collections.abc.Set):
+        raise TypeError(f"p is a {type(p).__name__}, which has no order; {_HOW}")
+    if isinstance(p, (str, bytes)) or not isinstance(p, (collections.abc.Sequence, numpy.ndarray)):
+        raise TypeError(f"p is a {type(p).__name__}: {_HOW}")
     if len(p) != 12:
         raise ValueError(f"p has {len(p)} entries, expected 12 ({', '.join(PARAMS)})")
-    v = [numpy.asarray(value, dtype=float) for value in p]
+    return p
+
+
+def _params(p):
+    """The parameters as float arrays and the mask where every parameter rule holds."""
+    values = _param_sequence(p)
+    v = [_real(f"p[{k}] ({name})", values[k]) for k, name in enumerate(PARAMS)]
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    ok = numpy.all([numpy.isfinite(value) for value in numpy.broadcast_arrays(*v)], axis=0)
-    ok = ok & (r_a >= 0.0)
-    ok = ok & (r_a <= 1000000000000000.0)
-    ok = ok & (r_b >= 0.0)
-    ok = ok & (r_b <= 1000000000000000.0)
-    ok = ok & (l_a >= 1e-15)
-    ok = ok & (l_a <= 1000000000000000.0)
-    ok = ok & (l_b >= 1e-15)
-    ok = ok & (l_b <= 1000000000000000.0)
-    ok = ok & (m_plate >= 0.0)
-    ok = ok & (m_plate <= 1000000000000000.0)
-    ok = ok & (m_payload >= 0.0)
-    ok = ok & (m_payload <= 1000000000000000.0)
-    ok = ok & (m_forearm >= 0.0)
-    ok = ok & (m_forearm <= 1000000000000000.0)
-    ok = ok & (m_arm >= 0.0)
-    ok = ok & (m_arm <= 1000000000000000.0)
-    ok = ok & (m_elbow >= 0.0)
-    ok = ok & (m_elbow <= 1000000000000000.0)
-    ok = ok & (i_motor >= 0.0)
-    ok = ok & (i_motor <= 1000000000000000.0)
-    ok = ok & (g >= 0.0)
-    ok = ok & (g <= 1000000000000000.0)
-    ok = ok & (r_forearm >= 0.0)
-    ok = ok & (r_forearm <= 1.0)
-    ok = ok & (l_a + l_b > numpy.abs(r_a - r_b))  # l_a + l_b > |r_a - r_b|
+    with numpy.errstate(all="ignore"):  # inf - inf, 1.7e308 + 1.7e308: not OK, never a warning
+        ok = numpy.all([numpy.isfinite(value) for value in numpy.broadcast_arrays(*v)], axis=0)
+        ok = ok & (r_a >= 0.0)
+        ok = ok & (r_a <= 1000000000000000.0)
+        ok = ok & (r_b >= 0.0)
+        ok = ok & (r_b <= 1000000000000000.0)
+        ok = ok & (l_a >= 1e-15)
+        ok = ok & (l_a <= 1000000000000000.0)
+        ok = ok & (l_b >= 1e-15)
+        ok = ok & (l_b <= 1000000000000000.0)
+        ok = ok & (m_plate >= 0.0)
+        ok = ok & (m_plate <= 1000000000000000.0)
+        ok = ok & (m_payload >= 0.0)
+        ok = ok & (m_payload <= 1000000000000000.0)
+        ok = ok & (m_forearm >= 0.0)
+        ok = ok & (m_forearm <= 1000000000000000.0)
+        ok = ok & (m_arm >= 0.0)
+        ok = ok & (m_arm <= 1000000000000000.0)
+        ok = ok & (m_elbow >= 0.0)
+        ok = ok & (m_elbow <= 1000000000000000.0)
+        ok = ok & (i_motor >= 0.0)
+        ok = ok & (i_motor <= 1000000000000000.0)
+        ok = ok & (g >= 0.0)
+        ok = ok & (g <= 1000000000000000.0)
+        ok = ok & (r_forearm >= 0.0)
+        ok = ok & (r_forearm <= 1.0)
+        ok = ok & (l_a + l_b > numpy.abs(r_a - r_b))  # l_a + l_b > |r_a - r_b|
     return v, ok
 
 
 def _state(name, value):
     """A state argument as a float array of shape (..., 3)."""
-    if numpy.ma.is_masked(value):
-        raise ValueError(f"{name} is a masked array with masked entries: fill or drop them first")
-    a = numpy.asarray(value, dtype=float)
+    a = _real(name, value)
     if a.ndim == 0 or a.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (..., 3), got {a.shape}")
     return a

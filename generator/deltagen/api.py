@@ -107,7 +107,8 @@ class Delta:
     def _explain(self, name: str, code: int, values: list[Array], takes_x: bool) -> str:
         if code == UNREACHABLE and name == "ik":
             arm, gap = ik_reach_gap(self.params, values[0])
-            return f"plate position out of reach of arm {arm + 1} by {gap:.6g} m"
+            by = f"by {gap:.6g} m" if np.isfinite(gap) else "by more than a float holds"
+            return f"plate position out of reach of arm {arm + 1} {by}"
         if code == UNREACHABLE:
             return "the three forearm spheres do not meet: no assembly for these angles"
         if code == SINGULAR:
@@ -186,15 +187,17 @@ def ik_reach_gap(params: RobotParams, x: Array) -> tuple[int, float]:
     In arm i's frame the elbow runs on the circle of radius l_a about (R, 0, 0)
     in the plane y_i = 0 (R = r_a - r_b); the distances from the plate point
     to that circle span [d_min, d_max], and the arm closes iff l_b lies in it.
-    Returns the arm with the largest gap max(d_min - l_b, l_b - d_max).
+    Returns the arm with the largest gap max(d_min - l_b, l_b - d_max); the
+    gap is inf where it overflows (x near the largest float), never a warning.
     """
     gaps = []
-    for i, phi in enumerate(ARM_ANGLES):
+    for phi in ARM_ANGLES:
         c, s = np.cos(float(phi)), np.sin(float(phi))
-        xi, yi, zi = c * x[0] + s * x[1], -s * x[0] + c * x[1], x[2]
-        rho = np.hypot(xi - (params.r_a - params.r_b), zi)
-        d_min = np.hypot(rho - params.l_a, yi)
-        d_max = np.hypot(rho + params.l_a, yi)
+        with np.errstate(all="ignore"):
+            xi, yi, zi = c * x[0] + s * x[1], -s * x[0] + c * x[1], x[2]
+            rho = np.hypot(xi - (params.r_a - params.r_b), zi)
+            d_min = np.hypot(rho - params.l_a, yi)
+            d_max = np.hypot(rho + params.l_a, yi)
         gaps.append(max(d_min - params.l_b, params.l_b - d_max))
     arm = int(np.argmax(gaps))
     return arm, float(gaps[arm])
