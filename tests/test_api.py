@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from deltagen.api import BadInputError, Delta, SingularError, UnreachableError, ik_reach_gap
-from deltagen.params import (PARAM_NAMES, PRESETS_DIR, RobotDescriptionError, RobotParams,
-                             load_preset, load_robot)
+from deltagen.params import (PARAM_NAMES, PRESETS_DIR, ImplausibleParameterWarning,
+                             RobotDescriptionError, RobotParams, load_preset, load_robot,
+                             preset_names)
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 RL5 = load_preset("autonox_rl5")
@@ -206,7 +210,7 @@ def test_bad_x_and_singular_states_raise_their_own_errors():
     with pytest.raises(UnreachableError, match="no assembly"):
         robot.fk([0.0, np.pi, 0.0])
     pure = Delta(RobotParams(0.2, 0.05, 0.2, 0.15 + 0.2 * float(np.cos(0.5)),
-                             0.3, 0.0, 0.1, 0.2, 0.02, 1e-3))
+                             0.3, 0.0, 0.1, 0.2, 0.02, 1e-3, 2.0 / 3.0, 9.81))
     with pytest.raises(SingularError, match="singular state"):
         pure.jacobian(np.full(3, 0.5), [0.0, 0.0, -0.2 * float(np.sin(0.5))])
 
@@ -218,3 +222,106 @@ def test_methods_agree_with_the_raw_kernels(model):
     np.testing.assert_array_equal(robot.mass_matrix(q), model.mass_matrix(RL5.as_tuple(), q, x))
     np.testing.assert_array_equal(robot.inverse_dynamics(q, q, q),
                                   model.inverse_dynamics(RL5.as_tuple(), q, q, q))
+
+
+# ------------------------------------------------------------------ every field, [limits]
+@pytest.mark.parametrize("left_out", ["g", "r_forearm"])
+def test_g_and_r_forearm_are_required_like_every_field(tmp_path, left_out):
+    """They had silent defaults (9.81, 2/3): a robot file without them loaded."""
+    partial = {k: v for k, v in VALID.items() if k != left_out}
+    with pytest.raises(RobotDescriptionError, match=rf"robot\.toml: missing field\(s\) "
+                                                    rf"{left_out} \(every field is required\)"):
+        load_robot(_toml(tmp_path / "robot.toml", values=partial))
+    with pytest.raises(TypeError, match=rf"missing 1 required positional argument: '{left_out}'"):
+        RobotParams(**partial)
+
+
+def test_a_limits_table_is_allowed_and_ignored_other_tables_are_not(tmp_path):
+    path = _toml(tmp_path / "rl5.toml", 'name = "RL5"\n')
+    path.write_text(path.read_text() + "\n[limits]\ntau_max = [150.0, 150.0, 150.0]\n")
+    assert load_robot(path) == RL5
+    junk = _toml(tmp_path / "junk.toml")
+    junk.write_text(junk.read_text() + "\n[extras]\ncolour = 'red'\n")
+    with pytest.raises(RobotDescriptionError, match=r"junk\.toml: top-level key\(s\) extras "
+                                                    r"outside the table \[params\]"):
+        load_robot(junk)
+    with pytest.raises(RobotDescriptionError, match=r"named\.toml: name = 5 must be a string"):
+        load_robot(_toml(tmp_path / "named.toml", "name = 5\n"))
+    flat = _toml(tmp_path / "flat.toml", "limits = 5\n")
+    with pytest.raises(RobotDescriptionError, match=r"flat\.toml: limits = 5 must be a table "
+                                                    r"\[limits\]"):
+        load_robot(flat)
+
+
+# ------------------------------------------------------------------ implausible masses
+MASSES = ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow")
+HOBBY = load_preset("hobby_delta")
+
+
+def in_grams(robot: RobotParams, names=MASSES) -> dict:
+    values = dict(zip(PARAM_NAMES, robot.as_tuple()))
+    return dict(values, **{n: 1000.0 * values[n] for n in names})
+
+
+def test_the_presets_and_the_canonical_robots_have_plausible_masses():
+    from conftest import ROBOTS
+    from deltagen.params import mass_warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for name in preset_names():
+            load_preset(name)
+        for name, p in ROBOTS:
+            assert mass_warnings(RobotParams(*p).as_tuple()) == [], name
+
+
+@pytest.mark.parametrize("preset", ["hobby_delta", "clavel_delta"])
+def test_masses_in_grams_warn_and_name_grams(tmp_path, preset):
+    """The hobby Delta with m_plate = 50, m_arm = 30 (grams) loaded silently.
+    (The RL5 and the IRB 360-like in grams are errors already: m_plate 3594 kg
+    and m_arm 1500 kg exceed the plausible range, 1000 kg.)"""
+    grams = in_grams(load_preset(preset))
+    path = _toml(tmp_path / "grams.toml", values=grams)
+    with pytest.warns(ImplausibleParameterWarning,
+                      match=r"grams\.toml: m_plate \+ 3 \(m_forearm \+ m_arm \+ m_elbow\) = "
+                            r".* kg of moving parts outweigh a solid steel cube with edge l_a = "
+                            r".*masses are in kilograms \(grams given\?\)"):
+        robot = load_robot(path)
+    assert robot.m_arm == grams["m_arm"]  # a warning: the robot is still built
+    with pytest.warns(ImplausibleParameterWarning, match=r"^m_plate \+ 3 .*grams given\?"):
+        RobotParams(**grams)
+
+
+def test_the_steel_cube_bound_is_where_the_rule_puts_it():
+    """m_moving just below 7850 l_a^3 kg: no warning; just above: a warning."""
+    cube = 7850.0 * HOBBY.l_a ** 3
+    share = cube / (1.0 + 3.0 * 3.0)  # m_plate = share, m_forearm = m_arm = m_elbow = share
+    values = dict(in_grams(HOBBY, ()), m_plate=share, m_forearm=share, m_arm=share,
+                  m_elbow=share)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        RobotParams(**dict(values, m_plate=0.999 * share))
+    with pytest.warns(ImplausibleParameterWarning, match="solid steel cube"):
+        RobotParams(**dict(values, m_plate=1.01 * share))
+
+
+def test_a_payload_in_grams_warns():
+    """m_payload = 500 (g) on the hobby Delta: 2300 times its moving parts."""
+    values = dict(in_grams(HOBBY, ()), m_payload=500.0)
+    with pytest.warns(ImplausibleParameterWarning,
+                      match=r"^m_payload = 500 kg is more than 100 times the moving parts "
+                            r"\(0\.215 kg\); masses are in kilograms \(grams given\?\)"):
+        RobotParams(**values)
+    with warnings.catch_warnings():  # 50 times: a heavy but possible payload
+        warnings.simplefilter("error")
+        RobotParams(**dict(values, m_payload=50 * 0.215))
+
+
+def test_the_cli_prints_the_warning_in_one_line(tmp_path):
+    grams = _toml(tmp_path / "grams.toml", values=in_grams(HOBBY))
+    res = subprocess.run([sys.executable, "-m", "deltagen", "workspace", "--robot", str(grams),
+                          "--grid", "9", "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stderr.startswith(f"deltagen: warning: {grams}: m_plate + 3 "), res.stderr
+    assert res.stderr.count("\n") == 1 and "(grams given?)" in res.stderr, res.stderr

@@ -7,6 +7,8 @@ finite where the status is not OK.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -14,7 +16,7 @@ from hypothesis import strategies as st
 import reference as ref
 from conftest import circumradius_of_centres
 from deltagen.api import ik_reach_gap
-from deltagen.params import RobotParams
+from deltagen.params import ImplausibleParameterWarning, RobotParams
 
 SETTINGS = settings(max_examples=300, derandomize=True, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -22,7 +24,8 @@ SETTINGS = settings(max_examples=300, derandomize=True, deadline=None,
 
 @st.composite
 def robots(draw):
-    """Plausible Deltas: radii, arm and forearm of any proportion that can close."""
+    """Valid Deltas: radii, arm and forearm of any proportion that can close, masses
+    up to 5 kg whatever the size."""
     r_a = draw(st.floats(0.05, 0.5))
     r_b = draw(st.floats(0.0, 0.9)) * r_a
     l_a = draw(st.floats(0.05, 0.8))
@@ -31,7 +34,16 @@ def robots(draw):
     masses = [draw(st.floats(0.0, 5.0)) for _ in range(5)]
     i_motor = draw(st.floats(1e-4, 1.0))
     r = draw(st.floats(0.0, 1.0))
-    return RobotParams(r_a, r_b, l_a, l_b, *masses, i_motor, r, 9.81).as_tuple()
+    return valid_robot(r_a, r_b, l_a, l_b, *masses, i_motor, r, 9.81).as_tuple()
+
+
+def valid_robot(*p: float) -> RobotParams:
+    """RobotParams(*p) without the mass plausibility warning: the drawn robots
+    are valid (RobotParams raises otherwise) but not always plausible (15 kg
+    of arms on a 5 cm Delta), and the kernels' properties hold for any valid one."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ImplausibleParameterWarning)
+        return RobotParams(*p)
 
 
 angles = st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3).map(np.array)
@@ -59,7 +71,7 @@ def test_fk_fails_exactly_where_the_spheres_do_not_meet(model, p, q):
 @given(p=robots(), x=st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3).map(np.array))
 def test_ik_fails_exactly_where_an_arm_cannot_reach(model, p, x):
     """UNREACHABLE iff some arm's elbow circle stays farther than l_b from x (or nearer)."""
-    params = RobotParams(*p)
+    params = valid_robot(*p)
     _, gap = ik_reach_gap(params, x)
     assume(abs(gap) > 1e-9 * p[3])
     q, status = model.ik_with_status(p, x)

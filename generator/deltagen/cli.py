@@ -11,11 +11,13 @@ import argparse
 import importlib
 import time
 import sys
+import warnings
 from pathlib import Path
 
 from . import check, cli_checks, generate
 from .control.plant import DivergedError
-from .params import PRESETS_DIR, RobotDescriptionError, RobotParams, load_preset, load_robot
+from .params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
+                     RobotParams, load_preset, load_robot)
 
 DEFAULT_PRESET = "autonox_rl5"
 REPO_DIR = Path(__file__).resolve().parents[2]
@@ -147,12 +149,27 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _print_implausible(message, category, filename, lineno, file=None, line=None):
+    """warnings.showwarning for the CLI: an ImplausibleParameterWarning as one
+    line "deltagen: warning: ..." on stderr; any other warning as Python shows it."""
+    if issubclass(category, ImplausibleParameterWarning):
+        print(f"deltagen: warning: {message}", file=sys.stderr, flush=True)
+    else:
+        _SHOW_WARNING(message, category, filename, lineno, file, line)
+
+
+_SHOW_WARNING = warnings.showwarning
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         cli_checks.nonempty(args)
         cli_checks.magnitudes(args)
-        return args.func(args)
+        with warnings.catch_warnings():  # every command that loads a robot prints them
+            warnings.simplefilter("always", ImplausibleParameterWarning)
+            warnings.showwarning = _print_implausible
+            return args.func(args)
     except DivergedError as exc:  # a result of the run, not a bad option: exit 1
         print(f"deltagen: {exc}", file=sys.stderr)
         return 1

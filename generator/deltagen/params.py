@@ -1,8 +1,9 @@
 """Robot description: the twelve parameters of a Delta, validated.
 
 The order of the fields is the order of the C struct ``delta_params`` and of
-the NumPy ``p`` sequence (conventions file, table "Parameters").  All values
-are SI: metres, kilograms, kg m^2, m/s^2; ``r_forearm`` is a ratio.
+the NumPy ``p`` sequence.  All values are SI: metres, kilograms, kg m^2,
+m/s^2; ``r_forearm`` is a ratio.  The file format, every field and every
+rule are described in docs/robot-files.md.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import math
 import numbers
 import tomllib
+import warnings
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 
@@ -32,6 +34,12 @@ class RobotDescriptionError(ValueError):
     """A robot description names an unknown field, misses one, or breaks a rule."""
 
 
+class ImplausibleParameterWarning(UserWarning):
+    """Valid parameters that are implausible for the robot's size: most likely
+    a unit mistake (masses in grams).  A warning, not an error: the numbers
+    are usable, just probably not what was meant."""
+
+
 @dataclass(frozen=True)
 class RobotParams:
     """The twelve parameters of a Delta robot (SI units).
@@ -46,6 +54,10 @@ class RobotParams:
     i_motor: rotor and reflected gear inertia (kg m^2).
     r_forearm: share of the forearm mass lumped at the elbow (Codourey: 2/3).
     g: gravity magnitude (m/s^2), acting along -z.
+
+    Every field is required (no defaults).  A rule broken is a
+    RobotDescriptionError; masses implausible for the size (``mass_warnings``)
+    are an ImplausibleParameterWarning.
     """
 
     r_a: float
@@ -58,14 +70,16 @@ class RobotParams:
     m_arm: float
     m_elbow: float
     i_motor: float
-    r_forearm: float = 2.0 / 3.0
-    g: float = 9.81
+    r_forearm: float
+    g: float
 
     def __post_init__(self) -> None:
         for f in fields(self):
             object.__setattr__(self, f.name, _as_float(f.name, getattr(self, f.name)))
         for problem in parameter_problems(self.as_tuple()):
             raise RobotDescriptionError(problem)
+        for message in mass_warnings(self.as_tuple()):
+            warnings.warn(ImplausibleParameterWarning(message), stacklevel=3)
 
     def as_tuple(self) -> tuple[float, ...]:
         """The parameters in the order of ``PARAM_NAMES`` (the ``p`` of the kernels)."""
@@ -73,20 +87,26 @@ class RobotParams:
 
     @classmethod
     def from_mapping(cls, values: dict[str, object], source: str = "robot") -> "RobotParams":
-        """Build from a mapping of field names; unknown or missing names are errors."""
+        """Build from a mapping of field names; unknown or missing names are
+        errors, and every ImplausibleParameterWarning names ``source``."""
         unknown = sorted(set(values) - set(PARAM_NAMES))
         if unknown:
             raise RobotDescriptionError(
                 f"{source}: unknown field(s) {', '.join(unknown)}; "
                 f"known fields are {', '.join(PARAM_NAMES)}")
-        required = [f.name for f in fields(cls) if f.name not in ("r_forearm", "g")]
-        missing = [n for n in required if n not in values]
+        missing = [n for n in PARAM_NAMES if n not in values]
         if missing:
-            raise RobotDescriptionError(f"{source}: missing field(s) {', '.join(missing)}")
+            raise RobotDescriptionError(f"{source}: missing field(s) {', '.join(missing)} "
+                                        "(every field is required)")
         try:
-            return cls(**values)  # type: ignore[arg-type]
+            with warnings.catch_warnings():  # warned below, with the source
+                warnings.simplefilter("ignore", ImplausibleParameterWarning)
+                robot = cls(**values)  # type: ignore[arg-type]
         except RobotDescriptionError as exc:
             raise RobotDescriptionError(f"{source}: {exc}") from None
+        for message in mass_warnings(robot.as_tuple()):
+            warnings.warn(ImplausibleParameterWarning(f"{source}: {message}"), stacklevel=2)
+        return robot
 
 
 def _as_float(name: str, value: object) -> float:
@@ -189,8 +209,49 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
     return problems
 
 
+#: Density of steel (kg/m^3), the bound of the mass plausibility rule.
+STEEL_DENSITY = 7850.0
+#: A payload above this multiple of the moving parts' mass is implausible.
+PAYLOAD_RATIO = 100.0
+_GRAMS = "masses are in kilograms (grams given?)"
+
+
+def mass_warnings(p: tuple[float, ...]) -> list[str]:
+    """Masses implausible for the robot's size, as sentences (empty if plausible).
+
+    Rule 1: the moving parts, m_moving = m_plate + 3 (m_forearm + m_arm + m_elbow)
+    (kg), must not outweigh a solid steel cube whose edge is the arm length,
+    STEEL_DENSITY * l_a^3 (a density-like ratio m_moving / l_a^3 <= 7850 kg/m^3).
+    Arms, forearms and plate are bars and plates far thinner than long; the
+    presets' ratio lies between 52 (IRB 360-like) and 250 kg/m^3 (RL5), 31 to
+    150 times below the bound, so the same masses in grams (1000 times larger)
+    exceed it 6.6 to 32 times over.
+    Rule 2: the payload must not exceed PAYLOAD_RATIO times m_moving (when
+    m_moving > 0): no Delta lifts a hundred times its own moving mass.
+    Lengths in millimetres are caught as errors by the PLAUSIBLE ranges.
+    """
+    v = dict(zip(PARAM_NAMES, p))
+    moving = v["m_plate"] + 3.0 * (v["m_forearm"] + v["m_arm"] + v["m_elbow"])
+    cube = STEEL_DENSITY * v["l_a"] ** 3
+    found = []
+    if moving > cube:
+        found.append(f"m_plate + 3 (m_forearm + m_arm + m_elbow) = {moving:.6g} kg of moving "
+                     f"parts outweigh a solid steel cube with edge l_a = {v['l_a']:.6g} m "
+                     f"({cube:.3g} kg); {_GRAMS}")
+    if moving > 0.0 and v["m_payload"] > PAYLOAD_RATIO * moving:
+        found.append(f"m_payload = {v['m_payload']:.6g} kg is more than {PAYLOAD_RATIO:g} "
+                     f"times the moving parts ({moving:.6g} kg); {_GRAMS}")
+    return found
+
+
+#: Top-level tables of a robot file besides [params]: [limits] (motor torque
+#: and speed limits) is read by the tools that use it, not by RobotParams.
+OTHER_TABLES = ("limits",)
+
+
 def load_robot(path: str | Path) -> RobotParams:
-    """Read a robot description (TOML, table ``[params]``) and validate it."""
+    """Read a robot description (TOML: ``name``, table ``[params]``, optional
+    table ``[limits]``, which RobotParams ignores) and validate it."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -201,11 +262,18 @@ def load_robot(path: str | Path) -> RobotParams:
         raise RobotDescriptionError(f"{path}: cannot read robot description: {exc}") from None
     if "params" not in data or not isinstance(data["params"], dict):
         raise RobotDescriptionError(f"{path}: missing table [params]")
-    stray = sorted(set(data) - {"name", "params"})
+    stray = sorted(set(data) - {"name", "params", *OTHER_TABLES})
     if stray:
         raise RobotDescriptionError(
             f"{path}: top-level key(s) {', '.join(stray)} outside the table [params]; "
-            "parameters belong below [params], only 'name' may stand above it")
+            "parameters belong below [params], only 'name' may stand above it "
+            f"(other tables: {', '.join(f'[{t}]' for t in OTHER_TABLES)})")
+    if "name" in data and not isinstance(data["name"], str):
+        raise RobotDescriptionError(f"{path}: name = {data['name']!r} must be a string")
+    for table in OTHER_TABLES:
+        if table in data and not isinstance(data[table], dict):
+            raise RobotDescriptionError(f"{path}: {table} = {data[table]!r} must be a table "
+                                        f"[{table}]")
     return RobotParams.from_mapping(data["params"], source=str(path))
 
 
