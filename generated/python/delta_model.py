@@ -37,15 +37,16 @@ _REFUSED_KINDS = {
 def _real(name, value):
     """``value`` as a float array; masked entries and any dtype but integer or
     floating point are refused by ``name``."""
-    if numpy.ma.is_masked(value):
+    if isinstance(value, numpy.ma.MaskedArray) and numpy.ma.is_masked(value):
         raise ValueError(f"{name} is a masked array with masked entries: fill or drop them first")
     a = numpy.asarray(value)
     if a.dtype.kind not in "iuf":
         hint = _REFUSED_KINDS.get(a.dtype.kind, "expected real numbers (integer or floating dtype)")
         raise TypeError(f"{name} has dtype {a.dtype}: {hint}")
-    return a.astype(float, copy=False)
+    return numpy.asarray(a, dtype=float)
 
 
+_P_NAMES = tuple(f"p[{k}] ({name})" for k, name in enumerate(PARAMS))
 _HOW = f"pass a sequence in the order of PARAMS ({', '.join(PARAMS)}) or an object with as_tuple()"
 
 
@@ -69,7 +70,7 @@ def _param_sequence(p):
 def _params(p):
     """The parameters as float arrays and the mask where every parameter rule holds."""
     values = _param_sequence(p)
-    v = [_real(f"p[{k}] ({name})", values[k]) for k, name in enumerate(PARAMS)]
+    v = [_real(name, value) for name, value in zip(_P_NAMES, values)]
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
     with numpy.errstate(all="ignore"):  # inf - inf, 1.7e308 + 1.7e308: not OK, never a warning
         ok = numpy.all([numpy.isfinite(value) for value in numpy.broadcast_arrays(*v)], axis=0)
