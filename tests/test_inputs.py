@@ -222,7 +222,8 @@ def test_a_dict_is_refused_with_how_to_pass_it(model):
     q = valid_states(model, ["q"])["q"][0]
     as_dict = dict(zip(model.PARAMS, BASE))
     with pytest.raises(TypeError, match=r"^p is a dict: a mapping's order need not be the order "
-                                        r"of PARAMS; pass a sequence in the order of PARAMS "
+                                        r"of PARAMS; pass a list, tuple or array in the order of "
+                                        r"PARAMS "
                                         r"\(r_a, r_b, .*, g\) or an object with as_tuple\(\), "
                                         r"such as \[p\[name\] for name in PARAMS\] or a "
                                         r"RobotParams"):
@@ -238,7 +239,7 @@ def test_a_set_is_refused_it_has_no_order(model, kind):
     distinct = list(BASE)
     assert len(set(distinct)) == 12
     with pytest.raises(TypeError, match=rf"^p is a {kind.__name__}, which has no order; pass a "
-                                        r"sequence in the order of PARAMS"):
+                                        r"list, tuple or array in the order of PARAMS"):
         model.fk(kind(distinct), q)
 
 
@@ -250,9 +251,10 @@ def test_other_non_sequences_are_refused_by_type(model):
         r_a: float = 0.33
 
     for p, what in ((Loose(), "Loose"), (iter(BASE), "tuple_iterator"),
-                    ("r_a r_b l_a l_b", "str"), (0.33, "float")):
-        with pytest.raises(TypeError, match=rf"^p is a {what}: pass a sequence in the order of "
-                                            r"PARAMS"):
+                    ("r_a r_b l_a l_b", "str"), (0.33, "float"), (range(12), "range"),
+                    ({}.keys(), "dict_keys"), (np.array(0.33), "ndarray of shape \\(\\)")):
+        with pytest.raises(TypeError, match=rf"^p is a {what}: pass a list, tuple or array in "
+                                            r"the order of PARAMS"):
             model.fk(p, q)
 
 

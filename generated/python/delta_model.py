@@ -3,7 +3,7 @@
 #
 """Codourey's lumped-mass Delta model: vectorised NumPy kernels.
 
-Imports only numpy and the standard library.  ``p`` holds the twelve
+Imports only numpy.  ``p`` holds the twelve
 parameters in the order of ``PARAMS`` (SI units), each a real number or an
 array that broadcasts with the states: a list, tuple or numpy array (a
 sequence in ``PARAMS`` order), or any object with an ``as_tuple()`` method
@@ -18,8 +18,6 @@ has a companion ``name_with_status`` that also returns the status array
 (OK, UNREACHABLE, SINGULAR, BAD_INPUT, as in the C API).  No kernel emits a
 floating-point warning, whatever its input.
 """
-
-import collections.abc
 
 import numpy
 
@@ -47,21 +45,22 @@ def _real(name, value):
 
 
 _P_NAMES = tuple(f"p[{k}] ({name})" for k, name in enumerate(PARAMS))
-_HOW = f"pass a sequence in the order of PARAMS ({', '.join(PARAMS)}) or an object with as_tuple()"
+_HOW = f"pass a list, tuple or array in the order of PARAMS ({', '.join(PARAMS)}) or an object with as_tuple()"
 
 
 def _param_sequence(p):
-    """``p`` as a sequence in PARAMS order: ``p.as_tuple()`` if it has one; a
-    mapping, a set or anything but a sequence or array is refused."""
+    """``p`` as a list, tuple or array in PARAMS order: ``p.as_tuple()`` if it
+    has one; a mapping (anything with keys()), a set or any other type is refused."""
     if callable(getattr(p, "as_tuple", None)):
         p = p.as_tuple()
-    if isinstance(p, collections.abc.Mapping):
-        raise TypeError(f"p is a {type(p).__name__}: a mapping's order need not be the order of "
-                        f"PARAMS; {_HOW}, such as [p[name] for name in PARAMS] or a RobotParams")
-    if isinstance(p, collections.abc.Set):
-        raise TypeError(f"p is a {type(p).__name__}, which has no order; {_HOW}")
-    if isinstance(p, (str, bytes)) or not isinstance(p, (collections.abc.Sequence, numpy.ndarray)):
-        raise TypeError(f"p is a {type(p).__name__}: {_HOW}")
+    if not (isinstance(p, (list, tuple)) or (isinstance(p, numpy.ndarray) and p.ndim)):
+        what = f"p is a {type(p).__name__}"
+        if callable(getattr(p, "keys", None)):
+            raise TypeError(f"{what}: a mapping's order need not be the order of PARAMS; "
+                            f"{_HOW}, such as [p[name] for name in PARAMS] or a RobotParams")
+        if isinstance(p, (set, frozenset)):
+            raise TypeError(f"{what}, which has no order; {_HOW}")
+        raise TypeError(f"{what}{' of shape ()' if isinstance(p, numpy.ndarray) else ''}: {_HOW}")
     if len(p) != 12:
         raise ValueError(f"p has {len(p)} entries, expected 12 ({', '.join(PARAMS)})")
     return p
