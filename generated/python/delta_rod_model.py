@@ -3,20 +3,19 @@
 #
 """Delta model with forearms as uniform rods (thesis eq. 2.4-2.14): vectorised NumPy kernels.
 
-Imports only numpy.  ``p`` holds the twelve
-parameters in the order of ``PARAMS`` (SI units), each a real number or an
-array that broadcasts with the states: a list, tuple or numpy array (a
-sequence in ``PARAMS`` order), or any object with an ``as_tuple()`` method
-that returns such a sequence (deltagen's ``RobotParams`` has one).  A dict or
-other mapping is refused (its order need not be ``PARAMS``), and so is a set
-(it has no order).  State arguments have shape (..., 3) and broadcast over
-their leading axes; results have shape (..., 3) or (..., 3, 3).  Every value
-must be a real number: complex, object, boolean and string arrays are
-refused with an error naming the argument and its dtype, never truncated.
-Where a state has no valid result the output is NaN; each kernel ``name``
-has a companion ``name_with_status`` that also returns the status array
-(OK, UNREACHABLE, SINGULAR, BAD_INPUT, as in the C API).  No kernel emits a
-floating-point warning, whatever its input.
+Imports only numpy.  ``p`` holds the twelve parameters in the order of
+``PARAMS`` (SI units), each a real number or an array that broadcasts with
+the states.  It is a list, tuple or numpy array in ``PARAMS`` order, or any
+object with an ``as_tuple()`` method that returns one (deltagen's
+``RobotParams`` has it).  A dict or other mapping is refused (its order need
+not be ``PARAMS``), and so is a set (it has no order).  State arguments have
+shape (..., 3) and broadcast over their leading axes; results have shape
+(..., 3) or (..., 3, 3).  Every value must be a real number: complex,
+object, boolean and string arrays are refused with an error naming the
+argument and its dtype, never truncated.  Where a state has no valid result
+the output is NaN; each kernel ``name`` has a companion ``name_with_status``
+that also returns the status array (OK, UNREACHABLE, SINGULAR, BAD_INPUT, as
+in the C API).  No kernel emits a floating-point warning, whatever its input.
 """
 
 import numpy
