@@ -30,7 +30,7 @@ from deltagen.params import load_preset
 OK, BAD_INPUT = 0, 3
 BASE = ROBOT_BY_NAME["autonox_rl5"]
 RL5 = load_preset("autonox_rl5")
-ADVERSARIAL = (np.inf, -np.inf, np.nan, 1.7e308, -1.7e308, 1e-308, 0.0, -1.0, 1e154)
+ADVERSARIAL = (np.inf, -np.inf, np.nan, 1.7e308, -1.7e308, 1e-308, 1e-320, 0.0, -1.0, 1e154)
 
 
 @pytest.fixture(autouse=True)
@@ -91,7 +91,7 @@ def adversarial_parameter_batch():
 
 
 def test_adversarial_parameters_never_warn_and_give_nan_with_bad_input(both_models):
-    """Every kernel on ~5 000 parameter vectors at once (parameters broadcast
+    """Every kernel on ~6 700 parameter vectors at once (parameters broadcast
     over the batch): no warning, NaN exactly where not OK, and BAD_INPUT
     wherever a parameter is not finite or the loops cannot close."""
     p, rows = adversarial_parameter_batch()
@@ -123,7 +123,7 @@ def test_adversarial_scalar_parameter_pairs_never_warn(both_models, k, value):
 
 def test_adversarial_states_never_warn_and_give_nan(both_models):
     """Every component of every state argument over the ADVERSARIAL values
-    (9^3 rows per argument, the others valid): no warning, NaN exactly where
+    (10^3 rows per argument, the others valid): no warning, NaN exactly where
     not OK, BAD_INPUT wherever an input is not finite."""
     grid = np.array(list(itertools.product(ADVERSARIAL, repeat=3)))
     for name, args in kernels(both_models.module):
@@ -187,6 +187,16 @@ def test_non_real_parameters_are_refused_by_index_name_and_dtype(model, value, d
     q = valid_states(model, ["q"])["q"][0]
     with pytest.raises(TypeError, match=rf"^p\[2\] \(l_a\) has dtype {dtype}"):
         model.fk(p, q)
+
+
+def test_the_python_layer_refuses_complex_states_by_name():
+    from deltagen.api import Delta
+
+    robot = Delta(RL5)
+    with pytest.raises(TypeError, match=r"^x has dtype complex128"):
+        robot.ik([0.0, 0.0, -0.9 + 0.1j])
+    with pytest.raises(TypeError, match=r"^qd has dtype complex128"):
+        robot.inverse_dynamics([0.3, 0.2, 0.4], [1j, 0.0, 0.0], [0.0, 0.0, 0.0])
 
 
 def test_complex_input_is_not_truncated_to_its_real_part(model):
