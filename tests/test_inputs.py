@@ -2,7 +2,7 @@
 
 * No floating-point warning for any input (warnings are errors here, with
   numpy's error state at "warn" for every kind, underflow included): infinite,
-  NaN, huge (1.7e308), subnormal-sized (1e-308), zero and negative parameters,
+  NaN, huge (1.7e308), tiny (1e-308, subnormal 1e-320), zero and negative parameters,
   alone and in pairs, and such values in every component of every state
   argument.  Where a result is not valid the output is NaN and the status is
   not OK; a non-finite input is BAD_INPUT.
