@@ -238,7 +238,9 @@ def test_cli_figure_out_directory_grid_bound_and_robot_without_disc(tmp_path, ca
         assert main(["figure", "mass-matrix", "--grid", grid, "--out", str(tmp_path)]) == 2
         assert f"--grid = {grid}: must be an integer in [2, 1001]" in _one_line_error(capsys)
     tight = tmp_path / "tight.toml"  # closes only in a thin shell: no usable disc
-    values = dict(zip(PARAM_NAMES, RL5), l_a=0.1, l_b=0.106)
+    # masses scaled with the size, so the file is plausible and only the disc fails
+    values = dict(zip(PARAM_NAMES, RL5), l_a=0.1, l_b=0.106, m_plate=0.05, m_forearm=0.015,
+                  m_arm=0.05, m_elbow=0.003, i_motor=0.001)
     tight.write_text("[params]\n" + "".join(f"{k} = {v!r}\n" for k, v in values.items()))
     assert main(["figure", "mass-matrix", "--robot", str(tight), "--out", str(tmp_path)]) == 2
     assert "the workspace probe found no disc" in _one_line_error(capsys)
