@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import re
 import subprocess
 import sys
@@ -325,3 +326,104 @@ def test_the_cli_prints_the_warning_in_one_line(tmp_path):
     assert res.returncode == 0, res.stderr
     assert res.stderr.startswith(f"deltagen: warning: {grams}: m_plate + 3 "), res.stderr
     assert res.stderr.count("\n") == 1 and "(grams given?)" in res.stderr, res.stderr
+
+# ------------------------------------------------------------ every kernel a method
+MODULES = ("delta_model", "delta_rod_model")
+STATE = {"q": np.array([[0.1, 0.2, 0.3], [0.5, 0.4, 0.6]]),
+         "qd": np.array([[1.0, -0.5, 0.2], [0.3, 0.0, -1.1]]),
+         "qdd": np.array([[10.0, 0.0, -5.0], [-3.0, 7.0, 2.0]]),
+         "tau": np.array([[20.0, -10.0, 5.0], [0.0, 40.0, -15.0]])}
+
+
+def _kernel_args(raw, robot: Delta) -> dict:
+    """Keyword arguments for the raw kernel's state inputs (x from fk)."""
+    names = list(inspect.signature(raw).parameters)[1:]
+    state = dict(STATE, x=robot.kernels.fk(robot.p, STATE["q"]))
+    return {n: state[n] for n in names}
+
+
+@pytest.mark.parametrize("module", MODULES)
+def test_delta_has_every_kernel_of_the_emitted_module_and_agrees_with_it(module):
+    """Enumerated from the module itself, so a new kernel without a method fails here."""
+    from deltagen.api import emitted_kernel_names
+
+    robot = Delta(RL5, module)
+    names = emitted_kernel_names(robot.kernels)
+    assert len(names) == 16 and "regressor" in names and "forearm_force" in names
+    assert robot.kernel_names() == names
+    for name in names:
+        raw = getattr(robot.kernels, name)
+        kwargs = _kernel_args(raw, robot)
+        method = getattr(Delta, name, None)
+        assert callable(method), f"Delta has no method {name}"
+        assert "(..., " in method.__doc__, f"Delta.{name}: docstring without the shape"
+        np.testing.assert_array_equal(getattr(robot, name)(**kwargs), raw(robot.p, **kwargs),
+                                      err_msg=name)
+
+
+NEW = ("forearm_force", "regressor", "inverse_dynamics_derivatives",
+       "forward_dynamics_derivatives")
+
+
+@pytest.mark.parametrize("name", NEW)
+def test_the_added_methods_raise_errors_naming_kernel_and_state(name):
+    robot = Delta(RL5, "delta_rod_model")
+    third = "tau" if name.startswith("forward") else "qdd"
+    q = np.array([[0.1, 0.2, 0.3], [0.0, np.pi, 0.0]])
+    with pytest.raises(UnreachableError, match=rf"{name} at index \(1,\): the three forearm "
+                                               r"spheres do not meet.*q = \[0\. +3\.14"):
+        getattr(robot, name)(q, STATE["qd"], STATE[third])
+    with pytest.raises(BadInputError, match=rf"{name}: non-finite input \(q = \[0\.1 +nan"):
+        getattr(robot, name)([0.1, np.nan, 0.3], np.zeros(3), np.zeros(3))
+
+
+@pytest.mark.parametrize("module, k", [("delta_model", 3), ("delta_rod_model", 4)])
+def test_regressor_times_base_parameters_is_the_inverse_dynamics(module, k):
+    robot = Delta(RL5, module)
+    q, qd, qdd = STATE["q"], STATE["qd"], STATE["qdd"]
+    y = robot.regressor(q, qd, qdd)
+    assert y.shape == (2, 3, k) and len(robot.base_parameter_names) == k
+    tau = robot.inverse_dynamics(q, qd, qdd)
+    np.testing.assert_allclose(y @ robot.base_parameters(), tau, rtol=0,
+                               atol=1e-12 * np.abs(tau).max())
+
+
+@pytest.mark.parametrize("module", MODULES)
+def test_derivative_methods_hold_the_mass_matrix_and_its_inverse(module):
+    """d tau/d qdd = M and d qdd/d tau = M^-1, and d tau/d q against a central difference."""
+    robot = Delta(RL5, module)
+    q, qd, qdd, tau = (STATE[n] for n in ("q", "qd", "qdd", "tau"))
+    d_tau = robot.inverse_dynamics_derivatives(q, qd, qdd)
+    d_qdd = robot.forward_dynamics_derivatives(q, qd, tau)
+    assert d_tau.shape == d_qdd.shape == (2, 3, 3, 3)
+    m = robot.mass_matrix(q)
+    np.testing.assert_allclose(d_tau[:, 2], m, rtol=1e-12, atol=1e-12 * np.abs(m).max())
+    np.testing.assert_allclose(d_qdd[:, 2] @ m, np.broadcast_to(np.eye(3), m.shape), atol=1e-10)
+    h = 1e-6
+    for j in range(3):
+        e = np.eye(3)[j] * h
+        fd = (robot.inverse_dynamics(q + e, qd, qdd) - robot.inverse_dynamics(q - e, qd, qdd))
+        np.testing.assert_allclose(d_tau[:, 0, :, j], fd / (2 * h), rtol=1e-6,
+                                   atol=1e-6 * np.abs(d_tau[:, 0]).max())
+
+
+def test_forearm_forces_balance_the_plate():
+    """Lumped model: the plate (mass m_nt) moves under gravity and the three forearm
+    forces along the unit vectors s_i / l_b from plate joint to elbow (tension
+    positive pulls the plate towards the elbow): m_nt (X-ddot + g z) = sum f_i s_i / l_b."""
+    from deltagen.symbols import ARM_ANGLES
+
+    robot = Delta(RL5)
+    q, qd, qdd = STATE["q"], STATE["qd"], STATE["qdd"]
+    f = robot.forearm_force(q, qd, qdd)
+    x = robot.fk(q)
+    xdd = np.einsum("nij,nj->ni", robot.jacobian(q), qdd) + robot.jdot_qdot(q, qd)
+    m_nt = RL5.m_plate + RL5.m_payload + 3 * (1 - RL5.r_forearm) * RL5.m_forearm
+    pull = np.zeros_like(x)
+    for i, phi in enumerate(float(a) for a in ARM_ANGLES):
+        radial = RL5.r_a - RL5.r_b + RL5.l_a * np.cos(q[:, i])
+        centre = np.stack([np.cos(phi) * radial, np.sin(phi) * radial,
+                           -RL5.l_a * np.sin(q[:, i])], -1)
+        pull += f[:, i:i + 1] * (centre - x) / RL5.l_b
+    np.testing.assert_allclose(pull, m_nt * (xdd + [0, 0, RL5.g]), rtol=1e-9,
+                               atol=1e-9 * np.abs(pull).max())

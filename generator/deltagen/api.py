@@ -172,6 +172,64 @@ class Delta:
         """Joint accelerations (..., 3) rad/s^2 for torques tau (N m)."""
         return self._call("forward_dynamics", q, qd, tau)
 
+    def forearm_force(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        """Axial force of each forearm (..., 3) N, tension positive, for q (rad), qd
+        (rad/s), qdd (rad/s^2): the closure's Lagrange multipliers (thesis eq. 2.12)."""
+        return self._call("forearm_force", q, qd, qdd)
+
+    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        """Identification regressor Y (..., 3, k), tau = Y pi, for q (rad), qd (rad/s),
+        qdd (rad/s^2).  Column j goes with ``base_parameter_names[j]`` (k = 3 for the
+        lumped model, pi = (I_b, m_nt, m_b r_Gb); k = 4 for the rod model)."""
+        return self._call("regressor", q, qd, qdd)
+
+    def inverse_dynamics_derivatives(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
+                                     ) -> Array:
+        """D (..., 3, 3, 3), D[..., k, i, j] = d tau_i / d s_k,j for s = (q, qd, qdd):
+        [0] N m/rad, [1] N m s/rad, [2] = M kg m^2 (x = fk(q) inside: total derivatives)."""
+        return self._call("inverse_dynamics_derivatives", q, qd, qdd)
+
+    def forward_dynamics_derivatives(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike
+                                     ) -> Array:
+        """D (..., 3, 3, 3), D[..., k, i, j] = d qdd_i / d s_k,j for s = (q, qd, tau):
+        [0] 1/s^2, [1] 1/s, [2] = M^-1 1/(kg m^2) (x = fk(q) inside)."""
+        return self._call("forward_dynamics_derivatives", q, qd, tau)
+
+    @property
+    def base_parameter_names(self) -> tuple[str, ...]:
+        """Names of the regressor's base parameters pi, in column order."""
+        from . import identification
+
+        return identification.parameter_names(_energy_model(self.module))
+
+    def base_parameters(self) -> Array:
+        """pi (k,) of this robot, SI: ``regressor(q, qd, qdd) @ pi`` is ``inverse_dynamics``."""
+        from . import identification
+
+        return identification.base_parameters(_energy_model(self.module), self.p)
+
+    def kernel_names(self) -> tuple[str, ...]:
+        """The kernels of the emitted module, each a method of ``Delta`` of the same name."""
+        return emitted_kernel_names(self.kernels)
+
+
+def emitted_kernel_names(module: ModuleType) -> tuple[str, ...]:
+    """Names ``k`` for which the emitted module has ``k`` and ``k_with_status``."""
+    return tuple(sorted(name.removesuffix("_with_status") for name in vars(module)
+                        if name.endswith("_with_status")
+                        and callable(getattr(module, name.removesuffix("_with_status"), None))))
+
+
+def _energy_model(module: str):
+    """The energy model whose kernels the emitted ``module`` holds (for pi)."""
+    from . import lagrange, rod
+
+    models = {"delta_model": lagrange.lumped_energy_model, "delta_rod_model": lambda: rod.ROD}
+    if module not in models:
+        raise ValueError(f"Delta.module = {module!r}: base parameters are known for "
+                         f"{', '.join(models)} only")
+    return models[module]()
+
 
 def _at(a: ArrayLike, index: tuple[int, ...]) -> Array:
     """The state vector of argument ``a`` at leading index ``index`` (broadcast-aware)."""
