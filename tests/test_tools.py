@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 
@@ -53,9 +54,15 @@ def test_figures_are_written_deterministically(model, wmap, tmp_path):
     assert len(c) > 10_000
 
 
-def test_report_holds_equations_counts_checks_and_figures(tmp_path):
-    path = report.write_report(RL5, "rl5", tmp_path)
-    text = path.read_text()
+@pytest.fixture(scope="module")
+def rl5_report(tmp_path_factory):
+    """The report of the RL5, written once: (its folder, its text)."""
+    out = tmp_path_factory.mktemp("report")
+    return out, report.write_report(RL5, "rl5", out).read_text()
+
+
+def test_report_holds_equations_counts_checks_and_figures(rl5_report):
+    tmp_path, text = rl5_report
     for needle in (r"\Phi_i", "J = -S^{-1} D", "| `delta_inverse_dynamics` |",
                    "J vs FD(fk)", "C against NumPy", "rl5_workspace_slice.png", "rl5_cycle.png"):
         assert needle in text, needle
@@ -65,6 +72,30 @@ def test_report_holds_equations_counts_checks_and_figures(tmp_path):
     worst = [float(row.split("|")[2]) for row in text.splitlines()
              if row.startswith("| J") or row.startswith("| C against")]
     assert worst and max(worst) < 1e-6
+
+
+def test_report_names_every_joint_angle_in_the_potential_energy(rl5_report):
+    """V sums the three arms' heights: sin q_1 + sin q_2 + sin q_3 (it printed
+    q_1, q_{1}, q_{2}: only the first angle had its 1-based name)."""
+    v_line = next(line for line in rl5_report[1].splitlines() if line.startswith("$$ V ="))
+    angles = re.findall(r"\\sin\{\\left\(([^ ]+) \\right\)\}", v_line)
+    assert angles == ["q_1", "q_2", "q_3"], v_line
+    assert not re.search(r"q_\{", rl5_report[1])
+
+
+def test_report_and_workspace_command_print_the_same_workspace(rl5_report, tmp_path):
+    """Same grid, same numbers (the report sampled 31 heights, the command 41)."""
+    res = subprocess.run([sys.executable, "-m", "deltagen", "workspace", "--out", str(tmp_path)],
+                         capture_output=True, text=True, check=True)
+    rows = [line.split() for line in res.stdout.splitlines()]
+    printed = {row[0]: row[1] for row in rows if len(row) == 2}
+    text = rl5_report[1]
+    volume, z_min, z_max = re.search(r"Reachable volume ([0-9.]+) m³, z from ([-0-9.]+) to "
+                                     r"([-0-9.]+) m", text).groups()
+    assert float(printed["volume_m3"]) == pytest.approx(float(volume), abs=1e-3)
+    assert float(printed["z_min_m"]) == pytest.approx(float(z_min), abs=1e-3)
+    assert float(printed["z_max_m"]) == pytest.approx(float(z_max), abs=1e-3)
+    assert "41 × 41 × 41 grid (steps 84 mm in x and y, 74 mm in z" in text
 
 
 @pytest.mark.parametrize("args", [["workspace", "--grid", "9"], ["report"], ["presets"]])

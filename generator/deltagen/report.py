@@ -21,7 +21,8 @@ from .runtime import GENERATED_DIR, generated_model
 from .symbols import Q, X
 
 
-_NAMES = {Q[0]: "q_1", X[0]: "x", X[1]: "y", X[2]: "z"}
+#: LaTeX names: joints numbered from 1 like the arms in the text, plate position x, y, z.
+_NAMES = {**{Q[i]: f"q_{i + 1}" for i in range(3)}, X[0]: "x", X[1]: "y", X[2]: "z"}
 
 
 def _eq(lhs: str, rhs: sp.Expr) -> str:
@@ -109,6 +110,48 @@ def cycle_plot(robot: RobotParams, name: str, out_dir: Path) -> Path:
         rod.forearm_force(p, ref.q, ref.qd, ref.qdd), name, out_dir / f"{name}_cycle.png")
 
 
+def _workspace_text(mod, robot: RobotParams, wmap: workspace.WorkspaceMap) -> list[str]:
+    """The workspace paragraph: volume and heights on the grid of ``deltagen workspace``,
+    their change on a grid twice as fine, and what lies above the base."""
+    s = wmap.summary()
+    n = len(wmap.xs)
+    fine_grid = workspace.refined(workspace.WorkspaceGrid(n, len(wmap.zs)))
+    fine = workspace.workspace_map(mod, robot, fine_grid).summary()
+    change = abs(fine["volume_m3"] - s["volume_m3"]) / s["volume_m3"]
+    return [
+        f"Reachable volume {s['volume_m3']:.3f} m³, z from {s['z_min_m']:.3f} to "
+        f"{s['z_max_m']:.3f} m: plate positions on a {n} × {n} × {len(wmap.zs)} grid "
+        f"(steps {1e3 * s['step_xy_m']:.0f} mm in x and y, {1e3 * s['step_z_m']:.0f} mm in z, "
+        "the grid and numbers of `deltagen workspace`), plate below the elbows; "
+        f"{100 * s['near_serial_share']:.1f} % of it within {workspace.NEAR_SINGULAR} of a "
+        f"type-1 and {100 * s['near_parallel_share']:.1f} % within "
+        f"{workspace.NEAR_SINGULAR} of a type-2 singularity.", "",
+        f"Resolution: on the grid with half the steps ({fine_grid.n_xy}³) the volume is "
+        f"{fine['volume_m3']:.3f} m³ ({100 * change:.1f} % apart) and z runs from "
+        f"{fine['z_min_m']:.3f} to {fine['z_max_m']:.3f} m. The volume is good to about that "
+        "difference. The heights are those of the lowest and highest grid planes holding a "
+        "reachable point, so the true extent reaches at least that far (further at the thin "
+        "rims at top and bottom, as the finer grid shows).", "", _above_base(mod, robot, wmap)]
+
+
+def _above_base(mod, robot: RobotParams, wmap: workspace.WorkspaceMap) -> str:
+    """What the reachable points above the base plane z = 0 ask of the arms."""
+    zz, yy, xx = np.meshgrid(wmap.zs, wmap.ys, wmap.xs, indexing="ij")
+    up = wmap.reachable & (zz > 0.0)
+    if not up.any():
+        return "No reachable grid point lies above the base plane z = 0."
+    q = mod.ik(robot.as_tuple(), np.stack([xx[up], yy[up], zz[up]], -1))
+    ordinary = np.all((q >= 0.0) & (q <= np.pi / 2), axis=-1)
+    how = ("every one of them with an arm above horizontal (q < 0) or folded back past "
+           "vertical (q > 90°)" if not ordinary.any() else
+           f"{100 * np.mean(~ordinary):.0f} % of them with an arm above horizontal or past "
+           "vertical")
+    return (f"{100 * up.sum() / wmap.reachable.sum():.1f} % of the reachable grid points lie "
+            f"above the base plane (z > 0), {how}. The model has no joint limits and no "
+            "collision bodies (arms, base frame): these points are kinematically valid, "
+            "but a built robot's arm range and frame exclude them.")
+
+
 def write_report(robot: RobotParams, name: str, out_dir: Path) -> Path:
     """Write ``out_dir/<name>.md`` and its figures ``out_dir/<name>_*.png``."""
     mod = generated_model("delta_model")
@@ -118,20 +161,13 @@ def write_report(robot: RobotParams, name: str, out_dir: Path) -> Path:
     cut = workspace.horizontal_slice(mod, robot, z)
     slice_png = figures.workspace_slice_figure(cut, name, out_dir / f"{name}_workspace_slice.png")
     view_png = figures.workspace_3d_figure(wmap, name, out_dir / f"{name}_workspace_3d.png")
-    summary = wmap.summary()
     lines = [f"# Model report: {name}", "",
              "Written by `deltagen report` from the generator's own SymPy derivation and the "
              "emitted kernels in generated/.", "", "## Parameters", "",
              *_parameter_table(robot), "", "## Derivation", "", *equations(), "",
              "## Operation counts of the emitted C", "", *_operation_table(), "",
              "## Verification on this robot", "", *_verification_table(robot), "",
-             "## Workspace", "",
-             f"Reachable volume {summary['volume_m3']:.3f} m³ (grid of plate positions, plate "
-             f"below the elbows), z from {summary['z_min_m']:.3f} to {summary['z_max_m']:.3f} m; "
-             f"{100 * summary['near_serial_share']:.1f} % of it within "
-             f"{workspace.NEAR_SINGULAR} of a type-1 and "
-             f"{100 * summary['near_parallel_share']:.1f} % within {workspace.NEAR_SINGULAR} "
-             "of a type-2 singularity.", "",
+             "## Workspace", "", *_workspace_text(mod, robot, wmap), "",
              f"![workspace slice]({slice_png.name})", "", f"![workspace 3-D]({view_png.name})", "",
              "## Torques and forearm forces along a fast cycle", "",
              "The 25/305/25 mm pick-and-place cycle, there and back, placed and timed as the "

@@ -21,10 +21,14 @@ NEAR_SINGULAR = 0.05
 
 @dataclass(frozen=True)
 class WorkspaceGrid:
-    """Grid settings: points per axis in x and y (square, centred) and in z."""
+    """Grid settings: points per axis in x and y (square, centred) and in z.
+
+    The default, 41 points on every axis, is the one of ``deltagen workspace``
+    and of the report, so both print the same volume and heights.
+    """
 
     n_xy: int = 41
-    n_z: int = 31
+    n_z: int = 41
 
     def __post_init__(self) -> None:
         for name in ("n_xy", "n_z"):
@@ -50,8 +54,11 @@ class WorkspaceMap:
                      * (self.zs[1] - self.zs[0]))
 
     def summary(self) -> dict[str, float]:
-        """Reachable volume (m^3), its z range (m), widest horizontal extent (m), and the
-        share of reachable cells near each singularity kind and the worst 1/cond."""
+        """Reachable volume (m^3, cells times cell volume), its z range (m: the lowest and
+        highest grid planes holding a reachable point), the grid steps (m), the share
+        of reachable cells above the base plane z = 0, the widest horizontal extent
+        (m), the share of reachable cells near each singularity kind and the best
+        1/cond."""
         r = self.reachable
         if not r.any():
             return {"volume_m3": 0.0}
@@ -60,11 +67,18 @@ class WorkspaceMap:
         return {
             "volume_m3": float(r.sum()) * self.cell_volume,
             "z_min_m": float(zz.min()), "z_max_m": float(zz.max()),
+            "step_xy_m": float(self.xs[1] - self.xs[0]), "step_z_m": float(self.zs[1] - self.zs[0]),
+            "above_base_share": float(np.mean(zz > 0.0)),
             "x_extent_m": float(xx.max() - xx.min()),
             "near_serial_share": float(np.mean(self.serial[r] < NEAR_SINGULAR)),
             "near_parallel_share": float(np.mean(self.parallel[r] < NEAR_SINGULAR)),
             "best_inv_cond": float(np.nanmax(self.inv_cond[r])),
         }
+
+
+def refined(grid: WorkspaceGrid) -> WorkspaceGrid:
+    """The grid with every step halved (2n - 1 points: it holds the points of ``grid``)."""
+    return WorkspaceGrid(2 * grid.n_xy - 1, 2 * grid.n_z - 1)
 
 
 def bounding_box(params: RobotParams) -> tuple[float, float, float]:
