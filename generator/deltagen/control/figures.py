@@ -20,28 +20,34 @@ def _save(fig: Figure, out: Path) -> Path:
     return out
 
 
-def mass_matrix_figure(cut: MassMatrixCut, title: str, out: Path) -> Path:
-    """Codourey's Fig. 4: the nine entries of M (kg m^2) over the cut, one panel each."""
-    fig = Figure(figsize=(10, 9), layout="constrained")
+def mass_matrix_plot(cut: MassMatrixCut, title: str) -> Figure:
+    """Codourey's Fig. 4: the nine entries of M (kg m^2) over the cut, one panel each,
+    each with its own colour bar (on one shared scale the couplings, a third of the
+    diagonal, wash out)."""
+    fig = Figure(figsize=(11, 9), layout="constrained")
     ext = 1e3 * np.array([cut.xs[0], cut.xs[-1], cut.ys[0], cut.ys[-1]])
-    diag = np.diagonal(cut.m, axis1=-2, axis2=-1)
-    lo, hi = np.nanmin(cut.m), np.nanmax(diag)
     axes = fig.subplots(3, 3, sharex=True, sharey=True)
     for i in range(3):
         for j in range(3):
             ax = axes[i, j]
-            im = ax.imshow(cut.m[..., i, j], origin="lower", extent=ext, vmin=lo, vmax=hi,
-                           cmap="viridis")
+            entry = cut.m[..., i, j]
+            im = ax.imshow(entry, origin="lower", extent=ext, vmin=np.nanmin(entry),
+                           vmax=np.nanmax(entry), cmap="viridis" if i == j else "cividis")
+            fig.colorbar(im, ax=ax, shrink=0.9, label="kg m²" if j == 2 else None)
             ax.set_title(f"M[{i + 1}{j + 1}]")
             if i == 2:
                 ax.set_xlabel("x (mm)")
             if j == 0:
                 ax.set_ylabel("y (mm)")
-    fig.colorbar(im, ax=axes, shrink=0.8, label="kg m²")
-    fig.suptitle(f"{title}: M over z = {1e3 * cut.z:.0f} mm; max/min diagonal "
-                 f"{cut.diag_ratio:.2f}, max |M_ij|/M_ii {cut.coupling_ratio:.2f} "
-                 f"(mean {cut.coupling_mean_ratio:.2f})")
-    return _save(fig, out)
+    fig.suptitle(f"{title}: M over z = {1e3 * cut.z:.0f} mm, each entry on its own scale\n"
+                 f"max/min diagonal {cut.diag_ratio:.2f}, max |M_ij|/M_ii "
+                 f"{cut.coupling_ratio:.2f} (mean {cut.coupling_mean_ratio:.2f})")
+    return fig
+
+
+def mass_matrix_figure(cut: MassMatrixCut, title: str, out: Path) -> Path:
+    """``mass_matrix_plot`` written to ``out`` (PNG)."""
+    return _save(mass_matrix_plot(cut, title), out)
 
 
 def tracking_figure(res: TrackingResult, title: str, out: Path) -> Path:
@@ -68,24 +74,27 @@ def tracking_figure(res: TrackingResult, title: str, out: Path) -> Path:
     return _save(fig, out)
 
 
-def robustness_figure(res: TaskResult, rows: list[dict], title: str, out: Path) -> Path:
-    """Thesis chapter 3: predicted against simulated steady-state error for the
-    stable P cases, and |e(t)| of the Cartesian P and PI cases (diverged runs
-    end where they left the 0.3 m band around the target)."""
-    fig = Figure(figsize=(14, 5), layout="constrained")
-    ax_pred, ax_p, ax_pi = fig.subplots(1, 3)
-    for unit, marker in (("mm", "o"), ("px", "s")):
+def robustness_plot(res: TaskResult, rows: list[dict], title: str) -> Figure:
+    """Thesis chapter 3: predicted against simulated steady-state error of the stable
+    P cases, Cartesian laws (mm) and sensor-space laws (px) in panels of their own,
+    and |e(t)| of the Cartesian P and PI cases (diverged runs end where they left
+    the 0.3 m band around the target)."""
+    fig = Figure(figsize=(16, 5), layout="constrained")
+    ax_mm, ax_px, ax_p, ax_pi = fig.subplots(1, 4)
+    for ax, unit, marker, where in ((ax_mm, "mm", "o", "Cartesian"),
+                                    (ax_px, "px", "s", "sensor-space")):
         sel = [r for r in rows if r["unit"] == unit and r["law"].startswith("p-")
                and np.all(np.isfinite(r["predicted"])) and not r["diverged"]]
         if sel:
             pred = np.concatenate([r["predicted"] for r in sel])
             simd = np.concatenate([r["simulated"] for r in sel])
-            ax_pred.plot(pred, simd, marker, ls="none", label=f"P, x/y/z components ({unit})")
-    lim = ax_pred.get_xlim()
-    ax_pred.plot(lim, lim, "k-", lw=0.6)
-    ax_pred.set_xlabel("predicted (K'K_pD_c)^-1 (I - K'D_c) alpha")
-    ax_pred.set_ylabel("simulated, mean of the last 10 %")
-    ax_pred.legend(fontsize=8)
+            ax.plot(pred, simd, marker, ls="none", label="x/y/z components")
+            lim = [min(pred.min(), simd.min()), max(pred.max(), simd.max())]
+            ax.plot(lim, lim, "k-", lw=0.6, label="simulated = predicted")
+            ax.legend(fontsize=8)
+        ax.set_title(f"{where} P laws: steady-state error", fontsize=10)
+        ax.set_xlabel(f"predicted (K'K_pD_c)^-1 (I - K'D_c) alpha ({unit})")
+        ax.set_ylabel(f"simulated, mean of the last 10 % ({unit})")
     for ax, law in ((ax_p, "p-cart"), (ax_pi, "pi-cart")):
         for b, case in enumerate(res.cases):
             if case.law == law:
@@ -94,6 +103,11 @@ def robustness_figure(res: TaskResult, rows: list[dict], title: str, out: Path) 
         ax.set_xlabel("t (s)")
         ax.set_ylabel("|e_x| (mm)")
         ax.set_title(law, fontsize=10)
-    ax_pi.legend(fontsize=7)
+    ax_pi.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))  # off the curves
     fig.suptitle(title)
-    return _save(fig, out)
+    return fig
+
+
+def robustness_figure(res: TaskResult, rows: list[dict], title: str, out: Path) -> Path:
+    """``robustness_plot`` written to ``out`` (PNG)."""
+    return _save(robustness_plot(res, rows, title), out)
