@@ -137,7 +137,7 @@ def _add_core_commands(sub) -> None:
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
 _COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_tools", "derivatives",
-                                     "lumping")
+                                     "lumping", "mjcf")
 
 
 def parser() -> argparse.ArgumentParser:

@@ -13,6 +13,7 @@ closure constraints and does its own dynamics.  Two flavours, one per model:
   with m_nt, forearms massless: a spatial tendon between elbow and plate site
   whose length an equality holds at l_b.
 
+The MJCF text comes from ``deltagen.mjcf`` (which needs no MuJoCo).
 Needs the ``mujoco`` package (a test dependency: ``pip install -e '.[test]'``).
 Contacts are off; gravity is (0, 0, -g); motor i is actuator i (torque, N m,
 no limits).  MuJoCo's constraints are soft (a spring-damper of time constant
@@ -38,119 +39,10 @@ from typing import Callable, Sequence
 import mujoco
 import numpy as np
 
+from .mjcf import _PHI, KINDS, SimOptions, _robot, _rot_z, mjcf, passive_angles
 from .params import RobotParams
 
-KINDS = ("rod", "lumped")
-_PHI = (0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0)
-
-
-@dataclass(frozen=True)
-class SimOptions:
-    """MuJoCo settings: step (s), integrator, and the constraints' solref / solimp.
-    The default time constant 2 timesteps is the stiffest MuJoCo accepts."""
-
-    timestep: float = 1e-4
-    integrator: str = "RK4"
-    solref: tuple[float, float] = (2e-4, 1.0)
-    solimp: tuple[float, ...] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
-
-
-def _robot(robot: RobotParams | Sequence[float]) -> RobotParams:
-    return robot if isinstance(robot, RobotParams) else RobotParams(*robot)
-
-
-def _vec(v) -> str:
-    return " ".join(repr(float(a)) for a in v)
-
-
-def _arm_inertial(mass: float, com: float, inertia_axis: float) -> str:
-    """Inertial of a body that turns about its local y axis only: mass at (com, 0, 0),
-    inertia about the centre of mass such that the inertia about the axis is
-    ``inertia_axis``; the other components never act, they are kept tiny."""
-    i_c = max(inertia_axis - mass * com ** 2, 1e-12)
-    return (f'<inertial pos="{com!r} 0 0" mass="{max(mass, 1e-9)!r}" '
-            f'diaginertia="{1e-9 * i_c!r} {i_c!r} {i_c!r}"/>')
-
-
-def _arm(r: RobotParams, i: int, kind: str) -> str:
-    phi = _PHI[i]
-    pos = (r.r_a * np.cos(phi), r.r_a * np.sin(phi), 0.0)
-    quat = (np.cos(phi / 2), 0.0, 0.0, np.sin(phi / 2))
-    if kind == "rod":
-        mass = r.m_arm + r.m_elbow
-        first = r.m_arm / 2 + r.m_elbow
-        second = r.m_arm / 3 + r.m_elbow
-    else:
-        mass = r.m_arm + r.m_elbow + r.r_forearm * r.m_forearm
-        first = r.m_arm / 2 + r.m_elbow + r.r_forearm * r.m_forearm
-        second = r.m_arm / 3 + r.m_elbow + r.r_forearm * r.m_forearm
-    com = r.l_a * first / mass if mass > 0 else r.l_a / 2
-    body = [f'<body name="arm{i}" pos="{_vec(pos)}" quat="{_vec(quat)}">',
-            f'<joint name="q{i}" type="hinge" axis="0 1 0" armature="{r.i_motor!r}"/>',
-            _arm_inertial(mass, com, r.l_a ** 2 * second),
-            f'<site name="elbow{i}" pos="{r.l_a!r} 0 0"/>']
-    if kind == "rod":
-        i_rod = r.m_forearm * r.l_b ** 2 / 12.0
-        body += [f'<body name="forearm{i}" pos="{r.l_a!r} 0 0">',
-                 f'<joint name="u{i}a" type="hinge" axis="0 1 0"/>',
-                 f'<joint name="u{i}b" type="hinge" axis="1 0 0"/>',
-                 f'<inertial pos="0 0 {-r.l_b / 2!r}" mass="{r.m_forearm!r}" '
-                 f'diaginertia="{i_rod!r} {i_rod!r} {1e-9 * i_rod!r}"/>',
-                 f'<site name="end{i}" pos="0 0 {-r.l_b!r}"/>', '</body>']
-    return "\n".join(body + ["</body>"])
-
-
-def _plate(r: RobotParams, kind: str) -> str:
-    if kind == "rod":
-        mass = r.m_plate + r.m_payload
-    else:
-        mass = r.m_plate + r.m_payload + 3 * (1 - r.r_forearm) * r.m_forearm
-    sites = [f'<site name="plate{i}" pos="{_vec((r.r_b * np.cos(f), r.r_b * np.sin(f), 0))}"/>'
-             for i, f in enumerate(_PHI)]
-    inertia = max(mass, 1e-9) * 1e-3
-    return "\n".join(['<body name="plate">'] + [
-        f'<joint name="plate_{a}" type="slide" axis="{ax}"/>'
-        for a, ax in (("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1"))] + [
-        f'<inertial pos="0 0 0" mass="{max(mass, 1e-9)!r}" diaginertia="{_vec([inertia] * 3)}"/>',
-        *sites, "</body>"])
-
-
-def _closures(r: RobotParams, kind: str, opt: SimOptions) -> str:
-    soft = f'solref="{_vec(opt.solref)}" solimp="{_vec(opt.solimp)}"'
-    if kind == "rod":
-        return "<equality>\n" + "\n".join(
-            f'<connect name="loop{i}" site1="end{i}" site2="plate{i}" {soft}/>'
-            for i in range(3)) + "\n</equality>"
-    # tendon equality: length - length(qpos0) = a0; at qpos0 the arm is horizontal and
-    # the plate at the origin, so length(qpos0) = r_a + l_a - r_b.
-    a0 = r.l_b - (r.r_a + r.l_a - r.r_b)
-    tendons = "\n".join(f'<spatial name="forearm{i}"><site site="elbow{i}"/>'
-                        f'<site site="plate{i}"/></spatial>' for i in range(3))
-    eqs = "\n".join(f'<tendon name="loop{i}" tendon1="forearm{i}" polycoef="{a0!r} 0 0 0 0" '
-                    f'{soft}/>' for i in range(3))
-    return f"<tendon>\n{tendons}\n</tendon>\n<equality>\n{eqs}\n</equality>"
-
-
-def mjcf(robot: RobotParams | Sequence[float], kind: str = "rod",
-         options: SimOptions = SimOptions()) -> str:
-    """The MJCF text of the Delta ``robot`` as model ``kind`` ("rod" or "lumped").
-
-    ValueError for an unknown kind, or for the rod flavour of massless forearms.
-    """
-    if kind not in KINDS:
-        raise ValueError(f"kind = {kind!r}: must be one of {', '.join(KINDS)}")
-    r = _robot(robot)
-    if kind == "rod" and not r.m_forearm > 0:
-        raise ValueError(f"m_forearm = {r.m_forearm!r} kg: the rod flavour needs forearms with "
-                         "mass (MuJoCo bodies); use kind='lumped' for massless forearms")
-    motors = "\n".join(f'<motor name="motor{i}" joint="q{i}" gear="1"/>' for i in range(3))
-    return "\n".join([
-        f'<mujoco model="delta_{kind}">',
-        f'<option timestep="{options.timestep!r}" integrator="{options.integrator}" '
-        f'gravity="0 0 {-r.g!r}"><flag contact="disable"/></option>',
-        "<worldbody>", *[_arm(r, i, kind) for i in range(3)], _plate(r, kind), "</worldbody>",
-        _closures(r, kind, options), f"<actuator>\n{motors}\n</actuator>", "</mujoco>"])
-
+__all__ = ["KINDS", "SimOptions", "mjcf", "build_model", "DeltaSim", "Trajectory"]
 
 def build_model(robot: RobotParams | Sequence[float], kind: str = "rod",
                 options: SimOptions = SimOptions()) -> mujoco.MjModel:
@@ -168,10 +60,6 @@ def _state3(name: str, value, unit: str) -> np.ndarray:
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise ValueError(f"{name} = {value!r}: must be 3 finite numbers ({unit})")
     return a
-
-
-def _rot_z(phi: float) -> np.ndarray:
-    return np.array([[np.cos(phi), -np.sin(phi), 0], [np.sin(phi), np.cos(phi), 0], [0, 0, 1]])
 
 
 @dataclass(frozen=True)
@@ -214,15 +102,8 @@ class DeltaSim:
         d.qpos[self._plate_qpos] = x
         if self.kind != "rod":
             return
-        for i, phi in enumerate(_PHI):
-            rot = _rot_z(phi)
-            elbow = rot @ [r.r_a + r.l_a * np.cos(q[i]), 0, -r.l_a * np.sin(q[i])]
-            c, s = np.cos(q[i]), np.sin(q[i])
-            arm = rot @ np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-            local = arm.T @ (x + rot @ [r.r_b, 0, 0] - elbow)
-            local /= np.linalg.norm(local)
-            adr = _addresses(self.model, [f"u{i}a", f"u{i}b"], "qposadr")
-            d.qpos[adr] = (np.arctan2(-local[0], -local[2]), np.arcsin(np.clip(local[1], -1, 1)))
+        for i, angles in enumerate(passive_angles(r, q, x)):
+            d.qpos[_addresses(self.model, [f"u{i}a", f"u{i}b"], "qposadr")] = angles
 
     def _equality(self) -> tuple[np.ndarray, np.ndarray]:
         """(residuals, Jacobian rows (k, nv)) of the loop closures at the current state."""
