@@ -188,8 +188,9 @@ def _cmd_export(args) -> int:
 
     models = model_names("--models", args.models, MODELS)
     paths = export_casadi(models, Path(args.out))
-    print(f"wrote {len(paths)} CasADi Functions to {args.out} "
-          "(load each with casadi.Function.load; inputs (p, state...), outputs (out, checks))")
+    print(f"wrote {len(paths)} CasADi Functions to {args.out}: load each with "
+          "casadi.Function.load; inputs (p, state...); outputs (result, row-major; checks: "
+          "the state is valid where every entry is >= 0)")
     return 0
 
 
