@@ -25,7 +25,7 @@ from .runtime import check_model_name
 
 REPO_DIR = Path(__file__).resolve().parents[2]
 FIGURES_DIR = REPO_DIR / "docs" / "figures"
-FIGURES = ("mass-matrix", "tracking", "robustness")
+FIGURES = ("mass-matrix", "tracking", "robustness", "animation")
 EXIT_CODES = ("exit codes: 0 success; 1 a closed loop of Codourey's controllers diverged (one "
               "line says when and which controller; the task-space laws list a diverged "
               "case as a row of their table instead); 2 a bad option or robot file")
@@ -188,6 +188,13 @@ def cmd_figure(args: argparse.Namespace) -> int:
     _check_rate(args)
     robot = _robot(args)
     name = args.robot and Path(args.robot).stem or args.preset
+    if args.kind == "animation":
+        from .animation import cycle_animation, gif_path
+
+        default = f"pick_and_place_{name}.gif"
+        gif = gif_path(args.out, FIGURES_DIR / default, default)
+        print(f"wrote {cycle_animation(robot, name, gif)}")
+        return 0
     out = checks.png_path(args.out, FIGURES_DIR / f"{args.kind}_{name}.png",
                           f"{args.kind}_{name}.png")
     if args.kind == "mass-matrix":
@@ -267,7 +274,8 @@ def add_command(sub) -> None:
     fp.add_argument("kind", choices=FIGURES)
     fp.epilog = EXIT_CODES
     fp.add_argument("--out", help="PNG path, or a directory to write KIND_PRESET.png into "
-                    "(default docs/figures/KIND_PRESET.png)")
+                    "(default docs/figures/KIND_PRESET.png); animation: a GIF, "
+                    "pick_and_place_PRESET.gif")
     lo, hi = checks.MASS_MATRIX_GRID
     fp.add_argument("--grid", type=int, default=26,
                     help=f"mass-matrix grid points per side, {lo} to {hi} (default 26)")
