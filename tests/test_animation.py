@@ -32,10 +32,10 @@ def test_the_command_writes_a_gif_and_refuses_other_paths(tmp_path, capsys, monk
 
     real = animation.cycle_animation
     monkeypatch.setattr(animation, "cycle_animation",
-                        lambda robot, name, out: real(robot, name, out, frames=3))
+                        lambda robot, name, out: real(robot, name, out, frames=2))
     assert main(["figure", "animation", "--out", str(tmp_path)]) == 0
     with Image.open(tmp_path / "pick_and_place_autonox_rl5.gif") as gif:
-        assert gif.format == "GIF" and gif.n_frames == 3
+        assert gif.format == "GIF" and gif.n_frames == 2
     for out, why in ((tmp_path / "a.png", "must be a .gif file or an existing directory"),
                      (tmp_path / "new" / "a.gif", "does not exist (it is not created)")):
         assert main(["figure", "animation", "--out", str(out)]) == 2

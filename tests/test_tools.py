@@ -92,9 +92,7 @@ def test_report_and_workspace_command_print_the_same_workspace(rl5_report, tmp_p
     text = rl5_report[1]
     volume, z_min, z_max = re.search(r"Reachable volume ([0-9.]+) m³, z from ([-0-9.]+) to "
                                      r"([-0-9.]+) m", text).groups()
-    assert float(printed["volume_m3"]) == pytest.approx(float(volume), abs=1e-3)
-    assert float(printed["z_min_m"]) == pytest.approx(float(z_min), abs=1e-3)
-    assert float(printed["z_max_m"]) == pytest.approx(float(z_max), abs=1e-3)
+    assert (printed["volume_m3"], printed["z_min_m"], printed["z_max_m"]) == (volume, z_min, z_max)
     assert "41 × 41 × 41 grid (steps 84 mm in x and y, 74 mm in z" in text
 
 

@@ -118,20 +118,22 @@ def _workspace_text(mod, robot: RobotParams, wmap: workspace.WorkspaceMap) -> li
     fine_grid = workspace.refined(workspace.WorkspaceGrid(n, len(wmap.zs)))
     fine = workspace.workspace_map(mod, robot, fine_grid).summary()
     change = abs(fine["volume_m3"] - s["volume_m3"]) / s["volume_m3"]
+    further = fine["z_min_m"] < s["z_min_m"] or fine["z_max_m"] > s["z_max_m"]
     return [
-        f"Reachable volume {s['volume_m3']:.3f} m³, z from {s['z_min_m']:.3f} to "
-        f"{s['z_max_m']:.3f} m: plate positions on a {n} × {n} × {len(wmap.zs)} grid "
+        f"Reachable volume {s['volume_m3']:.4g} m³, z from {s['z_min_m']:.4g} to "
+        f"{s['z_max_m']:.4g} m: plate positions on a {n} × {n} × {len(wmap.zs)} grid "
         f"(steps {1e3 * s['step_xy_m']:.0f} mm in x and y, {1e3 * s['step_z_m']:.0f} mm in z, "
         "the grid and numbers of `deltagen workspace`), plate below the elbows; "
         f"{100 * s['near_serial_share']:.1f} % of it within {workspace.NEAR_SINGULAR} of a "
         f"type-1 and {100 * s['near_parallel_share']:.1f} % within "
         f"{workspace.NEAR_SINGULAR} of a type-2 singularity.", "",
         f"Resolution: on the grid with half the steps ({fine_grid.n_xy}³) the volume is "
-        f"{fine['volume_m3']:.3f} m³ ({100 * change:.1f} % apart) and z runs from "
-        f"{fine['z_min_m']:.3f} to {fine['z_max_m']:.3f} m. The volume is good to about that "
+        f"{fine['volume_m3']:.4g} m³ ({100 * change:.1f} % apart) and z runs from "
+        f"{fine['z_min_m']:.4g} to {fine['z_max_m']:.4g} m. The volume is good to about that "
         "difference. The heights are those of the lowest and highest grid planes holding a "
-        "reachable point, so the true extent reaches at least that far (further at the thin "
-        "rims at top and bottom, as the finer grid shows).", "", _above_base(mod, robot, wmap)]
+        "reachable point, so the true extent reaches at least that far"
+        + ("; the finer grid finds reachable points further out at the workspace's thin "
+           "rims." if further else "."), "", _above_base(mod, robot, wmap)]
 
 
 def _above_base(mod, robot: RobotParams, wmap: workspace.WorkspaceMap) -> str:
