@@ -136,8 +136,8 @@ def _add_core_commands(sub) -> None:
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
-_COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_tools", "derivatives",
-                                     "lumping", "mjcf")
+_COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_cycle", "cli_tools",
+                                     "derivatives", "lumping", "mjcf")
 
 
 def parser() -> argparse.ArgumentParser:

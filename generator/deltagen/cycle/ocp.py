@@ -99,22 +99,30 @@ def solve_leg(functions: dict, model: ModuleType, p, clearance: Clearance,
     dur0, q0, qd0, qdd0 = _phase_guess(model, p, path, prof, splits, counts)
     n = int(sum(counts))
     opti = ca.Opti()
-    T = opti.variable(3)
-    Q, QD, QDD = opti.variable(3, n + 1), opti.variable(3, n + 1), opti.variable(3, n)
+    # scaled unknowns: T = t_ref Tn, qd = qd_max QDn, qdd = a_ref QDDn
+    t_ref, vref = prof.time, np.asarray(limits.qd_max)
+    aref = np.maximum(np.max(np.abs(qdd0), axis=0), 1e-6)
+    Tn = opti.variable(3)
+    QDn, QDDn = opti.variable(3, n + 1), opti.variable(3, n)
+    Q = opti.variable(3, n + 1)
+    T = t_ref * Tn
+    QD, QDD = ca.repmat(ca.DM(vref), 1, n + 1) * QDn, ca.repmat(ca.DM(aref), 1, n) * QDDn
     h = ca.vertcat(*[T[k] / counts[k] * ca.DM.ones(counts[k]) for k in range(3)]).T
     hh = ca.repmat(h, 3, 1)
     opti.subject_to(Q[:, 1:] == Q[:, :-1] + hh * QD[:, :-1] + 0.5 * hh ** 2 * QDD)
-    opti.subject_to(QD[:, 1:] == QD[:, :-1] + hh * QDD)
+    opti.subject_to(QDn[:, 1:] == QDn[:, :-1] + hh * QDD / ca.repmat(ca.DM(vref), 1, n))
     pv = ca.DM(p)
     inv_dyn = functions["inverse_dynamics"].map(n)
-    tmax = ca.repmat(ca.DM(limits.tau_max), 1, n)
+    tscale = ca.repmat(ca.DM(1.0 / np.asarray(limits.tau_max)), 1, n)
     for qa, qda in ((Q[:, :-1], QD[:, :-1]), (Q[:, 1:], QD[:, 1:]),
                     (Q[:, :-1] + 0.5 * hh * QD[:, :-1] + 0.125 * hh ** 2 * QDD,
                      QD[:, :-1] + 0.5 * hh * QDD)):
         tau = inv_dyn(pv, qa, qda, QDD)[0]
-        opti.subject_to(opti.bounded(-tmax, tau, tmax))
-    vmax = ca.repmat(ca.DM(limits.qd_max), 1, n + 1)
-    opti.subject_to(opti.bounded(-vmax, QD, vmax))
+        opti.subject_to(opti.bounded(-1.0, tscale * tau, 1.0))
+    opti.subject_to(opti.bounded(-1.0, QDn, 1.0))
+    spread = np.ptp(q0, axis=0) + 0.5
+    opti.subject_to(opti.bounded(np.min(q0, 0)[:, None] - spread[:, None], Q,
+                                 np.max(q0, 0)[:, None] + spread[:, None]))
     x = functions["fk"].map(n + 1)(pv, Q)[0] - ca.repmat(ca.DM(clearance.pick), 1, n + 1)
     d, up = ca.mtimes(ca.DM(w).T, x), ca.mtimes(ca.DM(nrm).T, x)
     k1, k2 = counts[0], counts[0] + counts[1]
@@ -123,25 +131,28 @@ def solve_leg(functions: dict, model: ModuleType, p, clearance: Clearance,
     opti.subject_to(up[k1:k2 + 1] >= height)
     opti.subject_to(d[k2] == length - r_c)
     opti.subject_to(d[k2:] >= length - r_c)
+    opti.subject_to(opti.bounded(-length / 2, d, 1.5 * length))
+    opti.subject_to(opti.bounded(-height, up, length))
     opti.subject_to(Q[:, 0] == q0[0])
     opti.subject_to(Q[:, n] == q0[-1])
-    opti.subject_to(QD[:, 0] == 0)
-    opti.subject_to(QD[:, n] == 0)
-    opti.subject_to(T >= 1e-3 * prof.time)
-    opti.minimize(ca.sum1(T))
-    for var, val in ((T, dur0), (Q, q0.T), (QD, qd0.T), (QDD, qdd0.T)):
+    opti.subject_to(QDn[:, 0] == 0)
+    opti.subject_to(QDn[:, n] == 0)
+    opti.subject_to(Tn >= 1e-3)
+    opti.minimize(ca.sum1(Tn))
+    for var, val in ((Tn, dur0 / t_ref), (Q, q0.T), (QDn, (qd0 / vref).T),
+                     (QDDn, (qdd0 / aref).T)):
         opti.set_initial(var, val)
-    opti.solver("ipopt", {"print_time": False, "expand": True},
-                {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": 1e-9})
+    opti.solver("ipopt", {"print_time": False, "expand": False},
+                {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": 1e-8})
     try:
         sol = opti.solve()
         get, stats = sol.value, sol.stats()
     except RuntimeError:
         get, stats = opti.debug.value, opti.debug.stats()
-    durations = np.asarray(get(T)).reshape(3)
+    durations = t_ref * np.asarray(get(Tn)).reshape(3)
     hs = np.concatenate([np.full(c, durations[k] / c) for k, c in enumerate(counts)])
     return LegSolution(durations, np.concatenate([[0.0], np.cumsum(hs)]),
-                       np.asarray(get(Q)).T, np.asarray(get(QD)).T, np.asarray(get(QDD)).T,
+                       np.asarray(get(Q)).T, vref * np.asarray(get(QDn)).T, aref * np.asarray(get(QDDn)).T,
                        str(stats["return_status"]), int(stats["iter_count"]))
 
 
