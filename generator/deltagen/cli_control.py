@@ -8,19 +8,21 @@ tables; ``figure`` writes the README's PNG figures.
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from . import cli_checks as checks
+from .control import feasibility
 from .control.controllers import KINDS, PDGains
 from .control.experiments import (MIN_STEPS_PER_CYCLE, TrackingSetup, default_plant_model,
                                   format_table, mass_matrix_cut, run_tracking, thesis_sim)
 from .control.plant import PlantConfig
 from .control.robustness import compare, format_rows, sweep_cases
 from .control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
-from .params import PARAM_NAMES, RobotParams, load_preset, load_robot
+from .params import PARAM_NAMES, RobotParams, load_preset, load_robot, preset_path
 from .runtime import check_model_name
 
 REPO_DIR = Path(__file__).resolve().parents[2]
@@ -28,7 +30,8 @@ FIGURES_DIR = REPO_DIR / "docs" / "figures"
 FIGURES = ("mass-matrix", "tracking", "robustness", "animation")
 EXIT_CODES = ("exit codes: 0 success; 1 a closed loop of Codourey's controllers diverged (one "
               "line says when and which controller; the task-space laws list a diverged "
-              "case as a row of their table instead); 2 a bad option or robot file")
+              "case as a row of their table instead), or with --strict a trajectory exceeds the robot "
+              "file's [limits]; 2 a bad option or robot file")
 
 
 def _triple(text: str, what: str) -> tuple[float, float, float]:
@@ -97,7 +100,23 @@ def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
                          phase_shift=args.phase_shift)
 
 
-def _print_tracking(args, robot: RobotParams, kinds) -> None:
+def _limits(args):
+    """The robot file's [limits] (None, with a note on stderr, when it has none)."""
+    limits, note = feasibility.file_limits(Path(args.robot) if args.robot
+                                           else preset_path(args.preset), args.strict)
+    if note:
+        print(note, file=sys.stderr)
+    return limits
+
+
+def _report(lines: list[str]) -> bool:
+    """Print the excesses on stderr; True when there are any."""
+    for line in lines:
+        print(line, file=sys.stderr)
+    return bool(lines)
+
+
+def _print_tracking(args, robot: RobotParams, kinds):
     res = run_tracking(_tracking_setup(args, robot, kinds))
     pp = res.trajectory
     print(f"plant: {res.plant_model} (+{args.payload_error} kg payload unknown to the controller); "
@@ -109,6 +128,7 @@ def _print_tracking(args, robot: RobotParams, kinds) -> None:
           f"decoupled: {not args.no_decouple}, gravity in 1-2: {args.gravity}")
     print(format_table(res.table))
     print(_peak_torques(res, kinds, args.tau_max))
+    return res
 
 
 def _peak_torques(res, kinds, tau_max: float) -> str:
@@ -149,7 +169,7 @@ def _thesis_cases(args, sim, laws) -> list[TaskCase]:
     return [TaskCase(law, gains, est, args.dc) for law in laws]
 
 
-def _print_thesis(args, robot: RobotParams, laws) -> None:
+def _print_thesis(args, robot: RobotParams, laws):
     sim = replace(thesis_sim(robot, duration=args.duration, speed=args.conveyor_speed),
                   dt=1.0 / args.rate)
     res = simulate(sim, _thesis_cases(args, sim, laws))
@@ -158,6 +178,17 @@ def _print_thesis(args, robot: RobotParams, laws) -> None:
           f"{np.linalg.norm(v):.3f} m/s, {args.duration} s at {args.rate:.0f} Hz; errors in the "
           "thesis frame (beta0 = -30 deg), mean of the last 10 %")
     print(format_rows(compare(res)))
+    return res
+
+
+def _refused(args, robot: RobotParams, limits) -> bool:
+    """Under --strict, True (with the excess on stderr) when the pick-and-place
+    reference exceeds the limits: nothing is simulated then."""
+    if not (args.strict and limits is not None):
+        return False
+    setup = _tracking_setup(args, robot, KINDS)
+    return _report([line.replace("warning:", "refused (--strict):", 1)
+                    for line in feasibility.planned_reference_excess(setup, limits)])
 
 
 def _check_rate(args) -> None:
@@ -175,11 +206,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         _check_tracking(args)
     if laws:
         _check_thesis(args, args.rate, gains=not args.sweep)
+    limits = _limits(args)
+    if kinds and _refused(args, robot, limits):
+        return 1
+    excess = []
     if kinds:
-        _print_tracking(args, robot, kinds)
+        res = _print_tracking(args, robot, kinds)
+        excess += feasibility.tracking_excess(res, limits) if limits else []
     if laws:
-        _print_thesis(args, robot, laws)
-    return 0
+        res = _print_thesis(args, robot, laws)
+        excess += feasibility.task_excess(res, limits) if limits else []
+    return 1 if _report(excess) and args.strict else 0
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
@@ -197,6 +234,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
         return 0
     out = checks.png_path(args.out, FIGURES_DIR / f"{args.kind}_{name}.png",
                           f"{args.kind}_{name}.png")
+    excess: list[str] = []
     if args.kind == "mass-matrix":
         cut = mass_matrix_cut(robot, n=checks.count("--grid", args.grid, *checks.MASS_MATRIX_GRID))
         out = figures.mass_matrix_figure(cut, name, out)
@@ -204,7 +242,11 @@ def cmd_figure(args: argparse.Namespace) -> int:
               f"mean {cut.coupling_mean_ratio:.3f}")
     elif args.kind == "tracking":
         _check_tracking(args)
+        limits = _limits(args)
+        if _refused(args, robot, limits):
+            return 1
         res = run_tracking(_tracking_setup(args, robot, KINDS))
+        excess = feasibility.tracking_excess(res, limits) if limits else []
         out = figures.tracking_figure(res, f"{name}: plant {res.plant_model}, "
                                       f"{res.trajectory.cycle_time} s pick-and-place cycle", out)
         print(format_table(res.table))
@@ -213,17 +255,22 @@ def cmd_figure(args: argparse.Namespace) -> int:
         sim = thesis_sim(robot, duration=args.duration, speed=args.conveyor_speed,
                          dt=1.0 / args.rate)
         res = simulate(sim, sweep_cases(sim))
+        limits = _limits(args)
+        excess = feasibility.task_excess(res, limits) if limits else []
         rows = compare(res)
         out = figures.robustness_figure(res, rows, f"{name}: thesis chapter 3, conveyor target",
                                         out)
         print(format_rows(rows))
     print(f"wrote {out}")
-    return 0
+    return 1 if _report(excess) and args.strict else 0
 
 
 def _common(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--robot", help="robot description (TOML)")
     sp.add_argument("--preset", default="autonox_rl5", help="robot preset (default autonox_rl5)")
+    sp.add_argument("--strict", action="store_true",
+                    help="refuse (exit 1) a trajectory over the robot file's [limits]; "
+                    "without it, excesses are warnings on stderr")
     g = sp.add_argument_group("Codourey's controllers (pick-and-place cycle)")
     g.add_argument("--cycle-time", type=float, default=0.8,
                    help=f"cycle time (s), default 0.8; at least {MIN_STEPS_PER_CYCLE} control "
