@@ -17,7 +17,7 @@ from ..runtime import generated_model
 from .ocp import PHASE_INTERVALS, Clearance, LegSolution, sample_solution, solve_leg
 from .path import PlatePath, rating_leg, spline_path
 from .topp import InfeasiblePathError, Profile, topp
-from .trajectory import Trajectory, path_cycle, sample_times
+from .trajectory import DT_MAX, Trajectory, path_cycle, sample_times
 
 #: The models whose CasADi Functions the free-path problem can build, by module name.
 CASADI_MODELS = ("delta_model", "delta_rod_model")
@@ -87,9 +87,11 @@ def casadi_functions(module: str) -> dict:
     return derivatives.casadi_functions(builders[module]())
 
 
-def _free_cycle(model, p, legs, sols) -> Trajectory:
+def free_cycle(model, p, sols, dt_max: float = DT_MAX) -> Trajectory:
+    """The free-path legs ``sols`` one after the other, sampled at <= dt_max; tau from
+    the model's inverse dynamics; an error where fk finds no plate position."""
     total = sum(s.time for s in sols)
-    t = sample_times(total)
+    t = sample_times(total, dt_max)
     first = t <= sols[0].time
     parts = [sample_solution(model, p, sols[0], t[first]),
              sample_solution(model, p, sols[1], t[~first] - sols[0].time)]
@@ -121,5 +123,20 @@ def solve_cycle(setup: CycleSetup, clock=None) -> CycleResult:
                                     setup.max_iter)
                           for c, g, prof in zip((clearance, back), legs, profiles))
     res.timings["free_path_s"] = clock() - t0
-    res.free = _free_cycle(model, p, legs, res.solutions)
+    res.free = free_cycle(model, p, res.solutions)
     return res
+
+
+def free_planner(res: CycleResult, functions: dict):
+    """``plan`` of the free path for ``verify.plant_margin``: the OCP of both legs of
+    ``res`` again, started from its fixed-path profiles, under the limits given."""
+    model = generated_model(res.setup.model)
+    p = res.setup.robot.as_tuple()
+    back = replace(res.clearance, pick=res.clearance.place, place=res.clearance.pick)
+
+    def plan(limits: MotorLimits) -> Trajectory:
+        sols = [solve_leg(functions, model, p, c, g, prof, limits, res.setup.phases,
+                          res.setup.max_iter)
+                for c, g, prof in zip((res.clearance, back), res.legs, res.profiles)]
+        return free_cycle(model, p, sols)
+    return plan

@@ -65,11 +65,11 @@ def sample_leg(model: ModuleType, p, path: PlatePath, prof: Profile, t: np.ndarr
     return x, q, dq * sd[:, None], dq * sdd[:, None] + ddq * (sd ** 2)[:, None]
 
 
-def path_cycle(model: ModuleType, p, legs) -> Trajectory:
+def path_cycle(model: ModuleType, p, legs, dt_max: float = DT_MAX) -> Trajectory:
     """The cycle of ``legs`` [(path, profile), ...], one after the other, sampled at
-    <= DT_MAX; tau from the model's inverse dynamics."""
+    <= dt_max; tau from the model's inverse dynamics."""
     total = sum(prof.time for _, prof in legs)
-    t = sample_times(total)
+    t = sample_times(total, dt_max)
     parts, start = [], 0.0
     for k, (path, prof) in enumerate(legs):
         last = k == len(legs) - 1
