@@ -142,7 +142,7 @@ def solve_leg(functions: dict, model: ModuleType, p, clearance: Clearance,
     for var, val in ((Tn, dur0 / t_ref), (Q, q0.T), (QDn, (qd0 / vref).T),
                      (QDDn, (qdd0 / aref).T)):
         opti.set_initial(var, val)
-    opti.solver("ipopt", {"print_time": False, "expand": False},
+    opti.solver("ipopt", {"print_time": False, "expand": False, "show_eval_warnings": False},
                 {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": 1e-8})
     try:
         sol = opti.solve()
