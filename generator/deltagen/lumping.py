@@ -190,6 +190,26 @@ def update_readme(path, table: str) -> bool:
     return True
 
 
+def cycle_excess(cycle_time: float = FULL_CYCLE_TIME) -> list[str]:
+    """Where each preset's fast cycle exceeds its robot file's [limits] (the rod
+    model's torque and the reference speed): the comparison runs at a deliberately
+    fast pace, and says so rather than pass it off as a cycle the robot can run."""
+    from .limits import load_limits, violations
+    from .params import load_preset, preset_path
+    from .runtime import generated_model
+
+    lumped, rod = generated_model("delta_model"), generated_model("delta_rod_model")
+    lines = []
+    for name in PRESETS:
+        robot = load_preset(name)
+        ref, _ = cycle(lumped, robot, cycle_time)
+        tau = rod.inverse_dynamics(robot.as_tuple(), ref.q, ref.qd, ref.qdd)
+        lines += [f"deltagen: warning: {name}'s {cycle_time} s comparison cycle exceeds its "
+                  f"motor limits: {e.sentence()}"
+                  for e in violations(load_limits(preset_path(name)), ref.t, ref.qd, tau)]
+    return lines
+
+
 def _arguments(ap) -> None:
     ap.add_argument("--update-readme", action="store_true", help="rewrite the table in README.md")
     ap.add_argument("--figure", help="also draw the torque differences into this PNG")
@@ -214,10 +234,13 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args) -> int:
+    import sys
     from pathlib import Path
 
     table = markdown_table(preset_rows())
     print(table)
+    for line in cycle_excess():
+        print(line, file=sys.stderr)
     if args.figure:
         from .cli_checks import png_path
         path = png_path(args.figure, Path(args.figure), "lumping_error.png")
