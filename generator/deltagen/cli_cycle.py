@@ -21,10 +21,13 @@ import numpy as np
 from . import cli_checks
 from .cycle.path import read_path_csv
 from .cycle.solve import CycleSetup, solve_cycle
-from .cycle.summary import active_spans, format_spans, result_json
+from .cycle.summary import active_spans, format_spans, plant_ratios, result_json
 from .limits import load_limits, violations
 from .params import load_robot, preset_path
-from .runtime import check_model_name
+from .runtime import available_models, check_model_name, generated_model
+
+#: The plant a lumped-model plan is re-evaluated on, when it has been emitted.
+ROD_PLANT = "delta_rod_model"
 
 #: Re-evaluated trajectories may exceed a limit by this share (the grid's discretisation).
 TOLERANCE = 0.01
@@ -101,6 +104,11 @@ def _print_human(res, name: str) -> None:
     if res.free is not None:
         print("  free path:")
         print("\n".join(format_spans(active_spans(res.free, lim), res.solutions[0].time)))
+    if res.plant_check:
+        r = res.plant_check["peak_tau_ratio"]
+        print(f"\non the plant {res.plant_check['plant']}: peak |tau| / tau_max " + ", ".join(
+            f"{k.replace('_', ' ')} {v:.4f}" for k, v in r.items())
+            + " (above 1: plan with tau_max / that ratio; see bench/cycle_rod.py)")
     print("\ntimes: " + ", ".join(f"{k} {v:.2f}" for k, v in res.timings.items()))
 
 
@@ -108,6 +116,9 @@ def cmd_cycle(args: argparse.Namespace) -> int:
     setup, name = _setup(args)
     figure = _figure_path(args, name)
     res = solve_cycle(setup, time.perf_counter)
+    if setup.model != ROD_PLANT and ROD_PLANT in available_models():
+        res.plant_check = {"plant": ROD_PLANT,
+                           "peak_tau_ratio": plant_ratios(res, generated_model(ROD_PLANT))}
     for line in _check_limits(res):
         print(line, file=sys.stderr)
     if args.json:

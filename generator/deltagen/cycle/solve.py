@@ -55,6 +55,7 @@ class CycleResult:
     solutions: tuple[LegSolution, ...] = ()
     free: Trajectory | None = None
     timings: dict = field(default_factory=dict)
+    plant_check: dict = field(default_factory=dict)
 
     def path_points(self, per_leg: int = 200) -> np.ndarray:
         """The fixed path of one whole cycle, pick -> place -> pick, (2 per_leg + 1, 3)."""

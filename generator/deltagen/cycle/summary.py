@@ -41,12 +41,26 @@ def active_share(traj: Trajectory, limits: MotorLimits) -> dict[str, float]:
 
 
 def format_spans(spans, legs_time: float) -> list[str]:
-    """One line per span, naming the leg (pick -> place or back)."""
-    lines = []
+    """One line per span, split at the place point (t = legs_time), naming the leg."""
+    parts = []
     for name, a, b in spans:
+        parts += ([(name, a, legs_time), (name, legs_time, b)] if a < legs_time < b
+                  else [(name, a, b)])
+    lines = []
+    for name, a, b in sorted(parts, key=lambda s: (s[1], s[0])):
         leg = "pick -> place" if a < legs_time else "place -> pick"
         lines.append(f"    {name:<6} t = {a:6.3f} .. {b:6.3f} s  ({leg})")
     return lines
+
+
+def plant_ratios(res, plant) -> dict[str, float]:
+    """Peak |tau| / tau_max of both trajectories re-evaluated on ``plant`` (a module)."""
+    from .trajectory import reevaluated
+    from .verify import torque_ratio
+
+    p = res.setup.robot.as_tuple()
+    return {k: torque_ratio(reevaluated(plant, p, tr), res.setup.limits)
+            for k, tr in (("fixed_path", res.fixed), ("free_path", res.free)) if tr is not None}
 
 
 def result_json(res, robot_name: str) -> dict:
@@ -65,6 +79,8 @@ def result_json(res, robot_name: str) -> dict:
            "active_limits": {"fixed_path": active_share(res.fixed, lim),
                              "free_path": active_share(res.free, lim) if res.free else {}},
            "timings_s": res.timings}
+    if res.plant_check:
+        out["plant_check"] = res.plant_check
     if res.solutions:
         out["free_path"]["ipopt"] = [{"status": s.status, "iterations": s.iterations}
                                      for s in res.solutions]

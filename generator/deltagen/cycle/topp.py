@@ -31,6 +31,7 @@ import numpy as np
 from ..limits import MotorLimits
 from .path import PlatePath
 
+
 class InfeasiblePathError(ValueError):
     """No rest-to-rest motion along the path holds the limits."""
 
