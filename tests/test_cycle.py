@@ -27,12 +27,14 @@ LIMIT_SLACK = 0.01          # limits held to 1 % when re-evaluated
 
 
 @pytest.fixture(scope="module")
-def cli_json():
-    """The contract run of the issue, once for the module (about 15 s)."""
+def cli_json(tmp_path_factory):
+    """The contract run of the issue, with a figure into a directory, once for the
+    module (about 15 s)."""
+    folder = tmp_path_factory.mktemp("cycle")
     res = subprocess.run([sys.executable, "-m", "deltagen", "cycle", "--preset", PRESET,
-                          "--payload", str(PAYLOAD), "--json"], capture_output=True,
-                         text=True, check=True)
-    return json.loads(res.stdout), res.stderr
+                          "--payload", str(PAYLOAD), "--json", "--figure", str(folder)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(res.stdout), res.stderr, folder
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +48,7 @@ def _trajectory(block: dict) -> Trajectory:
 
 
 def test_json_is_one_object_with_the_contract_keys(cli_json):
-    out, _ = cli_json
+    out = cli_json[0]
     assert {"robot", "payload_kg", "model", "limits", "path", "fixed_path", "free_path",
             "cycles_per_minute"} <= set(out)
     assert out["robot"] == PRESET and out["payload_kg"] == PAYLOAD and out["model"] == "delta_model"
@@ -60,17 +62,20 @@ def test_json_is_one_object_with_the_contract_keys(cli_json):
         assert out["cycles_per_minute"][key] == pytest.approx(60.0 / block["time_s"])
     x = np.asarray(out["path"]["x"])
     assert np.allclose(x[0], x[-1]) and np.ptp(x[:, 0]) == pytest.approx(0.305)
+    figure = cli_json[2] / f"cycle_{PRESET}.png"
+    assert figure.stat().st_size > 20_000 and list(cli_json[2].iterdir()) == [figure]
+    assert "warning" not in cli_json[1]
 
 
 def test_free_path_is_faster_than_the_fixed_one(cli_json):
-    out, _ = cli_json
+    out = cli_json[0]
     assert out["free_path"]["time_s"] < 0.95 * out["fixed_path"]["time_s"]
     assert all(s["status"] == "Solve_Succeeded" for s in out["free_path"]["ipopt"])
 
 
 @pytest.mark.parametrize("key", ["fixed_path", "free_path"])
 def test_every_returned_trajectory_holds_the_limits_through_the_inverse_dynamics(cli_json, key):
-    out, _ = cli_json
+    out = cli_json[0]
     traj = _trajectory(out[key])
     model = generated_model("delta_model")
     robot = replace(load_robot(preset_path(PRESET)), m_payload=PAYLOAD)

@@ -48,19 +48,34 @@ def _setup(args) -> tuple[CycleSetup, str]:
         check_model_name(args.model)
     except (ValueError, FileNotFoundError) as exc:
         raise ValueError(f"--model = {args.model!r}: {exc}") from None
-    points = read_path_csv(args.path) if args.path else None
+    points = _points(args.path)
     cli_checks.count("--grid", args.grid, 50, 20000)
     return CycleSetup(robot, limits, args.model, points, args.grid), args.robot or args.preset
 
 
 def _figure_path(args, name: str) -> Path | None:
+    """--figure: a .png in an existing folder, or an existing directory (never created)."""
     if args.figure is None:
         return None
-    out = cli_checks.png_path(args.figure, Path(), f"cycle_{Path(name).stem}.png")
+    out = Path(args.figure)
+    if out.is_dir():
+        return out / f"cycle_{Path(name).stem}.png"
+    if out.suffix.lower() != ".png":
+        raise ValueError(f"--figure = {args.figure!r}: must be a .png file or an existing "
+                         "directory")
     if not out.parent.is_dir():
         raise ValueError(f"--figure = {args.figure!r}: folder {out.parent} does not exist "
                          "(give an existing directory or a .png path inside one)")
     return out
+
+
+def _points(text: str | None):
+    if text is None:
+        return None
+    try:
+        return read_path_csv(text)
+    except OSError as exc:
+        raise ValueError(f"--path = {text!r}: cannot read: {exc.strerror}") from None
 
 
 def _check_limits(res) -> list[str]:
@@ -148,4 +163,7 @@ def add_command(sub) -> None:
     sp.add_argument("--grid", type=int, default=1000, help="TOPP grid segments per leg, 1000")
     sp.add_argument("--json", action="store_true", help="one JSON object on stdout")
     sp.add_argument("--figure", help="PNG path, or an existing directory for cycle_ROBOT.png")
+    sp.epilog = ("exit codes: 0 success (an excess of the limits beyond 1 % after "
+                 "re-evaluation is a warning on stderr); 2 a bad option, robot file or path, "
+                 "missing [limits], or limits that no motion along the path can hold")
     sp.set_defaults(func=cmd_cycle)
