@@ -210,3 +210,29 @@ def test_simulate_reports_an_infeasible_cycle_and_strict_refuses_it():
     slow = subprocess.run(args[:8] + ["--cycle-time", "3.0", "--cycles", "1", "--controller",
                                       "ff-dyn", "--strict"], capture_output=True, text=True)
     assert slow.returncode == 0 and "exceeds" not in slow.stderr, slow.stderr
+
+
+def test_task_space_runs_are_checked_against_the_limits():
+    from deltagen.control import feasibility
+    from deltagen.control.experiments import thesis_sim
+    from deltagen.control.task_space import TaskCase, simulate
+
+    robot = load_robot(preset_path(PRESET))
+    sim = thesis_sim(robot, duration=0.3)
+    res = simulate(sim, [TaskCase("p-cart")])
+    qd_peak = np.nanmax(np.abs(np.gradient(res.q[0], res.t, axis=0)), axis=0)
+    roomy = MotorLimits((1e4,) * 3, tuple(2.0 * qd_peak), "test")
+    assert feasibility.task_excess(res, roomy) == []
+    slow = replace(roomy, qd_max=tuple(0.5 * qd_peak))
+    lines = feasibility.task_excess(res, slow)
+    assert lines and all("task-space case p-cart" in line and "over qd_max" in line
+                         for line in lines)
+
+
+def test_lumping_names_the_presets_whose_comparison_cycle_exceeds_their_limits():
+    from deltagen.lumping import cycle_excess
+
+    fast = cycle_excess(0.5)
+    assert any(line.startswith("deltagen: warning: autonox_rl5's 0.5 s comparison cycle")
+               and "|tau_1|" in line for line in fast)
+    assert cycle_excess(20.0) == []
