@@ -79,9 +79,12 @@ def _points(text: str | None):
 
 
 def _check_limits(res) -> list[str]:
-    """Warnings for any trajectory over a limit by more than TOLERANCE."""
+    """Warnings for any trajectory over a limit by more than TOLERANCE, and for an
+    IPOPT run that did not converge."""
     lim = res.setup.limits
-    lines = []
+    lines = [f"deltagen: warning: the free-path optimisation of leg {k + 1} ended with "
+             f"{s.status} after {s.iterations} iterations: its trajectory is not an optimum"
+             for k, s in enumerate(res.solutions) if s.status != "Solve_Succeeded"]
     for label, tr in (("fixed-path", res.fixed), ("free-path", res.free)):
         if tr is None:
             continue

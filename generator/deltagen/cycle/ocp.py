@@ -89,13 +89,46 @@ def _phase_guess(model, p, path: PlatePath, prof: Profile, splits, counts):
     return np.diff(t_split), q, qd, qdd[:-1]
 
 
+def _dynamics(opti, inv_dyn, pv, states, hh, limits: MotorLimits) -> None:
+    """Exact integration of the piecewise-constant q-ddot, |tau| <= tau_max at the start,
+    middle and end of every interval, |q-dot| <= qd_max at every node."""
+    Q, QD, QDD, QDn = states
+    n = QDD.shape[1]
+    vref = ca.repmat(ca.DM(limits.qd_max), 1, n)
+    opti.subject_to(Q[:, 1:] == Q[:, :-1] + hh * QD[:, :-1] + 0.5 * hh ** 2 * QDD)
+    opti.subject_to(QDn[:, 1:] == QDn[:, :-1] + hh * QDD / vref)
+    tscale = ca.repmat(ca.DM(1.0 / np.asarray(limits.tau_max)), 1, n)
+    mapped = inv_dyn.map(n)
+    for qa, qda in ((Q[:, :-1], QD[:, :-1]), (Q[:, 1:], QD[:, 1:]),
+                    (Q[:, :-1] + 0.5 * hh * QD[:, :-1] + 0.125 * hh ** 2 * QDD,
+                     QD[:, :-1] + 0.5 * hh * QDD)):
+        opti.subject_to(opti.bounded(-1.0, tscale * mapped(pv, qa, qda, QDD)[0], 1.0))
+    opti.subject_to(opti.bounded(-1.0, QDn, 1.0))
+
+
+def _clearance_rule(opti, fk, pv, Q, clearance: Clearance, counts) -> None:
+    """The three phases' rules on the plate at every node (module doc), and the box
+    d in [-L/2, 1.5 L], h in [-H, L] around the line."""
+    w, nrm, length = clearance.frame()
+    r_c, height = clearance.corner, clearance.height
+    n = Q.shape[1]
+    x = fk.map(n)(pv, Q)[0] - ca.repmat(ca.DM(clearance.pick), 1, n)
+    d, up = ca.mtimes(ca.DM(w).T, x), ca.mtimes(ca.DM(nrm).T, x)
+    k1, k2 = counts[0], counts[0] + counts[1]
+    opti.subject_to(d[:k1 + 1] <= r_c)
+    opti.subject_to(d[k1] == r_c)
+    opti.subject_to(up[k1:k2 + 1] >= height)
+    opti.subject_to(d[k2] == length - r_c)
+    opti.subject_to(d[k2:] >= length - r_c)
+    opti.subject_to(opti.bounded(-length / 2, d, 1.5 * length))
+    opti.subject_to(opti.bounded(-height, up, length))
+
+
 def solve_leg(functions: dict, model: ModuleType, p, clearance: Clearance,
               path: PlatePath, prof: Profile, limits: MotorLimits,
               counts=PHASE_INTERVALS, max_iter: int = 200) -> LegSolution:
     """The OCP of the module doc for one leg, started from the fixed-path optimum
     ``prof`` along ``path`` (which must run from clearance.pick to clearance.place)."""
-    w, nrm, length = clearance.frame()
-    r_c, height = clearance.corner, clearance.height
     splits = (path.breaks[2], path.breaks[-3]) if len(path.pieces) == 5 else \
         _clearance_splits(model, p, path, clearance)
     dur0, q0, qd0, qdd0 = _phase_guess(model, p, path, prof, splits, counts)
@@ -111,30 +144,12 @@ def solve_leg(functions: dict, model: ModuleType, p, clearance: Clearance,
     QD, QDD = ca.repmat(ca.DM(vref), 1, n + 1) * QDn, ca.repmat(ca.DM(aref), 1, n) * QDDn
     h = ca.vertcat(*[T[k] / counts[k] * ca.DM.ones(counts[k]) for k in range(3)]).T
     hh = ca.repmat(h, 3, 1)
-    opti.subject_to(Q[:, 1:] == Q[:, :-1] + hh * QD[:, :-1] + 0.5 * hh ** 2 * QDD)
-    opti.subject_to(QDn[:, 1:] == QDn[:, :-1] + hh * QDD / ca.repmat(ca.DM(vref), 1, n))
     pv = ca.DM(p)
-    inv_dyn = functions["inverse_dynamics"].map(n)
-    tscale = ca.repmat(ca.DM(1.0 / np.asarray(limits.tau_max)), 1, n)
-    for qa, qda in ((Q[:, :-1], QD[:, :-1]), (Q[:, 1:], QD[:, 1:]),
-                    (Q[:, :-1] + 0.5 * hh * QD[:, :-1] + 0.125 * hh ** 2 * QDD,
-                     QD[:, :-1] + 0.5 * hh * QDD)):
-        tau = inv_dyn(pv, qa, qda, QDD)[0]
-        opti.subject_to(opti.bounded(-1.0, tscale * tau, 1.0))
-    opti.subject_to(opti.bounded(-1.0, QDn, 1.0))
+    _dynamics(opti, functions["inverse_dynamics"], pv, (Q, QD, QDD, QDn), hh, limits)
     spread = np.ptp(q0, axis=0) + 0.5
     opti.subject_to(opti.bounded(np.min(q0, 0)[:, None] - spread[:, None], Q,
                                  np.max(q0, 0)[:, None] + spread[:, None]))
-    x = functions["fk"].map(n + 1)(pv, Q)[0] - ca.repmat(ca.DM(clearance.pick), 1, n + 1)
-    d, up = ca.mtimes(ca.DM(w).T, x), ca.mtimes(ca.DM(nrm).T, x)
-    k1, k2 = counts[0], counts[0] + counts[1]
-    opti.subject_to(d[:k1 + 1] <= r_c)
-    opti.subject_to(d[k1] == r_c)
-    opti.subject_to(up[k1:k2 + 1] >= height)
-    opti.subject_to(d[k2] == length - r_c)
-    opti.subject_to(d[k2:] >= length - r_c)
-    opti.subject_to(opti.bounded(-length / 2, d, 1.5 * length))
-    opti.subject_to(opti.bounded(-height, up, length))
+    _clearance_rule(opti, functions["fk"], pv, Q, clearance, counts)
     opti.subject_to(Q[:, 0] == q0[0])
     opti.subject_to(Q[:, n] == q0[-1])
     opti.subject_to(QDn[:, 0] == 0)
@@ -155,8 +170,8 @@ def solve_leg(functions: dict, model: ModuleType, p, clearance: Clearance,
     durations = t_ref * np.asarray(get(Tn)).reshape(3)
     hs = np.concatenate([np.full(c, durations[k] / c) for k, c in enumerate(counts)])
     return LegSolution(durations, np.concatenate([[0.0], np.cumsum(hs)]),
-                       np.asarray(get(Q)).T, vref * np.asarray(get(QDn)).T, aref * np.asarray(get(QDDn)).T,
-                       str(stats["return_status"]), int(stats["iter_count"]))
+                       np.asarray(get(Q)).T, vref * np.asarray(get(QDn)).T,
+                       aref * np.asarray(get(QDDn)).T, str(stats["return_status"]), int(stats["iter_count"]))
 
 
 def _clearance_splits(model, p, path: PlatePath, clearance: Clearance):
