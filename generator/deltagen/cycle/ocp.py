@@ -19,8 +19,9 @@ Function, derivatives by CasADi's AD) is held to |tau_j| <= tau_max_j at the
 start, middle and end of every interval, |qd_j| <= qd_max_j at every node, and
 q_0 = ik(P), q_N = ik(Q), qd_0 = qd_N = 0.  Objective: T_1 + T_2 + T_3.
 The start is the fixed-path optimum, resampled.  IPOPT runs with exact constraint
-Jacobians and a limited-memory (L-BFGS) Hessian: on the RL5 the same optimum (to
-1e-6) in half the time of the exact Hessian.
+Jacobians and a limited-memory (L-BFGS) Hessian (on the RL5 the same optimum, to
+1e-6, in half the time of the exact Hessian); where that does not converge within
+``max_iter`` iterations, the exact Hessian goes on from its last iterate.
 """
 
 from __future__ import annotations
@@ -159,19 +160,32 @@ def solve_leg(functions: dict, model: ModuleType, p, clearance: Clearance,
     for var, val in ((Tn, dur0 / t_ref), (Q, q0.T), (QDn, (qd0 / vref).T),
                      (QDDn, (qdd0 / aref).T)):
         opti.set_initial(var, val)
-    opti.solver("ipopt", {"print_time": False, "expand": False, "show_eval_warnings": False},
-                {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": 1e-8,
-                 "hessian_approximation": "limited-memory"})
-    try:
-        sol = opti.solve()
-        get, stats = sol.value, sol.stats()
-    except RuntimeError:
-        get, stats = opti.debug.value, opti.debug.stats()
+    iterations = 0
+    for hessian in ("limited-memory", "exact"):
+        opti.solver("ipopt", {"print_time": False, "expand": False, "show_eval_warnings": False},
+                    {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": 1e-8,
+                     "hessian_approximation": hessian})
+        get, stats = _solve(opti)
+        iterations += int(stats["iter_count"])
+        if stats["return_status"] == "Solve_Succeeded":
+            break
+        for var in (Tn, Q, QDn, QDDn):   # go on from there with the exact Hessian
+            opti.set_initial(var, get(var))
     durations = t_ref * np.asarray(get(Tn)).reshape(3)
     hs = np.concatenate([np.full(c, durations[k] / c) for k, c in enumerate(counts)])
     return LegSolution(durations, np.concatenate([[0.0], np.cumsum(hs)]),
                        np.asarray(get(Q)).T, vref * np.asarray(get(QDn)).T,
-                       aref * np.asarray(get(QDDn)).T, str(stats["return_status"]), int(stats["iter_count"]))
+                       aref * np.asarray(get(QDDn)).T, str(stats["return_status"]), iterations)
+
+
+def _solve(opti):
+    """(value getter, stats) of IPOPT's result; a run that ends without converging
+    raises in CasADi, and its last iterate and status are returned instead."""
+    try:
+        sol = opti.solve()
+        return sol.value, sol.stats()
+    except RuntimeError:
+        return opti.debug.value, opti.debug.stats()
 
 
 def _clearance_splits(model, p, path: PlatePath, clearance: Clearance):
