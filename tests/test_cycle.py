@@ -198,18 +198,22 @@ def test_missing_or_bad_limits_are_named(tmp_path):
     assert res.returncode == 2 and "tau_max" in res.stderr and "qd_max" in res.stderr
 
 
-def test_simulate_reports_an_infeasible_cycle_and_strict_refuses_it():
-    args = [sys.executable, "-m", "deltagen", "simulate", "--preset", PRESET,
-            "--rate", "250", "--cycle-time", "0.4", "--cycles", "1", "--controller", "pd"]
-    warn = subprocess.run(args, capture_output=True, text=True, check=True)
-    assert "reference trajectory exceeds the motor limits: |tau_1|" in warn.stderr
-    assert "controller pd" in warn.stderr and "over tau_max = 240" in warn.stderr
-    strict = subprocess.run(args + ["--strict"], capture_output=True, text=True)
-    assert strict.returncode == 1 and "refused (--strict)" in strict.stderr
-    assert "| pd |" not in strict.stdout
-    slow = subprocess.run(args[:8] + ["--cycle-time", "3.0", "--cycles", "1", "--controller",
-                                      "ff-dyn", "--strict"], capture_output=True, text=True)
-    assert slow.returncode == 0 and "exceeds" not in slow.stderr, slow.stderr
+def test_simulate_reports_an_infeasible_cycle_and_strict_refuses_it(capsys):
+    from deltagen.cli import main
+
+    args = ["simulate", "--preset", PRESET, "--rate", "250", "--cycle-time", "0.4",
+            "--cycles", "1", "--controller", "pd"]
+    assert main(args) == 0
+    warn = capsys.readouterr()
+    assert "reference trajectory exceeds the motor limits: |tau_1|" in warn.err
+    assert "controller pd" in warn.err and "over tau_max = 240" in warn.err
+    assert main(args + ["--strict"]) == 1
+    strict = capsys.readouterr()
+    assert "refused (--strict)" in strict.err and "| pd |" not in strict.out
+    slow = args[:5] + ["--cycle-time", "3.0", "--cycles", "1", "--controller", "ff-dyn",
+                       "--strict"]
+    assert main(slow) == 0
+    assert "exceeds" not in capsys.readouterr().err
 
 
 def test_task_space_runs_are_checked_against_the_limits():
@@ -235,4 +239,7 @@ def test_lumping_names_the_presets_whose_comparison_cycle_exceeds_their_limits()
     fast = cycle_excess(0.5)
     assert any(line.startswith("deltagen: warning: autonox_rl5's 0.5 s comparison cycle")
                and "|tau_1|" in line for line in fast)
-    assert cycle_excess(20.0) == []
+    assert any(line.startswith("deltagen: warning: hobby_delta's") and "|qd_1|" in line
+               for line in fast)
+    # the IRB 360-like preset's 150 N m and 10.5 rad/s hold that cycle
+    assert not any("irb360_like" in line for line in fast)
