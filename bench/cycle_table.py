@@ -33,7 +33,7 @@ def main() -> int:
             res = solve_cycle(CycleSetup(replace(robot, m_payload=kg), limits), time.perf_counter)
             fx, fr = res.fixed.time, res.free.time
             status = "" if all(s.status == "Solve_Succeeded" for s in res.solutions) else " (!)"
-            print(f"| {name}{' (scale %.2f)' % res.scale if res.scale < 1 else ''} | {kg:g} | "
+            print(f"| {name}{' (cycle x %.2f)' % res.scale if res.scale < 1 else ''} | {kg:g} | "
                   f"{fx:.4f} | {60 / fx:.1f} | {fr:.4f}{status} | {60 / fr:.1f} | "
                   f"{100 * (1 - fr / fx):.1f} % | {_active(res.fixed, limits)} | "
                   f"{_active(res.free, limits)} | {res.timings['fixed_path_s']:.2f} | "
