@@ -243,3 +243,17 @@ def test_lumping_names_the_presets_whose_comparison_cycle_exceeds_their_limits()
                for line in fast)
     # the IRB 360-like preset's 150 N m and 10.5 rad/s hold that cycle
     assert not any("irb360_like" in line for line in fast)
+
+
+def test_clearance_rule_holds_on_the_rating_path_and_not_on_a_low_hop(setup):
+    from deltagen.cycle.ocp import clearance_shortfall
+
+    model = generated_model(setup.model)
+    leg, clearance, _ = S.cycle_legs(model, setup)
+    on_leg = leg.evaluate(np.linspace(0.0, leg.length, 4001))[0]
+    assert clearance_shortfall(clearance, on_leg) == (0.0, pytest.approx(np.nan, nan_ok=True))
+    hop = on_leg.copy()
+    hop[:, 2] = clearance.pick[2] + 0.5 * (hop[:, 2] - clearance.pick[2])   # half as high
+    short, d = clearance_shortfall(clearance, hop)
+    assert short == pytest.approx(clearance.height / 2, rel=1e-6)
+    assert clearance.corner <= d <= 0.305 - clearance.corner

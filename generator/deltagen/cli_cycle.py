@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import cli_checks
+from .cycle.ocp import clearance_shortfall
 from .cycle.path import read_path_csv
 from .cycle.solve import CycleSetup, solve_cycle
 from .cycle.summary import active_spans, format_spans, plant_ratios, result_json
@@ -85,6 +86,12 @@ def _check_limits(res) -> list[str]:
     lines = [f"deltagen: warning: the free-path optimisation of leg {k + 1} ended with "
              f"{s.status} after {s.iterations} iterations: its trajectory is not an optimum"
              for k, s in enumerate(res.solutions) if s.status != "Solve_Succeeded"]
+    short, d = clearance_shortfall(res.clearance, res.fixed.x)
+    if short > 0.0:
+        lines.append(f"deltagen: note: the fixed path comes {1e3 * short:.1f} mm below the "
+                     f"{1e3 * res.clearance.height:.0f} mm clearance {1e3 * d:.1f} mm along the "
+                     "pick-place line, where the free path must keep it: the free path can "
+                     "be the slower one")
     for label, tr in (("fixed-path", res.fixed), ("free-path", res.free)):
         if tr is None:
             continue
@@ -93,7 +100,7 @@ def _check_limits(res) -> list[str]:
     return lines
 
 
-def _print_human(res, name: str) -> None:
+def _print_human(res, name: str, path_file: str | None) -> None:
     s, lim = res.setup, res.setup.limits
     print(f"robot: {name}, payload {s.robot.m_payload:g} kg, model {s.model}")
     print(f"limits: tau_max {', '.join(f'{v:g}' for v in lim.tau_max)} N m, qd_max "
@@ -104,7 +111,8 @@ def _print_human(res, name: str) -> None:
               f" / {1e3 * c.height:.1f} mm (scale {res.scale:.3f}), corners r = "
               f"{1e3 * c.corner:.2f} mm, pick {np.round(1e3 * c.pick, 1).tolist()} mm")
     else:
-        print(f"path: {len(s.points)} plate points of {s.model} (spline), there and back")
+        print(f"path: {len(s.points)} plate points from {path_file} (cubic spline), "
+              "there and back")
     legs = [p.time for p in res.profiles]
     print(f"\n{'':<12}{'cycle (s)':>10}{'cycles/min':>12}{'pick->place':>13}{'place->pick':>13}")
     print(f"{'fixed path':<12}{res.fixed.time:>10.4f}{60 / res.fixed.time:>12.1f}"
@@ -112,8 +120,9 @@ def _print_human(res, name: str) -> None:
     if res.free is not None:
         fl = [x.time for x in res.solutions]
         gain = 100 * (1 - res.free.time / res.fixed.time)
+        word = "faster" if gain >= 0 else "slower"
         print(f"{'free path':<12}{res.free.time:>10.4f}{60 / res.free.time:>12.1f}"
-              f"{fl[0]:>13.4f}{fl[1]:>13.4f}   ({gain:.1f} % faster)")
+              f"{fl[0]:>13.4f}{fl[1]:>13.4f}   ({abs(gain):.1f} % {word})")
         print("IPOPT: " + ", ".join(f"{x.status} in {x.iterations} iterations"
                                     for x in res.solutions))
     print("\nactive limits (|value| >= 99 % of the limit):")
@@ -142,7 +151,7 @@ def cmd_cycle(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result_json(res, name)))
     else:
-        _print_human(res, name)
+        _print_human(res, name, args.path)
     if figure is not None:
         from .cycle.figures import cycle_figure
 

@@ -62,6 +62,20 @@ class Clearance:
         return w, n / np.linalg.norm(n), length
 
 
+def clearance_shortfall(clearance: Clearance, x: np.ndarray) -> tuple[float, float]:
+    """(shortfall, d): how far (m) the plate points x (N, 3) come below the clearance
+    height where the rule applies, and the progress d (m) where they come lowest;
+    (0, nan) when they keep it."""
+    w, n, length = clearance.frame()
+    rel = np.asarray(x) - clearance.pick
+    d, h = rel @ w, rel @ n
+    inside = (d >= clearance.corner) & (d <= length - clearance.corner)
+    if not np.any(inside) or np.min(h[inside]) >= clearance.height - 1e-9:
+        return 0.0, float("nan")
+    k = int(np.argmin(np.where(inside, h, np.inf)))
+    return float(clearance.height - h[k]), float(d[k])
+
+
 @dataclass(frozen=True)
 class LegSolution:
     """One leg: phase durations (3,), node times t (N+1,), q, qd (N+1, 3), qdd (N, 3),
