@@ -257,3 +257,13 @@ def test_clearance_rule_holds_on_the_rating_path_and_not_on_a_low_hop(setup):
     short, d = clearance_shortfall(clearance, hop)
     assert short == pytest.approx(clearance.height / 2, rel=1e-6)
     assert clearance.corner <= d <= 0.305 - clearance.corner
+
+
+def test_figure_animation_warns_and_strict_refuses_the_fast_cycle(tmp_path, capsys):
+    from deltagen.cli import main
+
+    gif = tmp_path / "a.gif"
+    assert main(["figure", "animation", "--out", str(gif), "--strict"]) == 1
+    err = capsys.readouterr().err
+    assert "refused (--strict): the reference trajectory exceeds the motor limits: |tau_1|" in err
+    assert not gif.exists()

@@ -219,6 +219,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 1 if _report(excess) and args.strict else 0
 
 
+def _animation_excess(robot: RobotParams, limits) -> list[str]:
+    """The animated cycle (lumping's fast cycle, lumped model) against the limits."""
+    if limits is None:
+        return []
+    from .lumping import cycle
+    from .runtime import generated_model
+
+    lumped = generated_model("delta_model")
+    ref, _ = cycle(lumped, robot)
+    return feasibility.reference_excess(lumped, robot.as_tuple(), ref, limits)
+
+
 def cmd_figure(args: argparse.Namespace) -> int:
     from .control import figures
 
@@ -230,7 +242,12 @@ def cmd_figure(args: argparse.Namespace) -> int:
 
         default = f"pick_and_place_{name}.gif"
         gif = gif_path(args.out, FIGURES_DIR / default, default)
+        excess = _animation_excess(robot, _limits(args))
+        if args.strict and excess:
+            return int(_report([e.replace("warning:", "refused (--strict):", 1)
+                                for e in excess]))
         print(f"wrote {cycle_animation(robot, name, gif)}")
+        _report(excess)
         return 0
     out = checks.png_path(args.out, FIGURES_DIR / f"{args.kind}_{name}.png",
                           f"{args.kind}_{name}.png")
