@@ -244,3 +244,18 @@ def test_cli_figure_out_directory_grid_bound_and_robot_without_disc(tmp_path, ca
     tight.write_text("[params]\n" + "".join(f"{k} = {v!r}\n" for k, v in values.items()))
     assert main(["figure", "mass-matrix", "--robot", str(tight), "--out", str(tmp_path)]) == 2
     assert "the workspace probe found no disc" in _one_line_error(capsys)
+
+
+def test_a_controller_runs_the_same_whichever_others_run_beside_it(short_run):
+    """Each controller alone gives, bit for bit, its row of the four-controller batch
+    (noise 2 µrad: the plant's noise used to be drawn jointly for the batch, so a
+    controller's noise depended on how many ran beside it)."""
+    setup = short_run.setup
+    for b, kind in enumerate(setup.kinds):
+        alone = run_tracking(replace(setup, kinds=(kind,)), SHORT_MOVE)
+        for name in ("q", "tau", "q_meas", "tau_applied"):
+            np.testing.assert_array_equal(getattr(alone, name)[0], getattr(short_run, name)[b],
+                                          err_msg=f"{kind}: {name}")
+        assert alone.table[0] == short_run.table[b]
+    pair = run_tracking(replace(setup, kinds=("ff-dyn-shift", "pd")), SHORT_MOVE)
+    np.testing.assert_array_equal(pair.q[1], short_run.q[0])

@@ -46,6 +46,10 @@ class TrackingSetup:
     cycle_time: pick-and-place cycle (s); cycles: how many to run.
     plant_model: generated module of the plant ('' picks ``default_plant_model``).
     phase_shift: advance of ``ff-dyn-shift`` (s); None: the motor lag T_m (Codourey).
+
+    Every controller of ``kinds`` sees the same measurement noise (the plant
+    runs with ``common_noise``): a controller's results are the same, bit for
+    bit, whichever other controllers run beside it.
     """
 
     robot: RobotParams
@@ -149,7 +153,8 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
                             joint_reference(ctrl_model, p_ctrl, traj, t + shift))
     bank = CodoureyBank(ctrl_model, p_ctrl, configs, constant_inertia(ctrl_model, p_ctrl, refs.now))
     b = len(configs)
-    plant = Plant(plant_model, p_plant, setup.plant, np.repeat(refs.now.q[:1], b, 0), np.zeros((b, 3)))
+    plant = Plant(plant_model, p_plant, replace(setup.plant, common_noise=True),
+                  np.repeat(refs.now.q[:1], b, 0), np.zeros((b, 3)))
     plant.hold_torque()
     q_log, tau_log, qm_log, qdm_log = (np.empty((b, n + 1, 3)) for _ in range(4))
     q_log[:, 0] = plant.q

@@ -14,7 +14,9 @@ the command held (zero-order hold):
 
 The measurement is q quantised to the encoder resolution 2 pi / counts, plus
 seeded Gaussian noise; the velocity the controller sees is the backward
-difference of two successive measurements.
+difference of two successive measurements.  With ``common_noise`` every batch
+row gets the same noise draws (common random numbers), so the run of one row
+does not depend on how many rows run beside it, nor on which.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ class PlantConfig:
     encoder_counts: counts per joint revolution (0: no quantisation).
     noise_std: standard deviation of the position noise (rad).
     seed: seed of the noise generator.
+    common_noise: every batch row gets the same noise draws (otherwise each row
+      its own, drawn jointly, so that row b's noise depends on the batch size).
     """
 
     dt: float = 1e-3
@@ -54,6 +58,7 @@ class PlantConfig:
     encoder_counts: int = 2 ** 20
     noise_std: float = 0.0
     seed: int = 20261213
+    common_noise: bool = False
 
     def __post_init__(self) -> None:
         check_positive(self, "dt", unit="s")
@@ -126,7 +131,8 @@ class Plant:
         difference of two successive measurements over dt."""
         q_meas = self._quantise(self.q)
         if self.config.noise_std > 0.0:
-            q_meas = q_meas + self.rng.normal(0.0, self.config.noise_std, size=q_meas.shape)
+            shape = q_meas.shape[-1:] if self.config.common_noise else q_meas.shape
+            q_meas = q_meas + self.rng.normal(0.0, self.config.noise_std, size=shape)
         qd_meas = (q_meas - self._prev_meas) / self.config.dt
         self._prev_meas = q_meas
         return q_meas, qd_meas
