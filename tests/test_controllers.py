@@ -232,7 +232,8 @@ def test_cli_figure_out_directory_grid_bound_and_robot_without_disc(tmp_path, ca
     written = tmp_path / "mass-matrix_autonox_rl5.png"
     assert f"wrote {written}\n" in capsys.readouterr().out and written.is_file()
     assert main(["figure", "mass-matrix", "--grid", "8", "--out", str(tmp_path / "m")]) == 2
-    assert "must be a .png file or an existing directory" in _one_line_error(capsys)
+    assert ("no such directory (deltagen creates none: make it first) and not a file name "
+            "ending in .png") in _one_line_error(capsys)
     assert not (tmp_path / "m.png").exists()
     for grid in ("100000", "1"):
         assert main(["figure", "mass-matrix", "--grid", grid, "--out", str(tmp_path)]) == 2

@@ -1,4 +1,4 @@
-"""Command line of deltagen: generate, check, presets, workspace, report, simulate, figure, bench.
+"""Command line of deltagen: every command of ``deltagen --help``, one module each group.
 
 Exit codes: 0 success, 1 a check failed (or a simulated closed loop
 diverged), 2 a user error (bad robot file, unknown preset or model, an option
@@ -19,6 +19,9 @@ from .control.plant import DivergedError
 from .params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
                      RobotParams, load_preset, load_robot)
 
+DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emitted as C99 and "
+               "NumPy kernels, and the tools around them. `deltagen COMMAND --help` for "
+               "each command.")
 DEFAULT_PRESET = "autonox_rl5"
 REPO_DIR = Path(__file__).resolve().parents[2]
 SELF_CHECK_LIMIT = 1e-6
@@ -140,13 +143,28 @@ _COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_tools", "d
                                      "lumping")
 
 
-def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="deltagen", description=__doc__.splitlines()[0])
+def _build() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
+    """The parser and its subcommands' parsers by name."""
+    ap = argparse.ArgumentParser(prog="deltagen", description=DESCRIPTION,
+                                 epilog=cli_checks.OUTPUT_RULE)
     sub = ap.add_subparsers(dest="command", required=True)
     _add_core_commands(sub)
     for name in _COMMAND_MODULES:
         importlib.import_module(f"deltagen.{name}").add_command(sub)
-    return ap
+    return ap, sub.choices
+
+
+def parser() -> argparse.ArgumentParser:
+    return _build()[0]
+
+
+def given_options(argv: list[str], args: argparse.Namespace) -> frozenset[str]:
+    """The destinations of the options on the command line ``argv`` (parsed into
+    ``args``): parsed once more with every default of the command suppressed."""
+    ap, commands = _build()
+    for action in commands[args.command]._actions:  # argparse lists them nowhere public
+        action.default = argparse.SUPPRESS
+    return frozenset(vars(ap.parse_args(argv))) - {"command", "func"}
 
 
 def _print_implausible(message, category, filename, lineno, file=None, line=None):
@@ -162,9 +180,12 @@ _SHOW_WARNING = warnings.showwarning
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser().parse_args(argv)
+    args.given = given_options(argv, args)
     try:
         cli_checks.nonempty(args)
+        cli_checks.exclusive(args, ("robot", "preset"), "a robot comes from a file or a preset")
         cli_checks.magnitudes(args)
         with warnings.catch_warnings():  # every command that loads a robot prints them
             warnings.simplefilter("always", ImplausibleParameterWarning)

@@ -85,6 +85,30 @@ def model_names(option: str, text: str, known) -> tuple[str, ...]:
     return models
 
 
+def flag(dest: str) -> str:
+    """The command-line spelling of the option stored as ``dest``."""
+    return "--" + dest.replace("_", "-")
+
+
+def given(args) -> frozenset[str]:
+    """The options given on the command line (``cli.given_options``), by destination."""
+    return getattr(args, "given", frozenset())
+
+
+def exclusive(args, dests: tuple[str, ...], why: str) -> None:
+    """At most one of the options ``dests`` given."""
+    both = [flag(d) for d in dests if d in given(args)]
+    if len(both) > 1:
+        raise ValueError(f"{' and '.join(both)} both given: {why}; give one")
+
+
+def unused(args, dests, why: str) -> None:
+    """None of the options ``dests`` given: ``why`` says why they would change nothing."""
+    named = [flag(d) for d in dests if d in given(args)]
+    if named:
+        raise ValueError(f"{', '.join(named)}: {why}")
+
+
 def nonempty(args) -> None:
     """No option of ``NONEMPTY`` given as an empty string."""
     for name in NONEMPTY:
@@ -92,14 +116,53 @@ def nonempty(args) -> None:
             raise ValueError(f"--{name} = '': empty; give a value or leave the option out")
 
 
-def png_path(out: str | None, default: Path, default_name: str) -> Path:
-    """Where a figure goes: ``default`` without --out, inside --out when it is a
-    directory, else --out itself, which must end in .png."""
+#: The folder every command writes into without --out (in the current directory).
+DEFAULT_OUT = "deltagen-out"
+OUTPUT_RULE = (f"Output: without --out a command writes into ./{DEFAULT_OUT}/ (created in the "
+               "current directory when missing, the only folder deltagen creates); --out is "
+               "a file (a path with a suffix, in an existing folder) or an existing directory, "
+               "into which the command writes its default file names. See docs/cli.md.")
+
+
+def _default_dir() -> Path:
+    path = Path(DEFAULT_OUT)
+    path.mkdir(exist_ok=True)
+    return path
+
+
+def out_file(option: str, out: str | None, default_name: str, suffixes: tuple[str, ...]
+             ) -> Path:
+    """Where a command that writes one file (``default_name``) puts it: ./deltagen-out/
+    without ``out``, inside ``out`` when it is a directory, else ``out`` itself, a
+    file name ending in one of ``suffixes`` in an existing folder."""
     if out is None:
-        return default
+        return _default_dir() / default_name
     path = Path(out)
     if path.is_dir():
         return path / default_name
-    if path.suffix.lower() != ".png":
-        raise ValueError(f"--out = {out!r}: must be a .png file or an existing directory")
+    ends = " or ".join(suffixes)
+    if not path.suffix:
+        raise ValueError(f"{option} = {out!r}: no such directory (deltagen creates none: "
+                         f"make it first) and not a file name ending in {ends}")
+    if path.suffix.lower() not in suffixes:
+        raise ValueError(f"{option} = {out!r}: must be a file ending in {ends} or an "
+                         "existing directory")
+    if not path.parent.is_dir():
+        raise ValueError(f"{option} = {out!r}: folder {str(path.parent)!r} does not exist "
+                         "(deltagen creates none: make it first)")
     return path
+
+
+def out_dir(option: str, out: str | None, what: str) -> Path:
+    """Where a command that writes several files (``what``) puts them: ./deltagen-out/
+    without ``out``, else ``out``, an existing directory."""
+    if out is None:
+        return _default_dir()
+    path = Path(out)
+    if path.is_dir():
+        return path
+    if path.suffix:
+        raise ValueError(f"{option} = {out!r}: this command writes {what}, so --out must be "
+                         "an existing directory, not a file name")
+    raise ValueError(f"{option} = {out!r}: no such directory (deltagen creates none: make "
+                     "it first)")

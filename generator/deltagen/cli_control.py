@@ -1,4 +1,4 @@
-"""Commands ``deltagen simulate`` and ``deltagen figure`` (issue 4, control).
+"""Commands ``deltagen simulate`` and ``deltagen figure`` (control).
 
 ``simulate`` runs Codourey's controllers on the pick-and-place cycle and/or
 the thesis's task-space laws on a conveyor target and prints the error
@@ -20,11 +20,9 @@ from .control.experiments import (MIN_STEPS_PER_CYCLE, TrackingSetup, default_pl
 from .control.plant import PlantConfig
 from .control.robustness import compare, format_rows, sweep_cases
 from .control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
-from .params import PARAM_NAMES, RobotParams, load_preset, load_robot
+from .params import PARAM_NAMES, RobotDescriptionError, RobotParams, load_preset, load_robot
 from .runtime import check_model_name
 
-REPO_DIR = Path(__file__).resolve().parents[2]
-FIGURES_DIR = REPO_DIR / "docs" / "figures"
 FIGURES = ("mass-matrix", "tracking", "robustness")
 EXIT_CODES = ("exit codes: 0 success; 1 a closed loop of Codourey's controllers diverged (one "
               "line says when and which controller; the task-space laws list a diverged "
@@ -42,29 +40,62 @@ def _triple(text: str, what: str) -> tuple[float, float, float]:
 
 
 def _scaled_robot(robot: RobotParams, spec: str) -> RobotParams:
-    """The robot with fields scaled: spec 'l_a=1.08,l_b=0.95' (factors)."""
+    """The robot with fields scaled: spec 'l_a=1.08,l_b=0.95' (factors, each finite
+    and > 0, each field once, none that is 0 on this robot: a factor of 0 m is 0)."""
     if not spec:
         return robot
     changes = {}
     for item in spec.split(","):
-        name, _, factor = item.partition("=")
-        name = name.strip()
+        name, _, factor = (t.strip() for t in item.partition("="))
         if name not in PARAM_NAMES:
-            raise ValueError(f"--param-error: unknown field {name!r}; fields are {', '.join(PARAM_NAMES)}")
+            raise ValueError(f"--param-error = {spec!r}: unknown field {name!r}; fields are "
+                             f"{', '.join(PARAM_NAMES)}")
+        if name in changes:
+            raise ValueError(f"--param-error = {spec!r}: {name} given twice")
         try:
-            changes[name] = float(factor) * getattr(robot, name)
+            value = float(factor)
         except ValueError:
-            raise ValueError(f"--param-error {name} = {factor!r}: not a number") from None
-    return replace(robot, **changes)
+            raise ValueError(f"--param-error = {spec!r}: factor of {name} {factor!r} is not "
+                             "a number") from None
+        if not (np.isfinite(value) and value > 0.0):
+            raise ValueError(f"--param-error = {spec!r}: factor of {name} {value!r} must be "
+                             "finite and > 0")
+        if getattr(robot, name) == 0.0:
+            hint = "; for an unknown payload use --payload-error" if name == "m_payload" else ""
+            raise ValueError(f"--param-error = {spec!r}: {name} is 0 on this robot, a factor "
+                             f"changes nothing{hint}")
+        changes[name] = value * getattr(robot, name)
+    try:
+        return replace(robot, **changes)
+    except RobotDescriptionError as exc:
+        raise ValueError(f"--param-error = {spec!r}: the estimated robot is invalid: "
+                         f"{exc}") from None
 
 
 def _robot(args) -> RobotParams:
     return load_robot(args.robot) if args.robot else load_preset(args.preset)
 
 
+def _at_least(option: str, value: float, lo: float, unit: str) -> None:
+    """``value`` finite and >= lo, else ValueError naming the option."""
+    if not (np.isfinite(value) and value >= lo):
+        raise ValueError(f"{option} = {value!r} {unit}: must be finite and >= {lo:g}")
+
+
 def _check_tracking(args) -> None:
     """The options of the pick-and-place runs, named in every error."""
     checks.positive("--cycle-time", args.cycle_time, "s")
+    checks.positive("--omega", args.omega, "rad/s")
+    checks.positive("--zeta", args.zeta, "(ratio)")
+    _at_least("--payload-error", args.payload_error, 0.0, "kg")
+    _at_least("--motor-lag", args.motor_lag, 0.0, "s")
+    _at_least("--noise", args.noise, 0.0, "rad")
+    if args.phase_shift is not None:
+        _at_least("--phase-shift", args.phase_shift, 0.0, "s")
+    if not args.tau_max > 0.0:
+        raise ValueError(f"--tau-max = {args.tau_max!r} N m: must be > 0 (leave it out for "
+                         "no limit)")
+    checks.count("--encoder-counts", args.encoder_counts, 1)
     checks.count("--cycles", args.cycles, 1)
     checks.count("--seed", args.seed, 0)
     if args.plant_model:
@@ -94,7 +125,9 @@ def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
                          payload_error=args.payload_error, gains=PDGains(args.omega, args.zeta),
                          decouple=not args.no_decouple, gravity=args.gravity, plant=plant,
                          plant_model=args.plant_model, kinds=tuple(kinds),
-                         phase_shift=args.phase_shift)
+                         phase_shift=args.phase_shift,
+                         estimate=_scaled_robot(robot, args.param_error) if args.param_error
+                         else None)
 
 
 def _print_tracking(args, robot: RobotParams, kinds) -> None:
@@ -106,7 +139,8 @@ def _print_tracking(args, robot: RobotParams, kinds) -> None:
           f"{args.rate:.0f} Hz, T_m = {1e3 * args.motor_lag:.1f} ms, shift = "
           f"{1e3 * (args.motor_lag if args.phase_shift is None else args.phase_shift):.1f} ms, "
           f"omega = {args.omega} rad/s, "
-          f"decoupled: {not args.no_decouple}, gravity in 1-2: {args.gravity}")
+          f"decoupled: {not args.no_decouple}, gravity in 1-2: {args.gravity}"
+          + (f"; controller parameters scaled by {args.param_error}" if args.param_error else ""))
     print(format_table(res.table))
     print(_peak_torques(res, kinds, args.tau_max))
 
@@ -129,6 +163,8 @@ def _check_thesis(args, rate: float, gains: bool) -> None:
     """The options of the conveyor runs (``gains``: also --kp, --ki, --dc), named
     in every error."""
     checks.positive("--duration", args.duration, "s")
+    if args.conveyor_speed is not None:
+        checks.positive("--conveyor-speed", args.conveyor_speed, "m/s")
     checks.steps(f"--duration {args.duration!r} s at {rate:g} Hz", args.duration * rate)
     if not gains:
         return
@@ -165,12 +201,43 @@ def _check_rate(args) -> None:
         raise ValueError(f"--rate = {args.rate!r} Hz: must be finite and > 0")
 
 
+#: Options of each half of ``simulate`` (destinations): refused when no controller
+#: of that half runs, as they would change nothing.
+TRACKING_OPTIONS = ("cycle_time", "cycles", "payload_error", "omega", "zeta", "no_decouple",
+                    "gravity", "motor_lag", "phase_shift", "tau_max", "encoder_counts", "noise",
+                    "seed", "plant_model")
+THESIS_OPTIONS = ("duration", "conveyor_speed", "kp", "ki", "dc", "offset", "sweep")
+#: What the sweep sets itself, case by case.
+SWEEP_SETS = ("kp", "ki", "dc", "offset", "param_error")
+
+
+def _check_applicable(args, kinds, laws) -> None:
+    """Every option given takes effect with these controllers, else ValueError."""
+    checks.unused(args, TRACKING_OPTIONS if not kinds else (),
+                  f"only Codourey's controllers ({', '.join(KINDS)}) use it, and --controller "
+                  "chose none of them")
+    checks.unused(args, THESIS_OPTIONS if not laws else (),
+                  f"only the task-space laws ({', '.join(LAWS)}) use it, and --controller "
+                  f"chose none of them: add e.g. --controller {LAWS[0]}")
+    if kinds and "ff-dyn-shift" not in kinds:
+        checks.unused(args, ("phase_shift",), "only ff-dyn-shift uses it, and it is not chosen")
+    if kinds and not {"pd", "ff-const"} & set(kinds):
+        checks.unused(args, ("gravity",), "only pd and ff-const use it (eq. 24 holds gravity), "
+                      "and neither is chosen")
+    if args.sweep:
+        checks.unused(args, SWEEP_SETS if not kinds else ("kp", "ki", "dc", "offset"),
+                      "--sweep sets its own, case by case")
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     _check_rate(args)
-    robot = _robot(args)
     chosen = args.controller or list(KINDS)
     kinds = [c for c in chosen if c in KINDS]
     laws = [c for c in chosen if c in LAWS]
+    _check_applicable(args, kinds, laws)
+    robot = _robot(args)
+    if args.param_error:
+        _scaled_robot(robot, args.param_error)
     if kinds:
         _check_tracking(args)
     if laws:
@@ -182,27 +249,39 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Options each figure uses besides --robot, --preset and --out.
+FIGURE_OPTIONS = {"mass-matrix": ("grid",),
+                  "tracking": (*TRACKING_OPTIONS, "rate", "param_error"),
+                  "robustness": ("duration", "conveyor_speed", "rate")}
+
+
 def cmd_figure(args: argparse.Namespace) -> int:
     from .control import figures
 
+    own = ("robot", "preset", "out", "kind", *FIGURE_OPTIONS[args.kind])
+    checks.unused(args, sorted(checks.given(args) - set(own), key=checks.flag),
+                  f"not used by `figure {args.kind}`, which takes "
+                  + ", ".join(checks.flag(d) for d in own if d != "kind"))
     _check_rate(args)
     robot = _robot(args)
     name = args.robot and Path(args.robot).stem or args.preset
-    out = checks.png_path(args.out, FIGURES_DIR / f"{args.kind}_{name}.png",
-                          f"{args.kind}_{name}.png")
+    if args.kind == "tracking":
+        _check_tracking(args)
+    elif args.kind == "robustness":
+        _check_thesis(args, args.rate, gains=False)
+    grid = checks.count("--grid", args.grid, *checks.MASS_MATRIX_GRID)
+    out = checks.out_file("--out", args.out, f"{args.kind}_{name}.png", (".png",))
     if args.kind == "mass-matrix":
-        cut = mass_matrix_cut(robot, n=checks.count("--grid", args.grid, *checks.MASS_MATRIX_GRID))
+        cut = mass_matrix_cut(robot, n=grid)
         out = figures.mass_matrix_figure(cut, name, out)
         print(f"diagonal max/min {cut.diag_ratio:.3f}, max |M_ij|/M_ii {cut.coupling_ratio:.3f}, "
               f"mean {cut.coupling_mean_ratio:.3f}")
     elif args.kind == "tracking":
-        _check_tracking(args)
         res = run_tracking(_tracking_setup(args, robot, KINDS))
         out = figures.tracking_figure(res, f"{name}: plant {res.plant_model}, "
                                       f"{res.trajectory.cycle_time} s pick-and-place cycle", out)
         print(format_table(res.table))
     else:
-        _check_thesis(args, args.rate, gains=False)
         sim = thesis_sim(robot, duration=args.duration, speed=args.conveyor_speed,
                          dt=1.0 / args.rate)
         res = simulate(sim, sweep_cases(sim))
@@ -215,8 +294,13 @@ def cmd_figure(args: argparse.Namespace) -> int:
 
 
 def _common(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--robot", help="robot description (TOML)")
+    sp.add_argument("--robot", help="robot description (TOML); not with --preset")
     sp.add_argument("--preset", default="autonox_rl5", help="robot preset (default autonox_rl5)")
+    sp.add_argument("--rate", type=float, default=1000.0,
+                    help="controller rate (Hz), 1000; at least 1 / (5 motor lag)")
+    sp.add_argument("--param-error", default="",
+                    help="factors on the parameters the controllers believe, e.g. "
+                    "l_a=1.08,l_b=0.95 (every controller; the plant keeps the true ones)")
     g = sp.add_argument_group("Codourey's controllers (pick-and-place cycle)")
     g.add_argument("--cycle-time", type=float, default=0.8,
                    help=f"cycle time (s), default 0.8; at least {MIN_STEPS_PER_CYCLE} control "
@@ -225,22 +309,23 @@ def _common(sp: argparse.ArgumentParser) -> None:
                    help=f"cycles to run (default 2); cycles x cycle time x rate is at most "
                    f"{checks.MAX_STEPS} control steps")
     g.add_argument("--payload-error", type=float, default=0.5,
-                   help="payload the controller does not know (kg), default 0.5")
+                   help="payload the controller does not know (kg, >= 0), default 0.5")
     g.add_argument("--omega", type=float, default=40.0, help="PD bandwidth (rad/s), default 40")
     g.add_argument("--zeta", type=float, default=1.0, help="PD damping ratio, default 1")
     g.add_argument("--no-decouple", action="store_true", help="no mass-matrix decoupling")
     g.add_argument("--gravity", action="store_true", help="gravity feedforward in pd, ff-const")
-    g.add_argument("--motor-lag", type=float, default=2e-3, help="current rise T_m (s), 0.002")
+    g.add_argument("--motor-lag", type=float, default=2e-3,
+                   help="current rise T_m (s, >= 0), 0.002")
     g.add_argument("--phase-shift", type=float, default=None,
                    help="feedforward advance of ff-dyn-shift (s), default: --motor-lag")
     g.add_argument("--tau-max", type=float, default=np.inf, help="torque limit (N m), none")
-    g.add_argument("--encoder-counts", type=int, default=2 ** 20, help="counts/rev, 2^20")
-    g.add_argument("--noise", type=float, default=2e-6, help="position noise std (rad), 2e-6")
+    g.add_argument("--encoder-counts", type=int, default=2 ** 20,
+                   help="counts per revolution (>= 1), 2^20")
+    g.add_argument("--noise", type=float, default=2e-6,
+                   help="position noise std (rad), 2e-6; every controller sees the same draws")
     g.add_argument("--seed", type=int, default=20261213, help="noise seed (>= 0)")
     g.add_argument("--plant-model", default="",
                    help=f"generated module of the plant (default now: {default_plant_model()})")
-    g.add_argument("--rate", type=float, default=1000.0,
-                   help="controller rate (Hz), 1000; at least 1 / (5 motor lag)")
     t = sp.add_argument_group("the thesis's task-space laws (conveyor target)")
     t.add_argument("--duration", type=float, default=2.4,
                    help=f"run length (s), 2.4; duration x rate is at most {checks.MAX_STEPS} "
@@ -250,24 +335,34 @@ def _common(sp: argparse.ArgumentParser) -> None:
     t.add_argument("--ki", type=float, default=25.0, help="K_i (1/s^2, >= 0), 25")
     t.add_argument("--dc", default="1,1,1", help="diagonal of D_c (nonzero), e.g. 1.2,0.8,1")
     t.add_argument("--offset", default="0,0,0", help="c_x (m) or c_s (px)")
-    t.add_argument("--param-error", default="", help="estimate factors, e.g. l_a=1.08,l_b=0.95")
-    t.add_argument("--sweep", action="store_true", help="run the README's robustness sweep")
+    t.add_argument("--sweep", action="store_true", help="run the README's robustness sweep "
+                   "(sets its own --kp, --ki, --dc, --offset and parameter errors)")
+
+
+OPTION_RULE = ("An option that would change nothing with the chosen controllers (or figure) "
+               "is refused with exit 2.")
 
 
 def add_command(sub) -> None:
     """Register ``simulate`` and ``figure``."""
     sp = sub.add_parser("simulate", help="closed-loop simulation; prints the error table",
-                        description=__doc__.splitlines()[0])
+                        description="closed-loop simulation of Codourey's controllers on a "
+                        "pick-and-place cycle and/or the thesis's task-space laws on a "
+                        "conveyor target; prints the error tables, writes nothing. "
+                        + OPTION_RULE)
     sp.add_argument("--controller", action="append", choices=(*KINDS, *LAWS),
                     help="repeatable; default: the four controllers of Codourey's Fig. 6")
     sp.epilog = EXIT_CODES
     _common(sp)
     sp.set_defaults(func=cmd_simulate)
-    fp = sub.add_parser("figure", help="write a PNG figure of the README")
+    fp = sub.add_parser("figure", help="write a PNG figure of the README",
+                        description="write a PNG figure of the README: mass-matrix uses "
+                        "--grid, tracking the options of Codourey's controllers, robustness "
+                        "--duration, --conveyor-speed and --rate. " + OPTION_RULE)
     fp.add_argument("kind", choices=FIGURES)
-    fp.epilog = EXIT_CODES
-    fp.add_argument("--out", help="PNG path, or a directory to write KIND_PRESET.png into "
-                    "(default docs/figures/KIND_PRESET.png)")
+    fp.epilog = EXIT_CODES + ". " + checks.OUTPUT_RULE
+    fp.add_argument("--out", help=f"PNG file, or an existing directory to write KIND_ROBOT.png "
+                    f"into (default ./{checks.DEFAULT_OUT}/KIND_ROBOT.png)")
     lo, hi = checks.MASS_MATRIX_GRID
     fp.add_argument("--grid", type=int, default=26,
                     help=f"mass-matrix grid points per side, {lo} to {hi} (default 26)")

@@ -46,6 +46,9 @@ class TrackingSetup:
     cycle_time: pick-and-place cycle (s); cycles: how many to run.
     plant_model: generated module of the plant ('' picks ``default_plant_model``).
     phase_shift: advance of ``ff-dyn-shift`` (s); None: the motor lag T_m (Codourey).
+    estimate: the parameters the controllers believe (their model, their joint
+    reference, the cycle's inverse kinematics); None: the true ``robot``.  The
+    cycle is placed on the true robot's usable disc either way.
 
     Every controller of ``kinds`` sees the same measurement noise (the plant
     runs with ``common_noise``): a controller's results are the same, bit for
@@ -63,6 +66,7 @@ class TrackingSetup:
     plant_model: str = ""
     kinds: tuple[str, ...] = ("pd", "ff-const", "ff-dyn", "ff-dyn-shift")
     phase_shift: float | None = None
+    estimate: RobotParams | None = None
 
     def __post_init__(self) -> None:
         if int(self.cycles) != self.cycles or self.cycles < 1:
@@ -140,7 +144,7 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
     if traj is None:
         pp, scale = benchmark_cycle(ctrl_model, setup.robot, setup.cycle_time)
         traj = pick_and_place(pp)
-    p_ctrl = setup.robot.as_tuple()
+    p_ctrl = (setup.robot if setup.estimate is None else setup.estimate).as_tuple()
     p_plant = replace(setup.robot, m_payload=setup.robot.m_payload + setup.payload_error).as_tuple()
     dt, n = setup.plant.dt, int(round(setup.cycles * setup.cycle_time / setup.plant.dt))
     t = np.arange(n + 1) * dt
