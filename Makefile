@@ -27,9 +27,9 @@ test: $(STAMP)
 check: $(STAMP)
 	$(VENV)/bin/deltagen check
 
-# Benchmark of issue 7 (bench/): writes bench/results.md, a few minutes on two cores.
+# The benchmark (bench/): writes bench/results.md, a few minutes on two cores.
 bench: $(STAMP)
-	$(VENV)/bin/deltagen bench
+	$(VENV)/bin/deltagen bench --out bench/results.md
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,4 +1,4 @@
-"""The benchmark harness of issue 7 (``make bench``, ``deltagen bench``).
+"""The benchmark harness (``make bench``, ``deltagen bench``).
 
 Loaded as a package from its folder by ``deltagen.cli_bench.load_bench`` (no
 sys.path change); ``run.main`` runs everything and writes bench/results.md.

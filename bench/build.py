@@ -16,7 +16,7 @@ BENCH_DIR = Path(__file__).resolve().parent
 CSRC = BENCH_DIR / "csrc"
 REPO_DIR = BENCH_DIR.parent
 GENERATED_C = REPO_DIR / "generated" / "c"
-OPT = "-O2"  # the benchmark's optimisation flags for every contender (issue 7)
+OPT = "-O2"  # the benchmark's optimisation flags for every contender (the targets are set at it)
 
 
 def flags(opt: str = OPT) -> tuple[str, ...]:

@@ -24,4 +24,4 @@ def section(cfg, work, model, res) -> list[str]:
             f"`deltagen generate --models {models}` (derivation, lowering, C and NumPy "
             "emission, strict C99 compile check, self-check), into a scratch folder, wall "
             f"clock: {min(times):.1f} s best of 2 ({', '.join(f'{t:.1f}' for t in times)} s); "
-            "target of issue 7: all models under 30 s."]
+            "target: all models under 30 s."]

@@ -135,7 +135,7 @@ def section(cfg, work, model, res) -> list[str]:
 
 
 def record_targets(res, evals, sims) -> None:
-    """The two MuJoCo targets of issue 7, against the stiff (accurate) MuJoCo model."""
+    """The two MuJoCo targets, against the stiff (accurate) MuJoCo model."""
     if res is None:
         return
     ratio = evals["stiff"][2].median

@@ -184,5 +184,5 @@ def render(rows, res, cfg, sec: float, chunked: float) -> list[str]:
     lines += ["", f"NumPy batch, `inverse_dynamics` (FK included) on {n:,} states: in one call "
               f"{sec:.3f} s ({1e9 * sec / n:.0f} ns per state{vs_c(sec)}); in chunks of "
               f"{BATCH_CHUNK:,} states {chunked:.3f} s ({1e9 * chunked / n:.0f} ns per state"
-              f"{vs_c(chunked)}). Median of 3; target of issue 7: 10⁶ states under 1 s."]
+              f"{vs_c(chunked)}). Median of 3; target: 10⁶ states under 1 s."]
     return lines

@@ -8,7 +8,7 @@ from .ctiming import CTimings, Spread
 
 C_CONTENDERS = (("handwritten", "hand-written C"), ("paper", "paper's numeric method"),
                 ("sympy", "SymPy ccode + cse"))
-TARGETS = {"inverse_dynamics": 0.8}  # emitted / hand-written, issue 7; every other kernel 1.0
+TARGETS = {"inverse_dynamics": 0.8}  # emitted / hand-written; every other kernel 1.0
 VALIDATION = "validation"  # contender timed beside inverse dynamics: the wrapper's checks alone
 FLOOR = "trig_floor"       # contender timed beside inverse dynamics: sin and cos alone
 PSEUDO = ("contract_checks", "trig_floor")
@@ -55,7 +55,7 @@ def _ops(ops: dict[str, int] | None) -> str:
 
 
 def _verdict(t: CTimings, kernel: str, latency: bool) -> str:
-    """The target of issue 7 and where the kernel stands: met, or the ns still to cut."""
+    """The speed target and where the kernel stands: met, or the ns still to cut."""
     target = TARGETS.get(kernel, 1.0)
     ratio = _ratio(t, kernel, "handwritten", latency)
     hand, emitted = (t.spread(kernel, c, latency) for c in ("handwritten", "emitted"))
@@ -80,8 +80,10 @@ def ops_fit_line(t: CTimings, ops: dict[str, dict[str, int]]) -> str:
             "kernel pays whatever its size (validation, sin/cos, call).")
 
 
-def c_table(t: CTimings, ops: dict[str, dict[str, int]], latency: bool = False) -> list[str]:
-    """ns per call and the ratios emitted ÷ contender, median [interquartile range]."""
+def c_table(t: CTimings, ops: dict[str, dict[str, int]], latency: bool = False,
+            judged: bool = True) -> list[str]:
+    """ns per call and the ratios emitted ÷ contender, median [interquartile range];
+    the target column says "not judged" unless ``judged``."""
     head = ["kernel", "ops total (+/×/÷/√/trig)", "emitted ns"]
     for _, label in C_CONTENDERS:
         head += [f"{label} ns", f"emitted ÷ {label.split()[0]}"]
@@ -93,7 +95,7 @@ def c_table(t: CTimings, ops: dict[str, dict[str, int]], latency: bool = False) 
         for contender, _ in C_CONTENDERS:
             row += [_cell(t.spread(kernel, contender, latency)),
                     _cell(_ratio(t, kernel, contender, latency), 2)]
-        row.append(_verdict(t, kernel, latency))
+        row.append(_verdict(t, kernel, latency) if judged else "not judged (smoke run)")
         lines.append("| " + " | ".join(row) + " |")
     return lines
 
@@ -129,7 +131,7 @@ def machine_lines(rows: list[tuple[str, str]]) -> list[str]:
 
 
 def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str,
-              validation_how: str = "") -> list[str]:
+              validation_how: str = "", judged: bool = True) -> list[str]:
     size_txt = ", ".join(f"{k} {v / 1024:.1f} KiB" for k, v in sizes.items()
                          if v and k not in PSEUDO)
     return [
@@ -148,14 +150,14 @@ def c_section(t: CTimings, ops, sizes: dict[str, int | None], flags: str,
         "(a controller validates its parameters once); the SymPy contender has the emitted "
         "kernels' validation. The paper's method has no Christoffel matrix.",
         "",
-        *c_table(t, ops),
+        *c_table(t, ops, judged=judged),
         "",
         "### Latency: every call waits for the previous one",
         "",
         "The same, but each call's input address depends on the previous call's output, "
         "so calls cannot overlap in the CPU: the time a controller waits for one result.",
         "",
-        *(c_table(t, ops, latency=True) if t.latency else ["(not measured)"]),
+        *(c_table(t, ops, latency=True, judged=judged) if t.latency else ["(not measured)"]),
         "",
         validation_line(t, validation_how),
         "",
@@ -220,9 +222,19 @@ def unvalidated_line(t: CTimings) -> str:
             + ", ".join(cells))
 
 
-def targets_section(t: CTimings | None, later: dict[str, str]) -> list[str]:
-    """Issue 7's targets and where this run stands, first in the report."""
-    lines = ["## Targets of issue 7 in this run", ""]
+SMOKE_NOTE = ("Smoke run (`deltagen bench --quick`): it checks that every contender builds, "
+              "runs and agrees with the emitted kernels; its few states and repetitions at "
+              "its flags say nothing about speed, so no target is judged. Run `make bench` "
+              "for the numbers.")
+
+
+def targets_section(t: CTimings | None, later: dict[str, str], judged: bool = True
+                    ) -> list[str]:
+    """The speed targets and where this run stands, first in the report; a smoke run
+    (``judged`` False) says so instead."""
+    if not judged:
+        return ["## Speed targets", "", SMOKE_NOTE, ""]
+    lines = ["## Speed targets in this run", ""]
     if t is not None:
         met = []
         for kernel in kernels(t):

@@ -40,6 +40,7 @@ class Config:
     mujoco: bool = True
     generate_timing: bool = True
     seed: int = 20261213
+    smoke: bool = False                          # a smoke run: no speed target is judged
 
     @classmethod
     def quick(cls) -> "Config":
@@ -47,7 +48,7 @@ class Config:
         because its timings mean nothing anyway (the report says which flags it used)."""
         return cls(c_states=64, c_reps=3, py_calls=5, py_reps=2, batch_states=2000,
                    lambdify_max_nodes=3000, lambdify_slow_max_nodes=3000, opt="-O0",
-                   mujoco=False, generate_timing=False)
+                   mujoco=False, generate_timing=False, smoke=True)
 
 
 @dataclass
@@ -61,7 +62,7 @@ class Results:
     sizes: dict[str, int | None] | None = None
     functions: dict[str, dict[str, int]] | None = None
     validation_note: str = ""
-    targets: dict[str, str] = field(default_factory=dict)  # issue 7 target -> measured
+    targets: dict[str, str] = field(default_factory=dict)  # speed target -> measured
     python: list[str] | None = None
     mujoco: list[str] | None = None
     generate: list[str] | None = None
@@ -81,10 +82,11 @@ def render(res: Results) -> str:
              "machine: read the ratios, not the absolute times.", "",
              *report.machine_lines(res.machine), "",
              f"Robot: {cfg.robot_name}, p = {tuple(round(v, 6) for v in cfg.robot)}.", ""]
-    lines += report.targets_section(res.c, res.targets)
+    lines += report.targets_section(res.c, res.targets, judged=not cfg.smoke)
     if res.c is not None:
         lines += report.c_section(res.c, res.ops, res.sizes or {},
-                                  " ".join(build.flags(cfg.opt)), res.validation_note)
+                                  " ".join(build.flags(cfg.opt)), res.validation_note,
+                                  judged=not cfg.smoke)
         lines += report.size_table(report.kernels(res.c), res.functions or {})
     for part in (res.python, res.mujoco, res.generate):
         if part:

@@ -8,6 +8,7 @@ that the report has its tables.
 from __future__ import annotations
 
 import importlib
+import re
 
 import pytest
 
@@ -133,3 +134,15 @@ def test_cli_bench_reports_a_refused_compiler_flag_in_one_line(tmp_path, capsys)
     assert len(lines) == 1, lines
     assert lines[0].startswith("deltagen: error: ") and "failed with --opt=-fbogus-flag" in lines[0]
     assert "-fbogus-flag" in lines[0].split("):", 1)[1]  # the compiler's own complaint
+
+
+def test_quick_run_is_a_smoke_run_that_judges_no_target(quick_run):
+    """64 states at -O0 say nothing about speed: the report says it is a smoke run
+    and no kernel or part is called met or not met (it printed "not met" before)."""
+    res, text = quick_run
+    report = load_bench().report
+    assert res.config.smoke and report.SMOKE_NOTE in text
+    assert not re.search(r"\bmet\b", text), re.search(r".*\bmet\b.*", text).group(0)
+    assert "not judged (smoke run)" in text
+    judged = "\n".join(report.targets_section(res.c, res.targets, judged=True))
+    assert "## Speed targets in this run" in judged and "hand-written" in judged

@@ -86,3 +86,64 @@ def test_param_error_is_honoured_by_codoureys_controllers(capsys):
     wrong, out = plate_rms(["--param-error", "l_a=1.05"])
     assert "controller parameters scaled by l_a=1.05" in out
     assert wrong > 3 * exact, (exact, wrong)
+
+
+def test_help_lists_every_command_with_a_line_each():
+    from deltagen.cli import _build
+
+    ap, commands = _build()
+    text = ap.format_help()
+    for name in commands:
+        line = next((ln for ln in text.splitlines() if ln.strip().startswith(name + " ")), "")
+        assert len(line.split()) > 2, f"{name}: no one-line description in --help"
+    assert "deltagen-out" in text and "Command line of deltagen: generate" not in text
+
+
+# ---------------------------------------------------------------- where output goes
+def test_without_out_a_command_writes_into_deltagen_out_of_the_current_folder(tmp_path):
+    """Run from another folder, `figure` writes ./deltagen-out/ there (it wrote into
+    the repository's docs/figures) and creates nothing else."""
+    res = subprocess.run([sys.executable, "-m", "deltagen", "figure", "mass-matrix", "--grid",
+                          "4"], cwd=tmp_path, capture_output=True, text=True, check=True)
+    png = tmp_path / "deltagen-out" / "mass-matrix_autonox_rl5.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", res.stdout + res.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["deltagen-out"]
+    assert [p.name for p in png.parent.iterdir()] == [png.name]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["workspace", "--grid", "5", "--out", "OUT/ws.png"],
+     r"--out = '.*ws\.png': this command writes two figures, so --out must be an existing "
+     r"directory, not a file name"),
+    (["workspace", "--grid", "5", "--out", "OUT/missing"],
+     r"--out = '.*missing': no such directory \(deltagen creates none: make it first\)"),
+    (["figure", "mass-matrix", "--grid", "4", "--out", "OUT/missing/m.png"],
+     r"folder '.*missing' does not exist \(deltagen creates none"),
+    (["figure", "mass-matrix", "--grid", "4", "--out", "OUT/m.pdf"],
+     r"--out = '.*m\.pdf': must be a file ending in \.png or an existing directory"),
+    (["report", "--out", "OUT/missing/r.md"], r"folder '.*missing' does not exist"),
+    (["report", "--out", "OUT/r.png"], r"must be a file ending in \.md"),
+    (["lumping", "--figure", "OUT/missing-top/x.png"], r"--figure = .*missing-top/x\.png': "
+                                                        r"folder .* does not exist"),
+    (["export-casadi", "--models", "lumped", "--out", "OUT/x.casadi"],
+     r"writes one \.casadi file per kernel, so --out must be an existing directory"),
+    (["bench", "--quick", "--c-only", "--out", "OUT/results.txt"],
+     r"must be a file ending in \.md or an existing directory"),
+    (["bench", "--quick", "--c-only", "--no-mujoco", "--out", "OUT"],
+     r"--c-only and --no-mujoco both given: --c-only skips MuJoCo already"),
+])
+def test_out_is_a_file_or_an_existing_directory_and_no_folder_is_created(capsys, tmp_path,
+                                                                         args, message):
+    args = [a.replace("OUT", str(tmp_path)) for a in args]
+    assert main(args) == 2
+    assert re.search(message, _one_line_error(capsys))
+    assert not list(tmp_path.iterdir())
+
+
+def test_out_directory_and_out_file(capsys, tmp_path):
+    """--out DIR gets the default names, --out FILE.md names the report and its figures."""
+    assert main(["workspace", "--grid", "5", "--out", str(tmp_path)]) == 0
+    assert {p.name for p in tmp_path.iterdir()} == {"autonox_rl5_workspace_slice.png",
+                                                    "autonox_rl5_workspace_3d.png"}
+    assert main(["figure", "mass-matrix", "--grid", "4", "--out", str(tmp_path / "m.png")]) == 0
+    assert (tmp_path / "m.png").is_file()

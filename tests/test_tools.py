@@ -54,14 +54,16 @@ def test_figures_are_written_deterministically(model, wmap, tmp_path):
 
 
 def test_report_holds_equations_counts_checks_and_figures(tmp_path):
-    path = report.write_report(RL5, "rl5", tmp_path)
+    path = report.write_report(RL5, "rl5", tmp_path, stem="page")  # as `report --out page.md`
+    assert path == tmp_path / "page.md"
     text = path.read_text()
-    for needle in (r"\Phi_i", "J = -S^{-1} D", "| `delta_inverse_dynamics` |",
-                   "J vs FD(fk)", "C against NumPy", "rl5_workspace_slice.png", "rl5_cycle.png"):
+    for needle in ("# Model report: rl5", r"\Phi_i", "J = -S^{-1} D",
+                   "| `delta_inverse_dynamics` |", "J vs FD(fk)", "C against NumPy",
+                   "(page_workspace_slice.png)", "(page_cycle.png)"):
         assert needle in text, needle
     assert "nan" not in text.lower()
-    assert (tmp_path / "rl5_workspace_3d.png").is_file()
-    assert (tmp_path / "rl5_cycle.png").stat().st_size > 10_000
+    assert (tmp_path / "page_workspace_3d.png").is_file()
+    assert (tmp_path / "page_cycle.png").stat().st_size > 10_000
     worst = [float(row.split("|")[2]) for row in text.splitlines()
              if row.startswith("| J") or row.startswith("| C against")]
     assert worst and max(worst) < 1e-6
@@ -102,12 +104,12 @@ def test_cli_bad_values_exit_2_in_one_line_and_write_nothing(args, message, tmp_
     from deltagen.params import PRESETS_DIR
 
     args = [str(PRESETS_DIR / "autonox_rl5") if a == "PRESET_AS_PATH" else a for a in args]
-    out = [] if "--out" in args else ["--out", str(tmp_path / "out")]
+    out = [] if "--out" in args else ["--out", str(tmp_path)]
     res = subprocess.run([sys.executable, "-m", "deltagen", *args, *out],
                          capture_output=True, text=True)
     assert res.returncode == 2, res.stdout + res.stderr
     assert res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
-    assert not (tmp_path / "out").exists()
+    assert not list(tmp_path.iterdir())
     assert not list(PRESETS_DIR.glob("*.md")) and not list(PRESETS_DIR.glob("*.png"))
 
 
@@ -123,7 +125,7 @@ def test_cli_bad_values_exit_2_in_one_line_and_write_nothing(args, message, tmp_
     (["export-casadi", "--models", ",", "--out", "OUT"],
      "--models = ',': no model; known models: lumped, rod"),
     (["bench", "--quick", "--c-only", "--out", "OUT/missing/results.md"],
-     "must be a file in an existing folder"),
+     "/missing' does not exist (deltagen creates none: make it first)"),
     (["lumping", "--figure", ""], "--figure = '': empty"),
 ])
 def test_cli_out_of_range_values_exit_2_before_running(args, message, tmp_path):

@@ -19,13 +19,13 @@ from .control.plant import DivergedError
 from .params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
                      RobotParams, load_preset, load_robot)
 
+C_VS_NUMPY_LIMIT = 1e-12  # same expressions, CSE in another order: a few ulps
 DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emitted as C99 and "
                "NumPy kernels, and the tools around them. `deltagen COMMAND --help` for "
                "each command.")
 DEFAULT_PRESET = "autonox_rl5"
 REPO_DIR = Path(__file__).resolve().parents[2]
 SELF_CHECK_LIMIT = 1e-6
-C_VS_NUMPY_LIMIT = 1e-12  # same expressions, CSE in another order: a few ulps
 
 
 def _robot(args: argparse.Namespace) -> RobotParams:
@@ -139,8 +139,7 @@ def _add_core_commands(sub) -> None:
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
-_COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_tools", "derivatives",
-                                     "lumping")
+_COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_tools", "lumping")
 
 
 def _build() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:

@@ -1,4 +1,4 @@
-"""``deltagen bench``: run the benchmark of bench/ and write bench/results.md.
+"""``deltagen bench``: run the benchmark of bench/ and write its Markdown report.
 
 The harness lives in the repository's bench/ folder, not in the package: it
 is loaded from there as the package ``deltagen_bench`` (no sys.path change).
@@ -23,6 +23,7 @@ PACKAGE = "deltagen_bench"
 #: Bounds of --states and --reps (the full run uses 4000 states x 21 repetitions).
 MAX_STATES = 1_000_000
 MAX_REPS = 10_000
+RESULTS_NAME = "bench-results.md"
 
 
 def load_bench(bench_dir: Path = BENCH_DIR) -> ModuleType:
@@ -47,6 +48,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
                for key, option, value, limit in (("c_states", "--states", args.states, MAX_STATES),
                                                  ("c_reps", "--reps", args.reps, MAX_REPS))
                if value is not None}
+    cli_checks.exclusive(args, ("c_only", "no_mujoco"), "--c-only skips MuJoCo already")
     if args.no_mujoco:
         changes["mujoco"] = False
     if args.c_only:
@@ -63,16 +65,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
         changes["kernels"] = names
     if args.preset:
         changes.update(robot=load_preset(args.preset).as_tuple(), robot_name=args.preset)
-    out = Path(args.out)
-    if out.is_dir() or not out.parent.is_dir():
-        raise ValueError(f"--out = {args.out!r}: must be a file in an existing folder "
-                         "(checked before the run, which takes minutes)")
+    out = cli_checks.out_file("--out", args.out, RESULTS_NAME, (".md",))
     try:
         res = run.main(replace(cfg, **changes), out=out)
     except subprocess.CalledProcessError as exc:
         raise ValueError(_failed_command(exc, args.opt)) from None
-    print("\n".join(run.report.targets_section(res.c, res.targets)))
-    print(f"wrote {args.out}")
+    print("\n".join(run.report.targets_section(res.c, res.targets,
+                                                judged=not res.config.smoke)))
+    print(f"wrote {out} and {out.with_suffix('.json')}")
     return 0
 
 
@@ -89,18 +89,24 @@ def add_command(subparsers) -> None:
     sp_ = subparsers.add_parser("bench", help="benchmark the emitted kernels (bench/)",
                                 description="benchmark the emitted kernels against "
                                 "hand-written C, the paper's numeric method, SymPy's C, "
-                                "Python contenders and MuJoCo; write a Markdown report")
-    sp_.add_argument("--out", default=str(BENCH_DIR / "results.md"), help="report file")
+                                "Python contenders and MuJoCo; write a Markdown report. With "
+                                "--quick a smoke run: it checks that every part builds, runs "
+                                "and agrees, and judges no speed target",
+                                epilog=cli_checks.OUTPUT_RULE)
+    sp_.add_argument("--out", help="the report, a .md file (its C part goes beside it as .json) "
+                     f"or an existing directory (default ./{cli_checks.DEFAULT_OUT}/"
+                     f"{RESULTS_NAME}; `make bench` writes bench/results.md)")
     sp_.add_argument("--quick", action="store_true",
-                     help="a few states and repetitions, no MuJoCo run or generation timing")
+                     help="smoke run: a few states and repetitions at -O0, no MuJoCo run or "
+                     "generation timing; no speed target judged")
     sp_.add_argument("--states", type=int, help=f"states of the C loop, 1 to {MAX_STATES}")
     sp_.add_argument("--reps", type=int, help=f"repetitions of the C loop, 1 to {MAX_REPS}")
     sp_.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo part")
     sp_.add_argument("--c-only", action="store_true",
                      help="only the C kernels (about 30 s: the loop for tuning the emitted code)")
     sp_.add_argument("--opt", help="optimisation flags for every contender instead of -O2, "
-                     "e.g. --opt=-O3 or --opt='-O3 -march=native' (issue 7's targets are "
-                     "at -O2)")
+                     "e.g. --opt=-O3 or --opt='-O3 -march=native' (the speed targets are "
+                     "set at -O2)")
     sp_.add_argument("--kernels", help="comma-separated C kernels to time (default: all)")
     sp_.add_argument("--preset", help="robot preset (default: autonox_rl5, the RL5 of the "
                      "conventions file); see `deltagen presets`")

@@ -1,4 +1,4 @@
-"""Commands ``deltagen workspace`` and ``deltagen report``."""
+"""Commands ``deltagen workspace``, ``deltagen report`` and ``deltagen export-casadi``."""
 
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
         raise ValueError(f"--z = {args.z!r} m: must be finite")
     n = cli_checks.count("--grid", args.grid, *cli_checks.WORKSPACE_GRID)
     robot, name = _robot(args)
+    out = cli_checks.out_dir("--out", args.out, "two figures")
     mod = generated_model("delta_model")
     wmap = workspace.workspace_map(mod, robot, workspace.WorkspaceGrid(n, n))
     if not wmap.reachable.any():
@@ -35,7 +36,6 @@ def cmd_workspace(args: argparse.Namespace) -> int:
                          f"{summary['z_max_m']:.4g} m)")
     for key, value in wmap.summary().items():
         print(f"{key:<22} {value:.4g}")
-    out = Path(args.out)
     print(figures.workspace_slice_figure(cut, name, out / f"{name}_workspace_slice.png"))
     print(figures.workspace_3d_figure(wmap, name, out / f"{name}_workspace_3d.png"))
     return 0
@@ -43,24 +43,54 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     robot, name = _robot(args)
-    print(report.write_report(robot, name, Path(args.out)))
+    md = cli_checks.out_file("--out", args.out, f"{name}.md", (".md",))
+    print(report.write_report(robot, name, md.parent, md.stem))
     return 0
+
+
+HELP = {"workspace": ("reachable workspace: summary and figures",
+                      "the two figures ROBOT_workspace_slice.png and ROBOT_workspace_3d.png, "
+                      "into --out, an existing directory"),
+        "report": ("a Markdown model report with equations, checks and figures",
+                   "ROBOT.md and its figures ROBOT_*.png; --out is the .md file (figures "
+                   "beside it, named after it) or an existing directory")}
+
+
+def cmd_export_casadi(args: argparse.Namespace) -> int:
+    from .derivatives import export_casadi
+    from .generate import MODELS
+
+    models = cli_checks.model_names("--models", args.models, MODELS)
+    out = cli_checks.out_dir("--out", args.out, "one .casadi file per kernel")
+    paths = export_casadi(models, out)
+    print(f"wrote {len(paths)} CasADi Functions to {out} "
+          "(load each with casadi.Function.load; inputs (p, state...), outputs (out, checks))")
+    return 0
+
+
+def _add_export_casadi(sub) -> None:
+    help_ = "save the CasADi Function of every kernel (for optimal-control tools)"
+    sp_ = sub.add_parser("export-casadi", help=help_, epilog=cli_checks.OUTPUT_RULE,
+                         description=f"{help_}: one PREFIX_KERNEL.casadi per kernel")
+    sp_.set_defaults(func=cmd_export_casadi)
+    sp_.add_argument("--models", default="lumped,rod", help="comma-separated models")
+    sp_.add_argument("--out", help=f"an existing directory (default ./{cli_checks.DEFAULT_OUT}/)")
 
 
 def add_command(sub) -> None:
     from .cli import DEFAULT_PRESET
 
-    for name, fn, help_ in (
-            ("workspace", cmd_workspace, "reachable workspace: summary and figures"),
-            ("report", cmd_report, "a Markdown model report with equations, checks and figures")):
-        sp_ = sub.add_parser(name, help=help_, description=help_)
+    for name, fn in (("workspace", cmd_workspace), ("report", cmd_report)):
+        help_, writes = HELP[name]
+        sp_ = sub.add_parser(name, help=help_, description=f"{help_}. Writes {writes}.",
+                             epilog=cli_checks.OUTPUT_RULE)
         sp_.set_defaults(func=fn)
-        sp_.add_argument("--robot", help="robot description (TOML)")
+        sp_.add_argument("--robot", help="robot description (TOML); not with --preset")
         sp_.add_argument("--preset", default=DEFAULT_PRESET, help="robot preset name")
-        sp_.add_argument("--out", default="docs/report" if name == "report" else "docs/figures",
-                         help="output folder")
+        sp_.add_argument("--out", help=f"where to write (default ./{cli_checks.DEFAULT_OUT}/)")
         if name == "workspace":
             sp_.add_argument("--z", type=float, help="height of the cut (m); default: widest")
             lo, hi = cli_checks.WORKSPACE_GRID
             sp_.add_argument("--grid", type=int, default=41,
                              help=f"grid points per axis, {lo} to {hi} (default 41)")
+    _add_export_casadi(sub)

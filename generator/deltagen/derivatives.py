@@ -180,23 +180,3 @@ def export_casadi(models: Sequence[str], out_dir: Path) -> list[Path]:
             fun.save(str(path))
             paths.append(path)
     return paths
-
-
-def _cmd_export(args) -> int:
-    from .cli_checks import model_names
-    from .generate import MODELS
-
-    models = model_names("--models", args.models, MODELS)
-    paths = export_casadi(models, Path(args.out))
-    print(f"wrote {len(paths)} CasADi Functions to {args.out} "
-          "(load each with casadi.Function.load; inputs (p, state...), outputs (out, checks))")
-    return 0
-
-
-def add_command(sub) -> None:
-    """``deltagen export-casadi``: the CasADi Function of every kernel, for optimal control."""
-    help_ = "save the CasADi Function of every kernel (for optimal-control tools)"
-    sp_ = sub.add_parser("export-casadi", help=help_, description=help_)
-    sp_.set_defaults(func=_cmd_export)
-    sp_.add_argument("--models", default="lumped,rod", help="comma-separated models")
-    sp_.add_argument("--out", default="casadi_functions", help="output folder")

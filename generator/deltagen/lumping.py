@@ -192,7 +192,11 @@ def update_readme(path, table: str) -> bool:
 
 def _arguments(ap) -> None:
     ap.add_argument("--update-readme", action="store_true", help="rewrite the table in README.md")
-    ap.add_argument("--figure", help="also draw the torque differences into this PNG")
+    from .cli_checks import DEFAULT_OUT
+
+    ap.add_argument("--figure", nargs="?", const=DEFAULT_FIGURE,
+                    help="also draw the torque differences: into this PNG file or existing "
+                    f"directory; alone, ./{DEFAULT_OUT}/{FIGURE_NAME}")
 
 
 def add_command(sub) -> None:
@@ -213,14 +217,23 @@ def main(argv: list[str] | None = None) -> int:
     return _run(ap.parse_args(argv))
 
 
+FIGURE_NAME = "lumping_error.png"
+#: --figure without a value: the default place of every command's output.
+DEFAULT_FIGURE = object()
+
+
 def _run(args) -> int:
     from pathlib import Path
 
+    from .cli_checks import out_file
+
+    path = None
+    if args.figure is not None:
+        path = out_file("--figure", None if args.figure is DEFAULT_FIGURE else args.figure,
+                        FIGURE_NAME, (".png",))
     table = markdown_table(preset_rows())
     print(table)
-    if args.figure:
-        from .cli_checks import png_path
-        path = png_path(args.figure, Path(args.figure), "lumping_error.png")
+    if path is not None:
         print(f"wrote {lumping_figure(path)}")
     if args.update_readme:
         readme = Path(__file__).resolve().parents[2] / "README.md"

@@ -96,7 +96,7 @@ def _verification_table(robot: RobotParams) -> list[str]:
     return rows
 
 
-def cycle_plot(robot: RobotParams, name: str, out_dir: Path) -> Path:
+def cycle_plot(robot: RobotParams, name: str, out_dir: Path, stem: str | None = None) -> Path:
     """Torques of both models and the rod model's forearm forces along the benchmark cycle."""
     from .lumping import cycle
 
@@ -106,18 +106,22 @@ def cycle_plot(robot: RobotParams, name: str, out_dir: Path) -> Path:
     return figures.cycle_figure(
         ref.t, lumped.inverse_dynamics(p, ref.q, ref.qd, ref.qdd),
         rod.inverse_dynamics(p, ref.q, ref.qd, ref.qdd),
-        rod.forearm_force(p, ref.q, ref.qd, ref.qdd), name, out_dir / f"{name}_cycle.png")
+        rod.forearm_force(p, ref.q, ref.qd, ref.qdd), name,
+        out_dir / f"{name if stem is None else stem}_cycle.png")
 
 
-def write_report(robot: RobotParams, name: str, out_dir: Path) -> Path:
-    """Write ``out_dir/<name>.md`` and its figures ``out_dir/<name>_*.png``."""
+def write_report(robot: RobotParams, name: str, out_dir: Path, stem: str | None = None
+                 ) -> Path:
+    """Write ``out_dir/<stem>.md`` and its figures ``out_dir/<stem>_*.png`` (stem
+    None: ``name``, the robot's name in the title)."""
     mod = generated_model("delta_model")
-    cycle_png = cycle_plot(robot, name, out_dir)
+    stem = name if stem is None else stem
+    cycle_png = cycle_plot(robot, name, out_dir, stem)
     wmap = workspace.workspace_map(mod, robot)
     z = workspace.best_height(wmap)
     cut = workspace.horizontal_slice(mod, robot, z)
-    slice_png = figures.workspace_slice_figure(cut, name, out_dir / f"{name}_workspace_slice.png")
-    view_png = figures.workspace_3d_figure(wmap, name, out_dir / f"{name}_workspace_3d.png")
+    slice_png = figures.workspace_slice_figure(cut, name, out_dir / f"{stem}_workspace_slice.png")
+    view_png = figures.workspace_3d_figure(wmap, name, out_dir / f"{stem}_workspace_3d.png")
     summary = wmap.summary()
     lines = [f"# Model report: {name}", "",
              "Written by `deltagen report` from the generator's own SymPy derivation and the "
@@ -139,7 +143,7 @@ def write_report(robot: RobotParams, name: str, out_dir: Path) -> Path:
              "the lumped and the rod model, and the rod model's forearm forces (tension "
              "positive: a negative force pushes the ball joints together).", "",
              f"![cycle]({cycle_png.name})", ""]
-    path = out_dir / f"{name}.md"
+    path = out_dir / f"{stem}.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
 
