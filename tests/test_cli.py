@@ -147,3 +147,29 @@ def test_out_directory_and_out_file(capsys, tmp_path):
                                                     "autonox_rl5_workspace_3d.png"}
     assert main(["figure", "mass-matrix", "--grid", "4", "--out", str(tmp_path / "m.png")]) == 0
     assert (tmp_path / "m.png").is_file()
+
+
+def test_check_fails_with_exit_1_and_a_one_line_verdict(tmp_path):
+    """A copy of generated/ whose NumPy gravity is 0.1 % off: both C flavours of the
+    lumped gravity kernel (double and float) fail, named on the last line."""
+    import shutil
+
+    from deltagen.check import c_compiler
+    from deltagen.runtime import GENERATED_DIR
+
+    if c_compiler() is None:
+        pytest.skip("no C compiler")
+    out = tmp_path / "g"
+    for sub in ("c", "python"):
+        shutil.copytree(GENERATED_DIR / sub, out / sub)
+    module = out / "python" / "delta_model.py"
+    text = module.read_text()
+    good = "    return gravity_with_status(p, q, x)[0]\n"
+    assert text.count(good) == 1
+    module.write_text(text.replace(good, "    return 1.001 * gravity_with_status(p, q, x)[0]\n"))
+    res = subprocess.run([sys.executable, "-m", "deltagen", "check", "--out", str(out)],
+                         cwd=tmp_path, capture_output=True, text=True)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert res.stdout.splitlines()[-1] == (
+        "check: FAILED 2 of 51 (3 models, 48 kernels and 3 finite-difference checks): "
+        "delta_gravity, deltaf_gravity")

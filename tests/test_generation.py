@@ -116,6 +116,12 @@ def test_cli_check_passes_on_default_robot():
     res = subprocess.run([sys.executable, "-m", "deltagen", "check"],
                          capture_output=True, text=True, check=True)
     assert "J vs FD(fk)" in res.stdout and "FAIL" not in res.stdout
+    # every emitted model and precision, the single-precision deltaf_ kernels included
+    for table in ("C (delta_*, double)", "C (delta_rod_*, double)", "C (deltaf_*, float) "
+                  "against NumPy (delta_model.py)"):
+        assert table in res.stdout, table
+    assert res.stdout.splitlines()[-1] == ("check: 3 models, 48 kernels and 3 finite-difference "
+                                           "checks, all within tolerance")
 
 
 @pytest.mark.parametrize("models, message", [

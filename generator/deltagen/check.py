@@ -8,10 +8,12 @@ emitted FK (Codourey's numeric method, eq. 3-4, with central differences).
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
@@ -115,41 +117,101 @@ def fd_self_check(mod: ModuleType, p: tuple[float, ...], n: int = 200,
             "Jdot qdot vs FD(fk)": err_a}
 
 
-def _ctypes_params(p: tuple[float, ...]):
+#: Relative difference (to each kernel's largest output) accepted per precision:
+#: double, the same expressions with CSE in another order (a few ulps); float,
+#: single-precision round-off 6e-8 amplified at most ~1e3 by the conditioning of
+#: states SING_MARGIN away from the singularities.
+C_LIMITS = {"double": 1e-12, "float": 1e-4}
+_TITLE = re.compile(r"^ \* (.+): kernels under the prefix `(\w+)_`\.$", re.M)
+SINGLE = " (single precision)"
+
+
+@dataclass(frozen=True)
+class EmittedModel:
+    """One C model of an output folder: its prefix, precision ('double' or 'float')
+    and the NumPy module it is checked against (for a float model, the module of
+    its double twin: the model of the same title)."""
+
+    prefix: str
+    precision: str
+    header: Path
+    module: Path
+
+
+def emitted_models(out_dir: Path) -> list[EmittedModel]:
+    """Every C model (header) of ``out_dir/c`` with its NumPy reference; ValueError
+    for a header whose reference is missing (nothing is skipped silently)."""
+    heads = {}
+    for header in sorted((Path(out_dir) / "c").glob("*.h")):
+        match = _TITLE.search(header.read_text(encoding="utf-8"))
+        if match:
+            heads[header] = match.groups()
+    stems = {title: h.stem for h, (title, _) in heads.items() if not title.endswith(SINGLE)}
+    models = []
+    for header, (title, prefix) in heads.items():
+        precision = "float" if title.endswith(SINGLE) else "double"
+        stem = stems.get(title.removesuffix(SINGLE)) if precision == "float" else header.stem
+        module = Path(out_dir) / "python" / f"{stem}.py"
+        if stem is None or not module.is_file():
+            raise ValueError(f"{header}: no emitted NumPy module to check it against "
+                             f"(looked for {module if stem else 'a double model ' + repr(title)})")
+        models.append(EmittedModel(prefix, precision, header, module))
+    return models
+
+
+def _ctypes_params(p: tuple[float, ...], ctype):
     import ctypes
 
     class Params(ctypes.Structure):
-        _fields_ = [(f"p{k}", ctypes.c_double) for k in range(12)]
+        _fields_ = [(f"p{k}", ctype) for k in range(12)]
     return Params(*p)
 
 
+def c_library(c_dir: Path, tmp: Path):
+    """Every .c of ``c_dir`` compiled with the strict flags into tmp, loaded (ctypes)."""
+    import ctypes
+
+    return ctypes.CDLL(str(compile_strict(c_dir, Path(tmp) / "libcheck.so")))
+
+
 def c_vs_numpy(c_dir: Path, mod: ModuleType, prefix: str, p: tuple[float, ...],
-               n: int = 200, seed: int = 20261213) -> dict[str, float]:
+               n: int = 200, seed: int = 20261213, precision: str = "double",
+               lib=None) -> dict[str, float]:
     """Worst relative difference, C batch kernel against NumPy, per kernel of ``mod``.
 
-    The C of ``c_dir`` is compiled with the strict flags; states are seeded and
-    valid (fk succeeds); every kernel of the module with a ``_with_status``
-    companion is compared on the same states.
+    The C of ``c_dir`` is compiled with the strict flags (or ``lib`` is used);
+    states are seeded and valid (fk succeeds); every kernel of the module with a
+    ``_with_status`` companion is compared on the same states, relative to its
+    largest output over the states.  precision 'float': the C kernels get the
+    parameters and states rounded to float, NumPy the same rounded values in
+    double, so the difference is the float arithmetic alone.  A kernel that
+    cannot be called (an unknown input) gets NaN: it fails every limit.
     """
     import ctypes
     import inspect
 
+    dtype, ctype = ((np.float32, ctypes.c_float) if precision == "float"
+                    else (np.float64, ctypes.c_double))
     q, x, qd = sample_states(mod, p, n, seed)
     qdd = np.random.default_rng(seed + 1).uniform(-30.0, 30.0, size=q.shape)
     pool = {"q": q, "x": x, "qd": qd, "qdd": qdd}
     pool["tau"] = mod.inverse_dynamics(p, q, qd, pool["qdd"])
+    p_c = tuple(float(v) for v in np.asarray(p, dtype=dtype))
+    pool = {k: np.ascontiguousarray(v, dtype=dtype) for k, v in pool.items()}
     names = sorted(n[:-12] for n in dir(mod) if n.endswith("_with_status"))
     with tempfile.TemporaryDirectory() as tmp:
-        lib = ctypes.CDLL(str(compile_strict(c_dir, Path(tmp) / "libcheck.so")))
-        params = _ctypes_params(p)
+        lib = lib if lib is not None else c_library(c_dir, Path(tmp))
+        params = _ctypes_params(p_c, ctype)
         worst = {}
         for name in names:
             args = list(inspect.signature(getattr(mod, name)).parameters)[1:]
             if not set(args) <= set(pool):
+                worst[name] = float("nan")
                 continue
-            ins = [np.ascontiguousarray(pool[a]) for a in args]
-            ref = np.asarray(getattr(mod, name)(p, *ins)).reshape(len(q), -1)
-            out = np.full_like(ref, np.nan)
+            ins = [pool[a] for a in args]
+            ref = np.asarray(getattr(mod, name)(p_c, *[a.astype(np.float64) for a in ins]))
+            ref = ref.reshape(len(q), -1)
+            out = np.full(ref.shape, np.nan, dtype=dtype)
             fn = getattr(lib, f"{prefix}_{name}_batch")
             fn(ctypes.byref(params), ctypes.c_size_t(len(q)),
                *[ctypes.c_void_p(a.ctypes.data) for a in ins], ctypes.c_void_p(out.ctypes.data))

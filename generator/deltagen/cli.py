@@ -19,7 +19,6 @@ from .control.plant import DivergedError
 from .params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
                      RobotParams, load_preset, load_robot)
 
-C_VS_NUMPY_LIMIT = 1e-12  # same expressions, CSE in another order: a few ulps
 DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emitted as C99 and "
                "NumPy kernels, and the tools around them. `deltagen COMMAND --help` for "
                "each command.")
@@ -56,28 +55,52 @@ def _kinematics_module(out_dir: Path) -> Path:
 
 
 def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = False) -> bool:
-    """FD self-check of the kinematics (and C against NumPy for every model)."""
+    """FD self-check of the kinematics and, ``with_c``, every C kernel of every emitted
+    model and precision against NumPy; ends with a one-line verdict."""
     path = _kinematics_module(out_dir)
     errors = check.fd_self_check(check.load_module(path), robot.as_tuple())
     states = int(errors.pop("states"))
     print(f"\nself-check of {path.name} on {label}, {states} seeded states "
           "(worst relative error):")
-    ok = True
+    failed = [name for name, err in errors.items() if not err < SELF_CHECK_LIMIT]
     for name, err in errors.items():
-        verdict = "ok" if err < SELF_CHECK_LIMIT else "FAIL"
-        ok &= err < SELF_CHECK_LIMIT
-        print(f"  {name:<22} {err:9.2e}  {verdict}")
-    if with_c and check.c_compiler():
-        for path in sorted((out_dir / "python").glob("*.py")):
-            prefix = path.stem.removesuffix("_model")
-            worst = check.c_vs_numpy(out_dir / "c", check.load_module(path), prefix,
-                                     robot.as_tuple())
-            print(f"\nC ({prefix}_*) against NumPy ({path.name}), worst relative difference:")
+        print(f"  {name:<22} {err:9.2e}  {'FAIL' if name in failed else 'ok'}")
+    what, count = f"{len(errors)} finite-difference checks", len(errors)
+    verdict = "check" if with_c else "self-check"
+    if with_c:
+        if not check.c_compiler():
+            print(f"{verdict}: FAILED: C kernels not checked (no C compiler on PATH); {what}"
+                  + (f", {len(failed)} failed" if failed else " within tolerance"))
+            return False
+        models, kernels, c_failed = _c_against_numpy(out_dir, robot)
+        failed += c_failed
+        what, count = f"{models} models, {kernels} kernels and {what}", count + kernels
+    print(f"{verdict}: {what}, all within tolerance" if not failed else
+          f"{verdict}: FAILED {len(failed)} of {count} ({what}): {', '.join(failed)}")
+    return not failed
+
+
+def _c_against_numpy(out_dir: Path, robot: RobotParams) -> tuple[int, int, list[str]]:
+    """Print the C-against-NumPy table of every emitted model and precision;
+    (models, kernels, names of the failed kernels)."""
+    import tempfile
+
+    models = check.emitted_models(out_dir)
+    failed, kernels = [], 0
+    with tempfile.TemporaryDirectory() as tmp:
+        lib = check.c_library(out_dir / "c", Path(tmp))
+        for m in models:
+            limit = check.C_LIMITS[m.precision]
+            worst = check.c_vs_numpy(out_dir / "c", check.load_module(m.module), m.prefix,
+                                     robot.as_tuple(), precision=m.precision, lib=lib)
+            print(f"\nC ({m.prefix}_*, {m.precision}) against NumPy ({m.module.name}), worst "
+                  f"relative difference (limit {limit:g}):")
             for name, err in worst.items():
-                verdict = "ok" if err < C_VS_NUMPY_LIMIT else "FAIL"
-                ok &= err < C_VS_NUMPY_LIMIT
-                print(f"  {name:<30} {err:9.2e}  {verdict}")
-    return ok
+                ok = err < limit
+                failed += [] if ok else [f"{m.prefix}_{name}"]
+                print(f"  {name:<30} {err:9.2e}  {'ok' if ok else 'FAIL'}")
+            kernels += len(worst)
+    return len(models), kernels, failed
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
