@@ -49,6 +49,11 @@ def _one_line_error(capsys) -> str:
     (["simulate", "--param-error", "m_payload=2"],
      r"m_payload is 0 on this robot, a factor changes nothing; for an unknown payload use "
      r"--payload-error"),
+    (["simulate", "--controller", "pd", "--param-error", "l_b=0.1"],
+     r"--param-error = 'l_b=0\.1': the controllers' robot cannot follow the task: reference "
+     r"at t = 0\.0000 s"),
+    (["simulate", "--controller", "p-cart", "--param-error", "l_b=0.1"],
+     r"--param-error = 'l_b=0\.1': the controllers' robot cannot follow the task"),
     # values the simulation's classes used to refuse in their own names
     (["simulate", "--payload-error", "-1"], r"^deltagen: error: --payload-error = -1\.0 kg: "
                                             r"must be finite and >= 0"),

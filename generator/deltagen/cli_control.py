@@ -15,13 +15,15 @@ import numpy as np
 
 from . import cli_checks as checks
 from .control.controllers import KINDS, PDGains
-from .control.experiments import (MIN_STEPS_PER_CYCLE, TrackingSetup, default_plant_model,
-                                  format_table, mass_matrix_cut, run_tracking, thesis_sim)
+from .control.experiments import (CONTROLLER_MODEL, MIN_STEPS_PER_CYCLE, TrackingSetup,
+                                  benchmark_cycle, default_plant_model, format_table,
+                                  mass_matrix_cut, run_tracking, thesis_sim)
 from .control.plant import PlantConfig
 from .control.robustness import compare, format_rows, sweep_cases
 from .control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
 from .params import PARAM_NAMES, RobotDescriptionError, RobotParams, load_preset, load_robot
-from .runtime import check_model_name
+from .control.trajectories import joint_reference, pick_and_place
+from .runtime import check_model_name, generated_model
 
 FIGURES = ("mass-matrix", "tracking", "robustness")
 EXIT_CODES = ("exit codes: 0 success; 1 a closed loop of Codourey's controllers diverged (one "
@@ -130,8 +132,29 @@ def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
                          else None)
 
 
+def _estimate_follows(args, estimate: RobotParams | None, traj, t) -> None:
+    """The controllers' robot of --param-error reaches the task at the times t (s)."""
+    if estimate is None:
+        return
+    try:
+        joint_reference(generated_model(CONTROLLER_MODEL), estimate.as_tuple(), traj, t)
+    except ValueError as exc:
+        raise ValueError(f"--param-error = {args.param_error!r}: the controllers' robot cannot "
+                         f"follow the task: {exc}") from None
+
+
+def _run_tracking(args, robot: RobotParams, kinds):
+    """``run_tracking`` of the options, the estimate checked first."""
+    setup = _tracking_setup(args, robot, kinds)
+    if setup.estimate is not None:
+        pp, _ = benchmark_cycle(generated_model(CONTROLLER_MODEL), robot, args.cycle_time)
+        _estimate_follows(args, setup.estimate, pick_and_place(pp),
+                          np.arange(0.0, args.cycles * args.cycle_time, 1.0 / args.rate))
+    return run_tracking(setup)
+
+
 def _print_tracking(args, robot: RobotParams, kinds) -> None:
-    res = run_tracking(_tracking_setup(args, robot, kinds))
+    res = _run_tracking(args, robot, kinds)
     pp = res.trajectory
     print(f"plant: {res.plant_model} (+{args.payload_error} kg payload unknown to the controller); "
           f"controller: delta_model; {1e3 * pp.width:.0f}/{1e3 * pp.height:.0f} mm cycle "
@@ -179,8 +202,10 @@ def _check_thesis(args, rate: float, gains: bool) -> None:
 def _thesis_cases(args, sim, laws) -> list[TaskCase]:
     if args.sweep:
         return sweep_cases(sim, tuple(laws))
-    est = Estimates(_triple(args.dc, "--dc"), _triple(args.offset, "--offset"),
-                    _scaled_robot(sim.robot, args.param_error))
+    estimate = _scaled_robot(sim.robot, args.param_error)
+    _estimate_follows(args, estimate if args.param_error else None, sim.target,
+                      np.arange(0.0, sim.duration, sim.dt))
+    est = Estimates(_triple(args.dc, "--dc"), _triple(args.offset, "--offset"), estimate)
     gains = TaskGains(kp=(args.kp,) * 3, ki=(args.ki,) * 3)
     return [TaskCase(law, gains, est, args.dc) for law in laws]
 
@@ -277,7 +302,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
         print(f"diagonal max/min {cut.diag_ratio:.3f}, max |M_ij|/M_ii {cut.coupling_ratio:.3f}, "
               f"mean {cut.coupling_mean_ratio:.3f}")
     elif args.kind == "tracking":
-        res = run_tracking(_tracking_setup(args, robot, KINDS))
+        res = _run_tracking(args, robot, KINDS)
         out = figures.tracking_figure(res, f"{name}: plant {res.plant_model}, "
                                       f"{res.trajectory.cycle_time} s pick-and-place cycle", out)
         print(format_table(res.table))
