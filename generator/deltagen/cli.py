@@ -147,14 +147,16 @@ def _robot_args(sp_: argparse.ArgumentParser) -> None:
 
 def _add_core_commands(sub) -> None:
     for name, fn, help_ in (("generate", cmd_generate, "derive and emit the kernels"),
-                            ("check", cmd_check, "verify emitted kernels on a robot"),
+                            ("check", cmd_check, "verify every emitted kernel on a robot; one-line verdict"),
                             ("presets", cmd_presets, "list the robot presets")):
         sp_ = sub.add_parser(name, help=help_, description=help_)
         sp_.set_defaults(func=fn)
         if name != "presets":
             _robot_args(sp_)
             sp_.add_argument("--out", default=str(REPO_DIR / "generated"),
-                             help="output folder (default: the repository's generated/)")
+                             help="output folder (default: the repository's generated/)"
+                             if name == "generate" else "folder of emitted code to check, "
+                             "read only (default: the repository's generated/)")
         if name == "generate":
             sp_.add_argument("--models", default="lumped,rod",
                              help=f"comma-separated models of {', '.join(generate.MODELS)} "
