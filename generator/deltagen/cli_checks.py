@@ -9,7 +9,12 @@ and 26 points).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
+
+import numpy as np
+
+from .params import PARAM_NAMES, RobotDescriptionError, RobotParams
 
 #: Most control steps of one simulated run (100 s at 1 kHz, about 5 min of CPU).
 MAX_STEPS = 100_000
@@ -114,6 +119,55 @@ def nonempty(args) -> None:
     for name in NONEMPTY:
         if getattr(args, name, None) == "":
             raise ValueError(f"--{name} = '': empty; give a value or leave the option out")
+
+
+def at_least(option: str, value: float, lo: float, unit: str) -> None:
+    """``value`` finite and >= lo, else ValueError naming the option."""
+    if not (np.isfinite(value) and value >= lo):
+        raise ValueError(f"{option} = {value!r} {unit}: must be finite and >= {lo:g}")
+
+
+def triple(text: str, what: str) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not np.all(np.isfinite(values)):
+        raise ValueError(f"{what} = {text!r}: expected three comma-separated numbers")
+    return values  # type: ignore[return-value]
+
+
+def scaled_robot(robot: RobotParams, spec: str) -> RobotParams:
+    """The robot with fields scaled: spec 'l_a=1.08,l_b=0.95' (factors, each finite
+    and > 0, each field once, none that is 0 on this robot: a factor of 0 m is 0)."""
+    if not spec:
+        return robot
+    changes = {}
+    for item in spec.split(","):
+        name, _, factor = (t.strip() for t in item.partition("="))
+        if name not in PARAM_NAMES:
+            raise ValueError(f"--param-error = {spec!r}: unknown field {name!r}; fields are "
+                             f"{', '.join(PARAM_NAMES)}")
+        if name in changes:
+            raise ValueError(f"--param-error = {spec!r}: {name} given twice")
+        try:
+            value = float(factor)
+        except ValueError:
+            raise ValueError(f"--param-error = {spec!r}: factor of {name} {factor!r} is not "
+                             "a number") from None
+        if not (np.isfinite(value) and value > 0.0):
+            raise ValueError(f"--param-error = {spec!r}: factor of {name} {value!r} must be "
+                             "finite and > 0")
+        if getattr(robot, name) == 0.0:
+            hint = "; for an unknown payload use --payload-error" if name == "m_payload" else ""
+            raise ValueError(f"--param-error = {spec!r}: {name} is 0 on this robot, a factor "
+                             f"changes nothing{hint}")
+        changes[name] = value * getattr(robot, name)
+    try:
+        return replace(robot, **changes)
+    except RobotDescriptionError as exc:
+        raise ValueError(f"--param-error = {spec!r}: the estimated robot is invalid: "
+                         f"{exc}") from None
 
 
 #: The folder every command writes into without --out (in the current directory).

@@ -21,8 +21,8 @@ from .control.experiments import (CONTROLLER_MODEL, MIN_STEPS_PER_CYCLE, Trackin
 from .control.plant import PlantConfig
 from .control.robustness import compare, format_rows, sweep_cases
 from .control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
-from .params import PARAM_NAMES, RobotDescriptionError, RobotParams, load_preset, load_robot
 from .control.trajectories import joint_reference, pick_and_place
+from .params import RobotParams, load_preset, load_robot
 from .runtime import check_model_name, generated_model
 
 FIGURES = ("mass-matrix", "tracking", "robustness")
@@ -31,57 +31,8 @@ EXIT_CODES = ("exit codes: 0 success; 1 a closed loop of Codourey's controllers 
               "case as a row of their table instead); 2 a bad option or robot file")
 
 
-def _triple(text: str, what: str) -> tuple[float, float, float]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != 3 or not np.all(np.isfinite(values)):
-        raise ValueError(f"{what} = {text!r}: expected three comma-separated numbers")
-    return values  # type: ignore[return-value]
-
-
-def _scaled_robot(robot: RobotParams, spec: str) -> RobotParams:
-    """The robot with fields scaled: spec 'l_a=1.08,l_b=0.95' (factors, each finite
-    and > 0, each field once, none that is 0 on this robot: a factor of 0 m is 0)."""
-    if not spec:
-        return robot
-    changes = {}
-    for item in spec.split(","):
-        name, _, factor = (t.strip() for t in item.partition("="))
-        if name not in PARAM_NAMES:
-            raise ValueError(f"--param-error = {spec!r}: unknown field {name!r}; fields are "
-                             f"{', '.join(PARAM_NAMES)}")
-        if name in changes:
-            raise ValueError(f"--param-error = {spec!r}: {name} given twice")
-        try:
-            value = float(factor)
-        except ValueError:
-            raise ValueError(f"--param-error = {spec!r}: factor of {name} {factor!r} is not "
-                             "a number") from None
-        if not (np.isfinite(value) and value > 0.0):
-            raise ValueError(f"--param-error = {spec!r}: factor of {name} {value!r} must be "
-                             "finite and > 0")
-        if getattr(robot, name) == 0.0:
-            hint = "; for an unknown payload use --payload-error" if name == "m_payload" else ""
-            raise ValueError(f"--param-error = {spec!r}: {name} is 0 on this robot, a factor "
-                             f"changes nothing{hint}")
-        changes[name] = value * getattr(robot, name)
-    try:
-        return replace(robot, **changes)
-    except RobotDescriptionError as exc:
-        raise ValueError(f"--param-error = {spec!r}: the estimated robot is invalid: "
-                         f"{exc}") from None
-
-
 def _robot(args) -> RobotParams:
     return load_robot(args.robot) if args.robot else load_preset(args.preset)
-
-
-def _at_least(option: str, value: float, lo: float, unit: str) -> None:
-    """``value`` finite and >= lo, else ValueError naming the option."""
-    if not (np.isfinite(value) and value >= lo):
-        raise ValueError(f"{option} = {value!r} {unit}: must be finite and >= {lo:g}")
 
 
 def _check_tracking(args) -> None:
@@ -89,11 +40,11 @@ def _check_tracking(args) -> None:
     checks.positive("--cycle-time", args.cycle_time, "s")
     checks.positive("--omega", args.omega, "rad/s")
     checks.positive("--zeta", args.zeta, "(ratio)")
-    _at_least("--payload-error", args.payload_error, 0.0, "kg")
-    _at_least("--motor-lag", args.motor_lag, 0.0, "s")
-    _at_least("--noise", args.noise, 0.0, "rad")
+    checks.at_least("--payload-error", args.payload_error, 0.0, "kg")
+    checks.at_least("--motor-lag", args.motor_lag, 0.0, "s")
+    checks.at_least("--noise", args.noise, 0.0, "rad")
     if args.phase_shift is not None:
-        _at_least("--phase-shift", args.phase_shift, 0.0, "s")
+        checks.at_least("--phase-shift", args.phase_shift, 0.0, "s")
     if not args.tau_max > 0.0:
         raise ValueError(f"--tau-max = {args.tau_max!r} N m: must be > 0 (leave it out for "
                          "no limit)")
@@ -128,7 +79,7 @@ def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
                          decouple=not args.no_decouple, gravity=args.gravity, plant=plant,
                          plant_model=args.plant_model, kinds=tuple(kinds),
                          phase_shift=args.phase_shift,
-                         estimate=_scaled_robot(robot, args.param_error) if args.param_error
+                         estimate=checks.scaled_robot(robot, args.param_error) if args.param_error
                          else None)
 
 
@@ -194,7 +145,7 @@ def _check_thesis(args, rate: float, gains: bool) -> None:
     checks.positive("--kp", args.kp, "1/s")
     if not (np.isfinite(args.ki) and args.ki >= 0.0):
         raise ValueError(f"--ki = {args.ki!r} 1/s^2: must be finite and >= 0")
-    if 0.0 in _triple(args.dc, "--dc"):
+    if 0.0 in checks.triple(args.dc, "--dc"):
         raise ValueError(f"--dc = {args.dc!r}: every entry must be nonzero (a zero entry of "
                          "D_c removes the feedback on that axis)")
 
@@ -202,10 +153,10 @@ def _check_thesis(args, rate: float, gains: bool) -> None:
 def _thesis_cases(args, sim, laws) -> list[TaskCase]:
     if args.sweep:
         return sweep_cases(sim, tuple(laws))
-    estimate = _scaled_robot(sim.robot, args.param_error)
+    estimate = checks.scaled_robot(sim.robot, args.param_error)
     _estimate_follows(args, estimate if args.param_error else None, sim.target,
                       np.arange(0.0, sim.duration, sim.dt))
-    est = Estimates(_triple(args.dc, "--dc"), _triple(args.offset, "--offset"), estimate)
+    est = Estimates(checks.triple(args.dc, "--dc"), checks.triple(args.offset, "--offset"), estimate)
     gains = TaskGains(kp=(args.kp,) * 3, ki=(args.ki,) * 3)
     return [TaskCase(law, gains, est, args.dc) for law in laws]
 
@@ -262,7 +213,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     _check_applicable(args, kinds, laws)
     robot = _robot(args)
     if args.param_error:
-        _scaled_robot(robot, args.param_error)
+        checks.scaled_robot(robot, args.param_error)
     if kinds:
         _check_tracking(args)
     if laws:
