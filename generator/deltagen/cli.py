@@ -1,4 +1,4 @@
-"""Command line of deltagen: generate, check, presets, workspace, report, simulate, figure, bench.
+"""Command line of deltagen: every command of ``deltagen --help``, one module each group.
 
 Exit codes: 0 success, 1 a check failed (or a simulated closed loop
 diverged), 2 a user error (bad robot file, unknown preset or model, an option
@@ -19,10 +19,12 @@ from .control.plant import DivergedError
 from .params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
                      RobotParams, load_preset, load_robot)
 
+DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emitted as C99 and "
+               "NumPy kernels, and the tools around them. `deltagen COMMAND --help` for "
+               "each command.")
 DEFAULT_PRESET = "autonox_rl5"
 REPO_DIR = Path(__file__).resolve().parents[2]
 SELF_CHECK_LIMIT = 1e-6
-C_VS_NUMPY_LIMIT = 1e-12  # same expressions, CSE in another order: a few ulps
 
 
 def _robot(args: argparse.Namespace) -> RobotParams:
@@ -53,28 +55,52 @@ def _kinematics_module(out_dir: Path) -> Path:
 
 
 def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = False) -> bool:
-    """FD self-check of the kinematics (and C against NumPy for every model)."""
+    """FD self-check of the kinematics and, ``with_c``, every C kernel of every emitted
+    model and precision against NumPy; ends with a one-line verdict."""
     path = _kinematics_module(out_dir)
     errors = check.fd_self_check(check.load_module(path), robot.as_tuple())
     states = int(errors.pop("states"))
     print(f"\nself-check of {path.name} on {label}, {states} seeded states "
           "(worst relative error):")
-    ok = True
+    failed = [name for name, err in errors.items() if not err < SELF_CHECK_LIMIT]
     for name, err in errors.items():
-        verdict = "ok" if err < SELF_CHECK_LIMIT else "FAIL"
-        ok &= err < SELF_CHECK_LIMIT
-        print(f"  {name:<22} {err:9.2e}  {verdict}")
-    if with_c and check.c_compiler():
-        for path in sorted((out_dir / "python").glob("*.py")):
-            prefix = path.stem.removesuffix("_model")
-            worst = check.c_vs_numpy(out_dir / "c", check.load_module(path), prefix,
-                                     robot.as_tuple())
-            print(f"\nC ({prefix}_*) against NumPy ({path.name}), worst relative difference:")
+        print(f"  {name:<22} {err:9.2e}  {'FAIL' if name in failed else 'ok'}")
+    what, count = f"{len(errors)} finite-difference checks", len(errors)
+    verdict = "check" if with_c else "self-check"
+    if with_c:
+        if not check.c_compiler():
+            print(f"{verdict}: FAILED: C kernels not checked (no C compiler on PATH); {what}"
+                  + (f", {len(failed)} failed" if failed else " within tolerance"))
+            return False
+        models, kernels, c_failed = _c_against_numpy(out_dir, robot)
+        failed += c_failed
+        what, count = f"{models} models, {kernels} kernels and {what}", count + kernels
+    print(f"{verdict}: {what}, all within tolerance" if not failed else
+          f"{verdict}: FAILED {len(failed)} of {count} ({what}): {', '.join(failed)}")
+    return not failed
+
+
+def _c_against_numpy(out_dir: Path, robot: RobotParams) -> tuple[int, int, list[str]]:
+    """Print the C-against-NumPy table of every emitted model and precision;
+    (models, kernels, names of the failed kernels)."""
+    import tempfile
+
+    models = check.emitted_models(out_dir)
+    failed, kernels = [], 0
+    with tempfile.TemporaryDirectory() as tmp:
+        lib = check.c_library(out_dir / "c", Path(tmp))
+        for m in models:
+            limit = check.C_LIMITS[m.precision]
+            worst = check.c_vs_numpy(out_dir / "c", check.load_module(m.module), m.prefix,
+                                     robot.as_tuple(), precision=m.precision, lib=lib)
+            print(f"\nC ({m.prefix}_*, {m.precision}) against NumPy ({m.module.name}), worst "
+                  f"relative difference (limit {limit:g}):")
             for name, err in worst.items():
-                verdict = "ok" if err < C_VS_NUMPY_LIMIT else "FAIL"
-                ok &= err < C_VS_NUMPY_LIMIT
-                print(f"  {name:<30} {err:9.2e}  {verdict}")
-    return ok
+                ok = err < limit
+                failed += [] if ok else [f"{m.prefix}_{name}"]
+                print(f"  {name:<30} {err:9.2e}  {'ok' if ok else 'FAIL'}")
+            kernels += len(worst)
+    return len(models), kernels, failed
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
@@ -121,14 +147,16 @@ def _robot_args(sp_: argparse.ArgumentParser) -> None:
 
 def _add_core_commands(sub) -> None:
     for name, fn, help_ in (("generate", cmd_generate, "derive and emit the kernels"),
-                            ("check", cmd_check, "verify emitted kernels on a robot"),
+                            ("check", cmd_check, "verify every emitted kernel on a robot; one-line verdict"),
                             ("presets", cmd_presets, "list the robot presets")):
         sp_ = sub.add_parser(name, help=help_, description=help_)
         sp_.set_defaults(func=fn)
         if name != "presets":
             _robot_args(sp_)
             sp_.add_argument("--out", default=str(REPO_DIR / "generated"),
-                             help="output folder (default: the repository's generated/)")
+                             help="output folder (default: the repository's generated/)"
+                             if name == "generate" else "folder of emitted code to check, "
+                             "read only (default: the repository's generated/)")
         if name == "generate":
             sp_.add_argument("--models", default="lumped,rod",
                              help=f"comma-separated models of {', '.join(generate.MODELS)} "
@@ -137,16 +165,31 @@ def _add_core_commands(sub) -> None:
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
 _COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_cycle", "cli_tools",
-                                     "derivatives", "lumping", "mjcf")
+                                     "lumping", "mjcf")
 
 
-def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="deltagen", description=__doc__.splitlines()[0])
+def _build() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
+    """The parser and its subcommands' parsers by name."""
+    ap = argparse.ArgumentParser(prog="deltagen", description=DESCRIPTION,
+                                 epilog=cli_checks.OUTPUT_RULE)
     sub = ap.add_subparsers(dest="command", required=True)
     _add_core_commands(sub)
     for name in _COMMAND_MODULES:
         importlib.import_module(f"deltagen.{name}").add_command(sub)
-    return ap
+    return ap, sub.choices
+
+
+def parser() -> argparse.ArgumentParser:
+    return _build()[0]
+
+
+def given_options(argv: list[str], args: argparse.Namespace) -> frozenset[str]:
+    """The destinations of the options on the command line ``argv`` (parsed into
+    ``args``): parsed once more with every default of the command suppressed."""
+    ap, commands = _build()
+    for action in commands[args.command]._actions:  # argparse lists them nowhere public
+        action.default = argparse.SUPPRESS
+    return frozenset(vars(ap.parse_args(argv))) - {"command", "func"}
 
 
 def _print_implausible(message, category, filename, lineno, file=None, line=None):
@@ -162,9 +205,12 @@ _SHOW_WARNING = warnings.showwarning
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser().parse_args(argv)
+    args.given = given_options(argv, args)
     try:
         cli_checks.nonempty(args)
+        cli_checks.exclusive(args, ("robot", "preset"), "a robot comes from a file or a preset")
         cli_checks.magnitudes(args)
         with warnings.catch_warnings():  # every command that loads a robot prints them
             warnings.simplefilter("always", ImplausibleParameterWarning)
