@@ -3,19 +3,12 @@
 #
 """Codourey's lumped-mass Delta model: vectorised NumPy kernels.
 
-Imports only numpy.  ``p`` holds the twelve parameters in the order of
-``PARAMS`` (SI units), each a real number or an array that broadcasts with
-the states.  It is a list, tuple or numpy array in ``PARAMS`` order, or any
-object with an ``as_tuple()`` method that returns one (deltagen's
-``RobotParams`` has it).  A dict or other mapping is refused (its order need
-not be ``PARAMS``), and so is a set (it has no order).  State arguments have
-shape (..., 3) and broadcast over their leading axes; results have shape
-(..., 3) or (..., 3, 3).  Every value must be a real number: complex,
-object, boolean and string arrays are refused with an error naming the
-argument and its dtype, never truncated.  Where a state has no valid result
-the output is NaN; each kernel ``name`` has a companion ``name_with_status``
-that also returns the status array (OK, UNREACHABLE, SINGULAR, BAD_INPUT, as
-in the C API).  No kernel emits a floating-point warning, whatever its input.
+Imports only numpy.  ``p`` is a sequence of the twelve parameters in the
+order of ``PARAMS`` (SI units).  State arguments have shape (..., 3) and
+broadcast over their leading axes; results have shape (..., 3) or
+(..., 3, 3).  Where a state has no valid result the output is NaN; each
+kernel ``name`` has a companion ``name_with_status`` that also returns the
+status array (OK, UNREACHABLE, SINGULAR, BAD_INPUT, as in the C API).
 """
 
 import numpy
@@ -24,85 +17,47 @@ PARAMS = ("r_a", "r_b", "l_a", "l_b", "m_plate", "m_payload", "m_forearm", "m_ar
 OK, UNREACHABLE, SINGULAR, BAD_INPUT = 0, 1, 2, 3
 
 
-_REFUSED_KINDS = {
-    "c": "complex values are refused, not truncated (pass numpy.real(...) if that is meant)",
-    "O": "convert to float first (Decimal, Fraction, SymPy numbers, ragged lists and integers "
-         "too large for a float make object arrays)",
-}
-
-
-def _real(name, value):
-    """``value`` as a float array; masked entries and any dtype but integer or
-    floating point are refused by ``name``."""
-    if isinstance(value, numpy.ma.MaskedArray) and numpy.ma.is_masked(value):
-        raise ValueError(f"{name} is a masked array with masked entries: fill or drop them first")
-    a = numpy.asarray(value)
-    if a.dtype.kind not in "iuf":
-        hint = _REFUSED_KINDS.get(a.dtype.kind, "expected real numbers (integer or floating dtype)")
-        raise TypeError(f"{name} has dtype {a.dtype}: {hint}")
-    return numpy.asarray(a, dtype=float)
-
-
-_P_NAMES = tuple(f"p[{k}] ({name})" for k, name in enumerate(PARAMS))
-_HOW = f"pass a list, tuple or array in the order of PARAMS ({', '.join(PARAMS)}) or an object with as_tuple()"
-
-
-def _param_sequence(p):
-    """``p`` as a list, tuple or array in PARAMS order: ``p.as_tuple()`` if it
-    has one; a mapping (anything with keys()), a set or any other type is refused."""
-    if callable(getattr(p, "as_tuple", None)):
-        p = p.as_tuple()
-    if not (isinstance(p, (list, tuple)) or (isinstance(p, numpy.ndarray) and p.ndim)):
-        what = f"p is a {type(p).__name__}"
-        if callable(getattr(p, "keys", None)):
-            raise TypeError(f"{what}: a mapping's order need not be the order of PARAMS; "
-                            f"{_HOW}, such as [p[name] for name in PARAMS] or a RobotParams")
-        if isinstance(p, (set, frozenset)):
-            raise TypeError(f"{what}, which has no order; {_HOW}")
-        raise TypeError(f"{what}{' of shape ()' if isinstance(p, numpy.ndarray) else ''}: {_HOW}")
-    if len(p) != 12:
-        raise ValueError(f"p has {len(p)} entries, expected 12 ({', '.join(PARAMS)})")
-    return p
-
-
 def _params(p):
     """The parameters as float arrays and the mask where every parameter rule holds."""
-    values = _param_sequence(p)
-    v = [_real(name, value) for name, value in zip(_P_NAMES, values)]
+    if len(p) != 12:
+        raise ValueError(f"p has {len(p)} entries, expected 12 ({', '.join(PARAMS)})")
+    v = [numpy.asarray(value, dtype=float) for value in p]
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    with numpy.errstate(all="ignore"):  # inf - inf, 1.7e308 + 1.7e308: not OK, never a warning
-        ok = numpy.all([numpy.isfinite(value) for value in numpy.broadcast_arrays(*v)], axis=0)
-        ok = ok & (r_a >= 0.0)
-        ok = ok & (r_a <= 1000000000000000.0)
-        ok = ok & (r_b >= 0.0)
-        ok = ok & (r_b <= 1000000000000000.0)
-        ok = ok & (l_a >= 1e-15)
-        ok = ok & (l_a <= 1000000000000000.0)
-        ok = ok & (l_b >= 1e-15)
-        ok = ok & (l_b <= 1000000000000000.0)
-        ok = ok & (m_plate >= 0.0)
-        ok = ok & (m_plate <= 1000000000000000.0)
-        ok = ok & (m_payload >= 0.0)
-        ok = ok & (m_payload <= 1000000000000000.0)
-        ok = ok & (m_forearm >= 0.0)
-        ok = ok & (m_forearm <= 1000000000000000.0)
-        ok = ok & (m_arm >= 0.0)
-        ok = ok & (m_arm <= 1000000000000000.0)
-        ok = ok & (m_elbow >= 0.0)
-        ok = ok & (m_elbow <= 1000000000000000.0)
-        ok = ok & (i_motor >= 0.0)
-        ok = ok & (i_motor <= 1000000000000000.0)
-        ok = ok & (g >= 0.0)
-        ok = ok & (g <= 1000000000000000.0)
-        ok = ok & (r_forearm >= 0.0)
-        ok = ok & (r_forearm <= 1.0)
-        ok = ok & (l_a + l_b > numpy.abs(r_a - r_b))  # l_a + l_b > |r_a - r_b|
+    ok = numpy.all([numpy.isfinite(value) for value in numpy.broadcast_arrays(*v)], axis=0)
+    ok = ok & (r_a >= 0.0)
+    ok = ok & (r_a <= 1000000000000000.0)
+    ok = ok & (r_b >= 0.0)
+    ok = ok & (r_b <= 1000000000000000.0)
+    ok = ok & (l_a >= 1e-15)
+    ok = ok & (l_a <= 1000000000000000.0)
+    ok = ok & (l_b >= 1e-15)
+    ok = ok & (l_b <= 1000000000000000.0)
+    ok = ok & (m_plate >= 0.0)
+    ok = ok & (m_plate <= 1000000000000000.0)
+    ok = ok & (m_payload >= 0.0)
+    ok = ok & (m_payload <= 1000000000000000.0)
+    ok = ok & (m_forearm >= 0.0)
+    ok = ok & (m_forearm <= 1000000000000000.0)
+    ok = ok & (m_arm >= 0.0)
+    ok = ok & (m_arm <= 1000000000000000.0)
+    ok = ok & (m_elbow >= 0.0)
+    ok = ok & (m_elbow <= 1000000000000000.0)
+    ok = ok & (i_motor >= 0.0)
+    ok = ok & (i_motor <= 1000000000000000.0)
+    ok = ok & (g >= 0.0)
+    ok = ok & (g <= 1000000000000000.0)
+    ok = ok & (r_forearm >= 0.0)
+    ok = ok & (r_forearm <= 1.0)
+    ok = ok & (l_a + l_b > numpy.abs(r_a - r_b))  # l_a + l_b > |r_a - r_b|
+    ok = ok & ((i_motor > 0) | (m_arm > 0) | (m_elbow > 0))  # i_motor > 0 or m_arm > 0 or m_elbow > 0: the arm inertia about each motor axis is positive, so the mass matrix is positive definite
     return v, ok
 
 
 def _state(name, value):
     """A state argument as a float array of shape (..., 3)."""
-    a = _real(name, value)
+    if numpy.ma.is_masked(value):
+        raise ValueError(f"{name} is a masked array with masked entries: fill or drop them first")
+    a = numpy.asarray(value, dtype=float)
     if a.ndim == 0 or a.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (..., 3), got {a.shape}")
     return a
@@ -173,41 +128,45 @@ def _ik_block(shape, v, valid, x):
         _t6 = l_a**2
         _t7 = l_b**2
         _t8 = _t6 - _t7 + r_a**2 - 2*r_a*r_b + r_b**2 + x0**2 + x1**2 + x2**2
-        _t9 = 1.7320508075688773*x1
-        _t10 = _t9*l_a
-        _t11 = _t0*r_a - _t2 + _t3
-        _t12 = _t9*r_b
-        _t13 = _t9*r_a
-        _t14 = _t4 - _t5 + _t8
-        _t15 = -3.9999999999999996e-12*_t6*_t7
+        _t9 = 2*numpy.pi
+        _t10 = 1.7320508075688773*x1
+        _t11 = _t10*l_a
+        _t12 = _t0*r_a - _t2 + _t3
+        _t13 = _t10*r_b
+        _t14 = _t10*r_a
+        _t15 = _t4 - _t5 + _t8
+        _t16 = -3.9999999999999996e-12*_t6*_t7
         ik_a0 = _t1
         ik_b0 = -_t2 - 2*_t3 + 2*l_a*r_a
         ik_c0 = -2*_t4 + 2*_t5 + _t8
         ik_rho2_0 = ik_a0**2 + ik_b0**2
         ik_disc0 = -ik_c0**2 + ik_rho2_0
         ik_w0 = numpy.sqrt(ik_disc0)
-        ik_q0 = numpy.arctan2(-ik_a0*ik_c0 + ik_b0*ik_w0, -ik_a0*ik_w0 - ik_b0*ik_c0)
+        ik_atan0 = numpy.arctan2(-ik_a0*ik_c0 + ik_b0*ik_w0, -ik_a0*ik_w0 - ik_b0*ik_c0)
+        ik_q0 = _t9*(1 - numpy.sign(ik_atan0 + numpy.pi)) + ik_atan0
         ik_a1 = _t1
-        ik_b1 = -_t10 + _t11
-        ik_c1 = _t12 - _t13 + _t14
+        ik_b1 = -_t11 + _t12
+        ik_c1 = _t13 - _t14 + _t15
         ik_rho2_1 = ik_a1**2 + ik_b1**2
         ik_disc1 = -ik_c1**2 + ik_rho2_1
         ik_w1 = numpy.sqrt(ik_disc1)
-        ik_q1 = numpy.arctan2(-ik_a1*ik_c1 + ik_b1*ik_w1, -ik_a1*ik_w1 - ik_b1*ik_c1)
+        ik_atan1 = numpy.arctan2(-ik_a1*ik_c1 + ik_b1*ik_w1, -ik_a1*ik_w1 - ik_b1*ik_c1)
+        ik_q1 = _t9*(1 - numpy.sign(ik_atan1 + numpy.pi)) + ik_atan1
         ik_a2 = _t1
-        ik_b2 = _t10 + _t11
-        ik_c2 = -_t12 + _t13 + _t14
+        ik_b2 = _t11 + _t12
+        ik_c2 = -_t13 + _t14 + _t15
         ik_rho2_2 = ik_a2**2 + ik_b2**2
         ik_disc2 = -ik_c2**2 + ik_rho2_2
         ik_w2 = numpy.sqrt(ik_disc2)
-        ik_q2 = numpy.arctan2(-ik_a2*ik_c2 + ik_b2*ik_w2, -ik_a2*ik_w2 - ik_b2*ik_c2)
+        ik_atan2 = numpy.arctan2(-ik_a2*ik_c2 + ik_b2*ik_w2, -ik_a2*ik_w2 - ik_b2*ik_c2)
+        ik_q2 = _t9*(1 - numpy.sign(ik_atan2 + numpy.pi)) + ik_atan2
         return _finish(shape, valid, (
             ik_q0,
             ik_q1,
             ik_q2,
         ), (3,), (
             (0.0, UNREACHABLE, (ik_disc0, ik_disc1, ik_disc2, )),  # A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable)
-            (0.0, SINGULAR, (_t15 + ik_rho2_0, _t15 + ik_rho2_1, _t15 + ik_rho2_2, )),  # the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2
+            (0.0, SINGULAR, (_t16 + ik_rho2_0, _t16 + ik_rho2_1, _t16 + ik_rho2_2, )),  # the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2
         ))
 
 
@@ -234,6 +193,7 @@ def _fk_block(shape, v, valid, q):
     with numpy.errstate(all="ignore"):
         q0, q1, q2 = numpy.moveaxis(q, -1, 0)
         _t0 = r_a - r_b
+        _t2 = l_b**2
         rho0 = _t0 + l_a*numpy.cos(q0)
         P0_2 = -l_a*numpy.sin(q0)
         rho1 = _t0 + l_a*numpy.cos(q1)
@@ -259,8 +219,10 @@ def _fk_block(shape, v, valid, q):
         fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
         fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
         fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
-        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_h2 = _t2 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
@@ -270,6 +232,7 @@ def _fk_block(shape, v, valid, q):
             fk_x_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*_t2 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
         ))
 
@@ -836,6 +799,14 @@ def _mass_matrix_block(shape, v, valid, q, x):
         M_11 = i_b + m_nt*(J_01**2 + J_11**2 + J_21**2)
         M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
         M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
+        Mchk_inv_d0 = 1/M_00
+        Mchk_l10 = M_01*Mchk_inv_d0
+        Mchk_l20 = M_02*Mchk_inv_d0
+        Mchk_d1 = -M_00*Mchk_l10**2 + M_11
+        Mchk_inv_d1 = 1/Mchk_d1
+        Mchk_l21 = Mchk_inv_d1*(-M_00*Mchk_l10*Mchk_l20 + M_12)
+        Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
+        Mchk_det = M_00*Mchk_d1*Mchk_d2
         return _finish(shape, valid, (
             M_00,
             M_01,
@@ -849,6 +820,7 @@ def _mass_matrix_block(shape, v, valid, q, x):
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t19 - abs(phi0), _t19 - abs(phi1), _t19 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (9*Mchk_det - 9.9999999999999998e-13*(M_00 + M_11 + M_22)*(M_00*M_11 + M_00*M_22 - M_01**2 - M_02**2 + M_11*M_22 - M_12**2), )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
@@ -1346,7 +1318,8 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t13 = _t12 + _t2
         _t14 = l_a*numpy.sin(q2)
         _t15 = -_t14
-        _t20 = m_elbow + m_forearm*r_forearm
+        _t17 = l_b**2
+        _t21 = m_elbow + m_forearm*r_forearm
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1387,8 +1360,8 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         bb2_1 = -0.86602540378443865*_t12
         bb2_2 = _t15
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
-        mb_rgb = l_a*(_t20 + (1/2)*m_arm)
-        i_b = i_motor + l_a**2*(_t20 + (1/3)*m_arm)
+        mb_rgb = l_a*(_t21 + (1/2)*m_arm)
+        i_b = i_motor + l_a**2*(_t21 + (1/3)*m_arm)
         bd_00 = bb0_0*qd0
         bd_02 = bb0_2*qd0
         bd_10 = bb1_0*qd1
@@ -1398,7 +1371,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         _t16 = -rho0
-        _t28 = g*mb_rgb
+        _t29 = g*mb_rgb
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1410,24 +1383,26 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
         fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
         fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
-        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_h2 = _t17 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
-        _t17 = -fk_x_2
-        _t18 = -fk_x_0
-        _t19 = -fk_x_1
-        s0_2 = -P0_2_2 - _t17
+        _t18 = -fk_x_2
+        _t19 = -fk_x_0
+        _t20 = -fk_x_1
+        s0_2 = -P0_2_2 - _t18
         D0 = b0_0*s0_0 + b0_2*s0_2
-        s1_0 = -P1_0_2 - _t18
-        s1_1 = -P1_1_2 - _t19
-        s1_2 = -P1_2_2 - _t17
+        s1_0 = -P1_0_2 - _t19
+        s1_1 = -P1_1_2 - _t20
+        s1_2 = -P1_2_2 - _t18
         D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
-        s2_0 = -P2_0_2 - _t18
-        s2_1 = -P2_1_2 - _t19
-        s2_2 = -P2_2_2 - _t17
+        s2_0 = -P2_0_2 - _t19
+        s2_1 = -P2_1_2 - _t20
+        s2_2 = -P2_2_2 - _t18
         D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
@@ -1440,14 +1415,14 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t21 = -S_inv_det
-        _t22 = D0*qd0
-        _t23 = D1*qd1
-        _t24 = D2*qd2
-        xd_neg_inv_det = _t21
-        xd_0 = xd_neg_inv_det*(S_adj_00*_t22 + S_adj_01*_t23 + S_adj_02*_t24)
-        xd_1 = xd_neg_inv_det*(S_adj_10*_t22 + S_adj_11*_t23 + S_adj_12*_t24)
-        xd_2 = xd_neg_inv_det*(S_adj_20*_t22 + S_adj_21*_t23 + S_adj_22*_t24)
+        _t22 = -S_inv_det
+        _t23 = D0*qd0
+        _t24 = D1*qd1
+        _t25 = D2*qd2
+        xd_neg_inv_det = _t22
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t23 + S_adj_01*_t24 + S_adj_02*_t25)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t23 + S_adj_11*_t24 + S_adj_12*_t25)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t23 + S_adj_21*_t24 + S_adj_22*_t25)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1459,14 +1434,14 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
         vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
         vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
-        xdd_neg_inv_det = _t21
-        JtF_neg_inv_det = _t21
-        _t25 = D0*qdd0 + vprod_0
-        _t26 = D1*qdd1 + vprod_1
-        _t27 = D2*qdd2 + vprod_2
-        xdd_0 = xdd_neg_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
-        xdd_1 = xdd_neg_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
-        xdd_2 = xdd_neg_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
+        xdd_neg_inv_det = _t22
+        JtF_neg_inv_det = _t22
+        _t26 = D0*qdd0 + vprod_0
+        _t27 = D1*qdd1 + vprod_1
+        _t28 = D2*qdd2 + vprod_2
+        xdd_0 = xdd_neg_inv_det*(S_adj_00*_t26 + S_adj_01*_t27 + S_adj_02*_t28)
+        xdd_1 = xdd_neg_inv_det*(S_adj_10*_t26 + S_adj_11*_t27 + S_adj_12*_t28)
+        xdd_2 = xdd_neg_inv_det*(S_adj_20*_t26 + S_adj_21*_t27 + S_adj_22*_t28)
         F_0 = m_nt*xdd_0
         F_1 = m_nt*xdd_1
         F_2 = g*m_nt + m_nt*xdd_2
@@ -1476,17 +1451,18 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         JtF_0 = D0*JtF_st_0
         JtF_1 = D1*JtF_st_1
         JtF_2 = D2*JtF_st_2
-        tau_0 = JtF_0 - _t0*_t28 + i_b*qdd0
-        tau_1 = JtF_1 - _t28*_t6 + i_b*qdd1
-        tau_2 = JtF_2 - _t11*_t28 + i_b*qdd2
+        tau_0 = JtF_0 - _t0*_t29 + i_b*qdd0
+        tau_1 = JtF_1 - _t29*_t6 + i_b*qdd1
+        tau_2 = JtF_2 - _t11*_t29 + i_b*qdd2
         return _finish(shape, valid, (
             tau_0,
             tau_1,
             tau_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
         ))
 
 
@@ -1534,7 +1510,8 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t13 = _t12 + _t2
         _t14 = l_a*numpy.sin(q2)
         _t15 = -_t14
-        _t20 = m_elbow + m_forearm*r_forearm
+        _t17 = l_b**2
+        _t21 = m_elbow + m_forearm*r_forearm
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1575,8 +1552,10 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         bb2_1 = -0.86602540378443865*_t12
         bb2_2 = _t15
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
-        mb_rgb = l_a*(_t20 + (1/2)*m_arm)
-        i_b = i_motor + l_a**2*(_t20 + (1/3)*m_arm)
+        mb_rgb = l_a*(_t21 + (1/2)*m_arm)
+        i_b = i_motor + l_a**2*(_t21 + (1/3)*m_arm)
+        dV_5 = g*m_nt
+        Fy_5 = -dV_5
         bd_00 = bb0_0*qd0
         bd_02 = bb0_2*qd0
         bd_10 = bb1_0*qd1
@@ -1586,7 +1565,11 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         _t16 = -rho0
-        _t28 = g*mb_rgb
+        _t22 = g*mb_rgb
+        _t26 = 1/i_b
+        _t27 = 1/m_nt
+        _t28 = 0.999999*i_b**2
+        _t29 = 0.999999*m_nt**2
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1598,24 +1581,44 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
         fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
         fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
-        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_h2 = _t17 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
-        _t17 = -fk_x_2
-        _t18 = -fk_x_0
-        _t19 = -fk_x_1
-        s0_2 = -P0_2_2 - _t17
+        dV_0 = -_t0*_t22
+        dV_1 = -_t22*_t6
+        dV_2 = -_t11*_t22
+        Fy_0 = -dV_0 + tau0
+        Fy_1 = -dV_1 + tau1
+        Fy_2 = -dV_2 + tau2
+        A_inv_d0 = _t26
+        A_inv_d1 = _t26
+        A_inv_d2 = _t26
+        A_inv_d3 = _t27
+        A_inv_d4 = _t27
+        A_inv_d5 = _t27
+        Y_40 = A_inv_d4*fk_x_1
+        Y_30 = A_inv_d3*s0_0
+        z_50 = A_inv_d5*Fy_5
+        z_20 = A_inv_d2*Fy_2
+        z_10 = A_inv_d1*Fy_1
+        z_00 = A_inv_d0*Fy_0
+        _t18 = -fk_x_2
+        _t19 = -fk_x_0
+        _t20 = -fk_x_1
+        s0_2 = -P0_2_2 - _t18
         D0 = b0_0*s0_0 + b0_2*s0_2
-        s1_0 = -P1_0_2 - _t18
-        s1_1 = -P1_1_2 - _t19
-        s1_2 = -P1_2_2 - _t17
+        s1_0 = -P1_0_2 - _t19
+        s1_1 = -P1_1_2 - _t20
+        s1_2 = -P1_2_2 - _t18
         D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
-        s2_0 = -P2_0_2 - _t18
-        s2_1 = -P2_1_2 - _t19
-        s2_2 = -P2_2_2 - _t17
+        s2_0 = -P2_0_2 - _t19
+        s2_1 = -P2_1_2 - _t20
+        s2_2 = -P2_2_2 - _t18
         D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
@@ -1628,15 +1631,37 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t21 = -S_inv_det
-        _t25 = D0*qd0
-        _t26 = D1*qd1
-        _t27 = D2*qd2
-        J_neg_inv_det = _t21
-        xd_neg_inv_det = _t21
-        xd_0 = xd_neg_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
-        xd_1 = xd_neg_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
-        xd_2 = xd_neg_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
+        xd_neg_inv_det = -S_inv_det
+        Y_50 = A_inv_d5*s0_2
+        Y_00 = A_inv_d0*D0
+        Y_51 = A_inv_d5*s1_2
+        Y_41 = A_inv_d4*s1_1
+        Y_31 = A_inv_d3*s1_0
+        Y_11 = A_inv_d1*D1
+        Y_52 = A_inv_d5*s2_2
+        Y_42 = A_inv_d4*s2_1
+        Y_32 = A_inv_d3*s2_0
+        Y_22 = A_inv_d2*D2
+        W_00 = D0*Y_00 + Y_30*s0_0 + Y_40*fk_x_1 + Y_50*s0_2
+        W_10 = Y_30*s1_0 + Y_40*s1_1 + Y_50*s1_2
+        W_11 = D1*Y_11 + Y_31*s1_0 + Y_41*s1_1 + Y_51*s1_2
+        W_20 = Y_30*s2_0 + Y_40*s2_1 + Y_50*s2_2
+        W_21 = Y_31*s2_0 + Y_41*s2_1 + Y_51*s2_2
+        W_22 = D2*Y_22 + Y_32*s2_0 + Y_42*s2_1 + Y_52*s2_2
+        W_inv_d0 = 1/W_00
+        W_l10 = W_10*W_inv_d0
+        W_l20 = W_20*W_inv_d0
+        W_d1 = -W_00*W_l10**2 + W_11
+        W_inv_d1 = 1/W_d1
+        W_l21 = W_inv_d1*(-W_00*W_l10*W_l20 + W_21)
+        W_d2 = -W_00*W_l20**2 + W_22 - W_d1*W_l21**2
+        W_inv_d2 = 1/W_d2
+        _t23 = D0*qd0
+        _t24 = D1*qd1
+        _t25 = D2*qd2
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t23 + S_adj_01*_t24 + S_adj_02*_t25)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t23 + S_adj_11*_t24 + S_adj_12*_t25)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t23 + S_adj_21*_t24 + S_adj_22*_t25)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1648,70 +1673,27 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
         vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
         vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
-        jdqd_neg_inv_det = _t21
-        jdqd_0 = jdqd_neg_inv_det*(S_adj_00*vprod_0 + S_adj_01*vprod_1 + S_adj_02*vprod_2)
-        jdqd_1 = jdqd_neg_inv_det*(S_adj_10*vprod_0 + S_adj_11*vprod_1 + S_adj_12*vprod_2)
-        jdqd_2 = jdqd_neg_inv_det*(S_adj_20*vprod_0 + S_adj_21*vprod_1 + S_adj_22*vprod_2)
-        F_0 = jdqd_0*m_nt
-        F_1 = jdqd_1*m_nt
-        F_2 = g*m_nt + jdqd_2*m_nt
-        JtF_neg_inv_det = _t21
-        JtF_st_0 = JtF_neg_inv_det*(F_0*S_adj_00 + F_1*S_adj_10 + F_2*S_adj_20)
-        JtF_st_1 = JtF_neg_inv_det*(F_0*S_adj_01 + F_1*S_adj_11 + F_2*S_adj_21)
-        JtF_st_2 = JtF_neg_inv_det*(F_0*S_adj_02 + F_1*S_adj_12 + F_2*S_adj_22)
-        JtF_0 = D0*JtF_st_0
-        JtF_1 = D1*JtF_st_1
-        JtF_2 = D2*JtF_st_2
-        h_0 = JtF_0 - _t0*_t28
-        h_1 = JtF_1 - _t28*_t6
-        h_2 = JtF_2 - _t11*_t28
-        _t22 = D0*J_neg_inv_det
-        _t23 = D1*J_neg_inv_det
-        _t24 = D2*J_neg_inv_det
-        _t32 = -h_0 + tau0
-        _t33 = -h_1 + tau1
-        _t34 = -h_2 + tau2
-        J_00 = S_adj_00*_t22
-        J_01 = S_adj_01*_t23
-        J_02 = S_adj_02*_t24
-        J_10 = S_adj_10*_t22
-        J_11 = S_adj_11*_t23
-        J_12 = S_adj_12*_t24
-        J_20 = S_adj_20*_t22
-        J_21 = S_adj_21*_t23
-        J_22 = S_adj_22*_t24
-        M_00 = i_b + m_nt*(J_00**2 + J_10**2 + J_20**2)
-        M_01 = m_nt*(J_00*J_01 + J_10*J_11 + J_20*J_21)
-        M_02 = m_nt*(J_00*J_02 + J_10*J_12 + J_20*J_22)
-        M_11 = i_b + m_nt*(J_01**2 + J_11**2 + J_21**2)
-        M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
-        M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
-        M_adj_00 = M_11*M_22 - M_12**2
-        M_adj_11 = M_00*M_22 - M_02**2
-        M_adj_22 = M_00*M_11 - M_01**2
-        _t29 = -M_01*M_22 + M_02*M_12
-        _t30 = M_01*M_12 - M_02*M_11
-        _t31 = -M_00*M_12 + M_01*M_02
-        M_adj_01 = _t29
-        M_adj_02 = _t30
-        M_adj_10 = _t29
-        M_adj_12 = _t31
-        M_adj_20 = _t30
-        M_adj_21 = _t31
-        M_det = M_00*M_adj_00 + M_01*M_adj_10 + M_02*M_adj_20
-        M_inv_det = 1/M_det
-        qdd_0 = M_inv_det*(M_adj_00*_t32 + M_adj_01*_t33 + M_adj_02*_t34)
-        qdd_1 = M_inv_det*(M_adj_10*_t32 + M_adj_11*_t33 + M_adj_12*_t34)
-        qdd_2 = M_inv_det*(M_adj_20*_t32 + M_adj_21*_t33 + M_adj_22*_t34)
+        r_0 = -D0*z_00 - s0_2*z_50 - vprod_0
+        r_1 = -D1*z_10 - s1_2*z_50 - vprod_1
+        r_2 = -D2*z_20 - s2_2*z_50 - vprod_2
+        lam_f10 = -W_l10*r_0 + r_1
+        lam_f20 = -W_l20*r_0 - W_l21*lam_f10 + r_2
+        lam_20 = W_inv_d2*lam_f20
+        lam_10 = W_inv_d1*lam_f10 - W_l21*lam_20
+        lam_00 = W_inv_d0*r_0 - W_l10*lam_10 - W_l20*lam_20
+        qdd_0 = Y_00*lam_00 + z_00
+        qdd_1 = Y_11*lam_10 + z_10
+        qdd_2 = Y_22*lam_20 + z_20
         return _finish(shape, valid, (
             qdd_0,
             qdd_1,
             qdd_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (M_det*M_inv_det*(9*M_det - 9.9999999999999995e-7*(M_00 + M_11 + M_22)*(M_adj_00 + M_adj_11 + M_adj_22)), )),  # M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M))
+            (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (A_inv_d0*_t28, A_inv_d1*_t28, A_inv_d2*_t28, A_inv_d3*_t29, A_inv_d4*_t29, A_inv_d5*_t29, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
         ))
 
 
@@ -1759,7 +1741,8 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t13 = _t12 + _t2
         _t14 = l_a*numpy.sin(q2)
         _t15 = -_t14
-        _t29 = 2*l_b
+        _t17 = l_b**2
+        _t30 = 2*l_b
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1821,24 +1804,26 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
         fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
         fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
-        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_h2 = _t17 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
-        _t17 = -fk_x_2
-        _t18 = -fk_x_0
-        _t19 = -fk_x_1
-        s0_2 = -P0_2_2 - _t17
+        _t18 = -fk_x_2
+        _t19 = -fk_x_0
+        _t20 = -fk_x_1
+        s0_2 = -P0_2_2 - _t18
         D0 = b0_0*s0_0 + b0_2*s0_2
-        s1_0 = -P1_0_2 - _t18
-        s1_1 = -P1_1_2 - _t19
-        s1_2 = -P1_2_2 - _t17
+        s1_0 = -P1_0_2 - _t19
+        s1_1 = -P1_1_2 - _t20
+        s1_2 = -P1_2_2 - _t18
         D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
-        s2_0 = -P2_0_2 - _t18
-        s2_1 = -P2_1_2 - _t19
-        s2_2 = -P2_2_2 - _t17
+        s2_0 = -P2_0_2 - _t19
+        s2_1 = -P2_1_2 - _t20
+        s2_2 = -P2_2_2 - _t18
         D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
@@ -1852,13 +1837,13 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
         xd_neg_inv_det = -S_inv_det
-        _t22 = D0*qd0
-        _t23 = D1*qd1
-        _t24 = D2*qd2
-        _t28 = (1/2)*S_inv_det
-        xd_0 = xd_neg_inv_det*(S_adj_00*_t22 + S_adj_01*_t23 + S_adj_02*_t24)
-        xd_1 = xd_neg_inv_det*(S_adj_10*_t22 + S_adj_11*_t23 + S_adj_12*_t24)
-        xd_2 = xd_neg_inv_det*(S_adj_20*_t22 + S_adj_21*_t23 + S_adj_22*_t24)
+        _t23 = D0*qd0
+        _t24 = D1*qd1
+        _t25 = D2*qd2
+        _t29 = (1/2)*S_inv_det
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t23 + S_adj_01*_t24 + S_adj_02*_t25)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t23 + S_adj_11*_t24 + S_adj_12*_t25)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t23 + S_adj_21*_t24 + S_adj_22*_t25)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -1870,29 +1855,30 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
         vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
         vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
-        _t25 = -D0*qdd0 - vprod_0
-        _t26 = -D1*qdd1 - vprod_1
-        _t27 = -D2*qdd2 - vprod_2
-        xdd_0 = S_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
-        xdd_1 = S_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
-        xdd_2 = S_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
+        _t26 = -D0*qdd0 - vprod_0
+        _t27 = -D1*qdd1 - vprod_1
+        _t28 = -D2*qdd2 - vprod_2
+        xdd_0 = S_inv_det*(S_adj_00*_t26 + S_adj_01*_t27 + S_adj_02*_t28)
+        xdd_1 = S_inv_det*(S_adj_10*_t26 + S_adj_11*_t27 + S_adj_12*_t28)
+        xdd_2 = S_inv_det*(S_adj_20*_t26 + S_adj_21*_t27 + S_adj_22*_t28)
         Fy_3 = m_nt*xdd_0
         Fy_4 = m_nt*xdd_1
         Fy_5 = dV_5 + m_nt*xdd_2
-        lam_0 = _t28*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
-        lam_1 = _t28*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
-        lam_2 = _t28*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
-        f_0 = -_t29*lam_0
-        f_1 = -_t29*lam_1
-        f_2 = -_t29*lam_2
+        lam_0 = _t29*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
+        lam_1 = _t29*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
+        lam_2 = _t29*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
+        f_0 = -_t30*lam_0
+        f_1 = -_t30*lam_1
+        f_2 = -_t30*lam_2
         return _finish(shape, valid, (
             f_0,
             f_1,
             f_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
         ))
 
 
@@ -1940,6 +1926,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         _t13 = _t12 + _t2
         _t14 = l_a*numpy.sin(q2)
         _t15 = -_t14
+        _t17 = l_b**2
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2002,24 +1989,26 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
         fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
         fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = -fk_o_0**2 - fk_o_1**2 - fk_o_2**2 + l_b**2
-        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_h2 = _t17 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
-        _t17 = -fk_x_2
-        _t18 = -fk_x_0
-        _t19 = -fk_x_1
-        s0_2 = -P0_2_2 - _t17
+        _t18 = -fk_x_2
+        _t19 = -fk_x_0
+        _t20 = -fk_x_1
+        s0_2 = -P0_2_2 - _t18
         D0 = b0_0*s0_0 + b0_2*s0_2
-        s1_0 = -P1_0_2 - _t18
-        s1_1 = -P1_1_2 - _t19
-        s1_2 = -P1_2_2 - _t17
+        s1_0 = -P1_0_2 - _t19
+        s1_1 = -P1_1_2 - _t20
+        s1_2 = -P1_2_2 - _t18
         D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
-        s2_0 = -P2_0_2 - _t18
-        s2_1 = -P2_1_2 - _t19
-        s2_2 = -P2_2_2 - _t17
+        s2_0 = -P2_0_2 - _t19
+        s2_1 = -P2_1_2 - _t20
+        s2_2 = -P2_2_2 - _t18
         D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
@@ -2032,14 +2021,14 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t20 = -S_inv_det
-        _t21 = D0*qd0
-        _t22 = D1*qd1
-        _t23 = D2*qd2
-        xd_neg_inv_det = _t20
-        xd_0 = xd_neg_inv_det*(S_adj_00*_t21 + S_adj_01*_t22 + S_adj_02*_t23)
-        xd_1 = xd_neg_inv_det*(S_adj_10*_t21 + S_adj_11*_t22 + S_adj_12*_t23)
-        xd_2 = xd_neg_inv_det*(S_adj_20*_t21 + S_adj_21*_t22 + S_adj_22*_t23)
+        _t21 = -S_inv_det
+        _t22 = D0*qd0
+        _t23 = D1*qd1
+        _t24 = D2*qd2
+        xd_neg_inv_det = _t21
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t22 + S_adj_01*_t23 + S_adj_02*_t24)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t22 + S_adj_11*_t23 + S_adj_12*_t24)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t22 + S_adj_21*_t23 + S_adj_22*_t24)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -2051,13 +2040,13 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
         vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
         vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
-        Y1_JtF_neg_inv_det = _t20
-        _t24 = -D0*qdd0 - vprod_0
-        _t25 = -D1*qdd1 - vprod_1
-        _t26 = -D2*qdd2 - vprod_2
-        xdd_0 = S_inv_det*(S_adj_00*_t24 + S_adj_01*_t25 + S_adj_02*_t26)
-        xdd_1 = S_inv_det*(S_adj_10*_t24 + S_adj_11*_t25 + S_adj_12*_t26)
-        xdd_2 = S_inv_det*(S_adj_20*_t24 + S_adj_21*_t25 + S_adj_22*_t26)
+        Y1_JtF_neg_inv_det = _t21
+        _t25 = -D0*qdd0 - vprod_0
+        _t26 = -D1*qdd1 - vprod_1
+        _t27 = -D2*qdd2 - vprod_2
+        xdd_0 = S_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
+        xdd_1 = S_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
+        xdd_2 = S_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
         Fy_5 = g + xdd_2
         Y1_JtF_st_0 = Y1_JtF_neg_inv_det*(Fy_5*S_adj_20 + S_adj_00*xdd_0 + S_adj_10*xdd_1)
         Y1_JtF_st_1 = Y1_JtF_neg_inv_det*(Fy_5*S_adj_21 + S_adj_01*xdd_0 + S_adj_11*xdd_1)
@@ -2077,8 +2066,9 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
             dV_2,
         ), (3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
         ))
 
 
@@ -2129,10 +2119,11 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t16 = numpy.sin(q2)
         _t17 = _t16*l_a
         _t18 = -_t17
-        _t20 = -l_b**2
-        _t24 = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
-        _t25 = m_forearm*r_forearm
-        _t27 = l_a**2
+        _t20 = l_b**2
+        _t21 = -_t20
+        _t25 = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
+        _t26 = m_forearm*r_forearm
+        _t28 = l_a**2
         _t46 = 0.8660254037844386*l_a
         rho0 = _t3
         P0_2 = _t6
@@ -2157,7 +2148,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         P2_0_2 = -1/2*rho2_2
         P2_1_2 = -0.86602540378443865*rho2_2
         P2_2_2 = _t18
-        ad9 = _t25
+        ad9 = _t26
         ad14 = _t4
         ad20 = _t2
         ad22 = _t7
@@ -2180,59 +2171,59 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         ad47 = _t1
         ad48 = ad20 + ad47
         ad51 = -0.5*ad24
-        ad157 = _t24
-        ad160 = ad27*qd0
-        ad166 = -0.5*l_a
-        ad167 = ad166*ad38
-        ad169 = _t46
-        ad170 = ad169*ad38
-        ad182 = ad166*ad29
-        ad184 = -_t46
-        ad185 = ad184*ad29
-        ad200 = ad47*qd0
-        ad256 = ad166*ad22
-        ad257 = ad256*qd1
-        ad259 = ad169*ad22
-        ad260 = ad259*qd1
-        ad263 = ad39*qd1
-        ad284 = ad166*ad34
-        ad285 = ad284*qd2
-        ad287 = ad184*ad34
-        ad288 = ad287*qd2
-        ad291 = ad30*qd2
-        ad325 = _t1
-        ad328 = ad14*l_a
-        ad330 = 2*ad40
-        ad336 = -ad25*ad328 + ad328*ad37
-        ad353 = 2*ad31
-        ad367 = 2*ad42
-        ad370 = ad25*ad325 - ad325*ad37
-        ad473 = ad325*qd0
-        ad546 = ad328*qd0
-        ad720 = _t10
-        ad721 = ad720*l_a
-        ad722 = 0.8660254037844386*ad721
-        ad724 = -0.5*ad721
-        ad729 = _t7
-        ad730 = ad729*l_a
-        ad757 = -ad31*ad722 + ad37*ad730
-        ad852 = ad166*ad729
-        ad856 = ad169*ad729
-        ad1096 = _t16
-        ad1097 = ad1096*l_a
-        ad1098 = -0.5*ad1097
-        ad1100 = -0.8660254037844386*ad1097
-        ad1106 = _t13
-        ad1107 = ad1106*l_a
-        ad1133 = ad1100*ad40 - ad1107*ad25
-        ad1245 = ad1106*ad166
-        ad1249 = ad1106*ad184
+        ad161 = _t25
+        ad164 = ad27*qd0
+        ad170 = -0.5*l_a
+        ad171 = ad170*ad38
+        ad173 = _t46
+        ad174 = ad173*ad38
+        ad186 = ad170*ad29
+        ad188 = -_t46
+        ad189 = ad188*ad29
+        ad204 = ad47*qd0
+        ad260 = ad170*ad22
+        ad261 = ad260*qd1
+        ad263 = ad173*ad22
+        ad264 = ad263*qd1
+        ad267 = ad39*qd1
+        ad288 = ad170*ad34
+        ad289 = ad288*qd2
+        ad291 = ad188*ad34
+        ad292 = ad291*qd2
+        ad295 = ad30*qd2
+        ad329 = _t1
+        ad332 = ad14*l_a
+        ad334 = 2*ad40
+        ad340 = -ad25*ad332 + ad332*ad37
+        ad357 = 2*ad31
+        ad371 = 2*ad42
+        ad374 = ad25*ad329 - ad329*ad37
+        ad476 = ad329*qd0
+        ad549 = ad332*qd0
+        ad723 = _t10
+        ad724 = ad723*l_a
+        ad725 = 0.8660254037844386*ad724
+        ad727 = -0.5*ad724
+        ad732 = _t7
+        ad733 = ad732*l_a
+        ad760 = -ad31*ad725 + ad37*ad733
+        ad854 = ad170*ad732
+        ad858 = ad173*ad732
+        ad1098 = _t16
+        ad1099 = ad1098*l_a
+        ad1100 = -0.5*ad1099
+        ad1102 = -0.8660254037844386*ad1099
+        ad1108 = _t13
+        ad1109 = ad1108*l_a
+        ad1135 = ad1102*ad40 - ad1109*ad25
+        ad1246 = ad1108*ad170
+        ad1250 = ad1108*ad188
         _t19 = -rho0
-        _t36 = ad9 + m_elbow
-        _t37 = -ad48
-        _t38 = -ad51
-        _t87 = ad720*qd1
-        _t91 = ad1096*qd2
+        _t37 = ad9 + m_elbow
+        _t38 = -ad48
+        _t39 = -ad51
+        _t87 = ad723*qd1
+        _t91 = ad1098*qd2
         fk_a_0 = P1_0 + _t19
         fk_b_0 = P2_0 + _t19
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -2244,15 +2235,17 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
         fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
         fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = -_t20 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
-        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_h2 = -_t21 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
-        ad12 = g*l_a*(_t36 + 0.5*m_arm)
-        ad49 = _t37 + ad45
-        ad52 = -_t38 - ad48
+        ad12 = g*l_a*(_t37 + 0.5*m_arm)
+        ad49 = _t38 + ad45
+        ad52 = -_t39 - ad48
         ad54 = -ad31*ad52 + ad40*ad49
         ad59 = -ad25*ad49 + ad37*ad52
         ad61 = ad42**2 + ad54**2 + ad59**2
@@ -2261,384 +2254,385 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         ad76 = ad31**2 + ad37**2 + ad49**2
         ad79 = -ad40*ad42 + ad52*ad59
         ad81 = ad67*ad70 + ad76*ad79
-        ad88 = -ad31*ad54 + ad37*ad59
-        ad92 = -ad25*ad59 + ad40*ad54
-        ad94 = ad67*ad88 + ad76*ad92
-        ad102 = -ad37*ad42 + ad49*ad54
-        ad106 = ad25*ad42 - ad52*ad54
-        ad108 = ad102*ad67 + ad106*ad76
-        ad115 = numpy.sign(ad59)
-        ad327 = 2*ad52
-        ad332 = ad325*ad330 + ad327*ad328
-        ad345 = -ad31*ad328 + ad325*ad49 - ad325*ad52 + ad328*ad40
-        ad351 = 2*ad49
-        ad355 = ad325*ad353 + ad328*ad351
-        ad372 = 2*ad54
-        ad375 = 2*ad59
-        ad726 = -ad37*ad724 + ad49*ad722
-        ad732 = ad31*ad724 - ad49*ad730
-        ad742 = 1.7320508075688772*ad24*ad722 + ad327*ad724 + ad330*ad730
-        ad1102 = ad1098*ad25 - ad1100*ad52
-        ad1110 = -ad1098*ad40 + ad1107*ad52
-        ad1126 = ad1098*ad351 - 1.7320508075688772*ad1100*ad36 + ad1107*ad353
-        ad1820 = _t27*(_t36 + 0.33333333333333331*m_arm) + i_motor
-        _t21 = -fk_x_2
-        _t22 = -fk_x_0
-        _t23 = -fk_x_1
-        _t39 = 1/ad61
-        _t40 = 1.4142135623730951*ad115
-        _t58 = ad325*ad54
-        _t59 = ad325*ad42 - ad328*ad59
-        _t60 = ad328*ad54
-        s0_2 = -P0_2_2 - _t21
-        s1_0 = -P1_0_2 - _t22
-        s1_1 = -P1_1_2 - _t23
-        s1_2 = -P1_2_2 - _t21
-        s2_0 = -P2_0_2 - _t22
-        s2_1 = -P2_1_2 - _t23
-        s2_2 = -P2_2_2 - _t21
+        ad85 = numpy.sign(ad59)
+        ad89 = 1.4142135623730951*ad85 - 1.4142135623730951*abs(ad85) + 1.4142135623730951
+        ad94 = -ad31*ad54 + ad37*ad59
+        ad98 = -ad25*ad59 + ad40*ad54
+        ad100 = ad67*ad94 + ad76*ad98
+        ad108 = -ad37*ad42 + ad49*ad54
+        ad112 = ad25*ad42 - ad52*ad54
+        ad114 = ad108*ad67 + ad112*ad76
+        ad331 = 2*ad52
+        ad336 = ad329*ad334 + ad331*ad332
+        ad349 = -ad31*ad332 + ad329*ad49 - ad329*ad52 + ad332*ad40
+        ad355 = 2*ad49
+        ad359 = ad329*ad357 + ad332*ad355
+        ad376 = 2*ad54
+        ad379 = 2*ad59
+        ad729 = -ad37*ad727 + ad49*ad725
+        ad735 = ad31*ad727 - ad49*ad733
+        ad745 = 1.7320508075688772*ad24*ad725 + ad331*ad727 + ad334*ad733
+        ad1104 = ad1100*ad25 - ad1102*ad52
+        ad1112 = -ad1100*ad40 + ad1109*ad52
+        ad1128 = ad1100*ad355 - 1.7320508075688772*ad1102*ad36 + ad1109*ad357
+        ad1821 = _t28*(_t37 + 0.33333333333333331*m_arm) + i_motor
+        _t22 = -fk_x_2
+        _t23 = -fk_x_0
+        _t24 = -fk_x_1
+        _t40 = 1/ad61
+        _t58 = ad329*ad54
+        _t59 = ad329*ad42 - ad332*ad59
+        _t60 = ad332*ad54
+        s0_2 = -P0_2_2 - _t22
+        s1_0 = -P1_0_2 - _t23
+        s1_1 = -P1_1_2 - _t24
+        s1_2 = -P1_2_2 - _t22
+        s2_0 = -P2_0_2 - _t23
+        s2_1 = -P2_1_2 - _t24
+        s2_2 = -P2_2_2 - _t22
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
         S_adj_20 = s1_0*s2_1 - s1_1*s2_0
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
-        ad62 = 0.5*_t39
+        ad62 = 0.5*_t40
         ad82 = ad62*ad81
-        ad95 = ad62*ad94
-        ad109 = ad108*ad62
-        ad111 = -_t20 - ad109**2 - ad82**2 - ad95**2
-        ad113 = numpy.sqrt(ad111*ad62)
-        ad116 = _t40*ad113
-        ad118 = -ad116*ad54 + ad82
-        ad119 = ad118 - ad25
-        ad122 = ad109 - ad116*ad59 - ad27
-        ad123 = ad122 + ad30
-        ad125 = ad122 + ad39
-        ad126 = ad118 - ad37
-        ad128 = ad119*ad123 - ad125*ad126
-        ad131 = -ad116*ad42 + ad48 + ad95
-        ad132 = _t37 + ad131
-        ad134 = ad131 - ad45
-        ad136 = _t38 + ad131
-        ad138 = -ad123*ad136 + ad125*ad134
-        ad143 = -ad119*ad134 + ad126*ad136
-        ad144 = ad122 + ad27
-        ad163 = ad132*ad27 + ad144*ad47
-        ad174 = ad119*ad170 + ad125*ad23 + ad136*ad167
-        ad177 = -ad118*ad123 + ad126*ad144
-        ad189 = ad123*ad35 + ad126*ad185 + ad134*ad182
-        ad192 = ad118*ad125 - ad119*ad144
-        ad205 = ad118*ad134 - ad126*ad132
-        ad211 = -ad118*ad136 + ad119*ad132
-        ad223 = ad123*ad132 - ad134*ad144
-        ad229 = -ad125*ad132 + ad136*ad144
-        ad238 = ad132*ad200 - ad144*ad160
-        ad265 = ad119*ad260 - ad125*ad263 + ad136*ad257
-        ad293 = -ad123*ad291 + ad126*ad288 + ad134*ad285
-        ad366 = _t39*ad62
-        ad378 = ad366*(ad336*ad375 + ad345*ad372 + ad367*ad370)
-        ad380 = -ad378*ad94 + ad62*(ad332*ad88 + ad355*ad92 + ad67*(-_t58 - ad31*ad345 + ad336*ad37) + ad76*(_t58 - ad25*ad336 + ad345*ad40))
-        ad383 = 2*ad95
-        ad385 = 2*ad82
-        ad409 = -ad378*ad81 + ad62*(ad332*ad70 + ad355*ad79 + ad67*(_t59 + ad31*ad370 - ad336*ad49) + ad76*(-_t59 + ad336*ad52 - ad370*ad40))
-        ad412 = 2*ad109
-        ad432 = -ad108*ad378 + ad62*(ad102*ad332 + ad106*ad355 + ad67*(_t60 + ad345*ad49 - ad37*ad370) + ad76*(-_t60 + ad25*ad370 - ad345*ad52))
-        ad438 = 2*ad113
-        ad763 = ad366*(ad367*ad757 + ad372*ad732 + ad375*ad726)
-        ad765 = ad62*(ad67*(-ad31*ad732 + ad37*ad726) - ad742*ad88 + ad76*(-ad25*ad726 + ad40*ad732 - ad54*ad730 + ad59*ad722)) - ad763*ad94
-        ad785 = ad62*(ad67*(ad31*ad757 - ad49*ad726) - ad70*ad742 + ad76*(-ad40*ad757 + ad42*ad730 + ad52*ad726 - ad59*ad724)) - ad763*ad81
-        ad805 = -ad108*ad763 + ad62*(-ad102*ad742 + ad67*(-ad37*ad757 + ad49*ad732) + ad76*(ad25*ad757 - ad42*ad722 - ad52*ad732 + ad54*ad724))
-        ad1139 = ad366*(ad1102*ad375 + ad1110*ad372 + ad1133*ad367)
-        ad1141 = -ad1139*ad94 + ad62*(-ad1126*ad92 + ad67*(-ad1100*ad59 + ad1102*ad37 + ad1107*ad54 - ad1110*ad31) + ad76*(-ad1102*ad25 + ad1110*ad40))
-        ad1161 = -ad1139*ad81 + ad62*(-ad1126*ad79 + ad67*(ad1098*ad59 - ad1102*ad49 - ad1107*ad42 + ad1133*ad31) + ad76*(ad1102*ad52 - ad1133*ad40))
-        ad1181 = -ad108*ad1139 + ad62*(-ad106*ad1126 + ad67*(-ad1098*ad54 + ad1100*ad42 + ad1110*ad49 - ad1133*ad37) + ad76*(-ad1110*ad52 + ad1133*ad25))
-        _t41 = 2*ad118
-        _t42 = 2*ad128
-        _t43 = 2*ad143
-        _t45 = ad128*ad163
-        _t47 = ad174*ad177
-        _t48 = ad189*ad192
-        _t50 = ad143*ad163
-        _t51 = ad174*ad205
-        _t52 = ad189*ad211
-        _t53 = ad138*ad163
-        _t54 = ad174*ad223
-        _t55 = ad189*ad229
-        _t61 = _t40/ad438
-        _t68 = 2*ad132
-        _t69 = 2*ad138
-        _t70 = 2*ad144
-        ad147 = _t41*ad138 + _t42*ad132 + _t43*ad144
-        ad164 = _t45
-        ad178 = _t47
-        ad193 = _t48
-        ad196 = ad164*qd0 + ad178*qd1 + ad193*qd2
-        ad201 = _t50
-        ad206 = _t51
-        ad212 = _t52
-        ad214 = ad201*qd0 + ad206*qd1 + ad212*qd2
-        ad219 = _t53
-        ad224 = _t54
-        ad230 = _t55
-        ad232 = ad219*qd0 + ad224*qd1 + ad230*qd2
-        ad441 = _t61*(ad111*ad378 + ad62*(ad380*ad383 + ad385*ad409 + ad412*ad432))
-        ad444 = -ad116*ad370 - ad328 + ad380 + ad42*ad441
-        ad445 = ad328 + ad444
-        ad452 = -ad116*ad336 - ad325 + ad432 + ad441*ad59
-        ad453 = ad325 + ad452
-        ad457 = ad132*ad325 - ad144*ad328 + ad27*ad445 + ad453*ad47
-        ad463 = -ad116*ad345 + ad409 + ad441*ad54
-        ad489 = ad167*ad444 + ad170*ad463 + ad23*ad452
-        ad506 = ad182*ad444 + ad185*ad463 + ad35*ad452
-        ad530 = -ad123*ad444 + ad125*ad444 + ad134*ad452 - ad136*ad452
-        ad813 = _t61*(ad111*ad763 + ad62*(ad383*ad765 + ad385*ad785 + ad412*ad805))
-        ad816 = -ad116*ad757 + ad42*ad813 + ad765
-        ad821 = -ad116*ad726 + ad59*ad813 + ad805
-        ad823 = ad27*ad816 + ad47*ad821
-        ad825 = ad724 + ad816
-        ad830 = -ad116*ad732 + ad54*ad813 + ad785
-        ad833 = ad722 + ad830
-        ad841 = ad730 + ad821
-        ad864 = ad119*ad856 - ad125*ad721 + ad136*ad852 + ad167*ad825 + ad170*ad833 + ad23*ad841
-        ad872 = ad123*ad816 + ad132*ad821 - ad134*ad821 - ad144*ad816
-        ad881 = ad182*ad816 + ad185*ad830 + ad35*ad821
-        ad929 = -ad118*ad821 - ad123*ad830 + ad126*ad821 + ad144*ad830
-        ad961 = ad118*ad816 - ad126*ad816 - ad132*ad830 + ad134*ad830
-        ad1189 = _t61*(ad111*ad1139 + ad62*(ad1141*ad383 + ad1161*ad385 + ad1181*ad412))
-        ad1192 = -ad1133*ad116 + ad1141 + ad1189*ad42
-        ad1197 = -ad1102*ad116 + ad1181 + ad1189*ad59
-        ad1199 = ad1192*ad27 + ad1197*ad47
-        ad1205 = -ad1110*ad116 + ad1161 + ad1189*ad54
-        ad1206 = ad1100 + ad1205
-        ad1210 = ad1098 + ad1192
-        ad1221 = ad1107 + ad1197
-        ad1232 = ad1192*ad167 + ad1197*ad23 + ad1205*ad170
-        ad1257 = -ad1097*ad123 + ad1206*ad185 + ad1210*ad182 + ad1221*ad35 + ad1245*ad134 + ad1249*ad126
-        ad1265 = -ad1192*ad125 + ad1192*ad144 - ad1197*ad132 + ad1197*ad136
-        ad1317 = ad118*ad1197 - ad119*ad1197 + ad1205*ad125 - ad1205*ad144
-        ad1349 = -ad118*ad1192 + ad119*ad1192 + ad1205*ad132 - ad1205*ad136
-        _t44 = 1/ad147
-        _t62 = ad134*ad463
-        _t63 = ad136*ad463
-        _t65 = ad123*ad463
-        _t66 = ad125*ad463
-        _t67 = ad118*ad452 - ad144*ad463
-        _t72 = ad118*ad444 - ad132*ad463
-        _t74 = ad132*ad452 - ad144*ad444
-        _t81 = ad119*ad816
-        _t82 = ad136*ad830
-        _t83 = ad136*ad821
-        _t84 = ad125*ad816
-        _t85 = ad119*ad821
-        _t86 = ad125*ad830
-        _t88 = -ad1192*ad126 + ad1205*ad134
-        _t89 = ad1192*ad123 - ad1197*ad134
-        _t90 = -ad1197*ad126 + ad1205*ad123
-        ad148 = 2*_t44
-        ad197 = ad148*ad196
-        ad215 = ad148*ad214
-        ad216 = ad200 - ad215
-        ad233 = ad148*ad232
-        ad253 = -ad215 + ad23*qd1
-        ad281 = -ad215 + ad35*qd2
-        ad469 = -_t62 + _t63 - ad119*ad444 + ad126*ad444
-        ad481 = _t65 - _t66 + ad119*ad452 - ad126*ad452
-        ad497 = -_t65 - _t67 + ad126*ad453
-        ad514 = _t66 + _t67 - ad119*ad453
-        ad520 = _t44*ad148
-        ad540 = ad520*(_t41*ad530 + _t42*ad445 + _t43*ad453 + _t68*ad481 + _t69*ad463 + _t70*ad469)
-        ad542 = ad148*(qd0*(ad128*ad457 + ad163*ad481) + qd1*(ad174*ad497 + ad177*ad489) + qd2*(ad189*ad514 + ad192*ad506)) - ad196*ad540
-        ad558 = _t62 + _t72 - ad126*ad445
-        ad570 = -_t63 - _t72 + ad119*ad445
-        ad577 = ad148*(qd0*(ad143*ad457 + ad163*ad469) + qd1*(ad174*ad558 + ad205*ad489) + qd2*(ad189*ad570 + ad211*ad506)) - ad214*ad540
-        ad593 = _t74 + ad123*ad445 - ad134*ad453
-        ad605 = -_t74 - ad125*ad445 + ad136*ad453
-        ad612 = ad148*(qd0*(ad138*ad457 + ad163*ad530) + qd1*(ad174*ad593 + ad223*ad489) + qd2*(ad189*ad605 + ad229*ad506)) - ad232*ad540
-        ad837 = -_t81 + _t82 + ad126*ad825 - ad134*ad833
-        ad848 = -_t83 + _t84 - ad123*ad825 + ad134*ad841
-        ad889 = _t83 - _t84 - ad132*ad841 + ad144*ad825
-        ad901 = _t85 - _t86 + ad123*ad833 - ad126*ad841
-        ad914 = ad520*(_t41*ad848 + _t42*ad816 + _t43*ad821 + _t68*ad901 + _t69*ad830 + _t70*ad837)
-        ad916 = ad148*(qd0*(ad138*ad823 + ad163*ad848) + qd1*(ad174*ad872 + ad223*ad864) + qd2*(ad189*ad889 + ad229*ad881)) - ad232*ad914
-        ad941 = -_t85 + _t86 + ad118*ad841 - ad144*ad833
-        ad948 = ad148*(qd0*(ad128*ad823 + ad163*ad901) + qd1*(ad174*ad929 + ad177*ad864) + qd2*(ad189*ad941 + ad192*ad881)) - ad196*ad914
-        ad973 = _t81 - _t82 - ad118*ad825 + ad132*ad833
-        ad980 = ad148*(qd0*(ad143*ad823 + ad163*ad837) + qd1*(ad174*ad961 + ad205*ad864) + qd2*(ad189*ad973 + ad211*ad881)) - ad214*ad914
-        ad1213 = -_t88 - ad119*ad1210 + ad1206*ad136
-        ad1224 = -_t89 + ad1210*ad125 - ad1221*ad136
-        ad1240 = _t89 - ad1210*ad144 + ad1221*ad132
-        ad1277 = _t90 + ad119*ad1221 - ad1206*ad125
-        ad1290 = ad520*(_t41*ad1224 + _t42*ad1192 + _t43*ad1197 + _t68*ad1277 + _t69*ad1205 + _t70*ad1213)
-        ad1292 = -ad1290*ad232 + ad148*(qd0*(ad1199*ad138 + ad1224*ad163) + qd1*(ad1232*ad223 + ad1240*ad174) + qd2*(ad1257*ad229 + ad1265*ad189))
-        ad1305 = -_t90 - ad118*ad1221 + ad1206*ad144
-        ad1324 = -ad1290*ad196 + ad148*(qd0*(ad1199*ad128 + ad1277*ad163) + qd1*(ad1232*ad177 + ad1305*ad174) + qd2*(ad1257*ad192 + ad1317*ad189))
-        ad1337 = _t88 + ad118*ad1210 - ad1206*ad132
-        ad1356 = -ad1290*ad214 + ad148*(qd0*(ad1199*ad143 + ad1213*ad163) + qd1*(ad1232*ad205 + ad1337*ad174) + qd2*(ad1257*ad211 + ad1349*ad189))
-        ad1595 = ad148*ad164
-        ad1599 = ad148*ad201
-        ad1604 = ad148*ad219
-        ad1657 = ad148*ad224
-        ad1659 = ad148*ad178
-        ad1661 = ad148*ad206
-        ad1714 = ad148*ad230
-        ad1716 = ad148*ad193
-        ad1718 = ad148*ad212
-        _t49 = -ad197
-        _t56 = -ad233
-        _t57 = ad148*ad157
-        _t71 = 2*ad216
-        _t73 = 2*ad233
-        _t77 = 2*ad253
-        _t80 = 2*ad281
-        _t92 = ad148*ad163
-        _t93 = ad148*ad174
-        _t94 = ad148*ad189
-        ad198 = _t49 + ad160
-        ad243 = ad163*qdd0 + ad198**2 + ad216**2 + ad233**2 + ad238*qd0
-        ad246 = _t49 + ad167*qd1
-        ad249 = _t56 + ad170*qd1
-        ad270 = ad174*qdd1 + ad246**2 + ad249**2 + ad253**2 + ad265*qd1
-        ad274 = _t49 + ad182*qd2
-        ad277 = _t56 + ad185*qd2
-        ad298 = ad189*qdd2 + ad274**2 + ad277**2 + ad281**2 + ad293*qd2
-        ad300 = ad143*ad243 + ad205*ad270 + ad211*ad298
-        ad303 = -_t57*ad300 + ad157*g
-        ad309 = ad128*ad243 + ad177*ad270 + ad192*ad298
-        ad311 = _t57*ad309
-        ad317 = ad138*ad243 + ad223*ad270 + ad229*ad298
-        ad319 = _t57*ad317
-        ad322 = -ad128*ad311 - ad138*ad319 + ad143*ad303
-        ad323 = ad148*ad322
-        ad545 = _t71
-        ad581 = _t73
-        ad640 = _t77
-        ad661 = _t80
-        ad1476 = -ad177*ad311 + ad205*ad303 - ad223*ad319
-        ad1477 = ad1476*ad148
-        ad1537 = -ad192*ad311 + ad211*ad303 - ad229*ad319
-        ad1538 = ad148*ad1537
-        ad1598 = _t71
-        ad1603 = _t73
-        ad1619 = _t77
-        ad1629 = _t80
-        ad1823 = _t50*_t57
-        ad1827 = _t45*_t57
-        ad1831 = _t53*_t57
-        ad1837 = _t92*(ad128*ad1827 + ad138*ad1831 + ad143*ad1823) + ad1820
-        ad1840 = _t51*_t57
-        ad1844 = _t47*_t57
-        ad1848 = _t54*_t57
-        ad1853 = _t92*(ad128*ad1844 + ad138*ad1848 + ad143*ad1840)
-        ad1856 = _t52*_t57
-        ad1860 = _t48*_t57
-        ad1864 = _t55*_t57
-        ad1869 = _t92*(ad128*ad1860 + ad138*ad1864 + ad143*ad1856)
-        ad1876 = _t93*(ad177*ad1827 + ad1823*ad205 + ad1831*ad223)
-        ad1884 = _t93*(ad177*ad1844 + ad1840*ad205 + ad1848*ad223) + ad1820
-        ad1891 = _t93*(ad177*ad1860 + ad1856*ad205 + ad1864*ad223)
-        ad1898 = _t94*(ad1823*ad211 + ad1827*ad192 + ad1831*ad229)
-        ad1905 = _t94*(ad1840*ad211 + ad1844*ad192 + ad1848*ad229)
-        ad1913 = _t94*(ad1856*ad211 + ad1860*ad192 + ad1864*ad229) + ad1820
-        _t64 = 2*ad198
-        _t75 = 2*ad246
-        _t76 = 2*ad249
-        _t78 = 2*ad274
-        _t79 = 2*ad277
-        ad472 = _t64
-        ad625 = ad457*qdd0 + ad472*(ad473 - ad542) - ad545*(ad546 + ad577) + ad581*ad612 + qd0*(-ad132*ad546 - ad144*ad473 - ad160*ad453 + ad200*ad445)
-        ad635 = _t75
-        ad637 = _t76
-        ad645 = ad489*qdd1 - ad542*ad635 - ad577*ad640 - ad612*ad637 + qd1*(ad257*ad444 + ad260*ad463 - ad263*ad452)
-        ad656 = _t78
-        ad658 = _t79
-        ad666 = ad506*qdd2 - ad542*ad656 - ad577*ad661 - ad612*ad658 + qd2*(ad285*ad444 + ad288*ad463 - ad291*ad452)
-        ad673 = ad157*(ad148*(ad143*ad625 + ad205*ad645 + ad211*ad666 + ad243*ad469 + ad270*ad558 + ad298*ad570) - ad300*ad540)
-        ad690 = ad157*(ad148*(ad128*ad625 + ad177*ad645 + ad192*ad666 + ad243*ad481 + ad270*ad497 + ad298*ad514) - ad309*ad540)
-        ad708 = ad157*(ad148*(ad138*ad625 + ad223*ad645 + ad229*ad666 + ad243*ad530 + ad270*ad593 + ad298*ad605) - ad317*ad540)
-        ad719 = ad12*ad14 - ad163*(ad148*(-ad128*ad690 - ad138*ad708 - ad143*ad673 + ad303*ad469 - ad311*ad481 - ad319*ad530) - ad322*ad540) - ad323*ad457
-        ad990 = -ad472*ad948 - ad545*ad980 + ad581*ad916 + ad823*qdd0 + qd0*(-ad160*ad821 + ad200*ad816)
-        ad1024 = ad635*(ad852*qd1 - ad948) + ad637*(ad856*qd1 - ad916) - ad640*(ad721*qd1 + ad980) + ad864*qdd1 + qd1*(-_t87*ad119*ad169 - _t87*ad136*ad166 - ad125*ad730*qd1 + ad257*ad825 + ad260*ad833 - ad263*ad841)
-        ad1042 = -ad656*ad948 - ad658*ad916 - ad661*ad980 + ad881*qdd2 + qd2*(ad285*ad816 + ad288*ad830 - ad291*ad821)
-        ad1049 = ad157*(ad148*(ad1024*ad205 + ad1042*ad211 + ad143*ad990 + ad243*ad837 + ad270*ad961 + ad298*ad973) - ad300*ad914)
-        ad1066 = ad157*(ad148*(ad1024*ad177 + ad1042*ad192 + ad128*ad990 + ad243*ad901 + ad270*ad929 + ad298*ad941) - ad309*ad914)
-        ad1084 = ad157*(ad148*(ad1024*ad223 + ad1042*ad229 + ad138*ad990 + ad243*ad848 + ad270*ad872 + ad298*ad889) - ad317*ad914)
-        ad1095 = -ad163*(ad148*(-ad1049*ad143 - ad1066*ad128 - ad1084*ad138 + ad303*ad837 - ad311*ad901 - ad319*ad848) - ad322*ad914) - ad323*ad823
-        ad1366 = ad1199*qdd0 + ad1292*ad581 - ad1324*ad472 - ad1356*ad545 + qd0*(ad1192*ad200 - ad1197*ad160)
-        ad1383 = ad1232*qdd1 - ad1292*ad637 - ad1324*ad635 - ad1356*ad640 + qd1*(ad1192*ad257 - ad1197*ad263 + ad1205*ad260)
-        ad1418 = ad1257*qdd2 + ad656*(ad1245*qd2 - ad1324) + ad658*(ad1249*qd2 - ad1292) - ad661*(ad1097*qd2 + ad1356) + qd2*(-_t91*ad126*ad184 - _t91*ad134*ad166 - ad1107*ad123*qd2 + ad1206*ad288 + ad1210*ad285 - ad1221*ad291)
-        ad1425 = ad157*(-ad1290*ad300 + ad148*(ad1213*ad243 + ad1337*ad270 + ad1349*ad298 + ad1366*ad143 + ad1383*ad205 + ad1418*ad211))
-        ad1442 = ad157*(-ad1290*ad309 + ad148*(ad1277*ad243 + ad128*ad1366 + ad1305*ad270 + ad1317*ad298 + ad1383*ad177 + ad1418*ad192))
-        ad1460 = ad157*(-ad1290*ad317 + ad148*(ad1224*ad243 + ad1240*ad270 + ad1265*ad298 + ad1366*ad138 + ad1383*ad223 + ad1418*ad229))
-        ad1471 = -ad1199*ad323 - ad163*(-ad1290*ad322 + ad148*(ad1213*ad303 - ad1224*ad319 - ad1277*ad311 - ad128*ad1442 - ad138*ad1460 - ad1425*ad143))
-        ad1495 = -ad1477*ad489 - ad174*(-ad1476*ad540 + ad148*(-ad177*ad690 - ad205*ad673 - ad223*ad708 + ad303*ad558 - ad311*ad497 - ad319*ad593))
-        ad1514 = ad12*ad720 - ad1477*ad864 - ad174*(-ad1476*ad914 + ad148*(-ad1049*ad205 - ad1066*ad177 - ad1084*ad223 + ad303*ad961 - ad311*ad929 - ad319*ad872))
-        ad1532 = -ad1232*ad1477 - ad174*(-ad1290*ad1476 + ad148*(-ad1240*ad319 - ad1305*ad311 + ad1337*ad303 - ad1425*ad205 - ad1442*ad177 - ad1460*ad223))
-        ad1556 = -ad1538*ad506 - ad189*(ad148*(-ad192*ad690 - ad211*ad673 - ad229*ad708 + ad303*ad570 - ad311*ad514 - ad319*ad605) - ad1537*ad540)
-        ad1574 = -ad1538*ad881 - ad189*(ad148*(-ad1049*ad211 - ad1066*ad192 - ad1084*ad229 + ad303*ad973 - ad311*ad941 - ad319*ad889) - ad1537*ad914)
-        ad1593 = ad1096*ad12 - ad1257*ad1538 - ad189*(-ad1290*ad1537 + ad148*(-ad1265*ad319 - ad1317*ad311 + ad1349*ad303 - ad1425*ad211 - ad1442*ad192 - ad1460*ad229))
-        ad1594 = _t64
-        ad1612 = ad1594*(-ad1595 + ad27) + ad1598*(-ad1599 + ad47) + ad1603*ad1604 + ad238 + qd0*(ad132*ad47 - ad144*ad27)
-        ad1614 = _t75
-        ad1616 = _t76
-        ad1621 = ad1595*ad1614 + ad1599*ad1619 + ad1604*ad1616
-        ad1624 = _t78
-        ad1626 = _t79
-        ad1631 = ad1595*ad1624 + ad1599*ad1629 + ad1604*ad1626
-        ad1635 = _t57*(ad143*ad1612 - ad1621*ad205 - ad1631*ad211)
-        ad1643 = _t57*(ad128*ad1612 - ad1621*ad177 - ad1631*ad192)
-        ad1651 = _t57*(ad138*ad1612 - ad1621*ad223 - ad1631*ad229)
-        ad1656 = _t92*(ad128*ad1643 + ad138*ad1651 + ad143*ad1635)
-        ad1664 = -ad1594*ad1659 - ad1598*ad1661 + ad1603*ad1657
-        ad1681 = ad1614*(-ad1659 + ad167) + ad1616*(-ad1657 + ad170) + ad1619*(-ad1661 + ad23) + ad265 + qd1*(ad119*ad259 - ad125*ad39 + ad136*ad256)
-        ad1688 = ad1624*ad1659 + ad1626*ad1657 + ad1629*ad1661
-        ad1692 = _t57*(ad143*ad1664 + ad1681*ad205 - ad1688*ad211)
-        ad1700 = _t57*(ad128*ad1664 + ad1681*ad177 - ad1688*ad192)
-        ad1708 = _t57*(ad138*ad1664 + ad1681*ad223 - ad1688*ad229)
-        ad1713 = _t92*(ad128*ad1700 + ad138*ad1708 + ad143*ad1692)
-        ad1721 = -ad1594*ad1716 - ad1598*ad1718 + ad1603*ad1714
-        ad1727 = ad1614*ad1716 + ad1616*ad1714 + ad1619*ad1718
-        ad1745 = ad1624*(-ad1716 + ad182) + ad1626*(-ad1714 + ad185) + ad1629*(-ad1718 + ad35) + ad293 + qd2*(-ad123*ad30 + ad126*ad287 + ad134*ad284)
-        ad1749 = _t57*(ad143*ad1721 - ad1727*ad205 + ad1745*ad211)
-        ad1757 = _t57*(ad128*ad1721 - ad1727*ad177 + ad1745*ad192)
-        ad1765 = _t57*(ad138*ad1721 - ad1727*ad223 + ad1745*ad229)
-        ad1770 = _t92*(ad128*ad1757 + ad138*ad1765 + ad143*ad1749)
-        ad1777 = _t93*(ad1635*ad205 + ad1643*ad177 + ad1651*ad223)
-        ad1784 = _t93*(ad1692*ad205 + ad1700*ad177 + ad1708*ad223)
-        ad1791 = _t93*(ad1749*ad205 + ad1757*ad177 + ad1765*ad223)
-        ad1798 = _t94*(ad1635*ad211 + ad1643*ad192 + ad1651*ad229)
-        ad1805 = _t94*(ad1692*ad211 + ad1700*ad192 + ad1708*ad229)
-        ad1812 = _t94*(ad1749*ad211 + ad1757*ad192 + ad1765*ad229)
+        ad101 = ad100*ad62
+        ad115 = ad114*ad62
+        ad117 = -_t21 - ad101**2 - ad115**2 - ad82**2
+        ad119 = numpy.sqrt(ad117*ad62)
+        ad120 = ad119*ad89
+        ad122 = -ad120*ad54 + ad82
+        ad123 = ad122 - ad25
+        ad126 = ad115 - ad120*ad59 - ad27
+        ad127 = ad126 + ad30
+        ad129 = ad126 + ad39
+        ad130 = ad122 - ad37
+        ad132 = ad123*ad127 - ad129*ad130
+        ad135 = ad101 - ad120*ad42 + ad48
+        ad136 = _t38 + ad135
+        ad138 = ad135 - ad45
+        ad140 = _t39 + ad135
+        ad142 = -ad127*ad140 + ad129*ad138
+        ad147 = -ad123*ad138 + ad130*ad140
+        ad148 = ad126 + ad27
+        ad167 = ad136*ad27 + ad148*ad47
+        ad178 = ad123*ad174 + ad129*ad23 + ad140*ad171
+        ad181 = -ad122*ad127 + ad130*ad148
+        ad193 = ad127*ad35 + ad130*ad189 + ad138*ad186
+        ad196 = ad122*ad129 - ad123*ad148
+        ad209 = ad122*ad138 - ad130*ad136
+        ad215 = -ad122*ad140 + ad123*ad136
+        ad227 = ad127*ad136 - ad138*ad148
+        ad233 = -ad129*ad136 + ad140*ad148
+        ad242 = ad136*ad204 - ad148*ad164
+        ad269 = ad123*ad264 - ad129*ad267 + ad140*ad261
+        ad297 = -ad127*ad295 + ad130*ad292 + ad138*ad289
+        ad370 = _t40*ad62
+        ad382 = ad370*(ad340*ad379 + ad349*ad376 + ad371*ad374)
+        ad384 = -ad100*ad382 + ad62*(ad336*ad94 + ad359*ad98 + ad67*(-_t58 - ad31*ad349 + ad340*ad37) + ad76*(_t58 - ad25*ad340 + ad349*ad40))
+        ad387 = 2*ad101
+        ad389 = 2*ad82
+        ad413 = -ad382*ad81 + ad62*(ad336*ad70 + ad359*ad79 + ad67*(_t59 + ad31*ad374 - ad340*ad49) + ad76*(-_t59 + ad340*ad52 - ad374*ad40))
+        ad416 = 2*ad115
+        ad436 = -ad114*ad382 + ad62*(ad108*ad336 + ad112*ad359 + ad67*(_t60 + ad349*ad49 - ad37*ad374) + ad76*(-_t60 + ad25*ad374 - ad349*ad52))
+        ad442 = 2*ad119
+        ad766 = ad370*(ad371*ad760 + ad376*ad735 + ad379*ad729)
+        ad768 = -ad100*ad766 + ad62*(ad67*(-ad31*ad735 + ad37*ad729) - ad745*ad94 + ad76*(-ad25*ad729 + ad40*ad735 - ad54*ad733 + ad59*ad725))
+        ad788 = ad62*(ad67*(ad31*ad760 - ad49*ad729) - ad70*ad745 + ad76*(-ad40*ad760 + ad42*ad733 + ad52*ad729 - ad59*ad727)) - ad766*ad81
+        ad808 = -ad114*ad766 + ad62*(-ad108*ad745 + ad67*(-ad37*ad760 + ad49*ad735) + ad76*(ad25*ad760 - ad42*ad725 - ad52*ad735 + ad54*ad727))
+        ad1141 = ad370*(ad1104*ad379 + ad1112*ad376 + ad1135*ad371)
+        ad1143 = -ad100*ad1141 + ad62*(-ad1128*ad98 + ad67*(-ad1102*ad59 + ad1104*ad37 + ad1109*ad54 - ad1112*ad31) + ad76*(-ad1104*ad25 + ad1112*ad40))
+        ad1163 = -ad1141*ad81 + ad62*(-ad1128*ad79 + ad67*(ad1100*ad59 - ad1104*ad49 - ad1109*ad42 + ad1135*ad31) + ad76*(ad1104*ad52 - ad1135*ad40))
+        ad1183 = -ad114*ad1141 + ad62*(-ad112*ad1128 + ad67*(-ad1100*ad54 + ad1102*ad42 + ad1112*ad49 - ad1135*ad37) + ad76*(-ad1112*ad52 + ad1135*ad25))
+        _t41 = 2*ad122
+        _t42 = 2*ad132
+        _t43 = 2*ad147
+        _t45 = ad132*ad167
+        _t47 = ad178*ad181
+        _t48 = ad193*ad196
+        _t50 = ad147*ad167
+        _t51 = ad178*ad209
+        _t52 = ad193*ad215
+        _t53 = ad142*ad167
+        _t54 = ad178*ad227
+        _t55 = ad193*ad233
+        _t61 = ad89/ad442
+        _t68 = 2*ad136
+        _t69 = 2*ad142
+        _t70 = 2*ad148
+        ad151 = _t41*ad142 + _t42*ad136 + _t43*ad148
+        ad168 = _t45
+        ad182 = _t47
+        ad197 = _t48
+        ad200 = ad168*qd0 + ad182*qd1 + ad197*qd2
+        ad205 = _t50
+        ad210 = _t51
+        ad216 = _t52
+        ad218 = ad205*qd0 + ad210*qd1 + ad216*qd2
+        ad223 = _t53
+        ad228 = _t54
+        ad234 = _t55
+        ad236 = ad223*qd0 + ad228*qd1 + ad234*qd2
+        ad444 = _t61*(ad117*ad382 + ad62*(ad384*ad387 + ad389*ad413 + ad416*ad436))
+        ad447 = -ad120*ad374 - ad332 + ad384 + ad42*ad444
+        ad448 = ad332 + ad447
+        ad455 = -ad120*ad340 - ad329 + ad436 + ad444*ad59
+        ad456 = ad329 + ad455
+        ad460 = ad136*ad329 - ad148*ad332 + ad27*ad448 + ad456*ad47
+        ad466 = -ad120*ad349 + ad413 + ad444*ad54
+        ad492 = ad171*ad447 + ad174*ad466 + ad23*ad455
+        ad509 = ad186*ad447 + ad189*ad466 + ad35*ad455
+        ad533 = -ad127*ad447 + ad129*ad447 + ad138*ad455 - ad140*ad455
+        ad815 = _t61*(ad117*ad766 + ad62*(ad387*ad768 + ad389*ad788 + ad416*ad808))
+        ad818 = -ad120*ad760 + ad42*ad815 + ad768
+        ad823 = -ad120*ad729 + ad59*ad815 + ad808
+        ad825 = ad27*ad818 + ad47*ad823
+        ad827 = ad727 + ad818
+        ad832 = -ad120*ad735 + ad54*ad815 + ad788
+        ad835 = ad725 + ad832
+        ad843 = ad733 + ad823
+        ad866 = ad123*ad858 - ad129*ad724 + ad140*ad854 + ad171*ad827 + ad174*ad835 + ad23*ad843
+        ad874 = ad127*ad818 + ad136*ad823 - ad138*ad823 - ad148*ad818
+        ad883 = ad186*ad818 + ad189*ad832 + ad35*ad823
+        ad931 = -ad122*ad823 - ad127*ad832 + ad130*ad823 + ad148*ad832
+        ad963 = ad122*ad818 - ad130*ad818 - ad136*ad832 + ad138*ad832
+        ad1190 = _t61*(ad1141*ad117 + ad62*(ad1143*ad387 + ad1163*ad389 + ad1183*ad416))
+        ad1193 = -ad1135*ad120 + ad1143 + ad1190*ad42
+        ad1198 = -ad1104*ad120 + ad1183 + ad1190*ad59
+        ad1200 = ad1193*ad27 + ad1198*ad47
+        ad1206 = -ad1112*ad120 + ad1163 + ad1190*ad54
+        ad1207 = ad1102 + ad1206
+        ad1211 = ad1100 + ad1193
+        ad1222 = ad1109 + ad1198
+        ad1233 = ad1193*ad171 + ad1198*ad23 + ad1206*ad174
+        ad1258 = -ad1099*ad127 + ad1207*ad189 + ad1211*ad186 + ad1222*ad35 + ad1246*ad138 + ad1250*ad130
+        ad1266 = -ad1193*ad129 + ad1193*ad148 - ad1198*ad136 + ad1198*ad140
+        ad1318 = ad1198*ad122 - ad1198*ad123 + ad1206*ad129 - ad1206*ad148
+        ad1350 = -ad1193*ad122 + ad1193*ad123 + ad1206*ad136 - ad1206*ad140
+        _t44 = 1/ad151
+        _t62 = ad138*ad466
+        _t63 = ad140*ad466
+        _t65 = ad127*ad466
+        _t66 = ad129*ad466
+        _t67 = ad122*ad455 - ad148*ad466
+        _t72 = ad122*ad447 - ad136*ad466
+        _t74 = ad136*ad455 - ad148*ad447
+        _t81 = ad123*ad818
+        _t82 = ad140*ad832
+        _t83 = ad140*ad823
+        _t84 = ad129*ad818
+        _t85 = ad123*ad823
+        _t86 = ad129*ad832
+        _t88 = ad1193*ad130 - ad1206*ad138
+        _t89 = ad1193*ad127 - ad1198*ad138
+        _t90 = ad1198*ad130 - ad1206*ad127
+        ad152 = 2*_t44
+        ad201 = ad152*ad200
+        ad219 = ad152*ad218
+        ad220 = ad204 - ad219
+        ad237 = ad152*ad236
+        ad257 = -ad219 + ad23*qd1
+        ad285 = -ad219 + ad35*qd2
+        ad472 = -_t62 + _t63 - ad123*ad447 + ad130*ad447
+        ad484 = _t65 - _t66 + ad123*ad455 - ad130*ad455
+        ad500 = -_t65 - _t67 + ad130*ad456
+        ad517 = _t66 + _t67 - ad123*ad456
+        ad523 = _t44*ad152
+        ad543 = ad523*(_t41*ad533 + _t42*ad448 + _t43*ad456 + _t68*ad484 + _t69*ad466 + _t70*ad472)
+        ad545 = ad152*(qd0*(ad132*ad460 + ad167*ad484) + qd1*(ad178*ad500 + ad181*ad492) + qd2*(ad193*ad517 + ad196*ad509)) - ad200*ad543
+        ad561 = _t62 + _t72 - ad130*ad448
+        ad573 = -_t63 - _t72 + ad123*ad448
+        ad580 = ad152*(qd0*(ad147*ad460 + ad167*ad472) + qd1*(ad178*ad561 + ad209*ad492) + qd2*(ad193*ad573 + ad215*ad509)) - ad218*ad543
+        ad596 = _t74 + ad127*ad448 - ad138*ad456
+        ad608 = -_t74 - ad129*ad448 + ad140*ad456
+        ad615 = ad152*(qd0*(ad142*ad460 + ad167*ad533) + qd1*(ad178*ad596 + ad227*ad492) + qd2*(ad193*ad608 + ad233*ad509)) - ad236*ad543
+        ad839 = -_t81 + _t82 + ad130*ad827 - ad138*ad835
+        ad850 = -_t83 + _t84 - ad127*ad827 + ad138*ad843
+        ad891 = _t83 - _t84 - ad136*ad843 + ad148*ad827
+        ad903 = _t85 - _t86 + ad127*ad835 - ad130*ad843
+        ad916 = ad523*(_t41*ad850 + _t42*ad818 + _t43*ad823 + _t68*ad903 + _t69*ad832 + _t70*ad839)
+        ad918 = ad152*(qd0*(ad142*ad825 + ad167*ad850) + qd1*(ad178*ad874 + ad227*ad866) + qd2*(ad193*ad891 + ad233*ad883)) - ad236*ad916
+        ad943 = -_t85 + _t86 + ad122*ad843 - ad148*ad835
+        ad950 = ad152*(qd0*(ad132*ad825 + ad167*ad903) + qd1*(ad178*ad931 + ad181*ad866) + qd2*(ad193*ad943 + ad196*ad883)) - ad200*ad916
+        ad975 = _t81 - _t82 - ad122*ad827 + ad136*ad835
+        ad982 = ad152*(qd0*(ad147*ad825 + ad167*ad839) + qd1*(ad178*ad963 + ad209*ad866) + qd2*(ad193*ad975 + ad215*ad883)) - ad218*ad916
+        ad1214 = _t88 + ad1207*ad140 - ad1211*ad123
+        ad1225 = -_t89 + ad1211*ad129 - ad1222*ad140
+        ad1241 = _t89 - ad1211*ad148 + ad1222*ad136
+        ad1278 = -_t90 - ad1207*ad129 + ad1222*ad123
+        ad1291 = ad523*(_t41*ad1225 + _t42*ad1193 + _t43*ad1198 + _t68*ad1278 + _t69*ad1206 + _t70*ad1214)
+        ad1293 = -ad1291*ad236 + ad152*(qd0*(ad1200*ad142 + ad1225*ad167) + qd1*(ad1233*ad227 + ad1241*ad178) + qd2*(ad1258*ad233 + ad1266*ad193))
+        ad1306 = _t90 + ad1207*ad148 - ad122*ad1222
+        ad1325 = -ad1291*ad200 + ad152*(qd0*(ad1200*ad132 + ad1278*ad167) + qd1*(ad1233*ad181 + ad1306*ad178) + qd2*(ad1258*ad196 + ad1318*ad193))
+        ad1338 = -_t88 - ad1207*ad136 + ad1211*ad122
+        ad1357 = -ad1291*ad218 + ad152*(qd0*(ad1200*ad147 + ad1214*ad167) + qd1*(ad1233*ad209 + ad1338*ad178) + qd2*(ad1258*ad215 + ad1350*ad193))
+        ad1596 = ad152*ad168
+        ad1600 = ad152*ad205
+        ad1605 = ad152*ad223
+        ad1658 = ad152*ad228
+        ad1660 = ad152*ad182
+        ad1662 = ad152*ad210
+        ad1715 = ad152*ad234
+        ad1717 = ad152*ad197
+        ad1719 = ad152*ad216
+        _t49 = -ad201
+        _t56 = -ad237
+        _t57 = ad152*ad161
+        _t71 = 2*ad220
+        _t73 = 2*ad237
+        _t77 = 2*ad257
+        _t80 = 2*ad285
+        _t92 = ad152*ad167
+        _t93 = ad152*ad178
+        _t94 = ad152*ad193
+        ad202 = _t49 + ad164
+        ad247 = ad167*qdd0 + ad202**2 + ad220**2 + ad237**2 + ad242*qd0
+        ad250 = _t49 + ad171*qd1
+        ad253 = _t56 + ad174*qd1
+        ad274 = ad178*qdd1 + ad250**2 + ad253**2 + ad257**2 + ad269*qd1
+        ad278 = _t49 + ad186*qd2
+        ad281 = _t56 + ad189*qd2
+        ad302 = ad193*qdd2 + ad278**2 + ad281**2 + ad285**2 + ad297*qd2
+        ad304 = ad147*ad247 + ad209*ad274 + ad215*ad302
+        ad307 = -_t57*ad304 + ad161*g
+        ad313 = ad132*ad247 + ad181*ad274 + ad196*ad302
+        ad315 = _t57*ad313
+        ad321 = ad142*ad247 + ad227*ad274 + ad233*ad302
+        ad323 = _t57*ad321
+        ad326 = -ad132*ad315 - ad142*ad323 + ad147*ad307
+        ad327 = ad152*ad326
+        ad548 = _t71
+        ad584 = _t73
+        ad643 = _t77
+        ad664 = _t80
+        ad1477 = -ad181*ad315 + ad209*ad307 - ad227*ad323
+        ad1478 = ad1477*ad152
+        ad1538 = -ad196*ad315 + ad215*ad307 - ad233*ad323
+        ad1539 = ad152*ad1538
+        ad1599 = _t71
+        ad1604 = _t73
+        ad1620 = _t77
+        ad1630 = _t80
+        ad1824 = _t50*_t57
+        ad1828 = _t45*_t57
+        ad1832 = _t53*_t57
+        ad1838 = _t92*(ad132*ad1828 + ad142*ad1832 + ad147*ad1824) + ad1821
+        ad1841 = _t51*_t57
+        ad1845 = _t47*_t57
+        ad1849 = _t54*_t57
+        ad1854 = _t92*(ad132*ad1845 + ad142*ad1849 + ad147*ad1841)
+        ad1857 = _t52*_t57
+        ad1861 = _t48*_t57
+        ad1865 = _t55*_t57
+        ad1870 = _t92*(ad132*ad1861 + ad142*ad1865 + ad147*ad1857)
+        ad1877 = _t93*(ad181*ad1828 + ad1824*ad209 + ad1832*ad227)
+        ad1885 = _t93*(ad181*ad1845 + ad1841*ad209 + ad1849*ad227) + ad1821
+        ad1892 = _t93*(ad181*ad1861 + ad1857*ad209 + ad1865*ad227)
+        ad1899 = _t94*(ad1824*ad215 + ad1828*ad196 + ad1832*ad233)
+        ad1906 = _t94*(ad1841*ad215 + ad1845*ad196 + ad1849*ad233)
+        ad1914 = _t94*(ad1857*ad215 + ad1861*ad196 + ad1865*ad233) + ad1821
+        _t64 = 2*ad202
+        _t75 = 2*ad250
+        _t76 = 2*ad253
+        _t78 = 2*ad278
+        _t79 = 2*ad281
+        ad475 = _t64
+        ad628 = ad460*qdd0 + ad475*(ad476 - ad545) - ad548*(ad549 + ad580) + ad584*ad615 + qd0*(-ad136*ad549 - ad148*ad476 - ad164*ad456 + ad204*ad448)
+        ad638 = _t75
+        ad640 = _t76
+        ad648 = ad492*qdd1 - ad545*ad638 - ad580*ad643 - ad615*ad640 + qd1*(ad261*ad447 + ad264*ad466 - ad267*ad455)
+        ad659 = _t78
+        ad661 = _t79
+        ad669 = ad509*qdd2 - ad545*ad659 - ad580*ad664 - ad615*ad661 + qd2*(ad289*ad447 + ad292*ad466 - ad295*ad455)
+        ad676 = ad161*(ad152*(ad147*ad628 + ad209*ad648 + ad215*ad669 + ad247*ad472 + ad274*ad561 + ad302*ad573) - ad304*ad543)
+        ad693 = ad161*(ad152*(ad132*ad628 + ad181*ad648 + ad196*ad669 + ad247*ad484 + ad274*ad500 + ad302*ad517) - ad313*ad543)
+        ad711 = ad161*(ad152*(ad142*ad628 + ad227*ad648 + ad233*ad669 + ad247*ad533 + ad274*ad596 + ad302*ad608) - ad321*ad543)
+        ad722 = ad12*ad14 - ad167*(ad152*(-ad132*ad693 - ad142*ad711 - ad147*ad676 + ad307*ad472 - ad315*ad484 - ad323*ad533) - ad326*ad543) - ad327*ad460
+        ad992 = -ad475*ad950 - ad548*ad982 + ad584*ad918 + ad825*qdd0 + qd0*(-ad164*ad823 + ad204*ad818)
+        ad1026 = ad638*(ad854*qd1 - ad950) + ad640*(ad858*qd1 - ad918) - ad643*(ad724*qd1 + ad982) + ad866*qdd1 + qd1*(-_t87*ad123*ad173 - _t87*ad140*ad170 - ad129*ad733*qd1 + ad261*ad827 + ad264*ad835 - ad267*ad843)
+        ad1044 = -ad659*ad950 - ad661*ad918 - ad664*ad982 + ad883*qdd2 + qd2*(ad289*ad818 + ad292*ad832 - ad295*ad823)
+        ad1051 = ad161*(ad152*(ad1026*ad209 + ad1044*ad215 + ad147*ad992 + ad247*ad839 + ad274*ad963 + ad302*ad975) - ad304*ad916)
+        ad1068 = ad161*(ad152*(ad1026*ad181 + ad1044*ad196 + ad132*ad992 + ad247*ad903 + ad274*ad931 + ad302*ad943) - ad313*ad916)
+        ad1086 = ad161*(ad152*(ad1026*ad227 + ad1044*ad233 + ad142*ad992 + ad247*ad850 + ad274*ad874 + ad302*ad891) - ad321*ad916)
+        ad1097 = -ad167*(ad152*(-ad1051*ad147 - ad1068*ad132 - ad1086*ad142 + ad307*ad839 - ad315*ad903 - ad323*ad850) - ad326*ad916) - ad327*ad825
+        ad1367 = ad1200*qdd0 + ad1293*ad584 - ad1325*ad475 - ad1357*ad548 + qd0*(ad1193*ad204 - ad1198*ad164)
+        ad1384 = ad1233*qdd1 - ad1293*ad640 - ad1325*ad638 - ad1357*ad643 + qd1*(ad1193*ad261 - ad1198*ad267 + ad1206*ad264)
+        ad1419 = ad1258*qdd2 + ad659*(ad1246*qd2 - ad1325) + ad661*(ad1250*qd2 - ad1293) - ad664*(ad1099*qd2 + ad1357) + qd2*(-_t91*ad130*ad188 - _t91*ad138*ad170 - ad1109*ad127*qd2 + ad1207*ad292 + ad1211*ad289 - ad1222*ad295)
+        ad1426 = ad161*(-ad1291*ad304 + ad152*(ad1214*ad247 + ad1338*ad274 + ad1350*ad302 + ad1367*ad147 + ad1384*ad209 + ad1419*ad215))
+        ad1443 = ad161*(-ad1291*ad313 + ad152*(ad1278*ad247 + ad1306*ad274 + ad1318*ad302 + ad132*ad1367 + ad1384*ad181 + ad1419*ad196))
+        ad1461 = ad161*(-ad1291*ad321 + ad152*(ad1225*ad247 + ad1241*ad274 + ad1266*ad302 + ad1367*ad142 + ad1384*ad227 + ad1419*ad233))
+        ad1472 = -ad1200*ad327 - ad167*(-ad1291*ad326 + ad152*(ad1214*ad307 - ad1225*ad323 - ad1278*ad315 - ad132*ad1443 - ad142*ad1461 - ad1426*ad147))
+        ad1496 = -ad1478*ad492 - ad178*(-ad1477*ad543 + ad152*(-ad181*ad693 - ad209*ad676 - ad227*ad711 + ad307*ad561 - ad315*ad500 - ad323*ad596))
+        ad1515 = ad12*ad723 - ad1478*ad866 - ad178*(-ad1477*ad916 + ad152*(-ad1051*ad209 - ad1068*ad181 - ad1086*ad227 + ad307*ad963 - ad315*ad931 - ad323*ad874))
+        ad1533 = -ad1233*ad1478 - ad178*(-ad1291*ad1477 + ad152*(-ad1241*ad323 - ad1306*ad315 + ad1338*ad307 - ad1426*ad209 - ad1443*ad181 - ad1461*ad227))
+        ad1557 = -ad1539*ad509 - ad193*(ad152*(-ad196*ad693 - ad215*ad676 - ad233*ad711 + ad307*ad573 - ad315*ad517 - ad323*ad608) - ad1538*ad543)
+        ad1575 = -ad1539*ad883 - ad193*(ad152*(-ad1051*ad215 - ad1068*ad196 - ad1086*ad233 + ad307*ad975 - ad315*ad943 - ad323*ad891) - ad1538*ad916)
+        ad1594 = ad1098*ad12 - ad1258*ad1539 - ad193*(-ad1291*ad1538 + ad152*(-ad1266*ad323 - ad1318*ad315 + ad1350*ad307 - ad1426*ad215 - ad1443*ad196 - ad1461*ad233))
+        ad1595 = _t64
+        ad1613 = ad1595*(-ad1596 + ad27) + ad1599*(-ad1600 + ad47) + ad1604*ad1605 + ad242 + qd0*(ad136*ad47 - ad148*ad27)
+        ad1615 = _t75
+        ad1617 = _t76
+        ad1622 = ad1596*ad1615 + ad1600*ad1620 + ad1605*ad1617
+        ad1625 = _t78
+        ad1627 = _t79
+        ad1632 = ad1596*ad1625 + ad1600*ad1630 + ad1605*ad1627
+        ad1636 = _t57*(ad147*ad1613 - ad1622*ad209 - ad1632*ad215)
+        ad1644 = _t57*(ad132*ad1613 - ad1622*ad181 - ad1632*ad196)
+        ad1652 = _t57*(ad142*ad1613 - ad1622*ad227 - ad1632*ad233)
+        ad1657 = _t92*(ad132*ad1644 + ad142*ad1652 + ad147*ad1636)
+        ad1665 = -ad1595*ad1660 - ad1599*ad1662 + ad1604*ad1658
+        ad1682 = ad1615*(-ad1660 + ad171) + ad1617*(-ad1658 + ad174) + ad1620*(-ad1662 + ad23) + ad269 + qd1*(ad123*ad263 - ad129*ad39 + ad140*ad260)
+        ad1689 = ad1625*ad1660 + ad1627*ad1658 + ad1630*ad1662
+        ad1693 = _t57*(ad147*ad1665 + ad1682*ad209 - ad1689*ad215)
+        ad1701 = _t57*(ad132*ad1665 + ad1682*ad181 - ad1689*ad196)
+        ad1709 = _t57*(ad142*ad1665 + ad1682*ad227 - ad1689*ad233)
+        ad1714 = _t92*(ad132*ad1701 + ad142*ad1709 + ad147*ad1693)
+        ad1722 = -ad1595*ad1717 - ad1599*ad1719 + ad1604*ad1715
+        ad1728 = ad1615*ad1717 + ad1617*ad1715 + ad1620*ad1719
+        ad1746 = ad1625*(-ad1717 + ad186) + ad1627*(-ad1715 + ad189) + ad1630*(-ad1719 + ad35) + ad297 + qd2*(-ad127*ad30 + ad130*ad291 + ad138*ad288)
+        ad1750 = _t57*(ad147*ad1722 - ad1728*ad209 + ad1746*ad215)
+        ad1758 = _t57*(ad132*ad1722 - ad1728*ad181 + ad1746*ad196)
+        ad1766 = _t57*(ad142*ad1722 - ad1728*ad227 + ad1746*ad233)
+        ad1771 = _t92*(ad132*ad1758 + ad142*ad1766 + ad147*ad1750)
+        ad1778 = _t93*(ad1636*ad209 + ad1644*ad181 + ad1652*ad227)
+        ad1785 = _t93*(ad1693*ad209 + ad1701*ad181 + ad1709*ad227)
+        ad1792 = _t93*(ad1750*ad209 + ad1758*ad181 + ad1766*ad227)
+        ad1799 = _t94*(ad1636*ad215 + ad1644*ad196 + ad1652*ad233)
+        ad1806 = _t94*(ad1693*ad215 + ad1701*ad196 + ad1709*ad233)
+        ad1813 = _t94*(ad1750*ad215 + ad1758*ad196 + ad1766*ad233)
         return _finish(shape, valid, (
-            ad719,
-            ad1095,
-            ad1471,
-            ad1495,
-            ad1514,
-            ad1532,
-            ad1556,
-            ad1574,
-            ad1593,
-            ad1656,
-            ad1713,
-            ad1770,
-            ad1777,
-            ad1784,
-            ad1791,
-            ad1798,
-            ad1805,
-            ad1812,
-            ad1837,
-            ad1853,
-            ad1869,
-            ad1876,
-            ad1884,
-            ad1891,
-            ad1898,
-            ad1905,
-            ad1913,
+            ad722,
+            ad1097,
+            ad1472,
+            ad1496,
+            ad1515,
+            ad1533,
+            ad1557,
+            ad1575,
+            ad1594,
+            ad1657,
+            ad1714,
+            ad1771,
+            ad1778,
+            ad1785,
+            ad1792,
+            ad1799,
+            ad1806,
+            ad1813,
+            ad1838,
+            ad1854,
+            ad1870,
+            ad1877,
+            ad1885,
+            ad1892,
+            ad1899,
+            ad1906,
+            ad1914,
         ), (3, 3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
         ))
 
 
@@ -2689,12 +2683,13 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t16 = numpy.sin(q2)
         _t17 = _t16*l_a
         _t18 = -_t17
-        _t20 = -l_b**2
-        _t24 = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
-        _t25 = m_forearm*r_forearm
-        _t26 = _t25 + m_elbow
-        _t27 = l_a**2
-        _t52 = 0.8660254037844386*l_a
+        _t20 = l_b**2
+        _t21 = -_t20
+        _t25 = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
+        _t26 = m_forearm*r_forearm
+        _t27 = _t26 + m_elbow
+        _t28 = l_a**2
+        _t47 = 0.8660254037844386*l_a
         rho0 = _t3
         P0_2 = _t6
         rho1 = _t9
@@ -2726,85 +2721,84 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         b2_0 = -1/2*_t17
         b2_1 = -0.86602540378443865*_t17
         b2_2 = _t14
-        m_nt = _t24
-        i_b = _t27*(_t26 + (1/3)*m_arm) + i_motor
-        ad11 = _t25
-        ad23 = _t24
-        ad26 = _t5
-        ad31 = _t2
-        ad33 = _t7
+        m_nt = _t25
+        i_b = _t28*(_t27 + (1/3)*m_arm) + i_motor
+        ad4 = _t5
+        ad9 = _t2
+        ad11 = _t7
+        ad12 = ad11*l_a
+        ad13 = ad12 + ad9
+        ad14 = 0.8660254037844386*ad13
+        ad16 = _t16
+        ad17 = ad16*l_a
+        ad21 = _t13
+        ad22 = ad21*l_a
+        ad23 = ad22 + ad9
+        ad24 = -0.8660254037844386*ad23
+        ad25 = _t10
+        ad26 = ad25*l_a
+        ad32 = -0.5*ad23
+        ad33 = _t0
         ad34 = ad33*l_a
-        ad35 = ad31 + ad34
-        ad36 = 0.8660254037844386*ad35
-        ad38 = _t16
-        ad39 = ad38*l_a
-        ad40 = ad26 - ad39
-        ad43 = _t13
-        ad44 = ad43*l_a
-        ad45 = ad31 + ad44
-        ad46 = -0.8660254037844386*ad45
-        ad47 = _t10
-        ad48 = ad47*l_a
-        ad49 = ad26 - ad48
-        ad51 = ad36*ad40 - ad46*ad49
-        ad54 = -0.5*ad45
-        ad55 = _t0
-        ad56 = ad55*l_a
-        ad57 = ad31 + ad56
-        ad60 = -0.5*ad35
-        ad172 = -0.5*l_a
-        ad173 = ad172*ad47
-        ad175 = _t52
-        ad176 = ad175*ad47
-        ad201 = ad172*ad38
-        ad203 = -_t52
-        ad204 = ad203*ad38
-        ad267 = ad26*qd0
-        ad281 = ad56*qd0
-        ad322 = ad172*ad33
-        ad323 = ad322*qd1
-        ad325 = ad175*ad33
-        ad326 = ad325*qd1
-        ad329 = ad48*qd1
-        ad347 = ad172*ad43
-        ad348 = ad347*qd2
-        ad350 = ad203*ad43
-        ad351 = ad350*qd2
-        ad354 = ad39*qd2
-        ad395 = _t4
-        ad396 = ad395*l_a
-        ad398 = 2*ad49
-        ad400 = _t1
-        ad406 = -ad36*ad396 + ad396*ad46
-        ad423 = 2*ad40
-        ad437 = 2*ad51
-        ad440 = ad36*ad400 - ad400*ad46
-        ad684 = ad400*qd0
-        ad705 = ad396*qd0
-        ad993 = _t7
-        ad994 = ad172*ad993
-        ad996 = _t10
-        ad997 = ad996*l_a
-        ad998 = 0.8660254037844386*ad997
-        ad1000 = -0.5*ad997
-        ad1005 = ad993*l_a
-        ad1032 = ad1005*ad46 - ad40*ad998
-        ad1095 = ad175*ad993
-        ad1534 = _t16
-        ad1535 = ad1534*l_a
-        ad1536 = -0.5*ad1535
-        ad1538 = -0.8660254037844386*ad1535
-        ad1544 = _t13
-        ad1545 = ad1544*l_a
-        ad1571 = ad1538*ad49 - ad1545*ad36
-        ad1721 = ad1544*ad172
-        ad1725 = ad1544*ad203
+        ad35 = ad34 + ad9
+        ad38 = -0.5*ad13
+        ad128 = _t26
+        ad144 = _t25
+        ad146 = 1/ad144
+        ad162 = ad144*ad146*g
+        ad165 = ad4*qd0
+        ad190 = -0.5*l_a
+        ad191 = ad190*ad25
+        ad193 = _t47
+        ad194 = ad193*ad25
+        ad206 = ad16*ad190
+        ad208 = -_t47
+        ad209 = ad16*ad208
+        ad224 = ad34*qd0
+        ad312 = ad11*ad190
+        ad313 = ad312*qd1
+        ad315 = ad11*ad193
+        ad316 = ad315*qd1
+        ad319 = ad26*qd1
+        ad380 = ad190*ad21
+        ad381 = ad380*qd2
+        ad383 = ad208*ad21
+        ad384 = ad383*qd2
+        ad387 = ad17*qd2
+        ad411 = _t1
+        ad414 = _t4
+        ad415 = ad414*l_a
+        ad423 = -ad14*ad415 + ad24*ad415
+        ad457 = ad14*ad411 - ad24*ad411
+        ad548 = ad411*qd0
+        ad632 = ad415*qd0
+        ad923 = _t10
+        ad924 = ad923*l_a
+        ad925 = 0.8660254037844386*ad924
+        ad927 = -0.5*ad924
+        ad932 = _t7
+        ad933 = ad932*l_a
+        ad1042 = ad190*ad932
+        ad1046 = ad193*ad932
+        ad1408 = _t16
+        ad1409 = ad1408*l_a
+        ad1410 = -0.5*ad1409
+        ad1412 = -0.8660254037844386*ad1409
+        ad1418 = _t13
+        ad1419 = ad1418*l_a
+        ad1548 = ad1418*ad190
+        ad1552 = ad1418*ad208
         _t19 = -rho0
-        _t42 = ad11 + m_elbow
-        _t43 = -ad57
-        _t44 = -ad60
-        _t91 = ad996*qd1
-        _t97 = ad1534*qd2
+        _t33 = 1/i_b
+        _t34 = 1/m_nt
+        _t35 = -ad4
+        _t36 = -ad35
+        _t37 = -ad38
+        _t39 = ad128 + m_elbow
+        _t106 = ad923*qd1
+        _t120 = ad1408*qd2
+        _t121 = 0.999999*i_b**2
+        _t122 = 0.999999*m_nt**2
         fk_a_0 = P1_0 + _t19
         fk_b_0 = P2_0 + _t19
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -2816,564 +2810,526 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
         fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
         fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
-        fk_h2 = -_t20 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
-        fk_t = 1.414213562373095*numpy.sqrt(fk_h2*fk_half_inv_nn)*numpy.sign(fk_n_2)
+        fk_h2 = -_t21 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
-        ad14 = _t27*(_t42 + 0.33333333333333331*m_arm) + i_motor
-        ad58 = _t43 + ad54
-        ad61 = -_t44 - ad57
-        ad63 = -ad40*ad61 + ad49*ad58
-        ad68 = -ad36*ad58 + ad46*ad61
-        ad70 = ad51**2 + ad63**2 + ad68**2
-        ad76 = ad36**2 + ad49**2 + ad61**2
-        ad79 = -ad40*ad63 + ad46*ad68
-        ad85 = ad40**2 + ad46**2 + ad58**2
-        ad88 = -ad36*ad68 + ad49*ad63
-        ad90 = ad76*ad79 + ad85*ad88
-        ad100 = ad40*ad51 - ad58*ad68
-        ad104 = -ad49*ad51 + ad61*ad68
-        ad106 = ad100*ad76 + ad104*ad85
-        ad112 = -ad46*ad51 + ad58*ad63
-        ad116 = ad36*ad51 - ad61*ad63
-        ad118 = ad112*ad76 + ad116*ad85
-        ad125 = numpy.sign(ad68)
-        ad389 = g*l_a*(_t42 + 0.5*m_arm)
-        ad394 = 2*ad61
-        ad402 = ad394*ad396 + ad398*ad400
-        ad415 = -ad396*ad40 + ad396*ad49 + ad400*ad58 - ad400*ad61
-        ad421 = 2*ad58
-        ad425 = ad396*ad421 + ad400*ad423
-        ad442 = 2*ad63
-        ad445 = 2*ad68
-        ad1002 = -ad1000*ad46 + ad58*ad998
-        ad1007 = ad1000*ad40 - ad1005*ad58
-        ad1017 = ad1000*ad394 + ad1005*ad398 + 1.7320508075688772*ad35*ad998
-        ad1540 = ad1536*ad36 - ad1538*ad61
-        ad1548 = -ad1536*ad49 + ad1545*ad61
-        ad1564 = ad1536*ad421 - 1.7320508075688772*ad1538*ad45 + ad1545*ad423
-        _t21 = -fk_x_2
-        _t22 = -fk_x_0
-        _t23 = -fk_x_1
-        _t45 = 1/ad70
-        _t46 = 1.4142135623730951*ad125
-        _t62 = ad400*ad63
-        _t63 = ad396*ad68 - ad400*ad51
-        _t64 = ad396*ad63
-        s0_2 = -P0_2_2 - _t21
+        A_inv_d0 = _t33
+        A_inv_d1 = _t33
+        A_inv_d2 = _t33
+        A_inv_d3 = _t34
+        A_inv_d4 = _t34
+        A_inv_d5 = _t34
+        Y_40 = A_inv_d4*fk_x_1
+        Y_30 = A_inv_d3*s0_0
+        ad18 = -_t35 - ad17
+        ad27 = -_t35 - ad26
+        ad29 = ad14*ad18 - ad24*ad27
+        ad36 = _t36 + ad32
+        ad39 = -_t37 - ad35
+        ad41 = -ad18*ad39 + ad27*ad36
+        ad46 = -ad14*ad36 + ad24*ad39
+        ad48 = ad29**2 + ad41**2 + ad46**2
+        ad54 = ad14**2 + ad27**2 + ad39**2
+        ad57 = -ad18*ad41 + ad24*ad46
+        ad63 = ad18**2 + ad24**2 + ad36**2
+        ad66 = -ad14*ad46 + ad27*ad41
+        ad68 = ad54*ad57 + ad63*ad66
+        ad73 = numpy.sign(ad46)
+        ad77 = 1.4142135623730951*ad73 - 1.4142135623730951*abs(ad73) + 1.4142135623730951
+        ad84 = ad18*ad29 - ad36*ad46
+        ad88 = -ad27*ad29 + ad39*ad46
+        ad90 = ad54*ad84 + ad63*ad88
+        ad96 = -ad24*ad29 + ad36*ad41
+        ad100 = ad14*ad29 - ad39*ad41
+        ad102 = ad100*ad63 + ad54*ad96
+        ad133 = 2/(2*_t28*(_t39 + 0.33333333333333331*m_arm) + 2*i_motor)
+        ad270 = g*l_a*(_t39 + 0.5*m_arm)
+        ad273 = ad133*(ad270*ad33 + tau0)
+        ad327 = ad133*(ad11*ad270 + tau1)
+        ad395 = ad133*(ad21*ad270 + tau2)
+        ad413 = 2*ad39
+        ad417 = 2*ad27
+        ad419 = ad411*ad417 + ad413*ad415
+        ad432 = -ad18*ad415 + ad27*ad415 + ad36*ad411 - ad39*ad411
+        ad438 = 2*ad36
+        ad440 = 2*ad18
+        ad442 = ad411*ad440 + ad415*ad438
+        ad454 = 2*ad29
+        ad459 = 2*ad41
+        ad462 = 2*ad46
+        ad929 = -ad24*ad927 + ad36*ad925
+        ad935 = ad18*ad927 - ad36*ad933
+        ad945 = 1.7320508075688772*ad13*ad925 + ad413*ad927 + ad417*ad933
+        ad960 = -ad18*ad925 + ad24*ad933
+        ad1414 = ad14*ad1410 - ad1412*ad39
+        ad1422 = -ad1410*ad27 + ad1419*ad39
+        ad1438 = ad1410*ad438 - 1.7320508075688772*ad1412*ad23 + ad1419*ad440
+        ad1445 = -ad14*ad1419 + ad1412*ad27
+        _t22 = -fk_x_2
+        _t23 = -fk_x_0
+        _t24 = -fk_x_1
+        _t38 = 1/ad48
+        _t63 = ad41*ad411
+        _t64 = ad29*ad411 - ad415*ad46
+        _t65 = ad41*ad415
+        _t80 = ad133*ad270
+        s0_2 = -P0_2_2 - _t22
         D0 = b0_0*s0_0 + b0_2*s0_2
-        s1_0 = -P1_0_2 - _t22
-        s1_1 = -P1_1_2 - _t23
-        s1_2 = -P1_2_2 - _t21
+        s1_0 = -P1_0_2 - _t23
+        s1_1 = -P1_1_2 - _t24
+        s1_2 = -P1_2_2 - _t22
         D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
-        s2_0 = -P2_0_2 - _t22
-        s2_1 = -P2_1_2 - _t23
-        s2_2 = -P2_2_2 - _t21
+        s2_0 = -P2_0_2 - _t23
+        s2_1 = -P2_1_2 - _t24
+        s2_2 = -P2_2_2 - _t22
         D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
-        S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
-        S_adj_02 = fk_x_1*s1_2 - s0_2*s1_1
         S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
-        S_adj_11 = s0_0*s2_2 - s0_2*s2_0
-        S_adj_12 = -s0_0*s1_2 + s0_2*s1_0
         S_adj_20 = s1_0*s2_1 - s1_1*s2_0
-        S_adj_21 = fk_x_1*s2_0 - s0_0*s2_1
-        S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
-        S_inv_det = 1/S_det
-        ad71 = 0.5*_t45
-        ad91 = ad71*ad90
-        ad107 = ad106*ad71
-        ad119 = ad118*ad71
-        ad121 = -_t20 - ad107**2 - ad119**2 - ad91**2
-        ad123 = numpy.sqrt(ad121*ad71)
-        ad126 = _t46*ad123
-        ad128 = -ad126*ad51 + ad57 + ad91
-        ad129 = _t43 + ad128
-        ad133 = ad119 - ad126*ad68 - ad26
-        ad134 = ad133 + ad26
-        ad136 = ad129*ad26 + ad134*ad56
-        ad138 = ad107 - ad126*ad63
-        ad139 = ad138 - ad36
-        ad140 = ad133 + ad39
-        ad142 = ad133 + ad48
-        ad143 = ad138 - ad46
-        ad145 = ad139*ad140 - ad142*ad143
-        ad147 = ad128 - ad54
-        ad149 = _t44 + ad128
-        ad151 = -ad140*ad149 + ad142*ad147
-        ad156 = -ad139*ad147 + ad143*ad149
-        ad180 = ad139*ad176 + ad142*ad34 + ad149*ad173
-        ad184 = ad134*ad143 - ad138*ad140
-        ad189 = ad129*ad140 - ad134*ad147
-        ad195 = -ad129*ad143 + ad138*ad147
-        ad208 = ad140*ad44 + ad143*ad204 + ad147*ad201
-        ad212 = -ad134*ad139 + ad138*ad142
-        ad217 = -ad129*ad142 + ad134*ad149
-        ad223 = ad129*ad139 - ad138*ad149
-        ad268 = ad136*ad145
-        ad270 = ad180*ad184
-        ad274 = ad208*ad212
-        ad277 = ad268*qd0 + ad270*qd1 + ad274*qd2
-        ad282 = ad136*ad156
-        ad284 = ad180*ad195
-        ad287 = ad208*ad223
-        ad289 = ad282*qd0 + ad284*qd1 + ad287*qd2
-        ad294 = ad136*ad151
-        ad296 = ad180*ad189
-        ad299 = ad208*ad217
-        ad301 = ad294*qd0 + ad296*qd1 + ad299*qd2
-        ad307 = ad129*ad281 - ad134*ad267
-        ad331 = ad139*ad326 - ad142*ad329 + ad149*ad323
-        ad356 = -ad140*ad354 + ad143*ad351 + ad147*ad348
-        ad436 = _t45*ad71
-        ad448 = ad436*(ad406*ad445 + ad415*ad442 + ad437*ad440)
-        ad450 = -ad448*ad90 + ad71*(ad402*ad79 + ad425*ad88 + ad76*(-_t62 - ad40*ad415 + ad406*ad46) + ad85*(_t62 - ad36*ad406 + ad415*ad49))
-        ad453 = 2*ad91
-        ad455 = 2*ad107
-        ad479 = -ad106*ad448 + ad71*(ad100*ad402 + ad104*ad425 + ad76*(-_t63 + ad40*ad440 - ad406*ad58) + ad85*(_t63 + ad406*ad61 - ad440*ad49))
-        ad482 = 2*ad119
-        ad502 = -ad118*ad448 + ad71*(ad112*ad402 + ad116*ad425 + ad76*(_t64 + ad415*ad58 - ad440*ad46) + ad85*(-_t64 + ad36*ad440 - ad415*ad61))
-        ad508 = 2*ad123
-        ad1038 = ad436*(ad1002*ad445 + ad1007*ad442 + ad1032*ad437)
-        ad1040 = -ad1038*ad90 + ad71*(-ad1017*ad79 + ad76*(ad1002*ad46 - ad1007*ad40) + ad85*(-ad1002*ad36 - ad1005*ad63 + ad1007*ad49 + ad68*ad998))
-        ad1060 = -ad1038*ad106 + ad71*(-ad100*ad1017 + ad76*(-ad1002*ad58 + ad1032*ad40) + ad85*(-ad1000*ad68 + ad1002*ad61 + ad1005*ad51 - ad1032*ad49))
-        ad1080 = -ad1038*ad118 + ad71*(-ad1017*ad112 + ad76*(ad1007*ad58 - ad1032*ad46) + ad85*(ad1000*ad63 - ad1007*ad61 + ad1032*ad36 - ad51*ad998))
-        ad1577 = ad436*(ad1540*ad445 + ad1548*ad442 + ad1571*ad437)
-        ad1579 = -ad1577*ad90 + ad71*(-ad1564*ad88 + ad76*(-ad1538*ad68 + ad1540*ad46 + ad1545*ad63 - ad1548*ad40) + ad85*(-ad1540*ad36 + ad1548*ad49))
-        ad1599 = -ad106*ad1577 + ad71*(-ad104*ad1564 + ad76*(ad1536*ad68 - ad1540*ad58 - ad1545*ad51 + ad1571*ad40) + ad85*(ad1540*ad61 - ad1571*ad49))
-        ad1619 = -ad118*ad1577 + ad71*(-ad116*ad1564 + ad76*(-ad1536*ad63 + ad1538*ad51 + ad1548*ad58 - ad1571*ad46) + ad85*(-ad1548*ad61 + ad1571*ad36))
-        _t28 = -S_inv_det
-        _t47 = 2*ad129
-        _t48 = 2*ad134
-        _t49 = 2*ad138
-        _t65 = _t46/ad508
-        _t70 = 2*ad145
-        _t71 = 2*ad151
-        _t72 = 2*ad156
-        J_neg_inv_det = _t28
-        ad159 = _t47*ad145 + _t48*ad156 + _t49*ad151
-        ad511 = _t65*(ad121*ad448 + ad71*(ad450*ad453 + ad455*ad479 + ad482*ad502))
-        ad514 = -ad126*ad440 - ad396 + ad450 + ad51*ad511
-        ad519 = -ad126*ad415 + ad479 + ad511*ad63
-        ad526 = -ad126*ad406 - ad400 + ad502 + ad511*ad68
-        ad528 = ad173*ad514 + ad176*ad519 + ad34*ad526
-        ad539 = ad396 + ad514
-        ad548 = -ad140*ad514 + ad142*ad514 + ad147*ad526 - ad149*ad526
-        ad561 = ad400 + ad526
-        ad613 = ad201*ad514 + ad204*ad519 + ad44*ad526
-        ad679 = ad129*ad400 - ad134*ad396 + ad26*ad539 + ad56*ad561
-        ad1088 = _t65*(ad1038*ad121 + ad71*(ad1040*ad453 + ad1060*ad455 + ad1080*ad482))
-        ad1091 = -ad1032*ad126 + ad1040 + ad1088*ad51
-        ad1092 = ad1000 + ad1091
-        ad1100 = -ad1007*ad126 + ad1060 + ad1088*ad63
-        ad1101 = ad1100 + ad998
-        ad1108 = -ad1002*ad126 + ad1080 + ad1088*ad68
-        ad1109 = ad1005 + ad1108
-        ad1113 = ad1092*ad173 + ad1095*ad139 + ad1101*ad176 + ad1109*ad34 - ad142*ad997 + ad149*ad994
-        ad1158 = ad1100*ad134 - ad1100*ad140 - ad1108*ad138 + ad1108*ad143
-        ad1169 = -ad1091*ad134 + ad1091*ad140 + ad1108*ad129 - ad1108*ad147
-        ad1181 = ad1091*ad138 - ad1091*ad143 - ad1100*ad129 + ad1100*ad147
-        ad1192 = ad1091*ad201 + ad1100*ad204 + ad1108*ad44
-        ad1251 = ad1091*ad26 + ad1108*ad56
-        ad1627 = _t65*(ad121*ad1577 + ad71*(ad1579*ad453 + ad1599*ad455 + ad1619*ad482))
-        ad1630 = -ad126*ad1571 + ad1579 + ad1627*ad51
-        ad1635 = -ad126*ad1548 + ad1599 + ad1627*ad63
-        ad1641 = -ad126*ad1540 + ad1619 + ad1627*ad68
-        ad1643 = ad1630*ad173 + ad1635*ad176 + ad1641*ad34
-        ad1646 = ad1545 + ad1641
-        ad1650 = ad1538 + ad1635
-        ad1658 = ad1536 + ad1630
-        ad1733 = -ad140*ad1535 + ad143*ad1725 + ad147*ad1721 + ad1646*ad44 + ad1650*ad204 + ad1658*ad201
-        ad1744 = -ad134*ad1635 + ad138*ad1641 - ad139*ad1641 + ad142*ad1635
-        ad1755 = -ad129*ad1641 + ad134*ad1630 - ad142*ad1630 + ad149*ad1641
-        ad1767 = ad129*ad1635 - ad138*ad1630 + ad139*ad1630 - ad149*ad1635
-        ad1792 = ad1630*ad26 + ad1641*ad56
-        _t29 = D0*J_neg_inv_det
-        _t30 = D1*J_neg_inv_det
-        _t31 = D2*J_neg_inv_det
-        _t50 = 1/ad159
-        _t66 = ad140*ad519
-        _t67 = -ad142*ad519
-        _t68 = ad147*ad519
-        _t69 = -ad149*ad519
-        _t73 = ad134*ad519 - ad138*ad526
-        _t74 = ad129*ad526 - ad134*ad514
-        _t75 = ad129*ad519 - ad138*ad514
-        _t88 = ad1100*ad142 - ad1108*ad139
-        _t89 = ad1091*ad142 - ad1108*ad149
-        _t90 = ad1091*ad139 - ad1100*ad149
-        _t92 = ad140*ad1635
-        _t93 = ad143*ad1641
-        _t94 = ad140*ad1630 - ad147*ad1641
-        _t95 = ad147*ad1635
-        _t96 = ad143*ad1630
-        J_00 = S_adj_00*_t29
-        J_01 = S_adj_01*_t30
-        J_02 = S_adj_02*_t31
-        J_10 = S_adj_10*_t29
-        J_11 = S_adj_11*_t30
-        J_12 = S_adj_12*_t31
-        J_20 = S_adj_20*_t29
-        J_21 = S_adj_21*_t30
-        J_22 = S_adj_22*_t31
-        M_00 = i_b + m_nt*(J_00**2 + J_10**2 + J_20**2)
-        M_01 = m_nt*(J_00*J_01 + J_10*J_11 + J_20*J_21)
-        M_02 = m_nt*(J_00*J_02 + J_10*J_12 + J_20*J_22)
-        M_11 = i_b + m_nt*(J_01**2 + J_11**2 + J_21**2)
-        M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
-        M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
-        M_adj_00 = M_11*M_22 - M_12**2
-        M_adj_11 = M_00*M_22 - M_02**2
-        M_adj_22 = M_00*M_11 - M_01**2
-        ad160 = 2*_t50
-        ad278 = ad160*ad277
-        ad290 = ad160*ad289
-        ad291 = ad281 - ad290
-        ad302 = ad160*ad301
-        ad319 = -ad290 + ad34*qd1
-        ad344 = -ad290 + ad44*qd2
-        ad530 = _t50*ad160
-        ad537 = _t66 + _t67 + ad139*ad526 - ad143*ad526
-        ad559 = -_t68 - _t69 - ad139*ad514 + ad143*ad514
-        ad566 = ad530*(_t47*ad537 + _t48*ad559 + _t49*ad548 + _t70*ad539 + _t71*ad519 + _t72*ad561)
-        ad568 = ad160*ad528 - ad180*ad566
-        ad576 = -_t66 + _t73 + ad143*ad561
-        ad588 = _t74 + ad140*ad539 - ad147*ad561
-        ad601 = _t68 - _t75 - ad143*ad539
-        ad616 = ad160*ad613 - ad208*ad566
-        ad624 = -_t67 - _t73 - ad139*ad561
-        ad636 = -_t74 - ad142*ad539 + ad149*ad561
-        ad649 = _t69 + _t75 + ad139*ad539
-        ad701 = ad160*(qd0*(ad136*ad537 + ad145*ad679) + qd1*(ad180*ad576 + ad184*ad528) + qd2*(ad208*ad624 + ad212*ad613)) - ad277*ad566
-        ad722 = ad160*(qd0*(ad136*ad559 + ad156*ad679) + qd1*(ad180*ad601 + ad195*ad528) + qd2*(ad208*ad649 + ad223*ad613)) - ad289*ad566
-        ad743 = ad160*(qd0*(ad136*ad548 + ad151*ad679) + qd1*(ad180*ad588 + ad189*ad528) + qd2*(ad208*ad636 + ad217*ad613)) - ad301*ad566
-        ad861 = -ad136*ad566 + ad160*ad679
-        ad1121 = -_t88 + ad1101*ad140 - ad1109*ad143
-        ad1131 = _t89 - ad1092*ad140 + ad1109*ad147
-        ad1142 = -_t90 + ad1092*ad143 - ad1101*ad147
-        ad1148 = ad530*(_t47*ad1121 + _t48*ad1142 + _t49*ad1131 + _t70*ad1091 + _t71*ad1100 + _t72*ad1108)
-        ad1150 = ad1113*ad160 - ad1148*ad180
-        ad1195 = -ad1148*ad208 + ad1192*ad160
-        ad1203 = _t88 - ad1101*ad134 + ad1109*ad138
-        ad1214 = -_t89 + ad1092*ad134 - ad1109*ad129
-        ad1226 = _t90 - ad1092*ad138 + ad1101*ad129
-        ad1271 = -ad1148*ad301 + ad160*(qd0*(ad1131*ad136 + ad1251*ad151) + qd1*(ad1113*ad189 + ad1169*ad180) + qd2*(ad1192*ad217 + ad1214*ad208))
-        ad1289 = -ad1148*ad277 + ad160*(qd0*(ad1121*ad136 + ad1251*ad145) + qd1*(ad1113*ad184 + ad1158*ad180) + qd2*(ad1192*ad212 + ad1203*ad208))
-        ad1307 = -ad1148*ad289 + ad160*(qd0*(ad1142*ad136 + ad1251*ad156) + qd1*(ad1113*ad195 + ad1181*ad180) + qd2*(ad1192*ad223 + ad1226*ad208))
-        ad1420 = -ad1148*ad136 + ad1251*ad160
-        ad1653 = _t92 - _t93 + ad139*ad1646 - ad142*ad1650
-        ad1664 = -_t94 + ad142*ad1658 - ad149*ad1646
-        ad1675 = -_t95 + _t96 - ad139*ad1658 + ad149*ad1650
-        ad1681 = ad530*(_t47*ad1653 + _t48*ad1675 + _t49*ad1664 + _t70*ad1630 + _t71*ad1635 + _t72*ad1641)
-        ad1683 = ad160*ad1643 - ad1681*ad180
-        ad1691 = -_t92 + _t93 + ad134*ad1650 - ad138*ad1646
-        ad1702 = _t94 + ad129*ad1646 - ad134*ad1658
-        ad1714 = _t95 - _t96 - ad129*ad1650 + ad138*ad1658
-        ad1736 = ad160*ad1733 - ad1681*ad208
-        ad1812 = ad160*(qd0*(ad136*ad1664 + ad151*ad1792) + qd1*(ad1643*ad189 + ad1702*ad180) + qd2*(ad1733*ad217 + ad1755*ad208)) - ad1681*ad301
-        ad1830 = ad160*(qd0*(ad136*ad1653 + ad145*ad1792) + qd1*(ad1643*ad184 + ad1691*ad180) + qd2*(ad1733*ad212 + ad1744*ad208)) - ad1681*ad277
-        ad1848 = ad160*(qd0*(ad136*ad1675 + ad156*ad1792) + qd1*(ad1643*ad195 + ad1714*ad180) + qd2*(ad1733*ad223 + ad1767*ad208)) - ad1681*ad289
-        ad1961 = -ad136*ad1681 + ad160*ad1792
-        ad2232 = ad160*ad268
-        ad2236 = ad160*ad282
-        ad2241 = ad160*ad294
-        ad2315 = ad160*ad296
-        ad2317 = ad160*ad270
-        ad2319 = ad160*ad284
-        ad2393 = ad160*ad299
-        ad2395 = ad160*ad274
-        ad2397 = ad160*ad287
-        _t36 = -M_01*M_22 + M_02*M_12
-        _t37 = M_01*M_12 - M_02*M_11
-        _t51 = ad136*ad160
-        _t53 = ad160*ad180
-        _t54 = ad160*ad208
-        _t59 = -ad278
-        _t60 = -ad302
-        _t61 = ad160*ad23
-        _t77 = 2*ad291
-        _t78 = 2*ad302
-        _t81 = 2*ad319
-        _t84 = 2*ad344
-        M_adj_10 = _t36
-        M_adj_20 = _t37
-        M_det = M_00*M_adj_00 + M_01*M_adj_10 + M_02*M_adj_20
-        M_inv_det = 1/M_det
-        ad161 = _t51
-        ad162 = ad145*ad161
-        ad164 = ad151*ad161
-        ad167 = ad156*ad161
-        ad171 = ad14 + ad23*(ad162**2 + ad164**2 + ad167**2)
-        ad181 = _t53
-        ad185 = ad181*ad184
-        ad190 = ad181*ad189
-        ad196 = ad181*ad195
-        ad200 = ad14 + ad23*(ad185**2 + ad190**2 + ad196**2)
-        ad209 = _t54
-        ad213 = ad209*ad212
-        ad218 = ad209*ad217
-        ad224 = ad209*ad223
-        ad228 = ad14 + ad23*(ad213**2 + ad218**2 + ad224**2)
-        ad235 = ad23*(ad185*ad213 + ad190*ad218 + ad196*ad224)
-        ad237 = ad200*ad228 - ad235**2
-        ad244 = ad23*(ad162*ad185 + ad164*ad190 + ad167*ad196)
-        ad250 = ad23*(ad162*ad213 + ad164*ad218 + ad167*ad224)
-        ad253 = -ad228*ad244 + ad235*ad250
-        ad258 = -ad200*ad250 + ad235*ad244
-        ad279 = _t59 + ad267
-        ad309 = ad279**2 + ad291**2 + ad302**2 + ad307*qd0
-        ad312 = _t59 + ad173*qd1
-        ad315 = _t60 + ad176*qd1
-        ad333 = ad312**2 + ad315**2 + ad319**2 + ad331*qd1
-        ad337 = _t59 + ad201*qd2
-        ad340 = _t60 + ad204*qd2
-        ad358 = ad337**2 + ad340**2 + ad344**2 + ad356*qd2
-        ad360 = ad156*ad309 + ad195*ad333 + ad223*ad358
-        ad363 = -_t61*ad360 + ad23*g
-        ad369 = ad145*ad309 + ad184*ad333 + ad212*ad358
-        ad371 = _t61*ad369
-        ad377 = ad151*ad309 + ad189*ad333 + ad217*ad358
-        ad379 = _t61*ad377
-        ad382 = -ad145*ad371 - ad151*ad379 + ad156*ad363
-        ad383 = ad160*ad382
-        ad392 = ad136*ad383 + ad389*ad55 + tau0
-        ad393 = 2*ad185
-        ad578 = ad181*ad576 + ad184*ad568
-        ad580 = 2*ad190
-        ad590 = ad181*ad588 + ad189*ad568
-        ad593 = 2*ad196
-        ad603 = ad181*ad601 + ad195*ad568
-        ad606 = ad23*(ad393*ad578 + ad580*ad590 + ad593*ad603)
-        ad608 = 2*ad213
-        ad626 = ad209*ad624 + ad212*ad616
-        ad628 = 2*ad218
-        ad638 = ad209*ad636 + ad217*ad616
-        ad641 = 2*ad224
-        ad651 = ad209*ad649 + ad223*ad616
-        ad654 = ad23*(ad608*ad626 + ad628*ad638 + ad641*ad651)
-        ad657 = 2*ad235
-        ad669 = ad23*(ad185*ad626 + ad190*ad638 + ad196*ad651 + ad213*ad578 + ad218*ad590 + ad224*ad603)
-        ad671 = ad200*ad654 + ad228*ad606 - ad657*ad669
-        ad704 = _t77
-        ad726 = _t78
-        ad769 = _t81
-        ad788 = _t84
-        ad853 = -ad184*ad371 - ad189*ad379 + ad195*ad363
-        ad854 = ad160*ad853
-        ad858 = ad180*ad854 + ad33*ad389 + tau1
-        ad864 = ad145*ad861 + ad161*ad537
-        ad870 = ad151*ad861 + ad161*ad548
-        ad877 = ad156*ad861 + ad161*ad559
-        ad882 = ad23*(ad162*ad626 + ad164*ad638 + ad167*ad651 + ad213*ad864 + ad218*ad870 + ad224*ad877)
-        ad897 = ad23*(ad162*ad578 + ad164*ad590 + ad167*ad603 + ad185*ad864 + ad190*ad870 + ad196*ad877)
-        ad901 = -ad228*ad897 + ad235*ad882 - ad244*ad654 + ad250*ad669
-        ad928 = -ad212*ad371 - ad217*ad379 + ad223*ad363
-        ad929 = ad160*ad928
-        ad933 = ad208*ad929 + ad389*ad43 + tau2
-        ad940 = -ad200*ad882 + ad235*ad897 + ad244*ad669 - ad250*ad606
-        ad967 = ad237*ad392 + ad253*ad858 + ad258*ad933
-        ad969 = 2*ad162
-        ad971 = 2*ad164
-        ad974 = 2*ad167
-        ad977 = ad23*(ad864*ad969 + ad870*ad971 + ad877*ad974)
-        ad1160 = ad1150*ad184 + ad1158*ad181
-        ad1171 = ad1150*ad189 + ad1169*ad181
-        ad1183 = ad1150*ad195 + ad1181*ad181
-        ad1186 = ad23*(ad1160*ad393 + ad1171*ad580 + ad1183*ad593)
-        ad1205 = ad1195*ad212 + ad1203*ad209
-        ad1216 = ad1195*ad217 + ad1214*ad209
-        ad1228 = ad1195*ad223 + ad1226*ad209
-        ad1231 = ad23*(ad1205*ad608 + ad1216*ad628 + ad1228*ad641)
-        ad1245 = ad23*(ad1160*ad213 + ad1171*ad218 + ad1183*ad224 + ad1205*ad185 + ad1216*ad190 + ad1228*ad196)
-        ad1247 = ad1186*ad228 + ad1231*ad200 - ad1245*ad657
-        ad1423 = ad1121*ad161 + ad1420*ad145
-        ad1429 = ad1131*ad161 + ad1420*ad151
-        ad1436 = ad1142*ad161 + ad1420*ad156
-        ad1441 = ad23*(ad1205*ad162 + ad1216*ad164 + ad1228*ad167 + ad1423*ad213 + ad1429*ad218 + ad1436*ad224)
-        ad1456 = ad23*(ad1160*ad162 + ad1171*ad164 + ad1183*ad167 + ad1423*ad185 + ad1429*ad190 + ad1436*ad196)
-        ad1460 = -ad1231*ad244 + ad1245*ad250 + ad1441*ad235 - ad1456*ad228
-        ad1490 = -ad1186*ad250 + ad1245*ad244 - ad1441*ad200 + ad1456*ad235
-        ad1518 = ad23*(ad1423*ad969 + ad1429*ad971 + ad1436*ad974)
-        ad1693 = ad1683*ad184 + ad1691*ad181
-        ad1704 = ad1683*ad189 + ad1702*ad181
-        ad1716 = ad1683*ad195 + ad1714*ad181
-        ad1719 = ad23*(ad1693*ad393 + ad1704*ad580 + ad1716*ad593)
-        ad1746 = ad1736*ad212 + ad1744*ad209
-        ad1757 = ad1736*ad217 + ad1755*ad209
-        ad1769 = ad1736*ad223 + ad1767*ad209
-        ad1772 = ad23*(ad1746*ad608 + ad1757*ad628 + ad1769*ad641)
-        ad1786 = ad23*(ad1693*ad213 + ad1704*ad218 + ad1716*ad224 + ad1746*ad185 + ad1757*ad190 + ad1769*ad196)
-        ad1788 = ad1719*ad228 + ad1772*ad200 - ad1786*ad657
-        ad1964 = ad145*ad1961 + ad161*ad1653
-        ad1970 = ad151*ad1961 + ad161*ad1664
-        ad1977 = ad156*ad1961 + ad161*ad1675
-        ad1982 = ad23*(ad162*ad1746 + ad164*ad1757 + ad167*ad1769 + ad1964*ad213 + ad1970*ad218 + ad1977*ad224)
-        ad1997 = ad23*(ad162*ad1693 + ad164*ad1704 + ad167*ad1716 + ad185*ad1964 + ad190*ad1970 + ad196*ad1977)
-        ad2001 = -ad1772*ad244 + ad1786*ad250 + ad1982*ad235 - ad1997*ad228
-        ad2029 = -ad1719*ad250 + ad1786*ad244 - ad1982*ad200 + ad1997*ad235
-        ad2059 = ad23*(ad1964*ad969 + ad1970*ad971 + ad1977*ad974)
-        ad2087 = ad171*ad228 - ad250**2
-        ad2097 = -ad171*ad669 - ad235*ad977 + ad244*ad882 + ad250*ad897
-        ad2101 = -ad171*ad235 + ad244*ad250
-        ad2110 = ad2087*ad858 + ad2101*ad933 + ad253*ad392
-        ad2131 = -ad1245*ad171 + ad1441*ad244 + ad1456*ad250 - ad1518*ad235
-        ad2157 = -ad171*ad1786 + ad1982*ad244 + ad1997*ad250 - ad2059*ad235
-        ad2181 = ad171*ad200 - ad244**2
-        ad2190 = ad2101*ad858 + ad2181*ad933 + ad258*ad392
-        ad2235 = _t77
-        ad2240 = _t78
-        ad2256 = _t81
-        ad2266 = _t84
-        _t55 = 2*ad171
-        _t56 = 2*ad244
-        _t57 = 2*ad250
-        _t76 = 2*ad279
-        _t79 = 2*ad312
-        _t80 = 2*ad315
-        _t82 = 2*ad337
-        _t83 = 2*ad340
-        _t85 = 2*ad237
-        _t86 = 2*ad253
-        _t87 = 2*ad258
-        ad261 = _t55*ad237 + _t56*ad253 + _t57*ad258
-        ad683 = _t76
-        ad754 = ad683*(ad684 - ad701) - ad704*(ad705 + ad722) + ad726*ad743 + qd0*(-ad129*ad705 - ad134*ad684 - ad267*ad561 + ad281*ad539)
-        ad764 = _t79
-        ad766 = _t80
-        ad772 = -ad701*ad764 - ad722*ad769 - ad743*ad766 + qd1*(ad323*ad514 + ad326*ad519 - ad329*ad526)
-        ad783 = _t82
-        ad785 = _t83
-        ad791 = -ad701*ad783 - ad722*ad788 - ad743*ad785 + qd2*(ad348*ad514 + ad351*ad519 - ad354*ad526)
-        ad798 = ad23*(ad160*(ad156*ad754 + ad195*ad772 + ad223*ad791 + ad309*ad559 + ad333*ad601 + ad358*ad649) - ad360*ad566)
-        ad815 = ad23*(ad160*(ad145*ad754 + ad184*ad772 + ad212*ad791 + ad309*ad537 + ad333*ad576 + ad358*ad624) - ad369*ad566)
-        ad833 = ad23*(ad160*(ad151*ad754 + ad189*ad772 + ad217*ad791 + ad309*ad548 + ad333*ad588 + ad358*ad636) - ad377*ad566)
-        ad845 = ad136*(ad160*(-ad145*ad815 - ad151*ad833 - ad156*ad798 + ad363*ad559 - ad371*ad537 - ad379*ad548) - ad382*ad566) + ad383*ad679 - ad389*ad395
-        ad919 = ad180*(ad160*(-ad184*ad815 - ad189*ad833 - ad195*ad798 + ad363*ad601 - ad371*ad576 - ad379*ad588) - ad566*ad853) + ad528*ad854
-        ad958 = ad208*(ad160*(-ad212*ad815 - ad217*ad833 - ad223*ad798 + ad363*ad649 - ad371*ad624 - ad379*ad636) - ad566*ad928) + ad613*ad929
-        ad1315 = ad1271*ad726 - ad1289*ad683 - ad1307*ad704 + qd0*(ad1091*ad281 - ad1108*ad267)
-        ad1347 = ad764*(-ad1289 + ad994*qd1) + ad766*(ad1095*qd1 - ad1271) - ad769*(ad1307 + ad997*qd1) + qd1*(-_t91*ad139*ad175 - _t91*ad149*ad172 - ad1005*ad142*qd1 + ad1092*ad323 + ad1101*ad326 - ad1109*ad329)
-        ad1363 = -ad1271*ad785 - ad1289*ad783 - ad1307*ad788 + qd2*(ad1091*ad348 + ad1100*ad351 - ad1108*ad354)
-        ad1370 = ad23*(-ad1148*ad360 + ad160*(ad1142*ad309 + ad1181*ad333 + ad1226*ad358 + ad1315*ad156 + ad1347*ad195 + ad1363*ad223))
-        ad1387 = ad23*(-ad1148*ad369 + ad160*(ad1121*ad309 + ad1158*ad333 + ad1203*ad358 + ad1315*ad145 + ad1347*ad184 + ad1363*ad212))
-        ad1405 = ad23*(-ad1148*ad377 + ad160*(ad1131*ad309 + ad1169*ad333 + ad1214*ad358 + ad1315*ad151 + ad1347*ad189 + ad1363*ad217))
-        ad1415 = ad1251*ad383 + ad136*(-ad1148*ad382 + ad160*(-ad1121*ad371 - ad1131*ad379 + ad1142*ad363 - ad1370*ad156 - ad1387*ad145 - ad1405*ad151))
-        ad1480 = ad1113*ad854 + ad180*(-ad1148*ad853 + ad160*(-ad1158*ad371 - ad1169*ad379 + ad1181*ad363 - ad1370*ad195 - ad1387*ad184 - ad1405*ad189)) - ad389*ad996
-        ad1508 = ad1192*ad929 + ad208*(-ad1148*ad928 + ad160*(-ad1203*ad371 - ad1214*ad379 + ad1226*ad363 - ad1370*ad223 - ad1387*ad212 - ad1405*ad217))
-        ad1856 = ad1812*ad726 - ad1830*ad683 - ad1848*ad704 + qd0*(ad1630*ad281 - ad1641*ad267)
-        ad1871 = -ad1812*ad766 - ad1830*ad764 - ad1848*ad769 + qd1*(ad1630*ad323 + ad1635*ad326 - ad1641*ad329)
-        ad1904 = ad783*(ad1721*qd2 - ad1830) + ad785*(ad1725*qd2 - ad1812) - ad788*(ad1535*qd2 + ad1848) + qd2*(-_t97*ad143*ad203 - _t97*ad147*ad172 - ad140*ad1545*qd2 - ad1646*ad354 + ad1650*ad351 + ad1658*ad348)
-        ad1911 = ad23*(ad160*(ad156*ad1856 + ad1675*ad309 + ad1714*ad333 + ad1767*ad358 + ad1871*ad195 + ad1904*ad223) - ad1681*ad360)
-        ad1928 = ad23*(ad160*(ad145*ad1856 + ad1653*ad309 + ad1691*ad333 + ad1744*ad358 + ad184*ad1871 + ad1904*ad212) - ad1681*ad369)
-        ad1946 = ad23*(ad160*(ad151*ad1856 + ad1664*ad309 + ad1702*ad333 + ad1755*ad358 + ad1871*ad189 + ad1904*ad217) - ad1681*ad377)
-        ad1956 = ad136*(ad160*(-ad145*ad1928 - ad151*ad1946 - ad156*ad1911 - ad1653*ad371 - ad1664*ad379 + ad1675*ad363) - ad1681*ad382) + ad1792*ad383
-        ad2019 = ad1643*ad854 + ad180*(ad160*(-ad1691*ad371 - ad1702*ad379 + ad1714*ad363 - ad184*ad1928 - ad189*ad1946 - ad1911*ad195) - ad1681*ad853)
-        ad2049 = -ad1534*ad389 + ad1733*ad929 + ad208*(ad160*(-ad1744*ad371 - ad1755*ad379 + ad1767*ad363 - ad1911*ad223 - ad1928*ad212 - ad1946*ad217) - ad1681*ad928)
-        ad2081 = _t57
-        ad2175 = _t56
-        ad2231 = _t76
-        ad2249 = ad2231*(-ad2232 + ad26) + ad2235*(-ad2236 + ad56) + ad2240*ad2241 + ad307 + qd0*(ad129*ad56 - ad134*ad26)
-        ad2251 = _t79
-        ad2253 = _t80
-        ad2258 = ad2232*ad2251 + ad2236*ad2256 + ad2241*ad2253
-        ad2261 = _t82
-        ad2263 = _t83
-        ad2268 = ad2232*ad2261 + ad2236*ad2266 + ad2241*ad2263
-        ad2272 = _t61*(ad156*ad2249 - ad195*ad2258 - ad223*ad2268)
-        ad2280 = _t61*(ad145*ad2249 - ad184*ad2258 - ad212*ad2268)
-        ad2288 = _t61*(ad151*ad2249 - ad189*ad2258 - ad217*ad2268)
-        ad2293 = _t51*(ad145*ad2280 + ad151*ad2288 + ad156*ad2272)
-        ad2301 = _t53*(ad184*ad2280 + ad189*ad2288 + ad195*ad2272)
-        ad2310 = _t54*(ad212*ad2280 + ad217*ad2288 + ad223*ad2272)
-        ad2322 = -ad2231*ad2317 - ad2235*ad2319 + ad2240*ad2315
-        ad2339 = ad2251*(ad173 - ad2317) + ad2253*(ad176 - ad2315) + ad2256*(-ad2319 + ad34) + ad331 + qd1*(ad139*ad325 - ad142*ad48 + ad149*ad322)
-        ad2346 = ad2261*ad2317 + ad2263*ad2315 + ad2266*ad2319
-        ad2350 = _t61*(ad156*ad2322 + ad195*ad2339 - ad223*ad2346)
-        ad2358 = _t61*(ad145*ad2322 + ad184*ad2339 - ad212*ad2346)
-        ad2366 = _t61*(ad151*ad2322 + ad189*ad2339 - ad217*ad2346)
-        ad2371 = _t51*(ad145*ad2358 + ad151*ad2366 + ad156*ad2350)
-        ad2379 = _t53*(ad184*ad2358 + ad189*ad2366 + ad195*ad2350)
-        ad2388 = _t54*(ad212*ad2358 + ad217*ad2366 + ad223*ad2350)
-        ad2400 = -ad2231*ad2395 - ad2235*ad2397 + ad2240*ad2393
-        ad2406 = ad2251*ad2395 + ad2253*ad2393 + ad2256*ad2397
-        ad2424 = ad2261*(ad201 - ad2395) + ad2263*(ad204 - ad2393) + ad2266*(-ad2397 + ad44) + ad356 + qd2*(-ad140*ad39 + ad143*ad350 + ad147*ad347)
-        ad2428 = _t61*(ad156*ad2400 - ad195*ad2406 + ad223*ad2424)
-        ad2436 = _t61*(ad145*ad2400 - ad184*ad2406 + ad212*ad2424)
-        ad2444 = _t61*(ad151*ad2400 - ad189*ad2406 + ad217*ad2424)
-        ad2449 = _t51*(ad145*ad2436 + ad151*ad2444 + ad156*ad2428)
-        ad2457 = _t53*(ad184*ad2436 + ad189*ad2444 + ad195*ad2428)
-        ad2466 = _t54*(ad212*ad2436 + ad217*ad2444 + ad223*ad2428)
-        _t58 = 1/ad261
-        ad262 = 2*_t58
-        ad968 = _t58*ad262
-        ad990 = ad968*(_t55*ad671 + _t56*ad901 + _t57*ad940 + _t85*ad977 + _t86*ad897 + _t87*ad882)
-        ad992 = ad262*(ad237*ad845 + ad253*ad919 + ad258*ad958 + ad392*ad671 + ad858*ad901 + ad933*ad940) - ad967*ad990
-        ad1531 = ad968*(_t55*ad1247 + _t56*ad1460 + _t57*ad1490 + _t85*ad1518 + _t86*ad1456 + _t87*ad1441)
-        ad1533 = -ad1531*ad967 + ad262*(ad1247*ad392 + ad1415*ad237 + ad1460*ad858 + ad1480*ad253 + ad1490*ad933 + ad1508*ad258)
-        ad2072 = ad968*(_t55*ad1788 + _t56*ad2001 + _t57*ad2029 + _t85*ad2059 + _t86*ad1997 + _t87*ad1982)
-        ad2074 = -ad2072*ad967 + ad262*(ad1788*ad392 + ad1956*ad237 + ad2001*ad858 + ad2019*ad253 + ad2029*ad933 + ad2049*ad258)
-        ad2112 = -ad2110*ad990 + ad262*(ad2087*ad919 + ad2097*ad933 + ad2101*ad958 + ad253*ad845 + ad392*ad901 + ad858*(ad171*ad654 - ad2081*ad882 + ad228*ad977))
-        ad2138 = -ad1531*ad2110 + ad262*(ad1415*ad253 + ad1460*ad392 + ad1480*ad2087 + ad1508*ad2101 + ad2131*ad933 + ad858*(ad1231*ad171 - ad1441*ad2081 + ad1518*ad228))
-        ad2164 = -ad2072*ad2110 + ad262*(ad1956*ad253 + ad2001*ad392 + ad2019*ad2087 + ad2049*ad2101 + ad2157*ad933 + ad858*(ad171*ad1772 - ad1982*ad2081 + ad2059*ad228))
-        ad2192 = -ad2190*ad990 + ad262*(ad2097*ad858 + ad2101*ad919 + ad2181*ad958 + ad258*ad845 + ad392*ad940 + ad933*(ad171*ad606 + ad200*ad977 - ad2175*ad897))
-        ad2211 = -ad1531*ad2190 + ad262*(ad1415*ad258 + ad1480*ad2101 + ad1490*ad392 + ad1508*ad2181 + ad2131*ad858 + ad933*(ad1186*ad171 - ad1456*ad2175 + ad1518*ad200))
-        ad2230 = -ad2072*ad2190 + ad262*(ad1956*ad258 + ad2019*ad2101 + ad2029*ad392 + ad2049*ad2181 + ad2157*ad858 + ad933*(ad171*ad1719 - ad1997*ad2175 + ad200*ad2059))
-        ad2314 = -ad262*(ad2293*ad237 + ad2301*ad253 + ad2310*ad258)
-        ad2392 = -ad262*(ad237*ad2371 + ad2379*ad253 + ad2388*ad258)
-        ad2470 = -ad262*(ad237*ad2449 + ad2457*ad253 + ad2466*ad258)
-        ad2477 = -ad262*(ad2087*ad2301 + ad2101*ad2310 + ad2293*ad253)
-        ad2484 = -ad262*(ad2087*ad2379 + ad2101*ad2388 + ad2371*ad253)
-        ad2491 = -ad262*(ad2087*ad2457 + ad2101*ad2466 + ad2449*ad253)
-        ad2498 = -ad262*(ad2101*ad2301 + ad2181*ad2310 + ad2293*ad258)
-        ad2505 = -ad262*(ad2101*ad2379 + ad2181*ad2388 + ad2371*ad258)
-        ad2512 = -ad262*(ad2101*ad2457 + ad2181*ad2466 + ad2449*ad258)
-        ad2513 = ad237*ad262
-        ad2517 = ad2087*ad262
-        ad2521 = ad2181*ad262
-        _t98 = ad253*ad262
-        _t99 = ad258*ad262
-        _t100 = ad2101*ad262
-        ad2514 = _t98
-        ad2515 = _t99
-        ad2516 = _t98
-        ad2518 = _t100
-        ad2519 = _t99
-        ad2520 = _t100
+        Y_50 = A_inv_d5*s0_2
+        Y_00 = A_inv_d0*D0
+        Y_51 = A_inv_d5*s1_2
+        Y_41 = A_inv_d4*s1_1
+        Y_31 = A_inv_d3*s1_0
+        Y_11 = A_inv_d1*D1
+        Y_52 = A_inv_d5*s2_2
+        Y_42 = A_inv_d4*s2_1
+        Y_32 = A_inv_d3*s2_0
+        Y_22 = A_inv_d2*D2
+        W_00 = D0*Y_00 + Y_30*s0_0 + Y_40*fk_x_1 + Y_50*s0_2
+        W_10 = Y_30*s1_0 + Y_40*s1_1 + Y_50*s1_2
+        W_11 = D1*Y_11 + Y_31*s1_0 + Y_41*s1_1 + Y_51*s1_2
+        W_20 = Y_30*s2_0 + Y_40*s2_1 + Y_50*s2_2
+        W_21 = Y_31*s2_0 + Y_41*s2_1 + Y_51*s2_2
+        W_22 = D2*Y_22 + Y_32*s2_0 + Y_42*s2_1 + Y_52*s2_2
+        W_inv_d0 = 1/W_00
+        W_l10 = W_10*W_inv_d0
+        W_l20 = W_20*W_inv_d0
+        W_d1 = -W_00*W_l10**2 + W_11
+        W_inv_d1 = 1/W_d1
+        W_l21 = W_inv_d1*(-W_00*W_l10*W_l20 + W_21)
+        W_d2 = -W_00*W_l20**2 + W_22 - W_d1*W_l21**2
+        W_inv_d2 = 1/W_d2
+        ad49 = 0.5*_t38
+        ad69 = ad49*ad68
+        ad91 = ad49*ad90
+        ad103 = ad102*ad49
+        ad105 = -_t21 - ad103**2 - ad69**2 - ad91**2
+        ad107 = numpy.sqrt(ad105*ad49)
+        ad108 = ad107*ad77
+        ad110 = -ad108*ad29 + ad35 + ad69
+        ad111 = _t36 + ad110
+        ad115 = ad103 - ad108*ad46 - ad4
+        ad116 = ad115 + ad4
+        ad118 = ad111*ad4 + ad116*ad34
+        ad147 = ad111*ad146
+        ad151 = -ad108*ad41 + ad91
+        ad152 = ad146*ad151
+        ad155 = ad116*ad146
+        ad166 = -ad14 + ad151
+        ad167 = ad115 + ad17
+        ad169 = ad115 + ad26
+        ad170 = ad151 - ad24
+        ad172 = ad166*ad167 - ad169*ad170
+        ad174 = ad110 - ad32
+        ad176 = _t37 + ad110
+        ad178 = -ad167*ad176 + ad169*ad174
+        ad183 = -ad166*ad174 + ad170*ad176
+        ad188 = ad118*ad172
+        ad198 = ad12*ad169 + ad166*ad194 + ad176*ad191
+        ad201 = ad116*ad170 - ad151*ad167
+        ad202 = ad198*ad201
+        ad213 = ad167*ad22 + ad170*ad209 + ad174*ad206
+        ad216 = -ad116*ad166 + ad151*ad169
+        ad217 = ad213*ad216
+        ad220 = ad188*qd0 + ad202*qd1 + ad217*qd2
+        ad225 = ad118*ad183
+        ad229 = -ad111*ad170 + ad151*ad174
+        ad230 = ad198*ad229
+        ad235 = ad111*ad166 - ad151*ad176
+        ad236 = ad213*ad235
+        ad238 = ad225*qd0 + ad230*qd1 + ad236*qd2
+        ad243 = ad118*ad178
+        ad247 = ad111*ad167 - ad116*ad174
+        ad248 = ad198*ad247
+        ad253 = -ad111*ad169 + ad116*ad176
+        ad254 = ad213*ad253
+        ad256 = ad243*qd0 + ad248*qd1 + ad254*qd2
+        ad262 = ad111*ad224 - ad116*ad165
+        ad282 = ad147*ad176 + ad152*ad166 + ad155*ad169
+        ad286 = ad146*ad176
+        ad289 = ad146*ad166
+        ad292 = ad146*ad169
+        ad321 = ad166*ad316 - ad169*ad319 + ad176*ad313
+        ad344 = ad147*ad174 + ad152*ad170 + ad155*ad167
+        ad389 = -ad167*ad387 + ad170*ad384 + ad174*ad381
+        ad453 = _t38*ad49
+        ad465 = ad453*(ad423*ad462 + ad432*ad459 + ad454*ad457)
+        ad467 = -ad465*ad68 + ad49*(ad419*ad57 + ad442*ad66 + ad54*(-_t63 - ad18*ad432 + ad24*ad423) + ad63*(_t63 - ad14*ad423 + ad27*ad432))
+        ad470 = 2*ad69
+        ad472 = 2*ad91
+        ad496 = -ad465*ad90 + ad49*(ad419*ad84 + ad442*ad88 + ad54*(_t64 + ad18*ad457 - ad36*ad423) + ad63*(-_t64 - ad27*ad457 + ad39*ad423))
+        ad499 = 2*ad103
+        ad519 = -ad102*ad465 + ad49*(ad100*ad442 + ad419*ad96 + ad54*(_t65 - ad24*ad457 + ad36*ad432) + ad63*(-_t65 + ad14*ad457 - ad39*ad432))
+        ad525 = 2*ad107
+        ad712 = _t80*ad414
+        ad966 = ad453*(ad454*ad960 + ad459*ad935 + ad462*ad929)
+        ad968 = ad49*(ad54*(-ad18*ad935 + ad24*ad929) - ad57*ad945 + ad63*(-ad14*ad929 + ad27*ad935 - ad41*ad933 + ad46*ad925)) - ad68*ad966
+        ad988 = ad49*(ad54*(ad18*ad960 - ad36*ad929) + ad63*(-ad27*ad960 + ad29*ad933 + ad39*ad929 - ad46*ad927) - ad84*ad945) - ad90*ad966
+        ad1008 = -ad102*ad966 + ad49*(ad54*(-ad24*ad960 + ad36*ad935) + ad63*(ad14*ad960 - ad29*ad925 - ad39*ad935 + ad41*ad927) - ad945*ad96)
+        ad1264 = _t80*ad923
+        ad1451 = ad453*(ad1414*ad462 + ad1422*ad459 + ad1445*ad454)
+        ad1453 = -ad1451*ad68 + ad49*(-ad1438*ad66 + ad54*(-ad1412*ad46 + ad1414*ad24 + ad1419*ad41 - ad1422*ad18) + ad63*(-ad14*ad1414 + ad1422*ad27))
+        ad1473 = -ad1451*ad90 + ad49*(-ad1438*ad88 + ad54*(ad1410*ad46 - ad1414*ad36 - ad1419*ad29 + ad1445*ad18) + ad63*(ad1414*ad39 - ad1445*ad27))
+        ad1493 = -ad102*ad1451 + ad49*(-ad100*ad1438 + ad54*(-ad1410*ad41 + ad1412*ad29 + ad1422*ad36 - ad1445*ad24) + ad63*(ad14*ad1445 - ad1422*ad39))
+        ad1834 = _t80*ad1408
+        _t40 = ad118*ad133
+        _t43 = 2*ad111
+        _t44 = 2*ad116
+        _t45 = 2*ad151
+        _t50 = ad133*ad198
+        _t54 = ad133*ad213
+        _t55 = ad146*ad174
+        _t56 = ad146*ad170
+        _t57 = ad146*ad167
+        _t61 = 2*ad213
+        _t66 = ad77/ad525
+        _t72 = 2*ad172
+        _t73 = 2*ad178
+        _t74 = 2*ad183
+        _t95 = 2*_t57
+        _t96 = 2*_t56
+        _t97 = 2*_t55
+        ad134 = _t40
+        ad157 = ad111*ad147 + ad116*ad155 + ad118*ad134 + ad151*ad152
+        ad186 = _t43*ad172 + _t44*ad183 + _t45*ad178
+        ad284 = _t50
+        ad349 = _t54
+        ad351 = _t55
+        ad354 = _t56
+        ad357 = _t57
+        ad527 = _t66*(ad105*ad465 + ad49*(ad467*ad470 + ad472*ad496 + ad499*ad519))
+        ad530 = -ad108*ad457 + ad29*ad527 - ad415 + ad467
+        ad531 = ad415 + ad530
+        ad538 = -ad108*ad423 - ad411 + ad46*ad527 + ad519
+        ad539 = ad411 + ad538
+        ad543 = ad111*ad411 - ad116*ad415 + ad34*ad539 + ad4*ad531
+        ad544 = ad133*ad543
+        ad553 = -ad108*ad432 + ad41*ad527 + ad496
+        ad568 = ad12*ad538 + ad191*ad530 + ad194*ad553
+        ad585 = ad206*ad530 + ad209*ad553 + ad22*ad538
+        ad609 = -ad167*ad530 + ad169*ad530 + ad174*ad538 - ad176*ad538
+        ad722 = ad146*ad531
+        ad732 = ad146*ad539
+        ad782 = ad133*ad568
+        ad785 = ad146*ad530
+        ad795 = ad146*ad538
+        ad876 = ad133*ad585
+        ad1015 = _t66*(ad105*ad966 + ad49*(ad1008*ad499 + ad470*ad968 + ad472*ad988))
+        ad1018 = ad1015*ad29 - ad108*ad960 + ad968
+        ad1023 = ad1008 + ad1015*ad46 - ad108*ad929
+        ad1025 = ad1018*ad4 + ad1023*ad34
+        ad1026 = ad1025*ad133
+        ad1030 = ad1023 + ad933
+        ad1034 = ad1018 + ad927
+        ad1051 = ad1015*ad41 - ad108*ad935 + ad988
+        ad1052 = ad1051 + ad925
+        ad1059 = ad1030*ad12 + ad1034*ad191 + ad1042*ad176 + ad1046*ad166 + ad1052*ad194 - ad169*ad924
+        ad1076 = ad1018*ad206 + ad1023*ad22 + ad1051*ad209
+        ad1198 = ad1018*ad146
+        ad1203 = ad1051*ad146
+        ad1208 = ad1023*ad146
+        ad1275 = ad1059*ad133
+        ad1278 = ad1034*ad146
+        ad1283 = ad1052*ad146
+        ad1288 = ad1030*ad146
+        ad1364 = ad1076*ad133
+        ad1500 = _t66*(ad105*ad1451 + ad49*(ad1453*ad470 + ad1473*ad472 + ad1493*ad499))
+        ad1503 = -ad108*ad1445 + ad1453 + ad1500*ad29
+        ad1508 = -ad108*ad1414 + ad1493 + ad1500*ad46
+        ad1510 = ad1503*ad4 + ad1508*ad34
+        ad1511 = ad133*ad1510
+        ad1516 = ad1410 + ad1503
+        ad1520 = ad1419 + ad1508
+        ad1531 = -ad108*ad1422 + ad1473 + ad1500*ad41
+        ad1535 = ad12*ad1508 + ad1503*ad191 + ad1531*ad194
+        ad1554 = ad1412 + ad1531
+        ad1561 = -ad1409*ad167 + ad1516*ad206 + ad1520*ad22 + ad1548*ad174 + ad1552*ad170 + ad1554*ad209
+        ad1739 = ad133*ad1535
+        ad1849 = ad133*ad1561
+        ad2063 = _t40
+        ad2079 = _t50
+        _t41 = 2*ad157
+        _t46 = 1/ad186
+        _t58 = 2*ad357
+        _t59 = 2*ad354
+        _t60 = 2*ad351
+        _t68 = ad167*ad553
+        _t69 = -ad169*ad553
+        _t70 = ad174*ad553
+        _t71 = -ad176*ad553
+        _t75 = ad116*ad553 - ad151*ad538
+        _t77 = ad111*ad553 - ad151*ad530
+        _t79 = ad111*ad538 - ad116*ad530
+        _t81 = ad146*ad553
+        _t82 = ad152*ad553
+        _t84 = _t82 + ad147*ad530 + ad155*ad538
+        _t89 = ad286*ad530 + ad289*ad553 + ad292*ad538
+        _t94 = 2*ad349
+        _t101 = ad1018*ad169 - ad1023*ad176
+        _t102 = ad1023*ad166 - ad1051*ad169
+        _t103 = ad1018*ad166 - ad1051*ad176
+        _t104 = ad1018*ad147 + ad1023*ad155 + ad1051*ad152
+        _t109 = ad1503*ad167 - ad1508*ad174
+        _t110 = ad1508*ad170 - ad1531*ad167
+        _t111 = ad1503*ad170 - ad1531*ad174
+        _t112 = ad1508*ad162
+        _t113 = ad146*ad1503
+        _t114 = ad146*ad1531
+        _t115 = ad146*ad1508
+        _t116 = ad147*ad1503 + ad1508*ad155 + ad152*ad1531
+        ad158 = _t41
+        ad187 = 2*_t46
+        ad221 = ad187*ad220
+        ad239 = ad187*ad238
+        ad257 = ad187*ad256
+        ad560 = _t68 + _t69 + ad166*ad538 - ad170*ad538
+        ad599 = _t46*ad187
+        ad620 = -_t70 - _t71 - ad166*ad530 + ad170*ad530
+        ad626 = ad599*(_t43*ad560 + _t44*ad620 + _t45*ad609 + _t72*ad531 + _t73*ad553 + _t74*ad539)
+        ad628 = ad187*(qd0*(ad118*ad560 + ad172*ad543) + qd1*(ad198*(-_t68 + _t75 + ad170*ad539) + ad201*ad568) + qd2*(ad213*(-_t69 - _t75 - ad166*ad539) + ad216*ad585)) - ad220*ad626
+        ad663 = ad187*(qd0*(ad118*ad620 + ad183*ad543) + qd1*(ad198*(_t70 - _t77 - ad170*ad531) + ad229*ad568) + qd2*(ad213*(_t71 + _t77 + ad166*ad531) + ad235*ad585)) - ad238*ad626
+        ad698 = ad187*(qd0*(ad118*ad609 + ad178*ad543) + qd1*(ad198*(_t79 + ad167*ad531 - ad174*ad539) + ad247*ad568) + qd2*(ad213*(-_t79 - ad169*ad531 + ad176*ad539) + ad253*ad585)) - ad256*ad626
+        ad727 = _t81
+        ad736 = _t82 + ad111*ad722 + ad116*ad732 + ad118*ad544 + ad134*ad543 + ad147*ad531 + ad151*ad727 + ad155*ad539
+        ad790 = _t81
+        ad1038 = _t101 + ad1030*ad174 - ad1034*ad167
+        ad1096 = _t102 - ad1030*ad170 + ad1052*ad167
+        ad1110 = -_t103 + ad1034*ad170 - ad1052*ad174
+        ad1116 = ad599*(_t43*ad1096 + _t44*ad1110 + _t45*ad1038 + _t72*ad1018 + _t73*ad1051 + _t74*ad1023)
+        ad1118 = -ad1116*ad256 + ad187*(qd0*(ad1025*ad178 + ad1038*ad118) + qd1*(ad1059*ad247 + ad198*(-ad1018*ad116 + ad1018*ad167 + ad1023*ad111 - ad1023*ad174)) + qd2*(ad1076*ad253 + ad213*(-_t101 - ad1030*ad111 + ad1034*ad116)))
+        ad1150 = -ad1116*ad220 + ad187*(qd0*(ad1025*ad172 + ad1096*ad118) + qd1*(ad1059*ad201 + ad198*(-ad1023*ad151 + ad1023*ad170 + ad1051*ad116 - ad1051*ad167)) + qd2*(ad1076*ad216 + ad213*(-_t102 + ad1030*ad151 - ad1052*ad116)))
+        ad1182 = -ad1116*ad238 + ad187*(qd0*(ad1025*ad183 + ad1110*ad118) + qd1*(ad1059*ad229 + ad198*(ad1018*ad151 - ad1018*ad170 - ad1051*ad111 + ad1051*ad174)) + qd2*(ad1076*ad235 + ad213*(_t103 - ad1034*ad151 + ad1052*ad111)))
+        ad1212 = _t104 + ad1025*ad134 + ad1026*ad118 + ad111*ad1198 + ad116*ad1208 + ad1203*ad151
+        ad1523 = -_t109 + ad1516*ad169 - ad1520*ad176
+        ad1581 = -_t110 + ad1520*ad166 - ad1554*ad169
+        ad1595 = _t111 - ad1516*ad166 + ad1554*ad176
+        ad1601 = ad599*(_t43*ad1581 + _t44*ad1595 + _t45*ad1523 + _t72*ad1503 + _t73*ad1531 + _t74*ad1508)
+        ad1603 = -ad1601*ad256 + ad187*(qd0*(ad118*ad1523 + ad1510*ad178) + qd1*(ad1535*ad247 + ad198*(_t109 + ad111*ad1520 - ad116*ad1516)) + qd2*(ad1561*ad253 + ad213*(-ad111*ad1508 + ad116*ad1503 - ad1503*ad169 + ad1508*ad176)))
+        ad1635 = -ad1601*ad220 + ad187*(qd0*(ad118*ad1581 + ad1510*ad172) + qd1*(ad1535*ad201 + ad198*(_t110 + ad116*ad1554 - ad151*ad1520)) + qd2*(ad1561*ad216 + ad213*(-ad116*ad1531 + ad1508*ad151 - ad1508*ad166 + ad1531*ad169)))
+        ad1667 = -ad1601*ad238 + ad187*(qd0*(ad118*ad1595 + ad1510*ad183) + qd1*(ad1535*ad229 + ad198*(-_t111 - ad111*ad1554 + ad151*ad1516)) + qd2*(ad1561*ad235 + ad213*(ad111*ad1531 - ad1503*ad151 + ad1503*ad166 - ad1531*ad176)))
+        ad1683 = _t113
+        ad1688 = _t114
+        ad1693 = _t115
+        ad1697 = _t116 + ad111*ad1683 + ad116*ad1693 + ad118*ad1511 + ad134*ad1510 + ad151*ad1688
+        ad1742 = _t113
+        ad1747 = _t114
+        ad1752 = _t115
+        ad1914 = ad187*ad188
+        ad1918 = ad187*ad225
+        ad1923 = ad187*ad243
+        ad1965 = ad187*ad248
+        ad1967 = ad187*ad202
+        ad1969 = ad187*ad230
+        ad2011 = ad187*ad254
+        ad2013 = ad187*ad217
+        ad2015 = ad187*ad236
+        _t42 = 1/ad158
+        _t48 = -ad221
+        _t49 = -ad239
+        _t53 = -ad257
+        _t78 = 2*ad257
+        _t83 = 2*ad736
+        _t105 = 2*ad1212
+        _t117 = 2*ad1697
+        ad159 = 2*_t42
+        ad222 = _t48 + ad165
+        ad240 = _t49 + ad224
+        ad276 = ad116*ad162 - ad118*ad273 - ad222**2 - ad240**2 - ad257**2 - ad262*qd0
+        ad283 = ad159*ad282
+        ad295 = ad283**2
+        ad297 = -ad157*ad295 + ad166*ad289 + ad169*ad292 + ad176*ad286 + ad198*ad284
+        ad302 = _t48 + ad191*qd1
+        ad305 = _t53 + ad194*qd1
+        ad309 = _t49 + ad12*qd1
+        ad332 = ad162*ad169 - ad198*ad327 - ad276*ad283 - ad302**2 - ad305**2 - ad309**2 - ad321*qd1
+        ad339 = ad157*ad283
+        ad345 = ad159*ad344
+        ad347 = ad167*ad292 + ad170*ad289 + ad174*ad286 - ad339*ad345
+        ad360 = ad345**2
+        ad370 = _t48 + ad206*qd2
+        ad373 = _t53 + ad209*qd2
+        ad377 = _t49 + ad22*qd2
+        ad667 = _t78
+        ad718 = _t42*ad159
+        ad738 = _t83*ad718
+        ad754 = ad159*(_t84 + ad166*ad727 + ad169*ad732 + ad176*ad722) - ad282*ad738
+        ad801 = 2*ad283
+        ad838 = ad159*(_t84 + ad167*ad732 + ad170*ad727 + ad174*ad722) - ad344*ad738
+        ad895 = 2*ad345
+        ad1214 = _t105*ad718
+        ad1230 = -ad1214*ad282 + ad159*(ad1030*ad155 + ad1034*ad147 + ad1052*ad152 + ad1198*ad176 + ad1203*ad166 + ad1208*ad169)
+        ad1330 = -ad1214*ad344 + ad159*(_t104 + ad1198*ad174 + ad1203*ad170 + ad1208*ad167)
+        ad1699 = _t117*ad718
+        ad1715 = ad159*(_t116 + ad166*ad1688 + ad1683*ad176 + ad169*ad1693) - ad1699*ad282
+        ad1794 = ad159*(ad147*ad1516 + ad152*ad1554 + ad1520*ad155 + ad167*ad1693 + ad1683*ad174 + ad1688*ad170) - ad1699*ad344
+        ad1922 = _t78
+        ad2065 = ad2063*ad283
+        _t51 = 2*ad297
+        _t67 = 2*ad222
+        _t76 = 2*ad240
+        _t85 = 2*ad302
+        _t86 = 2*ad305
+        _t87 = 2*ad309
+        _t88 = ad157*ad754
+        _t91 = 2*ad370
+        _t92 = 2*ad373
+        _t93 = 2*ad377
+        _t98 = _t41*ad895
+        _t107 = ad1230*ad157
+        _t118 = ad157*ad1715
+        ad298 = _t51
+        ad547 = _t67
+        ad631 = _t76
+        ad716 = ad118*ad712 + ad162*ad539 - ad273*ad543 - ad547*(ad548 - ad628) + ad631*(ad632 + ad663) - ad667*ad698 - qd0*(-ad111*ad632 - ad116*ad548 - ad165*ad539 + ad224*ad531)
+        ad763 = _t85
+        ad765 = _t86
+        ad768 = _t87
+        ad778 = ad162*ad538 - ad276*ad754 - ad283*ad716 - ad327*ad568 + ad628*ad763 + ad663*ad768 + ad698*ad765 - qd1*(ad313*ad530 + ad316*ad553 - ad319*ad538)
+        ad805 = -_t88*ad801 + _t89 + ad166*ad790 + ad169*ad795 + ad176*ad785 + ad198*ad782 + ad284*ad568 - ad295*ad736
+        ad853 = _t91
+        ad855 = _t92
+        ad858 = _t93
+        ad1193 = ad1023*ad162 - ad1025*ad273 - ad1118*ad667 + ad1150*ad547 + ad1182*ad631 - qd0*(ad1018*ad224 - ad1023*ad165)
+        ad1272 = ad1030*ad162 - ad1059*ad327 - ad1193*ad283 - ad1230*ad276 + ad1264*ad198 - ad763*(ad1042*qd1 - ad1150) - ad765*(ad1046*qd1 - ad1118) + ad768*(ad1182 + ad924*qd1) - qd1*(-_t106*ad166*ad193 - _t106*ad176*ad190 - ad1030*ad319 + ad1034*ad313 + ad1052*ad316 - ad169*ad933*qd1)
+        ad1297 = -_t107*ad801 + ad1030*ad292 + ad1034*ad286 + ad1052*ad289 + ad1059*ad284 - ad1212*ad295 + ad1275*ad198 + ad1278*ad176 + ad1283*ad166 + ad1288*ad169
+        ad1678 = _t112 - ad1510*ad273 - ad1603*ad667 + ad1635*ad547 + ad1667*ad631 - qd0*(ad1503*ad224 - ad1508*ad165)
+        ad1736 = _t112 - ad1535*ad327 + ad1603*ad765 + ad1635*ad763 + ad1667*ad768 - ad1678*ad283 - ad1715*ad276 - qd1*(ad1503*ad313 - ad1508*ad319 + ad1531*ad316)
+        ad1761 = -_t118*ad801 + ad1503*ad286 + ad1508*ad292 + ad1531*ad289 + ad1535*ad284 + ad166*ad1747 + ad169*ad1752 - ad1697*ad295 + ad1739*ad198 + ad1742*ad176
+        ad1913 = _t67
+        ad1917 = _t76
+        ad1931 = ad1913*(-_t35 - ad1914) + ad1917*(-ad1918 + ad34) + ad1922*ad1923 + ad262 + qd0*(ad111*ad34 - ad116*ad4)
+        ad1933 = _t85
+        ad1935 = _t86
+        ad1938 = _t87
+        ad1942 = ad1914*ad1933 + ad1918*ad1938 + ad1923*ad1935 + ad1931*ad283
+        ad1944 = _t91
+        ad1946 = _t92
+        ad1949 = _t93
+        ad1972 = -ad1913*ad1967 - ad1917*ad1969 + ad1922*ad1965
+        ad1991 = -ad1933*(ad191 - ad1967) - ad1935*(ad194 - ad1965) - ad1938*(ad12 - ad1969) + ad1972*ad283 - ad321 - qd1*(ad166*ad315 - ad169*ad26 + ad176*ad312)
+        ad2018 = -ad1913*ad2013 - ad1917*ad2015 + ad1922*ad2011
+        ad2026 = ad1933*ad2013 + ad1935*ad2011 + ad1938*ad2015 + ad2018*ad283
+        _t52 = 1/ad298
+        _t90 = 2*ad805
+        _t108 = 2*ad1297
+        _t119 = 2*ad1761
+        ad299 = 2*_t52
+        ad348 = ad299*ad347
+        ad363 = ad348**2
+        ad366 = -_t41*ad360 - _t51*ad363 + _t58*ad167 + _t59*ad170 + _t60*ad174 + _t61*ad349
+        ad402 = ad162*ad167 - ad213*ad395 - ad276*ad345 - ad332*ad348 - ad370**2 - ad373**2 - ad377**2 - ad389*qd2
+        ad780 = _t52*ad299
+        ad807 = _t90*ad780
+        ad844 = ad299*(_t89 + ad167*ad795 + ad170*ad790 + ad174*ad785 - ad339*ad838 - ad345*(_t88 + ad283*ad736)) - ad347*ad807
+        ad901 = 2*ad348
+        ad1299 = _t108*ad780
+        ad1336 = -ad1299*ad347 + ad299*(ad1018*ad286 + ad1023*ad292 + ad1051*ad289 + ad1278*ad174 + ad1283*ad170 + ad1288*ad167 - ad1330*ad339 - ad345*(_t107 + ad1212*ad283))
+        ad1763 = _t119*ad780
+        ad1800 = -ad1763*ad347 + ad299*(ad1516*ad286 + ad1520*ad292 + ad1554*ad289 + ad167*ad1752 + ad170*ad1747 + ad174*ad1742 - ad1794*ad339 - ad345*(_t118 + ad1697*ad283))
+        _t62 = 1/ad366
+        _t99 = _t51*ad901
+        ad367 = 2*_t62
+        ad403 = ad367*ad402
+        ad405 = ad299*ad332 - ad348*ad403
+        ad409 = ad159*ad276 - ad283*ad405 - ad345*ad403
+        ad874 = _t62*ad367
+        ad1956 = ad367*(ad1914*ad1944 + ad1918*ad1949 + ad1923*ad1946 + ad1931*ad345 - ad1942*ad348)
+        ad1958 = ad1942*ad299 - ad1956*ad348
+        ad1964 = -ad134*(ad159*ad1931 + ad1956*ad345 + ad1958*ad283)
+        ad2002 = ad367*(ad1944*ad1967 + ad1946*ad1965 + ad1949*ad1969 + ad1972*ad345 - ad1991*ad348)
+        ad2004 = ad1991*ad299 - ad2002*ad348
+        ad2010 = -ad134*(ad159*ad1972 + ad2002*ad345 + ad2004*ad283)
+        ad2048 = ad367*(-ad1944*(-ad2013 + ad206) - ad1946*(-ad2011 + ad209) - ad1949*(-ad2015 + ad22) + ad2018*ad345 - ad2026*ad348 - ad389 - qd2*(-ad167*ad17 + ad170*ad383 + ad174*ad380))
+        ad2050 = ad2026*ad299 - ad2048*ad348
+        ad2056 = -ad134*(ad159*ad2018 + ad2048*ad345 + ad2050*ad283)
+        ad2057 = ad1958*ad284
+        ad2058 = ad2004*ad284
+        ad2059 = ad2050*ad284
+        ad2060 = ad1956*ad349
+        ad2061 = ad2002*ad349
+        ad2062 = ad2048*ad349
+        ad2070 = ad367*(ad2063*ad345 - ad2065*ad348)
+        ad2072 = ad2065*ad299 - ad2070*ad348
+        ad2078 = ad133 - ad134*(ad159*ad2063 + ad2070*ad345 + ad2072*ad283)
+        ad2082 = ad2079*ad348*ad367
+        ad2084 = ad2079*ad299 + ad2082*ad348
+        ad2088 = ad134*(-ad2082*ad345 + ad2084*ad283)
+        ad2090 = _t54*ad367
+        ad2092 = ad2090*ad348
+        ad2095 = ad134*(ad2090*ad345 - ad2092*ad283)
+        ad2096 = ad2072*ad284
+        ad2098 = ad133 - ad2084*ad284
+        ad2099 = ad2092*ad284
+        ad2100 = ad2070*ad349
+        ad2101 = ad2082*ad349
+        ad2103 = ad133 - ad2090*ad349
+        _t100 = ad402*ad874
+        ad909 = -_t100*(_t58*ad538 + _t59*ad553 + _t60*ad530 + _t61*ad876 - _t83*ad360 - _t90*ad363 + _t94*ad585 + _t95*ad538 + _t96*ad553 + _t97*ad530 - _t98*ad838 - _t99*ad844) + ad367*(ad162*ad538 - ad276*ad838 - ad332*ad844 - ad345*ad716 - ad348*ad778 - ad395*ad585 + ad628*ad853 + ad663*ad858 + ad698*ad855 - qd2*(ad381*ad530 + ad384*ad553 - ad387*ad538))
+        ad912 = ad299*ad778 - ad332*ad807 - ad348*ad909 - ad403*ad844
+        ad922 = ad134*(ad159*ad716 - ad276*ad738 - ad283*ad912 - ad345*ad909 - ad403*ad838 - ad405*ad754) + ad409*ad544 - ad712
+        ad1395 = -_t100*(-_t105*ad360 - _t108*ad363 + _t58*ad1023 + _t59*ad1051 + _t60*ad1018 + _t61*ad1364 + _t94*ad1076 + _t95*ad1023 + _t96*ad1051 + _t97*ad1018 - _t98*ad1330 - _t99*ad1336) + ad367*(ad1023*ad162 - ad1076*ad395 + ad1118*ad855 + ad1150*ad853 + ad1182*ad858 - ad1193*ad345 - ad1272*ad348 - ad1330*ad276 - ad1336*ad332 - qd2*(ad1018*ad381 - ad1023*ad387 + ad1051*ad384))
+        ad1398 = ad1272*ad299 - ad1299*ad332 - ad1336*ad403 - ad1395*ad348
+        ad1407 = ad1026*ad409 + ad134*(ad1193*ad159 - ad1214*ad276 - ad1230*ad405 - ad1330*ad403 - ad1395*ad345 - ad1398*ad283)
+        ad1880 = -_t100*(-_t117*ad360 - _t119*ad363 + _t58*ad1520 + _t59*ad1554 + _t60*ad1516 + _t61*ad1849 + _t94*ad1561 + _t95*ad1520 + _t96*ad1554 + _t97*ad1516 - _t98*ad1794 - _t99*ad1800) + ad367*(ad1520*ad162 - ad1561*ad395 - ad1678*ad345 - ad1736*ad348 - ad1794*ad276 - ad1800*ad332 + ad1834*ad213 - ad853*(ad1548*qd2 - ad1635) - ad855*(ad1552*qd2 - ad1603) + ad858*(ad1409*qd2 + ad1667) - qd2*(-_t120*ad170*ad208 - _t120*ad174*ad190 - ad1419*ad167*qd2 + ad1516*ad381 - ad1520*ad387 + ad1554*ad384))
+        ad1883 = ad1736*ad299 - ad1763*ad332 - ad1800*ad403 - ad1880*ad348
+        ad1892 = ad134*(ad159*ad1678 - ad1699*ad276 - ad1715*ad405 - ad1794*ad403 - ad1880*ad345 - ad1883*ad283) + ad1511*ad409
+        ad1895 = ad284*ad912 + ad405*ad782
+        ad1899 = -ad1264 + ad1275*ad405 + ad1398*ad284
+        ad1902 = ad1739*ad405 + ad1883*ad284
+        ad1905 = ad349*ad909 + ad403*ad876
+        ad1908 = ad1364*ad403 + ad1395*ad349
+        ad1912 = -ad1834 + ad1849*ad403 + ad1880*ad349
         return _finish(shape, valid, (
-            ad992,
-            ad1533,
-            ad2074,
-            ad2112,
-            ad2138,
-            ad2164,
-            ad2192,
-            ad2211,
-            ad2230,
-            ad2314,
-            ad2392,
-            ad2470,
-            ad2477,
-            ad2484,
-            ad2491,
-            ad2498,
-            ad2505,
-            ad2512,
-            ad2513,
-            ad2514,
-            ad2515,
-            ad2516,
-            ad2517,
-            ad2518,
-            ad2519,
-            ad2520,
-            ad2521,
+            ad922,
+            ad1407,
+            ad1892,
+            ad1895,
+            ad1899,
+            ad1902,
+            ad1905,
+            ad1908,
+            ad1912,
+            ad1964,
+            ad2010,
+            ad2056,
+            ad2057,
+            ad2058,
+            ad2059,
+            ad2060,
+            ad2061,
+            ad2062,
+            ad2078,
+            ad2088,
+            ad2095,
+            ad2096,
+            ad2098,
+            ad2099,
+            ad2100,
+            ad2101,
+            ad2103,
         ), (3, 3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-1.0000000000000001e-18*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
-            (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (M_det*M_inv_det*(9*M_det - 9.9999999999999995e-7*(M_00 + M_11 + M_22)*(M_adj_00 + M_adj_11 + M_adj_22)), )),  # M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M))
+            (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (A_inv_d0*_t121, A_inv_d1*_t121, A_inv_d2*_t121, A_inv_d3*_t122, A_inv_d4*_t122, A_inv_d5*_t122, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
         ))
 
 
