@@ -17,7 +17,9 @@ generate: $(STAMP)
 # The whole suite, then the C tests once more with the library built under
 # AddressSanitizer and UndefinedBehaviorSanitizer (runtimes preloaded into Python).
 SANITIZED_TESTS := tests/test_c_vs_numpy.py tests/test_status.py tests/test_variants.py \
-                   tests/test_fuzz.py::test_sanitized_build_is_instrumented
+                   tests/test_fuzz.py::test_sanitized_build_is_instrumented \
+                   tests/test_accuracy.py::test_batch_with_overlapping_arrays_is_in_place_or_refused \
+                   "tests/test_accuracy.py::test_ok_implies_within_the_bound_near_both_singularities[rod]"
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -rs
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" \

@@ -31,17 +31,23 @@ X_KERNELS = ("ik", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix", "
 MODULES = {"lumped": ("delta", load_numpy_model), "rod": ("delta_rod", load_rod_model)}
 
 
-def bisect_to_boundary(ok, a, b, steps=48):
-    """Points of the bisection between a (ok) and b (not ok); the last lies ~2^-steps
-    |b - a| from the boundary."""
+#: Bisection steps after which a state is kept: from 2^-4 to 2^-50 of the first
+#: bracket away from the edge of the OK region.
+KEEP_AFTER = (4, 10, 16, 22, 28, 34, 40, 46, 50)
+
+
+def bisect_to_boundary(ok, a, b, keep=KEEP_AFTER):
+    """The OK end of the bisection bracket between a (ok) and b (not ok) after each
+    number of halvings in ``keep``."""
     pts = []
-    for _ in range(steps):
+    for step in range(1, max(keep) + 1):
         mid = 0.5 * (a + b)
         if ok(mid):
             a = mid
-            pts.append(mid)
         else:
             b = mid
+        if step in keep:
+            pts.append(a)
     return pts
 
 
@@ -85,12 +91,12 @@ def _states(rng, p, backend, n_dirs):
         d /= np.linalg.norm(d)
         bad = _first_failure(fk_ok, np.array(q0[k]), d, 2 * np.pi)
         if bad is not None:
-            for q in bisect_to_boundary(fk_ok, np.array(q0[k]), bad)[::3]:
+            for q in bisect_to_boundary(fk_ok, np.array(q0[k]), bad):
                 out.append(("fk-limit", q, m.fk(p, q)))
         x_start = np.array(x0[n_dirs + k])
         bad = _first_failure(ik_ok, x_start, d, 2 * (p[2] + p[3]))
         if bad is not None:
-            for x in bisect_to_boundary(ik_ok, x_start, bad)[::3]:
+            for x in bisect_to_boundary(ik_ok, x_start, bad):
                 out.append(("reach-limit", m.ik(p, x), x))
     return out
 
@@ -126,7 +132,9 @@ def test_ok_implies_within_the_bound_near_both_singularities(kind, c_library):
                     continue
                 args = _inputs(name, q, x, qd, w)
                 exact, _ = truth.evaluate(name, p, *args)
-                err_of = angle_error if name == "ik" else relative_error
+                err_of = {"ik": angle_error,
+                          "fk": lambda a, e: relative_error(a, e, floor=p[3])}.get(
+                              name, relative_error)
                 for label, (out, status) in (("C", backend.c(name, specs[name], p, *args)),
                                              ("numpy", backend.numpy(name, p, *args))):
                     if status != OK:

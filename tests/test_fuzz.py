@@ -3,7 +3,9 @@
 The fuzz target calls every kernel of every C flavour, single and batch, on
 raw bit patterns and on perturbed plausible robots and states, and aborts if
 a call breaks the contract: a status outside the four codes, a non-finite
-output with DELTA_OK, a finite output with any other code.
+output with DELTA_OK, a finite output with any other code, a double output
+with DELTA_OK off by more than 1e-6 (normwise, relative) from the same kernel
+in long double; states include ones bisected towards the FK and reach limits.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ def test_seeded_fuzzing_under_asan_and_ubsan_reaches_every_status(tmp_path):
     res = subprocess.run([str(exe), "20000"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-4000:]
     counts = dict(re.findall(r"(\w+)=(\d+)", res.stdout))
+    # DELTA_OK double results compared with the long-double cores (within 1e-6)
+    assert int(counts.pop("accurate", 0)) > 10000, res.stdout
     assert set(counts) == {"ok", "unreachable", "singular", "bad_input"}, res.stdout
     assert all(int(v) > 0 for v in counts.values()), counts
 

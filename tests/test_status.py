@@ -3,16 +3,18 @@
 * BAD_INPUT (3): a non-finite input or parameter; an invalid parameter
   (l_a or l_b < 1e-15, r_a < 0, r_b < 0, a negative mass or inertia,
   r_forearm outside [0, 1], g < 0, any length, mass, inertia or g > 1e15,
-  l_a + l_b <= |r_a - r_b|); for the kernels
+  l_a + l_b <= |r_a - r_b|, i_motor = m_arm = m_elbow = 0); for the kernels
   taking x, an x that does not close the loops with q
   (max_i |‖B_i - C_i‖² - l_b²| / l_b² > 1e-6); finite inputs so large that
   the result overflows.
 * UNREACHABLE (1): ik with no real root on some arm; fk where the three
   spheres do not meet (and the dynamics kernels that compute fk themselves).
-* SINGULAR (2): type-2, |det[s1 s2 s3]| / l_b³ < 1e-6, for every kernel but
-  ik, fk and jacobian_inverse; type-1, min_i |s_i·b_i| / (l_a l_b) < 1e-6, for
-  jacobian_inverse only; forward_dynamics also when M is singular (its
-  measure 9 det M / (tr M · Σ principal 2×2 minors) < 1e-6, or M = 0).
+* SINGULAR (2): type-2, |det[s1 s2 s3]| / l_b³ < 1e-6 (1e-4 where x = fk(q)
+  inside), for every kernel but ik, fk and jacobian_inverse; type-1,
+  min_i |s_i·b_i| / (l_a l_b) < 1e-6, for jacobian_inverse only; mass_matrix
+  when M is not positive definite with margin; forward_dynamics when its
+  constrained system is singular; fk and ik within 1e-7 of the fold and the
+  reach limit (docs/accuracy.md).
 * On every code but OK every output element is NaN.  NumPy: never a warning,
   the status array has the leading shape and is right element by element.
 
@@ -301,7 +303,8 @@ def test_forward_dynamics_accepts_a_regular_m_with_spread_eigenvalues(impl, mode
 @pytest.mark.parametrize("name, index, value", [
     ("inverse_dynamics", 1, [1e200, 0.0, 0.0]),      # q-dot squared overflows
     ("coriolis", 2, [1e300, 0.0, 0.0]),
-    ("forward_dynamics", 2, [1e308, 1e308, 1e308]),  # tau - h, then M^-1
+    # tau = 1e308 no longer overflows (q-ddot = A^-1 (f + C^T lambda) stays ~1e308)
+    ("forward_dynamics", 1, [1e200, 0.0, 0.0]),      # q-dot squared overflows
 ])
 def test_overflow_is_bad_input(impl, model, name, index, value):
     """Finite inputs so large that the result overflows are BAD_INPUT with NaN (the

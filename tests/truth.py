@@ -144,14 +144,16 @@ def _first_failing(ck: CompiledKernel, chk) -> int:
     return OK
 
 
-def relative_error(approx, exact) -> float:
-    """Normwise relative error ||approx - exact||_2 / ||exact||_2 (inf if approx is not
-    finite; 0 for an exact zero matched exactly, inf for one that is not)."""
+def relative_error(approx, exact, floor: float = 0.0) -> float:
+    """Normwise relative error ||approx - exact||_2 / max(||exact||_2, floor) (inf if
+    approx is not finite; 0 for an exact zero matched exactly, inf for one that is
+    not).  fk's plate position is measured against max(|x|, l_b): near x = 0 a sum
+    of l_b-sized terms cannot be accurate relative to |x|."""
     a = np.asarray(approx, dtype=float).reshape(-1)
     e = np.asarray(exact, dtype=float).reshape(-1)
     if not np.all(np.isfinite(a)):
         return float("inf")
-    diff, size = float(np.linalg.norm(a - e)), float(np.linalg.norm(e))
+    diff, size = float(np.linalg.norm(a - e)), max(float(np.linalg.norm(e)), floor)
     if size == 0.0:
         return 0.0 if diff == 0.0 else float("inf")
     return diff / size
