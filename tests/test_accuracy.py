@@ -214,3 +214,50 @@ def test_batch_with_overlapping_arrays_is_in_place_or_refused(c_library, model):
     bptr = big.ctypes.data_as(dbl)
     assert mm_batch(params, 5, qs.ctypes.data_as(dbl), bptr, bptr) == 3
     assert np.all(np.isnan(big))
+
+
+def _closure_residual(p, q, x):
+    r_a, r_b, l_a, l_b = p[:4]
+    worst = 0.0
+    for i, phi in enumerate(np.radians([0.0, 120.0, 240.0])):
+        u = np.array([np.cos(phi), np.sin(phi), 0.0])
+        elbow = (r_a + l_a * np.cos(q[i])) * u + np.array([0.0, 0.0, -l_a * np.sin(q[i])])
+        worst = max(worst, abs(np.sum((x + r_b * u - elbow) ** 2) - l_b ** 2) / l_b ** 2)
+    return worst
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_reported_states_are_refused_or_right(kind, c_library):
+    """The states of the report: forward dynamics near type 2 (q-ddot was 5e-4
+    instead of 10.5 with OK), fk with a vertical plane of sphere centres (the
+    circumcentre, on no sphere), ik at a sine of -0 (-pi), a plate-mass-only robot
+    (M with a negative eigenvalue): each is refused or right."""
+    from deltagen.params import load_preset
+
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    irb = load_preset("irb360_like").as_tuple()
+    q = np.array([2.385210367417, -0.006000505297, 0.917183770421])
+    zero = np.zeros(3)
+    for name in ("forward_dynamics", "forward_dynamics_derivatives"):
+        exact, _ = truth.evaluate(name, irb, q, zero, zero)
+        for out, status in (backend.c(name, specs[name], irb, q, zero, zero),
+                            backend.numpy(name, irb, q, zero, zero)):
+            assert status != OK or relative_error(out, exact) <= BOUND, (name, status, out)
+    tie = (0.375, 0.125, 1.0, 2.0, 1, 0, 0.1, 0.5, 0.05, 0.01, 2 / 3, 9.81)
+    q_tie = np.array([np.arccos(0.75), np.arccos(0.75), -np.arccos(-0.75)])
+    for x, status in (backend.c("fk", specs["fk"], tie, q_tie), backend.numpy("fk", tie, q_tie)):
+        assert status == OK and _closure_residual(tie, q_tie, x) < 1e-12
+        assert backend.c("jacobian", specs["jacobian"], tie, q_tie, x)[1] != 3
+    x_pi = np.array([0.75, 0.0, -0.0])
+    small = (0.375, 0.125, 0.5, 1, 1, 0, 0.1, 0.5, 0.05, 0.01, 2 / 3, 9.81)
+    for out, status in (backend.c("ik", specs["ik"], small, x_pi), backend.numpy("ik", small, x_pi)):
+        assert status != OK or np.all((out > -np.pi) & (out <= np.pi)), out
+    plate_only = tuple(irb[:4]) + (3.594, 0.0, 0.0, 0.0, 0.0, 0.0, 2 / 3, 9.81)
+    q_pd = np.array([-0.983974377387692, -1.311970827729408, -0.685490600406397])
+    x_pd = backend.numpy("fk", irb, q_pd)[0]
+    for mass, status in (backend.c("mass_matrix", specs["mass_matrix"], plate_only, q_pd, x_pd),
+                         backend.numpy("mass_matrix", plate_only, q_pd, x_pd)):
+        assert status == 3 and np.all(np.isnan(mass))
