@@ -102,16 +102,6 @@ def inverse_dynamics_virtual_work(prog: Program, lm: LumpedMasses, ct: kinematic
     return prog.define_matrix("tau", lm.i_b * qdd + dv_dq + jtf)
 
 
-def bias_torque(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
-                qd: sp.Matrix) -> sp.Matrix:
-    """c + g = dV/dq + J^T (m_nt J-dot q-dot + dV/dX) (eq. 27b + 27c), one transposed solve (3,)."""
-    jdqd = kinematics.jdot_qdot(prog, ct, None, qd)
-    dv_dq, dv_dx = potential_gradients(lm, ct.q, ct.x)
-    force = prog.define_matrix("F", lm.m_nt * jdqd + dv_dx)
-    return prog.define_matrix("h", dv_dq + kinematics.jacobian_transpose_times(
-        prog, ct, "JtF", force))
-
-
 def inverse_dynamics(prog: Program, m: sp.Matrix, c: sp.Matrix, g: sp.Matrix,
                      qdd: sp.Matrix) -> sp.Matrix:
     """tau = M q-ddot + c + g (eq. 27), (3,)."""

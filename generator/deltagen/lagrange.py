@@ -247,12 +247,6 @@ def inverse_dynamics(prog: Program, et: EnergyTerms, ct: kinematics.ClosureTerms
     return project(prog, ct, "tau", force_vector(prog, et, yd, ydd))
 
 
-def bias_torque(prog: Program, et: EnergyTerms, ct: kinematics.ClosureTerms) -> sp.Matrix:
-    """h = c + g = G^T (B y-dot + A (0; J-dot q-dot) + dV/dy) (3,), N m."""
-    yd, ydd = rates(prog, ct, None)
-    return project(prog, ct, "h", force_vector(prog, et, yd, ydd))
-
-
 def closure_multipliers(prog: Program, et: EnergyTerms, ct: kinematics.ClosureTerms,
                         qdd: sp.Matrix) -> sp.Matrix:
     """lambda = Phi_X^-T (A y-ddot + B y-dot + dV/dy)_X = (1/2) S^-T F_X (thesis eq. 2.12,
