@@ -3,12 +3,19 @@
 #
 """Delta model with forearms as uniform rods (thesis eq. 2.4-2.14): vectorised NumPy kernels.
 
-Imports only numpy.  ``p`` is a sequence of the twelve parameters in the
-order of ``PARAMS`` (SI units).  State arguments have shape (..., 3) and
-broadcast over their leading axes; results have shape (..., 3) or
-(..., 3, 3).  Where a state has no valid result the output is NaN; each
-kernel ``name`` has a companion ``name_with_status`` that also returns the
-status array (OK, UNREACHABLE, SINGULAR, BAD_INPUT, as in the C API).
+Imports only numpy.  ``p`` holds the twelve parameters in the order of
+``PARAMS`` (SI units), each a real number or an array that broadcasts with
+the states.  It is a list, tuple or numpy array in ``PARAMS`` order, or any
+object with an ``as_tuple()`` method that returns one (deltagen's
+``RobotParams`` has it).  A dict or other mapping is refused (its order need
+not be ``PARAMS``), and so is a set (it has no order).  State arguments have
+shape (..., 3) and broadcast over their leading axes; results have shape
+(..., 3) or (..., 3, 3).  Every value must be a real number: complex,
+object, boolean and string arrays are refused with an error naming the
+argument and its dtype, never truncated.  Where a state has no valid result
+the output is NaN; each kernel ``name`` has a companion ``name_with_status``
+that also returns the status array (OK, UNREACHABLE, SINGULAR, BAD_INPUT, as
+in the C API).  No kernel emits a floating-point warning, whatever its input.
 """
 
 import numpy
@@ -17,47 +24,86 @@ PARAMS = ("r_a", "r_b", "l_a", "l_b", "m_plate", "m_payload", "m_forearm", "m_ar
 OK, UNREACHABLE, SINGULAR, BAD_INPUT = 0, 1, 2, 3
 
 
-def _params(p):
-    """The parameters as float arrays and the mask where every parameter rule holds."""
+_REFUSED_KINDS = {
+    "c": "complex values are refused, not truncated (pass numpy.real(...) if that is meant)",
+    "O": "convert to float first (Decimal, Fraction, SymPy numbers, ragged lists and integers "
+         "too large for a float make object arrays)",
+}
+
+
+def _real(name, value):
+    """``value`` as a float array; masked entries and any dtype but integer or
+    floating point are refused by ``name``."""
+    if isinstance(value, numpy.ma.MaskedArray) and numpy.ma.is_masked(value):
+        raise ValueError(f"{name} is a masked array with masked entries: fill or drop them first")
+    a = numpy.asarray(value)
+    if a.dtype.kind not in "iuf":
+        hint = _REFUSED_KINDS.get(a.dtype.kind, "expected real numbers (integer or floating dtype)")
+        raise TypeError(f"{name} has dtype {a.dtype}: {hint}")
+    return numpy.asarray(a, dtype=float)
+
+
+_P_NAMES = tuple(f"p[{k}] ({name})" for k, name in enumerate(PARAMS))
+_HOW = f"pass a list, tuple or array in the order of PARAMS ({', '.join(PARAMS)}) or an object with as_tuple()"
+
+
+def _param_sequence(p):
+    """``p`` as a list, tuple or array in PARAMS order: ``p.as_tuple()`` if it
+    has one; a mapping (anything with keys()), a set or any other type is refused."""
+    if callable(getattr(p, "as_tuple", None)):
+        p = p.as_tuple()
+    if not (isinstance(p, (list, tuple)) or (isinstance(p, numpy.ndarray) and p.ndim)):
+        what = f"p is a {type(p).__name__}"
+        if callable(getattr(p, "keys", None)):
+            raise TypeError(f"{what}: a mapping's order need not be the order of PARAMS; "
+                            f"{_HOW}, such as [p[name] for name in PARAMS] or a RobotParams")
+        if isinstance(p, (set, frozenset)):
+            raise TypeError(f"{what}, which has no order; {_HOW}")
+        raise TypeError(f"{what}{' of shape ()' if isinstance(p, numpy.ndarray) else ''}: {_HOW}")
     if len(p) != 12:
         raise ValueError(f"p has {len(p)} entries, expected 12 ({', '.join(PARAMS)})")
-    v = [numpy.asarray(value, dtype=float) for value in p]
+    return p
+
+
+def _params(p):
+    """The parameters as float arrays and the mask where every parameter rule holds."""
+    values = _param_sequence(p)
+    v = [_real(name, value) for name, value in zip(_P_NAMES, values)]
     r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
-    ok = numpy.all([numpy.isfinite(value) for value in numpy.broadcast_arrays(*v)], axis=0)
-    ok = ok & (r_a >= 0.0)
-    ok = ok & (r_a <= 1000000000000000.0)
-    ok = ok & (r_b >= 0.0)
-    ok = ok & (r_b <= 1000000000000000.0)
-    ok = ok & (l_a >= 1e-15)
-    ok = ok & (l_a <= 1000000000000000.0)
-    ok = ok & (l_b >= 1e-15)
-    ok = ok & (l_b <= 1000000000000000.0)
-    ok = ok & (m_plate >= 0.0)
-    ok = ok & (m_plate <= 1000000000000000.0)
-    ok = ok & (m_payload >= 0.0)
-    ok = ok & (m_payload <= 1000000000000000.0)
-    ok = ok & (m_forearm >= 0.0)
-    ok = ok & (m_forearm <= 1000000000000000.0)
-    ok = ok & (m_arm >= 0.0)
-    ok = ok & (m_arm <= 1000000000000000.0)
-    ok = ok & (m_elbow >= 0.0)
-    ok = ok & (m_elbow <= 1000000000000000.0)
-    ok = ok & (i_motor >= 0.0)
-    ok = ok & (i_motor <= 1000000000000000.0)
-    ok = ok & (g >= 0.0)
-    ok = ok & (g <= 1000000000000000.0)
-    ok = ok & (r_forearm >= 0.0)
-    ok = ok & (r_forearm <= 1.0)
-    ok = ok & (l_a + l_b > numpy.abs(r_a - r_b))  # l_a + l_b > |r_a - r_b|
-    ok = ok & ((i_motor > 0) | (m_arm > 0) | (m_elbow > 0))  # i_motor > 0 or m_arm > 0 or m_elbow > 0: the arm inertia about each motor axis is positive, so the mass matrix is positive definite
+    with numpy.errstate(all="ignore"):  # inf - inf, 1.7e308 + 1.7e308: not OK, never a warning
+        ok = numpy.all([numpy.isfinite(value) for value in numpy.broadcast_arrays(*v)], axis=0)
+        ok = ok & (r_a >= 0.0)
+        ok = ok & (r_a <= 1000000000000000.0)
+        ok = ok & (r_b >= 0.0)
+        ok = ok & (r_b <= 1000000000000000.0)
+        ok = ok & (l_a >= 1e-15)
+        ok = ok & (l_a <= 1000000000000000.0)
+        ok = ok & (l_b >= 1e-15)
+        ok = ok & (l_b <= 1000000000000000.0)
+        ok = ok & (m_plate >= 0.0)
+        ok = ok & (m_plate <= 1000000000000000.0)
+        ok = ok & (m_payload >= 0.0)
+        ok = ok & (m_payload <= 1000000000000000.0)
+        ok = ok & (m_forearm >= 0.0)
+        ok = ok & (m_forearm <= 1000000000000000.0)
+        ok = ok & (m_arm >= 0.0)
+        ok = ok & (m_arm <= 1000000000000000.0)
+        ok = ok & (m_elbow >= 0.0)
+        ok = ok & (m_elbow <= 1000000000000000.0)
+        ok = ok & (i_motor >= 0.0)
+        ok = ok & (i_motor <= 1000000000000000.0)
+        ok = ok & (g >= 0.0)
+        ok = ok & (g <= 1000000000000000.0)
+        ok = ok & (r_forearm >= 0.0)
+        ok = ok & (r_forearm <= 1.0)
+        ok = ok & (l_a + l_b > numpy.abs(r_a - r_b))  # l_a + l_b > |r_a - r_b|
+        ok = ok & ((i_motor > 0) | (m_arm > 0) | (m_elbow > 0))  # i_motor > 0 or m_arm > 0 or m_elbow > 0: the arm inertia about each motor axis is positive, so the mass matrix is positive definite
     return v, ok
 
 
 def _state(name, value):
     """A state argument as a float array of shape (..., 3)."""
-    if numpy.ma.is_masked(value):
-        raise ValueError(f"{name} is a masked array with masked entries: fill or drop them first")
-    a = numpy.asarray(value, dtype=float)
+    a = _real(name, value)
     if a.ndim == 0 or a.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (..., 3), got {a.shape}")
     return a
