@@ -113,12 +113,17 @@ def mass_matrix_check(prog: Program, m: sp.Matrix) -> Check:
     and m2 <= 3 l2 l3 give mu >= l1 / l3, and tr M >= l3, m2 >= l2 l3 give
     mu <= 9 l1 / l3: a pass means l1 >= (tol_definite / 9) l3, far above the
     round-off of M's entries, so the M returned is positive definite (and any
-    eigenvalue solver finds it so).  M = 0 gives NaN and fails (SINGULAR)."""
+    eigenvalue solver finds it so).  Every factor is scaled by 1 / tr M, so the
+    value underflows for no mass, however small.  M = 0 gives NaN and fails
+    (SINGULAR)."""
     fm = ldlt(prog, "Mchk", m)
-    det = prog.define("Mchk_det", fm.d[0] * fm.d[1] * fm.d[2])
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
-    minors = sum((m[i, i] * m[j, j] - m[i, j] ** 2 for i, j in ((0, 1), (0, 2), (1, 2))),
-                 sp.Integer(0))
-    return Check("definite", (9 * det - TOL.definite * trace * minors,), 0.0, SINGULAR,
+    inv_trace = prog.define("Mchk_inv_tr", 1 / (m[0, 0] + m[1, 1] + m[2, 2]))
+    # scaled by 1 / tr M (mu is scale-free), so that neither det M nor the minors
+    # underflow for tiny masses; M = 0 gives 0 * inf = NaN
+    det = prog.define("Mchk_det", (fm.d[0] * inv_trace) * (fm.d[1] * inv_trace)
+                      * (fm.d[2] * inv_trace))
+    minors = sum(((m[i, i] * inv_trace) * (m[j, j] * inv_trace) - (m[i, j] * inv_trace) ** 2
+                  for i, j in ((0, 1), (0, 2), (1, 2))), sp.Integer(0))
+    return Check("definite", (9 * det - TOL.definite * minors,), 0.0, SINGULAR,
                  "M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) "
                  ">= tol_definite, det M from the LDL^T pivots")

@@ -134,9 +134,8 @@ def _short(value: object) -> str:
 #: powers of a length and of det M that the kernels form, up to those of the
 #: derivative kernels, stay normal numbers (tests/test_units.py runs every kernel
 #: at both ends); far outside, an RL5 scaled to 1e-70 m got fk plate positions
-#: off by 50 % with DELTA_OK.  Masses have no lower bound (0 is valid): below
-#: about 1e-90 kg det M underflows and forward dynamics returns DELTA_BAD_INPUT
-#: or DELTA_SINGULAR, never a number.
+#: off by 50 % with DELTA_OK.  Masses have no lower bound (0 is valid): the
+#: checks on M and on forward dynamics are scale-free (constrained.py).
 SCALE_LIMITS = {"double": (1e-15, 1e15), "float": (1e-3, 1e3)}
 
 
