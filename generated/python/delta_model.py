@@ -853,7 +853,10 @@ def _mass_matrix_block(shape, v, valid, q, x):
         Mchk_inv_d1 = 1/Mchk_d1
         Mchk_l21 = Mchk_inv_d1*(-M_00*Mchk_l10*Mchk_l20 + M_12)
         Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
-        Mchk_det = M_00*Mchk_d1*Mchk_d2
+        Mchk_inv_tr = 1/(M_00 + M_11 + M_22)
+        Mchk_det = M_00*Mchk_d1*Mchk_d2*Mchk_inv_tr**3
+        _t20 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t21 = M_00*_t20
         return _finish(shape, valid, (
             M_00,
             M_01,
@@ -867,7 +870,7 @@ def _mass_matrix_block(shape, v, valid, q, x):
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t19 - abs(phi0), _t19 - abs(phi1), _t19 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (9*Mchk_det - 9.9999999999999998e-13*(M_00 + M_11 + M_22)*(M_00*M_11 + M_00*M_22 - M_01**2 - M_02**2 + M_11*M_22 - M_12**2), )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (M_01**2*_t20 + M_02**2*_t20 - M_11*M_22*_t20 - M_11*_t21 + M_12**2*_t20 - M_22*_t21 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 

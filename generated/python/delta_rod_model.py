@@ -884,9 +884,12 @@ def _mass_matrix_block(shape, v, valid, q, x):
         M_12 = A_13*J_02 + A_14*J_12 + A_15*J_22 + A_32*J_01 + A_33*J_01*J_02 + A_42*J_11 + A_44*J_11*J_12 + A_52*J_21 + A_55*J_21*J_22
         M_22 = A_22 + A_23*J_02 + A_24*J_12 + A_25*J_22 + A_32*J_02 + A_33*J_02**2 + A_42*J_12 + A_44*J_12**2 + A_52*J_22 + A_55*J_22**2
         Mchk_inv_d0 = 1/M_00
+        Mchk_inv_tr = 1/(M_00 + M_11 + M_22)
         _t48 = A_33*J_00
         _t49 = A_44*J_10
         _t50 = A_55*J_20
+        _t52 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t53 = M_00*_t52
         M_01 = A_03*J_01 + A_05*J_21 + A_31*J_00 + A_41*J_10 + A_51*J_20 + J_01*_t48 + J_11*_t49 + J_21*_t50
         M_02 = A_03*J_02 + A_05*J_22 + A_32*J_00 + A_42*J_10 + A_52*J_20 + J_02*_t48 + J_12*_t49 + J_22*_t50
         Mchk_l10 = M_01*Mchk_inv_d0
@@ -895,7 +898,7 @@ def _mass_matrix_block(shape, v, valid, q, x):
         Mchk_inv_d1 = 1/Mchk_d1
         Mchk_l21 = Mchk_inv_d1*(-M_00*Mchk_l10*Mchk_l20 + M_12)
         Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
-        Mchk_det = M_00*Mchk_d1*Mchk_d2
+        Mchk_det = M_00*Mchk_d1*Mchk_d2*Mchk_inv_tr**3
         return _finish(shape, valid, (
             M_00,
             M_01,
@@ -909,7 +912,7 @@ def _mass_matrix_block(shape, v, valid, q, x):
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t51 - abs(phi0), _t51 - abs(phi1), _t51 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
-            (0.0, SINGULAR, (9*Mchk_det - 9.9999999999999998e-13*(M_00 + M_11 + M_22)*(M_00*M_11 + M_00*M_22 - M_01**2 - M_02**2 + M_11*M_22 - M_12**2), )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (M_01**2*_t52 + M_02**2*_t52 - M_11*M_22*_t52 - M_11*_t53 + M_12**2*_t52 - M_22*_t53 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
