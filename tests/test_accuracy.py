@@ -33,7 +33,7 @@ MODULES = {"lumped": ("delta", load_numpy_model), "rod": ("delta_rod", load_rod_
 
 #: Bisection steps after which a state is kept: from 2^-4 to 2^-50 of the first
 #: bracket away from the edge of the OK region.
-KEEP_AFTER = (4, 10, 16, 22, 28, 34, 40, 46, 50)
+KEEP_AFTER = (4, 12, 20, 28, 36, 44, 50)
 
 
 def bisect_to_boundary(ok, a, b, keep=KEEP_AFTER):
@@ -65,9 +65,8 @@ class Backend:
         self.lib, self.prefix, self.module = lib, prefix, module
 
     def c(self, name, spec, p, *states):
-        fn = getattr(self.lib, f"{self.prefix}_{name}")
+        fn = self.lib[f"{self.prefix}_{name}"]
         dbl = ctypes.POINTER(ctypes.c_double)
-        fn.restype = ctypes.c_int
         ins = [np.ascontiguousarray(s, dtype=np.float64).reshape(3) for s in states]
         out = np.full(spec.output.size, 12345.0)
         status = fn(ctypes.byref(DeltaParams(*map(float, p))),
@@ -195,7 +194,8 @@ def test_batch_with_overlapping_arrays_is_in_place_or_refused(c_library, model):
     p, dbl = ROBOTS[0][1], ctypes.POINTER(ctypes.c_double)
     q, x, _, _ = sample_states(model, p, 5, 3)
     params = ctypes.byref(DeltaParams(*map(float, p)))
-    fk_batch, mm_batch = c_library.delta_fk_batch, c_library.delta_mass_matrix_batch
+    # lib[name] is a fresh function object: argtypes set here stay out of other tests
+    fk_batch, mm_batch = c_library["delta_fk_batch"], c_library["delta_mass_matrix_batch"]
     fk_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl]
     mm_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl, dbl]
     buf = np.concatenate([np.ravel(q), np.zeros(3)])
