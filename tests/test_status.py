@@ -3,16 +3,18 @@
 * BAD_INPUT (3): a non-finite input or parameter; an invalid parameter
   (l_a or l_b < 1e-15, r_a < 0, r_b < 0, a negative mass or inertia,
   r_forearm outside [0, 1], g < 0, any length, mass, inertia or g > 1e15,
-  l_a + l_b <= |r_a - r_b|); for the kernels
+  l_a + l_b <= |r_a - r_b|, i_motor = m_arm = m_elbow = 0); for the kernels
   taking x, an x that does not close the loops with q
   (max_i |‖B_i - C_i‖² - l_b²| / l_b² > 1e-6); finite inputs so large that
   the result overflows.
 * UNREACHABLE (1): ik with no real root on some arm; fk where the three
   spheres do not meet (and the dynamics kernels that compute fk themselves).
-* SINGULAR (2): type-2, |det[s1 s2 s3]| / l_b³ < 1e-6, for every kernel but
-  ik, fk and jacobian_inverse; type-1, min_i |s_i·b_i| / (l_a l_b) < 1e-6, for
-  jacobian_inverse only; forward_dynamics also when M is singular (its
-  measure 9 det M / (tr M · Σ principal 2×2 minors) < 1e-6, or M = 0).
+* SINGULAR (2): type-2, |det[s1 s2 s3]| / l_b³ < 1e-6 (1e-4 where x = fk(q)
+  inside), for every kernel but ik, fk and jacobian_inverse; type-1,
+  min_i |s_i·b_i| / (l_a l_b) < 1e-6, for jacobian_inverse only; mass_matrix
+  when M is not positive definite with margin; forward_dynamics when its
+  constrained system is singular; fk and ik within 1e-7 of the fold and the
+  reach limit (docs/accuracy.md).
 * On every code but OK every output element is NaN.  NumPy: never a warning,
   the status array has the leading shape and is right element by element.
 
@@ -129,6 +131,9 @@ INVALID_PARAMS = {
     "m_plate > 1e15": with_params(m_plate=1.1e15),
     "i_motor > 1e15": with_params(i_motor=1.1e15),
     "g > 1e15": with_params(g=1.1e15),
+    # no inertia about the motor axes: M = m_nt J^T J is singular at every type-1 state
+    "i_motor = m_arm = m_elbow = 0": with_params(i_motor=0.0, m_arm=0.0, m_elbow=0.0),
+    "every mass and inertia 0": tuple(BASE[:4]) + (0.0,) * 6 + (TWO_THIRDS, 9.81),
     # exactly representable: 0.5 + 1.5 = 2.0 - 0.0
     "l_a + l_b = r_a - r_b": with_params(r_a=2.0, r_b=0.0, l_a=0.5, l_b=1.5),
     "l_a + l_b < r_a - r_b": with_params(r_a=2.0),
@@ -259,15 +264,24 @@ def test_type1_singularity(impl):
         assert_status(impl, name, p, [q, qd, qd], OK, "type-1")
 
 
-def test_forward_dynamics_singular_mass_matrix(impl, model):
-    """All masses and inertias zero (valid parameters): M = 0.  mass_matrix,
-    gravity and inverse_dynamics are OK (zeros); forward_dynamics is SINGULAR."""
-    p = tuple(BASE[:4]) + (0.0,) * 6 + (TWO_THIRDS, 9.81)
-    q, x, qd, qdd = (np.array(a[0]) for a in sample_states(model, BASE, 8, 3))
-    mass = assert_status(impl, "mass_matrix", p, [q, x], OK)
-    assert np.all(mass == 0.0)
-    assert_status(impl, "inverse_dynamics", p, [q, qd, qdd], OK)
-    assert_status(impl, "forward_dynamics", p, [q, qd, qdd], SINGULAR, "M = 0")
+def test_mass_matrix_ok_is_positive_definite(impl, model):
+    """RL5 geometry with the plate mass and a motor inertia of 1e-30 kg m^2 only
+    (valid: the arm inertia is positive, but M = m_nt J^T J + 1e-30 is singular
+    to working precision near type 1).  At the state where M = 0 + m_plate J^T J
+    had an eigenvalue of -2.8e-18 with DELTA_OK, and at sampled states, every M
+    returned with OK is positive definite, and the near-singular one is SINGULAR."""
+    p = tuple(BASE[:4]) + (BASE[4], 0.0, 0.0, 0.0, 0.0, 1e-30, TWO_THIRDS, 9.81)
+    q0 = np.array([-0.983974377387692, -1.311970827729408, -0.685490600406397])
+    qs, xs, _, _ = sample_states(model, BASE, 16, 3)
+    statuses = []
+    for q, x in [(q0, model.fk(BASE, q0))] + list(zip(qs, xs)):
+        mass, status = impl.mass_matrix(p, np.array(q), np.array(x))
+        statuses.append(status)
+        if status == OK:
+            assert np.min(np.linalg.eigvalsh(mass.reshape(3, 3))) > 0.0
+        else:
+            assert status == SINGULAR and np.all(np.isnan(mass))
+    assert statuses[0] == SINGULAR and OK in statuses
 
 
 def test_forward_dynamics_accepts_a_regular_m_with_spread_eigenvalues(impl, model):
@@ -289,7 +303,8 @@ def test_forward_dynamics_accepts_a_regular_m_with_spread_eigenvalues(impl, mode
 @pytest.mark.parametrize("name, index, value", [
     ("inverse_dynamics", 1, [1e200, 0.0, 0.0]),      # q-dot squared overflows
     ("coriolis", 2, [1e300, 0.0, 0.0]),
-    ("forward_dynamics", 2, [1e308, 1e308, 1e308]),  # tau - h, then M^-1
+    # tau = 1e308 no longer overflows (q-ddot = A^-1 (f + C^T lambda) stays ~1e308)
+    ("forward_dynamics", 1, [1e200, 0.0, 0.0]),      # q-dot squared overflows
 ])
 def test_overflow_is_bad_input(impl, model, name, index, value):
     """Finite inputs so large that the result overflows are BAD_INPUT with NaN (the

@@ -15,13 +15,25 @@
  *
  * Thresholds of the checks (dimensionless, independent of units and size):
  *   tol_singular = 1e-06: smallest accepted normalised singularity measure;
- *   tol_closure  = 1e-06: largest accepted |Phi_i(q, x)| / l_b^2.
+ *   tol_closure  = 1e-06: largest accepted |Phi_i(q, x)| / l_b^2;
+ *   tol_fold     = 1e-07: smallest accepted height of fk's plate above the
+ *                  plane of the sphere centres, over l_b;
+ *   tol_reach    = 1e-07: smallest accepted sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) of ik;
+ *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
+ *                  kernel computes x = fk(q) itself;
+ *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix.
+ * A result with DELTA_OK has a normwise relative error of at most 1e-6
+ * (docs/accuracy.md).
  *
  * Each kernel NAME has a batch form NAME_batch(p, n, ...) over n states
  * stored one after another (inputs and outputs of n times the sizes below);
  * it returns DELTA_OK if every state succeeded, else the largest status
  * code met, and the outputs of each failing state are NaN (all n of them
- * when an input pointer is NULL).
+ * when an input pointer is NULL).  A single call may overlap its input and
+ * output arrays in any way (the result is computed before it is stored).  In
+ * a batch the output array must not overlap an input array or *p, except
+ * that it may be exactly an input array of the same size per state (in
+ * place); any other overlap is DELTA_BAD_INPUT with all n outputs NaN.
  */
 #ifndef DELTA_ROD_MODEL_H
 #define DELTA_ROD_MODEL_H
@@ -41,6 +53,7 @@ extern "C" {
  *   out q     [3] rad: joint angles, elbows out
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);
+ *   DELTA_SINGULAR unless off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm;
  *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -54,6 +67,7 @@ int delta_rod_ik_batch(const delta_params *p, size_t n, const double *x, double 
  *   out x     [3] m: plate position, below the elbows
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -125,6 +139,7 @@ int delta_rod_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_mass_matrix(const delta_params *p, const double q[3], const double x[3], double M[9]);
@@ -183,8 +198,9 @@ int delta_rod_gravity_batch(const delta_params *p, size_t n, const double *q, co
  *   out tau   [3] N m: motor torques
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_inverse_dynamics(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double tau[3]);
@@ -199,9 +215,10 @@ int delta_rod_inverse_dynamics_batch(const delta_params *p, size_t n, const doub
  *   out qdd   [3] rad/s^2: joint accelerations
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR unless M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M));
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_forward_dynamics(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double qdd[3]);
@@ -216,8 +233,9 @@ int delta_rod_forward_dynamics_batch(const delta_params *p, size_t n, const doub
  *   out f     [3] N: axial force of each forearm, tension positive
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_forearm_force(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double f[3]);
@@ -232,8 +250,9 @@ int delta_rod_forearm_force_batch(const delta_params *p, size_t n, const double 
  *   out Y     [3x4] SI: tau = Y pi, pi = (I_a, m_p, m_f, mr_a)
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_regressor(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double Y[12]);
@@ -248,8 +267,9 @@ int delta_rod_regressor_batch(const delta_params *p, size_t n, const double *q, 
  *   out dtau  [3x3x3] SI: [0] d tau/dq (N m/rad), [1] d tau/dq-dot (N m s/rad), [2] d tau/dq-ddot = M
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_inverse_dynamics_derivatives(const delta_params *p, const double q[3], const double qd[3], const double qdd[3], double dtau[27]);
@@ -264,9 +284,10 @@ int delta_rod_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n
  *   out dqdd  [3x3x3] SI: [0] d q-ddot/dq (1/s^2), [1] d q-ddot/dq-dot (1/s), [2] d q-ddot/dtau = M^-1
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
- *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
- *   DELTA_SINGULAR unless M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M));
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_forward_dynamics_derivatives(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double dqdd[27]);

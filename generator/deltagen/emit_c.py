@@ -18,7 +18,7 @@ import casadi as ca
 
 from .kernels import KernelSpec, ModelSpec
 from .lowering import LoweredKernel
-from .params import CLOSING_RULE, PARAM_NAMES, param_rules
+from .params import CLOSING_RULE, INERTIA_RULE, PARAM_NAMES, param_rules
 from .program import STATUS_NAMES, Tolerances
 from .templating import render
 
@@ -155,7 +155,8 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
                kernels=kernels, helpers=helpers, param_names=PARAM_NAMES,
                param_rules=[(n, op, variant.literal(b)) for n, op, b in rules],
                params_bounded=_bounded_both_ways(rules),
-               closing_rule=CLOSING_RULE)
+               closing_rule=CLOSING_RULE,
+               inertia_rule=INERTIA_RULE)
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),
         f"{variant.module}.h": render("c_header.h.j2", ctx),
@@ -169,8 +170,40 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
     return written, kernels
 
 
+def to_long_double(body: str) -> str:
+    """A double body as long double: the type, the math functions (sinl, ...),
+    L-suffixed literals and the helpers renamed ld_casadi_*."""
+    body = body.replace("double", "long double")
+    body = re.sub(r"\b(" + "|".join(_MATH) + r")\(", r"\1l(", body)
+    body = re.sub(r"\bcasadi_", "ld_casadi_", body)
+    return _LITERAL.sub(r"\1L", body)
+
+
+@dataclass(frozen=True)
+class _TruthKernel:
+    spec: KernelSpec
+    api_name: str
+    c_name: str
+    ld_body: str
+    n_checks: int
+
+
+def emit_fuzz_truth(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path
+                    ) -> list[Path]:
+    """Write ``delta_fuzz_truth.h``: the long-double cores of every double kernel and
+    the near-singular state families of the fuzz target."""
+    kernels = [_TruthKernel(k.spec, k.api_name, k.c_name, to_long_double(k.body), k.n_checks)
+               for v, ks in variants if v.real == "double" for k in ks]
+    helpers = sorted({h for k in kernels for h in _HELPERS if "ld_" + h + "(" in k.ld_body})
+    path = out_dir / "delta_fuzz_truth.h"
+    path.write_text(render("c_fuzz_truth.h.j2", dict(kernels=kernels, ld_helpers=helpers)),
+                    encoding="utf-8")
+    return [path]
+
+
 def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path) -> list[Path]:
-    """Write ``delta_fuzz.c``: a libFuzzer target over every kernel of every C variant."""
+    """Write ``delta_fuzz.c``: a libFuzzer target over every kernel of every C variant
+    (and ``delta_fuzz_truth.h``, which it includes)."""
     ports = sorted({port.name for _, ks in variants for k in ks for port in k.spec.inputs[1:]},
                    key=lambda n: (n not in ("q", "x"), n))
     widest_in = max(port.size for _, ks in variants for k in ks for port in k.spec.inputs[1:])
@@ -179,7 +212,7 @@ def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Pat
                ports=ports, pool=2 * widest_in, out_size=2 * widest_out)
     path = out_dir / "delta_fuzz.c"
     path.write_text(render("c_fuzz.c.j2", ctx), encoding="utf-8")
-    return [path]
+    return [path] + emit_fuzz_truth(variants, out_dir)
 
 
 @dataclass(frozen=True)

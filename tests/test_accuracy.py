@@ -1,0 +1,263 @@
+"""The accuracy contract of the double kernels: DELTA_OK implies a normwise relative
+error of at most 1e-6 against the 50-digit evaluation of the same program (truth.py).
+
+States are bisected towards both singular boundaries on canonical robots (conftest):
+towards the FK limit (the spheres stop meeting: the fold, a type-2 singularity)
+along a seeded random direction in joint space, and towards the reach limit (ik
+has no root: a type-1 singularity) along a seeded random direction in task space.
+Every bisection iterate is a test state, so the states come within ~1e-15 of both
+boundaries.  C (delta_, delta_rod_) and NumPy, both models, every kernel.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+
+from conftest import ROBOTS, load_numpy_model, load_rod_model, sample_states, DeltaParams
+from truth import KernelTruth, angle_error, relative_error
+
+BOUND = 1e-6
+OK = 0
+#: Robots of the sweep: the four presets and two random ones (conftest.ROBOTS).
+SWEEP_ROBOTS = [ROBOTS[k] for k in (0, 1, 2, 3, 4, 7)]
+#: Kernels taking q and computing x = fk(q) themselves (and fk).
+Q_KERNELS = ("fk", "inverse_dynamics", "forward_dynamics", "forearm_force",
+             "inverse_dynamics_derivatives", "forward_dynamics_derivatives")
+X_KERNELS = ("ik", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix", "coriolis",
+             "coriolis_matrix", "gravity", "singularity_measures")
+MODULES = {"lumped": ("delta", load_numpy_model), "rod": ("delta_rod", load_rod_model)}
+
+
+#: Bisection steps after which a state is kept: from 2^-4 to 2^-50 of the first
+#: bracket away from the edge of the OK region.
+KEEP_AFTER = (4, 12, 20, 28, 36, 44, 50)
+
+
+def bisect_to_boundary(ok, a, b, keep=KEEP_AFTER):
+    """The OK end of the bisection bracket between a (ok) and b (not ok) after each
+    number of halvings in ``keep``."""
+    pts = []
+    for step in range(1, max(keep) + 1):
+        mid = 0.5 * (a + b)
+        if ok(mid):
+            a = mid
+        else:
+            b = mid
+        if step in keep:
+            pts.append(a)
+    return pts
+
+
+def _first_failure(ok, start, direction, scale, n=40):
+    for t in np.linspace(0.0, scale, n)[1:]:
+        if not ok(start + t * direction):
+            return start + t * direction
+    return None
+
+
+class Backend:
+    """C and NumPy kernels of one model behind one call: (out, status)."""
+
+    def __init__(self, lib, prefix, module):
+        self.lib, self.prefix, self.module = lib, prefix, module
+
+    def c(self, name, spec, p, *states):
+        fn = self.lib[f"{self.prefix}_{name}"]
+        dbl = ctypes.POINTER(ctypes.c_double)
+        ins = [np.ascontiguousarray(s, dtype=np.float64).reshape(3) for s in states]
+        out = np.full(spec.output.size, 12345.0)
+        status = fn(ctypes.byref(DeltaParams(*map(float, p))),
+                    *[a.ctypes.data_as(dbl) for a in ins], out.ctypes.data_as(dbl))
+        return out.reshape(spec.output.shape), int(status)
+
+    def numpy(self, name, p, *states):
+        out, status = getattr(self.module, name + "_with_status")(p, *states)
+        return np.asarray(out), int(status)
+
+
+def _states(rng, p, backend, n_dirs):
+    """(q, x) pairs bisected towards the FK limit and towards the reach limit."""
+    m = backend.module
+    q0, x0, _, _ = sample_states(m, p, 4 * n_dirs, 11)
+    out = []
+    fk_ok = lambda q: int(m.fk_with_status(p, q)[1]) == OK  # noqa: E731
+    ik_ok = lambda x: int(m.ik_with_status(p, x)[1]) == OK  # noqa: E731
+    for k in range(n_dirs):
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        bad = _first_failure(fk_ok, np.array(q0[k]), d, 2 * np.pi)
+        if bad is not None:
+            for q in bisect_to_boundary(fk_ok, np.array(q0[k]), bad):
+                out.append(("fk-limit", q, m.fk(p, q)))
+        x_start = np.array(x0[n_dirs + k])
+        bad = _first_failure(ik_ok, x_start, d, 2 * (p[2] + p[3]))
+        if bad is not None:
+            for x in bisect_to_boundary(ik_ok, x_start, bad):
+                out.append(("reach-limit", m.ik(p, x), x))
+    return out
+
+
+def _inputs(name, q, x, qd, w):
+    if name == "ik":
+        return [x]
+    if name == "fk":
+        return [q]
+    if name in Q_KERNELS:
+        return [q, qd, w]
+    if name in ("jacobian", "jacobian_inverse", "mass_matrix", "gravity",
+                "singularity_measures"):
+        return [q, x]
+    return [q, x, qd]
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_ok_implies_within_the_bound_near_both_singularities(kind, c_library):
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    rng = np.random.default_rng(20261216)
+    worst: dict[str, float] = {}
+    failures = []
+    for _, p in SWEEP_ROBOTS:
+        for family, q, x in _states(rng, p, backend, n_dirs=2):
+            qd = rng.uniform(-3, 3, 3) * rng.choice([0.0, 1.0])
+            w = rng.uniform(-30, 30, 3)
+            for name in Q_KERNELS + X_KERNELS:
+                if name not in specs:
+                    continue
+                args = _inputs(name, q, x, qd, w)
+                exact, _ = truth.evaluate(name, p, *args)
+                err_of = {"ik": angle_error,
+                          "fk": lambda a, e: relative_error(a, e, floor=p[3])}.get(
+                              name, relative_error)
+                for label, (out, status) in (("C", backend.c(name, specs[name], p, *args)),
+                                             ("numpy", backend.numpy(name, p, *args))):
+                    if status != OK:
+                        continue
+                    err = err_of(out, exact)
+                    worst[name] = max(worst.get(name, 0.0), err)
+                    if not err <= BOUND:
+                        failures.append((label, name, family, p, q.tolist(), x.tolist(),
+                                         qd.tolist(), err))
+    print(f"\nworst relative error with OK ({kind}):",
+          ", ".join(f"{k} {v:.1e}" for k, v in sorted(worst.items())))
+    assert not failures, (f"{len(failures)} OK results beyond {BOUND} in "
+                          f"{sorted({f[1] for f in failures})}: {failures[:3]}")
+    assert set(worst) >= {"fk", "ik", "forward_dynamics", "mass_matrix"}, worst
+
+
+@pytest.mark.parametrize("preset", ["autonox_rl5", "irb360_like", "hobby_delta", "clavel_delta"])
+def test_usable_disc_and_pick_and_place_stay_ok(preset, c_library):
+    """The checks refuse no state a controller uses: on every preset, rings of the
+    usable disc (control.workspace.usable_disc, default probe) and the benchmark
+    pick-and-place cycle on it (control.experiments.benchmark_cycle, 0.4 s), with
+    their velocities and accelerations, are OK in every kernel of both models,
+    C and NumPy."""
+    from deltagen.control.experiments import benchmark_cycle
+    from deltagen.control.trajectories import joint_reference, pick_and_place
+    from deltagen.control.workspace import usable_disc
+    from deltagen.params import load_preset
+
+    robot = load_preset(preset)
+    p = robot.as_tuple()
+    lumped = load_numpy_model()
+    cfg, _ = benchmark_cycle(lumped, robot, 0.4)
+    ref = joint_reference(lumped, p, pick_and_place(cfg), np.linspace(0.0, 0.4, 41))
+    z, radius = usable_disc(lumped, p)
+    ang = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    ring = np.stack([radius * np.cos(ang), radius * np.sin(ang), np.full(ang.size, z)], -1)
+    xs = np.concatenate([ref.x, ring, ring * [0.5, 0.5, 1.0]])
+    qs = lumped.ik(p, xs)
+    qds = np.concatenate([ref.qd, np.zeros((2 * ang.size, 3))])
+    qdds = np.concatenate([ref.qdd, np.zeros((2 * ang.size, 3))])
+    for kind in ("lumped", "rod"):
+        prefix, loader = MODULES[kind]
+        backend = Backend(c_library, prefix, loader())
+        for name, spec in {k.name: k for k in KernelTruth.of(kind).model.kernels}.items():
+            statuses = np.asarray(getattr(backend.module, name + "_with_status")(
+                p, *_inputs(name, qs, xs, qds, qdds))[1])
+            assert np.all(statuses == OK), f"numpy {name}: {statuses.tolist()}"
+            for k in range(xs.shape[0]):
+                _, status = backend.c(name, spec, p, *_inputs(name, qs[k], xs[k], qds[k], qdds[k]))
+                assert status == OK, f"C {prefix}_{name} at state {k}: {status}"
+
+
+def test_batch_with_overlapping_arrays_is_in_place_or_refused(c_library, model):
+    """delta_fk_batch(&p, 4, buf, buf + 3) gave OK with wrong plate positions (state
+    i + 1 read the output of state i).  Now: exactly in place (output = input, same
+    size per state) gives the separate results; any other overlap is BAD_INPUT
+    with every output NaN; mass_matrix_batch with M over x (sizes 9 and 3) too."""
+    p, dbl = ROBOTS[0][1], ctypes.POINTER(ctypes.c_double)
+    q, x, _, _ = sample_states(model, p, 5, 3)
+    params = ctypes.byref(DeltaParams(*map(float, p)))
+    # lib[name] is a fresh function object: argtypes set here stay out of other tests
+    fk_batch, mm_batch = c_library["delta_fk_batch"], c_library["delta_mass_matrix_batch"]
+    fk_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl]
+    mm_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl, dbl]
+    buf = np.concatenate([np.ravel(q), np.zeros(3)])
+    ptr = buf.ctypes.data_as(dbl)
+    shifted = ctypes.cast(ctypes.addressof(ptr.contents) + 3 * 8, dbl)
+    assert fk_batch(params, 4, ptr, shifted) == 3
+    assert np.all(np.isnan(buf[3:15]))
+    buf, apart = np.ravel(q).copy(), np.zeros(15)
+    ptr = buf.ctypes.data_as(dbl)
+    assert fk_batch(params, 5, ptr, apart.ctypes.data_as(dbl)) == 0
+    assert fk_batch(params, 5, ptr, ptr) == 0
+    np.testing.assert_array_equal(buf, apart)
+    big = np.zeros(9 * 5)
+    big[:15] = np.ravel(x)
+    qs = np.ravel(q).copy()
+    bptr = big.ctypes.data_as(dbl)
+    assert mm_batch(params, 5, qs.ctypes.data_as(dbl), bptr, bptr) == 3
+    assert np.all(np.isnan(big))
+
+
+def _closure_residual(p, q, x):
+    r_a, r_b, l_a, l_b = p[:4]
+    worst = 0.0
+    for i, phi in enumerate(np.radians([0.0, 120.0, 240.0])):
+        u = np.array([np.cos(phi), np.sin(phi), 0.0])
+        elbow = (r_a + l_a * np.cos(q[i])) * u + np.array([0.0, 0.0, -l_a * np.sin(q[i])])
+        worst = max(worst, abs(np.sum((x + r_b * u - elbow) ** 2) - l_b ** 2) / l_b ** 2)
+    return worst
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_reported_states_are_refused_or_right(kind, c_library):
+    """The states of the report: forward dynamics near type 2 (q-ddot was 5e-4
+    instead of 10.5 with OK), fk with a vertical plane of sphere centres (the
+    circumcentre, on no sphere), ik at a sine of -0 (-pi), a plate-mass-only robot
+    (M with a negative eigenvalue): each is refused or right."""
+    from deltagen.params import load_preset
+
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    irb = load_preset("irb360_like").as_tuple()
+    q = np.array([2.385210367417, -0.006000505297, 0.917183770421])
+    zero = np.zeros(3)
+    for name in ("forward_dynamics", "forward_dynamics_derivatives"):
+        exact, _ = truth.evaluate(name, irb, q, zero, zero)
+        for out, status in (backend.c(name, specs[name], irb, q, zero, zero),
+                            backend.numpy(name, irb, q, zero, zero)):
+            assert status != OK or relative_error(out, exact) <= BOUND, (name, status, out)
+    tie = (0.375, 0.125, 1.0, 2.0, 1, 0, 0.1, 0.5, 0.05, 0.01, 2 / 3, 9.81)
+    q_tie = np.array([np.arccos(0.75), np.arccos(0.75), -np.arccos(-0.75)])
+    for x, status in (backend.c("fk", specs["fk"], tie, q_tie), backend.numpy("fk", tie, q_tie)):
+        assert status == OK and _closure_residual(tie, q_tie, x) < 1e-12
+        assert backend.c("jacobian", specs["jacobian"], tie, q_tie, x)[1] != 3
+    x_pi = np.array([0.75, 0.0, -0.0])
+    small = (0.375, 0.125, 0.5, 1, 1, 0, 0.1, 0.5, 0.05, 0.01, 2 / 3, 9.81)
+    for out, status in (backend.c("ik", specs["ik"], small, x_pi), backend.numpy("ik", small, x_pi)):
+        assert status != OK or np.all((out > -np.pi) & (out <= np.pi)), out
+    plate_only = tuple(irb[:4]) + (3.594, 0.0, 0.0, 0.0, 0.0, 0.0, 2 / 3, 9.81)
+    q_pd = np.array([-0.983974377387692, -1.311970827729408, -0.685490600406397])
+    x_pd = backend.numpy("fk", irb, q_pd)[0]
+    for mass, status in (backend.c("mass_matrix", specs["mass_matrix"], plate_only, q_pd, x_pd),
+                         backend.numpy("mass_matrix", plate_only, q_pd, x_pd)):
+        assert status == 3 and np.all(np.isnan(mass))
