@@ -323,6 +323,7 @@ def test_a_payload_in_grams_warns():
 
 def test_the_cli_prints_the_warning_in_one_line(tmp_path):
     grams = _toml(tmp_path / "grams.toml", values=in_grams(HOBBY))
+    (tmp_path / "out").mkdir()
     res = subprocess.run([sys.executable, "-m", "deltagen", "workspace", "--robot", str(grams),
                           "--grid", "9", "--out", str(tmp_path / "out")],
                          capture_output=True, text=True)
