@@ -42,6 +42,7 @@ extern "C" {
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);
  *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the reach limit: w_i / (2 l_a l_b) = |s_i.b_i| / (l_a l_b) >= tol_ik_reach;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_ik(const deltaf_params *p, const float x[3], float q[3]);
@@ -55,6 +56,7 @@ int deltaf_ik_batch(const deltaf_params *p, size_t n, const float *x, float *q);
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_fk(const deltaf_params *p, const float q[3], float x[3]);
@@ -69,6 +71,8 @@ int deltaf_fk_batch(const deltaf_params *p, size_t n, const float *q, float *x);
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_jacobian(const deltaf_params *p, const float q[3], const float x[3], float J[9]);
@@ -83,6 +87,8 @@ int deltaf_jacobian_batch(const deltaf_params *p, size_t n, const float *q, cons
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-1 (serial) singularity: |s_i . b_i| / (l_a l_b) >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^1 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_jacobian_inverse(const deltaf_params *p, const float q[3], const float x[3], float Jinv[9]);
@@ -96,6 +102,8 @@ int deltaf_jacobian_inverse_batch(const deltaf_params *p, size_t n, const float 
  *   out mu    [3] 1: [type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, 1/(|J|_F |J^-1|_F)], 0 at a singularity
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^1 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_singularity_measures(const deltaf_params *p, const float q[3], const float x[3], float mu[3]);
@@ -111,6 +119,8 @@ int deltaf_singularity_measures_batch(const deltaf_params *p, size_t n, const fl
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_jdot_qdot(const deltaf_params *p, const float q[3], const float x[3], const float qd[3], float a[3]);
@@ -125,6 +135,8 @@ int deltaf_jdot_qdot_batch(const deltaf_params *p, size_t n, const float *q, con
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_mass_matrix(const deltaf_params *p, const float q[3], const float x[3], float M[9]);
@@ -140,6 +152,8 @@ int deltaf_mass_matrix_batch(const deltaf_params *p, size_t n, const float *q, c
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_coriolis(const deltaf_params *p, const float q[3], const float x[3], const float qd[3], float c[3]);
@@ -155,6 +169,8 @@ int deltaf_coriolis_batch(const deltaf_params *p, size_t n, const float *q, cons
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_coriolis_matrix(const deltaf_params *p, const float q[3], const float x[3], const float qd[3], float C[9]);
@@ -169,6 +185,8 @@ int deltaf_coriolis_matrix_batch(const deltaf_params *p, size_t n, const float *
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_gravity(const deltaf_params *p, const float q[3], const float x[3], float g[3]);
@@ -184,7 +202,9 @@ int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_inverse_dynamics(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float tau[3]);
@@ -200,8 +220,10 @@ int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR unless M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M));
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 mu_M >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_forward_dynamics(const deltaf_params *p, const float q[3], const float qd[3], const float tau[3], float qdd[3]);
@@ -217,7 +239,9 @@ int deltaf_forward_dynamics_batch(const deltaf_params *p, size_t n, const float 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_forearm_force(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float f[3]);
@@ -233,7 +257,9 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_regressor(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float Y[9]);
@@ -249,7 +275,9 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_inverse_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float dtau[27]);
@@ -265,8 +293,10 @@ int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR unless M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_singular (between 1/cond(M) and 9/cond(M));
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 mu_M >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_forward_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float tau[3], float dqdd[27]);

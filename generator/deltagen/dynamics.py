@@ -142,3 +142,21 @@ def forward_dynamics(prog: Program, m: sp.Matrix, h: sp.Matrix, tau: sp.Matrix
     return qdd, [check]
 
 
+def forward_dynamics_accuracy(ct: kinematics.ClosureTerms, m: sp.Matrix) -> Check:
+    """The round-off bound of single precision for q-ddot = M^-1 (tau - h) (SINGULAR).
+
+    Its round-off grows as eps / (mu1 mu2^2 mu_M): J's as eps / (mu1 mu2^2)
+    (``kinematics.accuracy_checks``), amplified by cond(M) ~ 1/mu_M with
+    mu_M = 9 det M / (tr M * m2) as in ``forward_dynamics``.  Checked as
+    9 det M * |D_i| det(S)^2 / (l_a l_b^7) >= tol_accuracy tr M * m2 (one division, by
+    parameters; no power of M's scale beyond the third, as in the M check).
+    """
+    p = PARAMS
+    adj = m.adjugate()
+    det_m = sum(m[0, k] * adj[k, 0] for k in range(3))
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    minors = adj[0, 0] + adj[1, 1] + adj[2, 2]
+    det_s2 = ct.inv_s.det ** 2 / (p.l_a * p.l_b ** 7)
+    return Check("fd_accuracy", tuple(9 * det_m * sp.Abs(ct.d[i]) * det_s2
+                                      - TOL.accuracy * trace * minors for i in range(3)),
+                 0.0, SINGULAR, "round-off bound: mu1 mu2^2 mu_M >= tol_accuracy")

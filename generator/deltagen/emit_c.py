@@ -57,8 +57,22 @@ class CVariant:
         return text + self.math_suffix
 
 
-# Single precision: thresholds above the float round-off of the measures they bound.
-FLOAT_TOLERANCES = Tolerances(singular=1e-4, closure=1e-4)
+# Single precision: every OK result within 1e-3 (normwise, relative) of the exact one.
+# Measured round-off (eps = 6e-8, seeded robots bisected towards the reach and the
+# assembly limits, docs/accuracy-float.md): ik <= 4 eps / mu1, fk <= 11 eps / mu2,
+# J^-1 and the measures <= 6 eps / (mu1 mu2), J and everything built on it
+# <= 5 eps / (mu1 mu2^2), forward dynamics <= 0.3 eps / (mu1 mu2^2 mu_M) and its
+# derivatives <= 2 eps / (mu1 mu2^2 mu_M).  Each threshold holds the bound at
+# <= 5e-4 with a factor >= 1.5 to spare: tol >= 1.5 K eps / 5e-4 = K * 1.8e-4.
+_FLOAT_ACCURACY = (
+    ("jacobian_inverse", 1e-3), ("singularity_measures", 5e-4),
+    ("jacobian", 1e-3), ("jdot_qdot", 1e-3), ("mass_matrix", 1e-3), ("coriolis", 1e-3),
+    ("coriolis_matrix", 1e-3), ("gravity", 1e-3), ("inverse_dynamics", 1e-3),
+    ("forearm_force", 1e-3), ("regressor", 1e-3), ("inverse_dynamics_derivatives", 1e-3),
+    ("forward_dynamics", 1e-4), ("forward_dynamics_derivatives", 5e-4),
+)
+FLOAT_TOLERANCES = Tolerances(singular=1e-4, closure=1e-4, ik_reach=1e-3, fk_parallel=2e-3,
+                              consistency=1e-4, accuracy=_FLOAT_ACCURACY)
 _MATH = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "fabs", "fmin", "fmax",
          "exp", "log", "pow")
 _LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)")

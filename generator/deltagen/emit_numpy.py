@@ -8,7 +8,7 @@ SymPy's NumPy printer.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import sympy as sp
@@ -16,7 +16,7 @@ from sympy.printing.numpy import NumPyPrinter
 
 from .kernels import KernelSpec, ModelSpec
 from .params import CLOSING_RULE, PARAM_NAMES, PARAM_RULES
-from .program import STATUS_NAMES, Tolerances
+from .program import STATUS_NAMES, Tolerances, active_checks
 from .templating import render
 
 
@@ -106,10 +106,13 @@ def _live(assignments: list[tuple[sp.Symbol, sp.Expr]], roots: list[sp.Expr]):
 
 
 def py_kernel(spec: KernelSpec, tolerances: Tolerances = Tolerances()) -> PyKernel:
-    """Bind the tolerances, CSE over the whole kernel, then order, prune and print."""
+    """Bind the tolerances, CSE over the whole kernel, then order, prune and print
+    (checks whose tolerance is None are left out)."""
+    bindings = tolerances.bindings(spec.name)
+    spec = replace(spec, checks=active_checks(spec.checks, bindings))
     check_values = [v for c in spec.checks for v in c.values]
     exprs = [e for _, e in spec.steps] + list(spec.output_exprs) + check_values
-    bind = {s: sp.Float(v, 17) for s, v in tolerances.bindings().items()}
+    bind = {s: sp.Float(v, 17) for s, v in bindings.items() if v is not None}
     repl, reduced = sp.cse([_numeric_constants(sp.sympify(e).xreplace(bind)) for e in exprs],
                            symbols=sp.numbered_symbols("_t"), order="canonical")
     n = len(spec.steps)

@@ -72,9 +72,10 @@ SYMBOLS = {"q": Q, "x": X, "qd": QD, "qdd": QDD, "tau": TAU}
 Builder = Callable[[Program], tuple[sp.Matrix, list[Check]]]
 
 
-def _closure(prog: Program, serial: bool = False, parallel: bool = True):
+def _closure(prog: Program, serial: bool = False, parallel: bool = True, accuracy: int = 2):
     ct = kinematics.closure_terms(prog, Q, X)
-    return ct, kinematics.closure_checks(prog, ct, serial=serial, parallel=parallel)
+    return ct, kinematics.closure_checks(prog, ct, serial=serial, parallel=parallel,
+                                         accuracy=accuracy)
 
 
 def _ik(prog: Program):
@@ -91,13 +92,13 @@ def _jacobian(prog: Program):
 
 
 def _jacobian_inverse(prog: Program):
-    ct, checks = _closure(prog, serial=True, parallel=False)
+    ct, checks = _closure(prog, serial=True, parallel=False, accuracy=1)
     return kinematics.jacobian_inverse(prog, ct), checks
 
 
 def _singularity_measures(prog: Program):
     ct = kinematics.closure_terms(prog, Q, X)
-    checks = kinematics.closure_checks(prog, ct, serial=False, parallel=False)
+    checks = kinematics.closure_checks(prog, ct, serial=False, parallel=False, accuracy=1)
     return kinematics.singularity_measures(prog, ct), checks
 
 
@@ -132,11 +133,12 @@ def _gravity(prog: Program):
     return dynamics.gravity(prog, dynamics.lumped_masses(prog), Q, X, jac), checks
 
 
-def _fk_closure(prog: Program):
+def _fk_closure(prog: Program, accuracy: int = 2):
     """FK, then the closure terms at (q, fk(q)): the start of both dynamics kernels."""
     x, checks = kinematics.forward_kinematics(prog, Q)
     ct = kinematics.closure_terms(prog, Q, x)
-    checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False)
+    checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
+                                        accuracy=accuracy)
     return ct, dynamics.lumped_masses(prog), checks
 
 
@@ -146,10 +148,10 @@ def _inverse_dynamics(prog: Program):
 
 
 def _forward_dynamics(prog: Program):
-    ct, lm, checks = _fk_closure(prog)
+    ct, lm, checks = _fk_closure(prog, accuracy=0)
     m = dynamics.mass_matrix(prog, lm, kinematics.jacobian(prog, ct))
     qdd, more = dynamics.forward_dynamics(prog, m, dynamics.bias_torque(prog, lm, ct, QD), TAU)
-    return qdd, checks + more
+    return qdd, checks + more + [dynamics.forward_dynamics_accuracy(ct, m)]
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,11 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
         Check("motor_axis", tuple(axis), 0.0, SINGULAR,
               "the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2)"
               " >= tol_singular^2"),
+        # |dPhi_i/dq_i| = 2 |D_i| = w_i: the type-1 measure is w_i / (2 l_a l_b)
+        Check("reach_margin", tuple(d - 4 * TOL.ik_reach ** 2 * p.l_a ** 2 * p.l_b ** 2
+                                    for d in disc), 0.0, SINGULAR,
+              "away from the reach limit: w_i / (2 l_a l_b) = |s_i.b_i| / (l_a l_b) >= "
+              "tol_ik_reach"),
     ]
     return sp.Matrix(q), checks
 
@@ -85,6 +90,10 @@ def forward_kinematics(prog: Program, q: sp.Matrix
         Check("centres", (nn - TOL.singular ** 2 * aa * bb,), 0.0, SINGULAR,
               "the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= "
               "tol_singular^2"),
+        # |det S| = h |n| at the solution (s_i = X - P_i, det S = s_1 . (a x b))
+        Check("fk_parallel", (h2 * nn - TOL.fk_parallel ** 2 * p.l_b ** 6,), 0.0, SINGULAR,
+              "away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= "
+              "tol_fk_parallel"),
     ]
     return x, checks
 
@@ -148,10 +157,11 @@ def closure_terms(prog: Program, q: sp.Matrix, x: sp.Matrix) -> ClosureTerms:
 
 
 def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool,
-                   residual: bool = True) -> list[Check]:
+                   residual: bool = True, accuracy: int = 0) -> list[Check]:
     """Checks of a kernel that takes (q, x): x closes the loops (BAD_INPUT, skipped
     when x comes from fk), then the type-2 (parallel) and type-1 (serial)
-    singularity measures (SINGULAR)."""
+    singularity measures (SINGULAR), then the accuracy checks (``accuracy_checks``;
+    ``accuracy`` = k > 0 is the power of mu2 in the product checked)."""
     p = PARAMS
     checks = []
     if residual:
@@ -168,6 +178,37 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
                                             for i in range(3)),
                             0.0, SINGULAR, "away from a type-1 (serial) singularity: "
                             "|s_i . b_i| / (l_a l_b) >= tol_singular"))
+    if accuracy:
+        checks += accuracy_checks(prog, ct, accuracy, sp.Matrix(phi) if residual else None)
+    return checks
+
+
+def accuracy_checks(prog: Program, ct: ClosureTerms, power: int,
+                    phi: sp.Matrix | None) -> list[Check]:
+    """The round-off bound of single precision (SINGULAR when it fails).
+
+    Round-off of a kernel grows as eps / (mu1 mu2^k), mu1 = |s_i.b_i| / (l_a l_b),
+    mu2 = |det S| / l_b^3 (k = 1 for J^-1, 2 for J and what is built on it), so
+    the product is checked: |D_i| |det S|^k >= tol_accuracy l_a l_b^(1 + 3k).
+    With phi (x handed in), the first-order distance of x from the closure at
+    q, e = |S^-1 Phi|_1 / 2 (one Newton step), must also stay below
+    tol_consistency l_b mu1 mu2, i.e. l_a l_b^3 |adj(S) Phi|_1 <=
+    2 tol_consistency det(S)^2 |D_i|: a stale or rounded x moves J by ~e / (l_b mu1 mu2).
+    """
+    p = PARAMS
+    det = ct.inv_s.det
+    det_k = det ** 2 if power == 2 else sp.Abs(det) ** power
+    checks = [Check("accuracy", tuple(sp.Abs(ct.d[i]) * det_k - TOL.accuracy * p.l_a
+                                      * p.l_b ** (1 + 3 * power) for i in range(3)),
+                    0.0, SINGULAR, f"round-off bound: mu1 mu2^{power} >= tol_accuracy")]
+    if phi is not None:
+        step = ct.inv_s.adj * phi
+        dist = prog.define("newton_step_l1", sum(sp.Abs(e) for e in step))
+        checks.append(Check("consistency", tuple(
+            2 * TOL.consistency * det ** 2 * sp.Abs(ct.d[i]) - p.l_a * p.l_b ** 3 * dist
+            for i in range(3)), 0.0, SINGULAR,
+            "x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= "
+            "tol_consistency mu1 mu2"))
     return checks
 
 

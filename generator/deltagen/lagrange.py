@@ -270,14 +270,15 @@ Built = tuple[sp.Matrix, list[Check]]
 def closure_at_x(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
     """Closure terms at the (q, x) inputs, with the residual and type-2 checks."""
     ct = kinematics.closure_terms(prog, Q, X)
-    return ct, kinematics.closure_checks(prog, ct, serial=False, parallel=True)
+    return ct, kinematics.closure_checks(prog, ct, serial=False, parallel=True, accuracy=2)
 
 
 def closure_at_fk(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
     """x = fk(q), then the closure terms there and the type-2 check."""
     x, checks = kinematics.forward_kinematics(prog, Q)
     ct = kinematics.closure_terms(prog, Q, x)
-    checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False)
+    checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
+                                        accuracy=2)
     return ct, checks
 
 

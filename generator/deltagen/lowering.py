@@ -8,14 +8,14 @@ output entries and the values of its checks.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import casadi as ca
 import sympy as sp
 
 from .kernels import KernelSpec, ModelSpec
-from .program import Tolerances
+from .program import Tolerances, active_checks
 
 _UNARY: dict[type, Callable[[ca.SX], ca.SX]] = {
     sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.acos: ca.acos, sp.asin: ca.asin,
@@ -123,12 +123,15 @@ def lower_kernel(spec: KernelSpec, c_name: str,
                  tolerances: Tolerances = Tolerances()) -> LoweredKernel:
     """Build the CasADi Function of one kernel under the name ``c_name``.
 
-    The tolerance symbols of the checks are bound to ``tolerances``.
+    The tolerance symbols of the checks are bound to ``tolerances``; a check whose
+    tolerance is None there is left out (the spec of the result holds the checks kept).
     """
+    bindings = tolerances.bindings(spec.name)
+    spec = replace(spec, checks=active_checks(spec.checks, bindings))
     inputs = [ca.SX.sym(port.name, port.size) for port in spec.inputs]
     env = {s: inputs[k][j] for k, syms in enumerate(spec.input_symbols)
            for j, s in enumerate(syms)}
-    env.update({s: ca.SX(v) for s, v in tolerances.bindings().items()})
+    env.update({s: ca.SX(v) for s, v in bindings.items() if v is not None})
     conv = SympyToSX(env)
     for sym, expr in spec.steps:
         if isinstance(expr, sp.Pow) and expr.exp == -1:

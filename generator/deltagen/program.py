@@ -110,10 +110,19 @@ class Check:
 
 @dataclass(frozen=True)
 class ToleranceSymbols:
-    """The thresholds as symbols: derivations use these, emitters bind numbers to them."""
+    """The thresholds as symbols: derivations use these, emitters bind numbers to them.
+
+    ``singular`` and ``closure`` bind in every flavour; the others are the
+    accuracy checks of single precision (``Tolerances``), and a check that uses
+    one of them is left out of a flavour that binds it to None.
+    """
 
     singular: sp.Symbol = sp.Symbol("tol_singular", positive=True)
     closure: sp.Symbol = sp.Symbol("tol_closure", positive=True)
+    ik_reach: sp.Symbol = sp.Symbol("tol_ik_reach", positive=True)
+    fk_parallel: sp.Symbol = sp.Symbol("tol_fk_parallel", positive=True)
+    accuracy: sp.Symbol = sp.Symbol("tol_accuracy", positive=True)
+    consistency: sp.Symbol = sp.Symbol("tol_consistency", positive=True)
 
 
 TOL = ToleranceSymbols()
@@ -132,11 +141,33 @@ class Tolerances:
     fk's plate position is only accurate to ~sqrt(eps) = 1.5e-8 (relative), so
     after fk the type-2 measure cannot fall below ~1e-8 even at the exact
     singular q; near the threshold the kernels amplify round-off by ~1/measure^2.
+
+    The accuracy checks (None: left out; single precision sets them, see
+    ``emit_c.FLOAT_TOLERANCES``): ik_reach, smallest type-1 measure of ik;
+    fk_parallel, smallest type-2 measure of fk; accuracy, per kernel name, the
+    smallest accepted product of the measures its round-off grows with
+    (mu1 mu2, mu1 mu2^2 or mu1 mu2^2 mu_M); consistency, the largest accepted
+    first-order distance of the x handed in from the closure at q,
+    |S^-1 Phi| / (2 l_b), relative to mu1 mu2.
     """
 
     singular: float = 1e-6
     closure: float = 1e-6
+    ik_reach: float | None = None
+    fk_parallel: float | None = None
+    consistency: float | None = None
+    accuracy: tuple[tuple[str, float], ...] = ()
 
-    def bindings(self) -> dict[sp.Symbol, float]:
-        """Values for the symbols of ``TOL``."""
-        return {TOL.singular: self.singular, TOL.closure: self.closure}
+    def bindings(self, kernel: str = "") -> dict[sp.Symbol, float | None]:
+        """Values for the symbols of ``TOL`` in kernel ``kernel`` (None: check left out)."""
+        return {TOL.singular: self.singular, TOL.closure: self.closure,
+                TOL.ik_reach: self.ik_reach, TOL.fk_parallel: self.fk_parallel,
+                TOL.consistency: self.consistency, TOL.accuracy: dict(self.accuracy).get(kernel)}
+
+
+def active_checks(checks: tuple[Check, ...], bindings: dict[sp.Symbol, float | None]
+                  ) -> tuple[Check, ...]:
+    """The checks whose tolerance symbols are all bound to a number."""
+    off = {s for s, v in bindings.items() if v is None}
+    return tuple(c for c in checks
+                 if not any(v.free_symbols & off for v in c.values))
