@@ -157,6 +157,48 @@ def sample_states(model, p, n, seed):
     return _sample(model, tuple(float(v) for v in p), int(n), int(seed))
 
 
+#: Relative distances from the singular boundary of the states ``boundary_states`` makes.
+BOUNDARY_STEPS = np.logspace(-1.0, -10.0, 19)
+
+
+def boundary_states(model, p, n_lines, seed, limit):
+    """q (m, 3) ever closer to a singular boundary of robot p, m <= n_lines * 19.
+
+    From the states of ``sample_states`` along seeded random unit directions:
+    limit "assembly" walks in q until ``model.fk`` fails (the spheres stop
+    meeting: type 2, mu2 -> 0); limit "reach" walks the plate in x until
+    ``model.ik`` fails (an arm stretched or folded: type 1, mu1 -> 0), q = ik(x).
+    The boundary t* is bisected to double precision; the states sit at
+    t* (1 - BOUNDARY_STEPS) (lines that meet no boundary within 8 rad or
+    8 (l_a + l_b) are dropped).
+    """
+    q0, x0, _, _ = sample_states(model, p, n_lines, seed)
+    rng = np.random.default_rng(seed + 7919)
+    d = rng.normal(size=(n_lines, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    base, step = (q0, 1.0) if limit == "assembly" else (x0, p[2] + p[3])
+
+    def valid(t):
+        pts = base + (t * step)[:, None] * d
+        out = model.fk(p, pts) if limit == "assembly" else model.ik(p, pts)
+        return np.all(np.isfinite(out), axis=1)
+
+    lo, hi = np.zeros(n_lines), np.full(n_lines, 0.05)
+    for _ in range(8):
+        grow = valid(hi) & (hi < 8.0)
+        lo, hi = np.where(grow, hi, lo), np.where(grow, 2 * hi, hi)
+    keep = ~valid(hi)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        ok = valid(mid)
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+    t = (lo[keep, None] * (1.0 - BOUNDARY_STEPS[None])).reshape(-1)
+    pts = np.repeat(base[keep], len(BOUNDARY_STEPS), 0) + (t * step)[:, None] * np.repeat(
+        d[keep], len(BOUNDARY_STEPS), 0)
+    q = pts if limit == "assembly" else model.ik(p, pts)
+    return q[np.all(np.isfinite(q), axis=1)]
+
+
 # ------------------------------------------------------------------ numpy model
 def load_numpy_model(path=NUMPY_MODEL, name="delta_model"):
     if not Path(path).is_file():

@@ -1,0 +1,124 @@
+"""Float kernels against the double kernels: the error of every deltaf_ kernel.
+
+The truth of a float kernel at a float state is the double kernel at the same
+state (the float numbers widened exactly), with x = delta_fk(q) wherever the
+kernel takes x: the kernels that take (q, x) compute the quantity of the
+configuration q, x being fk(q) handed in.  The float kernel gets its x from
+deltaf_fk, as a float controller would.  Where the float kernel says OK the
+double one is accurate to ~2e-16 K / (mu1 mu2^2) < 1e-11 (the round-off model
+of docs/accuracy-float.md with its float thresholds), far below the 1e-3 to
+be shown; tests/test_float_accuracy.py checks the double truth against the
+50-digit reference on the reproducers.
+
+Errors are normwise (2-norm over the output) relative to a scale: |truth| for
+most kernels; max(|q|, 1 rad) for ik (an angle near 0 has no relative error);
+the sum of the norms of the terms for the kernels that sum terms that may
+cancel: |M qdd| + |c| + |g| (inverse dynamics), |M^-1 tau| + |M^-1 c| +
+|M^-1 g| (forward dynamics), |dV/dq| + |J^T dV/dX| (gravity); per (3, 3) block
+for the derivative kernels.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+
+import reference as ref
+
+PTR = ctypes.c_void_p
+INPUTS = {
+    "ik": ("x",), "fk": ("q",), "jacobian": ("q", "x"), "jacobian_inverse": ("q", "x"),
+    "singularity_measures": ("q", "x"), "jdot_qdot": ("q", "x", "qd"),
+    "mass_matrix": ("q", "x"), "coriolis": ("q", "x", "qd"),
+    "coriolis_matrix": ("q", "x", "qd"), "gravity": ("q", "x"),
+    "inverse_dynamics": ("q", "qd", "qdd"), "forward_dynamics": ("q", "qd", "tau"),
+    "forearm_force": ("q", "qd", "qdd"), "regressor": ("q", "qd", "qdd"),
+    "inverse_dynamics_derivatives": ("q", "qd", "qdd"),
+    "forward_dynamics_derivatives": ("q", "qd", "tau"),
+}
+SIZE = {"jacobian": 9, "jacobian_inverse": 9, "mass_matrix": 9, "coriolis_matrix": 9,
+        "regressor": 9, "inverse_dynamics_derivatives": 27, "forward_dynamics_derivatives": 27}
+
+
+class _FloatParams(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_float) for name in ref.PARAM_NAMES]
+
+
+class _DoubleParams(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_double) for name in ref.PARAM_NAMES]
+
+
+def as_float(a) -> np.ndarray:
+    """a rounded to float32 and widened back (exactly) to float64."""
+    return np.asarray(a, dtype=np.float32).astype(np.float64)
+
+
+def call(lib, prefix: str, name: str, p, *states) -> tuple[np.ndarray, np.ndarray]:
+    """PREFIX_NAME_batch over n states: (out (n, size) float64, ok (n,) bool).
+
+    ok is where the outputs are finite: on any status but OK every output is NaN."""
+    dtype = np.float64 if prefix == "delta" else np.float32
+    arrays = [np.ascontiguousarray(np.asarray(s, dtype=np.float64).reshape(-1, 3), dtype=dtype)
+              for s in states]
+    out = np.empty((len(arrays[0]), SIZE.get(name, 3)), dtype=dtype)
+    fn = getattr(lib, f"{prefix}_{name}_batch")
+    fn.restype = ctypes.c_int
+    params = (_DoubleParams if dtype == np.float64 else _FloatParams)(*[float(v) for v in p])
+    fn(ctypes.byref(params), ctypes.c_size_t(len(out)), *[PTR(a.ctypes.data) for a in arrays],
+       PTR(out.ctypes.data))
+    out = out.astype(np.float64)
+    return out, np.all(np.isfinite(out), axis=1)
+
+
+def _norm(a):
+    return np.linalg.norm(a, axis=-1)
+
+
+def _relative(a, b, scale):
+    with np.errstate(all="ignore"):
+        return np.where(scale > 0, _norm(a - b) / scale, np.where(_norm(a - b) == 0, 0.0, np.inf))
+
+
+def _scales(lib, p, q, x, qd, qdd, tau):
+    """The error scales of the kernels that sum terms (see the module docstring)."""
+    m, ok = call(lib, "delta", "mass_matrix", p, q, x)
+    m = m.reshape(-1, 3, 3)
+    c = call(lib, "delta", "coriolis", p, q, x, qd)[0]
+    g = call(lib, "delta", "gravity", p, q, x)[0]
+    jac = call(lib, "delta", "jacobian", p, q, x)[0].reshape(-1, 3, 3)
+    with np.errstate(all="ignore"):
+        m_inv = np.linalg.inv(np.where(ok[:, None, None], m, np.eye(3)))
+    v = ref.unpack(p)
+    m_nt, m_b, r_gb, _ = ref.lumped(p)
+    return {"inverse_dynamics": _norm(np.einsum("nij,nj->ni", m, qdd)) + _norm(c) + _norm(g),
+            "forward_dynamics": sum(_norm(np.einsum("nij,nj->ni", m_inv, t)) for t in (tau, c, g)),
+            "gravity": _norm(m_b * r_gb * v["g"] * np.cos(q)) + _norm(m_nt * v["g"] * jac[:, 2])}
+
+
+def float_errors(lib, p, q, qd, qdd) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """kernel -> (error (n,), float OK (n,), double OK (n,)) at the float-rounded states;
+    tau = delta_inverse_dynamics(q, qd, qdd) rounded to float."""
+    p = tuple(float(v) for v in as_float(p))
+    q, qd, qdd = as_float(q), as_float(qd), as_float(qdd)
+    x, _ = call(lib, "delta", "fk", p, q)
+    tau = as_float(call(lib, "delta", "inverse_dynamics", p, q, qd, qdd)[0])
+    xf, xf_ok = call(lib, "deltaf", "fk", p, q)
+    scales = _scales(lib, p, q, x, qd, qdd, tau)
+    result = {}
+    for name, names in INPUTS.items():
+        pool_d = dict(q=q, x=as_float(x) if name == "ik" else x, qd=qd, qdd=qdd, tau=tau)
+        pool_f = dict(pool_d, x=as_float(x) if name == "ik" else xf)
+        want, ok_d = call(lib, "delta", name, p, *[pool_d[k] for k in names])
+        got, ok_f = call(lib, "deltaf", name, p, *[pool_f[k] for k in names])
+        if name.endswith("_derivatives"):
+            err = np.max([_relative(got[:, b:b + 9], want[:, b:b + 9], _norm(want[:, b:b + 9]))
+                          for b in (0, 9, 18)], axis=0)
+        else:
+            scale = (np.maximum(_norm(want), 1.0) if name == "ik"
+                     else scales.get(name, _norm(want)))
+            err = _relative(got, want, scale)
+        if "x" in names and name != "ik":
+            ok_f = ok_f & xf_ok
+        result[name] = (err, ok_f, ok_d)
+    return result

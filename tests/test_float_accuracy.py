@@ -1,0 +1,114 @@
+"""The single-precision contract: a deltaf_ kernel that says OK is within 1e-3 of
+the exact result (normwise, relative; float_truth.py defines the error and the
+truth), and the usable workspace of every preset stays OK in float.
+
+The thresholds come from the round-off model of docs/accuracy-float.md
+(deltagen.emit_c.FLOAT_TOLERANCES); these tests bisect towards both singular
+boundaries on seeded robots other than the ones the model was fitted on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import float_truth as ft
+from conftest import ROBOTS, boundary_states, sample_states
+from deltagen.control import experiments, trajectories
+from deltagen.control.workspace import usable_disc
+from deltagen.params import load_preset, preset_names
+
+BOUND = 1e-3
+RL5 = dict(ROBOTS)["autonox_rl5"]
+
+
+def _worst_ok_errors(c_library, p, q, seed):
+    rng = np.random.default_rng(seed)
+    qd, qdd = rng.uniform(-3, 3, q.shape), rng.uniform(-30, 30, q.shape)
+    errors = ft.float_errors(c_library, p, q, qd, qdd)
+    worst = {}
+    for name, (err, ok_f, ok_d) in errors.items():
+        assert np.all(ok_d[ok_f]), (name, "float OK where double is not")
+        worst[name] = float(np.max(err[ok_f], initial=0.0))
+    return worst, errors
+
+
+@pytest.mark.parametrize("limit", ["assembly", "reach"])
+def test_ok_means_within_1e3_towards_both_singular_boundaries(c_library, model, limit):
+    """Every canonical robot, 6 seeded lines each bisected to the boundary (fk's
+    assembly limit in q, ik's reach limit in x), 19 states per line from 1e-1
+    to 1e-10 of the way from it: OK implies within 1e-3, every float kernel.
+    The bisections do reach states that the float kernels must refuse."""
+    worst, refused = {}, {}
+    for k, (_, p) in enumerate(ROBOTS):
+        q = boundary_states(model, p, 6, 100 + k, limit)
+        w, errors = _worst_ok_errors(c_library, p, q, k)
+        for name, value in w.items():
+            worst[name] = max(worst.get(name, 0.0), value)
+            refused[name] = refused.get(name, 0) + int(np.sum(~errors[name][1]))
+    assert all(v <= BOUND for v in worst.values()), worst
+    assert refused["jacobian"] > 0 and refused["forward_dynamics"] > 0, refused
+
+
+def _workspace_states(robot):
+    """The usable disc (12 rings of 36 points) and the pick-and-place cycles at 0.5 and
+    0.8 s (400 samples each), as q, qd, qdd."""
+    p = robot.as_tuple()
+    from deltagen.runtime import generated_model
+    numpy_model = generated_model("delta_model")
+    z, radius = usable_disc(numpy_model, p)
+    r, a = np.meshgrid(np.linspace(0, radius, 12), np.linspace(0, 2 * np.pi, 36, endpoint=False))
+    x = np.stack([r * np.cos(a), r * np.sin(a), np.full_like(r, z)], -1).reshape(-1, 3)
+    q = numpy_model.ik(p, x)
+    rng = np.random.default_rng(0)
+    states = [(q, rng.uniform(-3, 3, q.shape), rng.uniform(-30, 30, q.shape))]
+    for cycle_time in (0.5, 0.8):
+        cfg, _ = experiments.benchmark_cycle(numpy_model, robot, cycle_time)
+        ref = trajectories.joint_reference(numpy_model, p, trajectories.pick_and_place(cfg),
+                                           np.linspace(0.0, cycle_time, 400))
+        states.append((ref.q, ref.qd, ref.qdd))
+    return states
+
+
+@pytest.mark.parametrize("preset", preset_names())
+def test_usable_disc_and_pick_and_place_cycles_are_ok_in_float(c_library, preset):
+    """On every preset the usable disc and both benchmark cycles: every float kernel
+    OK on every state, and within 1e-3 (measured: below 6e-6)."""
+    robot = load_preset(preset)
+    for q, qd, qdd in _workspace_states(robot):
+        for name, (err, ok_f, ok_d) in ft.float_errors(c_library, robot.as_tuple(), q, qd,
+                                                         qdd).items():
+            assert ok_f.all(), (preset, name, int((~ok_f).sum()))
+            assert err.max() <= BOUND, (preset, name, float(err.max()))
+
+
+REPRODUCERS = [
+    # type-2 measure 7.6e-5 at the float q: J came out half the size with OK
+    ("near_assembly_limit", np.array([-0.7631384, -2.6380808, 0.16557817])),
+    # 1e-2 from both singularities: forward dynamics 2.6 % off with OK (cond M ~ 1e3)
+    ("ill_conditioned_mass_matrix", np.array([0.34331405, 2.9168394, -0.47461674])),
+]
+
+
+@pytest.mark.parametrize("label, q", REPRODUCERS, ids=[r[0] for r in REPRODUCERS])
+def test_reported_states_are_refused_or_right(c_library, label, q):
+    """The two states of the report, q-dot = tau = 0 (q-ddot = 0 for the torque kernels):
+    each float kernel refuses or is within 1e-3; J, M and forward dynamics refuse."""
+    zero = np.zeros((1, 3))
+    errors = ft.float_errors(c_library, RL5, q[None], zero, zero)
+    for name, (err, ok_f, ok_d) in errors.items():
+        assert not ok_f[0] or err[0] <= BOUND, (label, name, float(err[0]))
+    for name in ("jacobian", "mass_matrix", "forward_dynamics"):
+        assert not errors[name][1][0], (label, name)
+
+
+def test_ordinary_states_stay_ok_in_float(c_library, model):
+    """The suite's sampled states (1e-3 from both singularities) with mu1 mu2^2 >= 2e-2,
+    where the round-off model promises 100 times less than the bound: all OK."""
+    for _, p in ROBOTS:
+        q, x, qd, qdd = sample_states(model, p, 100, 11)
+        mu = model.singularity_measures(p, q, x)
+        far = mu[:, 0] * mu[:, 1] ** 2 >= 2e-2
+        errors = ft.float_errors(c_library, p, q[far], qd[far], qdd[far])
+        for name, (err, ok_f, _) in errors.items():
+            assert ok_f.all(), (p, name)
