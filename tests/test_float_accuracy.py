@@ -112,3 +112,19 @@ def test_ordinary_states_stay_ok_in_float(c_library, model):
         errors = ft.float_errors(c_library, p, q[far], qd[far], qdd[far])
         for name, (err, ok_f, _) in errors.items():
             assert ok_f.all(), (p, name)
+
+
+def test_float_kernels_use_no_double_arithmetic(tmp_path):
+    """For a float-only FPU (Cortex-M4F): deltaf_model.c compiles with
+    -Wdouble-promotion as an error (no float silently widened to double), calls
+    only the float math functions (sinf, ...), and names no double type."""
+    import re
+    from conftest import C_DIR, C_FLAGS, c_compiler, compile_c
+    source = C_DIR / "deltaf_model.c"
+    compile_c([c_compiler(), *C_FLAGS, "-Wdouble-promotion", "-c", str(source), "-o",
+               str(tmp_path / "deltaf_model.o")], str(source))
+    code = re.sub(r"/\*.*?\*/", "", source.read_text(encoding="utf-8"), flags=re.DOTALL)
+    doubles = re.findall(r"\b(?:sin|cos|tan|asin|acos|atan|atan2|sqrt|fabs|fmin|fmax|exp|log|pow)"
+                         r"\(|\bdouble\b", code)
+    assert not doubles, sorted(set(doubles))
+    assert "sinf(" in code and "sqrtf(" in code
