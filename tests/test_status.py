@@ -129,6 +129,9 @@ INVALID_PARAMS = {
     "m_plate > 1e15": with_params(m_plate=1.1e15),
     "i_motor > 1e15": with_params(i_motor=1.1e15),
     "g > 1e15": with_params(g=1.1e15),
+    # no inertia about the motor axes: M = m_nt J^T J is singular at every type-1 state
+    "i_motor = m_arm = m_elbow = 0": with_params(i_motor=0.0, m_arm=0.0, m_elbow=0.0),
+    "every mass and inertia 0": tuple(BASE[:4]) + (0.0,) * 6 + (TWO_THIRDS, 9.81),
     # exactly representable: 0.5 + 1.5 = 2.0 - 0.0
     "l_a + l_b = r_a - r_b": with_params(r_a=2.0, r_b=0.0, l_a=0.5, l_b=1.5),
     "l_a + l_b < r_a - r_b": with_params(r_a=2.0),
@@ -259,15 +262,24 @@ def test_type1_singularity(impl):
         assert_status(impl, name, p, [q, qd, qd], OK, "type-1")
 
 
-def test_forward_dynamics_singular_mass_matrix(impl, model):
-    """All masses and inertias zero (valid parameters): M = 0.  mass_matrix,
-    gravity and inverse_dynamics are OK (zeros); forward_dynamics is SINGULAR."""
-    p = tuple(BASE[:4]) + (0.0,) * 6 + (TWO_THIRDS, 9.81)
-    q, x, qd, qdd = (np.array(a[0]) for a in sample_states(model, BASE, 8, 3))
-    mass = assert_status(impl, "mass_matrix", p, [q, x], OK)
-    assert np.all(mass == 0.0)
-    assert_status(impl, "inverse_dynamics", p, [q, qd, qdd], OK)
-    assert_status(impl, "forward_dynamics", p, [q, qd, qdd], SINGULAR, "M = 0")
+def test_mass_matrix_ok_is_positive_definite(impl, model):
+    """RL5 geometry with the plate mass and a motor inertia of 1e-30 kg m^2 only
+    (valid: the arm inertia is positive, but M = m_nt J^T J + 1e-30 is singular
+    to working precision near type 1).  At the state where M = 0 + m_plate J^T J
+    had an eigenvalue of -2.8e-18 with DELTA_OK, and at sampled states, every M
+    returned with OK is positive definite, and the near-singular one is SINGULAR."""
+    p = tuple(BASE[:4]) + (BASE[4], 0.0, 0.0, 0.0, 0.0, 1e-30, TWO_THIRDS, 9.81)
+    q0 = np.array([-0.983974377387692, -1.311970827729408, -0.685490600406397])
+    qs, xs, _, _ = sample_states(model, BASE, 16, 3)
+    statuses = []
+    for q, x in [(q0, model.fk(BASE, q0))] + list(zip(qs, xs)):
+        mass, status = impl.mass_matrix(p, np.array(q), np.array(x))
+        statuses.append(status)
+        if status == OK:
+            assert np.min(np.linalg.eigvalsh(mass.reshape(3, 3))) > 0.0
+        else:
+            assert status == SINGULAR and np.all(np.isnan(mass))
+    assert statuses[0] == SINGULAR and OK in statuses
 
 
 def test_forward_dynamics_accepts_a_regular_m_with_spread_eigenvalues(impl, model):

@@ -146,12 +146,15 @@ def _first_failing(ck: CompiledKernel, chk) -> int:
 
 def relative_error(approx, exact) -> float:
     """Normwise relative error ||approx - exact||_2 / ||exact||_2 (inf if approx is not
-    finite where exact is)."""
+    finite; 0 for an exact zero matched exactly, inf for one that is not)."""
     a = np.asarray(approx, dtype=float).reshape(-1)
     e = np.asarray(exact, dtype=float).reshape(-1)
     if not np.all(np.isfinite(a)):
         return float("inf")
-    return float(np.linalg.norm(a - e) / np.linalg.norm(e))
+    diff, size = float(np.linalg.norm(a - e)), float(np.linalg.norm(e))
+    if size == 0.0:
+        return 0.0 if diff == 0.0 else float("inf")
+    return diff / size
 
 
 def angle_error(approx, exact) -> float:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from . import kinematics
-from .program import SINGULAR, TOL, Check, Program, inverse3
+from .program import Program
 from .symbols import PARAMS
 
 
@@ -116,29 +116,3 @@ def inverse_dynamics(prog: Program, m: sp.Matrix, c: sp.Matrix, g: sp.Matrix,
                      qdd: sp.Matrix) -> sp.Matrix:
     """tau = M q-ddot + c + g (eq. 27), (3,)."""
     return prog.define_matrix("tau", m * qdd + c + g)
-
-
-def forward_dynamics(prog: Program, m: sp.Matrix, h: sp.Matrix, tau: sp.Matrix
-                     ) -> tuple[sp.Matrix, list[Check]]:
-    """q-ddot = M^-1 (tau - h), h = c + g, M solved by its adjugate (3,); check M is regular.
-
-    The check is mu = 9 det M / (tr M * m2) >= tol_singular, m2 the sum of the
-    principal 2x2 minors (the adjugate's diagonal).  For the symmetric positive
-    semi-definite M, with eigenvalues l1 <= l2 <= l3, tr M <= 3 l3 and
-    m2 <= 3 l2 l3 give mu >= l1 / l3 = 1 / cond(M), and tr M >= l3, m2 >= l2 l3
-    give mu <= 9 / cond(M): only an M whose condition number exceeds
-    1 / tol_singular is refused, and every M beyond 9 / tol_singular is.  The value is
-    multiplied by det M * (1 / det M), which is 1 unless det M = 0 (then NaN, and
-    the check fails): M = 0, a robot without mass, is singular too.
-    """
-    inv = inverse3(prog, "M", m)
-    qdd = inv.solve(prog, "qdd", tau - h)
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
-    minors = inv.adj[0, 0] + inv.adj[1, 1] + inv.adj[2, 2]
-    measure = (9 * inv.det - TOL.singular * trace * minors) * (inv.det * inv.inv_det)
-    check = Check("mass_matrix", (measure,), 0.0, SINGULAR,
-                  "M is regular: 9 det M / (tr M * sum of its principal 2x2 minors) "
-                  ">= tol_singular (between 1/cond(M) and 9/cond(M))")
-    return qdd, [check]
-
-

@@ -18,7 +18,7 @@ import casadi as ca
 
 from .kernels import KernelSpec, ModelSpec
 from .lowering import LoweredKernel
-from .params import CLOSING_RULE, PARAM_NAMES, param_rules
+from .params import CLOSING_RULE, INERTIA_RULE, PARAM_NAMES, param_rules
 from .program import STATUS_NAMES, Tolerances
 from .templating import render
 
@@ -155,7 +155,8 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
                kernels=kernels, helpers=helpers, param_names=PARAM_NAMES,
                param_rules=[(n, op, variant.literal(b)) for n, op, b in rules],
                params_bounded=_bounded_both_ways(rules),
-               closing_rule=CLOSING_RULE)
+               closing_rule=CLOSING_RULE,
+               inertia_rule=INERTIA_RULE)
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),
         f"{variant.module}.h": render("c_header.h.j2", ctx),

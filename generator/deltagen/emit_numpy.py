@@ -15,7 +15,7 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from .kernels import KernelSpec, ModelSpec
-from .params import CLOSING_RULE, PARAM_NAMES, PARAM_RULES
+from .params import CLOSING_RULE, INERTIA_RULE, PARAM_NAMES, PARAM_RULES
 from .program import STATUS_NAMES, Tolerances
 from .templating import render
 
@@ -130,7 +130,8 @@ def py_kernel(spec: KernelSpec, tolerances: Tolerances = Tolerances()) -> PyKern
 def emit_numpy(model: ModelSpec, out_dir: Path) -> list[Path]:
     """Write ``{module}.py``."""
     ctx = dict(model=model, kernels=tuple(py_kernel(k) for k in model.kernels),
-               param_names=PARAM_NAMES, param_rules=PARAM_RULES, closing_rule=CLOSING_RULE)
+               param_names=PARAM_NAMES, param_rules=PARAM_RULES, closing_rule=CLOSING_RULE,
+               inertia_rule=INERTIA_RULE)
     path = out_dir / f"{model.module}.py"
     path.write_text(render("numpy_module.py.j2", ctx), encoding="utf-8")
     return [path]

@@ -12,7 +12,7 @@ from typing import Callable
 
 import sympy as sp
 
-from . import dynamics, forces, identification, kinematics
+from . import constrained, dynamics, forces, identification, kinematics, lagrange
 from .program import Check, Program
 from .symbols import PARAMS, QD, QDD, TAU, Q, X
 
@@ -109,7 +109,8 @@ def _jdot_qdot(prog: Program):
 def _mass_matrix(prog: Program):
     ct, checks = _closure(prog)
     jac = kinematics.jacobian(prog, ct)
-    return dynamics.mass_matrix(prog, dynamics.lumped_masses(prog), jac), checks
+    m = dynamics.mass_matrix(prog, dynamics.lumped_masses(prog), jac)
+    return m, checks + [constrained.mass_matrix_check(prog, m)]
 
 
 def _coriolis(prog: Program):
@@ -146,10 +147,9 @@ def _inverse_dynamics(prog: Program):
 
 
 def _forward_dynamics(prog: Program):
-    ct, lm, checks = _fk_closure(prog)
-    m = dynamics.mass_matrix(prog, lm, kinematics.jacobian(prog, ct))
-    qdd, more = dynamics.forward_dynamics(prog, m, dynamics.bias_torque(prog, lm, ct, QD), TAU)
-    return qdd, checks + more
+    """Codourey's model as energies (lagrange.lumped_energy_model: A = diag(I_b 1, m_nt 1)),
+    solved from the constrained equations (constrained.py)."""
+    return lagrange.build_forward_dynamics(lagrange.lumped_energy_model(), prog)
 
 
 @dataclass(frozen=True)

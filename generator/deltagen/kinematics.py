@@ -36,7 +36,11 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
         rho2 = prog.define(f"ik_rho2_{i}", a ** 2 + b ** 2)
         d = prog.define(f"ik_disc{i}", rho2 - c ** 2)
         w = prog.define(f"ik_w{i}", sp.sqrt(d))
-        q.append(prog.define(f"ik_q{i}", sp.atan2(-a * c + b * w, -b * c - a * w)))
+        raw = prog.define(f"ik_atan{i}", sp.atan2(-a * c + b * w, -b * c - a * w))
+        # atan2 gives -pi for a sine of -0 (or one that rounds away); the contract's
+        # range is (-pi, pi]: sign(raw + pi) is 0 exactly there (raw = -pi exactly,
+        # the sum exact), and 1 elsewhere, so -pi alone becomes pi.
+        q.append(prog.define(f"ik_q{i}", raw + 2 * sp.pi * (1 - sp.sign(raw + sp.pi))))
         disc.append(d)
         axis.append(rho2 - TOL.singular ** 2 * 4 * p.l_a ** 2 * p.l_b ** 2)
     checks = [
@@ -58,8 +62,12 @@ def forward_kinematics(prog: Program, q: sp.Matrix
     P_1 + o, o = (|a|^2 (b x n) + |b|^2 (n x a)) / (2 |n|^2), and
     X = P_1 + o - sign(n_z) sqrt((l_b^2 - |o|^2) / |n|^2) n, the root with the
     smaller z.  No division by differences of heights, so no special case
-    when the centres are level.  Returns X (3,) and the checks: the spheres meet
-    (UNREACHABLE), the centres are not collinear (SINGULAR).
+    when the centres are level.  sign(n_z) is taken as +1 at n_z = 0 (the plane
+    of the centres vertical, both roots at the same height): fk then returns one
+    of the two roots, never their midpoint.  Returns X (3,) and the checks: the
+    spheres meet (UNREACHABLE), the plate is not within tol_fold l_b of the
+    plane of the centres (SINGULAR: there x loses ~ eps l_b^2 / h), the centres
+    are not collinear (SINGULAR).
     """
     p = PARAMS
     centres = []
@@ -77,11 +85,16 @@ def forward_kinematics(prog: Program, q: sp.Matrix
     half_inv_nn = prog.define("fk_half_inv_nn", 1 / (2 * nn))
     o = prog.define_matrix("fk_o", (aa * b.cross(n) + bb * n.cross(a)) * half_inv_nn)
     h2 = prog.define("fk_h2", p.l_b ** 2 - o.dot(o))
-    t = prog.define("fk_t", sp.sign(n[2]) * sp.sqrt(2 * h2 * half_inv_nn))
+    sign_nz = prog.define("fk_sign_nz", sp.sign(n[2]))
+    side = prog.define("fk_side", sign_nz + 1 - sp.Abs(sign_nz))
+    t = prog.define("fk_t", side * sp.sqrt(2 * h2 * half_inv_nn))
     x = prog.define_matrix("fk_x", centres[0] + o - t * n)
     checks = [
         Check("assembly", (h2,), 0.0, UNREACHABLE,
               "the three forearm spheres meet (the loops close for this q)"),
+        Check("fold", (h2 - TOL.fold ** 2 * p.l_b ** 2,), 0.0, SINGULAR,
+              "the plate is off the plane of the sphere centres, where the two assembly "
+              "modes merge (a type-2 singularity): h / l_b >= tol_fold"),
         Check("centres", (nn - TOL.singular ** 2 * aa * bb,), 0.0, SINGULAR,
               "the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= "
               "tol_singular^2"),
@@ -151,18 +164,22 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
                    residual: bool = True) -> list[Check]:
     """Checks of a kernel that takes (q, x): x closes the loops (BAD_INPUT, skipped
     when x comes from fk), then the type-2 (parallel) and type-1 (serial)
-    singularity measures (SINGULAR)."""
+    singularity measures (SINGULAR).  When x comes from fk inside the kernel
+    (residual False) the type-2 threshold is tol_parallel_fk: fk's own error
+    near the fold is amplified by S^-1 (program.Tolerances)."""
     p = PARAMS
     checks = []
+    tol_parallel = TOL.singular if residual else TOL.parallel_fk
     if residual:
         phi = [prog.define(f"phi{i}", ct.s[i, :].dot(ct.s[i, :]) - p.l_b ** 2) for i in range(3)]
         checks.append(Check("closure", tuple(TOL.closure * p.l_b ** 2 - sp.Abs(r) for r in phi),
                             0.0, BAD_INPUT,
                             "x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure"))
     if parallel:
-        checks.append(Check("parallel", (sp.Abs(ct.inv_s.det) - TOL.singular * p.l_b ** 3,),
+        name = "tol_singular" if residual else "tol_parallel_fk"
+        checks.append(Check("parallel", (sp.Abs(ct.inv_s.det) - tol_parallel * p.l_b ** 3,),
                             0.0, SINGULAR, "away from a type-2 (parallel) singularity: "
-                            "|det[s_1 s_2 s_3]| / l_b^3 >= tol_singular"))
+                            f"|det[s_1 s_2 s_3]| / l_b^3 >= {name}"))
     if serial:
         checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) - TOL.singular * p.l_a * p.l_b
                                             for i in range(3)),

@@ -32,7 +32,7 @@ from typing import Callable, Mapping
 
 import sympy as sp
 
-from . import dynamics, kinematics
+from . import constrained, dynamics, kinematics
 from .program import Check, Program
 from .symbols import PARAMS, QD, QDD, TAU, XD, Q, X
 
@@ -282,10 +282,11 @@ def closure_at_fk(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
 
 
 def build_mass_matrix(model: EnergyModel, prog: Program) -> Built:
-    """Kernel body of M(q, x)."""
+    """Kernel body of M(q, x); M is checked positive definite."""
     ct, checks = closure_at_x(prog)
     et = energy_terms(prog, model, ct.x)
-    return mass_matrix(prog, et, kinematics.jacobian(prog, ct)), checks
+    m = mass_matrix(prog, et, kinematics.jacobian(prog, ct))
+    return m, checks + [constrained.mass_matrix_check(prog, m)]
 
 
 def build_coriolis(model: EnergyModel, prog: Program) -> Built:
@@ -314,11 +315,17 @@ def build_inverse_dynamics(model: EnergyModel, prog: Program) -> Built:
 
 
 def build_forward_dynamics(model: EnergyModel, prog: Program) -> Built:
-    """Kernel body of q-ddot(q, q-dot, tau) = M^-1 (tau - c - g), x = fk(q)."""
+    """Kernel body of q-ddot(q, q-dot, tau), x = fk(q): the constrained equations
+    A y-ddot = (tau, 0) - B y-dot - dV/dy + C^T lambda, C y-ddot = -v, solved by the
+    range-space method (constrained.py), which equals M^-1 (tau - c - g)."""
     ct, checks = closure_at_fk(prog)
     et = energy_terms(prog, model, ct.x)
-    m = mass_matrix(prog, et, kinematics.jacobian(prog, ct))
-    qdd, more = dynamics.forward_dynamics(prog, m, bias_torque(prog, et, ct), TAU)
+    xd = kinematics.plate_velocity(prog, ct, QD)
+    yd = sp.Matrix.vstack(QD, xd)
+    bmat = christoffel_matrix(prog, et, yd)
+    f = prog.define_matrix("Fy", sp.Matrix.vstack(TAU, sp.zeros(3, 1)) - bmat * yd - et.grad_v)
+    v = kinematics.velocity_products(prog, ct, QD, xd)
+    qdd, more = constrained.forward_dynamics(prog, ct, et.a, f, v)
     return qdd, checks + more
 
 

@@ -150,11 +150,15 @@ PLAUSIBLE: dict[str, tuple[float, float, str]] = {
     "g": (0.0, 100.0, "gravity is in m/s^2"),
 }
 
-# Python-side rule on the inertias (the kernels accept it, and return NaN):
-# with every mass and i_motor zero, I_b and m_nt are both zero and M = 0.
-INERTIA_FIELDS = ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow", "i_motor")
-INERTIA_RULE = ("the lumped joint inertia I_b and the plate mass m_nt cannot both be 0 "
-                "(the mass matrix would be 0, the dynamics undefined)")
+# Rule on the inertias, checked by the kernels (DELTA_BAD_INPUT) and the Python layer:
+# the arm inertia about each motor axis, I = i_motor + l_a^2 (m_arm/3 + m_elbow)
+# (plus r l_a^2 m_forearm in the lumped model), is positive.  Every other body
+# adds a positive semi-definite term, so then M >= I 1 is positive definite at
+# every state, type-1 singularities included.  A plate mass alone is not enough:
+# M = m_nt J^T J is singular wherever J is (type 1).
+INERTIA_FIELDS = ("i_motor", "m_arm", "m_elbow")
+INERTIA_RULE = ("i_motor > 0 or m_arm > 0 or m_elbow > 0: the arm inertia about each motor "
+                "axis is positive, so the mass matrix is positive definite")
 
 _OPS = {">=": lambda a, b: a >= b, ">": lambda a, b: a > b, "<=": lambda a, b: a <= b}
 
@@ -164,8 +168,8 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
 
     Rules: every value finite, ``PARAM_RULES``, and ``CLOSING_RULE`` (otherwise
     the loops cannot close anywhere), which the kernels check too, and the
-    ``PLAUSIBLE`` unit ranges and ``INERTIA_RULE``, which only the Python
-    layer checks.
+    ``INERTIA_RULE``, which the kernels check too, and the ``PLAUSIBLE`` unit
+    ranges, which only the Python layer checks.
     """
     v = dict(zip(PARAM_NAMES, p))
     problems = [f"{n} = {x!r}: must be finite" for n, x in v.items() if not math.isfinite(x)]
@@ -184,8 +188,8 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
             f"{abs(v['r_a'] - v['r_b'])!r} m: must have {CLOSING_RULE}, "
             "otherwise the loops cannot close anywhere")
     if not problems and not any(v[n] > 0.0 for n in INERTIA_FIELDS):
-        problems.append(f"{', '.join(INERTIA_FIELDS)} are all 0: {INERTIA_RULE}; "
-                        "give the robot a mass or a motor inertia")
+        problems.append(f"{', '.join(INERTIA_FIELDS)} are all 0: the rule is {INERTIA_RULE}; "
+                        "give the arms a mass or the motors an inertia")
     return problems
 
 

@@ -114,6 +114,9 @@ class ToleranceSymbols:
 
     singular: sp.Symbol = sp.Symbol("tol_singular", positive=True)
     closure: sp.Symbol = sp.Symbol("tol_closure", positive=True)
+    fold: sp.Symbol = sp.Symbol("tol_fold", positive=True)
+    parallel_fk: sp.Symbol = sp.Symbol("tol_parallel_fk", positive=True)
+    definite: sp.Symbol = sp.Symbol("tol_definite", positive=True)
 
 
 TOL = ToleranceSymbols()
@@ -123,20 +126,39 @@ TOL = ToleranceSymbols()
 class Tolerances:
     """Dimensionless thresholds of the validity checks (independent of units and size).
 
-    singular: smallest accepted normalised singularity measure (type 1:
-    |s_i.b_i| / (l_a l_b); type 2: |det[s_1 s_2 s_3]| / l_b^3; mass matrix:
-    9 det M / (tr M * sum of its principal 2x2 minors), at least 1/cond(M)).
-    closure: largest accepted |Phi_i| / l_b^2 for a plate position handed in with q.
+    Each is derived from an error model of what it guards (docs/accuracy.md) so
+    that a state that passes every check of a double kernel gets its output to a
+    normwise relative error of at most 1e-6:
 
-    Why 1e-6 for ``singular``: at a parallel singularity two assemblies merge and
-    fk's plate position is only accurate to ~sqrt(eps) = 1.5e-8 (relative), so
-    after fk the type-2 measure cannot fall below ~1e-8 even at the exact
-    singular q; near the threshold the kernels amplify round-off by ~1/measure^2.
+    singular: smallest accepted singularity measure of a kernel that takes x
+    (type 1: |s_i.b_i| / (l_a l_b), type 2: |det S| / l_b^3), of ik's distance
+    to the motor axis and of fk's collinearity of the sphere centres.  Given x,
+    the solves with S or D lose ~ eps / measure, 2e-10 at the threshold.  Also
+    the smallest accepted LDL^T pivot ratio of the constrained forward dynamics.
+    closure: largest accepted |Phi_i| / l_b^2 for a plate position handed in with q.
+    fold: smallest accepted height of fk's plate above the plane of the sphere
+    centres, sqrt(h^2) / l_b.  There the two assembly modes merge; h^2 = l_b^2 -
+    |o|^2 is a difference of numbers ~ l_b^2, so x carries an error
+    ~ eps l_b^2 / h = eps l_b / (h / l_b) along the plane's normal: 2e-7 l_b
+    at 1e-9.
+    parallel_fk: smallest accepted type-2 measure of a kernel that computes x =
+    fk(q) itself.  fk's error along the normal, ~ eps l_b / mu_2, moves the
+    smallest singular value of S (~ mu_2 l_b) by a relative eps / mu_2^2, and
+    every quantity that goes through S^-1 (J, X-dot, J-dot q-dot) inherits it:
+    2.2e-8 at 1e-4.
+    definite: smallest accepted 9 det M / (tr M * sum of principal 2x2 minors) in
+    ``mass_matrix`` (between 1/cond(M) and 9/cond(M)): the smallest eigenvalue
+    is then >= 1.1e-13 times the largest, far above the round-off of M's
+    entries, so the M returned is positive definite.
     """
 
     singular: float = 1e-6
     closure: float = 1e-6
+    fold: float = 1e-9
+    parallel_fk: float = 1e-4
+    definite: float = 1e-12
 
     def bindings(self) -> dict[sp.Symbol, float]:
         """Values for the symbols of ``TOL``."""
-        return {TOL.singular: self.singular, TOL.closure: self.closure}
+        return {TOL.singular: self.singular, TOL.closure: self.closure, TOL.fold: self.fold,
+                TOL.parallel_fk: self.parallel_fk, TOL.definite: self.definite}

@@ -1,0 +1,143 @@
+"""The accuracy contract of the double kernels: DELTA_OK implies a normwise relative
+error of at most 1e-6 against the 50-digit evaluation of the same program (truth.py).
+
+States are bisected towards both singular boundaries on canonical robots (conftest):
+towards the FK limit (the spheres stop meeting: the fold, a type-2 singularity)
+along a seeded random direction in joint space, and towards the reach limit (ik
+has no root: a type-1 singularity) along a seeded random direction in task space.
+Every bisection iterate is a test state, so the states come within ~1e-15 of both
+boundaries.  C (delta_, delta_rod_) and NumPy, both models, every kernel.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+
+from conftest import ROBOTS, load_numpy_model, load_rod_model, sample_states, DeltaParams
+from truth import KernelTruth, angle_error, relative_error
+
+BOUND = 1e-6
+OK = 0
+#: Robots of the sweep: the four presets and two random ones (conftest.ROBOTS).
+SWEEP_ROBOTS = [ROBOTS[k] for k in (0, 1, 2, 3, 4, 7)]
+#: Kernels taking q and computing x = fk(q) themselves (and fk).
+Q_KERNELS = ("fk", "inverse_dynamics", "forward_dynamics", "forearm_force",
+             "inverse_dynamics_derivatives", "forward_dynamics_derivatives")
+X_KERNELS = ("ik", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix", "coriolis",
+             "coriolis_matrix", "gravity", "singularity_measures")
+MODULES = {"lumped": ("delta", load_numpy_model), "rod": ("delta_rod", load_rod_model)}
+
+
+def bisect_to_boundary(ok, a, b, steps=48):
+    """Points of the bisection between a (ok) and b (not ok); the last lies ~2^-steps
+    |b - a| from the boundary."""
+    pts = []
+    for _ in range(steps):
+        mid = 0.5 * (a + b)
+        if ok(mid):
+            a = mid
+            pts.append(mid)
+        else:
+            b = mid
+    return pts
+
+
+def _first_failure(ok, start, direction, scale, n=40):
+    for t in np.linspace(0.0, scale, n)[1:]:
+        if not ok(start + t * direction):
+            return start + t * direction
+    return None
+
+
+class Backend:
+    """C and NumPy kernels of one model behind one call: (out, status)."""
+
+    def __init__(self, lib, prefix, module):
+        self.lib, self.prefix, self.module = lib, prefix, module
+
+    def c(self, name, spec, p, *states):
+        fn = getattr(self.lib, f"{self.prefix}_{name}")
+        dbl = ctypes.POINTER(ctypes.c_double)
+        fn.restype = ctypes.c_int
+        ins = [np.ascontiguousarray(s, dtype=np.float64).reshape(3) for s in states]
+        out = np.full(spec.output.size, 12345.0)
+        status = fn(ctypes.byref(DeltaParams(*map(float, p))),
+                    *[a.ctypes.data_as(dbl) for a in ins], out.ctypes.data_as(dbl))
+        return out.reshape(spec.output.shape), int(status)
+
+    def numpy(self, name, p, *states):
+        out, status = getattr(self.module, name + "_with_status")(p, *states)
+        return np.asarray(out), int(status)
+
+
+def _states(rng, p, backend, n_dirs):
+    """(q, x) pairs bisected towards the FK limit and towards the reach limit."""
+    m = backend.module
+    q0, x0, _, _ = sample_states(m, p, 4 * n_dirs, 11)
+    out = []
+    fk_ok = lambda q: int(m.fk_with_status(p, q)[1]) == OK  # noqa: E731
+    ik_ok = lambda x: int(m.ik_with_status(p, x)[1]) == OK  # noqa: E731
+    for k in range(n_dirs):
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        bad = _first_failure(fk_ok, np.array(q0[k]), d, 2 * np.pi)
+        if bad is not None:
+            for q in bisect_to_boundary(fk_ok, np.array(q0[k]), bad)[::3]:
+                out.append(("fk-limit", q, m.fk(p, q)))
+        x_start = np.array(x0[n_dirs + k])
+        bad = _first_failure(ik_ok, x_start, d, 2 * (p[2] + p[3]))
+        if bad is not None:
+            for x in bisect_to_boundary(ik_ok, x_start, bad)[::3]:
+                out.append(("reach-limit", m.ik(p, x), x))
+    return out
+
+
+def _inputs(name, q, x, qd, w):
+    if name == "ik":
+        return [x]
+    if name == "fk":
+        return [q]
+    if name in Q_KERNELS:
+        return [q, qd, w]
+    if name in ("jacobian", "jacobian_inverse", "mass_matrix", "gravity",
+                "singularity_measures"):
+        return [q, x]
+    return [q, x, qd]
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_ok_implies_within_the_bound_near_both_singularities(kind, c_library):
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    rng = np.random.default_rng(20261216)
+    worst: dict[str, float] = {}
+    failures = []
+    for _, p in SWEEP_ROBOTS:
+        for family, q, x in _states(rng, p, backend, n_dirs=2):
+            qd = rng.uniform(-3, 3, 3) * rng.choice([0.0, 1.0])
+            w = rng.uniform(-30, 30, 3)
+            for name in Q_KERNELS + X_KERNELS:
+                if name not in specs:
+                    continue
+                args = _inputs(name, q, x, qd, w)
+                exact, _ = truth.evaluate(name, p, *args)
+                err_of = angle_error if name == "ik" else relative_error
+                for label, (out, status) in (("C", backend.c(name, specs[name], p, *args)),
+                                             ("numpy", backend.numpy(name, p, *args))):
+                    if status != OK:
+                        continue
+                    err = err_of(out, exact)
+                    worst[name] = max(worst.get(name, 0.0), err)
+                    if not err <= BOUND:
+                        failures.append((label, name, family, p, q.tolist(), x.tolist(),
+                                         qd.tolist(), err))
+    print(f"\nworst relative error with OK ({kind}):",
+          ", ".join(f"{k} {v:.1e}" for k, v in sorted(worst.items())))
+    assert not failures, (f"{len(failures)} OK results beyond {BOUND} in "
+                          f"{sorted({f[1] for f in failures})}: {failures[:3]}")
+    assert set(worst) >= {"fk", "ik", "forward_dynamics", "mass_matrix"}, worst
