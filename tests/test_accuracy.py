@@ -141,3 +141,39 @@ def test_ok_implies_within_the_bound_near_both_singularities(kind, c_library):
     assert not failures, (f"{len(failures)} OK results beyond {BOUND} in "
                           f"{sorted({f[1] for f in failures})}: {failures[:3]}")
     assert set(worst) >= {"fk", "ik", "forward_dynamics", "mass_matrix"}, worst
+
+
+@pytest.mark.parametrize("preset", ["autonox_rl5", "irb360_like", "hobby_delta", "clavel_delta"])
+def test_usable_disc_and_pick_and_place_stay_ok(preset, c_library):
+    """The checks refuse no state a controller uses: on every preset, rings of the
+    usable disc (control.workspace.usable_disc, default probe) and the benchmark
+    pick-and-place cycle on it (control.experiments.benchmark_cycle, 0.4 s), with
+    their velocities and accelerations, are OK in every kernel of both models,
+    C and NumPy."""
+    from deltagen.control.experiments import benchmark_cycle
+    from deltagen.control.trajectories import joint_reference, pick_and_place
+    from deltagen.control.workspace import usable_disc
+    from deltagen.params import load_preset
+
+    robot = load_preset(preset)
+    p = robot.as_tuple()
+    lumped = load_numpy_model()
+    cfg, _ = benchmark_cycle(lumped, robot, 0.4)
+    ref = joint_reference(lumped, p, pick_and_place(cfg), np.linspace(0.0, 0.4, 41))
+    z, radius = usable_disc(lumped, p)
+    ang = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    ring = np.stack([radius * np.cos(ang), radius * np.sin(ang), np.full(ang.size, z)], -1)
+    xs = np.concatenate([ref.x, ring, ring * [0.5, 0.5, 1.0]])
+    qs = lumped.ik(p, xs)
+    qds = np.concatenate([ref.qd, np.zeros((2 * ang.size, 3))])
+    qdds = np.concatenate([ref.qdd, np.zeros((2 * ang.size, 3))])
+    for kind in ("lumped", "rod"):
+        prefix, loader = MODULES[kind]
+        backend = Backend(c_library, prefix, loader())
+        for name, spec in {k.name: k for k in KernelTruth.of(kind).model.kernels}.items():
+            statuses = np.asarray(getattr(backend.module, name + "_with_status")(
+                p, *_inputs(name, qs, xs, qds, qdds))[1])
+            assert np.all(statuses == OK), f"numpy {name}: {statuses.tolist()}"
+            for k in range(xs.shape[0]):
+                _, status = backend.c(name, spec, p, *_inputs(name, qs[k], xs[k], qds[k], qdds[k]))
+                assert status == OK, f"C {prefix}_{name} at state {k}: {status}"
