@@ -18,7 +18,7 @@ import casadi as ca
 
 from .kernels import KernelSpec, ModelSpec
 from .lowering import LoweredKernel
-from .params import CLOSING_RULE, PARAM_NAMES, param_rules
+from .params import CLOSING_RULE, INERTIA_RULE, PARAM_NAMES, param_rules
 from .program import STATUS_NAMES, Tolerances
 from .templating import render
 
@@ -61,15 +61,15 @@ class CVariant:
 # Measured round-off (eps = 6e-8, seeded robots bisected towards the reach and the
 # assembly limits, docs/accuracy-float.md): ik <= 4 eps / mu1, fk <= 11 eps / mu2,
 # J^-1 and the measures <= 6 eps / (mu1 mu2), J and everything built on it
-# <= 5 eps / (mu1 mu2^2), forward dynamics <= 0.3 eps / (mu1 mu2^2 mu_M) and its
-# derivatives <= 2 eps / (mu1 mu2^2 mu_M).  Each threshold holds the bound at
-# <= 5e-4 with a factor >= 1.5 to spare: tol >= 1.5 K eps / 5e-4 = K * 1.8e-4.
+# <= 5 eps / (mu1 mu2^2), forward dynamics (the constrained equations)
+# <= 2 eps / (mu1 mu2^2) and its derivatives <= 4 eps / (mu1 mu2^2).  Each threshold
+# holds the bound at <= 5e-4 with a factor >= 1.5 to spare: tol >= K * 1.8e-4.
 _FLOAT_ACCURACY = (
     ("jacobian_inverse", 1e-3), ("singularity_measures", 5e-4),
     ("jacobian", 1e-3), ("jdot_qdot", 1e-3), ("mass_matrix", 1e-3), ("coriolis", 1e-3),
     ("coriolis_matrix", 1e-3), ("gravity", 1e-3), ("inverse_dynamics", 1e-3),
     ("forearm_force", 1e-3), ("regressor", 1e-3), ("inverse_dynamics_derivatives", 1e-3),
-    ("forward_dynamics", 1e-4), ("forward_dynamics_derivatives", 5e-4),
+    ("forward_dynamics", 5e-4), ("forward_dynamics_derivatives", 1e-3),
 )
 FLOAT_TOLERANCES = Tolerances(singular=1e-4, closure=1e-4, ik_reach=1e-3, fk_parallel=2e-3,
                               consistency=1e-4, accuracy=_FLOAT_ACCURACY)
@@ -169,7 +169,8 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
                kernels=kernels, helpers=helpers, param_names=PARAM_NAMES,
                param_rules=[(n, op, variant.literal(b)) for n, op, b in rules],
                params_bounded=_bounded_both_ways(rules),
-               closing_rule=CLOSING_RULE)
+               closing_rule=CLOSING_RULE,
+               inertia_rule=INERTIA_RULE)
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),
         f"{variant.module}.h": render("c_header.h.j2", ctx),
