@@ -177,3 +177,32 @@ def test_usable_disc_and_pick_and_place_stay_ok(preset, c_library):
             for k in range(xs.shape[0]):
                 _, status = backend.c(name, spec, p, *_inputs(name, qs[k], xs[k], qds[k], qdds[k]))
                 assert status == OK, f"C {prefix}_{name} at state {k}: {status}"
+
+
+def test_batch_with_overlapping_arrays_is_in_place_or_refused(c_library, model):
+    """delta_fk_batch(&p, 4, buf, buf + 3) gave OK with wrong plate positions (state
+    i + 1 read the output of state i).  Now: exactly in place (output = input, same
+    size per state) gives the separate results; any other overlap is BAD_INPUT
+    with every output NaN; mass_matrix_batch with M over x (sizes 9 and 3) too."""
+    p, dbl = ROBOTS[0][1], ctypes.POINTER(ctypes.c_double)
+    q, x, _, _ = sample_states(model, p, 5, 3)
+    params = ctypes.byref(DeltaParams(*map(float, p)))
+    fk_batch, mm_batch = c_library.delta_fk_batch, c_library.delta_mass_matrix_batch
+    fk_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl]
+    mm_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl, dbl]
+    buf = np.concatenate([np.ravel(q), np.zeros(3)])
+    ptr = buf.ctypes.data_as(dbl)
+    shifted = ctypes.cast(ctypes.addressof(ptr.contents) + 3 * 8, dbl)
+    assert fk_batch(params, 4, ptr, shifted) == 3
+    assert np.all(np.isnan(buf[3:15]))
+    buf, apart = np.ravel(q).copy(), np.zeros(15)
+    ptr = buf.ctypes.data_as(dbl)
+    assert fk_batch(params, 5, ptr, apart.ctypes.data_as(dbl)) == 0
+    assert fk_batch(params, 5, ptr, ptr) == 0
+    np.testing.assert_array_equal(buf, apart)
+    big = np.zeros(9 * 5)
+    big[:15] = np.ravel(x)
+    qs = np.ravel(q).copy()
+    bptr = big.ctypes.data_as(dbl)
+    assert mm_batch(params, 5, qs.ctypes.data_as(dbl), bptr, bptr) == 3
+    assert np.all(np.isnan(big))

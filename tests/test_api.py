@@ -132,17 +132,20 @@ def test_a_file_that_is_not_utf8_is_named(tmp_path):
         load_robot(bad)
 
 
-def test_a_robot_without_any_mass_or_inertia_is_rejected():
-    """With every mass and i_motor 0, I_b = m_nt = 0 and M = 0: the kernels would
-    give NaN dynamics (they accept it: a Python-side rule like the unit ranges)."""
+def test_a_robot_without_arm_inertia_is_rejected():
+    """With i_motor, m_arm and m_elbow all 0 the arm inertia about the motor axes is
+    0 and M = m_nt J^T J is singular at every type-1 state (or M = 0): rejected by
+    name, as the kernels do (DELTA_BAD_INPUT).  A plate mass alone is not enough."""
     zero = dict(VALID, **{n: 0.0 for n in ("m_plate", "m_payload", "m_forearm", "m_arm",
                                              "m_elbow", "i_motor")})
-    with pytest.raises(RobotDescriptionError, match=r"are all 0: the lumped joint inertia I_b "
-                                                    r"and the plate mass m_nt cannot both be 0"):
-        RobotParams.from_mapping(zero)
-    # one inertia is enough: M = I_b 1 (only i_motor) or m_nt J^T J (only the plate)
+    for robot in (zero, dict(zero, m_plate=0.1)):
+        with pytest.raises(RobotDescriptionError, match=r"i_motor, m_arm, m_elbow are all 0: "
+                                                        r"the rule is i_motor > 0 or m_arm > 0"):
+            RobotParams.from_mapping(robot)
+    # one of the three is enough: M >= (i_motor + l_a^2 (m_arm/3 + m_elbow)) 1
     assert RobotParams.from_mapping(dict(zero, i_motor=1e-4)).i_motor == 1e-4
-    assert RobotParams.from_mapping(dict(zero, m_plate=0.1)).m_plate == 0.1
+    assert RobotParams.from_mapping(dict(zero, m_arm=0.1)).m_arm == 0.1
+    assert RobotParams.from_mapping(dict(zero, m_elbow=0.1)).m_elbow == 0.1
 
 
 def test_presets_are_names_not_paths():

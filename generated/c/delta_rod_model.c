@@ -8,6 +8,7 @@
  */
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #include "delta_rod_model.h"
 
@@ -77,6 +78,13 @@ static int load_params(const delta_params *p, double pv[12]) {
     /* i_motor > 0 or m_arm > 0 or m_elbow > 0: the arm inertia about each motor axis is positive, so the mass matrix is positive definite */
     if (!(p->i_motor > 0 || p->m_arm > 0 || p->m_elbow > 0)) return DELTA_BAD_INPUT;
     return DELTA_OK;
+}
+
+/* 1 if the na bytes at a and the nb bytes at b share a byte (compared as integers:
+ * the arrays may belong to different objects). */
+static int overlap(const void *a, size_t na, const void *b, size_t nb) {
+    uintptr_t a0 = (uintptr_t)a, b0 = (uintptr_t)b;
+    return na > 0 && nb > 0 && a0 < b0 + nb && b0 < a0 + na;
 }
 
 /* Write the result, or NaN everywhere when status is not DELTA_OK. */
@@ -268,6 +276,14 @@ int delta_rod_ik_batch(const delta_params *p, size_t n, const double *x, double 
             for (j = 0; j < 3; ++j) q[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
     }
+    if (overlap(q, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(q, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)q == (const void *)x && 3 == 3))
+        ) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) q[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         status = delta_rod_ik(p, x + 3 * i, q + 3 * i);
         if (status > worst) worst = status;
@@ -451,6 +467,14 @@ int delta_rod_fk_batch(const delta_params *p, size_t n, const double *q, double 
     if (n == 0) return DELTA_OK;
     if (x == NULL) return DELTA_BAD_INPUT;
     if (q == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) x[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(x, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(x, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)x == (const void *)q && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) x[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -676,6 +700,16 @@ int delta_rod_jacobian_batch(const delta_params *p, size_t n, const double *q, c
             for (j = 0; j < 9; ++j) J[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
     }
+    if (overlap(J, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(J, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)J == (const void *)q && 9 == 3))
+        || (overlap(J, n * sizeof(double) * 9, x, n * sizeof(double) * 3)
+            && !((const void *)J == (const void *)x && 9 == 3))
+        ) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) J[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         status = delta_rod_jacobian(p, q + 3 * i, x + 3 * i, J + 9 * i);
         if (status > worst) worst = status;
@@ -855,6 +889,16 @@ int delta_rod_jacobian_inverse_batch(const delta_params *p, size_t n, const doub
     if (n == 0) return DELTA_OK;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) Jinv[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(Jinv, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(Jinv, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)Jinv == (const void *)q && 9 == 3))
+        || (overlap(Jinv, n * sizeof(double) * 9, x, n * sizeof(double) * 3)
+            && !((const void *)Jinv == (const void *)x && 9 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 9; ++j) Jinv[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -1088,6 +1132,16 @@ int delta_rod_singularity_measures_batch(const delta_params *p, size_t n, const 
     if (n == 0) return DELTA_OK;
     if (mu == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) mu[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(mu, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(mu, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)mu == (const void *)q && 3 == 3))
+        || (overlap(mu, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)mu == (const void *)x && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) mu[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -1397,6 +1451,18 @@ int delta_rod_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, 
     if (n == 0) return DELTA_OK;
     if (a == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) a[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(a, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(a, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)a == (const void *)q && 3 == 3))
+        || (overlap(a, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)a == (const void *)x && 3 == 3))
+        || (overlap(a, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)a == (const void *)qd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) a[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -1795,6 +1861,16 @@ int delta_rod_mass_matrix_batch(const delta_params *p, size_t n, const double *q
     if (n == 0) return DELTA_OK;
     if (M == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) M[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(M, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(M, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)M == (const void *)q && 9 == 3))
+        || (overlap(M, n * sizeof(double) * 9, x, n * sizeof(double) * 3)
+            && !((const void *)M == (const void *)x && 9 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 9; ++j) M[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -2253,6 +2329,18 @@ int delta_rod_coriolis_batch(const delta_params *p, size_t n, const double *q, c
     if (n == 0) return DELTA_OK;
     if (c == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) c[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(c, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(c, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)c == (const void *)q && 3 == 3))
+        || (overlap(c, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)c == (const void *)x && 3 == 3))
+        || (overlap(c, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)c == (const void *)qd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) c[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -2891,6 +2979,18 @@ int delta_rod_coriolis_matrix_batch(const delta_params *p, size_t n, const doubl
             for (j = 0; j < 9; ++j) C[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
     }
+    if (overlap(C, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(C, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)C == (const void *)q && 9 == 3))
+        || (overlap(C, n * sizeof(double) * 9, x, n * sizeof(double) * 3)
+            && !((const void *)C == (const void *)x && 9 == 3))
+        || (overlap(C, n * sizeof(double) * 9, qd, n * sizeof(double) * 3)
+            && !((const void *)C == (const void *)qd && 9 == 3))
+        ) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) C[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         status = delta_rod_coriolis_matrix(p, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
         if (status > worst) worst = status;
@@ -3111,6 +3211,16 @@ int delta_rod_gravity_batch(const delta_params *p, size_t n, const double *q, co
     if (n == 0) return DELTA_OK;
     if (g == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) g[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(g, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(g, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)g == (const void *)q && 3 == 3))
+        || (overlap(g, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)g == (const void *)x && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) g[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -3701,6 +3811,18 @@ int delta_rod_inverse_dynamics_batch(const delta_params *p, size_t n, const doub
     if (n == 0) return DELTA_OK;
     if (tau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) tau[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(tau, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(tau, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)tau == (const void *)q && 3 == 3))
+        || (overlap(tau, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)tau == (const void *)qd && 3 == 3))
+        || (overlap(tau, n * sizeof(double) * 3, qdd, n * sizeof(double) * 3)
+            && !((const void *)tau == (const void *)qdd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) tau[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -4592,6 +4714,18 @@ int delta_rod_forward_dynamics_batch(const delta_params *p, size_t n, const doub
             for (j = 0; j < 3; ++j) qdd[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
     }
+    if (overlap(qdd, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(qdd, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)qdd == (const void *)q && 3 == 3))
+        || (overlap(qdd, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)qdd == (const void *)qd && 3 == 3))
+        || (overlap(qdd, n * sizeof(double) * 3, tau, n * sizeof(double) * 3)
+            && !((const void *)qdd == (const void *)tau && 3 == 3))
+        ) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) qdd[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         status = delta_rod_forward_dynamics(p, q + 3 * i, qd + 3 * i, tau + 3 * i, qdd + 3 * i);
         if (status > worst) worst = status;
@@ -5080,6 +5214,18 @@ int delta_rod_forearm_force_batch(const delta_params *p, size_t n, const double 
     if (n == 0) return DELTA_OK;
     if (f == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) f[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(f, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(f, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)f == (const void *)q && 3 == 3))
+        || (overlap(f, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)f == (const void *)qd && 3 == 3))
+        || (overlap(f, n * sizeof(double) * 3, qdd, n * sizeof(double) * 3)
+            && !((const void *)f == (const void *)qdd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) f[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -5673,6 +5819,18 @@ int delta_rod_regressor_batch(const delta_params *p, size_t n, const double *q, 
     if (n == 0) return DELTA_OK;
     if (Y == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 12; ++j) Y[12 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(Y, n * sizeof(double) * 12, p, sizeof(*p))
+        || (overlap(Y, n * sizeof(double) * 12, q, n * sizeof(double) * 3)
+            && !((const void *)Y == (const void *)q && 12 == 3))
+        || (overlap(Y, n * sizeof(double) * 12, qd, n * sizeof(double) * 3)
+            && !((const void *)Y == (const void *)qd && 12 == 3))
+        || (overlap(Y, n * sizeof(double) * 12, qdd, n * sizeof(double) * 3)
+            && !((const void *)Y == (const void *)qdd && 12 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 12; ++j) Y[12 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -8070,6 +8228,18 @@ int delta_rod_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n
     if (n == 0) return DELTA_OK;
     if (dtau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 27; ++j) dtau[27 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(dtau, n * sizeof(double) * 27, p, sizeof(*p))
+        || (overlap(dtau, n * sizeof(double) * 27, q, n * sizeof(double) * 3)
+            && !((const void *)dtau == (const void *)q && 27 == 3))
+        || (overlap(dtau, n * sizeof(double) * 27, qd, n * sizeof(double) * 3)
+            && !((const void *)dtau == (const void *)qd && 27 == 3))
+        || (overlap(dtau, n * sizeof(double) * 27, qdd, n * sizeof(double) * 3)
+            && !((const void *)dtau == (const void *)qdd && 27 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 27; ++j) dtau[27 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -12452,6 +12622,18 @@ int delta_rod_forward_dynamics_derivatives_batch(const delta_params *p, size_t n
     if (n == 0) return DELTA_OK;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 27; ++j) dqdd[27 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(dqdd, n * sizeof(double) * 27, p, sizeof(*p))
+        || (overlap(dqdd, n * sizeof(double) * 27, q, n * sizeof(double) * 3)
+            && !((const void *)dqdd == (const void *)q && 27 == 3))
+        || (overlap(dqdd, n * sizeof(double) * 27, qd, n * sizeof(double) * 3)
+            && !((const void *)dqdd == (const void *)qd && 27 == 3))
+        || (overlap(dqdd, n * sizeof(double) * 27, tau, n * sizeof(double) * 3)
+            && !((const void *)dqdd == (const void *)tau && 27 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 27; ++j) dqdd[27 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;

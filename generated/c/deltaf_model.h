@@ -15,13 +15,22 @@
  *
  * Thresholds of the checks (dimensionless, independent of units and size):
  *   tol_singular = 0.0001: smallest accepted normalised singularity measure;
- *   tol_closure  = 0.0001: largest accepted |Phi_i(q, x)| / l_b^2.
+ *   tol_closure  = 0.0001: largest accepted |Phi_i(q, x)| / l_b^2;
+ *   tol_fold     = 1e-09: smallest accepted height of fk's plate above the
+ *                  plane of the sphere centres, over l_b;
+ *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
+ *                  kernel computes x = fk(q) itself;
+ *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix.
  *
  * Each kernel NAME has a batch form NAME_batch(p, n, ...) over n states
  * stored one after another (inputs and outputs of n times the sizes below);
  * it returns DELTA_OK if every state succeeded, else the largest status
  * code met, and the outputs of each failing state are NaN (all n of them
- * when an input pointer is NULL).
+ * when an input pointer is NULL).  A single call may overlap its input and
+ * output arrays in any way (the result is computed before it is stored).  In
+ * a batch the output array must not overlap an input array or *p, except
+ * that it may be exactly an input array of the same size per state (in
+ * place); any other overlap is DELTA_BAD_INPUT with all n outputs NaN.
  */
 #ifndef DELTAF_MODEL_H
 #define DELTAF_MODEL_H
