@@ -220,32 +220,44 @@ static int delta_ik_core(const double **arg, double **res) {
   if (res[1]!=0) res[1][0]=a00;
   if (res[1]!=0) res[1][1]=a07;
   if (res[1]!=0) res[1][2]=a03;
+  a01=9.9999999999999984e-15;
+  a17=(a01*a11);
+  a00=(a00-a17);
+  if (res[1]!=0) res[1][3]=a00;
+  a00=(a01*a19);
+  a07=(a07-a00);
+  if (res[1]!=0) res[1][4]=a07;
+  a01=(a01*a10);
+  a03=(a03-a01);
+  if (res[1]!=0) res[1][5]=a03;
   a03=9.9999999999999998e-13;
-  a07=-4.;
-  a07=(a07*a12);
-  a07=(a07*a09);
-  a03=(a03*a07);
+  a01=-4.;
+  a01=(a01*a12);
+  a01=(a01*a09);
+  a03=(a03*a01);
   a11=(a11+a03);
-  if (res[1]!=0) res[1][3]=a11;
+  if (res[1]!=0) res[1][6]=a11;
   a19=(a19+a03);
-  if (res[1]!=0) res[1][4]=a19;
+  if (res[1]!=0) res[1][7]=a19;
   a10=(a10+a03);
-  if (res[1]!=0) res[1][5]=a10;
+  if (res[1]!=0) res[1][8]=a10;
   return 0;
 }
 
 static int delta_ik_status(const double *chk) {
     /* A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable) */
     if (!all_at_least(chk + 0, 3, 0.0)) return DELTA_UNREACHABLE;
-    /* the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2 */
+    /* off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm */
     if (!all_at_least(chk + 3, 3, 0.0)) return DELTA_SINGULAR;
+    /* the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2 */
+    if (!all_at_least(chk + 6, 3, 0.0)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int delta_ik(const delta_params *p, const double x[3], double q[3]) {
     double pv[12];
     double out[3];
-    double chk[6];
+    double chk[9];
     const double *arg[2];
     double *res[2];
     int status;
@@ -415,7 +427,7 @@ static int delta_fk_core(const double **arg, double **res) {
   a08=(a08-a05);
   if (res[0]!=0) res[0][2]=a08;
   if (res[1]!=0) res[1][0]=a14;
-  a08=1.0000000000000001e-18;
+  a08=9.9999999999999984e-15;
   a08=(a08*a17);
   a14=(a14-a08);
   if (res[1]!=0) res[1][1]=a14;
@@ -3263,7 +3275,7 @@ static int delta_inverse_dynamics_core(const double **arg, double **res) {
   a00=(a00-a29);
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a39;
-  a00=1.0000000000000001e-18;
+  a00=9.9999999999999984e-15;
   a00=(a00*a44);
   a39=(a39-a00);
   if (res[1]!=0) res[1][1]=a39;
@@ -3778,7 +3790,7 @@ static int delta_forward_dynamics_core(const double **arg, double **res) {
   a56=(a56+a13);
   if (res[0]!=0) res[0][2]=a56;
   if (res[1]!=0) res[1][0]=a37;
-  a56=1.0000000000000001e-18;
+  a56=9.9999999999999984e-15;
   a56=(a56*a42);
   a37=(a37-a56);
   if (res[1]!=0) res[1][1]=a37;
@@ -4245,7 +4257,7 @@ static int delta_forearm_force_core(const double **arg, double **res) {
   a00=(a00*a02);
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a24;
-  a00=1.0000000000000001e-18;
+  a00=9.9999999999999984e-15;
   a00=(a00*a36);
   a24=(a24-a00);
   if (res[1]!=0) res[1][1]=a24;
@@ -4677,7 +4689,7 @@ static int delta_regressor_core(const double **arg, double **res) {
   a22=(-a22);
   if (res[0]!=0) res[0][8]=a22;
   if (res[1]!=0) res[1][0]=a31;
-  a22=1.0000000000000001e-18;
+  a22=9.9999999999999984e-15;
   a22=(a22*a36);
   a31=(a31-a22);
   if (res[1]!=0) res[1][1]=a31;
@@ -6712,7 +6724,7 @@ static int delta_inverse_dynamics_derivatives_core(const double **arg, double **
   a077=casadi_sq(a003);
   a083=(a083-a077);
   if (res[1]!=0) res[1][0]=a083;
-  a077=1.0000000000000001e-18;
+  a077=9.9999999999999984e-15;
   a077=(a077*a048);
   a077=(a083-a077);
   if (res[1]!=0) res[1][1]=a077;
@@ -9017,7 +9029,7 @@ static int delta_forward_dynamics_derivatives_core(const double **arg, double **
   a166=casadi_sq(a160);
   a005=(a005-a166);
   if (res[1]!=0) res[1][0]=a005;
-  a166=1.0000000000000001e-18;
+  a166=9.9999999999999984e-15;
   a166=(a166*a042);
   a166=(a005-a166);
   if (res[1]!=0) res[1][1]=a166;

@@ -220,32 +220,44 @@ static int delta_rod_ik_core(const double **arg, double **res) {
   if (res[1]!=0) res[1][0]=a00;
   if (res[1]!=0) res[1][1]=a07;
   if (res[1]!=0) res[1][2]=a03;
+  a01=9.9999999999999984e-15;
+  a17=(a01*a11);
+  a00=(a00-a17);
+  if (res[1]!=0) res[1][3]=a00;
+  a00=(a01*a19);
+  a07=(a07-a00);
+  if (res[1]!=0) res[1][4]=a07;
+  a01=(a01*a10);
+  a03=(a03-a01);
+  if (res[1]!=0) res[1][5]=a03;
   a03=9.9999999999999998e-13;
-  a07=-4.;
-  a07=(a07*a12);
-  a07=(a07*a09);
-  a03=(a03*a07);
+  a01=-4.;
+  a01=(a01*a12);
+  a01=(a01*a09);
+  a03=(a03*a01);
   a11=(a11+a03);
-  if (res[1]!=0) res[1][3]=a11;
+  if (res[1]!=0) res[1][6]=a11;
   a19=(a19+a03);
-  if (res[1]!=0) res[1][4]=a19;
+  if (res[1]!=0) res[1][7]=a19;
   a10=(a10+a03);
-  if (res[1]!=0) res[1][5]=a10;
+  if (res[1]!=0) res[1][8]=a10;
   return 0;
 }
 
 static int delta_rod_ik_status(const double *chk) {
     /* A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable) */
     if (!all_at_least(chk + 0, 3, 0.0)) return DELTA_UNREACHABLE;
-    /* the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2 */
+    /* off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm */
     if (!all_at_least(chk + 3, 3, 0.0)) return DELTA_SINGULAR;
+    /* the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2 */
+    if (!all_at_least(chk + 6, 3, 0.0)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int delta_rod_ik(const delta_params *p, const double x[3], double q[3]) {
     double pv[12];
     double out[3];
-    double chk[6];
+    double chk[9];
     const double *arg[2];
     double *res[2];
     int status;
@@ -415,7 +427,7 @@ static int delta_rod_fk_core(const double **arg, double **res) {
   a08=(a08-a05);
   if (res[0]!=0) res[0][2]=a08;
   if (res[1]!=0) res[1][0]=a14;
-  a08=1.0000000000000001e-18;
+  a08=9.9999999999999984e-15;
   a08=(a08*a17);
   a14=(a14-a08);
   if (res[1]!=0) res[1][1]=a14;
@@ -3747,7 +3759,7 @@ static int delta_rod_inverse_dynamics_core(const double **arg, double **res) {
   a02=(a02-a56);
   if (res[0]!=0) res[0][2]=a02;
   if (res[1]!=0) res[1][0]=a33;
-  a02=1.0000000000000001e-18;
+  a02=9.9999999999999984e-15;
   a02=(a02*a46);
   a33=(a33-a02);
   if (res[1]!=0) res[1][1]=a33;
@@ -4608,7 +4620,7 @@ static int delta_rod_forward_dynamics_core(const double **arg, double **res) {
   a45=(a45+a07);
   if (res[0]!=0) res[0][2]=a45;
   if (res[1]!=0) res[1][0]=a35;
-  a45=1.0000000000000001e-18;
+  a45=9.9999999999999984e-15;
   a45=(a45*a47);
   a35=(a35-a45);
   if (res[1]!=0) res[1][1]=a35;
@@ -5150,7 +5162,7 @@ static int delta_rod_forearm_force_core(const double **arg, double **res) {
   a00=(a00*a02);
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a25;
-  a00=1.0000000000000001e-18;
+  a00=9.9999999999999984e-15;
   a00=(a00*a38);
   a25=(a25-a00);
   if (res[1]!=0) res[1][1]=a25;
@@ -5755,7 +5767,7 @@ static int delta_rod_regressor_core(const double **arg, double **res) {
   a23=(-a23);
   if (res[0]!=0) res[0][11]=a23;
   if (res[1]!=0) res[1][0]=a33;
-  a23=1.0000000000000001e-18;
+  a23=9.9999999999999984e-15;
   a23=(a23*a38);
   a33=(a33-a23);
   if (res[1]!=0) res[1][1]=a33;
@@ -8125,7 +8137,7 @@ static int delta_rod_inverse_dynamics_derivatives_core(const double **arg, doubl
   a194=casadi_sq(a003);
   a107=(a107-a194);
   if (res[1]!=0) res[1][0]=a107;
-  a194=1.0000000000000001e-18;
+  a194=9.9999999999999984e-15;
   a194=(a194*a047);
   a194=(a107-a194);
   if (res[1]!=0) res[1][1]=a194;
@@ -12224,7 +12236,7 @@ static int delta_rod_forward_dynamics_derivatives_core(const double **arg, doubl
   a225=casadi_sq(a186);
   a283=(a283-a225);
   if (res[1]!=0) res[1][0]=a283;
-  a225=1.0000000000000001e-18;
+  a225=9.9999999999999984e-15;
   a225=(a225*a129);
   a225=(a283-a225);
   if (res[1]!=0) res[1][1]=a225;

@@ -16,8 +16,9 @@
  * Thresholds of the checks (dimensionless, independent of units and size):
  *   tol_singular = 0.0001: smallest accepted normalised singularity measure;
  *   tol_closure  = 0.0001: largest accepted |Phi_i(q, x)| / l_b^2;
- *   tol_fold     = 1e-09: smallest accepted height of fk's plate above the
+ *   tol_fold     = 1e-07: smallest accepted height of fk's plate above the
  *                  plane of the sphere centres, over l_b;
+ *   tol_reach    = 1e-07: smallest accepted sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) of ik;
  *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
  *                  kernel computes x = fk(q) itself;
  *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix.
@@ -50,6 +51,7 @@ extern "C" {
  *   out q     [3] rad: joint angles, elbows out
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);
+ *   DELTA_SINGULAR unless off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm;
  *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */

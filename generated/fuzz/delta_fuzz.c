@@ -10,7 +10,10 @@
  *
  * The contract checked on every call (abort() on violation): the status is one
  * of the four codes; DELTA_OK comes with finite outputs only; any other code
- * with NaN outputs only.
+ * with NaN outputs only; a double result with DELTA_OK is within a normwise
+ * relative error of 1e-6 of the same kernel evaluated in long double
+ * (delta_fuzz_truth.h, which also holds the states bisected towards the FK
+ * and reach limits).
  */
 #include <math.h>
 #include <stdint.h>
@@ -47,6 +50,8 @@ static double take_scaled(reader *r, double scale) {
     double u = (double)take_byte(r) * 256.0 + (double)take_byte(r);
     return scale * (2.0 * u / 65535.0 - 1.0);
 }
+
+#include "delta_fuzz_truth.h"
 
 #ifdef DELTA_FUZZ_MAIN
 #include <stdio.h>
@@ -180,6 +185,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     make_params(&r, (mode & 1u) != 0, &p);
     make_states(&r, (mode & 2u) != 0, &p, q, x, qd, qdd, tau);
     if ((mode & 7u) == 4u) make_type2(&r, &p, q, x);
+    if ((mode & 0x19u) == 0x08u) make_fk_limit(&r, &p, q, x);
+    if ((mode & 0x19u) == 0x10u) make_reach_limit(&r, &p, q, x);
     to_float_params(&p, &pf);
     for (k = 0; k < POOL; ++k) {
         qf[k] = (float)q[k];
@@ -190,66 +197,82 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     }
     status = delta_ik(&p, x, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_ik(&p, x, out);
     status = delta_ik_batch(&p, 2, x, out);
     check_batch(status, out, 3);
     status = delta_fk(&p, q, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_fk(&p, q, out);
     status = delta_fk_batch(&p, 2, q, out);
     check_batch(status, out, 3);
     status = delta_jacobian(&p, q, x, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_jacobian(&p, q, x, out);
     status = delta_jacobian_batch(&p, 2, q, x, out);
     check_batch(status, out, 9);
     status = delta_jacobian_inverse(&p, q, x, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_jacobian_inverse(&p, q, x, out);
     status = delta_jacobian_inverse_batch(&p, 2, q, x, out);
     check_batch(status, out, 9);
     status = delta_singularity_measures(&p, q, x, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_singularity_measures(&p, q, x, out);
     status = delta_singularity_measures_batch(&p, 2, q, x, out);
     check_batch(status, out, 3);
     status = delta_jdot_qdot(&p, q, x, qd, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_jdot_qdot(&p, q, x, qd, out);
     status = delta_jdot_qdot_batch(&p, 2, q, x, qd, out);
     check_batch(status, out, 3);
     status = delta_mass_matrix(&p, q, x, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_mass_matrix(&p, q, x, out);
     status = delta_mass_matrix_batch(&p, 2, q, x, out);
     check_batch(status, out, 9);
     status = delta_coriolis(&p, q, x, qd, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_coriolis(&p, q, x, qd, out);
     status = delta_coriolis_batch(&p, 2, q, x, qd, out);
     check_batch(status, out, 3);
     status = delta_coriolis_matrix(&p, q, x, qd, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_coriolis_matrix(&p, q, x, qd, out);
     status = delta_coriolis_matrix_batch(&p, 2, q, x, qd, out);
     check_batch(status, out, 9);
     status = delta_gravity(&p, q, x, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_gravity(&p, q, x, out);
     status = delta_gravity_batch(&p, 2, q, x, out);
     check_batch(status, out, 3);
     status = delta_inverse_dynamics(&p, q, qd, qdd, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_inverse_dynamics(&p, q, qd, qdd, out);
     status = delta_inverse_dynamics_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 3);
     status = delta_forward_dynamics(&p, q, qd, tau, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_forward_dynamics(&p, q, qd, tau, out);
     status = delta_forward_dynamics_batch(&p, 2, q, qd, tau, out);
     check_batch(status, out, 3);
     status = delta_forearm_force(&p, q, qd, qdd, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_forearm_force(&p, q, qd, qdd, out);
     status = delta_forearm_force_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 3);
     status = delta_regressor(&p, q, qd, qdd, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_regressor(&p, q, qd, qdd, out);
     status = delta_regressor_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 9);
     status = delta_inverse_dynamics_derivatives(&p, q, qd, qdd, out);
     check_outputs(status, out, 27);
+    if (status == DELTA_OK) accurate_delta_inverse_dynamics_derivatives(&p, q, qd, qdd, out);
     status = delta_inverse_dynamics_derivatives_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 27);
     status = delta_forward_dynamics_derivatives(&p, q, qd, tau, out);
     check_outputs(status, out, 27);
+    if (status == DELTA_OK) accurate_delta_forward_dynamics_derivatives(&p, q, qd, tau, out);
     status = delta_forward_dynamics_derivatives_batch(&p, 2, q, qd, tau, out);
     check_batch(status, out, 27);
     status = deltaf_ik(&pf, xf, outf);
@@ -318,66 +341,82 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     check_batch_f(status, outf, 27);
     status = delta_rod_ik(&p, x, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_ik(&p, x, out);
     status = delta_rod_ik_batch(&p, 2, x, out);
     check_batch(status, out, 3);
     status = delta_rod_fk(&p, q, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_fk(&p, q, out);
     status = delta_rod_fk_batch(&p, 2, q, out);
     check_batch(status, out, 3);
     status = delta_rod_jacobian(&p, q, x, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_rod_jacobian(&p, q, x, out);
     status = delta_rod_jacobian_batch(&p, 2, q, x, out);
     check_batch(status, out, 9);
     status = delta_rod_jacobian_inverse(&p, q, x, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_rod_jacobian_inverse(&p, q, x, out);
     status = delta_rod_jacobian_inverse_batch(&p, 2, q, x, out);
     check_batch(status, out, 9);
     status = delta_rod_singularity_measures(&p, q, x, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_singularity_measures(&p, q, x, out);
     status = delta_rod_singularity_measures_batch(&p, 2, q, x, out);
     check_batch(status, out, 3);
     status = delta_rod_jdot_qdot(&p, q, x, qd, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_jdot_qdot(&p, q, x, qd, out);
     status = delta_rod_jdot_qdot_batch(&p, 2, q, x, qd, out);
     check_batch(status, out, 3);
     status = delta_rod_mass_matrix(&p, q, x, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_rod_mass_matrix(&p, q, x, out);
     status = delta_rod_mass_matrix_batch(&p, 2, q, x, out);
     check_batch(status, out, 9);
     status = delta_rod_coriolis(&p, q, x, qd, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_coriolis(&p, q, x, qd, out);
     status = delta_rod_coriolis_batch(&p, 2, q, x, qd, out);
     check_batch(status, out, 3);
     status = delta_rod_coriolis_matrix(&p, q, x, qd, out);
     check_outputs(status, out, 9);
+    if (status == DELTA_OK) accurate_delta_rod_coriolis_matrix(&p, q, x, qd, out);
     status = delta_rod_coriolis_matrix_batch(&p, 2, q, x, qd, out);
     check_batch(status, out, 9);
     status = delta_rod_gravity(&p, q, x, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_gravity(&p, q, x, out);
     status = delta_rod_gravity_batch(&p, 2, q, x, out);
     check_batch(status, out, 3);
     status = delta_rod_inverse_dynamics(&p, q, qd, qdd, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_inverse_dynamics(&p, q, qd, qdd, out);
     status = delta_rod_inverse_dynamics_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 3);
     status = delta_rod_forward_dynamics(&p, q, qd, tau, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_forward_dynamics(&p, q, qd, tau, out);
     status = delta_rod_forward_dynamics_batch(&p, 2, q, qd, tau, out);
     check_batch(status, out, 3);
     status = delta_rod_forearm_force(&p, q, qd, qdd, out);
     check_outputs(status, out, 3);
+    if (status == DELTA_OK) accurate_delta_rod_forearm_force(&p, q, qd, qdd, out);
     status = delta_rod_forearm_force_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 3);
     status = delta_rod_regressor(&p, q, qd, qdd, out);
     check_outputs(status, out, 12);
+    if (status == DELTA_OK) accurate_delta_rod_regressor(&p, q, qd, qdd, out);
     status = delta_rod_regressor_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 12);
     status = delta_rod_inverse_dynamics_derivatives(&p, q, qd, qdd, out);
     check_outputs(status, out, 27);
+    if (status == DELTA_OK) accurate_delta_rod_inverse_dynamics_derivatives(&p, q, qd, qdd, out);
     status = delta_rod_inverse_dynamics_derivatives_batch(&p, 2, q, qd, qdd, out);
     check_batch(status, out, 27);
     status = delta_rod_forward_dynamics_derivatives(&p, q, qd, tau, out);
     check_outputs(status, out, 27);
+    if (status == DELTA_OK) accurate_delta_rod_forward_dynamics_derivatives(&p, q, qd, tau, out);
     status = delta_rod_forward_dynamics_derivatives_batch(&p, 2, q, qd, tau, out);
     check_batch(status, out, 27);
     return 0;
@@ -401,6 +440,7 @@ int main(int argc, char **argv) {
     }
     printf("calls by status: ok=%ld unreachable=%ld singular=%ld bad_input=%ld\n",
            seen[0], seen[1], seen[2], seen[3]);
+    printf("double results checked against long double: accurate=%ld\n", accuracy_checked);
     return 0;
 }
 #endif

@@ -170,8 +170,40 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
     return written, kernels
 
 
+def to_long_double(body: str) -> str:
+    """A double body as long double: the type, the math functions (sinl, ...),
+    L-suffixed literals and the helpers renamed ld_casadi_*."""
+    body = body.replace("double", "long double")
+    body = re.sub(r"\b(" + "|".join(_MATH) + r")\(", r"\1l(", body)
+    body = re.sub(r"\bcasadi_", "ld_casadi_", body)
+    return _LITERAL.sub(r"\1L", body)
+
+
+@dataclass(frozen=True)
+class _TruthKernel:
+    spec: KernelSpec
+    api_name: str
+    c_name: str
+    ld_body: str
+    n_checks: int
+
+
+def emit_fuzz_truth(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path
+                    ) -> list[Path]:
+    """Write ``delta_fuzz_truth.h``: the long-double cores of every double kernel and
+    the near-singular state families of the fuzz target."""
+    kernels = [_TruthKernel(k.spec, k.api_name, k.c_name, to_long_double(k.body), k.n_checks)
+               for v, ks in variants if v.real == "double" for k in ks]
+    helpers = sorted({h for k in kernels for h in _HELPERS if "ld_" + h + "(" in k.ld_body})
+    path = out_dir / "delta_fuzz_truth.h"
+    path.write_text(render("c_fuzz_truth.h.j2", dict(kernels=kernels, ld_helpers=helpers)),
+                    encoding="utf-8")
+    return [path]
+
+
 def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path) -> list[Path]:
-    """Write ``delta_fuzz.c``: a libFuzzer target over every kernel of every C variant."""
+    """Write ``delta_fuzz.c``: a libFuzzer target over every kernel of every C variant
+    (and ``delta_fuzz_truth.h``, which it includes)."""
     ports = sorted({port.name for _, ks in variants for k in ks for port in k.spec.inputs[1:]},
                    key=lambda n: (n not in ("q", "x"), n))
     widest_in = max(port.size for _, ks in variants for k in ks for port in k.spec.inputs[1:])
@@ -180,7 +212,7 @@ def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Pat
                ports=ports, pool=2 * widest_in, out_size=2 * widest_out)
     path = out_dir / "delta_fuzz.c"
     path.write_text(render("c_fuzz.c.j2", ctx), encoding="utf-8")
-    return [path]
+    return [path] + emit_fuzz_truth(variants, out_dir)
 
 
 @dataclass(frozen=True)

@@ -25,11 +25,12 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
     (angle-addition formula):  sin q rho^2 = -A C + B w,  cos q rho^2 = -B C - A w,
     w = sqrt(A^2 + B^2 - C^2).  No tan(q/2) form, so no 0/0 where C = B
     (the singularity Codourey warns about in section 2).
-    Returns q (3,) and the checks: real root (UNREACHABLE), plate point off the
-    motor axis A = B = 0 (SINGULAR).
+    Returns q (3,) and the checks: real root (UNREACHABLE), the roots not within
+    tol_reach of merging (SINGULAR: q would carry ~ 2 eps rho / w), plate point
+    off the motor axis A = B = 0 (SINGULAR).
     """
     p = PARAMS
-    q, disc, axis = [], [], []
+    q, disc, margin, axis = [], [], [], []
     for i in range(3):
         a, b, c = (prog.define(f"ik_{n}{i}", e)
                    for n, e in zip("abc", constraints.trig_coefficients(i, x)))
@@ -42,10 +43,14 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
         # the sum exact), and 1 elsewhere, so -pi alone becomes pi.
         q.append(prog.define(f"ik_q{i}", raw + 2 * sp.pi * (1 - sp.sign(raw + sp.pi))))
         disc.append(d)
+        margin.append(d - TOL.reach ** 2 * rho2)
         axis.append(rho2 - TOL.singular ** 2 * 4 * p.l_a ** 2 * p.l_b ** 2)
     checks = [
         Check("reach", tuple(disc), 0.0, UNREACHABLE,
               "A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable)"),
+        Check("reach_limit", tuple(margin), 0.0, SINGULAR,
+              "off the reach limit, where the two roots merge (a type-1 singularity): "
+              "sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm"),
         Check("motor_axis", tuple(axis), 0.0, SINGULAR,
               "the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2)"
               " >= tol_singular^2"),

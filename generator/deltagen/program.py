@@ -115,6 +115,7 @@ class ToleranceSymbols:
     singular: sp.Symbol = sp.Symbol("tol_singular", positive=True)
     closure: sp.Symbol = sp.Symbol("tol_closure", positive=True)
     fold: sp.Symbol = sp.Symbol("tol_fold", positive=True)
+    reach: sp.Symbol = sp.Symbol("tol_reach", positive=True)
     parallel_fk: sp.Symbol = sp.Symbol("tol_parallel_fk", positive=True)
     definite: sp.Symbol = sp.Symbol("tol_definite", positive=True)
 
@@ -139,8 +140,15 @@ class Tolerances:
     fold: smallest accepted height of fk's plate above the plane of the sphere
     centres, sqrt(h^2) / l_b.  There the two assembly modes merge; h^2 = l_b^2 -
     |o|^2 is a difference of numbers ~ l_b^2, so x carries an error
-    ~ eps l_b^2 / h = eps l_b / (h / l_b) along the plane's normal: 2e-7 l_b
-    at 1e-9.
+    ~ eps l_b^2 / h = eps l_b / (h / l_b) along the plane's normal: 2e-9 l_b
+    at 1e-7.  As for ``reach``, it must exceed sqrt(4 eps) = 3e-8 so that a
+    computed h^2 > 0 never stands for a true h^2 < 0 (spheres that do not meet).
+    reach: smallest accepted w / rho of ik, w = sqrt(A^2 + B^2 - C^2), rho =
+    sqrt(A^2 + B^2): at the reach limit (a type-1 singularity) the elbow-out and
+    elbow-in roots merge, and A^2 + B^2 - C^2, a difference of numbers ~ rho^2,
+    carries an error ~ 4 eps rho^2, so q carries ~ 2 eps rho / w: 4e-9 rad at
+    1e-7.  The bound must also exceed sqrt(4 eps) = 3e-8, or a computed
+    A^2 + B^2 - C^2 >= 0 could stand for a true negative (no root at all).
     parallel_fk: smallest accepted type-2 measure of a kernel that computes x =
     fk(q) itself.  fk's error along the normal, ~ eps l_b / mu_2, moves the
     smallest singular value of S (~ mu_2 l_b) by a relative eps / mu_2^2, and
@@ -154,11 +162,13 @@ class Tolerances:
 
     singular: float = 1e-6
     closure: float = 1e-6
-    fold: float = 1e-9
+    fold: float = 1e-7
+    reach: float = 1e-7
     parallel_fk: float = 1e-4
     definite: float = 1e-12
 
     def bindings(self) -> dict[sp.Symbol, float]:
         """Values for the symbols of ``TOL``."""
         return {TOL.singular: self.singular, TOL.closure: self.closure, TOL.fold: self.fold,
-                TOL.parallel_fk: self.parallel_fk, TOL.definite: self.definite}
+                TOL.reach: self.reach, TOL.parallel_fk: self.parallel_fk,
+                TOL.definite: self.definite}
