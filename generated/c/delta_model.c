@@ -8,6 +8,7 @@
  */
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #include "delta_model.h"
 
@@ -77,6 +78,13 @@ static int load_params(const delta_params *p, double pv[12]) {
     /* i_motor > 0 or m_arm > 0 or m_elbow > 0: the arm inertia about each motor axis is positive, so the mass matrix is positive definite */
     if (!(p->i_motor > 0 || p->m_arm > 0 || p->m_elbow > 0)) return DELTA_BAD_INPUT;
     return DELTA_OK;
+}
+
+/* 1 if the na bytes at a and the nb bytes at b share a byte (compared as integers:
+ * the arrays may belong to different objects). */
+static int overlap(const void *a, size_t na, const void *b, size_t nb) {
+    uintptr_t a0 = (uintptr_t)a, b0 = (uintptr_t)b;
+    return na > 0 && nb > 0 && a0 < b0 + nb && b0 < a0 + na;
 }
 
 /* Write the result, or NaN everywhere when status is not DELTA_OK. */
@@ -212,32 +220,44 @@ static int delta_ik_core(const double **arg, double **res) {
   if (res[1]!=0) res[1][0]=a00;
   if (res[1]!=0) res[1][1]=a07;
   if (res[1]!=0) res[1][2]=a03;
+  a01=9.9999999999999984e-15;
+  a17=(a01*a11);
+  a00=(a00-a17);
+  if (res[1]!=0) res[1][3]=a00;
+  a00=(a01*a19);
+  a07=(a07-a00);
+  if (res[1]!=0) res[1][4]=a07;
+  a01=(a01*a10);
+  a03=(a03-a01);
+  if (res[1]!=0) res[1][5]=a03;
   a03=9.9999999999999998e-13;
-  a07=-4.;
-  a07=(a07*a12);
-  a07=(a07*a09);
-  a03=(a03*a07);
+  a01=-4.;
+  a01=(a01*a12);
+  a01=(a01*a09);
+  a03=(a03*a01);
   a11=(a11+a03);
-  if (res[1]!=0) res[1][3]=a11;
+  if (res[1]!=0) res[1][6]=a11;
   a19=(a19+a03);
-  if (res[1]!=0) res[1][4]=a19;
+  if (res[1]!=0) res[1][7]=a19;
   a10=(a10+a03);
-  if (res[1]!=0) res[1][5]=a10;
+  if (res[1]!=0) res[1][8]=a10;
   return 0;
 }
 
 static int delta_ik_status(const double *chk) {
     /* A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable) */
     if (!all_at_least(chk + 0, 3, 0.0)) return DELTA_UNREACHABLE;
-    /* the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2 */
+    /* off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm */
     if (!all_at_least(chk + 3, 3, 0.0)) return DELTA_SINGULAR;
+    /* the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2 */
+    if (!all_at_least(chk + 6, 3, 0.0)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int delta_ik(const delta_params *p, const double x[3], double q[3]) {
     double pv[12];
     double out[3];
-    double chk[6];
+    double chk[9];
     const double *arg[2];
     double *res[2];
     int status;
@@ -264,6 +284,14 @@ int delta_ik_batch(const delta_params *p, size_t n, const double *x, double *q) 
     if (n == 0) return DELTA_OK;
     if (q == NULL) return DELTA_BAD_INPUT;
     if (x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) q[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(q, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(q, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)q == (const void *)x && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) q[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -399,7 +427,7 @@ static int delta_fk_core(const double **arg, double **res) {
   a08=(a08-a05);
   if (res[0]!=0) res[0][2]=a08;
   if (res[1]!=0) res[1][0]=a14;
-  a08=1.0000000000000001e-18;
+  a08=9.9999999999999984e-15;
   a08=(a08*a17);
   a14=(a14-a08);
   if (res[1]!=0) res[1][1]=a14;
@@ -451,6 +479,14 @@ int delta_fk_batch(const delta_params *p, size_t n, const double *q, double *x) 
     if (n == 0) return DELTA_OK;
     if (x == NULL) return DELTA_BAD_INPUT;
     if (q == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) x[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(x, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(x, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)x == (const void *)q && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) x[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -676,6 +712,16 @@ int delta_jacobian_batch(const delta_params *p, size_t n, const double *q, const
             for (j = 0; j < 9; ++j) J[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
     }
+    if (overlap(J, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(J, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)J == (const void *)q && 9 == 3))
+        || (overlap(J, n * sizeof(double) * 9, x, n * sizeof(double) * 3)
+            && !((const void *)J == (const void *)x && 9 == 3))
+        ) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) J[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         status = delta_jacobian(p, q + 3 * i, x + 3 * i, J + 9 * i);
         if (status > worst) worst = status;
@@ -855,6 +901,16 @@ int delta_jacobian_inverse_batch(const delta_params *p, size_t n, const double *
     if (n == 0) return DELTA_OK;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) Jinv[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(Jinv, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(Jinv, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)Jinv == (const void *)q && 9 == 3))
+        || (overlap(Jinv, n * sizeof(double) * 9, x, n * sizeof(double) * 3)
+            && !((const void *)Jinv == (const void *)x && 9 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 9; ++j) Jinv[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -1088,6 +1144,16 @@ int delta_singularity_measures_batch(const delta_params *p, size_t n, const doub
     if (n == 0) return DELTA_OK;
     if (mu == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) mu[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(mu, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(mu, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)mu == (const void *)q && 3 == 3))
+        || (overlap(mu, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)mu == (const void *)x && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) mu[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -1397,6 +1463,18 @@ int delta_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, cons
     if (n == 0) return DELTA_OK;
     if (a == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) a[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(a, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(a, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)a == (const void *)q && 3 == 3))
+        || (overlap(a, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)a == (const void *)x && 3 == 3))
+        || (overlap(a, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)a == (const void *)qd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) a[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -1714,6 +1792,16 @@ int delta_mass_matrix_batch(const delta_params *p, size_t n, const double *q, co
     if (n == 0) return DELTA_OK;
     if (M == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) M[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(M, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(M, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)M == (const void *)q && 9 == 3))
+        || (overlap(M, n * sizeof(double) * 9, x, n * sizeof(double) * 3)
+            && !((const void *)M == (const void *)x && 9 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 9; ++j) M[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -2067,6 +2155,18 @@ int delta_coriolis_batch(const delta_params *p, size_t n, const double *q, const
     if (n == 0) return DELTA_OK;
     if (c == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) c[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(c, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(c, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)c == (const void *)q && 3 == 3))
+        || (overlap(c, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)c == (const void *)x && 3 == 3))
+        || (overlap(c, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)c == (const void *)qd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) c[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -2547,6 +2647,18 @@ int delta_coriolis_matrix_batch(const delta_params *p, size_t n, const double *q
             for (j = 0; j < 9; ++j) C[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
     }
+    if (overlap(C, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(C, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)C == (const void *)q && 9 == 3))
+        || (overlap(C, n * sizeof(double) * 9, x, n * sizeof(double) * 3)
+            && !((const void *)C == (const void *)x && 9 == 3))
+        || (overlap(C, n * sizeof(double) * 9, qd, n * sizeof(double) * 3)
+            && !((const void *)C == (const void *)qd && 9 == 3))
+        ) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) C[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         status = delta_coriolis_matrix(p, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
         if (status > worst) worst = status;
@@ -2768,6 +2880,16 @@ int delta_gravity_batch(const delta_params *p, size_t n, const double *q, const 
     if (n == 0) return DELTA_OK;
     if (g == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) g[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(g, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(g, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)g == (const void *)q && 3 == 3))
+        || (overlap(g, n * sizeof(double) * 3, x, n * sizeof(double) * 3)
+            && !((const void *)g == (const void *)x && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) g[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -3153,7 +3275,7 @@ static int delta_inverse_dynamics_core(const double **arg, double **res) {
   a00=(a00-a29);
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a39;
-  a00=1.0000000000000001e-18;
+  a00=9.9999999999999984e-15;
   a00=(a00*a44);
   a39=(a39-a00);
   if (res[1]!=0) res[1][1]=a39;
@@ -3217,6 +3339,18 @@ int delta_inverse_dynamics_batch(const delta_params *p, size_t n, const double *
     if (n == 0) return DELTA_OK;
     if (tau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) tau[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(tau, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(tau, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)tau == (const void *)q && 3 == 3))
+        || (overlap(tau, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)tau == (const void *)qd && 3 == 3))
+        || (overlap(tau, n * sizeof(double) * 3, qdd, n * sizeof(double) * 3)
+            && !((const void *)tau == (const void *)qdd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) tau[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -3656,7 +3790,7 @@ static int delta_forward_dynamics_core(const double **arg, double **res) {
   a56=(a56+a13);
   if (res[0]!=0) res[0][2]=a56;
   if (res[1]!=0) res[1][0]=a37;
-  a56=1.0000000000000001e-18;
+  a56=9.9999999999999984e-15;
   a56=(a56*a42);
   a37=(a37-a56);
   if (res[1]!=0) res[1][1]=a37;
@@ -3752,6 +3886,18 @@ int delta_forward_dynamics_batch(const delta_params *p, size_t n, const double *
     if (n == 0) return DELTA_OK;
     if (qdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) qdd[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(qdd, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(qdd, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)qdd == (const void *)q && 3 == 3))
+        || (overlap(qdd, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)qdd == (const void *)qd && 3 == 3))
+        || (overlap(qdd, n * sizeof(double) * 3, tau, n * sizeof(double) * 3)
+            && !((const void *)qdd == (const void *)tau && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) qdd[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -4111,7 +4257,7 @@ static int delta_forearm_force_core(const double **arg, double **res) {
   a00=(a00*a02);
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a24;
-  a00=1.0000000000000001e-18;
+  a00=9.9999999999999984e-15;
   a00=(a00*a36);
   a24=(a24-a00);
   if (res[1]!=0) res[1][1]=a24;
@@ -4175,6 +4321,18 @@ int delta_forearm_force_batch(const delta_params *p, size_t n, const double *q, 
     if (n == 0) return DELTA_OK;
     if (f == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) f[3 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(f, n * sizeof(double) * 3, p, sizeof(*p))
+        || (overlap(f, n * sizeof(double) * 3, q, n * sizeof(double) * 3)
+            && !((const void *)f == (const void *)q && 3 == 3))
+        || (overlap(f, n * sizeof(double) * 3, qd, n * sizeof(double) * 3)
+            && !((const void *)f == (const void *)qd && 3 == 3))
+        || (overlap(f, n * sizeof(double) * 3, qdd, n * sizeof(double) * 3)
+            && !((const void *)f == (const void *)qdd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) f[3 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -4531,7 +4689,7 @@ static int delta_regressor_core(const double **arg, double **res) {
   a22=(-a22);
   if (res[0]!=0) res[0][8]=a22;
   if (res[1]!=0) res[1][0]=a31;
-  a22=1.0000000000000001e-18;
+  a22=9.9999999999999984e-15;
   a22=(a22*a36);
   a31=(a31-a22);
   if (res[1]!=0) res[1][1]=a31;
@@ -4595,6 +4753,18 @@ int delta_regressor_batch(const delta_params *p, size_t n, const double *q, cons
     if (n == 0) return DELTA_OK;
     if (Y == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) Y[9 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(Y, n * sizeof(double) * 9, p, sizeof(*p))
+        || (overlap(Y, n * sizeof(double) * 9, q, n * sizeof(double) * 3)
+            && !((const void *)Y == (const void *)q && 9 == 3))
+        || (overlap(Y, n * sizeof(double) * 9, qd, n * sizeof(double) * 3)
+            && !((const void *)Y == (const void *)qd && 9 == 3))
+        || (overlap(Y, n * sizeof(double) * 9, qdd, n * sizeof(double) * 3)
+            && !((const void *)Y == (const void *)qdd && 9 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 9; ++j) Y[9 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -6554,7 +6724,7 @@ static int delta_inverse_dynamics_derivatives_core(const double **arg, double **
   a077=casadi_sq(a003);
   a083=(a083-a077);
   if (res[1]!=0) res[1][0]=a083;
-  a077=1.0000000000000001e-18;
+  a077=9.9999999999999984e-15;
   a077=(a077*a048);
   a077=(a083-a077);
   if (res[1]!=0) res[1][1]=a077;
@@ -6657,6 +6827,18 @@ int delta_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n, co
     if (n == 0) return DELTA_OK;
     if (dtau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 27; ++j) dtau[27 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(dtau, n * sizeof(double) * 27, p, sizeof(*p))
+        || (overlap(dtau, n * sizeof(double) * 27, q, n * sizeof(double) * 3)
+            && !((const void *)dtau == (const void *)q && 27 == 3))
+        || (overlap(dtau, n * sizeof(double) * 27, qd, n * sizeof(double) * 3)
+            && !((const void *)dtau == (const void *)qd && 27 == 3))
+        || (overlap(dtau, n * sizeof(double) * 27, qdd, n * sizeof(double) * 3)
+            && !((const void *)dtau == (const void *)qdd && 27 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 27; ++j) dtau[27 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;
@@ -8847,7 +9029,7 @@ static int delta_forward_dynamics_derivatives_core(const double **arg, double **
   a166=casadi_sq(a160);
   a005=(a005-a166);
   if (res[1]!=0) res[1][0]=a005;
-  a166=1.0000000000000001e-18;
+  a166=9.9999999999999984e-15;
   a166=(a166*a042);
   a166=(a005-a166);
   if (res[1]!=0) res[1][1]=a166;
@@ -9072,6 +9254,18 @@ int delta_forward_dynamics_derivatives_batch(const delta_params *p, size_t n, co
     if (n == 0) return DELTA_OK;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 27; ++j) dqdd[27 * i + (size_t)j] = (double)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(dqdd, n * sizeof(double) * 27, p, sizeof(*p))
+        || (overlap(dqdd, n * sizeof(double) * 27, q, n * sizeof(double) * 3)
+            && !((const void *)dqdd == (const void *)q && 27 == 3))
+        || (overlap(dqdd, n * sizeof(double) * 27, qd, n * sizeof(double) * 3)
+            && !((const void *)dqdd == (const void *)qd && 27 == 3))
+        || (overlap(dqdd, n * sizeof(double) * 27, tau, n * sizeof(double) * 3)
+            && !((const void *)dqdd == (const void *)tau && 27 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 27; ++j) dqdd[27 * i + (size_t)j] = (double)NAN;
         return DELTA_BAD_INPUT;

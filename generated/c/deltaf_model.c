@@ -8,6 +8,7 @@
  */
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #include "deltaf_model.h"
 
@@ -77,6 +78,13 @@ static int load_params(const deltaf_params *p, float pv[12]) {
     /* i_motor > 0 or m_arm > 0 or m_elbow > 0: the arm inertia about each motor axis is positive, so the mass matrix is positive definite */
     if (!(p->i_motor > 0 || p->m_arm > 0 || p->m_elbow > 0)) return DELTA_BAD_INPUT;
     return DELTA_OK;
+}
+
+/* 1 if the na bytes at a and the nb bytes at b share a byte (compared as integers:
+ * the arrays may belong to different objects). */
+static int overlap(const void *a, size_t na, const void *b, size_t nb) {
+    uintptr_t a0 = (uintptr_t)a, b0 = (uintptr_t)b;
+    return na > 0 && nb > 0 && a0 < b0 + nb && b0 < a0 + na;
 }
 
 /* Write the result, or NaN everywhere when status is not DELTA_OK. */
@@ -212,42 +220,53 @@ static int deltaf_ik_core(const float **arg, float **res) {
   if (res[1]!=0) res[1][0]=a00;
   if (res[1]!=0) res[1][1]=a07;
   if (res[1]!=0) res[1][2]=a03;
-  a01=1.0000000000000000e-08f;
-  a17=-4.f;
-  a17=(a17*a12);
-  a17=(a17*a09);
-  a01=(a01*a17);
-  a11=(a11+a01);
-  if (res[1]!=0) res[1][3]=a11;
-  a19=(a19+a01);
-  if (res[1]!=0) res[1][4]=a19;
-  a10=(a10+a01);
-  if (res[1]!=0) res[1][5]=a10;
-  a10=9.9999999999999995e-07f;
-  a10=(a10*a17);
-  a00=(a00+a10);
-  if (res[1]!=0) res[1][6]=a00;
-  a07=(a07+a10);
-  if (res[1]!=0) res[1][7]=a07;
-  a03=(a03+a10);
-  if (res[1]!=0) res[1][8]=a03;
+  a01=9.9999999999999995e-07f;
+  a17=(a01*a11);
+  a17=(a00-a17);
+  if (res[1]!=0) res[1][3]=a17;
+  a17=(a01*a19);
+  a17=(a07-a17);
+  if (res[1]!=0) res[1][4]=a17;
+  a17=(a01*a10);
+  a17=(a03-a17);
+  if (res[1]!=0) res[1][5]=a17;
+  a17=1.0000000000000000e-08f;
+  a02=-4.f;
+  a02=(a02*a12);
+  a02=(a02*a09);
+  a17=(a17*a02);
+  a11=(a11+a17);
+  if (res[1]!=0) res[1][6]=a11;
+  a19=(a19+a17);
+  if (res[1]!=0) res[1][7]=a19;
+  a10=(a10+a17);
+  if (res[1]!=0) res[1][8]=a10;
+  a01=(a01*a02);
+  a00=(a00+a01);
+  if (res[1]!=0) res[1][9]=a00;
+  a07=(a07+a01);
+  if (res[1]!=0) res[1][10]=a07;
+  a03=(a03+a01);
+  if (res[1]!=0) res[1][11]=a03;
   return 0;
 }
 
 static int deltaf_ik_status(const float *chk) {
     /* A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable) */
     if (!all_at_least(chk + 0, 3, 0.0f)) return DELTA_UNREACHABLE;
-    /* the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2 */
+    /* off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm */
     if (!all_at_least(chk + 3, 3, 0.0f)) return DELTA_SINGULAR;
-    /* away from the reach limit: w_i / (2 l_a l_b) = |s_i.b_i| / (l_a l_b) >= tol_ik_reach */
+    /* the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2 */
     if (!all_at_least(chk + 6, 3, 0.0f)) return DELTA_SINGULAR;
+    /* away from the reach limit: w_i / (2 l_a l_b) = |s_i.b_i| / (l_a l_b) >= tol_ik_reach */
+    if (!all_at_least(chk + 9, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_ik(const deltaf_params *p, const float x[3], float q[3]) {
     float pv[12];
     float out[3];
-    float chk[9];
+    float chk[12];
     const float *arg[2];
     float *res[2];
     int status;
@@ -274,6 +293,14 @@ int deltaf_ik_batch(const deltaf_params *p, size_t n, const float *x, float *q) 
     if (n == 0) return DELTA_OK;
     if (q == NULL) return DELTA_BAD_INPUT;
     if (x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) q[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(q, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(q, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
+            && !((const void *)q == (const void *)x && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) q[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -409,7 +436,7 @@ static int deltaf_fk_core(const float **arg, float **res) {
   a08=(a08-a05);
   if (res[0]!=0) res[0][2]=a08;
   if (res[1]!=0) res[1][0]=a14;
-  a08=1.0000000000000001e-18f;
+  a08=9.9999999999999995e-07f;
   a08=(a08*a18);
   a08=(a14-a08);
   if (res[1]!=0) res[1][1]=a08;
@@ -470,6 +497,14 @@ int deltaf_fk_batch(const deltaf_params *p, size_t n, const float *q, float *x) 
     if (n == 0) return DELTA_OK;
     if (x == NULL) return DELTA_BAD_INPUT;
     if (q == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) x[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(x, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(x, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && !((const void *)x == (const void *)q && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) x[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -751,6 +786,16 @@ int deltaf_jacobian_batch(const deltaf_params *p, size_t n, const float *q, cons
             for (j = 0; j < 9; ++j) J[9 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
     }
+    if (overlap(J, n * sizeof(float) * 9, p, sizeof(*p))
+        || (overlap(J, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+            && !((const void *)J == (const void *)q && 9 == 3))
+        || (overlap(J, n * sizeof(float) * 9, x, n * sizeof(float) * 3)
+            && !((const void *)J == (const void *)x && 9 == 3))
+        ) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) J[9 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         status = deltaf_jacobian(p, q + 3 * i, x + 3 * i, J + 9 * i);
         if (status > worst) worst = status;
@@ -1016,6 +1061,16 @@ int deltaf_jacobian_inverse_batch(const deltaf_params *p, size_t n, const float 
     if (n == 0) return DELTA_OK;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) Jinv[9 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(Jinv, n * sizeof(float) * 9, p, sizeof(*p))
+        || (overlap(Jinv, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+            && !((const void *)Jinv == (const void *)q && 9 == 3))
+        || (overlap(Jinv, n * sizeof(float) * 9, x, n * sizeof(float) * 3)
+            && !((const void *)Jinv == (const void *)x && 9 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 9; ++j) Jinv[9 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -1301,6 +1356,16 @@ int deltaf_singularity_measures_batch(const deltaf_params *p, size_t n, const fl
     if (n == 0) return DELTA_OK;
     if (mu == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) mu[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(mu, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(mu, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && !((const void *)mu == (const void *)q && 3 == 3))
+        || (overlap(mu, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
+            && !((const void *)mu == (const void *)x && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) mu[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -1665,6 +1730,18 @@ int deltaf_jdot_qdot_batch(const deltaf_params *p, size_t n, const float *q, con
     if (n == 0) return DELTA_OK;
     if (a == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) a[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(a, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(a, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && !((const void *)a == (const void *)q && 3 == 3))
+        || (overlap(a, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
+            && !((const void *)a == (const void *)x && 3 == 3))
+        || (overlap(a, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
+            && !((const void *)a == (const void *)qd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) a[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -2038,6 +2115,16 @@ int deltaf_mass_matrix_batch(const deltaf_params *p, size_t n, const float *q, c
     if (n == 0) return DELTA_OK;
     if (M == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) M[9 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(M, n * sizeof(float) * 9, p, sizeof(*p))
+        || (overlap(M, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+            && !((const void *)M == (const void *)q && 9 == 3))
+        || (overlap(M, n * sizeof(float) * 9, x, n * sizeof(float) * 3)
+            && !((const void *)M == (const void *)x && 9 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 9; ++j) M[9 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -2447,6 +2534,18 @@ int deltaf_coriolis_batch(const deltaf_params *p, size_t n, const float *q, cons
     if (n == 0) return DELTA_OK;
     if (c == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) c[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(c, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(c, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && !((const void *)c == (const void *)q && 3 == 3))
+        || (overlap(c, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
+            && !((const void *)c == (const void *)x && 3 == 3))
+        || (overlap(c, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
+            && !((const void *)c == (const void *)qd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) c[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -2982,6 +3081,18 @@ int deltaf_coriolis_matrix_batch(const deltaf_params *p, size_t n, const float *
             for (j = 0; j < 9; ++j) C[9 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
     }
+    if (overlap(C, n * sizeof(float) * 9, p, sizeof(*p))
+        || (overlap(C, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+            && !((const void *)C == (const void *)q && 9 == 3))
+        || (overlap(C, n * sizeof(float) * 9, x, n * sizeof(float) * 3)
+            && !((const void *)C == (const void *)x && 9 == 3))
+        || (overlap(C, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
+            && !((const void *)C == (const void *)qd && 9 == 3))
+        ) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) C[9 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         status = deltaf_coriolis_matrix(p, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
         if (status > worst) worst = status;
@@ -3270,6 +3381,16 @@ int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const
     if (n == 0) return DELTA_OK;
     if (g == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) g[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(g, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(g, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && !((const void *)g == (const void *)q && 3 == 3))
+        || (overlap(g, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
+            && !((const void *)g == (const void *)x && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) g[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -3655,7 +3776,7 @@ static int deltaf_inverse_dynamics_core(const float **arg, float **res) {
   a00=(a00-a29);
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a39;
-  a00=1.0000000000000001e-18f;
+  a00=9.9999999999999995e-07f;
   a00=(a00*a44);
   a00=(a39-a00);
   if (res[1]!=0) res[1][1]=a00;
@@ -3746,6 +3867,18 @@ int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float 
     if (n == 0) return DELTA_OK;
     if (tau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) tau[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(tau, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(tau, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && !((const void *)tau == (const void *)q && 3 == 3))
+        || (overlap(tau, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
+            && !((const void *)tau == (const void *)qd && 3 == 3))
+        || (overlap(tau, n * sizeof(float) * 3, qdd, n * sizeof(float) * 3)
+            && !((const void *)tau == (const void *)qdd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) tau[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -4185,7 +4318,7 @@ static int deltaf_forward_dynamics_core(const float **arg, float **res) {
   a57=(a57+a49);
   if (res[0]!=0) res[0][2]=a57;
   if (res[1]!=0) res[1][0]=a37;
-  a57=1.0000000000000001e-18f;
+  a57=9.9999999999999995e-07f;
   a57=(a57*a42);
   a57=(a37-a57);
   if (res[1]!=0) res[1][1]=a57;
@@ -4308,6 +4441,18 @@ int deltaf_forward_dynamics_batch(const deltaf_params *p, size_t n, const float 
     if (n == 0) return DELTA_OK;
     if (qdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) qdd[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(qdd, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(qdd, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && !((const void *)qdd == (const void *)q && 3 == 3))
+        || (overlap(qdd, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
+            && !((const void *)qdd == (const void *)qd && 3 == 3))
+        || (overlap(qdd, n * sizeof(float) * 3, tau, n * sizeof(float) * 3)
+            && !((const void *)qdd == (const void *)tau && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) qdd[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -4667,7 +4812,7 @@ static int deltaf_forearm_force_core(const float **arg, float **res) {
   a00=(a00*a02);
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a24;
-  a00=1.0000000000000001e-18f;
+  a00=9.9999999999999995e-07f;
   a00=(a00*a36);
   a00=(a24-a00);
   if (res[1]!=0) res[1][1]=a00;
@@ -4758,6 +4903,18 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
     if (n == 0) return DELTA_OK;
     if (f == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 3; ++j) f[3 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(f, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(f, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && !((const void *)f == (const void *)q && 3 == 3))
+        || (overlap(f, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
+            && !((const void *)f == (const void *)qd && 3 == 3))
+        || (overlap(f, n * sizeof(float) * 3, qdd, n * sizeof(float) * 3)
+            && !((const void *)f == (const void *)qdd && 3 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 3; ++j) f[3 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -5114,7 +5271,7 @@ static int deltaf_regressor_core(const float **arg, float **res) {
   a22=(-a22);
   if (res[0]!=0) res[0][8]=a22;
   if (res[1]!=0) res[1][0]=a31;
-  a22=1.0000000000000001e-18f;
+  a22=9.9999999999999995e-07f;
   a22=(a22*a36);
   a22=(a31-a22);
   if (res[1]!=0) res[1][1]=a22;
@@ -5205,6 +5362,18 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
     if (n == 0) return DELTA_OK;
     if (Y == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 9; ++j) Y[9 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(Y, n * sizeof(float) * 9, p, sizeof(*p))
+        || (overlap(Y, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+            && !((const void *)Y == (const void *)q && 9 == 3))
+        || (overlap(Y, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
+            && !((const void *)Y == (const void *)qd && 9 == 3))
+        || (overlap(Y, n * sizeof(float) * 9, qdd, n * sizeof(float) * 3)
+            && !((const void *)Y == (const void *)qdd && 9 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 9; ++j) Y[9 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -7164,7 +7333,7 @@ static int deltaf_inverse_dynamics_derivatives_core(const float **arg, float **r
   a108=casadi_sq(a090);
   a066=(a066-a108);
   if (res[1]!=0) res[1][0]=a066;
-  a108=1.0000000000000001e-18f;
+  a108=9.9999999999999995e-07f;
   a108=(a108*a048);
   a108=(a066-a108);
   if (res[1]!=0) res[1][1]=a108;
@@ -7307,6 +7476,18 @@ int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
     if (n == 0) return DELTA_OK;
     if (dtau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 27; ++j) dtau[27 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(dtau, n * sizeof(float) * 27, p, sizeof(*p))
+        || (overlap(dtau, n * sizeof(float) * 27, q, n * sizeof(float) * 3)
+            && !((const void *)dtau == (const void *)q && 27 == 3))
+        || (overlap(dtau, n * sizeof(float) * 27, qd, n * sizeof(float) * 3)
+            && !((const void *)dtau == (const void *)qd && 27 == 3))
+        || (overlap(dtau, n * sizeof(float) * 27, qdd, n * sizeof(float) * 3)
+            && !((const void *)dtau == (const void *)qdd && 27 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 27; ++j) dtau[27 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;
@@ -9497,7 +9678,7 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a099=casadi_sq(a163);
   a166=(a166-a099);
   if (res[1]!=0) res[1][0]=a166;
-  a099=1.0000000000000001e-18f;
+  a099=9.9999999999999995e-07f;
   a099=(a099*a042);
   a099=(a166-a099);
   if (res[1]!=0) res[1][1]=a099;
@@ -9749,6 +9930,18 @@ int deltaf_forward_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
     if (n == 0) return DELTA_OK;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL) {
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < 27; ++j) dqdd[27 * i + (size_t)j] = (float)NAN;
+        return DELTA_BAD_INPUT;
+    }
+    if (overlap(dqdd, n * sizeof(float) * 27, p, sizeof(*p))
+        || (overlap(dqdd, n * sizeof(float) * 27, q, n * sizeof(float) * 3)
+            && !((const void *)dqdd == (const void *)q && 27 == 3))
+        || (overlap(dqdd, n * sizeof(float) * 27, qd, n * sizeof(float) * 3)
+            && !((const void *)dqdd == (const void *)qd && 27 == 3))
+        || (overlap(dqdd, n * sizeof(float) * 27, tau, n * sizeof(float) * 3)
+            && !((const void *)dqdd == (const void *)tau && 27 == 3))
+        ) {
         for (i = 0; i < n; ++i)
             for (j = 0; j < 27; ++j) dqdd[27 * i + (size_t)j] = (float)NAN;
         return DELTA_BAD_INPUT;

@@ -71,8 +71,12 @@ _FLOAT_ACCURACY = (
     ("forearm_force", 1e-3), ("regressor", 1e-3), ("inverse_dynamics_derivatives", 1e-3),
     ("forward_dynamics", 5e-4), ("forward_dynamics_derivatives", 1e-3),
 )
-FLOAT_TOLERANCES = Tolerances(singular=1e-4, closure=1e-4, ik_reach=1e-3, fk_parallel=2e-3,
-                              consistency=1e-4, accuracy=_FLOAT_ACCURACY)
+# fold and reach (ik's w / rho) must exceed sqrt(4 eps) = 4.9e-4 in float, as in double
+# (program.Tolerances): a computed square-root argument >= 0 could stand for a true
+# negative below that.
+FLOAT_TOLERANCES = Tolerances(singular=1e-4, closure=1e-4, fold=1e-3, reach=1e-3,
+                              ik_reach=1e-3, fk_parallel=2e-3, consistency=1e-4,
+                              accuracy=_FLOAT_ACCURACY)
 _MATH = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "fabs", "fmin", "fmax",
          "exp", "log", "pow")
 _LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)")
@@ -184,8 +188,40 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
     return written, kernels
 
 
+def to_long_double(body: str) -> str:
+    """A double body as long double: the type, the math functions (sinl, ...),
+    L-suffixed literals and the helpers renamed ld_casadi_*."""
+    body = body.replace("double", "long double")
+    body = re.sub(r"\b(" + "|".join(_MATH) + r")\(", r"\1l(", body)
+    body = re.sub(r"\bcasadi_", "ld_casadi_", body)
+    return _LITERAL.sub(r"\1L", body)
+
+
+@dataclass(frozen=True)
+class _TruthKernel:
+    spec: KernelSpec
+    api_name: str
+    c_name: str
+    ld_body: str
+    n_checks: int
+
+
+def emit_fuzz_truth(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path
+                    ) -> list[Path]:
+    """Write ``delta_fuzz_truth.h``: the long-double cores of every double kernel and
+    the near-singular state families of the fuzz target."""
+    kernels = [_TruthKernel(k.spec, k.api_name, k.c_name, to_long_double(k.body), k.n_checks)
+               for v, ks in variants if v.real == "double" for k in ks]
+    helpers = sorted({h for k in kernels for h in _HELPERS if "ld_" + h + "(" in k.ld_body})
+    path = out_dir / "delta_fuzz_truth.h"
+    path.write_text(render("c_fuzz_truth.h.j2", dict(kernels=kernels, ld_helpers=helpers)),
+                    encoding="utf-8")
+    return [path]
+
+
 def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path) -> list[Path]:
-    """Write ``delta_fuzz.c``: a libFuzzer target over every kernel of every C variant."""
+    """Write ``delta_fuzz.c``: a libFuzzer target over every kernel of every C variant
+    (and ``delta_fuzz_truth.h``, which it includes)."""
     ports = sorted({port.name for _, ks in variants for k in ks for port in k.spec.inputs[1:]},
                    key=lambda n: (n not in ("q", "x"), n))
     widest_in = max(port.size for _, ks in variants for k in ks for port in k.spec.inputs[1:])
@@ -194,7 +230,7 @@ def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Pat
                ports=ports, pool=2 * widest_in, out_size=2 * widest_out)
     path = out_dir / "delta_fuzz.c"
     path.write_text(render("c_fuzz.c.j2", ctx), encoding="utf-8")
-    return [path]
+    return [path] + emit_fuzz_truth(variants, out_dir)
 
 
 @dataclass(frozen=True)
