@@ -62,7 +62,7 @@ def call(lib, prefix: str, name: str, p, *states) -> tuple[np.ndarray, np.ndarra
     arrays = [np.ascontiguousarray(np.asarray(s, dtype=np.float64).reshape(-1, 3), dtype=dtype)
               for s in states]
     out = np.empty((len(arrays[0]), SIZE.get(name, 3)), dtype=dtype)
-    fn = getattr(lib, f"{prefix}_{name}_batch")
+    fn = lib[f"{prefix}_{name}_batch"]     # a private function object: no argtypes of others
     fn.restype = ctypes.c_int
     params = (_DoubleParams if dtype == np.float64 else _FloatParams)(*[float(v) for v in p])
     fn(ctypes.byref(params), ctypes.c_size_t(len(out)), *[PTR(a.ctypes.data) for a in arrays],

@@ -187,7 +187,10 @@ def test_batch_with_overlapping_arrays_is_in_place_or_refused(c_library, model):
     p, dbl = ROBOTS[0][1], ctypes.POINTER(ctypes.c_double)
     q, x, _, _ = sample_states(model, p, 5, 3)
     params = ctypes.byref(DeltaParams(*map(float, p)))
-    fk_batch, mm_batch = c_library.delta_fk_batch, c_library.delta_mass_matrix_batch
+    # private function objects (lib[name]): argtypes set here must not reach the
+    # attribute-cached ones that other tests call with their own structs
+    fk_batch, mm_batch = c_library["delta_fk_batch"], c_library["delta_mass_matrix_batch"]
+    fk_batch.restype = mm_batch.restype = ctypes.c_int
     fk_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl]
     mm_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl, dbl]
     buf = np.concatenate([np.ravel(q), np.zeros(3)])
