@@ -128,3 +128,38 @@ def test_float_kernels_use_no_double_arithmetic(tmp_path):
                          r"\(|\bdouble\b", code)
     assert not doubles, sorted(set(doubles))
     assert "sinf(" in code and "sqrtf(" in code
+
+
+def test_the_double_truth_is_accurate_where_float_is_ok(c_library, model):
+    """The truth of these tests, the double kernels, against the 50-digit evaluation of
+    the same programs (truth.py) at the states nearest the boundaries where the float
+    kernels are still OK (3 per boundary, RL5): within 1e-9, a millionth of the bound.
+    Every kernel but the two derivative kernels (CasADi's AD of the dynamics)."""
+    import truth
+    exact = truth.KernelTruth.of("lumped")
+    picked = []
+    for limit in ("assembly", "reach"):
+        q = ft.as_float(boundary_states(model, RL5, 6, 3, limit))
+        ok = ft.float_errors(c_library, RL5, q, q * 0, q * 0)["jacobian"][1]
+        x = ft.call(c_library, "delta", "fk", RL5, q)[0]
+        mu = ft.call(c_library, "delta", "singularity_measures", RL5, q, x)[0]
+        product = np.where(ok, mu[:, 0] * mu[:, 1] ** 2, np.inf)
+        picked += list(q[np.argsort(product)[:3]])
+    assert len(picked) == 6 and np.all(np.isfinite(picked))
+    rng = np.random.default_rng(5)
+    for q in picked:
+        x = ft.call(c_library, "delta", "fk", RL5, q)[0][0]
+        qd, qdd = rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3)
+        tau = ft.call(c_library, "delta", "inverse_dynamics", RL5, q, qd, qdd)[0][0]
+        pool = dict(q=q, x=x, qd=qd, qdd=qdd, tau=tau)
+        for name, names in ft.INPUTS.items():
+            if name.endswith("_derivatives"):
+                continue
+            args = [pool[k] for k in names]
+            got, ok = ft.call(c_library, "delta", name, RL5, *args)
+            want, status = exact.evaluate(name, RL5, *args)
+            if not ok[0]:
+                continue
+            err = (truth.angle_error(got[0], want) if name == "ik"
+                   else truth.relative_error(got[0], want))
+            assert err <= 1e-9, (name, q, err)
