@@ -11,6 +11,7 @@ Functions ``sy_<kernel>`` with the signatures of ``delta_<kernel>``.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import sympy as sp
@@ -86,7 +87,14 @@ def _tolerance_bindings() -> dict[sp.Symbol, sp.Float]:
     """The numbers of the check thresholds, bound as the emitters bind them."""
     tol = program.Tolerances()
     bindings = tol.bindings() if hasattr(tol, "bindings") else {}
-    return {s: sp.Float(v, 17) for s, v in bindings.items()}
+    return {s: sp.Float(v, 17) for s, v in bindings.items() if v is not None}
+
+
+def _double_checks(spec: KernelSpec) -> KernelSpec:
+    """The spec with the checks of the double flavour only (those whose tolerance the
+    double flavour binds to None, the single-precision accuracy checks, left out)."""
+    return replace(spec, checks=program.active_checks(spec.checks,
+                                                      program.Tolerances().bindings(spec.name)))
 
 
 def _body(spec: KernelSpec) -> list[str]:
@@ -112,6 +120,7 @@ def _body(spec: KernelSpec) -> list[str]:
 
 def c_function(spec: KernelSpec) -> str:
     """One ``sy_<kernel>`` function: validation, the SymPy-printed body, checks, store."""
+    spec = _double_checks(spec)
     nout, nchk = len(spec.output_exprs), sum(len(c.values) for c in spec.checks)
     head = [_signature(spec) + " {", f"    double res[{nout}], chk[{max(nchk, 1)}];",
             "    int status = DELTA_OK, i;",
