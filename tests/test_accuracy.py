@@ -31,17 +31,23 @@ X_KERNELS = ("ik", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix", "
 MODULES = {"lumped": ("delta", load_numpy_model), "rod": ("delta_rod", load_rod_model)}
 
 
-def bisect_to_boundary(ok, a, b, steps=48):
-    """Points of the bisection between a (ok) and b (not ok); the last lies ~2^-steps
-    |b - a| from the boundary."""
+#: Bisection steps after which a state is kept: from 2^-4 to 2^-50 of the first
+#: bracket away from the edge of the OK region.
+KEEP_AFTER = (4, 12, 20, 28, 36, 44, 50)
+
+
+def bisect_to_boundary(ok, a, b, keep=KEEP_AFTER):
+    """The OK end of the bisection bracket between a (ok) and b (not ok) after each
+    number of halvings in ``keep``."""
     pts = []
-    for _ in range(steps):
+    for step in range(1, max(keep) + 1):
         mid = 0.5 * (a + b)
         if ok(mid):
             a = mid
-            pts.append(mid)
         else:
             b = mid
+        if step in keep:
+            pts.append(a)
     return pts
 
 
@@ -59,9 +65,8 @@ class Backend:
         self.lib, self.prefix, self.module = lib, prefix, module
 
     def c(self, name, spec, p, *states):
-        fn = getattr(self.lib, f"{self.prefix}_{name}")
+        fn = self.lib[f"{self.prefix}_{name}"]
         dbl = ctypes.POINTER(ctypes.c_double)
-        fn.restype = ctypes.c_int
         ins = [np.ascontiguousarray(s, dtype=np.float64).reshape(3) for s in states]
         out = np.full(spec.output.size, 12345.0)
         status = fn(ctypes.byref(DeltaParams(*map(float, p))),
@@ -85,12 +90,12 @@ def _states(rng, p, backend, n_dirs):
         d /= np.linalg.norm(d)
         bad = _first_failure(fk_ok, np.array(q0[k]), d, 2 * np.pi)
         if bad is not None:
-            for q in bisect_to_boundary(fk_ok, np.array(q0[k]), bad)[::3]:
+            for q in bisect_to_boundary(fk_ok, np.array(q0[k]), bad):
                 out.append(("fk-limit", q, m.fk(p, q)))
         x_start = np.array(x0[n_dirs + k])
         bad = _first_failure(ik_ok, x_start, d, 2 * (p[2] + p[3]))
         if bad is not None:
-            for x in bisect_to_boundary(ik_ok, x_start, bad)[::3]:
+            for x in bisect_to_boundary(ik_ok, x_start, bad):
                 out.append(("reach-limit", m.ik(p, x), x))
     return out
 
@@ -126,7 +131,9 @@ def test_ok_implies_within_the_bound_near_both_singularities(kind, c_library):
                     continue
                 args = _inputs(name, q, x, qd, w)
                 exact, _ = truth.evaluate(name, p, *args)
-                err_of = angle_error if name == "ik" else relative_error
+                err_of = {"ik": angle_error,
+                          "fk": lambda a, e: relative_error(a, e, floor=p[3])}.get(
+                              name, relative_error)
                 for label, (out, status) in (("C", backend.c(name, specs[name], p, *args)),
                                              ("numpy", backend.numpy(name, p, *args))):
                     if status != OK:
@@ -187,10 +194,8 @@ def test_batch_with_overlapping_arrays_is_in_place_or_refused(c_library, model):
     p, dbl = ROBOTS[0][1], ctypes.POINTER(ctypes.c_double)
     q, x, _, _ = sample_states(model, p, 5, 3)
     params = ctypes.byref(DeltaParams(*map(float, p)))
-    # private function objects (lib[name]): argtypes set here must not reach the
-    # attribute-cached ones that other tests call with their own structs
+    # lib[name] is a fresh function object: argtypes set here stay out of other tests
     fk_batch, mm_batch = c_library["delta_fk_batch"], c_library["delta_mass_matrix_batch"]
-    fk_batch.restype = mm_batch.restype = ctypes.c_int
     fk_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl]
     mm_batch.argtypes = [ctypes.POINTER(DeltaParams), ctypes.c_size_t, dbl, dbl, dbl]
     buf = np.concatenate([np.ravel(q), np.zeros(3)])
@@ -209,3 +214,50 @@ def test_batch_with_overlapping_arrays_is_in_place_or_refused(c_library, model):
     bptr = big.ctypes.data_as(dbl)
     assert mm_batch(params, 5, qs.ctypes.data_as(dbl), bptr, bptr) == 3
     assert np.all(np.isnan(big))
+
+
+def _closure_residual(p, q, x):
+    r_a, r_b, l_a, l_b = p[:4]
+    worst = 0.0
+    for i, phi in enumerate(np.radians([0.0, 120.0, 240.0])):
+        u = np.array([np.cos(phi), np.sin(phi), 0.0])
+        elbow = (r_a + l_a * np.cos(q[i])) * u + np.array([0.0, 0.0, -l_a * np.sin(q[i])])
+        worst = max(worst, abs(np.sum((x + r_b * u - elbow) ** 2) - l_b ** 2) / l_b ** 2)
+    return worst
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_reported_states_are_refused_or_right(kind, c_library):
+    """The states of the report: forward dynamics near type 2 (q-ddot was 5e-4
+    instead of 10.5 with OK), fk with a vertical plane of sphere centres (the
+    circumcentre, on no sphere), ik at a sine of -0 (-pi), a plate-mass-only robot
+    (M with a negative eigenvalue): each is refused or right."""
+    from deltagen.params import load_preset
+
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    irb = load_preset("irb360_like").as_tuple()
+    q = np.array([2.385210367417, -0.006000505297, 0.917183770421])
+    zero = np.zeros(3)
+    for name in ("forward_dynamics", "forward_dynamics_derivatives"):
+        exact, _ = truth.evaluate(name, irb, q, zero, zero)
+        for out, status in (backend.c(name, specs[name], irb, q, zero, zero),
+                            backend.numpy(name, irb, q, zero, zero)):
+            assert status != OK or relative_error(out, exact) <= BOUND, (name, status, out)
+    tie = (0.375, 0.125, 1.0, 2.0, 1, 0, 0.1, 0.5, 0.05, 0.01, 2 / 3, 9.81)
+    q_tie = np.array([np.arccos(0.75), np.arccos(0.75), -np.arccos(-0.75)])
+    for x, status in (backend.c("fk", specs["fk"], tie, q_tie), backend.numpy("fk", tie, q_tie)):
+        assert status == OK and _closure_residual(tie, q_tie, x) < 1e-12
+        assert backend.c("jacobian", specs["jacobian"], tie, q_tie, x)[1] != 3
+    x_pi = np.array([0.75, 0.0, -0.0])
+    small = (0.375, 0.125, 0.5, 1, 1, 0, 0.1, 0.5, 0.05, 0.01, 2 / 3, 9.81)
+    for out, status in (backend.c("ik", specs["ik"], small, x_pi), backend.numpy("ik", small, x_pi)):
+        assert status != OK or np.all((out > -np.pi) & (out <= np.pi)), out
+    plate_only = tuple(irb[:4]) + (3.594, 0.0, 0.0, 0.0, 0.0, 0.0, 2 / 3, 9.81)
+    q_pd = np.array([-0.983974377387692, -1.311970827729408, -0.685490600406397])
+    x_pd = backend.numpy("fk", irb, q_pd)[0]
+    for mass, status in (backend.c("mass_matrix", specs["mass_matrix"], plate_only, q_pd, x_pd),
+                         backend.numpy("mass_matrix", plate_only, q_pd, x_pd)):
+        assert status == 3 and np.all(np.isnan(mass))
