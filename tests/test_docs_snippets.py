@@ -46,8 +46,8 @@ def casadi_folder(tmp_path_factory):
 
 def test_casadi_example_prints_its_output_block(casadi_folder, capsys):
     code = doc_block("casadi.md", "casadi-load", "python")
-    assert 'folder = Path("casadi_functions")' in code
-    code = code.replace('Path("casadi_functions")', f"Path({str(casadi_folder)!r})")
+    assert 'folder = Path("deltagen-out")' in code
+    code = code.replace('Path("deltagen-out")', f"Path({str(casadi_folder)!r})")
     capsys.readouterr()
     run_snippet("casadi.md", "casadi-load", code, capsys)
 

@@ -34,22 +34,6 @@ def robot_points(robot: RobotParams, q, x) -> dict[str, np.ndarray]:
     return {"motors": motors, "elbows": elbows, "joints": joints}
 
 
-def gif_path(out: str | None, default: Path, default_name: str) -> Path:
-    """Where the GIF goes: ``default`` without --out, inside --out when it is an
-    existing directory, else --out itself: a .gif in an existing directory."""
-    if out is None:
-        return default
-    path = Path(out)
-    if path.is_dir():
-        return path / default_name
-    if path.suffix.lower() != ".gif":
-        raise ValueError(f"--out = {out!r}: must be a .gif file or an existing directory")
-    if not path.parent.is_dir():
-        raise ValueError(f"--out = {out!r}: directory {str(path.parent)!r} does not exist "
-                         "(it is not created)")
-    return path
-
-
 def _loop(points: np.ndarray) -> np.ndarray:
     return np.vstack([points, points[:1]])
 
