@@ -18,7 +18,7 @@ wins, as in the kernels).  Evaluation costs ~1e-5 s per program step per state.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
 import mpmath
@@ -27,7 +27,7 @@ import sympy as sp
 from sympy.printing.pycode import MpmathPrinter
 
 from deltagen.generate import MODELS
-from deltagen.program import OK, TOL, Tolerances
+from deltagen.program import OK, TOL, Tolerances, active_checks
 
 DIGITS = 50
 
@@ -65,8 +65,11 @@ def _name(sym: sp.Symbol) -> str:
 
 
 def compile_kernel(spec, tolerances: Tolerances = Tolerances()) -> CompiledKernel:
-    """Print the program of ``spec`` as one Python function over mpmath numbers."""
-    binds = {s: sp.Float(v, 30) for s, v in tolerances.bindings().items()}
+    """Print the program of ``spec`` as one Python function over mpmath numbers
+    (the checks whose tolerance is None in ``tolerances`` left out, as the emitters do)."""
+    bindings = tolerances.bindings(spec.name)
+    spec = replace(spec, checks=active_checks(spec.checks, bindings))
+    binds = {s: sp.Float(v, 30) for s, v in bindings.items() if v is not None}
     args = [_name(s) for group in spec.input_symbols for s in group]
     renames = {s: sp.Symbol(_name(s)) for group in spec.input_symbols for s in group}
     renames.update({s: sp.Symbol(_name(s)) for s, _ in spec.steps})

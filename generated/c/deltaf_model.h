@@ -16,9 +16,9 @@
  * Thresholds of the checks (dimensionless, independent of units and size):
  *   tol_singular = 0.0001: smallest accepted normalised singularity measure;
  *   tol_closure  = 0.0001: largest accepted |Phi_i(q, x)| / l_b^2;
- *   tol_fold     = 1e-07: smallest accepted height of fk's plate above the
+ *   tol_fold     = 0.001: smallest accepted height of fk's plate above the
  *                  plane of the sphere centres, over l_b;
- *   tol_reach    = 1e-07: smallest accepted sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) of ik;
+ *   tol_reach    = 0.001: smallest accepted sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) of ik;
  *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
  *                  kernel computes x = fk(q) itself;
  *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix.
@@ -53,6 +53,7 @@ extern "C" {
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);
  *   DELTA_SINGULAR unless off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm;
  *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the reach limit: w_i / (2 l_a l_b) = |s_i.b_i| / (l_a l_b) >= tol_ik_reach;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_ik(const deltaf_params *p, const float x[3], float q[3]);
@@ -67,6 +68,7 @@ int deltaf_ik_batch(const deltaf_params *p, size_t n, const float *x, float *q);
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_fk(const deltaf_params *p, const float q[3], float x[3]);
@@ -81,6 +83,8 @@ int deltaf_fk_batch(const deltaf_params *p, size_t n, const float *q, float *x);
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_jacobian(const deltaf_params *p, const float q[3], const float x[3], float J[9]);
@@ -95,6 +99,8 @@ int deltaf_jacobian_batch(const deltaf_params *p, size_t n, const float *q, cons
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-1 (serial) singularity: |s_i . b_i| / (l_a l_b) >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^1 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_jacobian_inverse(const deltaf_params *p, const float q[3], const float x[3], float Jinv[9]);
@@ -108,6 +114,8 @@ int deltaf_jacobian_inverse_batch(const deltaf_params *p, size_t n, const float 
  *   out mu    [3] 1: [type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, 1/(|J|_F |J^-1|_F)], 0 at a singularity
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^1 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_singularity_measures(const deltaf_params *p, const float q[3], const float x[3], float mu[3]);
@@ -123,6 +131,8 @@ int deltaf_singularity_measures_batch(const deltaf_params *p, size_t n, const fl
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_jdot_qdot(const deltaf_params *p, const float q[3], const float x[3], const float qd[3], float a[3]);
@@ -137,6 +147,8 @@ int deltaf_jdot_qdot_batch(const deltaf_params *p, size_t n, const float *q, con
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -153,6 +165,8 @@ int deltaf_mass_matrix_batch(const deltaf_params *p, size_t n, const float *q, c
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_coriolis(const deltaf_params *p, const float q[3], const float x[3], const float qd[3], float c[3]);
@@ -168,6 +182,8 @@ int deltaf_coriolis_batch(const deltaf_params *p, size_t n, const float *q, cons
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_coriolis_matrix(const deltaf_params *p, const float q[3], const float x[3], const float qd[3], float C[9]);
@@ -182,6 +198,8 @@ int deltaf_coriolis_matrix_batch(const deltaf_params *p, size_t n, const float *
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_gravity(const deltaf_params *p, const float q[3], const float x[3], float g[3]);
@@ -198,7 +216,9 @@ int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_inverse_dynamics(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float tau[3]);
@@ -215,7 +235,9 @@ int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -233,7 +255,9 @@ int deltaf_forward_dynamics_batch(const deltaf_params *p, size_t n, const float 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_forearm_force(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float f[3]);
@@ -250,7 +274,9 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_regressor(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float Y[9]);
@@ -267,7 +293,9 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_inverse_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float dtau[27]);
@@ -284,7 +312,9 @@ int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */

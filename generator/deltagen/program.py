@@ -110,7 +110,12 @@ class Check:
 
 @dataclass(frozen=True)
 class ToleranceSymbols:
-    """The thresholds as symbols: derivations use these, emitters bind numbers to them."""
+    """The thresholds as symbols: derivations use these, emitters bind numbers to them.
+
+    ``ik_reach``, ``fk_parallel``, ``accuracy`` and ``consistency`` are the
+    accuracy checks of single precision (``Tolerances``): a check that uses one
+    of them is left out of a flavour that binds it to None.
+    """
 
     singular: sp.Symbol = sp.Symbol("tol_singular", positive=True)
     closure: sp.Symbol = sp.Symbol("tol_closure", positive=True)
@@ -118,6 +123,10 @@ class ToleranceSymbols:
     reach: sp.Symbol = sp.Symbol("tol_reach", positive=True)
     parallel_fk: sp.Symbol = sp.Symbol("tol_parallel_fk", positive=True)
     definite: sp.Symbol = sp.Symbol("tol_definite", positive=True)
+    ik_reach: sp.Symbol = sp.Symbol("tol_ik_reach", positive=True)
+    fk_parallel: sp.Symbol = sp.Symbol("tol_fk_parallel", positive=True)
+    accuracy: sp.Symbol = sp.Symbol("tol_accuracy", positive=True)
+    consistency: sp.Symbol = sp.Symbol("tol_consistency", positive=True)
 
 
 TOL = ToleranceSymbols()
@@ -158,6 +167,14 @@ class Tolerances:
     ``mass_matrix`` (between 1/cond(M) and 9/cond(M)): the smallest eigenvalue
     is then >= 1.1e-13 times the largest, far above the round-off of M's
     entries, so the M returned is positive definite.
+
+    The accuracy checks (None: left out; single precision sets them, see
+    ``emit_c.FLOAT_TOLERANCES``): ik_reach, smallest type-1 measure of ik;
+    fk_parallel, smallest type-2 measure of fk; accuracy, per kernel name, the
+    smallest accepted product of the measures its round-off grows with
+    (mu1 mu2, mu1 mu2^2 or mu1 mu2^2 mu_M); consistency, the largest accepted
+    first-order distance of the x handed in from the closure at q,
+    |S^-1 Phi| / (2 l_b), relative to mu1 mu2.
     """
 
     singular: float = 1e-6
@@ -166,9 +183,24 @@ class Tolerances:
     reach: float = 1e-7
     parallel_fk: float = 1e-4
     definite: float = 1e-12
+    ik_reach: float | None = None
+    fk_parallel: float | None = None
+    consistency: float | None = None
+    accuracy: tuple[tuple[str, float], ...] = ()
 
-    def bindings(self) -> dict[sp.Symbol, float]:
-        """Values for the symbols of ``TOL``."""
+    def bindings(self, kernel: str = "") -> dict[sp.Symbol, float | None]:
+        """Values for the symbols of ``TOL`` in kernel ``kernel`` (None: check left out)."""
         return {TOL.singular: self.singular, TOL.closure: self.closure, TOL.fold: self.fold,
                 TOL.reach: self.reach, TOL.parallel_fk: self.parallel_fk,
-                TOL.definite: self.definite}
+                TOL.definite: self.definite,
+                TOL.ik_reach: self.ik_reach, TOL.fk_parallel: self.fk_parallel,
+                TOL.consistency: self.consistency,
+                TOL.accuracy: dict(self.accuracy).get(kernel)}
+
+
+def active_checks(checks: tuple[Check, ...], bindings: dict[sp.Symbol, float | None]
+                  ) -> tuple[Check, ...]:
+    """The checks whose tolerance symbols are all bound to a number."""
+    off = {s for s, v in bindings.items() if v is None}
+    return tuple(c for c in checks
+                 if not any(v.free_symbols & off for v in c.values))
