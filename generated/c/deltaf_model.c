@@ -93,6 +93,13 @@ static void store(float *dst, const float *src, int n, int status) {
     for (i = 0; i < n; ++i) dst[i] = (status == DELTA_OK) ? src[i] : (float)NAN;
 }
 
+/* NaN into the n values at dst, unless dst is NULL (kernels with several outputs). */
+static void fill_nan(float *dst, size_t n) {
+    size_t i;
+    if (dst != NULL)
+        for (i = 0; i < n; ++i) dst[i] = (float)NAN;
+}
+
 /* ---- ik: Inverse kinematics: joint angles that place the plate at x. (conventions 'Elbows out'; thesis eq. 1.10-1.11) ---- */
 
 static int deltaf_ik_core(const float **arg, float **res) {
@@ -4781,6 +4788,640 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
     }
     for (i = 0; i < n; ++i) {
         status = deltaf_regressor(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, Y + 9 * i);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+
+/* ---- control_terms: One control tick: x = fk(q) and, at (q, x), the Jacobian, mass matrix, Coriolis and gravity torques, as the separate kernels give them, from one pass. (Codourey eq. 5-7, 12-13, 27a-c) ---- */
+
+static int deltaf_control_terms_core(const float **arg, float **res) {
+  float a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  float a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  float a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  float a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  float a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  float a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  float a72;
+  a00=5.0000000000000000e-01f;
+  a01=8.6602540378443860e-01f;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=arg[0]? arg[0][1] : 0;
+  a02=(a02-a03);
+  a03=arg[0]? arg[0][2] : 0;
+  a04=arg[1]? arg[1][1] : 0;
+  a05=cosf(a04);
+  a06=(a03*a05);
+  a07=(a02+a06);
+  a08=(a01*a07);
+  a09=arg[1]? arg[1][0] : 0;
+  a10=sinf(a09);
+  a10=(a03*a10);
+  a11=arg[1]? arg[1][2] : 0;
+  a12=sinf(a11);
+  a13=(a03*a12);
+  a14=(a10-a13);
+  a15=(a08*a14);
+  a16=-8.6602540378443860e-01f;
+  a11=cosf(a11);
+  a17=(a03*a11);
+  a18=(a02+a17);
+  a19=(a16*a18);
+  a04=sinf(a04);
+  a20=(a03*a04);
+  a21=(a10-a20);
+  a22=(a19*a21);
+  a15=(a15-a22);
+  a22=casadi_sq(a15);
+  a23=-5.0000000000000000e-01f;
+  a18=(a23*a18);
+  a09=cosf(a09);
+  a24=(a03*a09);
+  a02=(a02+a24);
+  a25=(a18-a02);
+  a26=(a21*a25);
+  a07=(a23*a07);
+  a27=(a07-a02);
+  a28=(a27*a14);
+  a26=(a26-a28);
+  a28=casadi_sq(a26);
+  a22=(a22+a28);
+  a28=(a19*a27);
+  a29=(a08*a25);
+  a28=(a28-a29);
+  a29=casadi_sq(a28);
+  a22=(a22+a29);
+  a29=(a00/a22);
+  a30=casadi_sq(a08);
+  a31=casadi_sq(a27);
+  a30=(a30+a31);
+  a31=casadi_sq(a21);
+  a30=(a30+a31);
+  a31=(a19*a28);
+  a32=(a14*a26);
+  a31=(a31-a32);
+  a31=(a30*a31);
+  a32=casadi_sq(a19);
+  a33=casadi_sq(a25);
+  a32=(a32+a33);
+  a33=casadi_sq(a14);
+  a32=(a32+a33);
+  a33=(a21*a26);
+  a34=(a08*a28);
+  a33=(a33-a34);
+  a33=(a32*a33);
+  a31=(a31+a33);
+  a31=(a29*a31);
+  a33=(a31+a02);
+  a34=1.4142135623730951e+00f;
+  a35=1.f;
+  a36=casadi_sign(a28);
+  a35=(a35+a36);
+  a36=casadi_fabs(a36);
+  a35=(a35-a36);
+  a34=(a34*a35);
+  a35=arg[0]? arg[0][3] : 0;
+  a36=casadi_sq(a35);
+  a31=casadi_sq(a31);
+  a31=(a36-a31);
+  a14=(a14*a15);
+  a37=(a25*a28);
+  a14=(a14-a37);
+  a14=(a30*a14);
+  a37=(a27*a28);
+  a21=(a21*a15);
+  a37=(a37-a21);
+  a37=(a32*a37);
+  a14=(a14+a37);
+  a14=(a29*a14);
+  a37=casadi_sq(a14);
+  a31=(a31-a37);
+  a25=(a25*a26);
+  a37=(a19*a15);
+  a25=(a25-a37);
+  a25=(a30*a25);
+  a37=(a08*a15);
+  a27=(a27*a26);
+  a37=(a37-a27);
+  a37=(a32*a37);
+  a25=(a25+a37);
+  a25=(a29*a25);
+  a37=casadi_sq(a25);
+  a31=(a31-a37);
+  a29=(a31*a29);
+  a29=sqrtf(a29);
+  a34=(a34*a29);
+  a15=(a15*a34);
+  a33=(a33-a15);
+  if (res[0]!=0) res[0][0]=a33;
+  a26=(a26*a34);
+  a14=(a14-a26);
+  if (res[0]!=0) res[0][1]=a14;
+  a25=(a25-a10);
+  a28=(a28*a34);
+  a25=(a25-a28);
+  if (res[0]!=0) res[0][2]=a25;
+  a02=(a33-a02);
+  a28=(a10*a02);
+  a34=(a25+a10);
+  a26=(a24*a34);
+  a28=(a28+a26);
+  a26=2.f;
+  a08=(a14-a08);
+  a15=(a25+a13);
+  a29=(a08*a15);
+  a25=(a25+a20);
+  a19=(a14-a19);
+  a37=(a25*a19);
+  a29=(a29-a37);
+  a37=(a29*a02);
+  a18=(a33-a18);
+  a27=(a25*a18);
+  a33=(a33-a07);
+  a07=(a33*a15);
+  a27=(a27-a07);
+  a07=(a27*a14);
+  a37=(a37+a07);
+  a07=(a33*a19);
+  a21=(a08*a18);
+  a07=(a07-a21);
+  a21=(a07*a34);
+  a37=(a37+a21);
+  a21=(2.f*a37);
+  a21=(a26/a21);
+  a38=(a28*a21);
+  a39=(a38*a29);
+  a40=(-a39);
+  if (res[1]!=0) res[1][0]=a40;
+  a23=(a23*a03);
+  a40=(a23*a04);
+  a41=(a40*a33);
+  a01=(a01*a03);
+  a04=(a01*a04);
+  a42=(a04*a08);
+  a41=(a41+a42);
+  a42=(a06*a25);
+  a41=(a41+a42);
+  a42=(a41*a21);
+  a43=(a34*a19);
+  a44=(a14*a15);
+  a43=(a43-a44);
+  a44=(a42*a43);
+  a45=(-a44);
+  if (res[1]!=0) res[1][1]=a45;
+  a45=(a23*a12);
+  a46=(a45*a18);
+  a16=(a16*a03);
+  a12=(a16*a12);
+  a47=(a12*a19);
+  a46=(a46+a47);
+  a47=(a17*a15);
+  a46=(a46+a47);
+  a47=(a46*a21);
+  a48=(a14*a25);
+  a49=(a34*a08);
+  a48=(a48-a49);
+  a49=(a47*a48);
+  a50=(-a49);
+  if (res[1]!=0) res[1][2]=a50;
+  a50=(a38*a27);
+  a51=(-a50);
+  if (res[1]!=0) res[1][3]=a51;
+  a51=(a02*a15);
+  a52=(a34*a18);
+  a51=(a51-a52);
+  a52=(a42*a51);
+  a53=(-a52);
+  if (res[1]!=0) res[1][4]=a53;
+  a53=(a34*a33);
+  a54=(a02*a25);
+  a53=(a53-a54);
+  a54=(a47*a53);
+  a55=(-a54);
+  if (res[1]!=0) res[1][5]=a55;
+  a38=(a38*a07);
+  a55=(-a38);
+  if (res[1]!=0) res[1][6]=a55;
+  a55=(a14*a18);
+  a56=(a02*a19);
+  a55=(a55-a56);
+  a42=(a42*a55);
+  a56=(-a42);
+  if (res[1]!=0) res[1][7]=a56;
+  a56=(a02*a08);
+  a14=(a14*a33);
+  a56=(a56-a14);
+  a47=(a47*a56);
+  a14=(-a47);
+  if (res[1]!=0) res[1][8]=a14;
+  a14=arg[0]? arg[0][9] : 0;
+  a57=casadi_sq(a03);
+  a58=arg[0]? arg[0][8] : 0;
+  a59=3.3333333333333331e-01f;
+  a60=arg[0]? arg[0][7] : 0;
+  a59=(a59*a60);
+  a59=(a58+a59);
+  a61=arg[0]? arg[0][6] : 0;
+  a62=arg[0]? arg[0][10] : 0;
+  a63=(a61*a62);
+  a59=(a59+a63);
+  a57=(a57*a59);
+  a14=(a14+a57);
+  a57=arg[0]? arg[0][5] : 0;
+  a59=arg[0]? arg[0][4] : 0;
+  a57=(a57+a59);
+  a59=3.f;
+  a64=-3.f;
+  a64=(a64*a62);
+  a59=(a59+a64);
+  a61=(a61*a59);
+  a57=(a57+a61);
+  a61=casadi_sq(a39);
+  a59=casadi_sq(a50);
+  a61=(a61+a59);
+  a59=casadi_sq(a38);
+  a61=(a61+a59);
+  a61=(a57*a61);
+  a61=(a14+a61);
+  if (res[2]!=0) res[2][0]=a61;
+  a59=(a39*a44);
+  a64=(a50*a52);
+  a59=(a59+a64);
+  a64=(a38*a42);
+  a59=(a59+a64);
+  a59=(a57*a59);
+  if (res[2]!=0) res[2][1]=a59;
+  a64=(a39*a49);
+  a62=(a50*a54);
+  a64=(a64+a62);
+  a62=(a38*a47);
+  a64=(a64+a62);
+  a64=(a57*a64);
+  if (res[2]!=0) res[2][2]=a64;
+  if (res[2]!=0) res[2][3]=a59;
+  a62=casadi_sq(a44);
+  a65=casadi_sq(a52);
+  a62=(a62+a65);
+  a65=casadi_sq(a42);
+  a62=(a62+a65);
+  a62=(a57*a62);
+  a62=(a14+a62);
+  if (res[2]!=0) res[2][4]=a62;
+  a65=(a44*a49);
+  a66=(a52*a54);
+  a65=(a65+a66);
+  a66=(a42*a47);
+  a65=(a65+a66);
+  a65=(a57*a65);
+  if (res[2]!=0) res[2][5]=a65;
+  if (res[2]!=0) res[2][6]=a64;
+  if (res[2]!=0) res[2][7]=a65;
+  a66=casadi_sq(a49);
+  a67=casadi_sq(a54);
+  a66=(a66+a67);
+  a67=casadi_sq(a47);
+  a66=(a66+a67);
+  a66=(a57*a66);
+  a14=(a14+a66);
+  if (res[2]!=0) res[2][8]=a14;
+  a66=arg[2]? arg[2][0] : 0;
+  a10=(a10*a66);
+  a67=(a28*a29);
+  a67=(a67*a66);
+  a68=(a41*a43);
+  a69=arg[2]? arg[2][1] : 0;
+  a68=(a68*a69);
+  a67=(a67+a68);
+  a68=(a46*a48);
+  a70=arg[2]? arg[2][2] : 0;
+  a68=(a68*a70);
+  a67=(a67+a68);
+  a67=(a21*a67);
+  a68=(a10-a67);
+  a68=casadi_sq(a68);
+  a24=(a24*a66);
+  a71=(a28*a07);
+  a71=(a71*a66);
+  a72=(a41*a55);
+  a72=(a72*a69);
+  a71=(a71+a72);
+  a72=(a46*a56);
+  a72=(a72*a70);
+  a71=(a71+a72);
+  a71=(a21*a71);
+  a72=(a24-a71);
+  a72=casadi_sq(a72);
+  a68=(a68+a72);
+  a28=(a28*a27);
+  a28=(a28*a66);
+  a41=(a41*a51);
+  a41=(a41*a69);
+  a28=(a28+a41);
+  a46=(a46*a53);
+  a46=(a46*a70);
+  a28=(a28+a46);
+  a28=(a21*a28);
+  a46=casadi_sq(a28);
+  a68=(a68+a46);
+  a24=(a24*a02);
+  a10=(a10*a34);
+  a24=(a24-a10);
+  a66=(a66*a24);
+  a68=(a68+a66);
+  a29=(a29*a68);
+  a40=(a40*a69);
+  a40=(a40-a67);
+  a40=casadi_sq(a40);
+  a04=(a04*a69);
+  a04=(a04-a28);
+  a04=casadi_sq(a04);
+  a40=(a40+a04);
+  a06=(a06*a69);
+  a06=(a06-a71);
+  a06=casadi_sq(a06);
+  a40=(a40+a06);
+  a06=(a23*a05);
+  a06=(a06*a69);
+  a06=(a06*a33);
+  a01=(a01*a05);
+  a01=(a01*a69);
+  a01=(a01*a08);
+  a06=(a06+a01);
+  a20=(a20*a69);
+  a20=(a20*a25);
+  a06=(a06-a20);
+  a69=(a69*a06);
+  a40=(a40+a69);
+  a43=(a43*a40);
+  a29=(a29+a43);
+  a45=(a45*a70);
+  a45=(a45-a67);
+  a45=casadi_sq(a45);
+  a12=(a12*a70);
+  a12=(a12-a28);
+  a12=casadi_sq(a12);
+  a45=(a45+a12);
+  a17=(a17*a70);
+  a17=(a17-a71);
+  a17=casadi_sq(a17);
+  a45=(a45+a17);
+  a23=(a23*a11);
+  a23=(a23*a70);
+  a23=(a23*a18);
+  a16=(a16*a11);
+  a16=(a16*a70);
+  a16=(a16*a19);
+  a23=(a23+a16);
+  a13=(a13*a70);
+  a13=(a13*a15);
+  a23=(a23-a13);
+  a70=(a70*a23);
+  a45=(a45+a70);
+  a48=(a48*a45);
+  a29=(a29+a48);
+  a29=(a21*a29);
+  a39=(a39*a29);
+  a39=(a39*a57);
+  a27=(a27*a68);
+  a51=(a51*a40);
+  a27=(a27+a51);
+  a53=(a53*a45);
+  a27=(a27+a53);
+  a27=(a21*a27);
+  a50=(a50*a27);
+  a50=(a50*a57);
+  a39=(a39+a50);
+  a07=(a07*a68);
+  a55=(a55*a40);
+  a07=(a07+a55);
+  a56=(a56*a45);
+  a07=(a07+a56);
+  a21=(a21*a07);
+  a07=(a38*a21);
+  a07=(a07*a57);
+  a39=(a39+a07);
+  if (res[3]!=0) res[3][0]=a39;
+  a44=(a44*a29);
+  a44=(a44*a57);
+  a52=(a52*a27);
+  a52=(a52*a57);
+  a44=(a44+a52);
+  a52=(a42*a21);
+  a52=(a52*a57);
+  a44=(a44+a52);
+  if (res[3]!=0) res[3][1]=a44;
+  a49=(a49*a29);
+  a49=(a49*a57);
+  a54=(a54*a27);
+  a54=(a54*a57);
+  a49=(a49+a54);
+  a21=(a47*a21);
+  a21=(a21*a57);
+  a49=(a49+a21);
+  if (res[3]!=0) res[3][2]=a49;
+  a49=arg[0]? arg[0][11] : 0;
+  a38=(a38*a49);
+  a38=(a38*a57);
+  a00=(a00*a60);
+  a58=(a58+a00);
+  a58=(a58+a63);
+  a03=(a03*a58);
+  a03=(a49*a03);
+  a09=(a03*a09);
+  a38=(a38+a09);
+  a38=(-a38);
+  if (res[4]!=0) res[4][0]=a38;
+  a42=(a42*a49);
+  a42=(a42*a57);
+  a05=(a03*a05);
+  a42=(a42+a05);
+  a42=(-a42);
+  if (res[4]!=0) res[4][1]=a42;
+  a47=(a47*a49);
+  a47=(a47*a57);
+  a03=(a03*a11);
+  a47=(a47+a03);
+  a47=(-a47);
+  if (res[4]!=0) res[4][2]=a47;
+  if (res[5]!=0) res[5][0]=a31;
+  a47=9.9999999999999984e-15f;
+  a47=(a47*a36);
+  a31=(a31-a47);
+  if (res[5]!=0) res[5][1]=a31;
+  a31=1.0000000000000000e-08f;
+  a30=(a30*a32);
+  a31=(a31*a30);
+  a22=(a22-a31);
+  if (res[5]!=0) res[5][2]=a22;
+  a22=-1.0000000000000000e-04f;
+  a36=(a36*a35);
+  a22=(a22*a36);
+  a37=casadi_fabs(a37);
+  a22=(a22+a37);
+  if (res[5]!=0) res[5][3]=a22;
+  a22=9.f;
+  a37=(2.f*a61);
+  a37=(a26/a37);
+  a36=(a59*a37);
+  a35=casadi_sq(a36);
+  a35=(a61*a35);
+  a35=(a62-a35);
+  a31=(a61*a35);
+  a37=(a64*a37);
+  a30=casadi_sq(a37);
+  a30=(a61*a30);
+  a30=(a14-a30);
+  a32=(2.f*a35);
+  a26=(a26/a32);
+  a36=(a61*a36);
+  a36=(a36*a37);
+  a36=(a65-a36);
+  a26=(a26*a36);
+  a26=casadi_sq(a26);
+  a35=(a35*a26);
+  a30=(a30-a35);
+  a31=(a31*a30);
+  a22=(a22*a31);
+  a31=-9.9999999999999998e-13f;
+  a30=(a61+a62);
+  a30=(a30+a14);
+  a31=(a31*a30);
+  a30=(a61*a62);
+  a59=casadi_sq(a59);
+  a64=casadi_sq(a64);
+  a59=(a59+a64);
+  a65=casadi_sq(a65);
+  a59=(a59+a65);
+  a30=(a30-a59);
+  a61=(a61*a14);
+  a30=(a30+a61);
+  a62=(a62*a14);
+  a30=(a30+a62);
+  a31=(a31*a30);
+  a22=(a22+a31);
+  if (res[5]!=0) res[5][4]=a22;
+  return 0;
+}
+
+static int deltaf_control_terms_status(const float *chk) {
+    /* the three forearm spheres meet (the loops close for this q) */
+    if (!all_at_least(chk + 0, 1, 0.0f)) return DELTA_UNREACHABLE;
+    /* the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold */
+    if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
+    /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
+    if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
+    /* M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots */
+    if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
+    return DELTA_OK;
+}
+
+int deltaf_control_terms(const deltaf_params *p, const float q[3], const float qd[3], float x[3], float J[9], float M[9], float c[3], float g[3]) {
+    float pv[12];
+    float out_x[3];
+    float out_J[9];
+    float out_M[9];
+    float out_c[3];
+    float out_g[3];
+    float chk[5];
+    const float *arg[3];
+    float *res[6];
+    int status;
+    if (x == NULL || J == NULL || M == NULL || c == NULL || g == NULL) {
+        fill_nan(x, 3);
+        fill_nan(J, 9);
+        fill_nan(M, 9);
+        fill_nan(c, 3);
+        fill_nan(g, 3);
+        return DELTA_BAD_INPUT;
+    }
+    status = load_params(p, pv);
+    if (overlap(x, sizeof(float) * 3, J, sizeof(float) * 9)) status = DELTA_BAD_INPUT;
+    if (overlap(x, sizeof(float) * 3, M, sizeof(float) * 9)) status = DELTA_BAD_INPUT;
+    if (overlap(x, sizeof(float) * 3, c, sizeof(float) * 3)) status = DELTA_BAD_INPUT;
+    if (overlap(x, sizeof(float) * 3, g, sizeof(float) * 3)) status = DELTA_BAD_INPUT;
+    if (overlap(J, sizeof(float) * 9, M, sizeof(float) * 9)) status = DELTA_BAD_INPUT;
+    if (overlap(J, sizeof(float) * 9, c, sizeof(float) * 3)) status = DELTA_BAD_INPUT;
+    if (overlap(J, sizeof(float) * 9, g, sizeof(float) * 3)) status = DELTA_BAD_INPUT;
+    if (overlap(M, sizeof(float) * 9, c, sizeof(float) * 3)) status = DELTA_BAD_INPUT;
+    if (overlap(M, sizeof(float) * 9, g, sizeof(float) * 3)) status = DELTA_BAD_INPUT;
+    if (overlap(c, sizeof(float) * 3, g, sizeof(float) * 3)) status = DELTA_BAD_INPUT;
+    if (status == DELTA_OK && (q == NULL || !all_finite(q, 3))) status = DELTA_BAD_INPUT;
+    if (status == DELTA_OK && (qd == NULL || !all_finite(qd, 3))) status = DELTA_BAD_INPUT;
+    if (status == DELTA_OK) {
+        arg[0] = pv;
+        arg[1] = q;
+        arg[2] = qd;
+        res[0] = out_x;
+        res[1] = out_J;
+        res[2] = out_M;
+        res[3] = out_c;
+        res[4] = out_g;
+        res[5] = chk;
+        (void)deltaf_control_terms_core(arg, res);
+        status = deltaf_control_terms_status(chk);
+        /* a finite state that passed every check and still overflows: inputs too large */
+        if (status == DELTA_OK && !all_finite(out_x, 3)) status = DELTA_BAD_INPUT;
+        if (status == DELTA_OK && !all_finite(out_J, 9)) status = DELTA_BAD_INPUT;
+        if (status == DELTA_OK && !all_finite(out_M, 9)) status = DELTA_BAD_INPUT;
+        if (status == DELTA_OK && !all_finite(out_c, 3)) status = DELTA_BAD_INPUT;
+        if (status == DELTA_OK && !all_finite(out_g, 3)) status = DELTA_BAD_INPUT;
+    }
+    store(x, out_x, 3, status);
+    store(J, out_J, 9, status);
+    store(M, out_M, 9, status);
+    store(c, out_c, 3, status);
+    store(g, out_g, 3, status);
+    return status;
+}
+
+int deltaf_control_terms_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, float *x, float *J, float *M, float *c, float *g) {
+    size_t i;
+    int status, worst = DELTA_OK;
+    if (n == 0) return DELTA_OK;
+    if (x == NULL || J == NULL || M == NULL || c == NULL || g == NULL || q == NULL || qd == NULL
+        || overlap(x, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(x, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && (const void *)x != (const void *)q)
+        || (overlap(x, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
+            && (const void *)x != (const void *)qd)
+        || overlap(x, n * sizeof(float) * 3, J, n * sizeof(float) * 9)
+        || overlap(x, n * sizeof(float) * 3, M, n * sizeof(float) * 9)
+        || overlap(x, n * sizeof(float) * 3, c, n * sizeof(float) * 3)
+        || overlap(x, n * sizeof(float) * 3, g, n * sizeof(float) * 3)
+        || overlap(J, n * sizeof(float) * 9, p, sizeof(*p))
+        || overlap(J, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+        || overlap(J, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
+        || overlap(J, n * sizeof(float) * 9, M, n * sizeof(float) * 9)
+        || overlap(J, n * sizeof(float) * 9, c, n * sizeof(float) * 3)
+        || overlap(J, n * sizeof(float) * 9, g, n * sizeof(float) * 3)
+        || overlap(M, n * sizeof(float) * 9, p, sizeof(*p))
+        || overlap(M, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+        || overlap(M, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
+        || overlap(M, n * sizeof(float) * 9, c, n * sizeof(float) * 3)
+        || overlap(M, n * sizeof(float) * 9, g, n * sizeof(float) * 3)
+        || overlap(c, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(c, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && (const void *)c != (const void *)q)
+        || (overlap(c, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
+            && (const void *)c != (const void *)qd)
+        || overlap(c, n * sizeof(float) * 3, g, n * sizeof(float) * 3)
+        || overlap(g, n * sizeof(float) * 3, p, sizeof(*p))
+        || (overlap(g, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
+            && (const void *)g != (const void *)q)
+        || (overlap(g, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
+            && (const void *)g != (const void *)qd)
+        ) {
+        fill_nan(x, n * 3);
+        fill_nan(J, n * 9);
+        fill_nan(M, n * 9);
+        fill_nan(c, n * 3);
+        fill_nan(g, n * 3);
+        return DELTA_BAD_INPUT;
+    }
+    for (i = 0; i < n; ++i) {
+        status = deltaf_control_terms(p, q + 3 * i, qd + 3 * i, x + 3 * i, J + 9 * i, M + 9 * i, c + 3 * i, g + 3 * i);
         if (status > worst) worst = status;
     }
     return worst;

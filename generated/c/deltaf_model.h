@@ -32,6 +32,8 @@
  * a batch the output array must not overlap an input array or *p, except
  * that it may be exactly an input array of the same size per state (in
  * place); any other overlap is DELTA_BAD_INPUT with all n outputs NaN.
+ * Of a kernel with several outputs (control_terms), no two output arrays may
+ * overlap, in a single call or a batch (DELTA_BAD_INPUT, every output NaN).
  */
 #ifndef DELTAF_MODEL_H
 #define DELTAF_MODEL_H
@@ -255,6 +257,28 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
  */
 int deltaf_regressor(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float Y[9]);
 int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *Y);
+
+/*
+ * deltaf_control_terms: One control tick: x = fk(q) and, at (q, x), the Jacobian, mass matrix, Coriolis and gravity torques, as the separate kernels give them, from one pass.
+ * Reference: Codourey eq. 5-7, 12-13, 27a-c.
+ *   in  q     [3] rad: joint angles
+ *   in  qd    [3] rad/s: joint velocities
+ *   out x     [3] m: plate position, below the elbows
+ *   out J     [3x3] m/rad: X-dot = J q-dot
+ *   out M     [3x3] kg m^2: symmetric positive definite
+ *   out c     [3] N m: C(q, q-dot) q-dot
+ *   out g     [3] N m: holding torque dV/dq
+ * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
+ *   DELTA_BAD_INPUT also when two output arrays overlap;
+ *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
+ *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
+ *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
+ *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
+ */
+int deltaf_control_terms(const deltaf_params *p, const float q[3], const float qd[3], float x[3], float J[9], float M[9], float c[3], float g[3]);
+int deltaf_control_terms_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, float *x, float *J, float *M, float *c, float *g);
 
 /*
  * deltaf_inverse_dynamics_derivatives: Partial derivatives of tau with respect to q, q-dot and q-ddot; x = fk(q) inside.

@@ -148,6 +148,16 @@ def _finish(shape, valid, entries, out_shape, checks):
     return out, status
 
 
+def _split(flat, shapes):
+    """The entries of several outputs, one after another on the last axis, as one array each."""
+    parts, start = [], 0
+    for shape in shapes:
+        size = int(numpy.prod(shape))
+        parts.append(flat[..., start:start + size].reshape(flat.shape[:-1] + shape))
+        start += size
+    return tuple(parts)
+
+
 def ik_with_status(p, x):
     """Inverse kinematics: joint angles that place the plate at x. (conventions 'Elbows out'; thesis eq. 1.10-1.11)
 
@@ -2125,6 +2135,247 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
 def regressor(p, q, qd, qdd):
     """Identification regressor: tau = Y pi; computes x = fk(q) itself. NaN where the status is not OK; see regressor_with_status."""
     return regressor_with_status(p, q, qd, qdd)[0]
+
+
+def control_terms_with_status(p, q, qd):
+    """One control tick: x = fk(q) and, at (q, x), the Jacobian, mass matrix, Coriolis and gravity torques, as the separate kernels give them, from one pass. (Codourey eq. 5-7, 12-13, 27a-c)
+
+    q: (..., 3) rad, joint angles.
+    qd: (..., 3) rad/s, joint velocities.
+    Returns ((x, J, M, c, g), status):
+      x (..., 3) m, plate position, below the elbows;
+      J (..., 3, 3) m/rad, X-dot = J q-dot;
+      M (..., 3, 3) kg m^2, symmetric positive definite;
+      c (..., 3) N m, C(q, q-dot) q-dot;
+      g (..., 3) N m, holding torque dV/dq;
+    status (...) int.
+    """
+    v, valid = _params(p)
+    states = (_state("q", q), _state("qd", qd), )
+    flat, status = _blocked(_control_terms_block, v, valid, states, (27,))
+    return _split(flat, ((3,), (3, 3,), (3, 3,), (3,), (3,), )), status
+
+
+def _control_terms_block(shape, v, valid, q, qd):
+    r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
+    valid = valid & numpy.isfinite(q).all(axis=-1)
+    valid = valid & numpy.isfinite(qd).all(axis=-1)
+    with numpy.errstate(all="ignore"):
+        q0, q1, q2 = numpy.moveaxis(q, -1, 0)
+        qd0, qd1, qd2 = numpy.moveaxis(qd, -1, 0)
+        _t0 = numpy.cos(q0)
+        _t1 = _t0*l_a
+        _t2 = r_a - r_b
+        _t3 = _t1 + _t2
+        _t4 = l_a*numpy.sin(q0)
+        _t5 = -_t4
+        _t6 = numpy.cos(q1)
+        _t7 = _t6*l_a
+        _t8 = _t2 + _t7
+        _t9 = l_a*numpy.sin(q1)
+        _t10 = -_t9
+        _t11 = numpy.cos(q2)
+        _t12 = _t11*l_a
+        _t13 = _t12 + _t2
+        _t14 = l_a*numpy.sin(q2)
+        _t15 = -_t14
+        _t17 = l_b**2
+        _t21 = m_elbow + m_forearm*r_forearm
+        rho0 = _t3
+        P0_2 = _t5
+        rho1 = _t8
+        P1_0 = -1/2*rho1
+        P1_1 = 0.86602540378443865*rho1
+        P1_2 = _t10
+        rho2 = _t13
+        P2_0 = -1/2*rho2
+        P2_1 = -0.86602540378443865*rho2
+        P2_2 = _t15
+        fk_a_2 = -P0_2 + P1_2
+        fk_b_2 = -P0_2 + P2_2
+        fk_n_0 = P1_1*fk_b_2 - P2_1*fk_a_2
+        rho0_2 = _t3
+        P0_2_2 = _t5
+        b0_0 = _t4
+        b0_2 = _t1
+        bb0_0 = _t1
+        bb0_2 = _t5
+        rho1_2 = _t8
+        P1_0_2 = -1/2*rho1_2
+        P1_1_2 = 0.86602540378443865*rho1_2
+        P1_2_2 = _t10
+        b1_0 = -1/2*_t9
+        b1_1 = 0.86602540378443865*_t9
+        b1_2 = _t7
+        bb1_0 = -1/2*_t7
+        bb1_1 = 0.86602540378443865*_t7
+        bb1_2 = _t10
+        rho2_2 = _t13
+        P2_0_2 = -1/2*rho2_2
+        P2_1_2 = -0.86602540378443865*rho2_2
+        P2_2_2 = _t15
+        b2_0 = -1/2*_t14
+        b2_1 = -0.86602540378443865*_t14
+        b2_2 = _t12
+        bb2_0 = -1/2*_t12
+        bb2_1 = -0.86602540378443865*_t12
+        bb2_2 = _t15
+        m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
+        mb_rgb = l_a*(_t21 + (1/2)*m_arm)
+        i_b = i_motor + l_a**2*(_t21 + (1/3)*m_arm)
+        bd_00 = bb0_0*qd0
+        bd_02 = bb0_2*qd0
+        bd_10 = bb1_0*qd1
+        bd_11 = bb1_1*qd1
+        bd_12 = bb1_2*qd1
+        bd_20 = bb2_0*qd2
+        bd_21 = bb2_1*qd2
+        bd_22 = bb2_2*qd2
+        _t16 = -rho0
+        _t32 = g*m_nt
+        _t33 = g*mb_rgb
+        fk_a_0 = P1_0 + _t16
+        fk_b_0 = P2_0 + _t16
+        fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
+        fk_n_2 = -P1_1*fk_b_0 + P2_1*fk_a_0
+        fk_aa = P1_1**2 + fk_a_0**2 + fk_a_2**2
+        fk_bb = P2_1**2 + fk_b_0**2 + fk_b_2**2
+        fk_nn = fk_n_0**2 + fk_n_1**2 + fk_n_2**2
+        fk_half_inv_nn = (1/2)/fk_nn
+        fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
+        fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
+        fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
+        fk_h2 = _t17 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
+        fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
+        fk_x_1 = -fk_n_1*fk_t + fk_o_1
+        fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
+        s0_0 = fk_x_0 - rho0_2
+        _t18 = -fk_x_2
+        _t19 = -fk_x_0
+        _t20 = -fk_x_1
+        s0_2 = -P0_2_2 - _t18
+        D0 = b0_0*s0_0 + b0_2*s0_2
+        s1_0 = -P1_0_2 - _t19
+        s1_1 = -P1_1_2 - _t20
+        s1_2 = -P1_2_2 - _t18
+        D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
+        s2_0 = -P2_0_2 - _t19
+        s2_1 = -P2_1_2 - _t20
+        s2_2 = -P2_2_2 - _t18
+        D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
+        S_adj_00 = s1_1*s2_2 - s1_2*s2_1
+        S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
+        S_adj_02 = fk_x_1*s1_2 - s0_2*s1_1
+        S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
+        S_adj_11 = s0_0*s2_2 - s0_2*s2_0
+        S_adj_12 = -s0_0*s1_2 + s0_2*s1_0
+        S_adj_20 = s1_0*s2_1 - s1_1*s2_0
+        S_adj_21 = fk_x_1*s2_0 - s0_0*s2_1
+        S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
+        S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
+        S_inv_det = 1/S_det
+        _t22 = -S_inv_det
+        _t26 = D0*qd0
+        _t27 = D1*qd1
+        _t28 = D2*qd2
+        J_neg_inv_det = _t22
+        xd_neg_inv_det = _t22
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t26 + S_adj_01*_t27 + S_adj_02*_t28)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t26 + S_adj_11*_t27 + S_adj_12*_t28)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t26 + S_adj_21*_t27 + S_adj_22*_t28)
+        sd_00 = b0_0*qd0 + xd_0
+        sd_02 = b0_2*qd0 + xd_2
+        sd_10 = b1_0*qd1 + xd_0
+        sd_11 = b1_1*qd1 + xd_1
+        sd_12 = b1_2*qd1 + xd_2
+        sd_20 = b2_0*qd2 + xd_0
+        sd_21 = b2_1*qd2 + xd_1
+        sd_22 = b2_2*qd2 + xd_2
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        jdqd_neg_inv_det = _t22
+        jdqd_0 = jdqd_neg_inv_det*(S_adj_00*vprod_0 + S_adj_01*vprod_1 + S_adj_02*vprod_2)
+        jdqd_1 = jdqd_neg_inv_det*(S_adj_10*vprod_0 + S_adj_11*vprod_1 + S_adj_12*vprod_2)
+        jdqd_2 = jdqd_neg_inv_det*(S_adj_20*vprod_0 + S_adj_21*vprod_1 + S_adj_22*vprod_2)
+        _t23 = D0*J_neg_inv_det
+        _t24 = D1*J_neg_inv_det
+        _t25 = D2*J_neg_inv_det
+        _t29 = jdqd_0*m_nt
+        _t30 = jdqd_1*m_nt
+        _t31 = jdqd_2*m_nt
+        J_00 = S_adj_00*_t23
+        J_01 = S_adj_01*_t24
+        J_02 = S_adj_02*_t25
+        J_10 = S_adj_10*_t23
+        J_11 = S_adj_11*_t24
+        J_12 = S_adj_12*_t25
+        J_20 = S_adj_20*_t23
+        J_21 = S_adj_21*_t24
+        J_22 = S_adj_22*_t25
+        M_00 = i_b + m_nt*(J_00**2 + J_10**2 + J_20**2)
+        M_01 = m_nt*(J_00*J_01 + J_10*J_11 + J_20*J_21)
+        M_02 = m_nt*(J_00*J_02 + J_10*J_12 + J_20*J_22)
+        M_11 = i_b + m_nt*(J_01**2 + J_11**2 + J_21**2)
+        M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
+        M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
+        c_0 = J_00*_t29 + J_10*_t30 + J_20*_t31
+        c_1 = J_01*_t29 + J_11*_t30 + J_21*_t31
+        c_2 = J_02*_t29 + J_12*_t30 + J_22*_t31
+        g_0 = J_20*_t32 - _t0*_t33
+        g_1 = J_21*_t32 - _t33*_t6
+        g_2 = J_22*_t32 - _t11*_t33
+        Mchk_inv_d0 = 1/M_00
+        Mchk_l10 = M_01*Mchk_inv_d0
+        Mchk_l20 = M_02*Mchk_inv_d0
+        Mchk_d1 = -M_00*Mchk_l10**2 + M_11
+        Mchk_inv_d1 = 1/Mchk_d1
+        Mchk_l21 = Mchk_inv_d1*(-M_00*Mchk_l10*Mchk_l20 + M_12)
+        Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
+        Mchk_det = M_00*Mchk_d1*Mchk_d2
+        return _finish(shape, valid, (
+            fk_x_0,
+            fk_x_1,
+            fk_x_2,
+            J_00,
+            J_01,
+            J_02,
+            J_10,
+            J_11,
+            J_12,
+            J_20,
+            J_21,
+            J_22,
+            M_00,
+            M_01,
+            M_02,
+            M_01,
+            M_11,
+            M_12,
+            M_02,
+            M_12,
+            M_22,
+            c_0,
+            c_1,
+            c_2,
+            g_0,
+            g_1,
+            g_2,
+        ), (27,), (
+            (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (9*Mchk_det - 9.9999999999999998e-13*(M_00 + M_11 + M_22)*(M_00*M_11 + M_00*M_22 - M_01**2 - M_02**2 + M_11*M_22 - M_12**2), )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+        ))
+
+
+def control_terms(p, q, qd):
+    """One control tick: x = fk(q) and, at (q, x), the Jacobian, mass matrix, Coriolis and gravity torques, as the separate kernels give them, from one pass. NaN where the status is not OK; see control_terms_with_status."""
+    return control_terms_with_status(p, q, qd)[0]
 
 
 def inverse_dynamics_derivatives_with_status(p, q, qd, qdd):

@@ -148,6 +148,16 @@ def _finish(shape, valid, entries, out_shape, checks):
     return out, status
 
 
+def _split(flat, shapes):
+    """The entries of several outputs, one after another on the last axis, as one array each."""
+    parts, start = [], 0
+    for shape in shapes:
+        size = int(numpy.prod(shape))
+        parts.append(flat[..., start:start + size].reshape(flat.shape[:-1] + shape))
+        start += size
+    return tuple(parts)
+
+
 def ik_with_status(p, x):
     """Inverse kinematics: joint angles that place the plate at x. (conventions 'Elbows out'; thesis eq. 1.10-1.11)
 
@@ -2649,6 +2659,349 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
 def regressor(p, q, qd, qdd):
     """Identification regressor of the rod model; computes x = fk(q) itself. NaN where the status is not OK; see regressor_with_status."""
     return regressor_with_status(p, q, qd, qdd)[0]
+
+
+def control_terms_with_status(p, q, qd):
+    """One control tick of the rod model: x = fk(q) and, at (q, x), J, M, c and g as the separate kernels give them, from one pass. (thesis eq. 2.4-2.14 carried through the closure (lagrange.py))
+
+    q: (..., 3) rad, joint angles.
+    qd: (..., 3) rad/s, joint velocities.
+    Returns ((x, J, M, c, g), status):
+      x (..., 3) m, plate position, below the elbows;
+      J (..., 3, 3) m/rad, X-dot = J q-dot;
+      M (..., 3, 3) kg m^2, symmetric positive definite;
+      c (..., 3) N m, C(q, q-dot) q-dot;
+      g (..., 3) N m, holding torque dV/dq;
+    status (...) int.
+    """
+    v, valid = _params(p)
+    states = (_state("q", q), _state("qd", qd), )
+    flat, status = _blocked(_control_terms_block, v, valid, states, (27,))
+    return _split(flat, ((3,), (3, 3,), (3, 3,), (3,), (3,), )), status
+
+
+def _control_terms_block(shape, v, valid, q, qd):
+    r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor, r_forearm, g = v
+    valid = valid & numpy.isfinite(q).all(axis=-1)
+    valid = valid & numpy.isfinite(qd).all(axis=-1)
+    with numpy.errstate(all="ignore"):
+        q0, q1, q2 = numpy.moveaxis(q, -1, 0)
+        qd0, qd1, qd2 = numpy.moveaxis(qd, -1, 0)
+        _t0 = numpy.cos(q0)
+        _t1 = _t0*l_a
+        _t2 = r_a - r_b
+        _t3 = _t1 + _t2
+        _t4 = l_a*numpy.sin(q0)
+        _t5 = -_t4
+        _t6 = numpy.cos(q1)
+        _t7 = _t6*l_a
+        _t8 = _t2 + _t7
+        _t9 = l_a*numpy.sin(q1)
+        _t10 = -_t9
+        _t11 = numpy.cos(q2)
+        _t12 = _t11*l_a
+        _t13 = _t12 + _t2
+        _t14 = l_a*numpy.sin(q2)
+        _t15 = -_t14
+        _t17 = l_b**2
+        _t21 = (1/2)*_t7
+        _t22 = (1/2)*_t12
+        _t23 = l_a**2
+        _t25 = (1/6)*m_forearm
+        _t26 = _t25*_t4
+        _t27 = -_t26
+        _t28 = -_t1*_t25
+        _t29 = _t9*m_forearm
+        _t30 = (1/12)*_t29
+        _t31 = -0.14433756729740644*_t29
+        _t32 = -_t25*_t7
+        _t33 = _t14*m_forearm
+        _t34 = (1/12)*_t33
+        _t35 = 0.14433756729740644*_t33
+        _t36 = -_t12*_t25
+        _t38 = _t7*m_forearm
+        _t39 = (1/12)*_t38
+        _t40 = -0.14433756729740644*_t38
+        _t41 = _t25*_t9
+        _t42 = _t12*m_forearm
+        _t43 = (1/12)*_t42
+        _t44 = 0.14433756729740644*_t42
+        _t45 = _t14*_t25
+        _t47 = g*m_forearm
+        rho0 = _t3
+        P0_2 = _t5
+        rho1 = _t8
+        P1_0 = -1/2*rho1
+        P1_1 = 0.86602540378443865*rho1
+        P1_2 = _t10
+        rho2 = _t13
+        P2_0 = -1/2*rho2
+        P2_1 = -0.86602540378443865*rho2
+        P2_2 = _t15
+        fk_a_2 = -P0_2 + P1_2
+        fk_b_2 = -P0_2 + P2_2
+        fk_n_0 = P1_1*fk_b_2 - P2_1*fk_a_2
+        rho0_2 = _t3
+        P0_2_2 = _t5
+        b0_0 = _t4
+        b0_2 = _t1
+        bb0_0 = _t1
+        bb0_2 = _t5
+        rho1_2 = _t8
+        P1_0_2 = -1/2*rho1_2
+        P1_1_2 = 0.86602540378443865*rho1_2
+        P1_2_2 = _t10
+        b1_0 = -1/2*_t9
+        b1_1 = 0.86602540378443865*_t9
+        b1_2 = _t7
+        bb1_0 = -_t21
+        bb1_1 = 0.86602540378443865*_t7
+        bb1_2 = _t10
+        rho2_2 = _t13
+        P2_0_2 = -1/2*rho2_2
+        P2_1_2 = -0.86602540378443865*rho2_2
+        P2_2_2 = _t15
+        b2_0 = -1/2*_t14
+        b2_1 = -0.86602540378443865*_t14
+        b2_2 = _t12
+        bb2_0 = -_t22
+        bb2_1 = -0.86602540378443865*_t12
+        bb2_2 = _t15
+        I_a = _t23*((1/3)*m_arm + m_elbow) + i_motor
+        m_p = m_payload + m_plate
+        mr_a = l_a*((1/2)*m_arm + m_elbow)
+        A_03 = _t27
+        A_05 = _t28
+        A_13 = _t30
+        A_14 = _t31
+        A_15 = _t32
+        A_23 = _t34
+        A_24 = _t35
+        A_25 = _t36
+        A_30 = _t27
+        A_31 = _t30
+        A_32 = _t34
+        A_41 = _t31
+        A_42 = _t35
+        A_50 = _t28
+        A_51 = _t32
+        A_52 = _t36
+        dA0_03 = _t28
+        dA0_05 = _t26
+        dA0_30 = _t28
+        dA0_50 = _t26
+        dA1_13 = _t39
+        dA1_14 = _t40
+        dA1_15 = _t41
+        dA1_31 = _t39
+        dA1_41 = _t40
+        dA1_51 = _t41
+        dA2_23 = _t43
+        dA2_24 = _t44
+        dA2_25 = _t45
+        dA2_32 = _t43
+        dA2_42 = _t44
+        dA2_52 = _t45
+        dV_5 = (3/2)*_t47 + g*m_p
+        bd_00 = bb0_0*qd0
+        bd_02 = bb0_2*qd0
+        bd_10 = bb1_0*qd1
+        bd_11 = bb1_1*qd1
+        bd_12 = bb1_2*qd1
+        bd_20 = bb2_0*qd2
+        bd_21 = bb2_1*qd2
+        bd_22 = bb2_2*qd2
+        B_03 = qd0*((1/2)*dA0_03 - 1/2*dA0_30)
+        B_05 = qd0*((1/2)*dA0_05 - 1/2*dA0_50)
+        B_13 = qd1*((1/2)*dA1_13 - 1/2*dA1_31)
+        B_14 = qd1*((1/2)*dA1_14 - 1/2*dA1_41)
+        B_15 = qd1*((1/2)*dA1_15 - 1/2*dA1_51)
+        B_23 = qd2*((1/2)*dA2_23 - 1/2*dA2_32)
+        B_24 = qd2*((1/2)*dA2_24 - 1/2*dA2_42)
+        B_25 = qd2*((1/2)*dA2_25 - 1/2*dA2_52)
+        B_30 = dA0_30*qd0
+        B_31 = dA1_31*qd1
+        B_32 = dA2_32*qd2
+        B_41 = dA1_41*qd1
+        B_42 = dA2_42*qd2
+        B_50 = dA0_50*qd0
+        B_51 = dA1_51*qd1
+        B_52 = dA2_52*qd2
+        _t16 = -rho0
+        _t24 = I_a + (1/3)*_t23*m_forearm
+        _t37 = m_forearm + m_p
+        _t46 = g*mr_a
+        fk_a_0 = P1_0 + _t16
+        fk_b_0 = P2_0 + _t16
+        fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
+        fk_n_2 = -P1_1*fk_b_0 + P2_1*fk_a_0
+        fk_aa = P1_1**2 + fk_a_0**2 + fk_a_2**2
+        fk_bb = P2_1**2 + fk_b_0**2 + fk_b_2**2
+        fk_nn = fk_n_0**2 + fk_n_1**2 + fk_n_2**2
+        fk_half_inv_nn = (1/2)/fk_nn
+        fk_o_0 = fk_half_inv_nn*(fk_aa*(P2_1*fk_n_2 - fk_b_2*fk_n_1) + fk_bb*(-P1_1*fk_n_2 + fk_a_2*fk_n_1))
+        fk_o_1 = fk_half_inv_nn*(fk_aa*(-fk_b_0*fk_n_2 + fk_b_2*fk_n_0) + fk_bb*(fk_a_0*fk_n_2 - fk_a_2*fk_n_0))
+        fk_o_2 = fk_half_inv_nn*(fk_aa*(-P2_1*fk_n_0 + fk_b_0*fk_n_1) + fk_bb*(P1_1*fk_n_0 - fk_a_0*fk_n_1))
+        fk_h2 = _t17 - fk_o_0**2 - fk_o_1**2 - fk_o_2**2
+        fk_sign_nz = numpy.sign(fk_n_2)
+        fk_side = fk_sign_nz - abs(fk_sign_nz) + 1
+        fk_t = 1.414213562373095*fk_side*numpy.sqrt(fk_h2*fk_half_inv_nn)
+        fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
+        fk_x_1 = -fk_n_1*fk_t + fk_o_1
+        fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
+        s0_0 = fk_x_0 - rho0_2
+        A_00 = _t24
+        A_11 = _t24
+        A_22 = _t24
+        A_33 = _t37
+        A_44 = _t37
+        A_55 = _t37
+        dV_0 = -_t0*_t46 - 1/2*_t1*_t47
+        dV_1 = -_t21*_t47 - _t46*_t6
+        dV_2 = -_t11*_t46 - _t22*_t47
+        _t18 = -fk_x_2
+        _t19 = -fk_x_0
+        _t20 = -fk_x_1
+        s0_2 = -P0_2_2 - _t18
+        D0 = b0_0*s0_0 + b0_2*s0_2
+        s1_0 = -P1_0_2 - _t19
+        s1_1 = -P1_1_2 - _t20
+        s1_2 = -P1_2_2 - _t18
+        D1 = b1_0*s1_0 + b1_1*s1_1 + b1_2*s1_2
+        s2_0 = -P2_0_2 - _t19
+        s2_1 = -P2_1_2 - _t20
+        s2_2 = -P2_2_2 - _t18
+        D2 = b2_0*s2_0 + b2_1*s2_1 + b2_2*s2_2
+        S_adj_00 = s1_1*s2_2 - s1_2*s2_1
+        S_adj_01 = -fk_x_1*s2_2 + s0_2*s2_1
+        S_adj_02 = fk_x_1*s1_2 - s0_2*s1_1
+        S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
+        S_adj_11 = s0_0*s2_2 - s0_2*s2_0
+        S_adj_12 = -s0_0*s1_2 + s0_2*s1_0
+        S_adj_20 = s1_0*s2_1 - s1_1*s2_0
+        S_adj_21 = fk_x_1*s2_0 - s0_0*s2_1
+        S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
+        S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
+        S_inv_det = 1/S_det
+        _t48 = -S_inv_det
+        _t55 = D0*qd0
+        _t56 = D1*qd1
+        _t57 = D2*qd2
+        J_neg_inv_det = _t48
+        xd_neg_inv_det = _t48
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t55 + S_adj_01*_t56 + S_adj_02*_t57)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t55 + S_adj_11*_t56 + S_adj_12*_t57)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t55 + S_adj_21*_t56 + S_adj_22*_t57)
+        sd_00 = b0_0*qd0 + xd_0
+        sd_02 = b0_2*qd0 + xd_2
+        sd_10 = b1_0*qd1 + xd_0
+        sd_11 = b1_1*qd1 + xd_1
+        sd_12 = b1_2*qd1 + xd_2
+        sd_20 = b2_0*qd2 + xd_0
+        sd_21 = b2_1*qd2 + xd_1
+        sd_22 = b2_2*qd2 + xd_2
+        vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
+        vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
+        vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
+        xdd_0 = S_inv_det*(-S_adj_00*vprod_0 - S_adj_01*vprod_1 - S_adj_02*vprod_2)
+        xdd_1 = S_inv_det*(-S_adj_10*vprod_0 - S_adj_11*vprod_1 - S_adj_12*vprod_2)
+        xdd_2 = S_inv_det*(-S_adj_20*vprod_0 - S_adj_21*vprod_1 - S_adj_22*vprod_2)
+        Fy_0 = A_03*xdd_0 + A_05*xdd_2 + B_03*xd_0 + B_05*xd_2
+        Fy_1 = A_13*xdd_0 + A_14*xdd_1 + A_15*xdd_2 + B_13*xd_0 + B_14*xd_1 + B_15*xd_2
+        Fy_2 = A_23*xdd_0 + A_24*xdd_1 + A_25*xdd_2 + B_23*xd_0 + B_24*xd_1 + B_25*xd_2
+        Fy_3 = A_33*xdd_0 + B_30*qd0 + B_31*qd1 + B_32*qd2
+        Fy_4 = A_44*xdd_1 + B_41*qd1 + B_42*qd2
+        Fy_5 = A_55*xdd_2 + B_50*qd0 + B_51*qd1 + B_52*qd2
+        c_JtF_neg_inv_det = _t48
+        c_JtF_st_0 = c_JtF_neg_inv_det*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
+        c_JtF_st_1 = c_JtF_neg_inv_det*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
+        c_JtF_st_2 = c_JtF_neg_inv_det*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
+        c_JtF_0 = D0*c_JtF_st_0
+        c_JtF_1 = D1*c_JtF_st_1
+        c_JtF_2 = D2*c_JtF_st_2
+        c_0 = Fy_0 + c_JtF_0
+        c_1 = Fy_1 + c_JtF_1
+        c_2 = Fy_2 + c_JtF_2
+        g_JtF_neg_inv_det = _t48
+        _t49 = D0*J_neg_inv_det
+        _t50 = D1*J_neg_inv_det
+        _t51 = D2*J_neg_inv_det
+        _t58 = dV_5*g_JtF_neg_inv_det
+        J_00 = S_adj_00*_t49
+        J_01 = S_adj_01*_t50
+        J_02 = S_adj_02*_t51
+        J_10 = S_adj_10*_t49
+        J_11 = S_adj_11*_t50
+        J_12 = S_adj_12*_t51
+        J_20 = S_adj_20*_t49
+        J_21 = S_adj_21*_t50
+        J_22 = S_adj_22*_t51
+        M_00 = A_00 + A_03*J_00 + A_05*J_20 + A_30*J_00 + A_33*J_00**2 + A_44*J_10**2 + A_50*J_20 + A_55*J_20**2
+        M_11 = A_11 + A_13*J_01 + A_14*J_11 + A_15*J_21 + A_31*J_01 + A_33*J_01**2 + A_41*J_11 + A_44*J_11**2 + A_51*J_21 + A_55*J_21**2
+        M_12 = A_13*J_02 + A_14*J_12 + A_15*J_22 + A_32*J_01 + A_33*J_01*J_02 + A_42*J_11 + A_44*J_11*J_12 + A_52*J_21 + A_55*J_21*J_22
+        M_22 = A_22 + A_23*J_02 + A_24*J_12 + A_25*J_22 + A_32*J_02 + A_33*J_02**2 + A_42*J_12 + A_44*J_12**2 + A_52*J_22 + A_55*J_22**2
+        g_JtF_st_0 = S_adj_20*_t58
+        g_JtF_st_1 = S_adj_21*_t58
+        g_JtF_st_2 = S_adj_22*_t58
+        g_JtF_0 = D0*g_JtF_st_0
+        g_JtF_1 = D1*g_JtF_st_1
+        g_JtF_2 = D2*g_JtF_st_2
+        g_0 = dV_0 + g_JtF_0
+        g_1 = dV_1 + g_JtF_1
+        g_2 = dV_2 + g_JtF_2
+        Mchk_inv_d0 = 1/M_00
+        _t52 = A_33*J_00
+        _t53 = A_44*J_10
+        _t54 = A_55*J_20
+        M_01 = A_03*J_01 + A_05*J_21 + A_31*J_00 + A_41*J_10 + A_51*J_20 + J_01*_t52 + J_11*_t53 + J_21*_t54
+        M_02 = A_03*J_02 + A_05*J_22 + A_32*J_00 + A_42*J_10 + A_52*J_20 + J_02*_t52 + J_12*_t53 + J_22*_t54
+        Mchk_l10 = M_01*Mchk_inv_d0
+        Mchk_l20 = M_02*Mchk_inv_d0
+        Mchk_d1 = -M_00*Mchk_l10**2 + M_11
+        Mchk_inv_d1 = 1/Mchk_d1
+        Mchk_l21 = Mchk_inv_d1*(-M_00*Mchk_l10*Mchk_l20 + M_12)
+        Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
+        Mchk_det = M_00*Mchk_d1*Mchk_d2
+        return _finish(shape, valid, (
+            fk_x_0,
+            fk_x_1,
+            fk_x_2,
+            J_00,
+            J_01,
+            J_02,
+            J_10,
+            J_11,
+            J_12,
+            J_20,
+            J_21,
+            J_22,
+            M_00,
+            M_01,
+            M_02,
+            M_01,
+            M_11,
+            M_12,
+            M_02,
+            M_12,
+            M_22,
+            c_0,
+            c_1,
+            c_2,
+            g_0,
+            g_1,
+            g_2,
+        ), (27,), (
+            (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
+            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (9*Mchk_det - 9.9999999999999998e-13*(M_00 + M_11 + M_22)*(M_00*M_11 + M_00*M_22 - M_01**2 - M_02**2 + M_11*M_22 - M_12**2), )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+        ))
+
+
+def control_terms(p, q, qd):
+    """One control tick of the rod model: x = fk(q) and, at (q, x), J, M, c and g as the separate kernels give them, from one pass. NaN where the status is not OK; see control_terms_with_status."""
+    return control_terms_with_status(p, q, qd)[0]
 
 
 def inverse_dynamics_derivatives_with_status(p, q, qd, qdd):

@@ -118,7 +118,7 @@ def derivative_kernel(base: KernelSpec, name: str, doc: str, port: Port) -> Kern
     entries = sx_program(ad, base.input_symbols, prog, "ad")[0]
     assert len(entries) == port.size, (name, len(entries))
     return replace(base, name=name, doc=doc, equation="CasADi AD of " + base.name,
-                   output=port, steps=base.steps + tuple(prog.steps),
+                   outputs=(port,), steps=base.steps + tuple(prog.steps),
                    output_exprs=tuple(entries))
 
 

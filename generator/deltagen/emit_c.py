@@ -207,7 +207,7 @@ def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Pat
     ports = sorted({port.name for _, ks in variants for k in ks for port in k.spec.inputs[1:]},
                    key=lambda n: (n not in ("q", "x"), n))
     widest_in = max(port.size for _, ks in variants for k in ks for port in k.spec.inputs[1:])
-    widest_out = max(k.spec.output.size for _, ks in variants for k in ks)
+    widest_out = max(k.spec.output_size for _, ks in variants for k in ks)
     ctx = dict(variants=[_FuzzVariant(v.prefix, v.module, v.real, ks) for v, ks in variants],
                ports=ports, pool=2 * widest_in, out_size=2 * widest_out)
     path = out_dir / "delta_fuzz.c"

@@ -1,7 +1,9 @@
 """Kernel specifications: the typed form between derivation and emission.
 
-Each kernel is a frozen ``KernelSpec`` (name, inputs, output, shapes, doc, the
-straight-line program and its validity checks).  A model registers all its
+Each kernel is a frozen ``KernelSpec`` (name, inputs, outputs, shapes, doc, the
+straight-line program and its validity checks).  Most kernels have one output;
+a fused kernel (``control_terms``) has several, computed by one program so that
+the lowering's common-subexpression elimination shares their work.  A model registers all its
 kernels first; the backends then emit the whole ``ModelSpec`` in one batch.
 """
 
@@ -36,17 +38,47 @@ class Port:
 
 @dataclass(frozen=True)
 class KernelSpec:
-    """A kernel ready for emission: outputs are row-major entries of ``output``."""
+    """A kernel ready for emission.
+
+    ``output_exprs`` holds the row-major entries of every port of ``outputs``,
+    one port after another (``output_slices`` gives each port's range).
+    """
 
     name: str
     doc: str
     equation: str
     inputs: tuple[Port, ...]
-    output: Port
+    outputs: tuple[Port, ...]
     input_symbols: tuple[tuple[sp.Symbol, ...], ...]
     steps: tuple[tuple[sp.Symbol, sp.Expr], ...]
     output_exprs: tuple[sp.Expr, ...]
     checks: tuple[Check, ...]
+
+    def __post_init__(self) -> None:
+        if not self.outputs or sum(o.size for o in self.outputs) != len(self.output_exprs):
+            raise ValueError(f"{self.name}: {len(self.output_exprs)} output entries for ports "
+                             f"{[o.name for o in self.outputs]}")
+
+    @property
+    def output(self) -> Port:
+        """The output port of a single-output kernel (fused kernels have several)."""
+        if len(self.outputs) != 1:
+            raise ValueError(f"{self.name} has {len(self.outputs)} outputs; use .outputs")
+        return self.outputs[0]
+
+    @property
+    def output_size(self) -> int:
+        """Entries of all outputs together."""
+        return len(self.output_exprs)
+
+    @property
+    def output_slices(self) -> tuple[slice, ...]:
+        """Where each port's entries sit in ``output_exprs``."""
+        bounds, start = [], 0
+        for o in self.outputs:
+            bounds.append(slice(start, start + o.size))
+            start += o.size
+        return tuple(bounds)
 
 
 @dataclass(frozen=True)
@@ -68,8 +100,16 @@ PORTS = {
     "tau": Port("tau", (3,), "N m", "motor torques"),
 }
 SYMBOLS = {"q": Q, "x": X, "qd": QD, "qdd": QDD, "tau": TAU}
+# Outputs that the fused control_terms shares with the separate kernels.
+X_OUT = Port("x", (3,), "m", "plate position, below the elbows")
+J_OUT = Port("J", (3, 3), "m/rad", "X-dot = J q-dot")
+M_OUT = Port("M", (3, 3), "kg m^2", "symmetric positive definite")
+C_OUT = Port("c", (3,), "N m", "C(q, q-dot) q-dot")
+G_OUT = Port("g", (3,), "N m", "holding torque dV/dq")
+CONTROL_OUTPUTS = (X_OUT, J_OUT, M_OUT, C_OUT, G_OUT)
 
-Builder = Callable[[Program], tuple[sp.Matrix, list[Check]]]
+# A builder returns the output matrix, or one matrix per port for a fused kernel, and the checks.
+Builder = Callable[[Program], tuple[sp.Matrix | tuple[sp.Matrix, ...], list[Check]]]
 
 
 def _closure(prog: Program, serial: bool = False, parallel: bool = True):
@@ -146,6 +186,23 @@ def _inverse_dynamics(prog: Program):
     return dynamics.inverse_dynamics_virtual_work(prog, lm, ct, QD, QDD), checks
 
 
+def _control_terms(prog: Program):
+    """x = fk(q) and, at (q, x), J, M, c and g from one program (one control tick).
+
+    The checks are the union of the separate kernels' checks for the same q:
+    fk's, the type-2 check at tol_parallel_fk (x comes from fk, as in
+    inverse_dynamics) and mass_matrix's definiteness check.  The closure residual
+    check of the (q, x) kernels is left out: x = fk(q) closes the loops to round-off.
+    """
+    ct, lm, checks = _fk_closure(prog)
+    jac = kinematics.jacobian(prog, ct)
+    m = dynamics.mass_matrix(prog, lm, jac)
+    jdqd = kinematics.jdot_qdot(prog, ct, jac, QD)
+    c = dynamics.coriolis(prog, lm, jac, jdqd)
+    g = dynamics.gravity(prog, lm, Q, ct.x, jac)
+    return (ct.x, jac, m, c, g), checks + [constrained.mass_matrix_check(prog, m)]
+
+
 def _forward_dynamics(prog: Program):
     """Codourey's model as energies (lagrange.lumped_energy_model: A = diag(I_b 1, m_nt 1)),
     solved from the constrained equations (constrained.py)."""
@@ -158,62 +215,78 @@ class KernelDef:
 
     name: str
     inputs: tuple[str, ...]
-    output: Port
+    outputs: tuple[Port, ...]
     equation: str
     doc: str
     build: Builder
 
+    @property
+    def output(self) -> Port:
+        """The output port of a single-output kernel."""
+        if len(self.outputs) != 1:
+            raise ValueError(f"{self.name} has {len(self.outputs)} outputs; use .outputs")
+        return self.outputs[0]
+
 
 LUMPED_KERNELS: tuple[KernelDef, ...] = (
-    KernelDef("ik", ("x",), Port("q", (3,), "rad", "joint angles, elbows out"),
+    KernelDef("ik", ("x",), (Port("q", (3,), "rad", "joint angles, elbows out"),),
               "conventions 'Elbows out'; thesis eq. 1.10-1.11",
               "Inverse kinematics: joint angles that place the plate at x.", _ik),
-    KernelDef("fk", ("q",), Port("x", (3,), "m", "plate position, below the elbows"),
+    KernelDef("fk", ("q",), (X_OUT,),
               "Codourey eq. 5-7 (sphere intersection)",
               "Forward kinematics: plate position for joint angles q.", _fk),
-    KernelDef("jacobian", ("q", "x"), Port("J", (3, 3), "m/rad", "X-dot = J q-dot"),
+    KernelDef("jacobian", ("q", "x"), (J_OUT,),
               "Codourey eq. 12-13", "Jacobian J = -(dPhi/dX)^-1 dPhi/dq.", _jacobian),
-    KernelDef("jacobian_inverse", ("q", "x"), Port("Jinv", (3, 3), "rad/m", "q-dot = J^-1 X-dot"),
+    KernelDef("jacobian_inverse", ("q", "x"),
+              (Port("Jinv", (3, 3), "rad/m", "q-dot = J^-1 X-dot"),),
               "thesis eq. 2.3 (J_theta(x))",
               "Inverse Jacobian -(dPhi/dq)^-1 dPhi/dX, without inverting J.", _jacobian_inverse),
     KernelDef("singularity_measures", ("q", "x"),
-              Port("mu", (3,), "1", "[type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, "
-                   "1/(|J|_F |J^-1|_F)], 0 at a singularity"),
+              (Port("mu", (3,), "1", "[type-1 min |s_i.b_i|/(l_a l_b), type-2 |det S|/l_b^3, "
+                   "1/(|J|_F |J^-1|_F)], 0 at a singularity"),),
               "Codourey eq. 12-13 (the two factors of J)",
               "Distances to the serial and parallel singularities and the conditioning of J, "
               "so a controller can slow down before reaching them.", _singularity_measures),
-    KernelDef("jdot_qdot", ("q", "x", "qd"), Port("a", (3,), "m/s^2", "X-ddot - J q-ddot"),
+    KernelDef("jdot_qdot", ("q", "x", "qd"),
+              (Port("a", (3,), "m/s^2", "X-ddot - J q-ddot"),),
               "Codourey eq. 14, 25",
               "Velocity-product acceleration J-dot q-dot of the plate.", _jdot_qdot),
-    KernelDef("mass_matrix", ("q", "x"), Port("M", (3, 3), "kg m^2", "symmetric positive definite"),
+    KernelDef("mass_matrix", ("q", "x"), (M_OUT,),
               "Codourey eq. 27a, 34", "Mass matrix M = I_b 1 + m_nt J^T J.", _mass_matrix),
-    KernelDef("coriolis", ("q", "x", "qd"), Port("c", (3,), "N m", "C(q, q-dot) q-dot"),
-              "Codourey eq. 27b", "Coriolis and centrifugal torques m_nt J^T J-dot q-dot.", _coriolis),
+    KernelDef("coriolis", ("q", "x", "qd"), (C_OUT,),
+              "Codourey eq. 27b", "Coriolis and centrifugal torques m_nt J^T J-dot q-dot.",
+              _coriolis),
     KernelDef("coriolis_matrix", ("q", "x", "qd"),
-              Port("C", (3, 3), "N m s", "Christoffel form, C q-dot = c, M-dot - 2C skew"),
+              (Port("C", (3, 3), "N m s", "Christoffel form, C q-dot = c, M-dot - 2C skew"),),
               "Codourey eq. 27b (factored)", "Christoffel-form C(q, q-dot) = m_nt J^T J-dot.",
               _coriolis_matrix),
-    KernelDef("gravity", ("q", "x"), Port("g", (3,), "N m", "holding torque dV/dq"),
+    KernelDef("gravity", ("q", "x"), (G_OUT,),
               "Codourey eq. 27c", "Gravity torque that holds the robot still.", _gravity),
-    KernelDef("inverse_dynamics", ("q", "qd", "qdd"), Port("tau", (3,), "N m", "motor torques"),
+    KernelDef("inverse_dynamics", ("q", "qd", "qdd"),
+              (Port("tau", (3,), "N m", "motor torques"),),
               "Codourey eq. 24, 27",
               "Inverse dynamics tau = M q-ddot + c + g; computes x = fk(q) itself.",
               _inverse_dynamics),
     KernelDef("forward_dynamics", ("q", "qd", "tau"),
-              Port("qdd", (3,), "rad/s^2", "joint accelerations"),
+              (Port("qdd", (3,), "rad/s^2", "joint accelerations"),),
               "Codourey eq. 27 solved for q-ddot",
               "Forward dynamics q-ddot = M^-1 (tau - c - g); computes x = fk(q) itself.",
               _forward_dynamics),
     KernelDef("forearm_force", ("q", "qd", "qdd"),
-              Port("f", (3,), "N", "axial force of each forearm, tension positive"),
+              (Port("f", (3,), "N", "axial force of each forearm, tension positive"),),
               "thesis eq. 2.12 (Lagrange multipliers of the closure)",
               "Axial force of each (massless) forearm, tension positive; computes x = fk(q) "
               "itself.", forces.build_lumped_forearm_force),
     KernelDef("regressor", ("q", "qd", "qdd"),
-              Port("Y", (3, 3), "SI", "tau = Y pi, pi = (I_b, m_nt, m_b r_Gb)"),
+              (Port("Y", (3, 3), "SI", "tau = Y pi, pi = (I_b, m_nt, m_b r_Gb)"),),
               "Codourey eq. 24 linear in eq. 16-18 (identification.py)",
               "Identification regressor: tau = Y pi; computes x = fk(q) itself.",
               identification.build_lumped_regressor),
+    KernelDef("control_terms", ("q", "qd"), CONTROL_OUTPUTS,
+              "Codourey eq. 5-7, 12-13, 27a-c",
+              "One control tick: x = fk(q) and, at (q, x), the Jacobian, mass matrix, "
+              "Coriolis and gravity torques, as the separate kernels give them, from one pass.",
+              _control_terms),
 )
 
 
@@ -221,12 +294,15 @@ def build_kernel(kdef: KernelDef) -> KernelSpec:
     """Derive one kernel: run its builder on a fresh program and freeze the result."""
     prog = Program()
     out, checks = kdef.build(prog)
-    flat = tuple(out[i, j] for i in range(out.shape[0]) for j in range(out.shape[1]))
-    assert len(flat) == kdef.output.size, kdef.name
+    mats = out if isinstance(out, tuple) else (out,)
+    if [m.shape[0] * m.shape[1] for m in mats] != [o.size for o in kdef.outputs]:
+        raise ValueError(f"{kdef.name}: builder outputs {[m.shape for m in mats]} do not match "
+                         f"ports {[o.shape for o in kdef.outputs]}")
+    flat = tuple(m[i, j] for m in mats for i in range(m.shape[0]) for j in range(m.shape[1]))
     return KernelSpec(
         name=kdef.name, doc=kdef.doc, equation=kdef.equation,
         inputs=(P_PORT,) + tuple(PORTS[n] for n in kdef.inputs),
-        output=kdef.output,
+        outputs=kdef.outputs,
         input_symbols=(tuple(PARAMS.vec),) + tuple(tuple(SYMBOLS[n]) for n in kdef.inputs),
         steps=tuple(prog.steps), output_exprs=flat, checks=tuple(checks))
 

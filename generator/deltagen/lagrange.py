@@ -323,6 +323,18 @@ def build_forward_dynamics(model: EnergyModel, prog: Program) -> Built:
     return qdd, checks + more
 
 
+def build_control_terms(model: EnergyModel, prog: Program
+                        ) -> tuple[tuple[sp.Matrix, ...], list[Check]]:
+    """Kernel body of (x, J, M, c, g)(q, q-dot), x = fk(q): the separate kernels' terms
+    from one program; checks: fk's, type 2 at tol_parallel_fk, M definite."""
+    ct, checks = closure_at_fk(prog)
+    et = energy_terms(prog, model, ct.x)
+    jac = kinematics.jacobian(prog, ct)
+    m = mass_matrix(prog, et, jac)
+    terms = (ct.x, jac, m, coriolis(prog, et, ct), gravity(prog, et, ct))
+    return terms, checks + [constrained.mass_matrix_check(prog, m)]
+
+
 DYNAMICS_BUILDERS: dict[str, Callable[[EnergyModel, Program], Built]] = {
     "mass_matrix": build_mass_matrix, "coriolis": build_coriolis,
     "coriolis_matrix": build_coriolis_matrix, "gravity": build_gravity,

@@ -2,8 +2,8 @@
 
 The program's assignments are converted in order; shared SymPy nodes map to
 shared SX nodes (memoised), and CasADi's ``cse`` merges what is left.  The
-Function of kernel ``name`` has inputs (p, ...) and two outputs: the kernel's
-output entries and the values of its checks.
+Function of kernel ``name`` has inputs (p, ...) and one output per port of the
+kernel (two or more), then the values of its checks.
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ def _shared_reciprocal(base: ca.SX) -> ca.SX:
 
 @dataclass(frozen=True)
 class LoweredKernel:
-    """A kernel's CasADi Function: inputs (p, ...), outputs (out, checks)."""
+    """A kernel's CasADi Function: inputs (p, ...), outputs (one per port..., checks)."""
 
     spec: KernelSpec
     function: ca.Function
@@ -137,9 +137,11 @@ def lower_kernel(spec: KernelSpec, c_name: str,
             conv.env[sym] = conv(expr)
     out = ca.vertcat(*[conv(e) for e in spec.output_exprs])
     chk = ca.vertcat(*[conv(v) for c in spec.checks for v in c.values])
-    out, chk = ca.vertsplit(ca.cse(ca.vertcat(out, chk)), [0, out.numel(), out.numel() + chk.numel()])
+    cuts = [0] + [sl.stop for sl in spec.output_slices] + [out.numel() + chk.numel()]
+    parts = ca.vertsplit(ca.cse(ca.vertcat(out, chk)), cuts)
     names_in = [port.name for port in spec.inputs]
-    fun = ca.Function(c_name, inputs, [out, chk], names_in, [spec.output.name, "checks"])
+    names_out = [port.name for port in spec.outputs] + ["checks"]
+    fun = ca.Function(c_name, inputs, parts, names_in, names_out)
     return LoweredKernel(spec, fun)
 
 

@@ -84,6 +84,8 @@ _DOCS = {
                         "computes x = fk(q) itself.",
     "forward_dynamics": "Forward dynamics q-ddot = M^-1 (tau - c - g) of the {} model; "
                         "computes x = fk(q) itself.",
+    "control_terms": "One control tick of the {} model: x = fk(q) and, at (q, x), J, M, c "
+                     "and g as the separate kernels give them, from one pass.",
 }
 
 
@@ -93,10 +95,10 @@ def energy_kernel_defs(energy: lagrange.EnergyModel) -> tuple[KernelDef, ...]:
     forearm forces and (if the model has placeholders) the regressor."""
     by_name = {k.name: k for k in kernels.LUMPED_KERNELS}
     kin = tuple(by_name[n] for n in _KINEMATICS if n in by_name)
-    dyn = tuple(KernelDef(name, by_name[name].inputs, by_name[name].output, _EQUATION,
+    dyn = tuple(KernelDef(name, by_name[name].inputs, by_name[name].outputs, _EQUATION,
                           _DOCS[name].format(energy.name), functools.partial(builder, energy))
                 for name, builder in lagrange.DYNAMICS_BUILDERS.items())
-    extra = [KernelDef("forearm_force", ("q", "qd", "qdd"), by_name["forearm_force"].output,
+    extra = [KernelDef("forearm_force", ("q", "qd", "qdd"), by_name["forearm_force"].outputs,
                        "thesis eq. 2.12 (Lagrange multipliers of the closure)",
                        f"Axial force of each forearm (tension positive), {energy.name} model; "
                        "computes x = fk(q) itself.",
@@ -105,10 +107,13 @@ def energy_kernel_defs(energy: lagrange.EnergyModel) -> tuple[KernelDef, ...]:
         names = ", ".join(identification.parameter_names(energy))
         extra.append(KernelDef(
             "regressor", ("q", "qd", "qdd"),
-            Port("Y", (3, len(energy.placeholders)), "SI", f"tau = Y pi, pi = ({names})"),
+            (Port("Y", (3, len(energy.placeholders)), "SI", f"tau = Y pi, pi = ({names})"),),
             "tau linear in the base parameters (identification.py)",
             f"Identification regressor of the {energy.name} model; computes x = fk(q) itself.",
             functools.partial(identification.build_regressor, energy)))
+    extra.append(KernelDef("control_terms", ("q", "qd"), kernels.CONTROL_OUTPUTS, _EQUATION,
+                           _DOCS["control_terms"].format(energy.name),
+                           functools.partial(lagrange.build_control_terms, energy)))
     return kin + dyn + tuple(extra)
 
 
