@@ -68,13 +68,18 @@ class Backend:
         fn = self.lib[f"{self.prefix}_{name}"]
         dbl = ctypes.POINTER(ctypes.c_double)
         ins = [np.ascontiguousarray(s, dtype=np.float64).reshape(3) for s in states]
-        out = np.full(spec.output.size, 12345.0)
+        out = np.full(spec.output_size, 12345.0)   # a fused kernel's outputs side by side
+        parts = [out[sl] for sl in spec.output_slices]
         status = fn(ctypes.byref(DeltaParams(*map(float, p))),
-                    *[a.ctypes.data_as(dbl) for a in ins], out.ctypes.data_as(dbl))
-        return out.reshape(spec.output.shape), int(status)
+                    *[a.ctypes.data_as(dbl) for a in ins], *[a.ctypes.data_as(dbl) for a in parts])
+        shape = spec.output.shape if len(spec.outputs) == 1 else out.shape
+        return out.reshape(shape), int(status)
 
     def numpy(self, name, p, *states):
         out, status = getattr(self.module, name + "_with_status")(p, *states)
+        if isinstance(out, tuple):                 # a fused kernel: outputs side by side
+            out = np.concatenate([np.reshape(a, np.shape(a)[:np.ndim(status)] + (-1,))
+                                  for a in out], axis=-1)
         return np.asarray(out), int(status)
 
 
@@ -105,6 +110,8 @@ def _inputs(name, q, x, qd, w):
         return [x]
     if name == "fk":
         return [q]
+    if name == "control_terms":
+        return [q, qd]
     if name in Q_KERNELS:
         return [q, qd, w]
     if name in ("jacobian", "jacobian_inverse", "mass_matrix", "gravity",

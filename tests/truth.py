@@ -83,7 +83,8 @@ def compile_kernel(spec, tolerances: Tolerances = Tolerances()) -> CompiledKerne
     return CompiledKernel(spec.name, namespace["kernel"],
                           tuple(len(c.values) for c in spec.checks),
                           tuple(c.threshold for c in spec.checks),
-                          tuple(c.status for c in spec.checks), spec.output.shape)
+                          tuple(c.status for c in spec.checks),
+                          spec.output.shape if len(spec.outputs) == 1 else (spec.output_size,))
 
 
 class KernelTruth:

@@ -209,14 +209,17 @@ def c_vs_numpy(c_dir: Path, mod: ModuleType, prefix: str, p: tuple[float, ...],
                 worst[name] = float("nan")
                 continue
             ins = [pool[a] for a in args]
-            ref = np.asarray(getattr(mod, name)(p_c, *[a.astype(np.float64) for a in ins]))
-            ref = ref.reshape(len(q), -1)
-            out = np.full(ref.shape, np.nan, dtype=dtype)
+            result = getattr(mod, name)(p_c, *[a.astype(np.float64) for a in ins])
+            # a fused kernel (control_terms) returns a tuple: one C array per output
+            refs = [np.asarray(r).reshape(len(q), -1)
+                    for r in (result if isinstance(result, tuple) else (result,))]
+            outs = [np.full(r.shape, np.nan, dtype=dtype) for r in refs]
             fn = getattr(lib, f"{prefix}_{name}_batch")
             fn(ctypes.byref(params), ctypes.c_size_t(len(q)),
-               *[ctypes.c_void_p(a.ctypes.data) for a in ins], ctypes.c_void_p(out.ctypes.data))
-            # relative to the kernel's largest output over the states (a per-state
+               *[ctypes.c_void_p(a.ctypes.data) for a in ins + outs])
+            # relative to each output's largest value over the states (a per-state
             # scale would blow up where an output passes through zero)
-            scale = max(float(np.abs(ref).max()), 1e-300)
-            worst[name] = float(np.max(np.abs(out - ref)) / scale)
+            worst[name] = max(float(np.max(np.abs(out - ref)) / max(float(np.abs(ref).max()),
+                                                                    1e-300))
+                              for out, ref in zip(outs, refs))
     return worst
