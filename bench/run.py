@@ -14,7 +14,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import build, ctiming, machine, pybench, report, specs, states, sympy_c, validation
+from . import (build, ctiming, machine, pybench, report, specs, states, sympy_c, tick,
+               validation)
 
 DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
                  2.0 / 3.0, 9.81)  # Autonox RL5 (conventions file)
@@ -59,6 +60,7 @@ class Results:
     machine: list[tuple[str, str]]
     ops: dict[str, dict[str, int]]
     c: ctiming.CTimings | None = None
+    tick: ctiming.CTimings | None = None    # one control tick: fused kernel vs separate calls
     sizes: dict[str, int | None] | None = None
     functions: dict[str, dict[str, int]] | None = None
     validation_note: str = ""
@@ -88,6 +90,8 @@ def render(res: Results) -> str:
                                   " ".join(build.flags(cfg.opt)), res.validation_note,
                                   judged=not cfg.smoke)
         lines += report.size_table(report.kernels(res.c), res.functions or {})
+    if res.tick is not None:
+        lines += tick.section(res.tick)
     for part in (res.python, res.mujoco, res.generate):
         if part:
             lines += part + [""]
@@ -110,8 +114,11 @@ def summary(res: Results) -> dict:
                 entry[contender]["contender_over_emitted"] = ratio.median
         entry["ops"] = res.ops.get(kernel)
         kernels[kernel] = entry
+    ticks = {f"{c}_over_{b}": res.tick.ratio(tick.KERNEL, c, b).median
+             for c, b, _, _ in tick.TARGETS} if res.tick is not None else {}
     return {"machine": dict(res.machine), "flags": " ".join(build.flags(res.config.opt)),
-            "states": res.c.states, "reps": res.c.reps, "kernels": kernels}
+            "states": res.c.states, "reps": res.c.reps, "kernels": kernels,
+            "control_tick": ticks}
 
 
 def write(res: Results, out: Path) -> None:
@@ -154,6 +161,11 @@ def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) 
         res.c, objs = c_part(cfg, work, model)
         res.sizes, res.functions = objs.sizes, objs.functions
         res.validation_note = objs.notes.get("validation", "")
+        write(res, out)
+        _log(f"control tick: {cfg.c_states} states x {cfg.c_reps} repetitions")
+        exe = tick.build_tick(work, objs.paths["emitted"], cfg.opt)
+        res.tick = tick.run_tick(exe, work / "states.bin", cfg.c_reps)
+        res.targets.update(tick.verdicts(res.tick))
         write(res, out)
         for name, part in _later_parts(cfg):
             _log(name)

@@ -146,8 +146,10 @@ def write_sources(model: ModelSpec, out_dir: Path, prelude: str | None = None
                   ) -> tuple[Path, Path]:
     """Write ``sympy_kernels.h`` and ``sympy_kernels.c`` into ``out_dir``; ``prelude``:
     the emitted file's helpers to use (else this module's copy of the first ones)."""
+    # the fused control_terms (several outputs) has its own harness (bench/tick.py)
+    single = [k for k in model.kernels if len(k.outputs) == 1]
     header = out_dir / "sympy_kernels.h"
-    decls = "\n".join(_signature(k) + ";" for k in model.kernels)
+    decls = "\n".join(_signature(k) + ";" for k in single)
     header.write_text("#ifndef SYMPY_KERNELS_H\n#define SYMPY_KERNELS_H\n#include \"delta_common.h\"\n"
                       f"{decls}\n#endif\n", encoding="utf-8")
     rules = "\n".join(f"    if (!(p->{n} {op} {b!r})) return 0;" for n, op, b in PARAM_RULES)
@@ -157,6 +159,6 @@ def write_sources(model: ModelSpec, out_dir: Path, prelude: str | None = None
             "/* bench/sympy_c.py: SymPy's C99 printer, helpers of the emitted file. */\n"
             "#define _XOPEN_SOURCE 700 /* SymPy prints constants such as M_SQRT2 */\n"
             + prelude + _ADAPTER)
-    source.write_text(head + "\n" + "\n".join(c_function(k) for k in model.kernels),
+    source.write_text(head + "\n" + "\n".join(c_function(k) for k in single),
                       encoding="utf-8")
     return header, source

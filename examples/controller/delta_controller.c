@@ -41,15 +41,29 @@ static int feedforward(const delta_params *p, const ctrl_lumped *lm,
     return DELTA_OK;
 }
 
-static int feedback(const delta_params *p, const ctrl_gains *g, const ctrl_reference *r,
-                    const double q_m[3], const double qd_m[3], double tau_fb[3])
+/* M(q_m) from one delta_control_terms call (fused) or from delta_fk and
+ * delta_mass_matrix (the two calls it replaces). */
+static int measured_mass(const delta_params *p, const double q_m[3], const double qd_m[3],
+                         int fused, double mass[9])
 {
-    double x_m[3], mass[9], a[3];
-    int i, status;
+    double x_m[3], jac[9], cor[3], grav[3];
+    int status;
+    if (fused) {
+        return delta_control_terms(p, q_m, qd_m, x_m, jac, mass, cor, grav);
+    }
     status = delta_fk(p, q_m, x_m);
     if (status == DELTA_OK) {
         status = delta_mass_matrix(p, q_m, x_m, mass);
     }
+    return status;
+}
+
+static int feedback(const delta_params *p, const ctrl_gains *g, const ctrl_reference *r,
+                    const double q_m[3], const double qd_m[3], int fused, double tau_fb[3])
+{
+    double mass[9], a[3];
+    int i, status;
+    status = measured_mass(p, q_m, qd_m, fused, mass);
     if (status != DELTA_OK) {
         return status;
     }
@@ -62,10 +76,10 @@ static int feedback(const delta_params *p, const ctrl_gains *g, const ctrl_refer
     return DELTA_OK;
 }
 
-int ctrl_step(const delta_params *p, const ctrl_lumped *lm, const ctrl_gains *g,
-              const ctrl_reference *ref_pd, const ctrl_reference *ref_ff,
-              const double q_m[3], const double qd_m[3],
-              double tau[3], double tau_ff[3], double tau_fb[3])
+static int step(const delta_params *p, const ctrl_lumped *lm, const ctrl_gains *g,
+                const ctrl_reference *ref_pd, const ctrl_reference *ref_ff,
+                const double q_m[3], const double qd_m[3], int fused,
+                double tau[3], double tau_ff[3], double tau_fb[3])
 {
     int i, status;
     if (!p || !lm || !g || !ref_pd || !ref_ff || !q_m || !qd_m || !tau || !tau_ff || !tau_fb) {
@@ -73,7 +87,7 @@ int ctrl_step(const delta_params *p, const ctrl_lumped *lm, const ctrl_gains *g,
     }
     status = feedforward(p, lm, ref_ff, tau_ff);
     if (status == DELTA_OK) {
-        status = feedback(p, g, ref_pd, q_m, qd_m, tau_fb);
+        status = feedback(p, g, ref_pd, q_m, qd_m, fused, tau_fb);
     }
     if (status != DELTA_OK) {
         fill_nan(tau, 3);
@@ -85,4 +99,20 @@ int ctrl_step(const delta_params *p, const ctrl_lumped *lm, const ctrl_gains *g,
         tau[i] = tau_ff[i] + tau_fb[i];
     }
     return DELTA_OK;
+}
+
+int ctrl_step(const delta_params *p, const ctrl_lumped *lm, const ctrl_gains *g,
+              const ctrl_reference *ref_pd, const ctrl_reference *ref_ff,
+              const double q_m[3], const double qd_m[3],
+              double tau[3], double tau_ff[3], double tau_fb[3])
+{
+    return step(p, lm, g, ref_pd, ref_ff, q_m, qd_m, 1, tau, tau_ff, tau_fb);
+}
+
+int ctrl_step_separate(const delta_params *p, const ctrl_lumped *lm, const ctrl_gains *g,
+                       const ctrl_reference *ref_pd, const ctrl_reference *ref_ff,
+                       const double q_m[3], const double qd_m[3],
+                       double tau[3], double tau_ff[3], double tau_fb[3])
+{
+    return step(p, lm, g, ref_pd, ref_ff, q_m, qd_m, 0, tau, tau_ff, tau_fb);
 }

@@ -39,10 +39,19 @@ typedef struct ctrl_lumped {
 
 ctrl_lumped ctrl_lumped_masses(const delta_params *p);
 
-/* Returns a delta_ status code; on failure every output is NaN. */
+/* Returns a delta_ status code; on failure every output is NaN.  M(q_m) comes
+ * from one delta_control_terms call (x = fk(q_m) inside); the feedforward needs J
+ * at the reference, a different state: one delta_jacobian call. */
 int ctrl_step(const delta_params *p, const ctrl_lumped *lm, const ctrl_gains *g,
               const ctrl_reference *ref_pd, const ctrl_reference *ref_ff,
               const double q_m[3], const double qd_m[3],
               double tau[3], double tau_ff[3], double tau_fb[3]);
+
+/* The same cycle on delta_fk and delta_mass_matrix (the calls delta_control_terms
+ * replaces): the same torques, kept to measure the two side by side. */
+int ctrl_step_separate(const delta_params *p, const ctrl_lumped *lm, const ctrl_gains *g,
+                       const ctrl_reference *ref_pd, const ctrl_reference *ref_ff,
+                       const double q_m[3], const double qd_m[3],
+                       double tau[3], double tau_ff[3], double tau_fb[3]);
 
 #endif /* DELTA_CONTROLLER_H */
