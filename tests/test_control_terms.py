@@ -203,3 +203,16 @@ def test_c_batch_equals_scalar(c_library, both_models):
     outs, status = c_fused_batch(c_library, prefix, p, q_ok.copy(), np.array(qd), overl)
     assert status == 3 and np.isnan(shared).all()
     assert all(np.isnan(a).all() for a in overl)
+
+
+def test_package_wrapper_returns_the_tuple_and_names_a_failed_state():
+    from deltagen.api import Delta, UnreachableError
+    from deltagen.params import RobotParams
+
+    p = ROBOT_BY_NAME["autonox_rl5"]
+    robot = Delta(RobotParams(*p))
+    q = np.array([[0.3, 0.2, 0.1], no_assembly_q()[1]])
+    x, J, M, c, g = robot.control_terms(q[:1], np.zeros((1, 3)))
+    assert J.shape == (1, 3, 3) and np.allclose(M[0], M[0].T)
+    with pytest.raises(UnreachableError, match=r"control_terms at index \(1,\)"):
+        robot.control_terms(q, np.zeros((2, 3)))

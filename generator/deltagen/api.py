@@ -168,6 +168,11 @@ class Delta:
         """Motor torques tau (..., 3) N m for q (rad), qd (rad/s), qdd (rad/s^2)."""
         return self._call("inverse_dynamics", q, qd, qdd)
 
+    def control_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[Array, ...]:
+        """One control tick at q (rad), qd (rad/s): (x (..., 3) m, J (..., 3, 3) m/rad,
+        M (..., 3, 3) kg m^2, c (..., 3) N m, g (..., 3) N m), x = fk(q) inside."""
+        return self._call("control_terms", q, qd)
+
     def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
         """Joint accelerations (..., 3) rad/s^2 for torques tau (N m)."""
         return self._call("forward_dynamics", q, qd, tau)
