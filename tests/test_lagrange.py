@@ -43,7 +43,7 @@ def lagrange_lumped():
     for name, builder in lagrange.DYNAMICS_BUILDERS.items():
         kd = core[name]
         spec = kernels.build_kernel(kernels.KernelDef(
-            name, kd.inputs, kd.output, kd.equation, kd.doc, functools.partial(builder, energy)))
+            name, kd.inputs, kd.outputs, kd.equation, kd.doc, functools.partial(builder, energy)))
         funs[name] = (kd.inputs, lowering.lower_kernel(spec, f"lagrange_{name}").function)
     return funs
 

@@ -13,6 +13,10 @@
 #define DELTA_FUZZ_TRUTH_H
 
 #define ACCURACY_BOUND 1e-6
+/* Floor of the outputs of a kernel with several outputs (control_terms): an output
+ * whose true size is below the smallest normal double (c at a tiny qd, quadratic
+ * in it) is held to an absolute error of DBL_MIN, not to a relative one. */
+#define UNDERFLOW_FLOOR (2.2250738585072014e-308L / ACCURACY_BOUND)
 
 #ifdef DELTA_FUZZ_MAIN
 static long accuracy_checked;
@@ -4647,10 +4651,10 @@ static void accurate_delta_control_terms(const delta_params *p, const double *q,
     COUNT_ACCURACY();
     /* each output against its own size; the plate position as in fk */
     if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) abort();
-    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
-    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
-    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
-    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_inverse_dynamics_derivatives_core(const long double **arg, long double **res) {
@@ -14926,10 +14930,10 @@ static void accurate_delta_rod_control_terms(const delta_params *p, const double
     COUNT_ACCURACY();
     /* each output against its own size; the plate position as in fk */
     if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) abort();
-    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
-    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
-    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
-    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_inverse_dynamics_derivatives_core(const long double **arg, long double **res) {
