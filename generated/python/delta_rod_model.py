@@ -2950,9 +2950,12 @@ def _control_terms_block(shape, v, valid, q, qd):
         g_1 = dV_1 + g_JtF_1
         g_2 = dV_2 + g_JtF_2
         Mchk_inv_d0 = 1/M_00
+        Mchk_inv_tr = 1/(M_00 + M_11 + M_22)
         _t52 = A_33*J_00
         _t53 = A_44*J_10
         _t54 = A_55*J_20
+        _t59 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t60 = M_00*_t59
         M_01 = A_03*J_01 + A_05*J_21 + A_31*J_00 + A_41*J_10 + A_51*J_20 + J_01*_t52 + J_11*_t53 + J_21*_t54
         M_02 = A_03*J_02 + A_05*J_22 + A_32*J_00 + A_42*J_10 + A_52*J_20 + J_02*_t52 + J_12*_t53 + J_22*_t54
         Mchk_l10 = M_01*Mchk_inv_d0
@@ -2961,7 +2964,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         Mchk_inv_d1 = 1/Mchk_d1
         Mchk_l21 = Mchk_inv_d1*(-M_00*Mchk_l10*Mchk_l20 + M_12)
         Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
-        Mchk_det = M_00*Mchk_d1*Mchk_d2
+        Mchk_det = M_00*Mchk_d1*Mchk_d2*Mchk_inv_tr**3
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
@@ -2995,7 +2998,7 @@ def _control_terms_block(shape, v, valid, q, qd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (9*Mchk_det - 9.9999999999999998e-13*(M_00 + M_11 + M_22)*(M_00*M_11 + M_00*M_22 - M_01**2 - M_02**2 + M_11*M_22 - M_12**2), )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (M_01**2*_t59 + M_02**2*_t59 - M_11*M_22*_t59 - M_11*_t60 + M_12**2*_t59 - M_22*_t60 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
