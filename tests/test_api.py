@@ -353,7 +353,7 @@ def test_delta_has_every_kernel_of_the_emitted_module_and_agrees_with_it(module)
 
     robot = Delta(RL5, module)
     names = emitted_kernel_names(robot.kernels)
-    assert len(names) == 16 and "regressor" in names and "forearm_force" in names
+    assert len(names) == 17 and "regressor" in names and "control_terms" in names
     assert robot.kernel_names() == names
     for name in names:
         raw = getattr(robot.kernels, name)
@@ -361,8 +361,13 @@ def test_delta_has_every_kernel_of_the_emitted_module_and_agrees_with_it(module)
         method = getattr(Delta, name, None)
         assert callable(method), f"Delta has no method {name}"
         assert "(..., " in method.__doc__, f"Delta.{name}: docstring without the shape"
-        np.testing.assert_array_equal(getattr(robot, name)(**kwargs), raw(robot.p, **kwargs),
-                                      err_msg=name)
+        got, want = getattr(robot, name)(**kwargs), raw(robot.p, **kwargs)
+        if isinstance(want, tuple):                  # control_terms: (x, J, M, c, g)
+            assert isinstance(got, tuple) and len(got) == len(want), name
+        else:
+            got, want = (got,), (want,)
+        for a, b in zip(got, want):
+            np.testing.assert_array_equal(a, b, err_msg=name)
 
 
 NEW = ("forearm_force", "regressor", "inverse_dynamics_derivatives",
