@@ -120,7 +120,7 @@ def test_cli_check_passes_on_default_robot():
     for table in ("C (delta_*, double)", "C (delta_rod_*, double)", "C (deltaf_*, float) "
                   "against NumPy (delta_model.py)"):
         assert table in res.stdout, table
-    assert res.stdout.splitlines()[-1] == ("check: 3 models, 48 kernels and 3 finite-difference "
+    assert res.stdout.splitlines()[-1] == ("check: 3 models, 51 kernels and 3 finite-difference "
                                            "checks, all within tolerance")
 
 
