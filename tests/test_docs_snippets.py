@@ -56,17 +56,21 @@ def test_casadi_table_is_the_layout_of_the_exported_functions(casadi_folder):
     """Inputs, result size and number of check entries of every row, read from the
     saved Functions; and every saved Function has a row."""
     text = (DOCS / "casadi.md").read_text(encoding="utf-8")
-    rows = re.findall(r"^\| `(\w+)` \| (p\[12\][^|]*) \| (\w+)\[(\d+)\][^|]* \| ([^|]+) \|$",
+    rows = re.findall(r"^\| `(\w+)` \| (p\[12\][^|]*) \| (\w+\[\d+\][^|]*) \| ([^|]+) \|$",
                       text, re.MULTILINE)
     saved = sorted(p.stem.removeprefix("delta_") for p in casadi_folder.glob("*.casadi"))
-    assert sorted(r[0] for r in rows) == saved and len(saved) == 16
-    for name, inputs, result, size, checks in rows:
+    assert sorted(r[0] for r in rows) == saved and len(saved) == 17
+    for name, inputs, results, checks in rows:
         fun = ca.Function.load(str(casadi_folder / f"delta_{name}.casadi"))
         ins = [f"{fun.name_in(i)}[{fun.size1_in(i)}]" for i in range(fun.n_in())]
         assert ", ".join(ins) == inputs.strip(), name
-        assert (fun.name_out(0), fun.size1_out(0)) == (result, int(size)), name
+        # one result (control_terms: five), the rod model's other size after a comma
+        named = re.findall(r"(\w+)\[(\d+)\]", results.split(", rod model")[0])
+        outs = [(fun.name_out(i), fun.size1_out(i)) for i in range(fun.n_out() - 1)]
+        assert outs == [(n, int(k)) for n, k in named], name
         entries = sum(int(n) for n in re.findall(r"\((\d+)\)", checks))
-        assert fun.name_out(1) == "checks" and fun.size1_out(1) == entries, name
+        last = fun.n_out() - 1
+        assert fun.name_out(last) == "checks" and fun.size1_out(last) == entries, name
 
 
 def test_casadi_checks_are_nonnegative_exactly_where_the_kernel_is_valid(casadi_folder, model):
