@@ -10,10 +10,17 @@ from __future__ import annotations
 
 import math
 import numbers
-import tomllib
+import sys
 import warnings
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
+
+from .locations import presets_dir
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10: the same parser, as the backport package tomli
+    import tomli as tomllib
 
 PARAM_NAMES: tuple[str, ...] = (
     "r_a", "r_b", "l_a", "l_b",
@@ -27,7 +34,8 @@ PARAM_UNITS: dict[str, str] = {
     "m_elbow": "kg", "i_motor": "kg m^2", "r_forearm": "1", "g": "m/s^2",
 }
 
-PRESETS_DIR = Path(__file__).resolve().parents[2] / "robots"
+#: ``robots/`` of the repository, or its copy inside an installed wheel.
+PRESETS_DIR = presets_dir()
 
 
 class RobotDescriptionError(ValueError):

@@ -1,4 +1,8 @@
-"""Loading the emitted NumPy modules from ``generated/python`` (or any folder)."""
+"""Loading the emitted NumPy modules from ``generated/python`` (or any folder).
+
+``GENERATED_DIR`` is the repository's ``generated/`` in a source checkout and the
+copy inside the package in an installed wheel (see ``locations``).
+"""
 
 from __future__ import annotations
 
@@ -7,7 +11,9 @@ from functools import lru_cache
 from pathlib import Path
 from types import ModuleType
 
-GENERATED_DIR = Path(__file__).resolve().parents[2] / "generated"
+from .locations import generated_dir
+
+GENERATED_DIR = generated_dir()
 
 
 def load_module(path: Path) -> ModuleType:

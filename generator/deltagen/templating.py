@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import jinja2
 
-TEMPLATE_DIR = Path(__file__).resolve().parents[2] / "templates"
+from .locations import templates_dir
+
+#: ``templates/`` of the repository, or its copy inside an installed wheel.
+TEMPLATE_DIR = templates_dir()
 
 _ENV = jinja2.Environment(
     loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
