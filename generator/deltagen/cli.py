@@ -1,21 +1,26 @@
 """Command line of deltagen: every command of ``deltagen --help``, one module each group.
 
+Start-up imports NumPy only: commands that need an extra (generate: SymPy,
+CasADi, Jinja2; figures: matplotlib) import it when they run, and say which
+``pip install 'deltagen[EXTRA]'`` is missing.
+
 Exit codes: 0 success, 1 a check failed (or a simulated closed loop
 diverged), 2 a user error (bad robot file, unknown preset or model, an option
-out of range), reported in one line without a traceback.
+out of range, a missing extra), reported in one line without a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import time
 import sys
+import time
 import warnings
+from importlib import metadata
 from pathlib import Path
 
-from . import check, cli_checks, generate
+from . import check, cli_checks, locations
 from .control.plant import DivergedError
+from .extras import MissingExtraError, import_optional
 from .params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
                      RobotParams, load_preset, load_robot)
 
@@ -23,7 +28,8 @@ DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emit
                "NumPy kernels, and the tools around them. `deltagen COMMAND --help` for "
                "each command.")
 DEFAULT_PRESET = "autonox_rl5"
-REPO_DIR = Path(__file__).resolve().parents[2]
+#: The models of ``generate.MODELS``, named here so that --help needs no SymPy.
+GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod")
 SELF_CHECK_LIMIT = 1e-6
 
 
@@ -35,7 +41,7 @@ def _progress(stage: str, seconds: float) -> None:
     print(f"  {stage:<24} {seconds:7.2f} s", flush=True)
 
 
-def _print_operations(report: generate.GenerationReport) -> None:
+def _print_operations(report) -> None:
     w = max([len("kernel"), *map(len, report.operations)]) + 2
     print(f"\n{'kernel':<{w}}{'total':>7}{'add':>6}{'mul':>6}{'div':>6}{'sqrt':>6}{'trig':>6}")
     for name, ops in report.operations.items():
@@ -103,10 +109,22 @@ def _c_against_numpy(out_dir: Path, robot: RobotParams) -> tuple[int, int, list[
     return len(models), kernels, failed
 
 
+def _generate_out(args: argparse.Namespace) -> Path:
+    """--out, or the repository's generated/ in a source checkout (an installed
+    package's own copy is never overwritten)."""
+    if args.out is not None:
+        return Path(args.out)
+    if locations.repository_dir() is None:
+        raise ValueError("generate needs --out DIR from an installed deltagen (the "
+                         "package's own kernels are not overwritten); e.g. --out kernels")
+    return locations.generated_dir()
+
+
 def cmd_generate(args: argparse.Namespace) -> int:
+    generate = import_optional("deltagen.generate", "deltagen generate")
     robot = _robot(args)
     models = cli_checks.model_names("--models", args.models, generate.MODELS)
-    out = Path(args.out)
+    out = _generate_out(args)
     print(f"generating {', '.join(models)} into {out}")
     report = generate.generate(generate.GenerationConfig(out_dir=out, models=models),
                                progress=_progress)
@@ -153,29 +171,63 @@ def _add_core_commands(sub) -> None:
         sp_.set_defaults(func=fn)
         if name != "presets":
             _robot_args(sp_)
-            sp_.add_argument("--out", default=str(REPO_DIR / "generated"),
-                             help="output folder (default: the repository's generated/)"
-                             if name == "generate" else "folder of emitted code to check, "
-                             "read only (default: the repository's generated/)")
+        if name == "check":
+            sp_.add_argument("--out", default=str(locations.generated_dir()),
+                             help="folder of emitted code to check, read only (default: the "
+                             "kernels of this deltagen: the repository's generated/ in a "
+                             "source checkout)")
         if name == "generate":
+            sp_.add_argument("--out", help="output folder (default in a source checkout: "
+                             "the repository's generated/; required for an installed deltagen)")
             sp_.add_argument("--models", default="lumped,rod",
-                             help=f"comma-separated models of {', '.join(generate.MODELS)} "
+                             help=f"comma-separated models of {', '.join(GENERATE_MODELS)} "
                              "(default lumped,rod)")
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
-_COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_cycle", "cli_tools",
-                                     "lumping", "mjcf")
+_COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_cycle", "cli_export",
+                                     "cli_tools", "lumping", "mjcf")
+#: Command modules that need an extra to be imported at all, and their commands:
+#: without the extra each command is listed and answers with the pip command.
+_OPTIONAL_COMMANDS: dict[str, tuple[str, ...]] = {"cli_cycle": ("cycle",)}
+
+
+def _add_unavailable(sub, command: str, error: MissingExtraError) -> None:
+    def unavailable(args: argparse.Namespace) -> int:
+        raise error
+    # No option prefix: every argument lands in `rest`, so any options get this answer.
+    sp_ = sub.add_parser(command, help=f"(unavailable: {error})", add_help=False,
+                         prefix_chars="\0")
+    sp_.add_argument("rest", nargs="*", help=argparse.SUPPRESS)
+    sp_.set_defaults(func=unavailable)
+
+
+def _version() -> str:
+    try:
+        return metadata.version("deltagen")
+    except metadata.PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
 
 
 def _build() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
     """The parser and its subcommands' parsers by name."""
     ap = argparse.ArgumentParser(prog="deltagen", description=DESCRIPTION,
                                  epilog=cli_checks.OUTPUT_RULE)
+    ap.add_argument("--version", action="version", version=f"deltagen {_version()}")
     sub = ap.add_subparsers(dest="command", required=True)
     _add_core_commands(sub)
     for name in _COMMAND_MODULES:
-        importlib.import_module(f"deltagen.{name}").add_command(sub)
+        commands = _OPTIONAL_COMMANDS.get(name)
+        try:
+            module = import_optional(f"deltagen.{name}",
+                                     "deltagen " + " / ".join(commands or (name,)))
+        except MissingExtraError as exc:
+            if commands is None:
+                raise
+            for command in commands:
+                _add_unavailable(sub, command, exc)
+            continue
+        module.add_command(sub)
     return ap, sub.choices
 
 
@@ -219,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
     except DivergedError as exc:  # a result of the run, not a bad option: exit 1
         print(f"deltagen: {exc}", file=sys.stderr)
         return 1
-    except (RobotDescriptionError, ValueError, OSError) as exc:
+    except (RobotDescriptionError, MissingExtraError, ValueError, OSError) as exc:
         print(f"deltagen: error: {exc}", file=sys.stderr)
         return 2
 

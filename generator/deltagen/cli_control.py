@@ -16,6 +16,7 @@ import numpy as np
 
 from . import cli_checks as checks
 from .control import feasibility
+from .extras import import_optional
 from .control.controllers import KINDS, PDGains
 from .control.experiments import (CONTROLLER_MODEL, MIN_STEPS_PER_CYCLE, TrackingSetup,
                                   benchmark_cycle, default_plant_model, format_table,
@@ -282,7 +283,7 @@ FIGURE_OPTIONS = {"mass-matrix": ("grid",),
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
-    from .control import figures
+    figures = import_optional("deltagen.control.figures", "deltagen figure")
 
     own = ("robot", "preset", "out", "kind", *FIGURE_OPTIONS[args.kind])
     checks.unused(args, sorted(checks.given(args) - set(own), key=checks.flag),

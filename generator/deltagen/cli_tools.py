@@ -6,7 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
-from . import cli_checks, figures, report, workspace
+from . import cli_checks, workspace
+from .extras import import_optional
 from .params import load_preset, load_robot
 from .runtime import generated_model
 
@@ -18,6 +19,7 @@ def _robot(args: argparse.Namespace):
 
 
 def cmd_workspace(args: argparse.Namespace) -> int:
+    figures = import_optional("deltagen.figures", "deltagen workspace (its figures)")
     if args.z is not None and not math.isfinite(args.z):
         raise ValueError(f"--z = {args.z!r} m: must be finite")
     n = cli_checks.count("--grid", args.grid, *cli_checks.WORKSPACE_GRID)
@@ -42,6 +44,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    report = import_optional("deltagen.report", "deltagen report")
     robot, name = _robot(args)
     md = cli_checks.out_file("--out", args.out, f"{name}.md", (".md",))
     print(report.write_report(robot, name, md.parent, md.stem))
@@ -57,12 +60,12 @@ HELP = {"workspace": ("reachable workspace: summary and figures",
 
 
 def cmd_export_casadi(args: argparse.Namespace) -> int:
-    from .derivatives import export_casadi
-    from .generate import MODELS
+    derivatives = import_optional("deltagen.derivatives", "deltagen export-casadi")
+    generate = import_optional("deltagen.generate", "deltagen export-casadi")
 
-    models = cli_checks.model_names("--models", args.models, MODELS)
+    models = cli_checks.model_names("--models", args.models, generate.MODELS)
     out = cli_checks.out_dir("--out", args.out, "one .casadi file per kernel")
-    paths = export_casadi(models, out)
+    paths = derivatives.export_casadi(models, out)
     print(f"wrote {len(paths)} CasADi Functions to {out} "
           "(load each with casadi.Function.load; inputs (p, state...); outputs (result, "
           "row-major; checks: the state is valid where every entry is >= 0))")

@@ -250,6 +250,8 @@ def _run(args) -> int:
 
     path = None
     if args.figure is not None:
+        from .extras import import_optional
+        import_optional("matplotlib", "deltagen lumping --figure")
         path = out_file("--figure", None if args.figure is DEFAULT_FIGURE else args.figure,
                         FIGURE_NAME, (".png",))
     table = markdown_table(preset_rows())
@@ -259,7 +261,11 @@ def _run(args) -> int:
     if path is not None:
         print(f"wrote {lumping_figure(path)}")
     if args.update_readme:
-        readme = Path(__file__).resolve().parents[2] / "README.md"
+        from .locations import repository_dir
+        if repository_dir() is None:
+            raise ValueError("--update-readme rewrites the README of a source checkout; "
+                             "this deltagen is an installed package")
+        readme = repository_dir() / "README.md"
         print(f"{readme}: {'updated' if update_readme(readme, table) else 'already current'}")
     return 0
 
