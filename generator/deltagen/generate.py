@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import platform
 import shutil
 import tempfile
 import time
@@ -66,11 +65,16 @@ def input_hash() -> str:
     return digest.hexdigest()
 
 
+#: The packages whose versions shape the emitted bytes (mpmath prints SymPy's
+#: floats).  NumPy and the Python version do not: no emitter imports NumPy, and
+#: Python 3.10 to 3.13 give the same bytes, so neither is recorded.
+SHAPING_TOOLS: tuple[str, ...] = ("sympy", "mpmath", "casadi", "jinja2")
+
+
 def manifest() -> dict[str, object]:
     """Versions of the tools that shape the output, and the input hash (no dates)."""
-    tools = {name: metadata.version(name) for name in ("sympy", "casadi", "numpy", "jinja2")}
-    return {"generator": "deltagen", "input_sha256": input_hash(),
-            "python": ".".join(platform.python_version_tuple()[:2]), "tools": tools}
+    tools = {name: metadata.version(name) for name in SHAPING_TOOLS}
+    return {"generator": "deltagen", "input_sha256": input_hash(), "tools": tools}
 
 
 def _timed(report: GenerationReport, stage: str, fn, *args, progress=None):
