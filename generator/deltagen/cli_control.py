@@ -293,8 +293,8 @@ def cmd_figure(args: argparse.Namespace) -> int:
     robot = _robot(args)
     name = args.robot and Path(args.robot).stem or args.preset
     if args.kind == "animation":
-        from .animation import cycle_animation
-
+        cycle_animation = import_optional("deltagen.animation",
+                                          "deltagen figure animation").cycle_animation
         gif = checks.out_file("--out", args.out, f"pick_and_place_{name}.gif", (".gif",))
         excess = _animation_excess(robot, _limits(args))
         if args.strict and excess:

@@ -14,12 +14,13 @@ from pathlib import Path
 import numpy as np
 
 from ..check import STRICT_FLAGS, c_compiler
+from ..locations import generated_dir
 from .controllers import ReferenceSamples
 from .trajectories import JointReference
 
 REPO_DIR = Path(__file__).resolve().parents[3]
 EXAMPLE_DIR = REPO_DIR / "examples" / "controller"
-GENERATED_C = REPO_DIR / "generated" / "c"
+GENERATED_C = generated_dir() / "c"
 _TIMING = re.compile(r"median (\d+) p05 (\d+) p95 (\d+) max (\d+)")
 
 
