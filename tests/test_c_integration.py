@@ -61,23 +61,59 @@ def test_cmake_consumer_links_the_static_library_target(tmp_path, model):
     _check_output(_run([str(build / "app")]).stdout, model)
 
 
-@needs_cmake
-def test_installed_library_is_found_by_pkg_config(tmp_path, model):
+@pytest.fixture(scope="module")
+def installed_prefix(tmp_path_factory) -> Path:
+    """The library configured with CMake's default prefix, then installed with
+    ``cmake --install --prefix`` into a temporary folder and moved elsewhere: the
+    installed files must name neither /usr/local nor the folder they were installed to."""
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake not installed")
+    root = tmp_path_factory.mktemp("install")
+    build, first = root / "lib-build", root / "first-prefix"
+    _run(["cmake", "-S", str(C_DIR), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release"])
+    _run(["cmake", "--build", str(build)])
+    _run(["cmake", "--install", str(build), "--prefix", str(first)])
+    moved = root / "moved-prefix"
+    first.rename(moved)
+    return moved
+
+
+def test_installed_library_is_found_by_pkg_config(tmp_path, model, installed_prefix):
     if shutil.which("pkg-config") is None:
         pytest.skip("pkg-config not installed")
-    build, prefix = tmp_path / "lib-build", tmp_path / "prefix"
-    _run(["cmake", "-S", str(C_DIR), "-B", str(build), f"-DCMAKE_INSTALL_PREFIX={prefix}"])
-    _run(["cmake", "--build", str(build)])
-    _run(["cmake", "--install", str(build)])
-    pcdir = next(prefix.rglob("delta_kernels.pc")).parent
+    pcdir = next(installed_prefix.rglob("delta_kernels.pc")).parent
     flags = subprocess.run(["pkg-config", "--cflags", "--libs", "delta_kernels"],
                            check=True, capture_output=True, text=True,
                            env={"PKG_CONFIG_PATH": str(pcdir), "PATH": "/usr/bin:/bin"}
                            ).stdout.split()
+    include = [f for f in flags if f.startswith("-I")]
+    assert include and Path(include[0][2:], "delta_model.h").is_file(), flags
     (tmp_path / "main.c").write_text(CONSUMER)
     exe = tmp_path / "app"
     _run(["cc", "-std=c99", str(tmp_path / "main.c"), "-o", str(exe), *flags])
     _check_output(_run([str(exe)]).stdout, model)
+
+
+def test_installed_cmake_package_gives_the_imported_target(tmp_path, model, installed_prefix):
+    """find_package(deltagen_kernels 1.0) finds deltagen::kernels; the version file
+    refuses a request for version 2."""
+    src = tmp_path / "consumer"
+    src.mkdir()
+    (src / "main.c").write_text(CONSUMER)
+    (src / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.13)\nproject(consumer C)\n"
+        "find_package(deltagen_kernels 2.0 QUIET)\n"
+        "if(deltagen_kernels_FOUND)\n"
+        "  message(FATAL_ERROR \"version 2.0 accepted\")\n"
+        "endif()\n"
+        "find_package(deltagen_kernels 1.0 REQUIRED)\n"
+        "add_executable(app main.c)\n"
+        "target_link_libraries(app PRIVATE deltagen::kernels)\n")
+    build = tmp_path / "build"
+    _run(["cmake", "-S", str(src), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
+          f"-DCMAKE_PREFIX_PATH={installed_prefix}"])
+    _run(["cmake", "--build", str(build)])
+    _check_output(_run([str(build / "app")]).stdout, model)
 
 
 def test_makefile_fragment_builds_a_consumer(tmp_path, model):
