@@ -1,17 +1,49 @@
-# The two set-up commands of the README: `make generate` and `make test`.
-# Both create .venv on a fresh machine and install the project (editable) into it.
+# Set-up and the everyday commands.  `make generate` creates .venv with the
+# generation tools only; `make test` adds the test tools.  Both install the
+# project editable, with the exact versions of constraints.txt.
+#
+#   make generate                  regenerate generated/
+#   make test                      the whole suite (and the sanitized C tests)
+#   make test PYTHON=python3.12    the same on another interpreter (3.10 to 3.13)
+#   make wheel                     dist/deltagen-*.whl, presets and kernels inside
 PYTHON ?= python3
 VENV := .venv
-STAMP := $(VENV)/.deltagen-installed
+CONSTRAINTS := constraints.txt
+PIP_INSTALL := $(VENV)/bin/python -m pip install --quiet --disable-pip-version-check \
+               -c $(CONSTRAINTS)
+GENERATE_STAMP := $(VENV)/.deltagen-generate
+TEST_STAMP := $(VENV)/.deltagen-test
 
-.PHONY: generate test check bench clean-venv
+.PHONY: generate test check bench wheel clean-venv
 
-$(STAMP): pyproject.toml
+# A .venv left by another interpreter, or one whose python no longer runs (a
+# failed first attempt, a removed interpreter), is removed and built again.
+PY_VERSION = import sys; print("%d.%d" % sys.version_info[:2])
+WANT_PY := $(shell $(PYTHON) -c '$(PY_VERSION)' 2>/dev/null)
+ifneq ($(wildcard $(VENV)),)
+HAVE_PY := $(shell $(VENV)/bin/python -c '$(PY_VERSION)' 2>/dev/null)
+ifneq ($(HAVE_PY),$(WANT_PY))
+ifneq ($(WANT_PY),)
+$(info $(VENV) runs Python $(or $(HAVE_PY),(broken: its python does not start)), \
+       PYTHON=$(PYTHON) is $(WANT_PY): removing $(VENV) to build it again)
+$(shell rm -rf $(VENV))
+endif
+endif
+endif
+
+$(VENV)/bin/python:
+	@test -n "$(WANT_PY)" || { echo "PYTHON=$(PYTHON) does not run: give PYTHON=python3.X (3.10 to 3.13)" >&2; exit 2; }
 	$(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
-	touch $(STAMP)
 
-generate: $(STAMP)
+$(GENERATE_STAMP): pyproject.toml $(CONSTRAINTS) | $(VENV)/bin/python
+	$(PIP_INSTALL) -e '.[generate]'
+	touch $@
+
+$(TEST_STAMP): $(GENERATE_STAMP)
+	$(PIP_INSTALL) -e '.[test]'
+	touch $@
+
+generate: $(GENERATE_STAMP)
 	$(VENV)/bin/deltagen generate
 
 # The whole suite, then the C tests once more with the library built under
@@ -20,18 +52,24 @@ SANITIZED_TESTS := tests/test_c_vs_numpy.py tests/test_status.py tests/test_vari
                    tests/test_fuzz.py::test_sanitized_build_is_instrumented \
                    tests/test_accuracy.py::test_batch_with_overlapping_arrays_is_in_place_or_refused \
                    "tests/test_accuracy.py::test_ok_implies_within_the_bound_near_both_singularities[rod]"
-test: $(STAMP)
+test: $(TEST_STAMP)
 	$(VENV)/bin/python -m pytest -q -rs
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" \
 	ASAN_OPTIONS=detect_leaks=0 \
 	$(VENV)/bin/python -m pytest -q -rs -p no:cacheprovider --c-sanitize $(SANITIZED_TESTS)
 
-check: $(STAMP)
+check: $(GENERATE_STAMP)
 	$(VENV)/bin/deltagen check
 
 # The benchmark (bench/): writes bench/results.md, a few minutes on two cores.
-bench: $(STAMP)
+bench: $(TEST_STAMP)
 	$(VENV)/bin/deltagen bench --out bench/results.md
+
+# A wheel carrying the presets, the templates and the emitted C and NumPy kernels.
+wheel: | $(VENV)/bin/python
+	rm -rf build
+	$(VENV)/bin/python -m pip wheel --quiet --disable-pip-version-check --no-deps \
+	    -c $(CONSTRAINTS) -w dist .
 
 clean-venv:
 	rm -rf $(VENV)
