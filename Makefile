@@ -24,7 +24,7 @@ ifneq ($(wildcard $(VENV)),)
 HAVE_PY := $(shell $(VENV)/bin/python -c '$(PY_VERSION)' 2>/dev/null)
 ifneq ($(HAVE_PY),$(WANT_PY))
 ifneq ($(WANT_PY),)
-$(info $(VENV) runs Python $(or $(HAVE_PY),(broken: its python does not start)), \
+$(info $(VENV): $(if $(HAVE_PY),made by Python $(HAVE_PY),its python does not start), \
        PYTHON=$(PYTHON) is $(WANT_PY): removing $(VENV) to build it again)
 $(shell rm -rf $(VENV))
 endif
