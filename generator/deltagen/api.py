@@ -21,9 +21,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .params import RobotParams, load_preset, load_robot
-from .program import BAD_INPUT, SINGULAR, UNREACHABLE
+from .status import BAD_INPUT, SINGULAR, UNREACHABLE
 from .runtime import check_model_name, generated_model
-from .symbols import ARM_ANGLES
+
+#: Arm angles phi_i = 0, 120, 240 degrees (rad): the doubles nearest to
+#: symbols.ARM_ANGLES (2 pi/3, 4 pi/3), written out so that this module needs no SymPy.
+ARM_ANGLES_RAD = (0.0, 2.0943951023931957, 4.188790204786391)
 
 Array = NDArray[np.float64]
 
@@ -249,8 +252,8 @@ def ik_reach_gap(params: RobotParams, x: Array) -> tuple[int, float]:
     gap is inf where it overflows (x near the largest float), never a warning.
     """
     gaps = []
-    for phi in ARM_ANGLES:
-        c, s = np.cos(float(phi)), np.sin(float(phi))
+    for phi in ARM_ANGLES_RAD:
+        c, s = np.cos(phi), np.sin(phi)
         with np.errstate(all="ignore"):
             xi, yi, zi = c * x[0] + s * x[1], -s * x[0] + c * x[1], x[2]
             rho = np.hypot(xi - (params.r_a - params.r_b), zi)

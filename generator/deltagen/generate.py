@@ -50,7 +50,7 @@ class GenerationReport:
 SHAPING_MODULES: tuple[str, ...] = (
     "params", "symbols", "geometry", "constraints", "program", "kinematics", "dynamics",
     "kernels", "lowering", "emit_c", "emit_numpy", "templating", "generate",
-    "lagrange", "rod", "forces", "identification", "derivatives", "constrained",
+    "lagrange", "rod", "forces", "identification", "derivatives", "constrained", "status",
 )
 
 

@@ -13,6 +13,9 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+# Status codes shared by every backend, re-exported for the derivation modules.
+from .status import BAD_INPUT, OK, SINGULAR, STATUS_NAMES, UNREACHABLE  # noqa: F401
+
 
 @dataclass
 class Program:
@@ -86,10 +89,6 @@ def time_derivative(expr: sp.Expr, coords: list[sp.Symbol], rates: list[sp.Expr]
     return sp.expand(sum(sp.diff(expr, c) * r for c, r in zip(coords, rates)))
 
 
-# Status codes shared by every backend (conventions "Public C contract").
-OK, UNREACHABLE, SINGULAR, BAD_INPUT = 0, 1, 2, 3
-STATUS_NAMES = {OK: "DELTA_OK", UNREACHABLE: "DELTA_UNREACHABLE",
-                SINGULAR: "DELTA_SINGULAR", BAD_INPUT: "DELTA_BAD_INPUT"}
 
 
 @dataclass(frozen=True)
