@@ -36,12 +36,54 @@ def fresh(tmp_path_factory) -> Path:
     return out
 
 
+def constraint_pins(path: Path = REPO / "constraints.txt") -> dict[str, str]:
+    """name -> version of every unconditional ``name==version`` line of constraints.txt."""
+    pins = {}
+    for line in path.read_text(encoding="utf-8").splitlines():
+        req = line.partition("#")[0].strip()
+        if "==" in req and ";" not in req:
+            name, _, version = req.partition("==")
+            pins[name.strip().lower()] = version.strip()
+    return pins
+
+
+def tools_off_pin(tools: dict[str, str], pins: dict[str, str]) -> list[str]:
+    """``name version (constraints.txt: pin)`` for each tool whose version is not its pin."""
+    return [f"{name} {version} (constraints.txt: {pins.get(name.lower(), 'no pin')})"
+            for name, version in sorted(tools.items()) if pins.get(name.lower()) != version]
+
+
+def _cause_of_drift() -> str:
+    off = tools_off_pin(generate.manifest()["tools"], constraint_pins())
+    if off:
+        return ("installed tools differ from the pins, which alone can change the bytes: "
+                + ", ".join(off) + "; install with `pip install -c constraints.txt -e "
+                "'.[generate]'` (make generate does)")
+    return ("the installed tools match constraints.txt: the generator's sources or the "
+            "templates changed, run `make generate`")
+
+
 def test_generated_folder_is_up_to_date(fresh):
     """generated/ is exactly what the generator makes now (else: run `make generate`)."""
     committed, now = _tree(GENERATED), _tree(fresh)
-    assert sorted(committed) == sorted(now), "files differ: run `make generate`"
+    assert sorted(committed) == sorted(now), f"files differ; {_cause_of_drift()}"
     stale = [_diff(n, committed[n], now[n]) for n in now if committed[n] != now[n]]
-    assert not stale, "generated/ is stale, run `make generate`:\n" + "\n".join(stale)
+    assert not stale, f"generated/ is stale; {_cause_of_drift()}:\n" + "\n".join(stale)
+
+
+def test_drift_names_the_tools_off_their_pins():
+    pins = {"sympy": "1.14.0", "casadi": "3.8.2", "jinja2": "3.1.6"}
+    assert tools_off_pin({"sympy": "1.14.0", "casadi": "3.8.2", "Jinja2": "3.1.6"}, pins) == []
+    assert tools_off_pin({"sympy": "1.13.3", "casadi": "3.8.2", "mpmath": "1.3.0"}, pins) == [
+        "mpmath 1.3.0 (constraints.txt: no pin)", "sympy 1.13.3 (constraints.txt: 1.14.0)"]
+
+
+def test_constraints_pin_the_tools_the_committed_output_was_made_with():
+    """generated/manifest.json and constraints.txt agree, tool by tool."""
+    import json
+    tools = json.loads((GENERATED / "manifest.json").read_text(encoding="utf-8"))["tools"]
+    assert sorted(tools) == sorted(generate.SHAPING_TOOLS)
+    assert tools_off_pin(tools, constraint_pins()) == []
 
 
 def test_generation_is_deterministic_across_hash_seeds(tmp_path, fresh):
