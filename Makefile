@@ -66,10 +66,11 @@ bench: $(TEST_STAMP)
 	$(VENV)/bin/deltagen bench --out bench/results.md
 
 # A wheel carrying the presets, the templates and the emitted C and NumPy kernels.
+# PIP_CONSTRAINT, unlike -c, also pins setuptools in pip's build environment.
 wheel: | $(VENV)/bin/python
-	rm -rf build
-	$(VENV)/bin/python -m pip wheel --quiet --disable-pip-version-check --no-deps \
-	    -c $(CONSTRAINTS) -w dist .
+	rm -rf build dist
+	PIP_CONSTRAINT=$(CONSTRAINTS) $(VENV)/bin/python -m pip wheel --quiet \
+	    --disable-pip-version-check --no-deps -w dist .
 
 clean-venv:
 	rm -rf $(VENV)
