@@ -9,8 +9,10 @@
 PYTHON ?= python3
 VENV := .venv
 CONSTRAINTS := constraints.txt
+# --no-compile: Python compiles only the modules it imports, when it first does
+# (byte-compiling all of SymPy and CasADi up front is most of pip's time).
 PIP_INSTALL := $(VENV)/bin/python -m pip install --quiet --disable-pip-version-check \
-               -c $(CONSTRAINTS)
+               --no-compile -c $(CONSTRAINTS)
 GENERATE_STAMP := $(VENV)/.deltagen-generate
 TEST_STAMP := $(VENV)/.deltagen-test
 
