@@ -19,7 +19,7 @@ REPO = Path(__file__).resolve().parents[1]
 #: The repository folders that the wheel carries as deltagen/data/<name>.
 DATA_FOLDERS = ("robots", "templates", "generated")
 #: Packages of the extras: the installed tool must start without any of them.
-EXTRA_PACKAGES = ("sympy", "casadi", "jinja2", "matplotlib", "mujoco", "scipy")
+EXTRA_PACKAGES = ("sympy", "casadi", "jinja2", "matplotlib", "mujoco", "scipy", "toppra")
 
 
 def _tracked(folder: str) -> list[str]:
@@ -61,6 +61,16 @@ def test_wheel_carries_presets_templates_and_generated_kernels(wheel):
                 assert zf.read(inside) == (REPO / name).read_bytes(), inside
     kinds = {Path(n).suffix for n in names if n.startswith("deltagen/data/generated/")}
     assert {".c", ".h", ".py", ".json", ".txt"} <= kinds, kinds
+
+
+def test_wheel_carries_every_module_of_the_package(wheel):
+    """pyproject.toml lists the packages by name: a new subpackage must be added there."""
+    with zipfile.ZipFile(wheel) as zf:
+        names = set(zf.namelist())
+    modules = [f for f in _tracked("generator/deltagen") if f.endswith(".py")]
+    assert modules
+    missing = [m for m in modules if m.removeprefix("generator/") not in names]
+    assert not missing, f"not in the wheel (add the package to pyproject.toml): {missing}"
 
 
 def test_wheel_requires_numpy_only(wheel):
@@ -125,6 +135,7 @@ print(runtime.GENERATED_DIR, locations.presets_dir(), locations.templates_dir(),
     (["export-c", "--print-dir"], 0, "deltagen/data/generated/c"),
     (["generate", "--out", "g"], 2, "pip install 'deltagen[generate]'"),
     (["export-casadi", "--models", "lumped"], 2, "pip install 'deltagen[generate]'"),
+    (["cycle", "--preset", "autonox_rl5"], 2, "pip install 'deltagen[generate]'"),
     (["report"], 2, "pip install 'deltagen[generate]'"),
     (["figure", "mass-matrix"], 2, "pip install 'deltagen[figures]'"),
     (["workspace"], 2, "pip install 'deltagen[figures]'"),

@@ -15,7 +15,7 @@ from types import ModuleType
 #: Top-level package -> the extra of pyproject.toml that installs it.
 EXTRA_OF_PACKAGE: dict[str, str] = {
     "sympy": "generate", "casadi": "generate", "jinja2": "generate",
-    "matplotlib": "figures", "mujoco": "mujoco",
+    "matplotlib": "figures", "mujoco": "mujoco", "toppra": "cycle",
 }
 
 

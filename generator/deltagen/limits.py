@@ -15,13 +15,18 @@ from __future__ import annotations
 
 import math
 import numbers
-import tomllib
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .params import RobotDescriptionError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10: the same parser, as the backport package tomli
+    import tomli as tomllib
 
 LIMIT_KEYS = ("tau_max", "qd_max", "source")
 LIMIT_UNITS = {"tau_max": "N m", "qd_max": "rad/s"}
