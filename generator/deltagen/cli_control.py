@@ -16,6 +16,7 @@ import numpy as np
 
 from . import cli_checks as checks
 from .control import feasibility
+from .extras import import_optional
 from .control.controllers import KINDS, PDGains
 from .control.experiments import (CONTROLLER_MODEL, MIN_STEPS_PER_CYCLE, TrackingSetup,
                                   benchmark_cycle, default_plant_model, format_table,
@@ -282,7 +283,7 @@ FIGURE_OPTIONS = {"mass-matrix": ("grid",),
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
-    from .control import figures
+    figures = import_optional("deltagen.control.figures", "deltagen figure")
 
     own = ("robot", "preset", "out", "kind", *FIGURE_OPTIONS[args.kind])
     checks.unused(args, sorted(checks.given(args) - set(own), key=checks.flag),
@@ -292,8 +293,8 @@ def cmd_figure(args: argparse.Namespace) -> int:
     robot = _robot(args)
     name = args.robot and Path(args.robot).stem or args.preset
     if args.kind == "animation":
-        from .animation import cycle_animation
-
+        cycle_animation = import_optional("deltagen.animation",
+                                          "deltagen figure animation").cycle_animation
         gif = checks.out_file("--out", args.out, f"pick_and_place_{name}.gif", (".gif",))
         excess = _animation_excess(robot, _limits(args))
         if args.strict and excess:
