@@ -192,3 +192,13 @@ def test_self_check_uses_the_models_that_were_generated(tmp_path, capsys):
     assert _self_check(tmp_path, load_preset("autonox_rl5"), "autonox_rl5")
     out = capsys.readouterr().out
     assert "self-check of delta_rod_model.py on autonox_rl5" in out and "FAIL" not in out
+
+
+def test_ik_header_describes_its_input_as_a_target():
+    """ik's x is the position to reach; the (q, x) kernels' x is the one that goes with q."""
+    header = (GENERATED / "c" / "delta_model.h").read_text(encoding="utf-8")
+    ik_block = header[header.index(" * delta_ik:"):header.index("int delta_ik(")]
+    assert "in  x     [3] m: plate position to reach" in ik_block
+    assert "from fk" not in ik_block
+    jac_block = header[header.index(" * delta_jacobian:"):header.index("int delta_jacobian(")]
+    assert "plate position that goes with q (from fk)" in jac_block

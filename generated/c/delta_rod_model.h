@@ -51,7 +51,7 @@ extern "C" {
 /*
  * delta_rod_ik: Inverse kinematics: joint angles that place the plate at x.
  * Reference: conventions 'Elbows out'; thesis eq. 1.10-1.11.
- *   in  x     [3] m: plate position that goes with q (from fk)
+ *   in  x     [3] m: plate position to reach
  *   out q     [3] rad: joint angles, elbows out
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);

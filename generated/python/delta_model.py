@@ -161,7 +161,7 @@ def _split(flat, shapes):
 def ik_with_status(p, x):
     """Inverse kinematics: joint angles that place the plate at x. (conventions 'Elbows out'; thesis eq. 1.10-1.11)
 
-    x: (..., 3) m, plate position that goes with q (from fk).
+    x: (..., 3) m, plate position to reach.
     Returns (q, status): (..., 3) rad, joint angles, elbows out;
     status (...) int.
     """

@@ -95,11 +95,13 @@ P_PORT = Port("p", (12,), "SI", "robot parameters (delta_params)")
 PORTS = {
     "q": Port("q", (3,), "rad", "joint angles"),
     "x": Port("x", (3,), "m", "plate position that goes with q (from fk)"),
+    # ik's argument has the same C name but is a target, not a position that goes with q.
+    "x_target": Port("x", (3,), "m", "plate position to reach"),
     "qd": Port("qd", (3,), "rad/s", "joint velocities"),
     "qdd": Port("qdd", (3,), "rad/s^2", "joint accelerations"),
     "tau": Port("tau", (3,), "N m", "motor torques"),
 }
-SYMBOLS = {"q": Q, "x": X, "qd": QD, "qdd": QDD, "tau": TAU}
+SYMBOLS = {"q": Q, "x": X, "x_target": X, "qd": QD, "qdd": QDD, "tau": TAU}
 # Outputs that the fused control_terms shares with the separate kernels.
 X_OUT = Port("x", (3,), "m", "plate position, below the elbows")
 J_OUT = Port("J", (3, 3), "m/rad", "X-dot = J q-dot")
@@ -231,7 +233,7 @@ class KernelDef:
 
 
 LUMPED_KERNELS: tuple[KernelDef, ...] = (
-    KernelDef("ik", ("x",), (Port("q", (3,), "rad", "joint angles, elbows out"),),
+    KernelDef("ik", ("x_target",), (Port("q", (3,), "rad", "joint angles, elbows out"),),
               "conventions 'Elbows out'; thesis eq. 1.10-1.11",
               "Inverse kinematics: joint angles that place the plate at x.", _ik),
     KernelDef("fk", ("q",), (X_OUT,),
