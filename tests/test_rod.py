@@ -248,17 +248,19 @@ def test_c_library_matches_numpy(rod_model, c_library, kernel):
             np.testing.assert_allclose(out, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
 
 
-# ------------------------------------------------------------------ README figure
-def test_readme_lumping_table_is_current():
-    """The lumping-error table of README.md is what deltagen.lumping computes now
-    (from the emitted modules, the presets and the benchmark cycle's placement);
-    `python -m deltagen.lumping --update-readme` rewrites it."""
+# ------------------------------------------------------------------ documented table
+def test_documented_lumping_table_is_current():
+    """The lumping-error table of docs/lumping.md is what deltagen.lumping computes
+    now (from the emitted modules, the presets and the benchmark cycle's
+    placement); `deltagen lumping --update-docs` rewrites it."""
     from deltagen import lumping
 
-    table = lumping.readme_table((ROOT / "README.md").read_text(encoding="utf-8"))
+    page = ROOT / "docs" / "lumping.md"
+    assert ROOT / lumping.DOC_PAGE == page
+    table = lumping.documented_table(page.read_text(encoding="utf-8"))
     rows = lumping.preset_rows()
     assert table == lumping.markdown_table(rows), (
-        "README lumping table is stale: run python -m deltagen.lumping --update-readme")
+        "docs/lumping.md table is stale: run deltagen lumping --update-docs")
     for r in rows:
         assert 0 < r.cycle_rms < r.cycle_peak, r
 
