@@ -18,7 +18,7 @@ from . import (build, ctiming, machine, pybench, report, specs, states, sympy_c,
                validation)
 
 DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
-                 2.0 / 3.0, 9.81)  # Autonox RL5 (conventions file)
+                 2.0 / 3.0, 9.81)  # Autonox RL5 (robots/autonox_rl5.toml)
 RESULTS = build.BENCH_DIR / "results.md"
 
 

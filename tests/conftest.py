@@ -37,12 +37,12 @@ def _sqrt3(k):
     return float(np.sqrt(3.0)) * k
 
 
-#: Presets of the conventions file, parameters in the conventions order
+#: Presets of docs/model.md, parameters in the conventions order
 #: (r_a, r_b, l_a, l_b, m_plate, m_payload, m_forearm, m_arm, m_elbow, i_motor,
 #: r_forearm, g).
 PRESET_ROBOTS = [
     # Autonox RL5, CAD-derived public model (testbedCIIRC/delta-robot-public):
-    # every number is published (conventions file); payload 0.  The uniform-arm
+    # every number is published (in that repository); payload 0.  The uniform-arm
     # parameterisation is an approximation (real arm CoM at 0.2463 m, not l_a/2).
     ("autonox_rl5", (0.330, 0.125, 0.420, 1.055,
                      3.594, 0.0, 1.05, 3.696, 0.226, 0.626175, TWO_THIRDS, 9.81)),

@@ -1,6 +1,6 @@
 """Independent pure-NumPy reference for the Delta conventions.
 
-Written from ``../shared/spec/conventions.md`` only, never from the generated
+Written from the conventions (docs/model.md) only, never from the generated
 code, so that the tests compare two implementations that share nothing but the
 conventions.  Methods are deliberately different from the usual closed forms:
 
@@ -280,7 +280,7 @@ def potential_energy(p, q, z):
 
 
 # ---------------------------------------------------------------- contract table
-#: The kernels of the public contract (conventions file): name -> (number of
+#: The kernels of the public contract (docs/model.md): name -> (number of
 #: state arguments after p, shape of the output for one state).
 KERNELS = {
     "ik": (1, (3,)),

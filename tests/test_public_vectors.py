@@ -1,4 +1,4 @@
-"""Every public test vector of ../shared/spec/conventions.md, against both the
+"""Every public test vector of the presets' sources (docs/model.md), against both the
 NumPy and the C kernels (fixture ``impl``) and, as a check of the test itself,
 against the independent reference.
 

@@ -19,7 +19,7 @@ static inline void nan_fill(double *v, int n) {
     for (i = 0; i < n; ++i) v[i] = (double)NAN;
 }
 
-/* Lumped quantities: m_nt, m_b r_Gb g and I_b (conventions, "Parameters"). */
+/* Lumped quantities: m_nt, m_b r_Gb g and I_b (docs/model.md, "Parameters"). */
 static inline void lumped(const delta_params *p, double *m_nt, double *mrg, double *i_b) {
     const double r = p->r_forearm, la = p->l_a;
     *m_nt = p->m_plate + p->m_payload + 3.0 * (1.0 - r) * p->m_forearm;

@@ -1,6 +1,6 @@
 /*
  * Hand-written numeric Delta model (Codourey 1996, lumped masses), the benchmark's
- * baseline: what a controls engineer writes from the paper and the conventions file.
+ * baseline: what a controls engineer writes from the paper and docs/model.md.
  *
  *   P_i  = Rz(phi_i) [R + l_a cos q_i, 0, -l_a sin q_i],  R = r_a - r_b   (sphere centres)
  *   s_i  = x - P_i                                           (eq. 7, forearm vector)

@@ -159,7 +159,7 @@ def _split(flat, shapes):
 
 
 def ik_with_status(p, x):
-    """Inverse kinematics: joint angles that place the plate at x. (conventions 'Elbows out'; thesis eq. 1.10-1.11)
+    """Inverse kinematics: joint angles that place the plate at x. (docs/model.md 'Working modes'; thesis eq. 1.10-1.11)
 
     x: (..., 3) m, plate position to reach.
     Returns (q, status): (..., 3) rad, joint angles, elbows out;

@@ -108,6 +108,6 @@ def add_command(subparsers) -> None:
                      "e.g. --opt=-O3 or --opt='-O3 -march=native' (the speed targets are "
                      "set at -O2)")
     sp_.add_argument("--kernels", help="comma-separated C kernels to time (default: all)")
-    sp_.add_argument("--preset", help="robot preset (default: autonox_rl5, the RL5 of the "
-                     "conventions file); see `deltagen presets`")
+    sp_.add_argument("--preset", help="robot preset (default: autonox_rl5, the Autonox RL5); "
+                     "see `deltagen presets`")
     sp_.set_defaults(func=cmd_bench)

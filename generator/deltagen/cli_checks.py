@@ -1,8 +1,8 @@
 """Validation of command-line values: every error names the option and the value.
 
 The bounds keep a command from running for hours or exhausting memory on a
-typing slip; they lie far above anything the README, the Makefile or the
-tests use (the README's runs take 1600 and 2400 control steps, grids of 41
+typing slip; they lie far above anything the documentation, the Makefile or the
+tests use (the documented runs take 1600 and 2400 control steps, grids of 41
 and 26 points).
 """
 

@@ -2,7 +2,7 @@
 
 ``simulate`` runs Codourey's controllers on the pick-and-place cycle and/or
 the thesis's task-space laws on a conveyor target and prints the error
-tables; ``figure`` writes the README's PNG figures.
+tables (docs/control.md); ``figure`` writes the figures of docs/figures.
 """
 
 from __future__ import annotations
@@ -383,7 +383,7 @@ def _common(sp: argparse.ArgumentParser) -> None:
     t.add_argument("--ki", type=float, default=25.0, help="K_i (1/s^2, >= 0), 25")
     t.add_argument("--dc", default="1,1,1", help="diagonal of D_c (nonzero), e.g. 1.2,0.8,1")
     t.add_argument("--offset", default="0,0,0", help="c_x (m) or c_s (px)")
-    t.add_argument("--sweep", action="store_true", help="run the README's robustness sweep "
+    t.add_argument("--sweep", action="store_true", help="run the robustness sweep of docs/control.md "
                    "(sets its own --kp, --ki, --dc, --offset and parameter errors)")
 
 
@@ -403,8 +403,8 @@ def add_command(sub) -> None:
     sp.epilog = EXIT_CODES
     _common(sp)
     sp.set_defaults(func=cmd_simulate)
-    fp = sub.add_parser("figure", help="write a PNG figure of the README",
-                        description="write a PNG figure of the README: mass-matrix uses "
+    fp = sub.add_parser("figure", help="write a figure of docs/figures (PNG; GIF for animation)",
+                        description="write a figure of docs/figures: mass-matrix uses "
                         "--grid, tracking the options of Codourey's controllers, robustness "
                         "--duration, --conveyor-speed and --rate. " + OPTION_RULE)
     fp.add_argument("kind", choices=FIGURES)

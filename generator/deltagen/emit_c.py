@@ -3,7 +3,7 @@
 CasADi writes the bodies of all kernels of a model in one batch; this module
 takes each body out of CasADi's file (its boilerplate carries a tool version
 and unused-parameter warnings) and places it in the project's templates, which
-add the public API of the conventions file, the input and status checks and
+add the public API of docs/model.md, the input and status checks and
 the NaN outputs on failure.
 """
 

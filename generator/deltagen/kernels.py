@@ -234,7 +234,7 @@ class KernelDef:
 
 LUMPED_KERNELS: tuple[KernelDef, ...] = (
     KernelDef("ik", ("x_target",), (Port("q", (3,), "rad", "joint angles, elbows out"),),
-              "conventions 'Elbows out'; thesis eq. 1.10-1.11",
+              "docs/model.md 'Working modes'; thesis eq. 1.10-1.11",
               "Inverse kinematics: joint angles that place the plate at x.", _ik),
     KernelDef("fk", ("q",), (X_OUT,),
               "Codourey eq. 5-7 (sphere intersection)",

@@ -90,7 +90,7 @@ _DOCS = {
 
 
 def energy_kernel_defs(energy: lagrange.EnergyModel) -> tuple[KernelDef, ...]:
-    """The full kernel set of the conventions file for any energy model: the
+    """The full kernel set of docs/model.md for any energy model: the
     kinematics kernels of the core, the dynamics through the Lagrange path, the
     forearm forces and (if the model has placeholders) the regressor."""
     by_name = {k.name: k for k in kernels.LUMPED_KERNELS}

@@ -1,7 +1,7 @@
 """SymPy symbols of the Delta model: the twelve parameters and the state vectors.
 
 All symbols are real.  Parameter symbols carry the names of ``PARAM_NAMES`` so
-the derivation reads like the conventions file.
+the derivation reads like docs/model.md.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Control of Delta robots with the emitted kernels (issue 4).
+"""Control of Delta robots with the emitted kernels (docs/control.md).
 
 Modules, one concern each:
 
@@ -12,5 +12,5 @@ Modules, one concern each:
 * ``task_space``: the thesis's (Rodriguez 2012, chapter 3) task-function P and
   PI controllers of a velocity-controlled Delta, and their robustness analysis.
 * ``experiments``: the runs that reproduce the papers' tables.
-* ``figures``: the PNG figures of the README.
+* ``figures``: the PNG figures of docs/figures.
 """

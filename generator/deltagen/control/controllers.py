@@ -84,7 +84,7 @@ class CodoureyConfig:
 
 
 def lumped_masses(p) -> dict[str, np.ndarray]:
-    """Codourey's lumped quantities from the twelve parameters (conventions file):
+    """Codourey's lumped quantities from the twelve parameters (docs/model.md):
     m_nt = m_plate + m_payload + 3 (1 - r) m_forearm (kg),
     m_b = m_arm + m_elbow + r m_forearm (kg),
     m_b r_Gb = l_a (m_arm / 2 + m_elbow + r m_forearm) (kg m, eq. 16),

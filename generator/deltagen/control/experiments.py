@@ -1,4 +1,4 @@
-"""The runs behind the README's tables: Codourey's four controllers on a fast
+"""The runs behind the tables of docs/control.md: Codourey's four controllers on a fast
 pick-and-place cycle (his Fig. 6), and the mass matrix over a horizontal cut
 (his Fig. 4).  The thesis's robustness sweep lives in ``task_space``.
 

@@ -1,4 +1,4 @@
-"""PNG figures of the README (``deltagen figure ...``), drawn with matplotlib's
+"""PNG figures of the documentation (``deltagen figure ...``), drawn with matplotlib's
 object API on the Agg canvas (no pyplot global state, no display)."""
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ is e-dot = A e (A = -K' K_p D_c), or (sigma, e)-dot = A (sigma, e) with the PI
 block A, so after a time t at most ||exp(A t)|| (spectral norm; for PI the
 block that maps the initial e to e(t)) of the initial error is left; ``compare``
 reports that share beside the errors.  It covers what eigenvalues alone do not:
-repeated eigenvalues (critical damping, as for the README's PI gains,
+repeated eigenvalues (critical damping, as for the documented PI gains,
 K_p^2 = 4 K_i) and a non-normal K'.
 
 alpha is x-dot_d in the thesis frame (m/s) or s-dot_d = J_s x-dot_d (px/s).
@@ -172,7 +172,7 @@ def format_rows(rows: list[dict]) -> str:
 
 
 def sweep_cases(sim: TaskSim, laws=("p-cart", "pi-cart", "p-sensor", "pi-sensor")) -> list[TaskCase]:
-    """The README's sweep: exact estimates, D_c scale errors, parameter errors
+    """The documented sweep (docs/control.md): exact estimates, D_c scale errors, parameter errors
     (l_a +8 %, l_b -5 %, r_a +5 %), both, a camera model 10 % off (sensor
     laws), a camera model turned by 35 degrees with an anisotropic D_c (sensor
     laws: breaks the thesis's symmetric-part condition, not the eigenvalue

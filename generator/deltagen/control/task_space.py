@@ -16,7 +16,7 @@ e^_x = D_c e_x, 3.11, and xd^_d = D_c xd_d, 3.12), likewise s^ = D_c s + c_s.
 J^_theta comes from the lumped kernels with the estimated parameters p^,
 J^_s from the estimated camera; both are evaluated at x^ = fk(p^, theta).
 
-Mapping of the thesis's conventions to ours (conventions file):
+Mapping of the thesis's conventions to ours (docs/model.md):
 L = r_a, l = r_b, b = l_a, a = l_b; theta_i = -q_i (the thesis measures the
 arm angle upwards); its frame is ours rotated about z by beta0,
 x_th = Rz(beta0) x, so its beta_i = phi_i + beta0.  Its chapter-1 figures
