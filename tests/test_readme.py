@@ -229,7 +229,8 @@ def test_no_help_text_points_outside_the_repository():
 
 
 @pytest.mark.parametrize("line", ["see ../shared/spec/x", "Targets of issue 7",
-                                  "(conventions file)", "per Issue #12", "the conventions.md table"])
+                                  "(conventions file)", "per Issue #12",
+                                  "the conventions.md table"])
 def test_outside_pattern_catches_what_it_must(line):
     assert OUTSIDE.search(line)
 
