@@ -190,6 +190,15 @@ def test_link_check_finds_a_missing_file_and_a_missing_heading(tmp_path):
                                    "page.md#nowhere: no heading #nowhere in page.md"]
 
 
+def test_every_page_is_in_the_index_and_the_readme_stays_a_front_door():
+    """docs/README.md links every page of docs/ (the pending ones of other
+    branches included), and the README stays short enough to read through."""
+    index = {t.partition("#")[0] for t in _links(ROOT / "docs" / "README.md")}
+    pages = {p.name for p in (ROOT / "docs").glob("*.md")} - {"README.md"}
+    assert pages <= index, f"not in docs/README.md: {sorted(pages - index)}"
+    assert README.stat().st_size <= 12_000, f"README.md is {README.stat().st_size} bytes"
+
+
 # ------------------------------------------------------------------ nothing points outside
 OUTSIDE = re.compile(r"shared/|conventions\.md|conventions file|\bissues? #?\d+", re.IGNORECASE)
 PRODUCT_GLOBS = ("README.md", "CHANGELOG.md", "LICENSE", "Makefile", "pyproject.toml",
