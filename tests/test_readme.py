@@ -4,7 +4,8 @@
 * Every snippet marked ``<!-- snippet: NAME ... -->`` in README.md or docs/*.md
   runs: C is compiled with the suite's strict flags against generated/c and
   run, Python is executed; where a ``NAME-output`` block follows, the program
-  prints exactly that.
+  prints exactly that.  A snippet that another test file names (in quotes) is
+  left to that test, which may need to prepare files for it.
 * Every relative link and image of README.md, CHANGELOG.md and docs/**/*.md
   points at an existing file (and, for ``page.md#anchor``, at a heading).
 * No product file, help text included, points outside the repository: not to
@@ -31,6 +32,7 @@ LINKED_PAGES = [README, ROOT / "CHANGELOG.md", *DOC_PAGES]
 
 SNIPPET = re.compile(r"<!-- snippet: ([\w-]+)[^>]*-->\n```(\w+)\n(.*?)```", re.DOTALL)
 STRICT = [f for f in C_FLAGS if f != "-fPIC"]
+THIS = Path(__file__).resolve()
 
 
 def _snippets(page: Path) -> dict[str, tuple[str, str]]:
@@ -48,8 +50,17 @@ def _snippet(tag: str) -> str:
     return code
 
 
+def _run_elsewhere(name: str) -> bool:
+    """True if another test file names snippet ``name`` in quotes (and so runs it:
+    the README's Python session is run by tests/test_api.py, for instance)."""
+    others = [p for p in sorted(ROOT.glob("tests/test_*.py")) if p.resolve() != THIS]
+    quoted = re.compile(rf"[\"']{re.escape(name)}[\"']")
+    return any(quoted.search(p.read_text(encoding="utf-8")) for p in others)
+
+
 def _programs() -> list[tuple[str, str, str, str | None]]:
-    """(page:name, language, code, expected output or None) of every runnable snippet."""
+    """(page:name, language, code, expected output or None) of every snippet that
+    no other test runs."""
     runnable = []
     for page in SNIPPET_PAGES:
         blocks = _snippets(page)
@@ -61,6 +72,8 @@ def _programs() -> list[tuple[str, str, str, str | None]]:
                 continue
             assert lang in ("c", "python"), (
                 f"{page.name}: snippet {name!r} is {lang!r}; only c and python are run")
+            if _run_elsewhere(name):
+                continue
             expected = blocks.get(f"{name}-output", (None, None))[1]
             runnable.append((f"{page.relative_to(ROOT)}:{name}", lang, code, expected))
     return runnable
@@ -120,6 +133,7 @@ def test_the_pages_carry_runnable_snippets():
         assert any(w.startswith(page + ":") and l == lang for w, l, *_ in PROGRAMS), (
             f"{page} has no marked {lang} snippet")
     assert "README.md:embed" in names
+    assert _run_elsewhere("python-session") and not _run_elsewhere("tick")
 
 
 @pytest.mark.parametrize("what, lang, code, expected", PROGRAMS, ids=[p[0] for p in PROGRAMS])
@@ -209,7 +223,7 @@ PRODUCT_GLOBS = ("README.md", "CHANGELOG.md", "LICENSE", "Makefile", "pyproject.
 
 def _product_files() -> list[Path]:
     files = {p for g in PRODUCT_GLOBS for p in ROOT.glob(g) if p.is_file()}
-    files.discard(Path(__file__).resolve())
+    files.discard(THIS)
     return sorted(f for f in files if f.suffix not in (".png", ".o", ".so", ".pyc"))
 
 
