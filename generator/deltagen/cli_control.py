@@ -383,7 +383,8 @@ def _common(sp: argparse.ArgumentParser) -> None:
     t.add_argument("--ki", type=float, default=25.0, help="K_i (1/s^2, >= 0), 25")
     t.add_argument("--dc", default="1,1,1", help="diagonal of D_c (nonzero), e.g. 1.2,0.8,1")
     t.add_argument("--offset", default="0,0,0", help="c_x (m) or c_s (px)")
-    t.add_argument("--sweep", action="store_true", help="run the robustness sweep of docs/control.md "
+    t.add_argument("--sweep", action="store_true",
+                   help="run the robustness sweep of docs/control.md "
                    "(sets its own --kp, --ki, --dc, --offset and parameter errors)")
 
 
