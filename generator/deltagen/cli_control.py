@@ -404,8 +404,10 @@ def add_command(sub) -> None:
     sp.epilog = EXIT_CODES
     _common(sp)
     sp.set_defaults(func=cmd_simulate)
-    fp = sub.add_parser("figure", help="write a figure of docs/figures (PNG; GIF for animation)",
-                        description="write a figure of docs/figures: mass-matrix uses "
+    fp = sub.add_parser("figure", help="write a figure of the documentation (PNG; GIF for "
+                        "animation)",
+                        description="write a figure of the documentation (docs/control.md): "
+                        "mass-matrix uses "
                         "--grid, tracking the options of Codourey's controllers, robustness "
                         "--duration, --conveyor-speed and --rate. " + OPTION_RULE)
     fp.add_argument("kind", choices=FIGURES)
