@@ -100,7 +100,7 @@ static void fill_nan(double *dst, size_t n) {
         for (i = 0; i < n; ++i) dst[i] = (double)NAN;
 }
 
-/* ---- ik: Inverse kinematics: joint angles that place the plate at x. (conventions 'Elbows out'; thesis eq. 1.10-1.11) ---- */
+/* ---- ik: Inverse kinematics: joint angles that place the plate at x. (docs/model.md 'Working modes'; thesis eq. 1.10-1.11) ---- */
 
 static int delta_rod_ik_core(const double **arg, double **res) {
   double a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;

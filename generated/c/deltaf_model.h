@@ -48,7 +48,7 @@ extern "C" {
 
 /*
  * deltaf_ik: Inverse kinematics: joint angles that place the plate at x.
- * Reference: conventions 'Elbows out'; thesis eq. 1.10-1.11.
+ * Reference: docs/model.md 'Working modes'; thesis eq. 1.10-1.11.
  *   in  x     [3] m: plate position to reach
  *   out q     [3] rad: joint angles, elbows out
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
