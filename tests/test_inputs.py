@@ -59,8 +59,13 @@ def valid_states(module, args, n=1):
 
 
 def call(module, name, p, states):
+    """(every output entry, flattened per state; status).  A fused kernel
+    (control_terms) returns a tuple of outputs: they are laid side by side."""
     out, status = getattr(module, f"{name}_with_status")(p, *states)
-    return np.asarray(out), np.asarray(status)
+    status = np.asarray(status)
+    parts = out if isinstance(out, tuple) else (out,)
+    flat = [np.asarray(o).reshape(status.shape + (-1,)) for o in parts]
+    return np.concatenate(flat, axis=-1), status
 
 
 def assert_nan_exactly_where_not_ok(name, out, status):
