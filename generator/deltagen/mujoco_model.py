@@ -1,17 +1,9 @@
 """A MuJoCo model of the Delta built from its twelve parameters: an independent peer.
 
 Nothing here uses the generator's derivation: MuJoCo gets bodies, joints and
-closure constraints and does its own dynamics.  Two flavours, one per model:
-
-* ``"rod"``: each arm a hinge (armature = i_motor) carrying a uniform rod
-  (m_arm) and the elbow point mass; each forearm a uniform slender rod (mass
-  m_forearm, inertia m l_b^2 / 12 across) on a universal joint at the elbow;
-  the plate (m_plate + m_payload) on three slide joints (it only translates,
-  as the parallelograms make it); each loop closed by a ``connect`` equality
-  between the forearm's lower end and the plate's joint site;
-* ``"lumped"``: Codourey's bodies, arm with I_b - i_motor and m_b at r_Gb, plate
-  with m_nt, forearms massless: a spatial tendon between elbow and plate site
-  whose length an equality holds at l_b.
+closure constraints and does its own dynamics.  Two flavours, one per model,
+``"rod"`` (bodies as in the rod-model kernels) and ``"lumped"`` (Codourey's
+bodies, forearms massless); ``deltagen.mjcf`` describes their bodies and joints.
 
 The MJCF text comes from ``deltagen.mjcf`` (which needs no MuJoCo).
 Needs the ``mujoco`` package (a test dependency: ``pip install -e '.[test]'``).
