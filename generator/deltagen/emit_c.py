@@ -82,11 +82,17 @@ _MATH = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "fabs", "
 _LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)")
 
 
+def _retyped(body: str, ctype: str, suffix: str) -> str:
+    """A double body in ``ctype``: the type, the math functions and the literals
+    take ``suffix`` (sin -> sinf, 0.5 -> 0.5f for float; l and L for long double)."""
+    body = body.replace("double", ctype)
+    body = re.sub(r"\b(" + "|".join(_MATH) + r")\(", r"\1" + suffix.lower() + "(", body)
+    return _LITERAL.sub(r"\1" + suffix, body)
+
+
 def to_single_precision(body: str) -> str:
     """A double body as float: the type, the math functions (sinf, ...) and f-suffixed literals."""
-    body = body.replace("double", "float")
-    body = re.sub(r"\b(" + "|".join(_MATH) + r")\(", r"\1f(", body)
-    return _LITERAL.sub(r"\1f", body)
+    return _retyped(body, "float", "f")
 
 
 @dataclass(frozen=True)
@@ -191,10 +197,7 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
 def to_long_double(body: str) -> str:
     """A double body as long double: the type, the math functions (sinl, ...),
     L-suffixed literals and the helpers renamed ld_casadi_*."""
-    body = body.replace("double", "long double")
-    body = re.sub(r"\b(" + "|".join(_MATH) + r")\(", r"\1l(", body)
-    body = re.sub(r"\bcasadi_", "ld_casadi_", body)
-    return _LITERAL.sub(r"\1L", body)
+    return re.sub(r"\bcasadi_", "ld_casadi_", _retyped(body, "long double", "L"))
 
 
 @dataclass(frozen=True)
