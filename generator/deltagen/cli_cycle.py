@@ -58,16 +58,7 @@ def _figure_path(args, name: str) -> Path | None:
     """--figure: a .png in an existing folder, or an existing directory (never created)."""
     if args.figure is None:
         return None
-    out = Path(args.figure)
-    if out.is_dir():
-        return out / f"cycle_{Path(name).stem}.png"
-    if out.suffix.lower() != ".png":
-        raise ValueError(f"--figure = {args.figure!r}: must be a .png file or an existing "
-                         "directory")
-    if not out.parent.is_dir():
-        raise ValueError(f"--figure = {args.figure!r}: folder {out.parent} does not exist "
-                         "(give an existing directory or a .png path inside one)")
-    return out
+    return cli_checks.out_file("--figure", args.figure, f"cycle_{Path(name).stem}.png", (".png",))
 
 
 def _points(text: str | None):
