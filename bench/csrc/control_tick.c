@@ -29,6 +29,7 @@
 
 #include "delta_controller.h"
 #include "delta_model.h"
+#include "timing_common.h"
 
 enum { C_FUSED, C_SEPARATE, C_ID, C_CTRL_SEP, C_CTRL_FUSED, N_CONTENDERS };
 static const char *NAMES[N_CONTENDERS] = {"fused", "separate", "inverse_dynamics",
@@ -46,12 +47,6 @@ typedef struct states {
 } states;
 
 static volatile double sink;
-
-static double now(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int separate(const delta_params *p, const double *q, const double *qd, double *o) {
     int st = delta_fk(p, q, o);
@@ -106,11 +101,6 @@ static double chunk(int c, const states *s, size_t lo, size_t hi, int dependent)
     return t1 - t0;
 }
 
-static int by_value(const void *a, const void *b) {
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 static void repetition(const states *s, int rep, int dependent, double ns_out[N_CONTENDERS]) {
     static double ns[N_CONTENDERS][MAX_CHUNKS];
     size_t lo, m = 0;
@@ -123,8 +113,7 @@ static void repetition(const states *s, int rep, int dependent, double ns_out[N_
         }
     }
     for (c = 0; c < N_CONTENDERS; ++c) {
-        qsort(ns[c], m, sizeof(double), by_value);
-        ns_out[c] = m % 2 ? ns[c][m / 2] : 0.5 * (ns[c][m / 2 - 1] + ns[c][m / 2]);
+        ns_out[c] = median(ns[c], m);
     }
 }
 

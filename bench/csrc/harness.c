@@ -33,6 +33,7 @@
 #include "delta_model.h"
 #include "reference_c.h"
 #include "sympy_kernels.h"
+#include "timing_common.h"
 #ifdef HAVE_FLOAT
 #include "deltaf_model.h"
 #endif
@@ -142,12 +143,6 @@ static volatile double sink;
 #define CHUNK 250        /* states per timed chunk */
 #define MAX_CHUNKS 4096
 
-static double now(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static int available(const kernel *k, int c) {
     if (c == C_BATCH) return k->batch.b1 != NULL;
 #ifdef HAVE_FLOAT
@@ -234,11 +229,6 @@ static double chunk(const kernel *k, int c, const states *s, size_t lo, size_t h
     return t1 - t0;
 }
 
-static int by_value(const void *a, const void *b) {
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 /* One repetition of one kernel: the states in chunks, every chunk timed for every
  * contender in turn (order rotated by rep).  A chunk lasts tens of microseconds, so
  * when the shared machine preempts the harness, the time slice lands in one chunk of
@@ -258,8 +248,7 @@ static void repetition(const kernel *k, const states *s, int rep, int dependent,
     }
     for (c = 0; c < N_CONTENDERS; ++c) {
         if (!available(k, c) || (dependent && c == C_BATCH)) continue;
-        qsort(ns[c], m, sizeof(double), by_value);
-        ns_out[c] = m % 2 ? ns[c][m / 2] : 0.5 * (ns[c][m / 2 - 1] + ns[c][m / 2]);
+        ns_out[c] = median(ns[c], m);
     }
 }
 

@@ -21,14 +21,9 @@
 #include <mujoco/mujoco.h>
 
 #include "delta_model.h"
+#include "timing_common.h"
 
 static volatile double sink;
-
-static double wall(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static double cpu(void) {
     struct timespec ts;
@@ -98,20 +93,10 @@ static void mj_state(const mjModel *m, mjData *d, const states *s, size_t i, dou
 
 #define CHUNK 100
 
-static int by_value(const void *a, const void *b) {
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double median(double *v, size_t m) {
-    qsort(v, m, sizeof(double), by_value);
-    return m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
-}
-
 /* ns per evaluation of states lo..hi-1: mj_forward (which = 0) or the emitted kernel. */
 static double chunk(const mjModel *m, mjData *d, const states *s, int which, size_t lo,
                     size_t hi) {
-    double acc = 0.0, out[3], t0 = wall();
+    double acc = 0.0, out[3], t0 = now();
     size_t i;
     int st = 0;
     for (i = lo; i < hi; ++i) {
@@ -126,7 +111,7 @@ static double chunk(const mjModel *m, mjData *d, const states *s, int which, siz
         }
     }
     sink = acc + st;
-    return 1e9 * (wall() - t0) / (double)(hi - lo);
+    return 1e9 * (now() - t0) / (double)(hi - lo);
 }
 
 /* One repetition: chunks alternate between the two contenders; medians over chunks. */
