@@ -130,6 +130,9 @@ def test_without_out_a_command_writes_into_deltagen_out_of_the_current_folder(tm
     (["report", "--out", "OUT/r.png"], r"must be a file ending in \.md"),
     (["lumping", "--figure", "OUT/missing-top/x.png"], r"--figure = .*missing-top/x\.png': "
                                                         r"folder .* does not exist"),
+    (["cycle", "--figure", "OUT/c.pdf"],
+     r"--figure = '.*c\.pdf': must be a file ending in \.png or an existing directory"),
+    (["cycle", "--figure", "OUT/missing/c.png"], r"folder '.*missing' does not exist"),
     (["export-casadi", "--models", "lumped", "--out", "OUT/x.casadi"],
      r"writes one \.casadi file per kernel, so --out must be an existing directory"),
     (["bench", "--quick", "--c-only", "--out", "OUT/results.txt"],
