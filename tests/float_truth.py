@@ -27,12 +27,16 @@ import numpy as np
 import reference as ref
 
 PTR = ctypes.c_void_p
-INPUTS = {
+#: state arguments of the kernels of every model (the batch and float tests of test_variants)
+CORE_INPUTS = {
     "ik": ("x",), "fk": ("q",), "jacobian": ("q", "x"), "jacobian_inverse": ("q", "x"),
     "singularity_measures": ("q", "x"), "jdot_qdot": ("q", "x", "qd"),
     "mass_matrix": ("q", "x"), "coriolis": ("q", "x", "qd"),
     "coriolis_matrix": ("q", "x", "qd"), "gravity": ("q", "x"),
     "inverse_dynamics": ("q", "qd", "qdd"), "forward_dynamics": ("q", "qd", "tau"),
+}
+INPUTS = {
+    **CORE_INPUTS,
     "forearm_force": ("q", "qd", "qdd"), "regressor": ("q", "qd", "qdd"),
     "inverse_dynamics_derivatives": ("q", "qd", "qdd"),
     "forward_dynamics_derivatives": ("q", "qd", "tau"),
@@ -41,11 +45,12 @@ SIZE = {"jacobian": 9, "jacobian_inverse": 9, "mass_matrix": 9, "coriolis_matrix
         "regressor": 9, "inverse_dynamics_derivatives": 27, "forward_dynamics_derivatives": 27}
 
 
-class _FloatParams(ctypes.Structure):
+class FloatParams(ctypes.Structure):
+    """struct deltaf_params (float fields, same order as delta_params)."""
     _fields_ = [(name, ctypes.c_float) for name in ref.PARAM_NAMES]
 
 
-class _DoubleParams(ctypes.Structure):
+class DoubleParams(ctypes.Structure):
     _fields_ = [(name, ctypes.c_double) for name in ref.PARAM_NAMES]
 
 
@@ -64,7 +69,7 @@ def call(lib, prefix: str, name: str, p, *states) -> tuple[np.ndarray, np.ndarra
     out = np.empty((len(arrays[0]), SIZE.get(name, 3)), dtype=dtype)
     fn = lib[f"{prefix}_{name}_batch"]     # a private function object: no argtypes of others
     fn.restype = ctypes.c_int
-    params = (_DoubleParams if dtype == np.float64 else _FloatParams)(*[float(v) for v in p])
+    params = (DoubleParams if dtype == np.float64 else FloatParams)(*[float(v) for v in p])
     fn(ctypes.byref(params), ctypes.c_size_t(len(out)), *[PTR(a.ctypes.data) for a in arrays],
        PTR(out.ctypes.data))
     out = out.astype(np.float64)

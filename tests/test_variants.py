@@ -7,6 +7,7 @@ import ctypes
 import numpy as np
 import pytest
 
+import float_truth as ft
 import reference as ref
 from conftest import (PURE_TYPE2_ROBOT, PURE_TYPE2_STATE, ROBOTS, sample_states,
                       type1_singular_state)
@@ -14,31 +15,15 @@ from conftest import (PURE_TYPE2_ROBOT, PURE_TYPE2_STATE, ROBOTS, sample_states,
 PTR = ctypes.c_void_p
 
 
-class FloatParams(ctypes.Structure):
-    """struct deltaf_params (float fields, same order as delta_params)."""
-    _fields_ = [(name, ctypes.c_float) for name in ref.PARAM_NAMES]
-
-
-class DoubleParams(ctypes.Structure):
-    _fields_ = [(name, ctypes.c_double) for name in ref.PARAM_NAMES]
-
-
-INPUTS = {
-    "ik": ("x",), "fk": ("q",), "jacobian": ("q", "x"), "jacobian_inverse": ("q", "x"),
-    "singularity_measures": ("q", "x"), "jdot_qdot": ("q", "x", "qd"),
-    "mass_matrix": ("q", "x"), "coriolis": ("q", "x", "qd"),
-    "coriolis_matrix": ("q", "x", "qd"), "gravity": ("q", "x"),
-    "inverse_dynamics": ("q", "qd", "qdd"), "forward_dynamics": ("q", "qd", "tau"),
-}
-SIZE = {"jacobian": 9, "jacobian_inverse": 9, "mass_matrix": 9, "coriolis_matrix": 9}
+INPUTS = ft.CORE_INPUTS
 
 
 def batch(lib, prefix, name, p, states, dtype):
     """Call PREFIX_NAME_batch on n states; returns (out (n, size), status)."""
     arrays = [np.ascontiguousarray(s, dtype=dtype) for s in states]
     n = len(arrays[0])
-    out = np.full((n, SIZE.get(name, 3)), 12345.0, dtype=dtype)
-    params = (DoubleParams if dtype == np.float64 else FloatParams)(*[float(v) for v in p])
+    out = np.full((n, ft.SIZE.get(name, 3)), 12345.0, dtype=dtype)
+    params = (ft.DoubleParams if dtype == np.float64 else ft.FloatParams)(*map(float, p))
     fn = getattr(lib, f"{prefix}_{name}_batch")
     fn.restype = ctypes.c_int
     status = fn(ctypes.byref(params), ctypes.c_size_t(n),
@@ -80,7 +65,7 @@ def test_batch_reports_the_worst_status_and_nans_only_the_failing_states(c_libra
 def test_batch_rejects_null_arrays_but_accepts_zero_states(c_library, model):
     """A NULL input array is BAD_INPUT and every one of the n outputs is NaN (not the
     caller's stale values); a NULL output is BAD_INPUT; n = 0 is OK whatever the pointers."""
-    params = DoubleParams(*ROBOTS[0][1])
+    params = ft.DoubleParams(*ROBOTS[0][1])
     q, x, _, _ = sample_states(model, ROBOTS[0][1], 2, 5)
     fk, jac = c_library.delta_fk_batch, c_library.delta_jacobian_batch
     fk.restype = jac.restype = ctypes.c_int
