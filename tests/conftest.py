@@ -15,6 +15,7 @@ import importlib.util
 import shutil
 import subprocess
 import types
+import warnings
 from pathlib import Path
 from typing import NamedTuple
 
@@ -325,6 +326,16 @@ def cmodel(c_library):
     for name in ref.KERNELS:
         setattr(ns, name, _wrap(c_library, "delta_", name))
     return ns
+
+
+@pytest.fixture
+def warnings_are_errors():
+    """Any warning (numpy's error state at "warn" for every kind, underflow included)
+    fails the test: the modules of the no-warning contract use it for every test."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with np.errstate(all="warn"):
+            yield
 
 
 def pytest_report_header(config):

@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import itertools
-import warnings
 from fractions import Fraction
 
 import numpy as np
@@ -33,12 +32,7 @@ RL5 = load_preset("autonox_rl5")
 ADVERSARIAL = (np.inf, -np.inf, np.nan, 1.7e308, -1.7e308, 1e-308, 1e-320, 0.0, -1.0, 1e154)
 
 
-@pytest.fixture(autouse=True)
-def warnings_are_errors():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        with np.errstate(all="warn"):
-            yield
+pytestmark = pytest.mark.usefixtures("warnings_are_errors")
 
 
 def kernels(module):

@@ -24,7 +24,6 @@ output with a sentinel before the call, so "all NaN" also proves that every
 element was written.
 """
 
-import warnings
 
 import numpy as np
 import pytest
@@ -41,13 +40,7 @@ IDX = {name: k for k, name in enumerate(ref.PARAM_NAMES)}
 TWO_THIRDS = 2.0 / 3.0
 
 
-@pytest.fixture(autouse=True)
-def warnings_are_errors():
-    """Any RuntimeWarning (overflow, invalid value, division by zero) fails the test."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        with np.errstate(all="warn"):
-            yield
+pytestmark = pytest.mark.usefixtures("warnings_are_errors")
 
 
 def state_args(model, name, p=BASE, k=0):
