@@ -51,19 +51,57 @@ def _libfuzzer_available() -> bool:
     return Path(lib).is_file()
 
 
-@pytest.mark.skipif(not _libfuzzer_available(),
-                    reason="clang with libFuzzer not installed (.ci/run installs it)")
-def test_libfuzzer_finds_no_contract_violation(tmp_path):
-    """clang libFuzzer with ASan + UBSan, seeded, 20 s of coverage-guided search."""
-    exe = tmp_path / "fuzz_libfuzzer"
+#: Inputs libFuzzer found that aborted the target before outputs below DBL_MIN / 1e-6
+#: were held to an absolute DBL_MIN (delta_fuzz_truth.h, UNDERFLOW_FLOOR).  Both
+#: perturb a robot and draw q-dot = (~1e-321, 0, 0): delta_jdot_qdot returned 0,
+#: the correctly rounded value of a true J-dot q-dot of norm 3.0e-643 (1.4e-641),
+#: which the long-double reference holds and a relative bound then refused.
+UNDERFLOW_CRASHES = {
+    "jdot_qdot_3e-643": bytes.fromhex(
+        "0a2cd2dc0000000000003232323232323232323232323232323232323232"
+        "3232323232000000000a2cd2"),
+    "jdot_qdot_1e-641": bytes.fromhex(
+        "f23efdbfedededededededededed2530140000000000edededededededededed"
+        "ebededededededededed"),
+}
+
+
+@pytest.fixture(scope="module")
+def libfuzzer_target(tmp_path_factory) -> Path:
+    """The fuzz target built with clang -fsanitize=fuzzer, ASan and UBSan."""
+    exe = tmp_path_factory.mktemp("libfuzzer") / "fuzz_libfuzzer"
     compile_c(["clang", *STRICT, "-fsanitize=fuzzer", *SANITIZE, f"-I{C_DIR}", *_sources(),
                "-lm", "-o", str(exe)], "fuzz target (libFuzzer)")
-    corpus = tmp_path / "corpus"
+    return exe
+
+
+@pytest.mark.skipif(not _libfuzzer_available(),
+                    reason="clang with libFuzzer not installed (.ci/run installs it)")
+def test_libfuzzer_finds_no_contract_violation(libfuzzer_target, tmp_path):
+    """clang libFuzzer with ASan + UBSan, seeded, 20 s of coverage-guided search;
+    crash files, if any, go to tmp_path, never into the working directory."""
+    corpus, artifacts = tmp_path / "corpus", tmp_path / "artifacts"
     corpus.mkdir()
-    res = subprocess.run([str(exe), "-seed=20261213", "-max_total_time=20", "-max_len=512",
-                          str(corpus)], capture_output=True, text=True, timeout=600)
+    artifacts.mkdir()
+    res = subprocess.run([str(libfuzzer_target), "-seed=20261213", "-max_total_time=20",
+                          "-max_len=512", f"-artifact_prefix={artifacts}/", str(corpus)],
+                         capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-4000:]
     assert "Done" in res.stderr and "cov:" in res.stderr
+    assert not list(artifacts.iterdir()), sorted(p.name for p in artifacts.iterdir())
+
+
+@pytest.mark.skipif(not _libfuzzer_available(),
+                    reason="clang with libFuzzer not installed (.ci/run installs it)")
+@pytest.mark.parametrize("name", sorted(UNDERFLOW_CRASHES))
+def test_libfuzzer_underflowing_outputs_pass(libfuzzer_target, tmp_path, name):
+    """Each former crash input, replayed once (libFuzzer runs the files it is given)."""
+    case = tmp_path / name
+    case.write_bytes(UNDERFLOW_CRASHES[name])
+    res = subprocess.run([str(libfuzzer_target), f"-artifact_prefix={tmp_path}/", str(case)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-4000:]
+    assert "Executed" in res.stderr, res.stderr[-2000:]
 
 
 def test_sanitized_build_is_instrumented(request, c_library):

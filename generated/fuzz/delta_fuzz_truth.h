@@ -13,9 +13,12 @@
 #define DELTA_FUZZ_TRUTH_H
 
 #define ACCURACY_BOUND 1e-6
-/* Floor of the outputs of a kernel with several outputs (control_terms): an output
- * whose true size is below the smallest normal double (c at a tiny qd, quadratic
- * in it) is held to an absolute error of DBL_MIN, not to a relative one. */
+/* Floor of every output's size: one whose true norm is below DBL_MIN / 1e-6 is held
+ * to an absolute error of DBL_MIN (2.2e-308), not to a relative one.  A relative
+ * bound there asks for digits double does not have: J-dot q-dot at qd = 1e-321 is
+ * 3e-643 in long double and 0 in double, the correctly rounded value, and a
+ * subnormal result (C(q, qd) at that qd, ~1e-319) carries under 16 bits.  The
+ * floor admits each rounding to a subnormal (<= 2^-1075) amplified by up to 2^52. */
 #define UNDERFLOW_FLOOR (2.2250738585072014e-308L / ACCURACY_BOUND)
 
 #ifdef DELTA_FUZZ_MAIN
@@ -30,9 +33,8 @@ static long double ld_casadi_fmin(long double x, long double y) { return fminl(x
 static long double ld_casadi_sign(long double x) { return x < 0 ? -1 : (x > 0 ? 1 : x); }
 static long double ld_casadi_sq(long double x) { return x * x; }
 
-/* 1 if ||a - b||_2 <= bound max(||b||_2, floor), b the long-double value (an
- * exact zero b with floor 0 needs a = 0).  Angles (wrap != 0) are compared
- * modulo 2 pi: ik's (-pi, pi] may put a true -pi + 1e-300 at pi. */
+/* 1 if ||a - b||_2 <= bound max(||b||_2, floor), b the long-double value.  Angles
+ * (wrap != 0) are compared modulo 2 pi: ik's (-pi, pi] may put a true -pi + 1e-300 at pi. */
 static int within(const double *a, const long double *b, size_t n, long double bound,
                   long double floor, int wrap) {
     const long double two_pi = 6.283185307179586476925286766559L;
@@ -558,7 +560,7 @@ static void accurate_delta_jacobian(const delta_params *p, const double *q, cons
     res[1] = chk;
     (void)ld_delta_jacobian_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_jacobian_inverse_core(const long double **arg, long double **res) {
@@ -708,7 +710,7 @@ static void accurate_delta_jacobian_inverse(const delta_params *p, const double 
     res[1] = chk;
     (void)ld_delta_jacobian_inverse_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_singularity_measures_core(const long double **arg, long double **res) {
@@ -910,7 +912,7 @@ static void accurate_delta_singularity_measures(const delta_params *p, const dou
     res[1] = chk;
     (void)ld_delta_singularity_measures_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_jdot_qdot_core(const long double **arg, long double **res) {
@@ -1187,7 +1189,7 @@ static void accurate_delta_jdot_qdot(const delta_params *p, const double *q, con
     res[1] = chk;
     (void)ld_delta_jdot_qdot_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_mass_matrix_core(const long double **arg, long double **res) {
@@ -1479,7 +1481,7 @@ static void accurate_delta_mass_matrix(const delta_params *p, const double *q, c
     res[1] = chk;
     (void)ld_delta_mass_matrix_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_coriolis_core(const long double **arg, long double **res) {
@@ -1800,7 +1802,7 @@ static void accurate_delta_coriolis(const delta_params *p, const double *q, cons
     res[1] = chk;
     (void)ld_delta_coriolis_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_coriolis_matrix_core(const long double **arg, long double **res) {
@@ -2244,7 +2246,7 @@ static void accurate_delta_coriolis_matrix(const delta_params *p, const double *
     res[1] = chk;
     (void)ld_delta_coriolis_matrix_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_gravity_core(const long double **arg, long double **res) {
@@ -2436,7 +2438,7 @@ static void accurate_delta_gravity(const delta_params *p, const double *q, const
     res[1] = chk;
     (void)ld_delta_gravity_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_inverse_dynamics_core(const long double **arg, long double **res) {
@@ -2849,7 +2851,7 @@ static void accurate_delta_inverse_dynamics(const delta_params *p, const double 
     res[1] = chk;
     (void)ld_delta_inverse_dynamics_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_forward_dynamics_core(const long double **arg, long double **res) {
@@ -3346,7 +3348,7 @@ static void accurate_delta_forward_dynamics(const delta_params *p, const double 
     res[1] = chk;
     (void)ld_delta_forward_dynamics_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_forearm_force_core(const long double **arg, long double **res) {
@@ -3733,7 +3735,7 @@ static void accurate_delta_forearm_force(const delta_params *p, const double *q,
     res[1] = chk;
     (void)ld_delta_forearm_force_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_regressor_core(const long double **arg, long double **res) {
@@ -4117,7 +4119,7 @@ static void accurate_delta_regressor(const delta_params *p, const double *q, con
     res[1] = chk;
     (void)ld_delta_regressor_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_control_terms_core(const long double **arg, long double **res) {
@@ -6690,7 +6692,7 @@ static void accurate_delta_inverse_dynamics_derivatives(const delta_params *p, c
     res[1] = chk;
     (void)ld_delta_inverse_dynamics_derivatives_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 27, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_forward_dynamics_derivatives_core(const long double **arg, long double **res) {
@@ -9067,7 +9069,7 @@ static void accurate_delta_forward_dynamics_derivatives(const delta_params *p, c
     res[1] = chk;
     (void)ld_delta_forward_dynamics_derivatives_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 27, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_ik_core(const long double **arg, long double **res) {
@@ -9575,7 +9577,7 @@ static void accurate_delta_rod_jacobian(const delta_params *p, const double *q, 
     res[1] = chk;
     (void)ld_delta_rod_jacobian_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_jacobian_inverse_core(const long double **arg, long double **res) {
@@ -9725,7 +9727,7 @@ static void accurate_delta_rod_jacobian_inverse(const delta_params *p, const dou
     res[1] = chk;
     (void)ld_delta_rod_jacobian_inverse_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_singularity_measures_core(const long double **arg, long double **res) {
@@ -9927,7 +9929,7 @@ static void accurate_delta_rod_singularity_measures(const delta_params *p, const
     res[1] = chk;
     (void)ld_delta_rod_singularity_measures_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_jdot_qdot_core(const long double **arg, long double **res) {
@@ -10204,7 +10206,7 @@ static void accurate_delta_rod_jdot_qdot(const delta_params *p, const double *q,
     res[1] = chk;
     (void)ld_delta_rod_jdot_qdot_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_mass_matrix_core(const long double **arg, long double **res) {
@@ -10577,7 +10579,7 @@ static void accurate_delta_rod_mass_matrix(const delta_params *p, const double *
     res[1] = chk;
     (void)ld_delta_rod_mass_matrix_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_coriolis_core(const long double **arg, long double **res) {
@@ -11003,7 +11005,7 @@ static void accurate_delta_rod_coriolis(const delta_params *p, const double *q, 
     res[1] = chk;
     (void)ld_delta_rod_coriolis_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_coriolis_matrix_core(const long double **arg, long double **res) {
@@ -11605,7 +11607,7 @@ static void accurate_delta_rod_coriolis_matrix(const delta_params *p, const doub
     res[1] = chk;
     (void)ld_delta_rod_coriolis_matrix_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_gravity_core(const long double **arg, long double **res) {
@@ -11796,7 +11798,7 @@ static void accurate_delta_rod_gravity(const delta_params *p, const double *q, c
     res[1] = chk;
     (void)ld_delta_rod_gravity_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_inverse_dynamics_core(const long double **arg, long double **res) {
@@ -12350,7 +12352,7 @@ static void accurate_delta_rod_inverse_dynamics(const delta_params *p, const dou
     res[1] = chk;
     (void)ld_delta_rod_inverse_dynamics_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_forward_dynamics_core(const long double **arg, long double **res) {
@@ -13199,7 +13201,7 @@ static void accurate_delta_rod_forward_dynamics(const delta_params *p, const dou
     res[1] = chk;
     (void)ld_delta_rod_forward_dynamics_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_forearm_force_core(const long double **arg, long double **res) {
@@ -13655,7 +13657,7 @@ static void accurate_delta_rod_forearm_force(const delta_params *p, const double
     res[1] = chk;
     (void)ld_delta_rod_forearm_force_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_regressor_core(const long double **arg, long double **res) {
@@ -14212,7 +14214,7 @@ static void accurate_delta_rod_regressor(const delta_params *p, const double *q,
     res[1] = chk;
     (void)ld_delta_rod_regressor_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 12, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 12, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_control_terms_core(const long double **arg, long double **res) {
@@ -17314,7 +17316,7 @@ static void accurate_delta_rod_inverse_dynamics_derivatives(const delta_params *
     res[1] = chk;
     (void)ld_delta_rod_inverse_dynamics_derivatives_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 27, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 static int ld_delta_rod_forward_dynamics_derivatives_core(const long double **arg, long double **res) {
@@ -21658,7 +21660,7 @@ static void accurate_delta_rod_forward_dynamics_derivatives(const delta_params *
     res[1] = chk;
     (void)ld_delta_rod_forward_dynamics_derivatives_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 27, ACCURACY_BOUND, 0.0L, 0)) abort();
+    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
 }
 
 /* q bisected towards the edge of fk's DELTA_OK region (the fold, or where the
