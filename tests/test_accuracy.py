@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from conftest import ROBOTS, load_numpy_model, load_rod_model, sample_states, DeltaParams
-from truth import KernelTruth, angle_error, relative_error
+from truth import UNDERFLOW_FLOOR, KernelTruth, angle_error, relative_error
 
 BOUND = 1e-6
 OK = 0
@@ -268,3 +268,43 @@ def test_reported_states_are_refused_or_right(kind, c_library):
     for mass, status in (backend.c("mass_matrix", specs["mass_matrix"], plate_only, q_pd, x_pd),
                          backend.numpy("mass_matrix", plate_only, q_pd, x_pd)):
         assert status == 3 and np.all(np.isnan(mass))
+
+
+#: States libFuzzer found (decoded from its inputs): a perturbed robot, q, x = fk(q)
+#: and q-dot = (~1e-321, 0, 0).  J-dot q-dot and c are quadratic in q-dot (true norms
+#: 3.0e-643 and 1.4e-641), C(q, q-dot) linear (7.3e-323, 4.6e-319: subnormal).
+UNDERFLOW_STATES = (
+    ((0.13699871824216067, 0.20586232547493707, 0.041999999999999989, 0.10549999999999997,
+      0.36433568322270532, 0.0, 0.47558823529411759, 1.674070588235294, 0.10236470588235293,
+      0.28362044117647056, 0.30196078431372542, 4.4433529411764701),
+     (-2.6000000000000005,) * 3, (-1.3877787807814457e-17, 0.0, 0.009984350786738809),
+     (1.0375378562666177e-321, 0.0, 0.0)),
+    ((0.17915472648203254, 0.18118734264133668, 0.74463529411764706, 1.8704529411764705,
+      6.3719505882352943, 0.0, 1.8558203250171665, 1.6190493385214006, 0.022599999999999995,
+      0.062617499999999993, 0.071006332494087124, 17.392552941176472),
+     (1.3903654330104636, 1.2657136879216668, 0.34915018576084272),
+     (-0.8898210894941635, -0.8898210894941635, -2.0223232706438532),
+     (1.1709355806437543e-321, 0.0, 0.0)),
+)
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_underflowing_outputs_are_ok_and_within_dbl_min(kind, c_library):
+    """At q-dot ~ 1e-321 the rate kernels are OK and within DBL_MIN of the truth
+    (their true outputs lie below DBL_MIN / 1e-6, where the bound is absolute);
+    the same states at q-dot scaled to 1 are within the relative bound."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    for p, q, x, qd in UNDERFLOW_STATES:
+        q, x, qd = np.array(q), np.array(x), np.array(qd)
+        for name in ("jdot_qdot", "coriolis", "coriolis_matrix"):
+            for rate in (qd, qd / qd[0]):
+                exact, status = truth.evaluate(name, p, q, x, rate)
+                assert status == OK
+                assert (np.linalg.norm(exact) < UNDERFLOW_FLOOR) == (rate[0] < 1.0)
+                for out, status in (backend.c(name, specs[name], p, q, x, rate),
+                                    backend.numpy(name, p, q, x, rate)):
+                    assert status == OK, (name, rate[0], status)
+                    assert relative_error(out, exact) <= BOUND, (name, rate[0], out, exact)

@@ -148,19 +148,24 @@ def _first_failing(ck: CompiledKernel, chk) -> int:
     return OK
 
 
+#: Smallest size an error is measured against: DBL_MIN / 1e-6.  An output whose true
+#: norm is below it is held to an absolute error of DBL_MIN, since a relative 1e-6
+#: there asks for digits double does not have (J-dot q-dot at q-dot = 1e-321 is
+#: 3e-643, which rounds to 0; a subnormal carries fewer than 52 bits).
+UNDERFLOW_FLOOR = float(np.finfo(np.float64).tiny) / 1e-6
+
+
 def relative_error(approx, exact, floor: float = 0.0) -> float:
-    """Normwise relative error ||approx - exact||_2 / max(||exact||_2, floor) (inf if
-    approx is not finite; 0 for an exact zero matched exactly, inf for one that is
-    not).  fk's plate position is measured against max(|x|, l_b): near x = 0 a sum
-    of l_b-sized terms cannot be accurate relative to |x|."""
+    """Normwise relative error ||approx - exact||_2 / max(||exact||_2, floor,
+    UNDERFLOW_FLOOR) (inf if approx is not finite).  fk's plate position is
+    measured against max(|x|, l_b): near x = 0 a sum of l_b-sized terms cannot be
+    accurate relative to |x|."""
     a = np.asarray(approx, dtype=float).reshape(-1)
     e = np.asarray(exact, dtype=float).reshape(-1)
     if not np.all(np.isfinite(a)):
         return float("inf")
-    diff, size = float(np.linalg.norm(a - e)), max(float(np.linalg.norm(e)), floor)
-    if size == 0.0:
-        return 0.0 if diff == 0.0 else float("inf")
-    return diff / size
+    size = max(float(np.linalg.norm(e)), floor, UNDERFLOW_FLOOR)
+    return float(np.linalg.norm(a - e)) / size
 
 
 def angle_error(approx, exact) -> float:
@@ -174,4 +179,5 @@ def angle_error(approx, exact) -> float:
     return float(np.linalg.norm(d) / max(np.linalg.norm(e), 1.0))
 
 
-__all__ = ["DIGITS", "KernelTruth", "compile_kernel", "relative_error", "angle_error", "TOL"]
+__all__ = ["DIGITS", "KernelTruth", "compile_kernel", "relative_error", "angle_error", "TOL",
+           "UNDERFLOW_FLOOR"]
