@@ -308,3 +308,28 @@ def test_underflowing_outputs_are_ok_and_within_dbl_min(kind, c_library):
                                     backend.numpy(name, p, q, x, rate)):
                     assert status == OK, (name, rate[0], status)
                     assert relative_error(out, exact) <= BOUND, (name, rate[0], out, exact)
+
+
+#: A robot libFuzzer found (lengths and masses ~2.3e6, arm inertia I_b = l_a^2 m_arm / 3
+#: = 5e-14 kg m^2, i_motor = m_elbow = r_forearm = g = 0; its m_arm here 1e40 times
+#: the fuzz's, so that 50 digits resolve it), q_i = -3.2, q-dot_i = tau_i = -100.
+TINY_ARM_INERTIA = (2261634.5098039214, 1458497.2549019607, 2261634.5098039214,
+                    2261634.5098039214, 2261634.5098039214, 2261634.5098026101,
+                    2261634.5098039214, 3.0990735757566239e-26, 0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.xfail(strict=True, reason="known gap: the range-space solve loses "
+                   "~eps lambda_max(M) / I_b when the arms' inertia is far below the "
+                   "plate's reflected inertia; no check refuses it yet (docs/accuracy.md)")
+def test_forward_dynamics_with_tiny_arm_inertia_is_refused_or_right(c_library):
+    """Lumped forward dynamics at TINY_ARM_INERTIA: OK with q-ddot 7376.25 for a true
+    7376.67 (5.7e-5); the fuzz's own robot (m_arm 3e-66) gave 2.7e39 with OK."""
+    backend = Backend(c_library, "delta", load_numpy_model())
+    truth = KernelTruth.of("lumped")
+    specs = {k.name: k for k in truth.model.kernels}
+    q, rate = np.full(3, -3.2), np.full(3, -100.0)
+    for name in ("forward_dynamics", "forward_dynamics_derivatives"):
+        exact, _ = truth.evaluate(name, TINY_ARM_INERTIA, q, rate, rate)
+        for out, status in (backend.c(name, specs[name], TINY_ARM_INERTIA, q, rate, rate),
+                            backend.numpy(name, TINY_ARM_INERTIA, q, rate, rate)):
+            assert status != OK or relative_error(out, exact) <= BOUND, (name, status, out)
