@@ -318,12 +318,11 @@ TINY_ARM_INERTIA = (2261634.5098039214, 1458497.2549019607, 2261634.5098039214,
                     2261634.5098039214, 3.0990735757566239e-26, 0.0, 0.0, 0.0, 0.0)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: the range-space solve loses "
-                   "~eps lambda_max(M) / I_b when the arms' inertia is far below the "
-                   "plate's reflected inertia; no check refuses it yet (docs/accuracy.md)")
 def test_forward_dynamics_with_tiny_arm_inertia_is_refused_or_right(c_library):
-    """Lumped forward dynamics at TINY_ARM_INERTIA: OK with q-ddot 7376.25 for a true
-    7376.67 (5.7e-5); the fuzz's own robot (m_arm 3e-66) gave 2.7e39 with OK."""
+    """Lumped forward dynamics at TINY_ARM_INERTIA was OK with q-ddot 7376.25 for a
+    true 7376.67 (5.7e-5; the fuzz's own robot, m_arm 3e-66, gave 2.7e39 with OK):
+    the range-space solve loses ~eps tr M tr (A^-1)_qq, which the metric check
+    now bounds (SINGULAR here; the rod model, whose forearms add to I_b, is OK)."""
     backend = Backend(c_library, "delta", load_numpy_model())
     truth = KernelTruth.of("lumped")
     specs = {k.name: k for k in truth.model.kernels}

@@ -21,7 +21,8 @@
  *   tol_reach    = 1e-07: smallest accepted sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) of ik;
  *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
  *                  kernel computes x = fk(q) itself;
- *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix.
+ *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix;
+ *   tol_metric   = 1e-08: smallest accepted 1 / (tr M * tr (A^-1)_qq) of forward_dynamics.
  * A result with DELTA_OK has a normwise relative error of at most 1e-6
  * (docs/accuracy.md).
  *
@@ -221,6 +222,7 @@ int delta_inverse_dynamics_batch(const delta_params *p, size_t n, const double *
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
+ *   DELTA_SINGULAR unless the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_forward_dynamics(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double qdd[3]);
@@ -312,6 +314,7 @@ int delta_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n, co
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
+ *   DELTA_SINGULAR unless the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_forward_dynamics_derivatives(const delta_params *p, const double q[3], const double qd[3], const double tau[3], double dqdd[27]);

@@ -21,7 +21,8 @@
  *   tol_reach    = 0.001: smallest accepted sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) of ik;
  *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
  *                  kernel computes x = fk(q) itself;
- *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix.
+ *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix;
+ *   tol_metric   = 0.002: smallest accepted 1 / (tr M * tr (A^-1)_qq) of forward_dynamics.
  *
  * Each kernel NAME has a batch form NAME_batch(p, n, ...) over n states
  * stored one after another (inputs and outputs of n times the sizes below);
@@ -241,6 +242,7 @@ int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float 
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
+ *   DELTA_SINGULAR unless the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_forward_dynamics(const deltaf_params *p, const float q[3], const float qd[3], const float tau[3], float qdd[3]);
@@ -341,6 +343,7 @@ int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
+ *   DELTA_SINGULAR unless the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_forward_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float tau[3], float dqdd[27]);

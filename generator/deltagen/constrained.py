@@ -102,7 +102,27 @@ def forward_dynamics(prog: Program, ct: kinematics.ClosureTerms, a: sp.Matrix,
                   0.0, SINGULAR,
                   "the constrained equations are regular: every LDL^T pivot of the metric A "
                   "and of W = C A^-1 C^T is >= tol_singular times its diagonal entry")
-    return qdd, [check]
+    return qdd, [check, _metric_check(prog, ct, a, fa)]
+
+
+def _metric_check(prog: Program, ct: kinematics.ClosureTerms, a: sp.Matrix, fa: LDLT) -> Check:
+    """tr M tr (A^-1)_qq <= 1 / tol_metric, M = G^T A G, G = [1; J], J = -S^-1 diag(D).
+
+    q-ddot = z_q + Y_q lambda is a cancellation: both terms are ~ |f_q| times
+    (A^-1)_qq, q-ddot ~ |f_q| / lambda_max(M) for f_q along M's stiffest
+    direction, so the relative error is ~ eps lambda_max(M) lambda_max((A^-1)_qq)
+    <= eps tr M tr (A^-1)_qq (both SPD).  Large where the arms carry almost
+    none of the inertia (a lumped robot with I_b << m_nt l^2) and towards
+    type 2 (J ~ 1/mu_2).  Scale-free (kg m^2 times 1 / (kg m^2)); an overflow
+    to inf or a NaN fails."""
+    jac = ct.inv_s.neg_solve(prog, "Jm", sp.diag(*ct.d))
+    g = sp.Matrix.vstack(sp.eye(3), jac)
+    ag = prog.define_matrix("Mm_ag", a * g)
+    tr_m = prog.define("Mm_tr", sum((g[:, k].dot(ag[:, k]) for k in range(3)), sp.Integer(0)))
+    ainv = fa.solve(prog, "Ainv_q", sp.eye(6)[:, :3])
+    tr_ainv = prog.define("Ainv_q_tr", ainv[0, 0] + ainv[1, 1] + ainv[2, 2])
+    return Check("metric", (1 - TOL.metric * (tr_m * tr_ainv),), 0.0, SINGULAR,
+                 "the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric")
 
 
 def mass_matrix_check(prog: Program, m: sp.Matrix) -> Check:

@@ -74,7 +74,7 @@ _FLOAT_ACCURACY = (
 # fold and reach (ik's w / rho) must exceed sqrt(4 eps) = 4.9e-4 in float, as in double
 # (program.Tolerances): a computed square-root argument >= 0 could stand for a true
 # negative below that.
-FLOAT_TOLERANCES = Tolerances(singular=1e-4, closure=1e-4, fold=1e-3, reach=1e-3,
+FLOAT_TOLERANCES = Tolerances(singular=1e-4, closure=1e-4, fold=1e-3, reach=1e-3, metric=2e-3,
                               ik_reach=1e-3, fk_parallel=2e-3, consistency=1e-4,
                               accuracy=_FLOAT_ACCURACY)
 _MATH = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "fabs", "fmin", "fmax",

@@ -122,6 +122,7 @@ class ToleranceSymbols:
     reach: sp.Symbol = sp.Symbol("tol_reach", positive=True)
     parallel_fk: sp.Symbol = sp.Symbol("tol_parallel_fk", positive=True)
     definite: sp.Symbol = sp.Symbol("tol_definite", positive=True)
+    metric: sp.Symbol = sp.Symbol("tol_metric", positive=True)
     ik_reach: sp.Symbol = sp.Symbol("tol_ik_reach", positive=True)
     fk_parallel: sp.Symbol = sp.Symbol("tol_fk_parallel", positive=True)
     accuracy: sp.Symbol = sp.Symbol("tol_accuracy", positive=True)
@@ -166,6 +167,11 @@ class Tolerances:
     ``mass_matrix`` (between 1/cond(M) and 9/cond(M)): the smallest eigenvalue
     is then >= 1.1e-13 times the largest, far above the round-off of M's
     entries, so the M returned is positive definite.
+    metric: smallest accepted 1 / (tr M tr (A^-1)_qq) of the constrained forward
+    dynamics.  Its q-ddot = z_q + Y_q lambda cancels terms ~ |f_q| lambda_max of
+    (A^-1)_qq down to ~ |f_q| / lambda_max(M), so it loses ~ eps lambda_max(M)
+    lambda_max((A^-1)_qq) (<= 21 eps times it measured), at most 4.6e-7 at 1e-8;
+    the product is large when the arms carry almost none of the inertia.
 
     The accuracy checks (None: left out; single precision sets them, see
     ``emit_c.FLOAT_TOLERANCES``): ik_reach, smallest type-1 measure of ik;
@@ -182,6 +188,7 @@ class Tolerances:
     reach: float = 1e-7
     parallel_fk: float = 1e-4
     definite: float = 1e-12
+    metric: float = 1e-8
     ik_reach: float | None = None
     fk_parallel: float | None = None
     consistency: float | None = None
@@ -191,7 +198,7 @@ class Tolerances:
         """Values for the symbols of ``TOL`` in kernel ``kernel`` (None: check left out)."""
         return {TOL.singular: self.singular, TOL.closure: self.closure, TOL.fold: self.fold,
                 TOL.reach: self.reach, TOL.parallel_fk: self.parallel_fk,
-                TOL.definite: self.definite,
+                TOL.definite: self.definite, TOL.metric: self.metric,
                 TOL.ik_reach: self.ik_reach, TOL.fk_parallel: self.fk_parallel,
                 TOL.consistency: self.consistency,
                 TOL.accuracy: dict(self.accuracy).get(kernel)}
