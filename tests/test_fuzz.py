@@ -51,18 +51,23 @@ def _libfuzzer_available() -> bool:
     return Path(lib).is_file()
 
 
-#: Inputs libFuzzer found that aborted the target before outputs below DBL_MIN / 1e-6
-#: were held to an absolute DBL_MIN (delta_fuzz_truth.h, UNDERFLOW_FLOOR).  Both
-#: perturb a robot and draw q-dot = (~1e-321, 0, 0): delta_jdot_qdot returned 0,
-#: the correctly rounded value of a true J-dot q-dot of norm 3.0e-643 (1.4e-641),
-#: which the long-double reference holds and a relative bound then refused.
-UNDERFLOW_CRASHES = {
+#: Inputs libFuzzer found that aborted the target.  The first two perturb a robot
+#: and draw q-dot = (~1e-321, 0, 0): delta_jdot_qdot returned 0, the correctly
+#: rounded value of a true J-dot q-dot of norm 3.0e-643 (1.4e-641), which a relative
+#: bound refused until outputs below DBL_MIN / 1e-6 were held to an absolute DBL_MIN
+#: (delta_fuzz_truth.h, UNDERFLOW_FLOOR).  The third is a raw robot with arm inertia
+#: 5e-54 kg m^2 under a 1e7 kg plate: delta_forward_dynamics gave 2.7e39 for a true
+#: 7377 with DELTA_OK until the metric check (constrained.py) refused it.
+FORMER_CRASHES = {
     "jdot_qdot_3e-643": bytes.fromhex(
         "0a2cd2dc0000000000003232323232323232323232323232323232323232"
         "3232323232000000000a2cd2"),
     "jdot_qdot_1e-641": bytes.fromhex(
         "f23efdbfedededededededededed2530140000000000edededededededededed"
         "ebededededededededed"),
+    "forward_dynamics_arm_inertia_5e-54": bytes.fromhex(
+        "4141414141414141414141414141413641414141414141414141414141414141"
+        "414141414141414141413641414141414141414141414141414141414341e3543254"),
 }
 
 
@@ -93,11 +98,11 @@ def test_libfuzzer_finds_no_contract_violation(libfuzzer_target, tmp_path):
 
 @pytest.mark.skipif(not _libfuzzer_available(),
                     reason="clang with libFuzzer not installed (.ci/run installs it)")
-@pytest.mark.parametrize("name", sorted(UNDERFLOW_CRASHES))
-def test_libfuzzer_underflowing_outputs_pass(libfuzzer_target, tmp_path, name):
+@pytest.mark.parametrize("name", sorted(FORMER_CRASHES))
+def test_libfuzzer_former_crashes_pass(libfuzzer_target, tmp_path, name):
     """Each former crash input, replayed once (libFuzzer runs the files it is given)."""
     case = tmp_path / name
-    case.write_bytes(UNDERFLOW_CRASHES[name])
+    case.write_bytes(FORMER_CRASHES[name])
     res = subprocess.run([str(libfuzzer_target), f"-artifact_prefix={tmp_path}/", str(case)],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr[-4000:]
