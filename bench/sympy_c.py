@@ -161,7 +161,8 @@ def write_sources(model: ModelSpec, out_dir: Path, prelude: str | None = None
     decls = "\n".join(_signature(k) + ";" for k in single)
     header.write_text("#ifndef SYMPY_KERNELS_H\n#define SYMPY_KERNELS_H\n#include \"delta_common.h\"\n"
                       f"{decls}\n#endif\n", encoding="utf-8")
-    rules = "\n".join(f"    if (!(p->{n} {op} {b!r})) return 0;" for n, op, b in PARAM_RULES)
+    rules = "\n".join(f"    if (!(p->{n} == 0 || p->{n} >= {b!r})) return 0;" if op == "0|>="
+                      else f"    if (!(p->{n} {op} {b!r})) return 0;" for n, op, b in PARAM_RULES)
     source = out_dir / "sympy_kernels.c"
     fields = ", ".join(f"p->{n}" for n in PARAM_NAMES)
     head = (_PRELUDE % (fields, rules) if prelude is None else

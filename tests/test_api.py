@@ -54,8 +54,10 @@ VALID = dict(zip(PARAM_NAMES, RL5.as_tuple()))
 @pytest.mark.parametrize("field, value, message", [
     ("l_a", -0.4, r"l_a = -0\.4 m: must be >= 1e-15"),
     ("l_b", 0.0, r"l_b = 0\.0 m: must be >= 1e-15"),
-    ("m_arm", -1.0, r"m_arm = -1\.0 kg: must be >= 0\.0"),
-    ("i_motor", -0.1, r"i_motor = -0\.1 kg m\^2: must be >= 0\.0"),
+    ("m_arm", -1.0, r"m_arm = -1\.0 kg: must be 0 or >= 1e-15"),
+    ("i_motor", -0.1, r"i_motor = -0\.1 kg m\^2: must be 0 or >= 1e-30"),
+    ("m_plate", 3e-200, r"m_plate = 3e-200 kg: must be 0 or >= 1e-15"),
+    ("g", 1e-317, r"g = 1e-317 m/s\^2: must be 0 or >= 1e-15"),
     ("r_forearm", 1.5, r"r_forearm = 1\.5 1: must be <= 1\.0"),
     ("g", float("nan"), r"g = nan: must be finite"),
     ("l_a", 420.0, r"l_a = 420\.0 m: outside the plausible range .*millimetres given\?"),

@@ -31,7 +31,8 @@ def robots(draw):
     l_a = draw(st.floats(0.05, 0.8))
     l_b = draw(st.floats(0.5, 4.0)) * l_a
     assume(l_a + l_b > abs(r_a - r_b) * 1.01)
-    masses = [draw(st.floats(0.0, 5.0)) for _ in range(5)]
+    # each mass 0 or within the kernels' range (params.NONZERO_MINIMUM)
+    masses = [draw(st.one_of(st.just(0.0), st.floats(1e-15, 5.0))) for _ in range(5)]
     i_motor = draw(st.floats(1e-4, 1.0))
     r = draw(st.floats(0.0, 1.0))
     return valid_robot(r_a, r_b, l_a, l_b, *masses, i_motor, r, 9.81).as_tuple()

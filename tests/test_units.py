@@ -5,7 +5,7 @@ s, i_motor times s^2 (masses and angles unchanged).  Then x scales as s, J as
 s, J^-1 as 1/s, J-dot q-dot as s, M, c, C, g and tau as s^2, q-ddot as 1;
 every status stays what it was.  The kernels' range (deltagen.params.
 SCALE_LIMITS, double: lengths 1e-15 .. 1e15 m, masses, inertia and g up to
-1e15) is where this holds for every kernel, the derivative kernels included;
+1e15, each 0 or at least params.NONZERO_MINIMUM) is where this holds for every kernel, the derivative kernels included;
 outside it the parameters are refused.
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import ROBOT_BY_NAME, sample_states
-from deltagen.params import SCALE_LIMITS
+from deltagen.params import NONZERO_MINIMUM, SCALE_LIMITS
 
 BASE = ROBOT_BY_NAME["autonox_rl5"]
 OK, BAD_INPUT = 0, 3
@@ -84,9 +84,13 @@ def test_corners_of_the_range_are_ok(both_models):
     mod, p = both_models.module, np.array(BASE)
     st = states_of(mod, BASE)
     ends = [1.0001 * SMALL / min(p[:4]), 0.9999 * BIG / max(p[:4])]
+    least = NONZERO_MINIMUM["double"]
+    masses = p[4:9][p[4:9] > 0]
     for sl, sm, si, g in itertools.product(ends,
-                                           [SMALL, 0.999 * BIG / max(p[4:9])],
-                                           [SMALL, 0.999 * BIG], [SMALL, 0.999 * BIG]):
+                                           [1.0001 * least["mass"] / min(masses),
+                                            0.999 * BIG / max(p[4:9])],
+                                           [least["inertia"], 0.999 * BIG],
+                                           [least["g"], 0.999 * BIG]):
         ps = p.copy()
         ps[:4] *= sl
         ps[4:9] *= sm

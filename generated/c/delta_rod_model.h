@@ -56,7 +56,7 @@ extern "C" {
  *   out q     [3] rad: joint angles, elbows out
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);
- *   DELTA_SINGULAR unless off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm;
+ *   DELTA_SINGULAR unless off the reach limit, where the two roots merge (a type-1 singularity): A^2 + B^2 - C^2 >= tol_reach^2 (2 (A^2 + B^2) + T^2) on every arm, T = C + 2 l_b^2 the sum of C's positive terms;
  *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */

@@ -17,6 +17,7 @@
  */
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -54,7 +55,6 @@ static double take_scaled(reader *r, double scale) {
 #include "delta_fuzz_truth.h"
 
 #ifdef DELTA_FUZZ_MAIN
-#include <stdio.h>
 static long seen[4];
 #define COUNT(status) (seen[status]++)
 #else

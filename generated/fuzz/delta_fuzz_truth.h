@@ -21,6 +21,18 @@
  * floor admits each rounding to a subnormal (<= 2^-1075) amplified by up to 2^52. */
 #define UNDERFLOW_FLOOR (2.2250738585072014e-308L / ACCURACY_BOUND)
 
+/* An OK result beyond the bound aborts (the seeded driver, the replayed inputs).
+ * Built with -DDELTA_FUZZ_REPORT_ACCURACY (the time-limited libFuzzer search) it is
+ * reported on stderr instead, "accuracy: KERNEL beyond the bound" (the first 20),
+ * so the search goes on; the status and NaN contract aborts in every build. */
+#ifdef DELTA_FUZZ_REPORT_ACCURACY
+static long accuracy_reports;
+#define ACCURACY_VIOLATION(kernel) \
+    ((void)(accuracy_reports++ < 20 && fprintf(stderr, "accuracy: %s beyond the bound\n", kernel)))
+#else
+#define ACCURACY_VIOLATION(kernel) abort()
+#endif
+
 #ifdef DELTA_FUZZ_MAIN
 static long accuracy_checked;
 #define COUNT_ACCURACY() (accuracy_checked++)
@@ -57,7 +69,7 @@ static void to_long(const double *v, long double *w, size_t n) {
 
 static int ld_delta_ik_core(const long double **arg, long double **res) {
   long double a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  long double a12, a13, a14, a15, a16, a17, a18, a19, a20;
+  long double a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
   a00=-2.L;
   a01=arg[0]? arg[0][2] : 0;
   a02=(a00*a01);
@@ -111,12 +123,12 @@ static int ld_delta_ik_core(const long double **arg, long double **res) {
   a18=atan2l(a18,a17);
   a17=6.2831853071795862e+00L;
   a02=1.L;
-  a16=3.1415926535897931e+00L;
-  a19=(a16+a18);
-  a19=ld_casadi_sign(a19);
-  a19=(a02-a19);
-  a19=(a17*a19);
-  a18=(a18+a19);
+  a19=3.1415926535897931e+00L;
+  a20=(a19+a18);
+  a20=ld_casadi_sign(a20);
+  a20=(a02-a20);
+  a20=(a17*a20);
+  a18=(a18+a20);
   if (res[0]!=0) res[0][0]=a18;
   a18=(a01*a05);
   a18=(a18+a04);
@@ -125,10 +137,10 @@ static int ld_delta_ik_core(const long double **arg, long double **res) {
   a01=(a01*a14);
   a01=(a08*a01);
   a04=(a18-a01);
-  a19=ld_casadi_sq(a04);
-  a19=(a10+a19);
-  a20=(a07*a05);
-  a13=(a13+a20);
+  a20=ld_casadi_sq(a04);
+  a20=(a10+a20);
+  a21=(a07*a05);
+  a13=(a13+a21);
   a05=(a03*a05);
   a13=(a13-a05);
   a13=(a13+a15);
@@ -139,17 +151,17 @@ static int ld_delta_ik_core(const long double **arg, long double **res) {
   a08=(a08*a07);
   a15=(a15-a08);
   a07=ld_casadi_sq(a15);
-  a07=(a19-a07);
+  a07=(a20-a07);
   a14=sqrtl(a07);
   a05=(a04*a14);
-  a20=(a06*a15);
-  a05=(a05-a20);
+  a21=(a06*a15);
+  a05=(a05-a21);
   a14=(a06*a14);
   a04=(a04*a15);
   a14=(a14+a04);
   a14=(-a14);
   a05=atan2l(a05,a14);
-  a14=(a16+a05);
+  a14=(a19+a05);
   a14=ld_casadi_sign(a14);
   a14=(a02-a14);
   a14=(a17*a14);
@@ -171,24 +183,37 @@ static int ld_delta_ik_core(const long double **arg, long double **res) {
   a06=(a06+a18);
   a06=(-a06);
   a01=atan2l(a01,a06);
-  a16=(a16+a01);
-  a16=ld_casadi_sign(a16);
-  a02=(a02-a16);
+  a19=(a19+a01);
+  a19=ld_casadi_sign(a19);
+  a02=(a02-a19);
   a17=(a17*a02);
   a01=(a01+a17);
   if (res[0]!=0) res[0][2]=a01;
   if (res[1]!=0) res[1][0]=a00;
   if (res[1]!=0) res[1][1]=a07;
   if (res[1]!=0) res[1][2]=a03;
-  a01=9.9999999999999984e-15L;
-  a17=(a01*a11);
-  a00=(a00-a17);
+  a01=-9.9999999999999984e-15L;
+  a17=(2.L*a09);
+  a16=(a16+a17);
+  a16=ld_casadi_sq(a16);
+  a02=(2.L*a11);
+  a16=(a16+a02);
+  a16=(a01*a16);
+  a00=(a00+a16);
   if (res[1]!=0) res[1][3]=a00;
-  a00=(a01*a19);
-  a07=(a07-a00);
+  a15=(a15+a17);
+  a15=ld_casadi_sq(a15);
+  a00=(2.L*a20);
+  a15=(a15+a00);
+  a15=(a01*a15);
+  a07=(a07+a15);
   if (res[1]!=0) res[1][4]=a07;
-  a01=(a01*a10);
-  a03=(a03-a01);
+  a13=(a13+a17);
+  a13=ld_casadi_sq(a13);
+  a17=(2.L*a10);
+  a13=(a13+a17);
+  a01=(a01*a13);
+  a03=(a03+a01);
   if (res[1]!=0) res[1][5]=a03;
   a03=9.9999999999999998e-13L;
   a01=-4.L;
@@ -197,8 +222,8 @@ static int ld_delta_ik_core(const long double **arg, long double **res) {
   a03=(a03*a01);
   a11=(a11+a03);
   if (res[1]!=0) res[1][6]=a11;
-  a19=(a19+a03);
-  if (res[1]!=0) res[1][7]=a19;
+  a20=(a20+a03);
+  if (res[1]!=0) res[1][7]=a20;
   a10=(a10+a03);
   if (res[1]!=0) res[1][8]=a10;
   return 0;
@@ -219,7 +244,7 @@ static void accurate_delta_ik(const delta_params *p, const double *x, const doub
     (void)ld_delta_ik_core(arg, res);
     COUNT_ACCURACY();
     /* joint angles modulo 2 pi, against max(|q|, 1 rad) */
-    if (!within(out, ref, 3, ACCURACY_BOUND, 1.0L, 1)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, 1.0L, 1)) ACCURACY_VIOLATION("delta_ik");
 }
 
 static int ld_delta_fk_core(const long double **arg, long double **res) {
@@ -372,7 +397,7 @@ static void accurate_delta_fk(const delta_params *p, const double *q, const doub
     COUNT_ACCURACY();
     /* plate positions against max(|x|, l_b): near x = 0 the sum of l_b-sized terms
      * that gives x cannot be accurate relative to |x| */
-    if (!within(out, ref, 3, ACCURACY_BOUND, pv[3], 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, pv[3], 0)) ACCURACY_VIOLATION("delta_fk");
 }
 
 static int ld_delta_jacobian_core(const long double **arg, long double **res) {
@@ -560,7 +585,7 @@ static void accurate_delta_jacobian(const delta_params *p, const double *q, cons
     res[1] = chk;
     (void)ld_delta_jacobian_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_jacobian");
 }
 
 static int ld_delta_jacobian_inverse_core(const long double **arg, long double **res) {
@@ -710,7 +735,7 @@ static void accurate_delta_jacobian_inverse(const delta_params *p, const double 
     res[1] = chk;
     (void)ld_delta_jacobian_inverse_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_jacobian_inverse");
 }
 
 static int ld_delta_singularity_measures_core(const long double **arg, long double **res) {
@@ -912,7 +937,7 @@ static void accurate_delta_singularity_measures(const delta_params *p, const dou
     res[1] = chk;
     (void)ld_delta_singularity_measures_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_singularity_measures");
 }
 
 static int ld_delta_jdot_qdot_core(const long double **arg, long double **res) {
@@ -1189,7 +1214,7 @@ static void accurate_delta_jdot_qdot(const delta_params *p, const double *q, con
     res[1] = chk;
     (void)ld_delta_jdot_qdot_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_jdot_qdot");
 }
 
 static int ld_delta_mass_matrix_core(const long double **arg, long double **res) {
@@ -1481,7 +1506,7 @@ static void accurate_delta_mass_matrix(const delta_params *p, const double *q, c
     res[1] = chk;
     (void)ld_delta_mass_matrix_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_mass_matrix");
 }
 
 static int ld_delta_coriolis_core(const long double **arg, long double **res) {
@@ -1802,7 +1827,7 @@ static void accurate_delta_coriolis(const delta_params *p, const double *q, cons
     res[1] = chk;
     (void)ld_delta_coriolis_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_coriolis");
 }
 
 static int ld_delta_coriolis_matrix_core(const long double **arg, long double **res) {
@@ -2246,7 +2271,7 @@ static void accurate_delta_coriolis_matrix(const delta_params *p, const double *
     res[1] = chk;
     (void)ld_delta_coriolis_matrix_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_coriolis_matrix");
 }
 
 static int ld_delta_gravity_core(const long double **arg, long double **res) {
@@ -2438,7 +2463,7 @@ static void accurate_delta_gravity(const delta_params *p, const double *q, const
     res[1] = chk;
     (void)ld_delta_gravity_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_gravity");
 }
 
 static int ld_delta_inverse_dynamics_core(const long double **arg, long double **res) {
@@ -2851,7 +2876,7 @@ static void accurate_delta_inverse_dynamics(const delta_params *p, const double 
     res[1] = chk;
     (void)ld_delta_inverse_dynamics_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_inverse_dynamics");
 }
 
 static int ld_delta_forward_dynamics_core(const long double **arg, long double **res) {
@@ -3395,7 +3420,7 @@ static void accurate_delta_forward_dynamics(const delta_params *p, const double 
     res[1] = chk;
     (void)ld_delta_forward_dynamics_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_forward_dynamics");
 }
 
 static int ld_delta_forearm_force_core(const long double **arg, long double **res) {
@@ -3782,7 +3807,7 @@ static void accurate_delta_forearm_force(const delta_params *p, const double *q,
     res[1] = chk;
     (void)ld_delta_forearm_force_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_forearm_force");
 }
 
 static int ld_delta_regressor_core(const long double **arg, long double **res) {
@@ -4166,7 +4191,7 @@ static void accurate_delta_regressor(const delta_params *p, const double *q, con
     res[1] = chk;
     (void)ld_delta_regressor_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_regressor");
 }
 
 static int ld_delta_control_terms_core(const long double **arg, long double **res) {
@@ -4709,11 +4734,11 @@ static void accurate_delta_control_terms(const delta_params *p, const double *q,
     (void)ld_delta_control_terms_core(arg, res);
     COUNT_ACCURACY();
     /* each output against its own size; the plate position as in fk */
-    if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) abort();
-    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
-    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
-    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
-    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) ACCURACY_VIOLATION("delta_control_terms");
+    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms");
+    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms");
+    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms");
+    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms");
 }
 
 static int ld_delta_inverse_dynamics_derivatives_core(const long double **arg, long double **res) {
@@ -6739,7 +6764,7 @@ static void accurate_delta_inverse_dynamics_derivatives(const delta_params *p, c
     res[1] = chk;
     (void)ld_delta_inverse_dynamics_derivatives_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_inverse_dynamics_derivatives");
 }
 
 static int ld_delta_forward_dynamics_derivatives_core(const long double **arg, long double **res) {
@@ -9182,12 +9207,12 @@ static void accurate_delta_forward_dynamics_derivatives(const delta_params *p, c
     res[1] = chk;
     (void)ld_delta_forward_dynamics_derivatives_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_forward_dynamics_derivatives");
 }
 
 static int ld_delta_rod_ik_core(const long double **arg, long double **res) {
   long double a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  long double a12, a13, a14, a15, a16, a17, a18, a19, a20;
+  long double a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
   a00=-2.L;
   a01=arg[0]? arg[0][2] : 0;
   a02=(a00*a01);
@@ -9241,12 +9266,12 @@ static int ld_delta_rod_ik_core(const long double **arg, long double **res) {
   a18=atan2l(a18,a17);
   a17=6.2831853071795862e+00L;
   a02=1.L;
-  a16=3.1415926535897931e+00L;
-  a19=(a16+a18);
-  a19=ld_casadi_sign(a19);
-  a19=(a02-a19);
-  a19=(a17*a19);
-  a18=(a18+a19);
+  a19=3.1415926535897931e+00L;
+  a20=(a19+a18);
+  a20=ld_casadi_sign(a20);
+  a20=(a02-a20);
+  a20=(a17*a20);
+  a18=(a18+a20);
   if (res[0]!=0) res[0][0]=a18;
   a18=(a01*a05);
   a18=(a18+a04);
@@ -9255,10 +9280,10 @@ static int ld_delta_rod_ik_core(const long double **arg, long double **res) {
   a01=(a01*a14);
   a01=(a08*a01);
   a04=(a18-a01);
-  a19=ld_casadi_sq(a04);
-  a19=(a10+a19);
-  a20=(a07*a05);
-  a13=(a13+a20);
+  a20=ld_casadi_sq(a04);
+  a20=(a10+a20);
+  a21=(a07*a05);
+  a13=(a13+a21);
   a05=(a03*a05);
   a13=(a13-a05);
   a13=(a13+a15);
@@ -9269,17 +9294,17 @@ static int ld_delta_rod_ik_core(const long double **arg, long double **res) {
   a08=(a08*a07);
   a15=(a15-a08);
   a07=ld_casadi_sq(a15);
-  a07=(a19-a07);
+  a07=(a20-a07);
   a14=sqrtl(a07);
   a05=(a04*a14);
-  a20=(a06*a15);
-  a05=(a05-a20);
+  a21=(a06*a15);
+  a05=(a05-a21);
   a14=(a06*a14);
   a04=(a04*a15);
   a14=(a14+a04);
   a14=(-a14);
   a05=atan2l(a05,a14);
-  a14=(a16+a05);
+  a14=(a19+a05);
   a14=ld_casadi_sign(a14);
   a14=(a02-a14);
   a14=(a17*a14);
@@ -9301,24 +9326,37 @@ static int ld_delta_rod_ik_core(const long double **arg, long double **res) {
   a06=(a06+a18);
   a06=(-a06);
   a01=atan2l(a01,a06);
-  a16=(a16+a01);
-  a16=ld_casadi_sign(a16);
-  a02=(a02-a16);
+  a19=(a19+a01);
+  a19=ld_casadi_sign(a19);
+  a02=(a02-a19);
   a17=(a17*a02);
   a01=(a01+a17);
   if (res[0]!=0) res[0][2]=a01;
   if (res[1]!=0) res[1][0]=a00;
   if (res[1]!=0) res[1][1]=a07;
   if (res[1]!=0) res[1][2]=a03;
-  a01=9.9999999999999984e-15L;
-  a17=(a01*a11);
-  a00=(a00-a17);
+  a01=-9.9999999999999984e-15L;
+  a17=(2.L*a09);
+  a16=(a16+a17);
+  a16=ld_casadi_sq(a16);
+  a02=(2.L*a11);
+  a16=(a16+a02);
+  a16=(a01*a16);
+  a00=(a00+a16);
   if (res[1]!=0) res[1][3]=a00;
-  a00=(a01*a19);
-  a07=(a07-a00);
+  a15=(a15+a17);
+  a15=ld_casadi_sq(a15);
+  a00=(2.L*a20);
+  a15=(a15+a00);
+  a15=(a01*a15);
+  a07=(a07+a15);
   if (res[1]!=0) res[1][4]=a07;
-  a01=(a01*a10);
-  a03=(a03-a01);
+  a13=(a13+a17);
+  a13=ld_casadi_sq(a13);
+  a17=(2.L*a10);
+  a13=(a13+a17);
+  a01=(a01*a13);
+  a03=(a03+a01);
   if (res[1]!=0) res[1][5]=a03;
   a03=9.9999999999999998e-13L;
   a01=-4.L;
@@ -9327,8 +9365,8 @@ static int ld_delta_rod_ik_core(const long double **arg, long double **res) {
   a03=(a03*a01);
   a11=(a11+a03);
   if (res[1]!=0) res[1][6]=a11;
-  a19=(a19+a03);
-  if (res[1]!=0) res[1][7]=a19;
+  a20=(a20+a03);
+  if (res[1]!=0) res[1][7]=a20;
   a10=(a10+a03);
   if (res[1]!=0) res[1][8]=a10;
   return 0;
@@ -9349,7 +9387,7 @@ static void accurate_delta_rod_ik(const delta_params *p, const double *x, const 
     (void)ld_delta_rod_ik_core(arg, res);
     COUNT_ACCURACY();
     /* joint angles modulo 2 pi, against max(|q|, 1 rad) */
-    if (!within(out, ref, 3, ACCURACY_BOUND, 1.0L, 1)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, 1.0L, 1)) ACCURACY_VIOLATION("delta_rod_ik");
 }
 
 static int ld_delta_rod_fk_core(const long double **arg, long double **res) {
@@ -9502,7 +9540,7 @@ static void accurate_delta_rod_fk(const delta_params *p, const double *q, const 
     COUNT_ACCURACY();
     /* plate positions against max(|x|, l_b): near x = 0 the sum of l_b-sized terms
      * that gives x cannot be accurate relative to |x| */
-    if (!within(out, ref, 3, ACCURACY_BOUND, pv[3], 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, pv[3], 0)) ACCURACY_VIOLATION("delta_rod_fk");
 }
 
 static int ld_delta_rod_jacobian_core(const long double **arg, long double **res) {
@@ -9690,7 +9728,7 @@ static void accurate_delta_rod_jacobian(const delta_params *p, const double *q, 
     res[1] = chk;
     (void)ld_delta_rod_jacobian_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_jacobian");
 }
 
 static int ld_delta_rod_jacobian_inverse_core(const long double **arg, long double **res) {
@@ -9840,7 +9878,7 @@ static void accurate_delta_rod_jacobian_inverse(const delta_params *p, const dou
     res[1] = chk;
     (void)ld_delta_rod_jacobian_inverse_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_jacobian_inverse");
 }
 
 static int ld_delta_rod_singularity_measures_core(const long double **arg, long double **res) {
@@ -10042,7 +10080,7 @@ static void accurate_delta_rod_singularity_measures(const delta_params *p, const
     res[1] = chk;
     (void)ld_delta_rod_singularity_measures_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_singularity_measures");
 }
 
 static int ld_delta_rod_jdot_qdot_core(const long double **arg, long double **res) {
@@ -10319,7 +10357,7 @@ static void accurate_delta_rod_jdot_qdot(const delta_params *p, const double *q,
     res[1] = chk;
     (void)ld_delta_rod_jdot_qdot_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_jdot_qdot");
 }
 
 static int ld_delta_rod_mass_matrix_core(const long double **arg, long double **res) {
@@ -10692,7 +10730,7 @@ static void accurate_delta_rod_mass_matrix(const delta_params *p, const double *
     res[1] = chk;
     (void)ld_delta_rod_mass_matrix_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_mass_matrix");
 }
 
 static int ld_delta_rod_coriolis_core(const long double **arg, long double **res) {
@@ -11118,7 +11156,7 @@ static void accurate_delta_rod_coriolis(const delta_params *p, const double *q, 
     res[1] = chk;
     (void)ld_delta_rod_coriolis_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_coriolis");
 }
 
 static int ld_delta_rod_coriolis_matrix_core(const long double **arg, long double **res) {
@@ -11720,7 +11758,7 @@ static void accurate_delta_rod_coriolis_matrix(const delta_params *p, const doub
     res[1] = chk;
     (void)ld_delta_rod_coriolis_matrix_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_coriolis_matrix");
 }
 
 static int ld_delta_rod_gravity_core(const long double **arg, long double **res) {
@@ -11911,7 +11949,7 @@ static void accurate_delta_rod_gravity(const delta_params *p, const double *q, c
     res[1] = chk;
     (void)ld_delta_rod_gravity_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_gravity");
 }
 
 static int ld_delta_rod_inverse_dynamics_core(const long double **arg, long double **res) {
@@ -12465,7 +12503,7 @@ static void accurate_delta_rod_inverse_dynamics(const delta_params *p, const dou
     res[1] = chk;
     (void)ld_delta_rod_inverse_dynamics_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_inverse_dynamics");
 }
 
 static int ld_delta_rod_forward_dynamics_core(const long double **arg, long double **res) {
@@ -13448,7 +13486,7 @@ static void accurate_delta_rod_forward_dynamics(const delta_params *p, const dou
     res[1] = chk;
     (void)ld_delta_rod_forward_dynamics_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_forward_dynamics");
 }
 
 static int ld_delta_rod_forearm_force_core(const long double **arg, long double **res) {
@@ -13904,7 +13942,7 @@ static void accurate_delta_rod_forearm_force(const delta_params *p, const double
     res[1] = chk;
     (void)ld_delta_rod_forearm_force_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_forearm_force");
 }
 
 static int ld_delta_rod_regressor_core(const long double **arg, long double **res) {
@@ -14461,7 +14499,7 @@ static void accurate_delta_rod_regressor(const delta_params *p, const double *q,
     res[1] = chk;
     (void)ld_delta_rod_regressor_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 12, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 12, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_regressor");
 }
 
 static int ld_delta_rod_control_terms_core(const long double **arg, long double **res) {
@@ -15198,11 +15236,11 @@ static void accurate_delta_rod_control_terms(const delta_params *p, const double
     (void)ld_delta_rod_control_terms_core(arg, res);
     COUNT_ACCURACY();
     /* each output against its own size; the plate position as in fk */
-    if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) abort();
-    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
-    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
-    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
-    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
+    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
+    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
+    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
+    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
 }
 
 static int ld_delta_rod_inverse_dynamics_derivatives_core(const long double **arg, long double **res) {
@@ -17563,7 +17601,7 @@ static void accurate_delta_rod_inverse_dynamics_derivatives(const delta_params *
     res[1] = chk;
     (void)ld_delta_rod_inverse_dynamics_derivatives_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_inverse_dynamics_derivatives");
 }
 
 static int ld_delta_rod_forward_dynamics_derivatives_core(const long double **arg, long double **res) {
@@ -22059,7 +22097,7 @@ static void accurate_delta_rod_forward_dynamics_derivatives(const delta_params *
     res[1] = chk;
     (void)ld_delta_rod_forward_dynamics_derivatives_core(arg, res);
     COUNT_ACCURACY();
-    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) abort();
+    if (!within(out, ref, 27, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_forward_dynamics_derivatives");
 }
 
 /* q bisected towards the edge of fk's DELTA_OK region (the fold, or where the

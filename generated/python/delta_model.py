@@ -80,19 +80,19 @@ def _params(p):
         ok = ok & (l_a <= 1000000000000000.0)
         ok = ok & (l_b >= 1e-15)
         ok = ok & (l_b <= 1000000000000000.0)
-        ok = ok & (m_plate >= 0.0)
+        ok = ok & ((m_plate == 0) | (m_plate >= 1e-15))
         ok = ok & (m_plate <= 1000000000000000.0)
-        ok = ok & (m_payload >= 0.0)
+        ok = ok & ((m_payload == 0) | (m_payload >= 1e-15))
         ok = ok & (m_payload <= 1000000000000000.0)
-        ok = ok & (m_forearm >= 0.0)
+        ok = ok & ((m_forearm == 0) | (m_forearm >= 1e-15))
         ok = ok & (m_forearm <= 1000000000000000.0)
-        ok = ok & (m_arm >= 0.0)
+        ok = ok & ((m_arm == 0) | (m_arm >= 1e-15))
         ok = ok & (m_arm <= 1000000000000000.0)
-        ok = ok & (m_elbow >= 0.0)
+        ok = ok & ((m_elbow == 0) | (m_elbow >= 1e-15))
         ok = ok & (m_elbow <= 1000000000000000.0)
-        ok = ok & (i_motor >= 0.0)
+        ok = ok & ((i_motor == 0) | (i_motor >= 1e-30))
         ok = ok & (i_motor <= 1000000000000000.0)
-        ok = ok & (g >= 0.0)
+        ok = ok & ((g == 0) | (g >= 1e-15))
         ok = ok & (g <= 1000000000000000.0)
         ok = ok & (r_forearm >= 0.0)
         ok = ok & (r_forearm <= 1.0)
@@ -191,7 +191,8 @@ def _ik_block(shape, v, valid, x):
         _t13 = _t10*r_b
         _t14 = _t10*r_a
         _t15 = _t4 - _t5 + _t8
-        _t16 = -3.9999999999999996e-12*_t6*_t7
+        _t16 = 2*_t7
+        _t17 = -3.9999999999999996e-12*_t6*_t7
         ik_a0 = _t1
         ik_b0 = -_t2 - 2*_t3 + 2*l_a*r_a
         ik_c0 = -2*_t4 + 2*_t5 + _t8
@@ -222,8 +223,8 @@ def _ik_block(shape, v, valid, x):
             ik_q2,
         ), (3,), (
             (0.0, UNREACHABLE, (ik_disc0, ik_disc1, ik_disc2, )),  # A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable)
-            (0.0, SINGULAR, (ik_disc0 - 9.9999999999999991e-15*ik_rho2_0, ik_disc1 - 9.9999999999999991e-15*ik_rho2_1, ik_disc2 - 9.9999999999999991e-15*ik_rho2_2, )),  # off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm
-            (0.0, SINGULAR, (_t16 + ik_rho2_0, _t16 + ik_rho2_1, _t16 + ik_rho2_2, )),  # the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2
+            (0.0, SINGULAR, (ik_disc0 - 1.9999999999999998e-14*ik_rho2_0 - 9.9999999999999991e-15*(_t16 + ik_c0)**2, ik_disc1 - 1.9999999999999998e-14*ik_rho2_1 - 9.9999999999999991e-15*(_t16 + ik_c1)**2, ik_disc2 - 1.9999999999999998e-14*ik_rho2_2 - 9.9999999999999991e-15*(_t16 + ik_c2)**2, )),  # off the reach limit, where the two roots merge (a type-1 singularity): A^2 + B^2 - C^2 >= tol_reach^2 (2 (A^2 + B^2) + T^2) on every arm, T = C + 2 l_b^2 the sum of C's positive terms
+            (0.0, SINGULAR, (_t17 + ik_rho2_0, _t17 + ik_rho2_1, _t17 + ik_rho2_2, )),  # the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2
         ))
 
 

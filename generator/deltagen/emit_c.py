@@ -163,7 +163,7 @@ def c_kernels(variant: CVariant, lowered: tuple[LoweredKernel, ...]) -> tuple[CK
 def _bounded_both_ways(rules: tuple[tuple[str, str, float], ...]) -> bool:
     """Whether every parameter has a finite lower and a finite upper bound, so that
     the rules alone refuse NaN and Inf (no separate finiteness check needed)."""
-    lower = {n for n, op, b in rules if op in (">", ">=") and b > float("-inf")}
+    lower = {n for n, op, b in rules if op in (">", ">=", "0|>=") and b > float("-inf")}
     upper = {n for n, op, b in rules if op in ("<", "<=") and b < float("inf")}
     return set(PARAM_NAMES) <= (lower & upper)
 

@@ -26,7 +26,8 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
     w = sqrt(A^2 + B^2 - C^2).  No tan(q/2) form, so no 0/0 where C = B
     (the singularity Codourey warns about in section 2).
     Returns q (3,) and the checks: real root (UNREACHABLE), the roots not within
-    tol_reach of merging (SINGULAR: q would carry ~ 2 eps rho / w), plate point
+    tol_reach of merging, measured against the round-off of w^2 (SINGULAR: q
+    would carry ~ eps (rho + 2 T) / w, T = C + 2 l_b^2), plate point
     off the motor axis A = B = 0 (SINGULAR).
     """
     p = PARAMS
@@ -43,14 +44,20 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
         # the sum exact), and 1 elsewhere, so -pi alone becomes pi.
         q.append(prog.define(f"ik_q{i}", raw + 2 * sp.pi * (1 - sp.sign(raw + sp.pi))))
         disc.append(d)
-        margin.append(d - TOL.reach ** 2 * rho2)
+        # d = rho^2 - C^2 is a difference: near the reach limit (|C| ~ rho) its
+        # round-off is ~ eps (rho^2 + 2 rho T), T = C + 2 l_b^2 the sum of C's
+        # positive terms ((x_i - R)^2 + y_i^2 + z_i^2 + l_a^2 + l_b^2), which can
+        # dwarf rho when the target is near a motor axis.  2 rho T <= rho^2 + T^2.
+        t = c + 2 * p.l_b ** 2
+        margin.append(d - TOL.reach ** 2 * (2 * rho2 + t ** 2))
         axis.append(rho2 - TOL.singular ** 2 * 4 * p.l_a ** 2 * p.l_b ** 2)
     checks = [
         Check("reach", tuple(disc), 0.0, UNREACHABLE,
               "A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable)"),
         Check("reach_limit", tuple(margin), 0.0, SINGULAR,
               "off the reach limit, where the two roots merge (a type-1 singularity): "
-              "sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm"),
+              "A^2 + B^2 - C^2 >= tol_reach^2 (2 (A^2 + B^2) + T^2) on every arm, T = C + "
+              "2 l_b^2 the sum of C's positive terms"),
         Check("motor_axis", tuple(axis), 0.0, SINGULAR,
               "the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2)"
               " >= tol_singular^2"),

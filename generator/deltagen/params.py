@@ -142,22 +142,34 @@ def _short(value: object) -> str:
 #: powers of a length and of det M that the kernels form, up to those of the
 #: derivative kernels, stay normal numbers (tests/test_units.py runs every kernel
 #: at both ends); far outside, an RL5 scaled to 1e-70 m got fk plate positions
-#: off by 50 % with DELTA_OK.  Masses have no lower bound (0 is valid): the
-#: checks on M and on forward dynamics are scale-free (constrained.py).
+#: off by 50 % with DELTA_OK.
 SCALE_LIMITS = {"double": (1e-15, 1e15), "float": (1e-3, 1e3)}
+#: Smallest nonzero mass (kg), inertia (kg m^2) and g (m/s^2) per floating type:
+#: each may be 0 or at least this.  Products of such values with the lengths and
+#: with each other (m g l_a, m l_a^2 q-dot^2, ...) then stay normal numbers; with
+#: masses and g near 1e-200 they underflowed, and the fuzz target found
+#: inverse dynamics 6x off with DELTA_OK.  Inertia is a mass times a length
+#: squared, g a length per time squared, so a robot in a unit of length as small
+#: as SCALE_LIMITS allows still passes.
+NONZERO_MINIMUM = {"double": {"mass": 1e-15, "inertia": 1e-30, "g": 1e-15},
+                   "float": {"mass": 1e-6, "inertia": 1e-12, "g": 1e-3}}
+MASS_FIELDS = ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow")
 
 
 def param_rules(real: str = "double") -> tuple[tuple[str, str, float], ...]:
     """Bound rules on single fields, (field, operator, bound), for the kernels of
-    floating type ``real``; a broken rule is DELTA_BAD_INPUT."""
+    floating type ``real``; a broken rule is DELTA_BAD_INPUT.  Operator "0|>="
+    reads "is 0 or >= bound"."""
     small, big = SCALE_LIMITS[real]
     rules: list[tuple[str, str, float]] = []
     for name in ("r_a", "r_b"):
         rules += [(name, ">=", 0.0), (name, "<=", big)]
     for name in ("l_a", "l_b"):
         rules += [(name, ">=", small), (name, "<=", big)]
-    for name in ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow", "i_motor", "g"):
-        rules += [(name, ">=", 0.0), (name, "<=", big)]
+    least = NONZERO_MINIMUM[real]
+    for name in (*MASS_FIELDS, "i_motor", "g"):
+        kind = "inertia" if name == "i_motor" else "g" if name == "g" else "mass"
+        rules += [(name, "0|>=", least[kind]), (name, "<=", big)]
     return tuple(rules) + (("r_forearm", ">=", 0.0), ("r_forearm", "<=", 1.0))
 
 
@@ -187,7 +199,9 @@ INERTIA_FIELDS = ("i_motor", "m_arm", "m_elbow")
 INERTIA_RULE = ("i_motor > 0 or m_arm > 0 or m_elbow > 0: the arm inertia about each motor "
                 "axis is positive, so the mass matrix is positive definite")
 
-_OPS = {">=": lambda a, b: a >= b, ">": lambda a, b: a > b, "<=": lambda a, b: a <= b}
+_OPS = {">=": lambda a, b: a >= b, ">": lambda a, b: a > b, "<=": lambda a, b: a <= b,
+        "0|>=": lambda a, b: a == 0 or a >= b}
+_OP_WORDS = {"0|>=": "0 or >="}
 
 
 def parameter_problems(p: tuple[float, ...]) -> list[str]:
@@ -204,7 +218,8 @@ def parameter_problems(p: tuple[float, ...]) -> list[str]:
         return problems
     for name, op, bound in PARAM_RULES:
         if not _OPS[op](v[name], bound):
-            problems.append(f"{name} = {v[name]!r} {PARAM_UNITS[name]}: must be {op} {bound!r}")
+            problems.append(f"{name} = {v[name]!r} {PARAM_UNITS[name]}: must be "
+                            f"{_OP_WORDS.get(op, op)} {bound!r}")
     for name, (lo, hi, hint) in PLAUSIBLE.items():
         if not problems and not lo <= v[name] <= hi:
             problems.append(f"{name} = {v[name]!r} {PARAM_UNITS[name]}: outside the plausible "
