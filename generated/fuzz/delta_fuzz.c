@@ -13,7 +13,10 @@
  * with NaN outputs only; a double result with DELTA_OK is within a normwise
  * relative error of 1e-6 of the same kernel evaluated in long double
  * (delta_fuzz_truth.h, which also holds the states bisected towards the FK
- * and reach limits).
+ * and reach limits); a float result with DELTA_OK is within 1e-3 of the
+ * double kernel in long double at the same float numbers, with x from the
+ * float fk for the kernels that take x (delta_fuzz_float.h, with the states
+ * bisected towards the edges of the float kernels' OK regions).
  */
 #include <math.h>
 #include <stdint.h>
@@ -159,6 +162,8 @@ static void make_type2(reader *r, delta_params *p, double *q, double *x) {
     for (k = 0; k < 6; ++k) x[k] = (k % 3 == 2) ? -p->l_a * sin(a) + off * p->l_b : 0.0;
 }
 
+#include "delta_fuzz_float.h"
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
@@ -167,7 +172,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     deltaf_params pf;
     uint8_t mode;
     double out[OUT];
-    float outf[OUT];
+    float outf[OUT], xfk[3];
     double q[POOL];
     float qf[POOL];
     double x[POOL];
@@ -178,7 +183,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     float qddf[POOL];
     double tau[POOL];
     float tauf[POOL];
-    int k, status;
+    int k, status, fk_okf;
     r.data = data;
     r.size = size;
     mode = take_byte(&r);
@@ -187,6 +192,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if ((mode & 7u) == 4u) make_type2(&r, &p, q, x);
     if ((mode & 0x19u) == 0x08u) make_fk_limit(&r, &p, q, x);
     if ((mode & 0x19u) == 0x10u) make_reach_limit(&r, &p, q, x);
+    if ((mode & 0x19u) == 0x18u) make_float_limit(&r, (mode & 0x20u) != 0, &p, q, x, qd, qdd, tau);
     to_float_params(&p, &pf);
     for (k = 0; k < POOL; ++k) {
         qf[k] = (float)q[k];
@@ -195,6 +201,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         qddf[k] = (float)qdd[k];
         tauf[k] = (float)tau[k];
     }
+    /* x as a float controller has it, for the accuracy checks of the kernels taking x */
+    fk_okf = deltaf_fk(&pf, qf, xfk) == DELTA_OK;
     status = delta_ik(&p, x, out);
     check_outputs(status, out, 3);
     if (status == DELTA_OK) accurate_delta_ik(&p, x, out);
@@ -286,62 +294,109 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     check_batch(status, out, 27);
     status = deltaf_ik(&pf, xf, outf);
     check_outputs_f(status, outf, 3);
+    if (status == DELTA_OK) accuratef_deltaf_ik(&pf, xf, outf);
     status = deltaf_ik_batch(&pf, 2, xf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_fk(&pf, qf, outf);
     check_outputs_f(status, outf, 3);
+    if (status == DELTA_OK) accuratef_deltaf_fk(&pf, qf, outf);
     status = deltaf_fk_batch(&pf, 2, qf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_jacobian(&pf, qf, xf, outf);
     check_outputs_f(status, outf, 9);
+    if (fk_okf) {
+        status = deltaf_jacobian(&pf, qf, xfk, outf);
+        check_outputs_f(status, outf, 9);
+        if (status == DELTA_OK) accuratef_deltaf_jacobian(&pf, qf, outf);
+    }
     status = deltaf_jacobian_batch(&pf, 2, qf, xf, outf);
     check_batch_f(status, outf, 9);
     status = deltaf_jacobian_inverse(&pf, qf, xf, outf);
     check_outputs_f(status, outf, 9);
+    if (fk_okf) {
+        status = deltaf_jacobian_inverse(&pf, qf, xfk, outf);
+        check_outputs_f(status, outf, 9);
+        if (status == DELTA_OK) accuratef_deltaf_jacobian_inverse(&pf, qf, outf);
+    }
     status = deltaf_jacobian_inverse_batch(&pf, 2, qf, xf, outf);
     check_batch_f(status, outf, 9);
     status = deltaf_singularity_measures(&pf, qf, xf, outf);
     check_outputs_f(status, outf, 3);
+    if (fk_okf) {
+        status = deltaf_singularity_measures(&pf, qf, xfk, outf);
+        check_outputs_f(status, outf, 3);
+        if (status == DELTA_OK) accuratef_deltaf_singularity_measures(&pf, qf, outf);
+    }
     status = deltaf_singularity_measures_batch(&pf, 2, qf, xf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_jdot_qdot(&pf, qf, xf, qdf, outf);
     check_outputs_f(status, outf, 3);
+    if (fk_okf) {
+        status = deltaf_jdot_qdot(&pf, qf, xfk, qdf, outf);
+        check_outputs_f(status, outf, 3);
+        if (status == DELTA_OK) accuratef_deltaf_jdot_qdot(&pf, qf, qdf, outf);
+    }
     status = deltaf_jdot_qdot_batch(&pf, 2, qf, xf, qdf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_mass_matrix(&pf, qf, xf, outf);
     check_outputs_f(status, outf, 9);
+    if (fk_okf) {
+        status = deltaf_mass_matrix(&pf, qf, xfk, outf);
+        check_outputs_f(status, outf, 9);
+        if (status == DELTA_OK) accuratef_deltaf_mass_matrix(&pf, qf, outf);
+    }
     status = deltaf_mass_matrix_batch(&pf, 2, qf, xf, outf);
     check_batch_f(status, outf, 9);
     status = deltaf_coriolis(&pf, qf, xf, qdf, outf);
     check_outputs_f(status, outf, 3);
+    if (fk_okf) {
+        status = deltaf_coriolis(&pf, qf, xfk, qdf, outf);
+        check_outputs_f(status, outf, 3);
+        if (status == DELTA_OK) accuratef_deltaf_coriolis(&pf, qf, qdf, outf);
+    }
     status = deltaf_coriolis_batch(&pf, 2, qf, xf, qdf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_coriolis_matrix(&pf, qf, xf, qdf, outf);
     check_outputs_f(status, outf, 9);
+    if (fk_okf) {
+        status = deltaf_coriolis_matrix(&pf, qf, xfk, qdf, outf);
+        check_outputs_f(status, outf, 9);
+        if (status == DELTA_OK) accuratef_deltaf_coriolis_matrix(&pf, qf, qdf, outf);
+    }
     status = deltaf_coriolis_matrix_batch(&pf, 2, qf, xf, qdf, outf);
     check_batch_f(status, outf, 9);
     status = deltaf_gravity(&pf, qf, xf, outf);
     check_outputs_f(status, outf, 3);
+    if (fk_okf) {
+        status = deltaf_gravity(&pf, qf, xfk, outf);
+        check_outputs_f(status, outf, 3);
+        if (status == DELTA_OK) accuratef_deltaf_gravity(&pf, qf, outf);
+    }
     status = deltaf_gravity_batch(&pf, 2, qf, xf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_inverse_dynamics(&pf, qf, qdf, qddf, outf);
     check_outputs_f(status, outf, 3);
+    if (status == DELTA_OK) accuratef_deltaf_inverse_dynamics(&pf, qf, qdf, qddf, outf);
     status = deltaf_inverse_dynamics_batch(&pf, 2, qf, qdf, qddf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_forward_dynamics(&pf, qf, qdf, tauf, outf);
     check_outputs_f(status, outf, 3);
+    if (status == DELTA_OK) accuratef_deltaf_forward_dynamics(&pf, qf, qdf, tauf, outf);
     status = deltaf_forward_dynamics_batch(&pf, 2, qf, qdf, tauf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_forearm_force(&pf, qf, qdf, qddf, outf);
     check_outputs_f(status, outf, 3);
+    if (status == DELTA_OK) accuratef_deltaf_forearm_force(&pf, qf, qdf, qddf, outf);
     status = deltaf_forearm_force_batch(&pf, 2, qf, qdf, qddf, outf);
     check_batch_f(status, outf, 3);
     status = deltaf_regressor(&pf, qf, qdf, qddf, outf);
     check_outputs_f(status, outf, 9);
+    if (status == DELTA_OK) accuratef_deltaf_regressor(&pf, qf, qdf, qddf, outf);
     status = deltaf_regressor_batch(&pf, 2, qf, qdf, qddf, outf);
     check_batch_f(status, outf, 9);
     status = deltaf_control_terms(&pf, qf, qdf, outf, outf + 3, outf + 12, outf + 21, outf + 24);
     check_outputs_f(status, outf, 27);
+    if (status == DELTA_OK) accuratef_deltaf_control_terms(&pf, qf, qdf, outf);
     status = deltaf_control_terms_batch(&pf, 2, qf, qdf, outf, outf + 6, outf + 24, outf + 42, outf + 48);
     check_batch_f(status, outf, 3);
     check_batch_f(status, outf + 6, 9);
@@ -350,10 +405,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     check_batch_f(status, outf + 48, 3);
     status = deltaf_inverse_dynamics_derivatives(&pf, qf, qdf, qddf, outf);
     check_outputs_f(status, outf, 27);
+    if (status == DELTA_OK) accuratef_deltaf_inverse_dynamics_derivatives(&pf, qf, qdf, qddf, outf);
     status = deltaf_inverse_dynamics_derivatives_batch(&pf, 2, qf, qdf, qddf, outf);
     check_batch_f(status, outf, 27);
     status = deltaf_forward_dynamics_derivatives(&pf, qf, qdf, tauf, outf);
     check_outputs_f(status, outf, 27);
+    if (status == DELTA_OK) accuratef_deltaf_forward_dynamics_derivatives(&pf, qf, qdf, tauf, outf);
     status = deltaf_forward_dynamics_derivatives_batch(&pf, 2, qf, qdf, tauf, outf);
     check_batch_f(status, outf, 27);
     status = delta_rod_ik(&p, x, out);
@@ -467,6 +524,8 @@ int main(int argc, char **argv) {
     printf("calls by status: ok=%ld unreachable=%ld singular=%ld bad_input=%ld\n",
            seen[0], seen[1], seen[2], seen[3]);
     printf("double results checked against long double: accurate=%ld\n", accuracy_checked);
+    printf("float results checked against long double: accurate_float=%ld\n",
+           float_accuracy_checked);
     return 0;
 }
 #endif

@@ -233,7 +233,49 @@ def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Pat
                ports=ports, pool=2 * widest_in, out_size=2 * widest_out)
     path = out_dir / "delta_fuzz.c"
     path.write_text(render("c_fuzz.c.j2", ctx), encoding="utf-8")
-    return [path] + emit_fuzz_truth(variants, out_dir)
+    return [path] + emit_fuzz_truth(variants, out_dir) + emit_fuzz_float(variants, out_dir)
+
+
+@dataclass(frozen=True)
+class _FloatPair:
+    """A single-precision kernel and the double kernel of the same model whose
+    long-double core is its truth."""
+    api_name: str
+    truth: CKernel
+    takes_x: bool
+
+
+def float_truth_pairs(variants: list[tuple[CVariant, tuple[CKernel, ...]]]
+                      ) -> tuple[list[_FloatPair], dict[str, CKernel]]:
+    """Each float kernel with the double kernel of the same name in the double flavour
+    of its model, the one listed just before it (generate writes a model's double
+    flavour, then its float one); and per float prefix that flavour's fk."""
+    pairs, fks, same = [], {}, {}
+    for v, ks in variants:
+        if v.real == "double":
+            same = {k.spec.name: k for k in ks}
+            continue
+        if sorted(same) != sorted(k.spec.name for k in ks):
+            raise ValueError(f"{v.prefix}: no double flavour with the same kernels before it")
+        fks[v.prefix] = same["fk"]
+        pairs += [_FloatPair(k.api_name, same[k.spec.name], k.spec.name != "ik" and "x" in
+                             [port.name for port in k.spec.inputs]) for k in ks]
+    return pairs, fks
+
+
+def emit_fuzz_float(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path
+                    ) -> list[Path]:
+    """Write ``delta_fuzz_float.h``: the accuracy checks of the single-precision
+    kernels against the long-double cores of ``delta_fuzz_truth.h`` and the states
+    bisected towards the edges of the float kernels' OK regions."""
+    pairs, fks = float_truth_pairs(variants)
+    (prefix, fk), = fks.items()       # the template is written for one float flavour
+    path = out_dir / "delta_fuzz_float.h"
+    path.write_text(render("c_fuzz_float.h.j2", dict(pairs=pairs, fk=fk, prefix=prefix,
+                                                     q_kernels=[pr for pr in pairs
+                                                                if pr.truth.spec.name != "ik"])),
+                    encoding="utf-8")
+    return [path]
 
 
 @dataclass(frozen=True)
