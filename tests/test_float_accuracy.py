@@ -163,3 +163,41 @@ def test_the_double_truth_is_accurate_where_float_is_ok(c_library, model):
             err = (truth.angle_error(got[0], want) if name == "ik"
                    else truth.relative_error(got[0], want))
             assert err <= 1e-9, (name, q, err)
+
+
+def _control_terms(lib, prefix: str, p, q, qd) -> tuple[int, np.ndarray]:
+    """PREFIX_control_terms at one state: (status, x J M c g concatenated, 27)."""
+    import ctypes
+    real = ctypes.c_double if prefix == "delta" else ctypes.c_float
+    params = (ft._DoubleParams if prefix == "delta" else ft._FloatParams)(*[float(v) for v in p])
+    arrays = [(real * 3)(*q), (real * 3)(*qd)]
+    outs = [(real * n)() for n in (3, 9, 9, 3, 3)]
+    fn = lib[f"{prefix}_control_terms"]
+    fn.restype = ctypes.c_int
+    status = fn(ctypes.byref(params), *arrays, *outs)
+    return status, np.concatenate([np.array(o[:], dtype=np.float64) for o in outs])
+
+
+# Found by the fuzz target (the type-2 family, l_b set so that the forearms lie
+# horizontal at q_i = a): deltaf_control_terms said OK with J 40 % and M 60 % off.
+FUZZ_CONTROL_TERMS = (
+    (0.0389187001, 0.105655186, 0.11578311, 0.00141867914, 3.57470155, 0.0, 1.85755074,
+     3.11203361, 0.183321223, 0.826978087, 0.390548557, 1.33316302),
+    [-0.941414535] * 3, [25.6336308, 89.1081085, -7.8751812])
+
+
+def test_fused_control_terms_refuses_or_is_right_in_float(c_library):
+    """deltaf_control_terms at the fuzz target's state, against delta_control_terms at the
+    same float numbers: SINGULAR, or each of x, J, M, c, g within 1e-3 (as the separate
+    float kernels are: the fused kernel carries their round-off check mu1 mu2^2 >= 1e-3)."""
+    p, q, qd = (ft.as_float(a) for a in FUZZ_CONTROL_TERMS)
+    status_f, got = _control_terms(c_library, "deltaf", p, q, qd)
+    status_d, want = _control_terms(c_library, "delta", p, q, qd)
+    assert status_d == 0
+    if status_f == 0:
+        blocks = [(0, 3), (3, 12), (12, 21), (21, 24), (24, 27)]
+        err = [np.linalg.norm(got[a:b] - want[a:b]) / np.linalg.norm(want[a:b])
+               for a, b in blocks[1:]]
+        assert max(err) <= BOUND, err
+    else:
+        assert status_f == 2, status_f

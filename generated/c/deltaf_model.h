@@ -303,6 +303,7 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */

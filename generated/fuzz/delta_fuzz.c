@@ -514,6 +514,8 @@ int main(int argc, char **argv) {
     uint8_t buf[512];
     size_t n, j;
     for (i = 0; i < runs; ++i) {
+        /* one step per run as well: an empty input must not freeze the sequence */
+        state ^= state << 13; state ^= state >> 7; state ^= state << 17;
         n = (size_t)(state % sizeof buf);
         for (j = 0; j < n; ++j) {
             state ^= state << 13; state ^= state >> 7; state ^= state << 17;

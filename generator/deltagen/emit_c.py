@@ -70,6 +70,8 @@ _FLOAT_ACCURACY = (
     ("coriolis_matrix", 1e-3), ("gravity", 1e-3), ("inverse_dynamics", 1e-3),
     ("forearm_force", 1e-3), ("regressor", 1e-3), ("inverse_dynamics_derivatives", 1e-3),
     ("forward_dynamics", 5e-4), ("forward_dynamics_derivatives", 1e-3),
+    # the fused kernel returns J, M, c and g: the same bound as the separate kernels
+    ("control_terms", 1e-3),
 )
 # fold and reach (ik's w / rho) must exceed sqrt(4 eps) = 4.9e-4 in float, as in double
 # (program.Tolerances): a computed square-root argument >= 0 could stand for a true
