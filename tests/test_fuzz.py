@@ -6,6 +6,10 @@ a call breaks the contract: a status outside the four codes, a non-finite
 output with DELTA_OK, a finite output with any other code, a double output
 with DELTA_OK off by more than 1e-6 (normwise, relative) from the same kernel
 in long double; states include ones bisected towards the FK and reach limits.
+A float result with DELTA_OK off by more than 1e-3 from the double kernel in
+long double at the same float numbers (x from deltaf_fk for the kernels that
+take x), or where that long-double kernel fails its checks; states include ones
+bisected towards the edges of the float kernels' OK regions.
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ def test_seeded_fuzzing_under_asan_and_ubsan_reaches_every_status(tmp_path):
     counts = dict(re.findall(r"(\w+)=(\d+)", res.stdout))
     # DELTA_OK double results compared with the long-double cores (within 1e-6)
     assert int(counts.pop("accurate", 0)) > 10000, res.stdout
+    # DELTA_OK float results compared with the long-double cores (within 1e-3)
+    assert int(counts.pop("accurate_float", 0)) > 10000, res.stdout
     assert set(counts) == {"ok", "unreachable", "singular", "bad_input"}, res.stdout
     assert all(int(v) > 0 for v in counts.values()), counts
 
