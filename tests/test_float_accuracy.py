@@ -169,7 +169,7 @@ def _control_terms(lib, prefix: str, p, q, qd) -> tuple[int, np.ndarray]:
     """PREFIX_control_terms at one state: (status, x J M c g concatenated, 27)."""
     import ctypes
     real = ctypes.c_double if prefix == "delta" else ctypes.c_float
-    params = (ft._DoubleParams if prefix == "delta" else ft._FloatParams)(*[float(v) for v in p])
+    params = (ft.DoubleParams if prefix == "delta" else ft.FloatParams)(*[float(v) for v in p])
     arrays = [(real * 3)(*q), (real * 3)(*qd)]
     outs = [(real * n)() for n in (3, 9, 9, 3, 3)]
     fn = lib[f"{prefix}_control_terms"]
