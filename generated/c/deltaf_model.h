@@ -56,7 +56,7 @@ extern "C" {
  *   DELTA_UNREACHABLE unless A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable);
  *   DELTA_SINGULAR unless off the reach limit, where the two roots merge (a type-1 singularity): sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) >= tol_reach on every arm;
  *   DELTA_SINGULAR unless the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2;
- *   DELTA_SINGULAR unless away from the reach limit: w_i / (2 l_a l_b) = |s_i.b_i| / (l_a l_b) >= tol_ik_reach;
+ *   DELTA_SINGULAR unless away from the reach limit, on the scale of the terms of C: w_i / (C_i + 2 l_b^2) >= tol_ik_reach;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_ik(const deltaf_params *p, const float x[3], float q[3]);
@@ -72,6 +72,8 @@ int deltaf_ik_batch(const deltaf_params *p, size_t n, const float *x, float *q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_fk(const deltaf_params *p, const float q[3], float x[3]);
@@ -220,6 +222,8 @@ int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -239,6 +243,8 @@ int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float 
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
@@ -260,6 +266,8 @@ int deltaf_forward_dynamics_batch(const deltaf_params *p, size_t n, const float 
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -279,6 +287,8 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -302,6 +312,8 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
@@ -322,6 +334,8 @@ int deltaf_control_terms_batch(const deltaf_params *p, size_t n, const float *q,
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -341,6 +355,8 @@ int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
+ *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;

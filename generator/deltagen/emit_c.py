@@ -67,11 +67,12 @@ class CVariant:
 _FLOAT_ACCURACY = (
     ("jacobian_inverse", 1e-3), ("singularity_measures", 5e-4),
     ("jacobian", 1e-3), ("jdot_qdot", 1e-3), ("mass_matrix", 1e-3), ("coriolis", 1e-3),
-    ("coriolis_matrix", 1e-3), ("gravity", 1e-3), ("inverse_dynamics", 1e-3),
-    ("forearm_force", 1e-3), ("regressor", 1e-3), ("inverse_dynamics_derivatives", 1e-3),
-    ("forward_dynamics", 5e-4), ("forward_dynamics_derivatives", 1e-3),
-    # the fused kernel returns J, M, c and g: the same bound as the separate kernels
-    ("control_terms", 1e-3),
+    ("coriolis_matrix", 1e-3), ("gravity", 1e-3),
+    # x = fk(q) inside: fk's own error (~ eps l_b / mu2 along the plane's normal) adds
+    # to J's, measured K <= 55 (fuzz, type-2 family): tol >= 55 * 1.8e-4 = 1e-2
+    ("inverse_dynamics", 1e-2), ("forearm_force", 1e-2), ("regressor", 1e-2),
+    ("inverse_dynamics_derivatives", 1e-2), ("forward_dynamics", 1e-2),
+    ("forward_dynamics_derivatives", 1e-2), ("control_terms", 1e-2),
 )
 # fold and reach (ik's w / rho) must exceed sqrt(4 eps) = 4.9e-4 in float, as in double
 # (program.Tolerances): a computed square-root argument >= 0 could stand for a true

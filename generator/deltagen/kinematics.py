@@ -30,7 +30,7 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
     off the motor axis A = B = 0 (SINGULAR).
     """
     p = PARAMS
-    q, disc, margin, axis = [], [], [], []
+    q, disc, margin, axis, cs = [], [], [], [], []
     for i in range(3):
         a, b, c = (prog.define(f"ik_{n}{i}", e)
                    for n, e in zip("abc", constraints.trig_coefficients(i, x)))
@@ -43,6 +43,7 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
         # the sum exact), and 1 elsewhere, so -pi alone becomes pi.
         q.append(prog.define(f"ik_q{i}", raw + 2 * sp.pi * (1 - sp.sign(raw + sp.pi))))
         disc.append(d)
+        cs.append(c)
         margin.append(d - TOL.reach ** 2 * rho2)
         axis.append(rho2 - TOL.singular ** 2 * 4 * p.l_a ** 2 * p.l_b ** 2)
     checks = [
@@ -54,11 +55,15 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
         Check("motor_axis", tuple(axis), 0.0, SINGULAR,
               "the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2)"
               " >= tol_singular^2"),
-        # |dPhi_i/dq_i| = 2 |D_i| = w_i: the type-1 measure is w_i / (2 l_a l_b)
-        Check("reach_margin", tuple(d - 4 * TOL.ik_reach ** 2 * p.l_a ** 2 * p.l_b ** 2
-                                    for d in disc), 0.0, SINGULAR,
-              "away from the reach limit: w_i / (2 l_a l_b) = |s_i.b_i| / (l_a l_b) >= "
-              "tol_ik_reach"),
+        # C = |e|^2 + l_a^2 - l_b^2 (e: plate point minus motor point, arm frame) sums
+        # terms of total size C + 2 l_b^2 = |e|^2 + l_a^2 + l_b^2, so w^2 = rho^2 - C^2
+        # carries ~ eps |C| (C + 2 l_b^2) and q ~ eps (C + 2 l_b^2) / w (not eps rho / w:
+        # with l_b >> l_a the terms of C dwarf rho).  C + 2 l_b^2 >= 2 l_a l_b, so the
+        # check also bounds the type-1 measure w / (2 l_a l_b) = |s_i.b_i| / (l_a l_b).
+        Check("reach_margin", tuple(d - TOL.ik_reach ** 2 * (c + 2 * p.l_b ** 2) ** 2
+                                    for d, c in zip(disc, cs)), 0.0, SINGULAR,
+              "away from the reach limit, on the scale of the terms of C: "
+              "w_i / (C_i + 2 l_b^2) >= tol_ik_reach"),
     ]
     return sp.Matrix(q), checks
 
@@ -112,6 +117,20 @@ def forward_kinematics(prog: Program, q: sp.Matrix
         Check("fk_parallel", (h2 * nn - TOL.fk_parallel ** 2 * p.l_b ** 6,), 0.0, SINGULAR,
               "away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= "
               "tol_fk_parallel"),
+        # The centres' coordinates are up to reach = |r_a - r_b| + l_a (radially and in
+        # z), so a, b, o carry ~ eps reach and h^2 = l_b^2 - |o|^2 ~ eps (l_b + reach)^2,
+        # not eps l_b^2: with l_a >> l_b the fold check above admits spheres that miss.
+        Check("fk_fold_scaled", (h2 - TOL.fk_parallel ** 2 * (p.l_b + sp.Abs(p.r_a - p.r_b)
+                                                               + p.l_a) ** 2,), 0.0, SINGULAR,
+              "off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) "
+              ">= tol_fk_parallel"),
+        # The root is picked by sign(n_z); n_z carries ~ eps reach (|a| + |b|), so where
+        # the plane of the centres is that close to vertical fk could return the other
+        # assembly mode (both at nearly the same height, up to 2 l_b apart).
+        Check("fk_mode", (n[2] ** 2 - TOL.fk_parallel ** 2 * (sp.Abs(p.r_a - p.r_b) + p.l_a)
+                          ** 2 * 2 * (aa + bb),), 0.0, SINGULAR,
+              "the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + "
+              "|b|^2))) >= tol_fk_parallel"),
     ]
     return x, checks
 
