@@ -201,3 +201,74 @@ def test_fused_control_terms_refuses_or_is_right_in_float(c_library):
         assert max(err) <= BOUND, err
     else:
         assert status_f == 2, status_f
+
+
+def _fuzz_params(text: str) -> tuple[float, ...]:
+    return tuple(float(v) for v in text.split(","))
+
+
+# States the fuzz target found OK and beyond the contract before the accuracy checks
+# were put on the scale of the terms subtracted (docs/accuracy-float.md): ik with
+# l_b / l_a = 25 at a target out of reach; fk with l_a / l_b = 136 where the spheres
+# miss, and (l_b = 1.87 m, the plane of the centres nearly vertical) in the other
+# assembly mode 3.5 m away.
+FUZZ_KINEMATICS = (
+    ("ik", "0.143996015,0.0514780283,0.0427729003,1.06295419,4.64051294,0,1.93997419,"
+     "0.876973093,0.314569861,0.550251484,0.0678568706,2.82776785",
+     (0.212685719, 0.261412174, -1.01922452)),
+    ("fk", "0.0527410842,0.194748804,0.255735695,0.00187557307,2.97116613,0,1.53630698,"
+     "2.08094358,0.416128635,0.266129404,0.066776529,7.9143281", (-0.973238707,) * 3),
+    ("fk", "0.273944557,0.0645004585,0.621940315,1.87077165,0.539848566,0,1.43888688,"
+     "6.70699215,0.129875764,0.278202862,0.108158998,2.22502208",
+     (1.43798804, 1.8470521, -1.97477508)),
+)
+
+
+@pytest.mark.parametrize("name, p, state", FUZZ_KINEMATICS,
+                         ids=["ik_forearms_25", "fk_arms_136", "fk_mode"])
+def test_fuzz_kinematics_states_are_refused_or_right(c_library, name, p, state):
+    """deltaf_ik / deltaf_fk at the fuzz target's states: not OK, or OK with the double
+    kernel OK too and within 1e-3 (ik modulo 2 pi relative to max(|q|, 1 rad), fk
+    relative to max(|x|, l_b))."""
+    p = _fuzz_params(p)
+    got, ok_f = ft.call(c_library, "deltaf", name, p, ft.as_float(state))
+    want, ok_d = ft.call(c_library, "delta", name, p, ft.as_float(state))
+    if ok_f[0]:
+        assert ok_d[0], "float OK where the exact problem has no solution"
+        diff = got[0] - want[0]
+        if name == "ik":
+            diff = (diff + np.pi) % (2 * np.pi) - np.pi
+        scale = max(np.linalg.norm(want[0]), 1.0 if name == "ik" else p[3])
+        assert np.linalg.norm(diff) / scale <= BOUND
+
+
+# (q, q-dot, q-double-dot) the fuzz target found OK and 1.2e-3 to 3.3e-3 off: the
+# kernels that compute x = fk(q) inside carry fk's error as well (K up to 55).
+FUZZ_DYNAMICS = (
+    ("inverse_dynamics", "0.192723319,0.0888801813,0.595869362,0.520700097,2.62112737,0,"
+     "1.2084012,3.69300532,0.124071881,0.97832644,0.37829861,11.2942314",
+     (-0.815128505, -0.995560884, -0.602065146), (82.2903824, -93.197525, 83.6911545),
+     (-50.9971771, -69.8390198, -50.1304665)),
+    ("inverse_dynamics", "0.213588327,0.122958913,0.170116827,0.251584411,1.69697011,0,"
+     "0.332399875,3.92192221,0.197145045,0.149952352,0.49446249,13.8477507",
+     (0.906868875, -0.977962136, -2.35040283), (71.0078583, 91.9371338, -42.6504936),
+     (-84.9912262, 27.3975735, -84.8661041)),
+    ("inverse_dynamics_derivatives", "0.417769879,0.214651525,0.462999761,0.577289224,"
+     "5.93741322,0,0.194085374,6.41706467,0.0832460076,0.865365565,0.492521554,6.9933691",
+     (-0.246684253, -0.459886044, -1.18568444), (45.0431061, 13.6400394, 31.3496609),
+     (26.6376743, -19.6917686, 63.8147545)),
+    ("inverse_dynamics_derivatives", "0.625721991,0.175175667,0.0624414757,0.473172486,"
+     "6.68339205,0,1.65353966,4.40757084,0.18804504,0.0626175031,0.0666666701,0.981000006",
+     (1.53093255, 1.33435071, 0.672644734), (-100.0,) * 3, (-100.0,) * 3),
+)
+
+
+@pytest.mark.parametrize("name, p, q, qd, qdd", FUZZ_DYNAMICS)
+def test_fuzz_dynamics_states_are_refused_or_right(c_library, name, p, q, qd, qdd):
+    """The fuzz target's dynamics states: the float kernel not OK, or OK and within 1e-3
+    on float_truth's measure (double OK there, as every state here is)."""
+    errors = ft.float_errors(c_library, _fuzz_params(p), np.array([q]), np.array([qd]),
+                             np.array([qdd]))
+    err, ok_f, ok_d = errors[name]
+    assert ok_d[0]
+    assert not ok_f[0] or err[0] <= BOUND, err[0]
