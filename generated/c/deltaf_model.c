@@ -724,7 +724,7 @@ static int deltaf_jacobian_core(const float **arg, float **res) {
   a20=casadi_sq(a20);
   a06=casadi_fabs(a06);
   a01=(a20*a06);
-  a16=1.0000000000000000e-03f;
+  a16=1.0000000000000000e-02f;
   a16=(a16*a00);
   a19=casadi_sq(a25);
   a19=(a19*a10);
@@ -1670,7 +1670,7 @@ static int deltaf_jdot_qdot_core(const float **arg, float **res) {
   a25=casadi_sq(a25);
   a23=casadi_fabs(a23);
   a00=(a25*a23);
-  a14=1.0000000000000000e-03f;
+  a14=1.0000000000000000e-02f;
   a14=(a14*a04);
   a21=casadi_sq(a34);
   a21=(a21*a38);
@@ -2014,7 +2014,7 @@ static int deltaf_mass_matrix_core(const float **arg, float **res) {
   a22=casadi_sq(a22);
   a08=casadi_fabs(a08);
   a02=(a22*a08);
-  a18=1.0000000000000000e-03f;
+  a18=1.0000000000000000e-02f;
   a18=(a18*a01);
   a21=casadi_sq(a25);
   a21=(a21*a20);
@@ -2484,7 +2484,7 @@ static int deltaf_coriolis_core(const float **arg, float **res) {
   a26=casadi_sq(a26);
   a06=casadi_fabs(a06);
   a29=(a26*a06);
-  a20=1.0000000000000000e-03f;
+  a20=1.0000000000000000e-02f;
   a20=(a20*a00);
   a25=casadi_sq(a41);
   a25=(a25*a09);
@@ -3027,7 +3027,7 @@ static int deltaf_coriolis_matrix_core(const float **arg, float **res) {
   a26=casadi_sq(a26);
   a06=casadi_fabs(a06);
   a44=(a26*a06);
-  a20=1.0000000000000000e-03f;
+  a20=1.0000000000000000e-02f;
   a20=(a20*a00);
   a25=casadi_sq(a62);
   a25=(a25*a53);
@@ -3321,7 +3321,7 @@ static int deltaf_gravity_core(const float **arg, float **res) {
   a23=casadi_sq(a23);
   a07=casadi_fabs(a07);
   a05=(a23*a07);
-  a17=1.0000000000000000e-03f;
+  a17=1.0000000000000000e-02f;
   a17=(a17*a00);
   a13=casadi_sq(a16);
   a13=(a13*a30);

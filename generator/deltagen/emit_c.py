@@ -59,18 +59,18 @@ class CVariant:
 
 # Single precision: every OK result within 1e-3 (normwise, relative) of the exact one.
 # Measured round-off (eps = 6e-8, seeded robots bisected towards the reach and the
-# assembly limits, docs/accuracy-float.md): ik <= 4 eps / mu1, fk <= 11 eps / mu2,
-# J^-1 and the measures <= 6 eps / (mu1 mu2), J and everything built on it
-# <= 5 eps / (mu1 mu2^2), forward dynamics (the constrained equations)
-# <= 2 eps / (mu1 mu2^2) and its derivatives <= 4 eps / (mu1 mu2^2).  Each threshold
-# holds the bound at <= 5e-4 with a factor >= 1.5 to spare: tol >= K * 1.8e-4.
+# assembly limits, and the fuzz target, docs/accuracy-float.md): ik <= 4 eps (C + 2
+# l_b^2) / w, fk <= 11 eps / mu2, J^-1 and the measures <= 6 eps / (mu1 mu2), J and
+# everything built on it, with x from deltaf_fk, <= 55 eps / (mu1 mu2^2).  Each
+# threshold holds the bound at <= 5e-4 with a factor >= 1.5 to spare: tol >= K * 1.8e-4.
 _FLOAT_ACCURACY = (
     ("jacobian_inverse", 1e-3), ("singularity_measures", 5e-4),
-    ("jacobian", 1e-3), ("jdot_qdot", 1e-3), ("mass_matrix", 1e-3), ("coriolis", 1e-3),
-    ("coriolis_matrix", 1e-3), ("gravity", 1e-3),
-    # x = fk(q) inside: fk's own error (~ eps l_b / mu2 along the plane's normal) adds
-    # to J's, measured K <= 55 (fuzz, type-2 family): tol >= 55 * 1.8e-4 = 1e-2
-    ("inverse_dynamics", 1e-2), ("forearm_force", 1e-2), ("regressor", 1e-2),
+    # x = fk(q), inside the kernel or handed in from deltaf_fk: fk's own error
+    # (~ eps l_b / mu2 along the plane's normal, below the consistency check's reach)
+    # adds to J's, measured K <= 55 (fuzz, type-2 family): tol >= 55 * 1.8e-4 = 1e-2
+    ("jacobian", 1e-2), ("jdot_qdot", 1e-2), ("mass_matrix", 1e-2), ("coriolis", 1e-2),
+    ("coriolis_matrix", 1e-2), ("gravity", 1e-2), ("inverse_dynamics", 1e-2),
+    ("forearm_force", 1e-2), ("regressor", 1e-2),
     ("inverse_dynamics_derivatives", 1e-2), ("forward_dynamics", 1e-2),
     ("forward_dynamics_derivatives", 1e-2), ("control_terms", 1e-2),
 )
