@@ -334,7 +334,7 @@ static void accuratef_deltaf_inverse_dynamics(const deltaf_params *pf, const flo
 /* deltaf_forward_dynamics returned DELTA_OK with out: abort unless
  * delta_forward_dynamics in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_forward_dynamics(const deltaf_params *pf, const float *q, const float *qd, const float *tau, const float *out) {
-    long double pv[12], ref[3], chk[13];
+    long double pv[12], ref[3], chk[14];
     double got[3];
     long double q_l[3];
     long double qd_l[3];
@@ -352,7 +352,7 @@ static void accuratef_deltaf_forward_dynamics(const deltaf_params *pf, const flo
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_forward_dynamics_core(arg, res);
-    if (!checks_pass(chk, 13)) abort();
+    if (!checks_pass(chk, 14)) abort();
     widen_d(out, got, 3);
     COUNT_FLOAT_ACCURACY();
     if (!within(got, ref, 3, FLOAT_BOUND, FLOAT_FLOOR, 0)) abort();
@@ -474,7 +474,7 @@ static void accuratef_deltaf_inverse_dynamics_derivatives(const deltaf_params *p
 /* deltaf_forward_dynamics_derivatives returned DELTA_OK with out: abort unless
  * delta_forward_dynamics_derivatives in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_forward_dynamics_derivatives(const deltaf_params *pf, const float *q, const float *qd, const float *tau, const float *out) {
-    long double pv[12], ref[27], chk[13];
+    long double pv[12], ref[27], chk[14];
     double got[27];
     long double q_l[3];
     long double qd_l[3];
@@ -492,7 +492,7 @@ static void accuratef_deltaf_forward_dynamics_derivatives(const deltaf_params *p
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_forward_dynamics_derivatives_core(arg, res);
-    if (!checks_pass(chk, 13)) abort();
+    if (!checks_pass(chk, 14)) abort();
     widen_d(out, got, 27);
     COUNT_FLOAT_ACCURACY();
     if (!within(got, ref, 27, FLOAT_BOUND, FLOAT_FLOOR, 0)) abort();
