@@ -189,7 +189,7 @@ FUZZ_CONTROL_TERMS = (
 def test_fused_control_terms_refuses_or_is_right_in_float(c_library):
     """deltaf_control_terms at the fuzz target's state, against delta_control_terms at the
     same float numbers: SINGULAR, or each of x, J, M, c, g within 1e-3 (as the separate
-    float kernels are: the fused kernel carries their round-off check mu1 mu2^2 >= 1e-3)."""
+    float kernels are: the fused kernel carries their round-off check mu1 mu2^2 >= 1e-2)."""
     p, q, qd = (ft.as_float(a) for a in FUZZ_CONTROL_TERMS)
     status_f, got = _control_terms(c_library, "deltaf", p, q, qd)
     status_d, want = _control_terms(c_library, "delta", p, q, qd)
