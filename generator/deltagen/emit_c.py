@@ -59,17 +59,20 @@ class CVariant:
 
 # Single precision: every OK result within 1e-3 (normwise, relative) of the exact one.
 # Measured round-off (eps = 6e-8, seeded robots bisected towards the reach and the
-# assembly limits, docs/accuracy-float.md): ik <= 4 eps / mu1, fk <= 11 eps / mu2,
-# J^-1 and the measures <= 6 eps / (mu1 mu2), J and everything built on it
-# <= 5 eps / (mu1 mu2^2), forward dynamics (the constrained equations)
-# <= 2 eps / (mu1 mu2^2) and its derivatives <= 4 eps / (mu1 mu2^2).  Each threshold
-# holds the bound at <= 5e-4 with a factor >= 1.5 to spare: tol >= K * 1.8e-4.
+# assembly limits, and the fuzz target, docs/accuracy-float.md): ik <= 4 eps (C + 2
+# l_b^2) / w, fk <= 11 eps / mu2, J^-1 and the measures <= 6 eps / (mu1 mu2), J and
+# everything built on it, with x from deltaf_fk, <= 55 eps / (mu1 mu2^2).  Each
+# threshold holds the bound at <= 5e-4 with a factor >= 1.5 to spare: tol >= K * 1.8e-4.
 _FLOAT_ACCURACY = (
     ("jacobian_inverse", 1e-3), ("singularity_measures", 5e-4),
-    ("jacobian", 1e-3), ("jdot_qdot", 1e-3), ("mass_matrix", 1e-3), ("coriolis", 1e-3),
-    ("coriolis_matrix", 1e-3), ("gravity", 1e-3), ("inverse_dynamics", 1e-3),
-    ("forearm_force", 1e-3), ("regressor", 1e-3), ("inverse_dynamics_derivatives", 1e-3),
-    ("forward_dynamics", 5e-4), ("forward_dynamics_derivatives", 1e-3),
+    # x = fk(q), inside the kernel or handed in from deltaf_fk: fk's own error
+    # (~ eps l_b / mu2 along the plane's normal, below the consistency check's reach)
+    # adds to J's, measured K <= 55 (fuzz, type-2 family): tol >= 55 * 1.8e-4 = 1e-2
+    ("jacobian", 1e-2), ("jdot_qdot", 1e-2), ("mass_matrix", 1e-2), ("coriolis", 1e-2),
+    ("coriolis_matrix", 1e-2), ("gravity", 1e-2), ("inverse_dynamics", 1e-2),
+    ("forearm_force", 1e-2), ("regressor", 1e-2),
+    ("inverse_dynamics_derivatives", 1e-2), ("forward_dynamics", 1e-2),
+    ("forward_dynamics_derivatives", 1e-2), ("control_terms", 1e-2),
 )
 # fold and reach (ik's w / rho) must exceed sqrt(4 eps) = 4.9e-4 in float, as in double
 # (program.Tolerances): a computed square-root argument >= 0 could stand for a true
@@ -233,7 +236,49 @@ def emit_fuzz(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Pat
                ports=ports, pool=2 * widest_in, out_size=2 * widest_out)
     path = out_dir / "delta_fuzz.c"
     path.write_text(render("c_fuzz.c.j2", ctx), encoding="utf-8")
-    return [path] + emit_fuzz_truth(variants, out_dir)
+    return [path] + emit_fuzz_truth(variants, out_dir) + emit_fuzz_float(variants, out_dir)
+
+
+@dataclass(frozen=True)
+class _FloatPair:
+    """A single-precision kernel and the double kernel of the same model whose
+    long-double core is its truth."""
+    api_name: str
+    truth: CKernel
+    takes_x: bool
+
+
+def float_truth_pairs(variants: list[tuple[CVariant, tuple[CKernel, ...]]]
+                      ) -> tuple[list[_FloatPair], dict[str, CKernel]]:
+    """Each float kernel with the double kernel of the same name in the double flavour
+    of its model, the one listed just before it (generate writes a model's double
+    flavour, then its float one); and per float prefix that flavour's fk."""
+    pairs, fks, same = [], {}, {}
+    for v, ks in variants:
+        if v.real == "double":
+            same = {k.spec.name: k for k in ks}
+            continue
+        if sorted(same) != sorted(k.spec.name for k in ks):
+            raise ValueError(f"{v.prefix}: no double flavour with the same kernels before it")
+        fks[v.prefix] = same["fk"]
+        pairs += [_FloatPair(k.api_name, same[k.spec.name], k.spec.name != "ik" and "x" in
+                             [port.name for port in k.spec.inputs]) for k in ks]
+    return pairs, fks
+
+
+def emit_fuzz_float(variants: list[tuple[CVariant, tuple[CKernel, ...]]], out_dir: Path
+                    ) -> list[Path]:
+    """Write ``delta_fuzz_float.h``: the accuracy checks of the single-precision
+    kernels against the long-double cores of ``delta_fuzz_truth.h`` and the states
+    bisected towards the edges of the float kernels' OK regions."""
+    pairs, fks = float_truth_pairs(variants)
+    (prefix, fk), = fks.items()       # the template is written for one float flavour
+    path = out_dir / "delta_fuzz_float.h"
+    path.write_text(render("c_fuzz_float.h.j2", dict(pairs=pairs, fk=fk, prefix=prefix,
+                                                     q_kernels=[pr for pr in pairs
+                                                                if pr.truth.spec.name != "ik"])),
+                    encoding="utf-8")
+    return [path]
 
 
 @dataclass(frozen=True)
