@@ -164,15 +164,20 @@ class FloatParams(ctypes.Structure):
     ("inverse_dynamics_derivatives", 27, "qdd"), ("forward_dynamics_derivatives", 27, "tau"),
     ("forearm_force", 3, "qdd"), ("regressor", 9, "qdd")])
 def test_single_precision_flavour(model, c_library, kernel, size, last):
-    """The deltaf_ flavour of the kernels of this issue against the double NumPy
-    kernels on every canonical robot: within 1e-4 of each output's scale, the
-    bound of the other deltaf_ kernels (measured <= 1.9e-6)."""
+    """The deltaf_ flavour of these kernels against the double NumPy kernels on
+    every canonical robot, on the sampled states with mu1 mu2^2 >= 2e-2 (twice
+    the float kernels' round-off threshold; closer, float refuses by design):
+    within 1e-4 of each output's scale (measured <= 1.9e-6)."""
     fn = getattr(c_library, f"deltaf_{kernel}_batch")
     ptr = ctypes.c_void_p
     fn.restype = ctypes.c_int
     worst = 0.0
     for name, p in ROBOTS:
-        q, _, qd, qdd = sample_states(model, p, 30, SEED + 4)
+        q, x, qd, qdd = sample_states(model, p, 30, SEED + 4)
+        mu = model.singularity_measures(p, q, x)
+        far = mu[:, 0] * mu[:, 1] ** 2 >= 2e-2
+        assert far.sum() >= 10, (name, int(far.sum()))
+        q, qd, qdd = q[far], qd[far], qdd[far]
         third = model.inverse_dynamics(p, q, qd, qdd) if last == "tau" else qdd
         want = getattr(model, kernel)(p, q, qd, third).reshape(len(q), -1)
         ins = [np.ascontiguousarray(a, dtype=np.float32) for a in (q, qd, third)]
