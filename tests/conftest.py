@@ -421,3 +421,11 @@ def circumradius_of_centres(p, q):
     a, b, d = (np.linalg.norm(c[i] - c[j]) for i, j in ((1, 2), (0, 2), (0, 1)))
     area = 0.5 * np.linalg.norm(np.cross(c[1] - c[0], c[2] - c[0]))
     return a * b * d / (4.0 * area)
+
+
+def outputs_side_by_side(out, status):
+    """A kernel's result as one array (*status.shape, size): the tuple of a fused
+    kernel's outputs (control_terms) laid side by side, any other output flattened."""
+    lead = np.shape(status)
+    parts = out if isinstance(out, tuple) else (out,)
+    return np.concatenate([np.reshape(a, lead + (-1,)) for a in parts], axis=-1)

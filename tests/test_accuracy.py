@@ -16,7 +16,8 @@ import ctypes
 import numpy as np
 import pytest
 
-from conftest import ROBOTS, load_numpy_model, load_rod_model, sample_states, DeltaParams
+from conftest import (ROBOTS, DeltaParams, load_numpy_model, load_rod_model, outputs_side_by_side,
+                      sample_states)
 from truth import UNDERFLOW_FLOOR, KernelTruth, angle_error, relative_error
 
 BOUND = 1e-6
@@ -78,8 +79,7 @@ class Backend:
     def numpy(self, name, p, *states):
         out, status = getattr(self.module, name + "_with_status")(p, *states)
         if isinstance(out, tuple):                 # a fused kernel: outputs side by side
-            out = np.concatenate([np.reshape(a, np.shape(a)[:np.ndim(status)] + (-1,))
-                                  for a in out], axis=-1)
+            out = outputs_side_by_side(out, status)
         return np.asarray(out), int(status)
 
 

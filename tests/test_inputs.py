@@ -23,7 +23,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from conftest import ROBOT_BY_NAME, sample_states
+from conftest import ROBOT_BY_NAME, outputs_side_by_side, sample_states
 from deltagen.params import load_preset
 
 OK, BAD_INPUT = 0, 3
@@ -56,10 +56,7 @@ def call(module, name, p, states):
     """(every output entry, flattened per state; status).  A fused kernel
     (control_terms) returns a tuple of outputs: they are laid side by side."""
     out, status = getattr(module, f"{name}_with_status")(p, *states)
-    status = np.asarray(status)
-    parts = out if isinstance(out, tuple) else (out,)
-    flat = [np.asarray(o).reshape(status.shape + (-1,)) for o in parts]
-    return np.concatenate(flat, axis=-1), status
+    return outputs_side_by_side(out, status), np.asarray(status)
 
 
 def assert_nan_exactly_where_not_ok(name, out, status):

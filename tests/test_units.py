@@ -15,7 +15,7 @@ import itertools
 import numpy as np
 import pytest
 
-from conftest import ROBOT_BY_NAME, sample_states
+from conftest import ROBOT_BY_NAME, outputs_side_by_side, sample_states
 from deltagen.params import NONZERO_MINIMUM, SCALE_LIMITS
 
 BASE = ROBOT_BY_NAME["autonox_rl5"]
@@ -47,14 +47,6 @@ def states_of(module, p):
     return {"q": q, "x": x, "qd": qd, "qdd": qdd, "tau": module.inverse_dynamics(p, q, qd, qdd)}
 
 
-def flat(out):
-    """A kernel's result as one array; a fused kernel's outputs side by side, (..., size)."""
-    if isinstance(out, tuple):
-        lead = out[0].shape[:-1]
-        return np.concatenate([a.reshape(lead + (-1,)) for a in out], axis=-1)
-    return out
-
-
 def kernel_names(module):
     return sorted(n[:-len("_with_status")] for n in dir(module) if n.endswith("_with_status"))
 
@@ -69,7 +61,7 @@ def test_results_do_not_depend_on_the_length_unit(both_models, s):
         fn = getattr(mod, name + "_with_status")
         want, st0 = fn(BASE, *arguments(mod, name, st))
         got, st1 = fn(ps, *arguments(mod, name, st, s))
-        want, got = flat(want), flat(got)
+        want, got = outputs_side_by_side(want, st0), outputs_side_by_side(got, st1)
         assert np.all(st0 == OK) and np.all(st1 == OK), f"{name}, s = {s:g}: {np.unique(st1)}"
         assert np.all(np.isfinite(got)), f"{name}, s = {s:g}"
         if name in SCALE_POWERS:
@@ -101,7 +93,7 @@ def test_corners_of_the_range_are_ok(both_models):
             out, status = getattr(mod, name + "_with_status")(ps, *arguments(mod, name, corner))
             what = (f"{both_models.kind} {name} at lengths x{sl:.1e}, masses x{sm:.0e}, "
                     f"i_motor {si:.0e}, g {g:.0e}")
-            assert np.all(status == OK) and np.all(np.isfinite(flat(out))), what
+            assert np.all(status == OK) and np.all(np.isfinite(outputs_side_by_side(out, status))), what
 
 
 @pytest.mark.parametrize("s", [1e-17, 1e17])
