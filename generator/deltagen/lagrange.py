@@ -61,12 +61,20 @@ class EnergyModel:
     ``placeholders`` are the symbols the energies are linear in (the base
     parameters of identification); ``parameters(prog)`` defines their values in
     terms of the twelve robot parameters in a program and returns the map.
+    ``extra_parameters`` are further robot parameters of a family member that its
+    energies use as they are; ``added_terms(prog, x)``, if given, returns the
+    ``EnergyTerms`` of further bodies whose energies are differentiated by their
+    own chain rule (the four-axis Delta's shaft, shaft.py: expanding its square
+    roots the way ``metric`` expands the bodies' energies would cost a million
+    operations) and is added to the bodies' terms.
     """
 
     name: str
     bodies: tuple[Body, ...]
     placeholders: tuple[sp.Symbol, ...]
     parameters: ParameterMap
+    extra_parameters: tuple[sp.Symbol, ...] = ()
+    added_terms: Callable[[Program, sp.Matrix], "EnergyTerms"] | None = None
 
 
 def point_velocity(point: sp.Matrix) -> sp.Matrix:
@@ -99,7 +107,8 @@ def check_body(body: Body) -> None:
 def check_symbols(model: EnergyModel) -> None:
     """Raise ValueError naming the body and symbol if an energy uses a symbol other
     than q, q-dot, X, X-dot, the twelve parameters and the model's placeholders."""
-    known = set(Y) | set(YD) | set(PARAMS.vec) | set(model.placeholders)
+    known = (set(Y) | set(YD) | set(PARAMS.vec) | set(model.placeholders)
+             | set(model.extra_parameters))
     for body in model.bodies:
         for label, e in (("kinetic", body.kinetic), ("potential", body.potential)):
             unknown = sorted(map(str, e.free_symbols - known))
@@ -145,13 +154,22 @@ def energy_terms(prog: Program, model: EnergyModel, x: sp.Matrix,
     the regressor passes unit vectors here.
     """
     a_raw, da_raw, grad_raw = raw_energy_terms(model)
+    if values is not None and model.added_terms is not None:
+        raise ValueError(f"{model.name}: its added terms are not linear in the placeholders, "
+                         "so the placeholders cannot be set on their own")
     if values is None:
         values = model.parameters(prog)
     subs = dict(values)
     subs.update(dict(zip(X, x)))
-    a = prog.define_matrix("A", a_raw.xreplace(subs))
-    da = tuple(prog.define_matrix(f"dA{c}", d.xreplace(subs)) for c, d in enumerate(da_raw))
-    return EnergyTerms(a, da, prog.define_matrix("dV", grad_raw.xreplace(subs)))
+    a_raw, da_raw, grad_raw = (a_raw.xreplace(subs), [d.xreplace(subs) for d in da_raw],
+                               grad_raw.xreplace(subs))
+    if model.added_terms is not None:
+        more = model.added_terms(prog, x)
+        a_raw, grad_raw = a_raw + more.a, grad_raw + more.grad_v
+        da_raw = [d + e for d, e in zip(da_raw, more.da)]
+    a = prog.define_matrix("A", a_raw)
+    da = tuple(prog.define_matrix(f"dA{c}", d) for c, d in enumerate(da_raw))
+    return EnergyTerms(a, da, prog.define_matrix("dV", grad_raw))
 
 
 def christoffel_matrix(prog: Program, et: EnergyTerms, yd: sp.Matrix) -> sp.Matrix:
@@ -314,14 +332,21 @@ def build_forward_dynamics(model: EnergyModel, prog: Program) -> Built:
     A y-ddot = (tau, 0) - B y-dot - dV/dy + C^T lambda, C y-ddot = -v, solved by the
     range-space method (constrained.py), which equals M^-1 (tau - c - g)."""
     ct, checks = closure_at_fk(prog)
+    qdd, more = constrained_accelerations(model, prog, ct)
+    return qdd, checks + more
+
+
+def constrained_accelerations(model: EnergyModel, prog: Program, ct: kinematics.ClosureTerms
+                              ) -> Built:
+    """q-ddot (3,) at the closure terms ``ct`` from the constrained equations, and the
+    checks of the solve (constrained.forward_dynamics)."""
     et = energy_terms(prog, model, ct.x)
     xd = kinematics.plate_velocity(prog, ct, QD)
     yd = sp.Matrix.vstack(QD, xd)
     bmat = christoffel_matrix(prog, et, yd)
     f = prog.define_matrix("Fy", sp.Matrix.vstack(TAU, sp.zeros(3, 1)) - bmat * yd - et.grad_v)
     v = kinematics.velocity_products(prog, ct, QD, xd)
-    qdd, more = constrained.forward_dynamics(prog, ct, et.a, f, v)
-    return qdd, checks + more
+    return constrained.forward_dynamics(prog, ct, et.a, f, v)
 
 
 def build_control_terms(model: EnergyModel, prog: Program
