@@ -429,3 +429,58 @@ def outputs_side_by_side(out, status):
     lead = np.shape(status)
     parts = out if isinstance(out, tuple) else (out,)
     return np.concatenate([np.reshape(a, lead + (-1,)) for a in parts], axis=-1)
+
+
+# ------------------------------------------------------------------ four-axis Delta
+#: The seven fourth-axis parameters, after the rotary twelve (delta4_params).
+SHAFT_PARAM_NAMES = ("i_motor4", "i_tool", "m_shaft_upper", "l_shaft_upper",
+                     "m_shaft_lower", "l_shaft_lower", "h_shaft")
+
+
+def _four_axis_robots(seed=20261216):
+    """Every canonical robot with a seeded fourth axis: h_shaft in [-0.1, 0.1] l_a,
+    each tube 0.6 (|r_a - r_b| + l_a + l_b + |h_shaft|) long (so the telescope reaches
+    every plate position the arms can reach), tube masses (0.05 to 1) times the size
+    scale l_a / 0.4 kg, i_motor4 and i_tool scale^2 (1e-4 to 0.05) kg m^2."""
+    rng = np.random.default_rng(seed)
+    robots = []
+    for name, p in ROBOTS:
+        v = ref.unpack(p)
+        scale = v["l_a"] / 0.4
+        h = rng.uniform(-0.1, 0.1) * v["l_a"]
+        tube = 0.6 * (abs(v["r_a"] - v["r_b"]) + v["l_a"] + v["l_b"] + abs(h))
+        shaft = (scale ** 2 * rng.uniform(1e-4, 0.05), scale ** 2 * rng.uniform(1e-4, 0.05),
+                 scale * rng.uniform(0.05, 1.0), tube, scale * rng.uniform(0.05, 1.0), tube, h)
+        robots.append((f"{name}_4axis", tuple(p) + tuple(float(s) for s in shaft)))
+    return robots
+
+
+FOUR_AXIS_ROBOTS = _four_axis_robots()
+FOUR_AXIS_IDS = [name for name, _ in FOUR_AXIS_ROBOTS]
+
+
+@pytest.fixture(params=FOUR_AXIS_ROBOTS, ids=FOUR_AXIS_IDS)
+def robot4(request):
+    """(name, p4): every canonical four-axis robot in turn (19 parameters)."""
+    return request.param
+
+
+def massless_shaft(p4, i4=1.0):
+    """p4 with both tubes massless and i_motor4 + i_tool = i4 (split in halves)."""
+    p = list(p4)
+    p[12], p[13], p[14], p[16] = 0.5 * i4, 0.5 * i4, 0.0, 0.0
+    return tuple(p)
+
+
+def sample_states4(p4, n, seed):
+    """(q, x, qd, qdd), each (n, 4), for four-axis robot p4: the first three columns
+    are ``sample_states(None, p4[:12], n, seed)`` (reference FK), q_4 uniform in
+    [-pi, pi] with psi = q_4, q_4-dot in [-3, 3] rad/s, q_4-ddot in [-30, 30] rad/s^2."""
+    q, x, qd, qdd = sample_states(None, p4[:12], n, seed)
+    rng = np.random.default_rng(seed + 104729)
+    q4 = rng.uniform(-np.pi, np.pi, size=(n, 1))
+    extra = (q4, q4, rng.uniform(-3.0, 3.0, size=(n, 1)), rng.uniform(-30.0, 30.0, size=(n, 1)))
+    out = tuple(np.concatenate([a, e], axis=1) for a, e in zip((q, x, qd, qdd), extra))
+    for a in out:
+        a.setflags(write=False)
+    return out
