@@ -14,13 +14,21 @@ from __future__ import annotations
 
 import sympy as sp
 
+from typing import TYPE_CHECKING
+
 from .geometry import elbow, plate_joint
 from .symbols import PARAMS, Q, X
 
+if TYPE_CHECKING:
+    from .family import RobotDescription
 
-def closure(i: int, q: sp.Matrix = Q, x: sp.Matrix = X) -> sp.Expr:
-    """Phi_i(q, X) = s_i . s_i - l_b^2 with s_i = B_i - C_i (m^2)."""
-    s = plate_joint(i, x) - elbow(i, q[i])
+
+def closure(i: int, q: sp.Matrix = Q, x: sp.Matrix = X,
+            desc: RobotDescription | None = None) -> sp.Expr:
+    """Phi_i(q, X) = s_i . s_i - l_b^2 with s_i = B_i - C_i (m^2); C_i the description's
+    actuated point (default: the rotary Delta's elbow)."""
+    point = elbow(i, q[i]) if desc is None else desc.actuated_point(i, q[i])
+    s = plate_joint(i, x) - point
     phi = sp.expand((s.T * s)[0, 0] - PARAMS.l_b ** 2)
     return sp.expand(phi.subs(sp.sin(q[i]) ** 2, 1 - sp.cos(q[i]) ** 2))
 
@@ -41,9 +49,10 @@ def closure_gradients(q: sp.Matrix = Q, x: sp.Matrix = X) -> tuple[sp.Matrix, sp
     return phi_x, phi_q
 
 
-def sphere_centre(i: int, q: sp.Matrix = Q) -> sp.Matrix:
+def sphere_centre(i: int, q: sp.Matrix = Q, desc: RobotDescription | None = None
+                  ) -> sp.Matrix:
     """P_i(q) with Phi_i = ||X - P_i||^2 - l_b^2: P_i = X - (1/2) dPhi_i/dX (3,)."""
-    phi = closure(i, q, X)
+    phi = closure(i, q, X, desc)
     grad = sp.Matrix([sp.diff(phi, xk) for xk in X])
     centre = (X - grad / 2).applyfunc(sp.expand)
     assert all(sp.diff(c, xk) == 0 for c in centre for xk in X)

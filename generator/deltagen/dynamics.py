@@ -19,6 +19,7 @@ J^T J-dot) is skew-symmetric.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import sympy as sp
 
@@ -27,13 +28,25 @@ from .program import Program
 from .symbols import PARAMS
 
 
+def arm_height(qi: sp.Expr) -> sp.Expr:
+    """Height of a rotary arm's point at unit distance from its axis: -sin q_i."""
+    return -sp.sin(qi)
+
+
 @dataclass(frozen=True)
 class LumpedMasses:
-    """m_nt (kg), m_b r_Gb (kg m) and I_b (kg m^2) of Codourey section 4.2 (eq. 16-18)."""
+    """m_nt (kg), m_b r_Gb (kg m) and I_b (kg m^2) of Codourey section 4.2 (eq. 16-18).
+
+    The chain of joint i weighs V_i = mb_rgb g height(q_i) and has the kinetic
+    energy i_b q-dot_i^2 / 2.  Rotary arm: height = -sin q_i (``arm_height``).
+    Prismatic carriage: mb_rgb = i_b = the carriage's lumped mass (kg) and
+    height = q_i (m).
+    """
 
     m_nt: sp.Expr
     mb_rgb: sp.Expr
     i_b: sp.Expr
+    height: Callable[[sp.Expr], sp.Expr] = arm_height
 
 
 def lumped_masses(prog: Program) -> LumpedMasses:
@@ -50,8 +63,11 @@ def lumped_masses(prog: Program) -> LumpedMasses:
 
 
 def potential_energy(lm: LumpedMasses, q: sp.Matrix, x: sp.Matrix) -> sp.Expr:
-    """V(q, X) = m_nt g z - m_b r_Gb g sum_i sin q_i (J); arms' centres sit at z = -r_Gb sin q_i."""
-    return lm.m_nt * PARAMS.g * x[2] - lm.mb_rgb * PARAMS.g * sum(sp.sin(qi) for qi in q)
+    """V(q, X) = m_nt g z - m_b r_Gb g sum_i sin q_i (J); arms' centres sit at z = -r_Gb sin q_i.
+
+    In general V = m_nt g z + mb_rgb g sum_i height(q_i) (a rail: the carriages' heights).
+    """
+    return lm.m_nt * PARAMS.g * x[2] + lm.mb_rgb * PARAMS.g * sum(lm.height(qi) for qi in q)
 
 
 def mass_matrix(prog: Program, lm: LumpedMasses, jac: sp.Matrix) -> sp.Matrix:

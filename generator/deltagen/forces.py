@@ -39,7 +39,7 @@ def forearm_forces(prog: Program, et: lagrange.EnergyTerms, ct, qdd: sp.Matrix) 
 
 def build_forearm_force(model: lagrange.EnergyModel, prog: Program) -> lagrange.Built:
     """Kernel body of f(q, q-dot, q-ddot), x = fk(q); checks as inverse dynamics."""
-    ct, checks = lagrange.closure_at_fk(prog)
+    ct, checks = lagrange.closure_at_fk(prog, model.description)
     et = lagrange.energy_terms(prog, model, ct.x)
     return forearm_forces(prog, et, ct, QDD), checks
 

@@ -51,6 +51,7 @@ SHAPING_MODULES: tuple[str, ...] = (
     "params", "symbols", "geometry", "constraints", "program", "kinematics", "dynamics",
     "kernels", "lowering", "emit_c", "emit_numpy", "templating", "generate",
     "lagrange", "rod", "forces", "identification", "derivatives", "constrained", "status",
+    "family", "paramset", "linear_params", "linear_chain",
 )
 
 

@@ -29,9 +29,8 @@ import numpy as np
 import sympy as sp
 
 from . import lagrange
-from .params import PARAM_NAMES, parameter_problems
 from .program import Program
-from .symbols import PARAMS, QDD
+from .symbols import QDD
 
 #: Above this condition number of the column-scaled regressor, the data do not
 #: determine the parameters (12 of 16 digits would be lost).
@@ -59,7 +58,7 @@ def parameter_names(model: lagrange.EnergyModel) -> tuple[str, ...]:
 def build_regressor(model: lagrange.EnergyModel, prog: Program) -> lagrange.Built:
     """Kernel body of Y(q, q-dot, q-ddot) (3, k), x = fk(q); checks as inverse dynamics."""
     check_linear(model)
-    ct, checks = lagrange.closure_at_fk(prog)
+    ct, checks = lagrange.closure_at_fk(prog, model.description)
     yd, ydd = lagrange.rates(prog, ct, QDD)
     cols = []
     for k in range(len(model.placeholders)):
@@ -75,16 +74,17 @@ def build_lumped_regressor(prog: Program) -> lagrange.Built:
 
 
 def base_parameters(model: lagrange.EnergyModel, p) -> np.ndarray:
-    """pi(p) of the model for the twelve parameters p, evaluated from the same
+    """pi(p) of the model for the parameters p of its family, evaluated from the same
     SymPy definitions the kernels use (k,)."""
     p = tuple(float(v) for v in p)
-    if len(p) != len(PARAM_NAMES):
-        raise ValueError(f"p has {len(p)} entries, expected {len(PARAM_NAMES)}")
-    for problem in parameter_problems(p):
+    family = model.description
+    if len(p) != family.parameters.size:
+        raise ValueError(f"p has {len(p)} entries, expected {family.parameters.size}")
+    for problem in family.parameters.problems(p):
         raise ValueError(problem)
     prog = Program()
     values = model.parameters(prog)
-    env: dict[sp.Symbol, sp.Expr] = {s: sp.Float(v, 17) for s, v in zip(PARAMS.vec, p)}
+    env: dict[sp.Symbol, sp.Expr] = {s: sp.Float(v, 17) for s, v in zip(family.params.vec, p)}
     for sym, expr in prog.steps:
         env[sym] = expr.xreplace(env)
     return np.array([float(sp.sympify(values[ph]).xreplace(env)) for ph in model.placeholders])

@@ -14,9 +14,10 @@ from typing import Callable
 
 import sympy as sp
 
-from . import constrained, dynamics, forces, identification, kinematics, lagrange
+from . import constrained, dynamics, forces, identification, kinematics, lagrange, paramset
+from .family import ROTARY, RobotDescription
 from .program import Check, Program
-from .symbols import PARAMS, QD, QDD, TAU, Q, X
+from .symbols import QD, QDD, TAU, Q, X
 
 
 @dataclass(frozen=True)
@@ -83,12 +84,14 @@ class KernelSpec:
 
 @dataclass(frozen=True)
 class ModelSpec:
-    """All kernels of one model, emitted under ``prefix`` (C) and ``module`` (NumPy)."""
+    """All kernels of one model, emitted under ``prefix`` (C) and ``module`` (NumPy);
+    ``parameters`` is its family's parameter set (the ``p`` of every kernel)."""
 
     prefix: str
     module: str
     title: str
     kernels: tuple[KernelSpec, ...]
+    parameters: paramset.ParameterSet = paramset.ROTARY
 
 
 P_PORT = Port("p", (12,), "SI", "robot parameters (delta_params)")
@@ -113,84 +116,88 @@ CONTROL_OUTPUTS = (X_OUT, J_OUT, M_OUT, C_OUT, G_OUT)
 # A builder returns the output matrix, or one matrix per port for a fused kernel, and the checks.
 Builder = Callable[[Program], tuple[sp.Matrix | tuple[sp.Matrix, ...], list[Check]]]
 
+# The builders below take the robot description (default: the rotary Delta);
+# linear_kernels.py binds them to the linear one.
 
-def _closure(prog: Program, serial: bool = False, parallel: bool = True, accuracy: int = 2):
-    ct = kinematics.closure_terms(prog, Q, X)
+
+def _closure(prog: Program, serial: bool = False, parallel: bool = True, accuracy: int = 2,
+             desc: RobotDescription = ROTARY):
+    ct = kinematics.closure_terms(prog, Q, X, desc)
     return ct, kinematics.closure_checks(prog, ct, serial=serial, parallel=parallel,
                                          accuracy=accuracy)
 
 
-def _ik(prog: Program):
-    return kinematics.inverse_kinematics(prog, X)
+def _ik(prog: Program, desc: RobotDescription = ROTARY):
+    return desc.inverse_kinematics(prog, X)
 
 
-def _fk(prog: Program):
-    return kinematics.forward_kinematics(prog, Q)
+def _fk(prog: Program, desc: RobotDescription = ROTARY):
+    return kinematics.forward_kinematics(prog, Q, desc)
 
 
-def _jacobian(prog: Program):
-    ct, checks = _closure(prog)
+def _jacobian(prog: Program, desc: RobotDescription = ROTARY):
+    ct, checks = _closure(prog, desc=desc)
     return kinematics.jacobian(prog, ct), checks
 
 
-def _jacobian_inverse(prog: Program):
-    ct, checks = _closure(prog, serial=True, parallel=False, accuracy=1)
+def _jacobian_inverse(prog: Program, desc: RobotDescription = ROTARY):
+    ct, checks = _closure(prog, serial=True, parallel=False, accuracy=1, desc=desc)
     return kinematics.jacobian_inverse(prog, ct), checks
 
 
-def _singularity_measures(prog: Program):
-    ct = kinematics.closure_terms(prog, Q, X)
+def _singularity_measures(prog: Program, desc: RobotDescription = ROTARY):
+    ct = kinematics.closure_terms(prog, Q, X, desc)
     checks = kinematics.closure_checks(prog, ct, serial=False, parallel=False, accuracy=1)
     return kinematics.singularity_measures(prog, ct), checks
 
 
-def _jdot_qdot(prog: Program):
-    ct, checks = _closure(prog)
+def _jdot_qdot(prog: Program, desc: RobotDescription = ROTARY):
+    ct, checks = _closure(prog, desc=desc)
     return kinematics.jdot_qdot(prog, ct, kinematics.jacobian(prog, ct), QD), checks
 
 
-def _mass_matrix(prog: Program):
-    ct, checks = _closure(prog)
+def _mass_matrix(prog: Program, desc: RobotDescription = ROTARY):
+    ct, checks = _closure(prog, desc=desc)
     jac = kinematics.jacobian(prog, ct)
-    m = dynamics.mass_matrix(prog, dynamics.lumped_masses(prog), jac)
+    m = dynamics.mass_matrix(prog, desc.lumped_masses(prog), jac)
     return m, checks + [constrained.mass_matrix_check(prog, m)]
 
 
-def _coriolis(prog: Program):
-    ct, checks = _closure(prog)
+def _coriolis(prog: Program, desc: RobotDescription = ROTARY):
+    ct, checks = _closure(prog, desc=desc)
     jac = kinematics.jacobian(prog, ct)
     jdqd = kinematics.jdot_qdot(prog, ct, jac, QD)
-    return dynamics.coriolis(prog, dynamics.lumped_masses(prog), jac, jdqd), checks
+    return dynamics.coriolis(prog, desc.lumped_masses(prog), jac, jdqd), checks
 
 
-def _coriolis_matrix(prog: Program):
-    ct, checks = _closure(prog)
+def _coriolis_matrix(prog: Program, desc: RobotDescription = ROTARY):
+    ct, checks = _closure(prog, desc=desc)
     jac = kinematics.jacobian(prog, ct)
     jdot = kinematics.jacobian_rate(prog, ct, jac, QD)
-    return dynamics.coriolis_matrix(prog, dynamics.lumped_masses(prog), jac, jdot), checks
+    return dynamics.coriolis_matrix(prog, desc.lumped_masses(prog), jac, jdot), checks
 
 
-def _gravity(prog: Program):
-    ct, checks = _closure(prog)
+def _gravity(prog: Program, desc: RobotDescription = ROTARY):
+    ct, checks = _closure(prog, desc=desc)
     jac = kinematics.jacobian(prog, ct)
-    return dynamics.gravity(prog, dynamics.lumped_masses(prog), Q, X, jac), checks
+    return dynamics.gravity(prog, desc.lumped_masses(prog), Q, X, jac), checks
 
 
-def _fk_closure(prog: Program, accuracy: int = 2):
+def _fk_closure(prog: Program, accuracy: int = 2, desc: RobotDescription = ROTARY):
     """FK, then the closure terms at (q, fk(q)): the start of both dynamics kernels."""
-    x, checks = kinematics.forward_kinematics(prog, Q)
-    ct = kinematics.closure_terms(prog, Q, x)
+    x, checks = kinematics.forward_kinematics(prog, Q, desc)
+    ct = kinematics.closure_terms(prog, Q, x, desc)
     checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
                                         accuracy=accuracy)
-    return ct, dynamics.lumped_masses(prog), checks
+    return ct, desc.lumped_masses(prog), checks
 
 
-def _inverse_dynamics(prog: Program):
-    ct, lm, checks = _fk_closure(prog)
+def _inverse_dynamics(prog: Program, desc: RobotDescription = ROTARY):
+    ct, lm, checks = _fk_closure(prog, desc=desc)
     return dynamics.inverse_dynamics_virtual_work(prog, lm, ct, QD, QDD), checks
 
 
-def _control_terms(prog: Program):
+def _control_terms(prog: Program, desc: RobotDescription = ROTARY):
     """x = fk(q) and, at (q, x), J, M, c and g from one program (one control tick).
 
     The checks are the union of the separate kernels' checks for the same q:
@@ -198,7 +205,7 @@ def _control_terms(prog: Program):
     inverse_dynamics) and mass_matrix's definiteness check.  The closure residual
     check of the (q, x) kernels is left out: x = fk(q) closes the loops to round-off.
     """
-    ct, lm, checks = _fk_closure(prog)
+    ct, lm, checks = _fk_closure(prog, desc=desc)
     jac = kinematics.jacobian(prog, ct)
     m = dynamics.mass_matrix(prog, lm, jac)
     jdqd = kinematics.jdot_qdot(prog, ct, jac, QD)
@@ -294,8 +301,21 @@ LUMPED_KERNELS: tuple[KernelDef, ...] = (
 )
 
 
-def build_kernel(kdef: KernelDef) -> KernelSpec:
-    """Derive one kernel: run its builder on a fresh program and freeze the result."""
+def parameter_port(desc: RobotDescription) -> Port:
+    """The ``p`` port of a family's kernels (P_PORT for the rotary Delta)."""
+    if desc is ROTARY:
+        return P_PORT
+    return Port("p", (desc.parameters.size,), "SI",
+                f"robot parameters ({desc.parameters.struct()})")
+
+
+def build_kernel(kdef: KernelDef, desc: RobotDescription = ROTARY,
+                 ports: dict[str, Port] | None = None) -> KernelSpec:
+    """Derive one kernel: run its builder on a fresh program and freeze the result.
+
+    ``desc`` gives the parameter symbols of ``p``; ``ports`` the state ports by
+    name (default ``PORTS``, the rotary Delta's units)."""
+    ports = PORTS if ports is None else ports
     prog = Program()
     out, checks = kdef.build(prog)
     mats = out if isinstance(out, tuple) else (out,)
@@ -305,9 +325,9 @@ def build_kernel(kdef: KernelDef) -> KernelSpec:
     flat = tuple(m[i, j] for m in mats for i in range(m.shape[0]) for j in range(m.shape[1]))
     return KernelSpec(
         name=kdef.name, doc=kdef.doc, equation=kdef.equation,
-        inputs=(P_PORT,) + tuple(PORTS[n] for n in kdef.inputs),
+        inputs=(parameter_port(desc),) + tuple(ports[n] for n in kdef.inputs),
         outputs=kdef.outputs,
-        input_symbols=(tuple(PARAMS.vec),) + tuple(tuple(SYMBOLS[n]) for n in kdef.inputs),
+        input_symbols=(tuple(desc.params.vec),) + tuple(tuple(SYMBOLS[n]) for n in kdef.inputs),
         steps=tuple(prog.steps), output_exprs=flat, checks=tuple(checks))
 
 

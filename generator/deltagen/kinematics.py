@@ -1,19 +1,28 @@
 """Inverse and forward kinematics, J, J^-1, J-dot q-dot, all from the closure Phi(q, X) = 0.
 
-Every function appends assignments to a ``Program`` and returns symbols.
-Units: q in rad, X in m, J in m/rad, J^-1 in rad/m, J-dot q-dot in m/s^2.
+Every function appends assignments to a ``Program`` and returns symbols.  The
+robot is a ``family.RobotDescription``: its actuated points C_i(q_i) give the
+sphere centres P_i = C_i - Rz(phi_i)[r_b, 0, 0]^T and everything below follows
+from Phi_i = |X - P_i|^2 - l_b^2 by SymPy (``ClosureTerms.desc`` carries it on).
+``inverse_kinematics`` is the rotary chain's IK (the description holds each
+family's).  Units (rotary): q in rad, X in m, J in m/rad, J^-1 in rad/m,
+J-dot q-dot in m/s^2; a prismatic family has q in m and J dimensionless.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from . import constraints, geometry
+from . import constraints
 from .program import (BAD_INPUT, SINGULAR, TOL, UNREACHABLE, Check, Inverse3, Program,
                       inverse3)
 from .symbols import PARAMS
+
+if TYPE_CHECKING:
+    from .family import RobotDescription
 
 
 def inverse_kinematics(prog: Program, x: sp.Matrix
@@ -75,7 +84,7 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
     return sp.Matrix(q), checks
 
 
-def forward_kinematics(prog: Program, q: sp.Matrix
+def forward_kinematics(prog: Program, q: sp.Matrix, desc: RobotDescription
                        ) -> tuple[sp.Matrix, list[Check]]:
     """Plate position from q: the lower intersection of the three spheres (conventions).
 
@@ -89,15 +98,15 @@ def forward_kinematics(prog: Program, q: sp.Matrix
     of the two roots, never their midpoint.  Returns X (3,) and the checks: the
     spheres meet (UNREACHABLE), the plate is not within tol_fold l_b of the
     plane of the centres (SINGULAR: there x loses ~ eps l_b^2 / h), the centres
-    are not collinear (SINGULAR).
+    are not collinear (SINGULAR).  The scale of the centres' coordinates (``desc.centre_scale``,
+    |r_a - r_b| + l_a for the rotary Delta) sets the two checks of the coordinates' round-off.
     """
     p = PARAMS
     centres = []
     for i in range(3):
-        assert (geometry.sphere_centre(i, q[i]) - constraints.sphere_centre(i, q)
+        assert (desc.sphere_centre(i, q[i]) - constraints.sphere_centre(i, q, desc)
                 ).applyfunc(sp.expand).is_zero_matrix
-        radial = prog.define(f"rho{i}", p.r_a - p.r_b + p.l_a * sp.cos(q[i]))
-        centres.append(prog.define_matrix(f"P{i}", geometry.sphere_centre(i, q[i], radial)))
+        centres.append(desc.centre_program(prog, i, q[i]))
     a = prog.define_matrix("fk_a", centres[1] - centres[0])
     b = prog.define_matrix("fk_b", centres[2] - centres[0])
     n = prog.define_matrix("fk_n", a.cross(b))
@@ -127,16 +136,15 @@ def forward_kinematics(prog: Program, q: sp.Matrix
         # The centres' coordinates are up to reach = |r_a - r_b| + l_a (radially and in
         # z), so a, b, o carry ~ eps reach and h^2 = l_b^2 - |o|^2 ~ eps (l_b + reach)^2,
         # not eps l_b^2: with l_a >> l_b the fold check above admits spheres that miss.
-        Check("fk_fold_scaled", (h2 - TOL.fk_parallel ** 2 * (p.l_b + sp.Abs(p.r_a - p.r_b)
-                                                               + p.l_a) ** 2,), 0.0, SINGULAR,
-              "off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) "
-              ">= tol_fk_parallel"),
+        Check("fk_fold_scaled", (h2 - TOL.fk_parallel ** 2 * (p.l_b + desc.centre_scale) ** 2,),
+              0.0, SINGULAR, "off the fold on the scale of the coordinates: h / (l_b + "
+              f"{desc.centre_scale_text}) >= tol_fk_parallel"),
         # The root is picked by sign(n_z); n_z carries ~ eps reach (|a| + |b|), so where
         # the plane of the centres is that close to vertical fk could return the other
         # assembly mode (both at nearly the same height, up to 2 l_b apart).
-        Check("fk_mode", (n[2] ** 2 - TOL.fk_parallel ** 2 * (sp.Abs(p.r_a - p.r_b) + p.l_a)
+        Check("fk_mode", (n[2] ** 2 - TOL.fk_parallel ** 2 * desc.centre_scale
                           ** 2 * 2 * (aa + bb),), 0.0, SINGULAR,
-              "the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + "
+              f"the assembly mode is decided: |n_z| / (({desc.centre_scale_text}) sqrt(2 (|a|^2 + "
               "|b|^2))) >= tol_fk_parallel"),
     ]
     return x, checks
@@ -154,6 +162,7 @@ class ClosureTerms:
 
     q: sp.Matrix
     x: sp.Matrix
+    desc: RobotDescription
     s: sp.Matrix
     b: sp.Matrix
     b2: sp.Matrix
@@ -171,22 +180,22 @@ class ClosureTerms:
         return 2 * sp.diag(*self.d)
 
 
-def closure_terms(prog: Program, q: sp.Matrix, x: sp.Matrix) -> ClosureTerms:
+def closure_terms(prog: Program, q: sp.Matrix, x: sp.Matrix, desc: RobotDescription
+                  ) -> ClosureTerms:
     """s_i, b_i, d^2 s_i/dq_i^2 and D_i from the closure by the chain rule (Codourey eq. 7-12).
 
     dPhi_i/dX = (dPhi_i/ds_i) (ds_i/dX) and dPhi_i/dq_i = (dPhi_i/ds_i) (ds_i/dq_i),
     all derivatives taken by SymPy; the factor 2 of dPhi/ds = 2 s is divided out
-    (it cancels in every solve).
+    (it cancels in every solve).  The sphere centres are the description's.
     """
     p = PARAMS
     rows_s, rows_b, rows_b2, d = [], [], [], []
     for i in range(3):
-        radial = prog.define(f"rho{i}", p.r_a - p.r_b + p.l_a * sp.cos(q[i]))
-        centre = prog.define_matrix(f"P{i}", geometry.sphere_centre(i, q[i], radial))
+        centre = desc.centre_program(prog, i, q[i])
         s_i = prog.define_matrix(f"s{i}", x - centre)
         sym = sp.Matrix(sp.symbols(f"_s{i}_0:3", real=True))
         half_grad = sp.Matrix([sp.diff(sym.dot(sym) - p.l_b ** 2, v) / 2 for v in sym])
-        s_expr = x - geometry.sphere_centre(i, q[i])
+        s_expr = x - desc.sphere_centre(i, q[i])
         assert (s_expr.jacobian(x) - sp.eye(3)).is_zero_matrix
         b_i = prog.define_matrix(f"b{i}", sp.diff(s_expr, q[i]))
         b2_i = prog.define_matrix(f"bb{i}", sp.diff(s_expr, q[i], 2))
@@ -196,7 +205,7 @@ def closure_terms(prog: Program, q: sp.Matrix, x: sp.Matrix) -> ClosureTerms:
         rows_b2.append(b2_i.T)
         d.append(prog.define(f"D{i}", (grad.T * b_i)[0, 0]))
     smat = sp.Matrix.vstack(*rows_s)
-    return ClosureTerms(q, x, smat, sp.Matrix.vstack(*rows_b), sp.Matrix.vstack(*rows_b2),
+    return ClosureTerms(q, x, desc, smat, sp.Matrix.vstack(*rows_b), sp.Matrix.vstack(*rows_b2),
                         sp.Matrix(d), inverse3(prog, "S", smat))
 
 
@@ -223,10 +232,10 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
                             0.0, SINGULAR, "away from a type-2 (parallel) singularity: "
                             f"|det[s_1 s_2 s_3]| / l_b^3 >= {name}"))
     if serial:
-        checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) - TOL.singular * p.l_a * p.l_b
+        checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) - TOL.singular * ct.desc.serial_scale
                                             for i in range(3)),
                             0.0, SINGULAR, "away from a type-1 (serial) singularity: "
-                            "|s_i . b_i| / (l_a l_b) >= tol_singular"))
+                            f"|s_i . b_i| / ({ct.desc.serial_scale_text}) >= tol_singular"))
     if accuracy:
         checks += accuracy_checks(prog, ct, accuracy, sp.Matrix(phi) if residual else None)
     return checks
@@ -236,7 +245,8 @@ def accuracy_checks(prog: Program, ct: ClosureTerms, power: int,
                     phi: sp.Matrix | None) -> list[Check]:
     """The round-off bound of single precision (SINGULAR when it fails).
 
-    Round-off of a kernel grows as eps / (mu1 mu2^k), mu1 = |s_i.b_i| / (l_a l_b),
+    Round-off of a kernel grows as eps / (mu1 mu2^k), mu1 = |s_i.b_i| / (l_a l_b) (the
+    description's ``serial_scale``, l_b for a rail),
     mu2 = |det S| / l_b^3 (k = 1 for J^-1, 2 for J and what is built on it), so
     the product is checked: |D_i| |det S|^k >= tol_accuracy l_a l_b^(1 + 3k).
     With phi (x handed in), the first-order distance of x from the closure at
@@ -247,14 +257,16 @@ def accuracy_checks(prog: Program, ct: ClosureTerms, power: int,
     p = PARAMS
     det = ct.inv_s.det
     det_k = det ** 2 if power == 2 else sp.Abs(det) ** power
-    checks = [Check("accuracy", tuple(sp.Abs(ct.d[i]) * det_k - TOL.accuracy * p.l_a
-                                      * p.l_b ** (1 + 3 * power) for i in range(3)),
+    checks = [Check("accuracy", tuple(sp.Abs(ct.d[i]) * det_k - TOL.accuracy
+                                      * ct.desc.serial_scale * p.l_b ** (3 * power)
+                                      for i in range(3)),
                     0.0, SINGULAR, f"round-off bound: mu1 mu2^{power} >= tol_accuracy")]
     if phi is not None:
         step = ct.inv_s.adj * phi
         dist = prog.define("newton_step_l1", sum(sp.Abs(e) for e in step))
         checks.append(Check("consistency", tuple(
-            2 * TOL.consistency * det ** 2 * sp.Abs(ct.d[i]) - p.l_a * p.l_b ** 3 * dist
+            2 * TOL.consistency * det ** 2 * sp.Abs(ct.d[i])
+            - ct.desc.serial_scale * p.l_b ** 2 * dist
             for i in range(3)), 0.0, SINGULAR,
             "x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= "
             "tol_consistency mu1 mu2"))
@@ -343,14 +355,15 @@ def jacobian_rate(prog: Program, ct: ClosureTerms, jac: sp.Matrix, qd: sp.Matrix
 def singularity_measures(prog: Program, ct: ClosureTerms) -> sp.Matrix:
     """Distances to both singularity kinds, dimensionless, 0 at the singularity (3,).
 
-    [min_i |s_i . b_i| / (l_a l_b)   (type 1, serial: J^-1 blows up),
+    [min_i |s_i . b_i| / (l_a l_b)   (type 1, serial: J^-1 blows up; / l_b on a rail,
+                                      the cosine between forearm and rail),
      |det[s_1 s_2 s_3]| / l_b^3      (type 2, parallel: J, M, dynamics blow up),
      1 / (||J||_F ||J^-1||_F)        (inverse Frobenius condition number of J, <= 1/3)].
     The last is formed as |det S| / (||adj(S) diag(D)||_F sqrt(sum_i |s_i|^2 / D_i^2)),
     so it stays finite (0) at either singularity.
     """
     p = PARAMS
-    serial = [sp.Abs(ct.d[i]) / (p.l_a * p.l_b) for i in range(3)]
+    serial = [sp.Abs(ct.d[i]) / ct.desc.serial_scale for i in range(3)]
     serial_min = prog.define("mu_serial", sp.Min(*serial))
     det = sp.Abs(ct.inv_s.det)
     parallel = prog.define("mu_parallel", det / p.l_b ** 3)

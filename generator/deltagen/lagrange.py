@@ -33,6 +33,7 @@ from typing import Callable, Mapping
 import sympy as sp
 
 from . import constrained, dynamics, kinematics
+from .family import ROTARY, RobotDescription
 from .program import Check, Program
 from .symbols import PARAMS, QD, QDD, TAU, XD, Q, X
 
@@ -60,13 +61,15 @@ class EnergyModel:
 
     ``placeholders`` are the symbols the energies are linear in (the base
     parameters of identification); ``parameters(prog)`` defines their values in
-    terms of the twelve robot parameters in a program and returns the map.
+    terms of the robot parameters in a program and returns the map.
+    ``description`` is the robot the bodies belong to (its closure and parameters).
     """
 
     name: str
     bodies: tuple[Body, ...]
     placeholders: tuple[sp.Symbol, ...]
     parameters: ParameterMap
+    description: RobotDescription = ROTARY
 
 
 def point_velocity(point: sp.Matrix) -> sp.Matrix:
@@ -98,8 +101,8 @@ def check_body(body: Body) -> None:
 
 def check_symbols(model: EnergyModel) -> None:
     """Raise ValueError naming the body and symbol if an energy uses a symbol other
-    than q, q-dot, X, X-dot, the twelve parameters and the model's placeholders."""
-    known = set(Y) | set(YD) | set(PARAMS.vec) | set(model.placeholders)
+    than q, q-dot, X, X-dot, the family's parameters and the model's placeholders."""
+    known = set(Y) | set(YD) | set(model.description.params.vec) | set(model.placeholders)
     for body in model.bodies:
         for label, e in (("kinetic", body.kinetic), ("potential", body.potential)):
             unknown = sorted(map(str, e.free_symbols - known))
@@ -261,16 +264,18 @@ def closure_multipliers(prog: Program, et: EnergyTerms, ct: kinematics.ClosureTe
 Built = tuple[sp.Matrix, list[Check]]
 
 
-def closure_at_x(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
+def closure_at_x(prog: Program, desc: RobotDescription = ROTARY
+                 ) -> tuple[kinematics.ClosureTerms, list[Check]]:
     """Closure terms at the (q, x) inputs, with the residual and type-2 checks."""
-    ct = kinematics.closure_terms(prog, Q, X)
+    ct = kinematics.closure_terms(prog, Q, X, desc)
     return ct, kinematics.closure_checks(prog, ct, serial=False, parallel=True, accuracy=2)
 
 
-def closure_at_fk(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
+def closure_at_fk(prog: Program, desc: RobotDescription = ROTARY
+                  ) -> tuple[kinematics.ClosureTerms, list[Check]]:
     """x = fk(q), then the closure terms there and the type-2 check."""
-    x, checks = kinematics.forward_kinematics(prog, Q)
-    ct = kinematics.closure_terms(prog, Q, x)
+    x, checks = kinematics.forward_kinematics(prog, Q, desc)
+    ct = kinematics.closure_terms(prog, Q, x, desc)
     checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
                                         accuracy=2)
     return ct, checks
@@ -278,7 +283,7 @@ def closure_at_fk(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
 
 def build_mass_matrix(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of M(q, x); M is checked positive definite."""
-    ct, checks = closure_at_x(prog)
+    ct, checks = closure_at_x(prog, model.description)
     et = energy_terms(prog, model, ct.x)
     m = mass_matrix(prog, et, kinematics.jacobian(prog, ct))
     return m, checks + [constrained.mass_matrix_check(prog, m)]
@@ -286,26 +291,26 @@ def build_mass_matrix(model: EnergyModel, prog: Program) -> Built:
 
 def build_coriolis(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of c(q, x, q-dot)."""
-    ct, checks = closure_at_x(prog)
+    ct, checks = closure_at_x(prog, model.description)
     return coriolis(prog, energy_terms(prog, model, ct.x), ct), checks
 
 
 def build_coriolis_matrix(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of C(q, x, q-dot)."""
-    ct, checks = closure_at_x(prog)
+    ct, checks = closure_at_x(prog, model.description)
     et = energy_terms(prog, model, ct.x)
     return coriolis_matrix(prog, et, ct, kinematics.jacobian(prog, ct)), checks
 
 
 def build_gravity(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of g(q, x)."""
-    ct, checks = closure_at_x(prog)
+    ct, checks = closure_at_x(prog, model.description)
     return gravity(prog, energy_terms(prog, model, ct.x), ct), checks
 
 
 def build_inverse_dynamics(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of tau(q, q-dot, q-ddot), x = fk(q)."""
-    ct, checks = closure_at_fk(prog)
+    ct, checks = closure_at_fk(prog, model.description)
     return inverse_dynamics(prog, energy_terms(prog, model, ct.x), ct, QDD), checks
 
 
@@ -313,7 +318,7 @@ def build_forward_dynamics(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of q-ddot(q, q-dot, tau), x = fk(q): the constrained equations
     A y-ddot = (tau, 0) - B y-dot - dV/dy + C^T lambda, C y-ddot = -v, solved by the
     range-space method (constrained.py), which equals M^-1 (tau - c - g)."""
-    ct, checks = closure_at_fk(prog)
+    ct, checks = closure_at_fk(prog, model.description)
     et = energy_terms(prog, model, ct.x)
     xd = kinematics.plate_velocity(prog, ct, QD)
     yd = sp.Matrix.vstack(QD, xd)
@@ -328,7 +333,7 @@ def build_control_terms(model: EnergyModel, prog: Program
                         ) -> tuple[tuple[sp.Matrix, ...], list[Check]]:
     """Kernel body of (x, J, M, c, g)(q, q-dot), x = fk(q): the separate kernels' terms
     from one program; checks: fk's, type 2 at tol_parallel_fk, M definite."""
-    ct, checks = closure_at_fk(prog)
+    ct, checks = closure_at_fk(prog, model.description)
     et = energy_terms(prog, model, ct.x)
     jac = kinematics.jacobian(prog, ct)
     m = mass_matrix(prog, et, jac)
