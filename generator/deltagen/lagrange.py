@@ -33,6 +33,7 @@ from typing import Callable, Mapping
 import sympy as sp
 
 from . import constrained, dynamics, kinematics
+from .family import ROTARY, RobotDescription
 from .program import Check, Program
 from .symbols import PARAMS, QD, QDD, TAU, XD, Q, X
 
@@ -60,20 +61,20 @@ class EnergyModel:
 
     ``placeholders`` are the symbols the energies are linear in (the base
     parameters of identification); ``parameters(prog)`` defines their values in
-    terms of the twelve robot parameters in a program and returns the map.
-    ``extra_parameters`` are further robot parameters of a family member that its
-    energies use as they are; ``added_terms(prog, x)``, if given, returns the
-    ``EnergyTerms`` of further bodies whose energies are differentiated by their
-    own chain rule (the four-axis Delta's shaft, shaft.py: expanding its square
-    roots the way ``metric`` expands the bodies' energies would cost a million
-    operations) and is added to the bodies' terms.
+    terms of the robot parameters in a program and returns the map.
+    ``description`` is the robot the bodies belong to (its closure and parameters).
+    ``added_terms(prog, x)``, if given, returns the ``EnergyTerms`` of further
+    bodies whose energies are differentiated by their own chain rule (the
+    four-axis Delta's shaft, shaft.py: expanding its square roots the way
+    ``metric`` expands the bodies' energies would cost a million operations)
+    and is added to the bodies' terms.
     """
 
     name: str
     bodies: tuple[Body, ...]
     placeholders: tuple[sp.Symbol, ...]
     parameters: ParameterMap
-    extra_parameters: tuple[sp.Symbol, ...] = ()
+    description: RobotDescription = ROTARY
     added_terms: Callable[[Program, sp.Matrix], "EnergyTerms"] | None = None
 
 
@@ -106,9 +107,8 @@ def check_body(body: Body) -> None:
 
 def check_symbols(model: EnergyModel) -> None:
     """Raise ValueError naming the body and symbol if an energy uses a symbol other
-    than q, q-dot, X, X-dot, the twelve parameters and the model's placeholders."""
-    known = (set(Y) | set(YD) | set(PARAMS.vec) | set(model.placeholders)
-             | set(model.extra_parameters))
+    than q, q-dot, X, X-dot, the family's parameters and the model's placeholders."""
+    known = set(Y) | set(YD) | set(model.description.params.vec) | set(model.placeholders)
     for body in model.bodies:
         for label, e in (("kinetic", body.kinetic), ("potential", body.potential)):
             unknown = sorted(map(str, e.free_symbols - known))
@@ -279,16 +279,18 @@ def closure_multipliers(prog: Program, et: EnergyTerms, ct: kinematics.ClosureTe
 Built = tuple[sp.Matrix, list[Check]]
 
 
-def closure_at_x(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
+def closure_at_x(prog: Program, desc: RobotDescription = ROTARY
+                 ) -> tuple[kinematics.ClosureTerms, list[Check]]:
     """Closure terms at the (q, x) inputs, with the residual and type-2 checks."""
-    ct = kinematics.closure_terms(prog, Q, X)
+    ct = kinematics.closure_terms(prog, Q, X, desc)
     return ct, kinematics.closure_checks(prog, ct, serial=False, parallel=True, accuracy=2)
 
 
-def closure_at_fk(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
+def closure_at_fk(prog: Program, desc: RobotDescription = ROTARY
+                  ) -> tuple[kinematics.ClosureTerms, list[Check]]:
     """x = fk(q), then the closure terms there and the type-2 check."""
-    x, checks = kinematics.forward_kinematics(prog, Q)
-    ct = kinematics.closure_terms(prog, Q, x)
+    x, checks = kinematics.forward_kinematics(prog, Q, desc)
+    ct = kinematics.closure_terms(prog, Q, x, desc)
     checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
                                         accuracy=2)
     return ct, checks
@@ -296,7 +298,7 @@ def closure_at_fk(prog: Program) -> tuple[kinematics.ClosureTerms, list[Check]]:
 
 def build_mass_matrix(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of M(q, x); M is checked positive definite."""
-    ct, checks = closure_at_x(prog)
+    ct, checks = closure_at_x(prog, model.description)
     et = energy_terms(prog, model, ct.x)
     m = mass_matrix(prog, et, kinematics.jacobian(prog, ct))
     return m, checks + [constrained.mass_matrix_check(prog, m)]
@@ -304,26 +306,26 @@ def build_mass_matrix(model: EnergyModel, prog: Program) -> Built:
 
 def build_coriolis(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of c(q, x, q-dot)."""
-    ct, checks = closure_at_x(prog)
+    ct, checks = closure_at_x(prog, model.description)
     return coriolis(prog, energy_terms(prog, model, ct.x), ct), checks
 
 
 def build_coriolis_matrix(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of C(q, x, q-dot)."""
-    ct, checks = closure_at_x(prog)
+    ct, checks = closure_at_x(prog, model.description)
     et = energy_terms(prog, model, ct.x)
     return coriolis_matrix(prog, et, ct, kinematics.jacobian(prog, ct)), checks
 
 
 def build_gravity(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of g(q, x)."""
-    ct, checks = closure_at_x(prog)
+    ct, checks = closure_at_x(prog, model.description)
     return gravity(prog, energy_terms(prog, model, ct.x), ct), checks
 
 
 def build_inverse_dynamics(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of tau(q, q-dot, q-ddot), x = fk(q)."""
-    ct, checks = closure_at_fk(prog)
+    ct, checks = closure_at_fk(prog, model.description)
     return inverse_dynamics(prog, energy_terms(prog, model, ct.x), ct, QDD), checks
 
 
@@ -331,7 +333,7 @@ def build_forward_dynamics(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of q-ddot(q, q-dot, tau), x = fk(q): the constrained equations
     A y-ddot = (tau, 0) - B y-dot - dV/dy + C^T lambda, C y-ddot = -v, solved by the
     range-space method (constrained.py), which equals M^-1 (tau - c - g)."""
-    ct, checks = closure_at_fk(prog)
+    ct, checks = closure_at_fk(prog, model.description)
     qdd, more = constrained_accelerations(model, prog, ct)
     return qdd, checks + more
 
@@ -353,7 +355,7 @@ def build_control_terms(model: EnergyModel, prog: Program
                         ) -> tuple[tuple[sp.Matrix, ...], list[Check]]:
     """Kernel body of (x, J, M, c, g)(q, q-dot), x = fk(q): the separate kernels' terms
     from one program; checks: fk's, type 2 at tol_parallel_fk, M definite."""
-    ct, checks = closure_at_fk(prog)
+    ct, checks = closure_at_fk(prog, model.description)
     et = energy_terms(prog, model, ct.x)
     jac = kinematics.jacobian(prog, ct)
     m = mass_matrix(prog, et, jac)

@@ -186,7 +186,7 @@ def with_shaft(base: lagrange.EnergyModel) -> lagrange.EnergyModel:
     """``base`` (the rotary model's bodies) plus the two tubes of the shaft."""
     return lagrange.EnergyModel(
         f"{base.name} with the fourth-axis shaft", base.bodies, base.placeholders,
-        base.parameters, extra_parameters=tuple(SHAFT.vec), added_terms=shaft_energy_terms)
+        base.parameters, description=base.description, added_terms=shaft_energy_terms)
 
 
 def fourth_axis_kinetic() -> sp.Expr:
