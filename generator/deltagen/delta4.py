@@ -24,15 +24,13 @@ from __future__ import annotations
 import sympy as sp
 
 from . import constrained, forces, kernels, kinematics, lagrange, shaft
-from .kernels import KernelDef, KernelSpec, ModelSpec, Port
+from .kernels import KernelDef, ModelSpec, Port
 from .program import BAD_INPUT, TOL, Check, Program
 from .shaft import PSI, Q4, QD4, QDD4, TAU4
 from .symbols import PARAMS, QD, QDD, TAU, Q, X
 
 ENERGY = shaft.with_shaft(lagrange.lumped_energy_model())
 
-#: The nineteen parameters, the rotary twelve first.
-P4_PORT = Port("p", (19,), "SI", "robot parameters (delta4_params)")
 PORTS4 = {
     "q": Port("q", (4,), "rad", "joint angles, q_4 the tool axis"),
     "x": Port("x", (4,), "m, rad", "plate state (X, psi) that goes with q (from fk)"),
@@ -75,7 +73,7 @@ def _ik(prog: Program):
 
 
 def _fk(prog: Program):
-    x, checks = kinematics.forward_kinematics(prog, Q)
+    x, checks = kinematics.forward_kinematics(prog, Q, shaft.FOUR_AXIS_DESCRIPTION)
     return diag4(x, Q4), checks + shaft.shaft_checks(prog, x, direction=False)
 
 
@@ -107,7 +105,7 @@ def _energy_at_x(lagrange_builder, last_of):
 def _at_fk(prog: Program):
     """x = fk(q) with the rotary checks, the closure terms there, the shaft's checks at x,
     the energy terms and i_4: the start of every kernel that computes x itself."""
-    ct, checks = lagrange.closure_at_fk(prog)
+    ct, checks = lagrange.closure_at_fk(prog, shaft.FOUR_AXIS_DESCRIPTION)
     checks += shaft.shaft_checks(prog, ct.x, direction=True)
     return ct, checks, lagrange.energy_terms(prog, ENERGY, ct.x), shaft.fourth_axis_inertia(prog)
 
@@ -120,7 +118,7 @@ def _inverse_dynamics(prog: Program):
 
 def _forward_dynamics(prog: Program):
     """q-ddot_4 = (constrained solve of the first three, tau_4 / i_4)."""
-    ct, checks = lagrange.closure_at_fk(prog)
+    ct, checks = lagrange.closure_at_fk(prog, shaft.FOUR_AXIS_DESCRIPTION)
     checks += shaft.shaft_checks(prog, ct.x, direction=True)
     qdd, more = lagrange.constrained_accelerations(ENERGY, prog, ct)
     i4 = shaft.fourth_axis_inertia(prog)
@@ -199,27 +197,11 @@ KERNELS4: tuple[KernelDef, ...] = (
 )
 
 
-def build_kernel4(kdef: KernelDef) -> KernelSpec:
-    """Derive one four-axis kernel: its builder on a fresh program, the 19 parameters and
-    4-vector ports as inputs."""
-    prog = Program()
-    out, checks = kdef.build(prog)
-    mats = out if isinstance(out, tuple) else (out,)
-    if [m.shape[0] * m.shape[1] for m in mats] != [o.size for o in kdef.outputs]:
-        raise ValueError(f"{kdef.name}: builder outputs {[m.shape for m in mats]} do not match "
-                         f"ports {[o.shape for o in kdef.outputs]}")
-    flat = tuple(m[i, j] for m in mats for i in range(m.shape[0]) for j in range(m.shape[1]))
-    return KernelSpec(
-        name=kdef.name, doc=kdef.doc, equation=kdef.equation,
-        inputs=(P4_PORT,) + tuple(PORTS4[n] for n in kdef.inputs),
-        outputs=kdef.outputs,
-        input_symbols=(shaft.PARAMS4,) + tuple(SYMBOLS4[n] for n in kdef.inputs),
-        steps=tuple(prog.steps), output_exprs=flat, checks=tuple(checks))
-
-
 def delta4_model() -> ModelSpec:
     """The four-axis Delta (prefix ``delta4``, module ``delta4_model``)."""
     return ModelSpec(prefix="delta4", module="delta4_model",
                      title="Four-axis Delta: Codourey's lumped model with the tool axis and its "
                            "telescopic shaft",
-                     kernels=tuple(build_kernel4(k) for k in KERNELS4))
+                     kernels=tuple(kernels.build_kernel(k, shaft.FOUR_AXIS_DESCRIPTION, PORTS4, SYMBOLS4)
+                                   for k in KERNELS4),
+                     parameters=shaft.FOUR_AXIS_DESCRIPTION.parameters)

@@ -310,12 +310,16 @@ def parameter_port(desc: RobotDescription) -> Port:
 
 
 def build_kernel(kdef: KernelDef, desc: RobotDescription = ROTARY,
-                 ports: dict[str, Port] | None = None) -> KernelSpec:
+                 ports: dict[str, Port] | None = None,
+                 symbols: dict[str, tuple[sp.Symbol, ...]] | None = None) -> KernelSpec:
     """Derive one kernel: run its builder on a fresh program and freeze the result.
 
     ``desc`` gives the parameter symbols of ``p``; ``ports`` the state ports by
-    name (default ``PORTS``, the rotary Delta's units)."""
+    name (default ``PORTS``, the rotary Delta's units); ``symbols`` the state
+    symbols by port name (default ``SYMBOLS``, 3-vectors; the four-axis Delta's
+    are 4-vectors)."""
     ports = PORTS if ports is None else ports
+    symbols = SYMBOLS if symbols is None else symbols
     prog = Program()
     out, checks = kdef.build(prog)
     mats = out if isinstance(out, tuple) else (out,)
@@ -327,7 +331,7 @@ def build_kernel(kdef: KernelDef, desc: RobotDescription = ROTARY,
         name=kdef.name, doc=kdef.doc, equation=kdef.equation,
         inputs=(parameter_port(desc),) + tuple(ports[n] for n in kdef.inputs),
         outputs=kdef.outputs,
-        input_symbols=(tuple(desc.params.vec),) + tuple(tuple(SYMBOLS[n]) for n in kdef.inputs),
+        input_symbols=(tuple(desc.params.vec),) + tuple(tuple(symbols[n]) for n in kdef.inputs),
         steps=tuple(prog.steps), output_exprs=flat, checks=tuple(checks))
 
 

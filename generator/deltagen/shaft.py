@@ -34,42 +34,24 @@ positive definite.  The direction u is undefined at L = 0.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
-from dataclasses import dataclass
 
 import sympy as sp
 
 from . import lagrange
+from .family import ROTARY
+from .four_axis_params import FOUR_AXIS, FOUR_AXIS_PARAM_NAMES
 from .program import SINGULAR, TOL, UNREACHABLE, Check, Program
-from .symbols import PARAMS, XD, X
+from .symbols import PARAMS, XD, Params, X
 
-#: The seven parameters of the fourth axis, after the twelve of the rotary Delta.
-SHAFT_PARAM_NAMES: tuple[str, ...] = (
-    "i_motor4", "i_tool", "m_shaft_upper", "l_shaft_upper", "m_shaft_lower",
-    "l_shaft_lower", "h_shaft",
-)
-SHAFT_PARAM_UNITS: dict[str, str] = {
-    "i_motor4": "kg m^2", "i_tool": "kg m^2", "m_shaft_upper": "kg", "l_shaft_upper": "m",
-    "m_shaft_lower": "kg", "l_shaft_lower": "m", "h_shaft": "m",
-}
-
-
-@dataclass(frozen=True)
-class ShaftParams:
-    """Symbols of the seven fourth-axis parameters (``vec``, in SHAFT_PARAM_NAMES order)."""
-
-    vec: sp.Matrix
-
-    def __getattr__(self, name: str) -> sp.Symbol:
-        try:
-            return self.vec[SHAFT_PARAM_NAMES.index(name)]
-        except ValueError:
-            raise AttributeError(name) from None
-
-
-SHAFT = ShaftParams(sp.Matrix([sp.Symbol(n, real=True) for n in SHAFT_PARAM_NAMES]))
-#: All nineteen parameter symbols of the four-axis Delta, in order.
-PARAMS4: tuple[sp.Symbol, ...] = tuple(PARAMS.vec) + tuple(SHAFT.vec)
+#: All nineteen parameter symbols of the four-axis Delta, in order (the rotary twelve
+#: are the same symbols as ``symbols.PARAMS``); ``SHAFT.h_shaft`` etc. name the seven.
+PARAMS4 = Params.of(FOUR_AXIS_PARAM_NAMES)
+SHAFT = PARAMS4
+#: The four-axis Delta as the derivation takes it: the rotary chains, nineteen parameters.
+FOUR_AXIS_DESCRIPTION = dataclasses.replace(ROTARY, name="four_axis", parameters=FOUR_AXIS,
+                                            params=PARAMS4)
 
 # The fourth coordinate: q_4 (rad), its rates, its torque (N m) and psi = x_4 (rad).
 Q4 = sp.Symbol("q3", real=True)
@@ -186,7 +168,7 @@ def with_shaft(base: lagrange.EnergyModel) -> lagrange.EnergyModel:
     """``base`` (the rotary model's bodies) plus the two tubes of the shaft."""
     return lagrange.EnergyModel(
         f"{base.name} with the fourth-axis shaft", base.bodies, base.placeholders,
-        base.parameters, description=base.description, added_terms=shaft_energy_terms)
+        base.parameters, description=FOUR_AXIS_DESCRIPTION, added_terms=shaft_energy_terms)
 
 
 def fourth_axis_kinetic() -> sp.Expr:
