@@ -29,7 +29,7 @@ DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emit
                "each command.")
 DEFAULT_PRESET = "autonox_rl5"
 #: The models of ``generate.MODELS``, named here so that --help needs no SymPy.
-GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod")
+GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod", "linear")
 SELF_CHECK_LIMIT = 1e-6
 
 

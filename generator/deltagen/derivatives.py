@@ -128,24 +128,27 @@ DQDD_PORT = Port("dqdd", (3, 3, 3), "SI",
                  "[0] d q-ddot/dq (1/s^2), [1] d q-ddot/dq-dot (1/s), [2] d q-ddot/dtau = M^-1")
 
 
-def with_derivatives(model: ModelSpec) -> ModelSpec:
-    """The model with ``inverse_dynamics_derivatives`` and ``forward_dynamics_derivatives``."""
+def with_derivatives(model: ModelSpec, ports: tuple[Port, Port] = (DTAU_PORT, DQDD_PORT)
+                     ) -> ModelSpec:
+    """The model with ``inverse_dynamics_derivatives`` and ``forward_dynamics_derivatives``
+    (``ports``: their output ports, whose docs carry the units of the model's joints)."""
     by_name = {k.name: k for k in model.kernels}
     extra = (
         derivative_kernel(by_name["inverse_dynamics"], "inverse_dynamics_derivatives",
                           "Partial derivatives of tau with respect to q, q-dot and q-ddot; "
-                          "x = fk(q) inside.", DTAU_PORT),
+                          "x = fk(q) inside.", ports[0]),
         derivative_kernel(by_name["forward_dynamics"], "forward_dynamics_derivatives",
                           "Partial derivatives of q-ddot with respect to q, q-dot and tau; "
-                          "x = fk(q) inside.", DQDD_PORT),
+                          "x = fk(q) inside.", ports[1]),
     )
     return replace(model, kernels=model.kernels + extra)
 
 
-def extended(builder: Callable[[], ModelSpec]) -> Callable[[], ModelSpec]:
+def extended(builder: Callable[[], ModelSpec],
+             ports: tuple[Port, Port] = (DTAU_PORT, DQDD_PORT)) -> Callable[[], ModelSpec]:
     """A model builder whose model carries the derivative kernels too."""
     def build() -> ModelSpec:
-        return with_derivatives(builder())
+        return with_derivatives(builder(), ports)
     build.__name__ = builder.__name__
     build.__doc__ = builder.__doc__
     return build

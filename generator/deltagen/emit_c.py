@@ -16,9 +16,9 @@ from pathlib import Path
 
 import casadi as ca
 
+from . import paramset
 from .kernels import KernelSpec, ModelSpec
 from .lowering import LoweredKernel
-from .params import CLOSING_RULE, INERTIA_RULE, PARAM_NAMES, param_rules
 from .program import STATUS_NAMES, Tolerances
 from .templating import render
 
@@ -32,16 +32,18 @@ _HELPERS = {"casadi_sq", "casadi_sign", "casadi_fabs", "casadi_fmin", "casadi_fm
 
 @dataclass(frozen=True)
 class CVariant:
-    """One C flavour of a model: symbol prefix, file stem, floating type, tolerances."""
+    """One C flavour of a model: symbol prefix, file stem, floating type, tolerances and
+    the family's parameter set (its C struct)."""
 
     prefix: str
     module: str
     real: str = "double"
     tolerances: Tolerances = Tolerances()
+    parameters: paramset.ParameterSet = paramset.ROTARY
 
     @property
     def params_type(self) -> str:
-        return "delta_params" if self.real == "double" else "deltaf_params"
+        return self.parameters.struct(self.real)
 
     @property
     def math_suffix(self) -> str:
@@ -163,12 +165,13 @@ def c_kernels(variant: CVariant, lowered: tuple[LoweredKernel, ...]) -> tuple[CK
     return tuple(out)
 
 
-def _bounded_both_ways(rules: tuple[tuple[str, str, float], ...]) -> bool:
+def _bounded_both_ways(rules: tuple[tuple[str, str, float], ...], names: tuple[str, ...]
+                       ) -> bool:
     """Whether every parameter has a finite lower and a finite upper bound, so that
     the rules alone refuse NaN and Inf (no separate finiteness check needed)."""
     lower = {n for n, op, b in rules if op in (">", ">=", "0|>=") and b > float("-inf")}
     upper = {n for n, op, b in rules if op in ("<", "<=") and b < float("inf")}
-    return set(PARAM_NAMES) <= (lower & upper)
+    return set(names) <= (lower & upper)
 
 
 def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
@@ -177,13 +180,14 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
     return the files and the kernels as emitted (for the fuzz target)."""
     kernels = c_kernels(variant, lowered)
     helpers = sorted({h for k in kernels for h in _HELPERS if h + "(" in k.body})
-    rules = param_rules(variant.real)
+    pset = model.parameters
+    rules = pset.rules(variant.real)
     ctx = dict(model=model, v=variant, real=variant.real, f=variant.math_suffix,
-               kernels=kernels, helpers=helpers, param_names=PARAM_NAMES,
+               kernels=kernels, helpers=helpers, param_names=pset.names,
+               param_fields=list(zip(pset.names, pset.comments)), family=pset.family,
                param_rules=[(n, op, variant.literal(b)) for n, op, b in rules],
-               params_bounded=_bounded_both_ways(rules),
-               closing_rule=CLOSING_RULE,
-               inertia_rule=INERTIA_RULE)
+               params_bounded=_bounded_both_ways(rules, pset.names),
+               relations=pset.relations)
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),
         f"{variant.module}.h": render("c_header.h.j2", ctx),

@@ -15,7 +15,6 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from .kernels import KernelSpec, ModelSpec
-from .params import CLOSING_RULE, INERTIA_RULE, PARAM_NAMES, PARAM_RULES
 from .program import STATUS_NAMES, Tolerances, active_checks
 from .templating import render
 
@@ -130,11 +129,16 @@ def py_kernel(spec: KernelSpec, tolerances: Tolerances = Tolerances()) -> PyKern
     return PyKernel(spec, unpack, lines, outputs, checks)
 
 
+_COUNT_WORDS = {9: "nine", 12: "twelve", 19: "nineteen"}
+
+
 def emit_numpy(model: ModelSpec, out_dir: Path) -> list[Path]:
     """Write ``{module}.py``."""
+    pset = model.parameters
     ctx = dict(model=model, kernels=tuple(py_kernel(k) for k in model.kernels),
-               param_names=PARAM_NAMES, param_rules=PARAM_RULES, closing_rule=CLOSING_RULE,
-               inertia_rule=INERTIA_RULE)
+               param_names=pset.names, param_rules=pset.rules("double"),
+               relations=pset.relations, param_count=_COUNT_WORDS.get(pset.size, str(pset.size)),
+               params_class="RobotParams" if pset.family == "rotary" else "LinearRobotParams")
     path = out_dir / f"{model.module}.py"
     path.write_text(render("numpy_module.py.j2", ctx), encoding="utf-8")
     return [path]

@@ -17,12 +17,14 @@ from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
-from . import derivatives, emit_c, emit_numpy, kernels, lowering, opcount, rod
+from . import derivatives, emit_c, emit_numpy, kernels, linear_kernels, lowering, opcount, rod
 from .templating import TEMPLATE_DIR
 
 MODELS: dict[str, Callable[[], kernels.ModelSpec]] = {
     "lumped": derivatives.extended(kernels.lumped_model),
-    "rod": derivatives.extended(rod.rod_model)}
+    "rod": derivatives.extended(rod.rod_model),
+    "linear": derivatives.extended(linear_kernels.linear_model,
+                                   (linear_kernels.DTAU_PORT, linear_kernels.DQDD_PORT))}
 # Models that also get a single-precision C flavour, and its prefix.
 SINGLE_PRECISION: dict[str, str] = {"lumped": "deltaf"}
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -33,7 +35,7 @@ class GenerationConfig:
     """What to generate and where."""
 
     out_dir: Path
-    models: tuple[str, ...] = ("lumped", "rod")
+    models: tuple[str, ...] = ("lumped", "rod", "linear")
 
 
 @dataclass
@@ -51,7 +53,7 @@ SHAPING_MODULES: tuple[str, ...] = (
     "params", "symbols", "geometry", "constraints", "program", "kinematics", "dynamics",
     "kernels", "lowering", "emit_c", "emit_numpy", "templating", "generate",
     "lagrange", "rod", "forces", "identification", "derivatives", "constrained", "status",
-    "family", "paramset", "linear_params", "linear_chain",
+    "family", "paramset", "linear_params", "linear_chain", "linear_kernels",
 )
 
 
@@ -104,11 +106,12 @@ def _emit_c_variant(model: kernels.ModelSpec, variant: emit_c.CVariant, tmp: Pat
 
 def _emit_model(name: str, model: kernels.ModelSpec, tmp: Path, report: GenerationReport,
                 progress) -> None:
-    _emit_c_variant(model, emit_c.CVariant(model.prefix, model.module), tmp, report, progress)
+    _emit_c_variant(model, emit_c.CVariant(model.prefix, model.module,
+                                           parameters=model.parameters), tmp, report, progress)
     if name in SINGLE_PRECISION:
         prefix = SINGLE_PRECISION[name]
         variant = emit_c.CVariant(prefix, prefix + model.module.removeprefix(model.prefix),
-                                  "float", emit_c.FLOAT_TOLERANCES)
+                                  "float", emit_c.FLOAT_TOLERANCES, model.parameters)
         _emit_c_variant(model, variant, tmp, report, progress)
     report.files += _timed(report, f"emit NumPy {model.prefix}", emit_numpy.emit_numpy, model,
                            tmp / "python", progress=progress)
@@ -137,7 +140,9 @@ def generate(config: GenerationConfig, progress=None,
             if fail_after == f"emit {name}":
                 raise RuntimeError(f"generation stopped on purpose after 'emit {name}'")
         (tmp / "fuzz").mkdir()
-        report.files += emit_c.emit_fuzz(report.c_variants, tmp / "fuzz")
+        # the fuzz target and its truth are written for the rotary family's parameters
+        report.files += emit_c.emit_fuzz([(v, ks) for v, ks in report.c_variants
+                                          if v.parameters.family == "rotary"], tmp / "fuzz")
         report.files += emit_c.emit_build_files(report.c_variants, tmp / "c")
         (tmp / "manifest.json").write_text(json.dumps(manifest(), indent=2, sort_keys=True)
                                            + "\n", encoding="utf-8")
