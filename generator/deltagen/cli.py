@@ -29,7 +29,7 @@ DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emit
                "each command.")
 DEFAULT_PRESET = "autonox_rl5"
 #: The models of ``generate.MODELS``, named here so that --help needs no SymPy.
-GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod", "linear")
+GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod", "linear", "delta4")
 SELF_CHECK_LIMIT = 1e-6
 
 
@@ -179,9 +179,9 @@ def _add_core_commands(sub) -> None:
         if name == "generate":
             sp_.add_argument("--out", help="output folder (default in a source checkout: "
                              "the repository's generated/; required for an installed deltagen)")
-            sp_.add_argument("--models", default="lumped,rod",
+            sp_.add_argument("--models", default=",".join(GENERATE_MODELS),
                              help=f"comma-separated models of {', '.join(GENERATE_MODELS)} "
-                             "(default lumped,rod)")
+                             "(default: all of them)")
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.

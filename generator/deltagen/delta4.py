@@ -48,6 +48,13 @@ C4_OUT = Port("c", (4,), "N m", "C(q, q-dot) q-dot")
 G4_OUT = Port("g", (4,), "N m", "holding torque dV/dq")
 
 
+#: The derivative kernels' ports: [k][i][j] = d out_i / d in_k,j, k over the three state inputs.
+DTAU4_PORT = Port("dtau", (3, 4, 4), "SI",
+                  "[0] d tau/dq (N m/rad), [1] d tau/dq-dot (N m s/rad), [2] d tau/dq-ddot = M")
+DQDD4_PORT = Port("dqdd", (3, 4, 4), "SI",
+                  "[0] d q-ddot/dq (1/s^2), [1] d q-ddot/dq-dot (1/s), [2] d q-ddot/dtau = M^-1")
+
+
 def diag4(block: sp.Matrix, last: sp.Expr) -> sp.Matrix:
     """diag(block, last) (4, 4) of a (3, 3) block, or (block, last) (4,) of a (3,) one."""
     if block.shape[1] == 1:

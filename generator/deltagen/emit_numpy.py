@@ -132,13 +132,26 @@ def py_kernel(spec: KernelSpec, tolerances: Tolerances = Tolerances()) -> PyKern
 _COUNT_WORDS = {9: "nine", 12: "twelve", 19: "nineteen"}
 
 
+_PARAMS_CLASS = {"rotary": "RobotParams", "linear": "LinearRobotParams",
+                 "four_axis": "FourAxisRobotParams"}
+
+
+def _state_size(model: ModelSpec) -> int:
+    """The length of every state argument of the model (3, or 4 for the four-axis Delta)."""
+    sizes = {port.size for k in model.kernels for port in k.inputs[1:]}
+    if len(sizes) != 1:
+        raise ValueError(f"{model.prefix}: state arguments of sizes {sorted(sizes)}; the NumPy "
+                         "module takes one size")
+    return sizes.pop()
+
+
 def emit_numpy(model: ModelSpec, out_dir: Path) -> list[Path]:
     """Write ``{module}.py``."""
     pset = model.parameters
     ctx = dict(model=model, kernels=tuple(py_kernel(k) for k in model.kernels),
                param_names=pset.names, param_rules=pset.rules("double"),
                relations=pset.relations, param_count=_COUNT_WORDS.get(pset.size, str(pset.size)),
-               params_class="RobotParams" if pset.family == "rotary" else "LinearRobotParams")
+               params_class=_PARAMS_CLASS[pset.family], state_size=_state_size(model))
     path = out_dir / f"{model.module}.py"
     path.write_text(render("numpy_module.py.j2", ctx), encoding="utf-8")
     return [path]

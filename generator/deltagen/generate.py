@@ -17,14 +17,16 @@ from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
-from . import derivatives, emit_c, emit_numpy, kernels, linear_kernels, lowering, opcount, rod
+from . import (delta4, derivatives, emit_c, emit_numpy, kernels, linear_kernels, lowering,
+               opcount, rod)
 from .templating import TEMPLATE_DIR
 
 MODELS: dict[str, Callable[[], kernels.ModelSpec]] = {
     "lumped": derivatives.extended(kernels.lumped_model),
     "rod": derivatives.extended(rod.rod_model),
     "linear": derivatives.extended(linear_kernels.linear_model,
-                                   (linear_kernels.DTAU_PORT, linear_kernels.DQDD_PORT))}
+                                   (linear_kernels.DTAU_PORT, linear_kernels.DQDD_PORT)),
+    "delta4": derivatives.extended(delta4.delta4_model, (delta4.DTAU4_PORT, delta4.DQDD4_PORT))}
 # Models that also get a single-precision C flavour, and its prefix.
 SINGLE_PRECISION: dict[str, str] = {"lumped": "deltaf"}
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -35,7 +37,7 @@ class GenerationConfig:
     """What to generate and where."""
 
     out_dir: Path
-    models: tuple[str, ...] = ("lumped", "rod", "linear")
+    models: tuple[str, ...] = ("lumped", "rod", "linear", "delta4")
 
 
 @dataclass
@@ -54,6 +56,7 @@ SHAPING_MODULES: tuple[str, ...] = (
     "kernels", "lowering", "emit_c", "emit_numpy", "templating", "generate",
     "lagrange", "rod", "forces", "identification", "derivatives", "constrained", "status",
     "family", "paramset", "linear_params", "linear_chain", "linear_kernels",
+    "shaft", "delta4", "four_axis_params",
 )
 
 
