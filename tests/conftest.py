@@ -484,3 +484,58 @@ def sample_states4(p4, n, seed):
     for a in out:
         a.setflags(write=False)
     return out
+
+
+DELTA4_NUMPY_MODEL = ROOT / "generated" / "python" / "delta4_model.py"
+#: The kernels of delta4_model.h: name -> (number of 4-vector state arguments,
+#: shapes of the outputs for one state).
+DELTA4_KERNELS = {
+    "ik": (1, ((4,),)), "fk": (1, ((4,),)), "jacobian": (2, ((4, 4),)),
+    "jacobian_inverse": (2, ((4, 4),)), "singularity_measures": (2, ((4,),)),
+    "jdot_qdot": (3, ((4,),)), "mass_matrix": (2, ((4, 4),)), "coriolis": (3, ((4,),)),
+    "coriolis_matrix": (3, ((4, 4),)), "gravity": (2, ((4,),)),
+    "inverse_dynamics": (3, ((4,),)), "forward_dynamics": (3, ((4,),)),
+    "forearm_force": (3, ((3,),)),
+    "control_terms": (2, ((4,), (4, 4), (4, 4), (4,), (4,))),
+    "inverse_dynamics_derivatives": (3, ((3, 4, 4),)),
+    "forward_dynamics_derivatives": (3, ((3, 4, 4),)),
+}
+
+
+class Delta4Params(ctypes.Structure):
+    """struct delta4_params of generated/c/delta4_model.h (field order is the ABI)."""
+    _fields_ = [(name, ctypes.c_double) for name in ref.PARAM_NAMES + SHAFT_PARAM_NAMES]
+
+
+def _wrap4(lib, name):
+    n_in, out_shapes = DELTA4_KERNELS[name]
+    fn = getattr(lib, "delta4_" + name)
+    dbl = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [ctypes.POINTER(Delta4Params)] + [dbl] * (n_in + len(out_shapes))
+    fn.restype = ctypes.c_int
+
+    def call(p4, *states):
+        params = Delta4Params(*[float(v) for v in p4])
+        ins = [np.ascontiguousarray(s, dtype=np.float64).reshape(4) for s in states]
+        outs = [np.full(int(np.prod(s)), 12345.0) for s in out_shapes]  # sentinel
+        status = fn(ctypes.byref(params), *[a.ctypes.data_as(dbl) for a in ins + outs])
+        shaped = tuple(o.reshape(s) for o, s in zip(outs, out_shapes))
+        return (shaped if len(shaped) > 1 else shaped[0]), int(status)
+
+    call.__name__ = name
+    return call
+
+
+@pytest.fixture(scope="session")
+def model4():
+    """generated/python/delta4_model.py (the four-axis Delta)."""
+    return load_numpy_model(DELTA4_NUMPY_MODEL, "delta4_model")
+
+
+@pytest.fixture(scope="session")
+def cmodel4(c_library):
+    """cmodel4.NAME(p4, *states) -> (out, status) for one state of the delta4_ C kernels."""
+    ns = types.SimpleNamespace(lib=c_library, OK=0, UNREACHABLE=1, SINGULAR=2, BAD_INPUT=3)
+    for name in DELTA4_KERNELS:
+        setattr(ns, name, _wrap4(c_library, name))
+    return ns
