@@ -19,7 +19,7 @@ from types import ModuleType
 
 import numpy as np
 
-from .runtime import load_module
+from .runtime import family_of, load_module
 
 STRICT_FLAGS = ("-std=c99", "-pedantic", "-Wall", "-Wextra", "-Wconversion", "-Werror", "-O2")
 
@@ -84,7 +84,10 @@ def _centres_spread(p: tuple[float, ...], q: np.ndarray) -> np.ndarray:
 def sample_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: int):
     """Seeded (q, x, qd): q in [-0.5, 1.2] rad with a valid FK, both singularity
     measures and the spread of fk's sphere centres above SING_MARGIN (up to n
-    states; fewer where the robot has few)."""
+    states; fewer where the robot has few).  A linear Delta's module
+    (``runtime.family_of``) gets ``sample_linear_states``."""
+    if family_of(mod) == "linear":
+        return sample_linear_states(mod, p, n, seed)
     rng = np.random.default_rng(seed)
     q = rng.uniform(-0.5, 1.2, size=(8 * n, 3))
     x, status = mod.fk_with_status(p, q)
@@ -95,6 +98,26 @@ def sample_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: int):
     q, x = q[keep][:n], x[keep][:n]
     qd = rng.uniform(-3.0, 3.0, size=q.shape)
     return q, x, qd
+
+
+def sample_linear_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: int):
+    """Seeded (q, x, qd) of a linear Delta: plate positions uniform in a disc of
+    radius l_b - |r_a - r_b| about the axis (heights in [-l_b, l_b]), q = ik(x),
+    kept where ik succeeds and both singularity measures exceed SING_MARGIN;
+    q-dot uniform in [-0.5, 0.5] m/s."""
+    rng = np.random.default_rng(seed)
+    l_b, reach = p[2], p[2] - abs(p[0] - p[1])
+    m = 8 * n
+    radius, angle = reach * np.sqrt(rng.uniform(size=m)), rng.uniform(0, 2 * np.pi, m)
+    x = np.stack([radius * np.cos(angle), radius * np.sin(angle),
+                  rng.uniform(-l_b, l_b, m)], axis=-1)
+    q, status = mod.ik_with_status(p, x)
+    mu, mu_status = mod.singularity_measures_with_status(p, np.where(np.isnan(q), 0.0, q), x)
+    with np.errstate(invalid="ignore"):
+        keep = (status == mod.OK) & (mu_status == mod.OK) & np.all(mu[..., :2] > SING_MARGIN,
+                                                                    axis=-1)
+    q, x = q[keep][:n], x[keep][:n]
+    return q, x, rng.uniform(-0.5, 0.5, size=q.shape)
 
 
 def fd_self_check(mod: ModuleType, p: tuple[float, ...], n: int = 200,
@@ -163,7 +186,7 @@ def _ctypes_params(p: tuple[float, ...], ctype):
     import ctypes
 
     class Params(ctypes.Structure):
-        _fields_ = [(f"p{k}", ctype) for k in range(12)]
+        _fields_ = [(f"p{k}", ctype) for k in range(len(p))]
     return Params(*p)
 
 

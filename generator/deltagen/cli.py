@@ -19,6 +19,8 @@ from importlib import metadata
 from pathlib import Path
 
 from . import check, cli_checks, locations
+from .linear_params import CHECK_LINEAR_ROBOT
+from .runtime import family_of
 from .control.plant import DivergedError
 from .extras import MissingExtraError, import_optional
 from .params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
@@ -86,6 +88,16 @@ def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = Fa
     return not failed
 
 
+def _robot_of_family(robot, family: str) -> tuple[tuple[float, ...], str]:
+    """The parameters to check a model of ``family`` with, and a note for the table:
+    the robot given if it is of that family, else the family's check robot."""
+    if getattr(robot, "family", "rotary") == family:
+        return robot.as_tuple(), ""
+    if family == "linear":
+        return CHECK_LINEAR_ROBOT, " on the check's linear robot (assumed numbers)"
+    return load_preset(DEFAULT_PRESET).as_tuple(), f" on the preset {DEFAULT_PRESET}"
+
+
 def _c_against_numpy(out_dir: Path, robot: RobotParams) -> tuple[int, int, list[str]]:
     """Print the C-against-NumPy table of every emitted model and precision;
     (models, kernels, names of the failed kernels)."""
@@ -97,10 +109,12 @@ def _c_against_numpy(out_dir: Path, robot: RobotParams) -> tuple[int, int, list[
         lib = check.c_library(out_dir / "c", Path(tmp))
         for m in models:
             limit = check.C_LIMITS[m.precision]
-            worst = check.c_vs_numpy(out_dir / "c", check.load_module(m.module), m.prefix,
-                                     robot.as_tuple(), precision=m.precision, lib=lib)
-            print(f"\nC ({m.prefix}_*, {m.precision}) against NumPy ({m.module.name}), worst "
-                  f"relative difference (limit {limit:g}):")
+            module = check.load_module(m.module)
+            p, on = _robot_of_family(robot, family_of(module))
+            worst = check.c_vs_numpy(out_dir / "c", module, m.prefix, p,
+                                     precision=m.precision, lib=lib)
+            print(f"\nC ({m.prefix}_*, {m.precision}) against NumPy ({m.module.name}){on}, "
+                  f"worst relative difference (limit {limit:g}):")
             for name, err in worst.items():
                 ok = err < limit
                 failed += [] if ok else [f"{m.prefix}_{name}"]

@@ -92,6 +92,13 @@ def _number(name: str, value: object) -> float:
                                     f"({LINEAR_PARAM_UNITS[name]})") from None
 
 
+#: The linear Delta the checks of ``deltagen generate`` and ``deltagen check`` use when
+#: the robot given is rotary: a printer-sized machine, every number ASSUMED (no
+#: published machine): rails at 0.2 m, plate joints at 0.04 m, forearms 0.3 m,
+#: plate 0.3 kg, payload 0.1 kg, forearm 0.05 kg, carriage 0.4 kg, r = 2/3.
+CHECK_LINEAR_ROBOT: tuple[float, ...] = (0.2, 0.04, 0.3, 0.3, 0.1, 0.05, 0.4, 2.0 / 3.0, 9.81)
+
+
 _PLAUSIBLE = {n: PLAUSIBLE[n] for n in ("r_a", "r_b", "l_b", "m_plate", "m_payload",
                                         "m_forearm", "g")}
 _PLAUSIBLE["m_carriage"] = PLAUSIBLE["m_arm"]

@@ -45,6 +45,12 @@ def check_model_name(module: object, root: Path = GENERATED_DIR) -> str:
     return module
 
 
+def family_of(module: ModuleType) -> str:
+    """The family of an emitted NumPy module, from its PARAMS: "linear" for the
+    nine parameters of the linear Delta (m_carriage among them), else "rotary"."""
+    return "linear" if "m_carriage" in getattr(module, "PARAMS", ()) else "rotary"
+
+
 @lru_cache(maxsize=None)
 def generated_model(module: str = "delta_model", root: Path = GENERATED_DIR) -> ModuleType:
     """The emitted NumPy module ``root/python/<module>.py`` (cached per process)."""
