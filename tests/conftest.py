@@ -174,10 +174,17 @@ def boundary_states(model, p, n_lines, seed, limit):
     8 (l_a + l_b) are dropped).
     """
     q0, x0, _, _ = sample_states(model, p, n_lines, seed)
+    return _walk_to_boundary(model, p, q0, x0, seed, p[2] + p[3], limit)
+
+
+def _walk_to_boundary(model, p, q0, x0, seed, length, limit):
+    """The states of ``boundary_states`` from the start states (q0, x0): steps of 1
+    (rad or m) in q for "assembly", of ``length`` (m) in x for "reach"."""
+    n_lines = len(q0)
     rng = np.random.default_rng(seed + 7919)
     d = rng.normal(size=(n_lines, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    base, step = (q0, 1.0) if limit == "assembly" else (x0, p[2] + p[3])
+    base, step = (q0, 1.0) if limit == "assembly" else (x0, length)
 
     def valid(t):
         pts = base + (t * step)[:, None] * d
@@ -198,6 +205,115 @@ def boundary_states(model, p, n_lines, seed, limit):
         d[keep], len(BOUNDARY_STEPS), 0)
     q = pts if limit == "assembly" else model.ik(p, pts)
     return q[np.all(np.isfinite(q), axis=1)]
+
+
+# ------------------------------------------------------------------ linear Delta
+LINEAR_NUMPY_MODEL = ROOT / "generated" / "python" / "delta_linear_model.py"
+
+#: Linear Deltas (three vertical rails), parameters in the order of
+#: linear_reference.LINEAR_PARAM_NAMES (r_a, r_b, l_b, m_plate, m_payload,
+#: m_forearm, m_carriage, r_forearm, g).  No published machine: every number
+#: is ASSUMED, of the size of the machines named.
+LINEAR_PRESET_ROBOTS = [
+    # printer-sized: rails at 0.135 m, plate joints at 0.03 m, forearms 0.215 m
+    ("printer_small", (0.135, 0.03, 0.215, 0.06, 0.02, 0.02, 0.12, TWO_THIRDS, 9.81)),
+    # the robot `deltagen check` uses for the linear model (linear_params.CHECK_LINEAR_ROBOT)
+    ("check_robot", (0.2, 0.04, 0.3, 0.3, 0.1, 0.05, 0.4, TWO_THIRDS, 9.81)),
+    # pick-and-place size, heavy carriages, half the forearm lumped at each end
+    ("large_rails", (0.45, 0.08, 0.9, 1.2, 0.5, 0.4, 2.5, 0.5, 9.81)),
+]
+
+
+def _random_linear_robots(n=4, seed=20261216):
+    """Seeded random linear Deltas: r_a in [0.1, 0.5] m, r_b in [0.02, 0.5 r_a],
+    l_b in [1.3, 3] (r_a - r_b), masses growing with l_b, r_forearm in [0, 1]."""
+    rng = np.random.default_rng(seed)
+    robots = []
+    for k in range(n):
+        r_a = rng.uniform(0.1, 0.5)
+        r_b = rng.uniform(0.02, 0.5 * r_a)
+        l_b = rng.uniform(1.3, 3.0) * (r_a - r_b)
+        scale = l_b / 0.3
+        robots.append((f"linear_random{k}", tuple(float(v) for v in (
+            r_a, r_b, l_b, scale * rng.uniform(0.05, 1.5), scale * rng.uniform(0.0, 0.5),
+            scale * rng.uniform(0.01, 0.3), scale * rng.uniform(0.05, 2.0),
+            rng.uniform(0.0, 1.0), 9.81))))
+    return robots
+
+
+LINEAR_ROBOTS = LINEAR_PRESET_ROBOTS + _random_linear_robots()
+LINEAR_ROBOT_IDS = [name for name, _ in LINEAR_ROBOTS]
+
+
+@pytest.fixture(params=LINEAR_ROBOTS, ids=LINEAR_ROBOT_IDS)
+def linear_robot(request):
+    """(name, p): every canonical linear Delta in turn."""
+    return request.param
+
+
+@functools.lru_cache(maxsize=None)
+def _sample_linear(p, n, seed):
+    import linear_reference as lref
+
+    rng = np.random.default_rng(seed)
+    l_b, reach = p[2], p[2] - abs(p[0] - p[1])
+    q_all, x_all, have = [], [], 0
+    for _ in range(50):
+        m = max(4 * n, 64)
+        radius, angle = reach * np.sqrt(rng.uniform(size=m)), rng.uniform(0.0, 2 * np.pi, m)
+        x = np.stack([radius * np.cos(angle), radius * np.sin(angle),
+                      rng.uniform(-l_b, l_b, m)], axis=-1)
+        q = lref.ik(p, x)
+        with np.errstate(invalid="ignore"):
+            keep = (np.all(np.isfinite(q), axis=-1) & (lref.sing_type1(p, q, x) > SING_MARGIN)
+                    & (lref.sing_type2(p, q, x) > SING_MARGIN))
+        q_all.append(q[keep])
+        x_all.append(x[keep])
+        have += int(keep.sum())
+        if have >= n:
+            break
+    if have < n:
+        raise RuntimeError(f"linear sampler found only {have} of {n} states for p = {p}")
+    q, x = np.concatenate(q_all)[:n], np.concatenate(x_all)[:n]
+    qd = rng.uniform(-0.5, 0.5, size=(n, 3))       # m/s
+    qdd = rng.uniform(-10.0, 10.0, size=(n, 3))    # m/s^2
+    for a in (q, x, qd, qdd):
+        a.setflags(write=False)
+    return q, x, qd, qdd
+
+
+def sample_linear_states(p, n, seed):
+    """(q, x, qd, qdd), each (n, 3), for the linear Delta p.
+
+    x uniform in the cylinder of radius l_b - |r_a - r_b| about the axis and
+    heights in [-l_b, l_b]; q = the reference ik(x), kept where it exists and
+    both singularity measures of the reference (min |s_i.e_z| / l_b and
+    |det S| / l_b^3) exceed SING_MARGIN.  qd uniform in [-0.5, 0.5] m/s, qdd in
+    [-10, 10] m/s^2.  Deterministic for (p, n, seed); the arrays are read-only.
+    """
+    return _sample_linear(tuple(float(v) for v in p), int(n), int(seed))
+
+
+def linear_boundary_states(model, p, n_lines, seed, limit):
+    """q (m, 3) of the linear Delta ever closer to a singular boundary, as
+    ``boundary_states``: "assembly" walks q until ``model.fk`` fails (type 2),
+    "reach" walks x until ``model.ik`` fails (a forearm perpendicular to its
+    rail: type 1), q = ik(x)."""
+    q0, x0, _, _ = sample_linear_states(p, n_lines, seed)
+    return _walk_to_boundary(model, p, q0, x0, seed, p[2], limit)
+
+
+@pytest.fixture(scope="session")
+def linear_model():
+    """generated/python/delta_linear_model.py."""
+    return load_numpy_model(LINEAR_NUMPY_MODEL, "delta_linear_model")
+
+
+class LinearParams(ctypes.Structure):
+    """struct delta_linear_params of generated/c/delta_linear_model.h (field order is the ABI)."""
+    _fields_ = [(name, ctypes.c_double) for name in ("r_a", "r_b", "l_b", "m_plate",
+                                                     "m_payload", "m_forearm", "m_carriage",
+                                                     "r_forearm", "g")]
 
 
 # ------------------------------------------------------------------ numpy model
