@@ -160,9 +160,12 @@ def test_cli_check_passes_on_default_robot():
     assert "J vs FD(fk)" in res.stdout and "FAIL" not in res.stdout
     # every emitted model and precision, the single-precision deltaf_ kernels included
     for table in ("C (delta_*, double)", "C (delta_rod_*, double)", "C (deltaf_*, float) "
-                  "against NumPy (delta_model.py)"):
+                  "against NumPy (delta_model.py)",
+                  # the linear model with linear parameters, not the rotary robot's
+                  "C (delta_linear_*, double) against NumPy (delta_linear_model.py) on the "
+                  "check's linear robot"):
         assert table in res.stdout, table
-    assert res.stdout.splitlines()[-1] == ("check: 3 models, 51 kernels and 3 finite-difference "
+    assert res.stdout.splitlines()[-1] == ("check: 4 models, 68 kernels and 3 finite-difference "
                                            "checks, all within tolerance")
 
 

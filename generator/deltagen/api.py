@@ -90,22 +90,7 @@ class Delta:
         return self.params.as_tuple()
 
     def _call(self, name: str, *args: ArrayLike) -> Array:
-        fn = getattr(self.kernels, f"{name}_with_status")
-        out, status = fn(self.p, *args)
-        status = np.asarray(status)
-        failed = np.argwhere(status != 0)
-        if not failed.shape[0]:
-            return out
-        index = tuple(int(i) for i in failed[0])
-        names = list(inspect.signature(fn).parameters)[1:]
-        values = [_at(a, index) for a in args]
-        state = ", ".join(f"{n} = {np.array2string(v, precision=6)}"
-                          for n, v in zip(names, values))
-        where = f" at index {index}" if index else ""
-        code = int(status[index])
-        explain = self._explain(name, code, values, "x" in names)
-        raise _ERRORS[code](f"{name}{where}: {explain} ({state}); "
-                            f"{failed.shape[0]} of {max(status.size, 1)} state(s) failed")
+        return checked_call(self.kernels, self.p, name, args, self._explain)
 
     def _explain(self, name: str, code: int, values: list[Array], takes_x: bool) -> str:
         if code == UNREACHABLE and name == "ik":
@@ -219,6 +204,28 @@ class Delta:
     def kernel_names(self) -> tuple[str, ...]:
         """The kernels of the emitted module, each a method of ``Delta`` of the same name."""
         return emitted_kernel_names(self.kernels)
+
+
+def checked_call(kernels: ModuleType, p: tuple[float, ...], name: str, args, explain):
+    """Kernel ``name`` of the emitted module on (p, *args); its output if every state
+    is OK, else the DeltaError of the first failing state's status, naming the kernel,
+    the state and ``explain(name, code, values, takes_x)``'s reason."""
+    fn = getattr(kernels, f"{name}_with_status")
+    out, status = fn(p, *args)
+    status = np.asarray(status)
+    failed = np.argwhere(status != 0)
+    if not failed.shape[0]:
+        return out
+    index = tuple(int(i) for i in failed[0])
+    names = list(inspect.signature(fn).parameters)[1:]
+    values = [_at(a, index) for a in args]
+    state = ", ".join(f"{n} = {np.array2string(v, precision=6)}"
+                      for n, v in zip(names, values))
+    where = f" at index {index}" if index else ""
+    code = int(status[index])
+    reason = explain(name, code, values, "x" in names)
+    raise _ERRORS[code](f"{name}{where}: {reason} ({state}); "
+                        f"{failed.shape[0]} of {max(status.size, 1)} state(s) failed")
 
 
 def emitted_kernel_names(module: ModuleType) -> tuple[str, ...]:

@@ -189,3 +189,27 @@ class LinearRobotParams:
                 return cls(**values)  # type: ignore[arg-type]
         except RobotDescriptionError as exc:
             raise RobotDescriptionError(f"{source}: {exc}") from None
+
+
+def load_linear_robot(path) -> LinearRobotParams:
+    """Read a linear Delta's robot file (TOML: ``family = "linear"``, optional
+    ``name``, table ``[params]`` with the nine fields, optional ``[limits]``) and
+    validate it.  A file without ``family = "linear"`` is refused."""
+    from .params import read_robot_file
+
+    family, data = read_robot_file(path)
+    if family != "linear":
+        raise RobotDescriptionError(
+            f"{path}: family = {family!r}{' (absent)' if 'family' not in data else ''}: not "
+            'a linear Delta; a linear Delta\'s file says family = "linear" above [params]')
+    return LinearRobotParams.from_mapping(data["params"], source=str(path))
+
+
+def load_any_robot(path):
+    """The robot of any family's file: RobotParams (rotary, ``family`` absent or
+    "rotary") or LinearRobotParams (``family = "linear"``)."""
+    from .params import RobotParams, read_robot_file
+
+    family, data = read_robot_file(path)
+    cls = LinearRobotParams if family == "linear" else RobotParams
+    return cls.from_mapping(data["params"], source=str(path))

@@ -275,9 +275,28 @@ def mass_warnings(p: tuple[float, ...]) -> list[str]:
 OTHER_TABLES = ("limits",)
 
 
+#: Values of a robot file's top-level ``family`` key (absent: "rotary").
+FAMILIES = ("rotary", "linear")
+
+
 def load_robot(path: str | Path) -> RobotParams:
     """Read a robot description (TOML: ``name``, table ``[params]``, optional
-    table ``[limits]``, which RobotParams ignores) and validate it."""
+    table ``[limits]``, which RobotParams ignores) and validate it.  A file
+    with ``family = "linear"`` is refused with a pointer to its loader
+    (``linear_params.load_linear_robot``)."""
+    path = Path(path)
+    family, data = read_robot_file(path)
+    if family != "rotary":
+        raise RobotDescriptionError(
+            f"{path}: family = {family!r}: a {family} Delta, not a rotary one; load it with "
+            "deltagen.linear_params.load_linear_robot (or deltagen.linear_api.LinearDelta.from_file)")
+    return RobotParams.from_mapping(data["params"], source=str(path))
+
+
+def read_robot_file(path: str | Path) -> tuple[str, dict]:
+    """(family, contents) of a robot file, its layout checked: a table [params],
+    only ``name`` and ``family`` above it, ``family`` one of FAMILIES (absent:
+    "rotary").  The fields of [params] are the loader's of that family to check."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -288,19 +307,23 @@ def load_robot(path: str | Path) -> RobotParams:
         raise RobotDescriptionError(f"{path}: cannot read robot description: {exc}") from None
     if "params" not in data or not isinstance(data["params"], dict):
         raise RobotDescriptionError(f"{path}: missing table [params]")
-    stray = sorted(set(data) - {"name", "params", *OTHER_TABLES})
+    stray = sorted(set(data) - {"name", "family", "params", *OTHER_TABLES})
     if stray:
         raise RobotDescriptionError(
             f"{path}: top-level key(s) {', '.join(stray)} outside the table [params]; "
-            "parameters belong below [params], only 'name' may stand above it "
+            "parameters belong below [params], only 'name' and 'family' may stand above it "
             f"(other tables: {', '.join(f'[{t}]' for t in OTHER_TABLES)})")
+    family = data.get("family", "rotary")
+    if family not in FAMILIES:
+        raise RobotDescriptionError(f"{path}: family = {family!r}: must be one of "
+                                    f"{', '.join(map(repr, FAMILIES))} (absent: 'rotary')")
     if "name" in data and not isinstance(data["name"], str):
         raise RobotDescriptionError(f"{path}: name = {data['name']!r} must be a string")
     for table in OTHER_TABLES:
         if table in data and not isinstance(data[table], dict):
             raise RobotDescriptionError(f"{path}: {table} = {data[table]!r} must be a table "
                                         f"[{table}]")
-    return RobotParams.from_mapping(data["params"], source=str(path))
+    return family, data
 
 
 def preset_names() -> list[str]:
