@@ -66,9 +66,11 @@ def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = Fa
     """FD self-check of the kinematics and, ``with_c``, every C kernel of every emitted
     model and precision against NumPy; ends with a one-line verdict."""
     path = _kinematics_module(out_dir)
-    errors = check.fd_self_check(check.load_module(path), robot.as_tuple())
+    module = check.load_module(path)
+    p, on = _robot_of_family(robot, family_of(module))
+    errors = check.fd_self_check(module, p)
     states = int(errors.pop("states"))
-    print(f"\nself-check of {path.name} on {label}, {states} seeded states "
+    print(f"\nself-check of {path.name} on {label}{on}, {states} seeded states "
           "(worst relative error):")
     failed = [name for name, err in errors.items() if not err < SELF_CHECK_LIMIT]
     for name, err in errors.items():
@@ -193,9 +195,9 @@ def _add_core_commands(sub) -> None:
         if name == "generate":
             sp_.add_argument("--out", help="output folder (default in a source checkout: "
                              "the repository's generated/; required for an installed deltagen)")
-            sp_.add_argument("--models", default="lumped,rod",
+            sp_.add_argument("--models", default=",".join(GENERATE_MODELS),
                              help=f"comma-separated models of {', '.join(GENERATE_MODELS)} "
-                             "(default lumped,rod)")
+                             f"(default {','.join(GENERATE_MODELS)})")
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
