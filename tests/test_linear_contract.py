@@ -263,3 +263,18 @@ def test_ok_implies_within_the_bound_near_both_singularities(linear_model, c_lib
     assert checked > 200
     assert not failures, failures[:3]
     assert set(worst) == set(_specs())
+
+
+def test_the_checks_of_the_cli_use_linear_states_and_parameters(linear_model, c_library):
+    """check.sample_states gives a linear module linear states, and both the
+    finite-difference self-check and C against NumPy hold on the check robot."""
+    from deltagen import check
+    from deltagen.linear_params import CHECK_LINEAR_ROBOT
+
+    q, x, qd = check.sample_states(linear_model, CHECK_LINEAR_ROBOT, 50, 1)
+    assert len(q) == 50
+    assert np.max(np.abs(lref.ik(CHECK_LINEAR_ROBOT, x) - q)) < 1e-12
+    errors = check.fd_self_check(linear_model, CHECK_LINEAR_ROBOT)
+    assert errors.pop("states") == 200 and max(errors.values()) < 1e-6, errors
+    worst = check.c_vs_numpy(None, linear_model, PREFIX, CHECK_LINEAR_ROBOT, lib=c_library)
+    assert set(worst) == set(_specs()) and max(worst.values()) < 1e-12, worst
