@@ -92,6 +92,13 @@ def _number(name: str, value: object) -> float:
                                     f"({LINEAR_PARAM_UNITS[name]})") from None
 
 
+#: The linear Delta the checks of ``deltagen generate`` and ``deltagen check`` use when
+#: the robot given is rotary: a printer-sized machine, every number ASSUMED (no
+#: published machine): rails at 0.2 m, plate joints at 0.04 m, forearms 0.3 m,
+#: plate 0.3 kg, payload 0.1 kg, forearm 0.05 kg, carriage 0.4 kg, r = 2/3.
+CHECK_LINEAR_ROBOT: tuple[float, ...] = (0.2, 0.04, 0.3, 0.3, 0.1, 0.05, 0.4, 2.0 / 3.0, 9.81)
+
+
 _PLAUSIBLE = {n: PLAUSIBLE[n] for n in ("r_a", "r_b", "l_b", "m_plate", "m_payload",
                                         "m_forearm", "g")}
 _PLAUSIBLE["m_carriage"] = PLAUSIBLE["m_arm"]
@@ -182,3 +189,27 @@ class LinearRobotParams:
                 return cls(**values)  # type: ignore[arg-type]
         except RobotDescriptionError as exc:
             raise RobotDescriptionError(f"{source}: {exc}") from None
+
+
+def load_linear_robot(path) -> LinearRobotParams:
+    """Read a linear Delta's robot file (TOML: ``family = "linear"``, optional
+    ``name``, table ``[params]`` with the nine fields, optional ``[limits]``) and
+    validate it.  A file without ``family = "linear"`` is refused."""
+    from .params import read_robot_file
+
+    family, data = read_robot_file(path)
+    if family != "linear":
+        raise RobotDescriptionError(
+            f"{path}: family = {family!r}{' (absent)' if 'family' not in data else ''}: not "
+            'a linear Delta; a linear Delta\'s file says family = "linear" above [params]')
+    return LinearRobotParams.from_mapping(data["params"], source=str(path))
+
+
+def load_any_robot(path):
+    """The robot of any family's file: RobotParams (rotary, ``family`` absent or
+    "rotary") or LinearRobotParams (``family = "linear"``)."""
+    from .params import RobotParams, read_robot_file
+
+    family, data = read_robot_file(path)
+    cls = LinearRobotParams if family == "linear" else RobotParams
+    return cls.from_mapping(data["params"], source=str(path))
