@@ -42,7 +42,9 @@ def test_readme_python_session_prints_what_the_readme_shows(capsys):
 
 def test_every_preset_loads_and_matches_the_conventions_numbers():
     names = sorted(p.stem for p in PRESETS_DIR.glob("*.toml"))
-    assert names == ["autonox_rl5", "clavel_delta", "hobby_delta", "irb360_like"]
+    assert names == ["autonox_rl5", "clavel_delta", "hobby_delta", "irb360_like",
+                     "irb360_like_4axis"]
+    assert preset_names() == names[:4] and preset_names("four_axis") == names[4:]
     assert RL5.as_tuple()[:4] == (0.330, 0.125, 0.420, 1.055)
     irb = load_preset("irb360_like")
     assert irb.r_a == pytest.approx(np.sqrt(3) / 6 * 0.567, rel=1e-15)
@@ -167,7 +169,7 @@ def test_an_unknown_model_module_is_named_with_the_emitted_ones(model):
     for module, why in (("bogus", "unknown model module 'bogus'"),
                         ("../python/delta_model", "must be a module name, not a path")):
         with pytest.raises(ValueError, match=rf"Delta\.module: .*{re.escape(why)}.*"
-                                             r"emitted modules in .*: delta_model"):
+                                             r"emitted modules in .*[: ]delta_model\b"):
             Delta(RL5, module)
 
 

@@ -24,7 +24,7 @@ from .runtime import family_of
 from .control.plant import DivergedError
 from .extras import MissingExtraError, import_optional
 from .params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
-                     RobotParams, load_preset, load_robot)
+                     RobotParams, load_preset, load_robot, preset_names)
 
 DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emitted as C99 and "
                "NumPy kernels, and the tools around them. `deltagen COMMAND --help` for "
@@ -165,10 +165,15 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
-    for path in sorted(PRESETS_DIR.glob("*.toml")):
-        robot = load_robot(path)
-        print(f"{path.stem:<16} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
-              f"l_a={robot.l_a:.4f} l_b={robot.l_b:.4f} m")
+    from .four_axis_params import load_four_axis_robot
+
+    rows = [(name, load_robot(PRESETS_DIR / f"{name}.toml"), "")
+            for name in preset_names()]
+    rows += [(name, load_four_axis_robot(PRESETS_DIR / f"{name}.toml"), "  (four-axis)")
+             for name in preset_names("four_axis")]
+    for name, robot, family in rows:
+        print(f"{name:<18} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
+              f"l_a={robot.l_a:.4f} l_b={robot.l_b:.4f} m{family}")
     return 0
 
 

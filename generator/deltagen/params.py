@@ -276,7 +276,12 @@ OTHER_TABLES = ("limits",)
 
 
 #: Values of a robot file's top-level ``family`` key (absent: "rotary").
-FAMILIES = ("rotary", "linear")
+FAMILIES = ("rotary", "linear", "four_axis")
+#: The loader of each family but the rotary one (load_robot's pointer).
+FAMILY_LOADERS = {
+    "linear": "deltagen.linear_params.load_linear_robot (or deltagen.linear_api.LinearDelta.from_file)",
+    "four_axis": "deltagen.four_axis_params.load_four_axis_robot",
+}
 
 
 def load_robot(path: str | Path) -> RobotParams:
@@ -289,7 +294,7 @@ def load_robot(path: str | Path) -> RobotParams:
     if family != "rotary":
         raise RobotDescriptionError(
             f"{path}: family = {family!r}: a {family} Delta, not a rotary one; load it with "
-            "deltagen.linear_params.load_linear_robot (or deltagen.linear_api.LinearDelta.from_file)")
+            f"{FAMILY_LOADERS[family]}")
     return RobotParams.from_mapping(data["params"], source=str(path))
 
 
@@ -326,9 +331,11 @@ def read_robot_file(path: str | Path) -> tuple[str, dict]:
     return family, data
 
 
-def preset_names() -> list[str]:
-    """The presets: stems of ``robots/*.toml``, sorted."""
-    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml"))
+def preset_names(family: str = "rotary") -> list[str]:
+    """The presets of ``family`` (default the rotary Delta's): stems of the
+    ``robots/*.toml`` whose ``family`` key is that family (absent: "rotary"), sorted."""
+    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml")
+                  if read_robot_file(q)[0] == family)
 
 
 def preset_path(name: str) -> Path:
