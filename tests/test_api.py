@@ -167,7 +167,7 @@ def test_an_unknown_model_module_is_named_with_the_emitted_ones(model):
     for module, why in (("bogus", "unknown model module 'bogus'"),
                         ("../python/delta_model", "must be a module name, not a path")):
         with pytest.raises(ValueError, match=rf"Delta\.module: .*{re.escape(why)}.*"
-                                             r"emitted modules in .*: delta_model"):
+                                             r"emitted modules in .*: (\w+, )*delta_model, "):
             Delta(RL5, module)
 
 

@@ -19,7 +19,7 @@ from importlib import metadata
 from pathlib import Path
 
 from . import check, cli_checks, locations
-from .linear_params import CHECK_LINEAR_ROBOT
+from .linear_params import CHECK_LINEAR_ROBOT, load_any_robot
 from .runtime import family_of
 from .control.plant import DivergedError
 from .extras import MissingExtraError, import_optional
@@ -160,7 +160,8 @@ def _timed_compile(c_dir: Path) -> float:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    robot = _robot(args)
+    # a robot file of either family: a model of the other family gets its check robot
+    robot = load_any_robot(args.robot) if args.robot else load_preset(args.preset)
     return 0 if _self_check(Path(args.out), robot, args.robot or args.preset, with_c=True) else 1
 
 
