@@ -1,5 +1,5 @@
 """The benchmark harness (``make bench``, ``deltagen bench``).
 
-Loaded as a package from its folder by ``deltagen.cli_bench.load_bench`` (no
+Loaded as a package from its folder by ``deltagen.cli.bench.load_bench`` (no
 sys.path change); ``run.main`` runs everything and writes bench/results.md.
 """

@@ -10,9 +10,9 @@ from dataclasses import replace
 
 from deltagen.cycle import solve as S
 from deltagen.cycle.verify import fixed_planner, plant_margin
-from deltagen.limits import load_limits
-from deltagen.params import load_robot, preset_names, preset_path
-from deltagen.runtime import generated_model
+from deltagen.description.limits import load_limits
+from deltagen.description.params import load_robot, preset_names, preset_path
+from deltagen.checking.runtime import generated_model
 
 
 def main() -> int:

@@ -14,9 +14,9 @@ from dataclasses import replace
 from deltagen.cycle import solve as S
 from deltagen.cycle.crosscheck import toppra_time
 from deltagen.cycle.topp import topp
-from deltagen.limits import load_limits
-from deltagen.params import load_robot, preset_path
-from deltagen.runtime import generated_model
+from deltagen.description.limits import load_limits
+from deltagen.description.params import load_robot, preset_path
+from deltagen.checking.runtime import generated_model
 
 
 def _timed(fn, repeats: int):

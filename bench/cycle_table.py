@@ -10,8 +10,8 @@ from dataclasses import replace
 
 from deltagen.cycle.solve import CycleSetup, solve_cycle
 from deltagen.cycle.summary import active_share
-from deltagen.limits import load_limits
-from deltagen.params import load_robot, preset_names, preset_path
+from deltagen.description.limits import load_limits
+from deltagen.description.params import load_robot, preset_names, preset_path
 
 PAYLOADS = (0.0, 0.1, 1.0)
 

@@ -9,7 +9,7 @@ from .build import run
 
 
 def section(cfg, work, model, res) -> list[str]:
-    from deltagen.generate import MODELS
+    from deltagen.emission.pipeline import MODELS
 
     models = ",".join(MODELS)
     times = []

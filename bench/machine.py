@@ -38,7 +38,7 @@ def generated_state() -> str:
     """Whether generated/ comes from the current generator source (its manifest's hash)."""
     import json
 
-    from deltagen.generate import input_hash
+    from deltagen.emission.pipeline import input_hash
 
     try:
         manifest = json.loads((REPO_DIR / "generated" / "manifest.json").read_text("utf-8"))

@@ -58,7 +58,7 @@ LABELS = {"stiff": "Euler, stiff equalities (solref 2·dt, solimp 0.9999)",
 
 def mjcf_text(p, flavour: str) -> str:
     """The lumped model of the project's MuJoCo peer (generator/deltagen/mujoco_model.py)."""
-    from deltagen import mujoco_model
+    from deltagen.peers import mujoco_model
 
     integrator, solref, solimp = FLAVOURS[flavour]
     opts = mujoco_model.SimOptions(timestep=TIMESTEP, integrator=integrator, solref=solref,
@@ -176,7 +176,7 @@ def _eval_rows(evals) -> list[str]:
 def render(evals, sims) -> list[str]:
     return [
         "## MuJoCo on the same robot", "",
-        "MJCF: the lumped model of the project's MuJoCo peer (`deltagen.mujoco_model`): "
+        "MJCF: the lumped model of the project's MuJoCo peer (`deltagen.peers.mujoco_model`): "
         "three hinged arms, the plate on three slide joints, each loop closed by a tendon "
         "equality (forearm length). Timed in C against libmujoco, the "
         "two contenders alternating over chunks of 100 states, median over the chunks per "

@@ -71,8 +71,8 @@ class Results:
 
 
 def operation_counts() -> dict[str, dict[str, int]]:
-    """Operation count split of every lowered kernel (deltagen.opcount)."""
-    from deltagen import opcount
+    """Operation count split of every lowered kernel (deltagen.lowering.opcount)."""
+    from deltagen.lowering import opcount
 
     return {name: opcount.count_operations(fun) for name, fun in specs.lowered().items()}
 
@@ -150,7 +150,7 @@ def _log(msg: str) -> None:
 
 def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) -> Results:
     """Run every part in turn; rewrite ``out`` after each."""
-    from deltagen.runtime import generated_model
+    from deltagen.checking.runtime import generated_model
 
     model = generated_model("delta_model")
     with tempfile.TemporaryDirectory(prefix="deltagen-bench-") as tmp:

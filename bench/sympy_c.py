@@ -17,10 +17,10 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from deltagen.kernels import KernelSpec, ModelSpec
-from deltagen.params import PARAM_NAMES, PARAM_RULES
-from deltagen import program
-from deltagen.program import STATUS_NAMES
+from deltagen.specs.kernels import KernelSpec, ModelSpec
+from deltagen.description.params import PARAM_NAMES, PARAM_RULES
+from deltagen.derivation import program
+from deltagen.derivation.program import STATUS_NAMES
 
 _PRINTER = C99CodePrinter()
 

@@ -167,7 +167,7 @@ def test_usable_disc_and_pick_and_place_stay_ok(preset, c_library):
     from deltagen.control.experiments import benchmark_cycle
     from deltagen.control.trajectories import joint_reference, pick_and_place
     from deltagen.control.workspace import usable_disc
-    from deltagen.params import load_preset
+    from deltagen.description.params import load_preset
 
     robot = load_preset(preset)
     p = robot.as_tuple()
@@ -239,7 +239,7 @@ def test_reported_states_are_refused_or_right(kind, c_library):
     instead of 10.5 with OK), fk with a vertical plane of sphere centres (the
     circumcentre, on no sphere), ik at a sine of -0 (-pi), a plate-mass-only robot
     (M with a negative eigenvalue): each is refused or right."""
-    from deltagen.params import load_preset
+    from deltagen.description.params import load_preset
 
     prefix, loader = MODULES[kind]
     backend = Backend(c_library, prefix, loader())

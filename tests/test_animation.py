@@ -6,9 +6,9 @@ import numpy as np
 from conftest import ROOT, ROBOTS, sample_states
 from PIL import Image
 
-from deltagen.animation import robot_points
-from deltagen.cli import main
-from deltagen.params import RobotParams
+from deltagen.analysis.animation import robot_points
+from deltagen.cli.app import main
+from deltagen.description.params import RobotParams
 
 
 COMMITTED = ROOT / "docs" / "figures" / "pick_and_place_autonox_rl5.gif"
@@ -28,7 +28,7 @@ def test_drawn_robot_has_the_robots_lengths(model):
 
 
 def test_the_command_writes_a_gif_and_refuses_other_paths(tmp_path, capsys, monkeypatch):
-    import deltagen.animation as animation
+    import deltagen.analysis.animation as animation
 
     real = animation.cycle_animation
     monkeypatch.setattr(animation, "cycle_animation",

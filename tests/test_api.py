@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from deltagen.api import BadInputError, Delta, SingularError, UnreachableError, ik_reach_gap
-from deltagen.params import (PARAM_NAMES, PRESETS_DIR, ImplausibleParameterWarning,
+from deltagen.description.params import (PARAM_NAMES, PRESETS_DIR, ImplausibleParameterWarning,
                              RobotDescriptionError, RobotParams, load_preset, load_robot,
                              preset_names)
 
@@ -271,7 +271,7 @@ def in_grams(robot: RobotParams, names=MASSES) -> dict:
 
 def test_the_presets_and_the_canonical_robots_have_plausible_masses():
     from conftest import ROBOTS
-    from deltagen.params import mass_warnings
+    from deltagen.description.params import mass_warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -422,7 +422,7 @@ def test_forearm_forces_balance_the_plate():
     """Lumped model: the plate (mass m_nt) moves under gravity and the three forearm
     forces along the unit vectors s_i / l_b from plate joint to elbow (tension
     positive pulls the plate towards the elbow): m_nt (X-ddot + g z) = sum f_i s_i / l_b."""
-    from deltagen.symbols import ARM_ANGLES
+    from deltagen.derivation.symbols import ARM_ANGLES
 
     robot = Delta(RL5)
     q, qd, qdd = STATE["q"], STATE["qd"], STATE["qdd"]

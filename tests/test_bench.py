@@ -12,7 +12,7 @@ import re
 
 import pytest
 
-from deltagen.cli_bench import load_bench
+from deltagen.cli.bench import load_bench
 
 KERNELS = ("ik", "fk", "jacobian", "jacobian_inverse", "jdot_qdot", "mass_matrix", "coriolis",
            "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics")
@@ -67,7 +67,7 @@ def test_a_disagreeing_contender_is_reported():
 
 
 def test_cli_registers_bench():
-    from deltagen import cli
+    from deltagen.cli import app as cli
 
     args = cli.parser().parse_args(["bench", "--quick", "--preset", "clavel_delta"])
     assert args.func.__name__ == "cmd_bench" and args.quick and args.preset == "clavel_delta"
@@ -77,8 +77,8 @@ def test_cli_registers_bench():
 def test_contenders_agree_on_other_robots(quick_run, work_dir, tmp_path, preset):
     """The harness built by the quick run, on states of another robot (it reads p from
     the states file); run_harness raises if any contender disagrees."""
-    from deltagen.params import load_preset
-    from deltagen.runtime import generated_model
+    from deltagen.description.params import load_preset
+    from deltagen.checking.runtime import generated_model
 
     run = load_bench()
     p = load_preset(preset).as_tuple()
@@ -92,7 +92,7 @@ def test_mujoco_harness_runs(quick_run, work_dir):
     stiff MuJoCo model agrees with the emitted dynamics at rest) and a short free motion."""
     run = load_bench()
     mb = importlib.import_module(run.__package__ + ".mujoco_bench")
-    from deltagen.runtime import generated_model
+    from deltagen.checking.runtime import generated_model
 
     res, _ = quick_run
     exe = mb.build_exe(work_dir, "-O0")
@@ -113,7 +113,7 @@ def test_mujoco_harness_runs(quick_run, work_dir):
     (["--opt", ""], "--opt = '': empty"),
 ])
 def test_cli_bench_refuses_non_positive_counts(args, message, tmp_path, capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     assert main(["bench", "--quick", "--c-only", *args, "--out", str(tmp_path / "r.md")]) == 2
     err = capsys.readouterr().err
@@ -124,7 +124,7 @@ def test_cli_bench_refuses_non_positive_counts(args, message, tmp_path, capsys):
 def test_cli_bench_reports_a_refused_compiler_flag_in_one_line(tmp_path, capsys):
     import shutil
 
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     if not any(shutil.which(c) for c in ("cc", "gcc", "clang")):
         pytest.skip("no C compiler")

@@ -11,7 +11,7 @@ from deltagen.control.controllers import PDGains
 from deltagen.control.experiments import TrackingSetup, run_tracking
 from deltagen.control.plant import PlantConfig
 from deltagen.control.trajectories import PickPlaceConfig, pick_and_place
-from deltagen.params import RobotParams
+from deltagen.description.params import RobotParams
 
 RL5 = ROBOT_BY_NAME["autonox_rl5"]
 

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from deltagen.cli import main
+from deltagen.cli.app import main
 
 
 def _one_line_error(capsys) -> str:
@@ -94,7 +94,7 @@ def test_param_error_is_honoured_by_codoureys_controllers(capsys):
 
 
 def test_help_lists_every_command_with_a_line_each():
-    from deltagen.cli import _build
+    from deltagen.cli.app import _build
 
     ap, commands = _build()
     text = ap.format_help()
@@ -162,8 +162,8 @@ def test_check_fails_with_exit_1_and_a_one_line_verdict(tmp_path):
     lumped gravity kernel (double and float) fail, named on the last line."""
     import shutil
 
-    from deltagen.check import c_compiler
-    from deltagen.runtime import GENERATED_DIR
+    from deltagen.checking.check import c_compiler
+    from deltagen.checking.runtime import GENERATED_DIR
 
     if c_compiler() is None:
         pytest.skip("no C compiler")

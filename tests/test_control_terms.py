@@ -207,7 +207,7 @@ def test_c_batch_equals_scalar(c_library, both_models):
 
 def test_package_wrapper_returns_the_tuple_and_names_a_failed_state():
     from deltagen.api import Delta, UnreachableError
-    from deltagen.params import RobotParams
+    from deltagen.description.params import RobotParams
 
     p = ROBOT_BY_NAME["autonox_rl5"]
     robot = Delta(RobotParams(*p))

@@ -16,7 +16,7 @@ from deltagen.control.experiments import (TrackingSetup, format_table, mass_matr
                                           run_tracking)
 from deltagen.control.plant import PlantConfig
 from deltagen.control.trajectories import straight_line
-from deltagen.params import PARAM_NAMES, RobotParams
+from deltagen.description.params import PARAM_NAMES, RobotParams
 
 RL5 = ROBOT_BY_NAME["autonox_rl5"]
 
@@ -149,7 +149,7 @@ def test_exact_model_and_matched_shift_track_almost_perfectly():
 
 
 def test_cli_simulate_prints_the_table(capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     assert main(["simulate", "--cycle-time", "0.3", "--cycles", "1", "--plant-model",
                  "delta_model", "--tau-max", "400"]) == 0
@@ -186,14 +186,14 @@ def _one_line_error(capsys) -> str:
     (["--preset", "../robots/autonox_rl5"], r"a preset is a name, not a path"),
 ])
 def test_cli_simulate_refuses_bad_options_naming_them(capsys, args, message):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     assert main(["simulate", "--controller", "pd", *args]) == 2
     assert re.search(message, _one_line_error(capsys))
 
 
 def test_cli_simulate_reports_a_diverged_loop_in_one_line_with_exit_1(capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     assert main(["simulate", "--controller", "pd", "--cycles", "1", "--noise", "0.5"]) == 1
     err = _one_line_error(capsys)
@@ -202,7 +202,7 @@ def test_cli_simulate_reports_a_diverged_loop_in_one_line_with_exit_1(capsys):
 
 
 def test_the_applied_torque_is_the_saturated_command(capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     setup = TrackingSetup(RobotParams(*RL5), cycle_time=0.3, cycles=1, kinds=("pd",),
                           plant=PlantConfig(tau_max=50.0), plant_model="delta_model")
@@ -226,7 +226,7 @@ def test_tracking_setup_needs_enough_steps_per_cycle():
 
 
 def test_cli_figure_out_directory_grid_bound_and_robot_without_disc(tmp_path, capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     assert main(["figure", "mass-matrix", "--grid", "8", "--out", str(tmp_path)]) == 0
     written = tmp_path / "mass-matrix_autonox_rl5.png"

@@ -17,9 +17,9 @@ from deltagen.cycle.path import read_path_csv, spline_path
 from deltagen.cycle.topp import InfeasiblePathError, topp
 from deltagen.cycle.trajectory import Trajectory, integration_residual, path_cycle
 from deltagen.cycle.verify import fixed_planner, plant_margin, torque_ratio
-from deltagen.limits import MotorLimits, load_limits, violations
-from deltagen.params import RobotDescriptionError, load_robot, preset_names, preset_path
-from deltagen.runtime import generated_model
+from deltagen.description.limits import MotorLimits, load_limits, violations
+from deltagen.description.params import RobotDescriptionError, load_robot, preset_names, preset_path
+from deltagen.checking.runtime import generated_model
 
 PRESET = "autonox_rl5"
 PAYLOAD = 1.0
@@ -199,7 +199,7 @@ def test_missing_or_bad_limits_are_named(tmp_path):
 
 
 def test_simulate_reports_an_infeasible_cycle_and_strict_refuses_it(capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     args = ["simulate", "--preset", PRESET, "--rate", "250", "--cycle-time", "0.4",
             "--cycles", "1", "--controller", "pd"]
@@ -234,7 +234,7 @@ def test_task_space_runs_are_checked_against_the_limits():
 
 
 def test_lumping_names_the_presets_whose_comparison_cycle_exceeds_their_limits():
-    from deltagen.lumping import cycle_excess
+    from deltagen.analysis.lumping import cycle_excess
 
     fast = cycle_excess(0.5)
     assert any(line.startswith("deltagen: warning: autonox_rl5's 0.5 s comparison cycle")
@@ -260,7 +260,7 @@ def test_clearance_rule_holds_on_the_rating_path_and_not_on_a_low_hop(setup):
 
 
 def test_figure_animation_warns_and_strict_refuses_the_fast_cycle(tmp_path, capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     gif = tmp_path / "a.gif"
     assert main(["figure", "animation", "--out", str(gif), "--strict"]) == 1

@@ -1,4 +1,4 @@
-"""Derivative kernels (CasADi AD, deltagen.derivatives) and the CasADi export.
+"""Derivative kernels (CasADi AD, deltagen.lowering.derivatives) and the CasADi export.
 
 * inverse_dynamics_derivatives against central differences of the emitted
   inverse_dynamics, its d/dq-ddot block against mass_matrix;
@@ -21,7 +21,8 @@ import pytest
 
 import reference as ref
 from conftest import ROBOT_BY_NAME, ROBOTS, DeltaParams, sample_states
-from deltagen import derivatives, kernels
+from deltagen.lowering import derivatives, models
+from deltagen.specs import kernels
 
 N = 40
 SEED = 8080
@@ -119,7 +120,7 @@ def test_c_library_matches_numpy(both_models, c_library, kernel):
 def test_exported_casadi_functions_load_and_evaluate(model, tmp_path):
     """export_casadi writes one Function per kernel; a loaded one gives the NumPy
     kernel's values, and CasADi differentiates it into the derivative kernel."""
-    paths = derivatives.export_casadi(["lumped"], tmp_path)
+    paths = models.export_casadi(["lumped"], tmp_path)
     names = {path.stem for path in paths}
     want = {f"delta_{k.name}" for k in kernels.LUMPED_KERNELS}
     assert want <= names and "delta_inverse_dynamics_derivatives" in names
@@ -140,7 +141,7 @@ def test_exported_casadi_functions_load_and_evaluate(model, tmp_path):
 
 def test_export_names_unknown_models(tmp_path):
     with pytest.raises(ValueError, match="unknown model.*'rigid'"):
-        derivatives.export_casadi(["rigid"], tmp_path)
+        models.export_casadi(["rigid"], tmp_path)
 
 
 def test_cli_export(tmp_path):

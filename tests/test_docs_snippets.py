@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from deltagen.cli import main
+from deltagen.cli.app import main
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 

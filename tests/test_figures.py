@@ -10,10 +10,12 @@ import pytest
 from matplotlib.colors import to_rgb
 from matplotlib.contour import ContourSet
 
-from deltagen import figures, workspace
+from deltagen.analysis import figures
+
+from deltagen.analysis import workspace
 from deltagen.control import figures as control_figures
 from deltagen.control.experiments import mass_matrix_cut
-from deltagen.params import load_preset
+from deltagen.description.params import load_preset
 
 RL5 = load_preset("autonox_rl5")
 

@@ -3,7 +3,7 @@ the exact result (normwise, relative; float_truth.py defines the error and the
 truth), and the usable workspace of every preset stays OK in float.
 
 The thresholds come from the round-off model of docs/accuracy-float.md
-(deltagen.emit_c.FLOAT_TOLERANCES); these tests bisect towards both singular
+(deltagen.emission.c_code.FLOAT_TOLERANCES); these tests bisect towards both singular
 boundaries on seeded robots other than the ones the model was fitted on.
 """
 
@@ -16,7 +16,7 @@ import float_truth as ft
 from conftest import ROBOTS, boundary_states, sample_states
 from deltagen.control import experiments, trajectories
 from deltagen.control.workspace import usable_disc
-from deltagen.params import load_preset, preset_names
+from deltagen.description.params import load_preset, preset_names
 
 BOUND = 1e-3
 RL5 = dict(ROBOTS)["autonox_rl5"]
@@ -54,7 +54,7 @@ def _workspace_states(robot):
     """The usable disc (12 rings of 36 points) and the pick-and-place cycles at 0.5 and
     0.8 s (400 samples each), as q, qd, qdd."""
     p = robot.as_tuple()
-    from deltagen.runtime import generated_model
+    from deltagen.checking.runtime import generated_model
     numpy_model = generated_model("delta_model")
     z, radius = usable_disc(numpy_model, p)
     r, a = np.meshgrid(np.linspace(0, radius, 12), np.linspace(0, 2 * np.pi, 36, endpoint=False))

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from deltagen import generate
-from deltagen.kernels import lumped_model
+from deltagen.emission import pipeline as generate
+from deltagen.specs.kernels import lumped_model
 
 REPO = Path(__file__).resolve().parents[1]
 GENERATED = REPO / "generated"
@@ -90,7 +90,7 @@ def test_generation_is_deterministic_across_hash_seeds(tmp_path, fresh):
     """Same input, same bytes: another process with another hash seed agrees."""
     out = tmp_path / "generated"
     env = dict(os.environ, PYTHONHASHSEED="12345")
-    code = ("from pathlib import Path; from deltagen import generate; "
+    code = ("from pathlib import Path; from deltagen.emission import pipeline as generate; "
             f"generate.generate(generate.GenerationConfig(out_dir=Path({str(out)!r})))")
     subprocess.run([sys.executable, "-c", code], check=True, env=env,
                    capture_output=True, text=True)
@@ -106,14 +106,20 @@ def test_generated_files_say_they_are_generated_and_carry_no_version(fresh):
             assert "CasADi 3" not in text and "sympy 1" not in text.lower(), name
 
 
-def test_failed_generation_leaves_previous_output_untouched(tmp_path):
+def test_failed_generation_leaves_previous_output_untouched(tmp_path, monkeypatch):
+    """A stage that fails after every model's files were written (the fuzz harness
+    here) leaves the previous output as it was, and no temporary folder."""
     out = tmp_path / "generated"
     generate.generate(generate.GenerationConfig(out_dir=out))
-    before = _tree(out)
     (out / "python" / "marker.txt").write_text("previous output")
     before = _tree(out)
+
+    def fail(*args, **kwargs):
+        raise RuntimeError("the fuzz stage failed on purpose")
+
+    monkeypatch.setattr(generate.emit_c, "emit_fuzz", fail)
     with pytest.raises(RuntimeError, match="on purpose"):
-        generate.generate(generate.GenerationConfig(out_dir=out), fail_after="emit lumped")
+        generate.generate(generate.GenerationConfig(out_dir=out))
     assert _tree(out) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["generated"], "temporary left behind"
 
@@ -135,7 +141,7 @@ def test_kernels_keep_the_structure_small():
         worst = max(sp_expr.count_ops() for _, sp_expr in k.steps)
         assert worst < 150, (k.name, worst)
     import sympy as sp
-    from deltagen import constraints
+    from deltagen.derivation import constraints
     a = constraints.closure_gradients()[0]
     det = sp.expand(a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
                     - a[0, 1] * (a[1, 0] * a[2, 2] - a[1, 2] * a[2, 0])
@@ -183,8 +189,8 @@ def test_cli_generate_names_the_models_option(models, message, tmp_path):
 def test_self_check_uses_the_models_that_were_generated(tmp_path, capsys):
     """`generate --models rod` emits only delta_rod_model.py: the self-check
     checks its kinematics instead of looking for delta_model.py."""
-    from deltagen.cli import _self_check
-    from deltagen.params import load_preset
+    from deltagen.cli.app import _self_check
+    from deltagen.description.params import load_preset
 
     (tmp_path / "python").mkdir()
     rod = GENERATED / "python" / "delta_rod_model.py"

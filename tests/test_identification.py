@@ -1,4 +1,4 @@
-"""Identification: regressor kernels (tau = Y pi) and least squares (deltagen.identification).
+"""Identification: regressor kernels (tau = Y pi) and least squares (deltagen.derivation.identification).
 
 * Y pi(p) is the emitted inverse dynamics, to round-off, on every robot;
 * the base parameters are minimal: the stacked regressor has full column
@@ -18,9 +18,10 @@ import numpy as np
 import pytest
 
 from conftest import ROBOT_BY_NAME, ROBOTS, sample_states
-from deltagen import identification as idn
-from deltagen import lagrange, rod
-from deltagen.params import RobotParams
+from deltagen.derivation import identification as idn
+from deltagen.derivation import lagrange
+from deltagen.derivation import rod
+from deltagen.description.params import RobotParams
 
 N = 400
 SEED = 5150
@@ -155,12 +156,12 @@ def test_malformed_data_are_refused(models):
 
 @pytest.mark.parametrize("kind", ["lumped", "rod"])
 def test_identification_from_a_measured_cycle(models, kind):
-    """A realistic data set: the fast benchmark cycle (deltagen.lumping.cycle, one
+    """A realistic data set: the fast benchmark cycle (deltagen.analysis.lumping.cycle, one
     period, 2001 samples) run at two headings, torques with 2 % noise.  The cycle
     excites every base parameter (condition reported, < 100); each estimate lies
     within 4 standard errors of the truth."""
-    from deltagen import lumping
-    from deltagen.params import load_preset
+    from deltagen.analysis import lumping
+    from deltagen.description.params import load_preset
 
     mod, energy = models[kind]
     robot = load_preset("autonox_rl5")

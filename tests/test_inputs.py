@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from conftest import ROBOT_BY_NAME, outputs_side_by_side, sample_states
-from deltagen.params import load_preset
+from deltagen.description.params import load_preset
 
 OK, BAD_INPUT = 0, 3
 BASE = ROBOT_BY_NAME["autonox_rl5"]

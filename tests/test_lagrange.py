@@ -9,7 +9,7 @@ two evaluators share nothing but the closure terms.
 
 Also: the energy model rejects energies that are not what it assumes, the
 metric of the rod model has the entries a hand calculation gives, and a model
-a user writes from integrated energies (rod.model_from_energies) is the
+a user writes from integrated energies (energy_kernels.model_from_energies) is the
 emitted rod model.
 """
 
@@ -22,8 +22,12 @@ import pytest
 import sympy as sp
 
 from conftest import ROBOTS, ROBOT_IDS, sample_states
-from deltagen import kernels, lagrange, lowering, rod
-from deltagen.symbols import PARAMS, QD, XD, Q, X
+from deltagen.specs import kernels
+from deltagen.derivation import lagrange
+from deltagen.lowering import sx as lowering
+from deltagen.derivation import rod
+from deltagen.specs import energy_kernels
+from deltagen.derivation.symbols import PARAMS, QD, XD, Q, X
 
 N = 60
 SEED = 4242
@@ -111,7 +115,7 @@ def test_energy_model_rejects_bad_bodies():
 @pytest.mark.parametrize("robot_id", ROBOT_IDS[:1])
 def test_lumped_energy_model_values(robot_id):
     """The lumped placeholders take Codourey's values (eq. 16-18) from the same definitions."""
-    from deltagen import identification
+    from deltagen.derivation import identification
     p = dict(ROBOTS)[robot_id]
     v = dict(zip(("r_a", "r_b", "l_a", "l_b", "m_plate", "m_payload", "m_forearm", "m_arm",
                   "m_elbow", "i_motor", "r_forearm", "g"), p))
@@ -127,7 +131,7 @@ def _integrated_rod_model():
     """The rod model written the way a user would: each forearm's energy as the
     integral over its length (s in [0, 1]) of a point's energy, arms and plate
     straight from the twelve parameters, no placeholders."""
-    from deltagen import geometry
+    from deltagen.derivation import geometry
     p = PARAMS
     s = sp.Symbol("s", real=True)
     bodies = []
@@ -148,13 +152,13 @@ def _integrated_rod_model():
 
 @pytest.fixture(scope="module")
 def user_model():
-    return rod.model_from_energies(_integrated_rod_model(), "user", "user_model", "user")
+    return energy_kernels.model_from_energies(_integrated_rod_model(), "user", "user_model", "user")
 
 
 @pytest.mark.parametrize("name", ["mass_matrix", "coriolis_matrix", "gravity",
                                   "inverse_dynamics", "forward_dynamics", "forearm_force"])
 def test_a_user_model_from_energies_is_the_rod_model(model, user_model, name):
-    """rod.model_from_energies on the integrated energies gives the emitted rod
+    """energy_kernels.model_from_energies on the integrated energies gives the emitted rod
     model's kernels to round-off (1e-13; measured <= 1.7e-15) on every canonical
     robot: the general path does not depend on how the energies are written.  A
     model without placeholders gets no regressor."""

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from deltagen.cli import main
-from deltagen.mjcf import KINDS
-from deltagen.params import load_preset
+from deltagen.cli.app import main
+from deltagen.peers.mjcf import KINDS
+from deltagen.description.params import load_preset
 
 RL5 = load_preset("autonox_rl5")
 SOFT_TOL = 1e-3
@@ -111,6 +111,6 @@ def test_output_rules_and_bad_values(tmp_path, capsys):
 
 
 def test_the_mjcf_text_needs_no_mujoco():
-    code = ("import sys, deltagen.mjcf as m; from deltagen.params import load_preset; "
+    code = ("import sys, deltagen.peers.mjcf as m; from deltagen.description.params import load_preset; "
             "m.mjcf(load_preset('autonox_rl5')); assert 'mujoco' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)

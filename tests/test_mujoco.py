@@ -1,4 +1,4 @@
-"""MuJoCo as an independent peer of both emitted models (deltagen.mujoco_model).
+"""MuJoCo as an independent peer of both emitted models (deltagen.peers.mujoco_model).
 
 MuJoCo gets bodies, joints and closure constraints from the twelve parameters
 and does its own dynamics; nothing of the derivation is shared.
@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from conftest import ROBOT_BY_NAME, load_numpy_model, load_rod_model, sample_states
-from deltagen import mujoco_model as mm
+from deltagen.peers import mujoco_model as mm
 
 ROBOTS = ["autonox_rl5", "clavel", "random1"]
 T_END = 0.25

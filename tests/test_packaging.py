@@ -13,7 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from deltagen import cli, cli_export, locations
+from deltagen import locations
+
+from deltagen.cli import app as cli
+
+from deltagen.cli import export as cli_export
 
 REPO = Path(__file__).resolve().parents[1]
 #: The repository folders that the wheel carries as deltagen/data/<name>.
@@ -114,7 +118,8 @@ def site(wheel, tmp_path_factory) -> Path:
 
 def test_installed_layout_finds_its_data_without_the_extras(site, tmp_path):
     res = _run_installed(site, tmp_path, """
-from deltagen import locations, runtime
+from deltagen import locations
+from deltagen.checking import runtime
 from deltagen.api import Delta
 assert not locations.is_source_checkout()
 robot = Delta.from_preset("autonox_rl5")
@@ -141,7 +146,7 @@ print(runtime.GENERATED_DIR, locations.presets_dir(), locations.templates_dir(),
     (["workspace"], 2, "pip install 'deltagen[figures]'"),
 ])
 def test_installed_cli_starts_without_the_extras(site, tmp_path, args, code, needle):
-    res = _run_installed(site, tmp_path, f"from deltagen.cli import main; "
+    res = _run_installed(site, tmp_path, f"from deltagen.cli.app import main; "
                          f"raise SystemExit(main({args!r}))")
     assert res.returncode == code, res.stderr
     assert "Traceback" not in res.stderr
@@ -151,7 +156,7 @@ def test_installed_cli_starts_without_the_extras(site, tmp_path, args, code, nee
 
 def test_installed_generate_needs_out_and_never_overwrites_the_package(site, tmp_path):
     """With the extras present, generate from an installed package still wants --out."""
-    res = subprocess.run([sys.executable, "-c", "from deltagen.cli import main; "
+    res = subprocess.run([sys.executable, "-c", "from deltagen.cli.app import main; "
                           "raise SystemExit(main(['generate']))"], cwd=tmp_path,
                          env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"},
                          capture_output=True, text=True)
@@ -197,7 +202,7 @@ def test_export_c_print_dir_names_the_shipped_library(capsys):
 
 
 def test_generate_models_named_for_help_match_the_pipeline():
-    from deltagen import generate
+    from deltagen.emission import pipeline as generate
     assert cli.GENERATE_MODELS == tuple(generate.MODELS)
 
 

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 import reference as ref
 from conftest import circumradius_of_centres
 from deltagen.api import ik_reach_gap
-from deltagen.params import ImplausibleParameterWarning, RobotParams
+from deltagen.description.params import ImplausibleParameterWarning, RobotParams
 
 SETTINGS = settings(max_examples=300, derandomize=True, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])

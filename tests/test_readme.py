@@ -239,7 +239,7 @@ def test_no_product_file_points_outside_the_repository():
 
 
 def test_no_help_text_points_outside_the_repository():
-    from deltagen import cli
+    from deltagen.cli import app as cli
 
     ap = cli.parser()
     sub = next(a for a in ap._actions if a.choices and "generate" in a.choices)

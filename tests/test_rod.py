@@ -250,10 +250,10 @@ def test_c_library_matches_numpy(rod_model, c_library, kernel):
 
 # ------------------------------------------------------------------ documented table
 def test_documented_lumping_table_is_current():
-    """The lumping-error table of docs/lumping.md is what deltagen.lumping computes
+    """The lumping-error table of docs/lumping.md is what deltagen.analysis.lumping computes
     now (from the emitted modules, the presets and the benchmark cycle's
     placement); `deltagen lumping --update-docs` rewrites it."""
-    from deltagen import lumping
+    from deltagen.analysis import lumping
 
     page = ROOT / "docs" / "lumping.md"
     assert ROOT / lumping.DOC_PAGE == page

@@ -117,7 +117,7 @@ INVALID_PARAMS = {
     "r_forearm < 0": with_params(r_forearm=-1e-3),
     "r_forearm > 1": with_params(r_forearm=1.001),
     "g < 0": with_params(g=-9.81),
-    # magnitudes outside the kernels' range (deltagen.params.SCALE_LIMITS, double)
+    # magnitudes outside the kernels' range (deltagen.description.params.SCALE_LIMITS, double)
     "l_a < 1e-15": with_params(l_a=0.9e-15),
     "l_b > 1e15": with_params(l_b=1.1e15),
     "r_a > 1e15": with_params(r_a=1.1e15),

@@ -13,7 +13,7 @@ from deltagen.control.robustness import analyse, compare, format_rows, k_prime, 
 from deltagen.control.task_space import (THESIS_BETA0, Estimates, TaskCase, TaskGains, TaskSim,
                                          ThesisFrame, simulate)
 from deltagen.control.trajectories import conveyor
-from deltagen.params import RobotParams
+from deltagen.description.params import RobotParams
 
 RL5 = ROBOT_BY_NAME["autonox_rl5"]
 CAMERA = StereoCamera(centre=(0.0, 0.0, -0.2))
@@ -198,7 +198,7 @@ def test_bad_task_inputs_name_the_field():
 
 
 def test_cli_simulate_thesis_and_bad_input(capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     assert main(["simulate", "--controller", "p-cart", "--controller", "pi-cart",
                  "--duration", "0.4", "--dc", "1.2,0.8,1"]) == 0
@@ -211,7 +211,7 @@ def test_cli_simulate_thesis_and_bad_input(capsys):
 
 
 def test_cli_figure_mass_matrix(tmp_path, capsys):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     out = tmp_path / "m.png"
     assert main(["figure", "mass-matrix", "--grid", "8", "--out", str(out)]) == 0
@@ -252,7 +252,7 @@ def test_velocity_lag_shifts_the_p_steady_state_by_its_bound(model):
      "--dc = '0,0,0': every entry must be nonzero"),
 ])
 def test_cli_thesis_options_are_checked_before_the_run(capsys, args, message):
-    from deltagen.cli import main
+    from deltagen.cli.app import main
 
     assert main(args) == 2
     err = capsys.readouterr().err

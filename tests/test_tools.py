@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 
 import reference as ref
-from deltagen import figures, report, workspace
-from deltagen.params import load_preset
+from deltagen.analysis import figures
+from deltagen.analysis import report
+from deltagen.analysis import workspace
+from deltagen.description.params import load_preset
 
 RL5 = load_preset("autonox_rl5")
 
@@ -131,7 +133,7 @@ def test_cli_help_for_every_command():
     (["report", "--out", ""], "--out = '': empty"),
 ])
 def test_cli_bad_values_exit_2_in_one_line_and_write_nothing(args, message, tmp_path):
-    from deltagen.params import PRESETS_DIR
+    from deltagen.description.params import PRESETS_DIR
 
     args = [str(PRESETS_DIR / "autonox_rl5") if a == "PRESET_AS_PATH" else a for a in args]
     out = [] if "--out" in args else ["--out", str(tmp_path)]

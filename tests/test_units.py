@@ -3,7 +3,7 @@
 The same robot in a length unit s times smaller: every length times s, g times
 s, i_motor times s^2 (masses and angles unchanged).  Then x scales as s, J as
 s, J^-1 as 1/s, J-dot q-dot as s, M, c, C, g and tau as s^2, q-ddot as 1;
-every status stays what it was.  The kernels' range (deltagen.params.
+every status stays what it was.  The kernels' range (deltagen.description.params.
 SCALE_LIMITS, double: lengths 1e-15 .. 1e15 m, masses, inertia and g up to
 1e15, each 0 or at least params.NONZERO_MINIMUM) is where this holds for every kernel, the derivative kernels included;
 outside it the parameters are refused.
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import ROBOT_BY_NAME, outputs_side_by_side, sample_states
-from deltagen.params import NONZERO_MINIMUM, SCALE_LIMITS
+from deltagen.description.params import NONZERO_MINIMUM, SCALE_LIMITS
 
 BASE = ROBOT_BY_NAME["autonox_rl5"]
 OK, BAD_INPUT = 0, 3

@@ -121,7 +121,7 @@ def test_single_precision_error_is_bounded(c_library, model, name):
 @pytest.mark.parametrize("s, mass", [(0.01, 1.0), (0.01, 250.0), (30.0, 1.0), (30.0, 250.0)])
 def test_single_precision_near_the_ends_of_its_range(c_library, model, s, mass):
     """The float range is lengths 1e-3 .. 1e3 m, masses, inertia and g up to 1e3
-    (deltagen.params.SCALE_LIMITS): the RL5 with its lengths scaled by s
+    (deltagen.description.params.SCALE_LIMITS): the RL5 with its lengths scaled by s
     (4.2 mm arms at 0.01, 32 m forearms at 30; g and i_motor scaled with it) and
     its masses by ``mass`` (924 kg arms at 250), float against double: every
     kernel OK, within 1e-4 of each output's scale as on the canonical robots."""

@@ -26,8 +26,8 @@ import numpy as np
 import sympy as sp
 from sympy.printing.pycode import MpmathPrinter
 
-from deltagen.generate import MODELS
-from deltagen.program import OK, TOL, Tolerances, active_checks
+from deltagen.emission.pipeline import MODELS
+from deltagen.derivation.program import OK, TOL, Tolerances, active_checks
 
 DIGITS = 50
 

@@ -11,7 +11,7 @@
 
 #include "reference_c.h"
 
-/* The emitted kernels' normalised singularity threshold (deltagen.program.Tolerances.singular). */
+/* The emitted kernels' normalised singularity threshold (deltagen.derivation.program.Tolerances.singular). */
 #define SING_TOL 1e-6
 
 static inline void nan_fill(double *v, int n) {

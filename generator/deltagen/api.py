@@ -20,9 +20,9 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .params import RobotParams, load_preset, load_robot
+from .description.params import RobotParams, load_preset, load_robot
 from .status import BAD_INPUT, SINGULAR, UNREACHABLE
-from .runtime import check_model_name, generated_model
+from .checking.runtime import check_model_name, generated_model
 
 #: Arm angles phi_i = 0, 120, 240 degrees (rad): the doubles nearest to
 #: symbols.ARM_ANGLES (2 pi/3, 4 pi/3), written out so that this module needs no SymPy.
@@ -206,13 +206,13 @@ class Delta:
     @property
     def base_parameter_names(self) -> tuple[str, ...]:
         """Names of the regressor's base parameters pi, in column order."""
-        from . import identification
+        from .derivation import identification
 
         return identification.parameter_names(_energy_model(self.module))
 
     def base_parameters(self) -> Array:
         """pi (k,) of this robot, SI: ``regressor(q, qd, qdd) @ pi`` is ``inverse_dynamics``."""
-        from . import identification
+        from .derivation import identification
 
         return identification.base_parameters(_energy_model(self.module), self.p)
 
@@ -230,7 +230,7 @@ def emitted_kernel_names(module: ModuleType) -> tuple[str, ...]:
 
 def _energy_model(module: str):
     """The energy model whose kernels the emitted ``module`` holds (for pi)."""
-    from . import lagrange, rod
+    from .derivation import lagrange, rod
 
     models = {"delta_model": lagrange.lumped_energy_model, "delta_rod_model": lambda: rod.ROD}
     if module not in models:

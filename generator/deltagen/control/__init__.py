@@ -1,5 +1,8 @@
 """Control of Delta robots with the emitted kernels (docs/control.md).
 
+Runs on the emitted NumPy modules: may import ``description`` and ``checking``
+(and ``locations``); never the derivation, the emitters or the CLI.
+
 Modules, one concern each:
 
 * ``trajectories``: pick-and-place benchmark cycle, straight lines, conveyor

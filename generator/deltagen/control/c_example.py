@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..check import STRICT_FLAGS, c_compiler
+from ..checking.check import STRICT_FLAGS, c_compiler
 from ..locations import generated_dir
 from .controllers import ReferenceSamples
 from .trajectories import JointReference

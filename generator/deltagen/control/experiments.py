@@ -16,8 +16,8 @@ from types import ModuleType
 
 import numpy as np
 
-from ..params import RobotParams
-from ..runtime import GENERATED_DIR, generated_model
+from ..description.params import RobotParams
+from ..checking.runtime import GENERATED_DIR, generated_model
 from .camera import StereoCamera
 from .controllers import CodoureyBank, CodoureyConfig, PDGains, ReferenceSamples, constant_inertia
 from .plant import DivergedError, Plant, PlantConfig

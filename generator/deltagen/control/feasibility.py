@@ -16,9 +16,9 @@ from types import ModuleType
 
 import numpy as np
 
-from ..limits import MotorLimits, load_limits, violations
-from ..params import RobotDescriptionError
-from ..runtime import generated_model
+from ..description.limits import MotorLimits, load_limits, violations
+from ..description.params import RobotDescriptionError
+from ..checking.runtime import generated_model
 
 
 def file_limits(path: Path, strict: bool) -> tuple[MotorLimits | None, str]:

@@ -36,7 +36,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..runtime import generated_model
+from ..checking.runtime import generated_model
 from .task_space import (Estimates, TaskCase, TaskGains, TaskResult, TaskSim,
                          sensor_jacobian_thesis)
 

@@ -34,8 +34,8 @@ from types import ModuleType
 import numpy as np
 
 from ._checks import check_positive
-from ..params import RobotParams
-from ..runtime import generated_model
+from ..description.params import RobotParams
+from ..checking.runtime import generated_model
 from .camera import StereoCamera
 from .plant import batch_params
 from .trajectories import CartesianTrajectory

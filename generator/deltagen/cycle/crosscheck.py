@@ -11,7 +11,7 @@ from types import ModuleType
 
 import numpy as np
 
-from ..limits import MotorLimits
+from ..description.limits import MotorLimits
 from .path import PlatePath
 from .topp import joint_path, path_grid
 

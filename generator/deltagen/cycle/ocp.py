@@ -32,7 +32,7 @@ from types import ModuleType
 import casadi as ca
 import numpy as np
 
-from ..limits import MotorLimits
+from ..description.limits import MotorLimits
 from .path import PlatePath
 from .topp import Profile
 from .trajectory import sample_leg

@@ -11,9 +11,9 @@ from types import ModuleType
 import numpy as np
 
 from ..control.experiments import benchmark_cycle
-from ..limits import MotorLimits
-from ..params import RobotParams
-from ..runtime import generated_model
+from ..description.limits import MotorLimits
+from ..description.params import RobotParams
+from ..checking.runtime import generated_model
 from .ocp import PHASE_INTERVALS, Clearance, LegSolution, sample_solution, solve_leg
 from .path import PlatePath, rating_leg, spline_path
 from .topp import InfeasiblePathError, Profile, topp
@@ -79,9 +79,11 @@ def cycle_legs(model: ModuleType, setup: CycleSetup):
 
 def casadi_functions(module: str) -> dict:
     """The CasADi Functions of the emitted model ``module`` (derived afresh, ~2-5 s)."""
-    from .. import derivatives, kernels, rod
+    from ..lowering import derivatives
+    from ..specs import kernels
+    from ..specs import energy_kernels
 
-    builders = {"delta_model": kernels.lumped_model, "delta_rod_model": rod.rod_model}
+    builders = {"delta_model": kernels.lumped_model, "delta_rod_model": energy_kernels.rod_model}
     if module not in builders:
         raise ValueError(f"--model {module!r}: the free-path problem has CasADi Functions for "
                          f"{', '.join(CASADI_MODELS)} only")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..limits import MotorLimits
+from ..description.limits import MotorLimits
 from .trajectory import Trajectory
 
 #: A limit counts as active where |value| >= ACTIVE x limit.

@@ -28,7 +28,7 @@ from types import ModuleType
 
 import numpy as np
 
-from ..limits import MotorLimits
+from ..description.limits import MotorLimits
 from .path import PlatePath
 
 

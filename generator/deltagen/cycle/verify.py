@@ -9,7 +9,7 @@ from types import ModuleType
 
 import numpy as np
 
-from ..limits import MotorLimits
+from ..description.limits import MotorLimits
 from .topp import topp
 from .trajectory import Trajectory, path_cycle, reevaluated
 
