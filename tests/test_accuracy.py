@@ -270,6 +270,40 @@ def test_reported_states_are_refused_or_right(kind, c_library):
         assert status == 3 and np.all(np.isnan(mass))
 
 
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
+    """With r_b = r_a and l_b = l_a every sphere of fk passes through the origin, and
+    the plate there has every arm folded at once (all s_i . b_i = 0): J vanishes and
+    was returned OK 60 % (up to 1e34) off.  On the canonical robots made so, with the
+    plate at fk(q) and moved off the origin by up to 1e-6 l_b, every kernel built on J
+    is refused or right."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    rng = np.random.default_rng(20261217)
+    seen = {"ok": 0, "refused": 0}
+    for _, robot in SWEEP_ROBOTS:
+        p = list(robot)
+        p[1], p[3] = p[0], p[2]
+        for _ in range(12):
+            q = rng.uniform(-1.4, 1.4, 3)
+            x0, status = backend.numpy("fk", p, q)
+            if status != OK:
+                continue
+            x = x0 + rng.normal(size=3) * p[3] * rng.choice([0.0, 1e-9, 1e-7, 1e-6])
+            qd = rng.uniform(-3, 3, 3)
+            for name in ("jacobian", "coriolis", "coriolis_matrix", "gravity", "control_terms"):
+                args = _inputs(name, q, x0 if name == "control_terms" else x, qd, None)
+                exact, _ = truth.evaluate(name, p, *args)
+                for out, status in (backend.c(name, specs[name], p, *args),
+                                    backend.numpy(name, p, *args)):
+                    seen["ok" if status == OK else "refused"] += 1
+                    assert status != OK or relative_error(out, exact) <= BOUND, (
+                        name, p, q.tolist(), x.tolist(), relative_error(out, exact))
+    assert seen["ok"] > 0 and seen["refused"] > 0, seen
+
+
 #: States libFuzzer found (decoded from its inputs): a perturbed robot, q, x = fk(q)
 #: and q-dot = (~1e-321, 0, 0).  J-dot q-dot and c are quadratic in q-dot (true norms
 #: 3.0e-643 and 1.4e-641), C(q, q-dot) linear (7.3e-323, 4.6e-319: subnormal).

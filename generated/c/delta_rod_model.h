@@ -86,6 +86,7 @@ int delta_rod_fk_batch(const delta_params *p, size_t n, const double *q, double 
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_jacobian(const delta_params *p, const double q[3], const double x[3], double J[9]);
@@ -158,6 +159,7 @@ int delta_rod_mass_matrix_batch(const delta_params *p, size_t n, const double *q
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_coriolis(const delta_params *p, const double q[3], const double x[3], const double qd[3], double c[3]);
@@ -173,6 +175,7 @@ int delta_rod_coriolis_batch(const delta_params *p, size_t n, const double *q, c
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_coriolis_matrix(const delta_params *p, const double q[3], const double x[3], const double qd[3], double C[9]);
@@ -187,6 +190,7 @@ int delta_rod_coriolis_matrix_batch(const delta_params *p, size_t n, const doubl
  * Status: DELTA_BAD_INPUT for a NULL pointer, a non-finite value or an invalid parameter;
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_rod_gravity(const delta_params *p, const double q[3], const double x[3], double g[3]);
@@ -278,6 +282,7 @@ int delta_rod_regressor_batch(const delta_params *p, size_t n, const double *q, 
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */

@@ -90,6 +90,7 @@ int deltaf_fk_batch(const deltaf_params *p, size_t n, const float *q, float *x);
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_jacobian(const deltaf_params *p, const float q[3], const float x[3], float J[9]);
@@ -172,6 +173,7 @@ int deltaf_mass_matrix_batch(const deltaf_params *p, size_t n, const float *q, c
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_coriolis(const deltaf_params *p, const float q[3], const float x[3], const float qd[3], float c[3]);
@@ -189,6 +191,7 @@ int deltaf_coriolis_batch(const deltaf_params *p, size_t n, const float *q, cons
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_coriolis_matrix(const deltaf_params *p, const float q[3], const float x[3], const float qd[3], float C[9]);
@@ -205,6 +208,7 @@ int deltaf_coriolis_matrix_batch(const deltaf_params *p, size_t n, const float *
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_gravity(const deltaf_params *p, const float q[3], const float x[3], float g[3]);
@@ -316,6 +320,7 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */

@@ -112,7 +112,7 @@ static void accuratef_deltaf_fk(const deltaf_params *pf, const float *q, const f
 /* deltaf_jacobian returned DELTA_OK with out (x = fk(q) in float): a violation unless
  * delta_jacobian in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_jacobian(const deltaf_params *pf, const float *q, const float *out) {
-    long double pv[12], ref[9], chk[4];
+    long double pv[12], ref[9], chk[5];
     double got[9];
     long double q_l[3];
     long double x_l[3];
@@ -130,7 +130,7 @@ static void accuratef_deltaf_jacobian(const deltaf_params *pf, const float *q, c
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_jacobian_core(arg, res);
-    if (!checks_pass(chk, 4)) {
+    if (!checks_pass(chk, 5)) {
         ACCURACY_VIOLATION("deltaf_jacobian (refused in long double)");
         return;
     }
@@ -265,7 +265,7 @@ static void accuratef_deltaf_mass_matrix(const deltaf_params *pf, const float *q
 /* deltaf_coriolis returned DELTA_OK with out (x = fk(q) in float): a violation unless
  * delta_coriolis in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_coriolis(const deltaf_params *pf, const float *q, const float *qd, const float *out) {
-    long double pv[12], ref[3], chk[4];
+    long double pv[12], ref[3], chk[5];
     double got[3];
     long double q_l[3];
     long double x_l[3];
@@ -286,7 +286,7 @@ static void accuratef_deltaf_coriolis(const deltaf_params *pf, const float *q, c
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_coriolis_core(arg, res);
-    if (!checks_pass(chk, 4)) {
+    if (!checks_pass(chk, 5)) {
         ACCURACY_VIOLATION("deltaf_coriolis (refused in long double)");
         return;
     }
@@ -298,7 +298,7 @@ static void accuratef_deltaf_coriolis(const deltaf_params *pf, const float *q, c
 /* deltaf_coriolis_matrix returned DELTA_OK with out (x = fk(q) in float): a violation unless
  * delta_coriolis_matrix in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_coriolis_matrix(const deltaf_params *pf, const float *q, const float *qd, const float *out) {
-    long double pv[12], ref[9], chk[4];
+    long double pv[12], ref[9], chk[5];
     double got[9];
     long double q_l[3];
     long double x_l[3];
@@ -319,7 +319,7 @@ static void accuratef_deltaf_coriolis_matrix(const deltaf_params *pf, const floa
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_coriolis_matrix_core(arg, res);
-    if (!checks_pass(chk, 4)) {
+    if (!checks_pass(chk, 5)) {
         ACCURACY_VIOLATION("deltaf_coriolis_matrix (refused in long double)");
         return;
     }
@@ -331,7 +331,7 @@ static void accuratef_deltaf_coriolis_matrix(const deltaf_params *pf, const floa
 /* deltaf_gravity returned DELTA_OK with out (x = fk(q) in float): a violation unless
  * delta_gravity in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_gravity(const deltaf_params *pf, const float *q, const float *out) {
-    long double pv[12], ref[3], chk[4];
+    long double pv[12], ref[3], chk[5];
     double got[3];
     long double q_l[3];
     long double x_l[3];
@@ -349,7 +349,7 @@ static void accuratef_deltaf_gravity(const deltaf_params *pf, const float *q, co
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_gravity_core(arg, res);
-    if (!checks_pass(chk, 4)) {
+    if (!checks_pass(chk, 5)) {
         ACCURACY_VIOLATION("deltaf_gravity (refused in long double)");
         return;
     }
@@ -481,7 +481,7 @@ static void accuratef_deltaf_regressor(const deltaf_params *pf, const float *q, 
 /* deltaf_control_terms returned DELTA_OK with out: a violation unless
  * delta_control_terms in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_control_terms(const deltaf_params *pf, const float *q, const float *qd, const float *out) {
-    long double pv[12], ref[27], chk[5];
+    long double pv[12], ref[27], chk[6];
     double got[27];
     long double q_l[3];
     long double qd_l[3];
@@ -500,7 +500,7 @@ static void accuratef_deltaf_control_terms(const deltaf_params *pf, const float 
     res[4] = ref + 24;
     res[5] = chk;
     (void)ld_delta_control_terms_core(arg, res);
-    if (!checks_pass(chk, 5)) {
+    if (!checks_pass(chk, 6)) {
         ACCURACY_VIOLATION("deltaf_control_terms (refused in long double)");
         return;
     }

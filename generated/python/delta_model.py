@@ -405,6 +405,7 @@ def _jacobian_block(shape, v, valid, q, x):
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t18 - abs(phi0), _t18 - abs(phi1), _t18 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t13*l_a**2, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
         ))
 
 
@@ -928,7 +929,8 @@ def _coriolis_block(shape, v, valid, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t26 = 9.9999999999999995e-7*_t13
+        _t23 = l_a**2
+        _t27 = 9.9999999999999995e-7*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -1016,9 +1018,9 @@ def _coriolis_block(shape, v, valid, q, x, qd):
         _t16 = D0*J_neg_inv_det
         _t17 = D1*J_neg_inv_det
         _t18 = D2*J_neg_inv_det
-        _t23 = jdqd_0*m_nt
-        _t24 = jdqd_1*m_nt
-        _t25 = jdqd_2*m_nt
+        _t24 = jdqd_0*m_nt
+        _t25 = jdqd_1*m_nt
+        _t26 = jdqd_2*m_nt
         J_00 = S_adj_00*_t16
         J_01 = S_adj_01*_t17
         J_02 = S_adj_02*_t18
@@ -1028,16 +1030,17 @@ def _coriolis_block(shape, v, valid, q, x, qd):
         J_20 = S_adj_20*_t16
         J_21 = S_adj_21*_t17
         J_22 = S_adj_22*_t18
-        c_0 = J_00*_t23 + J_10*_t24 + J_20*_t25
-        c_1 = J_01*_t23 + J_11*_t24 + J_21*_t25
-        c_2 = J_02*_t23 + J_12*_t24 + J_22*_t25
+        c_0 = J_00*_t24 + J_10*_t25 + J_20*_t26
+        c_1 = J_01*_t24 + J_11*_t25 + J_21*_t26
+        c_2 = J_02*_t24 + J_12*_t25 + J_22*_t26
         return _finish(shape, valid, (
             c_0,
             c_1,
             c_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (_t26 - abs(phi0), _t26 - abs(phi1), _t26 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, BAD_INPUT, (_t27 - abs(phi0), _t27 - abs(phi1), _t27 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t13*_t23, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
         ))
 
 
@@ -1084,7 +1087,8 @@ def _coriolis_matrix_block(shape, v, valid, q, x, qd):
         _t12 = -_t11
         _t13 = l_b**2
         _t14 = -_t13
-        _t32 = 9.9999999999999995e-7*_t13
+        _t23 = l_a**2
+        _t33 = 9.9999999999999995e-7*_t13
         rho0 = _t0 + _t1
         P0_2 = _t3
         s0_0 = -_t4 - rho0
@@ -1163,15 +1167,15 @@ def _coriolis_matrix_block(shape, v, valid, q, x, qd):
         _t19 = J_00*qd0 + J_01*qd1 + J_02*qd2
         _t20 = J_10*qd0 + J_11*qd1 + J_12*qd2
         _t21 = J_20*qd0 + J_21*qd1 + J_22*qd2
-        _t23 = J_00*m_nt
-        _t24 = J_10*m_nt
-        _t25 = J_20*m_nt
-        _t26 = J_01*m_nt
-        _t27 = J_11*m_nt
-        _t28 = J_21*m_nt
-        _t29 = J_02*m_nt
-        _t30 = J_12*m_nt
-        _t31 = J_22*m_nt
+        _t24 = J_00*m_nt
+        _t25 = J_10*m_nt
+        _t26 = J_20*m_nt
+        _t27 = J_01*m_nt
+        _t28 = J_11*m_nt
+        _t29 = J_21*m_nt
+        _t30 = J_02*m_nt
+        _t31 = J_12*m_nt
+        _t32 = J_22*m_nt
         sd_00 = _t19 + b0_0*qd0
         sd_01 = _t20
         sd_02 = _t21 + b0_2*qd0
@@ -1202,15 +1206,15 @@ def _coriolis_matrix_block(shape, v, valid, q, x, qd):
         Jdot_20 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_00 + S_adj_21*jdot_rhs_10 + S_adj_22*jdot_rhs_20)
         Jdot_21 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_01 + S_adj_21*jdot_rhs_11 + S_adj_22*jdot_rhs_21)
         Jdot_22 = Jdot_neg_inv_det*(S_adj_20*jdot_rhs_02 + S_adj_21*jdot_rhs_12 + S_adj_22*jdot_rhs_22)
-        C_00 = Jdot_00*_t23 + Jdot_10*_t24 + Jdot_20*_t25
-        C_01 = Jdot_01*_t23 + Jdot_11*_t24 + Jdot_21*_t25
-        C_02 = Jdot_02*_t23 + Jdot_12*_t24 + Jdot_22*_t25
-        C_10 = Jdot_00*_t26 + Jdot_10*_t27 + Jdot_20*_t28
-        C_11 = Jdot_01*_t26 + Jdot_11*_t27 + Jdot_21*_t28
-        C_12 = Jdot_02*_t26 + Jdot_12*_t27 + Jdot_22*_t28
-        C_20 = Jdot_00*_t29 + Jdot_10*_t30 + Jdot_20*_t31
-        C_21 = Jdot_01*_t29 + Jdot_11*_t30 + Jdot_21*_t31
-        C_22 = Jdot_02*_t29 + Jdot_12*_t30 + Jdot_22*_t31
+        C_00 = Jdot_00*_t24 + Jdot_10*_t25 + Jdot_20*_t26
+        C_01 = Jdot_01*_t24 + Jdot_11*_t25 + Jdot_21*_t26
+        C_02 = Jdot_02*_t24 + Jdot_12*_t25 + Jdot_22*_t26
+        C_10 = Jdot_00*_t27 + Jdot_10*_t28 + Jdot_20*_t29
+        C_11 = Jdot_01*_t27 + Jdot_11*_t28 + Jdot_21*_t29
+        C_12 = Jdot_02*_t27 + Jdot_12*_t28 + Jdot_22*_t29
+        C_20 = Jdot_00*_t30 + Jdot_10*_t31 + Jdot_20*_t32
+        C_21 = Jdot_01*_t30 + Jdot_11*_t31 + Jdot_21*_t32
+        C_22 = Jdot_02*_t30 + Jdot_12*_t31 + Jdot_22*_t32
         return _finish(shape, valid, (
             C_00,
             C_01,
@@ -1222,8 +1226,9 @@ def _coriolis_matrix_block(shape, v, valid, q, x, qd):
             C_21,
             C_22,
         ), (3, 3,), (
-            (0.0, BAD_INPUT, (_t32 - abs(phi0), _t32 - abs(phi1), _t32 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, BAD_INPUT, (_t33 - abs(phi0), _t33 - abs(phi1), _t33 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t13*_t23, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
         ))
 
 
@@ -1271,7 +1276,8 @@ def _gravity_block(shape, v, valid, q, x):
         _t16 = l_b**2
         _t17 = -_t16
         _t21 = m_elbow + m_forearm*r_forearm
-        _t24 = 9.9999999999999995e-7*_t16
+        _t22 = l_a**2
+        _t25 = 9.9999999999999995e-7*_t16
         rho0 = _t1 + _t2
         P0_2 = _t4
         s0_0 = -_t5 - rho0
@@ -1317,21 +1323,22 @@ def _gravity_block(shape, v, valid, q, x):
         _t18 = D0*J_neg_inv_det
         _t19 = D1*J_neg_inv_det
         _t20 = D2*J_neg_inv_det
-        _t22 = g*m_nt
-        _t23 = g*mb_rgb
+        _t23 = g*m_nt
+        _t24 = g*mb_rgb
         J_20 = S_adj_20*_t18
         J_21 = S_adj_21*_t19
         J_22 = S_adj_22*_t20
-        g_0 = J_20*_t22 - _t0*_t23
-        g_1 = J_21*_t22 - _t23*_t7
-        g_2 = J_22*_t22 - _t12*_t23
+        g_0 = J_20*_t23 - _t0*_t24
+        g_1 = J_21*_t23 - _t24*_t7
+        g_2 = J_22*_t23 - _t12*_t24
         return _finish(shape, valid, (
             g_0,
             g_1,
             g_2,
         ), (3,), (
-            (0.0, BAD_INPUT, (_t24 - abs(phi0), _t24 - abs(phi1), _t24 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
+            (0.0, BAD_INPUT, (_t25 - abs(phi0), _t25 - abs(phi1), _t25 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t16*_t22, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
         ))
 
 
@@ -2208,6 +2215,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t15 = -_t14
         _t17 = l_b**2
         _t21 = m_elbow + m_forearm*r_forearm
+        _t22 = l_a**2
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2249,7 +2257,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         bb2_2 = _t15
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
         mb_rgb = l_a*(_t21 + (1/2)*m_arm)
-        i_b = i_motor + l_a**2*(_t21 + (1/3)*m_arm)
+        i_b = _t22*(_t21 + (1/3)*m_arm) + i_motor
         bd_00 = bb0_0*qd0
         bd_02 = bb0_2*qd0
         bd_10 = bb1_0*qd1
@@ -2259,8 +2267,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         bd_21 = bb2_1*qd2
         bd_22 = bb2_2*qd2
         _t16 = -rho0
-        _t32 = g*m_nt
-        _t33 = g*mb_rgb
+        _t33 = g*m_nt
+        _t34 = g*mb_rgb
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -2304,15 +2312,15 @@ def _control_terms_block(shape, v, valid, q, qd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t22 = -S_inv_det
-        _t26 = D0*qd0
-        _t27 = D1*qd1
-        _t28 = D2*qd2
-        J_neg_inv_det = _t22
-        xd_neg_inv_det = _t22
-        xd_0 = xd_neg_inv_det*(S_adj_00*_t26 + S_adj_01*_t27 + S_adj_02*_t28)
-        xd_1 = xd_neg_inv_det*(S_adj_10*_t26 + S_adj_11*_t27 + S_adj_12*_t28)
-        xd_2 = xd_neg_inv_det*(S_adj_20*_t26 + S_adj_21*_t27 + S_adj_22*_t28)
+        _t23 = -S_inv_det
+        _t27 = D0*qd0
+        _t28 = D1*qd1
+        _t29 = D2*qd2
+        J_neg_inv_det = _t23
+        xd_neg_inv_det = _t23
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t27 + S_adj_01*_t28 + S_adj_02*_t29)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t27 + S_adj_11*_t28 + S_adj_12*_t29)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t27 + S_adj_21*_t28 + S_adj_22*_t29)
         sd_00 = b0_0*qd0 + xd_0
         sd_02 = b0_2*qd0 + xd_2
         sd_10 = b1_0*qd1 + xd_0
@@ -2324,37 +2332,37 @@ def _control_terms_block(shape, v, valid, q, qd):
         vprod_0 = qd0*(bd_00*s0_0 + bd_02*s0_2) + sd_00**2 + sd_02**2 + xd_1**2
         vprod_1 = qd1*(bd_10*s1_0 + bd_11*s1_1 + bd_12*s1_2) + sd_10**2 + sd_11**2 + sd_12**2
         vprod_2 = qd2*(bd_20*s2_0 + bd_21*s2_1 + bd_22*s2_2) + sd_20**2 + sd_21**2 + sd_22**2
-        jdqd_neg_inv_det = _t22
+        jdqd_neg_inv_det = _t23
         jdqd_0 = jdqd_neg_inv_det*(S_adj_00*vprod_0 + S_adj_01*vprod_1 + S_adj_02*vprod_2)
         jdqd_1 = jdqd_neg_inv_det*(S_adj_10*vprod_0 + S_adj_11*vprod_1 + S_adj_12*vprod_2)
         jdqd_2 = jdqd_neg_inv_det*(S_adj_20*vprod_0 + S_adj_21*vprod_1 + S_adj_22*vprod_2)
-        _t23 = D0*J_neg_inv_det
-        _t24 = D1*J_neg_inv_det
-        _t25 = D2*J_neg_inv_det
-        _t29 = jdqd_0*m_nt
-        _t30 = jdqd_1*m_nt
-        _t31 = jdqd_2*m_nt
-        J_00 = S_adj_00*_t23
-        J_01 = S_adj_01*_t24
-        J_02 = S_adj_02*_t25
-        J_10 = S_adj_10*_t23
-        J_11 = S_adj_11*_t24
-        J_12 = S_adj_12*_t25
-        J_20 = S_adj_20*_t23
-        J_21 = S_adj_21*_t24
-        J_22 = S_adj_22*_t25
+        _t24 = D0*J_neg_inv_det
+        _t25 = D1*J_neg_inv_det
+        _t26 = D2*J_neg_inv_det
+        _t30 = jdqd_0*m_nt
+        _t31 = jdqd_1*m_nt
+        _t32 = jdqd_2*m_nt
+        J_00 = S_adj_00*_t24
+        J_01 = S_adj_01*_t25
+        J_02 = S_adj_02*_t26
+        J_10 = S_adj_10*_t24
+        J_11 = S_adj_11*_t25
+        J_12 = S_adj_12*_t26
+        J_20 = S_adj_20*_t24
+        J_21 = S_adj_21*_t25
+        J_22 = S_adj_22*_t26
         M_00 = i_b + m_nt*(J_00**2 + J_10**2 + J_20**2)
         M_01 = m_nt*(J_00*J_01 + J_10*J_11 + J_20*J_21)
         M_02 = m_nt*(J_00*J_02 + J_10*J_12 + J_20*J_22)
         M_11 = i_b + m_nt*(J_01**2 + J_11**2 + J_21**2)
         M_12 = m_nt*(J_01*J_02 + J_11*J_12 + J_21*J_22)
         M_22 = i_b + m_nt*(J_02**2 + J_12**2 + J_22**2)
-        c_0 = J_00*_t29 + J_10*_t30 + J_20*_t31
-        c_1 = J_01*_t29 + J_11*_t30 + J_21*_t31
-        c_2 = J_02*_t29 + J_12*_t30 + J_22*_t31
-        g_0 = J_20*_t32 - _t0*_t33
-        g_1 = J_21*_t32 - _t33*_t6
-        g_2 = J_22*_t32 - _t11*_t33
+        c_0 = J_00*_t30 + J_10*_t31 + J_20*_t32
+        c_1 = J_01*_t30 + J_11*_t31 + J_21*_t32
+        c_2 = J_02*_t30 + J_12*_t31 + J_22*_t32
+        g_0 = J_20*_t33 - _t0*_t34
+        g_1 = J_21*_t33 - _t34*_t6
+        g_2 = J_22*_t33 - _t11*_t34
         Mchk_inv_d0 = 1/M_00
         Mchk_l10 = M_01*Mchk_inv_d0
         Mchk_l20 = M_02*Mchk_inv_d0
@@ -2364,8 +2372,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
         Mchk_inv_tr = 1/(M_00 + M_11 + M_22)
         Mchk_det = M_00*Mchk_d1*Mchk_d2*Mchk_inv_tr**3
-        _t34 = 9.9999999999999998e-13*Mchk_inv_tr**2
-        _t35 = M_00*_t34
+        _t35 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t36 = M_00*_t35
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
@@ -2399,7 +2407,8 @@ def _control_terms_block(shape, v, valid, q, qd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (M_01**2*_t34 + M_02**2*_t34 - M_11*M_22*_t34 - M_11*_t35 + M_12**2*_t34 - M_22*_t35 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t17*_t22, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
+            (0.0, SINGULAR, (M_01**2*_t35 + M_02**2*_t35 - M_11*M_22*_t35 - M_11*_t36 + M_12**2*_t35 - M_22*_t36 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 

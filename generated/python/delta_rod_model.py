@@ -405,6 +405,7 @@ def _jacobian_block(shape, v, valid, q, x):
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t18 - abs(phi0), _t18 - abs(phi1), _t18 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t13*l_a**2, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
         ))
 
 
@@ -975,6 +976,7 @@ def _coriolis_block(shape, v, valid, q, x, qd):
         _t17 = (1/2)*_t14
         _t18 = l_b**2
         _t19 = -_t18
+        _t20 = l_a**2
         _t22 = (1/6)*m_forearm
         _t23 = _t22*_t3
         _t24 = -_t23
@@ -1145,6 +1147,7 @@ def _coriolis_block(shape, v, valid, q, x, qd):
         ), (3,), (
             (0.0, BAD_INPUT, (_t49 - abs(phi0), _t49 - abs(phi1), _t49 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t18*_t20, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
         ))
 
 
@@ -1196,6 +1199,7 @@ def _coriolis_matrix_block(shape, v, valid, q, x, qd):
         _t17 = (1/2)*_t14
         _t18 = l_b**2
         _t19 = -_t18
+        _t20 = l_a**2
         _t22 = (1/6)*m_forearm
         _t23 = _t22*_t3
         _t24 = -_t23
@@ -1409,6 +1413,7 @@ def _coriolis_matrix_block(shape, v, valid, q, x, qd):
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t52 - abs(phi0), _t52 - abs(phi1), _t52 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t18*_t20, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
         ))
 
 
@@ -1457,6 +1462,7 @@ def _gravity_block(shape, v, valid, q, x):
         _t17 = (1/2)*_t14
         _t18 = l_b**2
         _t19 = -_t18
+        _t20 = l_a**2
         _t44 = g*m_forearm
         _t46 = 9.9999999999999995e-7*_t18
         rho0 = _t1 + _t2
@@ -1523,6 +1529,7 @@ def _gravity_block(shape, v, valid, q, x):
         ), (3,), (
             (0.0, BAD_INPUT, (_t46 - abs(phi0), _t46 - abs(phi1), _t46 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t18*_t20, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
         ))
 
 
@@ -3057,6 +3064,7 @@ def _control_terms_block(shape, v, valid, q, qd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t17*_t23, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
             (0.0, SINGULAR, (M_01**2*_t59 + M_02**2*_t59 - M_11*M_22*_t59 - M_11*_t60 + M_12**2*_t59 - M_22*_t60 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 

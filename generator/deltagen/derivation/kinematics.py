@@ -232,6 +232,22 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
     return checks
 
 
+def rank_check(ct: ClosureTerms) -> Check:
+    """J = -S^-1 diag(D) is not close to 0: not every arm at a type-1 singularity (SINGULAR).
+
+    D_i = s_i . b_i carries an absolute round-off ~ eps l_a l_b, so J (and c, the
+    Christoffel C and the plate's share of g, which are J^T times something) carry a
+    relative error ~ eps l_a l_b / max_i |D_i|: sum_i D_i^2 >= tol_singular^2 (l_a l_b)^2
+    keeps it at ~ 2e-10 (the sum of squares lets a NaN fail the check).  Only the
+    configurations with every arm stretched or folded at once fail it, such as the
+    plate at the origin of a robot with r_a = r_b and l_a = l_b.
+    """
+    p = PARAMS
+    return Check("rank", (sum(d ** 2 for d in ct.d) - (TOL.singular * p.l_a * p.l_b) ** 2,),
+                 0.0, SINGULAR, "J does not vanish (not every arm at a type-1 singularity): "
+                 "sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular")
+
+
 def accuracy_checks(prog: Program, ct: ClosureTerms, power: int,
                     phi: sp.Matrix | None) -> list[Check]:
     """The round-off bound of single precision (SINGULAR when it fails).

@@ -287,20 +287,23 @@ def build_mass_matrix(model: EnergyModel, prog: Program) -> Built:
 def build_coriolis(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of c(q, x, q-dot)."""
     ct, checks = closure_at_x(prog)
-    return coriolis(prog, energy_terms(prog, model, ct.x), ct), checks
+    c = coriolis(prog, energy_terms(prog, model, ct.x), ct)
+    return c, checks + [kinematics.rank_check(ct)]
 
 
 def build_coriolis_matrix(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of C(q, x, q-dot)."""
     ct, checks = closure_at_x(prog)
     et = energy_terms(prog, model, ct.x)
-    return coriolis_matrix(prog, et, ct, kinematics.jacobian(prog, ct)), checks
+    cmat = coriolis_matrix(prog, et, ct, kinematics.jacobian(prog, ct))
+    return cmat, checks + [kinematics.rank_check(ct)]
 
 
 def build_gravity(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of g(q, x)."""
     ct, checks = closure_at_x(prog)
-    return gravity(prog, energy_terms(prog, model, ct.x), ct), checks
+    g = gravity(prog, energy_terms(prog, model, ct.x), ct)
+    return g, checks + [kinematics.rank_check(ct)]
 
 
 def build_inverse_dynamics(model: EnergyModel, prog: Program) -> Built:
@@ -327,13 +330,13 @@ def build_forward_dynamics(model: EnergyModel, prog: Program) -> Built:
 def build_control_terms(model: EnergyModel, prog: Program
                         ) -> tuple[tuple[sp.Matrix, ...], list[Check]]:
     """Kernel body of (x, J, M, c, g)(q, q-dot), x = fk(q): the separate kernels' terms
-    from one program; checks: fk's, type 2 at tol_parallel_fk, M definite."""
+    from one program; checks: fk's, type 2 at tol_parallel_fk, J's rank, M definite."""
     ct, checks = closure_at_fk(prog)
     et = energy_terms(prog, model, ct.x)
     jac = kinematics.jacobian(prog, ct)
     m = mass_matrix(prog, et, jac)
     terms = (ct.x, jac, m, coriolis(prog, et, ct), gravity(prog, et, ct))
-    return terms, checks + [constrained.mass_matrix_check(prog, m)]
+    return terms, checks + [kinematics.rank_check(ct), constrained.mass_matrix_check(prog, m)]
 
 
 DYNAMICS_BUILDERS: dict[str, Callable[[EnergyModel, Program], Built]] = {

@@ -130,7 +130,7 @@ def _fk(prog: Program):
 
 def _jacobian(prog: Program):
     ct, checks = _closure(prog)
-    return kinematics.jacobian(prog, ct), checks
+    return kinematics.jacobian(prog, ct), checks + [kinematics.rank_check(ct)]
 
 
 def _jacobian_inverse(prog: Program):
@@ -160,20 +160,23 @@ def _coriolis(prog: Program):
     ct, checks = _closure(prog)
     jac = kinematics.jacobian(prog, ct)
     jdqd = kinematics.jdot_qdot(prog, ct, jac, QD)
-    return dynamics.coriolis(prog, dynamics.lumped_masses(prog), jac, jdqd), checks
+    c = dynamics.coriolis(prog, dynamics.lumped_masses(prog), jac, jdqd)
+    return c, checks + [kinematics.rank_check(ct)]
 
 
 def _coriolis_matrix(prog: Program):
     ct, checks = _closure(prog)
     jac = kinematics.jacobian(prog, ct)
     jdot = kinematics.jacobian_rate(prog, ct, jac, QD)
-    return dynamics.coriolis_matrix(prog, dynamics.lumped_masses(prog), jac, jdot), checks
+    cmat = dynamics.coriolis_matrix(prog, dynamics.lumped_masses(prog), jac, jdot)
+    return cmat, checks + [kinematics.rank_check(ct)]
 
 
 def _gravity(prog: Program):
     ct, checks = _closure(prog)
     jac = kinematics.jacobian(prog, ct)
-    return dynamics.gravity(prog, dynamics.lumped_masses(prog), Q, X, jac), checks
+    g = dynamics.gravity(prog, dynamics.lumped_masses(prog), Q, X, jac)
+    return g, checks + [kinematics.rank_check(ct)]
 
 
 def _fk_closure(prog: Program, accuracy: int = 2):
@@ -195,7 +198,8 @@ def _control_terms(prog: Program):
 
     The checks are the union of the separate kernels' checks for the same q:
     fk's, the type-2 check at tol_parallel_fk (x comes from fk, as in
-    inverse_dynamics) and mass_matrix's definiteness check.  The closure residual
+    inverse_dynamics), jacobian's rank check and mass_matrix's definiteness check.
+    The closure residual
     check of the (q, x) kernels is left out: x = fk(q) closes the loops to round-off.
     """
     ct, lm, checks = _fk_closure(prog)
@@ -204,7 +208,8 @@ def _control_terms(prog: Program):
     jdqd = kinematics.jdot_qdot(prog, ct, jac, QD)
     c = dynamics.coriolis(prog, lm, jac, jdqd)
     g = dynamics.gravity(prog, lm, Q, ct.x, jac)
-    return (ct.x, jac, m, c, g), checks + [constrained.mass_matrix_check(prog, m)]
+    return (ct.x, jac, m, c, g), checks + [kinematics.rank_check(ct),
+                                           constrained.mass_matrix_check(prog, m)]
 
 
 def _forward_dynamics(prog: Program):
