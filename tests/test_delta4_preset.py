@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from conftest import sample_states4
-from deltagen.four_axis_params import (FOUR_AXIS_PARAM_NAMES, FourAxisRobotParams,
+from deltagen.description.four_axis_params import (FOUR_AXIS_PARAM_NAMES, FourAxisRobotParams,
                                        load_four_axis_robot)
-from deltagen.params import PRESETS_DIR, RobotDescriptionError, load_robot
+from deltagen.description.params import PRESETS_DIR, RobotDescriptionError, load_robot
 
 PRESET = PRESETS_DIR / "irb360_like_4axis.toml"
 #: Fields with no published value for this geometry: each must be marked ASSUMED.

@@ -16,8 +16,8 @@ import pytest
 import sympy as sp
 
 from conftest import FOUR_AXIS_ROBOTS, SHAFT_PARAM_NAMES, sample_states4
-from deltagen import lagrange, shaft
-from deltagen.symbols import XD, X
+from deltagen.derivation import lagrange, shaft
+from deltagen.derivation.symbols import XD, X
 
 N = 25
 SEED = 83
@@ -155,7 +155,7 @@ def test_raw_bodies_give_the_chain_rule_form(derived):
 
 
 def test_fourth_axis_inertia_is_the_sum_and_refuses_coupling(monkeypatch):
-    from deltagen.program import Program
+    from deltagen.derivation.program import Program
     prog = Program()
     i4 = shaft.fourth_axis_inertia(prog)
     (sym, expr), = prog.steps

@@ -114,6 +114,7 @@ int delta4_fk_batch(const delta4_params *p, size_t n, const double *q, double *x
  *   DELTA_BAD_INPUT unless psi goes with q: |psi - q_4| <= tol_closure (1 + |q_4|);
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -197,6 +198,7 @@ int delta4_mass_matrix_batch(const delta4_params *p, size_t n, const double *q, 
  *   DELTA_BAD_INPUT unless psi goes with q: |psi - q_4| <= tol_closure (1 + |q_4|);
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -215,6 +217,7 @@ int delta4_coriolis_batch(const delta4_params *p, size_t n, const double *q, con
  *   DELTA_BAD_INPUT unless psi goes with q: |psi - q_4| <= tol_closure (1 + |q_4|);
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -232,6 +235,7 @@ int delta4_coriolis_matrix_batch(const delta4_params *p, size_t n, const double 
  *   DELTA_BAD_INPUT unless psi goes with q: |psi - q_4| <= tol_closure (1 + |q_4|);
  *   DELTA_BAD_INPUT unless x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -316,6 +320,7 @@ int delta4_forearm_force_batch(const delta4_params *p, size_t n, const double *q
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
+ *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
