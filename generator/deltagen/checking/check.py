@@ -90,10 +90,13 @@ def sample_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: int):
         return sample_linear_states(mod, p, n, seed)
     rng = np.random.default_rng(seed)
     q = rng.uniform(-0.5, 1.2, size=(8 * n, 3))
+    if family_of(mod) == "four_axis":  # q_4 in [-pi, pi], psi = q_4
+        q = np.concatenate([q, rng.uniform(-np.pi, np.pi, size=(8 * n, 1))], axis=-1)
     x, status = mod.fk_with_status(p, q)
     mu, mu_status = mod.singularity_measures_with_status(p, q, np.where(np.isnan(x), 0.0, x))
     with np.errstate(invalid="ignore"):
-        far = np.all(mu[..., :2] > SING_MARGIN, axis=-1) & (_centres_spread(p, q) > SING_MARGIN)
+        far = (np.all(mu[..., :2] > SING_MARGIN, axis=-1)
+               & (_centres_spread(p[:12], q[..., :3]) > SING_MARGIN))
     keep = (status == mod.OK) & (mu_status == mod.OK) & far
     q, x = q[keep][:n], x[keep][:n]
     qd = rng.uniform(-3.0, 3.0, size=q.shape)

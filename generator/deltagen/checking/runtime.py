@@ -47,8 +47,10 @@ def check_model_name(module: object, root: Path = GENERATED_DIR) -> str:
 
 def family_of(module: ModuleType) -> str:
     """The family of an emitted NumPy module, from its PARAMS: "linear" for the
-    nine parameters of the linear Delta (m_carriage among them), else "rotary"."""
-    return "linear" if "m_carriage" in getattr(module, "PARAMS", ()) else "rotary"
+    nine parameters of the linear Delta (m_carriage among them), "four_axis" for the
+    nineteen of the four-axis Delta (h_shaft among them), else "rotary"."""
+    names = getattr(module, "PARAMS", ())
+    return "linear" if "m_carriage" in names else "four_axis" if "h_shaft" in names else "rotary"
 
 
 @lru_cache(maxsize=None)

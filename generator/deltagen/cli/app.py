@@ -36,6 +36,8 @@ DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emit
 #: The models of ``generate.MODELS``, named here so that --help needs no SymPy.
 GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod", "linear", "delta4")
 SELF_CHECK_LIMIT = 1e-6
+#: The robot the four-axis model is checked on when the robot given is not four-axis.
+FOUR_AXIS_PRESET = "irb360_like_4axis"
 
 
 def _robot(args: argparse.Namespace) -> RobotParams:
@@ -100,6 +102,10 @@ def _robot_of_family(robot, family: str) -> tuple[tuple[float, ...], str]:
         return robot.as_tuple(), ""
     if family == "linear":
         return CHECK_LINEAR_ROBOT, " on the check's linear robot (assumed numbers)"
+    if family == "four_axis":
+        from ..description.four_axis_params import load_four_axis_robot
+        return (load_four_axis_robot(PRESETS_DIR / f"{FOUR_AXIS_PRESET}.toml").as_tuple(),
+                f" on the preset {FOUR_AXIS_PRESET}")
     return load_preset(DEFAULT_PRESET).as_tuple(), f" on the preset {DEFAULT_PRESET}"
 
 
