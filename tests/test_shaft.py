@@ -62,11 +62,12 @@ def ref_potential(v, x):
 
 @pytest.fixture(scope="module")
 def derived():
-    """The chain-rule form of shaft.py as NumPy functions of (x, shaft parameters)."""
+    """The chain-rule form of shaft.py (polynomials in u and w = 1/|d|) as NumPy functions
+    of (x, shaft parameters)."""
     syms = [sp.Symbol(n, real=True) for n in ("g",) + SHAFT_PARAM_NAMES]
     a, da, dv = shaft._raw_shaft_terms()
     d = sp.Matrix(X) - shaft.base_joint()
-    env = dict(zip(shaft._D, d))
+    env = dict(zip(shaft._U, d / sp.sqrt(d.dot(d))))
     env[shaft._W] = 1 / sp.sqrt(d.dot(d))
     args = list(X) + syms
     return {name: sp.lambdify(args, m.xreplace(env), "numpy")

@@ -129,18 +129,40 @@ def _compact_rate(vec: sp.Matrix) -> sp.Matrix:
     return sp.Matrix([sum(_d_dx(e, c) * XD[c] for c in range(3)) for e in vec])
 
 
+_U = sp.Matrix([sp.Symbol(f"_su{c}", real=True) for c in range(3)])
+
+
+def _in_direction(expr: sp.Expr) -> sp.Expr:
+    """expr(d, w) with d = u / w, reduced by |u| = 1 (every u_3^k, k >= 2, becomes
+    u_3^(k-2) (1 - u_1^2 - u_2^2)): a polynomial in (u, w) with fewer terms than in (d, w)."""
+    e = sp.expand(expr.xreplace({_D[c]: _U[c] / _W for c in range(3)}))
+    rest = 1 - _U[0] ** 2 - _U[1] ** 2
+    for _ in range(_MAX_DEGREE // 2):
+        e = sp.expand(e.replace(lambda t: t.is_Pow and t.base == _U[2] and t.exp >= 2,
+                                lambda t: _U[2] ** (t.exp - 2) * rest))
+    if any(t.is_Pow and t.base == _U[2] for t in sp.preorder_traversal(e)):
+        raise ValueError("the shaft's terms have u_3 to a power above the reduction's reach")
+    return e
+
+
+#: Highest power of u_3 the shaft's terms reach (|u|^2 w^2 appears up to the power 4).
+_MAX_DEGREE = 10
+
+
 @functools.lru_cache(maxsize=None)
 def _raw_shaft_terms() -> tuple[sp.Matrix, tuple[sp.Matrix, ...], sp.Matrix]:
     """The shaft's metric on X (3, 3), its X-derivatives (three (3, 3)) and dV/dX (3,),
-    polynomials in (d, w) and the shaft parameters (cached)."""
+    derived in (d, w) and written as polynomials in (u, w) and the shaft parameters
+    (cached)."""
     u = _D * _W
     (t_u, v_u), (t_l, v_l) = _tubes(u, _compact_rate(u), _D + base_joint())
     kinetic, potential = t_u + t_l, v_u + v_l
     a = sp.Matrix(3, 3, lambda i, j: sp.expand(sp.diff(kinetic, XD[i], XD[j])))
     if a.free_symbols & set(XD):
         raise ValueError("the shaft's kinetic energy is not quadratic in X-dot")
-    da = tuple(a.applyfunc(lambda e, c=c: sp.expand(_d_dx(e, c))) for c in range(3))
-    return a, da, sp.Matrix([sp.expand(_d_dx(potential, c)) for c in range(3)])
+    da = tuple(a.applyfunc(lambda e, c=c: _in_direction(_d_dx(e, c))) for c in range(3))
+    dv = sp.Matrix([_in_direction(_d_dx(potential, c)) for c in range(3)])
+    return a.applyfunc(_in_direction), da, dv
 
 
 def _pad(block: sp.Matrix) -> sp.Matrix:
@@ -152,10 +174,11 @@ def _pad(block: sp.Matrix) -> sp.Matrix:
 
 def shaft_energy_terms(prog: Program, x: sp.Matrix) -> lagrange.EnergyTerms:
     """The shaft's A (6, 6), dA/dy_c (six (6, 6)) and dV/dy (6,) at plate position x, raw
-    expressions over the program symbols d = x - B_s and w = 1 / |d| (kg, kg/m, N)."""
+    expressions over the program symbols w = 1 / |d| and u = d w, d = x - B_s
+    (kg, kg/m, N)."""
     d = prog.define_matrix("sd", shaft_vector(x))
     w = prog.define("sw", 1 / sp.sqrt(d.dot(d)))
-    env = dict(zip(_D, d))
+    env = dict(zip(_U, prog.define_matrix("su", d * w)))
     env[_W] = w
     a, da, dv = _raw_shaft_terms()
     zero = sp.zeros(6, 6)
