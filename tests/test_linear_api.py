@@ -9,9 +9,9 @@ import linear_reference as lref
 from conftest import LINEAR_ROBOTS, sample_linear_states
 from deltagen.api import BadInputError, SingularError, UnreachableError
 from deltagen.linear_api import LinearDelta
-from deltagen.linear_params import (LINEAR_PARAM_NAMES, LinearRobotParams, load_any_robot,
+from deltagen.description.linear_params import (LINEAR_PARAM_NAMES, LinearRobotParams, load_any_robot,
                                     load_linear_robot)
-from deltagen.params import RobotDescriptionError, RobotParams, load_robot
+from deltagen.description.params import RobotDescriptionError, RobotParams, load_robot
 
 P = LINEAR_ROBOTS[1][1]
 FIELDS = dict(zip(LINEAR_PARAM_NAMES, P))

@@ -17,7 +17,9 @@ import pytest
 import linear_reference as lref
 from conftest import (LINEAR_ROBOTS, LinearParams, linear_boundary_states, outputs_side_by_side,
                       sample_linear_states)
-from deltagen import kernels, lagrange, linear_kernels, lowering
+from deltagen.derivation import lagrange
+from deltagen.lowering import sx as lowering
+from deltagen.specs import kernels, linear_kernels
 from truth import KernelTruth, relative_error
 
 OK, UNREACHABLE, SINGULAR, BAD_INPUT = 0, 1, 2, 3
@@ -123,8 +125,8 @@ BROKEN = [
 @pytest.mark.parametrize("field,value,why", BROKEN, ids=[b[2] for b in BROKEN])
 def test_broken_parameter_rules_are_bad_input_in_c_numpy_and_python(
         linear_model, c_library, field, value, why):
-    from deltagen.linear_params import LINEAR_PARAM_NAMES, LinearRobotParams
-    from deltagen.params import RobotDescriptionError
+    from deltagen.description.linear_params import LINEAR_PARAM_NAMES, LinearRobotParams
+    from deltagen.description.params import RobotDescriptionError
 
     base = dict(zip(LINEAR_PARAM_NAMES, LINEAR_ROBOTS[1][1]))
     base[field] = value
@@ -140,7 +142,7 @@ def test_broken_parameter_rules_are_bad_input_in_c_numpy_and_python(
 
 
 def test_the_check_robot_passes_every_rule():
-    from deltagen.linear_params import CHECK_LINEAR_ROBOT, LinearRobotParams, LINEAR_PARAM_NAMES
+    from deltagen.description.linear_params import CHECK_LINEAR_ROBOT, LinearRobotParams, LINEAR_PARAM_NAMES
 
     assert LinearRobotParams(**dict(zip(LINEAR_PARAM_NAMES, CHECK_LINEAR_ROBOT))).as_tuple() \
         == CHECK_LINEAR_ROBOT
@@ -268,8 +270,8 @@ def test_ok_implies_within_the_bound_near_both_singularities(linear_model, c_lib
 def test_the_checks_of_the_cli_use_linear_states_and_parameters(linear_model, c_library):
     """check.sample_states gives a linear module linear states, and both the
     finite-difference self-check and C against NumPy hold on the check robot."""
-    from deltagen import check
-    from deltagen.linear_params import CHECK_LINEAR_ROBOT
+    from deltagen.checking import check
+    from deltagen.description.linear_params import CHECK_LINEAR_ROBOT
 
     q, x, qd = check.sample_states(linear_model, CHECK_LINEAR_ROBOT, 50, 1)
     assert len(q) == 50

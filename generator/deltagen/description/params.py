@@ -279,8 +279,9 @@ OTHER_TABLES = ("limits",)
 FAMILIES = ("rotary", "linear", "four_axis")
 #: The loader of each family but the rotary one (load_robot's pointer).
 FAMILY_LOADERS = {
-    "linear": "deltagen.linear_params.load_linear_robot (or deltagen.linear_api.LinearDelta.from_file)",
-    "four_axis": "deltagen.four_axis_params.load_four_axis_robot",
+    "linear": ("deltagen.description.linear_params.load_linear_robot "
+               "(or deltagen.linear_api.LinearDelta.from_file)"),
+    "four_axis": "deltagen.description.four_axis_params.load_four_axis_robot",
 }
 
 
