@@ -519,11 +519,17 @@ static int delta_linear_jacobian_core(const double **arg, double **res) {
   a02=(a02-a09);
   if (res[1]!=0) res[1][2]=a02;
   a02=-9.9999999999999995e-07;
-  a13=(a13*a07);
-  a02=(a02*a13);
+  a07=(a13*a07);
+  a02=(a02*a07);
   a11=casadi_fabs(a11);
   a02=(a02+a11);
   if (res[1]!=0) res[1][3]=a02;
+  a01=(a01+a00);
+  a01=(a01+a06);
+  a06=9.9999999999999998e-13;
+  a06=(a06*a13);
+  a01=(a01-a06);
+  if (res[1]!=0) res[1][4]=a01;
   return 0;
 }
 
@@ -532,13 +538,15 @@ static int delta_linear_jacobian_status(const double *chk) {
     if (!all_at_least(chk + 0, 3, 0.0)) return DELTA_BAD_INPUT;
     /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0)) return DELTA_SINGULAR;
+    /* J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular */
+    if (!all_at_least(chk + 4, 1, 0.0)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int delta_linear_jacobian(const delta_linear_params *p, const double q[3], const double x[3], double J[9]) {
     double pv[9];
     double out[9];
-    double chk[4];
+    double chk[5];
     const double *arg[3];
     double *res[2];
     int status;
@@ -1671,11 +1679,17 @@ static int delta_linear_coriolis_core(const double **arg, double **res) {
   a24=(a24-a09);
   if (res[1]!=0) res[1][2]=a24;
   a24=-9.9999999999999995e-07;
-  a25=(a25*a02);
-  a24=(a24*a25);
+  a02=(a25*a02);
+  a24=(a24*a02);
   a11=casadi_fabs(a11);
   a24=(a24+a11);
   if (res[1]!=0) res[1][3]=a24;
+  a01=(a01+a00);
+  a01=(a01+a06);
+  a06=9.9999999999999998e-13;
+  a06=(a06*a25);
+  a01=(a01-a06);
+  if (res[1]!=0) res[1][4]=a01;
   return 0;
 }
 
@@ -1684,13 +1698,15 @@ static int delta_linear_coriolis_status(const double *chk) {
     if (!all_at_least(chk + 0, 3, 0.0)) return DELTA_BAD_INPUT;
     /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0)) return DELTA_SINGULAR;
+    /* J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular */
+    if (!all_at_least(chk + 4, 1, 0.0)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int delta_linear_coriolis(const delta_linear_params *p, const double q[3], const double x[3], const double qd[3], double c[3]) {
     double pv[9];
     double out[3];
-    double chk[4];
+    double chk[5];
     const double *arg[4];
     double *res[2];
     int status;
@@ -2062,11 +2078,17 @@ static int delta_linear_coriolis_matrix_core(const double **arg, double **res) {
   a23=(a23-a09);
   if (res[1]!=0) res[1][2]=a23;
   a23=-9.9999999999999995e-07;
-  a32=(a32*a29);
-  a23=(a23*a32);
+  a29=(a32*a29);
+  a23=(a23*a29);
   a11=casadi_fabs(a11);
   a23=(a23+a11);
   if (res[1]!=0) res[1][3]=a23;
+  a01=(a01+a00);
+  a01=(a01+a06);
+  a06=9.9999999999999998e-13;
+  a06=(a06*a32);
+  a01=(a01-a06);
+  if (res[1]!=0) res[1][4]=a01;
   return 0;
 }
 
@@ -2075,13 +2097,15 @@ static int delta_linear_coriolis_matrix_status(const double *chk) {
     if (!all_at_least(chk + 0, 3, 0.0)) return DELTA_BAD_INPUT;
     /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0)) return DELTA_SINGULAR;
+    /* J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular */
+    if (!all_at_least(chk + 4, 1, 0.0)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int delta_linear_coriolis_matrix(const delta_linear_params *p, const double q[3], const double x[3], const double qd[3], double C[9]) {
     double pv[9];
     double out[9];
-    double chk[4];
+    double chk[5];
     const double *arg[4];
     double *res[2];
     int status;
@@ -2249,11 +2273,17 @@ static int delta_linear_gravity_core(const double **arg, double **res) {
   a01=(a01-a13);
   if (res[1]!=0) res[1][2]=a01;
   a01=-9.9999999999999995e-07;
-  a15=(a15*a06);
-  a01=(a01*a15);
+  a06=(a15*a06);
+  a01=(a01*a06);
   a11=casadi_fabs(a11);
   a01=(a01+a11);
   if (res[1]!=0) res[1][3]=a01;
+  a05=(a05+a04);
+  a05=(a05+a10);
+  a10=9.9999999999999998e-13;
+  a10=(a10*a15);
+  a05=(a05-a10);
+  if (res[1]!=0) res[1][4]=a05;
   return 0;
 }
 
@@ -2262,13 +2292,15 @@ static int delta_linear_gravity_status(const double *chk) {
     if (!all_at_least(chk + 0, 3, 0.0)) return DELTA_BAD_INPUT;
     /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0)) return DELTA_SINGULAR;
+    /* J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular */
+    if (!all_at_least(chk + 4, 1, 0.0)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int delta_linear_gravity(const delta_linear_params *p, const double q[3], const double x[3], double g[3]) {
     double pv[9];
     double out[3];
-    double chk[4];
+    double chk[5];
     const double *arg[3];
     double *res[2];
     int status;
@@ -4083,28 +4115,28 @@ static int delta_linear_control_terms_core(const double **arg, double **res) {
   a43=(a06*a43);
   a43=casadi_sq(a43);
   a40=(a40+a43);
-  a04=(a04*a11);
-  a04=(a04*a39);
-  a22=(a22*a29);
-  a22=(a22*a41);
-  a04=(a04+a22);
-  a03=(a03*a30);
-  a03=(a03*a42);
-  a04=(a04+a03);
-  a04=(a06*a04);
-  a04=casadi_sq(a04);
-  a40=(a40+a04);
+  a44=(a04*a11);
+  a44=(a44*a39);
+  a39=(a22*a29);
+  a39=(a39*a41);
+  a44=(a44+a39);
+  a39=(a03*a30);
+  a39=(a39*a42);
+  a44=(a44+a39);
+  a44=(a06*a44);
+  a44=casadi_sq(a44);
+  a40=(a40+a44);
   a19=(a19*a40);
   a41=(a38-a41);
   a41=casadi_sq(a41);
   a41=(a41+a43);
-  a41=(a41+a04);
+  a41=(a41+a44);
   a23=(a23*a41);
   a19=(a19+a23);
   a38=(a38-a42);
   a38=casadi_sq(a38);
   a38=(a38+a43);
-  a38=(a38+a04);
+  a38=(a38+a44);
   a26=(a26*a38);
   a19=(a19+a26);
   a19=(a06*a19);
@@ -4171,66 +4203,74 @@ static int delta_linear_control_terms_core(const double **arg, double **res) {
   if (res[5]!=0) res[5][1]=a17;
   a17=9.9999999999999998e-13;
   a15=(a15*a18);
-  a17=(a17*a15);
-  a10=(a10-a17);
+  a15=(a17*a15);
+  a10=(a10-a15);
   if (res[5]!=0) res[5][2]=a10;
   a10=-1.0000000000000000e-04;
-  a21=(a21*a20);
-  a10=(a10*a21);
+  a20=(a21*a20);
+  a10=(a10*a20);
   a08=casadi_fabs(a08);
   a10=(a10+a08);
   if (res[5]!=0) res[5][3]=a10;
-  a10=9.;
-  a08=(2.*a01);
+  a04=casadi_sq(a04);
+  a22=casadi_sq(a22);
+  a04=(a04+a22);
+  a03=casadi_sq(a03);
+  a04=(a04+a03);
+  a17=(a17*a21);
+  a04=(a04-a17);
+  if (res[5]!=0) res[5][4]=a04;
+  a04=9.;
+  a17=(2.*a01);
+  a17=(a14/a17);
+  a21=(a34*a17);
+  a03=casadi_sq(a21);
+  a03=(a01*a03);
+  a03=(a16-a03);
+  a22=(a01*a03);
+  a17=(a35*a17);
+  a10=casadi_sq(a17);
+  a10=(a01*a10);
+  a10=(a37-a10);
+  a08=(2.*a03);
   a08=(a14/a08);
-  a21=(a34*a08);
-  a20=casadi_sq(a21);
-  a20=(a01*a20);
-  a20=(a16-a20);
-  a17=(a01*a20);
-  a08=(a35*a08);
-  a15=casadi_sq(a08);
-  a15=(a01*a15);
-  a15=(a37-a15);
-  a18=(2.*a20);
-  a18=(a14/a18);
   a21=(a01*a21);
-  a21=(a21*a08);
+  a21=(a21*a17);
   a21=(a36-a21);
-  a18=(a18*a21);
-  a18=casadi_sq(a18);
-  a20=(a20*a18);
-  a15=(a15-a20);
-  a17=(a17*a15);
-  a15=(a01+a16);
-  a15=(a15+a37);
-  a15=(2.*a15);
-  a14=(a14/a15);
-  a15=casadi_sq(a14);
-  a14=(a15*a14);
-  a17=(a17*a14);
-  a10=(a10*a17);
-  a17=-9.9999999999999998e-13;
+  a08=(a08*a21);
+  a08=casadi_sq(a08);
+  a03=(a03*a08);
+  a10=(a10-a03);
+  a22=(a22*a10);
+  a10=(a01+a16);
+  a10=(a10+a37);
+  a10=(2.*a10);
+  a14=(a14/a10);
+  a10=casadi_sq(a14);
+  a14=(a10*a14);
+  a22=(a22*a14);
+  a04=(a04*a22);
+  a22=-9.9999999999999998e-13;
   a14=(a01*a16);
-  a14=(a14*a15);
+  a14=(a14*a10);
   a34=casadi_sq(a34);
-  a34=(a34*a15);
+  a34=(a34*a10);
   a35=casadi_sq(a35);
-  a35=(a35*a15);
+  a35=(a35*a10);
   a34=(a34+a35);
   a36=casadi_sq(a36);
-  a36=(a36*a15);
+  a36=(a36*a10);
   a34=(a34+a36);
   a14=(a14-a34);
   a01=(a01*a37);
-  a01=(a01*a15);
+  a01=(a01*a10);
   a14=(a14+a01);
   a16=(a16*a37);
-  a16=(a16*a15);
+  a16=(a16*a10);
   a14=(a14+a16);
-  a17=(a17*a14);
-  a10=(a10+a17);
-  if (res[5]!=0) res[5][4]=a10;
+  a22=(a22*a14);
+  a04=(a04+a22);
+  if (res[5]!=0) res[5][5]=a04;
   return 0;
 }
 
@@ -4243,8 +4283,10 @@ static int delta_linear_control_terms_status(const double *chk) {
     if (!all_at_least(chk + 2, 1, 0.0)) return DELTA_SINGULAR;
     /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
     if (!all_at_least(chk + 3, 1, 0.0)) return DELTA_SINGULAR;
-    /* M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots */
+    /* J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular */
     if (!all_at_least(chk + 4, 1, 0.0)) return DELTA_SINGULAR;
+    /* M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots */
+    if (!all_at_least(chk + 5, 1, 0.0)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
@@ -4255,7 +4297,7 @@ int delta_linear_control_terms(const delta_linear_params *p, const double q[3], 
     double out_M[9];
     double out_c[3];
     double out_g[3];
-    double chk[5];
+    double chk[6];
     const double *arg[3];
     double *res[6];
     int status;

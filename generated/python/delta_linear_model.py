@@ -358,6 +358,7 @@ def _jacobian_block(shape, v, valid, q, x):
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t9 - abs(phi0), _t9 - abs(phi1), _t9 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
         ))
 
 
@@ -852,6 +853,7 @@ def _coriolis_block(shape, v, valid, q, x, qd):
         ), (3,), (
             (0.0, BAD_INPUT, (_t18 - abs(phi0), _t18 - abs(phi1), _t18 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
         ))
 
 
@@ -1002,6 +1004,7 @@ def _coriolis_matrix_block(shape, v, valid, q, x, qd):
         ), (3, 3,), (
             (0.0, BAD_INPUT, (_t22 - abs(phi0), _t22 - abs(phi1), _t22 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
         ))
 
 
@@ -1086,6 +1089,7 @@ def _gravity_block(shape, v, valid, q, x):
         ), (3,), (
             (0.0, BAD_INPUT, (_t11 - abs(phi0), _t11 - abs(phi1), _t11 - abs(phi2), )),  # x closes the loops with q: |Phi_i| / l_b^2 <= tol_closure
             (0.0, SINGULAR, (-9.9999999999999995e-7*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_singular
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
         ))
 
 
@@ -1909,6 +1913,7 @@ def _control_terms_block(shape, v, valid, q, qd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
             (0.0, SINGULAR, (M_01**2*_t21 + M_02**2*_t21 - M_11*M_22*_t21 - M_11*_t22 + M_12**2*_t21 - M_22*_t22 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 

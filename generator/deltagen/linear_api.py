@@ -23,8 +23,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .api import ARM_ANGLES_RAD, Array, checked_call, emitted_kernel_names
-from .linear_params import LinearRobotParams, load_linear_robot
-from .runtime import check_model_name, family_of, generated_model
+from .checking.runtime import check_model_name, family_of, generated_model
+from .description.linear_params import LinearRobotParams, load_linear_robot
 from .status import SINGULAR, UNREACHABLE
 
 
