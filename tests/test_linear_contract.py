@@ -281,3 +281,23 @@ def test_the_checks_of_the_cli_use_linear_states_and_parameters(linear_model, c_
     assert errors.pop("states") == 200 and max(errors.values()) < 1e-6, errors
     worst = check.c_vs_numpy(None, linear_model, PREFIX, CHECK_LINEAR_ROBOT, lib=c_library)
     assert set(worst) == set(_specs()) and max(worst.values()) < 1e-12, worst
+
+
+@pytest.mark.parametrize("length,mass", [(1e-12, 1e-12), (1e12, 1e12), (1e-3, 1e9)])
+def test_every_kernel_is_ok_and_accurate_far_from_si_scale(linear_model, c_library, length,
+                                                           mass):
+    """A linear robot in another unit of length and mass: the checks are scale-free, so
+    every kernel still gives OK, within the bound of the 50-digit truth."""
+    base = LINEAR_ROBOTS[1][1]
+    p = (*(v * length for v in base[:3]), *(m * mass for m in base[3:7]), base[7], base[8])
+    truth = KernelTruth.of("linear")
+    q0, x0, qd0, qdd0 = sample_linear_states(base, 3, 1)
+    for q, x, qd, w in zip(q0 * length, x0 * length, qd0 * length, qdd0 * length):
+        pool = {"q": q, "x": x, "qd": qd, "qdd": w, "tau": np.array([1.0, 2.0, 3.0]) * mass}
+        for name, spec in _specs().items():
+            args = [pool[a] for a in _arguments(linear_model, name)]
+            exact, _ = truth.evaluate(name, p, *args)
+            for out, status in (_c_call(c_library, spec, p, *args),
+                                _numpy_call(linear_model, name, p, *args)):
+                assert status == OK, (name, length, mass)
+                assert _error(name, p, out, exact.reshape(-1)) <= BOUND, name
