@@ -301,3 +301,20 @@ def test_every_kernel_is_ok_and_accurate_far_from_si_scale(linear_model, c_libra
                                 _numpy_call(linear_model, name, p, *args)):
                 assert status == OK, (name, length, mass)
                 assert _error(name, p, out, exact.reshape(-1)) <= BOUND, name
+
+
+def test_no_kernel_warns_or_raises_on_hostile_states(linear_model, warnings_are_errors):
+    """NaN, infinities, 1e308 and unreachable states: every kernel returns NaN with a
+    non-OK status, without a floating-point warning (the NumPy contract)."""
+    p = LINEAR_ROBOTS[1][1]
+    hostile = np.array([[np.nan, 0.0, 0.0], [np.inf, 0.0, 0.0], [1e308, -1e308, 1e308],
+                        [5.0, 0.0, 0.0], [0.0, 0.0, -np.inf]])
+    for name in _specs():
+        args = [hostile] * len(_arguments(linear_model, name))
+        out, status = getattr(linear_model, name + "_with_status")(p, *args)
+        flat = outputs_side_by_side(out, status)
+        assert np.all(status != OK), name
+        assert np.all(np.isnan(flat)), name
+    bad_p = (np.nan,) + tuple(p[1:])
+    out, status = linear_model.fk_with_status(bad_p, np.zeros(3))
+    assert status == BAD_INPUT and np.all(np.isnan(out))
