@@ -18,6 +18,7 @@ import linear_reference as lref
 from conftest import (LINEAR_ROBOTS, LinearParams, linear_boundary_states, outputs_side_by_side,
                       sample_linear_states)
 from deltagen.derivation import lagrange
+from deltagen.derivation.linear_energy import LINEAR_ENERGY
 from deltagen.lowering import sx as lowering
 from deltagen.specs import kernels, linear_kernels
 from truth import KernelTruth, relative_error
@@ -91,7 +92,7 @@ def lagrange_linear():
         kd = core[name]
         spec = kernels.build_kernel(kernels.KernelDef(
             name, kd.inputs, kd.outputs, kd.equation, kd.doc,
-            functools.partial(builder, linear_kernels.LINEAR_ENERGY)),
+            functools.partial(builder, LINEAR_ENERGY)),
             linear_kernels.LINEAR, linear_kernels.PORTS)
         funs[name] = (kd.inputs, lowering.lower_kernel(spec, f"lagrange_linear_{name}").function)
     return funs

@@ -1,11 +1,11 @@
 """The linear Delta's kernels (prefix ``delta_linear``): the rotary kernels' builders on the
 linear description, with the joint space in metres and newtons.
 
-Kinematics from the closure (kinematics.py with ``family.LINEAR``); the lumped
+Kinematics from the closure (kinematics.py with ``descriptions.LINEAR``); the lumped
 dynamics by virtual work as in Codourey's model (dynamics.py): M = m_c 1 +
 m_nt J^T J, c = m_nt J^T J-dot q-dot, g = m_c g (1, 1, 1) + J^T (0, 0, m_nt g),
 m_c = m_carriage + r m_forearm; forward dynamics, forearm forces and the
-regressor from the same bodies as energies (lagrange.py): each carriage
+regressor from the same bodies as energies (linear_energy.py, lagrange.py): each carriage
 T = m_c q-dot_i^2 / 2, V = m_c g q_i, the plate T = m_nt |X-dot|^2 / 2,
 V = m_nt g z.  Units: q in m, tau in N, J and J^-1 dimensionless, M in kg.
 """
@@ -14,37 +14,12 @@ from __future__ import annotations
 
 import functools
 
-import sympy as sp
-
-from ..derivation import forces, identification, lagrange, linear_chain
+from ..derivation import forces, identification, lagrange
 from ..derivation.descriptions import LINEAR
-from ..derivation.program import Program
-from ..derivation.symbols import LINEAR_PARAMS, QD, XD, Q, X
+from ..derivation.linear_energy import LINEAR_ENERGY
 from . import kernels
 from .kernels import KernelDef, ModelSpec, Port
 
-#: Base parameters of the linear lumped model: the carriage's and the plate's lumped masses.
-M_C, M_NT = sp.symbols("pi_m_c pi_m_nt", real=True)
-
-
-def _parameters(prog: Program) -> dict[sp.Symbol, sp.Expr]:
-    """pi(p): m_c = m_carriage + r m_forearm (kg), m_nt (kg)."""
-    lm = linear_chain.lumped_masses(prog)
-    return {M_C: lm.i_b, M_NT: lm.m_nt}
-
-
-def linear_energy_model() -> lagrange.EnergyModel:
-    """The linear lumped model as bodies: carriage i T = m_c q-dot_i^2 / 2, V = m_c g q_i;
-    the plate T = m_nt |X-dot|^2 / 2, V = m_nt g z.  Placeholders (m_c, m_nt)."""
-    g = LINEAR_PARAMS.g
-    carriages = tuple(lagrange.Body(f"carriage{i}", M_C * QD[i] ** 2 / 2, M_C * g * Q[i])
-                      for i in range(3))
-    plate = lagrange.Body("plate", M_NT * XD.dot(XD) / 2, M_NT * g * X[2])
-    return lagrange.EnergyModel("linear lumped", carriages + (plate,), (M_C, M_NT),
-                                _parameters, LINEAR)
-
-
-LINEAR_ENERGY = linear_energy_model()
 
 U = LINEAR.units
 PORTS = {
