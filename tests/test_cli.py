@@ -178,9 +178,9 @@ def test_check_fails_with_exit_1_and_a_one_line_verdict(tmp_path):
     res = subprocess.run([sys.executable, "-m", "deltagen", "check", "--out", str(out)],
                          cwd=tmp_path, capture_output=True, text=True)
     assert res.returncode == 1, res.stdout + res.stderr
-    # every C kernel of the four models (double, rod, float, linear), each model emitting
-    # the kernels of the NumPy module it is checked against
-    kernels = 4 * len(re.findall(r"^def \w+_with_status\(", text, re.MULTILINE))
+    # every C kernel of the five models (double, rod, float, linear and its float), each
+    # model emitting the kernels of the NumPy module it is checked against
+    kernels = 5 * len(re.findall(r"^def \w+_with_status\(", text, re.MULTILINE))
     assert res.stdout.splitlines()[-1] == (
-        f"check: FAILED 2 of {kernels + 3} (4 models, {kernels} kernels and 3 "
+        f"check: FAILED 2 of {kernels + 3} (5 models, {kernels} kernels and 3 "
         "finite-difference checks): delta_gravity, deltaf_gravity")

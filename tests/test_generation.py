@@ -169,9 +169,11 @@ def test_cli_check_passes_on_default_robot():
                   "against NumPy (delta_model.py)",
                   # the linear model with linear parameters, not the rotary robot's
                   "C (delta_linear_*, double) against NumPy (delta_linear_model.py) on the "
+                  "check's linear robot",
+                  "C (deltaf_linear_*, float) against NumPy (delta_linear_model.py) on the "
                   "check's linear robot"):
         assert table in res.stdout, table
-    assert res.stdout.splitlines()[-1] == ("check: 4 models, 68 kernels and 3 finite-difference "
+    assert res.stdout.splitlines()[-1] == ("check: 5 models, 85 kernels and 3 finite-difference "
                                            "checks, all within tolerance")
 
 

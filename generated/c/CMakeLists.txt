@@ -20,6 +20,7 @@ add_library(delta_kernels STATIC
     deltaf_model.c
     delta_rod_model.c
     delta_linear_model.c
+    deltaf_linear_model.c
 )
 add_library(deltagen::kernels ALIAS delta_kernels)
 include(GNUInstallDirs)
@@ -40,7 +41,7 @@ endif()
 set(DELTA_KERNELS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/deltagen_kernels)
 install(TARGETS delta_kernels EXPORT delta_kernels_targets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES delta_common.h delta_model.h deltaf_model.h delta_rod_model.h delta_linear_model.h
+install(FILES delta_common.h delta_model.h deltaf_model.h delta_rod_model.h delta_linear_model.h deltaf_linear_model.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/delta_kernels)
 install(EXPORT delta_kernels_targets NAMESPACE deltagen::
         FILE deltagen_kernelsTargets.cmake DESTINATION ${DELTA_KERNELS_CMAKE_DIR})

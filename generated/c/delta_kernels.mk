@@ -9,6 +9,6 @@
 #
 # Do not add -ffast-math (or -ffinite-math-only): the kernels' NaN checks need IEEE semantics.
 DELTA_KERNELS_DIR := $(patsubst %/,%,$(dir $(lastword $(MAKEFILE_LIST))))
-DELTA_KERNELS_SRC := $(DELTA_KERNELS_DIR)/delta_model.c $(DELTA_KERNELS_DIR)/deltaf_model.c $(DELTA_KERNELS_DIR)/delta_rod_model.c $(DELTA_KERNELS_DIR)/delta_linear_model.c
+DELTA_KERNELS_SRC := $(DELTA_KERNELS_DIR)/delta_model.c $(DELTA_KERNELS_DIR)/deltaf_model.c $(DELTA_KERNELS_DIR)/delta_rod_model.c $(DELTA_KERNELS_DIR)/delta_linear_model.c $(DELTA_KERNELS_DIR)/deltaf_linear_model.c
 DELTA_KERNELS_CFLAGS := -std=c99 -I$(DELTA_KERNELS_DIR)
 DELTA_KERNELS_LIBS := -lm

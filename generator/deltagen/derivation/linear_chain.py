@@ -44,9 +44,10 @@ def inverse_kinematics(prog: Program, x: sp.Matrix) -> tuple[sp.Matrix, list[Che
     tol_reach of horizontal, measured against the round-off of w_i^2:
     w_i l_b >= tol_reach T_i, T_i = l_b^2 + d_i^2 + (|x| + |y| + |R|)^2 the size
     of the terms w_i^2 is formed from (SINGULAR: there the two roots z +- w_i
-    merge, a type-1 singularity, and q carries ~ eps T_i / w_i).
+    merge, a type-1 singularity, and q carries ~ eps T_i / w_i); in single
+    precision the same with tol_ik_reach.
     """
-    q, disc, margin = [], [], []
+    q, disc, margin, float_margin = [], [], [], []
     radial = P.r_a - P.r_b
     for i in range(3):
         xi, yi, _ = geometry.to_arm_frame(i, x)
@@ -63,6 +64,7 @@ def inverse_kinematics(prog: Program, x: sp.Matrix) -> tuple[sp.Matrix, list[Che
         size = P.l_b ** 2 + d2 + (sp.Abs(x[0]) + sp.Abs(x[1]) + sp.Abs(radial)) ** 2
         disc.append(w2)
         margin.append(w2 * P.l_b ** 2 - TOL.reach ** 2 * size ** 2)
+        float_margin.append(w2 * P.l_b ** 2 - TOL.ik_reach ** 2 * size ** 2)
     checks = [
         Check("reach", tuple(disc), 0.0, UNREACHABLE,
               "l_b^2 - d_i^2 >= 0 on every rail (the target is reachable)"),
@@ -70,6 +72,10 @@ def inverse_kinematics(prog: Program, x: sp.Matrix) -> tuple[sp.Matrix, list[Che
               "off the reach limit, where the forearm is perpendicular to its rail (a type-1 "
               "singularity): w_i l_b >= tol_reach T_i, w_i = sqrt(l_b^2 - d_i^2), T_i = l_b^2 "
               "+ d_i^2 + (|x| + |y| + |r_a - r_b|)^2"),
+        # single precision only (tol_ik_reach is None in double): q carries ~ eps l_b^2 / w
+        Check("reach_margin", tuple(float_margin), 0.0, SINGULAR,
+              "away from the reach limit, on the scale of single precision: w_i l_b >= "
+              "tol_ik_reach T_i"),
     ]
     return sp.Matrix(q), checks
 

@@ -25,7 +25,7 @@ from . import numpy_code as emit_numpy
 from .templating import TEMPLATE_DIR
 
 # Models that also get a single-precision C flavour, and its prefix.
-SINGLE_PRECISION: dict[str, str] = {"lumped": "deltaf"}
+SINGLE_PRECISION: dict[str, str] = {"lumped": "deltaf", "linear": "deltaf_linear"}
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 
