@@ -233,16 +233,22 @@ static int law_tick(dl_state *s, const dl_reference *now, const dl_reference *ah
     return DELTA_OK;
 }
 
-/* The safe stop: sat(g(q_good) - stop_damping I_c qd_hat), qd_hat from a
- * measurement fk accepts (else no damping term). */
+/* The safe stop: sat(g - stop_damping I_c qd_hat).  A measurement that fk and
+ * gravity accept updates qd_hat and g = g(q_m); otherwise g keeps its last
+ * value and the damping term is dropped. */
 static int stop_tick(dl_state *s, const dl_real q_m[3], dl_real tau[3])
 {
     const dl_config *c = &s->cfg;
-    dl_real x[3], v_m[3], v_r[3], u[3];
-    int i, valid = q_m && DL_K(fk)(&c->p, q_m, x) == DELTA_OK, still = valid;
+    dl_real x[3], grav[3], v_m[3], v_r[3], u[3];
+    int i, valid = q_m && DL_K(fk)(&c->p, q_m, x) == DELTA_OK
+                   && DL_K(gravity)(&c->p, q_m, x, grav) == DELTA_OK;
+    int still = valid;
     if (valid) {
         estimate(s, q_m, NULL, NULL, v_m, v_r);
         accept(s, q_m, NULL, v_m, v_r);
+        for (i = 0; i < 3; ++i) {
+            s->g_good[i] = grav[i];
+        }
     } else {
         s->gap += 1;
     }

@@ -2,8 +2,8 @@
  * Codourey's joint-space controllers (1996, section 5, Fig. 5 and 6) for a
  * real fixed-step loop, on the emitted kernels only.  C99; no heap, no I/O,
  * no global state; every tick runs a fixed, bounded number of kernel calls
- * (at most 7: control_terms, jacobian, gravity, and ik, jacobian_inverse,
- * jdot_qdot twice for the online reference).  All state lives in the
+ * (at most 8: control_terms, jacobian, gravity, and ik, jacobian_inverse,
+ * jdot_qdot twice for the online reference; fk and gravity in the safe stop).  All state lives in the
  * caller-owned dl_state.
  *
  * One tick k (period dt), from the measured q_m and the reference
@@ -32,11 +32,13 @@
  * fault; a good tick resets the count.  After fault_limit consecutive faults
  * the controller latches DL_SAFE_STOP until dl_reset: the reference is
  * dropped (zero velocity reference) and the command is damping plus the
- * gravity torque of the last good tick,
- *   tau = sat(g(q_good) - stop_damping I_c qd_hat),
- * with qd_hat from measurements that fk accepts (none: the damping term is
- * dropped).  DL_STANDSTILL is set while every |qd_hat_i| <= standstill_speed;
- * then the caller applies the brakes and removes torque (stop category 1).
+ * model's gravity torque,
+ *   tau = sat(g(q_m) - stop_damping I_c qd_hat),
+ * g and qd_hat from the measurement when fk accepts it; otherwise g of the
+ * last accepted measurement and no damping term.  Damping alone leaves a creep
+ * of (gravity model error) / (stop_damping I_c).  DL_STANDSTILL is set while
+ * every |qd_hat_i| <= standstill_speed; then the caller applies the brakes
+ * and removes torque (stop category 1).
  */
 #ifndef DELTA_LOOP_H
 #define DELTA_LOOP_H
@@ -58,7 +60,7 @@ enum {
     DL_SAFE_STOP = 16,     /* latched safe stop (until dl_reset) */
     DL_STANDSTILL = 32,    /* in safe stop: every |qd_hat_i| <= standstill_speed */
     DL_WINDUP_HELD = 64,   /* anti-windup stopped an integrator this tick */
-    DL_MOVING = 128        /* the online move is under way */
+    DL_MOVING = 128        /* this tick's online reference was inside the move */
 };
 
 typedef struct dl_config {

@@ -124,7 +124,7 @@ int dl_tick_online(dl_state *s, const dl_real q_m[3], dl_real tau[3])
     } else {
         st = dl_tick_fault(s, st, q_m, tau);
     }
-    s->move_ticks += 1;
     s->flags = moving(s) ? s->flags | DL_MOVING : s->flags & ~(unsigned)DL_MOVING;
+    s->move_ticks += 1;
     return st;
 }

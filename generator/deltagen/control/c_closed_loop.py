@@ -25,17 +25,20 @@ Injector = Callable[[int, np.ndarray], np.ndarray]
 @dataclass
 class CRun:
     """Logs of a C closed loop, N + 1 ticks: q, qd (N+1, 3) plant joints (rad,
-    rad/s), tau (N+1, 3) the C commands (N m), status (N+1,) return codes,
+    rad/s), q_m (N+1, 3) the measurement the controller was given (rad), tau (N+1, 3) the C commands (N m), status (N+1,) return codes,
     flags (N+1,) dl_state.flags, qd_hat (N+1, 3) the C velocity estimate,
-    integral (N+1, 3) the integrators (rad s)."""
+    integral (N+1, 3) the integrators (rad s); controller: the CLoop, in its
+    state after the last tick."""
 
     q: np.ndarray
     qd: np.ndarray
+    q_m: np.ndarray
     tau: np.ndarray
     status: np.ndarray
     flags: np.ndarray
     qd_hat: np.ndarray
     integral: np.ndarray
+    controller: CLoop
 
 
 def controller_for(lib: ct.CDLL, run: TrackingResult, settings: LoopSettings) -> CLoop:
@@ -68,20 +71,21 @@ def plant_for(run: TrackingResult) -> Plant:
 def drive(plant: Plant, n: int, command: Callable[[int, np.ndarray], np.ndarray],
           ctrl: CLoop, inject: Injector | None = None) -> CRun:
     """Ticks 0..n: measure, (inject), command(k, q_m) -> tau, log, step the plant."""
-    logs = {k: np.zeros((n + 1, 3)) for k in ("q", "qd", "tau", "qd_hat", "integral")}
+    logs = {k: np.zeros((n + 1, 3)) for k in ("q", "qd", "q_m", "tau", "qd_hat", "integral")}
     status, flags = np.zeros(n + 1, dtype=int), np.zeros(n + 1, dtype=int)
     for k in range(n + 1):
         logs["q"][k], logs["qd"][k] = plant.q[0], plant.qd[0]
         q_m = plant.measure()[0][0]
         if inject is not None:
             q_m = inject(k, q_m)
+        logs["q_m"][k] = q_m
         tau, status[k] = command(k, q_m)
         logs["tau"][k], flags[k] = tau, ctrl.flags
         logs["qd_hat"][k], logs["integral"][k] = ctrl.qd_hat, ctrl.integral
         if k < n:
             plant.step(tau[None])
-    return CRun(logs["q"], logs["qd"], logs["tau"], status, flags, logs["qd_hat"],
-                logs["integral"])
+    return CRun(logs["q"], logs["qd"], logs["q_m"], logs["tau"], status, flags, logs["qd_hat"],
+                logs["integral"], ctrl)
 
 
 def run_c_tracking(lib: ct.CDLL, run: TrackingResult, settings: LoopSettings = LoopSettings(),
