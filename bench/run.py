@@ -60,7 +60,7 @@ class Results:
     machine: list[tuple[str, str]]
     ops: dict[str, dict[str, int]]
     c: ctiming.CTimings | None = None
-    tick: ctiming.CTimings | None = None    # one control tick: fused kernel vs separate calls
+    tick: tick.TickTimings | None = None    # one control tick: fused kernel vs separate calls
     sizes: dict[str, int | None] | None = None
     functions: dict[str, dict[str, int]] | None = None
     validation_note: str = ""
@@ -114,8 +114,10 @@ def summary(res: Results) -> dict:
                 entry[contender]["contender_over_emitted"] = ratio.median
         entry["ops"] = res.ops.get(kernel)
         kernels[kernel] = entry
-    ticks = {f"{c}_over_{b}": res.tick.ratio(tick.KERNEL, c, b).median
+    ticks = {f"{c}_over_{b}": res.tick.chunked.ratio(tick.KERNEL, c, b).median
              for c, b, _, _ in tick.TARGETS} if res.tick is not None else {}
+    if res.tick is not None:
+        ticks.update({f"{name}_single_ns": vars(st) for name, st in res.tick.single.items()})
     return {"machine": dict(res.machine), "flags": " ".join(build.flags(res.config.opt)),
             "states": res.c.states, "reps": res.c.reps, "kernels": kernels,
             "control_tick": ticks}

@@ -11,6 +11,11 @@
  *   inverse_dynamics  delta_inverse_dynamics(q, qd, qdd) alone
  *   ctrl_separate     one cycle of examples/controller on the separate kernels
  *   ctrl_fused        the same cycle on delta_control_terms (ctrl_step)
+ *   loop_tick         one tick of the real-loop controller (delta_loop.h, dl_tick):
+ *                     ff-dyn-shift, decoupled, saturation, velocity filter, fault checks;
+ *                     one dl_state carried from tick to tick
+ *   loop_online       dl_tick_online: the same plus the jerk-limited reference at t and
+ *                     t + T_m through ik, jacobian_inverse and jdot_qdot
  * Per repetition the states are taken in chunks of CHUNK, every chunk is timed for
  * every contender in turn (the order rotates from one repetition to the next), and
  * a repetition's time is the median over its chunks (as bench/csrc/harness.c).
@@ -18,6 +23,11 @@
  *   meta <states> <reps>
  *   agree control_tick separate <max |diff| / max |fused|> <status mismatches> <not ok>
  *   agree control_tick ctrl_separate <max |diff| / max |tau|> <status mismatches> <not ok>
+ *   agree control_tick loop_tick <max |diff| / max |tau| against ctrl_step> 0 <not ok>
+ *     (dl_tick from a fresh dl_state: measured velocity 0, reference velocity qd)
+ *   agree control_tick loop_online 0 0 <non-OK ticks while timing either loop contender>
+ *   ticks control_tick <loop contender> <n> <p50> <p90> <p99> <p99.9> <max>
+ *     (ns of single ticks, each timed alone, over every state and repetition)
  *   time|latency control_tick <contender> <rep> <ns per tick>
  */
 #define _POSIX_C_SOURCE 199309L
@@ -28,12 +38,14 @@
 #include <time.h>
 
 #include "delta_controller.h"
+#include "delta_loop.h"
 #include "delta_model.h"
 #include "timing_common.h"
 
-enum { C_FUSED, C_SEPARATE, C_ID, C_CTRL_SEP, C_CTRL_FUSED, N_CONTENDERS };
+enum { C_FUSED, C_SEPARATE, C_ID, C_CTRL_SEP, C_CTRL_FUSED, C_LOOP, C_ONLINE, N_CONTENDERS };
 static const char *NAMES[N_CONTENDERS] = {"fused", "separate", "inverse_dynamics",
-                                          "ctrl_separate", "ctrl_fused"};
+                                          "ctrl_separate", "ctrl_fused", "loop_tick",
+                                          "loop_online"};
 #define OUT 27 /* x, J, M, c, g one after another */
 #define CHUNK 250
 #define MAX_CHUNKS 4096
@@ -47,6 +59,9 @@ typedef struct states {
 } states;
 
 static volatile double sink;
+/* The real-loop controllers' states, carried from tick to tick (loop_tick, loop_online). */
+static dl_state loop_state, online_state;
+static long loop_not_ok;
 
 static int separate(const delta_params *p, const double *q, const double *qd, double *o) {
     int st = delta_fk(p, q, o);
@@ -72,9 +87,34 @@ static int controller(const states *s, size_t i, int fused, double *o) {
                                                    s->q + 3 * m, s->qd + 3 * m, o, o + 3, o + 6);
 }
 
+static void to_reference(const states *s, size_t i, dl_reference *r) {
+    memcpy(r->q, s->q + 3 * i, sizeof r->q);
+    memcpy(r->qd, s->qd + 3 * i, sizeof r->qd);
+    memcpy(r->qdd, s->qdd + 3 * i, sizeof r->qdd);
+    memcpy(r->x, s->x + 3 * i, sizeof r->x);
+    memset(r->xdd, 0, sizeof r->xdd);
+}
+
+/* One real-loop tick: reference state i, measurement state i + 1 (as controller()). */
+static int loop_tick(const states *s, size_t i, int online, double *o) {
+    dl_reference r;
+    int st;
+    const size_t m = (i + 1) % s->n;
+    if (online) {
+        st = dl_tick_online(&online_state, s->q + 3 * m, o);
+    } else {
+        to_reference(s, i, &r);
+        st = dl_tick(&loop_state, &r, &r, s->q + 3 * m, o);
+    }
+    loop_not_ok += st != DELTA_OK;
+    return st;
+}
+
 static int call(int c, const states *s, size_t i, double *o) {
     const double *q = s->q + 3 * i, *qd = s->qd + 3 * i;
     switch (c) {
+    case C_LOOP: return loop_tick(s, i, 0, o);
+    case C_ONLINE: return loop_tick(s, i, 1, o);
     case C_FUSED: return delta_control_terms(&s->p, q, qd, o, o + 3, o + 12, o + 21, o + 24);
     case C_SEPARATE: return separate(&s->p, q, qd, o);
     case C_ID: return delta_inverse_dynamics(&s->p, q, qd, s->qdd + 3 * i, o);
@@ -82,7 +122,9 @@ static int call(int c, const states *s, size_t i, double *o) {
     }
 }
 
-static int n_out(int c) { return c == C_ID ? 3 : c >= C_CTRL_SEP ? 9 : OUT; }
+static int n_out(int c) {
+    return c == C_ID || c >= C_LOOP ? 3 : c >= C_CTRL_SEP ? 9 : OUT;
+}
 
 /* Seconds of the calls on states lo..hi-1; dependent: each call's state index waits
  * for the previous output ((size_t)(o[0] * 0.0) is 0, known only once o[0] is). */
@@ -156,6 +198,92 @@ static int read_states(const char *path, states *s) {
     return s->n < 2;
 }
 
+/* The real-loop controller's configuration: ff-dyn-shift on the states' robot. */
+static int loop_setup(const states *s) {
+    dl_config c;
+    size_t i;
+    int k;
+    memset(&c, 0, sizeof c);
+    c.p = s->p;
+    c.dt = 1e-3;
+    c.law = DL_FF_DYN_SHIFT;
+    c.decouple = 1;
+    c.anti_windup = 1;
+    c.kp = s->gains.kp;
+    c.kd = s->gains.kd;
+    c.phase_shift = 2e-3;
+    for (k = 0; k < 3; ++k) {
+        c.inertia[k] = s->lm.i_b;
+        c.tau_max[k] = 1e9; /* the clamp runs, never active */
+    }
+    c.velocity_cutoff = 100.0;
+    c.fault_limit = 5;
+    c.stop_damping = 40.0;
+    c.standstill_speed = 0.01;
+    c.limits.v_max = 1.0, c.limits.a_max = 10.0, c.limits.j_max = 200.0;
+    if (dl_init(&loop_state, &c) != DELTA_OK || dl_init(&online_state, &c) != DELTA_OK) return 1;
+    for (i = 0; i < s->n; ++i) { /* a 1 cm move down from the first state that allows it */
+        double x1[3];
+        memcpy(x1, s->x + 3 * i, sizeof x1);
+        x1[2] -= 0.01;
+        if (dl_set_position(&online_state, s->x + 3 * i) == DELTA_OK
+            && dl_move_to(&online_state, x1) == DELTA_OK) return 0;
+    }
+    return 1;
+}
+
+/* dl_tick from a fresh state against ctrl_step with qd_m = 0 (the same command). */
+static void agree_loop(const states *s) {
+    double a[3], b[9], zero[3] = {0.0, 0.0, 0.0}, worst = 0.0, scale = 0.0;
+    long bad = 0;
+    size_t i;
+    int j;
+    for (i = 0; i < s->n; ++i) {
+        dl_state fresh;
+        dl_reference r;
+        ctrl_reference cr;
+        const size_t m = (i + 1) % s->n;
+        to_reference(s, i, &r);
+        memcpy(&cr, &r, sizeof cr); /* the same five 3-vectors in the same order */
+        if (dl_init(&fresh, &loop_state.cfg) != DELTA_OK
+            || dl_tick(&fresh, &r, &r, s->q + 3 * m, a) != DELTA_OK
+            || ctrl_step(&s->p, &s->lm, &s->gains, &cr, &cr, s->q + 3 * m, zero, b, b + 3, b + 6)
+                   != DELTA_OK) {
+            ++bad;
+            continue;
+        }
+        for (j = 0; j < 3; ++j) {
+            const double e = fabs(a[j] - b[j]);
+            if (!(e <= worst)) worst = e;
+            if (fabs(b[j]) > scale) scale = fabs(b[j]);
+        }
+    }
+    printf("agree control_tick loop_tick %.3e 0 %ld\n", worst / scale, bad);
+}
+
+/* Every tick of contender c timed alone, over reps passes of the states:
+ * percentiles of the single-tick time (the jitter a real loop sees). */
+static void single_ticks(const states *s, int c, int reps) {
+    const size_t total = s->n * (size_t)reps;
+    double *ns = malloc(sizeof(double) * total), o[OUT], acc = 0.0;
+    size_t i, k = 0;
+    int r;
+    if (ns == NULL) return;
+    for (r = 0; r < reps; ++r)
+        for (i = 0; i < s->n; ++i, ++k) {
+            const double t0 = now();
+            (void)call(c, s, i, o);
+            ns[k] = 1e9 * (now() - t0);
+            acc += o[0];
+        }
+    sink = acc;
+    qsort(ns, total, sizeof(double), by_value);
+    printf("ticks control_tick %s %lu %.1f %.1f %.1f %.1f %.1f\n", NAMES[c],
+           (unsigned long)total, ns[total / 2], ns[total * 9 / 10], ns[total * 99 / 100],
+           ns[total * 999 / 1000], ns[total - 1]);
+    free(ns);
+}
+
 int main(int argc, char **argv) {
     states s;
     double ns[N_CONTENDERS];
@@ -168,6 +296,11 @@ int main(int argc, char **argv) {
     printf("meta %lu %d\n", (unsigned long)s.n, reps);
     agree(&s, C_SEPARATE, C_FUSED);
     agree(&s, C_CTRL_SEP, C_CTRL_FUSED);
+    if (loop_setup(&s) != 0) {
+        fprintf(stderr, "control_tick: the real-loop controller refused its configuration\n");
+        return 2;
+    }
+    agree_loop(&s);
     repetition(&s, 0, 0, ns); /* warm-up */
     for (dependent = 0; dependent < 2; ++dependent)
         for (r = 0; r < reps; ++r) {
@@ -176,5 +309,8 @@ int main(int argc, char **argv) {
                 printf("%s control_tick %s %d %.3f\n", dependent ? "latency" : "time", NAMES[c],
                        r, ns[c]);
         }
+    single_ticks(&s, C_LOOP, reps);
+    single_ticks(&s, C_ONLINE, reps);
+    printf("agree control_tick loop_online 0 0 %ld\n", loop_not_ok);
     return 0;
 }
