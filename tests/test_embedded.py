@@ -68,3 +68,24 @@ def test_float_kernels_link_no_double_precision_routine(tmp_path):
     header = (C_DIR / "deltaf_model.h").read_text(encoding="utf-8")
     api = set(re.findall(r"^int (deltaf_\w+)\(", header, flags=re.M))
     assert "deltaf_control_terms" in api and api <= symbols(obj, "--defined-only")
+
+
+CONTROLLER_DIR = C_DIR.parents[1] / "examples" / "controller"
+LOOP_SOURCES = ("delta_loop.c", "delta_online.c", "delta_jerk.c")
+
+
+@pytest.mark.parametrize("source", LOOP_SOURCES)
+def test_float_controller_links_no_double_precision_routine(tmp_path, source):
+    """The real-loop controller built with -DDL_FLOAT on the deltaf_ kernels: float only."""
+    obj = tmp_path / source.replace(".c", ".o")
+    try:
+        subprocess.run([CC, *CM4F_FLAGS, "-Wconversion", "-pedantic", "-DDL_FLOAT", f"-I{C_DIR}",
+                        f"-I{CONTROLLER_DIR}", "-c", str(CONTROLLER_DIR / source), "-o", str(obj)],
+                       check=True, capture_output=True, text=True)
+    except subprocess.CalledProcessError as exc:
+        pytest.fail(f"{' '.join(exc.cmd)} failed:\n{exc.stderr}")
+    undefined = symbols(obj, "-u")
+    assert not double_routines(undefined), sorted(double_routines(undefined))
+    kernels = {n for n in undefined if n.startswith("delta")}
+    assert all(n.startswith("deltaf_") for n in kernels), sorted(kernels)
+    assert bool(kernels) == (source != "delta_jerk.c"), sorted(undefined)  # jerk: math only
