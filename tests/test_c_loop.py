@@ -3,12 +3,14 @@ the Python plant, against the Python controllers.
 
 Tolerance of the C-against-Python comparisons: the two compute the same
 expressions in a different order (NumPy's einsum against C's sums), so one tick's
-torques differ by round-off, measured at 2e-13 of their peak; the loops are
-stable, so such a difference is damped rather than amplified, and the joints
-differ by 2e-15 to 5e-15 rad over 300-600 ticks.  The tests allow 1e-12 rad
-(200x the measured difference, 1e-6 of one count of the 2^16-count encoder: a
-different encoder count, which a real divergence of the two would produce
-within a few ticks, is 1e-4 rad) and 1e-11 of the peak torque.
+torques differ by round-off, measured at 0.9e-13 to 1.2e-13 of their peak
+(5e-13 with the online reference, whose ik, J^-1 and J-dot q-dot are C's against
+NumPy's); the loops are stable, so such a difference is damped rather than
+amplified, and the joints differ by 2e-16 to 5e-15 rad over 300 ticks.  The
+tests allow 1e-12 rad (200x the largest measured difference; 1e-8 of one count of
+the 2^16-count encoder, while one count, which a real divergence of the two
+loops would produce within a few ticks, is 9.6e-5 rad) and 1e-11 of the peak
+torque (20x).
 """
 
 from __future__ import annotations
@@ -66,8 +68,10 @@ def assert_same_loop(c_run, run):
     scale = np.max(np.abs(run.tau[0]))
     assert scale > 10.0 and np.ptp(run.q[0], axis=0).max() > 0.05  # a real motion
     assert np.all(c_run.status == c_loop.OK)
-    assert np.max(np.abs(c_run.q - run.q[0])) < Q_TOL
-    assert np.max(np.abs(c_run.tau - run.tau[0])) < TAU_TOL * scale
+    dq, dtau = np.max(np.abs(c_run.q - run.q[0])), np.max(np.abs(c_run.tau - run.tau[0])) / scale
+    print(f"\n{run.setup.kinds[0]} decouple={run.setup.decouple} gravity={run.setup.gravity}: "
+          f"max |q_C - q_py| = {dq:.2e} rad, max |tau_C - tau_py| = {dtau:.2e} of the peak")
+    assert dq < Q_TOL and dtau < TAU_TOL
 
 
 @pytest.mark.parametrize("decouple", [True, False])
@@ -136,6 +140,12 @@ def test_anti_windup_prevents_the_windup(windup_runs):
         assert np.max(np.abs(r.tau)) <= tau_max
         assert np.sum(r.flags & (c_loop.SAT_1 | c_loop.SAT_2 | c_loop.SAT_3) != 0) > 150
     aw, no_aw = c["aw"], c["no_aw"]
+    for name, r in c.items():
+        late = np.flatnonzero(np.max(np.abs(r.q - q_end), axis=1) > 1e-3)
+        print(f"\n{name}: saturated ticks {np.sum(r.flags & 7 != 0)}, integrator held "
+              f"{np.sum(r.flags & c_loop.WINDUP_HELD != 0)}, peak |z| "
+              f"{np.max(np.abs(r.integral)):.2e} rad s, last tick > 1 mrad off {late.max()}, "
+              f"final error {np.max(np.abs(r.q[-1] - q_end)):.2e} rad")
     assert np.sum(aw.flags & c_loop.WINDUP_HELD != 0) > 100
     assert not np.any(no_aw.flags & c_loop.WINDUP_HELD)
     # wound up: the integrator grows 30x larger and the loop has not recovered at 0.8 s
