@@ -31,8 +31,8 @@ from deltagen.control.experiments import TrackingSetup, run_tracking
 from deltagen.control.jerk_profile import JerkLimits, jerk_line, plan_profile
 from deltagen.control.plant import PlantConfig
 from deltagen.control.trajectories import PickPlaceConfig, pick_and_place
-from deltagen.params import RobotParams
-from deltagen.runtime import generated_model
+from deltagen.description.params import RobotParams
+from deltagen.checking.runtime import generated_model
 
 RL5 = ROBOT_BY_NAME["autonox_rl5"]
 Q_TOL, TAU_TOL = 1e-12, 1e-11

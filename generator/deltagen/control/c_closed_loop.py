@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..runtime import generated_model
+from ..checking.runtime import generated_model
 from .c_loop import CLoop, LoopSettings, reference
 from .controllers import CodoureyConfig, constant_inertia
 from .experiments import CONTROLLER_MODEL, TrackingResult

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..check import STRICT_FLAGS, c_compiler
+from ..checking.check import STRICT_FLAGS, c_compiler
 from .c_example import EXAMPLE_DIR, GENERATED_C
 from .controllers import KINDS, CodoureyConfig
 from .jerk_profile import JerkLimits
