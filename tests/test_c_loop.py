@@ -25,7 +25,7 @@ import ctypes
 from conftest import ROBOT_BY_NAME, no_assembly_q
 from deltagen.control import c_closed_loop as ccl
 from deltagen.control import c_loop
-from deltagen.control.c_loop import LoopSettings, reference
+from deltagen.control.c_loop import LoopSettings
 from deltagen.control.controllers import KINDS, CodoureyConfig, PDGains
 from deltagen.control.experiments import TrackingSetup, run_tracking
 from deltagen.control.jerk_profile import JerkLimits, jerk_line, plan_profile
@@ -58,10 +58,10 @@ def make_ctrl(lib, settings=LoopSettings(), kind="pd"):
     return c_loop.CLoop(lib, RL5, CodoureyConfig(kind=kind), [1.0, 1.0, 1.0], 1e-3, settings)
 
 
-def still_reference(q0):
-    """The robot held at q0: (reference, x0)."""
+def still_reference(ctrl, q0):
+    """The robot held at q0: (ctrl's dl_reference, x0)."""
     x0 = generated_model("delta_model").fk(RL5, q0)
-    return reference(q0, np.zeros(3), np.zeros(3), x0, np.zeros(3)), x0
+    return ctrl.reference(q0, np.zeros(3), np.zeros(3), x0, np.zeros(3)), x0
 
 
 def assert_same_loop(c_run, run):
@@ -231,7 +231,8 @@ def test_velocity_estimate_is_the_designed_filter(lib, freq):
     H(z) = (1 - a)(1 - z^-1) / (dt (1 - a z^-1)), a = exp(-2 pi f_c dt)."""
     f_c, dt, amp = 50.0, 1e-3, 1e-3
     q0 = np.array([0.3, 0.4, 0.5])
-    ctrl, (ref, _) = make_ctrl(lib, LoopSettings(velocity_cutoff=f_c)), still_reference(q0)
+    ctrl = make_ctrl(lib, LoopSettings(velocity_cutoff=f_c))
+    ref, _ = still_reference(ctrl, q0)
     w, k = 2 * np.pi * freq, np.arange(600)
     est = []
     for i in k:
@@ -256,7 +257,8 @@ def test_velocity_estimate_is_the_designed_filter(lib, freq):
 
 def test_no_cutoff_is_the_backward_difference(lib):
     q0, dt = np.array([0.3, 0.4, 0.5]), 1e-3
-    ctrl, (ref, _) = make_ctrl(lib), still_reference(q0)
+    ctrl = make_ctrl(lib)
+    ref, _ = still_reference(ctrl, q0)
     qs = q0 + np.random.default_rng(5).normal(0.0, 1e-3, (20, 3))
     est = []
     for q in qs:
@@ -340,6 +342,37 @@ def test_init_refuses_a_bad_configuration(lib, field, value):
         getattr(cfg, field)[1] = value
     else:
         setattr(cfg, field, value)
-    state = c_loop._State()
+    state = lib.dl_types.State()
     assert lib.dl_init(ctypes.byref(state), ctypes.byref(cfg)) == c_loop.BAD_INPUT
     assert state.flags & c_loop.SAFE_STOP
+
+
+@pytest.fixture(scope="module")
+def lib_float(tmp_path_factory):
+    return c_loop.build_library(tmp_path_factory.mktemp("loopf") / "libdeltaf_loop.so", "float")
+
+
+@pytest.mark.parametrize("kind", ["pd", "ff-dyn-shift"])
+def test_float_build_closes_the_same_loop(lib, lib_float, kind):
+    """-DDL_FLOAT on the deltaf_ kernels against the double build, exact measurement
+    (no encoder, no noise).  Float resolves q ~ 0.5 rad to 6e-8 rad, so the PD term
+    K_p e carries about K_p 3e-8 M = 1e-4 N m of round-off (3e-5 of the peak,
+    measured 2.7e-5 to 3.1e-5); the loop turns it into a few 1e-8 rad of joint
+    difference (measured 7e-9).  Allowed: 1e-4 of the peak torque, 1e-7 rad."""
+    run = tracking(kind, plant=PlantConfig(noise_std=0.0, encoder_counts=0))
+    dbl, flt = ccl.run_c_tracking(lib, run), ccl.run_c_tracking(lib_float, run)
+    assert np.all(flt.status == c_loop.OK)
+    scale = np.max(np.abs(dbl.tau))
+    dq, dtau = np.max(np.abs(flt.q - dbl.q)), np.max(np.abs(flt.tau - dbl.tau)) / scale
+    print(f"\nfloat {kind}: max |q_f - q_d| = {dq:.2e} rad, |tau_f - tau_d| = {dtau:.2e} of the peak")
+    assert dq < 1e-7 and dtau < 1e-4
+    assert dq > 0.0   # it is the float build
+
+
+def test_float_build_tracks_as_well_on_the_noisy_plant(lib, lib_float):
+    """2^16 counts, 5 urad noise: the float loop's RMS joint error is the double's
+    to 1e-4 (measured 1e-6 to 1e-5)."""
+    run = tracking("ff-dyn-shift")
+    rms = [np.sqrt(np.mean((ccl.run_c_tracking(lb, run).q - run.q_ref) ** 2))
+           for lb in (lib, lib_float)]
+    assert abs(rms[1] / rms[0] - 1.0) < 1e-4

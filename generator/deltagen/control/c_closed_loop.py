@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..checking.runtime import generated_model
-from .c_loop import CLoop, LoopSettings, reference
+from .c_loop import CLoop, LoopSettings
 from .controllers import CodoureyConfig, constant_inertia
 from .experiments import CONTROLLER_MODEL, TrackingResult
 from .plant import Plant
@@ -96,7 +96,7 @@ def run_c_tracking(lib: ct.CDLL, run: TrackingResult, settings: LoopSettings = L
     now, ahead = run.refs.now, run.refs.ahead
 
     def command(k: int, q_m: np.ndarray):
-        rows = [reference(r.q[k], r.qd[k], r.qdd[k], r.x[k], r.xdd[k]) for r in (now, ahead)]
+        rows = [ctrl.reference(r.q[k], r.qd[k], r.qdd[k], r.x[k], r.xdd[k]) for r in (now, ahead)]
         return ctrl.tick(rows[0], rows[1], q_m)
 
     return drive(plant, run.t.size - 1, command, ctrl, inject)
