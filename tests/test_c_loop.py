@@ -332,6 +332,9 @@ def test_move_requests_are_checked(lib):
     assert ctrl.tick_online(q_m)[1] == c_loop.OK
     assert ctrl.move_to((0.0, 0.1, -0.9)) == c_loop.BUSY
     assert ctrl.set_position((0.0, 0.1, -0.9)) == c_loop.BUSY
+    ctrl.reset()                                                  # forgets the set-point
+    assert ctrl.move_to((0.0, 0.1, -0.9)) == c_loop.BAD_INPUT
+    assert ctrl.tick_online(q_m)[1] == c_loop.BAD_INPUT and ctrl.flags & c_loop.HELD
 
 
 @pytest.mark.parametrize("field, value", [("fault_limit", 0), ("dt", 0.0), ("tau_max", np.nan),
@@ -342,9 +345,14 @@ def test_init_refuses_a_bad_configuration(lib, field, value):
         getattr(cfg, field)[1] = value
     else:
         setattr(cfg, field, value)
-    state = lib.dl_types.State()
+    types = lib.dl_types
+    state, tau = types.State(), types.V3(1.0, 1.0, 1.0)
     assert lib.dl_init(ctypes.byref(state), ctypes.byref(cfg)) == c_loop.BAD_INPUT
     assert state.flags & c_loop.SAFE_STOP
+    # an unconfigured state ticks to zero torque and says so
+    q_m = types.V3(0.3, 0.4, 0.5)
+    assert lib.dl_tick_online(ctypes.byref(state), q_m, tau) == c_loop.BAD_INPUT
+    assert list(tau) == [0.0, 0.0, 0.0]
 
 
 @pytest.fixture(scope="module")

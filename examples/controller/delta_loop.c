@@ -53,6 +53,8 @@ void dl_reset(dl_state *s)
     zero3(s->g_good);
     zero3(s->q_prev);
     zero3(s->qr_prev);
+    s->have_set = 0;
+    s->move_ticks = 0;
 }
 
 int dl_init(dl_state *s, const dl_config *cfg)
@@ -64,8 +66,7 @@ int dl_init(dl_state *s, const dl_config *cfg)
     }
     dl_reset(s);
     s->ticks = 0;
-    s->have_set = 0;
-    s->move_ticks = 0;
+    s->configured = 0;
     if (!cfg || !config_ok(cfg)) {
         s->flags = DL_SAFE_STOP;
         s->status = DELTA_BAD_INPUT;
@@ -79,6 +80,7 @@ int dl_init(dl_state *s, const dl_config *cfg)
     s->i_b = p->i_motor + p->l_a * p->l_a * (p->m_arm / DL_R(3.0) + p->m_elbow + r * p->m_forearm);
     s->pole = cfg->velocity_cutoff > DL_R(0.0)
                   ? DL_EXP(-DL_TWO_PI * cfg->velocity_cutoff * cfg->dt) : DL_R(0.0);
+    s->configured = 1;
     return DELTA_OK;
 }
 
@@ -296,10 +298,19 @@ static void finish(dl_state *s, int status, const dl_real tau[3])
     s->ticks += 1;
 }
 
+/* 1 (and tau = 0) unless s can tick: a NULL pointer or an unconfigured state. */
+static int refused(const dl_state *s, dl_real *tau)
+{
+    if (tau) {
+        zero3(tau);
+    }
+    return !s || !tau || !s->configured;
+}
+
 int dl_tick_fault(dl_state *s, int status, const dl_real q_m[3], dl_real tau[3])
 {
     int st;
-    if (!s || !tau) {
+    if (refused(s, tau)) {
         return DELTA_BAD_INPUT;
     }
     s->flags &= (unsigned)(DL_SAFE_STOP | DL_MOVING);
@@ -312,7 +323,7 @@ int dl_tick(dl_state *s, const dl_reference *now, const dl_reference *ahead,
             const dl_real q_m[3], dl_real tau[3])
 {
     int st;
-    if (!s || !tau) {
+    if (refused(s, tau)) {
         return DELTA_BAD_INPUT;
     }
     s->flags &= (unsigned)(DL_SAFE_STOP | DL_MOVING);

@@ -113,14 +113,17 @@ typedef struct dl_state {
     long move_ticks;             /* ticks since the move started (t = move_ticks dt) */
     dl_real x_set[3];            /* m, the online set-point (end of the move) */
     int have_set;
+    int configured;              /* dl_init accepted the configuration */
 } dl_state;
 
-/* DELTA_OK, or DELTA_BAD_INPUT for a NULL pointer or a field out of range
- * (then *s is left reset with DL_SAFE_STOP latched). */
+/* DELTA_OK, or DELTA_BAD_INPUT for a NULL pointer or a field out of range:
+ * then *s is left unconfigured (DL_SAFE_STOP set), and every tick on it
+ * outputs zero torque and returns DELTA_BAD_INPUT. */
 int dl_init(dl_state *s, const dl_config *cfg);
 
-/* Clear faults, the safe stop, the filters and the integrators (keeps the
- * configuration and the online set-point). */
+/* Clear faults, the safe stop, the filters and the integrators, and forget
+ * the online set-point (the robot may have stopped anywhere: dl_set_position
+ * before the next dl_tick_online); keeps the configuration. */
 void dl_reset(dl_state *s);
 
 /* One tick with the caller's reference: `now` at t_k, `ahead` at t_k + shift

@@ -48,7 +48,7 @@ static int reachable(const dl_state *s, const dl_real x[3])
 int dl_set_position(dl_state *s, const dl_real x[3])
 {
     int st;
-    if (!s || !x) {
+    if (!s || !x || !s->configured) {
         return DELTA_BAD_INPUT;
     }
     if (s->have_set && moving(s)) {
@@ -73,7 +73,7 @@ int dl_move_to(dl_state *s, const dl_real x[3])
 {
     dl_move next;
     int i, st;
-    if (!s || !x || !s->have_set) {
+    if (!s || !x || !s->configured || !s->have_set) {
         return DELTA_BAD_INPUT;
     }
     if (moving(s)) {
@@ -107,8 +107,8 @@ int dl_tick_online(dl_state *s, const dl_real q_m[3], dl_real tau[3])
     dl_reference now, ahead;
     dl_real t;
     int st;
-    if (!s || !tau) {
-        return DELTA_BAD_INPUT;
+    if (!s || !tau || !s->configured) {
+        return dl_tick(s, NULL, NULL, q_m, tau); /* refused: zero torque */
     }
     if (!s->have_set || (s->flags & DL_SAFE_STOP)) {
         st = dl_tick(s, NULL, NULL, q_m, tau); /* a fault, or the safe stop */

@@ -67,7 +67,7 @@ def _structs(real) -> SimpleNamespace:
                     ("integral", v3), ("q_prev", v3), ("qr_prev", v3), ("qdr_hat", v3),
                     ("tau_good", v3), ("g_good", v3), ("have_prev", ct.c_int), ("gap", ct.c_long),
                     ("move", Move), ("move_ticks", ct.c_long), ("x_set", v3),
-                    ("have_set", ct.c_int)]
+                    ("have_set", ct.c_int), ("configured", ct.c_int)]
 
     return SimpleNamespace(real=real, V3=v3, Params=Params, Limits=Limits, Config=Config,
                            Reference=Reference, Profile=Profile, Move=Move, State=State)
