@@ -94,10 +94,10 @@ def test_the_laws_differ(lib):
 
 
 def test_saturated_commands_match_the_saturating_plant(lib):
-    """pd at +-60 N m: the C command is the Python command clipped (what the
-    Python plant applies), its DL_SAT flags mark exactly the clipped ticks, and
-    the closed loops agree."""
-    tau_max = 60.0
+    """pd at +-200 N m (its unsaturated peak: 264 N m): the C command is the Python
+    command clipped (what the Python plant applies; 61 of the 301 ticks), its
+    DL_SAT flags mark exactly the clipped ticks, and the closed loops agree."""
+    tau_max = 200.0
     run = tracking("pd", plant=replace(NOISY, tau_max=tau_max))
     c_run = ccl.run_c_tracking(lib, run, LoopSettings(tau_max=tau_max))
     clipped = np.abs(run.tau[0]) > tau_max
