@@ -15,5 +15,10 @@ Modules, one concern each:
 * ``task_space``: the thesis's (Rodriguez 2012, chapter 3) task-function P and
   PI controllers of a velocity-controlled Delta, and their robustness analysis.
 * ``experiments``: the runs that reproduce the papers' tables.
+* ``jerk_profile``: jerk-limited point-to-point motion, the Python reference
+  of the C generator.
+* ``c_example``, ``c_loop``, ``c_closed_loop``: the C controllers of
+  examples/controller (the replay cycle; the real-loop controller's binding
+  and its closed loop with the plant).
 * ``figures``: the PNG figures of docs/figures.
 """
