@@ -30,7 +30,8 @@ from deltagen.control.controllers import KINDS, CodoureyConfig, PDGains
 from deltagen.control.experiments import TrackingSetup, run_tracking
 from deltagen.control.jerk_profile import JerkLimits, jerk_line, plan_profile
 from deltagen.control.plant import PlantConfig
-from deltagen.control.trajectories import PickPlaceConfig, pick_and_place
+from deltagen.control.trajectories import (PickPlaceConfig, joint_reference, pick_and_place,
+                                            straight_line)
 from deltagen.description.params import RobotParams
 from deltagen.checking.runtime import generated_model
 
@@ -384,3 +385,29 @@ def test_float_build_tracks_as_well_on_the_noisy_plant(lib, lib_float):
     rms = [np.sqrt(np.mean((ccl.run_c_tracking(lb, run).q - run.q_ref) ** 2))
            for lb in (lib, lib_float)]
     assert abs(rms[1] / rms[0] - 1.0) < 1e-4
+
+
+def test_joint_reference_matches_the_numpy_kernels(lib):
+    """dl_joint_reference: q = ik(X), qd = J^-1 Xd, qdd = J^-1 (Xdd - Jdot qd), on
+    seeded points of the cycle's region, against trajectories.joint_reference;
+    an unreachable X returns ik's status."""
+    model, types = generated_model("delta_model"), lib.dl_types
+    rng = np.random.default_rng(7)
+    params = types.Params(*map(float, RL5))
+    for _ in range(20):
+        a, b = rng.uniform([-0.2, -0.2, -1.0], [0.2, 0.2, -0.8], (2, 3))
+        line = straight_line(a, b, 0.3)
+        t = rng.uniform(0.0, 0.3)
+        py = joint_reference(model, RL5, line, np.array([t]))
+        x, xd, xdd = (v[0] for v in line.evaluate(np.array([t])))
+        out = types.Reference()
+        st = lib.dl_joint_reference(ctypes.byref(params), types.V3(*x), types.V3(*xd),
+                                    types.V3(*xdd), ctypes.byref(out))
+        assert st == c_loop.OK
+        for name in ("q", "qd", "qdd"):
+            want = getattr(py, name)[0]
+            np.testing.assert_allclose(getattr(out, name)[:], want, rtol=0,
+                                       atol=1e-12 * max(1.0, np.max(np.abs(want))))
+    far = types.V3(0.0, 0.0, -5.0)
+    assert lib.dl_joint_reference(ctypes.byref(params), far, far, far,
+                                  ctypes.byref(types.Reference())) == c_loop.UNREACHABLE
