@@ -28,8 +28,7 @@ TARGETS = (
 AGREEMENT = 1e-14
 LOOP_SOURCES = ("delta_controller.c", "delta_loop.c", "delta_online.c", "delta_jerk.c")
 LOOP_CONTENDERS = ("loop_tick", "loop_online")
-_TICKS = re.compile(r"^ticks control_tick (\w+) (\d+) ([\d.]+) ([\d.]+) ([\d.]+) ([\d.]+) ([\d.]+)$",
-                    re.M)
+_TICKS = re.compile(r"^ticks control_tick (\w+) (\d+)" + r" ([\d.]+)" * 5 + "$", re.M)
 
 
 @dataclass(frozen=True)

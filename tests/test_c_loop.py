@@ -373,7 +373,8 @@ def test_float_build_closes_the_same_loop(lib, lib_float, kind):
     assert np.all(flt.status == c_loop.OK)
     scale = np.max(np.abs(dbl.tau))
     dq, dtau = np.max(np.abs(flt.q - dbl.q)), np.max(np.abs(flt.tau - dbl.tau)) / scale
-    print(f"\nfloat {kind}: max |q_f - q_d| = {dq:.2e} rad, |tau_f - tau_d| = {dtau:.2e} of the peak")
+    print(f"\nfloat {kind}: max |q_f - q_d| = {dq:.2e} rad, "
+          f"|tau_f - tau_d| = {dtau:.2e} of the peak")
     assert dq < 1e-7 and dtau < 1e-4
     assert dq > 0.0   # it is the float build
 

@@ -25,9 +25,10 @@ Injector = Callable[[int, np.ndarray], np.ndarray]
 @dataclass
 class CRun:
     """Logs of a C closed loop, N + 1 ticks: q, qd (N+1, 3) plant joints (rad,
-    rad/s), q_m (N+1, 3) the measurement the controller was given (rad), tau (N+1, 3) the C commands (N m), status (N+1,) return codes,
-    flags (N+1,) dl_state.flags, qd_hat (N+1, 3) the C velocity estimate,
-    integral (N+1, 3) the integrators (rad s); controller: the CLoop, in its
+    rad/s), q_m (N+1, 3) the measurement the controller was given (rad), tau
+    (N+1, 3) the C commands (N m), status (N+1,) return codes, flags (N+1,)
+    dl_state.flags, qd_hat (N+1, 3) the C velocity estimate, integral
+    (N+1, 3) the integrators (rad s); controller: the CLoop, in its
     state after the last tick."""
 
     q: np.ndarray
