@@ -313,6 +313,9 @@ int dl_tick_fault(dl_state *s, int status, const dl_real q_m[3], dl_real tau[3])
     if (refused(s, tau)) {
         return DELTA_BAD_INPUT;
     }
+    if (status == DELTA_OK) {
+        status = DELTA_BAD_INPUT; /* a reported fault is never OK */
+    }
     s->flags &= (unsigned)(DL_SAFE_STOP | DL_MOVING);
     st = (s->flags & DL_SAFE_STOP) ? stop_tick(s, q_m, tau) : fault_tick(s, status, q_m, tau);
     finish(s, st, tau);

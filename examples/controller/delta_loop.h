@@ -135,7 +135,8 @@ int dl_tick(dl_state *s, const dl_reference *now, const dl_reference *ahead,
 
 /* A tick the caller knows to be faulty (e.g. the drive reports an encoder
  * error): handled as a kernel fault with code `status` (held command, then
- * the safe stop).  Returns `status`, or DL_STOPPED in the safe stop. */
+ * the safe stop; DELTA_OK is taken as DELTA_BAD_INPUT).  Returns the code, or
+ * DL_STOPPED in the safe stop. */
 int dl_tick_fault(dl_state *s, int status, const dl_real q_m[3], dl_real tau[3]);
 
 /* delta_online.c: the online reference.
