@@ -412,3 +412,20 @@ def test_joint_reference_matches_the_numpy_kernels(lib):
     far = types.V3(0.0, 0.0, -5.0)
     assert lib.dl_joint_reference(ctypes.byref(params), far, far, far,
                                   ctypes.byref(types.Reference())) == c_loop.UNREACHABLE
+
+
+def test_a_reported_fault_holds_then_stops(lib):
+    """dl_tick_fault (a drive's encoder error): held like a kernel fault, never OK,
+    and the fault_limit-th latches the safe stop."""
+    q0 = np.array([0.3, 0.4, 0.5])
+    ctrl = make_ctrl(lib, LoopSettings(fault_limit=3))
+    ref, _ = still_reference(ctrl, q0)
+    good, st = ctrl.tick(ref, None, q0 + 1e-3)
+    assert st == c_loop.OK and np.all(good != 0.0)
+    q_m, tau = ctrl.types.V3(*q0), ctrl.types.V3()
+    for _ in range(2):
+        assert lib.dl_tick_fault(ctypes.byref(ctrl.state), 0, q_m, tau) == c_loop.BAD_INPUT
+        assert list(tau) == list(good) and ctrl.flags & c_loop.HELD
+    assert lib.dl_tick_fault(ctypes.byref(ctrl.state), c_loop.SINGULAR, q_m, tau) == c_loop.SINGULAR
+    assert ctrl.flags & c_loop.SAFE_STOP and not ctrl.flags & c_loop.HELD
+    assert ctrl.tick(ref, None, q0)[1] == c_loop.STOPPED
