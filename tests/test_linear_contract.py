@@ -242,8 +242,7 @@ def _accuracy_states(model, p):
     return states
 
 
-@pytest.mark.parametrize("robot", [LINEAR_ROBOTS[k] for k in (0, 2, 3, 5)],
-                         ids=[LINEAR_ROBOTS[k][0] for k in (0, 2, 3, 5)])
+@pytest.mark.parametrize("robot", LINEAR_ROBOTS, ids=[n for n, _ in LINEAR_ROBOTS])
 def test_ok_implies_within_the_bound_near_both_singularities(linear_model, c_library, robot):
     _, p = robot
     truth = KernelTruth.of("linear")
