@@ -14,13 +14,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from typing import TYPE_CHECKING
-
+from .family import RobotDescription
 from .geometry import elbow, plate_joint
 from .symbols import PARAMS, Q, X
-
-if TYPE_CHECKING:
-    from .family import RobotDescription
 
 
 def closure(i: int, q: sp.Matrix = Q, x: sp.Matrix = X,

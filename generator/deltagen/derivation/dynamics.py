@@ -18,35 +18,12 @@ J^T J-dot) is skew-symmetric.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
-
 import sympy as sp
 
 from . import kinematics
+from .family import LumpedMasses, arm_height  # noqa: F401 (re-exported)
 from .program import Program
 from .symbols import PARAMS
-
-
-def arm_height(qi: sp.Expr) -> sp.Expr:
-    """Height of a rotary arm's point at unit distance from its axis: -sin q_i."""
-    return -sp.sin(qi)
-
-
-@dataclass(frozen=True)
-class LumpedMasses:
-    """m_nt (kg), m_b r_Gb (kg m) and I_b (kg m^2) of Codourey section 4.2 (eq. 16-18).
-
-    The chain of joint i weighs V_i = mb_rgb g height(q_i) and has the kinetic
-    energy i_b q-dot_i^2 / 2.  Rotary arm: height = -sin q_i (``arm_height``).
-    Prismatic carriage: mb_rgb = i_b = the carriage's lumped mass (kg) and
-    height = q_i (m).
-    """
-
-    m_nt: sp.Expr
-    mb_rgb: sp.Expr
-    i_b: sp.Expr
-    height: Callable[[sp.Expr], sp.Expr] = arm_height
 
 
 def lumped_masses(prog: Program) -> LumpedMasses:

@@ -7,10 +7,9 @@ parameters, the units of q and tau, the IK of one chain, the scales of the
 checks and the bodies' energies differ.  ``RobotDescription`` holds them;
 kinematics.py, dynamics.py and lagrange.py derive everything else from it.
 
-* ``ROTARY``: the rotary Delta of docs/model.md (revolute arms,
-  C_i = Rz(phi_i)[r_a + l_a cos q_i, 0, -l_a sin q_i]^T, q in rad).
-* ``LINEAR``: three vertical rails (prismatic carriages,
-  C_i = Rz(phi_i)[r_a, 0, q_i]^T, q in m; linear_chain.py).
+The descriptions themselves are in descriptions.py (``ROTARY``, ``LINEAR``).
+``LumpedMasses`` is the lumped-mass model's part of a description: the masses
+the chains and the plate carry.
 """
 
 from __future__ import annotations
@@ -21,10 +20,8 @@ from typing import Callable
 import sympy as sp
 
 from ..description import paramset
-from ..description.linear_params import LINEAR as LINEAR_PARAMETER_SET
-from . import dynamics, geometry, kinematics, linear_chain
 from .program import Check, Program
-from .symbols import ARM_ANGLES, LINEAR_PARAMS, PARAMS, Params, rot_z
+from .symbols import ARM_ANGLES, PARAMS, Params, rot_z
 
 
 @dataclass(frozen=True)
@@ -48,6 +45,27 @@ REVOLUTE_UNITS = JointUnits("rad", "rad/s", "rad/s^2", "N m", "m/rad", "rad/m", 
 PRISMATIC_UNITS = JointUnits("m", "m/s", "m/s^2", "N", "1", "1", "kg", "N s/m",
                              "carriage heights", "carriage forces along the rails, positive up")
 
+def arm_height(qi: sp.Expr) -> sp.Expr:
+    """Height of a rotary arm's point at unit distance from its axis: -sin q_i."""
+    return -sp.sin(qi)
+
+
+@dataclass(frozen=True)
+class LumpedMasses:
+    """m_nt (kg), m_b r_Gb (kg m) and I_b (kg m^2) of Codourey section 4.2 (eq. 16-18).
+
+    The chain of joint i weighs V_i = mb_rgb g height(q_i) and has the kinetic
+    energy i_b q-dot_i^2 / 2.  Rotary arm: height = -sin q_i (``arm_height``).
+    Prismatic carriage: mb_rgb = i_b = the carriage's lumped mass (kg) and
+    height = q_i (m).
+    """
+
+    m_nt: sp.Expr
+    mb_rgb: sp.Expr
+    i_b: sp.Expr
+    height: Callable[[sp.Expr], sp.Expr] = arm_height
+
+
 #: IK of the three chains: q (3,) at the plate position x, and its checks.
 ChainIK = Callable[[Program, sp.Matrix], tuple[sp.Matrix, list[Check]]]
 
@@ -66,7 +84,7 @@ class RobotDescription:
     |b_i| = 1).  centre_scale: the scale of the sphere centres' coordinates,
     which sets fk's round-off checks.  inverse_kinematics: the IK of the three
     chains with its checks.  lumped_masses(prog): the lumped-mass model's
-    masses (dynamics.LumpedMasses).  The ``*_text`` fields spell the scales in
+    masses (``LumpedMasses``).  The ``*_text`` fields spell the scales in
     the checks' documentation.
     """
 
@@ -82,7 +100,7 @@ class RobotDescription:
     centre_scale: sp.Expr
     centre_scale_text: str
     inverse_kinematics: ChainIK
-    lumped_masses: Callable[[Program], dynamics.LumpedMasses]
+    lumped_masses: Callable[[Program], LumpedMasses]
 
     def __post_init__(self) -> None:
         if self.joint not in ("revolute", "prismatic"):
@@ -95,32 +113,3 @@ class RobotDescription:
         """P_i = C_i - Rz(phi_i)[r_b, 0, 0]^T, raw SymPy (3,): the plate centre lies on the
         sphere of radius l_b about it."""
         return self.actuated_point(i, qi) - rot_z(ARM_ANGLES[i]) * sp.Matrix([PARAMS.r_b, 0, 0])
-
-
-def _rotary_centre(prog: Program, i: int, qi: sp.Expr) -> sp.Matrix:
-    """P_i of an arm with its radial distance R + l_a cos q_i kept as symbol rho_i."""
-    p = PARAMS
-    radial = prog.define(f"rho{i}", p.r_a - p.r_b + p.l_a * sp.cos(qi))
-    return prog.define_matrix(f"P{i}", geometry.sphere_centre(i, qi, radial))
-
-
-ROTARY = RobotDescription(
-    name="rotary", parameters=paramset.ROTARY, params=PARAMS, joint="revolute",
-    units=REVOLUTE_UNITS, actuated_point=geometry.elbow, centre_program=_rotary_centre,
-    serial_scale=PARAMS.l_a * PARAMS.l_b, serial_scale_text="l_a l_b",
-    centre_scale=sp.Abs(PARAMS.r_a - PARAMS.r_b) + PARAMS.l_a,
-    centre_scale_text="|r_a - r_b| + l_a",
-    inverse_kinematics=kinematics.inverse_kinematics, lumped_masses=dynamics.lumped_masses)
-
-LINEAR = RobotDescription(
-    name="linear", parameters=LINEAR_PARAMETER_SET, params=LINEAR_PARAMS, joint="prismatic",
-    units=PRISMATIC_UNITS, actuated_point=linear_chain.carriage,
-    centre_program=linear_chain.centre_program,
-    serial_scale=LINEAR_PARAMS.l_b, serial_scale_text="l_b",
-    # the centres' z differ by at most 2 l_b where the spheres meet; radially they sit at |R|
-    centre_scale=sp.Abs(LINEAR_PARAMS.r_a - LINEAR_PARAMS.r_b) + LINEAR_PARAMS.l_b,
-    centre_scale_text="|r_a - r_b| + l_b",
-    inverse_kinematics=linear_chain.inverse_kinematics,
-    lumped_masses=linear_chain.lumped_masses)
-
-FAMILIES: dict[str, RobotDescription] = {"rotary": ROTARY, "linear": LINEAR}

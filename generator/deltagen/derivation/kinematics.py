@@ -12,17 +12,13 @@ J-dot q-dot in m/s^2; a prismatic family has q in m and J dimensionless.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
 import sympy as sp
 
 from . import constraints
+from .family import RobotDescription
 from .program import (BAD_INPUT, SINGULAR, TOL, UNREACHABLE, Check, Inverse3, Program,
                       inverse3)
 from .symbols import PARAMS
-
-if TYPE_CHECKING:
-    from .family import RobotDescription
 
 
 def inverse_kinematics(prog: Program, x: sp.Matrix
@@ -245,15 +241,14 @@ def rank_check(ct: ClosureTerms) -> Check:
     """J = -S^-1 diag(D) is not close to 0: not every arm at a type-1 singularity (SINGULAR).
 
     D_i = s_i . b_i carries an absolute round-off ~ eps l_a l_b (the description's
-    serial_scale; eps l_b for a rail), so J (and c, the
+    ``serial_scale``; l_b on a rail), so J (and c, the
     Christoffel C and the plate's share of g, which are J^T times something) carry a
     relative error ~ eps l_a l_b / max_i |D_i|: sum_i D_i^2 >= tol_singular^2 (l_a l_b)^2
     keeps it at ~ 2e-10 (the sum of squares lets a NaN fail the check).  Only the
     configurations with every arm stretched or folded at once fail it, such as the
     plate at the origin of a robot with r_a = r_b and l_a = l_b.
     """
-    scale = ct.desc.serial_scale
-    return Check("rank", (sum(d ** 2 for d in ct.d) - (TOL.singular * scale) ** 2,),
+    return Check("rank", (sum(d ** 2 for d in ct.d) - (TOL.singular * ct.desc.serial_scale) ** 2,),
                  0.0, SINGULAR, "J does not vanish (not every arm at a type-1 singularity): "
                  f"sqrt(sum_i |s_i.b_i|^2) / ({ct.desc.serial_scale_text}) >= tol_singular")
 

@@ -33,7 +33,8 @@ from typing import Callable, Mapping
 import sympy as sp
 
 from . import constrained, dynamics, kinematics
-from .family import ROTARY, RobotDescription
+from .descriptions import ROTARY
+from .family import RobotDescription
 from .program import Check, Program
 from .symbols import PARAMS, QD, QDD, TAU, XD, Q, X
 

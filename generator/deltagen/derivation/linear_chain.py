@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import dynamics, geometry
+from . import geometry
+from .family import LumpedMasses
 from .program import SINGULAR, TOL, UNREACHABLE, Check, Program
 from .symbols import ARM_ANGLES, LINEAR_PARAMS, Q, rot_z
 
@@ -43,9 +44,10 @@ def inverse_kinematics(prog: Program, x: sp.Matrix) -> tuple[sp.Matrix, list[Che
     tol_reach of horizontal, measured against the round-off of w_i^2:
     w_i l_b >= tol_reach T_i, T_i = l_b^2 + d_i^2 + (|x| + |y| + |R|)^2 the size
     of the terms w_i^2 is formed from (SINGULAR: there the two roots z +- w_i
-    merge, a type-1 singularity, and q carries ~ eps T_i / w_i).
+    merge, a type-1 singularity, and q carries ~ eps T_i / w_i); in single
+    precision the same with tol_ik_reach.
     """
-    q, disc, margin = [], [], []
+    q, disc, margin, float_margin = [], [], [], []
     radial = P.r_a - P.r_b
     for i in range(3):
         xi, yi, _ = geometry.to_arm_frame(i, x)
@@ -62,6 +64,7 @@ def inverse_kinematics(prog: Program, x: sp.Matrix) -> tuple[sp.Matrix, list[Che
         size = P.l_b ** 2 + d2 + (sp.Abs(x[0]) + sp.Abs(x[1]) + sp.Abs(radial)) ** 2
         disc.append(w2)
         margin.append(w2 * P.l_b ** 2 - TOL.reach ** 2 * size ** 2)
+        float_margin.append(w2 * P.l_b ** 2 - TOL.ik_reach ** 2 * size ** 2)
     checks = [
         Check("reach", tuple(disc), 0.0, UNREACHABLE,
               "l_b^2 - d_i^2 >= 0 on every rail (the target is reachable)"),
@@ -69,18 +72,22 @@ def inverse_kinematics(prog: Program, x: sp.Matrix) -> tuple[sp.Matrix, list[Che
               "off the reach limit, where the forearm is perpendicular to its rail (a type-1 "
               "singularity): w_i l_b >= tol_reach T_i, w_i = sqrt(l_b^2 - d_i^2), T_i = l_b^2 "
               "+ d_i^2 + (|x| + |y| + |r_a - r_b|)^2"),
+        # single precision only (tol_ik_reach is None in double): q carries ~ eps l_b^2 / w
+        Check("reach_margin", tuple(float_margin), 0.0, SINGULAR,
+              "away from the reach limit, on the scale of single precision: w_i l_b >= "
+              "tol_ik_reach T_i"),
     ]
     return sp.Matrix(q), checks
 
 
-def lumped_masses(prog: Program) -> dynamics.LumpedMasses:
+def lumped_masses(prog: Program) -> LumpedMasses:
     """m_nt = m_plate + m_payload + 3 (1 - r) m_forearm (kg) and the carriage's
     m_c = m_carriage + r m_forearm (kg), its kinetic energy m_c q-dot_i^2 / 2 and its
     weight m_c g q_i."""
     r = P.r_forearm
     m_nt = prog.define("m_nt", P.m_plate + P.m_payload + 3 * (1 - r) * P.m_forearm)
     m_c = prog.define("m_c", P.m_carriage + r * P.m_forearm)
-    return dynamics.LumpedMasses(m_nt=m_nt, mb_rgb=m_c, i_b=m_c, height=_rail_height)
+    return LumpedMasses(m_nt=m_nt, mb_rgb=m_c, i_b=m_c, height=_rail_height)
 
 
 def _rail_height(qi: sp.Expr) -> sp.Expr:

@@ -41,7 +41,7 @@ import sympy as sp
 
 from ..description.four_axis_params import FOUR_AXIS, FOUR_AXIS_PARAM_NAMES
 from . import lagrange
-from .family import ROTARY
+from .descriptions import ROTARY
 from .program import SINGULAR, TOL, UNREACHABLE, Check, Program
 from .symbols import PARAMS, XD, Params, X
 

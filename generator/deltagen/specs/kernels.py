@@ -15,7 +15,8 @@ from typing import Callable
 import sympy as sp
 
 from ..derivation import constrained, dynamics, forces, identification, kinematics, lagrange
-from ..derivation.family import ROTARY, RobotDescription
+from ..derivation.descriptions import ROTARY
+from ..derivation.family import RobotDescription
 from ..derivation.program import Check, Program
 from ..derivation.symbols import QD, QDD, TAU, Q, X
 from ..description import paramset
