@@ -26,7 +26,6 @@ from .. import locations
 from ..control.plant import DivergedError
 from ..description.linear_params import CHECK_LINEAR_ROBOT, load_any_robot
 from ..extras import MissingExtraError, import_optional
-from ..description.linear_params import CHECK_LINEAR_ROBOT, load_any_robot
 from ..checking.runtime import family_of
 from ..description.params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
                      RobotParams, load_preset, load_robot, preset_names)

@@ -207,9 +207,12 @@ def load_linear_robot(path) -> LinearRobotParams:
 
 def load_any_robot(path):
     """The robot of any family's file: RobotParams (rotary, ``family`` absent or
-    "rotary") or LinearRobotParams (``family = "linear"``)."""
+    "rotary"), LinearRobotParams (``family = "linear"``) or FourAxisRobotParams
+    (``family = "four_axis"``)."""
+    from .four_axis_params import FourAxisRobotParams
     from .params import RobotParams, read_robot_file
 
     family, data = read_robot_file(path)
-    cls = LinearRobotParams if family == "linear" else RobotParams
+    cls = {"linear": LinearRobotParams, "four_axis": FourAxisRobotParams}.get(family,
+                                                                              RobotParams)
     return cls.from_mapping(data["params"], source=str(path))
