@@ -49,3 +49,10 @@ def test_errors_name_the_field_and_value(tmp_path):
     rotary.write_text((PRESETS_DIR / "irb360_like.toml").read_text())
     with pytest.raises(RobotDescriptionError, match=r"family = 'rotary' \(absent\)"):
         load_four_axis_robot(rotary)
+
+
+def test_any_family_loader_reads_the_four_axis_file():
+    from deltagen.description.linear_params import load_any_robot
+    robot = load_any_robot(PRESET)
+    assert isinstance(robot, FourAxisRobotParams)
+    assert robot.as_tuple() == load_four_axis_robot(PRESET).as_tuple()
