@@ -125,16 +125,18 @@ def sample_linear_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: in
 
 def fd_self_check(mod: ModuleType, p: tuple[float, ...], n: int = 200,
                   seed: int = 20261213) -> dict[str, float]:
-    """Worst relative errors of J, J^-1 J - 1 and J-dot q-dot against differences of FK."""
+    """Worst relative errors of J, J^-1 J - 1 and J-dot q-dot against differences of FK
+    (states of 3 or, for the four-axis Delta, 4 entries)."""
     q, x, qd = sample_states(mod, p, n, seed)
     h = 1e-6
     jac = mod.jacobian(p, q, x)
-    cols = [(mod.fk(p, q + h * e) - mod.fk(p, q - h * e)) / (2 * h) for e in np.eye(3)]
+    size = q.shape[-1]
+    cols = [(mod.fk(p, q + h * e) - mod.fk(p, q - h * e)) / (2 * h) for e in np.eye(size)]
     jac_fd = np.stack(cols, axis=-1)
     scale = np.abs(jac).max(axis=(-2, -1), keepdims=True)
     err_j = float(np.max(np.abs(jac - jac_fd) / scale))
     eye = mod.jacobian_inverse(p, q, x) @ jac
-    err_inv = float(np.max(np.abs(eye - np.eye(3))))
+    err_inv = float(np.max(np.abs(eye - np.eye(size))))
     ht = 1e-4
     acc_fd = (mod.fk(p, q + ht * qd) - 2 * x + mod.fk(p, q - ht * qd)) / ht ** 2
     acc = mod.jdot_qdot(p, q, x, qd)

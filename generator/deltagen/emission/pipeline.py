@@ -139,8 +139,10 @@ def generate(config: GenerationConfig, progress=None) -> GenerationReport:
             _emit_model(name, model, tmp, report, progress)
         (tmp / "fuzz").mkdir()
         # the fuzz target and its truth are written for the rotary family's parameters
-        report.files += emit_c.emit_fuzz([(v, ks) for v, ks in report.c_variants
-                                          if v.parameters.family == "rotary"], tmp / "fuzz")
+        # (and need its single-precision flavour): none without the rotary models
+        rotary = [(v, ks) for v, ks in report.c_variants if v.parameters.family == "rotary"]
+        if any(v.real == "float" for v, _ in rotary):
+            report.files += emit_c.emit_fuzz(rotary, tmp / "fuzz")
         report.files += emit_c.emit_build_files(report.c_variants, tmp / "c")
         (tmp / "manifest.json").write_text(json.dumps(manifest(), indent=2, sort_keys=True)
                                            + "\n", encoding="utf-8")
