@@ -34,7 +34,8 @@ def cmd_import_klipper(args: argparse.Namespace) -> int:
     print(f"  r_a - r_b = delta_radius {tmap.delta_radius:.6g} mm, l_b = arm_length "
           f"{tmap.arm_length:.6g} mm; q_i = stepper position / 1000 (m)")
     if not tmap.exact:
-        print(f"  APPROXIMATION (--symmetrize): carriage heights move by up to "
+        print(f"  APPROXIMATION (--symmetrize): the toolhead moves by up to "
+              f"{tmap.worst_position_error_mm:.3g} mm, the carriage heights by up to "
               f"{tmap.worst_height_error_mm:.3g} mm over the print area (radius "
               f"{delta.build_radius():.6g} mm)")
     if result.assumed:

@@ -35,7 +35,7 @@ leaves) do not fit a model with symmetric towers and equal arms:
 ``symmetrize``; then the towers become the symmetric set nearest to them
 (chain 1 at the circular mean of theta_k - 120 (k - 1) degrees, Klipper's
 radius) with the mean arm, and ``worst_height_error_mm`` says how far that
-moves the carriage heights over the print area.  Deviations beyond
+moves the toolhead and the carriage heights over the print area.  Deviations beyond
 ``MAX_ANGLE_DEVIATION_DEG`` or ``MAX_ARM_SPREAD`` are refused either way.
 """
 
@@ -58,6 +58,9 @@ EXACT_ARM_MM = 1e-6
 #: Beyond these, towers are no calibration residue but another machine: refused always.
 MAX_ANGLE_DEVIATION_DEG = 2.0
 MAX_ARM_SPREAD = 0.01
+#: Klipper's print area ends where a tower moves 4 * SLOW_RATIO = 12 times as fast as
+#: the toolhead (klippy/kinematics/delta.py, max_xy2).
+SLOW_RATIO_LIMIT = 12.0
 
 
 @dataclass(frozen=True)
@@ -85,8 +88,13 @@ class KlipperDelta:
 
     def build_radius(self) -> float:
         """Radius (mm) of Klipper's print area: print_radius, capped where an arm
-        would lie flat (min L_k - R)."""
-        return min(self.print_radius, min(self.arm_lengths) - self.delta_radius)
+        would lie flat (min L_k - R) and where a tower would move more than
+        ``SLOW_RATIO_LIMIT`` times as fast as the toolhead (Klipper's limit, without
+        its half-step correction of a few micrometres)."""
+        arm = min(self.arm_lengths)
+        ratio = SLOW_RATIO_LIMIT
+        steep = ratio * arm / math.sqrt(ratio ** 2 + 1.0) - self.delta_radius
+        return min(self.print_radius, arm - self.delta_radius, steep)
 
 
 def _option(sections: Sections, section: str, option: str) -> Value | None:
@@ -197,8 +205,9 @@ class TowerMap:
     chains: chains[i] is the Klipper tower (0 A, 1 B, 2 C) of the model's chain i+1.
     delta_radius, arm_length (mm): the symmetric model's R_A - R_B and L_B.
     angle_deviations_deg, arm_deviations_mm: Klipper's towers minus the model's,
-    per chain.  worst_height_error_mm: largest carriage-height difference between
-    Klipper's towers and the model's over the print area (0 when exact).
+    per chain.  worst_height_error_mm, worst_position_error_mm: the largest
+    carriage-height and toolhead-position differences between Klipper's towers
+    and the model's over the print area (``symmetrized_errors``; 0 when exact).
     """
 
     rotation_deg: float
@@ -208,10 +217,11 @@ class TowerMap:
     angle_deviations_deg: tuple[float, float, float]
     arm_deviations_mm: tuple[float, float, float]
     worst_height_error_mm: float
+    worst_position_error_mm: float
 
     @property
     def exact(self) -> bool:
-        return self.worst_height_error_mm == 0.0
+        return self.worst_height_error_mm == 0.0 and self.worst_position_error_mm == 0.0
 
     def model_position(self, x_klipper_mm) -> np.ndarray:
         """Plate position X (..., 3) in m, in the model's frame, of Klipper's toolhead
@@ -252,22 +262,56 @@ def _fit(delta: KlipperDelta, chains) -> tuple[float, tuple[float, ...]]:
     return mean % 360.0, devs
 
 
-def height_error_mm(delta: KlipperDelta, rotation_deg: float, arm: float,
-                    rings: int = 48, spokes: int = 144) -> float:
-    """Largest |s_k - s'_k| (mm) over a polar grid of the print area (radius
-    ``build_radius``) between Klipper's carriage heights and those of symmetric
-    towers (chain 1 at ``rotation_deg``, radius delta_radius, arms ``arm``)."""
-    r = np.linspace(0.0, delta.build_radius(), rings)[:, None]
+def _print_area(radius: float, rings: int, spokes: int) -> np.ndarray:
+    """A polar grid (n, 2) of the disc of ``radius`` (mm), its rim included."""
+    r = np.linspace(0.0, radius, rings)[:, None]
     a = np.linspace(0.0, 2.0 * np.pi, spokes, endpoint=False)[None, :]
-    p = np.stack([r * np.cos(a), r * np.sin(a)], axis=-1).reshape(-1, 1, 2)
-    chains = _chains(delta.angles)
-    towers = delta.towers_mm()[list(chains)]
+    return np.stack([r * np.cos(a), r * np.sin(a)], axis=-1).reshape(-1, 2)
+
+
+def _lower_intersection(centres: np.ndarray, arm: float) -> np.ndarray:
+    """The lower of the two points (n, 3) at distance ``arm`` from the three sphere
+    centres (n, 3, 3): in the frame ex along c2 - c1, ey in the plane of the
+    three, ez = ex x ey, the point c1 + u ex + v ey + w ez with
+    u = d / 2, v = (i^2 + j^2 - 2 u i) / (2 j), w = -+sqrt(arm^2 - u^2 - v^2)."""
+    c1, c21, c31 = centres[:, 0], centres[:, 1] - centres[:, 0], centres[:, 2] - centres[:, 0]
+    d = np.linalg.norm(c21, axis=-1)
+    ex = c21 / d[:, None]
+    i = np.sum(ex * c31, axis=-1)
+    ey = c31 - i[:, None] * ex
+    j = np.linalg.norm(ey, axis=-1)
+    ey /= j[:, None]
+    ez = np.cross(ex, ey)
+    u = d / 2.0
+    v = (i ** 2 + j ** 2 - 2.0 * u * i) / (2.0 * j)
+    w = np.sqrt(arm ** 2 - u ** 2 - v ** 2)
+    w = np.where(ez[:, 2] > 0.0, -w, w)
+    return c1 + u[:, None] * ex + v[:, None] * ey + w[:, None] * ez
+
+
+def symmetrized_errors(delta: KlipperDelta, rotation_deg: float, arm: float,
+                       rings: int = 64, spokes: int = 180) -> tuple[float, float]:
+    """(worst carriage-height difference, worst toolhead-position difference), mm,
+    over a polar grid of the print area (radius ``build_radius``), between
+    Klipper's towers and symmetric ones (chain 1 at ``rotation_deg``, radius
+    delta_radius, arms ``arm``): the first for one toolhead position
+    (|s_k - s'_k|, the inverse kinematics), the second for one set of stepper
+    positions (|p - p'| with p' the symmetric towers' toolhead at Klipper's s_k)."""
+    p = _print_area(delta.build_radius(), rings, spokes)
+    chains = list(_chains(delta.angles))
+    towers = delta.towers_mm()[chains]
     sym = np.radians(rotation_deg + 120.0 * np.arange(3))
     sym_towers = delta.delta_radius * np.stack([np.cos(sym), np.sin(sym)], axis=-1)
-    arms = np.array(delta.arm_lengths)[list(chains)]
-    s = np.sqrt(arms ** 2 - np.sum((towers - p) ** 2, axis=-1))
-    s_sym = np.sqrt(arm ** 2 - np.sum((sym_towers - p) ** 2, axis=-1))
-    return float(np.max(np.abs(s - s_sym)))
+    arms = np.array(delta.arm_lengths)[chains]
+    s = np.sqrt(arms ** 2 - np.sum((towers - p[:, None]) ** 2, axis=-1))
+    s_sym = np.sqrt(arm ** 2 - np.sum((sym_towers - p[:, None]) ** 2, axis=-1))
+    centres = np.concatenate([np.broadcast_to(sym_towers, s.shape + (2,)), s[..., None]], -1)
+    with np.errstate(invalid="ignore"):
+        moved = _lower_intersection(centres, arm)
+    position = np.linalg.norm(moved - np.c_[p, np.zeros(len(p))], axis=-1)
+    if not (np.all(np.isfinite(s_sym)) and np.all(np.isfinite(position))):
+        return math.inf, math.inf
+    return float(np.max(np.abs(s - s_sym))), float(np.max(position))
 
 
 def _describe(delta: KlipperDelta) -> str:
@@ -288,8 +332,8 @@ def tower_map(delta: KlipperDelta, symmetrize: bool = False) -> TowerMap:
     exact = abs(devs[worst_angle]) <= EXACT_ANGLE_DEG and abs(arm_devs[worst_arm]) <= EXACT_ARM_MM
     if exact:
         return TowerMap(delta.angles[0] % 360.0, chains, delta.delta_radius,
-                        delta.arm_lengths[0], devs, arm_devs, 0.0)
-    error = height_error_mm(delta, mean, arm)
+                        delta.arm_lengths[0], devs, arm_devs, 0.0, 0.0)
+    height, position = symmetrized_errors(delta, mean, arm)
     tower_a, tower_r = TOWERS[chains[worst_angle]], TOWERS[chains[worst_arm]]
     if abs(devs[worst_angle]) > MAX_ANGLE_DEVIATION_DEG:
         raise KlipperConfigError(
@@ -302,6 +346,11 @@ def tower_map(delta: KlipperDelta, symmetrize: bool = False) -> TowerMap:
             f"[stepper_{tower_r}] arm_length = {delta.arm_lengths[chains[worst_arm]]:g} mm: "
             f"{abs(arm_devs[worst_arm]):.3g} mm off the mean arm {arm:.6g} mm, more than "
             f"{100 * MAX_ARM_SPREAD:g} %; the linear Delta model has equal arms")
+    if not math.isfinite(position):
+        raise KlipperConfigError(
+            f"the towers are not symmetric ({_describe(delta)}) and symmetric towers with the "
+            f"mean arm {arm:.6g} mm do not reach the whole print area (radius "
+            f"{delta.build_radius():.6g} mm); the linear Delta model has symmetric towers")
     if not symmetrize:
         which = (f"[stepper_{tower_a}] angle = {delta.angles[chains[worst_angle]]:g} deg"
                  if abs(devs[worst_angle]) > EXACT_ANGLE_DEG else
@@ -309,6 +358,7 @@ def tower_map(delta: KlipperDelta, symmetrize: bool = False) -> TowerMap:
         raise KlipperConfigError(
             f"{which}: the towers are not symmetric ({_describe(delta)}) and the linear Delta "
             "model has towers 120 deg apart and equal arms; --symmetrize replaces them by the "
-            f"nearest symmetric set (mean arm {arm:.6g} mm), which moves the carriage heights "
-            f"by up to {error:.3g} mm over the print area")
-    return TowerMap(mean, chains, delta.delta_radius, arm, devs, arm_devs, error)
+            f"nearest symmetric set (mean arm {arm:.6g} mm), which moves the toolhead by up "
+            f"to {position:.3g} mm and the carriage heights by up to {height:.3g} mm over "
+            "the print area")
+    return TowerMap(mean, chains, delta.delta_radius, arm, devs, arm_devs, height, position)

@@ -164,3 +164,23 @@ def read_config(path: str | Path) -> Sections:
     _parse_file(path, regular, sections, ())
     _parse_chunk(_strip_comments(saved.split("\n")), f"{path}, SAVE_CONFIG block", sections)
     return sections
+
+
+#: At most this many lines of a configuration's leading comment are kept.
+HEADER_LINES = 12
+
+
+def header_comment(path: str | Path) -> tuple[str, ...]:
+    """The comment lines at the top of the file ``path``, without their '#' (at most
+    ``HEADER_LINES``; blank comment lines kept, leading blank lines skipped)."""
+    lines: list[str] = []
+    for line in _read_text(Path(path)).split("\n"):
+        stripped = line.strip()
+        if not stripped and not lines:
+            continue
+        if not stripped.startswith("#") or stripped.startswith("#*#"):
+            break
+        lines.append(stripped[1:].strip())
+    while lines and not lines[-1]:
+        lines.pop()
+    return tuple(lines[:HEADER_LINES])

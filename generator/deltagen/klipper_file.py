@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from .klipper import MM_PER_M, TOWERS, KlipperDelta, TowerMap, load_klipper_delta, tower_map
-from .klipper_cfg import KlipperConfigError
+from .klipper_cfg import KlipperConfigError, header_comment
 
 LINEAR_PARAM_NAMES: tuple[str, ...] = ("r_a", "r_b", "l_b", "m_plate", "m_payload",
                                        "m_forearm", "m_carriage", "r_forearm", "g")
@@ -99,8 +99,8 @@ def _source_lines(delta: KlipperDelta, tmap: TowerMap, source: str) -> list[str]
         lines.append(f"#   stepper_{t}: angle {delta.angles[k]:.6g} deg, arm_length "
                      f"{delta.arm_lengths[k]:.6g} mm, position_endstop "
                      f"{delta.position_endstops[k]:.6g} mm")
-    lines += [f"#   {option} from {origin}" for option, origin in delta.origins
-              if origin.endswith("SAVE_CONFIG block")]
+    lines += [f"#   {option} from the SAVE_CONFIG block (calibrated)"
+              for option, origin in delta.origins if origin.endswith("SAVE_CONFIG block")]
     lines += [
         f"# Mapping: chain 1, 2, 3 = tower {', '.join(towers)} (stepper_{', stepper_'.join(t.lower() for t in towers)}).",
         f"# The model's +x points at chain 1: X = Rz(-{tmap.rotation_deg:.6g} deg) X_klipper / 1000;",
@@ -116,8 +116,9 @@ def _source_lines(delta: KlipperDelta, tmap: TowerMap, source: str) -> list[str]
             "# APPROXIMATION (--symmetrize): Klipper's towers are not symmetric; the model has towers",
             f"# 120 deg apart from {tmap.rotation_deg:.6g} deg and the mean arm {tmap.arm_length:.6g} mm "
             f"(deviations {', '.join(f'{d:+.3g}' for d in tmap.angle_deviations_deg)} deg,",
-            f"# {', '.join(f'{d:+.3g}' for d in tmap.arm_deviations_mm)} mm per chain), which moves the carriage heights by up to",
-            f"# {tmap.worst_height_error_mm:.3g} mm over the print area (radius {delta.build_radius():.6g} mm)."]
+            f"# {', '.join(f'{d:+.3g}' for d in tmap.arm_deviations_mm)} mm per chain), which moves the toolhead by up to",
+            f"# {tmap.worst_position_error_mm:.3g} mm and the carriage heights by up to {tmap.worst_height_error_mm:.3g} mm over the print area",
+            f"# (radius {delta.build_radius():.6g} mm)."]
     return lines
 
 
@@ -132,12 +133,17 @@ def _inertia_lines(delta: KlipperDelta) -> list[str]:
 
 
 def robot_file_text(delta: KlipperDelta, tmap: TowerMap, masses: LinearMasses,
-                    given: frozenset, name: str, source: str) -> str:
+                    given: frozenset, name: str, source: str,
+                    header: tuple[str, ...] = ()) -> str:
     """The TOML robot file (family "linear") of the Klipper delta, with comments that
-    state the source values, the mapping and which values are ASSUMED."""
+    state the source values, the mapping and which values are ASSUMED; ``header``:
+    the configuration's own leading comment, kept as its description."""
     params = linear_params(tmap, masses)
     assumed = [n for n in ASSUMABLE if n not in given]
-    lines = _source_lines(delta, tmap, source) + _inertia_lines(delta)
+    lines = _source_lines(delta, tmap, source)
+    if header:
+        lines += ["# The configuration's own header:"] + [f"#   {h}".rstrip() for h in header]
+    lines += _inertia_lines(delta)
     if assumed:
         lines += [f"# ASSUMED: Klipper's configuration has no masses; {', '.join(assumed)} below are",
                   "# placeholders of plausible size for a Kossel-class printer: weigh the parts and edit them."]
@@ -183,5 +189,6 @@ def import_klipper(path: str | Path, name: str | None = None, symmetrize: bool =
         f"{path.stem} (Klipper delta{', masses assumed' if assumed else ''})")
     if not label.strip():
         raise KlipperConfigError(f"--name = {name!r}: empty")
-    text = robot_file_text(delta, tmap, masses, given, label, path.name)
+    text = robot_file_text(delta, tmap, masses, given, label, path.name,
+                           header_comment(path))
     return KlipperImport(delta, tmap, masses, assumed, text)
