@@ -169,7 +169,6 @@ def test_not_a_file(tmp_path):
 @pytest.mark.parametrize("angles, chains, rotation", [
     ((210, 330, 90), (0, 1, 2), 210.0),
     ((0, 120, 240), (0, 1, 2), 0.0),
-    ((90, 330, 210), (0, 2, 1), 90.0),      # towers labelled clockwise
     ((-30, 90, 210), (0, 1, 2), 330.0),
 ])
 def test_towers_to_chains(tmp_path, angles, chains, rotation):
@@ -183,7 +182,7 @@ def test_towers_to_chains(tmp_path, angles, chains, rotation):
 def test_mapping_puts_each_tower_on_its_chain(tmp_path):
     """Klipper's tower k, mapped into the model's frame, stands at Rz(phi_i)[R, 0]
     for its chain i (phi_i = 0, 120, 240 deg); stepper and q orders invert each other."""
-    for angles in ((210, 330, 90), (90, 330, 210), (17, 137, 257)):
+    for angles in ((210, 330, 90), (17, 137, 257), (-100, 20, 140)):
         text = BASE + "".join(f"[stepper_{t}]\nangle: {a}\n" for t, a in zip("abc", angles))
         d = delta_of(tmp_path, text)
         tmap = klipper.tower_map(d)
@@ -197,6 +196,23 @@ def test_mapping_puts_each_tower_on_its_chain(tmp_path):
         np.testing.assert_array_equal(tmap.model_q(s)[0], s[0] / 1000.0)
         x = np.array([12.5, -40.0, 7.0])
         np.testing.assert_allclose(tmap.klipper_position(tmap.model_position(x)), x, rtol=1e-15)
+
+
+def test_clockwise_towers_are_refused(tmp_path):
+    """Towers A, B, C clockwise: Klipper's own trilateration (klipper_reference) then
+    puts the toolhead above the carriages, so no printer runs such a file."""
+    angles = (90, 330, 210)
+    text = BASE + "".join(f"[stepper_{t}]\nangle: {a}\n" for t, a in zip("abc", angles))
+    with pytest.raises(KlipperConfigError, match=r"\[stepper_b\] angle = 330 deg, \[stepper_c\] "
+                       "angle = 210 deg: towers A, B, C run clockwise"):
+        klipper.tower_map(delta_of(tmp_path, text))
+    t = kref.towers(140.0, angles)
+    xyz = np.array([10.0, -20.0, 50.0])
+    s = kref.stepper_positions(t, [250.0] * 3, xyz)
+    found = kref.toolhead_position(t, [250.0] * 3, s)
+    assert found[2] > s.max(), "Klipper's root lies above the carriages"
+    ccw = kref.toolhead_position(t[[0, 2, 1]], [250.0] * 3, s[[0, 2, 1]])
+    np.testing.assert_allclose(ccw, xyz, atol=1e-9)
 
 
 CALIBRATED = BASE + "[stepper_a]\nangle: 210.35\n[stepper_b]\nangle: 329.8\narm_length: 250.6\n"

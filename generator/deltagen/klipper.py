@@ -16,8 +16,9 @@ q_i = z + sqrt(L_B^2 - d_i^2) with R_A - R_B = R and L_B = L_k.
 
 The mapping (``TowerMap``), for towers 120 degrees apart with equal arms:
 
-* chain 1 is tower A (stepper_a); chains 2 and 3 are the towers 120 and 240
-  degrees counter-clockwise from it (B and C with Klipper's default angles);
+* chain i is tower A, B, C (stepper_a, _b, _c) for i = 1, 2, 3: both run
+  counter-clockwise (Klipper's towers must: its trilateration finds the
+  toolhead above the carriages otherwise, so clockwise towers are refused);
 * the model's frame is Klipper's turned about z by theta_A (its +x points at
   tower A), lengths in metres: X = Rz(-theta_A) X_klipper / 1000;
 * q_i = s_k / 1000 for the tower k of chain i: no offset, once the model's
@@ -254,6 +255,19 @@ def _chains(angles) -> tuple[int, int, int]:
     return (0, ahead[0], ahead[1])
 
 
+def _check_counter_clockwise(delta: KlipperDelta, chains) -> None:
+    """Towers A, B, C must run counter-clockwise: Klipper's forward kinematics
+    (trilateration of A, B, C, the root along -(AB x AC)) finds the toolhead above
+    the carriages otherwise, so no printer runs such a configuration."""
+    if chains != (0, 1, 2):
+        raise KlipperConfigError(
+            f"[stepper_b] angle = {delta.angles[1]:g} deg, [stepper_c] angle = "
+            f"{delta.angles[2]:g} deg: towers A, B, C run clockwise (A at "
+            f"{delta.angles[0]:g} deg); Klipper's forward kinematics then puts the toolhead "
+            "above the carriages, so this is no working configuration: Klipper's towers "
+            "run counter-clockwise (defaults A 210, B 330, C 90 deg)")
+
+
 def _fit(delta: KlipperDelta, chains) -> tuple[float, tuple[float, ...]]:
     """Circular mean theta_0 of theta_chain(i) - 120 i (deg) and the deviations from it."""
     offsets = [math.radians(delta.angles[k] - 120.0 * i) for i, k in enumerate(chains)]
@@ -324,6 +338,7 @@ def tower_map(delta: KlipperDelta, symmetrize: bool = False) -> TowerMap:
     apart and equal arms (to 1e-6 deg, 1e-6 mm); otherwise KlipperConfigError
     naming the option, unless ``symmetrize`` (see the module docstring)."""
     chains = _chains(delta.angles)
+    _check_counter_clockwise(delta, chains)
     mean, devs = _fit(delta, chains)
     arm = sum(delta.arm_lengths) / 3.0
     arm_devs = tuple(delta.arm_lengths[k] - arm for k in chains)
