@@ -1,0 +1,132 @@
+"""The MJCF text of a linear Delta built from its nine parameters (no MuJoCo needed).
+
+The bodies of the lumped model (the generated ``delta_linear_model``):
+carriage i on a vertical slide joint ``q{i}`` (axis +z, position q_i, m) at
+Rz(phi_i)[r_a, 0, 0], phi_i = 0, 120, 240 degrees, carrying
+m_carriage + r_forearm m_forearm; the plate (m_nt = m_plate + m_payload +
+3 (1 - r_forearm) m_forearm) on three slide joints (it only translates, as
+the parallelograms make it), with its joint sites at Rz(phi_i)[r_b, 0, 0];
+each forearm a massless spatial tendon from carriage to plate site whose
+length an equality holds at l_b.  Contacts are off; gravity is (0, 0, -g);
+actuator i pushes carriage i along +z (N, no limits).  q_i = 0 puts the
+carriage's joint pair in the plane z = 0, as in the model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from .mjcf import FOREARM_RGBA, PLATE_RGBA, SimOptions, _vec
+
+LINEAR_NAMES = ("r_a", "r_b", "l_b", "m_plate", "m_payload", "m_forearm", "m_carriage",
+                "r_forearm", "g")
+CARRIAGE_RGBA = (0.25, 0.4, 0.75, 1.0)
+_PHI = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
+
+
+@dataclass(frozen=True)
+class LinearBodies:
+    """The nine parameters (SI units) by name, from a sequence in the model's order or
+    any object with ``as_tuple()``; ValueError for a wrong count or a value that is
+    not finite."""
+
+    r_a: float
+    r_b: float
+    l_b: float
+    m_plate: float
+    m_payload: float
+    m_forearm: float
+    m_carriage: float
+    r_forearm: float
+    g: float
+
+    @classmethod
+    def of(cls, robot) -> "LinearBodies":
+        if isinstance(robot, cls):
+            return robot
+        values = tuple(robot.as_tuple() if hasattr(robot, "as_tuple") else robot)
+        if len(values) != len(LINEAR_NAMES):
+            raise ValueError(f"a linear Delta has {len(LINEAR_NAMES)} parameters "
+                             f"({', '.join(LINEAR_NAMES)}), got {len(values)}")
+        for name, v in zip(LINEAR_NAMES, values):
+            if not math.isfinite(float(v)):
+                raise ValueError(f"{name} = {v!r}: must be finite")
+        return cls(*(float(v) for v in values))
+
+    def as_tuple(self) -> tuple[float, ...]:
+        return tuple(getattr(self, n) for n in LINEAR_NAMES)
+
+    @property
+    def carriage_mass(self) -> float:
+        """m_carriage + r_forearm m_forearm (kg): what each slide carries."""
+        return self.m_carriage + self.r_forearm * self.m_forearm
+
+    @property
+    def plate_mass(self) -> float:
+        """m_nt = m_plate + m_payload + 3 (1 - r_forearm) m_forearm (kg)."""
+        return self.m_plate + self.m_payload + 3.0 * (1.0 - self.r_forearm) * self.m_forearm
+
+
+def _inertial(mass: float) -> str:
+    """A point-like inertial: translation only, so the rotational part never acts."""
+    m = max(mass, 1e-9)
+    return f'<inertial pos="0 0 0" mass="{m!r}" diaginertia="{_vec([1e-3 * m] * 3)}"/>'
+
+
+def _carriage(r: LinearBodies, i: int, visual: bool) -> str:
+    phi = _PHI[i]
+    pos = (r.r_a * math.cos(phi), r.r_a * math.sin(phi), 0.0)
+    shape = ([f'<geom name="carriage{i}_shape" type="box" size="{_vec([0.03 * r.l_b] * 3)}" '
+              f'rgba="{_vec(CARRIAGE_RGBA)}" contype="0" conaffinity="0" mass="0"/>']
+             if visual else [])
+    return "\n".join([f'<body name="carriage{i}" pos="{_vec(pos)}">',
+                      f'<joint name="q{i}" type="slide" axis="0 0 1"/>',
+                      _inertial(r.carriage_mass), f'<site name="carriage_joint{i}"/>',
+                      *shape, "</body>"])
+
+
+def _plate(r: LinearBodies, visual: bool) -> str:
+    sites = [f'<site name="plate{i}" pos="{_vec((r.r_b * math.cos(f), r.r_b * math.sin(f), 0))}"/>'
+             for i, f in enumerate(_PHI)]
+    size = max(r.r_b, 0.05 * r.l_b)
+    shape = ([f'<geom name="plate_shape" type="cylinder" size="{size!r} {0.02 * size!r}" '
+              f'rgba="{_vec(PLATE_RGBA)}" contype="0" conaffinity="0" mass="0"/>']
+             if visual else [])
+    joints = [f'<joint name="plate_{a}" type="slide" axis="{ax}"/>'
+              for a, ax in (("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1"))]
+    return "\n".join(['<body name="plate">', *joints, _inertial(r.plate_mass), *sites, *shape,
+                      "</body>"])
+
+
+def _closures(r: LinearBodies, opt: SimOptions) -> str:
+    """Tendon equalities: length - length(qpos0) = l_b - (r_a - r_b); at qpos0 every
+    carriage is at q = 0 and the plate at the origin, r_a - r_b from each other."""
+    if not r.r_a - r.r_b > 0.0:
+        raise ValueError(f"r_a - r_b = {r.r_a - r.r_b!r} m: the MuJoCo peer needs the rails "
+                         "outside the plate's joints (its tendons' reference length)")
+    soft = f'solref="{_vec(opt.solref)}" solimp="{_vec(opt.solimp)}"'
+    a0 = r.l_b - (r.r_a - r.r_b)
+    tendons = "\n".join(f'<spatial name="forearm{i}" width="{0.01 * r.l_b!r}" '
+                        f'rgba="{_vec(FOREARM_RGBA)}"><site site="carriage_joint{i}"/>'
+                        f'<site site="plate{i}"/></spatial>' for i in range(3))
+    eqs = "\n".join(f'<tendon name="loop{i}" tendon1="forearm{i}" polycoef="{a0!r} 0 0 0 0" '
+                    f'{soft}/>' for i in range(3))
+    return f"<tendon>\n{tendons}\n</tendon>\n<equality>\n{eqs}\n</equality>"
+
+
+def linear_mjcf(robot: Sequence[float], options: SimOptions = SimOptions(),
+                visual: bool = False) -> str:
+    """The MJCF text of the linear Delta ``robot`` (nine parameters, the lumped model's
+    bodies; module docstring).  visual: boxes for the carriages, a disc for the plate
+    (no mass, no contact)."""
+    r = LinearBodies.of(robot)
+    motors = "\n".join(f'<motor name="motor{i}" joint="q{i}" gear="1"/>' for i in range(3))
+    return "\n".join([
+        '<mujoco model="delta_linear_lumped">',
+        f'<option timestep="{options.timestep!r}" integrator="{options.integrator}" '
+        f'gravity="0 0 {-r.g!r}"><flag contact="disable"/></option>',
+        "<worldbody>", *[_carriage(r, i, visual) for i in range(3)], _plate(r, visual),
+        "</worldbody>", _closures(r, options), f"<actuator>\n{motors}\n</actuator>",
+        "</mujoco>"])

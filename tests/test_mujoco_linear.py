@@ -1,0 +1,214 @@
+"""MuJoCo as an independent peer of the emitted linear Delta (deltagen.mujoco_linear).
+
+MuJoCo gets slide-jointed carriages, a translating plate and tendon forearms
+held at l_b from the nine parameters and does its own dynamics; nothing of the
+derivation is shared.  As for the rotary Delta (test_mujoco.py), MuJoCo's
+soft equality constraints make single accelerations differ right after a state
+is set, so the comparison is of trajectories: q(t) of MuJoCo (RK4, steps dt and
+dt/2) against RK4 of the emitted forward dynamics (step 0.5 ms), whose
+difference must be MuJoCo's own step error (falling as dt^2).
+Robots: the Rostock preset (converted from its Klipper configuration) and
+seeded random linear Deltas.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import mujoco
+import numpy as np
+import pytest
+
+from conftest import ROOT, load_numpy_model
+from deltagen import mujoco_linear as ml
+from deltagen.klipper_file import LINEAR_PARAM_NAMES, import_klipper
+from deltagen.mjcf import SimOptions
+from deltagen.mjcf_linear import linear_mjcf
+from deltagen.params import tomllib
+
+LINEAR_MODEL = ROOT / "generated" / "python" / "delta_linear_model.py"
+ROSTOCK = ROOT / "tests" / "data" / "klipper" / "seemecnc_rostock_max_v2.cfg"
+T_END = 0.25
+DT_REF = 5e-4
+STEPS = (1e-4, 5e-5)
+#: Stated tolerances (m) of MuJoCo against the emitted model over 0.25 s: with step
+#: 0.1 ms (measured worst 3.4e-7 m, random2 falling freely; <= 1.1e-8 m driven) and
+#: after Richardson extrapolation over its step (measured worst 3.8e-9 m).
+TRAJ_TOL = 2e-6
+EXTRAP_TOL = 2e-8
+
+
+def rostock():
+    text = import_klipper(ROSTOCK).text
+    params = tomllib.loads(text)["params"]
+    return tuple(params[n] for n in LINEAR_PARAM_NAMES)
+
+
+def random_robot(seed):
+    """A seeded linear Delta of printer size (m, kg)."""
+    rng = np.random.default_rng(seed)
+    r_b = rng.uniform(0.0, 0.05)
+    r_a = r_b + rng.uniform(0.08, 0.25)
+    l_b = (r_a - r_b) * rng.uniform(1.4, 2.4)
+    return (r_a, r_b, l_b, rng.uniform(0.05, 0.5), rng.uniform(0.0, 0.2),
+            rng.uniform(0.01, 0.08), rng.uniform(0.05, 0.3), rng.uniform(0.3, 1.0), 9.81)
+
+
+ROBOTS = {"rostock": rostock(), "random1": random_robot(1), "random2": random_robot(2)}
+
+
+@functools.lru_cache(maxsize=None)
+def linear_model():
+    assert LINEAR_MODEL.is_file(), f"{LINEAR_MODEL} is not emitted (deltagen generate)"
+    return load_numpy_model(LINEAR_MODEL, "delta_linear_model")
+
+
+def states(p, n, seed):
+    """Seeded (q, x, qd): plates inside 40 % of the reach around the axis, z -0.1 to 0.1 m,
+    carriage rates up to 0.3 m/s."""
+    rng = np.random.default_rng(seed)
+    reach = 0.4 * (p[2] - (p[0] - p[1]))
+    r = reach * np.sqrt(rng.uniform(0, 1, n))
+    a = rng.uniform(0, 2 * np.pi, n)
+    x = np.stack([r * np.cos(a), r * np.sin(a), rng.uniform(-0.1, 0.1, n)], axis=-1)
+    q = linear_model().ik(p, x)
+    assert np.all(np.isfinite(q))
+    return q, x, rng.uniform(-0.3, 0.3, (n, 3))
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_closed_state_is_the_emitted_fk(name):
+    """MuJoCo's own Newton closure puts the plate where the emitted fk does (1e-12 l_b)."""
+    p = ROBOTS[name]
+    sim = ml.LinearDeltaSim(p)
+    q, x, qd = states(p, 8, 11)
+    for k in range(len(q)):
+        sim.set_state(q[k], qd[k])
+        assert sim.closure_residual() < 1e-12 * p[2]
+        np.testing.assert_allclose(sim.plate_position(), x[k], atol=1e-12 * p[2])
+        np.testing.assert_array_equal(sim.joint_state()[0], q[k])
+
+
+def rigid_accelerations(sim):
+    """q-ddot of MuJoCo's model with rigid closures at rest (as in test_mujoco.py)."""
+    m, d = sim.model, sim.data
+    mujoco.mj_forward(m, d)
+    mass = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, mass, d.qM)
+    _, jac = sim._equality()
+    a0 = d.qacc_smooth.copy()
+    minv_jt = np.linalg.solve(mass, jac.T)
+    return a0 + minv_jt @ np.linalg.solve(jac @ minv_jt, -jac @ a0)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_static_holding_force_and_forearm_forces(name):
+    """At rest with the emitted gravity(q) on the carriages MuJoCo's rigid model does
+    not accelerate (< 1e-9 g), and its tendon forces are the emitted forearm_force
+    to 1e-3 (MuJoCo's force leak 1 - solimp[0] = 1e-4)."""
+    p = ROBOTS[name]
+    lin = linear_model()
+    sim = ml.LinearDeltaSim(p)
+    q, x, _ = states(p, 5, 12)
+    for k in range(len(q)):
+        sim.set_state(q[k], np.zeros(3))
+        sim.data.ctrl[:] = lin.gravity(p, q[k], x[k])
+        qdd = rigid_accelerations(sim)[sim._arm_dof]
+        assert np.max(np.abs(qdd)) < 1e-9 * p[8], f"{name}: q-ddot {qdd}"
+        f = lin.forearm_force(p, q[k], np.zeros(3), np.zeros(3))
+        assert np.max(np.abs(sim.forearm_forces() - f)) < 1e-3 * np.max(np.abs(f))
+
+
+def force_law(p, q0, driven):
+    """Carriage forces f(t) (N): zero, or the holding force with two sinusoids."""
+    if not driven:
+        return lambda t: np.zeros(3)
+    lin = linear_model()
+    g0 = lin.gravity(p, q0, lin.fk(p, q0))
+    amp = 0.2 * np.max(np.abs(g0))
+    phase = np.array([0.0, 2.0, 4.0])
+    return lambda t: g0 * (0.8 + 0.3 * np.sin(25.0 * t)) + amp * np.sin(40.0 * t + phase)
+
+
+def reference_rk4(p, q, qd, force, t_end=T_END, dt=DT_REF):
+    """RK4 of the emitted forward dynamics; q at every step (steps + 1, 3)."""
+    lin = linear_model()
+    out = [q]
+    for k in range(int(round(t_end / dt))):
+        t = k * dt
+
+        def f(tt, q_, v_):
+            return v_, lin.forward_dynamics(p, q_, v_, force(tt))
+        k1 = f(t, q, qd)
+        k2 = f(t + dt / 2, q + dt / 2 * k1[0], qd + dt / 2 * k1[1])
+        k3 = f(t + dt / 2, q + dt / 2 * k2[0], qd + dt / 2 * k2[1])
+        k4 = f(t + dt, q + dt * k3[0], qd + dt * k3[1])
+        q = q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        qd = qd + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        out.append(q)
+    return np.array(out)
+
+
+CASES = [(name, driven) for name in ROBOTS for driven in (False, True)]
+CASE_IDS = [f"{n}-{'driven' if d else 'free'}" for n, d in CASES]
+
+
+@functools.lru_cache(maxsize=None)
+def runs(case, r_forearm=None):
+    """(emitted reference, MuJoCo at each of STEPS): q(t) (n_t, 3) each.  The free
+    case starts with carriage rates of 0.3 m/s, so the plate moves as it falls."""
+    name, driven = case
+    p = ROBOTS[name]
+    q, _, qd = states(p, 1, 3)
+    q0, qd0 = q[0], qd[0] if driven else np.array([0.3, -0.3, 0.1])
+    force = force_law(p, q0, driven)
+    p_ref = p if r_forearm is None else p[:7] + (r_forearm,) + p[8:]
+    ref = reference_rk4(p_ref, q0, qd0, force)
+    sims = []
+    for dt in STEPS:
+        sim = ml.LinearDeltaSim(p, SimOptions(timestep=dt, solref=(2 * dt, 1.0)))
+        sims.append(sim.simulate(q0, qd0, lambda t, q_, qd_: force(t), T_END,
+                                 every=int(round(DT_REF / dt))).q)
+    return (ref, *sims)
+
+
+@pytest.mark.parametrize("case", CASES, ids=CASE_IDS)
+def test_trajectories_follow_mujoco(case):
+    """MuJoCo's difference to the emitted model is its own discretisation: it falls
+    4x from dt to dt/2 (second order) and the extrapolation (4 q_dt/2 - q_dt)/3
+    lies within EXTRAP_TOL of the emitted trajectory."""
+    ref, q_dt, q_half = runs(case)
+    assert ref.shape == q_dt.shape == q_half.shape and np.all(np.isfinite(ref))
+    err_dt = float(np.max(np.abs(q_dt - ref)))
+    err_half = float(np.max(np.abs(q_half - ref)))
+    err_ext = float(np.max(np.abs((4 * q_half - q_dt) / 3 - ref)))
+    travel = float(np.max(np.abs((ref - ref[0]) - (ref - ref[0]).mean(axis=-1, keepdims=True))))
+    print(f"{case}: {err_dt:.1e} / {err_half:.1e} / extrapolated {err_ext:.1e} m, "
+          f"{travel:.3f} m of travel apart from a common fall")
+    assert travel > 0.01, "the carriages hardly move relative to each other"
+    assert err_dt < TRAJ_TOL, f"{case}: MuJoCo and the emitted model part by {err_dt:.2e} m"
+    estimate = 4.0 / 3.0 * float(np.max(np.abs(q_dt - q_half)))
+    assert err_dt < 1.1 * estimate + 1e-10, "the difference is not MuJoCo's step error"
+    assert err_half < err_dt / 3.0, "the difference does not shrink as dt^2"
+    assert err_ext < EXTRAP_TOL, f"{case}: extrapolated difference {err_ext:.2e} m"
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c[1]], ids=lambda c: c[0])
+def test_comparison_tells_lumping_apart(case):
+    """The comparison sees the forearm lumping: the emitted model with r_forearm
+    0.5 instead of the robot's lies farther from MuJoCo than 100x its own difference."""
+    ref, q_dt, _ = runs(case)
+    other = runs(case, r_forearm=0.5)[0]
+    assert np.max(np.abs(q_dt - other)) > 100 * np.max(np.abs(q_dt - ref))
+
+
+def test_bad_robots_are_refused():
+    with pytest.raises(ValueError, match="a linear Delta has 9 parameters"):
+        linear_mjcf(ROBOTS["rostock"][:8])
+    with pytest.raises(ValueError, match="l_b = nan: must be finite"):
+        linear_mjcf(ROBOTS["rostock"][:2] + (float("nan"),) + ROBOTS["rostock"][3:])
+    with pytest.raises(ValueError, match="r_a - r_b = 0.0 m"):
+        linear_mjcf((0.1, 0.1) + ROBOTS["rostock"][2:])
+    sim = ml.LinearDeltaSim(ROBOTS["rostock"])
+    with pytest.raises(ValueError, match=r"q = .*3 finite numbers \(m\)"):
+        sim.set_state([0.3, np.nan, 0.3], np.zeros(3))
