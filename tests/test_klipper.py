@@ -353,3 +353,12 @@ def test_command_refuses_asymmetric_towers_unless_told(tmp_path):
     assert not (tmp_path / "r.toml").exists()
     res = run(cfg, "--out", tmp_path / "r.toml", "--symmetrize", cwd=tmp_path)
     assert res.returncode == 0 and "APPROXIMATION (--symmetrize)" in res.stdout
+
+
+def test_the_converted_robot_obeys_the_linear_rules():
+    """The written parameters pass the linear Delta's own rules, and masses given that
+    break one are refused by name before any file is written."""
+    masses, given = parse_masses("m_carriage=0,m_forearm=0")
+    with pytest.raises(ValueError, match=r"the converted robot: m_carriage = 0.0 kg, "
+                       r"r_forearm m_forearm = 0.0 kg"):
+        import_klipper(ROSTOCK, masses=masses, given=given)

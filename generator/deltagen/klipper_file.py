@@ -16,9 +16,8 @@ from pathlib import Path
 
 from .klipper import MM_PER_M, TOWERS, KlipperDelta, TowerMap, load_klipper_delta, tower_map
 from .klipper_cfg import KlipperConfigError, header_comment
+from .linear_params import LINEAR_PARAM_NAMES, LinearRobotParams
 
-LINEAR_PARAM_NAMES: tuple[str, ...] = ("r_a", "r_b", "l_b", "m_plate", "m_payload",
-                                       "m_forearm", "m_carriage", "r_forearm", "g")
 
 
 @dataclass(frozen=True)
@@ -189,6 +188,8 @@ def import_klipper(path: str | Path, name: str | None = None, symmetrize: bool =
         f"{path.stem} (Klipper delta{', masses assumed' if assumed else ''})")
     if not label.strip():
         raise KlipperConfigError(f"--name = {name!r}: empty")
+    LinearRobotParams.from_mapping(linear_params(tmap, masses),
+                                   source=f"{path}: the converted robot")
     text = robot_file_text(delta, tmap, masses, given, label, path.name,
                            header_comment(path))
     return KlipperImport(delta, tmap, masses, assumed, text)

@@ -15,58 +15,37 @@ carriage's joint pair in the plane z = 0, as in the model.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Sequence
 
+from .linear_params import LINEAR_PARAM_NAMES, LinearRobotParams
 from .mjcf import FOREARM_RGBA, PLATE_RGBA, SimOptions, _vec
+from .params import RobotDescriptionError
 
-LINEAR_NAMES = ("r_a", "r_b", "l_b", "m_plate", "m_payload", "m_forearm", "m_carriage",
-                "r_forearm", "g")
 CARRIAGE_RGBA = (0.25, 0.4, 0.75, 1.0)
 _PHI = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
 
 
-@dataclass(frozen=True)
-class LinearBodies:
-    """The nine parameters (SI units) by name, from a sequence in the model's order or
-    any object with ``as_tuple()``; ValueError for a wrong count or a value that is
-    not finite."""
+def linear_robot(robot) -> LinearRobotParams:
+    """``robot`` as LinearRobotParams: itself, or its nine values in the model's order
+    (RobotDescriptionError, a ValueError, naming a wrong count or a broken rule)."""
+    if isinstance(robot, LinearRobotParams):
+        return robot
+    values = tuple(robot)
+    if len(values) != len(LINEAR_PARAM_NAMES):
+        raise RobotDescriptionError(
+            f"a linear Delta has {len(LINEAR_PARAM_NAMES)} parameters "
+            f"({', '.join(LINEAR_PARAM_NAMES)}), got {len(values)}")
+    return LinearRobotParams(*values)
 
-    r_a: float
-    r_b: float
-    l_b: float
-    m_plate: float
-    m_payload: float
-    m_forearm: float
-    m_carriage: float
-    r_forearm: float
-    g: float
 
-    @classmethod
-    def of(cls, robot) -> "LinearBodies":
-        if isinstance(robot, cls):
-            return robot
-        values = tuple(robot.as_tuple() if hasattr(robot, "as_tuple") else robot)
-        if len(values) != len(LINEAR_NAMES):
-            raise ValueError(f"a linear Delta has {len(LINEAR_NAMES)} parameters "
-                             f"({', '.join(LINEAR_NAMES)}), got {len(values)}")
-        for name, v in zip(LINEAR_NAMES, values):
-            if not math.isfinite(float(v)):
-                raise ValueError(f"{name} = {v!r}: must be finite")
-        return cls(*(float(v) for v in values))
+def carriage_mass(r: LinearRobotParams) -> float:
+    """m_carriage + r_forearm m_forearm (kg): what each slide carries."""
+    return r.m_carriage + r.r_forearm * r.m_forearm
 
-    def as_tuple(self) -> tuple[float, ...]:
-        return tuple(getattr(self, n) for n in LINEAR_NAMES)
 
-    @property
-    def carriage_mass(self) -> float:
-        """m_carriage + r_forearm m_forearm (kg): what each slide carries."""
-        return self.m_carriage + self.r_forearm * self.m_forearm
-
-    @property
-    def plate_mass(self) -> float:
-        """m_nt = m_plate + m_payload + 3 (1 - r_forearm) m_forearm (kg)."""
-        return self.m_plate + self.m_payload + 3.0 * (1.0 - self.r_forearm) * self.m_forearm
+def plate_mass(r: LinearRobotParams) -> float:
+    """m_nt = m_plate + m_payload + 3 (1 - r_forearm) m_forearm (kg)."""
+    return r.m_plate + r.m_payload + 3.0 * (1.0 - r.r_forearm) * r.m_forearm
 
 
 def _inertial(mass: float) -> str:
@@ -75,7 +54,7 @@ def _inertial(mass: float) -> str:
     return f'<inertial pos="0 0 0" mass="{m!r}" diaginertia="{_vec([1e-3 * m] * 3)}"/>'
 
 
-def _carriage(r: LinearBodies, i: int, visual: bool) -> str:
+def _carriage(r: LinearRobotParams, i: int, visual: bool) -> str:
     phi = _PHI[i]
     pos = (r.r_a * math.cos(phi), r.r_a * math.sin(phi), 0.0)
     shape = ([f'<geom name="carriage{i}_shape" type="box" size="{_vec([0.03 * r.l_b] * 3)}" '
@@ -83,11 +62,11 @@ def _carriage(r: LinearBodies, i: int, visual: bool) -> str:
              if visual else [])
     return "\n".join([f'<body name="carriage{i}" pos="{_vec(pos)}">',
                       f'<joint name="q{i}" type="slide" axis="0 0 1"/>',
-                      _inertial(r.carriage_mass), f'<site name="carriage_joint{i}"/>',
+                      _inertial(carriage_mass(r)), f'<site name="carriage_joint{i}"/>',
                       *shape, "</body>"])
 
 
-def _plate(r: LinearBodies, visual: bool) -> str:
+def _plate(r: LinearRobotParams, visual: bool) -> str:
     sites = [f'<site name="plate{i}" pos="{_vec((r.r_b * math.cos(f), r.r_b * math.sin(f), 0))}"/>'
              for i, f in enumerate(_PHI)]
     size = max(r.r_b, 0.05 * r.l_b)
@@ -96,11 +75,11 @@ def _plate(r: LinearBodies, visual: bool) -> str:
              if visual else [])
     joints = [f'<joint name="plate_{a}" type="slide" axis="{ax}"/>'
               for a, ax in (("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1"))]
-    return "\n".join(['<body name="plate">', *joints, _inertial(r.plate_mass), *sites, *shape,
+    return "\n".join(['<body name="plate">', *joints, _inertial(plate_mass(r)), *sites, *shape,
                       "</body>"])
 
 
-def _closures(r: LinearBodies, opt: SimOptions) -> str:
+def _closures(r: LinearRobotParams, opt: SimOptions) -> str:
     """Tendon equalities: length - length(qpos0) = l_b - (r_a - r_b); at qpos0 every
     carriage is at q = 0 and the plate at the origin, r_a - r_b from each other."""
     if not r.r_a - r.r_b > 0.0:
@@ -118,10 +97,10 @@ def _closures(r: LinearBodies, opt: SimOptions) -> str:
 
 def linear_mjcf(robot: Sequence[float], options: SimOptions = SimOptions(),
                 visual: bool = False) -> str:
-    """The MJCF text of the linear Delta ``robot`` (nine parameters, the lumped model's
-    bodies; module docstring).  visual: boxes for the carriages, a disc for the plate
+    """The MJCF text of the linear Delta ``robot`` (LinearRobotParams or its nine values;
+    the lumped model's bodies, module docstring).  visual: boxes for the carriages, a disc for the plate
     (no mass, no contact)."""
-    r = LinearBodies.of(robot)
+    r = linear_robot(robot)
     motors = "\n".join(f'<motor name="motor{i}" joint="q{i}" gear="1"/>' for i in range(3))
     return "\n".join([
         '<mujoco model="delta_linear_lumped">',

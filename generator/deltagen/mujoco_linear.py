@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from .mjcf import SimOptions, _rot_z
-from .mjcf_linear import _PHI, LinearBodies, linear_mjcf
+from .mjcf_linear import _PHI, linear_mjcf, linear_robot
 from .mujoco_model import DeltaSim, _addresses, _state3
 
 __all__ = ["LinearDeltaSim", "build_linear_model", "SimOptions"]
@@ -34,7 +34,7 @@ class LinearDeltaSim(DeltaSim):
     """A compiled MuJoCo linear Delta and its data, with the carriages' joint-space view."""
 
     def __init__(self, robot, options: SimOptions = SimOptions()):
-        self.robot = LinearBodies.of(robot)
+        self.robot = linear_robot(robot)
         self.kind = "lumped"  # tendon forearms: DeltaSim's lumped closures and forces
         self.options = options
         self.model = build_linear_model(self.robot, options)
