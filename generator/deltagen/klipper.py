@@ -35,8 +35,8 @@ leaves) do not fit a model with symmetric towers and equal arms:
 ``tower_map`` refuses them, naming the option and its value, unless asked to
 ``symmetrize``; then the towers become the symmetric set nearest to them
 (chain 1 at the circular mean of theta_k - 120 (k - 1) degrees, Klipper's
-radius) with the mean arm, and ``worst_height_error_mm`` says how far that
-moves the toolhead and the carriage heights over the print area.  Deviations beyond
+radius) with the mean arm, and ``TowerMap`` states how far that moves the
+toolhead and the carriage heights over the print area.  Deviations beyond
 ``MAX_ANGLE_DEVIATION_DEG`` or ``MAX_ARM_SPREAD`` are refused either way.
 """
 
@@ -318,9 +318,9 @@ def symmetrized_errors(delta: KlipperDelta, rotation_deg: float, arm: float,
     sym_towers = delta.delta_radius * np.stack([np.cos(sym), np.sin(sym)], axis=-1)
     arms = np.array(delta.arm_lengths)[chains]
     s = np.sqrt(arms ** 2 - np.sum((towers - p[:, None]) ** 2, axis=-1))
-    s_sym = np.sqrt(arm ** 2 - np.sum((sym_towers - p[:, None]) ** 2, axis=-1))
     centres = np.concatenate([np.broadcast_to(sym_towers, s.shape + (2,)), s[..., None]], -1)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"):  # out of the symmetric towers' reach: NaN, below
+        s_sym = np.sqrt(arm ** 2 - np.sum((sym_towers - p[:, None]) ** 2, axis=-1))
         moved = _lower_intersection(centres, arm)
     position = np.linalg.norm(moved - np.c_[p, np.zeros(len(p))], axis=-1)
     if not (np.all(np.isfinite(s_sym)) and np.all(np.isfinite(position))):
