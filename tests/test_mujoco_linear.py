@@ -166,7 +166,7 @@ def runs(case, r_forearm=None):
     ref = reference_rk4(p_ref, q0, qd0, force)
     sims = []
     for dt in STEPS:
-        sim = ml.LinearDeltaSim(p, SimOptions(timestep=dt, solref=(2 * dt, 1.0)))
+        sim = ml.LinearDeltaSim(p, "lumped", SimOptions(timestep=dt, solref=(2 * dt, 1.0)))
         sims.append(sim.simulate(q0, qd0, lambda t, q_, qd_: force(t), T_END,
                                  every=int(round(DT_REF / dt))).q)
     return (ref, *sims)
@@ -195,10 +195,11 @@ def test_trajectories_follow_mujoco(case):
 
 @pytest.mark.parametrize("case", [c for c in CASES if c[1]], ids=lambda c: c[0])
 def test_comparison_tells_lumping_apart(case):
-    """The comparison sees the forearm lumping: the emitted model with r_forearm
-    0.5 instead of the robot's lies farther from MuJoCo than 100x its own difference."""
+    """The comparison sees the forearm lumping: the emitted model with another
+    r_forearm (0 for the robot's above 1/4, else 1) lies farther from MuJoCo than
+    100x its own difference."""
     ref, q_dt, _ = runs(case)
-    other = runs(case, r_forearm=0.5)[0]
+    other = runs(case, r_forearm=0.0 if ROBOTS[case[0]][7] > 0.25 else 1.0)[0]
     assert np.max(np.abs(q_dt - other)) > 100 * np.max(np.abs(q_dt - ref))
 
 
@@ -212,3 +213,55 @@ def test_bad_robots_are_refused():
     sim = ml.LinearDeltaSim(ROBOTS["rostock"])
     with pytest.raises(ValueError, match=r"q = .*3 finite numbers \(m\)"):
         sim.set_state([0.3, np.nan, 0.3], np.zeros(3))
+
+
+# ------------------------------------------------------------------ forearms as rods
+@pytest.mark.parametrize("name", ROBOTS)
+def test_half_lumping_holds_rods_exactly(name):
+    """A uniform rod's weight acts at its middle, so the lumped gravity with
+    r_forearm = 1/2 holds MuJoCo's rod flavour (forearms as rods on universal joints)
+    still: its rigid-closure q-ddot < 1e-9 g; with r_forearm = 2/3 it does not
+    (> 1e-3 g: a sixth of the forearm's weight sits at the wrong end)."""
+    p = ROBOTS[name]
+    lin = linear_model()
+    sim = ml.LinearDeltaSim(p, "rod")
+    q, x, _ = states(p, 5, 13)
+    for k in range(len(q)):
+        sim.set_state(q[k], np.zeros(3))
+        assert sim.closure_residual() < 1e-12 * p[2]
+        for r, exact in ((0.5, True), (2.0 / 3.0, False)):
+            sim.data.ctrl[:] = lin.gravity(p[:7] + (r,) + p[8:], q[k], x[k])
+            qdd = np.max(np.abs(rigid_accelerations(sim)[sim._arm_dof]))
+            assert (qdd < 1e-9 * p[8]) if exact else (qdd > 1e-3 * p[8]), (name, r, qdd)
+
+
+@pytest.mark.parametrize("case", CASES, ids=CASE_IDS)
+def test_lumped_model_against_rods(case):
+    """How far the lumped model (r_forearm = 1/2) is from forearms as rods over 0.25 s:
+    measured 2.7e-5 to 1.5e-3 m (the Rostock 1.2e-4 m falling, 7.5e-4 m driven); with
+    r_forearm = 2/3, 4.0e-4 to 5.8e-3 m.  Asserted: below 5e-3 m, and over 100 times
+    MuJoCo's own step error, so the comparison measures the model, not MuJoCo."""
+    name, driven = case
+    p = ROBOTS[name]
+    q, _, qd = states(p, 1, 3)
+    q0, qd0 = q[0], qd[0] if driven else np.array([0.3, -0.3, 0.1])
+    force = force_law(p, q0, driven)
+    rods = []
+    for dt in STEPS:
+        sim = ml.LinearDeltaSim(p, "rod", SimOptions(timestep=dt, solref=(2 * dt, 1.0)))
+        rods.append(sim.simulate(q0, qd0, lambda t, q_, qd_: force(t), T_END,
+                                 every=int(round(DT_REF / dt))).q)
+    step_error = float(np.max(np.abs(rods[0] - rods[1])))
+    half = float(np.max(np.abs(reference_rk4(p[:7] + (0.5,) + p[8:], q0, qd0, force) - rods[1])))
+    print(f"{case}: lumped (r = 1/2) {half:.2e} m from rods; MuJoCo's step {step_error:.1e} m")
+    assert 100 * step_error < half < 5e-3
+
+
+def test_rod_flavour_refusals():
+    p = ROBOTS["rostock"]
+    with pytest.raises(ValueError, match="m_forearm = 0.0 kg: the rod flavour needs"):
+        linear_mjcf(p[:5] + (0.0,) + p[6:], "rod")
+    with pytest.raises(ValueError, match="kind = 'spring'"):
+        linear_mjcf(p, "spring")
+    with pytest.raises(ValueError, match="only the lumped flavour"):
+        ml.LinearDeltaSim(p, "rod").forearm_forces()

@@ -26,15 +26,17 @@ class LinearMasses:
 
     Defaults: ASSUMED for a Kossel-class printer, none from Klipper: an effector
     with hotend and fan 0.15 kg, one pair of carbon rods with ball cups 0.03 kg,
-    one carriage with its joint pair 0.10 kg, no payload, Codourey's 2/3 of a
-    forearm lumped at its carriage, g = 9.81.
+    one carriage with its joint pair 0.10 kg, no payload, g = 9.81.  Half of
+    each forearm lumped at its carriage (r_forearm = 1/2): a uniform rod's
+    weight acts at its middle, so the lumped gravity is then the rods' exactly
+    (tests/test_mujoco_linear.py; Codourey's 2/3 is the rotary Delta's choice).
     """
 
     m_plate: float = 0.15
     m_payload: float = 0.0
     m_forearm: float = 0.03
     m_carriage: float = 0.10
-    r_forearm: float = 2.0 / 3.0
+    r_forearm: float = 0.5
     g: float = 9.81
 
 
@@ -148,7 +150,8 @@ def robot_file_text(delta: KlipperDelta, tmap: TowerMap, masses: LinearMasses,
                   "# placeholders of plausible size for a Kossel-class printer: weigh the parts and edit them."]
     notes = {"r_a": "m, delta_radius", "r_b": "m", "l_b": "m, arm_length",
              "m_payload": "kg" if "m_payload" in given else "kg, none on a printer",
-             "r_forearm": "share of a forearm lumped at its carriage", "g": "m/s^2"}
+             "r_forearm": "of a forearm at its carriage: the rods' weight exactly",
+             "g": "m/s^2"}
     lines += ['family = "linear"', f"name = {_toml_string(name)}", "", "[params]"]
     for n, v in params.items():
         note = notes.get(n) or ("kg, ASSUMED" if n in assumed else "kg")

@@ -7,7 +7,10 @@ m_carriage + r_forearm m_forearm; the plate (m_nt = m_plate + m_payload +
 3 (1 - r_forearm) m_forearm) on three slide joints (it only translates, as
 the parallelograms make it), with its joint sites at Rz(phi_i)[r_b, 0, 0];
 each forearm a massless spatial tendon from carriage to plate site whose
-length an equality holds at l_b.  Contacts are off; gravity is (0, 0, -g);
+length an equality holds at l_b.  The ``"rod"`` flavour makes each forearm a
+uniform slender rod of m_forearm on a universal joint at its carriage, closed
+by a connect equality at the plate (the carriage carries m_carriage, the plate
+m_plate + m_payload): the physics the lumped model approximates.  Contacts are off; gravity is (0, 0, -g);
 actuator i pushes carriage i along +z (N, no limits).  q_i = 0 puts the
 carriage's joint pair in the plane z = 0, as in the model.
 """
@@ -54,19 +57,38 @@ def _inertial(mass: float) -> str:
     return f'<inertial pos="0 0 0" mass="{m!r}" diaginertia="{_vec([1e-3 * m] * 3)}"/>'
 
 
-def _carriage(r: LinearRobotParams, i: int, visual: bool) -> str:
+def _forearm_rod(r: LinearRobotParams, i: int, visual: bool) -> str:
+    """A uniform slender rod (m_forearm, inertia m l_b^2 / 12 across) hanging from the
+    carriage's joint on a universal joint (u{i}a about y, then u{i}b about x)."""
+    i_rod = r.m_forearm * r.l_b ** 2 / 12.0
+    shape = ([f'<geom name="forearm{i}_shape" type="capsule" fromto="0 0 0 0 0 {-r.l_b!r}" '
+              f'size="{0.015 * r.l_b!r}" rgba="{_vec(FOREARM_RGBA)}" contype="0" '
+              'conaffinity="0" mass="0"/>'] if visual else [])
+    return "\n".join([f'<body name="forearm{i}">',
+                      f'<joint name="u{i}a" type="hinge" axis="0 1 0"/>',
+                      f'<joint name="u{i}b" type="hinge" axis="1 0 0"/>',
+                      f'<inertial pos="0 0 {-r.l_b / 2!r}" mass="{r.m_forearm!r}" '
+                      f'diaginertia="{i_rod!r} {i_rod!r} {1e-9 * i_rod!r}"/>',
+                      f'<site name="end{i}" pos="0 0 {-r.l_b!r}"/>', *shape, "</body>"])
+
+
+def _carriage(r: LinearRobotParams, i: int, kind: str, visual: bool) -> str:
+    """Carriage i on its rail, its frame turned by phi_i (x outward)."""
     phi = _PHI[i]
     pos = (r.r_a * math.cos(phi), r.r_a * math.sin(phi), 0.0)
+    quat = (math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
+    mass = carriage_mass(r) if kind == "lumped" else r.m_carriage
     shape = ([f'<geom name="carriage{i}_shape" type="box" size="{_vec([0.03 * r.l_b] * 3)}" '
               f'rgba="{_vec(CARRIAGE_RGBA)}" contype="0" conaffinity="0" mass="0"/>']
              if visual else [])
-    return "\n".join([f'<body name="carriage{i}" pos="{_vec(pos)}">',
+    rod = [_forearm_rod(r, i, visual)] if kind == "rod" else []
+    return "\n".join([f'<body name="carriage{i}" pos="{_vec(pos)}" quat="{_vec(quat)}">',
                       f'<joint name="q{i}" type="slide" axis="0 0 1"/>',
-                      _inertial(carriage_mass(r)), f'<site name="carriage_joint{i}"/>',
-                      *shape, "</body>"])
+                      _inertial(mass), f'<site name="carriage_joint{i}"/>', *shape, *rod,
+                      "</body>"])
 
 
-def _plate(r: LinearRobotParams, visual: bool) -> str:
+def _plate(r: LinearRobotParams, kind: str, visual: bool) -> str:
     sites = [f'<site name="plate{i}" pos="{_vec((r.r_b * math.cos(f), r.r_b * math.sin(f), 0))}"/>'
              for i, f in enumerate(_PHI)]
     size = max(r.r_b, 0.05 * r.l_b)
@@ -75,17 +97,22 @@ def _plate(r: LinearRobotParams, visual: bool) -> str:
              if visual else [])
     joints = [f'<joint name="plate_{a}" type="slide" axis="{ax}"/>'
               for a, ax in (("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1"))]
-    return "\n".join(['<body name="plate">', *joints, _inertial(plate_mass(r)), *sites, *shape,
+    return "\n".join(['<body name="plate">', *joints, _inertial(plate_mass(r) if kind == "lumped" else r.m_plate + r.m_payload), *sites, *shape,
                       "</body>"])
 
 
-def _closures(r: LinearRobotParams, opt: SimOptions) -> str:
-    """Tendon equalities: length - length(qpos0) = l_b - (r_a - r_b); at qpos0 every
-    carriage is at q = 0 and the plate at the origin, r_a - r_b from each other."""
+def _closures(r: LinearRobotParams, kind: str, opt: SimOptions) -> str:
+    """Rods: a connect equality from each rod's end to its plate site.  Lumped: tendon
+    equalities, length - length(qpos0) = l_b - (r_a - r_b); at qpos0 every carriage
+    is at q = 0 and the plate at the origin, r_a - r_b from each other."""
+    soft = f'solref="{_vec(opt.solref)}" solimp="{_vec(opt.solimp)}"'
+    if kind == "rod":
+        return "<equality>\n" + "\n".join(
+            f'<connect name="loop{i}" site1="end{i}" site2="plate{i}" {soft}/>'
+            for i in range(3)) + "\n</equality>"
     if not r.r_a - r.r_b > 0.0:
         raise ValueError(f"r_a - r_b = {r.r_a - r.r_b!r} m: the MuJoCo peer needs the rails "
                          "outside the plate's joints (its tendons' reference length)")
-    soft = f'solref="{_vec(opt.solref)}" solimp="{_vec(opt.solimp)}"'
     a0 = r.l_b - (r.r_a - r.r_b)
     tendons = "\n".join(f'<spatial name="forearm{i}" width="{0.01 * r.l_b!r}" '
                         f'rgba="{_vec(FOREARM_RGBA)}"><site site="carriage_joint{i}"/>'
@@ -95,17 +122,27 @@ def _closures(r: LinearRobotParams, opt: SimOptions) -> str:
     return f"<tendon>\n{tendons}\n</tendon>\n<equality>\n{eqs}\n</equality>"
 
 
-def linear_mjcf(robot: Sequence[float], options: SimOptions = SimOptions(),
-                visual: bool = False) -> str:
-    """The MJCF text of the linear Delta ``robot`` (LinearRobotParams or its nine values;
-    the lumped model's bodies, module docstring).  visual: boxes for the carriages, a disc for the plate
-    (no mass, no contact)."""
+KINDS = ("lumped", "rod")
+
+
+def linear_mjcf(robot: Sequence[float], kind: str = "lumped",
+                options: SimOptions = SimOptions(), visual: bool = False) -> str:
+    """The MJCF text of the linear Delta ``robot`` (LinearRobotParams or its nine values)
+    as ``kind``: "lumped", the bodies of the emitted lumped model, or "rod", each
+    forearm a uniform rod (module docstring).  visual: boxes for the carriages, a
+    disc for the plate, capsules for rods (no mass, no contact).  ValueError for an
+    unknown kind, or for rods without mass."""
+    if kind not in KINDS:
+        raise ValueError(f"kind = {kind!r}: must be one of {', '.join(KINDS)}")
     r = linear_robot(robot)
+    if kind == "rod" and not r.m_forearm > 0:
+        raise ValueError(f"m_forearm = {r.m_forearm!r} kg: the rod flavour needs forearms "
+                         "with mass; use kind='lumped'")
     motors = "\n".join(f'<motor name="motor{i}" joint="q{i}" gear="1"/>' for i in range(3))
     return "\n".join([
-        '<mujoco model="delta_linear_lumped">',
+        f'<mujoco model="delta_linear_{kind}">',
         f'<option timestep="{options.timestep!r}" integrator="{options.integrator}" '
         f'gravity="0 0 {-r.g!r}"><flag contact="disable"/></option>',
-        "<worldbody>", *[_carriage(r, i, visual) for i in range(3)], _plate(r, visual),
-        "</worldbody>", _closures(r, options), f"<actuator>\n{motors}\n</actuator>",
-        "</mujoco>"])
+        "<worldbody>", *[_carriage(r, i, kind, visual) for i in range(3)],
+        _plate(r, kind, visual), "</worldbody>", _closures(r, kind, options),
+        f"<actuator>\n{motors}\n</actuator>", "</mujoco>"])

@@ -25,19 +25,21 @@ from .mujoco_model import DeltaSim, _addresses, _state3
 __all__ = ["LinearDeltaSim", "build_linear_model", "SimOptions"]
 
 
-def build_linear_model(robot, options: SimOptions = SimOptions()) -> mujoco.MjModel:
-    """Compile ``linear_mjcf(robot, options)``."""
-    return mujoco.MjModel.from_xml_string(linear_mjcf(robot, options))
+def build_linear_model(robot, kind: str = "lumped",
+                       options: SimOptions = SimOptions()) -> mujoco.MjModel:
+    """Compile ``linear_mjcf(robot, kind, options)``."""
+    return mujoco.MjModel.from_xml_string(linear_mjcf(robot, kind, options))
 
 
 class LinearDeltaSim(DeltaSim):
-    """A compiled MuJoCo linear Delta and its data, with the carriages' joint-space view."""
+    """A compiled MuJoCo linear Delta (flavour ``kind``, "lumped" or "rod") and its data,
+    with the carriages' joint-space view."""
 
-    def __init__(self, robot, options: SimOptions = SimOptions()):
+    def __init__(self, robot, kind: str = "lumped", options: SimOptions = SimOptions()):
         self.robot = linear_robot(robot)
-        self.kind = "lumped"  # tendon forearms: DeltaSim's lumped closures and forces
+        self.kind = kind
         self.options = options
-        self.model = build_linear_model(self.robot, options)
+        self.model = build_linear_model(self.robot, kind, options)
         self.data = mujoco.MjData(self.model)
         m = self.model
         names = [f"q{i}" for i in range(3)]
@@ -48,6 +50,27 @@ class LinearDeltaSim(DeltaSim):
         self._plate_dof = _addresses(m, plate, "dofadr")
         self._passive = np.setdiff1d(np.arange(m.nv), self._arm_dof)
         assert m.nq == m.nv, "slide joints only: qpos and qvel line up"
+
+    def _guess_passive(self, q: np.ndarray, x: np.ndarray) -> None:
+        """Plate at x; rods (flavour "rod") pointing from their carriage to their plate
+        joint: direction (-cos b sin a, sin b, -cos b cos a) in the carriage's frame."""
+        r, d = self.robot, self.data
+        d.qpos[self._plate_qpos] = x
+        if self.kind != "rod":
+            return
+        for i, phi in enumerate(_PHI):
+            rot = _rot_z(phi)
+            v = rot.T @ (x + rot @ [r.r_b, 0.0, 0.0] - (rot @ [r.r_a, 0.0, 0.0] + [0, 0, q[i]]))
+            v /= np.linalg.norm(v)
+            angles = np.arctan2(-v[0], -v[2]), np.arcsin(np.clip(v[1], -1.0, 1.0))
+            d.qpos[_addresses(self.model, [f"u{i}a", f"u{i}b"], "qposadr")] = angles
+
+    def forearm_forces(self) -> np.ndarray:
+        """Tendon forces (N, tension positive) of the lumped flavour."""
+        if self.kind != "lumped":
+            raise ValueError(f"forearm_forces: kind = {self.kind!r}; only the lumped flavour "
+                             "(tendons) has them here")
+        return super().forearm_forces()
 
     def set_state(self, q, qd, x_guess=None, tol: float = 1e-13, iterations: int = 30) -> None:
         """Carriages at (q, q-dot) (m, m/s); the plate put where the loops close, to
