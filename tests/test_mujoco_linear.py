@@ -8,7 +8,8 @@ is set, so the comparison is of trajectories: q(t) of MuJoCo (RK4, steps dt and
 dt/2) against RK4 of the emitted forward dynamics (step 0.5 ms), whose
 difference must be MuJoCo's own step error (falling as dt^2).
 Robots: the Rostock preset (converted from its Klipper configuration) and
-seeded random linear Deltas.
+three canonical linear Deltas of tests/conftest.py; states from its seeded
+linear sampler.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from conftest import ROOT, load_numpy_model
+from conftest import LINEAR_ROBOTS, ROOT, load_numpy_model, sample_linear_states
 from deltagen import mujoco_linear as ml
 from deltagen.klipper_file import LINEAR_PARAM_NAMES, import_klipper
 from deltagen.mjcf import SimOptions
@@ -32,10 +33,10 @@ T_END = 0.25
 DT_REF = 5e-4
 STEPS = (1e-4, 5e-5)
 #: Stated tolerances (m) of MuJoCo against the emitted model over 0.25 s: with step
-#: 0.1 ms (measured worst 3.4e-7 m, random2 falling freely; <= 1.1e-8 m driven) and
-#: after Richardson extrapolation over its step (measured worst 3.8e-9 m).
-TRAJ_TOL = 2e-6
-EXTRAP_TOL = 2e-8
+#: 0.1 ms (measured worst 1.5e-7 m, printer_small falling; <= 1.5e-8 m driven) and
+#: after Richardson extrapolation over its step (measured worst 2.1e-9 m).
+TRAJ_TOL = 1e-6
+EXTRAP_TOL = 1e-8
 
 
 def rostock():
@@ -44,17 +45,9 @@ def rostock():
     return tuple(params[n] for n in LINEAR_PARAM_NAMES)
 
 
-def random_robot(seed):
-    """A seeded linear Delta of printer size (m, kg)."""
-    rng = np.random.default_rng(seed)
-    r_b = rng.uniform(0.0, 0.05)
-    r_a = r_b + rng.uniform(0.08, 0.25)
-    l_b = (r_a - r_b) * rng.uniform(1.4, 2.4)
-    return (r_a, r_b, l_b, rng.uniform(0.05, 0.5), rng.uniform(0.0, 0.2),
-            rng.uniform(0.01, 0.08), rng.uniform(0.05, 0.3), rng.uniform(0.3, 1.0), 9.81)
-
-
-ROBOTS = {"rostock": rostock(), "random1": random_robot(1), "random2": random_robot(2)}
+ROBOTS = {"rostock": rostock(),
+          **{n: p for n, p in LINEAR_ROBOTS if n in ("printer_small", "large_rails",
+                                                     "linear_random0")}}
 
 
 @functools.lru_cache(maxsize=None)
@@ -64,16 +57,16 @@ def linear_model():
 
 
 def states(p, n, seed):
-    """Seeded (q, x, qd): plates inside 40 % of the reach around the axis, z -0.1 to 0.1 m,
-    carriage rates up to 0.3 m/s."""
-    rng = np.random.default_rng(seed)
-    reach = 0.4 * (p[2] - (p[0] - p[1]))
-    r = reach * np.sqrt(rng.uniform(0, 1, n))
-    a = rng.uniform(0, 2 * np.pi, n)
-    x = np.stack([r * np.cos(a), r * np.sin(a), rng.uniform(-0.1, 0.1, n)], axis=-1)
-    q = linear_model().ik(p, x)
-    assert np.all(np.isfinite(q))
-    return q, x, rng.uniform(-0.3, 0.3, (n, 3))
+    """(q, x, qd) of the canonical seeded linear sampler."""
+    q, x, qd, _ = sample_linear_states(p, n, seed)
+    return q, x, qd
+
+
+def start_state(p):
+    """The sampled state nearest the axis, its rates halved (<= 0.25 m/s)."""
+    q, x, qd, _ = sample_linear_states(p, 200, 3)
+    k = int(np.argmin(np.linalg.norm(x[:, :2], axis=-1)))
+    return np.array(q[k]), np.array(qd[k]) / 2.0
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -159,8 +152,8 @@ def runs(case, r_forearm=None):
     case starts with carriage rates of 0.3 m/s, so the plate moves as it falls."""
     name, driven = case
     p = ROBOTS[name]
-    q, _, qd = states(p, 1, 3)
-    q0, qd0 = q[0], qd[0] if driven else np.array([0.3, -0.3, 0.1])
+    q0, qd0 = start_state(p)
+    qd0 = qd0 if driven else np.array([0.3, -0.3, 0.1])
     force = force_law(p, q0, driven)
     p_ref = p if r_forearm is None else p[:7] + (r_forearm,) + p[8:]
     ref = reference_rk4(p_ref, q0, qd0, force)
@@ -237,14 +230,16 @@ def test_half_lumping_holds_rods_exactly(name):
 
 @pytest.mark.parametrize("case", CASES, ids=CASE_IDS)
 def test_lumped_model_against_rods(case):
-    """How far the lumped model (r_forearm = 1/2) is from forearms as rods over 0.25 s:
-    measured 2.7e-5 to 1.5e-3 m (the Rostock 1.2e-4 m falling, 7.5e-4 m driven); with
-    r_forearm = 2/3, 4.0e-4 to 5.8e-3 m.  Asserted: below 5e-3 m, and over 100 times
-    MuJoCo's own step error, so the comparison measures the model, not MuJoCo."""
+    """How far the lumped model is from forearms as rods over 0.25 s.  Measured with
+    r_forearm = 1/2: 6.0e-6 to 8.3e-4 m falling, 5.9e-4 to 1.3e-3 m driven (the
+    Rostock 9.3e-5 and 1.2e-3 m); with 2/3: 5.6e-4 to 2.2e-3 m falling (2.6 to 180
+    times farther), 5.4e-4 to 1.6e-3 m driven (0.9 to 1.3 times).  Asserted for
+    1/2: below 5e-3 m, and over 100 times MuJoCo's own step error, so the
+    comparison measures the model, not MuJoCo."""
     name, driven = case
     p = ROBOTS[name]
-    q, _, qd = states(p, 1, 3)
-    q0, qd0 = q[0], qd[0] if driven else np.array([0.3, -0.3, 0.1])
+    q0, qd0 = start_state(p)
+    qd0 = qd0 if driven else np.array([0.3, -0.3, 0.1])
     force = force_law(p, q0, driven)
     rods = []
     for dt in STEPS:
@@ -252,8 +247,10 @@ def test_lumped_model_against_rods(case):
         rods.append(sim.simulate(q0, qd0, lambda t, q_, qd_: force(t), T_END,
                                  every=int(round(DT_REF / dt))).q)
     step_error = float(np.max(np.abs(rods[0] - rods[1])))
-    half = float(np.max(np.abs(reference_rk4(p[:7] + (0.5,) + p[8:], q0, qd0, force) - rods[1])))
-    print(f"{case}: lumped (r = 1/2) {half:.2e} m from rods; MuJoCo's step {step_error:.1e} m")
+    half, codourey = (float(np.max(np.abs(
+        reference_rk4(p[:7] + (r,) + p[8:], q0, qd0, force) - rods[1]))) for r in (0.5, 2 / 3))
+    print(f"{case}: lumped {half:.2e} m (r = 1/2), {codourey:.2e} m (r = 2/3) from rods; "
+          f"MuJoCo's step {step_error:.1e} m")
     assert 100 * step_error < half < 5e-3
 
 
