@@ -14,11 +14,12 @@ import numpy as np
 import pytest
 
 import klipper_reference as kref
-from deltagen import klipper
-from deltagen.klipper_cfg import SAVE_CONFIG_HEADER, KlipperConfigError, read_config
-from deltagen.klipper_file import (ASSUMED_MASSES, LINEAR_PARAM_NAMES, import_klipper,
-                                   parse_masses)
-from deltagen.params import tomllib
+from deltagen.description import klipper
+from deltagen.description.klipper_cfg import (SAVE_CONFIG_HEADER, KlipperConfigError,
+                                              read_config)
+from deltagen.description.klipper_file import (ASSUMED_MASSES, LINEAR_PARAM_NAMES,
+                                               import_klipper, parse_masses)
+from deltagen.description.params import tomllib
 
 from conftest import ROOT
 

@@ -20,8 +20,8 @@ import pytest
 
 import klipper_reference as kref
 from conftest import ROOT, load_numpy_model
-from deltagen.klipper_file import LINEAR_PARAM_NAMES, import_klipper
-from deltagen.params import tomllib
+from deltagen.description.klipper_file import LINEAR_PARAM_NAMES, import_klipper
+from deltagen.description.params import tomllib
 
 LINEAR_MODEL = ROOT / "generated" / "python" / "delta_linear_model.py"
 ROSTOCK = ROOT / "tests" / "data" / "klipper" / "seemecnc_rostock_max_v2.cfg"

@@ -17,7 +17,9 @@ import pytest
 import linear_reference as lref
 from conftest import (LINEAR_ROBOTS, LinearParams, linear_boundary_states, outputs_side_by_side,
                       sample_linear_states)
-from deltagen import kernels, lagrange, linear_kernels, lowering
+from deltagen.derivation import lagrange
+from deltagen.lowering import sx as lowering
+from deltagen.specs import kernels, linear_kernels
 from truth import KernelTruth, relative_error
 
 OK, UNREACHABLE, SINGULAR, BAD_INPUT = 0, 1, 2, 3
@@ -123,8 +125,8 @@ BROKEN = [
 @pytest.mark.parametrize("field,value,why", BROKEN, ids=[b[2] for b in BROKEN])
 def test_broken_parameter_rules_are_bad_input_in_c_numpy_and_python(
         linear_model, c_library, field, value, why):
-    from deltagen.linear_params import LINEAR_PARAM_NAMES, LinearRobotParams
-    from deltagen.params import RobotDescriptionError
+    from deltagen.description.linear_params import LINEAR_PARAM_NAMES, LinearRobotParams
+    from deltagen.description.params import RobotDescriptionError
 
     base = dict(zip(LINEAR_PARAM_NAMES, LINEAR_ROBOTS[1][1]))
     base[field] = value
@@ -140,7 +142,8 @@ def test_broken_parameter_rules_are_bad_input_in_c_numpy_and_python(
 
 
 def test_the_check_robot_passes_every_rule():
-    from deltagen.linear_params import CHECK_LINEAR_ROBOT, LinearRobotParams, LINEAR_PARAM_NAMES
+    from deltagen.description.linear_params import (CHECK_LINEAR_ROBOT, LINEAR_PARAM_NAMES,
+                                                    LinearRobotParams)
 
     assert LinearRobotParams(**dict(zip(LINEAR_PARAM_NAMES, CHECK_LINEAR_ROBOT))).as_tuple() \
         == CHECK_LINEAR_ROBOT
@@ -268,8 +271,8 @@ def test_ok_implies_within_the_bound_near_both_singularities(linear_model, c_lib
 def test_the_checks_of_the_cli_use_linear_states_and_parameters(linear_model, c_library):
     """check.sample_states gives a linear module linear states, and both the
     finite-difference self-check and C against NumPy hold on the check robot."""
-    from deltagen import check
-    from deltagen.linear_params import CHECK_LINEAR_ROBOT
+    from deltagen.checking import check
+    from deltagen.description.linear_params import CHECK_LINEAR_ROBOT
 
     q, x, qd = check.sample_states(linear_model, CHECK_LINEAR_ROBOT, 50, 1)
     assert len(q) == 50
@@ -278,3 +281,40 @@ def test_the_checks_of_the_cli_use_linear_states_and_parameters(linear_model, c_
     assert errors.pop("states") == 200 and max(errors.values()) < 1e-6, errors
     worst = check.c_vs_numpy(None, linear_model, PREFIX, CHECK_LINEAR_ROBOT, lib=c_library)
     assert set(worst) == set(_specs()) and max(worst.values()) < 1e-12, worst
+
+
+@pytest.mark.parametrize("length,mass", [(1e-12, 1e-12), (1e12, 1e12), (1e-3, 1e9)])
+def test_every_kernel_is_ok_and_accurate_far_from_si_scale(linear_model, c_library, length,
+                                                           mass):
+    """A linear robot in another unit of length and mass: the checks are scale-free, so
+    every kernel still gives OK, within the bound of the 50-digit truth."""
+    base = LINEAR_ROBOTS[1][1]
+    p = (*(v * length for v in base[:3]), *(m * mass for m in base[3:7]), base[7], base[8])
+    truth = KernelTruth.of("linear")
+    q0, x0, qd0, qdd0 = sample_linear_states(base, 3, 1)
+    for q, x, qd, w in zip(q0 * length, x0 * length, qd0 * length, qdd0 * length):
+        pool = {"q": q, "x": x, "qd": qd, "qdd": w, "tau": np.array([1.0, 2.0, 3.0]) * mass}
+        for name, spec in _specs().items():
+            args = [pool[a] for a in _arguments(linear_model, name)]
+            exact, _ = truth.evaluate(name, p, *args)
+            for out, status in (_c_call(c_library, spec, p, *args),
+                                _numpy_call(linear_model, name, p, *args)):
+                assert status == OK, (name, length, mass)
+                assert _error(name, p, out, exact.reshape(-1)) <= BOUND, name
+
+
+def test_no_kernel_warns_or_raises_on_hostile_states(linear_model, warnings_are_errors):
+    """NaN, infinities, 1e308 and unreachable states: every kernel returns NaN with a
+    non-OK status, without a floating-point warning (the NumPy contract)."""
+    p = LINEAR_ROBOTS[1][1]
+    hostile = np.array([[np.nan, 0.0, 0.0], [np.inf, 0.0, 0.0], [1e308, -1e308, 1e308],
+                        [5.0, 0.0, 0.0], [0.0, 0.0, -np.inf]])
+    for name in _specs():
+        args = [hostile] * len(_arguments(linear_model, name))
+        out, status = getattr(linear_model, name + "_with_status")(p, *args)
+        flat = outputs_side_by_side(out, status)
+        assert np.all(status != OK), name
+        assert np.all(np.isnan(flat)), name
+    bad_p = (np.nan,) + tuple(p[1:])
+    out, status = linear_model.fk_with_status(bad_p, np.zeros(3))
+    assert status == BAD_INPUT and np.all(np.isnan(out))

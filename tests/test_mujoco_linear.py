@@ -1,4 +1,4 @@
-"""MuJoCo as an independent peer of the emitted linear Delta (deltagen.mujoco_linear).
+"""MuJoCo as an independent peer of the emitted linear Delta (deltagen.peers.mujoco_linear).
 
 MuJoCo gets slide-jointed carriages, a translating plate and tendon forearms
 held at l_b from the nine parameters and does its own dynamics; nothing of the
@@ -21,11 +21,11 @@ import numpy as np
 import pytest
 
 from conftest import LINEAR_ROBOTS, ROOT, load_numpy_model, sample_linear_states
-from deltagen import mujoco_linear as ml
-from deltagen.klipper_file import LINEAR_PARAM_NAMES, import_klipper
-from deltagen.mjcf import SimOptions
-from deltagen.mjcf_linear import linear_mjcf
-from deltagen.params import tomllib
+from deltagen.description.klipper_file import LINEAR_PARAM_NAMES, import_klipper
+from deltagen.description.params import tomllib
+from deltagen.peers import mujoco_linear as ml
+from deltagen.peers.mjcf import SimOptions
+from deltagen.peers.mjcf_linear import linear_mjcf
 
 LINEAR_MODEL = ROOT / "generated" / "python" / "delta_linear_model.py"
 ROSTOCK = ROOT / "tests" / "data" / "klipper" / "seemecnc_rostock_max_v2.cfg"
