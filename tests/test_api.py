@@ -42,7 +42,9 @@ def test_readme_python_session_prints_what_the_readme_shows(capsys):
 
 def test_every_preset_loads_and_matches_the_conventions_numbers():
     names = sorted(p.stem for p in PRESETS_DIR.glob("*.toml"))
-    assert names == ["autonox_rl5", "clavel_delta", "hobby_delta", "irb360_like"]
+    rotary = ["autonox_rl5", "clavel_delta", "hobby_delta", "irb360_like"]
+    assert names == sorted(rotary + ["seemecnc_rostock_max_v2"])
+    assert preset_names() == rotary and preset_names("linear") == ["seemecnc_rostock_max_v2"]
     assert RL5.as_tuple()[:4] == (0.330, 0.125, 0.420, 1.055)
     irb = load_preset("irb360_like")
     assert irb.r_a == pytest.approx(np.sqrt(3) / 6 * 0.567, rel=1e-15)

@@ -19,7 +19,8 @@ from deltagen.description.klipper_cfg import (SAVE_CONFIG_HEADER, KlipperConfigE
                                               read_config)
 from deltagen.description.klipper_file import (ASSUMED_MASSES, LINEAR_PARAM_NAMES,
                                                import_klipper, parse_masses)
-from deltagen.description.params import tomllib
+from deltagen.description.linear_params import load_linear_preset
+from deltagen.description.params import RobotDescriptionError, load_preset, tomllib
 
 from conftest import ROOT
 
@@ -302,9 +303,14 @@ def test_robot_file_is_deterministic_and_folder_free(tmp_path):
 
 def test_preset_is_the_converter_output():
     """robots/seemecnc_rostock_max_v2.toml is what import-klipper makes of the
-    configuration in tests/data/klipper, byte for byte."""
+    configuration in tests/data/klipper, byte for byte, and loads as a linear preset
+    (and is refused, by family, as a rotary one)."""
     name = tomllib.loads(PRESET.read_text(encoding="utf-8"))["name"]
     assert import_klipper(ROSTOCK, name=name).text == PRESET.read_text(encoding="utf-8")
+    robot = load_linear_preset(PRESET.stem)
+    assert (robot.r_a, robot.l_b) == (0.17475, 0.2908)
+    with pytest.raises(RobotDescriptionError, match="among the rotary Deltas .it is a linear"):
+        load_preset(PRESET.stem)
 
 
 @pytest.mark.parametrize("text, match", [

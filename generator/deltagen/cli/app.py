@@ -170,9 +170,11 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def cmd_presets(args: argparse.Namespace) -> int:
     for path in sorted(PRESETS_DIR.glob("*.toml")):
-        robot = load_robot(path)
-        print(f"{path.stem:<16} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
-              f"l_a={robot.l_a:.4f} l_b={robot.l_b:.4f} m")
+        robot = load_any_robot(path)
+        arm = f"l_a={robot.l_a:.4f} " if hasattr(robot, "l_a") else ""
+        family = "" if arm else f"  ({robot.family} Delta)"
+        print(f"{path.stem:<24} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
+              f"{arm}l_b={robot.l_b:.4f} m{family}")
     return 0
 
 

@@ -205,6 +205,13 @@ def load_linear_robot(path) -> LinearRobotParams:
     return LinearRobotParams.from_mapping(data["params"], source=str(path))
 
 
+def load_linear_preset(name: str) -> LinearRobotParams:
+    """Load the linear preset ``robots/NAME.toml`` (``preset_names("linear")``)."""
+    from .params import preset_path
+
+    return load_linear_robot(preset_path(name, "linear"))
+
+
 def load_any_robot(path):
     """The robot of any family's file: RobotParams (rotary, ``family`` absent or
     "rotary") or LinearRobotParams (``family = "linear"``)."""

@@ -327,20 +327,30 @@ def read_robot_file(path: str | Path) -> tuple[str, dict]:
     return family, data
 
 
-def preset_names() -> list[str]:
-    """The presets: stems of ``robots/*.toml``, sorted."""
-    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml"))
+def preset_family(path: Path) -> str:
+    """The family of the preset file ``path`` ("rotary" when it names none)."""
+    return read_robot_file(path)[0]
 
 
-def preset_path(name: str) -> Path:
-    """Path of the preset ``robots/NAME.toml``.  NAME is a name of ``preset_names``,
-    never a path; anything else is an error that lists the presets."""
-    known = preset_names()
+def preset_names(family: str = "rotary") -> list[str]:
+    """The presets of ``family``: stems of the ``robots/*.toml`` of that family, sorted."""
+    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml") if preset_family(q) == family)
+
+
+def preset_path(name: str, family: str = "rotary") -> Path:
+    """Path of the preset ``robots/NAME.toml`` of ``family``.  NAME is a name of
+    ``preset_names(family)``, never a path; anything else is an error that lists
+    them (and says so when NAME is a preset of another family)."""
+    known = preset_names(family)
     if name not in known:
         hint = (" (a preset is a name, not a path: give a robot file with --robot FILE)"
                 if any(c in str(name) for c in "/\\.") else "")
+        other = PRESETS_DIR / f"{name}.toml"
+        if not hint and other.is_file():
+            hint = f" among the {family} Deltas (it is a {preset_family(other)} Delta's)"
         raise RobotDescriptionError(
-            f"unknown preset {name!r}{hint}; known presets: {', '.join(known)}")
+            f"unknown preset {name!r}{hint}; known "
+            f"{'presets' if family == 'rotary' else family + ' presets'}: {', '.join(known)}")
     return PRESETS_DIR / f"{name}.toml"
 
 
