@@ -262,3 +262,36 @@ def test_rod_flavour_refusals():
         linear_mjcf(p, "spring")
     with pytest.raises(ValueError, match="only the lumped flavour"):
         ml.LinearDeltaSim(p, "rod").forearm_forces()
+
+
+# ------------------------------------------------------------------ export-mjcf
+@pytest.mark.parametrize("kind", ml.KINDS)
+def test_exported_file_opens_closed_and_at_rest(tmp_path, kind):
+    """deltagen export-mjcf of the linear preset writes a file that MuJoCo loads; at its
+    key "home" the loops are closed (1e-12 m), the plate at fk(q), ctrl the emitted
+    gravity (r_forearm = 1/2 for rods), and the rigid-closure acceleration < 1e-9 g."""
+    from deltagen.cli.app import main
+
+    out = tmp_path / f"rostock_{kind}.xml"
+    assert main(["export-mjcf", "--preset", "seemecnc_rostock_max_v2", "--model", kind,
+                 "--out", str(out)]) == 0
+    m = mujoco.MjModel.from_xml_path(str(out))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_forward(m, d)
+    p = ROBOTS["rostock"]
+    lin = linear_model()
+    arms = [int(m.joint(f"q{i}").qposadr[0]) for i in range(3)]
+    plate = [int(m.joint(f"plate_{a}").qposadr[0]) for a in "xyz"]
+    eq = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    assert eq.sum() == (9 if kind == "rod" else 3)
+    assert np.max(np.abs(d.efc_pos[: d.nefc][eq])) < 1e-12
+    q = d.qpos[arms]
+    np.testing.assert_allclose(d.qpos[plate], lin.fk(p, q), atol=1e-12)
+    r = p[7] if kind == "lumped" else 0.5
+    np.testing.assert_allclose(d.ctrl, lin.gravity(p[:7] + (r,) + p[8:], q, lin.fk(p, q)),
+                               rtol=1e-12)
+    sim = ml.LinearDeltaSim(p, kind)
+    sim.data.qpos[:], sim.data.ctrl[:] = d.qpos, d.ctrl
+    qdd = rigid_accelerations(sim)[sim._arm_dof]
+    assert np.max(np.abs(qdd)) < 1e-9 * p[8], qdd

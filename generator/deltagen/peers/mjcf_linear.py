@@ -18,11 +18,14 @@ carriage's joint pair in the plane z = 0, as in the model.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Sequence
+
+import numpy as np
 
 from ..description.linear_params import LINEAR_PARAM_NAMES, LinearRobotParams
 from ..description.params import RobotDescriptionError
-from .mjcf import FOREARM_RGBA, PLATE_RGBA, SimOptions, _vec
+from .mjcf import FOREARM_RGBA, PLATE_RGBA, Keyframe, SimOptions, _rot_z, _vec
 
 CARRIAGE_RGBA = (0.25, 0.4, 0.75, 1.0)
 _PHI = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
@@ -126,12 +129,13 @@ KINDS = ("lumped", "rod")
 
 
 def linear_mjcf(robot: Sequence[float], kind: str = "lumped",
-                options: SimOptions = SimOptions(), visual: bool = False) -> str:
+                options: SimOptions = SimOptions(), visual: bool = False,
+                keyframe: Keyframe | None = None) -> str:
     """The MJCF text of the linear Delta ``robot`` (LinearRobotParams or its nine values)
     as ``kind``: "lumped", the bodies of the emitted lumped model, or "rod", each
     forearm a uniform rod (module docstring).  visual: boxes for the carriages, a
-    disc for the plate, capsules for rods (no mass, no contact).  ValueError for an
-    unknown kind, or for rods without mass."""
+    disc for the plate, capsules for rods (no mass, no contact).  keyframe: a
+    ``<key>``.  ValueError for an unknown kind, or for rods without mass."""
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r}: must be one of {', '.join(KINDS)}")
     r = linear_robot(robot)
@@ -139,10 +143,57 @@ def linear_mjcf(robot: Sequence[float], kind: str = "lumped",
         raise ValueError(f"m_forearm = {r.m_forearm!r} kg: the rod flavour needs forearms "
                          "with mass; use kind='lumped'")
     motors = "\n".join(f'<motor name="motor{i}" joint="q{i}" gear="1"/>' for i in range(3))
+    key = [] if keyframe is None else [
+        "<keyframe>", f'<key name="{keyframe.name}" qpos="{_vec(keyframe.qpos)}" '
+        f'ctrl="{_vec(keyframe.ctrl)}"/>', "</keyframe>"]
     return "\n".join([
         f'<mujoco model="delta_linear_{kind}">',
         f'<option timestep="{options.timestep!r}" integrator="{options.integrator}" '
         f'gravity="0 0 {-r.g!r}"><flag contact="disable"/></option>',
         "<worldbody>", *[_carriage(r, i, kind, visual) for i in range(3)],
         _plate(r, kind, visual), "</worldbody>", _closures(r, kind, options),
-        f"<actuator>\n{motors}\n</actuator>", "</mujoco>"])
+        f"<actuator>\n{motors}\n</actuator>", *key, "</mujoco>"])
+
+
+def rod_angles(robot: LinearRobotParams, q, x) -> np.ndarray:
+    """The universal-joint angles (3, 2) rad that point each rod from its carriage
+    joint to its plate joint, for carriage heights q (m) and the plate at x = fk(q):
+    in carriage i's frame the rod's direction is (-cos b sin a, sin b, -cos b cos a)."""
+    r = robot
+    out = np.empty((3, 2))
+    for i, phi in enumerate(_PHI):
+        rot = _rot_z(phi)
+        v = rot.T @ (np.asarray(x, dtype=float) + rot @ [r.r_b, 0.0, 0.0]
+                     - (rot @ [r.r_a, 0.0, 0.0] + [0.0, 0.0, q[i]]))
+        v /= np.linalg.norm(v)
+        out[i] = np.arctan2(-v[0], -v[2]), np.arcsin(np.clip(v[1], -1.0, 1.0))
+    return out
+
+
+def linear_home_keyframe(robot: LinearRobotParams, kind: str) -> Keyframe:
+    """Key "home": the plate at the origin (the plane z = 0 of the model, on the axis),
+    the carriages at ik of it, the loops closed, and ctrl the emitted gravity forces
+    (N) that hold it still: the lumped model's own for "lumped", the lumped model's
+    with r_forearm = 1/2 for "rod" (a uniform rod's weight acts at its middle, so
+    those forces hold rods exactly)."""
+    from ..checking.runtime import generated_model
+
+    lin = generated_model("delta_linear_model")
+    p = robot.as_tuple()
+    x = np.zeros(3)
+    q = lin.ik(p, x)
+    hold = lin.gravity(p if kind == "lumped" else p[:7] + (0.5,) + p[8:], q, x)
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(hold))):
+        raise ValueError("no valid home configuration with the plate at the origin")
+    u = rod_angles(robot, q, x)
+    joints = [(q[i], *u[i]) if kind == "rod" else (q[i],) for i in range(3)]
+    return Keyframe("home", tuple(float(v) for v in (*sum(joints, ()), *x)),
+                    tuple(float(v) for v in hold))
+
+
+def export_linear_mjcf(robot: LinearRobotParams, kind: str, path: Path) -> Path:
+    """Write the MJCF of the linear ``robot`` (flavour ``kind``) with visual shapes and
+    key "home"."""
+    text = linear_mjcf(robot, kind, visual=True, keyframe=linear_home_keyframe(robot, kind))
+    path.write_text(text + "\n", encoding="utf-8")
+    return path

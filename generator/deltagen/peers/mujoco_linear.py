@@ -19,10 +19,10 @@ import mujoco
 import numpy as np
 
 from .mjcf import SimOptions, _rot_z
-from .mjcf_linear import _PHI, linear_mjcf, linear_robot
+from .mjcf_linear import _PHI, KINDS, linear_mjcf, linear_robot, rod_angles
 from .mujoco_model import DeltaSim, _addresses, _state3
 
-__all__ = ["LinearDeltaSim", "build_linear_model", "SimOptions"]
+__all__ = ["KINDS", "LinearDeltaSim", "build_linear_model", "SimOptions"]
 
 
 def build_linear_model(robot, kind: str = "lumped",
@@ -53,16 +53,12 @@ class LinearDeltaSim(DeltaSim):
 
     def _guess_passive(self, q: np.ndarray, x: np.ndarray) -> None:
         """Plate at x; rods (flavour "rod") pointing from their carriage to their plate
-        joint: direction (-cos b sin a, sin b, -cos b cos a) in the carriage's frame."""
-        r, d = self.robot, self.data
+        joint (``rod_angles``)."""
+        d = self.data
         d.qpos[self._plate_qpos] = x
         if self.kind != "rod":
             return
-        for i, phi in enumerate(_PHI):
-            rot = _rot_z(phi)
-            v = rot.T @ (x + rot @ [r.r_b, 0.0, 0.0] - (rot @ [r.r_a, 0.0, 0.0] + [0, 0, q[i]]))
-            v /= np.linalg.norm(v)
-            angles = np.arctan2(-v[0], -v[2]), np.arcsin(np.clip(v[1], -1.0, 1.0))
+        for i, angles in enumerate(rod_angles(self.robot, q, x)):
             d.qpos[_addresses(self.model, [f"u{i}a", f"u{i}b"], "qposadr")] = angles
 
     def forearm_forces(self) -> np.ndarray:
