@@ -346,6 +346,7 @@ def test_command_writes_the_file_and_says_what_is_assumed(tmp_path):
     (["--out", "r.json"], "--out = 'r.json': must be a file ending in .toml"),
     (["--masses", "m_plate=x"], "m_plate = 'x' is not a number"),
     (["--name", " "], "--name = ' ': empty"),
+    (["--symmetrize"], "--symmetrize: the towers of "),
 ])
 def test_command_errors_are_one_line(tmp_path, args, match):
     res = run(ROSTOCK, *args, cwd=tmp_path)

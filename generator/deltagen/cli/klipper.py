@@ -25,6 +25,9 @@ def cmd_import_klipper(args: argparse.Namespace) -> int:
     out = cli_checks.out_file("--out", args.out, f"{source.stem}.toml", (".toml",))
     masses, given = parse_masses(args.masses)
     result = import_klipper(source, args.name, args.symmetrize, masses, given)
+    if args.symmetrize and result.tmap.exact:
+        raise ValueError(f"--symmetrize: the towers of {source} are 120 deg apart with equal "
+                         "arms already; it would change nothing")
     out.write_text(result.text, encoding="utf-8")
     tmap, delta = result.tmap, result.delta
     towers = ", ".join(f"chain {i + 1} = tower {TOWERS[k].upper()}"
