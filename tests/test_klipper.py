@@ -153,6 +153,8 @@ def test_damaged_save_config_is_refused(tmp_path, damage, match):
     (("[stepper_b]", "[stepper_b]\nrotation_distance: 40\ngear_ratio: 5:0"),
      r"\[stepper_b\] gear_ratio = '5:0'"),
     (("[printer]", "[printer\n"), "not a Klipper configuration"),
+    (("delta_radius: 140.0", "delta_radius: 140\nminimum_z_position: 300"),
+     r"\[printer\] minimum_z_position = 300 mm: must be below the lowest position_endstop"),
 ])
 def test_errors_name_option_and_value(tmp_path, edit, match):
     with pytest.raises(KlipperConfigError, match=match):
@@ -290,6 +292,15 @@ def test_robot_file_layout_and_assumed_masses():
     assert "m_plate = 0.21" in text and "m_forearm, below are" not in text
     assert [ln for ln in text.splitlines() if "ASSUMED" in ln and "=" in ln] == [
         ln for ln in text.splitlines() if ln.startswith("m_forearm")]
+
+
+def test_robot_file_states_klippers_print_volume():
+    """Klipper's build radius for the Rostock: print_radius 174.75 capped by
+    L - R = 116.05 and by the 12:1 tower speed, 12 L / sqrt(145) - R = 115.046 mm
+    (Klipper logs "Delta max build radius 115.05mm" for it, up to its half-step term)."""
+    d = klipper.load_klipper_delta(ROSTOCK)
+    assert d.build_radius() == pytest.approx(12 * 290.8 / math.sqrt(145) - 174.75, abs=1e-12)
+    assert "radius 115.046 mm about the axis, z from\n# 0 to 380 mm" in import_klipper(ROSTOCK).text
 
 
 def test_robot_file_is_deterministic_and_folder_free(tmp_path):

@@ -72,6 +72,8 @@ class KlipperDelta:
     nozzle height at the endstops, per tower.  rotation_distances: mm of carriage
     travel per turn of the motor (rotation_distance / gear ratio), or None.
     origins: (option, where its value came from), for the robot file's comments.
+    minimum_z: Klipper's minimum_z_position (default 0); the print volume's top is
+    the lowest position_endstop.
     """
 
     delta_radius: float
@@ -81,6 +83,7 @@ class KlipperDelta:
     position_endstops: tuple[float, float, float]
     rotation_distances: tuple[float | None, float | None, float | None]
     origins: tuple[tuple[str, str], ...]
+    minimum_z: float = 0.0
 
     def towers_mm(self) -> np.ndarray:
         """Tower positions t_k (3, 2) in Klipper's frame, mm."""
@@ -185,7 +188,12 @@ def klipper_delta(sections: Sections) -> KlipperDelta:
         (f"stepper_{t}", o) for t in TOWERS for o in ("arm_length", "angle", "position_endstop")]
     origins = tuple((f"[{s}] {o}", v.origin) for s, o in names
                     if (v := _option(sections, s, o)) is not None)
-    return KlipperDelta(radius, arms, angles, print_radius, endstops, rotations, origins)
+    lowest = _number(sections, "printer", "minimum_z_position", "mm", 0.0)
+    if not lowest < min(endstops):
+        raise KlipperConfigError(f"[printer] minimum_z_position = {lowest:g} mm: must be below "
+                                 f"the lowest position_endstop ({min(endstops):g} mm)")
+    return KlipperDelta(radius, arms, angles, print_radius, endstops, rotations, origins,
+                        lowest)
 
 
 def load_klipper_delta(path) -> KlipperDelta:

@@ -102,14 +102,18 @@ def _source_lines(delta: KlipperDelta, tmap: TowerMap, source: str) -> list[str]
                      f"{delta.position_endstops[k]:.6g} mm")
     lines += [f"#   {option} from the SAVE_CONFIG block (calibrated)"
               for option, origin in delta.origins if origin.endswith("SAVE_CONFIG block")]
+    homed = [(delta.position_endstops[k] + math.sqrt(delta.arm_lengths[k] ** 2
+                                                     - delta.delta_radius ** 2)) / MM_PER_M
+             for k in tmap.chains]
+    steppers = ", ".join(f"stepper_{t.lower()}" for t in towers)
     lines += [
-        f"# Mapping: chain 1, 2, 3 = tower {', '.join(towers)} (stepper_{', stepper_'.join(t.lower() for t in towers)}).",
+        f"# Mapping: chain 1, 2, 3 = tower {', '.join(towers)} ({steppers}).",
         f"# The model's +x points at chain 1: X = Rz(-{tmap.rotation_deg:.6g} deg) X_klipper / 1000;",
         "# q_i = stepper position / 1000 (m), the model's z = 0 being Klipper's bed plane raised by",
         "# the height of the effector's joints above the nozzle tip (Klipper has no such height).",
-        "# Homed (carriages at the endstops): q = " + ", ".join(
-            f"{(delta.position_endstops[k] + math.sqrt(delta.arm_lengths[k] ** 2 - delta.delta_radius ** 2)) / MM_PER_M:.6g}"
-            for k in tmap.chains) + " m.",
+        f"# Homed (carriages at the endstops): q = {', '.join(f'{v:.6g}' for v in homed)} m.",
+        f"# Print volume (Klipper's limits): radius {delta.build_radius():.6g} mm about the axis, z from",
+        f"# {delta.minimum_z:.6g} to {min(delta.position_endstops):.6g} mm (the model's X likewise, in m).",
         "# r_a - r_b = delta_radius; Klipper gives only the difference, which is all the model",
         "# uses (the plate only translates), so r_b = 0."]
     if not tmap.exact:
