@@ -297,7 +297,7 @@ def test_robot_file_layout_and_assumed_masses():
 def test_robot_file_states_klippers_print_volume():
     """Klipper's build radius for the Rostock: print_radius 174.75 capped by
     L - R = 116.05 and by the 12:1 tower speed, 12 L / sqrt(145) - R = 115.046 mm
-    (Klipper logs "Delta max build radius 115.05mm" for it, up to its half-step term)."""
+    (Klipper's own formula adds half a step, 0.006 mm at 40 mm per 3200 microsteps)."""
     d = klipper.load_klipper_delta(ROSTOCK)
     assert d.build_radius() == pytest.approx(12 * 290.8 / math.sqrt(145) - 174.75, abs=1e-12)
     assert "radius 115.046 mm about the axis, z from\n# 0 to 380 mm" in import_klipper(ROSTOCK).text
