@@ -137,3 +137,20 @@ def test_only_the_radius_difference_matters(linear, tmp_path):
         assert np.all(np.isfinite(a))
         np.testing.assert_allclose(b, a, rtol=1e-11, atol=1e-11 * np.max(np.abs(a)),
                                    err_msg=name)
+
+
+def test_the_preset_file_through_the_python_layer(tmp_path):
+    """The user's path: LinearDelta.from_file of the preset robot file places Klipper's
+    homed toolhead where Klipper does, and a toolhead outside the arms' reach gets the
+    layer's error, not a number."""
+    from deltagen.linear_api import LinearDelta
+
+    robot = LinearDelta.from_file(ROOT / "robots" / "seemecnc_rostock_max_v2.toml")
+    tmap = import_klipper(ROSTOCK).tmap
+    d = import_klipper(ROSTOCK).delta
+    xyz = np.array([30.0, -45.0, 120.0])
+    s = kref.stepper_positions(d.towers_mm(), d.arm_lengths, xyz)
+    np.testing.assert_allclose(robot.ik(tmap.model_position(xyz)), tmap.model_q(s), atol=1e-15)
+    np.testing.assert_allclose(robot.fk(tmap.model_q(s)), tmap.model_position(xyz), atol=1e-15)
+    with pytest.raises(ValueError, match="out of reach of rail"):
+        robot.ik(tmap.model_position([600.0, 0.0, 100.0]))
