@@ -140,9 +140,9 @@ def test_only_the_radius_difference_matters(linear, tmp_path):
 
 
 def test_the_preset_file_through_the_python_layer(tmp_path):
-    """The user's path: LinearDelta.from_file of the preset robot file places Klipper's
-    homed toolhead where Klipper does, and a toolhead outside the arms' reach gets the
-    layer's error, not a number."""
+    """The user's path: LinearDelta.from_file of the preset robot file gives Klipper's
+    stepper positions for a toolhead position and back, and a toolhead outside the
+    arms' reach gets the layer's error, not a number."""
     from deltagen.linear_api import LinearDelta
 
     robot = LinearDelta.from_file(ROOT / "robots" / "seemecnc_rostock_max_v2.toml")
