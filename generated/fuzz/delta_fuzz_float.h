@@ -506,11 +506,11 @@ static void accuratef_deltaf_control_terms(const deltaf_params *pf, const float 
     }
     widen_d(out, got, 27);
     COUNT_FLOAT_ACCURACY();
-    if (!within(got + 0, ref + 0, 3, FLOAT_BOUND, pv[3], 0)) ACCURACY_VIOLATION("deltaf_control_terms");
-    if (!within(got + 3, ref + 3, 9, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_control_terms");
-    if (!within(got + 12, ref + 12, 9, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_control_terms");
-    if (!within(got + 21, ref + 21, 3, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_control_terms");
-    if (!within(got + 24, ref + 24, 3, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_control_terms");
+    if (!within(got + 0, ref + 0, 3, FLOAT_BOUND, pv[3], 0)) ACCURACY_VIOLATION("deltaf_control_terms (output x)");
+    if (!within(got + 3, ref + 3, 9, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_control_terms (output J)");
+    if (!within(got + 12, ref + 12, 9, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_control_terms (output M)");
+    if (!within(got + 21, ref + 21, 3, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_control_terms (output c)");
+    if (!within(got + 24, ref + 24, 3, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_control_terms (output g)");
 }
 
 /* deltaf_inverse_dynamics_derivatives returned DELTA_OK with out: a violation unless

@@ -4788,11 +4788,11 @@ static void accurate_delta_control_terms(const delta_params *p, const double *q,
     (void)ld_delta_control_terms_core(arg, res);
     COUNT_ACCURACY();
     /* each output against its own size; the plate position as in fk */
-    if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) ACCURACY_VIOLATION("delta_control_terms");
-    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms");
-    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms");
-    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms");
-    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms");
+    if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) ACCURACY_VIOLATION("delta_control_terms (output x)");
+    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms (output J)");
+    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms (output M)");
+    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms (output c)");
+    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_control_terms (output g)");
 }
 
 static int ld_delta_inverse_dynamics_derivatives_core(const long double **arg, long double **res) {
@@ -15343,11 +15343,11 @@ static void accurate_delta_rod_control_terms(const delta_params *p, const double
     (void)ld_delta_rod_control_terms_core(arg, res);
     COUNT_ACCURACY();
     /* each output against its own size; the plate position as in fk */
-    if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
-    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
-    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
-    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
-    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms");
+    if (!within(out + 0, ref + 0, 3, ACCURACY_BOUND, pv[3], 0)) ACCURACY_VIOLATION("delta_rod_control_terms (output x)");
+    if (!within(out + 3, ref + 3, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms (output J)");
+    if (!within(out + 12, ref + 12, 9, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms (output M)");
+    if (!within(out + 21, ref + 21, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms (output c)");
+    if (!within(out + 24, ref + 24, 3, ACCURACY_BOUND, UNDERFLOW_FLOOR, 0)) ACCURACY_VIOLATION("delta_rod_control_terms (output g)");
 }
 
 static int ld_delta_rod_inverse_dynamics_derivatives_core(const long double **arg, long double **res) {
