@@ -1,5 +1,6 @@
 """Motor limits of a robot, read from the ``[limits]`` table of its robot file,
-and the feasibility check of a joint trajectory against them.
+and the feasibility check of a joint trajectory against them; the gearbox
+compliance of the optional ``[gearbox]`` table.
 
 Table ``[limits]`` (all three keys required):
 
@@ -152,3 +153,70 @@ def feasibility_report(what: str, limits: MotorLimits, t, qd, tau) -> str:
         return ""
     return (f"warning: {what} exceeds the motor limits ({limits.source or 'no source given'}):"
             "\n" + "\n".join(f"  {e.sentence()}" for e in found))
+
+
+GEARBOX_KEYS = ("stiffness", "damping", "source")
+
+
+@dataclass(frozen=True)
+class GearboxCompliance:
+    """Per-joint gearbox compliance of the two-mass drive model (control/plant.py):
+    stiffness k (N m/rad, 3, finite and > 0) and damping d (N m s/rad, 3, finite
+    and >= 0) of the spring-damper between the motor side (rotor and gear, the
+    model's i_motor) and the arm, both at the joint (after the gear ratio);
+    source: where the numbers come from (a datasheet, or 'ASSUMED ...')."""
+
+    stiffness: tuple[float, float, float]
+    damping: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        for name, unit, low in (("stiffness", "N m/rad", 0.0), ("damping", "N m s/rad", None)):
+            value = getattr(self, name)
+            if (not isinstance(value, (list, tuple)) or len(value) != 3
+                    or any(isinstance(v, bool) or not isinstance(v, numbers.Real) for v in value)):
+                raise RobotDescriptionError(f"{name} = {value!r}: must be three numbers "
+                                            f"({unit}), one per joint")
+            out = tuple(float(v) for v in value)
+            if not all(math.isfinite(v) and (v > 0.0 if low is not None else v >= 0.0)
+                       for v in out):
+                rule = "> 0" if low is not None else ">= 0"
+                raise RobotDescriptionError(f"{name} = {list(out)!r} {unit}: every entry "
+                                            f"must be finite and {rule}")
+            object.__setattr__(self, name, out)
+        if not isinstance(self.source, str):
+            raise RobotDescriptionError(f"source = {self.source!r}: must be a string")
+
+
+def gearbox_from_mapping(values: object, source: str) -> GearboxCompliance:
+    """The compliance of a ``[gearbox]`` table; unknown or missing keys named."""
+    if not isinstance(values, dict):
+        raise RobotDescriptionError(f"{source}: [gearbox] must be a table")
+    unknown = sorted(set(values) - set(GEARBOX_KEYS))
+    if unknown:
+        raise RobotDescriptionError(f"{source}: unknown key(s) {', '.join(unknown)} in "
+                                    f"[gearbox]; known keys are {', '.join(GEARBOX_KEYS)}")
+    missing = [k for k in GEARBOX_KEYS if k not in values]
+    if missing:
+        raise RobotDescriptionError(f"{source}: missing key(s) {', '.join(missing)} in "
+                                    "[gearbox] (stiffness in N m/rad and damping in N m s/rad "
+                                    "per joint, and source, the standing of the numbers)")
+    try:
+        return GearboxCompliance(values["stiffness"], values["damping"], values["source"])
+    except RobotDescriptionError as exc:
+        raise RobotDescriptionError(f"{source}: [gearbox] {exc}") from None
+
+
+def load_gearbox(path: str | Path) -> GearboxCompliance:
+    """The ``[gearbox]`` table of a robot file; a missing table is an error that
+    names the keys."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise RobotDescriptionError(f"{path}: cannot read robot description: {exc}") from None
+    if "gearbox" not in data:
+        raise RobotDescriptionError(
+            f"{path}: no [gearbox] table: the compliant drive needs stiffness (N m/rad per "
+            "joint), damping (N m s/rad per joint) and their source")
+    return gearbox_from_mapping(data["gearbox"], str(path))

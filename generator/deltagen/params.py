@@ -271,13 +271,14 @@ def mass_warnings(p: tuple[float, ...]) -> list[str]:
 
 
 #: Top-level tables of a robot file besides [params]: [limits] (motor torque
-#: and speed limits) is read by the tools that use it, not by RobotParams.
-OTHER_TABLES = ("limits",)
+#: and speed limits) and [gearbox] (drive compliance) are read by the tools that
+#: use them (deltagen.limits), not by RobotParams.
+OTHER_TABLES = ("limits", "gearbox")
 
 
 def load_robot(path: str | Path) -> RobotParams:
     """Read a robot description (TOML: ``name``, table ``[params]``, optional
-    table ``[limits]``, which RobotParams ignores) and validate it."""
+    tables ``[limits]`` and ``[gearbox]``, which RobotParams ignores) and validate it."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
