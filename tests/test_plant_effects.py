@@ -218,3 +218,62 @@ def test_bad_plant_options_name_the_field():
         PlantConfig(delay=-1)
     with pytest.raises(ValueError, match="PlantConfig.encoder = 'arm'"):
         PlantConfig(encoder="arm")
+
+
+# ------------------------------------------------------------------ the CLI options
+def test_cli_simulate_runs_the_built_robot_plant(capsys):
+    from deltagen.cli import main
+
+    assert main(["simulate", "--controller", "pd", "--cycle-time", "0.3", "--cycles", "1",
+                 "--plant-model", "delta_model", "--friction", "viscous=2,coulomb=4",
+                 "--gearbox", "--delay", "1", "--substeps", "4"]) == 0
+    out = capsys.readouterr().out
+    assert ("plant: friction f_v 2 N m s/rad, f_c 4 N m, gearbox k 30000 N m/rad, d 10 N m "
+            "s/rad, encoder on the motor, delay 1 tick") in out
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--friction", "viscous=2,sticky=1"], r"--friction = 'viscous=2,sticky=1': unknown field "
+                                           r"'sticky'; fields are viscous, coulomb"),
+    (["--friction", "coulomb=-3"], r"--friction = 'coulomb=-3': FrictionConfig\.coulomb = -3\.0 "
+                                   r"N m: must be finite and >= 0"),
+    (["--friction", "coulomb=4,coulomb=5"], r"coulomb given twice"),
+    (["--gear-stiffness", "1e4"], r"--gear-stiffness and --gear-damping go together"),
+    (["--gear-stiffness", "-1", "--gear-damping", "1"], r"--gear-stiffness = -1\.0 N m/rad"),
+    (["--encoder", "link"], r"--encoder = 'link': only a gearbox"),
+    (["--gearbox", "--preset", "clavel_delta"], r"--gearbox: .*clavel_delta\.toml: no "
+                                                r"\[gearbox\] table"),
+    (["--delay", "-1"], r"--delay = -1: must be an integer >= 0"),
+    (["--substeps", "0"], r"--substeps = 0: must be an integer >= 1"),
+])
+def test_cli_refuses_bad_plant_options_naming_them(capsys, args, message):
+    import re
+
+    from deltagen.cli import main
+
+    assert main(["simulate", "--controller", "pd", "--cycles", "1", *args]) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err), err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_gearbox_table_of_a_robot_file(tmp_path):
+    from deltagen.limits import load_gearbox
+    from deltagen.params import RobotDescriptionError, load_robot, preset_path
+
+    base = preset_path("hobby_delta").read_text(encoding="utf-8")
+    good = tmp_path / "good.toml"
+    good.write_text(base + '\n[gearbox]\nstiffness = [500, 600, 700]\ndamping = [0.1, 0.1, 0.2]\n'
+                    'source = "test"\n', encoding="utf-8")
+    load_robot(good)  # the table is allowed beside [params]
+    assert load_gearbox(good).stiffness == (500.0, 600.0, 700.0)
+    for body, words in [("stiffness = [500, 600, 700]\nsource = 'x'\n", r"missing key\(s\) damping"),
+                        ("stiffness = [500, 0, 700]\ndamping = [0, 0, 0]\nsource = 'x'\n",
+                         r"stiffness = \[500\.0, 0\.0, 700\.0\] N m/rad: every entry must be "
+                         r"finite and > 0"),
+                        ("stiffness = [1, 1, 1]\ndamping = [0, -1, 0]\nsource = 'x'\nratio = 3\n",
+                         r"unknown key\(s\) ratio")]:
+        bad = tmp_path / "bad.toml"
+        bad.write_text(base + "\n[gearbox]\n" + body, encoding="utf-8")
+        with pytest.raises(RobotDescriptionError, match=r"bad\.toml: .*" + words):
+            load_gearbox(bad)

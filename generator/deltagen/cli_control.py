@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from . import cli_checks as checks
+from . import cli_plant
 from .control import feasibility
 from .extras import import_optional
 from .control.controllers import KINDS, PDGains
 from .control.experiments import (CONTROLLER_MODEL, MIN_STEPS_PER_CYCLE, TrackingSetup,
                                   benchmark_cycle, default_plant_model, format_table,
                                   mass_matrix_cut, run_tracking, thesis_sim)
-from .control.plant import PlantConfig
 from .control.robustness import compare, format_rows, sweep_cases
 from .control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
 from .control.trajectories import joint_reference, pick_and_place
@@ -54,6 +54,8 @@ def _check_tracking(args) -> None:
                          "no limit)")
     checks.count("--encoder-counts", args.encoder_counts, 1)
     checks.count("--cycles", args.cycles, 1)
+    checks.count("--substeps", args.substeps, 1)
+    checks.count("--delay", args.delay, 0)
     checks.count("--seed", args.seed, 0)
     if args.plant_model:
         try:
@@ -67,17 +69,16 @@ def _check_tracking(args) -> None:
                          f"{MIN_STEPS_PER_CYCLE}")
     checks.steps(f"--cycles {args.cycles} x --cycle-time {args.cycle_time!r} s at --rate "
                  f"{args.rate:g} Hz", args.cycles * per_cycle)
-    lag = args.motor_lag
-    if np.isfinite(lag) and lag > 0.0 and 1.0 / (2.0 * args.rate) > 2.5 * lag:
+    lag, sub = args.motor_lag, args.substeps
+    if np.isfinite(lag) and lag > 0.0 and 1.0 / (sub * args.rate) > 2.5 * lag:
         raise ValueError(f"--rate = {args.rate:g} Hz: too slow for --motor-lag {lag!r} s (the "
-                         "plant's two RK4 steps per period must each be <= 2.5 motor lags: "
-                         f"need --rate >= {1.0 / (5.0 * lag):.4g} Hz)")
+                         f"plant's {sub} RK4 steps per period must each be <= 2.5 motor lags: "
+                         f"need --rate >= {1.0 / (2.5 * sub * lag):.4g} Hz)")
 
 
 def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
     """The run of the options (checked by the caller, ``_check_tracking``)."""
-    plant = PlantConfig(dt=1.0 / args.rate, motor_lag=args.motor_lag, tau_max=args.tau_max,
-                        encoder_counts=args.encoder_counts, noise_std=args.noise, seed=args.seed)
+    plant = cli_plant.plant_config(args)
     return TrackingSetup(robot, cycle_time=args.cycle_time, cycles=args.cycles,
                          payload_error=args.payload_error, gains=PDGains(args.omega, args.zeta),
                          decouple=not args.no_decouple, gravity=args.gravity, plant=plant,
@@ -134,6 +135,7 @@ def _print_tracking(args, robot: RobotParams, kinds):
           f"{1e3 * (args.motor_lag if args.phase_shift is None else args.phase_shift):.1f} ms, "
           f"omega = {args.omega} rad/s, "
           f"decoupled: {not args.no_decouple}, gravity in 1-2: {args.gravity}"
+          + cli_plant.describe(res.setup.plant)
           + (f"; controller parameters scaled by {args.param_error}" if args.param_error else ""))
     print(format_table(res.table))
     print(_peak_torques(res, kinds, args.tau_max))
@@ -213,7 +215,7 @@ def _check_rate(args) -> None:
 #: of that half runs, as they would change nothing.
 TRACKING_OPTIONS = ("cycle_time", "cycles", "payload_error", "omega", "zeta", "no_decouple",
                     "gravity", "motor_lag", "phase_shift", "tau_max", "encoder_counts", "noise",
-                    "seed", "plant_model")
+                    "seed", "plant_model", *cli_plant.PLANT_OPTIONS)
 THESIS_OPTIONS = ("duration", "conveyor_speed", "kp", "ki", "dc", "offset", "sweep")
 #: What the sweep sets itself, case by case.
 SWEEP_SETS = ("kp", "ki", "dc", "offset", "param_error")
@@ -374,6 +376,7 @@ def _common(sp: argparse.ArgumentParser) -> None:
     g.add_argument("--seed", type=int, default=20261213, help="noise seed (>= 0)")
     g.add_argument("--plant-model", default="",
                    help=f"generated module of the plant (default now: {default_plant_model()})")
+    cli_plant.add_plant_options(g)
     t = sp.add_argument_group("the thesis's task-space laws (conveyor target)")
     t.add_argument("--duration", type=float, default=2.4,
                    help=f"run length (s), 2.4; duration x rate is at most {checks.MAX_STEPS} "

@@ -87,9 +87,11 @@ class TrackingSetup:
 class TrackingResult:
     """Logs of a run: t (N,), per controller b: q (B, N, 3) plant joints, x (B, N, 3)
     plate (plant fk), tau (B, N, 3) the controllers' commands, tau_applied (B, N, 3)
-    the commands after the plant's saturation at +-tau_max (what drives the motor
-    lag), q_meas, qd_meas (B, N, 3) what the controller saw; the reference (now
-    and phase-shifted); and the table."""
+    the commands after the plant's saturation at +-tau_max and its delay (what
+    drives the motor lag from tick k on), q_meas, qd_meas (B, N, 3) what the
+    controller saw; the reference (now and phase-shifted); tau_motor (B, N, 3) the
+    motor torque at each tick (after the lag: what a current sensor would show);
+    and the table."""
 
     setup: TrackingSetup
     plant_model: str
@@ -105,6 +107,7 @@ class TrackingResult:
     qd_meas: np.ndarray
     refs: ReferenceSamples
     tau_applied: np.ndarray
+    tau_motor: np.ndarray | None = None
     table: list[dict] = field(default_factory=list)
 
 
@@ -160,8 +163,8 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
     plant = Plant(plant_model, p_plant, replace(setup.plant, common_noise=True),
                   np.repeat(refs.now.q[:1], b, 0), np.zeros((b, 3)))
     plant.hold_torque()
-    q_log, tau_log, qm_log, qdm_log = (np.empty((b, n + 1, 3)) for _ in range(4))
-    q_log[:, 0] = plant.q
+    q_log, tau_log, qm_log, qdm_log, motor_log = (np.empty((b, n + 1, 3)) for _ in range(5))
+    q_log[:, 0], motor_log[:, 0] = plant.q, plant.tau
     for k in range(n + 1):
         q_m, qd_m = plant.measure()
         if k == 0:
@@ -171,12 +174,24 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
         if k == n:
             break
         _step(plant, tau_log[:, k], t[k + 1], setup.kinds)
-        q_log[:, k + 1] = plant.q
+        q_log[:, k + 1], motor_log[:, k + 1] = plant.q, plant.tau
     x_log = plant_model.fk(p_plant, q_log)
     res = TrackingResult(setup, plant_name, pp, scale, t, refs.now.q, refs.now.x, q_log, x_log,
-                         tau_log, qm_log, qdm_log, refs, plant.saturate(tau_log))
+                         tau_log, qm_log, qdm_log, refs,
+                         _applied(plant, tau_log, motor_log[:, 0], setup.plant.delay),
+                         motor_log)
     res.table = _error_table(setup.kinds, q_log, x_log, refs.now.q, refs.now.x)
     return res
+
+
+def _applied(plant: Plant, tau_log: np.ndarray, tau0: np.ndarray, delay: int) -> np.ndarray:
+    """The saturated commands as the plant applies them: shifted by ``delay`` ticks,
+    the torque held at the start (tau0, (B, 3)) before."""
+    out = plant.saturate(tau_log)
+    d = min(delay, out.shape[1])
+    if d:
+        out = np.concatenate([np.repeat(tau0[:, None], d, 1), out[:, :out.shape[1] - d]], axis=1)
+    return out
 
 
 def _step(plant: Plant, tau_cmd: np.ndarray, t_next: float, kinds: tuple[str, ...]) -> None:

@@ -1,0 +1,124 @@
+"""The plant options of ``deltagen simulate`` and ``deltagen figure tracking``:
+joint friction, gearbox compliance, computation delay and the RK4 substeps
+(docs/control.md).  Every option's default gives the plant without these
+effects."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+
+from . import cli_checks as checks
+from .control.friction import FrictionConfig
+from .control.plant import PlantConfig
+from .limits import GearboxCompliance, load_gearbox
+from .params import RobotDescriptionError, preset_path
+
+#: Destinations of the options added here (for the applicability rule).
+PLANT_OPTIONS = ("friction", "gearbox", "gear_stiffness", "gear_damping", "encoder", "delay",
+                 "substeps")
+FRICTION_FIELDS = tuple(f.name for f in fields(FrictionConfig))
+
+
+def add_plant_options(g: argparse._ArgumentGroup) -> None:
+    """Register the options on the group ``g``."""
+    g.add_argument("--friction", default="",
+                   help="joint friction of the plant, e.g. viscous=2,coulomb=4 (fields "
+                   f"{', '.join(FRICTION_FIELDS)}; N m s/rad, N m, N m, rad/s, rad/s; the "
+                   "sign is smoothed by tanh(v / smoothing)); default none")
+    g.add_argument("--gearbox", action="store_true",
+                   help="two-mass drive: the robot file's [gearbox] stiffness and damping "
+                   "between the motor side (i_motor) and the arm")
+    g.add_argument("--gear-stiffness", type=float, default=None,
+                   help="gearbox stiffness (N m/rad, every joint) instead of the file's; "
+                   "with --gear-damping")
+    g.add_argument("--gear-damping", type=float, default=None,
+                   help="gearbox damping (N m s/rad, every joint); with --gear-stiffness")
+    g.add_argument("--encoder", choices=("motor", "link"), default=None,
+                   help="what the encoder reads with a gearbox (default motor)")
+    g.add_argument("--delay", type=int, default=0,
+                   help="control periods between a command and its application (>= 0), 0")
+    g.add_argument("--substeps", type=int, default=2,
+                   help="RK4 steps per control period (>= 1), 2; friction and stiff gears "
+                   "may need more")
+
+
+def friction_of(spec: str) -> FrictionConfig:
+    """FrictionConfig of ``--friction`` 'viscous=2,coulomb=4' (each field once)."""
+    if not spec:
+        return FrictionConfig()
+    values: dict[str, float] = {}
+    for item in spec.split(","):
+        name, _, number = (t.strip() for t in item.partition("="))
+        if name not in FRICTION_FIELDS:
+            raise ValueError(f"--friction = {spec!r}: unknown field {name!r}; fields are "
+                             f"{', '.join(FRICTION_FIELDS)}")
+        if name in values:
+            raise ValueError(f"--friction = {spec!r}: {name} given twice")
+        try:
+            values[name] = float(number)
+        except ValueError:
+            raise ValueError(f"--friction = {spec!r}: {name} = {number!r} is not a "
+                             "number") from None
+    try:
+        return FrictionConfig(**values)
+    except ValueError as exc:
+        raise ValueError(f"--friction = {spec!r}: {exc}") from None
+
+
+def gearbox_of(args) -> GearboxCompliance | None:
+    """The compliance of --gearbox (robot file) or --gear-stiffness/--gear-damping."""
+    explicit = (args.gear_stiffness, args.gear_damping)
+    if explicit != (None, None):
+        if None in explicit:
+            raise ValueError("--gear-stiffness and --gear-damping go together: give both")
+        checks.positive("--gear-stiffness", args.gear_stiffness, "N m/rad")
+        checks.at_least("--gear-damping", args.gear_damping, 0.0, "N m s/rad")
+        return GearboxCompliance((args.gear_stiffness,) * 3, (args.gear_damping,) * 3,
+                                 "--gear-stiffness, --gear-damping")
+    if not args.gearbox:
+        if args.encoder is not None:
+            raise ValueError(f"--encoder = {args.encoder!r}: only a gearbox (--gearbox or "
+                             "--gear-stiffness) has a motor side apart from the link")
+        return None
+    path = Path(args.robot) if args.robot else preset_path(args.preset)
+    try:
+        return load_gearbox(path)
+    except RobotDescriptionError as exc:
+        raise ValueError(f"--gearbox: {exc}; or give --gear-stiffness and "
+                         "--gear-damping") from None
+
+
+def plant_config(args) -> PlantConfig:
+    """The PlantConfig of every plant option (the base ones of cli_control too)."""
+    checks.count("--delay", args.delay, 0)
+    checks.count("--substeps", args.substeps, 1)
+    try:
+        return PlantConfig(dt=1.0 / args.rate, substeps=args.substeps,
+                           motor_lag=args.motor_lag, tau_max=args.tau_max,
+                           encoder_counts=args.encoder_counts, noise_std=args.noise,
+                           seed=args.seed, friction=friction_of(args.friction),
+                           gearbox=gearbox_of(args), encoder=args.encoder or "motor",
+                           delay=args.delay)
+    except ValueError as exc:
+        if str(exc).startswith("--"):
+            raise
+        raise ValueError(f"plant options: {exc}") from None
+
+
+def describe(cfg: PlantConfig) -> str:
+    """One clause for the run's header line: the effects that are on."""
+    parts = []
+    f = cfg.friction
+    if f.active:
+        parts.append(f"friction f_v {f.viscous:g} N m s/rad, f_c {f.coulomb:g} N m"
+                     + (f", f_s {f.stribeck:g} N m" if f.stribeck else ""))
+    if cfg.gearbox is not None:
+        parts.append(f"gearbox k {np.max(cfg.gearbox.stiffness):g} N m/rad, d "
+                     f"{np.max(cfg.gearbox.damping):g} N m s/rad, encoder on the {cfg.encoder}")
+    if cfg.delay:
+        parts.append(f"delay {cfg.delay} tick" + ("s" if cfg.delay > 1 else ""))
+    return "; plant: " + ", ".join(parts) if parts else ""
