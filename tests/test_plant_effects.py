@@ -245,6 +245,10 @@ def test_cli_simulate_runs_the_built_robot_plant(capsys):
                                                 r"\[gearbox\] table"),
     (["--delay", "-1"], r"--delay = -1: must be an integer >= 0"),
     (["--substeps", "0"], r"--substeps = 0: must be an integer >= 1"),
+    (["--friction-comp", "viscous=x"], r"--friction-comp = 'viscous=x': viscous = 'x' is not a "
+                                       r"number"),
+    (["--friction-comp", "viscous=1"], r"--friction-comp: only the feedforward laws"),
+    (["--plain", "ff-dyn"], r"--plain = 'ff-dyn': not among the controllers run \(pd\)"),
 ])
 def test_cli_refuses_bad_plant_options_naming_them(capsys, args, message):
     import re

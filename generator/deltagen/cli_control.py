@@ -21,6 +21,7 @@ from .extras import import_optional
 from .control.controllers import KINDS, PDGains
 from .control.experiments import (CONTROLLER_MODEL, MIN_STEPS_PER_CYCLE, TrackingSetup,
                                   benchmark_cycle, default_plant_model, format_table,
+                                  identify_friction,
                                   mass_matrix_cut, run_tracking, thesis_sim)
 from .control.robustness import compare, format_rows, sweep_cases
 from .control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
@@ -82,6 +83,7 @@ def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
     return TrackingSetup(robot, cycle_time=args.cycle_time, cycles=args.cycles,
                          payload_error=args.payload_error, gains=PDGains(args.omega, args.zeta),
                          decouple=not args.no_decouple, gravity=args.gravity, plant=plant,
+                         plain=cli_plant.plain_of(args, kinds),
                          plant_model=args.plant_model, kinds=tuple(kinds),
                          phase_shift=args.phase_shift,
                          estimate=checks.scaled_robot(robot, args.param_error) if args.param_error
@@ -100,8 +102,18 @@ def _estimate_follows(args, estimate: RobotParams | None, traj, t) -> None:
 
 
 def _run_tracking(args, robot: RobotParams, kinds):
-    """``run_tracking`` of the options, the estimate checked first."""
+    """``run_tracking`` of the options, the estimate checked first; with
+    --friction-comp identify, the friction fit first (printed)."""
     setup = _tracking_setup(args, robot, kinds)
+    comp = cli_plant.compensation_of(args, kinds)
+    if comp == "identify":
+        fit = identify_friction(setup)
+        print(f"friction identified on a run of ff-dyn-shift ({fit.samples} samples, "
+              f"condition {fit.condition:.3g}, residual RMS {fit.residual_rms:.3g} N m): "
+              f"f_v {fit.friction.viscous:.4g} +- {fit.std_error[-2]:.2g} N m s/rad, "
+              f"f_c {fit.friction.coulomb:.4g} +- {fit.std_error[-1]:.2g} N m")
+        comp = fit.friction
+    setup = replace(setup, friction_compensation=comp)
     if setup.estimate is not None:
         pp, _ = benchmark_cycle(generated_model(CONTROLLER_MODEL), robot, args.cycle_time)
         _estimate_follows(args, setup.estimate, pick_and_place(pp),
@@ -135,7 +147,7 @@ def _print_tracking(args, robot: RobotParams, kinds):
           f"{1e3 * (args.motor_lag if args.phase_shift is None else args.phase_shift):.1f} ms, "
           f"omega = {args.omega} rad/s, "
           f"decoupled: {not args.no_decouple}, gravity in 1-2: {args.gravity}"
-          + cli_plant.describe(res.setup.plant)
+          + cli_plant.describe(res.setup.plant) + cli_plant.describe_controllers(res.setup)
           + (f"; controller parameters scaled by {args.param_error}" if args.param_error else ""))
     print(format_table(res.table))
     print(_peak_torques(res, kinds, args.tau_max))

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from . import cli_checks as checks
+from .control.controllers import KINDS
 from .control.friction import FrictionConfig
 from .control.plant import PlantConfig
 from .limits import GearboxCompliance, load_gearbox
@@ -19,7 +20,7 @@ from .params import RobotDescriptionError, preset_path
 
 #: Destinations of the options added here (for the applicability rule).
 PLANT_OPTIONS = ("friction", "gearbox", "gear_stiffness", "gear_damping", "encoder", "delay",
-                 "substeps")
+                 "substeps", "friction_comp", "plain")
 FRICTION_FIELDS = tuple(f.name for f in fields(FrictionConfig))
 
 
@@ -41,12 +42,19 @@ def add_plant_options(g: argparse._ArgumentGroup) -> None:
                    help="what the encoder reads with a gearbox (default motor)")
     g.add_argument("--delay", type=int, default=0,
                    help="control periods between a command and its application (>= 0), 0")
+    g.add_argument("--friction-comp", default="",
+                   help="friction the feedforward laws (not pd) compensate: coefficients as "
+                   "for --friction, or 'identify' (fit f_v, f_c by least squares on a run of "
+                   "ff-dyn-shift first, and print the fit)")
+    g.add_argument("--plain", action="append", default=None, choices=KINDS,
+                   help="repeatable: run this controller without the mass-matrix decoupling "
+                   "(Codourey's plain PD: --plain pd)")
     g.add_argument("--substeps", type=int, default=2,
                    help="RK4 steps per control period (>= 1), 2; friction and stiff gears "
                    "may need more")
 
 
-def friction_of(spec: str) -> FrictionConfig:
+def friction_of(spec: str, option: str = "--friction") -> FrictionConfig:
     """FrictionConfig of ``--friction`` 'viscous=2,coulomb=4' (each field once)."""
     if not spec:
         return FrictionConfig()
@@ -54,19 +62,19 @@ def friction_of(spec: str) -> FrictionConfig:
     for item in spec.split(","):
         name, _, number = (t.strip() for t in item.partition("="))
         if name not in FRICTION_FIELDS:
-            raise ValueError(f"--friction = {spec!r}: unknown field {name!r}; fields are "
+            raise ValueError(f"{option} = {spec!r}: unknown field {name!r}; fields are "
                              f"{', '.join(FRICTION_FIELDS)}")
         if name in values:
-            raise ValueError(f"--friction = {spec!r}: {name} given twice")
+            raise ValueError(f"{option} = {spec!r}: {name} given twice")
         try:
             values[name] = float(number)
         except ValueError:
-            raise ValueError(f"--friction = {spec!r}: {name} = {number!r} is not a "
+            raise ValueError(f"{option} = {spec!r}: {name} = {number!r} is not a "
                              "number") from None
     try:
         return FrictionConfig(**values)
     except ValueError as exc:
-        raise ValueError(f"--friction = {spec!r}: {exc}") from None
+        raise ValueError(f"{option} = {spec!r}: {exc}") from None
 
 
 def gearbox_of(args) -> GearboxCompliance | None:
@@ -109,6 +117,25 @@ def plant_config(args) -> PlantConfig:
         raise ValueError(f"plant options: {exc}") from None
 
 
+def plain_of(args, kinds) -> tuple[str, ...]:
+    """--plain, each among the controllers run."""
+    for kind in args.plain or ():
+        if kind not in kinds:
+            raise ValueError(f"--plain = {kind!r}: not among the controllers run "
+                             f"({', '.join(kinds)})")
+    return tuple(args.plain or ())
+
+
+def compensation_of(args, kinds) -> FrictionConfig | str:
+    """--friction-comp: a FrictionConfig, or "identify"."""
+    comp = ("identify" if args.friction_comp == "identify"
+            else friction_of(args.friction_comp, "--friction-comp"))
+    if args.friction_comp and not set(kinds) - {"pd"}:
+        raise ValueError("--friction-comp: only the feedforward laws compensate friction, and "
+                         "only pd is chosen")
+    return comp
+
+
 def describe(cfg: PlantConfig) -> str:
     """One clause for the run's header line: the effects that are on."""
     parts = []
@@ -122,3 +149,15 @@ def describe(cfg: PlantConfig) -> str:
     if cfg.delay:
         parts.append(f"delay {cfg.delay} tick" + ("s" if cfg.delay > 1 else ""))
     return "; plant: " + ", ".join(parts) if parts else ""
+
+
+def describe_controllers(setup) -> str:
+    """The clause of --plain and --friction-comp for the header line."""
+    parts = []
+    if setup.plain:
+        parts.append(f"without decoupling: {', '.join(setup.plain)}")
+    f = setup.friction_compensation
+    if f.active:
+        parts.append(f"feedforward compensates f_v {f.viscous:.4g} N m s/rad, f_c "
+                     f"{f.coulomb:.4g} N m")
+    return "; " + ", ".join(parts) if parts else ""

@@ -18,6 +18,10 @@ and the four feedforwards of Fig. 6:
 4. ``ff-dyn-shift``: eq. 24 evaluated on the reference at t + T_m, the
                      "phase shift" that absorbs the current rise time T_m.
 
+Optionally each feedforward also carries the controller's friction model,
+tau_ff += tau_f^(qd_d) (control/friction.py, on the reference velocity of the
+same instant as the rest of its feedforward; e.g. identified coefficients).
+
 The derivative acts on the backward difference of the error e = q_d - q_m,
 as a sampled PD does: the measured velocity (q_m,k - q_m,k-1) / dt lags the
 true one by dt/2, and comparing it with the exact q-dot_d(t_k) would feed
@@ -34,6 +38,7 @@ from types import ModuleType
 import numpy as np
 
 from ._checks import check_positive
+from .friction import FrictionConfig
 from .trajectories import JointReference
 
 KINDS = ("pd", "ff-const", "ff-dyn", "ff-dyn-shift")
@@ -68,6 +73,7 @@ class CodoureyConfig:
     kind: one of KINDS.  decouple: multiply the PD output by M(q_m) (Fig. 5).
     gravity: add g(q_d) to ``pd`` and ``ff-const`` (eq. 24 contains it already).
     phase_shift: advance of the feedforward of ``ff-dyn-shift`` (s, Codourey T_m).
+    friction: the friction the feedforward compensates (all zero: none).
     """
 
     kind: str = "ff-dyn-shift"
@@ -75,6 +81,7 @@ class CodoureyConfig:
     decouple: bool = True
     gravity: bool = False
     phase_shift: float = 2e-3
+    friction: FrictionConfig = FrictionConfig()
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -173,6 +180,9 @@ class CodoureyBank:
         tau[self.use_const] = self.inertia * now.qdd[k]
         if self.use_grav.any():
             tau[self.use_grav] = tau[self.use_grav] + self.model.gravity(self.p, now.q[k], now.x[k])
+        for b, c in enumerate(self.configs):
+            if c.friction.active:
+                tau[b] += c.friction.torque((ahead if self.use_shift[b] else now).qd[k])
         return tau
 
     def feedback(self, q_m: np.ndarray, qd_m: np.ndarray, q_d, qd_d) -> np.ndarray:

@@ -20,6 +20,7 @@ from ..params import RobotParams
 from ..runtime import GENERATED_DIR, generated_model
 from .camera import StereoCamera
 from .controllers import CodoureyBank, CodoureyConfig, PDGains, ReferenceSamples, constant_inertia
+from .friction import FrictionConfig, FrictionFit, fit_friction
 from .plant import DivergedError, Plant, PlantConfig
 from .task_space import TaskSim
 from .trajectories import (CartesianTrajectory, PickPlaceConfig, conveyor, joint_reference,
@@ -49,6 +50,11 @@ class TrackingSetup:
     estimate: the parameters the controllers believe (their model, their joint
     reference, the cycle's inverse kinematics); None: the true ``robot``.  The
     cycle is placed on the true robot's usable disc either way.
+    plain: controllers of ``kinds`` that run without the mass-matrix decoupling
+    even when ``decouple`` is on (Codourey's plain PD against the decoupled
+    dynamic feedforward: plain=("pd",)).
+    friction_compensation: the friction model the feedforward laws (ff-const,
+    ff-dyn, ff-dyn-shift) add (all zero: none); the PD stays without.
 
     Every controller of ``kinds`` sees the same measurement noise (the plant
     runs with ``common_noise``): a controller's results are the same, bit for
@@ -67,8 +73,14 @@ class TrackingSetup:
     kinds: tuple[str, ...] = ("pd", "ff-const", "ff-dyn", "ff-dyn-shift")
     phase_shift: float | None = None
     estimate: RobotParams | None = None
+    plain: tuple[str, ...] = ()
+    friction_compensation: FrictionConfig = FrictionConfig()
 
     def __post_init__(self) -> None:
+        unknown = [k for k in self.plain if k not in self.kinds]
+        if unknown:
+            raise ValueError(f"TrackingSetup.plain = {self.plain!r}: {', '.join(unknown)} not "
+                             f"among the kinds run ({', '.join(self.kinds)})")
         if int(self.cycles) != self.cycles or self.cycles < 1:
             raise ValueError(f"TrackingSetup.cycles = {self.cycles!r}: must be an integer >= 1")
         if not (np.isfinite(self.cycle_time) and self.cycle_time > 0.0):
@@ -151,10 +163,13 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
     p_plant = replace(setup.robot, m_payload=setup.robot.m_payload + setup.payload_error).as_tuple()
     dt, n = setup.plant.dt, int(round(setup.cycles * setup.cycle_time / setup.plant.dt))
     t = np.arange(n + 1) * dt
-    configs = [CodoureyConfig(kind=k, gains=setup.gains, decouple=setup.decouple,
+    configs = [CodoureyConfig(kind=k, gains=setup.gains,
+                              decouple=setup.decouple and k not in setup.plain,
                               gravity=setup.gravity,
                               phase_shift=(setup.plant.motor_lag if setup.phase_shift is None
-                                           else setup.phase_shift)) for k in setup.kinds]
+                                           else setup.phase_shift),
+                              friction=(setup.friction_compensation if k != "pd"
+                                        else FrictionConfig())) for k in setup.kinds]
     shift = next((c.phase_shift for c in configs if c.kind == "ff-dyn-shift"), 0.0)
     refs = ReferenceSamples(joint_reference(ctrl_model, p_ctrl, traj, t),
                             joint_reference(ctrl_model, p_ctrl, traj, t + shift))
@@ -182,6 +197,23 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
                          motor_log)
     res.table = _error_table(setup.kinds, q_log, x_log, refs.now.q, refs.now.x)
     return res
+
+
+#: Base parameters of the lumped model's regressor kernel (Codourey eq. 16-18).
+LUMPED_BASE = ("I_b", "m_nt", "mb_rgb")
+
+
+def identify_friction(setup: TrackingSetup, kind: str = "ff-dyn-shift",
+                      smoothing: float = 0.01) -> FrictionFit:
+    """The friction of ``setup``'s plant as the controllers could identify it: one
+    run of ``kind`` (without friction compensation) on the benchmark cycle, then
+    ``fit_friction`` on what a drive records, the measured joint angles and the
+    motor torques, with the controllers' geometry (their estimate)."""
+    run = run_tracking(replace(setup, kinds=(kind,), plain=(),
+                               friction_compensation=FrictionConfig()))
+    p_ctrl = (setup.robot if setup.estimate is None else setup.estimate).as_tuple()
+    return fit_friction(generated_model(CONTROLLER_MODEL), p_ctrl, run.t, run.q_meas[0],
+                        run.tau_motor[0], LUMPED_BASE, smoothing=smoothing)
 
 
 def _applied(plant: Plant, tau_log: np.ndarray, tau0: np.ndarray, delay: int) -> np.ndarray:
