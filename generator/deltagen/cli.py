@@ -186,7 +186,7 @@ def _add_core_commands(sub) -> None:
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
 _COMMAND_MODULES: tuple[str, ...] = ("cli_bench", "cli_control", "cli_cycle", "cli_export",
-                                     "cli_tools", "lumping", "mjcf")
+                                     "cli_loop", "cli_tools", "lumping", "mjcf")
 #: Command modules that need an extra to be imported at all, and their commands:
 #: without the extra each command is listed and answers with the pip command.
 _OPTIONAL_COMMANDS: dict[str, tuple[str, ...]] = {"cli_cycle": ("cycle",)}
