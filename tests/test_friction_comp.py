@@ -13,7 +13,7 @@ from conftest import ROBOT_BY_NAME
 from deltagen.control.controllers import lumped_masses
 from deltagen.control.experiments import TrackingSetup, identify_friction, run_tracking
 from deltagen.control.friction import FrictionConfig
-from deltagen.params import RobotParams
+from deltagen.description.params import RobotParams
 
 RL5 = RobotParams(*ROBOT_BY_NAME["autonox_rl5"])
 TRUE = FrictionConfig(viscous=3.0, coulomb=6.0)

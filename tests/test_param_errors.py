@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from conftest import ROBOT_BY_NAME
-from deltagen.cli_checks import scaled_robot
+from deltagen.cli.checks import scaled_robot
 from deltagen.control.experiments import TrackingSetup, run_tracking
 from deltagen.control.plant import PlantConfig
 from deltagen.control.trajectories import straight_line
-from deltagen.params import RobotParams
-from deltagen.runtime import generated_model
+from deltagen.description.params import RobotParams
+from deltagen.checking.runtime import generated_model
 
 RL5 = RobotParams(*ROBOT_BY_NAME["autonox_rl5"])
 MOVE = straight_line((-0.12, 0.0, -0.9), (0.12, 0.05, -0.88), 0.2)

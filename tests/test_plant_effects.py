@@ -1,5 +1,5 @@
 """The plant's friction, gearbox compliance and computation delay
-(deltagen.control.plant, deltagen.control.friction, deltagen.limits)."""
+(deltagen.control.plant, deltagen.control.friction, deltagen.description.limits)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from conftest import ROBOT_BY_NAME
 from deltagen.control.friction import FrictionConfig
 from deltagen.control.plant import Plant, PlantConfig, link_params
-from deltagen.limits import GearboxCompliance
+from deltagen.description.limits import GearboxCompliance
 
 RL5 = ROBOT_BY_NAME["autonox_rl5"]
 RL5_NO_G = tuple(RL5[:11]) + (0.0,)
@@ -262,8 +262,8 @@ def test_cli_refuses_bad_plant_options_naming_them(capsys, args, message):
 
 
 def test_gearbox_table_of_a_robot_file(tmp_path):
-    from deltagen.limits import load_gearbox
-    from deltagen.params import RobotDescriptionError, load_robot, preset_path
+    from deltagen.description.limits import load_gearbox
+    from deltagen.description.params import RobotDescriptionError, load_robot, preset_path
 
     base = preset_path("hobby_delta").read_text(encoding="utf-8")
     good = tmp_path / "good.toml"

@@ -23,7 +23,7 @@ one above, operation for operation):
 
 * ``friction`` (control/friction.py): tau_f(v) opposes the joint velocity,
   qd-dot = forward_dynamics(p, q, qd, tau - tau_f(qd)).
-* ``gearbox`` (deltagen.limits.GearboxCompliance): a two-mass drive per joint.
+* ``gearbox`` (deltagen.description.limits.GearboxCompliance): a two-mass drive per joint.
   The motor side (rotor and gear, inertia J_m = i_motor, angle theta) drives
   the arm through a spring-damper; the arm side is the model with i_motor = 0:
 
@@ -51,7 +51,7 @@ from types import ModuleType
 
 import numpy as np
 
-from ..limits import GearboxCompliance
+from ..description.limits import GearboxCompliance
 from ._checks import check_positive
 from .friction import FrictionConfig
 
