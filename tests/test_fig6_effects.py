@@ -55,3 +55,40 @@ def test_gearbox_compliance_behind_the_motor_encoder_lowers_the_factor(base):
     soft = _rms(replace(BASE, plant=replace(BASE.plant, gearbox=gb)))
     assert soft["ff-dyn-shift"] > 2.0 * base["ff-dyn-shift"]
     assert soft["pd"] / soft["ff-dyn-shift"] < 0.5 * base["pd"] / base["ff-dyn-shift"]
+
+
+# ------------------------------------------------------------------ the tables of docs/control.md
+CONTROL_MD = ROOT / "docs" / "control.md"
+
+
+def _doc_row(cell: str) -> list[str]:
+    """The cells of the docs/control.md table row whose first or second cell is ``cell``."""
+    for line in CONTROL_MD.read_text(encoding="utf-8").splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("|") and cell in cells[:2]:
+            return cells
+    raise AssertionError(f"no row {cell!r} in {CONTROL_MD}")
+
+
+def _simulated_factors(capsys, args) -> tuple[float, float]:
+    """PD / ff-dyn and PD / ff-dyn-shift printed by ``deltagen simulate ARGS``."""
+    from deltagen.cli import main
+
+    assert main(["simulate", "--controller", "pd", "--controller", "ff-dyn", "--controller",
+                 "ff-dyn-shift", *args]) == 0
+    rows = {line.split("|")[1].strip(): float(line.split("|")[-2])
+            for line in capsys.readouterr().out.splitlines() if line.startswith("| ff-dyn")}
+    return rows["ff-dyn"], rows["ff-dyn-shift"]
+
+
+@pytest.mark.parametrize("cell, args", [
+    ("lumped plant, +0.5 kg (`--plant-model delta_model`)", ["--plant-model", "delta_model"]),
+    ("`--delay 1`", ["--delay", "1"]),
+])
+def test_the_documented_factors_are_reproduced(capsys, cell, args):
+    """Two rows of the sensitivity tables (the existing one and the built-robot
+    one), rerun with their options: the printed factors to the documented digit."""
+    cells = _doc_row(cell)
+    documented = tuple(float(re.sub(r"[*]", "", c)) for c in cells[-2:])
+    simulated = _simulated_factors(capsys, args)
+    assert simulated == pytest.approx(documented, abs=0.051), (cell, simulated, documented)

@@ -42,7 +42,8 @@ def cmd_loop(args: argparse.Namespace) -> int:
     q0 = model.ik(p, np.array([0.0, 0.0, z]))
     limit, bw = simulated_margins(model, p, q0, loop, m.gain_margin)
     print(f"simulated ({args.robot or args.preset}, lumped model, at the centre of the usable "
-          f"disc z = {1e3 * z:.0f} mm, 0.1 mrad steps): unstable from gains x {limit:.4g} "
+          f"disc z = {1e3 * z:.0f} mm; 1 urad and 0.1 mrad steps): unstable from gains x "
+          f"{limit:.4g} "
           f"(predicted {m.gain_margin:.4g}), step-response bandwidth {bw:.4g} rad/s "
           f"(predicted {m.bandwidth:.4g})")
     return 0
