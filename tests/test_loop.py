@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from conftest import ROBOT_BY_NAME
-from deltagen.control.loop import JointLoop, closed_loop_poles, margins, stability_limit
+from deltagen.control.loop import (JointLoop, closed_loop_poles, loop_response, margins,
+                                   stability_limit)
 from deltagen.control.loop_sim import simulated_margins
 
 RL5 = ROBOT_BY_NAME["autonox_rl5"]
@@ -66,7 +67,13 @@ def test_cli_loop_prints_the_margins(capsys):
     out = capsys.readouterr().out
     assert "gain margin 6.771" in out and "phase margin 57.72 deg" in out
     assert main(["loop", "--preset", "clavel_delta"]) == 2
-    assert "only --check simulates a robot" in capsys.readouterr().err
+    assert "only --check and --gearbox use a robot" in capsys.readouterr().err
+    assert main(["loop", "--gearbox", "--encoder", "link"]) == 0
+    out = capsys.readouterr().out
+    assert "encoder on the link" in out and "(UNSTABLE at these gains)" in out
+    assert main(["loop", "--encoder", "link"]) == 2
+    assert main(["loop", "--gearbox", "--preset", "clavel_delta"]) == 2
+    assert "no [gearbox] table" in capsys.readouterr().err
     assert main(["loop", "--delay", "-2"]) == 2
     assert "--delay = -2" in capsys.readouterr().err
 
@@ -74,3 +81,57 @@ def test_cli_loop_prints_the_margins(capsys):
 def test_bad_loop_names_the_field():
     with pytest.raises(ValueError, match="JointLoop.motor_lag = -1"):
         JointLoop(motor_lag=-1.0)
+
+
+# ------------------------------------------------------------------ with the two-mass drive
+def _rl5_two_mass(model, encoder="motor", delay=0):
+    from deltagen.control.loop_sim import two_mass_loop
+    from deltagen.description.limits import load_gearbox
+    from deltagen.description.params import preset_path
+
+    q0 = model.ik(RL5, np.array([0.0, 0.0, -0.841]))
+    gb = load_gearbox(preset_path("autonox_rl5"))
+    return two_mass_loop(model, RL5, q0, JointLoop(delay=delay), gb, encoder), q0
+
+
+def test_the_two_mass_plant_has_the_drive_resonance_and_a_rigid_limit():
+    from deltagen.control.loop import continuous_plant
+
+    loop = JointLoop(stiffness=3e4, damping=0.0, j_motor=0.6, j_link=0.8, motor_lag=0.0)
+    eig = np.linalg.eigvals(continuous_plant(loop)[0])
+    assert np.max(eig.imag) == pytest.approx(np.sqrt(3e4 * (1 / 0.6 + 1 / 0.8)), rel=1e-12)
+    # below the resonance the stiff drive is the rigid joint, to O(w^2 / w_res^2)
+    w = np.linspace(1.0, 100.0, 50)
+    rigid = loop_response(JointLoop(), w)
+    off, bound = [], []
+    for k in (1e5, 1e6):
+        off.append(np.max(np.abs(loop_response(JointLoop(stiffness=k, j_motor=0.6, j_link=0.8),
+                                               w) / rigid - 1.0)))
+        bound.append(2.0 * 100.0 ** 2 / (k * (1 / 0.6 + 1 / 0.8)))
+    assert off[0] < bound[0] and off[1] < bound[1]
+    assert 7.0 < off[0] / off[1] < 13.0
+
+
+def test_compliance_halves_the_gain_margin_and_the_simulation_agrees(model):
+    """RL5's assumed gearbox (3e4 N m/rad) behind the motor encoder: gain margin 6.0
+    instead of 13.2; the simulated robot with the two-mass plant goes unstable there
+    (measured 6.01) and has the predicted bandwidth (108.3 / 108.4 rad/s)."""
+    loop, q0 = _rl5_two_mass(model)
+    m = margins(loop)
+    assert m.gain_margin < 0.5 * margins(JointLoop()).gain_margin
+    limit, bw = simulated_margins(model, RL5, q0, loop, m.gain_margin, duration=0.8)
+    assert limit == pytest.approx(m.gain_margin, rel=0.01)
+    assert bw == pytest.approx(m.bandwidth, rel=0.003)
+
+
+def test_the_encoder_on_the_arm_is_predicted_unstable_and_is(model):
+    """Non-collocated: the PD's derivative acts across the drive's resonance; the
+    gain margin is below 1 (0.58), as `simulate --gearbox --encoder link` diverges.
+    Simulated: the oscillation decays at 0.9 x the margin, grows at the nominal gains."""
+    from deltagen.control.loop_sim import growth
+
+    loop, q0 = _rl5_two_mass(model, encoder="link")
+    m = margins(loop)
+    assert m.gain_margin < 1.0
+    g = growth(model, RL5, q0, loop, [0.9 * m.gain_margin, 1.0])
+    assert g[0] < 1.0 < g[1]

@@ -16,7 +16,18 @@ With the mass-matrix decoupling each joint is, to first order, the same loop
 On z = exp(j w dt), 0 < w <= pi / dt: the gain margin is 1 / |L| where the phase
 of L crosses -180 deg (the factor on both gains that puts a closed-loop pole on
 the unit circle), the phase margin 180 deg + arg L where |L| crosses 1, the
-bandwidth the first w where |T| falls below 1 / sqrt(2).  ``stability_limit``
+bandwidth the first w where |T| falls below 1 / sqrt(2).
+
+With a gearbox (``stiffness`` finite) the plant is the two-mass drive of
+control/plant.py on one joint, the torque J_t a (J_t = J_m + J_l, the rigid
+inertia the decoupling multiplies by; a the lagged acceleration command):
+
+    J_m theta-ddot = J_t a - k (theta - q) - d (theta-dot - q-dot)
+    J_l q-ddot     = k (theta - q) + d (theta-dot - q-dot)
+
+and the output theta (encoder on the motor) or q (on the link).  On the robot,
+J_l is the arm side's inertia of the excited mode (a row sum of M_l at the
+centre of the workspace for a step on every joint).  ``stability_limit``
 finds the same gain factor from the closed-loop poles instead (the roots of
 z^(1+d) den P + kappa num C num P), a check on the frequency-domain answer.
 NumPy only.
@@ -45,8 +56,26 @@ class JointLoop:
     dt: float = 1e-3
     motor_lag: float = 2e-3
     delay: int = 0
+    stiffness: float = float("inf")
+    damping: float = 0.0
+    j_motor: float = 0.0
+    j_link: float = 0.0
+    encoder: str = "motor"
 
     def __post_init__(self) -> None:
+        if not self.stiffness > 0.0:
+            raise ValueError(f"JointLoop.stiffness = {self.stiffness!r} N m/rad: must be > 0 "
+                             "(inf: rigid)")
+        if np.isfinite(self.stiffness):
+            for name in ("j_motor", "j_link"):
+                v = getattr(self, name)
+                if not (np.isfinite(v) and v > 0.0):
+                    raise ValueError(f"JointLoop.{name} = {v!r} kg m^2: a gearbox needs it "
+                                     "finite and > 0")
+            if not (np.isfinite(self.damping) and self.damping >= 0.0):
+                raise ValueError(f"JointLoop.damping = {self.damping!r} N m s/rad: must be >= 0")
+        if self.encoder not in ("motor", "link"):
+            raise ValueError(f"JointLoop.encoder = {self.encoder!r}: 'motor' or 'link'")
         for name in ("omega", "zeta", "dt"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0.0):
@@ -65,21 +94,36 @@ class JointLoop:
         return 2.0 * self.zeta * self.omega
 
 
+def continuous_plant(loop: JointLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of the joint from the acceleration command to the encoder angle:
+    state (q, qd) rigid or (q, qd, theta, theta-dot) with a gearbox, then the
+    lagged command a when T_m > 0."""
+    if np.isfinite(loop.stiffness):
+        k, d, jm, jl = loop.stiffness, loop.damping, loop.j_motor, loop.j_link
+        a = np.array([[0, 1, 0, 0], [-k / jl, -d / jl, k / jl, d / jl],
+                      [0, 0, 0, 1], [k / jm, d / jm, -k / jm, -d / jm]], dtype=float)
+        b = np.array([[0.0], [0.0], [0.0], [(jm + jl) / jm]])
+        c = np.zeros((1, 4))
+        c[0, 2 if loop.encoder == "motor" else 0] = 1.0
+    else:
+        a, b, c = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]])
+    if loop.motor_lag > 0.0:
+        n = a.shape[0]
+        a = np.block([[a, b], [np.zeros((1, n)), np.array([[-1.0 / loop.motor_lag]])]])
+        b = np.vstack([np.zeros((n, 1)), [[1.0 / loop.motor_lag]]])
+        c = np.hstack([c, [[0.0]]])
+    return a, b, c
+
+
 def discrete_plant(loop: JointLoop) -> tuple[np.ndarray, np.ndarray]:
     """(num, den) of P(z), highest power first: the zero-order-hold discretisation
-    of 1 / (s^2 (T_m s + 1)) (state q, qd[, a]) at period dt."""
-    if loop.motor_lag > 0.0:
-        a = np.array([[0, 1, 0], [0, 0, 1], [0, 0, -1 / loop.motor_lag]], dtype=float)
-        b = np.array([[0.0], [0.0], [1 / loop.motor_lag]])
-    else:
-        a, b = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
+    of ``continuous_plant`` (rigid: 1 / (s^2 (T_m s + 1))) at period dt."""
+    a, b, c = continuous_plant(loop)
     n = a.shape[0]
     big = np.zeros((n + 1, n + 1))
     big[:n, :n], big[:n, n:] = a * loop.dt, b * loop.dt
     e = expm(big)
     ad, bd = e[:n, :n], e[:n, n:]
-    c = np.zeros((1, n))
-    c[0, 0] = 1.0
     den = np.poly(ad)
     num = np.poly(ad - bd @ c) - den  # C adj(zI - A) B = det(zI - A + B C) - det(zI - A)
     return np.trim_zeros(num, "f"), den
@@ -191,11 +235,18 @@ def margins(loop: JointLoop) -> Margins:
 
 def format_margins(loop: JointLoop, m: Margins) -> str:
     """Lines for a human."""
+    drive = ""
+    if np.isfinite(loop.stiffness):
+        w = np.sqrt(loop.stiffness * (1.0 / loop.j_motor + 1.0 / loop.j_link))
+        drive = (f"\ntwo-mass drive: k {loop.stiffness:g} N m/rad, d {loop.damping:g} N m s/rad, "
+                 f"J_m {loop.j_motor:.4g}, J_l {loop.j_link:.4g} kg m^2 (resonance {w:.4g} "
+                 f"rad/s), encoder on the {loop.encoder}")
     return "\n".join([
         f"joint loop: PD omega {loop.omega:g} rad/s, zeta {loop.zeta:g}, dt {1e3 * loop.dt:g} ms, "
-        f"motor lag {1e3 * loop.motor_lag:g} ms, delay {loop.delay} tick(s)",
+        f"motor lag {1e3 * loop.motor_lag:g} ms, delay {loop.delay} tick(s)" + drive,
         f"gain margin {m.gain_margin:.4g} ({20 * np.log10(m.gain_margin):.2f} dB) at "
-        f"{m.phase_crossover:.4g} rad/s",
+        f"{m.phase_crossover:.4g} rad/s" + (" (UNSTABLE at these gains)" if m.gain_margin < 1
+                                            else ""),
         f"phase margin {m.phase_margin:.2f} deg at {m.gain_crossover:.4g} rad/s",
         f"closed-loop bandwidth (-3 dB) {m.bandwidth:.4g} rad/s ({m.bandwidth / (2 * np.pi):.3g} "
         f"Hz), peak |T| {m.peak:.3f} ({20 * np.log10(m.peak):.2f} dB)",

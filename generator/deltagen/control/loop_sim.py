@@ -22,28 +22,37 @@ from types import ModuleType
 
 import numpy as np
 
+from ..description.limits import GearboxCompliance
 from .loop import JointLoop
-from .plant import Plant, PlantConfig
+from .plant import Plant, PlantConfig, link_params
 
 
 def step_response(model: ModuleType, p, q0, loop: JointLoop, kappas, delta: float = 1e-4,
                   duration: float = 0.5, substeps: int = 2) -> np.ndarray:
-    """Joint angles minus q0 (B, N + 1, 3) at the ticks, one row per gain factor of
-    ``kappas`` (B,), after a step of ``delta`` rad at t = 0 on every joint."""
+    """Encoder angles minus their start (B, N + 1, 3) at the ticks, one row per gain
+    factor of ``kappas`` (B,), after a step of ``delta`` rad at t = 0 on every
+    joint (gravity fed forward at q0 + delta)."""
     kap = np.asarray(kappas, dtype=float)[:, None]
     b, n = kap.shape[0], int(round(duration / loop.dt))
+    gearbox = None
+    if np.isfinite(loop.stiffness):
+        if abs(loop.j_motor - float(p[9])) > 1e-12 * float(p[9]):
+            raise ValueError(f"JointLoop.j_motor = {loop.j_motor!r} kg m^2 is not the robot's "
+                             f"i_motor {float(p[9])!r}: use two_mass_loop")
+        gearbox = GearboxCompliance((loop.stiffness,) * 3, (loop.damping,) * 3)
     cfg = PlantConfig(dt=loop.dt, substeps=substeps, motor_lag=loop.motor_lag,
-                      encoder_counts=0, delay=loop.delay)
+                      encoder_counts=0, delay=loop.delay, gearbox=gearbox, encoder=loop.encoder)
     q0 = np.repeat(np.asarray(q0, dtype=float).reshape(1, 3), b, 0)
     plant = Plant(model, p, cfg, q0, np.zeros((b, 3)))
     plant.hold_torque()
-    q_d = q0 + delta
-    g_d = model.gravity(p, q_d, model.fk(p, q_d))
+    start = plant.measure()[0]            # the encoder at rest (theta = q + g / k on the motor)
+    q_d = start + delta
+    g_d = model.gravity(p, q0 + delta, model.fk(p, q0 + delta))
     prev_e = np.zeros((b, 3))             # e_(-1) = 0: the step enters the derivative too
     out = np.empty((b, n + 1, 3))
     for k in range(n + 1):
         q_m, _ = plant.measure()
-        out[:, k] = q_m - q0
+        out[:, k] = q_m - start
         if k == n:
             break
         e = q_d - q_m
@@ -98,9 +107,24 @@ def simulated_stability_limit(model: ModuleType, p, q0, loop: JointLoop, kappas,
 
 
 def simulated_margins(model: ModuleType, p, q0, loop: JointLoop, gain_margin: float,
-                      spread: float = 0.06) -> tuple[float, float]:
+                      spread: float = 0.06, duration: float = 0.35) -> tuple[float, float]:
     """(stability limit, bandwidth) of the simulated loop: the limit searched on four
-    gain factors within +-spread of the predicted ``gain_margin``."""
+    gain factors within +-spread of the predicted ``gain_margin``, the bandwidth
+    of a step response of ``duration`` seconds."""
     kappas = np.geomspace((1 - spread) * gain_margin, (1 + spread) * gain_margin, 4)
     return (simulated_stability_limit(model, p, q0, loop, kappas),
-            simulated_bandwidth(model, p, q0, loop))
+            simulated_bandwidth(model, p, q0, loop, duration=duration))
+
+
+def two_mass_loop(model: ModuleType, p, q0, base: JointLoop, gearbox: GearboxCompliance,
+                  encoder: str = "motor") -> JointLoop:
+    """``base`` with the gearbox of joint 1: J_m = i_motor, J_l = the row sum of the
+    arm side's mass matrix at q0 (the inertia of a step on every joint at a
+    symmetric q0)."""
+    p_l = link_params(p)
+    q0 = np.asarray(q0, dtype=float)
+    j_l = float(np.sum(model.mass_matrix(p_l, q0, model.fk(p_l, q0))[..., 0, :]))
+    return JointLoop(omega=base.omega, zeta=base.zeta, dt=base.dt, motor_lag=base.motor_lag,
+                     delay=base.delay, stiffness=gearbox.stiffness[0],
+                     damping=gearbox.damping[0], j_motor=float(p[9]), j_link=j_l,
+                     encoder=encoder)
