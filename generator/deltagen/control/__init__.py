@@ -9,7 +9,11 @@ Modules, one concern each:
   target, Cartesian-to-joint references.
 * ``workspace``: where in a preset's workspace to place the benchmarks.
 * ``plant``: closed-loop plant simulation (forward dynamics of a model module,
-  motor current lag, saturation, encoder quantisation, seeded noise).
+  motor current lag, saturation, encoder quantisation, seeded noise; optional
+  joint friction, two-mass gearbox compliance, computation delay).
+* ``friction``: the friction model, and its least-squares fit from a run.
+* ``loop``: margins and bandwidth of the sampled joint PD loop; ``loop_sim``:
+  the same loop simulated, to check them.
 * ``controllers``: Codourey's (1996, section 5, Fig. 5-6) PD and feedforward
   controllers with mass-matrix decoupling.
 * ``task_space``: the thesis's (Rodriguez 2012, chapter 3) task-function P and
