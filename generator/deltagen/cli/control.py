@@ -379,7 +379,8 @@ def _common(sp: argparse.ArgumentParser) -> None:
     g.add_argument("--motor-lag", type=float, default=2e-3,
                    help="current rise T_m (s, >= 0), 0.002")
     g.add_argument("--phase-shift", type=float, default=None,
-                   help="feedforward advance of ff-dyn-shift (s), default: --motor-lag")
+                   help="feedforward advance of ff-dyn-shift (s), default: --motor-lag (with "
+                   "--delay N, --motor-lag + N / --rate takes the delay back)")
     g.add_argument("--tau-max", type=float, default=np.inf, help="torque limit (N m), none")
     g.add_argument("--encoder-counts", type=int, default=2 ** 20,
                    help="counts per revolution (>= 1), 2^20")

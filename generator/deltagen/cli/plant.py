@@ -119,6 +119,9 @@ def plant_config(args) -> PlantConfig:
 
 def plain_of(args, kinds) -> tuple[str, ...]:
     """--plain, each among the controllers run."""
+    if args.plain and args.no_decouple:
+        raise ValueError("--plain: with --no-decouple every controller runs without the "
+                         "decoupling already")
     for kind in args.plain or ():
         if kind not in kinds:
             raise ValueError(f"--plain = {kind!r}: not among the controllers run "
