@@ -96,7 +96,7 @@ def test_rigid_energy_balance_with_the_friction_power(model, friction):
         plant.step(tau)
     work = float(np.sum(tau * (plant.q - Q0)))
     balance = _kinetic(model, RL5_NO_G, plant) - e0 - work + plant.friction_energy
-    assert abs(float(balance[0])) < 1e-7 * float(e0[0])
+    assert abs(float(balance[0])) < 1e-12 * float(e0[0])  # measured: 1e-15
     if friction.active:
         assert plant.friction_energy[0] > 0.05 * e0[0]  # friction did take energy out
     else:
@@ -121,7 +121,7 @@ def test_two_mass_energy_balance_with_friction_and_damping(model):
     for _ in range(100):
         plant.step(np.zeros((1, 3)))
     lost = float(plant.friction_energy[0] + plant.damping_energy[0])
-    assert abs(energy() + lost - e0) < 1e-7 * e0
+    assert abs(energy() + lost - e0) < 1e-7 * e0  # measured: 2.4e-8 (RK4 on the stiff drive)
     assert plant.friction_energy[0] > 0.01 * e0 and plant.damping_energy[0] > 0.01 * e0
 
 
@@ -148,7 +148,7 @@ def test_two_mass_natural_frequency(model):
     cross = t[s] - defl[s] * cfg.dt / (defl[s + 1] - defl[s])  # linear interpolation
     measured = np.pi * (len(cross) - 1) / (cross[-1] - cross[0])
     assert len(cross) > 10
-    assert measured == pytest.approx(predicted, rel=2e-3)
+    assert measured == pytest.approx(predicted, rel=1e-5)  # measured: 2.3e-7
     # and not the rigid-link or motor-alone frequencies
     assert abs(measured - np.sqrt(k / RL5[9])) > 0.05 * predicted
 
