@@ -3,6 +3,7 @@ every controller uses the estimate, and it moves the errors the way the model sa
 
 from __future__ import annotations
 
+import functools
 from dataclasses import replace
 
 import numpy as np
@@ -19,16 +20,18 @@ from deltagen.checking.runtime import generated_model
 RL5 = RobotParams(*ROBOT_BY_NAME["autonox_rl5"])
 MOVE = straight_line((-0.12, 0.0, -0.9), (0.12, 0.05, -0.88), 0.2)
 KINDS = ("pd", "ff-const", "ff-dyn", "ff-dyn-shift")
+QUICK = straight_line((-0.05, 0.0, -0.9), (0.05, 0.02, -0.89), 0.08)
 
 
-def _run(spec: str, payload_error: float = 0.0, decouple: bool = True, robot=RL5):
+def _run(spec: str, payload_error: float = 0.0, decouple: bool = True, robot=RL5,
+         gravity: bool = False, move=MOVE, duration: float = 0.25):
     """The four controllers on the lumped plant (no noise), controllers given the
     parameters of ``--param-error spec``; rows by controller."""
-    setup = TrackingSetup(robot, cycle_time=0.25, cycles=1, payload_error=payload_error,
+    setup = TrackingSetup(robot, cycle_time=duration, cycles=1, payload_error=payload_error,
                           plant=PlantConfig(noise_std=0.0), plant_model="delta_model",
-                          decouple=decouple, kinds=KINDS,
+                          decouple=decouple, gravity=gravity, kinds=KINDS,
                           estimate=scaled_robot(RL5, spec) if spec else None)
-    res = run_tracking(setup, MOVE)
+    res = run_tracking(setup, move)
     return {r["controller"]: r for r in res.table}, res
 
 
@@ -107,3 +110,22 @@ def test_cli_param_error_reaches_codoureys_controllers(capsys):
                        or line.startswith("| pd")])
     assert "controller parameters scaled by m_plate=1.3" in out
     assert all(a != b for a, b in zip(*tables))
+
+
+@functools.lru_cache(maxsize=None)
+def _quick_base(gravity: bool):
+    return _run("", gravity=gravity, move=QUICK, duration=0.1)[0]
+
+
+@pytest.mark.parametrize("field", [f for f in RL5.__dataclass_fields__ if f != "m_payload"])
+def test_every_parameter_reaches_every_controller(field):
+    """Each parameter the CLI scales (m_payload is 0 on the RL5, which the CLI
+    refuses) changes the run of every controller: none is ignored.  g reaches pd
+    and ff-const only through their gravity feedforward (--gravity): M does not
+    depend on g."""
+    gravity = field == "g"
+    short = {"gravity": gravity, "move": QUICK, "duration": 0.1}
+    base = _quick_base(gravity)
+    rows, _ = _run(f"{field}=1.05", **short)
+    for kind in KINDS:
+        assert _rms(rows, kind) != pytest.approx(_rms(base, kind), rel=1e-6), (field, kind)
