@@ -55,6 +55,22 @@ def test_gearbox_compliance_behind_the_motor_encoder_lowers_the_factor(base):
     soft = _rms(replace(BASE, plant=replace(BASE.plant, gearbox=gb)))
     assert soft["ff-dyn-shift"] > 2.0 * base["ff-dyn-shift"]
     assert soft["pd"] / soft["ff-dyn-shift"] < 0.5 * base["pd"] / base["ff-dyn-shift"]
+    # that deflection explains it: advancing the motor reference by it takes it back
+    # (measured: 2.96 -> 0.975 mrad, rigid 0.890)
+    comp = _rms(replace(BASE, plant=replace(BASE.plant, gearbox=gb), gear_compensation=True))
+    assert comp["ff-dyn-shift"] < 1.15 * base["ff-dyn-shift"]
+    assert comp["pd"] == soft["pd"]  # the PD has no feedforward torque to deflect by
+
+
+def test_deflection_compensation_needs_a_gearbox_and_a_feedforward():
+    from deltagen.control.controllers import CodoureyConfig
+
+    with pytest.raises(ValueError, match="TrackingSetup.gear_compensation: the plant has no"):
+        replace(BASE, gear_compensation=True)
+    with pytest.raises(ValueError, match="pd has no feedforward torque"):
+        CodoureyConfig(kind="pd", gear_stiffness=3e4)
+    with pytest.raises(ValueError, match=r"gear_stiffness = -1\.0 N m/rad"):
+        CodoureyConfig(gear_stiffness=-1.0)
 
 
 # ------------------------------------------------------------------ the tables of docs/control.md

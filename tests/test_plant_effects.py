@@ -250,6 +250,7 @@ def test_cli_simulate_runs_the_built_robot_plant(capsys):
     (["--friction-comp", "viscous=1"], r"--friction-comp: only the feedforward laws"),
     (["--plain", "ff-dyn"], r"--plain = 'ff-dyn': not among the controllers run \(pd\)"),
     (["--plain", "pd", "--no-decouple"], r"--plain: with --no-decouple every controller"),
+    (["--gear-comp"], r"--gear-comp: the plant has no gearbox"),
 ])
 def test_cli_refuses_bad_plant_options_naming_them(capsys, args, message):
     import re

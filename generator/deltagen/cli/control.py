@@ -84,6 +84,7 @@ def _tracking_setup(args, robot: RobotParams, kinds) -> TrackingSetup:
                          payload_error=args.payload_error, gains=PDGains(args.omega, args.zeta),
                          decouple=not args.no_decouple, gravity=args.gravity, plant=plant,
                          plain=cli_plant.plain_of(args, kinds),
+                         gear_compensation=cli_plant.gear_comp_of(args, kinds),
                          plant_model=args.plant_model, kinds=tuple(kinds),
                          phase_shift=args.phase_shift,
                          estimate=checks.scaled_robot(robot, args.param_error) if args.param_error

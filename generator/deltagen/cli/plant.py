@@ -20,7 +20,7 @@ from ..description.params import RobotDescriptionError, preset_path
 
 #: Destinations of the options added here (for the applicability rule).
 PLANT_OPTIONS = ("friction", "gearbox", "gear_stiffness", "gear_damping", "encoder", "delay",
-                 "substeps", "friction_comp", "plain")
+                 "substeps", "friction_comp", "plain", "gear_comp")
 FRICTION_FIELDS = tuple(f.name for f in fields(FrictionConfig))
 
 
@@ -46,6 +46,9 @@ def add_plant_options(g: argparse._ArgumentGroup) -> None:
                    help="friction the feedforward laws (not pd) compensate: coefficients as "
                    "for --friction, or 'identify' (fit f_v, f_c by least squares on a run of "
                    "ff-dyn-shift first, and print the fit)")
+    g.add_argument("--gear-comp", action="store_true",
+                   help="the feedforward laws (not pd) advance their motor reference by the "
+                   "gearbox deflection of their torque (needs --gearbox or --gear-stiffness)")
     g.add_argument("--plain", action="append", default=None, choices=KINDS,
                    help="repeatable: run this controller without the mass-matrix decoupling "
                    "(Codourey's plain PD: --plain pd)")
@@ -129,6 +132,19 @@ def plain_of(args, kinds) -> tuple[str, ...]:
     return tuple(args.plain or ())
 
 
+def gear_comp_of(args, kinds) -> bool:
+    """--gear-comp, checked: a gearbox and a feedforward law."""
+    if not args.gear_comp:
+        return False
+    if not (args.gearbox or args.gear_stiffness is not None):
+        raise ValueError("--gear-comp: the plant has no gearbox; add --gearbox or "
+                         "--gear-stiffness")
+    if not set(kinds) - {"pd"}:
+        raise ValueError("--gear-comp: only the feedforward laws compensate the deflection, "
+                         "and only pd is chosen")
+    return True
+
+
 def compensation_of(args, kinds) -> FrictionConfig | str:
     """--friction-comp: a FrictionConfig, or "identify"."""
     comp = ("identify" if args.friction_comp == "identify"
@@ -159,6 +175,8 @@ def describe_controllers(setup) -> str:
     parts = []
     if setup.plain:
         parts.append(f"without decoupling: {', '.join(setup.plain)}")
+    if setup.gear_compensation:
+        parts.append("reference advanced by the gearbox deflection")
     f = setup.friction_compensation
     if f.active:
         parts.append(f"feedforward compensates f_v {f.viscous:.4g} N m s/rad, f_c "

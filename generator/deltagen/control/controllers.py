@@ -21,6 +21,11 @@ and the four feedforwards of Fig. 6:
 Optionally each feedforward also carries the controller's friction model,
 tau_ff += tau_f^(qd_d) (control/friction.py, on the reference velocity of the
 same instant as the rest of its feedforward; e.g. identified coefficients).
+With a gearbox stiffness k (``gear_stiffness``) the PD's position reference
+for the motor side is advanced by the deflection the arm's feedforward torque
+needs, q_d + (tau_ff - i_motor qdd_d) / k (the spring carries the arm's torque,
+the rotor's own inertia acts before it), its velocity by the deflection's
+backward difference.
 
 The derivative acts on the backward difference of the error e = q_d - q_m,
 as a sampled PD does: the measured velocity (q_m,k - q_m,k-1) / dt lags the
@@ -74,6 +79,8 @@ class CodoureyConfig:
     gravity: add g(q_d) to ``pd`` and ``ff-const`` (eq. 24 contains it already).
     phase_shift: advance of the feedforward of ``ff-dyn-shift`` (s, Codourey T_m).
     friction: the friction the feedforward compensates (all zero: none).
+    gear_stiffness: gearbox stiffness the reference compensates (N m/rad, one
+    number or one per joint; inf: none; only with a feedforward, not for ``pd``).
     """
 
     kind: str = "ff-dyn-shift"
@@ -82,8 +89,16 @@ class CodoureyConfig:
     gravity: bool = False
     phase_shift: float = 2e-3
     friction: FrictionConfig = FrictionConfig()
+    gear_stiffness: float | tuple[float, float, float] = float("inf")
 
     def __post_init__(self) -> None:
+        gs = np.asarray(self.gear_stiffness, dtype=float)
+        if gs.shape not in ((), (3,)) or not np.all(gs > 0.0):
+            raise ValueError(f"CodoureyConfig.gear_stiffness = {self.gear_stiffness!r} N m/rad: "
+                             "one number or three, each > 0 (inf: no compensation)")
+        if self.kind == "pd" and np.isfinite(gs).any():
+            raise ValueError("CodoureyConfig.gear_stiffness: pd has no feedforward torque to "
+                             "deflect the gearbox by")
         if self.kind not in KINDS:
             raise ValueError(f"CodoureyConfig.kind = {self.kind!r}: must be one of {', '.join(KINDS)}")
         if not (np.isfinite(self.phase_shift) and self.phase_shift >= 0.0):
@@ -165,9 +180,12 @@ class CodoureyBank:
         self.use_const = np.array([k == "ff-const" for k in kinds])
         self.use_dyn = np.array([k == "ff-dyn" for k in kinds])
         self.use_shift = np.array([k == "ff-dyn-shift" for k in kinds])
+        self.gear = np.array([np.broadcast_to(np.asarray(c.gear_stiffness, dtype=float), (3,))
+                              for c in configs])
+        self._prev_deflection = np.zeros((len(configs), 3))
 
-    def feedforward(self, refs: ReferenceSamples, k: int) -> np.ndarray:
-        """tau_ff (B, 3) at tick k (N m)."""
+    def feedforward(self, refs: ReferenceSamples, k: int, friction: bool = True) -> np.ndarray:
+        """tau_ff (B, 3) at tick k (N m); without the friction model if not ``friction``."""
         now, ahead = refs.now, refs.ahead
         tau = np.zeros((len(self.configs), 3))
         if self.use_dyn.any() or self.use_shift.any():
@@ -181,7 +199,7 @@ class CodoureyBank:
         if self.use_grav.any():
             tau[self.use_grav] = tau[self.use_grav] + self.model.gravity(self.p, now.q[k], now.x[k])
         for b, c in enumerate(self.configs):
-            if c.friction.active:
+            if friction and c.friction.active:
                 tau[b] += c.friction.torque((ahead if self.use_shift[b] else now).qd[k])
         return tau
 
@@ -197,5 +215,17 @@ class CodoureyBank:
         """(tau, tau_ff, tau_fb), each (B, 3) N m, at tick k; qd_m is the backward
         difference of the measurements (Plant.measure)."""
         ff = self.feedforward(refs, k)
-        fb = self.feedback(q_m, qd_m, refs.now.q[k], refs.qd_backward(k))
+        q_d, qd_d = refs.now.q[k], refs.qd_backward(k)
+        if np.isfinite(self.gear).any():
+            d = self.deflection(refs, k)
+            rate = 0.0 if k == 0 else (d - self._prev_deflection) / (refs.now.t[k] - refs.now.t[k - 1])
+            q_d, qd_d, self._prev_deflection = q_d + d, qd_d + rate, d
+        fb = self.feedback(q_m, qd_m, q_d, qd_d)
         return ff + fb, ff, fb
+
+    def deflection(self, refs: ReferenceSamples, k: int) -> np.ndarray:
+        """(tau_ff - i_motor qdd_d) / k (B, 3) rad: the gearbox deflection of the arm's
+        feedforward torque (0 on rows without ``gear_stiffness``); qdd_d of the
+        instant the row's feedforward uses."""
+        qdd = np.where(self.use_shift[:, None], refs.ahead.qdd[k], refs.now.qdd[k])
+        return (self.feedforward(refs, k, friction=False) - self.p[9] * qdd) / self.gear

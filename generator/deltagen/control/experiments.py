@@ -55,6 +55,9 @@ class TrackingSetup:
     dynamic feedforward: plain=("pd",)).
     friction_compensation: the friction model the feedforward laws (ff-const,
     ff-dyn, ff-dyn-shift) add (all zero: none); the PD stays without.
+    gear_compensation: the feedforward laws advance their motor reference by the
+    gearbox deflection of their torque, with the plant's stiffness (needs
+    ``plant.gearbox``).
 
     Every controller of ``kinds`` sees the same measurement noise (the plant
     runs with ``common_noise``): a controller's results are the same, bit for
@@ -75,8 +78,12 @@ class TrackingSetup:
     estimate: RobotParams | None = None
     plain: tuple[str, ...] = ()
     friction_compensation: FrictionConfig = FrictionConfig()
+    gear_compensation: bool = False
 
     def __post_init__(self) -> None:
+        if self.gear_compensation and self.plant.gearbox is None:
+            raise ValueError("TrackingSetup.gear_compensation: the plant has no gearbox "
+                             "(PlantConfig.gearbox) to compensate")
         unknown = [k for k in self.plain if k not in self.kinds]
         if unknown:
             raise ValueError(f"TrackingSetup.plain = {self.plain!r}: {', '.join(unknown)} not "
@@ -169,7 +176,10 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
                               phase_shift=(setup.plant.motor_lag if setup.phase_shift is None
                                            else setup.phase_shift),
                               friction=(setup.friction_compensation if k != "pd"
-                                        else FrictionConfig())) for k in setup.kinds]
+                                        else FrictionConfig()),
+                              gear_stiffness=(setup.plant.gearbox.stiffness
+                                              if setup.gear_compensation and k != "pd"
+                                              else float("inf"))) for k in setup.kinds]
     shift = next((c.phase_shift for c in configs if c.kind == "ff-dyn-shift"), 0.0)
     refs = ReferenceSamples(joint_reference(ctrl_model, p_ctrl, traj, t),
                             joint_reference(ctrl_model, p_ctrl, traj, t + shift))
@@ -210,7 +220,7 @@ def identify_friction(setup: TrackingSetup, kind: str = "ff-dyn-shift",
     ``fit_friction`` on what a drive records, the measured joint angles and the
     motor torques, with the controllers' geometry (their estimate)."""
     run = run_tracking(replace(setup, kinds=(kind,), plain=(),
-                               friction_compensation=FrictionConfig()))
+                               friction_compensation=FrictionConfig(), gear_compensation=False))
     p_ctrl = (setup.robot if setup.estimate is None else setup.estimate).as_tuple()
     return fit_friction(generated_model(CONTROLLER_MODEL), p_ctrl, run.t, run.q_meas[0],
                         run.tau_motor[0], LUMPED_BASE, smoothing=smoothing)
