@@ -21,7 +21,6 @@ from ..extras import import_optional
 from ..control.controllers import KINDS, PDGains
 from ..control.experiments import (CONTROLLER_MODEL, MIN_STEPS_PER_CYCLE, TrackingSetup,
                                   benchmark_cycle, default_plant_model, format_table,
-                                  identify_friction,
                                   mass_matrix_cut, run_tracking, thesis_sim)
 from ..control.robustness import compare, format_rows, sweep_cases
 from ..control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
@@ -107,19 +106,11 @@ def _run_tracking(args, robot: RobotParams, kinds):
     --friction-comp identify, the friction fit first (printed)."""
     setup = _tracking_setup(args, robot, kinds)
     comp = cli_plant.compensation_of(args, kinds)
-    if comp == "identify":
-        fit = identify_friction(setup)
-        print(f"friction identified on a run of ff-dyn-shift ({fit.samples} samples, "
-              f"condition {fit.condition:.3g}, residual RMS {fit.residual_rms:.3g} N m): "
-              f"f_v {fit.friction.viscous:.4g} +- {fit.std_error[-2]:.2g} N m s/rad, "
-              f"f_c {fit.friction.coulomb:.4g} +- {fit.std_error[-1]:.2g} N m")
-        comp = fit.friction
-    setup = replace(setup, friction_compensation=comp)
     if setup.estimate is not None:
         pp, _ = benchmark_cycle(generated_model(CONTROLLER_MODEL), robot, args.cycle_time)
         _estimate_follows(args, setup.estimate, pick_and_place(pp),
                           np.arange(0.0, args.cycles * args.cycle_time, 1.0 / args.rate))
-    return run_tracking(setup)
+    return run_tracking(cli_plant.with_compensation(setup, comp))
 
 
 def _limits(args):

@@ -6,13 +6,14 @@ effects."""
 from __future__ import annotations
 
 import argparse
-from dataclasses import fields
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
 
 from . import checks
 from ..control.controllers import KINDS
+from ..control.experiments import identify_friction
 from ..control.friction import FrictionConfig
 from ..control.plant import PlantConfig
 from ..description.limits import GearboxCompliance, load_gearbox
@@ -153,6 +154,19 @@ def compensation_of(args, kinds) -> FrictionConfig | str:
         raise ValueError("--friction-comp: only the feedforward laws compensate friction, and "
                          "only pd is chosen")
     return comp
+
+
+def with_compensation(setup, comp):
+    """``setup`` with the friction compensation of ``compensation_of``; for
+    "identify", the fit of ``identify_friction`` (printed) first."""
+    if comp == "identify":
+        fit = identify_friction(setup)
+        print(f"friction identified on a run of ff-dyn-shift ({fit.samples} samples, "
+              f"condition {fit.condition:.3g}, residual RMS {fit.residual_rms:.3g} N m): "
+              f"f_v {fit.friction.viscous:.4g} +- {fit.std_error[-2]:.2g} N m s/rad, "
+              f"f_c {fit.friction.coulomb:.4g} +- {fit.std_error[-1]:.2g} N m")
+        comp = fit.friction
+    return replace(setup, friction_compensation=comp)
 
 
 def describe(cfg: PlantConfig) -> str:
