@@ -189,7 +189,7 @@ def _add_core_commands(sub) -> None:
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
 _COMMAND_MODULES: tuple[str, ...] = ("cli.bench", "cli.control", "cli.cycle", "cli.export",
-                                     "cli.tools", "cli.lumping", "cli.mjcf")
+                                     "cli.loop", "cli.tools", "cli.lumping", "cli.mjcf")
 #: Command modules that need an extra to be imported at all, and their commands:
 #: without the extra each command is listed and answers with the pip command.
 _OPTIONAL_COMMANDS: dict[str, tuple[str, ...]] = {"cli.cycle": ("cycle",)}
