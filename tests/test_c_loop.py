@@ -88,6 +88,25 @@ def test_gravity_feedforward_matches_python(lib, kind):
     assert_same_loop(ccl.run_c_tracking(lib, run), run)
 
 
+def test_plain_pd_runs_without_decoupling_like_python(lib):
+    """Codourey's arrangement, plain PD beside the decoupled feedforward: a kind in
+    TrackingSetup.plain is replayed without the decoupling, as in Python."""
+    run = tracking("pd", decouple=True, plain=("pd",))
+    assert_same_loop(ccl.run_c_tracking(lib, run), run)
+    decoupled = ccl.run_c_tracking(lib, tracking("pd", decouple=True))
+    assert np.max(np.abs(decoupled.q - run.q[0])) > 1e3 * Q_TOL
+
+
+def test_friction_compensation_is_refused_by_the_c_loop(lib):
+    """The C laws have no friction model: a setup that asks for it is refused, not
+    replayed as if it had none."""
+    from deltagen.control.friction import FrictionConfig
+
+    run = tracking("ff-dyn", friction_compensation=FrictionConfig(viscous=3.0))
+    with pytest.raises(ValueError, match="friction_compensation"):
+        ccl.run_c_tracking(lib, run)
+
+
 def test_the_laws_differ(lib):
     """The comparison can fail: the C ff-dyn loop is not the Python pd loop."""
     c_run = ccl.run_c_tracking(lib, tracking("ff-dyn"))

@@ -48,9 +48,14 @@ def controller_for(lib: ct.CDLL, run: TrackingResult, settings: LoopSettings) ->
     setup = run.setup
     if len(setup.kinds) != 1:
         raise ValueError(f"TrackingSetup.kinds = {setup.kinds!r}: the C loop replays one law")
+    if setup.friction_compensation.active or setup.gear_compensation:
+        raise ValueError("TrackingSetup.friction_compensation / gear_compensation: the C "
+                         "laws have no friction or gearbox model; run the C loop without them")
     p_ctrl = (setup.robot if setup.estimate is None else setup.estimate).as_tuple()
     shift = setup.plant.motor_lag if setup.phase_shift is None else setup.phase_shift
-    law = CodoureyConfig(kind=setup.kinds[0], gains=setup.gains, decouple=setup.decouple,
+    kind = setup.kinds[0]
+    law = CodoureyConfig(kind=kind, gains=setup.gains,
+                         decouple=setup.decouple and kind not in setup.plain,
                          gravity=setup.gravity, phase_shift=shift)
     inertia = constant_inertia(generated_model(CONTROLLER_MODEL), p_ctrl, run.refs.now)
     return CLoop(lib, p_ctrl, law, inertia, setup.plant.dt, settings)
