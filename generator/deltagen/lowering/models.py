@@ -6,13 +6,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Sequence
 
-from ..specs import energy_kernels
-from ..specs import kernels
+from ..specs import energy_kernels, kernels, linear_kernels
 from .derivatives import casadi_functions, extended
 
 MODELS: dict[str, Callable[[], kernels.ModelSpec]] = {
     "lumped": extended(kernels.lumped_model),
-    "rod": extended(energy_kernels.rod_model)}
+    "rod": extended(energy_kernels.rod_model),
+    "linear": extended(linear_kernels.linear_model,
+                       (linear_kernels.DTAU_PORT, linear_kernels.DQDD_PORT))}
 
 
 def export_casadi(models: Sequence[str], out_dir: Path) -> list[Path]:
