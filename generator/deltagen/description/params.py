@@ -271,8 +271,9 @@ def mass_warnings(p: tuple[float, ...]) -> list[str]:
 
 
 #: Top-level tables of a robot file besides [params]: [limits] (motor torque
-#: and speed limits) is read by the tools that use it, not by RobotParams.
-OTHER_TABLES = ("limits",)
+#: and speed limits) and [gearbox] (drive compliance) are read by the tools that
+#: use them (deltagen.description.limits), not by RobotParams.
+OTHER_TABLES = ("limits", "gearbox")
 
 
 #: Values of a robot file's top-level ``family`` key (absent: "rotary").
@@ -281,8 +282,8 @@ FAMILIES = ("rotary", "linear")
 
 def load_robot(path: str | Path) -> RobotParams:
     """Read a robot description (TOML: ``name``, table ``[params]``, optional
-    table ``[limits]``, which RobotParams ignores) and validate it.  A file
-    with ``family = "linear"`` is refused with a pointer to its loader
+    tables ``[limits]`` and ``[gearbox]``, which RobotParams ignores) and validate
+    it.  A file with ``family = "linear"`` is refused with a pointer to its loader
     (``linear_params.load_linear_robot``)."""
     path = Path(path)
     family, data = read_robot_file(path)
