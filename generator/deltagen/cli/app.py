@@ -176,15 +176,13 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
-    from ..description.four_axis_params import load_four_axis_robot
-
-    rows = [(name, load_robot(PRESETS_DIR / f"{name}.toml"), "")
-            for name in preset_names()]
-    rows += [(name, load_four_axis_robot(PRESETS_DIR / f"{name}.toml"), "  (four-axis)")
-             for name in preset_names("four_axis")]
-    for name, robot, family in rows:
-        print(f"{name:<18} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
-              f"l_a={robot.l_a:.4f} l_b={robot.l_b:.4f} m{family}")
+    for path in sorted(PRESETS_DIR.glob("*.toml")):
+        robot = load_any_robot(path)
+        arm = f"l_a={robot.l_a:.4f} " if hasattr(robot, "l_a") else ""
+        kind = getattr(robot, "family", "rotary")
+        family = "" if kind == "rotary" else f"  ({kind.replace('_', '-')} Delta)"
+        print(f"{path.stem:<24} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
+              f"{arm}l_b={robot.l_b:.4f} m{family}")
     return 0
 
 
@@ -218,7 +216,8 @@ def _add_core_commands(sub) -> None:
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
 _COMMAND_MODULES: tuple[str, ...] = ("cli.bench", "cli.control", "cli.cycle", "cli.export",
-                                     "cli.tools", "cli.lumping", "cli.mjcf")
+                                     "cli.loop", "cli.tools", "cli.klipper", "cli.lumping",
+                                     "cli.mjcf")
 #: Command modules that need an extra to be imported at all, and their commands:
 #: without the extra each command is listed and answers with the pip command.
 _OPTIONAL_COMMANDS: dict[str, tuple[str, ...]] = {"cli.cycle": ("cycle",)}

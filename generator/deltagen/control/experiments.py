@@ -20,6 +20,7 @@ from ..description.params import RobotParams
 from ..checking.runtime import GENERATED_DIR, generated_model
 from .camera import StereoCamera
 from .controllers import CodoureyBank, CodoureyConfig, PDGains, ReferenceSamples, constant_inertia
+from .friction import FrictionConfig, FrictionFit, fit_friction
 from .plant import DivergedError, Plant, PlantConfig
 from .task_space import TaskSim
 from .trajectories import (CartesianTrajectory, PickPlaceConfig, conveyor, joint_reference,
@@ -49,6 +50,14 @@ class TrackingSetup:
     estimate: the parameters the controllers believe (their model, their joint
     reference, the cycle's inverse kinematics); None: the true ``robot``.  The
     cycle is placed on the true robot's usable disc either way.
+    plain: controllers of ``kinds`` that run without the mass-matrix decoupling
+    even when ``decouple`` is on (Codourey's plain PD against the decoupled
+    dynamic feedforward: plain=("pd",)).
+    friction_compensation: the friction model the feedforward laws (ff-const,
+    ff-dyn, ff-dyn-shift) add (all zero: none); the PD stays without.
+    gear_compensation: the feedforward laws advance their motor reference by the
+    gearbox deflection of their torque, with the plant's stiffness (needs
+    ``plant.gearbox``).
 
     Every controller of ``kinds`` sees the same measurement noise (the plant
     runs with ``common_noise``): a controller's results are the same, bit for
@@ -67,8 +76,18 @@ class TrackingSetup:
     kinds: tuple[str, ...] = ("pd", "ff-const", "ff-dyn", "ff-dyn-shift")
     phase_shift: float | None = None
     estimate: RobotParams | None = None
+    plain: tuple[str, ...] = ()
+    friction_compensation: FrictionConfig = FrictionConfig()
+    gear_compensation: bool = False
 
     def __post_init__(self) -> None:
+        if self.gear_compensation and self.plant.gearbox is None:
+            raise ValueError("TrackingSetup.gear_compensation: the plant has no gearbox "
+                             "(PlantConfig.gearbox) to compensate")
+        unknown = [k for k in self.plain if k not in self.kinds]
+        if unknown:
+            raise ValueError(f"TrackingSetup.plain = {self.plain!r}: {', '.join(unknown)} not "
+                             f"among the kinds run ({', '.join(self.kinds)})")
         if int(self.cycles) != self.cycles or self.cycles < 1:
             raise ValueError(f"TrackingSetup.cycles = {self.cycles!r}: must be an integer >= 1")
         if not (np.isfinite(self.cycle_time) and self.cycle_time > 0.0):
@@ -87,9 +106,11 @@ class TrackingSetup:
 class TrackingResult:
     """Logs of a run: t (N,), per controller b: q (B, N, 3) plant joints, x (B, N, 3)
     plate (plant fk), tau (B, N, 3) the controllers' commands, tau_applied (B, N, 3)
-    the commands after the plant's saturation at +-tau_max (what drives the motor
-    lag), q_meas, qd_meas (B, N, 3) what the controller saw; the reference (now
-    and phase-shifted); and the table."""
+    the commands after the plant's saturation at +-tau_max and its delay (what
+    drives the motor lag from tick k on), q_meas, qd_meas (B, N, 3) what the
+    controller saw; the reference (now and phase-shifted); tau_motor (B, N, 3) the
+    motor torque at each tick (after the lag: what a current sensor would show);
+    and the table."""
 
     setup: TrackingSetup
     plant_model: str
@@ -105,6 +126,7 @@ class TrackingResult:
     qd_meas: np.ndarray
     refs: ReferenceSamples
     tau_applied: np.ndarray
+    tau_motor: np.ndarray | None = None
     table: list[dict] = field(default_factory=list)
 
 
@@ -148,10 +170,16 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
     p_plant = replace(setup.robot, m_payload=setup.robot.m_payload + setup.payload_error).as_tuple()
     dt, n = setup.plant.dt, int(round(setup.cycles * setup.cycle_time / setup.plant.dt))
     t = np.arange(n + 1) * dt
-    configs = [CodoureyConfig(kind=k, gains=setup.gains, decouple=setup.decouple,
+    configs = [CodoureyConfig(kind=k, gains=setup.gains,
+                              decouple=setup.decouple and k not in setup.plain,
                               gravity=setup.gravity,
                               phase_shift=(setup.plant.motor_lag if setup.phase_shift is None
-                                           else setup.phase_shift)) for k in setup.kinds]
+                                           else setup.phase_shift),
+                              friction=(setup.friction_compensation if k != "pd"
+                                        else FrictionConfig()),
+                              gear_stiffness=(setup.plant.gearbox.stiffness
+                                              if setup.gear_compensation and k != "pd"
+                                              else float("inf"))) for k in setup.kinds]
     shift = next((c.phase_shift for c in configs if c.kind == "ff-dyn-shift"), 0.0)
     refs = ReferenceSamples(joint_reference(ctrl_model, p_ctrl, traj, t),
                             joint_reference(ctrl_model, p_ctrl, traj, t + shift))
@@ -160,8 +188,8 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
     plant = Plant(plant_model, p_plant, replace(setup.plant, common_noise=True),
                   np.repeat(refs.now.q[:1], b, 0), np.zeros((b, 3)))
     plant.hold_torque()
-    q_log, tau_log, qm_log, qdm_log = (np.empty((b, n + 1, 3)) for _ in range(4))
-    q_log[:, 0] = plant.q
+    q_log, tau_log, qm_log, qdm_log, motor_log = (np.empty((b, n + 1, 3)) for _ in range(5))
+    q_log[:, 0], motor_log[:, 0] = plant.q, plant.tau
     for k in range(n + 1):
         q_m, qd_m = plant.measure()
         if k == 0:
@@ -171,12 +199,41 @@ def run_tracking(setup: TrackingSetup, traj: CartesianTrajectory | None = None) 
         if k == n:
             break
         _step(plant, tau_log[:, k], t[k + 1], setup.kinds)
-        q_log[:, k + 1] = plant.q
+        q_log[:, k + 1], motor_log[:, k + 1] = plant.q, plant.tau
     x_log = plant_model.fk(p_plant, q_log)
     res = TrackingResult(setup, plant_name, pp, scale, t, refs.now.q, refs.now.x, q_log, x_log,
-                         tau_log, qm_log, qdm_log, refs, plant.saturate(tau_log))
+                         tau_log, qm_log, qdm_log, refs,
+                         _applied(plant, tau_log, motor_log[:, 0], setup.plant.delay),
+                         motor_log)
     res.table = _error_table(setup.kinds, q_log, x_log, refs.now.q, refs.now.x)
     return res
+
+
+#: Base parameters of the lumped model's regressor kernel (Codourey eq. 16-18).
+LUMPED_BASE = ("I_b", "m_nt", "mb_rgb")
+
+
+def identify_friction(setup: TrackingSetup, kind: str = "ff-dyn-shift",
+                      smoothing: float = 0.01) -> FrictionFit:
+    """The friction of ``setup``'s plant as the controllers could identify it: one
+    run of ``kind`` (without friction compensation) on the benchmark cycle, then
+    ``fit_friction`` on what a drive records, the measured joint angles and the
+    motor torques, with the controllers' geometry (their estimate)."""
+    run = run_tracking(replace(setup, kinds=(kind,), plain=(),
+                               friction_compensation=FrictionConfig(), gear_compensation=False))
+    p_ctrl = (setup.robot if setup.estimate is None else setup.estimate).as_tuple()
+    return fit_friction(generated_model(CONTROLLER_MODEL), p_ctrl, run.t, run.q_meas[0],
+                        run.tau_motor[0], LUMPED_BASE, smoothing=smoothing)
+
+
+def _applied(plant: Plant, tau_log: np.ndarray, tau0: np.ndarray, delay: int) -> np.ndarray:
+    """The saturated commands as the plant applies them: shifted by ``delay`` ticks,
+    the torque held at the start (tau0, (B, 3)) before."""
+    out = plant.saturate(tau_log)
+    d = min(delay, out.shape[1])
+    if d:
+        out = np.concatenate([np.repeat(tau0[:, None], d, 1), out[:, :out.shape[1] - d]], axis=1)
+    return out
 
 
 def _step(plant: Plant, tau_cmd: np.ndarray, t_next: float, kinds: tuple[str, ...]) -> None:

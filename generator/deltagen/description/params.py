@@ -271,8 +271,9 @@ def mass_warnings(p: tuple[float, ...]) -> list[str]:
 
 
 #: Top-level tables of a robot file besides [params]: [limits] (motor torque
-#: and speed limits) is read by the tools that use it, not by RobotParams.
-OTHER_TABLES = ("limits",)
+#: and speed limits) and [gearbox] (drive compliance) are read by the tools that
+#: use them (deltagen.description.limits), not by RobotParams.
+OTHER_TABLES = ("limits", "gearbox")
 
 
 #: Values of a robot file's top-level ``family`` key (absent: "rotary").
@@ -287,8 +288,8 @@ FAMILY_LOADERS = {
 
 def load_robot(path: str | Path) -> RobotParams:
     """Read a robot description (TOML: ``name``, table ``[params]``, optional
-    table ``[limits]``, which RobotParams ignores) and validate it.  A file
-    with ``family = "linear"`` is refused with a pointer to its loader
+    tables ``[limits]`` and ``[gearbox]``, which RobotParams ignores) and validate
+    it.  A file with ``family = "linear"`` is refused with a pointer to its loader
     (``linear_params.load_linear_robot``)."""
     path = Path(path)
     family, data = read_robot_file(path)
@@ -332,22 +333,30 @@ def read_robot_file(path: str | Path) -> tuple[str, dict]:
     return family, data
 
 
+def preset_family(path: Path) -> str:
+    """The family of the preset file ``path`` ("rotary" when it names none)."""
+    return read_robot_file(path)[0]
+
+
 def preset_names(family: str = "rotary") -> list[str]:
-    """The presets of ``family`` (default the rotary Delta's): stems of the
-    ``robots/*.toml`` whose ``family`` key is that family (absent: "rotary"), sorted."""
-    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml")
-                  if read_robot_file(q)[0] == family)
+    """The presets of ``family``: stems of the ``robots/*.toml`` of that family, sorted."""
+    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml") if preset_family(q) == family)
 
 
-def preset_path(name: str) -> Path:
-    """Path of the preset ``robots/NAME.toml``.  NAME is a name of ``preset_names``,
-    never a path; anything else is an error that lists the presets."""
-    known = preset_names()
+def preset_path(name: str, family: str = "rotary") -> Path:
+    """Path of the preset ``robots/NAME.toml`` of ``family``.  NAME is a name of
+    ``preset_names(family)``, never a path; anything else is an error that lists
+    them (and says so when NAME is a preset of another family)."""
+    known = preset_names(family)
     if name not in known:
         hint = (" (a preset is a name, not a path: give a robot file with --robot FILE)"
                 if any(c in str(name) for c in "/\\.") else "")
+        other = PRESETS_DIR / f"{name}.toml"
+        if not hint and other.is_file():
+            hint = f" among the {family} Deltas (it is a {preset_family(other)} Delta's)"
         raise RobotDescriptionError(
-            f"unknown preset {name!r}{hint}; known presets: {', '.join(known)}")
+            f"unknown preset {name!r}{hint}; known "
+            f"{'presets' if family == 'rotary' else family + ' presets'}: {', '.join(known)}")
     return PRESETS_DIR / f"{name}.toml"
 
 
