@@ -50,13 +50,144 @@ class BadInputError(DeltaError):
 _ERRORS = {UNREACHABLE: UnreachableError, SINGULAR: SingularError, BAD_INPUT: BadInputError}
 
 
+class KernelMethods:
+    """The kernels of an emitted NumPy module as methods that raise a DeltaError
+    where the raw kernel would put NaN (shared by ``Delta`` and ``LinearDelta``).
+
+    Units are the family's, SI: q in rad (rotary) or m (linear, carriage
+    heights), q-dot and q-ddot per s and s^2, tau in N m (rotary) or N along
+    the rails (linear), x in m.  Subclasses hold ``params`` and ``module`` and say
+    why ik is out of reach (``_reach_message``).
+    """
+
+    params: RobotParams
+    module: str
+    #: What q holds, for the error messages.
+    COORDINATES = "angles"
+
+    @property
+    def kernels(self) -> ModuleType:
+        """The emitted NumPy module."""
+        return generated_model(self.module)
+
+    @property
+    def p(self) -> tuple[float, ...]:
+        return self.params.as_tuple()
+
+    def _call(self, name: str, *args: ArrayLike):
+        return checked_call(self.kernels, self.p, name, args, self._explain)
+
+    def _reach_message(self, x: Array) -> str:
+        raise NotImplementedError
+
+    def _explain(self, name: str, code: int, values: list[Array], takes_x: bool) -> str:
+        if code == UNREACHABLE and name == "ik":
+            return self._reach_message(values[0])
+        if code == UNREACHABLE:
+            return ("the three forearm spheres do not meet: no assembly for these "
+                    f"{self.COORDINATES}")
+        if code == SINGULAR:
+            return "singular state (see singularity_measures)"
+        if not all(np.isfinite(v).all() for v in values):
+            return "non-finite input"
+        overflow = "the result overflows (inputs, or parameters, far outside the robot's scale)"
+        if not takes_x:
+            return overflow
+        return (f"x does not close the loops with q (pass the x that fk gives for this q), "
+                f"or {overflow}")
+
+    def _x(self, q: ArrayLike, x: ArrayLike | None) -> ArrayLike:
+        return self.fk(q) if x is None else x
+
+    def ik(self, x: ArrayLike) -> Array:
+        """Joint coordinates q (..., 3) for plate positions x (..., 3) m: elbows out
+        (rotary), carriages above the plate (linear)."""
+        return self._call("ik", x)
+
+    def fk(self, q: ArrayLike) -> Array:
+        """Plate positions (..., 3) m, the lower assembly, for q (..., 3)."""
+        return self._call("fk", q)
+
+    def jacobian(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """J (..., 3, 3) with X-dot = J q-dot (m/rad, or 1 on rails); x defaults to fk(q)."""
+        return self._call("jacobian", q, self._x(q, x))
+
+    def jacobian_inverse(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """J^-1 (..., 3, 3) (rad/m, or 1 on rails); x defaults to fk(q)."""
+        return self._call("jacobian_inverse", q, self._x(q, x))
+
+    def singularity_measures(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """(..., 3), dimensionless, 0 at a singularity: the type-1 measure (min over the
+        chains), the type-2 measure |det S| / l_b^3 and 1/cond_F(J)."""
+        return self._call("singularity_measures", q, self._x(q, x))
+
+    def jdot_qdot(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """J-dot q-dot (..., 3) m/s^2."""
+        return self._call("jdot_qdot", q, self._x(q, x), qd)
+
+    def mass_matrix(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """M (..., 3, 3) (kg m^2, or kg on rails)."""
+        return self._call("mass_matrix", q, self._x(q, x))
+
+    def coriolis(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """c = C(q, qd) qd (..., 3) (N m, or N on rails)."""
+        return self._call("coriolis", q, self._x(q, x), qd)
+
+    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """Christoffel C(q, qd) (..., 3, 3) (N m s, or N s/m on rails)."""
+        return self._call("coriolis_matrix", q, self._x(q, x), qd)
+
+    def gravity(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
+        """Holding torques or forces g = dV/dq (..., 3)."""
+        return self._call("gravity", q, self._x(q, x))
+
+    def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        """Motor torques or rail forces tau (..., 3); x = fk(q) inside."""
+        return self._call("inverse_dynamics", q, qd, qdd)
+
+    def control_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[Array, ...]:
+        """One control tick: (x (..., 3), J (..., 3, 3), M (..., 3, 3), c (..., 3),
+        g (..., 3)), x = fk(q) inside, as the separate kernels give them."""
+        return self._call("control_terms", q, qd)
+
+    def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
+        """Joint accelerations q-ddot (..., 3) for tau; x = fk(q) inside."""
+        return self._call("forward_dynamics", q, qd, tau)
+
+    def forearm_force(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        """Axial force of each forearm (..., 3) N, tension positive: the closure's
+        Lagrange multipliers (thesis eq. 2.12)."""
+        return self._call("forearm_force", q, qd, qdd)
+
+    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        """Identification regressor Y (..., 3, k), tau = Y pi; column j goes with
+        ``base_parameter_names[j]``."""
+        return self._call("regressor", q, qd, qdd)
+
+    def inverse_dynamics_derivatives(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
+                                     ) -> Array:
+        """D (..., 3, 3, 3), D[..., k, i, j] = d tau_i / d s_k,j for s = (q, qd, qdd);
+        D[..., 2, :, :] = M (x = fk(q) inside: total derivatives)."""
+        return self._call("inverse_dynamics_derivatives", q, qd, qdd)
+
+    def forward_dynamics_derivatives(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike
+                                     ) -> Array:
+        """D (..., 3, 3, 3), D[..., k, i, j] = d qdd_i / d s_k,j for s = (q, qd, tau);
+        D[..., 2, :, :] = M^-1 (x = fk(q) inside)."""
+        return self._call("forward_dynamics_derivatives", q, qd, tau)
+
+    def kernel_names(self) -> tuple[str, ...]:
+        """The kernels of the emitted module, each a method of the same name."""
+        return emitted_kernel_names(self.kernels)
+
+
 @dataclass(frozen=True)
-class Delta:
-    """A Delta robot: validated parameters (SI units) and its emitted kernels.
+class Delta(KernelMethods):
+    """A rotary Delta robot: validated parameters (SI units) and its emitted kernels.
 
     params: the twelve parameters (see ``RobotParams`` for fields and units).
     module: the emitted NumPy module in generated/python (``delta_model`` is
-    Codourey's lumped model).
+    Codourey's lumped model).  Methods: ``KernelMethods``; q in rad, tau in N m.
     """
 
     params: RobotParams
@@ -80,113 +211,10 @@ class Delta:
         """A robot description in TOML (table [params])."""
         return cls(load_robot(path), module)
 
-    @property
-    def kernels(self) -> ModuleType:
-        """The emitted NumPy module."""
-        return generated_model(self.module)
-
-    @property
-    def p(self) -> tuple[float, ...]:
-        return self.params.as_tuple()
-
-    def _call(self, name: str, *args: ArrayLike) -> Array:
-        return checked_call(self.kernels, self.p, name, args, self._explain)
-
-    def _explain(self, name: str, code: int, values: list[Array], takes_x: bool) -> str:
-        if code == UNREACHABLE and name == "ik":
-            arm, gap = ik_reach_gap(self.params, values[0])
-            by = f"by {gap:.6g} m" if np.isfinite(gap) else "by more than a float holds"
-            return f"plate position out of reach of arm {arm + 1} {by}"
-        if code == UNREACHABLE:
-            return "the three forearm spheres do not meet: no assembly for these angles"
-        if code == SINGULAR:
-            return "singular state (see singularity_measures)"
-        if not all(np.isfinite(v).all() for v in values):
-            return "non-finite input"
-        overflow = "the result overflows (inputs, or parameters, far outside the robot's scale)"
-        if not takes_x:
-            return overflow
-        return (f"x does not close the loops with q (pass the x that fk gives for this q), "
-                f"or {overflow}")
-
-    def ik(self, x: ArrayLike) -> Array:
-        """Joint angles (..., 3) rad, elbows out, for plate positions x (..., 3) m."""
-        return self._call("ik", x)
-
-    def fk(self, q: ArrayLike) -> Array:
-        """Plate positions (..., 3) m, below the elbows, for joint angles q (..., 3) rad."""
-        return self._call("fk", q)
-
-    def _x(self, q: ArrayLike, x: ArrayLike | None) -> ArrayLike:
-        return self.fk(q) if x is None else x
-
-    def jacobian(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """J (..., 3, 3) m/rad with X-dot = J q-dot; x defaults to fk(q)."""
-        return self._call("jacobian", q, self._x(q, x))
-
-    def jacobian_inverse(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """J^-1 (..., 3, 3) rad/m; x defaults to fk(q)."""
-        return self._call("jacobian_inverse", q, self._x(q, x))
-
-    def singularity_measures(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """(..., 3): type-1 and type-2 distances and 1/cond_F(J), dimensionless."""
-        return self._call("singularity_measures", q, self._x(q, x))
-
-    def jdot_qdot(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """J-dot q-dot (..., 3) m/s^2 for q (rad), qd (rad/s)."""
-        return self._call("jdot_qdot", q, self._x(q, x), qd)
-
-    def mass_matrix(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """M (..., 3, 3) kg m^2."""
-        return self._call("mass_matrix", q, self._x(q, x))
-
-    def coriolis(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """c = C(q, qd) qd (..., 3) N m."""
-        return self._call("coriolis", q, self._x(q, x), qd)
-
-    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """Christoffel C(q, qd) (..., 3, 3) N m s."""
-        return self._call("coriolis_matrix", q, self._x(q, x), qd)
-
-    def gravity(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """Holding torque g (..., 3) N m."""
-        return self._call("gravity", q, self._x(q, x))
-
-    def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Motor torques tau (..., 3) N m for q (rad), qd (rad/s), qdd (rad/s^2)."""
-        return self._call("inverse_dynamics", q, qd, qdd)
-
-    def control_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[Array, ...]:
-        """One control tick at q (rad), qd (rad/s): (x (..., 3) m, J (..., 3, 3) m/rad,
-        M (..., 3, 3) kg m^2, c (..., 3) N m, g (..., 3) N m), x = fk(q) inside."""
-        return self._call("control_terms", q, qd)
-
-    def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
-        """Joint accelerations (..., 3) rad/s^2 for torques tau (N m)."""
-        return self._call("forward_dynamics", q, qd, tau)
-
-    def forearm_force(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Axial force of each forearm (..., 3) N, tension positive, for q (rad), qd
-        (rad/s), qdd (rad/s^2): the closure's Lagrange multipliers (thesis eq. 2.12)."""
-        return self._call("forearm_force", q, qd, qdd)
-
-    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Identification regressor Y (..., 3, k), tau = Y pi, for q (rad), qd (rad/s),
-        qdd (rad/s^2).  Column j goes with ``base_parameter_names[j]`` (k = 3 for the
-        lumped model, pi = (I_b, m_nt, m_b r_Gb); k = 4 for the rod model)."""
-        return self._call("regressor", q, qd, qdd)
-
-    def inverse_dynamics_derivatives(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
-                                     ) -> Array:
-        """D (..., 3, 3, 3), D[..., k, i, j] = d tau_i / d s_k,j for s = (q, qd, qdd):
-        [0] N m/rad, [1] N m s/rad, [2] = M kg m^2 (x = fk(q) inside: total derivatives)."""
-        return self._call("inverse_dynamics_derivatives", q, qd, qdd)
-
-    def forward_dynamics_derivatives(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike
-                                     ) -> Array:
-        """D (..., 3, 3, 3), D[..., k, i, j] = d qdd_i / d s_k,j for s = (q, qd, tau):
-        [0] 1/s^2, [1] 1/s, [2] = M^-1 1/(kg m^2) (x = fk(q) inside)."""
-        return self._call("forward_dynamics_derivatives", q, qd, tau)
+    def _reach_message(self, x: Array) -> str:
+        arm, gap = ik_reach_gap(self.params, x)
+        by = f"by {gap:.6g} m" if np.isfinite(gap) else "by more than a float holds"
+        return f"plate position out of reach of arm {arm + 1} {by}"
 
     @property
     def base_parameter_names(self) -> tuple[str, ...]:
@@ -200,10 +228,6 @@ class Delta:
         from .derivation import identification
 
         return identification.base_parameters(_energy_model(self.module), self.p)
-
-    def kernel_names(self) -> tuple[str, ...]:
-        """The kernels of the emitted module, each a method of ``Delta`` of the same name."""
-        return emitted_kernel_names(self.kernels)
 
 
 def checked_call(kernels: ModuleType, p: tuple[float, ...], name: str, args, explain):

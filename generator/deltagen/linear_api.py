@@ -22,14 +22,13 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .api import ARM_ANGLES_RAD, Array, checked_call, emitted_kernel_names
+from .api import ARM_ANGLES_RAD, Array, KernelMethods
 from .checking.runtime import check_model_name, family_of, generated_model
 from .description.linear_params import LinearRobotParams, load_linear_robot
-from .status import SINGULAR, UNREACHABLE
 
 
 @dataclass(frozen=True)
-class LinearDelta:
+class LinearDelta(KernelMethods):
     """A linear Delta: validated parameters (SI units) and its emitted kernels.
 
     params: the nine parameters (``LinearRobotParams``).  module: the emitted
@@ -38,6 +37,7 @@ class LinearDelta:
 
     params: LinearRobotParams
     module: str = "delta_linear_model"
+    COORDINATES = "heights"
 
     def __post_init__(self) -> None:
         if not isinstance(self.params, LinearRobotParams):
@@ -55,109 +55,9 @@ class LinearDelta:
         """A linear Delta's robot file (TOML, ``family = "linear"``, table [params])."""
         return cls(load_linear_robot(path), module)
 
-    @property
-    def kernels(self) -> ModuleType:
-        """The emitted NumPy module."""
-        return generated_model(self.module)
-
-    @property
-    def p(self) -> tuple[float, ...]:
-        return self.params.as_tuple()
-
-    def _call(self, name: str, *args: ArrayLike):
-        return checked_call(self.kernels, self.p, name, args, self._explain)
-
-    def _explain(self, name: str, code: int, values: list[Array], takes_x: bool) -> str:
-        if code == UNREACHABLE and name == "ik":
-            rail, gap = rail_reach_gap(self.params, values[0])
-            return f"plate position out of reach of rail {rail + 1} by {gap:.6g} m"
-        if code == UNREACHABLE:
-            return "the three forearm spheres do not meet: no assembly for these heights"
-        if code == SINGULAR:
-            return "singular state (see singularity_measures)"
-        if not all(np.isfinite(v).all() for v in values):
-            return "non-finite input"
-        overflow = "the result overflows (inputs, or parameters, far outside the robot's scale)"
-        if not takes_x:
-            return overflow
-        return (f"x does not close the loops with q (pass the x that fk gives for this q), "
-                f"or {overflow}")
-
-    def _x(self, q: ArrayLike, x: ArrayLike | None) -> ArrayLike:
-        return self.fk(q) if x is None else x
-
-    def ik(self, x: ArrayLike) -> Array:
-        """Carriage heights (..., 3) m, each carriage above the plate, for plate positions x (m)."""
-        return self._call("ik", x)
-
-    def fk(self, q: ArrayLike) -> Array:
-        """Plate positions (..., 3) m, the lower assembly, for carriage heights q (..., 3) m."""
-        return self._call("fk", q)
-
-    def jacobian(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """J (..., 3, 3), dimensionless, X-dot = J q-dot; x defaults to fk(q)."""
-        return self._call("jacobian", q, self._x(q, x))
-
-    def jacobian_inverse(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """J^-1 (..., 3, 3), dimensionless; x defaults to fk(q)."""
-        return self._call("jacobian_inverse", q, self._x(q, x))
-
-    def singularity_measures(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """(..., 3): the cosine between forearm and rail (type 1, min over the chains),
-        |det S| / l_b^3 (type 2) and 1/cond_F(J)."""
-        return self._call("singularity_measures", q, self._x(q, x))
-
-    def jdot_qdot(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """J-dot q-dot (..., 3) m/s^2 for q (m), qd (m/s)."""
-        return self._call("jdot_qdot", q, self._x(q, x), qd)
-
-    def mass_matrix(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """M (..., 3, 3) kg."""
-        return self._call("mass_matrix", q, self._x(q, x))
-
-    def coriolis(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """c = C(q, qd) qd (..., 3) N."""
-        return self._call("coriolis", q, self._x(q, x), qd)
-
-    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """Christoffel C(q, qd) (..., 3, 3) N s/m."""
-        return self._call("coriolis_matrix", q, self._x(q, x), qd)
-
-    def gravity(self, q: ArrayLike, x: ArrayLike | None = None) -> Array:
-        """Holding forces g (..., 3) N along the rails."""
-        return self._call("gravity", q, self._x(q, x))
-
-    def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Rail forces tau (..., 3) N for q (m), qd (m/s), qdd (m/s^2)."""
-        return self._call("inverse_dynamics", q, qd, qdd)
-
-    def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
-        """Carriage accelerations (..., 3) m/s^2 for rail forces tau (N)."""
-        return self._call("forward_dynamics", q, qd, tau)
-
-    def control_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[Array, ...]:
-        """(x m, J, M kg, c N, g N) at q (m), qd (m/s), x = fk(q) inside."""
-        return self._call("control_terms", q, qd)
-
-    def forearm_force(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Axial force of each forearm (..., 3) N, tension positive."""
-        return self._call("forearm_force", q, qd, qdd)
-
-    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Y (..., 3, 2) with tau = Y (m_c, m_nt)."""
-        return self._call("regressor", q, qd, qdd)
-
-    def inverse_dynamics_derivatives(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
-                                     ) -> Array:
-        """D (..., 3, 3, 3), D[..., k, i, j] = d tau_i / d s_k,j, s = (q, qd, qdd):
-        [0] N/m, [1] N s/m, [2] = M kg."""
-        return self._call("inverse_dynamics_derivatives", q, qd, qdd)
-
-    def forward_dynamics_derivatives(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike
-                                     ) -> Array:
-        """D (..., 3, 3, 3), D[..., k, i, j] = d qdd_i / d s_k,j, s = (q, qd, tau):
-        [0] 1/s^2, [1] 1/s, [2] = M^-1 1/kg."""
-        return self._call("forward_dynamics_derivatives", q, qd, tau)
+    def _reach_message(self, x: Array) -> str:
+        rail, gap = rail_reach_gap(self.params, x)
+        return f"plate position out of reach of rail {rail + 1} by {gap:.6g} m"
 
     base_parameter_names = ("m_c", "m_nt")
 
@@ -167,10 +67,6 @@ class LinearDelta:
         v, r = self.params, self.params.r_forearm
         return np.array([v.m_carriage + r * v.m_forearm,
                          v.m_plate + v.m_payload + 3.0 * (1.0 - r) * v.m_forearm])
-
-    def kernel_names(self) -> tuple[str, ...]:
-        """The kernels of the emitted module, each a method of the same name."""
-        return emitted_kernel_names(self.kernels)
 
 
 def rail_reach_gap(params: LinearRobotParams, x: Array) -> tuple[int, float]:
