@@ -6,7 +6,9 @@ C99 printer, unchanged.  The wrapper around the body is the contract's: the
 same parameter rules and finiteness checks of the inputs, the same status
 thresholds, NaN on failure; its helpers are taken from the emitted file itself
 when they can be (``validation.emitted_prelude``), so only the printer differs.
-Functions ``sy_<kernel>`` with the signatures of ``delta_<kernel>``.
+Functions ``sy_<kernel>`` with the signatures of ``<prefix>_<kernel>``, for the
+kernels of any model (``write_sources``: the rotary model; ``write_family_sources``:
+any ModelSpec, its parameter struct and sizes taken from the spec).
 """
 
 from __future__ import annotations
@@ -78,9 +80,15 @@ def _pruned(assigns, roots):
     return kept[::-1]
 
 
-def _signature(spec: KernelSpec) -> str:
+def _signature(spec: KernelSpec, struct: str = "delta_params") -> str:
+    """``int sy_<kernel>(const <struct> *p, inputs..., outputs...)``: one ``out`` for a
+    single output, ``out0``, ``out1``, ... (the emitted order) for several."""
     args = ", ".join(f"const double in{k}[{port.size}]" for k, port in enumerate(spec.inputs[1:]))
-    return f"int sy_{spec.name}(const delta_params *p, {args}, double out[{spec.output.size}])"
+    if len(spec.outputs) == 1:
+        outs = f"double out[{spec.output.size}]"
+    else:
+        outs = ", ".join(f"double out{j}[{o.size}]" for j, o in enumerate(spec.outputs))
+    return f"int sy_{spec.name}(const {struct} *p, {args}, {outs})"
 
 
 def _tolerance_bindings() -> dict[sp.Symbol, sp.Float]:
@@ -118,15 +126,29 @@ def _body(spec: KernelSpec) -> list[str]:
     return lines
 
 
-def c_function(spec: KernelSpec) -> str:
+def _stores(spec: KernelSpec) -> list[str]:
+    """Copy res (all outputs, row-major, one port after another) to the output arrays."""
+    nout = len(spec.output_exprs)
+    if len(spec.outputs) == 1:
+        return [f"    for (i = 0; i < {nout}; ++i) out[i] = status == DELTA_OK ? res[i] : "
+                "(double)NAN;"]
+    lines, offset = [], 0
+    for j, port in enumerate(spec.outputs):
+        lines.append(f"    for (i = 0; i < {port.size}; ++i) out{j}[i] = status == DELTA_OK ? "
+                     f"res[{offset} + i] : (double)NAN;")
+        offset += port.size
+    return lines
+
+
+def c_function(spec: KernelSpec, struct: str = "delta_params") -> str:
     """One ``sy_<kernel>`` function: validation, the SymPy-printed body, checks, store."""
     spec = _double_checks(spec)
     nout, nchk = len(spec.output_exprs), sum(len(c.values) for c in spec.checks)
-    head = [_signature(spec) + " {", f"    double res[{nout}], chk[{max(nchk, 1)}];",
+    head = [_signature(spec, struct) + " {", f"    double res[{nout}], chk[{max(nchk, 1)}];",
             "    int status = DELTA_OK, i;",
             "    if (!params_ok(p)) status = DELTA_BAD_INPUT;"]
-    head += [f"    if (!all_finite(in{k}, 3)) status = DELTA_BAD_INPUT;"
-             for k in range(len(spec.inputs) - 1)]
+    head += [f"    if (!all_finite(in{k}, {port.size})) status = DELTA_BAD_INPUT;"
+             for k, port in enumerate(spec.inputs[1:])]
     head += ["    if (status == DELTA_OK) {", "    {"]
     tail, offset = ["    }"], 0
     for chk in spec.checks:
@@ -135,9 +157,7 @@ def c_function(spec: KernelSpec) -> str:
                     f"status = {STATUS_NAMES[chk.status]};")
         offset += len(chk.values)
     tail += [f"    if (status == DELTA_OK && !all_finite(res, {nout})) status = DELTA_SINGULAR;",
-             "    }",
-             f"    for (i = 0; i < {nout}; ++i) out[i] = status == DELTA_OK ? res[i] : (double)NAN;",
-             "    return status;", "}"]
+             "    }", *_stores(spec), "    return status;", "}"]
     return "\n".join(head + _body(spec) + tail) + "\n"
 
 
@@ -170,5 +190,40 @@ def write_sources(model: ModelSpec, out_dir: Path, prelude: str | None = None
             "#define _XOPEN_SOURCE 700 /* SymPy prints constants such as M_SQRT2 */\n"
             + prelude + _ADAPTER)
     source.write_text(head + "\n" + "\n".join(c_function(k) for k in single),
+                      encoding="utf-8")
+    return header, source
+
+
+def family_prelude(c_text: str, struct: str, n_params: int) -> str:
+    """The helpers of an emitted C file (all before its first kernel), checked to have
+    the finiteness, threshold and parameter-loading functions under these signatures."""
+    marker = c_text.find("\n/* ---- ")
+    prelude = c_text[:marker] if marker >= 0 else ""
+    wanted = ("static int all_finite(const double *v, int n)",
+              "static int all_at_least(const double *v, int n, double threshold)",
+              f"static int load_params(const {struct} *p, double pv[{n_params}])")
+    missing = [h for h in wanted if h not in prelude]
+    if missing:
+        raise RuntimeError(f"the emitted C no longer has {'; '.join(missing)}")
+    return prelude
+
+
+def write_family_sources(model: ModelSpec, c_text: str, out_dir: Path) -> tuple[Path, Path]:
+    """``sympy_kernels.h`` and ``.c`` of every kernel of ``model`` (the fused, several-output
+    ones included) in ``out_dir``; ``c_text``: the emitted C of the model (its helpers and
+    parameter rules are the SymPy contender's, so only the printer differs)."""
+    struct = dict(model.parameters.c_struct)["double"]
+    header = out_dir / "sympy_kernels.h"
+    decls = "\n".join(_signature(k, struct) + ";" for k in model.kernels)
+    header.write_text("#ifndef SYMPY_KERNELS_H\n#define SYMPY_KERNELS_H\n"
+                      f'#include "{model.module}.h"\n{decls}\n#endif\n', encoding="utf-8")
+    n = len(model.parameters.names)
+    adapter = (f'\n#include "sympy_kernels.h"\n\nstatic int params_ok(const {struct} *p) {{\n'
+               f"    double pv[{n}];\n    return load_params(p, pv) == DELTA_OK;\n}}\n")
+    source = out_dir / "sympy_kernels.c"
+    source.write_text("/* bench/sympy_c.py: SymPy's C99 printer, helpers of the emitted file. */\n"
+                      "#define _XOPEN_SOURCE 700 /* SymPy prints constants such as M_SQRT2 */\n"
+                      + family_prelude(c_text, struct, n) + adapter + "\n"
+                      + "\n".join(c_function(k, struct) for k in model.kernels),
                       encoding="utf-8")
     return header, source
