@@ -132,7 +132,9 @@ def table_header(model, names: tuple[str, ...] = ()) -> str:
         rows.append(f'    {{"{spec.name}", {nout}, {{chunk_{spec.name}_emitted, '
                     f"chunk_{spec.name}_sympy, {mj}}}, {{eval_{spec.name}_emitted, "
                     f"eval_{spec.name}_sympy}}}},")
-    lines += ["#ifdef HAVE_MUJOCO", "#define MJ_FORWARD chunk_mj_forward", "#else",
+    lines += ["#ifdef HAVE_MUJOCO", "static double chunk_mj_forward(const params_t *p, "
+              "double *const *in, size_t i0, size_t n);", "#define MJ_FORWARD chunk_mj_forward",
+              "#else",
               "#define MJ_FORWARD NULL", "#endif", "static const kernel KERNELS[] = {", *rows,
               "};", "#define N_KERNELS (sizeof KERNELS / sizeof KERNELS[0])"]
     return "\n".join(lines) + "\n"

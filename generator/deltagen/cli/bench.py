@@ -42,7 +42,55 @@ def load_bench(bench_dir: Path = BENCH_DIR) -> ModuleType:
     return importlib.import_module(f"{PACKAGE}.run")
 
 
+#: --family values: the rotary benchmark (the default) or the families' (bench/families.py).
+FAMILY_CHOICES = ("rotary", "linear", "four_axis", "all")
+
+
+def _family(args: argparse.Namespace) -> str:
+    """--family, else the family of --preset's file, else "rotary"; a preset of another
+    family than --family is an error naming both."""
+    from ..description.params import PRESETS_DIR, preset_family
+
+    of_preset = None
+    if args.preset and (PRESETS_DIR / f"{args.preset}.toml").is_file():
+        of_preset = preset_family(PRESETS_DIR / f"{args.preset}.toml")
+    if args.family and of_preset and args.family != of_preset:
+        raise ValueError(f"--preset = {args.preset!r} is a {of_preset} Delta, not a "
+                         f"{args.family} one (--family = {args.family!r})")
+    if args.family == "all" and args.preset:
+        raise ValueError("--family = 'all' runs each family's own preset; drop --preset")
+    return args.family or of_preset or "rotary"
+
+
+def cmd_family_bench(args: argparse.Namespace, family: str) -> int:
+    """The linear and four-axis benchmark (bench/families.py, bench/family_report.py)."""
+    load_bench()
+    fam_report = importlib.import_module(f"{PACKAGE}.family_report")
+    names = ("linear", "four_axis") if family == "all" else (family,)
+    cli_checks.exclusive(args, ("c_only", "no_mujoco"), "--c-only skips MuJoCo already")
+    quick = args.quick
+    states = (cli_checks.count("--states", args.states, 1, MAX_STATES)
+              if args.states is not None else 64 if quick else 4000)
+    reps = (cli_checks.count("--reps", args.reps, 1, MAX_REPS)
+            if args.reps is not None else 3 if quick else 21)
+    kernels = tuple(k.strip() for k in (args.kernels or "").split(",") if k.strip())
+    out = cli_checks.out_file("--out", args.out, RESULTS_NAME, (".md",))
+    try:
+        results = fam_report.main(names, out, preset=args.preset, states=states, reps=reps,
+                                  opt=args.opt or ("-O0" if quick else "-O2"), kernels=kernels,
+                                  mujoco=not (quick or args.no_mujoco or args.c_only))
+    except subprocess.CalledProcessError as exc:
+        raise ValueError(_failed_command(exc, args.opt)) from None
+    for ft in results:
+        print("\n".join(fam_report.section(ft)))
+    print(f"wrote {out} and {out.with_suffix('.json')}")
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
+    family = _family(args)
+    if family != "rotary":
+        return cmd_family_bench(args, family)
     run = load_bench()
     cfg = run.Config.quick() if args.quick else run.Config()
     changes = {key: cli_checks.count(option, value, 1, limit)
@@ -109,6 +157,12 @@ def add_command(subparsers) -> None:
                      "e.g. --opt=-O3 or --opt='-O3 -march=native' (the speed targets are "
                      "set at -O2)")
     sp_.add_argument("--kernels", help="comma-separated C kernels to time (default: all)")
-    sp_.add_argument("--preset", help="robot preset (default: autonox_rl5, the Autonox RL5); "
-                     "see `deltagen presets`")
+    sp_.add_argument("--preset", help="robot preset (default: autonox_rl5, the Autonox RL5; "
+                     "for --family linear seemecnc_rostock_max_v2, for four_axis "
+                     "irb360_like_4axis); its file's family is the default --family; see "
+                     "`deltagen presets`")
+    sp_.add_argument("--family", choices=FAMILY_CHOICES,
+                     help="rotary (default): the full benchmark above; linear, four_axis or "
+                     "all: the emitted C of that family against SymPy's C of the same "
+                     "derivation and mj_forward on the family's MuJoCo peer")
     sp_.set_defaults(func=cmd_bench)
