@@ -54,11 +54,11 @@ def _family(args: argparse.Namespace) -> str:
     of_preset = None
     if args.preset and (PRESETS_DIR / f"{args.preset}.toml").is_file():
         of_preset = preset_family(PRESETS_DIR / f"{args.preset}.toml")
+    if args.family == "all" and args.preset:
+        raise ValueError("--family = 'all' runs each family's own preset; drop --preset")
     if args.family and of_preset and args.family != of_preset:
         raise ValueError(f"--preset = {args.preset!r} is a {of_preset} Delta, not a "
                          f"{args.family} one (--family = {args.family!r})")
-    if args.family == "all" and args.preset:
-        raise ValueError("--family = 'all' runs each family's own preset; drop --preset")
     return args.family or of_preset or "rotary"
 
 
