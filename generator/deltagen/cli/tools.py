@@ -44,7 +44,37 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     return 0
 
 
+def _robot_family(args: argparse.Namespace) -> tuple[str, Path | None]:
+    """(family, file) of --robot or --preset: the family its file names ("rotary" when
+    none); the file is None for the rotary Delta (``_robot`` loads it)."""
+    from ..description.params import FAMILIES, preset_names, preset_path, read_robot_file
+
+    if args.robot:
+        family = read_robot_file(Path(args.robot))[0]
+        return family, (Path(args.robot) if family != "rotary" else None)
+    for family in FAMILIES[1:]:
+        if args.preset in preset_names(family):
+            return family, preset_path(args.preset, family)
+    return "rotary", None  # load_preset names the known presets
+
+
+def _family_robot(family: str, path: Path) -> tuple[float, ...]:
+    from ..description import four_axis_params, linear_params
+
+    if family == "linear":
+        return linear_params.load_linear_robot(path).as_tuple()
+    return four_axis_params.load_four_axis_robot(path).as_tuple()
+
+
 def cmd_report(args: argparse.Namespace) -> int:
+    family, path = _robot_family(args)
+    if path is not None:
+        fam_report = import_optional("deltagen.analysis.family_report", "deltagen report")
+        p = _family_robot(family, path)
+        name = path.stem
+        md = cli_checks.out_file("--out", args.out, f"{name}.md", (".md",))
+        print(fam_report.write_family_report(family, p, name, md.parent, md.stem))
+        return 0
     report = import_optional("deltagen.analysis.report", "deltagen report")
     robot, name = _robot(args)
     md = cli_checks.out_file("--out", args.out, f"{name}.md", (".md",))
@@ -56,8 +86,10 @@ HELP = {"workspace": ("reachable workspace: summary and figures",
                       "the two figures ROBOT_workspace_slice.png and ROBOT_workspace_3d.png, "
                       "into --out, an existing directory"),
         "report": ("a Markdown model report with equations, checks and figures",
-                   "ROBOT.md and its figures ROBOT_*.png; --out is the .md file (figures "
-                   "beside it, named after it) or an existing directory")}
+                   "ROBOT.md and its figures ROBOT_*.png (a linear or four-axis robot, the "
+                   "family read from its file: the page without the workspace figures); "
+                   "--out is the .md file (figures beside it, named after it) or an existing "
+                   "directory")}
 
 
 def cmd_export_casadi(args: argparse.Namespace) -> int:
