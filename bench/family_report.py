@@ -27,7 +27,7 @@ def kernel_rows(c: ctiming.CTimings) -> list[str]:
     for k in c.kernels():
         err = c.agreement.get((k, "sympy"), (float("nan"), 0, 0))[0]
         rows.append(f"| `{k}` | {_cell(c.spread(k, 'emitted'))} | {_cell(c.spread(k, 'sympy'))} | "
-                    f"{_cell(c.ratio(k, 'sympy', 'emitted'), 2)} | {err:.1e} | "
+                    f"{_cell(c.ratio(k, 'emitted', 'sympy'), 2)} | {err:.1e} | "
                     f"{_cell(c.spread(k, 'mj_forward'), 0)} | "
                     f"{_cell(c.ratio(k, 'mj_forward', 'emitted'), 1)} |")
     return rows
@@ -48,7 +48,7 @@ def section(ft: families.FamilyTimings) -> list[str]:
             "programs (the emitted file's validation helpers, so only the printer differs), "
             f"checked before timing to agree within {ctiming.AGREEMENT['sympy']:.0e} of each "
             f"kernel's largest output with the same status on every state; {mj}", "",
-            "| kernel | emitted ns | SymPy C ns | SymPy ÷ emitted | SymPy max rel. diff | "
+            "| kernel | emitted ns | SymPy C ns | emitted ÷ SymPy C | SymPy max rel. diff | "
             "mj_forward ns | mj_forward ÷ emitted |", "|---|---|---|---|---|---|---|",
             *kernel_rows(c), "",
             "ns per call: median [interquartile range] over the repetitions; ratios per "
