@@ -16,6 +16,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from .c_lanes import lane_body
 from .kernels import KernelSpec, ModelSpec
 from .lowering import LoweredKernel
 from .params import CLOSING_RULE, INERTIA_RULE, PARAM_NAMES, param_rules
@@ -119,6 +120,7 @@ class CKernel:
     body: str
     n_checks: int
     checks: tuple[CheckLayout, ...]
+    lane_body: str = ""
 
 
 def casadi_bodies(lowered: tuple[LoweredKernel, ...]) -> dict[str, str]:
@@ -159,7 +161,7 @@ def c_kernels(variant: CVariant, lowered: tuple[LoweredKernel, ...]) -> tuple[CK
         name = lk.function.name()
         body = bodies[name] if variant.real == "double" else to_single_precision(bodies[name])
         out.append(CKernel(lk.spec, f"{variant.prefix}_{lk.spec.name}", name, body, offset,
-                           tuple(layout)))
+                           tuple(layout), lane_body(body)))
     return tuple(out)
 
 
@@ -169,6 +171,14 @@ def _bounded_both_ways(rules: tuple[tuple[str, str, float], ...]) -> bool:
     lower = {n for n, op, b in rules if op in (">", ">=", "0|>=") and b > float("-inf")}
     upper = {n for n, op, b in rules if op in ("<", "<=") and b < float("inf")}
     return set(PARAM_NAMES) <= (lower & upper)
+
+
+def _lane_context(variant: CVariant) -> dict[str, object]:
+    """What templates/c_lanes.c.j2 needs: the bytes of one value, the integer of the
+    same size (for the lane masks) and the libm functions applied lane by lane."""
+    size = 8 if variant.real == "double" else 4
+    return dict(real_bytes=size, lane_int="long long" if size == 8 else "int",
+                lane_libm=[("sqrt", 1), ("atan2", 2), ("fmin", 2), ("fmax", 2)])
 
 
 def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
@@ -183,7 +193,7 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
                param_rules=[(n, op, variant.literal(b)) for n, op, b in rules],
                params_bounded=_bounded_both_ways(rules),
                closing_rule=CLOSING_RULE,
-               inertia_rule=INERTIA_RULE)
+               inertia_rule=INERTIA_RULE, **_lane_context(variant))
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),
         f"{variant.module}.h": render("c_header.h.j2", ctx),
