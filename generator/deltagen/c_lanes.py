@@ -56,9 +56,39 @@ def lane_statement(line: str) -> str:
     return out
 
 
+_TRIG = re.compile(r"^  (a\d+)=dv_(sin|cos)\((a\d+)\);$")
+
+
+def _paired_trig(lines: list[str]) -> list[str]:
+    """sin and cos of one temporary from one ``dv_sincos`` call (one reduction, and no
+    second polynomial pass): the first of the two becomes the call, which leaves the
+    other in a fresh temporary ``tNN`` that the second statement then reads."""
+    out, pending, fresh = list(lines), {}, 0
+    for i, line in enumerate(lines):
+        m = _TRIG.match(line)
+        if m and (m[3], m[2]) in pending:
+            out[i] = f"  {m[1]}={pending.pop((m[3], m[2]))};"
+        elif m and m[1] != m[3]:
+            other = "cos" if m[2] == "sin" else "sin"
+            rest = next((j for j in range(i + 1, len(lines))
+                         if re.match(rf"^  \w+=dv_{other}\({m[3]}\);$", lines[j])), None)
+            if rest is not None and not any(re.match(rf"^  {m[3]}=", lines[j])
+                                            for j in range(i + 1, rest)):
+                tmp = f"t{fresh:02d}"
+                fresh += 1
+                s, c = (m[1], tmp) if m[2] == "sin" else (tmp, m[1])
+                out[i] = f"  dv_sincos({m[3]}, &{s}, &{c});"
+                pending[(m[3], other)] = tmp
+    if fresh:
+        out.insert(next(i for i, s in enumerate(out) if not s.startswith("  dv ")),
+                   "  dv " + ", ".join(f"t{j:02d}" for j in range(fresh)) + ";")
+    return out
+
+
 def lane_body(body: str) -> str:
-    """The lane form of a whole core body, statement by statement."""
-    return "\n".join(lane_statement(line) for line in body.splitlines())
+    """The lane form of a whole core body, statement by statement (sin and cos of
+    one temporary paired, see _paired_trig)."""
+    return "\n".join(_paired_trig([lane_statement(line) for line in body.splitlines()]))
 
 
 def lane_helpers(bodies: list[str]) -> list[str]:

@@ -175,10 +175,11 @@ def _bounded_both_ways(rules: tuple[tuple[str, str, float], ...]) -> bool:
 
 def _lane_context(variant: CVariant) -> dict[str, object]:
     """What templates/c_lanes.c.j2 needs: the bytes of one value, the integer of the
-    same size (for the lane masks) and the libm functions applied lane by lane."""
+    same size (for the lane masks) and the libm functions applied lane by lane
+    (besides sqrt, sin and cos, which the template writes out)."""
     size = 8 if variant.real == "double" else 4
     return dict(real_bytes=size, lane_int="long long" if size == 8 else "int",
-                lane_libm=[("sqrt", 1), ("atan2", 2), ("fmin", 2), ("fmax", 2)])
+                lane_libm=[("atan2", 2), ("fmin", 2), ("fmax", 2)])
 
 
 def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,

@@ -1,0 +1,118 @@
+"""The lane (SIMD) batch kernels against the single-state kernels.
+
+Every ``NAME_batch`` of the double models runs its core on blocks of DV_LANES
+states (templates/c_lanes.c.j2).  Built three ways -- the strict flags alone
+(SSE2: 2 lanes on x86-64), with AVX2 and FMA (4 lanes, where the CPU has
+them) and with -DDELTA_SCALAR_BATCH (the portable one-lane C99 path) -- each
+batch must give every state the single call's result to 1e-14 (normwise,
+relative), NaN exactly where the single call's status is not OK, and return the
+largest of the single calls' statuses.  The kernels' signatures are read from
+the headers, so every kernel of every double model is covered.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import platform
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import (C_DIR, C_FLAGS, ROBOT_BY_NAME, DeltaParams, c_compiler, compile_c,
+                      no_assembly_q, sample_states)
+
+BATCH = re.compile(r"^int (\w+)_batch\(const delta_params \*p, size_t n((?:, (?:const )?double \*\w+)+)\);",
+                   re.MULTILINE)
+PORT = re.compile(r", (const )?double \*(\w+)")
+TOL = 1e-14
+
+
+def _has_avx2() -> bool:
+    cpuinfo = Path("/proc/cpuinfo")
+    return cpuinfo.is_file() and {"avx2", "fma"} <= set(cpuinfo.read_text().split())
+
+
+BUILDS = {"default": [], "scalar": ["-DDELTA_SCALAR_BATCH"], "avx2": ["-mavx2", "-mfma"]}
+
+
+@pytest.fixture(scope="module", params=list(BUILDS))
+def build(request, tmp_path_factory):
+    """(library, signatures) of the double models built one way."""
+    if request.param == "avx2" and not (platform.machine() == "x86_64" and _has_avx2()):
+        pytest.skip("the AVX2 build needs an x86-64 CPU with AVX2 and FMA (not this one)")
+    headers = [h for h in sorted(C_DIR.glob("delta*_model.h")) if not h.name.startswith("deltaf")]
+    sources = [h.with_suffix(".c") for h in headers]
+    out = tmp_path_factory.mktemp(f"lanes_{request.param}") / "liblanes.so"
+    compile_c([c_compiler(), *C_FLAGS, *BUILDS[request.param], "-shared", *map(str, sources),
+               "-lm", "-o", str(out)], f"generated/c/delta*_model.c ({request.param})")
+    signatures = {m[1]: [(name, not const) for const, name in PORT.findall(m[2])]
+                  for h in headers for m in BATCH.finditer(h.read_text(encoding="utf-8"))}
+    return ctypes.CDLL(str(out)), signatures
+
+
+def _states(p, n):
+    """Per port name, n rows: seeded OK states with refused ones (NaN, infinity, a q
+    whose loops do not close, an x off q's loops) strewn in, so blocks mix them."""
+    q, x, qd, qdd = (np.array(a) for a in sample_states(None, p, n, 11))
+    tau = np.random.default_rng(5).uniform(-50.0, 50.0, (n, 3))
+    q[3, 1], qd[8, 2], qdd[13, 0], tau[14, 1] = np.nan, np.inf, -np.inf, np.nan
+    q[6] = no_assembly_q()[1]
+    x[10] += [0.0, 0.0, 0.05]
+    return {"q": q, "x": x, "qd": qd, "qdd": qdd, "tau": tau}
+
+
+def _out_sizes(name):
+    """Values per state of each output port of kernel ``name``, from its declaration."""
+    text = "".join(h.read_text(encoding="utf-8") for h in sorted(C_DIR.glob("delta*_model.h")))
+    m = re.search(rf"^int {name}\(const delta_params \*p((?:, (?:const )?double \w+\[\d+\])+)\);",
+                  text, re.MULTILINE)
+    return {port: int(size) for const, port, size in
+            re.findall(r", (const )?double (\w+)\[(\d+)\]", m[1]) if not const}
+
+
+def _call(lib, name, ports, p, ins, sizes, n, batch):
+    dbl = ctypes.POINTER(ctypes.c_double)
+    outs = {o: np.full((n, sizes[o]), 12345.0) for o, is_out in ports if is_out}
+    params = DeltaParams(*p)
+    if batch:
+        fn = getattr(lib, name + "_batch")
+        fn.restype = ctypes.c_int
+        args = [ins[o] if not is_out else outs[o] for o, is_out in ports]
+        worst = fn(ctypes.byref(params), ctypes.c_size_t(n),
+                   *[a.ctypes.data_as(dbl) for a in args])
+        return outs, int(worst), None
+    fn = getattr(lib, name)
+    fn.restype = ctypes.c_int
+    statuses = []
+    for i in range(n):
+        args = [np.ascontiguousarray(ins[o][i] if not is_out else outs[o][i])
+                for o, is_out in ports]
+        statuses.append(fn(ctypes.byref(params), *[a.ctypes.data_as(dbl) for a in args]))
+        for (o, is_out), a in zip(ports, args):
+            if is_out:
+                outs[o][i] = a
+    return outs, max(statuses), np.array(statuses)
+
+
+@pytest.mark.parametrize("robot", ["autonox_rl5", "clavel"])
+def test_batch_equals_single_calls(build, robot):
+    lib, signatures = build
+    p = ROBOT_BY_NAME[robot]
+    n = 39                                     # not a multiple of 2, 4 or 8: a ragged last block
+    ins = {k: np.ascontiguousarray(v) for k, v in _states(p, n).items()}
+    assert signatures, "no batch kernels found in generated/c/delta*_model.h"
+    for name, ports in signatures.items():
+        sizes = _out_sizes(name)
+        got, worst, _ = _call(lib, name, ports, p, ins, sizes, n, batch=True)
+        want, want_worst, statuses = _call(lib, name, ports, p, ins, sizes, n, batch=False)
+        assert worst == want_worst, f"{name}: batch status {worst}, single calls' largest {want_worst}"
+        assert (statuses == 0).sum() >= n - 8, f"{name}: too few OK states to compare"
+        for o in got:
+            nan_rows = np.isnan(got[o]).all(axis=1)
+            assert np.array_equal(nan_rows, statuses != 0), f"{name}.{o}: NaN rows differ"
+            ok = statuses == 0
+            err = (np.linalg.norm(got[o][ok] - want[o][ok], axis=1)
+                   / np.maximum(np.linalg.norm(want[o][ok], axis=1), 1e-300))
+            assert err.max() <= TOL, f"{name}.{o}: relative difference {err.max():.2e}"
