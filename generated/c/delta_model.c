@@ -117,6 +117,8 @@ static void fill_nan(double *dst, size_t n) {
 #endif
 typedef double dv __attribute__((vector_size(DV_LANES * 8)));
 typedef long long dl __attribute__((vector_size(DV_LANES * 8)));
+typedef dl dm;                /* a comparison's result: all bits set in the lanes where true */
+typedef long long dm_lane;
 #if DV_LANES == 4
 #define dv_splat(s) ((dv){(s), (s), (s), (s)})
 #define DV_GATHER(s, w, j) ((dv){(s)[0 * (w) + (j)], (s)[1 * (w) + (j)], (s)[2 * (w) + (j)], (s)[3 * (w) + (j)]})
@@ -125,7 +127,16 @@ typedef long long dl __attribute__((vector_size(DV_LANES * 8)));
 #define DV_GATHER(s, w, j) ((dv){(s)[0 * (w) + (j)], (s)[1 * (w) + (j)]})
 #endif
 #define DV_UNUSED __attribute__((unused))
+#define DV_INLINE __attribute__((always_inline)) inline
 
+/* 1 if the comparison m holds in every lane */
+static DV_INLINE int dm_all(dm m) {
+    dm_lane lane[DV_LANES];
+    int l, all = 1;
+    memcpy(lane, &m, sizeof lane);
+    for (l = 0; l < DV_LANES; ++l) all &= lane[l] != 0;
+    return all;
+}
 DV_UNUSED static dv dv_sq(dv x) { return x * x; }
 DV_UNUSED static dv dv_sel(dl m, dv a, dv b) { return (dv)(((dl)a & m) | ((dl)b & ~m)); }
 DV_UNUSED static dv dv_fabs(dv x) { return (dv)((dl)x & ~(dl)dv_splat((double)-0.0)); }
@@ -133,12 +144,22 @@ DV_UNUSED static dv dv_sign(dv x) {
     const dv zero = dv_splat((double)0);
     return dv_sel(x > zero, dv_splat((double)1), dv_sel(x < zero, dv_splat((double)-1), x));
 }
+/* sqrt lane by lane in one instruction where there is one (IEEE: correctly rounded, as libm) */
+#if defined(__AVX__)
+#define DV_SQRT(x) __builtin_ia32_sqrtpd256(x)
+#elif defined(__SSE2__)
+#define DV_SQRT(x) __builtin_ia32_sqrtpd(x)
+#endif
+#ifdef DV_SQRT
+DV_UNUSED static dv dv_sqrt(dv x) { return DV_SQRT(x); }
+#else
 DV_UNUSED static dv dv_sqrt(dv x) {
     dv r;
     int l;
     for (l = 0; l < DV_LANES; ++l) r[l] = sqrt(x[l]);
     return r;
 }
+#endif
 DV_UNUSED static dv dv_atan2(dv x, dv y) {
     dv r;
     int l;
@@ -164,7 +185,7 @@ DV_UNUSED static dv dv_fmax(dv x, dv y) {
  * polynomials of __kernel_sin and __kernel_cos with the tail y1, and the
  * quadrant n mod 4 swaps and negates them.  |x| > 1e6 and non-finite lanes:
  * libm.  Within 1 ulp of the exact values on the tested range (tests). */
-static void dv_sincos(dv x, dv *s, dv *c) {
+static DV_INLINE void dv_sincos(dv x, dv *s, dv *c) {
     const dv magic = dv_splat(6755399441055744.0); /* 1.5 * 2^52: x + magic rounds x */
     const dv t = x * 6.36619772367581382433e-01 + magic;
     const dv n = t - magic;
@@ -202,22 +223,27 @@ DV_UNUSED static dv dv_cos(dv x) { dv s, c; dv_sincos(x, &s, &c); return c; }
 #define DV_VECTOR 0
 #define DV_LANES 1
 typedef double dv;
+typedef int dm;
+typedef int dm_lane;
+#define DV_INLINE
 #define dv_splat(s) (s)
+#define dm_all(m) ((m) != 0)
 #define DV_GATHER(s, w, j) ((s)[j])
 #define dv_sq(x) ((x) * (x))
 #define dv_fabs(x) fabs(x)
+#define dv_sincos(x, s, c) (*(s) = sin(x), *(c) = cos(x))
 #define dv_sign(x) ((x) < 0 ? (double)-1 : ((x) > 0 ? (double)1 : (x)))
-#define dv_sqrt(x) sqrt((x))
 #define dv_atan2(x, y) atan2((x), (y))
 #define dv_fmin(x, y) fmin((x), (y))
 #define dv_fmax(x, y) fmax((x), (y))
+#define dv_sqrt(x) sqrt((x))
 #define dv_sin(x) sin((x))
 #define dv_cos(x) cos((x))
 #endif
 
 /* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
  * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
-static void dv_gather(dv *dst, const double *src, int size, size_t m, const int *bad, int clean) {
+static DV_INLINE void dv_gather(dv *dst, const double *src, int size, size_t m, const int *bad, int clean) {
     double lane[DV_LANES];
     size_t l;
     int j;
@@ -233,7 +259,7 @@ static void dv_gather(dv *dst, const double *src, int size, size_t m, const int 
 }
 
 /* rows[size * l + j] = lane l of src[j]: a block's results state by state. */
-static void dv_scatter(double *rows, const dv *src, int size) {
+static DV_INLINE void dv_scatter(double *rows, const dv *src, int size) {
     double lane[DV_LANES];
     size_t l;
     int j;
@@ -610,27 +636,47 @@ static int delta_ik_block(const dv *pvv, size_t m, const double *x, double *q) {
     dv in_x[3];
     dv lanes_q[3];
     double rows_q[DV_LANES * 3];
-    dv lanes_chk[9];
+    dv lanes_chk[9], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 9];
     const dv *arg[2];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_x, x, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(x + 3 * l, 3);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_x;
     res[0] = lanes_q;
     res[1] = lanes_chk;
     (void)delta_ik_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0)) & (lanes_chk[5] >= dv_splat(0.0)) & (lanes_chk[6] >= dv_splat(0.0)) & (lanes_chk[7] >= dv_splat(0.0)) & (lanes_chk[8] >= dv_splat(0.0));
+    finite = (lanes_q[0] - lanes_q[0]) + (lanes_q[1] - lanes_q[1]) + (lanes_q[2] - lanes_q[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(q, lanes_q, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_q, lanes_q, 3);
     dv_scatter(rows_chk, lanes_chk, 9);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_ik_status(rows_chk + 9 * l);
-        if (status == DELTA_OK && !all_finite(rows_q + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_ik_status(rows_chk + 9 * l);
+            if (status == DELTA_OK && !all_finite(rows_q + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(q + 3 * l, rows_q + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -839,6 +885,7 @@ int delta_fk(const delta_params *p, const double q[3], double x[3]) {
 static int delta_fk_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18;
+  dv t00, t01, t02;
   a00=dv_splat(5.0000000000000000e-01);
   a01=dv_splat(8.6602540378443860e-01);
   a02=arg[0][0];
@@ -846,24 +893,24 @@ static int delta_fk_core_lanes(const dv **arg, dv **res) {
   a02=(a02-a03);
   a03=arg[0][2];
   a04=arg[1][1];
-  a05=dv_cos(a04);
+  dv_sincos(a04, &t00, &a05);
   a05=(a03*a05);
   a05=(a02+a05);
   a01=(a01*a05);
   a06=arg[1][0];
-  a07=dv_sin(a06);
+  dv_sincos(a06, &a07, &t01);
   a07=(a03*a07);
   a08=arg[1][2];
-  a09=dv_sin(a08);
+  dv_sincos(a08, &a09, &t02);
   a09=(a03*a09);
   a09=(a07-a09);
   a10=(a01*a09);
   a11=dv_splat(-8.6602540378443860e-01);
-  a08=dv_cos(a08);
+  a08=t02;
   a08=(a03*a08);
   a08=(a02+a08);
   a11=(a11*a08);
-  a04=dv_sin(a04);
+  a04=t00;
   a04=(a03*a04);
   a04=(a07-a04);
   a12=(a11*a04);
@@ -871,7 +918,7 @@ static int delta_fk_core_lanes(const dv **arg, dv **res) {
   a12=dv_sq(a10);
   a13=dv_splat(-5.0000000000000000e-01);
   a08=(a13*a08);
-  a06=dv_cos(a06);
+  a06=t01;
   a03=(a03*a06);
   a02=(a02+a03);
   a08=(a08-a02);
@@ -976,27 +1023,47 @@ static int delta_fk_block(const dv *pvv, size_t m, const double *q, double *x) {
     dv in_q[3];
     dv lanes_x[3];
     double rows_x[DV_LANES * 3];
-    dv lanes_chk[3];
+    dv lanes_chk[3], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 3];
     const dv *arg[2];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+    }
     arg[1] = in_q;
     res[0] = lanes_x;
     res[1] = lanes_chk;
     (void)delta_fk_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0));
+    finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(x, lanes_x, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_x, lanes_x, 3);
     dv_scatter(rows_chk, lanes_chk, 3);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_fk_status(rows_chk + 3 * l);
-        if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_fk_status(rows_chk + 3 * l);
+            if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(x + 3 * l, rows_x + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -1239,15 +1306,16 @@ int delta_jacobian(const delta_params *p, const double q[3], const double x[3], 
 static int delta_jacobian_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv t00, t01, t02;
   a00=arg[0][2];
   a01=arg[1][0];
-  a02=dv_sin(a01);
+  dv_sincos(a01, &a02, &t00);
   a02=(a00*a02);
   a03=arg[2][0];
   a04=arg[0][0];
   a05=arg[0][1];
   a04=(a04-a05);
-  a01=dv_cos(a01);
+  a01=t00;
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -1260,21 +1328,21 @@ static int delta_jacobian_core_lanes(const dv **arg, dv **res) {
   a08=arg[2][1];
   a09=dv_splat(8.6602540378443860e-01);
   a10=arg[1][1];
-  a11=dv_cos(a10);
+  dv_sincos(a10, &t01, &a11);
   a11=(a00*a11);
   a12=(a04+a11);
   a13=(a09*a12);
   a13=(a08-a13);
   a14=arg[1][2];
-  a15=dv_sin(a14);
+  dv_sincos(a14, &a15, &t02);
   a16=(a00*a15);
   a16=(a07+a16);
   a17=(a13*a16);
-  a10=dv_sin(a10);
+  a10=t01;
   a18=(a00*a10);
   a07=(a07+a18);
   a18=dv_splat(-8.6602540378443860e-01);
-  a14=dv_cos(a14);
+  a14=t02;
   a14=(a00*a14);
   a04=(a04+a14);
   a19=(a18*a04);
@@ -1411,29 +1479,50 @@ static int delta_jacobian_block(const dv *pvv, size_t m, const double *q, const 
     dv in_x[3];
     dv lanes_J[9];
     double rows_J[DV_LANES * 9];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_J;
     res[1] = lanes_chk;
     (void)delta_jacobian_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_J[0] - lanes_J[0]) + (lanes_J[1] - lanes_J[1]) + (lanes_J[2] - lanes_J[2]) + (lanes_J[3] - lanes_J[3]) + (lanes_J[4] - lanes_J[4]) + (lanes_J[5] - lanes_J[5]) + (lanes_J[6] - lanes_J[6]) + (lanes_J[7] - lanes_J[7]) + (lanes_J[8] - lanes_J[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(J, lanes_J, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_J, lanes_J, 9);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_jacobian_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_jacobian_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(J + 9 * l, rows_J + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -1640,16 +1729,17 @@ int delta_jacobian_inverse(const delta_params *p, const double q[3], const doubl
 static int delta_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17;
+  dv t00, t01, t02;
   a00=dv_splat(-1.);
   a01=arg[0][2];
   a02=arg[1][0];
-  a03=dv_sin(a02);
+  dv_sincos(a02, &a03, &t00);
   a03=(a01*a03);
   a04=arg[2][0];
   a05=arg[0][0];
   a06=arg[0][1];
   a05=(a05-a06);
-  a02=dv_cos(a02);
+  a02=t00;
   a02=(a01*a02);
   a06=(a05+a02);
   a06=(a04-a06);
@@ -1669,9 +1759,9 @@ static int delta_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
   a02=dv_splat(-5.0000000000000000e-01);
   a10=(a02*a01);
   a11=arg[1][1];
-  a12=dv_sin(a11);
+  dv_sincos(a11, &a12, &t01);
   a13=(a10*a12);
-  a11=dv_cos(a11);
+  a11=t01;
   a11=(a01*a11);
   a14=(a05+a11);
   a15=(a02*a14);
@@ -1696,9 +1786,9 @@ static int delta_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
   a11=(a11*a12);
   res[0][5]=a11;
   a11=arg[1][2];
-  a17=dv_sin(a11);
+  dv_sincos(a11, &a17, &t02);
   a10=(a10*a17);
-  a11=dv_cos(a11);
+  a11=t02;
   a11=(a01*a11);
   a05=(a05+a11);
   a02=(a02*a05);
@@ -1774,29 +1864,50 @@ static int delta_jacobian_inverse_block(const dv *pvv, size_t m, const double *q
     dv in_x[3];
     dv lanes_Jinv[9];
     double rows_Jinv[DV_LANES * 9];
-    dv lanes_chk[6];
+    dv lanes_chk[6], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 6];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_Jinv;
     res[1] = lanes_chk;
     (void)delta_jacobian_inverse_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0)) & (lanes_chk[5] >= dv_splat(0.0));
+    finite = (lanes_Jinv[0] - lanes_Jinv[0]) + (lanes_Jinv[1] - lanes_Jinv[1]) + (lanes_Jinv[2] - lanes_Jinv[2]) + (lanes_Jinv[3] - lanes_Jinv[3]) + (lanes_Jinv[4] - lanes_Jinv[4]) + (lanes_Jinv[5] - lanes_Jinv[5]) + (lanes_Jinv[6] - lanes_Jinv[6]) + (lanes_Jinv[7] - lanes_Jinv[7]) + (lanes_Jinv[8] - lanes_Jinv[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(Jinv, lanes_Jinv, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_Jinv, lanes_Jinv, 9);
     dv_scatter(rows_chk, lanes_chk, 6);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_jacobian_inverse_status(rows_chk + 6 * l);
-        if (status == DELTA_OK && !all_finite(rows_Jinv + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_jacobian_inverse_status(rows_chk + 6 * l);
+            if (status == DELTA_OK && !all_finite(rows_Jinv + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(Jinv + 9 * l, rows_Jinv + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -2053,15 +2164,16 @@ int delta_singularity_measures(const delta_params *p, const double q[3], const d
 static int delta_singularity_measures_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19;
+  dv t00, t01, t02;
   a00=arg[0][2];
   a01=arg[1][0];
-  a02=dv_sin(a01);
+  dv_sincos(a01, &a02, &t00);
   a02=(a00*a02);
   a03=arg[2][0];
   a04=arg[0][0];
   a05=arg[0][1];
   a04=(a04-a05);
-  a01=dv_cos(a01);
+  a01=t00;
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -2077,9 +2189,9 @@ static int delta_singularity_measures_core_lanes(const dv **arg, dv **res) {
   a10=dv_splat(-5.0000000000000000e-01);
   a11=(a10*a00);
   a12=arg[1][1];
-  a13=dv_sin(a12);
+  dv_sincos(a12, &a13, &t01);
   a14=(a11*a13);
-  a12=dv_cos(a12);
+  a12=t01;
   a12=(a00*a12);
   a15=(a04+a12);
   a16=(a10*a15);
@@ -2101,9 +2213,9 @@ static int delta_singularity_measures_core_lanes(const dv **arg, dv **res) {
   a12=(a12/a09);
   a01=dv_fmin(a01,a12);
   a12=arg[1][2];
-  a18=dv_sin(a12);
+  dv_sincos(a12, &a18, &t02);
   a11=(a11*a18);
-  a12=dv_cos(a12);
+  a12=t02;
   a12=(a00*a12);
   a04=(a04+a12);
   a10=(a10*a04);
@@ -2239,29 +2351,50 @@ static int delta_singularity_measures_block(const dv *pvv, size_t m, const doubl
     dv in_x[3];
     dv lanes_mu[3];
     double rows_mu[DV_LANES * 3];
-    dv lanes_chk[3];
+    dv lanes_chk[3], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 3];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_mu;
     res[1] = lanes_chk;
     (void)delta_singularity_measures_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0));
+    finite = (lanes_mu[0] - lanes_mu[0]) + (lanes_mu[1] - lanes_mu[1]) + (lanes_mu[2] - lanes_mu[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(mu, lanes_mu, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_mu, lanes_mu, 3);
     dv_scatter(rows_chk, lanes_chk, 3);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_singularity_measures_status(rows_chk + 3 * l);
-        if (status == DELTA_OK && !all_finite(rows_mu + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_singularity_measures_status(rows_chk + 3 * l);
+            if (status == DELTA_OK && !all_finite(rows_mu + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(mu + 3 * l, rows_mu + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -2596,6 +2729,7 @@ static int delta_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   dv a36, a37, a38, a39, a40, a41, a42, a43;
+  dv t00, t01, t02;
   a00=dv_splat(2.);
   a01=arg[2][1];
   a02=dv_splat(8.6602540378443860e-01);
@@ -2604,22 +2738,22 @@ static int delta_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   a03=(a03-a04);
   a04=arg[0][2];
   a05=arg[1][1];
-  a06=dv_cos(a05);
+  dv_sincos(a05, &t00, &a06);
   a07=(a04*a06);
   a08=(a03+a07);
   a09=(a02*a08);
   a09=(a01-a09);
   a10=arg[2][2];
   a11=arg[1][2];
-  a12=dv_sin(a11);
+  dv_sincos(a11, &a12, &t01);
   a13=(a04*a12);
   a14=(a10+a13);
   a15=(a09*a14);
-  a05=dv_sin(a05);
+  a05=t00;
   a16=(a04*a05);
   a17=(a10+a16);
   a18=dv_splat(-8.6602540378443860e-01);
-  a11=dv_cos(a11);
+  a11=t01;
   a19=(a04*a11);
   a20=(a03+a19);
   a21=(a18*a20);
@@ -2628,7 +2762,7 @@ static int delta_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   a15=(a15-a22);
   a22=arg[2][0];
   a23=arg[1][0];
-  a24=dv_cos(a23);
+  dv_sincos(a23, &t02, &a24);
   a24=(a04*a24);
   a03=(a03+a24);
   a03=(a22-a03);
@@ -2646,7 +2780,7 @@ static int delta_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   a08=(a22*a21);
   a28=(a09*a20);
   a08=(a08-a28);
-  a23=dv_sin(a23);
+  a23=t02;
   a23=(a04*a23);
   a10=(a10+a23);
   a28=(a08*a10);
@@ -2853,31 +2987,53 @@ static int delta_jdot_qdot_block(const dv *pvv, size_t m, const double *q, const
     dv in_qd[3];
     dv lanes_a[3];
     double rows_a[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[3] = in_qd;
     res[0] = lanes_a;
     res[1] = lanes_chk;
     (void)delta_jdot_qdot_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_a[0] - lanes_a[0]) + (lanes_a[1] - lanes_a[1]) + (lanes_a[2] - lanes_a[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(a, lanes_a, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_a, lanes_a, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_jdot_qdot_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_a + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_jdot_qdot_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_a + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(a + 3 * l, rows_a + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -3231,6 +3387,7 @@ static int delta_mass_matrix_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   dv a24, a25, a26, a27, a28;
+  dv t00, t01, t02;
   a00=arg[0][9];
   a01=arg[0][2];
   a02=dv_sq(a01);
@@ -3255,13 +3412,13 @@ static int delta_mass_matrix_core_lanes(const dv **arg, dv **res) {
   a04=(a04*a03);
   a02=(a02+a04);
   a04=arg[1][0];
-  a03=dv_sin(a04);
+  dv_sincos(a04, &a03, &t00);
   a03=(a01*a03);
   a06=arg[2][0];
   a05=arg[0][0];
   a07=arg[0][1];
   a05=(a05-a07);
-  a04=dv_cos(a04);
+  a04=t00;
   a04=(a01*a04);
   a07=(a05+a04);
   a07=(a06-a07);
@@ -3274,21 +3431,21 @@ static int delta_mass_matrix_core_lanes(const dv **arg, dv **res) {
   a10=arg[2][1];
   a11=dv_splat(8.6602540378443860e-01);
   a12=arg[1][1];
-  a13=dv_cos(a12);
+  dv_sincos(a12, &t01, &a13);
   a13=(a01*a13);
   a14=(a05+a13);
   a15=(a11*a14);
   a15=(a10-a15);
   a16=arg[1][2];
-  a17=dv_sin(a16);
+  dv_sincos(a16, &a17, &t02);
   a18=(a01*a17);
   a18=(a09+a18);
   a19=(a15*a18);
-  a12=dv_sin(a12);
+  a12=t01;
   a20=(a01*a12);
   a09=(a09+a20);
   a20=dv_splat(-8.6602540378443860e-01);
-  a16=dv_cos(a16);
+  a16=t02;
   a16=(a01*a16);
   a05=(a05+a16);
   a21=(a20*a05);
@@ -3506,29 +3663,50 @@ static int delta_mass_matrix_block(const dv *pvv, size_t m, const double *q, con
     dv in_x[3];
     dv lanes_M[9];
     double rows_M[DV_LANES * 9];
-    dv lanes_chk[5];
+    dv lanes_chk[5], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 5];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_M;
     res[1] = lanes_chk;
     (void)delta_mass_matrix_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0));
+    finite = (lanes_M[0] - lanes_M[0]) + (lanes_M[1] - lanes_M[1]) + (lanes_M[2] - lanes_M[2]) + (lanes_M[3] - lanes_M[3]) + (lanes_M[4] - lanes_M[4]) + (lanes_M[5] - lanes_M[5]) + (lanes_M[6] - lanes_M[6]) + (lanes_M[7] - lanes_M[7]) + (lanes_M[8] - lanes_M[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(M, lanes_M, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_M, lanes_M, 9);
     dv_scatter(rows_chk, lanes_chk, 5);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_mass_matrix_status(rows_chk + 5 * l);
-        if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_mass_matrix_status(rows_chk + 5 * l);
+            if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(M + 9 * l, rows_M + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -3907,15 +4085,16 @@ static int delta_coriolis_core_lanes(const dv **arg, dv **res) {
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46;
+  dv t00, t01, t02;
   a00=arg[0][2];
   a01=arg[1][0];
-  a02=dv_sin(a01);
+  dv_sincos(a01, &a02, &t00);
   a02=(a00*a02);
   a03=arg[2][0];
   a04=arg[0][0];
   a05=arg[0][1];
   a04=(a04-a05);
-  a01=dv_cos(a01);
+  a01=t00;
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -3928,21 +4107,21 @@ static int delta_coriolis_core_lanes(const dv **arg, dv **res) {
   a10=arg[2][1];
   a11=dv_splat(8.6602540378443860e-01);
   a12=arg[1][1];
-  a13=dv_cos(a12);
+  dv_sincos(a12, &t01, &a13);
   a14=(a00*a13);
   a15=(a04+a14);
   a16=(a11*a15);
   a16=(a10-a16);
   a17=arg[1][2];
-  a18=dv_sin(a17);
+  dv_sincos(a17, &a18, &t02);
   a19=(a00*a18);
   a20=(a07+a19);
   a21=(a16*a20);
-  a12=dv_sin(a12);
+  a12=t01;
   a22=(a00*a12);
   a07=(a07+a22);
   a23=dv_splat(-8.6602540378443860e-01);
-  a17=dv_cos(a17);
+  a17=t02;
   a24=(a00*a17);
   a04=(a04+a24);
   a25=(a23*a04);
@@ -4208,31 +4387,53 @@ static int delta_coriolis_block(const dv *pvv, size_t m, const double *q, const 
     dv in_qd[3];
     dv lanes_c[3];
     double rows_c[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[3] = in_qd;
     res[0] = lanes_c;
     res[1] = lanes_chk;
     (void)delta_coriolis_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_c[0] - lanes_c[0]) + (lanes_c[1] - lanes_c[1]) + (lanes_c[2] - lanes_c[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(c, lanes_c, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_c, lanes_c, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_coriolis_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_coriolis_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(c + 3 * l, rows_c + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -4738,15 +4939,16 @@ static int delta_coriolis_matrix_core_lanes(const dv **arg, dv **res) {
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   dv a60, a61, a62;
+  dv t00, t01, t02;
   a00=arg[0][2];
   a01=arg[1][0];
-  a02=dv_sin(a01);
+  dv_sincos(a01, &a02, &t00);
   a02=(a00*a02);
   a03=arg[2][0];
   a04=arg[0][0];
   a05=arg[0][1];
   a04=(a04-a05);
-  a01=dv_cos(a01);
+  a01=t00;
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -4759,21 +4961,21 @@ static int delta_coriolis_matrix_core_lanes(const dv **arg, dv **res) {
   a10=arg[2][1];
   a11=dv_splat(8.6602540378443860e-01);
   a12=arg[1][1];
-  a13=dv_cos(a12);
+  dv_sincos(a12, &t01, &a13);
   a14=(a00*a13);
   a15=(a04+a14);
   a16=(a11*a15);
   a16=(a10-a16);
   a17=arg[1][2];
-  a18=dv_sin(a17);
+  dv_sincos(a17, &a18, &t02);
   a19=(a00*a18);
   a20=(a07+a19);
   a21=(a16*a20);
-  a12=dv_sin(a12);
+  a12=t01;
   a22=(a00*a12);
   a07=(a07+a22);
   a23=dv_splat(-8.6602540378443860e-01);
-  a17=dv_cos(a17);
+  a17=t02;
   a24=(a00*a17);
   a04=(a04+a24);
   a25=(a23*a04);
@@ -5160,31 +5362,53 @@ static int delta_coriolis_matrix_block(const dv *pvv, size_t m, const double *q,
     dv in_qd[3];
     dv lanes_C[9];
     double rows_C[DV_LANES * 9];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[3] = in_qd;
     res[0] = lanes_C;
     res[1] = lanes_chk;
     (void)delta_coriolis_matrix_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_C[0] - lanes_C[0]) + (lanes_C[1] - lanes_C[1]) + (lanes_C[2] - lanes_C[2]) + (lanes_C[3] - lanes_C[3]) + (lanes_C[4] - lanes_C[4]) + (lanes_C[5] - lanes_C[5]) + (lanes_C[6] - lanes_C[6]) + (lanes_C[7] - lanes_C[7]) + (lanes_C[8] - lanes_C[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(C, lanes_C, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_C, lanes_C, 9);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_coriolis_matrix_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_C + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_coriolis_matrix_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_C + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(C + 9 * l, rows_C + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -5436,15 +5660,16 @@ static int delta_gravity_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   dv a24, a25, a26, a27, a28, a29;
+  dv t00, t01, t02;
   a00=arg[0][2];
   a01=arg[1][0];
-  a02=dv_sin(a01);
+  dv_sincos(a01, &a02, &t00);
   a02=(a00*a02);
   a03=arg[2][0];
   a04=arg[0][0];
   a05=arg[0][1];
   a04=(a04-a05);
-  a01=dv_cos(a01);
+  a01=t00;
   a05=(a00*a01);
   a06=(a04+a05);
   a06=(a03-a06);
@@ -5457,21 +5682,21 @@ static int delta_gravity_core_lanes(const dv **arg, dv **res) {
   a09=arg[2][1];
   a10=dv_splat(8.6602540378443860e-01);
   a11=arg[1][1];
-  a12=dv_cos(a11);
+  dv_sincos(a11, &t01, &a12);
   a13=(a00*a12);
   a14=(a04+a13);
   a15=(a10*a14);
   a15=(a09-a15);
   a16=arg[1][2];
-  a17=dv_sin(a16);
+  dv_sincos(a16, &a17, &t02);
   a18=(a00*a17);
   a18=(a08+a18);
   a19=(a15*a18);
-  a11=dv_sin(a11);
+  a11=t01;
   a20=(a00*a11);
   a08=(a08+a20);
   a20=dv_splat(-8.6602540378443860e-01);
-  a16=dv_cos(a16);
+  a16=t02;
   a21=(a00*a16);
   a04=(a04+a21);
   a22=(a20*a04);
@@ -5611,29 +5836,50 @@ static int delta_gravity_block(const dv *pvv, size_t m, const double *q, const d
     dv in_x[3];
     dv lanes_g[3];
     double rows_g[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_g;
     res[1] = lanes_chk;
     (void)delta_gravity_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_g[0] - lanes_g[0]) + (lanes_g[1] - lanes_g[1]) + (lanes_g[2] - lanes_g[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(g, lanes_g, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_g, lanes_g, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_gravity_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_gravity_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(g + 3 * l, rows_g + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -6110,6 +6356,7 @@ static int delta_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   dv a60, a61, a62;
+  dv t00, t01, t02;
   a00=arg[0][9];
   a01=arg[0][2];
   a02=dv_sq(a01);
@@ -6127,7 +6374,7 @@ static int delta_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   a02=arg[3][0];
   a04=(a00*a02);
   a09=arg[1][0];
-  a10=dv_sin(a09);
+  dv_sincos(a09, &a10, &t00);
   a10=(a01*a10);
   a11=dv_splat(5.0000000000000000e-01);
   a12=dv_splat(8.6602540378443860e-01);
@@ -6135,21 +6382,21 @@ static int delta_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   a14=arg[0][1];
   a13=(a13-a14);
   a14=arg[1][1];
-  a15=dv_cos(a14);
+  dv_sincos(a14, &t01, &a15);
   a16=(a01*a15);
   a17=(a13+a16);
   a18=(a12*a17);
   a19=arg[1][2];
-  a20=dv_sin(a19);
+  dv_sincos(a19, &a20, &t02);
   a21=(a01*a20);
   a22=(a10-a21);
   a23=(a18*a22);
   a24=dv_splat(-8.6602540378443860e-01);
-  a19=dv_cos(a19);
+  a19=t02;
   a25=(a01*a19);
   a26=(a13+a25);
   a27=(a24*a26);
-  a14=dv_sin(a14);
+  a14=t01;
   a28=(a01*a14);
   a29=(a10-a28);
   a30=(a27*a29);
@@ -6157,7 +6404,7 @@ static int delta_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   a30=dv_sq(a23);
   a31=dv_splat(-5.0000000000000000e-01);
   a26=(a31*a26);
-  a09=dv_cos(a09);
+  a09=t00;
   a32=(a01*a09);
   a13=(a13+a32);
   a33=(a26-a13);
@@ -6501,31 +6748,53 @@ static int delta_inverse_dynamics_block(const dv *pvv, size_t m, const double *q
     dv in_qdd[3];
     dv lanes_tau[3];
     double rows_tau[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_qdd, qdd, 3, m, bad, clean);
     arg[3] = in_qdd;
     res[0] = lanes_tau;
     res[1] = lanes_chk;
     (void)delta_inverse_dynamics_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_tau[0] - lanes_tau[0]) + (lanes_tau[1] - lanes_tau[1]) + (lanes_tau[2] - lanes_tau[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(tau, lanes_tau, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_tau, lanes_tau, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_inverse_dynamics_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_tau + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_inverse_dynamics_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_tau + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(tau + 3 * l, rows_tau + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -7139,6 +7408,7 @@ static int delta_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   dv a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70;
+  dv t00, t01, t02;
   a00=dv_splat(2.);
   a01=arg[0][9];
   a02=arg[0][2];
@@ -7165,32 +7435,32 @@ static int delta_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   a04=(a02*a04);
   a04=(a10*a04);
   a09=arg[1][0];
-  a06=dv_cos(a09);
+  dv_sincos(a09, &t00, &a06);
   a12=(a04*a06);
   a05=(a05+a12);
   a05=(a03*a05);
-  a09=dv_sin(a09);
+  a09=t00;
   a09=(a02*a09);
   a12=dv_splat(8.6602540378443860e-01);
   a13=arg[0][0];
   a14=arg[0][1];
   a13=(a13-a14);
   a14=arg[1][1];
-  a15=dv_cos(a14);
+  dv_sincos(a14, &t01, &a15);
   a16=(a02*a15);
   a17=(a13+a16);
   a18=(a12*a17);
   a19=arg[1][2];
-  a20=dv_sin(a19);
+  dv_sincos(a19, &a20, &t02);
   a21=(a02*a20);
   a22=(a09-a21);
   a23=(a18*a22);
   a24=dv_splat(-8.6602540378443860e-01);
-  a19=dv_cos(a19);
+  a19=t02;
   a25=(a02*a19);
   a26=(a13+a25);
   a27=(a24*a26);
-  a14=dv_sin(a14);
+  a14=t01;
   a28=(a02*a14);
   a29=(a09-a28);
   a30=(a27*a29);
@@ -7661,31 +7931,53 @@ static int delta_forward_dynamics_block(const dv *pvv, size_t m, const double *q
     dv in_tau[3];
     dv lanes_qdd[3];
     double rows_qdd[DV_LANES * 3];
-    dv lanes_chk[14];
+    dv lanes_chk[14], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 14];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_tau, tau, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_tau[0] - in_tau[0]) + (in_tau[1] - in_tau[1]) + (in_tau[2] - in_tau[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_tau, tau, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_tau, tau, 3, m, bad, clean);
     arg[3] = in_tau;
     res[0] = lanes_qdd;
     res[1] = lanes_chk;
     (void)delta_forward_dynamics_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0)) & (lanes_chk[5] >= dv_splat(0.0)) & (lanes_chk[6] >= dv_splat(0.0)) & (lanes_chk[7] >= dv_splat(0.0)) & (lanes_chk[8] >= dv_splat(0.0)) & (lanes_chk[9] >= dv_splat(0.0)) & (lanes_chk[10] >= dv_splat(0.0)) & (lanes_chk[11] >= dv_splat(0.0)) & (lanes_chk[12] >= dv_splat(0.0)) & (lanes_chk[13] >= dv_splat(0.0));
+    finite = (lanes_qdd[0] - lanes_qdd[0]) + (lanes_qdd[1] - lanes_qdd[1]) + (lanes_qdd[2] - lanes_qdd[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(qdd, lanes_qdd, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_qdd, lanes_qdd, 3);
     dv_scatter(rows_chk, lanes_chk, 14);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_forward_dynamics_status(rows_chk + 14 * l);
-        if (status == DELTA_OK && !all_finite(rows_qdd + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_forward_dynamics_status(rows_chk + 14 * l);
+            if (status == DELTA_OK && !all_finite(rows_qdd + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(qdd + 3 * l, rows_qdd + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -8137,6 +8429,7 @@ static int delta_forearm_force_core_lanes(const dv **arg, dv **res) {
   dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53, a54;
+  dv t00, t01, t02;
   a00=dv_splat(-2.);
   a01=arg[0][3];
   a00=(a00*a01);
@@ -8148,24 +8441,24 @@ static int delta_forearm_force_core_lanes(const dv **arg, dv **res) {
   a05=(a05-a06);
   a06=arg[0][2];
   a07=arg[1][1];
-  a08=dv_cos(a07);
+  dv_sincos(a07, &t00, &a08);
   a09=(a06*a08);
   a10=(a05+a09);
   a11=(a04*a10);
   a12=arg[1][0];
-  a13=dv_sin(a12);
+  dv_sincos(a12, &a13, &t01);
   a13=(a06*a13);
   a14=arg[1][2];
-  a15=dv_sin(a14);
+  dv_sincos(a14, &a15, &t02);
   a16=(a06*a15);
   a17=(a13-a16);
   a18=(a11*a17);
   a19=dv_splat(-8.6602540378443860e-01);
-  a14=dv_cos(a14);
+  a14=t02;
   a20=(a06*a14);
   a21=(a05+a20);
   a22=(a19*a21);
-  a07=dv_sin(a07);
+  a07=t00;
   a23=(a06*a07);
   a24=(a13-a23);
   a25=(a22*a24);
@@ -8173,7 +8466,7 @@ static int delta_forearm_force_core_lanes(const dv **arg, dv **res) {
   a25=dv_sq(a18);
   a26=dv_splat(-5.0000000000000000e-01);
   a21=(a26*a21);
-  a12=dv_cos(a12);
+  a12=t01;
   a12=(a06*a12);
   a05=(a05+a12);
   a27=(a21-a05);
@@ -8503,31 +8796,53 @@ static int delta_forearm_force_block(const dv *pvv, size_t m, const double *q, c
     dv in_qdd[3];
     dv lanes_f[3];
     double rows_f[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_qdd, qdd, 3, m, bad, clean);
     arg[3] = in_qdd;
     res[0] = lanes_f;
     res[1] = lanes_chk;
     (void)delta_forearm_force_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_f[0] - lanes_f[0]) + (lanes_f[1] - lanes_f[1]) + (lanes_f[2] - lanes_f[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(f, lanes_f, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_f, lanes_f, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_forearm_force_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_f + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_forearm_force_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_f + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(f + 3 * l, rows_f + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -8976,11 +9291,12 @@ static int delta_regressor_core_lanes(const dv **arg, dv **res) {
   dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53;
+  dv t00, t01, t02;
   a00=arg[3][0];
   res[0][0]=a00;
   a01=arg[0][2];
   a02=arg[1][0];
-  a03=dv_sin(a02);
+  dv_sincos(a02, &a03, &t00);
   a03=(a01*a03);
   a04=dv_splat(5.0000000000000000e-01);
   a05=dv_splat(8.6602540378443860e-01);
@@ -8988,21 +9304,21 @@ static int delta_regressor_core_lanes(const dv **arg, dv **res) {
   a07=arg[0][1];
   a06=(a06-a07);
   a07=arg[1][1];
-  a08=dv_cos(a07);
+  dv_sincos(a07, &t01, &a08);
   a09=(a01*a08);
   a10=(a06+a09);
   a11=(a05*a10);
   a12=arg[1][2];
-  a13=dv_sin(a12);
+  dv_sincos(a12, &a13, &t02);
   a14=(a01*a13);
   a15=(a03-a14);
   a16=(a11*a15);
   a17=dv_splat(-8.6602540378443860e-01);
-  a12=dv_cos(a12);
+  a12=t02;
   a18=(a01*a12);
   a19=(a06+a18);
   a20=(a17*a19);
-  a07=dv_sin(a07);
+  a07=t01;
   a21=(a01*a07);
   a22=(a03-a21);
   a23=(a20*a22);
@@ -9010,7 +9326,7 @@ static int delta_regressor_core_lanes(const dv **arg, dv **res) {
   a23=dv_sq(a16);
   a24=dv_splat(-5.0000000000000000e-01);
   a19=(a24*a19);
-  a02=dv_cos(a02);
+  a02=t00;
   a25=(a01*a02);
   a06=(a06+a25);
   a26=(a19-a06);
@@ -9339,31 +9655,53 @@ static int delta_regressor_block(const dv *pvv, size_t m, const double *q, const
     dv in_qdd[3];
     dv lanes_Y[9];
     double rows_Y[DV_LANES * 9];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_qdd, qdd, 3, m, bad, clean);
     arg[3] = in_qdd;
     res[0] = lanes_Y;
     res[1] = lanes_chk;
     (void)delta_regressor_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_Y[0] - lanes_Y[0]) + (lanes_Y[1] - lanes_Y[1]) + (lanes_Y[2] - lanes_Y[2]) + (lanes_Y[3] - lanes_Y[3]) + (lanes_Y[4] - lanes_Y[4]) + (lanes_Y[5] - lanes_Y[5]) + (lanes_Y[6] - lanes_Y[6]) + (lanes_Y[7] - lanes_Y[7]) + (lanes_Y[8] - lanes_Y[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(Y, lanes_Y, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_Y, lanes_Y, 9);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_regressor_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_Y + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_regressor_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_Y + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(Y + 9 * l, rows_Y + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -10004,6 +10342,7 @@ static int delta_control_terms_core_lanes(const dv **arg, dv **res) {
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   dv a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   dv a72;
+  dv t00, t01, t02;
   a00=dv_splat(5.0000000000000000e-01);
   a01=dv_splat(8.6602540378443860e-01);
   a02=arg[0][0];
@@ -10011,24 +10350,24 @@ static int delta_control_terms_core_lanes(const dv **arg, dv **res) {
   a02=(a02-a03);
   a03=arg[0][2];
   a04=arg[1][1];
-  a05=dv_cos(a04);
+  dv_sincos(a04, &t00, &a05);
   a06=(a03*a05);
   a07=(a02+a06);
   a08=(a01*a07);
   a09=arg[1][0];
-  a10=dv_sin(a09);
+  dv_sincos(a09, &a10, &t01);
   a10=(a03*a10);
   a11=arg[1][2];
-  a12=dv_sin(a11);
+  dv_sincos(a11, &a12, &t02);
   a13=(a03*a12);
   a14=(a10-a13);
   a15=(a08*a14);
   a16=dv_splat(-8.6602540378443860e-01);
-  a11=dv_cos(a11);
+  a11=t02;
   a17=(a03*a11);
   a18=(a02+a17);
   a19=(a16*a18);
-  a04=dv_sin(a04);
+  a04=t00;
   a20=(a03*a04);
   a21=(a10-a20);
   a22=(a19*a21);
@@ -10036,7 +10375,7 @@ static int delta_control_terms_core_lanes(const dv **arg, dv **res) {
   a22=dv_sq(a15);
   a23=dv_splat(-5.0000000000000000e-01);
   a18=(a23*a18);
-  a09=dv_cos(a09);
+  a09=t01;
   a24=(a03*a09);
   a02=(a02+a24);
   a25=(a18-a02);
@@ -10529,20 +10868,28 @@ static int delta_control_terms_block(const dv *pvv, size_t m, const double *q, c
     double rows_c[DV_LANES * 3];
     dv lanes_g[3];
     double rows_g[DV_LANES * 3];
-    dv lanes_chk[5];
+    dv lanes_chk[5], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 5];
     const dv *arg[3];
     dv *res[6];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
     res[0] = lanes_x;
     res[1] = lanes_J;
@@ -10551,6 +10898,19 @@ static int delta_control_terms_block(const dv *pvv, size_t m, const double *q, c
     res[4] = lanes_g;
     res[5] = lanes_chk;
     (void)delta_control_terms_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0));
+    finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]) + (lanes_J[0] - lanes_J[0]) + (lanes_J[1] - lanes_J[1]) + (lanes_J[2] - lanes_J[2]) + (lanes_J[3] - lanes_J[3]) + (lanes_J[4] - lanes_J[4]) + (lanes_J[5] - lanes_J[5]) + (lanes_J[6] - lanes_J[6]) + (lanes_J[7] - lanes_J[7]) + (lanes_J[8] - lanes_J[8]) + (lanes_M[0] - lanes_M[0]) + (lanes_M[1] - lanes_M[1]) + (lanes_M[2] - lanes_M[2]) + (lanes_M[3] - lanes_M[3]) + (lanes_M[4] - lanes_M[4]) + (lanes_M[5] - lanes_M[5]) + (lanes_M[6] - lanes_M[6]) + (lanes_M[7] - lanes_M[7]) + (lanes_M[8] - lanes_M[8]) + (lanes_c[0] - lanes_c[0]) + (lanes_c[1] - lanes_c[1]) + (lanes_c[2] - lanes_c[2]) + (lanes_g[0] - lanes_g[0]) + (lanes_g[1] - lanes_g[1]) + (lanes_g[2] - lanes_g[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(x, lanes_x, 3);
+        dv_scatter(J, lanes_J, 9);
+        dv_scatter(M, lanes_M, 9);
+        dv_scatter(c, lanes_c, 3);
+        dv_scatter(g, lanes_g, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_x, lanes_x, 3);
     dv_scatter(rows_J, lanes_J, 9);
     dv_scatter(rows_M, lanes_M, 9);
@@ -10558,12 +10918,16 @@ static int delta_control_terms_block(const dv *pvv, size_t m, const double *q, c
     dv_scatter(rows_g, lanes_g, 3);
     dv_scatter(rows_chk, lanes_chk, 5);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_control_terms_status(rows_chk + 5 * l);
-        if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
-        if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
-        if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
-        if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
-        if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_control_terms_status(rows_chk + 5 * l);
+            if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(x + 3 * l, rows_x + 3 * l, 3, status);
         store(J + 9 * l, rows_J + 9 * l, 9, status);
         store(M + 9 * l, rows_M + 9 * l, 9, status);
@@ -12704,6 +13068,7 @@ static int delta_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **re
   dv a144, a145, a146, a147, a148, a149, a150, a151, a152, a153, a154, a155;
   dv a156, a157, a158, a159, a160, a161, a162, a163, a164, a165, a166, a167;
   dv a168, a169, a170, a171, a172, a173, a174, a175, a176, a177, a178, a179;
+  dv t00, t01, t02;
   a000=arg[0][11];
   a001=arg[0][2];
   a002=(a000*a001);
@@ -12718,27 +13083,27 @@ static int delta_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **re
   a008=(a005+a008);
   a002=(a002*a008);
   a008=arg[1][0];
-  a009=dv_sin(a008);
+  dv_sincos(a008, &a009, &t00);
   a010=(a002*a009);
   a011=dv_splat(8.6602540378443860e-01);
   a012=arg[0][0];
   a013=arg[0][1];
   a012=(a012-a013);
   a013=arg[1][1];
-  a014=dv_cos(a013);
+  dv_sincos(a013, &t01, &a014);
   a015=(a014*a001);
   a016=(a012+a015);
   a017=(a011*a016);
   a018=dv_sq(a017);
   a019=(a001*a009);
-  a013=dv_sin(a013);
+  a013=t01;
   a020=(a013*a001);
   a021=(a019-a020);
   a022=dv_sq(a021);
   a018=(a018+a022);
   a022=dv_splat(-5.0000000000000000e-01);
   a023=(a022*a016);
-  a008=dv_cos(a008);
+  a008=t00;
   a008=(a001*a008);
   a024=(a012+a008);
   a025=(a023-a024);
@@ -12746,7 +13111,7 @@ static int delta_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **re
   a018=(a018+a026);
   a026=dv_splat(-8.6602540378443860e-01);
   a027=arg[1][2];
-  a028=dv_cos(a027);
+  dv_sincos(a027, &t02, &a028);
   a029=(a028*a001);
   a030=(a012+a029);
   a031=(a026*a030);
@@ -12756,7 +13121,7 @@ static int delta_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **re
   a035=(a017*a034);
   a032=(a032-a035);
   a035=(a031*a032);
-  a027=dv_sin(a027);
+  a027=t02;
   a036=(a027*a001);
   a037=(a019-a036);
   a038=(a021*a034);
@@ -14699,31 +15064,53 @@ static int delta_inverse_dynamics_derivatives_block(const dv *pvv, size_t m, con
     dv in_qdd[3];
     dv lanes_dtau[27];
     double rows_dtau[DV_LANES * 27];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_qdd, qdd, 3, m, bad, clean);
     arg[3] = in_qdd;
     res[0] = lanes_dtau;
     res[1] = lanes_chk;
     (void)delta_inverse_dynamics_derivatives_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_dtau[0] - lanes_dtau[0]) + (lanes_dtau[1] - lanes_dtau[1]) + (lanes_dtau[2] - lanes_dtau[2]) + (lanes_dtau[3] - lanes_dtau[3]) + (lanes_dtau[4] - lanes_dtau[4]) + (lanes_dtau[5] - lanes_dtau[5]) + (lanes_dtau[6] - lanes_dtau[6]) + (lanes_dtau[7] - lanes_dtau[7]) + (lanes_dtau[8] - lanes_dtau[8]) + (lanes_dtau[9] - lanes_dtau[9]) + (lanes_dtau[10] - lanes_dtau[10]) + (lanes_dtau[11] - lanes_dtau[11]) + (lanes_dtau[12] - lanes_dtau[12]) + (lanes_dtau[13] - lanes_dtau[13]) + (lanes_dtau[14] - lanes_dtau[14]) + (lanes_dtau[15] - lanes_dtau[15]) + (lanes_dtau[16] - lanes_dtau[16]) + (lanes_dtau[17] - lanes_dtau[17]) + (lanes_dtau[18] - lanes_dtau[18]) + (lanes_dtau[19] - lanes_dtau[19]) + (lanes_dtau[20] - lanes_dtau[20]) + (lanes_dtau[21] - lanes_dtau[21]) + (lanes_dtau[22] - lanes_dtau[22]) + (lanes_dtau[23] - lanes_dtau[23]) + (lanes_dtau[24] - lanes_dtau[24]) + (lanes_dtau[25] - lanes_dtau[25]) + (lanes_dtau[26] - lanes_dtau[26]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(dtau, lanes_dtau, 27);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_dtau, lanes_dtau, 27);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_inverse_dynamics_derivatives_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_dtau + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_inverse_dynamics_derivatives_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_dtau + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        }
         store(dtau + 27 * l, rows_dtau + 27 * l, 27, status);
         if (status > worst) worst = status;
     }
@@ -17248,8 +17635,9 @@ static int delta_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **re
   dv a180, a181, a182, a183, a184, a185, a186, a187, a188, a189, a190, a191;
   dv a192, a193, a194, a195, a196, a197, a198, a199, a200, a201, a202, a203;
   dv a204, a205, a206, a207, a208, a209, a210, a211, a212, a213;
+  dv t00, t01, t02;
   a000=arg[1][0];
-  a001=dv_cos(a000);
+  dv_sincos(a000, &t00, &a001);
   a002=arg[0][2];
   a003=(a001*a002);
   a004=arg[0][0];
@@ -17259,23 +17647,23 @@ static int delta_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **re
   a006=dv_splat(5.0000000000000000e-01);
   a007=dv_splat(8.6602540378443860e-01);
   a008=arg[1][1];
-  a009=dv_cos(a008);
+  dv_sincos(a008, &t01, &a009);
   a010=(a009*a002);
   a011=(a010+a004);
   a012=(a007*a011);
-  a000=dv_sin(a000);
+  a000=t00;
   a013=(a002*a000);
   a014=arg[1][2];
-  a015=dv_sin(a014);
+  dv_sincos(a014, &a015, &t02);
   a016=(a015*a002);
   a017=(a013-a016);
   a018=(a012*a017);
   a019=dv_splat(-8.6602540378443860e-01);
-  a014=dv_cos(a014);
+  a014=t02;
   a020=(a014*a002);
   a021=(a020+a004);
   a022=(a019*a021);
-  a008=dv_sin(a008);
+  a008=t01;
   a023=(a008*a002);
   a024=(a013-a023);
   a025=(a022*a024);
@@ -19657,31 +20045,53 @@ static int delta_forward_dynamics_derivatives_block(const dv *pvv, size_t m, con
     dv in_tau[3];
     dv lanes_dqdd[27];
     double rows_dqdd[DV_LANES * 27];
-    dv lanes_chk[14];
+    dv lanes_chk[14], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 14];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_tau, tau, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_tau[0] - in_tau[0]) + (in_tau[1] - in_tau[1]) + (in_tau[2] - in_tau[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_tau, tau, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_tau, tau, 3, m, bad, clean);
     arg[3] = in_tau;
     res[0] = lanes_dqdd;
     res[1] = lanes_chk;
     (void)delta_forward_dynamics_derivatives_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0)) & (lanes_chk[5] >= dv_splat(0.0)) & (lanes_chk[6] >= dv_splat(0.0)) & (lanes_chk[7] >= dv_splat(0.0)) & (lanes_chk[8] >= dv_splat(0.0)) & (lanes_chk[9] >= dv_splat(0.0)) & (lanes_chk[10] >= dv_splat(0.0)) & (lanes_chk[11] >= dv_splat(0.0)) & (lanes_chk[12] >= dv_splat(0.0)) & (lanes_chk[13] >= dv_splat(0.0));
+    finite = (lanes_dqdd[0] - lanes_dqdd[0]) + (lanes_dqdd[1] - lanes_dqdd[1]) + (lanes_dqdd[2] - lanes_dqdd[2]) + (lanes_dqdd[3] - lanes_dqdd[3]) + (lanes_dqdd[4] - lanes_dqdd[4]) + (lanes_dqdd[5] - lanes_dqdd[5]) + (lanes_dqdd[6] - lanes_dqdd[6]) + (lanes_dqdd[7] - lanes_dqdd[7]) + (lanes_dqdd[8] - lanes_dqdd[8]) + (lanes_dqdd[9] - lanes_dqdd[9]) + (lanes_dqdd[10] - lanes_dqdd[10]) + (lanes_dqdd[11] - lanes_dqdd[11]) + (lanes_dqdd[12] - lanes_dqdd[12]) + (lanes_dqdd[13] - lanes_dqdd[13]) + (lanes_dqdd[14] - lanes_dqdd[14]) + (lanes_dqdd[15] - lanes_dqdd[15]) + (lanes_dqdd[16] - lanes_dqdd[16]) + (lanes_dqdd[17] - lanes_dqdd[17]) + (lanes_dqdd[18] - lanes_dqdd[18]) + (lanes_dqdd[19] - lanes_dqdd[19]) + (lanes_dqdd[20] - lanes_dqdd[20]) + (lanes_dqdd[21] - lanes_dqdd[21]) + (lanes_dqdd[22] - lanes_dqdd[22]) + (lanes_dqdd[23] - lanes_dqdd[23]) + (lanes_dqdd[24] - lanes_dqdd[24]) + (lanes_dqdd[25] - lanes_dqdd[25]) + (lanes_dqdd[26] - lanes_dqdd[26]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(dqdd, lanes_dqdd, 27);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_dqdd, lanes_dqdd, 27);
     dv_scatter(rows_chk, lanes_chk, 14);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_forward_dynamics_derivatives_status(rows_chk + 14 * l);
-        if (status == DELTA_OK && !all_finite(rows_dqdd + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_forward_dynamics_derivatives_status(rows_chk + 14 * l);
+            if (status == DELTA_OK && !all_finite(rows_dqdd + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        }
         store(dqdd + 27 * l, rows_dqdd + 27 * l, 27, status);
         if (status > worst) worst = status;
     }

@@ -117,6 +117,8 @@ static void fill_nan(double *dst, size_t n) {
 #endif
 typedef double dv __attribute__((vector_size(DV_LANES * 8)));
 typedef long long dl __attribute__((vector_size(DV_LANES * 8)));
+typedef dl dm;                /* a comparison's result: all bits set in the lanes where true */
+typedef long long dm_lane;
 #if DV_LANES == 4
 #define dv_splat(s) ((dv){(s), (s), (s), (s)})
 #define DV_GATHER(s, w, j) ((dv){(s)[0 * (w) + (j)], (s)[1 * (w) + (j)], (s)[2 * (w) + (j)], (s)[3 * (w) + (j)]})
@@ -125,7 +127,16 @@ typedef long long dl __attribute__((vector_size(DV_LANES * 8)));
 #define DV_GATHER(s, w, j) ((dv){(s)[0 * (w) + (j)], (s)[1 * (w) + (j)]})
 #endif
 #define DV_UNUSED __attribute__((unused))
+#define DV_INLINE __attribute__((always_inline)) inline
 
+/* 1 if the comparison m holds in every lane */
+static DV_INLINE int dm_all(dm m) {
+    dm_lane lane[DV_LANES];
+    int l, all = 1;
+    memcpy(lane, &m, sizeof lane);
+    for (l = 0; l < DV_LANES; ++l) all &= lane[l] != 0;
+    return all;
+}
 DV_UNUSED static dv dv_sq(dv x) { return x * x; }
 DV_UNUSED static dv dv_sel(dl m, dv a, dv b) { return (dv)(((dl)a & m) | ((dl)b & ~m)); }
 DV_UNUSED static dv dv_fabs(dv x) { return (dv)((dl)x & ~(dl)dv_splat((double)-0.0)); }
@@ -133,12 +144,22 @@ DV_UNUSED static dv dv_sign(dv x) {
     const dv zero = dv_splat((double)0);
     return dv_sel(x > zero, dv_splat((double)1), dv_sel(x < zero, dv_splat((double)-1), x));
 }
+/* sqrt lane by lane in one instruction where there is one (IEEE: correctly rounded, as libm) */
+#if defined(__AVX__)
+#define DV_SQRT(x) __builtin_ia32_sqrtpd256(x)
+#elif defined(__SSE2__)
+#define DV_SQRT(x) __builtin_ia32_sqrtpd(x)
+#endif
+#ifdef DV_SQRT
+DV_UNUSED static dv dv_sqrt(dv x) { return DV_SQRT(x); }
+#else
 DV_UNUSED static dv dv_sqrt(dv x) {
     dv r;
     int l;
     for (l = 0; l < DV_LANES; ++l) r[l] = sqrt(x[l]);
     return r;
 }
+#endif
 DV_UNUSED static dv dv_atan2(dv x, dv y) {
     dv r;
     int l;
@@ -164,7 +185,7 @@ DV_UNUSED static dv dv_fmax(dv x, dv y) {
  * polynomials of __kernel_sin and __kernel_cos with the tail y1, and the
  * quadrant n mod 4 swaps and negates them.  |x| > 1e6 and non-finite lanes:
  * libm.  Within 1 ulp of the exact values on the tested range (tests). */
-static void dv_sincos(dv x, dv *s, dv *c) {
+static DV_INLINE void dv_sincos(dv x, dv *s, dv *c) {
     const dv magic = dv_splat(6755399441055744.0); /* 1.5 * 2^52: x + magic rounds x */
     const dv t = x * 6.36619772367581382433e-01 + magic;
     const dv n = t - magic;
@@ -202,22 +223,27 @@ DV_UNUSED static dv dv_cos(dv x) { dv s, c; dv_sincos(x, &s, &c); return c; }
 #define DV_VECTOR 0
 #define DV_LANES 1
 typedef double dv;
+typedef int dm;
+typedef int dm_lane;
+#define DV_INLINE
 #define dv_splat(s) (s)
+#define dm_all(m) ((m) != 0)
 #define DV_GATHER(s, w, j) ((s)[j])
 #define dv_sq(x) ((x) * (x))
 #define dv_fabs(x) fabs(x)
+#define dv_sincos(x, s, c) (*(s) = sin(x), *(c) = cos(x))
 #define dv_sign(x) ((x) < 0 ? (double)-1 : ((x) > 0 ? (double)1 : (x)))
-#define dv_sqrt(x) sqrt((x))
 #define dv_atan2(x, y) atan2((x), (y))
 #define dv_fmin(x, y) fmin((x), (y))
 #define dv_fmax(x, y) fmax((x), (y))
+#define dv_sqrt(x) sqrt((x))
 #define dv_sin(x) sin((x))
 #define dv_cos(x) cos((x))
 #endif
 
 /* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
  * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
-static void dv_gather(dv *dst, const double *src, int size, size_t m, const int *bad, int clean) {
+static DV_INLINE void dv_gather(dv *dst, const double *src, int size, size_t m, const int *bad, int clean) {
     double lane[DV_LANES];
     size_t l;
     int j;
@@ -233,7 +259,7 @@ static void dv_gather(dv *dst, const double *src, int size, size_t m, const int 
 }
 
 /* rows[size * l + j] = lane l of src[j]: a block's results state by state. */
-static void dv_scatter(double *rows, const dv *src, int size) {
+static DV_INLINE void dv_scatter(double *rows, const dv *src, int size) {
     double lane[DV_LANES];
     size_t l;
     int j;
@@ -610,27 +636,47 @@ static int delta_rod_ik_block(const dv *pvv, size_t m, const double *x, double *
     dv in_x[3];
     dv lanes_q[3];
     double rows_q[DV_LANES * 3];
-    dv lanes_chk[9];
+    dv lanes_chk[9], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 9];
     const dv *arg[2];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_x, x, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(x + 3 * l, 3);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_x;
     res[0] = lanes_q;
     res[1] = lanes_chk;
     (void)delta_rod_ik_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0)) & (lanes_chk[5] >= dv_splat(0.0)) & (lanes_chk[6] >= dv_splat(0.0)) & (lanes_chk[7] >= dv_splat(0.0)) & (lanes_chk[8] >= dv_splat(0.0));
+    finite = (lanes_q[0] - lanes_q[0]) + (lanes_q[1] - lanes_q[1]) + (lanes_q[2] - lanes_q[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(q, lanes_q, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_q, lanes_q, 3);
     dv_scatter(rows_chk, lanes_chk, 9);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_ik_status(rows_chk + 9 * l);
-        if (status == DELTA_OK && !all_finite(rows_q + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_ik_status(rows_chk + 9 * l);
+            if (status == DELTA_OK && !all_finite(rows_q + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(q + 3 * l, rows_q + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -839,6 +885,7 @@ int delta_rod_fk(const delta_params *p, const double q[3], double x[3]) {
 static int delta_rod_fk_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18;
+  dv t00, t01, t02;
   a00=dv_splat(5.0000000000000000e-01);
   a01=dv_splat(8.6602540378443860e-01);
   a02=arg[0][0];
@@ -846,24 +893,24 @@ static int delta_rod_fk_core_lanes(const dv **arg, dv **res) {
   a02=(a02-a03);
   a03=arg[0][2];
   a04=arg[1][1];
-  a05=dv_cos(a04);
+  dv_sincos(a04, &t00, &a05);
   a05=(a03*a05);
   a05=(a02+a05);
   a01=(a01*a05);
   a06=arg[1][0];
-  a07=dv_sin(a06);
+  dv_sincos(a06, &a07, &t01);
   a07=(a03*a07);
   a08=arg[1][2];
-  a09=dv_sin(a08);
+  dv_sincos(a08, &a09, &t02);
   a09=(a03*a09);
   a09=(a07-a09);
   a10=(a01*a09);
   a11=dv_splat(-8.6602540378443860e-01);
-  a08=dv_cos(a08);
+  a08=t02;
   a08=(a03*a08);
   a08=(a02+a08);
   a11=(a11*a08);
-  a04=dv_sin(a04);
+  a04=t00;
   a04=(a03*a04);
   a04=(a07-a04);
   a12=(a11*a04);
@@ -871,7 +918,7 @@ static int delta_rod_fk_core_lanes(const dv **arg, dv **res) {
   a12=dv_sq(a10);
   a13=dv_splat(-5.0000000000000000e-01);
   a08=(a13*a08);
-  a06=dv_cos(a06);
+  a06=t01;
   a03=(a03*a06);
   a02=(a02+a03);
   a08=(a08-a02);
@@ -976,27 +1023,47 @@ static int delta_rod_fk_block(const dv *pvv, size_t m, const double *q, double *
     dv in_q[3];
     dv lanes_x[3];
     double rows_x[DV_LANES * 3];
-    dv lanes_chk[3];
+    dv lanes_chk[3], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 3];
     const dv *arg[2];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+    }
     arg[1] = in_q;
     res[0] = lanes_x;
     res[1] = lanes_chk;
     (void)delta_rod_fk_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0));
+    finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(x, lanes_x, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_x, lanes_x, 3);
     dv_scatter(rows_chk, lanes_chk, 3);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_fk_status(rows_chk + 3 * l);
-        if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_fk_status(rows_chk + 3 * l);
+            if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(x + 3 * l, rows_x + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -1239,15 +1306,16 @@ int delta_rod_jacobian(const delta_params *p, const double q[3], const double x[
 static int delta_rod_jacobian_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv t00, t01, t02;
   a00=arg[0][2];
   a01=arg[1][0];
-  a02=dv_sin(a01);
+  dv_sincos(a01, &a02, &t00);
   a02=(a00*a02);
   a03=arg[2][0];
   a04=arg[0][0];
   a05=arg[0][1];
   a04=(a04-a05);
-  a01=dv_cos(a01);
+  a01=t00;
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -1260,21 +1328,21 @@ static int delta_rod_jacobian_core_lanes(const dv **arg, dv **res) {
   a08=arg[2][1];
   a09=dv_splat(8.6602540378443860e-01);
   a10=arg[1][1];
-  a11=dv_cos(a10);
+  dv_sincos(a10, &t01, &a11);
   a11=(a00*a11);
   a12=(a04+a11);
   a13=(a09*a12);
   a13=(a08-a13);
   a14=arg[1][2];
-  a15=dv_sin(a14);
+  dv_sincos(a14, &a15, &t02);
   a16=(a00*a15);
   a16=(a07+a16);
   a17=(a13*a16);
-  a10=dv_sin(a10);
+  a10=t01;
   a18=(a00*a10);
   a07=(a07+a18);
   a18=dv_splat(-8.6602540378443860e-01);
-  a14=dv_cos(a14);
+  a14=t02;
   a14=(a00*a14);
   a04=(a04+a14);
   a19=(a18*a04);
@@ -1411,29 +1479,50 @@ static int delta_rod_jacobian_block(const dv *pvv, size_t m, const double *q, co
     dv in_x[3];
     dv lanes_J[9];
     double rows_J[DV_LANES * 9];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_J;
     res[1] = lanes_chk;
     (void)delta_rod_jacobian_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_J[0] - lanes_J[0]) + (lanes_J[1] - lanes_J[1]) + (lanes_J[2] - lanes_J[2]) + (lanes_J[3] - lanes_J[3]) + (lanes_J[4] - lanes_J[4]) + (lanes_J[5] - lanes_J[5]) + (lanes_J[6] - lanes_J[6]) + (lanes_J[7] - lanes_J[7]) + (lanes_J[8] - lanes_J[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(J, lanes_J, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_J, lanes_J, 9);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_jacobian_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_jacobian_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(J + 9 * l, rows_J + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -1640,16 +1729,17 @@ int delta_rod_jacobian_inverse(const delta_params *p, const double q[3], const d
 static int delta_rod_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17;
+  dv t00, t01, t02;
   a00=dv_splat(-1.);
   a01=arg[0][2];
   a02=arg[1][0];
-  a03=dv_sin(a02);
+  dv_sincos(a02, &a03, &t00);
   a03=(a01*a03);
   a04=arg[2][0];
   a05=arg[0][0];
   a06=arg[0][1];
   a05=(a05-a06);
-  a02=dv_cos(a02);
+  a02=t00;
   a02=(a01*a02);
   a06=(a05+a02);
   a06=(a04-a06);
@@ -1669,9 +1759,9 @@ static int delta_rod_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
   a02=dv_splat(-5.0000000000000000e-01);
   a10=(a02*a01);
   a11=arg[1][1];
-  a12=dv_sin(a11);
+  dv_sincos(a11, &a12, &t01);
   a13=(a10*a12);
-  a11=dv_cos(a11);
+  a11=t01;
   a11=(a01*a11);
   a14=(a05+a11);
   a15=(a02*a14);
@@ -1696,9 +1786,9 @@ static int delta_rod_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
   a11=(a11*a12);
   res[0][5]=a11;
   a11=arg[1][2];
-  a17=dv_sin(a11);
+  dv_sincos(a11, &a17, &t02);
   a10=(a10*a17);
-  a11=dv_cos(a11);
+  a11=t02;
   a11=(a01*a11);
   a05=(a05+a11);
   a02=(a02*a05);
@@ -1774,29 +1864,50 @@ static int delta_rod_jacobian_inverse_block(const dv *pvv, size_t m, const doubl
     dv in_x[3];
     dv lanes_Jinv[9];
     double rows_Jinv[DV_LANES * 9];
-    dv lanes_chk[6];
+    dv lanes_chk[6], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 6];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_Jinv;
     res[1] = lanes_chk;
     (void)delta_rod_jacobian_inverse_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0)) & (lanes_chk[5] >= dv_splat(0.0));
+    finite = (lanes_Jinv[0] - lanes_Jinv[0]) + (lanes_Jinv[1] - lanes_Jinv[1]) + (lanes_Jinv[2] - lanes_Jinv[2]) + (lanes_Jinv[3] - lanes_Jinv[3]) + (lanes_Jinv[4] - lanes_Jinv[4]) + (lanes_Jinv[5] - lanes_Jinv[5]) + (lanes_Jinv[6] - lanes_Jinv[6]) + (lanes_Jinv[7] - lanes_Jinv[7]) + (lanes_Jinv[8] - lanes_Jinv[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(Jinv, lanes_Jinv, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_Jinv, lanes_Jinv, 9);
     dv_scatter(rows_chk, lanes_chk, 6);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_jacobian_inverse_status(rows_chk + 6 * l);
-        if (status == DELTA_OK && !all_finite(rows_Jinv + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_jacobian_inverse_status(rows_chk + 6 * l);
+            if (status == DELTA_OK && !all_finite(rows_Jinv + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(Jinv + 9 * l, rows_Jinv + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -2053,15 +2164,16 @@ int delta_rod_singularity_measures(const delta_params *p, const double q[3], con
 static int delta_rod_singularity_measures_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19;
+  dv t00, t01, t02;
   a00=arg[0][2];
   a01=arg[1][0];
-  a02=dv_sin(a01);
+  dv_sincos(a01, &a02, &t00);
   a02=(a00*a02);
   a03=arg[2][0];
   a04=arg[0][0];
   a05=arg[0][1];
   a04=(a04-a05);
-  a01=dv_cos(a01);
+  a01=t00;
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -2077,9 +2189,9 @@ static int delta_rod_singularity_measures_core_lanes(const dv **arg, dv **res) {
   a10=dv_splat(-5.0000000000000000e-01);
   a11=(a10*a00);
   a12=arg[1][1];
-  a13=dv_sin(a12);
+  dv_sincos(a12, &a13, &t01);
   a14=(a11*a13);
-  a12=dv_cos(a12);
+  a12=t01;
   a12=(a00*a12);
   a15=(a04+a12);
   a16=(a10*a15);
@@ -2101,9 +2213,9 @@ static int delta_rod_singularity_measures_core_lanes(const dv **arg, dv **res) {
   a12=(a12/a09);
   a01=dv_fmin(a01,a12);
   a12=arg[1][2];
-  a18=dv_sin(a12);
+  dv_sincos(a12, &a18, &t02);
   a11=(a11*a18);
-  a12=dv_cos(a12);
+  a12=t02;
   a12=(a00*a12);
   a04=(a04+a12);
   a10=(a10*a04);
@@ -2239,29 +2351,50 @@ static int delta_rod_singularity_measures_block(const dv *pvv, size_t m, const d
     dv in_x[3];
     dv lanes_mu[3];
     double rows_mu[DV_LANES * 3];
-    dv lanes_chk[3];
+    dv lanes_chk[3], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 3];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_mu;
     res[1] = lanes_chk;
     (void)delta_rod_singularity_measures_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0));
+    finite = (lanes_mu[0] - lanes_mu[0]) + (lanes_mu[1] - lanes_mu[1]) + (lanes_mu[2] - lanes_mu[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(mu, lanes_mu, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_mu, lanes_mu, 3);
     dv_scatter(rows_chk, lanes_chk, 3);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_singularity_measures_status(rows_chk + 3 * l);
-        if (status == DELTA_OK && !all_finite(rows_mu + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_singularity_measures_status(rows_chk + 3 * l);
+            if (status == DELTA_OK && !all_finite(rows_mu + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(mu + 3 * l, rows_mu + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -2596,6 +2729,7 @@ static int delta_rod_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   dv a36, a37, a38, a39, a40, a41, a42, a43;
+  dv t00, t01, t02;
   a00=dv_splat(2.);
   a01=arg[2][1];
   a02=dv_splat(8.6602540378443860e-01);
@@ -2604,22 +2738,22 @@ static int delta_rod_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   a03=(a03-a04);
   a04=arg[0][2];
   a05=arg[1][1];
-  a06=dv_cos(a05);
+  dv_sincos(a05, &t00, &a06);
   a07=(a04*a06);
   a08=(a03+a07);
   a09=(a02*a08);
   a09=(a01-a09);
   a10=arg[2][2];
   a11=arg[1][2];
-  a12=dv_sin(a11);
+  dv_sincos(a11, &a12, &t01);
   a13=(a04*a12);
   a14=(a10+a13);
   a15=(a09*a14);
-  a05=dv_sin(a05);
+  a05=t00;
   a16=(a04*a05);
   a17=(a10+a16);
   a18=dv_splat(-8.6602540378443860e-01);
-  a11=dv_cos(a11);
+  a11=t01;
   a19=(a04*a11);
   a20=(a03+a19);
   a21=(a18*a20);
@@ -2628,7 +2762,7 @@ static int delta_rod_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   a15=(a15-a22);
   a22=arg[2][0];
   a23=arg[1][0];
-  a24=dv_cos(a23);
+  dv_sincos(a23, &t02, &a24);
   a24=(a04*a24);
   a03=(a03+a24);
   a03=(a22-a03);
@@ -2646,7 +2780,7 @@ static int delta_rod_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   a08=(a22*a21);
   a28=(a09*a20);
   a08=(a08-a28);
-  a23=dv_sin(a23);
+  a23=t02;
   a23=(a04*a23);
   a10=(a10+a23);
   a28=(a08*a10);
@@ -2853,31 +2987,53 @@ static int delta_rod_jdot_qdot_block(const dv *pvv, size_t m, const double *q, c
     dv in_qd[3];
     dv lanes_a[3];
     double rows_a[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[3] = in_qd;
     res[0] = lanes_a;
     res[1] = lanes_chk;
     (void)delta_rod_jdot_qdot_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_a[0] - lanes_a[0]) + (lanes_a[1] - lanes_a[1]) + (lanes_a[2] - lanes_a[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(a, lanes_a, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_a, lanes_a, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_jdot_qdot_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_a + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_jdot_qdot_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_a + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(a + 3 * l, rows_a + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -3313,6 +3469,7 @@ static int delta_rod_mass_matrix_core_lanes(const dv **arg, dv **res) {
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   dv a36, a37, a38, a39;
+  dv t00, t01, t02;
   a00=arg[0][9];
   a01=arg[0][2];
   a02=dv_sq(a01);
@@ -3331,14 +3488,14 @@ static int delta_rod_mass_matrix_core_lanes(const dv **arg, dv **res) {
   a04=(a04*a01);
   a04=(a04*a03);
   a02=arg[1][0];
-  a05=dv_sin(a02);
+  dv_sincos(a02, &a05, &t00);
   a06=(a04*a05);
   a05=(a01*a05);
   a07=arg[2][0];
   a08=arg[0][0];
   a09=arg[0][1];
   a08=(a08-a09);
-  a02=dv_cos(a02);
+  a02=t00;
   a09=(a01*a02);
   a10=(a08+a09);
   a10=(a07-a10);
@@ -3351,21 +3508,21 @@ static int delta_rod_mass_matrix_core_lanes(const dv **arg, dv **res) {
   a13=arg[2][1];
   a14=dv_splat(8.6602540378443860e-01);
   a15=arg[1][1];
-  a16=dv_cos(a15);
+  dv_sincos(a15, &t01, &a16);
   a17=(a01*a16);
   a18=(a08+a17);
   a19=(a14*a18);
   a19=(a13-a19);
   a20=arg[1][2];
-  a21=dv_sin(a20);
+  dv_sincos(a20, &a21, &t02);
   a22=(a01*a21);
   a22=(a12+a22);
   a23=(a19*a22);
-  a15=dv_sin(a15);
+  a15=t01;
   a24=(a01*a15);
   a12=(a12+a24);
   a24=dv_splat(-8.6602540378443860e-01);
-  a20=dv_cos(a20);
+  a20=t02;
   a25=(a01*a20);
   a08=(a08+a25);
   a26=(a24*a08);
@@ -3668,29 +3825,50 @@ static int delta_rod_mass_matrix_block(const dv *pvv, size_t m, const double *q,
     dv in_x[3];
     dv lanes_M[9];
     double rows_M[DV_LANES * 9];
-    dv lanes_chk[5];
+    dv lanes_chk[5], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 5];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_M;
     res[1] = lanes_chk;
     (void)delta_rod_mass_matrix_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0));
+    finite = (lanes_M[0] - lanes_M[0]) + (lanes_M[1] - lanes_M[1]) + (lanes_M[2] - lanes_M[2]) + (lanes_M[3] - lanes_M[3]) + (lanes_M[4] - lanes_M[4]) + (lanes_M[5] - lanes_M[5]) + (lanes_M[6] - lanes_M[6]) + (lanes_M[7] - lanes_M[7]) + (lanes_M[8] - lanes_M[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(M, lanes_M, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_M, lanes_M, 9);
     dv_scatter(rows_chk, lanes_chk, 5);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_mass_matrix_status(rows_chk + 5 * l);
-        if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_mass_matrix_status(rows_chk + 5 * l);
+            if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(M + 9 * l, rows_M + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -4175,13 +4353,14 @@ static int delta_rod_coriolis_core_lanes(const dv **arg, dv **res) {
   dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53, a54;
+  dv t00, t01, t02;
   a00=dv_splat(-1.6666666666666666e-01);
   a01=arg[0][2];
   a00=(a00*a01);
   a02=arg[0][6];
   a00=(a00*a02);
   a03=arg[1][0];
-  a04=dv_sin(a03);
+  dv_sincos(a03, &a04, &t00);
   a05=(a00*a04);
   a06=dv_splat(2.);
   a07=arg[2][1];
@@ -4190,22 +4369,22 @@ static int delta_rod_coriolis_core_lanes(const dv **arg, dv **res) {
   a10=arg[0][1];
   a09=(a09-a10);
   a10=arg[1][1];
-  a11=dv_cos(a10);
+  dv_sincos(a10, &t01, &a11);
   a12=(a01*a11);
   a13=(a09+a12);
   a14=(a08*a13);
   a14=(a07-a14);
   a15=arg[2][2];
   a16=arg[1][2];
-  a17=dv_sin(a16);
+  dv_sincos(a16, &a17, &t02);
   a18=(a01*a17);
   a19=(a15+a18);
   a20=(a14*a19);
-  a10=dv_sin(a10);
+  a10=t01;
   a21=(a01*a10);
   a22=(a15+a21);
   a23=dv_splat(-8.6602540378443860e-01);
-  a16=dv_cos(a16);
+  a16=t02;
   a24=(a01*a16);
   a25=(a09+a24);
   a26=(a23*a25);
@@ -4213,7 +4392,7 @@ static int delta_rod_coriolis_core_lanes(const dv **arg, dv **res) {
   a27=(a22*a26);
   a20=(a20-a27);
   a27=arg[2][0];
-  a03=dv_cos(a03);
+  a03=t00;
   a28=(a01*a03);
   a09=(a09+a28);
   a09=(a27-a09);
@@ -4580,31 +4759,53 @@ static int delta_rod_coriolis_block(const dv *pvv, size_t m, const double *q, co
     dv in_qd[3];
     dv lanes_c[3];
     double rows_c[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[3] = in_qd;
     res[0] = lanes_c;
     res[1] = lanes_chk;
     (void)delta_rod_coriolis_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_c[0] - lanes_c[0]) + (lanes_c[1] - lanes_c[1]) + (lanes_c[2] - lanes_c[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(c, lanes_c, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_c, lanes_c, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_coriolis_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_coriolis_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(c + 3 * l, rows_c + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -5269,15 +5470,16 @@ static int delta_rod_coriolis_matrix_core_lanes(const dv **arg, dv **res) {
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   dv a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   dv a72, a73, a74, a75, a76, a77, a78;
+  dv t00, t01, t02;
   a00=arg[0][2];
   a01=arg[1][0];
-  a02=dv_sin(a01);
+  dv_sincos(a01, &a02, &t00);
   a03=(a00*a02);
   a04=arg[2][0];
   a05=arg[0][0];
   a06=arg[0][1];
   a05=(a05-a06);
-  a01=dv_cos(a01);
+  a01=t00;
   a06=(a00*a01);
   a07=(a05+a06);
   a07=(a04-a07);
@@ -5290,21 +5492,21 @@ static int delta_rod_coriolis_matrix_core_lanes(const dv **arg, dv **res) {
   a12=arg[2][1];
   a13=dv_splat(8.6602540378443860e-01);
   a14=arg[1][1];
-  a15=dv_cos(a14);
+  dv_sincos(a14, &t01, &a15);
   a16=(a00*a15);
   a17=(a05+a16);
   a18=(a13*a17);
   a18=(a12-a18);
   a19=arg[1][2];
-  a20=dv_sin(a19);
+  dv_sincos(a19, &a20, &t02);
   a21=(a00*a20);
   a22=(a09+a21);
   a23=(a18*a22);
-  a14=dv_sin(a14);
+  a14=t01;
   a24=(a00*a14);
   a09=(a09+a24);
   a25=dv_splat(-8.6602540378443860e-01);
-  a19=dv_cos(a19);
+  a19=t02;
   a26=(a00*a19);
   a05=(a05+a26);
   a27=(a25*a05);
@@ -5848,31 +6050,53 @@ static int delta_rod_coriolis_matrix_block(const dv *pvv, size_t m, const double
     dv in_qd[3];
     dv lanes_C[9];
     double rows_C[DV_LANES * 9];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[3] = in_qd;
     res[0] = lanes_C;
     res[1] = lanes_chk;
     (void)delta_rod_coriolis_matrix_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_C[0] - lanes_C[0]) + (lanes_C[1] - lanes_C[1]) + (lanes_C[2] - lanes_C[2]) + (lanes_C[3] - lanes_C[3]) + (lanes_C[4] - lanes_C[4]) + (lanes_C[5] - lanes_C[5]) + (lanes_C[6] - lanes_C[6]) + (lanes_C[7] - lanes_C[7]) + (lanes_C[8] - lanes_C[8]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(C, lanes_C, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_C, lanes_C, 9);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_coriolis_matrix_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_C + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_coriolis_matrix_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_C + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
         store(C + 9 * l, rows_C + 9 * l, 9, status);
         if (status > worst) worst = status;
     }
@@ -6123,6 +6347,7 @@ static int delta_rod_gravity_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   dv a24, a25, a26, a27, a28, a29;
+  dv t00, t01, t02;
   a00=dv_splat(-5.0000000000000000e-01);
   a01=arg[0][11];
   a02=(a00*a01);
@@ -6131,7 +6356,7 @@ static int delta_rod_gravity_core_lanes(const dv **arg, dv **res) {
   a04=arg[0][6];
   a02=(a02*a04);
   a05=arg[1][0];
-  a06=dv_cos(a05);
+  dv_sincos(a05, &t00, &a06);
   a07=(a02*a06);
   a08=arg[0][8];
   a09=dv_splat(5.0000000000000000e-01);
@@ -6142,7 +6367,7 @@ static int delta_rod_gravity_core_lanes(const dv **arg, dv **res) {
   a08=(a01*a08);
   a09=(a08*a06);
   a07=(a07-a09);
-  a05=dv_sin(a05);
+  a05=t00;
   a05=(a03*a05);
   a09=arg[2][0];
   a10=arg[0][0];
@@ -6157,7 +6382,7 @@ static int delta_rod_gravity_core_lanes(const dv **arg, dv **res) {
   a06=(a06*a05);
   a12=(a12+a06);
   a06=arg[1][1];
-  a14=dv_cos(a06);
+  dv_sincos(a06, &t01, &a14);
   a15=(a03*a14);
   a16=(a10+a15);
   a17=(a00*a16);
@@ -6165,7 +6390,7 @@ static int delta_rod_gravity_core_lanes(const dv **arg, dv **res) {
   a18=arg[2][1];
   a19=dv_splat(-8.6602540378443860e-01);
   a20=arg[1][2];
-  a21=dv_cos(a20);
+  dv_sincos(a20, &t02, &a21);
   a22=(a03*a21);
   a10=(a10+a22);
   a23=(a19*a10);
@@ -6188,11 +6413,11 @@ static int delta_rod_gravity_core_lanes(const dv **arg, dv **res) {
   a10=(a10+a26);
   a26=(a24*a10);
   a04=dv_splat(2.);
-  a20=dv_sin(a20);
+  a20=t02;
   a01=(a03*a20);
   a01=(a13+a01);
   a27=(a16*a01);
-  a06=dv_sin(a06);
+  a06=t01;
   a28=(a03*a06);
   a13=(a13+a28);
   a28=(a13*a23);
@@ -6297,29 +6522,50 @@ static int delta_rod_gravity_block(const dv *pvv, size_t m, const double *q, con
     dv in_x[3];
     dv lanes_g[3];
     double rows_g[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[3];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_x, x, 3, m, bad, clean);
     arg[2] = in_x;
     res[0] = lanes_g;
     res[1] = lanes_chk;
     (void)delta_rod_gravity_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_g[0] - lanes_g[0]) + (lanes_g[1] - lanes_g[1]) + (lanes_g[2] - lanes_g[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(g, lanes_g, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_g, lanes_g, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_gravity_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_gravity_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(g + 3 * l, rows_g + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -6937,6 +7183,7 @@ static int delta_rod_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   dv a60, a61, a62, a63, a64, a65, a66;
+  dv t00, t01, t02;
   a00=dv_splat(-5.0000000000000000e-01);
   a01=arg[0][11];
   a02=(a00*a01);
@@ -6945,7 +7192,7 @@ static int delta_rod_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   a04=arg[0][6];
   a02=(a02*a04);
   a05=arg[1][0];
-  a06=dv_cos(a05);
+  dv_sincos(a05, &t00, &a06);
   a07=(a02*a06);
   a08=arg[0][8];
   a09=dv_splat(5.0000000000000000e-01);
@@ -6972,7 +7219,7 @@ static int delta_rod_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   a13=dv_splat(-1.6666666666666666e-01);
   a13=(a13*a03);
   a13=(a13*a04);
-  a05=dv_sin(a05);
+  a05=t00;
   a08=(a13*a05);
   a10=dv_splat(2.);
   a15=dv_splat(8.6602540378443860e-01);
@@ -6980,22 +7227,22 @@ static int delta_rod_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   a17=arg[0][1];
   a16=(a16-a17);
   a17=arg[1][1];
-  a18=dv_cos(a17);
+  dv_sincos(a17, &t01, &a18);
   a19=(a03*a18);
   a20=(a16+a19);
   a21=(a15*a20);
   a22=(a03*a05);
   a23=arg[1][2];
-  a24=dv_sin(a23);
+  dv_sincos(a23, &a24, &t02);
   a25=(a03*a24);
   a26=(a22-a25);
   a27=(a21*a26);
   a28=dv_splat(-8.6602540378443860e-01);
-  a23=dv_cos(a23);
+  a23=t02;
   a29=(a03*a23);
   a30=(a16+a29);
   a31=(a28*a30);
-  a17=dv_sin(a17);
+  a17=t01;
   a32=(a03*a17);
   a33=(a22-a32);
   a34=(a31*a33);
@@ -7469,31 +7716,53 @@ static int delta_rod_inverse_dynamics_block(const dv *pvv, size_t m, const doubl
     dv in_qdd[3];
     dv lanes_tau[3];
     double rows_tau[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_qdd, qdd, 3, m, bad, clean);
     arg[3] = in_qdd;
     res[0] = lanes_tau;
     res[1] = lanes_chk;
     (void)delta_rod_inverse_dynamics_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_tau[0] - lanes_tau[0]) + (lanes_tau[1] - lanes_tau[1]) + (lanes_tau[2] - lanes_tau[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(tau, lanes_tau, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_tau, lanes_tau, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_inverse_dynamics_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_tau + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_inverse_dynamics_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_tau + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(tau + 3 * l, rows_tau + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -8549,6 +8818,7 @@ static int delta_rod_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   dv a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
   dv a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
   dv a96, a97;
+  dv t00, t01, t02;
   a00=dv_splat(2.);
   a01=arg[0][9];
   a02=arg[0][2];
@@ -8573,7 +8843,7 @@ static int delta_rod_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   a10=(a10*a02);
   a10=(a10*a07);
   a11=arg[1][0];
-  a12=dv_cos(a11);
+  dv_sincos(a11, &t00, &a12);
   a13=(a10*a12);
   a14=dv_splat(5.0000000000000000e-01);
   a06=(a14*a06);
@@ -8597,23 +8867,23 @@ static int delta_rod_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   a19=arg[0][1];
   a18=(a18-a19);
   a19=arg[1][1];
-  a20=dv_cos(a19);
+  dv_sincos(a19, &t01, &a20);
   a21=(a02*a20);
   a22=(a18+a21);
   a23=(a17*a22);
-  a11=dv_sin(a11);
+  a11=t00;
   a24=(a02*a11);
   a25=arg[1][2];
-  a26=dv_sin(a25);
+  dv_sincos(a25, &a26, &t02);
   a27=(a02*a26);
   a28=(a24-a27);
   a29=(a23*a28);
   a30=dv_splat(-8.6602540378443860e-01);
-  a25=dv_cos(a25);
+  a25=t02;
   a31=(a02*a25);
   a32=(a18+a31);
   a33=(a30*a32);
-  a19=dv_sin(a19);
+  a19=t01;
   a34=(a02*a19);
   a35=(a24-a34);
   a36=(a33*a35);
@@ -9507,31 +9777,53 @@ static int delta_rod_forward_dynamics_block(const dv *pvv, size_t m, const doubl
     dv in_tau[3];
     dv lanes_qdd[3];
     double rows_qdd[DV_LANES * 3];
-    dv lanes_chk[14];
+    dv lanes_chk[14], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 14];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_tau, tau, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_tau[0] - in_tau[0]) + (in_tau[1] - in_tau[1]) + (in_tau[2] - in_tau[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_tau, tau, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_tau, tau, 3, m, bad, clean);
     arg[3] = in_tau;
     res[0] = lanes_qdd;
     res[1] = lanes_chk;
     (void)delta_rod_forward_dynamics_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0)) & (lanes_chk[5] >= dv_splat(0.0)) & (lanes_chk[6] >= dv_splat(0.0)) & (lanes_chk[7] >= dv_splat(0.0)) & (lanes_chk[8] >= dv_splat(0.0)) & (lanes_chk[9] >= dv_splat(0.0)) & (lanes_chk[10] >= dv_splat(0.0)) & (lanes_chk[11] >= dv_splat(0.0)) & (lanes_chk[12] >= dv_splat(0.0)) & (lanes_chk[13] >= dv_splat(0.0));
+    finite = (lanes_qdd[0] - lanes_qdd[0]) + (lanes_qdd[1] - lanes_qdd[1]) + (lanes_qdd[2] - lanes_qdd[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(qdd, lanes_qdd, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_qdd, lanes_qdd, 3);
     dv_scatter(rows_chk, lanes_chk, 14);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_forward_dynamics_status(rows_chk + 14 * l);
-        if (status == DELTA_OK && !all_finite(rows_qdd + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_forward_dynamics_status(rows_chk + 14 * l);
+            if (status == DELTA_OK && !all_finite(rows_qdd + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(qdd + 3 * l, rows_qdd + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -10053,6 +10345,7 @@ static int delta_rod_forearm_force_core_lanes(const dv **arg, dv **res) {
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   dv a60, a61, a62, a63, a64, a65, a66;
+  dv t00, t01, t02;
   a00=dv_splat(-2.);
   a01=arg[0][3];
   a00=(a00*a01);
@@ -10064,24 +10357,24 @@ static int delta_rod_forearm_force_core_lanes(const dv **arg, dv **res) {
   a05=(a05-a06);
   a06=arg[0][2];
   a07=arg[1][1];
-  a08=dv_cos(a07);
+  dv_sincos(a07, &t00, &a08);
   a09=(a06*a08);
   a10=(a05+a09);
   a11=(a04*a10);
   a12=arg[1][0];
-  a13=dv_sin(a12);
+  dv_sincos(a12, &a13, &t01);
   a14=(a06*a13);
   a15=arg[1][2];
-  a16=dv_sin(a15);
+  dv_sincos(a15, &a16, &t02);
   a17=(a06*a16);
   a18=(a14-a17);
   a19=(a11*a18);
   a20=dv_splat(-8.6602540378443860e-01);
-  a15=dv_cos(a15);
+  a15=t02;
   a21=(a06*a15);
   a22=(a05+a21);
   a23=(a20*a22);
-  a07=dv_sin(a07);
+  a07=t00;
   a24=(a06*a07);
   a25=(a14-a24);
   a26=(a23*a25);
@@ -10089,7 +10382,7 @@ static int delta_rod_forearm_force_core_lanes(const dv **arg, dv **res) {
   a26=dv_sq(a19);
   a27=dv_splat(-5.0000000000000000e-01);
   a22=(a27*a22);
-  a12=dv_cos(a12);
+  a12=t01;
   a28=(a06*a12);
   a05=(a05+a28);
   a29=(a22-a05);
@@ -10487,31 +10780,53 @@ static int delta_rod_forearm_force_block(const dv *pvv, size_t m, const double *
     dv in_qdd[3];
     dv lanes_f[3];
     double rows_f[DV_LANES * 3];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_qdd, qdd, 3, m, bad, clean);
     arg[3] = in_qdd;
     res[0] = lanes_f;
     res[1] = lanes_chk;
     (void)delta_rod_forearm_force_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_f[0] - lanes_f[0]) + (lanes_f[1] - lanes_f[1]) + (lanes_f[2] - lanes_f[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(f, lanes_f, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_f, lanes_f, 3);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_forearm_force_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_f + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_forearm_force_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_f + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(f + 3 * l, rows_f + 3 * l, 3, status);
         if (status > worst) worst = status;
     }
@@ -11133,11 +11448,12 @@ static int delta_rod_regressor_core_lanes(const dv **arg, dv **res) {
   dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  dv t00, t01, t02;
   a00=arg[3][0];
   res[0][0]=a00;
   a01=arg[0][2];
   a02=arg[1][0];
-  a03=dv_sin(a02);
+  dv_sincos(a02, &a03, &t00);
   a04=(a01*a03);
   a05=dv_splat(5.0000000000000000e-01);
   a06=dv_splat(8.6602540378443860e-01);
@@ -11145,21 +11461,21 @@ static int delta_rod_regressor_core_lanes(const dv **arg, dv **res) {
   a08=arg[0][1];
   a07=(a07-a08);
   a08=arg[1][1];
-  a09=dv_cos(a08);
+  dv_sincos(a08, &t01, &a09);
   a10=(a01*a09);
   a11=(a07+a10);
   a12=(a06*a11);
   a13=arg[1][2];
-  a14=dv_sin(a13);
+  dv_sincos(a13, &a14, &t02);
   a15=(a01*a14);
   a16=(a04-a15);
   a17=(a12*a16);
   a18=dv_splat(-8.6602540378443860e-01);
-  a13=dv_cos(a13);
+  a13=t02;
   a19=(a01*a13);
   a20=(a07+a19);
   a21=(a18*a20);
-  a08=dv_sin(a08);
+  a08=t01;
   a22=(a01*a08);
   a23=(a04-a22);
   a24=(a21*a23);
@@ -11167,7 +11483,7 @@ static int delta_rod_regressor_core_lanes(const dv **arg, dv **res) {
   a24=dv_sq(a17);
   a25=dv_splat(-5.0000000000000000e-01);
   a20=(a25*a20);
-  a02=dv_cos(a02);
+  a02=t00;
   a26=(a01*a02);
   a07=(a07+a26);
   a27=(a20-a07);
@@ -11669,31 +11985,53 @@ static int delta_rod_regressor_block(const dv *pvv, size_t m, const double *q, c
     dv in_qdd[3];
     dv lanes_Y[12];
     double rows_Y[DV_LANES * 12];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_qdd, qdd, 3, m, bad, clean);
     arg[3] = in_qdd;
     res[0] = lanes_Y;
     res[1] = lanes_chk;
     (void)delta_rod_regressor_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_Y[0] - lanes_Y[0]) + (lanes_Y[1] - lanes_Y[1]) + (lanes_Y[2] - lanes_Y[2]) + (lanes_Y[3] - lanes_Y[3]) + (lanes_Y[4] - lanes_Y[4]) + (lanes_Y[5] - lanes_Y[5]) + (lanes_Y[6] - lanes_Y[6]) + (lanes_Y[7] - lanes_Y[7]) + (lanes_Y[8] - lanes_Y[8]) + (lanes_Y[9] - lanes_Y[9]) + (lanes_Y[10] - lanes_Y[10]) + (lanes_Y[11] - lanes_Y[11]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(Y, lanes_Y, 12);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_Y, lanes_Y, 12);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_regressor_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_Y + 12 * l, 12)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_regressor_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_Y + 12 * l, 12)) status = DELTA_BAD_INPUT;
+        }
         store(Y + 12 * l, rows_Y + 12 * l, 12, status);
         if (status > worst) worst = status;
     }
@@ -12528,6 +12866,7 @@ static int delta_rod_control_terms_core_lanes(const dv **arg, dv **res) {
   dv a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   dv a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   dv a72, a73, a74, a75, a76, a77, a78, a79, a80, a81;
+  dv t00, t01, t02;
   a00=dv_splat(5.0000000000000000e-01);
   a01=dv_splat(8.6602540378443860e-01);
   a02=arg[0][0];
@@ -12535,24 +12874,24 @@ static int delta_rod_control_terms_core_lanes(const dv **arg, dv **res) {
   a02=(a02-a03);
   a03=arg[0][2];
   a04=arg[1][1];
-  a05=dv_cos(a04);
+  dv_sincos(a04, &t00, &a05);
   a06=(a03*a05);
   a07=(a02+a06);
   a08=(a01*a07);
   a09=arg[1][0];
-  a10=dv_sin(a09);
+  dv_sincos(a09, &a10, &t01);
   a11=(a03*a10);
   a12=arg[1][2];
-  a13=dv_sin(a12);
+  dv_sincos(a12, &a13, &t02);
   a14=(a03*a13);
   a15=(a11-a14);
   a16=(a08*a15);
   a17=dv_splat(-8.6602540378443860e-01);
-  a12=dv_cos(a12);
+  a12=t02;
   a18=(a03*a12);
   a19=(a02+a18);
   a20=(a17*a19);
-  a04=dv_sin(a04);
+  a04=t00;
   a21=(a03*a04);
   a22=(a11-a21);
   a23=(a20*a22);
@@ -12560,7 +12899,7 @@ static int delta_rod_control_terms_core_lanes(const dv **arg, dv **res) {
   a23=dv_sq(a16);
   a24=dv_splat(-5.0000000000000000e-01);
   a19=(a24*a19);
-  a09=dv_cos(a09);
+  a09=t01;
   a25=(a03*a09);
   a02=(a02+a25);
   a26=(a19-a02);
@@ -13247,20 +13586,28 @@ static int delta_rod_control_terms_block(const dv *pvv, size_t m, const double *
     double rows_c[DV_LANES * 3];
     dv lanes_g[3];
     double rows_g[DV_LANES * 3];
-    dv lanes_chk[5];
+    dv lanes_chk[5], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 5];
     const dv *arg[3];
     dv *res[6];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
     res[0] = lanes_x;
     res[1] = lanes_J;
@@ -13269,6 +13616,19 @@ static int delta_rod_control_terms_block(const dv *pvv, size_t m, const double *
     res[4] = lanes_g;
     res[5] = lanes_chk;
     (void)delta_rod_control_terms_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0));
+    finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]) + (lanes_J[0] - lanes_J[0]) + (lanes_J[1] - lanes_J[1]) + (lanes_J[2] - lanes_J[2]) + (lanes_J[3] - lanes_J[3]) + (lanes_J[4] - lanes_J[4]) + (lanes_J[5] - lanes_J[5]) + (lanes_J[6] - lanes_J[6]) + (lanes_J[7] - lanes_J[7]) + (lanes_J[8] - lanes_J[8]) + (lanes_M[0] - lanes_M[0]) + (lanes_M[1] - lanes_M[1]) + (lanes_M[2] - lanes_M[2]) + (lanes_M[3] - lanes_M[3]) + (lanes_M[4] - lanes_M[4]) + (lanes_M[5] - lanes_M[5]) + (lanes_M[6] - lanes_M[6]) + (lanes_M[7] - lanes_M[7]) + (lanes_M[8] - lanes_M[8]) + (lanes_c[0] - lanes_c[0]) + (lanes_c[1] - lanes_c[1]) + (lanes_c[2] - lanes_c[2]) + (lanes_g[0] - lanes_g[0]) + (lanes_g[1] - lanes_g[1]) + (lanes_g[2] - lanes_g[2]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(x, lanes_x, 3);
+        dv_scatter(J, lanes_J, 9);
+        dv_scatter(M, lanes_M, 9);
+        dv_scatter(c, lanes_c, 3);
+        dv_scatter(g, lanes_g, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_x, lanes_x, 3);
     dv_scatter(rows_J, lanes_J, 9);
     dv_scatter(rows_M, lanes_M, 9);
@@ -13276,12 +13636,16 @@ static int delta_rod_control_terms_block(const dv *pvv, size_t m, const double *
     dv_scatter(rows_g, lanes_g, 3);
     dv_scatter(rows_chk, lanes_chk, 5);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_control_terms_status(rows_chk + 5 * l);
-        if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
-        if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
-        if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
-        if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
-        if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_control_terms_status(rows_chk + 5 * l);
+            if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
         store(x + 3 * l, rows_x + 3 * l, 3, status);
         store(J + 9 * l, rows_J + 9 * l, 9, status);
         store(M + 9 * l, rows_M + 9 * l, 9, status);
@@ -15760,8 +16124,9 @@ static int delta_rod_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv 
   dv a180, a181, a182, a183, a184, a185, a186, a187, a188, a189, a190, a191;
   dv a192, a193, a194, a195, a196, a197, a198, a199, a200, a201, a202, a203;
   dv a204, a205, a206, a207, a208, a209, a210, a211;
+  dv t00, t01, t02;
   a000=arg[1][0];
-  a001=dv_sin(a000);
+  dv_sincos(a000, &a001, &t00);
   a002=arg[0][11];
   a003=arg[0][2];
   a004=(a002*a003);
@@ -15778,22 +16143,22 @@ static int delta_rod_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv 
   a012=arg[0][1];
   a011=(a011-a012);
   a012=arg[1][1];
-  a013=dv_cos(a012);
+  dv_sincos(a012, &t01, &a013);
   a014=(a013*a003);
   a015=(a011+a014);
   a016=(a010*a015);
   a017=(a001*a003);
   a018=arg[1][2];
-  a019=dv_sin(a018);
+  dv_sincos(a018, &a019, &t02);
   a020=(a019*a003);
   a021=(a017-a020);
   a022=(a016*a021);
   a023=dv_splat(-8.6602540378443860e-01);
-  a018=dv_cos(a018);
+  a018=t02;
   a024=(a018*a003);
   a025=(a011+a024);
   a026=(a023*a025);
-  a012=dv_sin(a012);
+  a012=t01;
   a027=(a012*a003);
   a028=(a017-a027);
   a029=(a026*a028);
@@ -15801,7 +16166,7 @@ static int delta_rod_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv 
   a029=dv_sq(a022);
   a030=dv_splat(-5.0000000000000000e-01);
   a031=(a030*a025);
-  a000=dv_cos(a000);
+  a000=t00;
   a032=(a000*a003);
   a033=(a011+a032);
   a034=(a031-a033);
@@ -18087,31 +18452,53 @@ static int delta_rod_inverse_dynamics_derivatives_block(const dv *pvv, size_t m,
     dv in_qdd[3];
     dv lanes_dtau[27];
     double rows_dtau[DV_LANES * 27];
-    dv lanes_chk[4];
+    dv lanes_chk[4], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 4];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_qdd, qdd, 3, m, bad, clean);
     arg[3] = in_qdd;
     res[0] = lanes_dtau;
     res[1] = lanes_chk;
     (void)delta_rod_inverse_dynamics_derivatives_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0));
+    finite = (lanes_dtau[0] - lanes_dtau[0]) + (lanes_dtau[1] - lanes_dtau[1]) + (lanes_dtau[2] - lanes_dtau[2]) + (lanes_dtau[3] - lanes_dtau[3]) + (lanes_dtau[4] - lanes_dtau[4]) + (lanes_dtau[5] - lanes_dtau[5]) + (lanes_dtau[6] - lanes_dtau[6]) + (lanes_dtau[7] - lanes_dtau[7]) + (lanes_dtau[8] - lanes_dtau[8]) + (lanes_dtau[9] - lanes_dtau[9]) + (lanes_dtau[10] - lanes_dtau[10]) + (lanes_dtau[11] - lanes_dtau[11]) + (lanes_dtau[12] - lanes_dtau[12]) + (lanes_dtau[13] - lanes_dtau[13]) + (lanes_dtau[14] - lanes_dtau[14]) + (lanes_dtau[15] - lanes_dtau[15]) + (lanes_dtau[16] - lanes_dtau[16]) + (lanes_dtau[17] - lanes_dtau[17]) + (lanes_dtau[18] - lanes_dtau[18]) + (lanes_dtau[19] - lanes_dtau[19]) + (lanes_dtau[20] - lanes_dtau[20]) + (lanes_dtau[21] - lanes_dtau[21]) + (lanes_dtau[22] - lanes_dtau[22]) + (lanes_dtau[23] - lanes_dtau[23]) + (lanes_dtau[24] - lanes_dtau[24]) + (lanes_dtau[25] - lanes_dtau[25]) + (lanes_dtau[26] - lanes_dtau[26]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(dtau, lanes_dtau, 27);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_dtau, lanes_dtau, 27);
     dv_scatter(rows_chk, lanes_chk, 4);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_inverse_dynamics_derivatives_status(rows_chk + 4 * l);
-        if (status == DELTA_OK && !all_finite(rows_dtau + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_inverse_dynamics_derivatives_status(rows_chk + 4 * l);
+            if (status == DELTA_OK && !all_finite(rows_dtau + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        }
         store(dtau + 27 * l, rows_dtau + 27 * l, 27, status);
         if (status > worst) worst = status;
     }
@@ -22698,6 +23085,7 @@ static int delta_rod_forward_dynamics_derivatives_core_lanes(const dv **arg, dv 
   dv a288, a289, a290, a291, a292, a293, a294, a295, a296, a297, a298, a299;
   dv a300, a301, a302, a303, a304, a305, a306, a307, a308, a309, a310, a311;
   dv a312, a313, a314, a315, a316, a317;
+  dv t00, t01, t02;
   a000=dv_splat(2.);
   a001=arg[0][9];
   a002=arg[0][2];
@@ -22716,7 +23104,7 @@ static int delta_rod_forward_dynamics_derivatives_core_lanes(const dv **arg, dv 
   a009=(2.*a007);
   a010=(a000/a009);
   a011=arg[1][0];
-  a012=dv_sin(a011);
+  dv_sincos(a011, &a012, &t00);
   a013=dv_splat(-5.0000000000000000e-01);
   a014=arg[0][11];
   a015=(a013*a014);
@@ -22744,7 +23132,7 @@ static int delta_rod_forward_dynamics_derivatives_core_lanes(const dv **arg, dv 
   a023=(a007*a023);
   a023=(a022-a023);
   a024=arg[1][1];
-  a025=dv_sin(a024);
+  dv_sincos(a024, &a025, &t01);
   a026=(a010*a025);
   a027=dv_splat(8.3333333333333329e-02);
   a027=(a027*a002);
@@ -22754,7 +23142,7 @@ static int delta_rod_forward_dynamics_derivatives_core_lanes(const dv **arg, dv 
   a029=(a007*a029);
   a023=(a023-a029);
   a029=arg[1][2];
-  a030=dv_sin(a029);
+  dv_sincos(a029, &a030, &t02);
   a031=(a010*a030);
   a032=(a031*a027);
   a033=dv_sq(a032);
@@ -22764,7 +23152,7 @@ static int delta_rod_forward_dynamics_derivatives_core_lanes(const dv **arg, dv 
   a034=(a000/a033);
   a035=(a016*a020);
   a036=arg[3][0];
-  a011=dv_cos(a011);
+  a011=t00;
   a037=(a011*a017);
   a036=(a036+a037);
   a037=(a011*a015);
@@ -22809,7 +23197,7 @@ static int delta_rod_forward_dynamics_derivatives_core_lanes(const dv **arg, dv 
   a057=(a020*a036);
   a056=(a056+a057);
   a057=arg[3][1];
-  a024=dv_cos(a024);
+  a024=t01;
   a058=(a024*a017);
   a057=(a057+a058);
   a058=(a024*a015);
@@ -22817,7 +23205,7 @@ static int delta_rod_forward_dynamics_derivatives_core_lanes(const dv **arg, dv 
   a058=(a028*a057);
   a056=(a056+a058);
   a058=arg[3][2];
-  a029=dv_cos(a029);
+  a029=t02;
   a059=(a017*a029);
   a058=(a058+a059);
   a059=(a015*a029);
@@ -27151,31 +27539,53 @@ static int delta_rod_forward_dynamics_derivatives_block(const dv *pvv, size_t m,
     dv in_tau[3];
     dv lanes_dqdd[27];
     double rows_dqdd[DV_LANES * 27];
-    dv lanes_chk[14];
+    dv lanes_chk[14], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
     double rows_chk[DV_LANES * 14];
     const dv *arg[4];
     dv *res[2];
-    int bad[DV_LANES], clean = m == DV_LANES, status, worst = DELTA_OK;
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
     size_t l;
-    for (l = 0; l < m; ++l) {
-        bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
-        clean &= !bad[l];
-    }
     arg[0] = pvv;
-    dv_gather(in_q, q, 3, m, bad, clean);
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_tau, tau, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_tau[0] - in_tau[0]) + (in_tau[1] - in_tau[1]) + (in_tau[2] - in_tau[2]);
+        clean = dm_all(finite == dv_splat((double)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_tau, tau, 3, m, bad, 0);
+    }
     arg[1] = in_q;
-    dv_gather(in_qd, qd, 3, m, bad, clean);
     arg[2] = in_qd;
-    dv_gather(in_tau, tau, 3, m, bad, clean);
     arg[3] = in_tau;
     res[0] = lanes_dqdd;
     res[1] = lanes_chk;
     (void)delta_rod_forward_dynamics_derivatives_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0)) & (lanes_chk[1] >= dv_splat(0.0)) & (lanes_chk[2] >= dv_splat(0.0)) & (lanes_chk[3] >= dv_splat(0.0)) & (lanes_chk[4] >= dv_splat(0.0)) & (lanes_chk[5] >= dv_splat(0.0)) & (lanes_chk[6] >= dv_splat(0.0)) & (lanes_chk[7] >= dv_splat(0.0)) & (lanes_chk[8] >= dv_splat(0.0)) & (lanes_chk[9] >= dv_splat(0.0)) & (lanes_chk[10] >= dv_splat(0.0)) & (lanes_chk[11] >= dv_splat(0.0)) & (lanes_chk[12] >= dv_splat(0.0)) & (lanes_chk[13] >= dv_splat(0.0));
+    finite = (lanes_dqdd[0] - lanes_dqdd[0]) + (lanes_dqdd[1] - lanes_dqdd[1]) + (lanes_dqdd[2] - lanes_dqdd[2]) + (lanes_dqdd[3] - lanes_dqdd[3]) + (lanes_dqdd[4] - lanes_dqdd[4]) + (lanes_dqdd[5] - lanes_dqdd[5]) + (lanes_dqdd[6] - lanes_dqdd[6]) + (lanes_dqdd[7] - lanes_dqdd[7]) + (lanes_dqdd[8] - lanes_dqdd[8]) + (lanes_dqdd[9] - lanes_dqdd[9]) + (lanes_dqdd[10] - lanes_dqdd[10]) + (lanes_dqdd[11] - lanes_dqdd[11]) + (lanes_dqdd[12] - lanes_dqdd[12]) + (lanes_dqdd[13] - lanes_dqdd[13]) + (lanes_dqdd[14] - lanes_dqdd[14]) + (lanes_dqdd[15] - lanes_dqdd[15]) + (lanes_dqdd[16] - lanes_dqdd[16]) + (lanes_dqdd[17] - lanes_dqdd[17]) + (lanes_dqdd[18] - lanes_dqdd[18]) + (lanes_dqdd[19] - lanes_dqdd[19]) + (lanes_dqdd[20] - lanes_dqdd[20]) + (lanes_dqdd[21] - lanes_dqdd[21]) + (lanes_dqdd[22] - lanes_dqdd[22]) + (lanes_dqdd[23] - lanes_dqdd[23]) + (lanes_dqdd[24] - lanes_dqdd[24]) + (lanes_dqdd[25] - lanes_dqdd[25]) + (lanes_dqdd[26] - lanes_dqdd[26]);
+    pass &= finite == dv_splat((double)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(dqdd, lanes_dqdd, 27);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_dqdd, lanes_dqdd, 27);
     dv_scatter(rows_chk, lanes_chk, 14);
     for (l = 0; l < m; ++l) {
-        status = bad[l] ? DELTA_BAD_INPUT : delta_rod_forward_dynamics_derivatives_status(rows_chk + 14 * l);
-        if (status == DELTA_OK && !all_finite(rows_dqdd + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = delta_rod_forward_dynamics_derivatives_status(rows_chk + 14 * l);
+            if (status == DELTA_OK && !all_finite(rows_dqdd + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        }
         store(dqdd + 27 * l, rows_dqdd + 27 * l, 27, status);
         if (status > worst) worst = status;
     }
