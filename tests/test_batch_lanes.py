@@ -15,6 +15,7 @@ from __future__ import annotations
 import ctypes
 import platform
 import re
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -116,3 +117,68 @@ def test_batch_equals_single_calls(build, robot):
             err = (np.linalg.norm(got[o][ok] - want[o][ok], axis=1)
                    / np.maximum(np.linalg.norm(want[o][ok], axis=1), 1e-300))
             assert err.max() <= TOL, f"{name}.{o}: relative difference {err.max():.2e}"
+
+
+SINCOS_PROBE = r"""
+#include <float.h>
+#include <stdio.h>
+#include "delta_model.c"
+/* The lane count, then the largest error of dv_sincos in ulps of the exact value
+ * (long double libm as the reference) over the x of stdin, and the count of
+ * non-finite x whose results are not NaN. */
+static double ulps(double got, long double exact) {
+    int e;
+    (void)frexpl(exact, &e);
+    return (double)(fabsl((long double)got - exact) / ldexpl(1.0L, e - DBL_MANT_DIG));
+}
+int main(void) {
+    double xs[DV_LANES], worst = 0.0;
+    int l, k = 0, not_nan = 0;
+    printf("%d\n", DV_LANES);
+    while (scanf("%lf", &xs[k]) == 1) {
+        if (++k < DV_LANES) continue;
+        k = 0;
+        {
+            dv x, s, c;
+            memcpy(&x, xs, sizeof x);
+            dv_sincos(x, &s, &c);
+            for (l = 0; l < DV_LANES; ++l) {
+                if (!isfinite(xs[l])) { not_nan += !isnan(s[l]) || !isnan(c[l]); continue; }
+                if (ulps(s[l], sinl((long double)xs[l])) > worst) worst = ulps(s[l], sinl((long double)xs[l]));
+                if (ulps(c[l], cosl((long double)xs[l])) > worst) worst = ulps(c[l], cosl((long double)xs[l]));
+            }
+        }
+    }
+    printf("%.3f %d\n", worst, not_nan);
+    return 0;
+}
+"""
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="the probe's reference is x86's long double")
+@pytest.mark.parametrize("flags", [[], ["-mavx2", "-mfma"]], ids=["sse2", "avx2"])
+def test_vector_sincos_within_one_ulp(tmp_path, flags):
+    """dv_sincos, the lanes' own sin and cos (Cody-Waite reduction, fdlibm's kernels),
+    within 1 ulp of the exact values: joint angles, points next to multiples of pi/2
+    (where the reduction cancels), up to 1e6 rad, and beyond (libm's lanes); NaN for
+    non-finite lanes.  Also: the vector path is the one built (2 lanes with SSE2,
+    4 with AVX)."""
+    if "-mavx2" in flags and not _has_avx2():
+        pytest.skip("the AVX2 build needs a CPU with AVX2 and FMA (not this one)")
+    rng = np.random.default_rng(7)
+    k = np.arange(-40, 41)
+    near = (k[:, None] * np.pi / 2 + np.array([-1e-9, -1e-15, 0.0, 1e-15, 1e-9])).ravel()
+    xs = np.concatenate([rng.uniform(-4 * np.pi, 4 * np.pi, 20000), near,
+                         rng.uniform(-1e6, 1e6, 2000), rng.uniform(1e6, 1e9, 64),
+                         np.tile([np.nan, np.inf, -np.inf, 0.0, -0.0, 1e-300], 8)])
+    xs = xs[: len(xs) - len(xs) % 8]
+    src, exe = tmp_path / "probe.c", tmp_path / "probe"
+    src.write_text(SINCOS_PROBE, encoding="utf-8")
+    compile_c([c_compiler(), "-std=c99", "-O2", *flags, f"-I{C_DIR}", str(src), "-o", str(exe),
+               "-lm"], "the sincos probe")
+    out = subprocess.run([str(exe)], input="\n".join(repr(float(x)) for x in xs), check=True,
+                         capture_output=True, text=True).stdout.split()
+    lanes, worst, not_nan = int(out[0]), float(out[1]), int(out[2])
+    assert lanes == (4 if flags else 2)
+    assert worst <= 1.0, f"dv_sincos is {worst} ulp off"
+    assert not_nan == 0
