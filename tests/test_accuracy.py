@@ -167,7 +167,7 @@ def test_usable_disc_and_pick_and_place_stay_ok(preset, c_library):
     from deltagen.control.experiments import benchmark_cycle
     from deltagen.control.trajectories import joint_reference, pick_and_place
     from deltagen.control.workspace import usable_disc
-    from deltagen.params import load_preset
+    from deltagen.description.params import load_preset
 
     robot = load_preset(preset)
     p = robot.as_tuple()
@@ -239,7 +239,7 @@ def test_reported_states_are_refused_or_right(kind, c_library):
     instead of 10.5 with OK), fk with a vertical plane of sphere centres (the
     circumcentre, on no sphere), ik at a sine of -0 (-pi), a plate-mass-only robot
     (M with a negative eigenvalue): each is refused or right."""
-    from deltagen.params import load_preset
+    from deltagen.description.params import load_preset
 
     prefix, loader = MODULES[kind]
     backend = Backend(c_library, prefix, loader())
@@ -268,6 +268,40 @@ def test_reported_states_are_refused_or_right(kind, c_library):
     for mass, status in (backend.c("mass_matrix", specs["mass_matrix"], plate_only, q_pd, x_pd),
                          backend.numpy("mass_matrix", plate_only, q_pd, x_pd)):
         assert status == 3 and np.all(np.isnan(mass))
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
+    """With r_b = r_a and l_b = l_a every sphere of fk passes through the origin, and
+    the plate there has every arm folded at once (all s_i . b_i = 0): J vanishes and
+    was returned OK 60 % (up to 1e34) off.  On the canonical robots made so, with the
+    plate at fk(q) and moved off the origin by up to 1e-6 l_b, every kernel built on J
+    is refused or right."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    rng = np.random.default_rng(20261217)
+    seen = {"ok": 0, "refused": 0}
+    for _, robot in SWEEP_ROBOTS:
+        p = list(robot)
+        p[1], p[3] = p[0], p[2]
+        for _ in range(12):
+            q = rng.uniform(-1.4, 1.4, 3)
+            x0, status = backend.numpy("fk", p, q)
+            if status != OK:
+                continue
+            x = x0 + rng.normal(size=3) * p[3] * rng.choice([0.0, 1e-9, 1e-7, 1e-6])
+            qd = rng.uniform(-3, 3, 3)
+            for name in ("jacobian", "coriolis", "coriolis_matrix", "gravity", "control_terms"):
+                args = _inputs(name, q, x0 if name == "control_terms" else x, qd, None)
+                exact, _ = truth.evaluate(name, p, *args)
+                for out, status in (backend.c(name, specs[name], p, *args),
+                                    backend.numpy(name, p, *args)):
+                    seen["ok" if status == OK else "refused"] += 1
+                    assert status != OK or relative_error(out, exact) <= BOUND, (
+                        name, p, q.tolist(), x.tolist(), relative_error(out, exact))
+    assert seen["ok"] > 0 and seen["refused"] > 0, seen
 
 
 #: States libFuzzer found (decoded from its inputs): a perturbed robot, q, x = fk(q)
