@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import (build, ctiming, machine, pybench, report, specs, states, sympy_c, tick,
+from . import (build, ctiming, machine, pinocchio_bench, pybench, report, specs, states, sympy_c, tick,
                validation)
 
 DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
@@ -67,6 +67,7 @@ class Results:
     targets: dict[str, str] = field(default_factory=dict)  # speed target -> measured
     python: list[str] | None = None
     mujoco: list[str] | None = None
+    pinocchio: list[str] | None = None
     generate: list[str] | None = None
 
 
@@ -92,7 +93,7 @@ def render(res: Results) -> str:
         lines += report.size_table(report.kernels(res.c), res.functions or {})
     if res.tick is not None:
         lines += tick.section(res.tick)
-    for part in (res.python, res.mujoco, res.generate):
+    for part in (res.python, res.mujoco, res.pinocchio, res.generate):
         if part:
             lines += part + [""]
     return "\n".join(lines).rstrip() + "\n"
@@ -177,7 +178,8 @@ def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) 
 
 def _later_parts(cfg: Config):
     """(attribute, function) of the parts after the C timings that the config asks for."""
-    parts = [("python", pybench.section)] if cfg.python else []
+    parts = [("python", pybench.section), ("pinocchio", pinocchio_bench.section)
+             ] if cfg.python else []
     if cfg.mujoco:
         from . import mujoco_bench
         parts.append(("mujoco", mujoco_bench.section))
