@@ -14,8 +14,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import (build, ctiming, machine, pinocchio_bench, pybench, report, specs, states, sympy_c, tick,
-               validation)
+from . import (build, ctiming, machine, pinocchio_bench, pybench, report, simd, specs, states,
+               sympy_c, tick, validation)
 
 DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
                  2.0 / 3.0, 9.81)  # Autonox RL5 (robots/autonox_rl5.toml)
@@ -40,6 +40,7 @@ class Config:
     python: bool = True
     mujoco: bool = True
     generate_timing: bool = True
+    simd_runs: int = 3                           # runs per flag set of the SIMD batch part (0: none)
     seed: int = 20261213
     smoke: bool = False                          # a smoke run: no speed target is judged
 
@@ -49,7 +50,7 @@ class Config:
         because its timings mean nothing anyway (the report says which flags it used)."""
         return cls(c_states=64, c_reps=3, py_calls=5, py_reps=2, batch_states=2000,
                    lambdify_max_nodes=3000, lambdify_slow_max_nodes=3000, opt="-O0",
-                   mujoco=False, generate_timing=False, smoke=True)
+                   mujoco=False, generate_timing=False, simd_runs=0, smoke=True)
 
 
 @dataclass
@@ -68,6 +69,7 @@ class Results:
     python: list[str] | None = None
     mujoco: list[str] | None = None
     pinocchio: list[str] | None = None
+    simd: list[str] | None = None
     generate: list[str] | None = None
 
 
@@ -93,7 +95,7 @@ def render(res: Results) -> str:
         lines += report.size_table(report.kernels(res.c), res.functions or {})
     if res.tick is not None:
         lines += tick.section(res.tick)
-    for part in (res.python, res.mujoco, res.pinocchio, res.generate):
+    for part in (res.simd, res.python, res.mujoco, res.pinocchio, res.generate):
         if part:
             lines += part + [""]
     return "\n".join(lines).rstrip() + "\n"
@@ -178,8 +180,9 @@ def main(cfg: Config = Config(), out: Path = RESULTS, work: Path | None = None) 
 
 def _later_parts(cfg: Config):
     """(attribute, function) of the parts after the C timings that the config asks for."""
-    parts = [("python", pybench.section), ("pinocchio", pinocchio_bench.section)
-             ] if cfg.python else []
+    parts = [("simd", simd.section)] if cfg.simd_runs else []
+    if cfg.python:
+        parts += [("python", pybench.section), ("pinocchio", pinocchio_bench.section)]
     if cfg.mujoco:
         from . import mujoco_bench
         parts.append(("mujoco", mujoco_bench.section))
