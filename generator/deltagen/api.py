@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .description.params import RobotParams, load_preset, load_robot
 from .status import BAD_INPUT, SINGULAR, UNREACHABLE
+from .checking.native import native_model
 from .checking.runtime import check_model_name, generated_model
 
 #: Arm angles phi_i = 0, 120, 240 degrees (rad): the doubles nearest to
@@ -29,6 +30,15 @@ from .checking.runtime import check_model_name, generated_model
 ARM_ANGLES_RAD = (0.0, 2.0943951023931957, 4.188790204786391)
 
 Array = NDArray[np.float64]
+
+
+def _plain_states(a: ArrayLike) -> bool:
+    """Whether ``a`` can go to the C batch as it is: real numbers, last axis 3, no mask
+    (anything else takes the NumPy path, whose checks name what is wrong)."""
+    if isinstance(a, np.ma.MaskedArray):
+        return False
+    v = np.asarray(a)
+    return v.dtype.kind in "fiu" and v.ndim >= 1 and v.shape[-1] == 3
 
 
 class DeltaError(ValueError):
@@ -57,14 +67,22 @@ class Delta:
     params: the twelve parameters (see ``RobotParams`` for fields and units).
     module: the emitted NumPy module in generated/python (``delta_model`` is
     Codourey's lumped model).
+    native: evaluate through the emitted C batch kernels (ctypes, compiled once per
+    process; ``checking.native``) where a C compiler is available: the same results
+    to 1e-14, 9x (inverse dynamics) to 20x (forward dynamics) faster than NumPy on
+    1e5 states (docs/performance.md).  NumPy stays the fallback: without a compiler,
+    for the fused control_terms, and to name the state when one fails.
     """
 
     params: RobotParams
     module: str = "delta_model"
+    native: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.params, RobotParams):
             raise TypeError(f"Delta.params = {self.params!r}: must be a RobotParams")
+        if not isinstance(self.native, bool):
+            raise TypeError(f"Delta.native = {self.native!r}: must be True or False")
         try:
             check_model_name(self.module)
         except (ValueError, FileNotFoundError) as exc:
@@ -90,6 +108,11 @@ class Delta:
         return self.params.as_tuple()
 
     def _call(self, name: str, *args: ArrayLike) -> Array:
+        fast = native_model(self.module) if self.native else None
+        if fast is not None and name in fast.kernels and all(map(_plain_states, args)):
+            out, worst = fast.call(name, self.p, *args)
+            if worst == 0:
+                return out
         fn = getattr(self.kernels, f"{name}_with_status")
         out, status = fn(self.p, *args)
         status = np.asarray(status)
