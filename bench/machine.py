@@ -11,7 +11,7 @@ from pathlib import Path
 
 from .build import REPO_DIR, compiler_version, run
 
-PACKAGES = ("numpy", "sympy", "casadi", "mujoco")
+PACKAGES = ("numpy", "sympy", "casadi", "mujoco", "pin")
 
 
 def cpu_model() -> str:
