@@ -2,9 +2,9 @@
 
 Extracted from generated/c/delta_model.c itself, so that they follow the
 template: the file's prelude (helpers, parameter rules, store) and the body of
-each public kernel ``delta_<kernel>`` with its core replaced by copying the
-first input into the outputs and its status function by one threshold test
-over the check values.  Timed beside each kernel, ``vr_<kernel>`` is the share
+each public kernel ``delta_<kernel>`` with its core (and the sines and
+cosines of its angles) replaced by copying the first input into the outputs
+and its status function by one threshold test over the check values.  Timed beside each kernel, ``vr_<kernel>`` is the share
 of its time that the public contract costs.  A kernel whose wrapper no longer
 has that shape gets no replica; without one for inverse dynamics the benchmark
 stops with an error that says so (a stale hand copy would time the wrong thing).
@@ -55,6 +55,8 @@ def replica(text: str, kernel: str) -> str | None:
         f"status = all_at_least(chk, {m}, 0.0) ? DELTA_OK : DELTA_SINGULAR;", body)
     if hits_core != 1 or hits_status != 1:
         return None
+    # the angles' sines and cosines (sincos_n) belong to the model, not the validation
+    body = re.sub(r"^[ \t]*sincos_n\(trig_in, trig_s, trig_c, \d+\);\n", "", body, flags=re.M)
     return body.replace(f"int delta_{kernel}(", f"int vr_{kernel}(", 1)
 
 

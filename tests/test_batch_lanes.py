@@ -3,7 +3,7 @@
 Every ``NAME_batch`` of the double models runs its core on blocks of DV_LANES
 states (templates/c_lanes.c.j2).  Built three ways -- the strict flags alone
 (SSE2: 2 lanes on x86-64), with AVX2 and FMA (4 lanes, where the CPU has
-them) and with -DDELTA_SCALAR_BATCH (the portable one-lane C99 path) -- each
+them) and with -DDELTA_PORTABLE_C99 (the portable one-lane C99 path) -- each
 batch must give every state the single call's result to 1e-14 (normwise,
 relative), NaN exactly where the single call's status is not OK, and return the
 largest of the single calls' statuses.  The kernels' signatures are read from
@@ -35,7 +35,7 @@ def _has_avx2() -> bool:
     return cpuinfo.is_file() and {"avx2", "fma"} <= set(cpuinfo.read_text().split())
 
 
-BUILDS = {"default": [], "scalar": ["-DDELTA_SCALAR_BATCH"], "avx2": ["-mavx2", "-mfma"]}
+BUILDS = {"default": [], "scalar": ["-DDELTA_PORTABLE_C99"], "avx2": ["-mavx2", "-mfma"]}
 
 
 @pytest.fixture(scope="module", params=list(BUILDS))

@@ -105,10 +105,11 @@ static void fill_nan(double *dst, size_t n) {
  * A batch kernel runs its core on DV_LANES states at once: dv holds one value
  * of each state (GCC and Clang vector extensions, 16 bytes, 32 with AVX), and
  * the core's statements are the single-state core's, in the same order, on dv.
- * Elsewhere, or compiled with -DDELTA_SCALAR_BATCH, dv is double and
- * DV_LANES 1: plain C99, the same code one state at a time. */
+ * Elsewhere, or compiled with -DDELTA_PORTABLE_C99, dv is double and
+ * DV_LANES 1: plain C99, the same code one state at a time (and libm's sin and
+ * cos in the single calls' sincos_n). */
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__SSE2__) || defined(__ARM_NEON)) \
-    && !defined(DELTA_SCALAR_BATCH)
+    && !defined(DELTA_PORTABLE_C99)
 #define DV_VECTOR 1
 #if defined(__AVX__)
 #define DV_LANES 4
@@ -205,16 +206,17 @@ static DV_INLINE void dv_sincos(dv x, dv *s, dv *c) {
         + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
     const dv hz = 0.5 * z, one_hz = 1.0 - hz;
     const dv kc = one_hz + (((1.0 - one_hz) - hz) + (z * pc - y0 * y1));
-    const dl swap = (quadrant & 1) != 0;
-    const dv big = dv_fabs(x);
+    const dl swap = -(quadrant & 1); /* all bits in odd quadrants (no 64-bit compare: SSE2 has none) */
+    const dv ax = dv_fabs(x);
     int l;
     *s = (dv)((dl)dv_sel(swap, kc, ks) ^ ((quadrant & 2) << 62));
     *c = (dv)((dl)dv_sel(swap, ks, kc) ^ (((quadrant + 1) & 2) << 62));
-    for (l = 0; l < DV_LANES; ++l)
-        if (!(big[l] <= 1e6)) {
-            (*s)[l] = sin(x[l]);
-            (*c)[l] = cos(x[l]);
-        }
+    if (!dm_all(ax <= dv_splat(1e6)))
+        for (l = 0; l < DV_LANES; ++l)
+            if (!(ax[l] <= 1e6)) {
+                (*s)[l] = sin(x[l]);
+                (*c)[l] = cos(x[l]);
+            }
 }
 
 DV_UNUSED static dv dv_sin(dv x) { dv s, c; dv_sincos(x, &s, &c); return s; }
@@ -240,6 +242,25 @@ typedef int dm_lane;
 #define dv_sin(x) sin((x))
 #define dv_cos(x) cos((x))
 #endif
+
+/* s[i] = sin x[i] and c[i] = cos x[i] for the n values of x, DV_LANES at a time
+ * (the single calls' angles: one vector sincos instead of n libm calls). */
+static DV_INLINE void sincos_n(const double *x, double *s, double *c, int n) {
+    double in[DV_LANES], out_s[DV_LANES], out_c[DV_LANES];
+    dv v, vs, vc;
+    int i, l;
+    for (i = 0; i < n; i += DV_LANES) {
+        for (l = 0; l < DV_LANES; ++l) in[l] = i + l < n ? x[i + l] : (double)0;
+        v = DV_GATHER(in, 1, 0); /* lane by lane: one wide load of narrow stores would stall */
+        dv_sincos(v, &vs, &vc);
+        memcpy(out_s, &vs, sizeof out_s);
+        memcpy(out_c, &vc, sizeof out_c);
+        for (l = 0; l < DV_LANES && i + l < n; ++l) {
+            s[i + l] = out_s[l];
+            c[i + l] = out_c[l];
+        }
+    }
+}
 
 /* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
  * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
@@ -723,24 +744,24 @@ static int delta_fk_core(const double **arg, double **res) {
   a02=(a02-a03);
   a03=arg[0]? arg[0][2] : 0;
   a04=arg[1]? arg[1][1] : 0;
-  a05=cos(a04);
+  a05=arg[3][0];
   a05=(a03*a05);
   a05=(a02+a05);
   a01=(a01*a05);
   a06=arg[1]? arg[1][0] : 0;
-  a07=sin(a06);
+  a07=arg[2][1];
   a07=(a03*a07);
   a08=arg[1]? arg[1][2] : 0;
-  a09=sin(a08);
+  a09=arg[2][2];
   a09=(a03*a09);
   a09=(a07-a09);
   a10=(a01*a09);
   a11=-8.6602540378443860e-01;
-  a08=cos(a08);
+  a08=arg[3][2];
   a08=(a03*a08);
   a08=(a02+a08);
   a11=(a11*a08);
-  a04=sin(a04);
+  a04=arg[2][0];
   a04=(a03*a04);
   a04=(a07-a04);
   a12=(a11*a04);
@@ -748,7 +769,7 @@ static int delta_fk_core(const double **arg, double **res) {
   a12=casadi_sq(a10);
   a13=-5.0000000000000000e-01;
   a08=(a13*a08);
-  a06=cos(a06);
+  a06=arg[3][1];
   a03=(a03*a06);
   a02=(a02+a03);
   a08=(a08-a02);
@@ -861,7 +882,8 @@ int delta_fk(const delta_params *p, const double q[3], double x[3]) {
     double pv[12];
     double out[3];
     double chk[3];
-    const double *arg[2];
+    const double *arg[4];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (x == NULL) return DELTA_BAD_INPUT;
@@ -870,6 +892,13 @@ int delta_fk(const delta_params *p, const double q[3], double x[3]) {
     if (status == DELTA_OK) {
         arg[0] = pv;
         arg[1] = q;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[2] = trig_s;
+        arg[3] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_fk_core(arg, res);
@@ -1105,13 +1134,13 @@ static int delta_jacobian_core(const double **arg, double **res) {
   double a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sin(a01);
+  a02=arg[3][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cos(a01);
+  a01=arg[4][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -1124,21 +1153,21 @@ static int delta_jacobian_core(const double **arg, double **res) {
   a08=arg[2]? arg[2][1] : 0;
   a09=8.6602540378443860e-01;
   a10=arg[1]? arg[1][1] : 0;
-  a11=cos(a10);
+  a11=arg[4][1];
   a11=(a00*a11);
   a12=(a04+a11);
   a13=(a09*a12);
   a13=(a08-a13);
   a14=arg[1]? arg[1][2] : 0;
-  a15=sin(a14);
+  a15=arg[3][2];
   a16=(a00*a15);
   a16=(a07+a16);
   a17=(a13*a16);
-  a10=sin(a10);
+  a10=arg[3][1];
   a18=(a00*a10);
   a07=(a07+a18);
   a18=-8.6602540378443860e-01;
-  a14=cos(a14);
+  a14=arg[4][2];
   a14=(a00*a14);
   a04=(a04+a14);
   a19=(a18*a04);
@@ -1293,7 +1322,8 @@ int delta_jacobian(const delta_params *p, const double q[3], const double x[3], 
     double pv[12];
     double out[9];
     double chk[5];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (J == NULL) return DELTA_BAD_INPUT;
@@ -1304,6 +1334,13 @@ int delta_jacobian(const delta_params *p, const double q[3], const double x[3], 
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_jacobian_core(arg, res);
@@ -1591,13 +1628,13 @@ static int delta_jacobian_inverse_core(const double **arg, double **res) {
   a00=-1.;
   a01=arg[0]? arg[0][2] : 0;
   a02=arg[1]? arg[1][0] : 0;
-  a03=sin(a02);
+  a03=arg[3][0];
   a03=(a01*a03);
   a04=arg[2]? arg[2][0] : 0;
   a05=arg[0]? arg[0][0] : 0;
   a06=arg[0]? arg[0][1] : 0;
   a05=(a05-a06);
-  a02=cos(a02);
+  a02=arg[4][0];
   a02=(a01*a02);
   a06=(a05+a02);
   a06=(a04-a06);
@@ -1617,9 +1654,9 @@ static int delta_jacobian_inverse_core(const double **arg, double **res) {
   a02=-5.0000000000000000e-01;
   a10=(a02*a01);
   a11=arg[1]? arg[1][1] : 0;
-  a12=sin(a11);
+  a12=arg[3][1];
   a13=(a10*a12);
-  a11=cos(a11);
+  a11=arg[4][1];
   a11=(a01*a11);
   a14=(a05+a11);
   a15=(a02*a14);
@@ -1644,9 +1681,9 @@ static int delta_jacobian_inverse_core(const double **arg, double **res) {
   a11=(a11*a12);
   if (res[0]!=0) res[0][5]=a11;
   a11=arg[1]? arg[1][2] : 0;
-  a17=sin(a11);
+  a17=arg[3][2];
   a10=(a10*a17);
-  a11=cos(a11);
+  a11=arg[4][2];
   a11=(a01*a11);
   a05=(a05+a11);
   a02=(a02*a05);
@@ -1727,7 +1764,8 @@ int delta_jacobian_inverse(const delta_params *p, const double q[3], const doubl
     double pv[12];
     double out[9];
     double chk[6];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
@@ -1738,6 +1776,13 @@ int delta_jacobian_inverse(const delta_params *p, const double q[3], const doubl
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_jacobian_inverse_core(arg, res);
@@ -1975,13 +2020,13 @@ static int delta_singularity_measures_core(const double **arg, double **res) {
   double a12, a13, a14, a15, a16, a17, a18, a19;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sin(a01);
+  a02=arg[3][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cos(a01);
+  a01=arg[4][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -1997,9 +2042,9 @@ static int delta_singularity_measures_core(const double **arg, double **res) {
   a10=-5.0000000000000000e-01;
   a11=(a10*a00);
   a12=arg[1]? arg[1][1] : 0;
-  a13=sin(a12);
+  a13=arg[3][1];
   a14=(a11*a13);
-  a12=cos(a12);
+  a12=arg[4][1];
   a12=(a00*a12);
   a15=(a04+a12);
   a16=(a10*a15);
@@ -2021,9 +2066,9 @@ static int delta_singularity_measures_core(const double **arg, double **res) {
   a12=(a12/a09);
   a01=casadi_fmin(a01,a12);
   a12=arg[1]? arg[1][2] : 0;
-  a18=sin(a12);
+  a18=arg[3][2];
   a11=(a11*a18);
-  a12=cos(a12);
+  a12=arg[4][2];
   a12=(a00*a12);
   a04=(a04+a12);
   a10=(a10*a04);
@@ -2162,7 +2207,8 @@ int delta_singularity_measures(const delta_params *p, const double q[3], const d
     double pv[12];
     double out[3];
     double chk[3];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (mu == NULL) return DELTA_BAD_INPUT;
@@ -2173,6 +2219,13 @@ int delta_singularity_measures(const delta_params *p, const double q[3], const d
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_singularity_measures_core(arg, res);
@@ -2470,22 +2523,22 @@ static int delta_jdot_qdot_core(const double **arg, double **res) {
   a03=(a03-a04);
   a04=arg[0]? arg[0][2] : 0;
   a05=arg[1]? arg[1][1] : 0;
-  a06=cos(a05);
+  a06=arg[5][0];
   a07=(a04*a06);
   a08=(a03+a07);
   a09=(a02*a08);
   a09=(a01-a09);
   a10=arg[2]? arg[2][2] : 0;
   a11=arg[1]? arg[1][2] : 0;
-  a12=sin(a11);
+  a12=arg[4][1];
   a13=(a04*a12);
   a14=(a10+a13);
   a15=(a09*a14);
-  a05=sin(a05);
+  a05=arg[4][0];
   a16=(a04*a05);
   a17=(a10+a16);
   a18=-8.6602540378443860e-01;
-  a11=cos(a11);
+  a11=arg[5][1];
   a19=(a04*a11);
   a20=(a03+a19);
   a21=(a18*a20);
@@ -2494,7 +2547,7 @@ static int delta_jdot_qdot_core(const double **arg, double **res) {
   a15=(a15-a22);
   a22=arg[2]? arg[2][0] : 0;
   a23=arg[1]? arg[1][0] : 0;
-  a24=cos(a23);
+  a24=arg[5][2];
   a24=(a04*a24);
   a03=(a03+a24);
   a03=(a22-a03);
@@ -2512,7 +2565,7 @@ static int delta_jdot_qdot_core(const double **arg, double **res) {
   a08=(a22*a21);
   a28=(a09*a20);
   a08=(a08-a28);
-  a23=sin(a23);
+  a23=arg[4][2];
   a23=(a04*a23);
   a10=(a10+a23);
   a28=(a08*a10);
@@ -2723,7 +2776,8 @@ int delta_jdot_qdot(const delta_params *p, const double q[3], const double x[3],
     double pv[12];
     double out[3];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (a == NULL) return DELTA_BAD_INPUT;
@@ -2736,6 +2790,13 @@ int delta_jdot_qdot(const delta_params *p, const double q[3], const double x[3],
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][2];
+        trig_in[2] = arg[1][0];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_jdot_qdot_core(arg, res);
@@ -3126,13 +3187,13 @@ static int delta_mass_matrix_core(const double **arg, double **res) {
   a04=(a04*a03);
   a02=(a02+a04);
   a04=arg[1]? arg[1][0] : 0;
-  a03=sin(a04);
+  a03=arg[3][0];
   a03=(a01*a03);
   a06=arg[2]? arg[2][0] : 0;
   a05=arg[0]? arg[0][0] : 0;
   a07=arg[0]? arg[0][1] : 0;
   a05=(a05-a07);
-  a04=cos(a04);
+  a04=arg[4][0];
   a04=(a01*a04);
   a07=(a05+a04);
   a07=(a06-a07);
@@ -3145,21 +3206,21 @@ static int delta_mass_matrix_core(const double **arg, double **res) {
   a10=arg[2]? arg[2][1] : 0;
   a11=8.6602540378443860e-01;
   a12=arg[1]? arg[1][1] : 0;
-  a13=cos(a12);
+  a13=arg[4][1];
   a13=(a01*a13);
   a14=(a05+a13);
   a15=(a11*a14);
   a15=(a10-a15);
   a16=arg[1]? arg[1][2] : 0;
-  a17=sin(a16);
+  a17=arg[3][2];
   a18=(a01*a17);
   a18=(a09+a18);
   a19=(a15*a18);
-  a12=sin(a12);
+  a12=arg[3][1];
   a20=(a01*a12);
   a09=(a09+a20);
   a20=-8.6602540378443860e-01;
-  a16=cos(a16);
+  a16=arg[4][2];
   a16=(a01*a16);
   a05=(a05+a16);
   a21=(a20*a05);
@@ -3384,7 +3445,8 @@ int delta_mass_matrix(const delta_params *p, const double q[3], const double x[3
     double pv[12];
     double out[9];
     double chk[5];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (M == NULL) return DELTA_BAD_INPUT;
@@ -3395,6 +3457,13 @@ int delta_mass_matrix(const delta_params *p, const double q[3], const double x[3
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_mass_matrix_core(arg, res);
@@ -3777,13 +3846,13 @@ static int delta_coriolis_core(const double **arg, double **res) {
   double a48;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sin(a01);
+  a02=arg[4][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cos(a01);
+  a01=arg[5][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -3796,21 +3865,21 @@ static int delta_coriolis_core(const double **arg, double **res) {
   a10=arg[2]? arg[2][1] : 0;
   a11=8.6602540378443860e-01;
   a12=arg[1]? arg[1][1] : 0;
-  a13=cos(a12);
+  a13=arg[5][1];
   a14=(a00*a13);
   a15=(a04+a14);
   a16=(a11*a15);
   a16=(a10-a16);
   a17=arg[1]? arg[1][2] : 0;
-  a18=sin(a17);
+  a18=arg[4][2];
   a19=(a00*a18);
   a20=(a07+a19);
   a21=(a16*a20);
-  a12=sin(a12);
+  a12=arg[4][1];
   a22=(a00*a12);
   a07=(a07+a22);
   a23=-8.6602540378443860e-01;
-  a17=cos(a17);
+  a17=arg[5][2];
   a24=(a00*a17);
   a04=(a04+a24);
   a25=(a23*a04);
@@ -4093,7 +4162,8 @@ int delta_coriolis(const delta_params *p, const double q[3], const double x[3], 
     double pv[12];
     double out[3];
     double chk[5];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (c == NULL) return DELTA_BAD_INPUT;
@@ -4106,6 +4176,13 @@ int delta_coriolis(const delta_params *p, const double q[3], const double x[3], 
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_coriolis_core(arg, res);
@@ -4533,13 +4610,13 @@ static int delta_coriolis_matrix_core(const double **arg, double **res) {
   double a60, a61, a62, a63, a64, a65, a66;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sin(a01);
+  a02=arg[4][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cos(a01);
+  a01=arg[5][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -4552,21 +4629,21 @@ static int delta_coriolis_matrix_core(const double **arg, double **res) {
   a10=arg[2]? arg[2][1] : 0;
   a11=8.6602540378443860e-01;
   a12=arg[1]? arg[1][1] : 0;
-  a13=cos(a12);
+  a13=arg[5][1];
   a14=(a00*a13);
   a15=(a04+a14);
   a16=(a11*a15);
   a16=(a10-a16);
   a17=arg[1]? arg[1][2] : 0;
-  a18=sin(a17);
+  a18=arg[4][2];
   a19=(a00*a18);
   a20=(a07+a19);
   a21=(a16*a20);
-  a12=sin(a12);
+  a12=arg[4][1];
   a22=(a00*a12);
   a07=(a07+a22);
   a23=-8.6602540378443860e-01;
-  a17=cos(a17);
+  a17=arg[5][2];
   a24=(a00*a17);
   a04=(a04+a24);
   a25=(a23*a04);
@@ -4970,7 +5047,8 @@ int delta_coriolis_matrix(const delta_params *p, const double q[3], const double
     double pv[12];
     double out[9];
     double chk[5];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (C == NULL) return DELTA_BAD_INPUT;
@@ -4983,6 +5061,13 @@ int delta_coriolis_matrix(const delta_params *p, const double q[3], const double
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_coriolis_matrix_core(arg, res);
@@ -5529,13 +5614,13 @@ static int delta_gravity_core(const double **arg, double **res) {
   double a24, a25, a26, a27, a28, a29, a30;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sin(a01);
+  a02=arg[3][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cos(a01);
+  a01=arg[4][0];
   a05=(a00*a01);
   a06=(a04+a05);
   a06=(a03-a06);
@@ -5548,21 +5633,21 @@ static int delta_gravity_core(const double **arg, double **res) {
   a09=arg[2]? arg[2][1] : 0;
   a10=8.6602540378443860e-01;
   a11=arg[1]? arg[1][1] : 0;
-  a12=cos(a11);
+  a12=arg[4][1];
   a13=(a00*a12);
   a14=(a04+a13);
   a15=(a10*a14);
   a15=(a09-a15);
   a16=arg[1]? arg[1][2] : 0;
-  a17=sin(a16);
+  a17=arg[3][2];
   a18=(a00*a17);
   a18=(a08+a18);
   a19=(a15*a18);
-  a11=sin(a11);
+  a11=arg[3][1];
   a20=(a00*a11);
   a08=(a08+a20);
   a20=-8.6602540378443860e-01;
-  a16=cos(a16);
+  a16=arg[4][2];
   a21=(a00*a16);
   a04=(a04+a21);
   a22=(a20*a04);
@@ -5720,7 +5805,8 @@ int delta_gravity(const delta_params *p, const double q[3], const double x[3], d
     double pv[12];
     double out[3];
     double chk[5];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (g == NULL) return DELTA_BAD_INPUT;
@@ -5731,6 +5817,13 @@ int delta_gravity(const delta_params *p, const double q[3], const double x[3], d
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_gravity_core(arg, res);
@@ -6040,7 +6133,7 @@ static int delta_inverse_dynamics_core(const double **arg, double **res) {
   a02=arg[3]? arg[3][0] : 0;
   a04=(a00*a02);
   a09=arg[1]? arg[1][0] : 0;
-  a10=sin(a09);
+  a10=arg[4][0];
   a10=(a01*a10);
   a11=5.0000000000000000e-01;
   a12=8.6602540378443860e-01;
@@ -6048,21 +6141,21 @@ static int delta_inverse_dynamics_core(const double **arg, double **res) {
   a14=arg[0]? arg[0][1] : 0;
   a13=(a13-a14);
   a14=arg[1]? arg[1][1] : 0;
-  a15=cos(a14);
+  a15=arg[5][1];
   a16=(a01*a15);
   a17=(a13+a16);
   a18=(a12*a17);
   a19=arg[1]? arg[1][2] : 0;
-  a20=sin(a19);
+  a20=arg[4][2];
   a21=(a01*a20);
   a22=(a10-a21);
   a23=(a18*a22);
   a24=-8.6602540378443860e-01;
-  a19=cos(a19);
+  a19=arg[5][2];
   a25=(a01*a19);
   a26=(a13+a25);
   a27=(a24*a26);
-  a14=sin(a14);
+  a14=arg[4][1];
   a28=(a01*a14);
   a29=(a10-a28);
   a30=(a27*a29);
@@ -6070,7 +6163,7 @@ static int delta_inverse_dynamics_core(const double **arg, double **res) {
   a30=casadi_sq(a23);
   a31=-5.0000000000000000e-01;
   a26=(a31*a26);
-  a09=cos(a09);
+  a09=arg[5][0];
   a32=(a01*a09);
   a13=(a13+a32);
   a33=(a26-a13);
@@ -6422,7 +6515,8 @@ int delta_inverse_dynamics(const delta_params *p, const double q[3], const doubl
     double pv[12];
     double out[3];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (tau == NULL) return DELTA_BAD_INPUT;
@@ -6435,6 +6529,13 @@ int delta_inverse_dynamics(const delta_params *p, const double q[3], const doubl
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_inverse_dynamics_core(arg, res);
@@ -6966,32 +7067,32 @@ static int delta_forward_dynamics_core(const double **arg, double **res) {
   a04=(a02*a04);
   a04=(a10*a04);
   a09=arg[1]? arg[1][0] : 0;
-  a06=cos(a09);
+  a06=arg[5][0];
   a12=(a04*a06);
   a05=(a05+a12);
   a05=(a03*a05);
-  a09=sin(a09);
+  a09=arg[4][0];
   a09=(a02*a09);
   a12=8.6602540378443860e-01;
   a13=arg[0]? arg[0][0] : 0;
   a14=arg[0]? arg[0][1] : 0;
   a13=(a13-a14);
   a14=arg[1]? arg[1][1] : 0;
-  a15=cos(a14);
+  a15=arg[5][1];
   a16=(a02*a15);
   a17=(a13+a16);
   a18=(a12*a17);
   a19=arg[1]? arg[1][2] : 0;
-  a20=sin(a19);
+  a20=arg[4][2];
   a21=(a02*a20);
   a22=(a09-a21);
   a23=(a18*a22);
   a24=-8.6602540378443860e-01;
-  a19=cos(a19);
+  a19=arg[5][2];
   a25=(a02*a19);
   a26=(a13+a25);
   a27=(a24*a26);
-  a14=sin(a14);
+  a14=arg[4][1];
   a28=(a02*a14);
   a29=(a09-a28);
   a30=(a27*a29);
@@ -7474,7 +7575,8 @@ int delta_forward_dynamics(const delta_params *p, const double q[3], const doubl
     double pv[12];
     double out[3];
     double chk[14];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (qdd == NULL) return DELTA_BAD_INPUT;
@@ -7487,6 +7589,13 @@ int delta_forward_dynamics(const delta_params *p, const double q[3], const doubl
         arg[1] = q;
         arg[2] = qd;
         arg[3] = tau;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_forward_dynamics_core(arg, res);
@@ -8133,24 +8242,24 @@ static int delta_forearm_force_core(const double **arg, double **res) {
   a05=(a05-a06);
   a06=arg[0]? arg[0][2] : 0;
   a07=arg[1]? arg[1][1] : 0;
-  a08=cos(a07);
+  a08=arg[5][0];
   a09=(a06*a08);
   a10=(a05+a09);
   a11=(a04*a10);
   a12=arg[1]? arg[1][0] : 0;
-  a13=sin(a12);
+  a13=arg[4][1];
   a13=(a06*a13);
   a14=arg[1]? arg[1][2] : 0;
-  a15=sin(a14);
+  a15=arg[4][2];
   a16=(a06*a15);
   a17=(a13-a16);
   a18=(a11*a17);
   a19=-8.6602540378443860e-01;
-  a14=cos(a14);
+  a14=arg[5][2];
   a20=(a06*a14);
   a21=(a05+a20);
   a22=(a19*a21);
-  a07=sin(a07);
+  a07=arg[4][0];
   a23=(a06*a07);
   a24=(a13-a23);
   a25=(a22*a24);
@@ -8158,7 +8267,7 @@ static int delta_forearm_force_core(const double **arg, double **res) {
   a25=casadi_sq(a18);
   a26=-5.0000000000000000e-01;
   a21=(a26*a21);
-  a12=cos(a12);
+  a12=arg[5][1];
   a12=(a06*a12);
   a05=(a05+a12);
   a27=(a21-a05);
@@ -8496,7 +8605,8 @@ int delta_forearm_force(const delta_params *p, const double q[3], const double q
     double pv[12];
     double out[3];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (f == NULL) return DELTA_BAD_INPUT;
@@ -8509,6 +8619,13 @@ int delta_forearm_force(const delta_params *p, const double q[3], const double q
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_forearm_force_core(arg, res);
@@ -8991,7 +9108,7 @@ static int delta_regressor_core(const double **arg, double **res) {
   if (res[0]!=0) res[0][0]=a00;
   a01=arg[0]? arg[0][2] : 0;
   a02=arg[1]? arg[1][0] : 0;
-  a03=sin(a02);
+  a03=arg[4][0];
   a03=(a01*a03);
   a04=5.0000000000000000e-01;
   a05=8.6602540378443860e-01;
@@ -8999,21 +9116,21 @@ static int delta_regressor_core(const double **arg, double **res) {
   a07=arg[0]? arg[0][1] : 0;
   a06=(a06-a07);
   a07=arg[1]? arg[1][1] : 0;
-  a08=cos(a07);
+  a08=arg[5][1];
   a09=(a01*a08);
   a10=(a06+a09);
   a11=(a05*a10);
   a12=arg[1]? arg[1][2] : 0;
-  a13=sin(a12);
+  a13=arg[4][2];
   a14=(a01*a13);
   a15=(a03-a14);
   a16=(a11*a15);
   a17=-8.6602540378443860e-01;
-  a12=cos(a12);
+  a12=arg[5][2];
   a18=(a01*a12);
   a19=(a06+a18);
   a20=(a17*a19);
-  a07=sin(a07);
+  a07=arg[4][1];
   a21=(a01*a07);
   a22=(a03-a21);
   a23=(a20*a22);
@@ -9021,7 +9138,7 @@ static int delta_regressor_core(const double **arg, double **res) {
   a23=casadi_sq(a16);
   a24=-5.0000000000000000e-01;
   a19=(a24*a19);
-  a02=cos(a02);
+  a02=arg[5][0];
   a25=(a01*a02);
   a06=(a06+a25);
   a26=(a19-a06);
@@ -9358,7 +9475,8 @@ int delta_regressor(const delta_params *p, const double q[3], const double qd[3]
     double pv[12];
     double out[9];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (Y == NULL) return DELTA_BAD_INPUT;
@@ -9371,6 +9489,13 @@ int delta_regressor(const delta_params *p, const double q[3], const double qd[3]
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_regressor_core(arg, res);
@@ -9855,24 +9980,24 @@ static int delta_control_terms_core(const double **arg, double **res) {
   a02=(a02-a03);
   a03=arg[0]? arg[0][2] : 0;
   a04=arg[1]? arg[1][1] : 0;
-  a05=cos(a04);
+  a05=arg[4][0];
   a06=(a03*a05);
   a07=(a02+a06);
   a08=(a01*a07);
   a09=arg[1]? arg[1][0] : 0;
-  a10=sin(a09);
+  a10=arg[3][1];
   a10=(a03*a10);
   a11=arg[1]? arg[1][2] : 0;
-  a12=sin(a11);
+  a12=arg[3][2];
   a13=(a03*a12);
   a14=(a10-a13);
   a15=(a08*a14);
   a16=-8.6602540378443860e-01;
-  a11=cos(a11);
+  a11=arg[4][2];
   a17=(a03*a11);
   a18=(a02+a17);
   a19=(a16*a18);
-  a04=sin(a04);
+  a04=arg[3][0];
   a20=(a03*a04);
   a21=(a10-a20);
   a22=(a19*a21);
@@ -9880,7 +10005,7 @@ static int delta_control_terms_core(const double **arg, double **res) {
   a22=casadi_sq(a15);
   a23=-5.0000000000000000e-01;
   a18=(a23*a18);
-  a09=cos(a09);
+  a09=arg[4][1];
   a24=(a03*a09);
   a02=(a02+a24);
   a25=(a18-a02);
@@ -10391,7 +10516,8 @@ int delta_control_terms(const delta_params *p, const double q[3], const double q
     double out_c[3];
     double out_g[3];
     double chk[6];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[6];
     int status;
     if (x == NULL || J == NULL || M == NULL || c == NULL || g == NULL) {
@@ -10419,6 +10545,13 @@ int delta_control_terms(const delta_params *p, const double q[3], const double q
         arg[0] = pv;
         arg[1] = q;
         arg[2] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out_x;
         res[1] = out_J;
         res[2] = out_M;
@@ -11156,27 +11289,27 @@ static int delta_inverse_dynamics_derivatives_core(const double **arg, double **
   a008=(a005+a008);
   a002=(a002*a008);
   a008=arg[1]? arg[1][0] : 0;
-  a009=sin(a008);
+  a009=arg[4][0];
   a010=(a002*a009);
   a011=8.6602540378443860e-01;
   a012=arg[0]? arg[0][0] : 0;
   a013=arg[0]? arg[0][1] : 0;
   a012=(a012-a013);
   a013=arg[1]? arg[1][1] : 0;
-  a014=cos(a013);
+  a014=arg[5][1];
   a015=(a014*a001);
   a016=(a012+a015);
   a017=(a011*a016);
   a018=casadi_sq(a017);
   a019=(a001*a009);
-  a013=sin(a013);
+  a013=arg[4][1];
   a020=(a013*a001);
   a021=(a019-a020);
   a022=casadi_sq(a021);
   a018=(a018+a022);
   a022=-5.0000000000000000e-01;
   a023=(a022*a016);
-  a008=cos(a008);
+  a008=arg[5][0];
   a008=(a001*a008);
   a024=(a012+a008);
   a025=(a023-a024);
@@ -11184,7 +11317,7 @@ static int delta_inverse_dynamics_derivatives_core(const double **arg, double **
   a018=(a018+a026);
   a026=-8.6602540378443860e-01;
   a027=arg[1]? arg[1][2] : 0;
-  a028=cos(a027);
+  a028=arg[5][2];
   a029=(a028*a001);
   a030=(a012+a029);
   a031=(a026*a030);
@@ -11194,7 +11327,7 @@ static int delta_inverse_dynamics_derivatives_core(const double **arg, double **
   a035=(a017*a034);
   a032=(a032-a035);
   a035=(a031*a032);
-  a027=sin(a027);
+  a027=arg[4][2];
   a036=(a027*a001);
   a037=(a019-a036);
   a038=(a021*a034);
@@ -13145,7 +13278,8 @@ int delta_inverse_dynamics_derivatives(const delta_params *p, const double q[3],
     double pv[12];
     double out[27];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (dtau == NULL) return DELTA_BAD_INPUT;
@@ -13158,6 +13292,13 @@ int delta_inverse_dynamics_derivatives(const delta_params *p, const double q[3],
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_inverse_dynamics_derivatives_core(arg, res);
@@ -15289,7 +15430,7 @@ static int delta_forward_dynamics_derivatives_core(const double **arg, double **
   double a192, a193, a194, a195, a196, a197, a198, a199, a200, a201, a202, a203;
   double a204, a205, a206, a207, a208, a209, a210, a211, a212, a213;
   a000=arg[1]? arg[1][0] : 0;
-  a001=cos(a000);
+  a001=arg[5][0];
   a002=arg[0]? arg[0][2] : 0;
   a003=(a001*a002);
   a004=arg[0]? arg[0][0] : 0;
@@ -15299,23 +15440,23 @@ static int delta_forward_dynamics_derivatives_core(const double **arg, double **
   a006=5.0000000000000000e-01;
   a007=8.6602540378443860e-01;
   a008=arg[1]? arg[1][1] : 0;
-  a009=cos(a008);
+  a009=arg[5][1];
   a010=(a009*a002);
   a011=(a010+a004);
   a012=(a007*a011);
-  a000=sin(a000);
+  a000=arg[4][0];
   a013=(a002*a000);
   a014=arg[1]? arg[1][2] : 0;
-  a015=sin(a014);
+  a015=arg[4][2];
   a016=(a015*a002);
   a017=(a013-a016);
   a018=(a012*a017);
   a019=-8.6602540378443860e-01;
-  a014=cos(a014);
+  a014=arg[5][2];
   a020=(a014*a002);
   a021=(a020+a004);
   a022=(a019*a021);
-  a008=sin(a008);
+  a008=arg[4][1];
   a023=(a008*a002);
   a024=(a013-a023);
   a025=(a022*a024);
@@ -17709,7 +17850,8 @@ int delta_forward_dynamics_derivatives(const delta_params *p, const double q[3],
     double pv[12];
     double out[27];
     double chk[14];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
@@ -17722,6 +17864,13 @@ int delta_forward_dynamics_derivatives(const delta_params *p, const double q[3],
         arg[1] = q;
         arg[2] = qd;
         arg[3] = tau;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_forward_dynamics_derivatives_core(arg, res);

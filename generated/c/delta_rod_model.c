@@ -105,10 +105,11 @@ static void fill_nan(double *dst, size_t n) {
  * A batch kernel runs its core on DV_LANES states at once: dv holds one value
  * of each state (GCC and Clang vector extensions, 16 bytes, 32 with AVX), and
  * the core's statements are the single-state core's, in the same order, on dv.
- * Elsewhere, or compiled with -DDELTA_SCALAR_BATCH, dv is double and
- * DV_LANES 1: plain C99, the same code one state at a time. */
+ * Elsewhere, or compiled with -DDELTA_PORTABLE_C99, dv is double and
+ * DV_LANES 1: plain C99, the same code one state at a time (and libm's sin and
+ * cos in the single calls' sincos_n). */
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__SSE2__) || defined(__ARM_NEON)) \
-    && !defined(DELTA_SCALAR_BATCH)
+    && !defined(DELTA_PORTABLE_C99)
 #define DV_VECTOR 1
 #if defined(__AVX__)
 #define DV_LANES 4
@@ -205,16 +206,17 @@ static DV_INLINE void dv_sincos(dv x, dv *s, dv *c) {
         + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
     const dv hz = 0.5 * z, one_hz = 1.0 - hz;
     const dv kc = one_hz + (((1.0 - one_hz) - hz) + (z * pc - y0 * y1));
-    const dl swap = (quadrant & 1) != 0;
-    const dv big = dv_fabs(x);
+    const dl swap = -(quadrant & 1); /* all bits in odd quadrants (no 64-bit compare: SSE2 has none) */
+    const dv ax = dv_fabs(x);
     int l;
     *s = (dv)((dl)dv_sel(swap, kc, ks) ^ ((quadrant & 2) << 62));
     *c = (dv)((dl)dv_sel(swap, ks, kc) ^ (((quadrant + 1) & 2) << 62));
-    for (l = 0; l < DV_LANES; ++l)
-        if (!(big[l] <= 1e6)) {
-            (*s)[l] = sin(x[l]);
-            (*c)[l] = cos(x[l]);
-        }
+    if (!dm_all(ax <= dv_splat(1e6)))
+        for (l = 0; l < DV_LANES; ++l)
+            if (!(ax[l] <= 1e6)) {
+                (*s)[l] = sin(x[l]);
+                (*c)[l] = cos(x[l]);
+            }
 }
 
 DV_UNUSED static dv dv_sin(dv x) { dv s, c; dv_sincos(x, &s, &c); return s; }
@@ -240,6 +242,25 @@ typedef int dm_lane;
 #define dv_sin(x) sin((x))
 #define dv_cos(x) cos((x))
 #endif
+
+/* s[i] = sin x[i] and c[i] = cos x[i] for the n values of x, DV_LANES at a time
+ * (the single calls' angles: one vector sincos instead of n libm calls). */
+static DV_INLINE void sincos_n(const double *x, double *s, double *c, int n) {
+    double in[DV_LANES], out_s[DV_LANES], out_c[DV_LANES];
+    dv v, vs, vc;
+    int i, l;
+    for (i = 0; i < n; i += DV_LANES) {
+        for (l = 0; l < DV_LANES; ++l) in[l] = i + l < n ? x[i + l] : (double)0;
+        v = DV_GATHER(in, 1, 0); /* lane by lane: one wide load of narrow stores would stall */
+        dv_sincos(v, &vs, &vc);
+        memcpy(out_s, &vs, sizeof out_s);
+        memcpy(out_c, &vc, sizeof out_c);
+        for (l = 0; l < DV_LANES && i + l < n; ++l) {
+            s[i + l] = out_s[l];
+            c[i + l] = out_c[l];
+        }
+    }
+}
 
 /* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
  * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
@@ -723,24 +744,24 @@ static int delta_rod_fk_core(const double **arg, double **res) {
   a02=(a02-a03);
   a03=arg[0]? arg[0][2] : 0;
   a04=arg[1]? arg[1][1] : 0;
-  a05=cos(a04);
+  a05=arg[3][0];
   a05=(a03*a05);
   a05=(a02+a05);
   a01=(a01*a05);
   a06=arg[1]? arg[1][0] : 0;
-  a07=sin(a06);
+  a07=arg[2][1];
   a07=(a03*a07);
   a08=arg[1]? arg[1][2] : 0;
-  a09=sin(a08);
+  a09=arg[2][2];
   a09=(a03*a09);
   a09=(a07-a09);
   a10=(a01*a09);
   a11=-8.6602540378443860e-01;
-  a08=cos(a08);
+  a08=arg[3][2];
   a08=(a03*a08);
   a08=(a02+a08);
   a11=(a11*a08);
-  a04=sin(a04);
+  a04=arg[2][0];
   a04=(a03*a04);
   a04=(a07-a04);
   a12=(a11*a04);
@@ -748,7 +769,7 @@ static int delta_rod_fk_core(const double **arg, double **res) {
   a12=casadi_sq(a10);
   a13=-5.0000000000000000e-01;
   a08=(a13*a08);
-  a06=cos(a06);
+  a06=arg[3][1];
   a03=(a03*a06);
   a02=(a02+a03);
   a08=(a08-a02);
@@ -861,7 +882,8 @@ int delta_rod_fk(const delta_params *p, const double q[3], double x[3]) {
     double pv[12];
     double out[3];
     double chk[3];
-    const double *arg[2];
+    const double *arg[4];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (x == NULL) return DELTA_BAD_INPUT;
@@ -870,6 +892,13 @@ int delta_rod_fk(const delta_params *p, const double q[3], double x[3]) {
     if (status == DELTA_OK) {
         arg[0] = pv;
         arg[1] = q;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[2] = trig_s;
+        arg[3] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_fk_core(arg, res);
@@ -1105,13 +1134,13 @@ static int delta_rod_jacobian_core(const double **arg, double **res) {
   double a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sin(a01);
+  a02=arg[3][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cos(a01);
+  a01=arg[4][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -1124,21 +1153,21 @@ static int delta_rod_jacobian_core(const double **arg, double **res) {
   a08=arg[2]? arg[2][1] : 0;
   a09=8.6602540378443860e-01;
   a10=arg[1]? arg[1][1] : 0;
-  a11=cos(a10);
+  a11=arg[4][1];
   a11=(a00*a11);
   a12=(a04+a11);
   a13=(a09*a12);
   a13=(a08-a13);
   a14=arg[1]? arg[1][2] : 0;
-  a15=sin(a14);
+  a15=arg[3][2];
   a16=(a00*a15);
   a16=(a07+a16);
   a17=(a13*a16);
-  a10=sin(a10);
+  a10=arg[3][1];
   a18=(a00*a10);
   a07=(a07+a18);
   a18=-8.6602540378443860e-01;
-  a14=cos(a14);
+  a14=arg[4][2];
   a14=(a00*a14);
   a04=(a04+a14);
   a19=(a18*a04);
@@ -1293,7 +1322,8 @@ int delta_rod_jacobian(const delta_params *p, const double q[3], const double x[
     double pv[12];
     double out[9];
     double chk[5];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (J == NULL) return DELTA_BAD_INPUT;
@@ -1304,6 +1334,13 @@ int delta_rod_jacobian(const delta_params *p, const double q[3], const double x[
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_jacobian_core(arg, res);
@@ -1591,13 +1628,13 @@ static int delta_rod_jacobian_inverse_core(const double **arg, double **res) {
   a00=-1.;
   a01=arg[0]? arg[0][2] : 0;
   a02=arg[1]? arg[1][0] : 0;
-  a03=sin(a02);
+  a03=arg[3][0];
   a03=(a01*a03);
   a04=arg[2]? arg[2][0] : 0;
   a05=arg[0]? arg[0][0] : 0;
   a06=arg[0]? arg[0][1] : 0;
   a05=(a05-a06);
-  a02=cos(a02);
+  a02=arg[4][0];
   a02=(a01*a02);
   a06=(a05+a02);
   a06=(a04-a06);
@@ -1617,9 +1654,9 @@ static int delta_rod_jacobian_inverse_core(const double **arg, double **res) {
   a02=-5.0000000000000000e-01;
   a10=(a02*a01);
   a11=arg[1]? arg[1][1] : 0;
-  a12=sin(a11);
+  a12=arg[3][1];
   a13=(a10*a12);
-  a11=cos(a11);
+  a11=arg[4][1];
   a11=(a01*a11);
   a14=(a05+a11);
   a15=(a02*a14);
@@ -1644,9 +1681,9 @@ static int delta_rod_jacobian_inverse_core(const double **arg, double **res) {
   a11=(a11*a12);
   if (res[0]!=0) res[0][5]=a11;
   a11=arg[1]? arg[1][2] : 0;
-  a17=sin(a11);
+  a17=arg[3][2];
   a10=(a10*a17);
-  a11=cos(a11);
+  a11=arg[4][2];
   a11=(a01*a11);
   a05=(a05+a11);
   a02=(a02*a05);
@@ -1727,7 +1764,8 @@ int delta_rod_jacobian_inverse(const delta_params *p, const double q[3], const d
     double pv[12];
     double out[9];
     double chk[6];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
@@ -1738,6 +1776,13 @@ int delta_rod_jacobian_inverse(const delta_params *p, const double q[3], const d
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_jacobian_inverse_core(arg, res);
@@ -1975,13 +2020,13 @@ static int delta_rod_singularity_measures_core(const double **arg, double **res)
   double a12, a13, a14, a15, a16, a17, a18, a19;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sin(a01);
+  a02=arg[3][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cos(a01);
+  a01=arg[4][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -1997,9 +2042,9 @@ static int delta_rod_singularity_measures_core(const double **arg, double **res)
   a10=-5.0000000000000000e-01;
   a11=(a10*a00);
   a12=arg[1]? arg[1][1] : 0;
-  a13=sin(a12);
+  a13=arg[3][1];
   a14=(a11*a13);
-  a12=cos(a12);
+  a12=arg[4][1];
   a12=(a00*a12);
   a15=(a04+a12);
   a16=(a10*a15);
@@ -2021,9 +2066,9 @@ static int delta_rod_singularity_measures_core(const double **arg, double **res)
   a12=(a12/a09);
   a01=casadi_fmin(a01,a12);
   a12=arg[1]? arg[1][2] : 0;
-  a18=sin(a12);
+  a18=arg[3][2];
   a11=(a11*a18);
-  a12=cos(a12);
+  a12=arg[4][2];
   a12=(a00*a12);
   a04=(a04+a12);
   a10=(a10*a04);
@@ -2162,7 +2207,8 @@ int delta_rod_singularity_measures(const delta_params *p, const double q[3], con
     double pv[12];
     double out[3];
     double chk[3];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (mu == NULL) return DELTA_BAD_INPUT;
@@ -2173,6 +2219,13 @@ int delta_rod_singularity_measures(const delta_params *p, const double q[3], con
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_singularity_measures_core(arg, res);
@@ -2470,22 +2523,22 @@ static int delta_rod_jdot_qdot_core(const double **arg, double **res) {
   a03=(a03-a04);
   a04=arg[0]? arg[0][2] : 0;
   a05=arg[1]? arg[1][1] : 0;
-  a06=cos(a05);
+  a06=arg[5][0];
   a07=(a04*a06);
   a08=(a03+a07);
   a09=(a02*a08);
   a09=(a01-a09);
   a10=arg[2]? arg[2][2] : 0;
   a11=arg[1]? arg[1][2] : 0;
-  a12=sin(a11);
+  a12=arg[4][1];
   a13=(a04*a12);
   a14=(a10+a13);
   a15=(a09*a14);
-  a05=sin(a05);
+  a05=arg[4][0];
   a16=(a04*a05);
   a17=(a10+a16);
   a18=-8.6602540378443860e-01;
-  a11=cos(a11);
+  a11=arg[5][1];
   a19=(a04*a11);
   a20=(a03+a19);
   a21=(a18*a20);
@@ -2494,7 +2547,7 @@ static int delta_rod_jdot_qdot_core(const double **arg, double **res) {
   a15=(a15-a22);
   a22=arg[2]? arg[2][0] : 0;
   a23=arg[1]? arg[1][0] : 0;
-  a24=cos(a23);
+  a24=arg[5][2];
   a24=(a04*a24);
   a03=(a03+a24);
   a03=(a22-a03);
@@ -2512,7 +2565,7 @@ static int delta_rod_jdot_qdot_core(const double **arg, double **res) {
   a08=(a22*a21);
   a28=(a09*a20);
   a08=(a08-a28);
-  a23=sin(a23);
+  a23=arg[4][2];
   a23=(a04*a23);
   a10=(a10+a23);
   a28=(a08*a10);
@@ -2723,7 +2776,8 @@ int delta_rod_jdot_qdot(const delta_params *p, const double q[3], const double x
     double pv[12];
     double out[3];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (a == NULL) return DELTA_BAD_INPUT;
@@ -2736,6 +2790,13 @@ int delta_rod_jdot_qdot(const delta_params *p, const double q[3], const double x
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][2];
+        trig_in[2] = arg[1][0];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_jdot_qdot_core(arg, res);
@@ -3121,14 +3182,14 @@ static int delta_rod_mass_matrix_core(const double **arg, double **res) {
   a04=(a04*a01);
   a04=(a04*a03);
   a02=arg[1]? arg[1][0] : 0;
-  a05=sin(a02);
+  a05=arg[3][0];
   a06=(a04*a05);
   a05=(a01*a05);
   a07=arg[2]? arg[2][0] : 0;
   a08=arg[0]? arg[0][0] : 0;
   a09=arg[0]? arg[0][1] : 0;
   a08=(a08-a09);
-  a02=cos(a02);
+  a02=arg[4][0];
   a09=(a01*a02);
   a10=(a08+a09);
   a10=(a07-a10);
@@ -3141,21 +3202,21 @@ static int delta_rod_mass_matrix_core(const double **arg, double **res) {
   a13=arg[2]? arg[2][1] : 0;
   a14=8.6602540378443860e-01;
   a15=arg[1]? arg[1][1] : 0;
-  a16=cos(a15);
+  a16=arg[4][1];
   a17=(a01*a16);
   a18=(a08+a17);
   a19=(a14*a18);
   a19=(a13-a19);
   a20=arg[1]? arg[1][2] : 0;
-  a21=sin(a20);
+  a21=arg[3][2];
   a22=(a01*a21);
   a22=(a12+a22);
   a23=(a19*a22);
-  a15=sin(a15);
+  a15=arg[3][1];
   a24=(a01*a15);
   a12=(a12+a24);
   a24=-8.6602540378443860e-01;
-  a20=cos(a20);
+  a20=arg[4][2];
   a25=(a01*a20);
   a08=(a08+a25);
   a26=(a24*a08);
@@ -3465,7 +3526,8 @@ int delta_rod_mass_matrix(const delta_params *p, const double q[3], const double
     double pv[12];
     double out[9];
     double chk[5];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (M == NULL) return DELTA_BAD_INPUT;
@@ -3476,6 +3538,13 @@ int delta_rod_mass_matrix(const delta_params *p, const double q[3], const double
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_mass_matrix_core(arg, res);
@@ -3943,7 +4012,7 @@ static int delta_rod_coriolis_core(const double **arg, double **res) {
   a02=arg[0]? arg[0][6] : 0;
   a00=(a00*a02);
   a03=arg[1]? arg[1][0] : 0;
-  a04=sin(a03);
+  a04=arg[4][0];
   a05=(a00*a04);
   a06=2.;
   a07=arg[2]? arg[2][1] : 0;
@@ -3952,22 +4021,22 @@ static int delta_rod_coriolis_core(const double **arg, double **res) {
   a10=arg[0]? arg[0][1] : 0;
   a09=(a09-a10);
   a10=arg[1]? arg[1][1] : 0;
-  a11=cos(a10);
+  a11=arg[5][1];
   a12=(a01*a11);
   a13=(a09+a12);
   a14=(a08*a13);
   a14=(a07-a14);
   a15=arg[2]? arg[2][2] : 0;
   a16=arg[1]? arg[1][2] : 0;
-  a17=sin(a16);
+  a17=arg[4][2];
   a18=(a01*a17);
   a19=(a15+a18);
   a20=(a14*a19);
-  a10=sin(a10);
+  a10=arg[4][1];
   a21=(a01*a10);
   a22=(a15+a21);
   a23=-8.6602540378443860e-01;
-  a16=cos(a16);
+  a16=arg[5][2];
   a24=(a01*a16);
   a25=(a09+a24);
   a26=(a23*a25);
@@ -3975,7 +4044,7 @@ static int delta_rod_coriolis_core(const double **arg, double **res) {
   a27=(a22*a26);
   a20=(a20-a27);
   a27=arg[2]? arg[2][0] : 0;
-  a03=cos(a03);
+  a03=arg[5][0];
   a28=(a01*a03);
   a09=(a09+a28);
   a09=(a27-a09);
@@ -4359,7 +4428,8 @@ int delta_rod_coriolis(const delta_params *p, const double q[3], const double x[
     double pv[12];
     double out[3];
     double chk[5];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (c == NULL) return DELTA_BAD_INPUT;
@@ -4372,6 +4442,13 @@ int delta_rod_coriolis(const delta_params *p, const double q[3], const double x[
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_coriolis_core(arg, res);
@@ -4904,13 +4981,13 @@ static int delta_rod_coriolis_matrix_core(const double **arg, double **res) {
   double a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sin(a01);
+  a02=arg[4][0];
   a03=(a00*a02);
   a04=arg[2]? arg[2][0] : 0;
   a05=arg[0]? arg[0][0] : 0;
   a06=arg[0]? arg[0][1] : 0;
   a05=(a05-a06);
-  a01=cos(a01);
+  a01=arg[5][0];
   a06=(a00*a01);
   a07=(a05+a06);
   a07=(a04-a07);
@@ -4923,21 +5000,21 @@ static int delta_rod_coriolis_matrix_core(const double **arg, double **res) {
   a12=arg[2]? arg[2][1] : 0;
   a13=8.6602540378443860e-01;
   a14=arg[1]? arg[1][1] : 0;
-  a15=cos(a14);
+  a15=arg[5][1];
   a16=(a00*a15);
   a17=(a05+a16);
   a18=(a13*a17);
   a18=(a12-a18);
   a19=arg[1]? arg[1][2] : 0;
-  a20=sin(a19);
+  a20=arg[4][2];
   a21=(a00*a20);
   a22=(a09+a21);
   a23=(a18*a22);
-  a14=sin(a14);
+  a14=arg[4][1];
   a24=(a00*a14);
   a09=(a09+a24);
   a25=-8.6602540378443860e-01;
-  a19=cos(a19);
+  a19=arg[5][2];
   a26=(a00*a19);
   a05=(a05+a26);
   a27=(a25*a05);
@@ -5498,7 +5575,8 @@ int delta_rod_coriolis_matrix(const delta_params *p, const double q[3], const do
     double pv[12];
     double out[9];
     double chk[5];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (C == NULL) return DELTA_BAD_INPUT;
@@ -5511,6 +5589,13 @@ int delta_rod_coriolis_matrix(const delta_params *p, const double q[3], const do
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_coriolis_matrix_core(arg, res);
@@ -6221,7 +6306,7 @@ static int delta_rod_gravity_core(const double **arg, double **res) {
   a04=arg[0]? arg[0][6] : 0;
   a02=(a02*a04);
   a05=arg[1]? arg[1][0] : 0;
-  a06=cos(a05);
+  a06=arg[4][0];
   a07=(a02*a06);
   a08=arg[0]? arg[0][8] : 0;
   a09=5.0000000000000000e-01;
@@ -6232,7 +6317,7 @@ static int delta_rod_gravity_core(const double **arg, double **res) {
   a08=(a01*a08);
   a09=(a08*a06);
   a07=(a07-a09);
-  a05=sin(a05);
+  a05=arg[3][0];
   a05=(a03*a05);
   a09=arg[2]? arg[2][0] : 0;
   a10=arg[0]? arg[0][0] : 0;
@@ -6247,7 +6332,7 @@ static int delta_rod_gravity_core(const double **arg, double **res) {
   a06=(a06*a05);
   a12=(a12+a06);
   a06=arg[1]? arg[1][1] : 0;
-  a14=cos(a06);
+  a14=arg[4][1];
   a15=(a03*a14);
   a16=(a10+a15);
   a17=(a00*a16);
@@ -6255,7 +6340,7 @@ static int delta_rod_gravity_core(const double **arg, double **res) {
   a18=arg[2]? arg[2][1] : 0;
   a19=-8.6602540378443860e-01;
   a20=arg[1]? arg[1][2] : 0;
-  a21=cos(a20);
+  a21=arg[4][2];
   a22=(a03*a21);
   a10=(a10+a22);
   a23=(a19*a10);
@@ -6278,11 +6363,11 @@ static int delta_rod_gravity_core(const double **arg, double **res) {
   a10=(a10+a26);
   a26=(a24*a10);
   a04=2.;
-  a20=sin(a20);
+  a20=arg[3][2];
   a01=(a03*a20);
   a01=(a13+a01);
   a27=(a16*a01);
-  a06=sin(a06);
+  a06=arg[3][1];
   a28=(a03*a06);
   a13=(a13+a28);
   a28=(a13*a23);
@@ -6405,7 +6490,8 @@ int delta_rod_gravity(const delta_params *p, const double q[3], const double x[3
     double pv[12];
     double out[3];
     double chk[5];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (g == NULL) return DELTA_BAD_INPUT;
@@ -6416,6 +6502,13 @@ int delta_rod_gravity(const delta_params *p, const double q[3], const double x[3
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_gravity_core(arg, res);
@@ -6715,7 +6808,7 @@ static int delta_rod_inverse_dynamics_core(const double **arg, double **res) {
   a04=arg[0]? arg[0][6] : 0;
   a02=(a02*a04);
   a05=arg[1]? arg[1][0] : 0;
-  a06=cos(a05);
+  a06=arg[5][0];
   a07=(a02*a06);
   a08=arg[0]? arg[0][8] : 0;
   a09=5.0000000000000000e-01;
@@ -6742,7 +6835,7 @@ static int delta_rod_inverse_dynamics_core(const double **arg, double **res) {
   a13=-1.6666666666666666e-01;
   a13=(a13*a03);
   a13=(a13*a04);
-  a05=sin(a05);
+  a05=arg[4][0];
   a08=(a13*a05);
   a10=2.;
   a15=8.6602540378443860e-01;
@@ -6750,22 +6843,22 @@ static int delta_rod_inverse_dynamics_core(const double **arg, double **res) {
   a17=arg[0]? arg[0][1] : 0;
   a16=(a16-a17);
   a17=arg[1]? arg[1][1] : 0;
-  a18=cos(a17);
+  a18=arg[5][1];
   a19=(a03*a18);
   a20=(a16+a19);
   a21=(a15*a20);
   a22=(a03*a05);
   a23=arg[1]? arg[1][2] : 0;
-  a24=sin(a23);
+  a24=arg[4][2];
   a25=(a03*a24);
   a26=(a22-a25);
   a27=(a21*a26);
   a28=-8.6602540378443860e-01;
-  a23=cos(a23);
+  a23=arg[5][2];
   a29=(a03*a23);
   a30=(a16+a29);
   a31=(a28*a30);
-  a17=sin(a17);
+  a17=arg[4][1];
   a32=(a03*a17);
   a33=(a22-a32);
   a34=(a31*a33);
@@ -7247,7 +7340,8 @@ int delta_rod_inverse_dynamics(const delta_params *p, const double q[3], const d
     double pv[12];
     double out[3];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (tau == NULL) return DELTA_BAD_INPUT;
@@ -7260,6 +7354,13 @@ int delta_rod_inverse_dynamics(const delta_params *p, const double q[3], const d
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_inverse_dynamics_core(arg, res);
@@ -7933,7 +8034,7 @@ static int delta_rod_forward_dynamics_core(const double **arg, double **res) {
   a10=(a10*a02);
   a10=(a10*a07);
   a11=arg[1]? arg[1][0] : 0;
-  a12=cos(a11);
+  a12=arg[5][0];
   a13=(a10*a12);
   a14=5.0000000000000000e-01;
   a06=(a14*a06);
@@ -7957,23 +8058,23 @@ static int delta_rod_forward_dynamics_core(const double **arg, double **res) {
   a19=arg[0]? arg[0][1] : 0;
   a18=(a18-a19);
   a19=arg[1]? arg[1][1] : 0;
-  a20=cos(a19);
+  a20=arg[5][1];
   a21=(a02*a20);
   a22=(a18+a21);
   a23=(a17*a22);
-  a11=sin(a11);
+  a11=arg[4][0];
   a24=(a02*a11);
   a25=arg[1]? arg[1][2] : 0;
-  a26=sin(a25);
+  a26=arg[4][2];
   a27=(a02*a26);
   a28=(a24-a27);
   a29=(a23*a28);
   a30=-8.6602540378443860e-01;
-  a25=cos(a25);
+  a25=arg[5][2];
   a31=(a02*a25);
   a32=(a18+a31);
   a33=(a30*a32);
-  a19=sin(a19);
+  a19=arg[4][1];
   a34=(a02*a19);
   a35=(a24-a34);
   a36=(a33*a35);
@@ -8879,7 +8980,8 @@ int delta_rod_forward_dynamics(const delta_params *p, const double q[3], const d
     double pv[12];
     double out[3];
     double chk[14];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (qdd == NULL) return DELTA_BAD_INPUT;
@@ -8892,6 +8994,13 @@ int delta_rod_forward_dynamics(const delta_params *p, const double q[3], const d
         arg[1] = q;
         arg[2] = qd;
         arg[3] = tau;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_forward_dynamics_core(arg, res);
@@ -9978,24 +10087,24 @@ static int delta_rod_forearm_force_core(const double **arg, double **res) {
   a05=(a05-a06);
   a06=arg[0]? arg[0][2] : 0;
   a07=arg[1]? arg[1][1] : 0;
-  a08=cos(a07);
+  a08=arg[5][0];
   a09=(a06*a08);
   a10=(a05+a09);
   a11=(a04*a10);
   a12=arg[1]? arg[1][0] : 0;
-  a13=sin(a12);
+  a13=arg[4][1];
   a14=(a06*a13);
   a15=arg[1]? arg[1][2] : 0;
-  a16=sin(a15);
+  a16=arg[4][2];
   a17=(a06*a16);
   a18=(a14-a17);
   a19=(a11*a18);
   a20=-8.6602540378443860e-01;
-  a15=cos(a15);
+  a15=arg[5][2];
   a21=(a06*a15);
   a22=(a05+a21);
   a23=(a20*a22);
-  a07=sin(a07);
+  a07=arg[4][0];
   a24=(a06*a07);
   a25=(a14-a24);
   a26=(a23*a25);
@@ -10003,7 +10112,7 @@ static int delta_rod_forearm_force_core(const double **arg, double **res) {
   a26=casadi_sq(a19);
   a27=-5.0000000000000000e-01;
   a22=(a27*a22);
-  a12=cos(a12);
+  a12=arg[5][1];
   a28=(a06*a12);
   a05=(a05+a28);
   a29=(a22-a05);
@@ -10409,7 +10518,8 @@ int delta_rod_forearm_force(const delta_params *p, const double q[3], const doub
     double pv[12];
     double out[3];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (f == NULL) return DELTA_BAD_INPUT;
@@ -10422,6 +10532,13 @@ int delta_rod_forearm_force(const delta_params *p, const double q[3], const doub
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_forearm_force_core(arg, res);
@@ -10973,7 +11090,7 @@ static int delta_rod_regressor_core(const double **arg, double **res) {
   if (res[0]!=0) res[0][0]=a00;
   a01=arg[0]? arg[0][2] : 0;
   a02=arg[1]? arg[1][0] : 0;
-  a03=sin(a02);
+  a03=arg[4][0];
   a04=(a01*a03);
   a05=5.0000000000000000e-01;
   a06=8.6602540378443860e-01;
@@ -10981,21 +11098,21 @@ static int delta_rod_regressor_core(const double **arg, double **res) {
   a08=arg[0]? arg[0][1] : 0;
   a07=(a07-a08);
   a08=arg[1]? arg[1][1] : 0;
-  a09=cos(a08);
+  a09=arg[5][1];
   a10=(a01*a09);
   a11=(a07+a10);
   a12=(a06*a11);
   a13=arg[1]? arg[1][2] : 0;
-  a14=sin(a13);
+  a14=arg[4][2];
   a15=(a01*a14);
   a16=(a04-a15);
   a17=(a12*a16);
   a18=-8.6602540378443860e-01;
-  a13=cos(a13);
+  a13=arg[5][2];
   a19=(a01*a13);
   a20=(a07+a19);
   a21=(a18*a20);
-  a08=sin(a08);
+  a08=arg[4][1];
   a22=(a01*a08);
   a23=(a04-a22);
   a24=(a21*a23);
@@ -11003,7 +11120,7 @@ static int delta_rod_regressor_core(const double **arg, double **res) {
   a24=casadi_sq(a17);
   a25=-5.0000000000000000e-01;
   a20=(a25*a20);
-  a02=cos(a02);
+  a02=arg[5][0];
   a26=(a01*a02);
   a07=(a07+a26);
   a27=(a20-a07);
@@ -11513,7 +11630,8 @@ int delta_rod_regressor(const delta_params *p, const double q[3], const double q
     double pv[12];
     double out[12];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (Y == NULL) return DELTA_BAD_INPUT;
@@ -11526,6 +11644,13 @@ int delta_rod_regressor(const delta_params *p, const double q[3], const double q
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_regressor_core(arg, res);
@@ -12183,24 +12308,24 @@ static int delta_rod_control_terms_core(const double **arg, double **res) {
   a02=(a02-a03);
   a03=arg[0]? arg[0][2] : 0;
   a04=arg[1]? arg[1][1] : 0;
-  a05=cos(a04);
+  a05=arg[4][0];
   a06=(a03*a05);
   a07=(a02+a06);
   a08=(a01*a07);
   a09=arg[1]? arg[1][0] : 0;
-  a10=sin(a09);
+  a10=arg[3][1];
   a11=(a03*a10);
   a12=arg[1]? arg[1][2] : 0;
-  a13=sin(a12);
+  a13=arg[3][2];
   a14=(a03*a13);
   a15=(a11-a14);
   a16=(a08*a15);
   a17=-8.6602540378443860e-01;
-  a12=cos(a12);
+  a12=arg[4][2];
   a18=(a03*a12);
   a19=(a02+a18);
   a20=(a17*a19);
-  a04=sin(a04);
+  a04=arg[3][0];
   a21=(a03*a04);
   a22=(a11-a21);
   a23=(a20*a22);
@@ -12208,7 +12333,7 @@ static int delta_rod_control_terms_core(const double **arg, double **res) {
   a23=casadi_sq(a16);
   a24=-5.0000000000000000e-01;
   a19=(a24*a19);
-  a09=cos(a09);
+  a09=arg[4][1];
   a25=(a03*a09);
   a02=(a02+a25);
   a26=(a19-a02);
@@ -12913,7 +13038,8 @@ int delta_rod_control_terms(const delta_params *p, const double q[3], const doub
     double out_c[3];
     double out_g[3];
     double chk[6];
-    const double *arg[3];
+    const double *arg[5];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[6];
     int status;
     if (x == NULL || J == NULL || M == NULL || c == NULL || g == NULL) {
@@ -12941,6 +13067,13 @@ int delta_rod_control_terms(const delta_params *p, const double q[3], const doub
         arg[0] = pv;
         arg[1] = q;
         arg[2] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out_x;
         res[1] = out_J;
         res[2] = out_M;
@@ -13862,7 +13995,7 @@ static int delta_rod_inverse_dynamics_derivatives_core(const double **arg, doubl
   double a192, a193, a194, a195, a196, a197, a198, a199, a200, a201, a202, a203;
   double a204, a205, a206, a207, a208, a209, a210, a211;
   a000=arg[1]? arg[1][0] : 0;
-  a001=sin(a000);
+  a001=arg[4][0];
   a002=arg[0]? arg[0][11] : 0;
   a003=arg[0]? arg[0][2] : 0;
   a004=(a002*a003);
@@ -13879,22 +14012,22 @@ static int delta_rod_inverse_dynamics_derivatives_core(const double **arg, doubl
   a012=arg[0]? arg[0][1] : 0;
   a011=(a011-a012);
   a012=arg[1]? arg[1][1] : 0;
-  a013=cos(a012);
+  a013=arg[5][1];
   a014=(a013*a003);
   a015=(a011+a014);
   a016=(a010*a015);
   a017=(a001*a003);
   a018=arg[1]? arg[1][2] : 0;
-  a019=sin(a018);
+  a019=arg[4][2];
   a020=(a019*a003);
   a021=(a017-a020);
   a022=(a016*a021);
   a023=-8.6602540378443860e-01;
-  a018=cos(a018);
+  a018=arg[5][2];
   a024=(a018*a003);
   a025=(a011+a024);
   a026=(a023*a025);
-  a012=sin(a012);
+  a012=arg[4][1];
   a027=(a012*a003);
   a028=(a017-a027);
   a029=(a026*a028);
@@ -13902,7 +14035,7 @@ static int delta_rod_inverse_dynamics_derivatives_core(const double **arg, doubl
   a029=casadi_sq(a022);
   a030=-5.0000000000000000e-01;
   a031=(a030*a025);
-  a000=cos(a000);
+  a000=arg[5][0];
   a032=(a000*a003);
   a033=(a011+a032);
   a034=(a031-a033);
@@ -16196,7 +16329,8 @@ int delta_rod_inverse_dynamics_derivatives(const delta_params *p, const double q
     double pv[12];
     double out[27];
     double chk[4];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (dtau == NULL) return DELTA_BAD_INPUT;
@@ -16209,6 +16343,13 @@ int delta_rod_inverse_dynamics_derivatives(const delta_params *p, const double q
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_inverse_dynamics_derivatives_core(arg, res);
@@ -18701,7 +18842,7 @@ static int delta_rod_forward_dynamics_derivatives_core(const double **arg, doubl
   a009=(2.*a007);
   a010=(a000/a009);
   a011=arg[1]? arg[1][0] : 0;
-  a012=sin(a011);
+  a012=arg[4][0];
   a013=-5.0000000000000000e-01;
   a014=arg[0]? arg[0][11] : 0;
   a015=(a013*a014);
@@ -18729,7 +18870,7 @@ static int delta_rod_forward_dynamics_derivatives_core(const double **arg, doubl
   a023=(a007*a023);
   a023=(a022-a023);
   a024=arg[1]? arg[1][1] : 0;
-  a025=sin(a024);
+  a025=arg[4][1];
   a026=(a010*a025);
   a027=8.3333333333333329e-02;
   a027=(a027*a002);
@@ -18739,7 +18880,7 @@ static int delta_rod_forward_dynamics_derivatives_core(const double **arg, doubl
   a029=(a007*a029);
   a023=(a023-a029);
   a029=arg[1]? arg[1][2] : 0;
-  a030=sin(a029);
+  a030=arg[4][2];
   a031=(a010*a030);
   a032=(a031*a027);
   a033=casadi_sq(a032);
@@ -18749,7 +18890,7 @@ static int delta_rod_forward_dynamics_derivatives_core(const double **arg, doubl
   a034=(a000/a033);
   a035=(a016*a020);
   a036=arg[3]? arg[3][0] : 0;
-  a011=cos(a011);
+  a011=arg[5][0];
   a037=(a011*a017);
   a036=(a036+a037);
   a037=(a011*a015);
@@ -18794,7 +18935,7 @@ static int delta_rod_forward_dynamics_derivatives_core(const double **arg, doubl
   a057=(a020*a036);
   a056=(a056+a057);
   a057=arg[3]? arg[3][1] : 0;
-  a024=cos(a024);
+  a024=arg[5][1];
   a058=(a024*a017);
   a057=(a057+a058);
   a058=(a024*a015);
@@ -18802,7 +18943,7 @@ static int delta_rod_forward_dynamics_derivatives_core(const double **arg, doubl
   a058=(a028*a057);
   a056=(a056+a058);
   a058=arg[3]? arg[3][2] : 0;
-  a029=cos(a029);
+  a029=arg[5][2];
   a059=(a017*a029);
   a058=(a058+a059);
   a059=(a015*a029);
@@ -23148,7 +23289,8 @@ int delta_rod_forward_dynamics_derivatives(const delta_params *p, const double q
     double pv[12];
     double out[27];
     double chk[14];
-    const double *arg[4];
+    const double *arg[6];
+    double trig_in[3], trig_s[3], trig_c[3];
     double *res[2];
     int status;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
@@ -23161,6 +23303,13 @@ int delta_rod_forward_dynamics_derivatives(const delta_params *p, const double q
         arg[1] = q;
         arg[2] = qd;
         arg[3] = tau;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)delta_rod_forward_dynamics_derivatives_core(arg, res);

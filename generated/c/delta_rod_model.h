@@ -38,10 +38,12 @@
  * Of a kernel with several outputs (control_terms), no two output arrays may
  * overlap, in a single call or a batch (DELTA_BAD_INPUT, every output NaN).
  * With GCC or Clang a batch computes several states at once on vector types
- * (2 states with SSE2, 4 with AVX); each state's result equals the single
- * call's to 1e-14 relative (its sin and cos come from the batch's own
- * vectorised sincos, within 1 ulp).  -DDELTA_SCALAR_BATCH, or another
- * compiler, builds the portable C99 form, one state at a time.
+ * (2 states with SSE2, 4 with AVX), each state with the single call's
+ * operations in the same order; its result equals the single call's to
+ * 1e-14 relative.  Sines and cosines of the angles, in a single call and in
+ * a batch, come from a vectorised sincos within 1 ulp (libm's beyond 1e6
+ * rad).  -DDELTA_PORTABLE_C99, or another compiler, builds plain C99: one
+ * state at a time, libm's sin and cos.
  */
 #ifndef DELTA_ROD_MODEL_H
 #define DELTA_ROD_MODEL_H

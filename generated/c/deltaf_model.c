@@ -105,10 +105,11 @@ static void fill_nan(float *dst, size_t n) {
  * A batch kernel runs its core on DV_LANES states at once: dv holds one value
  * of each state (GCC and Clang vector extensions, 16 bytes, 32 with AVX), and
  * the core's statements are the single-state core's, in the same order, on dv.
- * Elsewhere, or compiled with -DDELTA_SCALAR_BATCH, dv is float and
- * DV_LANES 1: plain C99, the same code one state at a time. */
+ * Elsewhere, or compiled with -DDELTA_PORTABLE_C99, dv is float and
+ * DV_LANES 1: plain C99, the same code one state at a time (and libm's sin and
+ * cos in the single calls' sincos_n). */
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__SSE2__) || defined(__ARM_NEON)) \
-    && !defined(DELTA_SCALAR_BATCH)
+    && !defined(DELTA_PORTABLE_C99)
 #define DV_VECTOR 1
 #if defined(__AVX__)
 #define DV_LANES 8
@@ -219,6 +220,25 @@ typedef int dm_lane;
 #define dv_sin(x) sinf((x))
 #define dv_cos(x) cosf((x))
 #endif
+
+/* s[i] = sin x[i] and c[i] = cos x[i] for the n values of x, DV_LANES at a time
+ * (the single calls' angles: one vector sincos instead of n libm calls). */
+static DV_INLINE void sincos_n(const float *x, float *s, float *c, int n) {
+    float in[DV_LANES], out_s[DV_LANES], out_c[DV_LANES];
+    dv v, vs, vc;
+    int i, l;
+    for (i = 0; i < n; i += DV_LANES) {
+        for (l = 0; l < DV_LANES; ++l) in[l] = i + l < n ? x[i + l] : (float)0;
+        v = DV_GATHER(in, 1, 0); /* lane by lane: one wide load of narrow stores would stall */
+        dv_sincos(v, &vs, &vc);
+        memcpy(out_s, &vs, sizeof out_s);
+        memcpy(out_c, &vc, sizeof out_c);
+        for (l = 0; l < DV_LANES && i + l < n; ++l) {
+            s[i + l] = out_s[l];
+            c[i + l] = out_c[l];
+        }
+    }
+}
 
 /* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
  * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
@@ -722,24 +742,24 @@ static int deltaf_fk_core(const float **arg, float **res) {
   a02=(a02-a03);
   a03=arg[0]? arg[0][2] : 0;
   a04=arg[1]? arg[1][1] : 0;
-  a05=cosf(a04);
+  a05=arg[3][0];
   a05=(a03*a05);
   a05=(a02+a05);
   a01=(a01*a05);
   a06=arg[1]? arg[1][0] : 0;
-  a07=sinf(a06);
+  a07=arg[2][1];
   a07=(a03*a07);
   a08=arg[1]? arg[1][2] : 0;
-  a09=sinf(a08);
+  a09=arg[2][2];
   a09=(a03*a09);
   a09=(a07-a09);
   a10=(a01*a09);
   a11=-8.6602540378443860e-01f;
-  a08=cosf(a08);
+  a08=arg[3][2];
   a08=(a03*a08);
   a08=(a02+a08);
   a11=(a11*a08);
-  a04=sinf(a04);
+  a04=arg[2][0];
   a04=(a03*a04);
   a04=(a07-a04);
   a12=(a11*a04);
@@ -747,7 +767,7 @@ static int deltaf_fk_core(const float **arg, float **res) {
   a12=casadi_sq(a10);
   a13=-5.0000000000000000e-01f;
   a08=(a13*a08);
-  a06=cosf(a06);
+  a06=arg[3][1];
   a06=(a03*a06);
   a06=(a02+a06);
   a08=(a08-a06);
@@ -889,7 +909,8 @@ int deltaf_fk(const deltaf_params *p, const float q[3], float x[3]) {
     float pv[12];
     float out[3];
     float chk[6];
-    const float *arg[2];
+    const float *arg[4];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (x == NULL) return DELTA_BAD_INPUT;
@@ -898,6 +919,13 @@ int deltaf_fk(const deltaf_params *p, const float q[3], float x[3]) {
     if (status == DELTA_OK) {
         arg[0] = pv;
         arg[1] = q;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[2] = trig_s;
+        arg[3] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_fk_core(arg, res);
@@ -1157,13 +1185,13 @@ static int deltaf_jacobian_core(const float **arg, float **res) {
   float a24, a25;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sinf(a01);
+  a02=arg[3][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cosf(a01);
+  a01=arg[4][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -1176,21 +1204,21 @@ static int deltaf_jacobian_core(const float **arg, float **res) {
   a08=arg[2]? arg[2][1] : 0;
   a09=8.6602540378443860e-01f;
   a10=arg[1]? arg[1][1] : 0;
-  a11=cosf(a10);
+  a11=arg[4][1];
   a11=(a00*a11);
   a12=(a04+a11);
   a13=(a09*a12);
   a13=(a08-a13);
   a14=arg[1]? arg[1][2] : 0;
-  a15=sinf(a14);
+  a15=arg[3][2];
   a16=(a00*a15);
   a16=(a07+a16);
   a17=(a13*a16);
-  a10=sinf(a10);
+  a10=arg[3][1];
   a18=(a00*a10);
   a07=(a07+a18);
   a18=-8.6602540378443860e-01f;
-  a14=cosf(a14);
+  a14=arg[4][2];
   a14=(a00*a14);
   a04=(a04+a14);
   a19=(a18*a04);
@@ -1400,7 +1428,8 @@ int deltaf_jacobian(const deltaf_params *p, const float q[3], const float x[3], 
     float pv[12];
     float out[9];
     float chk[11];
-    const float *arg[3];
+    const float *arg[5];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (J == NULL) return DELTA_BAD_INPUT;
@@ -1411,6 +1440,13 @@ int deltaf_jacobian(const deltaf_params *p, const float q[3], const float x[3], 
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_jacobian_core(arg, res);
@@ -1751,13 +1787,13 @@ static int deltaf_jacobian_inverse_core(const float **arg, float **res) {
   a00=-1.f;
   a01=arg[0]? arg[0][2] : 0;
   a02=arg[1]? arg[1][0] : 0;
-  a03=sinf(a02);
+  a03=arg[3][0];
   a03=(a01*a03);
   a04=arg[2]? arg[2][0] : 0;
   a05=arg[0]? arg[0][0] : 0;
   a06=arg[0]? arg[0][1] : 0;
   a05=(a05-a06);
-  a02=cosf(a02);
+  a02=arg[4][0];
   a02=(a01*a02);
   a06=(a05+a02);
   a06=(a04-a06);
@@ -1777,9 +1813,9 @@ static int deltaf_jacobian_inverse_core(const float **arg, float **res) {
   a02=-5.0000000000000000e-01f;
   a10=(a02*a01);
   a11=arg[1]? arg[1][1] : 0;
-  a12=sinf(a11);
+  a12=arg[3][1];
   a13=(a10*a12);
-  a11=cosf(a11);
+  a11=arg[4][1];
   a11=(a01*a11);
   a14=(a05+a11);
   a15=(a02*a14);
@@ -1804,9 +1840,9 @@ static int deltaf_jacobian_inverse_core(const float **arg, float **res) {
   a11=(a11*a12);
   if (res[0]!=0) res[0][5]=a11;
   a11=arg[1]? arg[1][2] : 0;
-  a17=sinf(a11);
+  a17=arg[3][2];
   a10=(a10*a17);
-  a11=cosf(a11);
+  a11=arg[4][2];
   a11=(a01*a11);
   a05=(a05+a11);
   a02=(a02*a05);
@@ -1972,7 +2008,8 @@ int deltaf_jacobian_inverse(const deltaf_params *p, const float q[3], const floa
     float pv[12];
     float out[9];
     float chk[12];
-    const float *arg[3];
+    const float *arg[5];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
@@ -1983,6 +2020,13 @@ int deltaf_jacobian_inverse(const deltaf_params *p, const float q[3], const floa
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_jacobian_inverse_core(arg, res);
@@ -2303,13 +2347,13 @@ static int deltaf_singularity_measures_core(const float **arg, float **res) {
   float a24, a25, a26, a27, a28, a29, a30;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sinf(a01);
+  a02=arg[3][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cosf(a01);
+  a01=arg[4][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -2325,9 +2369,9 @@ static int deltaf_singularity_measures_core(const float **arg, float **res) {
   a11=-5.0000000000000000e-01f;
   a12=(a11*a00);
   a13=arg[1]? arg[1][1] : 0;
-  a14=sinf(a13);
+  a14=arg[3][1];
   a15=(a12*a14);
-  a13=cosf(a13);
+  a13=arg[4][1];
   a13=(a00*a13);
   a16=(a04+a13);
   a17=(a11*a16);
@@ -2349,9 +2393,9 @@ static int deltaf_singularity_measures_core(const float **arg, float **res) {
   a19=(a13/a09);
   a10=casadi_fmin(a10,a19);
   a19=arg[1]? arg[1][2] : 0;
-  a16=sinf(a19);
+  a16=arg[3][2];
   a12=(a12*a16);
-  a19=cosf(a19);
+  a19=arg[4][2];
   a19=(a00*a19);
   a04=(a04+a19);
   a11=(a11*a04);
@@ -2541,7 +2585,8 @@ int deltaf_singularity_measures(const deltaf_params *p, const float q[3], const 
     float pv[12];
     float out[3];
     float chk[9];
-    const float *arg[3];
+    const float *arg[5];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (mu == NULL) return DELTA_BAD_INPUT;
@@ -2552,6 +2597,13 @@ int deltaf_singularity_measures(const deltaf_params *p, const float q[3], const 
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_singularity_measures_core(arg, res);
@@ -2897,22 +2949,22 @@ static int deltaf_jdot_qdot_core(const float **arg, float **res) {
   a03=(a03-a04);
   a04=arg[0]? arg[0][2] : 0;
   a05=arg[1]? arg[1][1] : 0;
-  a06=cosf(a05);
+  a06=arg[5][0];
   a07=(a04*a06);
   a08=(a03+a07);
   a09=(a02*a08);
   a09=(a01-a09);
   a10=arg[2]? arg[2][2] : 0;
   a11=arg[1]? arg[1][2] : 0;
-  a12=sinf(a11);
+  a12=arg[4][1];
   a13=(a04*a12);
   a14=(a10+a13);
   a15=(a09*a14);
-  a05=sinf(a05);
+  a05=arg[4][0];
   a16=(a04*a05);
   a17=(a10+a16);
   a18=-8.6602540378443860e-01f;
-  a11=cosf(a11);
+  a11=arg[5][1];
   a19=(a04*a11);
   a20=(a03+a19);
   a21=(a18*a20);
@@ -2921,7 +2973,7 @@ static int deltaf_jdot_qdot_core(const float **arg, float **res) {
   a15=(a15-a22);
   a22=arg[2]? arg[2][0] : 0;
   a23=arg[1]? arg[1][0] : 0;
-  a24=cosf(a23);
+  a24=arg[5][2];
   a24=(a04*a24);
   a03=(a03+a24);
   a03=(a22-a03);
@@ -2939,7 +2991,7 @@ static int deltaf_jdot_qdot_core(const float **arg, float **res) {
   a08=(a22*a21);
   a28=(a09*a20);
   a08=(a08-a28);
-  a23=sinf(a23);
+  a23=arg[4][2];
   a23=(a04*a23);
   a10=(a10+a23);
   a28=(a08*a10);
@@ -3205,7 +3257,8 @@ int deltaf_jdot_qdot(const deltaf_params *p, const float q[3], const float x[3],
     float pv[12];
     float out[3];
     float chk[10];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (a == NULL) return DELTA_BAD_INPUT;
@@ -3218,6 +3271,13 @@ int deltaf_jdot_qdot(const deltaf_params *p, const float q[3], const float x[3],
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][2];
+        trig_in[2] = arg[1][0];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_jdot_qdot_core(arg, res);
@@ -3660,13 +3720,13 @@ static int deltaf_mass_matrix_core(const float **arg, float **res) {
   a04=(a04*a03);
   a02=(a02+a04);
   a04=arg[1]? arg[1][0] : 0;
-  a03=sinf(a04);
+  a03=arg[3][0];
   a03=(a01*a03);
   a06=arg[2]? arg[2][0] : 0;
   a05=arg[0]? arg[0][0] : 0;
   a07=arg[0]? arg[0][1] : 0;
   a05=(a05-a07);
-  a04=cosf(a04);
+  a04=arg[4][0];
   a04=(a01*a04);
   a07=(a05+a04);
   a07=(a06-a07);
@@ -3679,21 +3739,21 @@ static int deltaf_mass_matrix_core(const float **arg, float **res) {
   a10=arg[2]? arg[2][1] : 0;
   a11=8.6602540378443860e-01f;
   a12=arg[1]? arg[1][1] : 0;
-  a13=cosf(a12);
+  a13=arg[4][1];
   a13=(a01*a13);
   a14=(a05+a13);
   a15=(a11*a14);
   a15=(a10-a15);
   a16=arg[1]? arg[1][2] : 0;
-  a17=sinf(a16);
+  a17=arg[3][2];
   a18=(a01*a17);
   a18=(a09+a18);
   a19=(a15*a18);
-  a12=sinf(a12);
+  a12=arg[3][1];
   a20=(a01*a12);
   a09=(a09+a20);
   a20=-8.6602540378443860e-01f;
-  a16=cosf(a16);
+  a16=arg[4][2];
   a16=(a01*a16);
   a05=(a05+a16);
   a21=(a20*a05);
@@ -3973,7 +4033,8 @@ int deltaf_mass_matrix(const deltaf_params *p, const float q[3], const float x[3
     float pv[12];
     float out[9];
     float chk[11];
-    const float *arg[3];
+    const float *arg[5];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (M == NULL) return DELTA_BAD_INPUT;
@@ -3984,6 +4045,13 @@ int deltaf_mass_matrix(const deltaf_params *p, const float q[3], const float x[3
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_mass_matrix_core(arg, res);
@@ -4418,13 +4486,13 @@ static int deltaf_coriolis_core(const float **arg, float **res) {
   float a48;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sinf(a01);
+  a02=arg[4][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cosf(a01);
+  a01=arg[5][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -4437,21 +4505,21 @@ static int deltaf_coriolis_core(const float **arg, float **res) {
   a10=arg[2]? arg[2][1] : 0;
   a11=8.6602540378443860e-01f;
   a12=arg[1]? arg[1][1] : 0;
-  a13=cosf(a12);
+  a13=arg[5][1];
   a14=(a00*a13);
   a15=(a04+a14);
   a16=(a11*a15);
   a16=(a10-a16);
   a17=arg[1]? arg[1][2] : 0;
-  a18=sinf(a17);
+  a18=arg[4][2];
   a19=(a00*a18);
   a20=(a07+a19);
   a21=(a16*a20);
-  a12=sinf(a12);
+  a12=arg[4][1];
   a22=(a00*a12);
   a07=(a07+a22);
   a23=-8.6602540378443860e-01f;
-  a17=cosf(a17);
+  a17=arg[5][2];
   a24=(a00*a17);
   a04=(a04+a24);
   a25=(a23*a04);
@@ -4789,7 +4857,8 @@ int deltaf_coriolis(const deltaf_params *p, const float q[3], const float x[3], 
     float pv[12];
     float out[3];
     float chk[11];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (c == NULL) return DELTA_BAD_INPUT;
@@ -4802,6 +4871,13 @@ int deltaf_coriolis(const deltaf_params *p, const float q[3], const float x[3], 
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_coriolis_core(arg, res);
@@ -5280,13 +5356,13 @@ static int deltaf_coriolis_matrix_core(const float **arg, float **res) {
   float a60, a61, a62, a63, a64, a65, a66;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sinf(a01);
+  a02=arg[4][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cosf(a01);
+  a01=arg[5][0];
   a01=(a00*a01);
   a05=(a04+a01);
   a05=(a03-a05);
@@ -5299,21 +5375,21 @@ static int deltaf_coriolis_matrix_core(const float **arg, float **res) {
   a10=arg[2]? arg[2][1] : 0;
   a11=8.6602540378443860e-01f;
   a12=arg[1]? arg[1][1] : 0;
-  a13=cosf(a12);
+  a13=arg[5][1];
   a14=(a00*a13);
   a15=(a04+a14);
   a16=(a11*a15);
   a16=(a10-a16);
   a17=arg[1]? arg[1][2] : 0;
-  a18=sinf(a17);
+  a18=arg[4][2];
   a19=(a00*a18);
   a20=(a07+a19);
   a21=(a16*a20);
-  a12=sinf(a12);
+  a12=arg[4][1];
   a22=(a00*a12);
   a07=(a07+a22);
   a23=-8.6602540378443860e-01f;
-  a17=cosf(a17);
+  a17=arg[5][2];
   a24=(a00*a17);
   a04=(a04+a24);
   a25=(a23*a04);
@@ -5772,7 +5848,8 @@ int deltaf_coriolis_matrix(const deltaf_params *p, const float q[3], const float
     float pv[12];
     float out[9];
     float chk[11];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (C == NULL) return DELTA_BAD_INPUT;
@@ -5785,6 +5862,13 @@ int deltaf_coriolis_matrix(const deltaf_params *p, const float q[3], const float
         arg[1] = q;
         arg[2] = x;
         arg[3] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_coriolis_matrix_core(arg, res);
@@ -6382,13 +6466,13 @@ static int deltaf_gravity_core(const float **arg, float **res) {
   float a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
   a00=arg[0]? arg[0][2] : 0;
   a01=arg[1]? arg[1][0] : 0;
-  a02=sinf(a01);
+  a02=arg[3][0];
   a02=(a00*a02);
   a03=arg[2]? arg[2][0] : 0;
   a04=arg[0]? arg[0][0] : 0;
   a05=arg[0]? arg[0][1] : 0;
   a04=(a04-a05);
-  a01=cosf(a01);
+  a01=arg[4][0];
   a05=(a00*a01);
   a06=(a04+a05);
   a06=(a03-a06);
@@ -6401,21 +6485,21 @@ static int deltaf_gravity_core(const float **arg, float **res) {
   a09=arg[2]? arg[2][1] : 0;
   a10=8.6602540378443860e-01f;
   a11=arg[1]? arg[1][1] : 0;
-  a12=cosf(a11);
+  a12=arg[4][1];
   a13=(a00*a12);
   a14=(a04+a13);
   a15=(a10*a14);
   a15=(a09-a15);
   a16=arg[1]? arg[1][2] : 0;
-  a17=sinf(a16);
+  a17=arg[3][2];
   a18=(a00*a17);
   a18=(a08+a18);
   a19=(a15*a18);
-  a11=sinf(a11);
+  a11=arg[3][1];
   a20=(a00*a11);
   a08=(a08+a20);
   a20=-8.6602540378443860e-01f;
-  a16=cosf(a16);
+  a16=arg[4][2];
   a21=(a00*a16);
   a04=(a04+a21);
   a22=(a20*a04);
@@ -6640,7 +6724,8 @@ int deltaf_gravity(const deltaf_params *p, const float q[3], const float x[3], f
     float pv[12];
     float out[3];
     float chk[11];
-    const float *arg[3];
+    const float *arg[5];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (g == NULL) return DELTA_BAD_INPUT;
@@ -6651,6 +6736,13 @@ int deltaf_gravity(const deltaf_params *p, const float q[3], const float x[3], f
         arg[0] = pv;
         arg[1] = q;
         arg[2] = x;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_gravity_core(arg, res);
@@ -7023,7 +7115,7 @@ static int deltaf_inverse_dynamics_core(const float **arg, float **res) {
   a02=arg[3]? arg[3][0] : 0;
   a04=(a00*a02);
   a09=arg[1]? arg[1][0] : 0;
-  a10=sinf(a09);
+  a10=arg[4][0];
   a10=(a01*a10);
   a11=5.0000000000000000e-01f;
   a12=8.6602540378443860e-01f;
@@ -7031,21 +7123,21 @@ static int deltaf_inverse_dynamics_core(const float **arg, float **res) {
   a14=arg[0]? arg[0][1] : 0;
   a13=(a13-a14);
   a14=arg[1]? arg[1][1] : 0;
-  a15=cosf(a14);
+  a15=arg[5][1];
   a16=(a01*a15);
   a17=(a13+a16);
   a18=(a12*a17);
   a19=arg[1]? arg[1][2] : 0;
-  a20=sinf(a19);
+  a20=arg[4][2];
   a21=(a01*a20);
   a22=(a10-a21);
   a23=(a18*a22);
   a24=-8.6602540378443860e-01f;
-  a19=cosf(a19);
+  a19=arg[5][2];
   a25=(a01*a19);
   a26=(a13+a25);
   a27=(a24*a26);
-  a14=sinf(a14);
+  a14=arg[4][1];
   a28=(a01*a14);
   a29=(a10-a28);
   a30=(a27*a29);
@@ -7053,7 +7145,7 @@ static int deltaf_inverse_dynamics_core(const float **arg, float **res) {
   a30=casadi_sq(a23);
   a31=-5.0000000000000000e-01f;
   a26=(a31*a26);
-  a09=cosf(a09);
+  a09=arg[5][0];
   a32=(a01*a09);
   a33=(a13+a32);
   a34=(a26-a33);
@@ -7452,7 +7544,8 @@ int deltaf_inverse_dynamics(const deltaf_params *p, const float q[3], const floa
     float pv[12];
     float out[3];
     float chk[10];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (tau == NULL) return DELTA_BAD_INPUT;
@@ -7465,6 +7558,13 @@ int deltaf_inverse_dynamics(const deltaf_params *p, const float q[3], const floa
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_inverse_dynamics_core(arg, res);
@@ -8036,32 +8136,32 @@ static int deltaf_forward_dynamics_core(const float **arg, float **res) {
   a04=(a02*a04);
   a04=(a10*a04);
   a09=arg[1]? arg[1][0] : 0;
-  a06=cosf(a09);
+  a06=arg[5][0];
   a12=(a04*a06);
   a05=(a05+a12);
   a05=(a03*a05);
-  a09=sinf(a09);
+  a09=arg[4][0];
   a09=(a02*a09);
   a12=8.6602540378443860e-01f;
   a13=arg[0]? arg[0][0] : 0;
   a14=arg[0]? arg[0][1] : 0;
   a13=(a13-a14);
   a14=arg[1]? arg[1][1] : 0;
-  a15=cosf(a14);
+  a15=arg[5][1];
   a16=(a02*a15);
   a17=(a13+a16);
   a18=(a12*a17);
   a19=arg[1]? arg[1][2] : 0;
-  a20=sinf(a19);
+  a20=arg[4][2];
   a21=(a02*a20);
   a22=(a09-a21);
   a23=(a18*a22);
   a24=-8.6602540378443860e-01f;
-  a19=cosf(a19);
+  a19=arg[5][2];
   a25=(a02*a19);
   a26=(a13+a25);
   a27=(a24*a26);
-  a14=sinf(a14);
+  a14=arg[4][1];
   a28=(a02*a14);
   a29=(a09-a28);
   a30=(a27*a29);
@@ -8591,7 +8691,8 @@ int deltaf_forward_dynamics(const deltaf_params *p, const float q[3], const floa
     float pv[12];
     float out[3];
     float chk[20];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (qdd == NULL) return DELTA_BAD_INPUT;
@@ -8604,6 +8705,13 @@ int deltaf_forward_dynamics(const deltaf_params *p, const float q[3], const floa
         arg[1] = q;
         arg[2] = qd;
         arg[3] = tau;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_forward_dynamics_core(arg, res);
@@ -9290,24 +9398,24 @@ static int deltaf_forearm_force_core(const float **arg, float **res) {
   a05=(a05-a06);
   a06=arg[0]? arg[0][2] : 0;
   a07=arg[1]? arg[1][1] : 0;
-  a08=cosf(a07);
+  a08=arg[5][0];
   a09=(a06*a08);
   a10=(a05+a09);
   a11=(a04*a10);
   a12=arg[1]? arg[1][0] : 0;
-  a13=sinf(a12);
+  a13=arg[4][1];
   a13=(a06*a13);
   a14=arg[1]? arg[1][2] : 0;
-  a15=sinf(a14);
+  a15=arg[4][2];
   a16=(a06*a15);
   a17=(a13-a16);
   a18=(a11*a17);
   a19=-8.6602540378443860e-01f;
-  a14=cosf(a14);
+  a14=arg[5][2];
   a20=(a06*a14);
   a21=(a05+a20);
   a22=(a19*a21);
-  a07=sinf(a07);
+  a07=arg[4][0];
   a23=(a06*a07);
   a24=(a13-a23);
   a25=(a22*a24);
@@ -9315,7 +9423,7 @@ static int deltaf_forearm_force_core(const float **arg, float **res) {
   a25=casadi_sq(a18);
   a26=-5.0000000000000000e-01f;
   a21=(a26*a21);
-  a12=cosf(a12);
+  a12=arg[5][1];
   a12=(a06*a12);
   a27=(a05+a12);
   a28=(a21-a27);
@@ -9700,7 +9808,8 @@ int deltaf_forearm_force(const deltaf_params *p, const float q[3], const float q
     float pv[12];
     float out[3];
     float chk[10];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (f == NULL) return DELTA_BAD_INPUT;
@@ -9713,6 +9822,13 @@ int deltaf_forearm_force(const deltaf_params *p, const float q[3], const float q
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_forearm_force_core(arg, res);
@@ -10234,7 +10350,7 @@ static int deltaf_regressor_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][0]=a00;
   a01=arg[0]? arg[0][2] : 0;
   a02=arg[1]? arg[1][0] : 0;
-  a03=sinf(a02);
+  a03=arg[4][0];
   a03=(a01*a03);
   a04=5.0000000000000000e-01f;
   a05=8.6602540378443860e-01f;
@@ -10242,21 +10358,21 @@ static int deltaf_regressor_core(const float **arg, float **res) {
   a07=arg[0]? arg[0][1] : 0;
   a06=(a06-a07);
   a07=arg[1]? arg[1][1] : 0;
-  a08=cosf(a07);
+  a08=arg[5][1];
   a09=(a01*a08);
   a10=(a06+a09);
   a11=(a05*a10);
   a12=arg[1]? arg[1][2] : 0;
-  a13=sinf(a12);
+  a13=arg[4][2];
   a14=(a01*a13);
   a15=(a03-a14);
   a16=(a11*a15);
   a17=-8.6602540378443860e-01f;
-  a12=cosf(a12);
+  a12=arg[5][2];
   a18=(a01*a12);
   a19=(a06+a18);
   a20=(a17*a19);
-  a07=sinf(a07);
+  a07=arg[4][1];
   a21=(a01*a07);
   a22=(a03-a21);
   a23=(a20*a22);
@@ -10264,7 +10380,7 @@ static int deltaf_regressor_core(const float **arg, float **res) {
   a23=casadi_sq(a16);
   a24=-5.0000000000000000e-01f;
   a19=(a24*a19);
-  a02=cosf(a02);
+  a02=arg[5][0];
   a25=(a01*a02);
   a26=(a06+a25);
   a27=(a19-a26);
@@ -10648,7 +10764,8 @@ int deltaf_regressor(const deltaf_params *p, const float q[3], const float qd[3]
     float pv[12];
     float out[9];
     float chk[10];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (Y == NULL) return DELTA_BAD_INPUT;
@@ -10661,6 +10778,13 @@ int deltaf_regressor(const deltaf_params *p, const float q[3], const float qd[3]
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_regressor_core(arg, res);
@@ -11184,24 +11308,24 @@ static int deltaf_control_terms_core(const float **arg, float **res) {
   a02=(a02-a03);
   a03=arg[0]? arg[0][2] : 0;
   a04=arg[1]? arg[1][1] : 0;
-  a05=cosf(a04);
+  a05=arg[4][0];
   a06=(a03*a05);
   a07=(a02+a06);
   a08=(a01*a07);
   a09=arg[1]? arg[1][0] : 0;
-  a10=sinf(a09);
+  a10=arg[3][1];
   a10=(a03*a10);
   a11=arg[1]? arg[1][2] : 0;
-  a12=sinf(a11);
+  a12=arg[3][2];
   a13=(a03*a12);
   a14=(a10-a13);
   a15=(a08*a14);
   a16=-8.6602540378443860e-01f;
-  a11=cosf(a11);
+  a11=arg[4][2];
   a17=(a03*a11);
   a18=(a02+a17);
   a19=(a16*a18);
-  a04=sinf(a04);
+  a04=arg[3][0];
   a20=(a03*a04);
   a21=(a10-a20);
   a22=(a19*a21);
@@ -11209,7 +11333,7 @@ static int deltaf_control_terms_core(const float **arg, float **res) {
   a22=casadi_sq(a15);
   a23=-5.0000000000000000e-01f;
   a18=(a23*a18);
-  a09=cosf(a09);
+  a09=arg[4][1];
   a24=(a03*a09);
   a25=(a02+a24);
   a26=(a18-a25);
@@ -11767,7 +11891,8 @@ int deltaf_control_terms(const deltaf_params *p, const float q[3], const float q
     float out_c[3];
     float out_g[3];
     float chk[12];
-    const float *arg[3];
+    const float *arg[5];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[6];
     int status;
     if (x == NULL || J == NULL || M == NULL || c == NULL || g == NULL) {
@@ -11795,6 +11920,13 @@ int deltaf_control_terms(const deltaf_params *p, const float q[3], const float q
         arg[0] = pv;
         arg[1] = q;
         arg[2] = qd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][1];
+        trig_in[1] = arg[1][0];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[3] = trig_s;
+        arg[4] = trig_c;
         res[0] = out_x;
         res[1] = out_J;
         res[2] = out_M;
@@ -12571,27 +12703,27 @@ static int deltaf_inverse_dynamics_derivatives_core(const float **arg, float **r
   a008=(a005+a008);
   a002=(a002*a008);
   a008=arg[1]? arg[1][0] : 0;
-  a009=sinf(a008);
+  a009=arg[4][0];
   a010=(a002*a009);
   a011=8.6602540378443860e-01f;
   a012=arg[0]? arg[0][0] : 0;
   a013=arg[0]? arg[0][1] : 0;
   a012=(a012-a013);
   a013=arg[1]? arg[1][1] : 0;
-  a014=cosf(a013);
+  a014=arg[5][1];
   a015=(a014*a001);
   a016=(a012+a015);
   a017=(a011*a016);
   a018=casadi_sq(a017);
   a019=(a001*a009);
-  a013=sinf(a013);
+  a013=arg[4][1];
   a020=(a013*a001);
   a021=(a019-a020);
   a022=casadi_sq(a021);
   a018=(a018+a022);
   a022=-5.0000000000000000e-01f;
   a023=(a022*a016);
-  a008=cosf(a008);
+  a008=arg[5][0];
   a008=(a001*a008);
   a024=(a012+a008);
   a025=(a023-a024);
@@ -12599,7 +12731,7 @@ static int deltaf_inverse_dynamics_derivatives_core(const float **arg, float **r
   a018=(a018+a026);
   a026=-8.6602540378443860e-01f;
   a027=arg[1]? arg[1][2] : 0;
-  a028=cosf(a027);
+  a028=arg[5][2];
   a029=(a028*a001);
   a030=(a012+a029);
   a031=(a026*a030);
@@ -12609,7 +12741,7 @@ static int deltaf_inverse_dynamics_derivatives_core(const float **arg, float **r
   a035=(a017*a034);
   a032=(a032-a035);
   a035=(a031*a032);
-  a027=sinf(a027);
+  a027=arg[4][2];
   a036=(a027*a001);
   a037=(a019-a036);
   a038=(a021*a034);
@@ -14620,7 +14752,8 @@ int deltaf_inverse_dynamics_derivatives(const deltaf_params *p, const float q[3]
     float pv[12];
     float out[27];
     float chk[10];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (dtau == NULL) return DELTA_BAD_INPUT;
@@ -14633,6 +14766,13 @@ int deltaf_inverse_dynamics_derivatives(const deltaf_params *p, const float q[3]
         arg[1] = q;
         arg[2] = qd;
         arg[3] = qdd;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_inverse_dynamics_derivatives_core(arg, res);
@@ -16816,7 +16956,7 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   float a192, a193, a194, a195, a196, a197, a198, a199, a200, a201, a202, a203;
   float a204, a205, a206, a207, a208, a209, a210, a211, a212, a213;
   a000=arg[1]? arg[1][0] : 0;
-  a001=cosf(a000);
+  a001=arg[5][0];
   a002=arg[0]? arg[0][2] : 0;
   a003=(a001*a002);
   a004=arg[0]? arg[0][0] : 0;
@@ -16826,23 +16966,23 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a006=5.0000000000000000e-01f;
   a007=8.6602540378443860e-01f;
   a008=arg[1]? arg[1][1] : 0;
-  a009=cosf(a008);
+  a009=arg[5][1];
   a010=(a009*a002);
   a011=(a010+a004);
   a012=(a007*a011);
-  a000=sinf(a000);
+  a000=arg[4][0];
   a013=(a002*a000);
   a014=arg[1]? arg[1][2] : 0;
-  a015=sinf(a014);
+  a015=arg[4][2];
   a016=(a015*a002);
   a017=(a013-a016);
   a018=(a012*a017);
   a019=-8.6602540378443860e-01f;
-  a014=cosf(a014);
+  a014=arg[5][2];
   a020=(a014*a002);
   a021=(a020+a004);
   a022=(a019*a021);
-  a008=sinf(a008);
+  a008=arg[4][1];
   a023=(a008*a002);
   a024=(a013-a023);
   a025=(a022*a024);
@@ -19283,7 +19423,8 @@ int deltaf_forward_dynamics_derivatives(const deltaf_params *p, const float q[3]
     float pv[12];
     float out[27];
     float chk[20];
-    const float *arg[4];
+    const float *arg[6];
+    float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
     int status;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
@@ -19296,6 +19437,13 @@ int deltaf_forward_dynamics_derivatives(const deltaf_params *p, const float q[3]
         arg[1] = q;
         arg[2] = qd;
         arg[3] = tau;
+        /* the sines and cosines of the angles, together (sincos_n) */
+        trig_in[0] = arg[1][0];
+        trig_in[1] = arg[1][1];
+        trig_in[2] = arg[1][2];
+        sincos_n(trig_in, trig_s, trig_c, 3);
+        arg[4] = trig_s;
+        arg[5] = trig_c;
         res[0] = out;
         res[1] = chk;
         (void)deltaf_forward_dynamics_derivatives_core(arg, res);

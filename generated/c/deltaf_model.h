@@ -37,8 +37,8 @@
  * overlap, in a single call or a batch (DELTA_BAD_INPUT, every output NaN).
  * With GCC or Clang a batch computes several states at once on vector types
  * (4 states with SSE2, 8 with AVX), with the single call's operations in the
- * same order (sin and cos from libm, state by state).  -DDELTA_SCALAR_BATCH,
- * or another compiler, builds the portable C99 form, one state at a time.
+ * same order (sin and cos from libm, state by state).  -DDELTA_PORTABLE_C99,
+ * or another compiler, builds plain C99, one state at a time.
  */
 #ifndef DELTAF_MODEL_H
 #define DELTAF_MODEL_H

@@ -20,7 +20,7 @@ from ..specs.kernels import KernelSpec, ModelSpec
 from ..lowering.sx import LoweredKernel
 from ..description.params import CLOSING_RULE, INERTIA_RULE, PARAM_NAMES, param_rules
 from ..derivation.program import STATUS_NAMES, Tolerances
-from .c_lanes import lane_body
+from .c_lanes import hoisted_trig, lane_body
 from .templating import render
 
 _BODY = re.compile(
@@ -121,6 +121,8 @@ class CKernel:
     n_checks: int
     checks: tuple[CheckLayout, ...]
     lane_body: str = ""
+    core_body: str = ""                       # body with its inputs' sin and cos hoisted
+    trig: tuple[tuple[int, int], ...] = ()    # (argument, element) of each hoisted input
 
 
 def casadi_bodies(lowered: tuple[LoweredKernel, ...]) -> dict[str, str]:
@@ -160,8 +162,9 @@ def c_kernels(variant: CVariant, lowered: tuple[LoweredKernel, ...]) -> tuple[CK
             offset += len(chk.values)
         name = lk.function.name()
         body = bodies[name] if variant.real == "double" else to_single_precision(bodies[name])
+        core, trig = hoisted_trig(body, len(lk.spec.inputs))
         out.append(CKernel(lk.spec, f"{variant.prefix}_{lk.spec.name}", name, body, offset,
-                           tuple(layout), lane_body(body)))
+                           tuple(layout), lane_body(body), core, trig))
     return tuple(out)
 
 

@@ -95,3 +95,34 @@ def lane_helpers(bodies: list[str]) -> list[str]:
     """The lane helpers the lane bodies call (``dv_sin``, ...), sorted."""
     return sorted({f"dv_{name}" for b in bodies for name in re.findall(r"\bdv_(\w+)\(", b)}
                   - {"dv_splat"})
+
+
+_INPUT_TRIG = re.compile(r"^  (a\d+)=(sin|cos)f?\((a\d+)\);$")
+
+
+def hoisted_trig(body: str, n_inputs: int) -> tuple[str, tuple[tuple[int, int], ...]]:
+    """The single-state body with the sines and cosines of its inputs taken out:
+    ``aT=sin(aX);`` where aX still holds the input ``arg[k][j]`` (k >= 1, a state
+    input) becomes ``aT=arg[S][i];`` with S = n_inputs (the sines) or n_inputs + 1
+    (the cosines) and i the input's place in the returned list of (k, j).  The
+    caller fills both arrays with one vectorised sincos over those inputs, so the
+    three angles of a Delta cost one or two vector evaluations instead of three
+    libm sincos calls.  Returns the body unchanged and () when no input is taken
+    sin or cos of."""
+    held: dict[str, tuple[int, int]] = {}
+    hoisted: list[tuple[int, int]] = []
+    out = []
+    for line in body.splitlines():
+        load, trig = _LOAD.match(line), _INPUT_TRIG.match(line)
+        if trig and trig[3] in held:
+            source = held[trig[3]]
+            if source not in hoisted:
+                hoisted.append(source)
+            line = f"  {trig[1]}=arg[{n_inputs + (trig[2] == 'cos')}][{hoisted.index(source)}];"
+        target = re.match(r"^  (a\d+)=", line)
+        if target:
+            held.pop(target[1], None)
+        if load and int(load[2]) >= 1:
+            held[load[1]] = (int(load[2]), int(load[3]))
+        out.append(line)
+    return "\n".join(out), tuple(hoisted)
