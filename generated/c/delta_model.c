@@ -106,8 +106,8 @@ static void fill_nan(double *dst, size_t n) {
  * of each state (GCC and Clang vector extensions, 16 bytes, 32 with AVX), and
  * the core's statements are the single-state core's, in the same order, on dv.
  * Elsewhere, or compiled with -DDELTA_PORTABLE_C99, dv is double and
- * DV_LANES 1: plain C99, the same code one state at a time (and libm's sin and
- * cos in the single calls' sincos_n). */
+ * DV_LANES 1: plain C99, each batch calls the single call state by state and
+ * the single calls' sincos_n is libm's sin and cos. */
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__SSE2__) || defined(__ARM_NEON)) \
     && !defined(DELTA_PORTABLE_C99)
 #define DV_VECTOR 1
@@ -221,6 +221,34 @@ static DV_INLINE void dv_sincos(dv x, dv *s, dv *c) {
 
 DV_UNUSED static dv dv_sin(dv x) { dv s, c; dv_sincos(x, &s, &c); return s; }
 DV_UNUSED static dv dv_cos(dv x) { dv s, c; dv_sincos(x, &s, &c); return c; }
+
+/* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
+ * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
+static DV_INLINE void dv_gather(dv *dst, const double *src, int size, size_t m, const int *bad, int clean) {
+    double lane[DV_LANES];
+    size_t l;
+    int j;
+    for (j = 0; j < size; ++j) {
+        if (clean) {
+            dst[j] = DV_GATHER(src, (size_t)size, (size_t)j);
+            continue;
+        }
+        for (l = 0; l < DV_LANES; ++l)
+            lane[l] = (l < m && !bad[l]) ? src[(size_t)size * l + (size_t)j] : (double)0;
+        memcpy(&dst[j], lane, sizeof dst[j]);
+    }
+}
+
+/* rows[size * l + j] = lane l of src[j]: a block's results state by state. */
+static DV_INLINE void dv_scatter(double *rows, const dv *src, int size) {
+    double lane[DV_LANES];
+    size_t l;
+    int j;
+    for (j = 0; j < size; ++j) {
+        memcpy(lane, &src[j], sizeof lane);
+        for (l = 0; l < DV_LANES; ++l) rows[(size_t)size * l + (size_t)j] = lane[l];
+    }
+}
 #else
 #define DV_VECTOR 0
 #define DV_LANES 1
@@ -262,33 +290,6 @@ static DV_INLINE void sincos_n(const double *x, double *s, double *c, int n) {
     }
 }
 
-/* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
- * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
-static DV_INLINE void dv_gather(dv *dst, const double *src, int size, size_t m, const int *bad, int clean) {
-    double lane[DV_LANES];
-    size_t l;
-    int j;
-    for (j = 0; j < size; ++j) {
-        if (clean) {
-            dst[j] = DV_GATHER(src, (size_t)size, (size_t)j);
-            continue;
-        }
-        for (l = 0; l < DV_LANES; ++l)
-            lane[l] = (l < m && !bad[l]) ? src[(size_t)size * l + (size_t)j] : (double)0;
-        memcpy(&dst[j], lane, sizeof dst[j]);
-    }
-}
-
-/* rows[size * l + j] = lane l of src[j]: a block's results state by state. */
-static DV_INLINE void dv_scatter(double *rows, const dv *src, int size) {
-    double lane[DV_LANES];
-    size_t l;
-    int j;
-    for (j = 0; j < size; ++j) {
-        memcpy(lane, &src[j], sizeof lane);
-        for (l = 0; l < DV_LANES; ++l) rows[(size_t)size * l + (size_t)j] = lane[l];
-    }
-}
 
 /* ---- ik: Inverse kinematics: joint angles that place the plate at x. (docs/model.md 'Working modes'; thesis eq. 1.10-1.11) ---- */
 
@@ -489,6 +490,7 @@ int delta_ik(const delta_params *p, const double x[3], double q[3]) {
 }
 
 
+#if DV_VECTOR
 static int delta_ik_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -703,12 +705,18 @@ static int delta_ik_block(const dv *pvv, size_t m, const double *x, double *q) {
     }
     return worst;
 }
+#endif
 
 int delta_ik_batch(const delta_params *p, size_t n, const double *x, double *q) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (q == NULL) return DELTA_BAD_INPUT;
     if (x == NULL        || overlap(q, n * sizeof(double) * 3, p, sizeof(*p))
@@ -718,6 +726,7 @@ int delta_ik_batch(const delta_params *p, size_t n, const double *x, double *q) 
         fill_nan(q, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(q, n * 3);
@@ -729,6 +738,12 @@ int delta_ik_batch(const delta_params *p, size_t n, const double *x, double *q) 
         status = delta_ik_block(pvv, m, x + 3 * i, q + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_ik(p, x + 3 * i, q + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -911,6 +926,7 @@ int delta_fk(const delta_params *p, const double q[3], double x[3]) {
 }
 
 
+#if DV_VECTOR
 static int delta_fk_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18;
@@ -1098,12 +1114,18 @@ static int delta_fk_block(const dv *pvv, size_t m, const double *q, double *x) {
     }
     return worst;
 }
+#endif
 
 int delta_fk_batch(const delta_params *p, size_t n, const double *q, double *x) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (x == NULL) return DELTA_BAD_INPUT;
     if (q == NULL        || overlap(x, n * sizeof(double) * 3, p, sizeof(*p))
@@ -1113,6 +1135,7 @@ int delta_fk_batch(const delta_params *p, size_t n, const double *q, double *x) 
         fill_nan(x, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(x, n * 3);
@@ -1124,6 +1147,12 @@ int delta_fk_batch(const delta_params *p, size_t n, const double *q, double *x) 
         status = delta_fk_block(pvv, m, q + 3 * i, x + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_fk(p, q + 3 * i, x + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -1353,6 +1382,7 @@ int delta_jacobian(const delta_params *p, const double q[3], const double x[3], 
 }
 
 
+#if DV_VECTOR
 static int delta_jacobian_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -1589,12 +1619,18 @@ static int delta_jacobian_block(const dv *pvv, size_t m, const double *q, const 
     }
     return worst;
 }
+#endif
 
 int delta_jacobian_batch(const delta_params *p, size_t n, const double *q, const double *x, double *J) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (J == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(J, n * sizeof(double) * 9, p, sizeof(*p))
@@ -1606,6 +1642,7 @@ int delta_jacobian_batch(const delta_params *p, size_t n, const double *q, const
         fill_nan(J, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(J, n * 9);
@@ -1617,6 +1654,12 @@ int delta_jacobian_batch(const delta_params *p, size_t n, const double *q, const
         status = delta_jacobian_block(pvv, m, q + 3 * i, x + 3 * i, J + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_jacobian(p, q + 3 * i, x + 3 * i, J + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -1795,6 +1838,7 @@ int delta_jacobian_inverse(const delta_params *p, const double q[3], const doubl
 }
 
 
+#if DV_VECTOR
 static int delta_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17;
@@ -1982,12 +2026,18 @@ static int delta_jacobian_inverse_block(const dv *pvv, size_t m, const double *q
     }
     return worst;
 }
+#endif
 
 int delta_jacobian_inverse_batch(const delta_params *p, size_t n, const double *q, const double *x, double *Jinv) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(Jinv, n * sizeof(double) * 9, p, sizeof(*p))
@@ -1999,6 +2049,7 @@ int delta_jacobian_inverse_batch(const delta_params *p, size_t n, const double *
         fill_nan(Jinv, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(Jinv, n * 9);
@@ -2010,6 +2061,12 @@ int delta_jacobian_inverse_batch(const delta_params *p, size_t n, const double *
         status = delta_jacobian_inverse_block(pvv, m, q + 3 * i, x + 3 * i, Jinv + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_jacobian_inverse(p, q + 3 * i, x + 3 * i, Jinv + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -2238,6 +2295,7 @@ int delta_singularity_measures(const delta_params *p, const double q[3], const d
 }
 
 
+#if DV_VECTOR
 static int delta_singularity_measures_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19;
@@ -2477,12 +2535,18 @@ static int delta_singularity_measures_block(const dv *pvv, size_t m, const doubl
     }
     return worst;
 }
+#endif
 
 int delta_singularity_measures_batch(const delta_params *p, size_t n, const double *q, const double *x, double *mu) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (mu == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(mu, n * sizeof(double) * 3, p, sizeof(*p))
@@ -2494,6 +2558,7 @@ int delta_singularity_measures_batch(const delta_params *p, size_t n, const doub
         fill_nan(mu, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(mu, n * 3);
@@ -2505,6 +2570,12 @@ int delta_singularity_measures_batch(const delta_params *p, size_t n, const doub
         status = delta_singularity_measures_block(pvv, m, q + 3 * i, x + 3 * i, mu + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_singularity_measures(p, q + 3 * i, x + 3 * i, mu + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -2809,6 +2880,7 @@ int delta_jdot_qdot(const delta_params *p, const double q[3], const double x[3],
 }
 
 
+#if DV_VECTOR
 static int delta_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -3124,12 +3196,18 @@ static int delta_jdot_qdot_block(const dv *pvv, size_t m, const double *q, const
     }
     return worst;
 }
+#endif
 
 int delta_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *a) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (a == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL        || overlap(a, n * sizeof(double) * 3, p, sizeof(*p))
@@ -3143,6 +3221,7 @@ int delta_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, cons
         fill_nan(a, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(a, n * 3);
@@ -3154,6 +3233,12 @@ int delta_jdot_qdot_batch(const delta_params *p, size_t n, const double *q, cons
         status = delta_jdot_qdot_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, a + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_jdot_qdot(p, q + 3 * i, x + 3 * i, qd + 3 * i, a + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -3476,6 +3561,7 @@ int delta_mass_matrix(const delta_params *p, const double q[3], const double x[3
 }
 
 
+#if DV_VECTOR
 static int delta_mass_matrix_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -3805,12 +3891,18 @@ static int delta_mass_matrix_block(const dv *pvv, size_t m, const double *q, con
     }
     return worst;
 }
+#endif
 
 int delta_mass_matrix_batch(const delta_params *p, size_t n, const double *q, const double *x, double *M) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (M == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(M, n * sizeof(double) * 9, p, sizeof(*p))
@@ -3822,6 +3914,7 @@ int delta_mass_matrix_batch(const delta_params *p, size_t n, const double *q, co
         fill_nan(M, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(M, n * 9);
@@ -3833,6 +3926,12 @@ int delta_mass_matrix_batch(const delta_params *p, size_t n, const double *q, co
         status = delta_mass_matrix_block(pvv, m, q + 3 * i, x + 3 * i, M + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_mass_matrix(p, q + 3 * i, x + 3 * i, M + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -4195,6 +4294,7 @@ int delta_coriolis(const delta_params *p, const double q[3], const double x[3], 
 }
 
 
+#if DV_VECTOR
 static int delta_coriolis_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -4566,12 +4666,18 @@ static int delta_coriolis_block(const dv *pvv, size_t m, const double *q, const 
     }
     return worst;
 }
+#endif
 
 int delta_coriolis_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *c) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (c == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL        || overlap(c, n * sizeof(double) * 3, p, sizeof(*p))
@@ -4585,6 +4691,7 @@ int delta_coriolis_batch(const delta_params *p, size_t n, const double *q, const
         fill_nan(c, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(c, n * 3);
@@ -4596,6 +4703,12 @@ int delta_coriolis_batch(const delta_params *p, size_t n, const double *q, const
         status = delta_coriolis_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, c + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_coriolis(p, q + 3 * i, x + 3 * i, qd + 3 * i, c + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -5080,6 +5193,7 @@ int delta_coriolis_matrix(const delta_params *p, const double q[3], const double
 }
 
 
+#if DV_VECTOR
 static int delta_coriolis_matrix_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -5573,12 +5687,18 @@ static int delta_coriolis_matrix_block(const dv *pvv, size_t m, const double *q,
     }
     return worst;
 }
+#endif
 
 int delta_coriolis_matrix_batch(const delta_params *p, size_t n, const double *q, const double *x, const double *qd, double *C) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (C == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL        || overlap(C, n * sizeof(double) * 9, p, sizeof(*p))
@@ -5592,6 +5712,7 @@ int delta_coriolis_matrix_batch(const delta_params *p, size_t n, const double *q
         fill_nan(C, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(C, n * 9);
@@ -5603,6 +5724,12 @@ int delta_coriolis_matrix_batch(const delta_params *p, size_t n, const double *q
         status = delta_coriolis_matrix_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_coriolis_matrix(p, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -5836,6 +5963,7 @@ int delta_gravity(const delta_params *p, const double q[3], const double x[3], d
 }
 
 
+#if DV_VECTOR
 static int delta_gravity_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -6076,12 +6204,18 @@ static int delta_gravity_block(const dv *pvv, size_t m, const double *q, const d
     }
     return worst;
 }
+#endif
 
 int delta_gravity_batch(const delta_params *p, size_t n, const double *q, const double *x, double *g) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (g == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(g, n * sizeof(double) * 3, p, sizeof(*p))
@@ -6093,6 +6227,7 @@ int delta_gravity_batch(const delta_params *p, size_t n, const double *q, const 
         fill_nan(g, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(g, n * 3);
@@ -6104,6 +6239,12 @@ int delta_gravity_batch(const delta_params *p, size_t n, const double *q, const 
         status = delta_gravity_block(pvv, m, q + 3 * i, x + 3 * i, g + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_gravity(p, q + 3 * i, x + 3 * i, g + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -6548,6 +6689,7 @@ int delta_inverse_dynamics(const delta_params *p, const double q[3], const doubl
 }
 
 
+#if DV_VECTOR
 static int delta_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -6999,12 +7141,18 @@ static int delta_inverse_dynamics_block(const dv *pvv, size_t m, const double *q
     }
     return worst;
 }
+#endif
 
 int delta_inverse_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *tau) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (tau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL        || overlap(tau, n * sizeof(double) * 3, p, sizeof(*p))
@@ -7018,6 +7166,7 @@ int delta_inverse_dynamics_batch(const delta_params *p, size_t n, const double *
         fill_nan(tau, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(tau, n * 3);
@@ -7029,6 +7178,12 @@ int delta_inverse_dynamics_batch(const delta_params *p, size_t n, const double *
         status = delta_inverse_dynamics_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, tau + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_inverse_dynamics(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, tau + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -7608,6 +7763,7 @@ int delta_forward_dynamics(const delta_params *p, const double q[3], const doubl
 }
 
 
+#if DV_VECTOR
 static int delta_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -8190,12 +8346,18 @@ static int delta_forward_dynamics_block(const dv *pvv, size_t m, const double *q
     }
     return worst;
 }
+#endif
 
 int delta_forward_dynamics_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *tau, double *qdd) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (qdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL        || overlap(qdd, n * sizeof(double) * 3, p, sizeof(*p))
@@ -8209,6 +8371,7 @@ int delta_forward_dynamics_batch(const delta_params *p, size_t n, const double *
         fill_nan(qdd, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(qdd, n * 3);
@@ -8220,6 +8383,12 @@ int delta_forward_dynamics_batch(const delta_params *p, size_t n, const double *
         status = delta_forward_dynamics_block(pvv, m, q + 3 * i, qd + 3 * i, tau + 3 * i, qdd + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_forward_dynamics(p, q + 3 * i, qd + 3 * i, tau + 3 * i, qdd + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -8638,6 +8807,7 @@ int delta_forearm_force(const delta_params *p, const double q[3], const double q
 }
 
 
+#if DV_VECTOR
 static int delta_forearm_force_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -9063,12 +9233,18 @@ static int delta_forearm_force_block(const dv *pvv, size_t m, const double *q, c
     }
     return worst;
 }
+#endif
 
 int delta_forearm_force_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *f) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (f == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL        || overlap(f, n * sizeof(double) * 3, p, sizeof(*p))
@@ -9082,6 +9258,7 @@ int delta_forearm_force_batch(const delta_params *p, size_t n, const double *q, 
         fill_nan(f, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(f, n * 3);
@@ -9093,6 +9270,12 @@ int delta_forearm_force_batch(const delta_params *p, size_t n, const double *q, 
         status = delta_forearm_force_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, f + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_forearm_force(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, f + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -9508,6 +9691,7 @@ int delta_regressor(const delta_params *p, const double q[3], const double qd[3]
 }
 
 
+#if DV_VECTOR
 static int delta_regressor_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -9930,12 +10114,18 @@ static int delta_regressor_block(const dv *pvv, size_t m, const double *q, const
     }
     return worst;
 }
+#endif
 
 int delta_regressor_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *Y) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (Y == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL        || overlap(Y, n * sizeof(double) * 9, p, sizeof(*p))
@@ -9949,6 +10139,7 @@ int delta_regressor_batch(const delta_params *p, size_t n, const double *q, cons
         fill_nan(Y, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(Y, n * 9);
@@ -9960,6 +10151,12 @@ int delta_regressor_batch(const delta_params *p, size_t n, const double *q, cons
         status = delta_regressor_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, Y + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_regressor(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, Y + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -10576,6 +10773,7 @@ int delta_control_terms(const delta_params *p, const double q[3], const double q
 }
 
 
+#if DV_VECTOR
 static int delta_control_terms_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -11188,12 +11386,18 @@ static int delta_control_terms_block(const dv *pvv, size_t m, const double *q, c
     }
     return worst;
 }
+#endif
 
 int delta_control_terms_batch(const delta_params *p, size_t n, const double *q, const double *qd, double *x, double *J, double *M, double *c, double *g) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (x == NULL || J == NULL || M == NULL || c == NULL || g == NULL || q == NULL || qd == NULL
         || overlap(x, n * sizeof(double) * 3, p, sizeof(*p))
@@ -11239,6 +11443,7 @@ int delta_control_terms_batch(const delta_params *p, size_t n, const double *q, 
         fill_nan(g, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(x, n * 3);
@@ -11254,6 +11459,12 @@ int delta_control_terms_batch(const delta_params *p, size_t n, const double *q, 
         status = delta_control_terms_block(pvv, m, q + 3 * i, qd + 3 * i, x + 3 * i, J + 9 * i, M + 9 * i, c + 3 * i, g + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_control_terms(p, q + 3 * i, qd + 3 * i, x + 3 * i, J + 9 * i, M + 9 * i, c + 3 * i, g + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -13311,6 +13522,7 @@ int delta_inverse_dynamics_derivatives(const delta_params *p, const double q[3],
 }
 
 
+#if DV_VECTOR
 static int delta_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **res) {
   dv a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   dv a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -15375,12 +15587,18 @@ static int delta_inverse_dynamics_derivatives_block(const dv *pvv, size_t m, con
     }
     return worst;
 }
+#endif
 
 int delta_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *qdd, double *dtau) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (dtau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL        || overlap(dtau, n * sizeof(double) * 27, p, sizeof(*p))
@@ -15394,6 +15612,7 @@ int delta_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n, co
         fill_nan(dtau, n * 27);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(dtau, n * 27);
@@ -15405,6 +15624,12 @@ int delta_inverse_dynamics_derivatives_batch(const delta_params *p, size_t n, co
         status = delta_inverse_dynamics_derivatives_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, dtau + 27 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_inverse_dynamics_derivatives(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, dtau + 27 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -17883,6 +18108,7 @@ int delta_forward_dynamics_derivatives(const delta_params *p, const double q[3],
 }
 
 
+#if DV_VECTOR
 static int delta_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **res) {
   dv a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   dv a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -20364,12 +20590,18 @@ static int delta_forward_dynamics_derivatives_block(const dv *pvv, size_t m, con
     }
     return worst;
 }
+#endif
 
 int delta_forward_dynamics_derivatives_batch(const delta_params *p, size_t n, const double *q, const double *qd, const double *tau, double *dqdd) {
+#if DV_VECTOR
     double pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL        || overlap(dqdd, n * sizeof(double) * 27, p, sizeof(*p))
@@ -20383,6 +20615,7 @@ int delta_forward_dynamics_derivatives_batch(const delta_params *p, size_t n, co
         fill_nan(dqdd, n * 27);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(dqdd, n * 27);
@@ -20394,5 +20627,11 @@ int delta_forward_dynamics_derivatives_batch(const delta_params *p, size_t n, co
         status = delta_forward_dynamics_derivatives_block(pvv, m, q + 3 * i, qd + 3 * i, tau + 3 * i, dqdd + 27 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = delta_forward_dynamics_derivatives(p, q + 3 * i, qd + 3 * i, tau + 3 * i, dqdd + 27 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }

@@ -106,8 +106,8 @@ static void fill_nan(float *dst, size_t n) {
  * of each state (GCC and Clang vector extensions, 16 bytes, 32 with AVX), and
  * the core's statements are the single-state core's, in the same order, on dv.
  * Elsewhere, or compiled with -DDELTA_PORTABLE_C99, dv is float and
- * DV_LANES 1: plain C99, the same code one state at a time (and libm's sin and
- * cos in the single calls' sincos_n). */
+ * DV_LANES 1: plain C99, each batch calls the single call state by state and
+ * the single calls' sincos_n is libm's sin and cos. */
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__SSE2__) || defined(__ARM_NEON)) \
     && !defined(DELTA_PORTABLE_C99)
 #define DV_VECTOR 1
@@ -199,6 +199,34 @@ DV_UNUSED static dv dv_cos(dv x) {
     for (l = 0; l < DV_LANES; ++l) r[l] = cosf(x[l]);
     return r;
 }
+
+/* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
+ * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
+static DV_INLINE void dv_gather(dv *dst, const float *src, int size, size_t m, const int *bad, int clean) {
+    float lane[DV_LANES];
+    size_t l;
+    int j;
+    for (j = 0; j < size; ++j) {
+        if (clean) {
+            dst[j] = DV_GATHER(src, (size_t)size, (size_t)j);
+            continue;
+        }
+        for (l = 0; l < DV_LANES; ++l)
+            lane[l] = (l < m && !bad[l]) ? src[(size_t)size * l + (size_t)j] : (float)0;
+        memcpy(&dst[j], lane, sizeof dst[j]);
+    }
+}
+
+/* rows[size * l + j] = lane l of src[j]: a block's results state by state. */
+static DV_INLINE void dv_scatter(float *rows, const dv *src, int size) {
+    float lane[DV_LANES];
+    size_t l;
+    int j;
+    for (j = 0; j < size; ++j) {
+        memcpy(lane, &src[j], sizeof lane);
+        for (l = 0; l < DV_LANES; ++l) rows[(size_t)size * l + (size_t)j] = lane[l];
+    }
+}
 #else
 #define DV_VECTOR 0
 #define DV_LANES 1
@@ -240,33 +268,6 @@ static DV_INLINE void sincos_n(const float *x, float *s, float *c, int n) {
     }
 }
 
-/* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
- * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
-static DV_INLINE void dv_gather(dv *dst, const float *src, int size, size_t m, const int *bad, int clean) {
-    float lane[DV_LANES];
-    size_t l;
-    int j;
-    for (j = 0; j < size; ++j) {
-        if (clean) {
-            dst[j] = DV_GATHER(src, (size_t)size, (size_t)j);
-            continue;
-        }
-        for (l = 0; l < DV_LANES; ++l)
-            lane[l] = (l < m && !bad[l]) ? src[(size_t)size * l + (size_t)j] : (float)0;
-        memcpy(&dst[j], lane, sizeof dst[j]);
-    }
-}
-
-/* rows[size * l + j] = lane l of src[j]: a block's results state by state. */
-static DV_INLINE void dv_scatter(float *rows, const dv *src, int size) {
-    float lane[DV_LANES];
-    size_t l;
-    int j;
-    for (j = 0; j < size; ++j) {
-        memcpy(lane, &src[j], sizeof lane);
-        for (l = 0; l < DV_LANES; ++l) rows[(size_t)size * l + (size_t)j] = lane[l];
-    }
-}
 
 /* ---- ik: Inverse kinematics: joint angles that place the plate at x. (docs/model.md 'Working modes'; thesis eq. 1.10-1.11) ---- */
 
@@ -478,6 +479,7 @@ int deltaf_ik(const deltaf_params *p, const float x[3], float q[3]) {
 }
 
 
+#if DV_VECTOR
 static int deltaf_ik_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -701,12 +703,18 @@ static int deltaf_ik_block(const dv *pvv, size_t m, const float *x, float *q) {
     }
     return worst;
 }
+#endif
 
 int deltaf_ik_batch(const deltaf_params *p, size_t n, const float *x, float *q) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (q == NULL) return DELTA_BAD_INPUT;
     if (x == NULL        || overlap(q, n * sizeof(float) * 3, p, sizeof(*p))
@@ -716,6 +724,7 @@ int deltaf_ik_batch(const deltaf_params *p, size_t n, const float *x, float *q) 
         fill_nan(q, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(q, n * 3);
@@ -727,6 +736,12 @@ int deltaf_ik_batch(const deltaf_params *p, size_t n, const float *x, float *q) 
         status = deltaf_ik_block(pvv, m, x + 3 * i, q + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_ik(p, x + 3 * i, q + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -938,6 +953,7 @@ int deltaf_fk(const deltaf_params *p, const float q[3], float x[3]) {
 }
 
 
+#if DV_VECTOR
 static int deltaf_fk_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
@@ -1148,12 +1164,18 @@ static int deltaf_fk_block(const dv *pvv, size_t m, const float *q, float *x) {
     }
     return worst;
 }
+#endif
 
 int deltaf_fk_batch(const deltaf_params *p, size_t n, const float *q, float *x) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (x == NULL) return DELTA_BAD_INPUT;
     if (q == NULL        || overlap(x, n * sizeof(float) * 3, p, sizeof(*p))
@@ -1163,6 +1185,7 @@ int deltaf_fk_batch(const deltaf_params *p, size_t n, const float *q, float *x) 
         fill_nan(x, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(x, n * 3);
@@ -1174,6 +1197,12 @@ int deltaf_fk_batch(const deltaf_params *p, size_t n, const float *q, float *x) 
         status = deltaf_fk_block(pvv, m, q + 3 * i, x + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_fk(p, q + 3 * i, x + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -1459,6 +1488,7 @@ int deltaf_jacobian(const deltaf_params *p, const float q[3], const float x[3], 
 }
 
 
+#if DV_VECTOR
 static int deltaf_jacobian_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -1747,12 +1777,18 @@ static int deltaf_jacobian_block(const dv *pvv, size_t m, const float *q, const 
     }
     return worst;
 }
+#endif
 
 int deltaf_jacobian_batch(const deltaf_params *p, size_t n, const float *q, const float *x, float *J) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (J == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(J, n * sizeof(float) * 9, p, sizeof(*p))
@@ -1764,6 +1800,7 @@ int deltaf_jacobian_batch(const deltaf_params *p, size_t n, const float *q, cons
         fill_nan(J, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(J, n * 9);
@@ -1775,6 +1812,12 @@ int deltaf_jacobian_batch(const deltaf_params *p, size_t n, const float *q, cons
         status = deltaf_jacobian_block(pvv, m, q + 3 * i, x + 3 * i, J + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_jacobian(p, q + 3 * i, x + 3 * i, J + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -2039,6 +2082,7 @@ int deltaf_jacobian_inverse(const deltaf_params *p, const float q[3], const floa
 }
 
 
+#if DV_VECTOR
 static int deltaf_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -2308,12 +2352,18 @@ static int deltaf_jacobian_inverse_block(const dv *pvv, size_t m, const float *q
     }
     return worst;
 }
+#endif
 
 int deltaf_jacobian_inverse_batch(const deltaf_params *p, size_t n, const float *q, const float *x, float *Jinv) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(Jinv, n * sizeof(float) * 9, p, sizeof(*p))
@@ -2325,6 +2375,7 @@ int deltaf_jacobian_inverse_batch(const deltaf_params *p, size_t n, const float 
         fill_nan(Jinv, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(Jinv, n * 9);
@@ -2336,6 +2387,12 @@ int deltaf_jacobian_inverse_batch(const deltaf_params *p, size_t n, const float 
         status = deltaf_jacobian_inverse_block(pvv, m, q + 3 * i, x + 3 * i, Jinv + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_jacobian_inverse(p, q + 3 * i, x + 3 * i, Jinv + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -2616,6 +2673,7 @@ int deltaf_singularity_measures(const deltaf_params *p, const float q[3], const 
 }
 
 
+#if DV_VECTOR
 static int deltaf_singularity_measures_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -2903,12 +2961,18 @@ static int deltaf_singularity_measures_block(const dv *pvv, size_t m, const floa
     }
     return worst;
 }
+#endif
 
 int deltaf_singularity_measures_batch(const deltaf_params *p, size_t n, const float *q, const float *x, float *mu) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (mu == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(mu, n * sizeof(float) * 3, p, sizeof(*p))
@@ -2920,6 +2984,7 @@ int deltaf_singularity_measures_batch(const deltaf_params *p, size_t n, const fl
         fill_nan(mu, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(mu, n * 3);
@@ -2931,6 +2996,12 @@ int deltaf_singularity_measures_batch(const deltaf_params *p, size_t n, const fl
         status = deltaf_singularity_measures_block(pvv, m, q + 3 * i, x + 3 * i, mu + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_singularity_measures(p, q + 3 * i, x + 3 * i, mu + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -3290,6 +3361,7 @@ int deltaf_jdot_qdot(const deltaf_params *p, const float q[3], const float x[3],
 }
 
 
+#if DV_VECTOR
 static int deltaf_jdot_qdot_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -3656,12 +3728,18 @@ static int deltaf_jdot_qdot_block(const dv *pvv, size_t m, const float *q, const
     }
     return worst;
 }
+#endif
 
 int deltaf_jdot_qdot_batch(const deltaf_params *p, size_t n, const float *q, const float *x, const float *qd, float *a) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (a == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL        || overlap(a, n * sizeof(float) * 3, p, sizeof(*p))
@@ -3675,6 +3753,7 @@ int deltaf_jdot_qdot_batch(const deltaf_params *p, size_t n, const float *q, con
         fill_nan(a, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(a, n * 3);
@@ -3686,6 +3765,12 @@ int deltaf_jdot_qdot_batch(const deltaf_params *p, size_t n, const float *q, con
         status = deltaf_jdot_qdot_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, a + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_jdot_qdot(p, q + 3 * i, x + 3 * i, qd + 3 * i, a + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -4064,6 +4149,7 @@ int deltaf_mass_matrix(const deltaf_params *p, const float q[3], const float x[3
 }
 
 
+#if DV_VECTOR
 static int deltaf_mass_matrix_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -4445,12 +4531,18 @@ static int deltaf_mass_matrix_block(const dv *pvv, size_t m, const float *q, con
     }
     return worst;
 }
+#endif
 
 int deltaf_mass_matrix_batch(const deltaf_params *p, size_t n, const float *q, const float *x, float *M) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (M == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(M, n * sizeof(float) * 9, p, sizeof(*p))
@@ -4462,6 +4554,7 @@ int deltaf_mass_matrix_batch(const deltaf_params *p, size_t n, const float *q, c
         fill_nan(M, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(M, n * 9);
@@ -4473,6 +4566,12 @@ int deltaf_mass_matrix_batch(const deltaf_params *p, size_t n, const float *q, c
         status = deltaf_mass_matrix_block(pvv, m, q + 3 * i, x + 3 * i, M + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_mass_matrix(p, q + 3 * i, x + 3 * i, M + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -4890,6 +4989,7 @@ int deltaf_coriolis(const deltaf_params *p, const float q[3], const float x[3], 
 }
 
 
+#if DV_VECTOR
 static int deltaf_coriolis_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -5312,12 +5412,18 @@ static int deltaf_coriolis_block(const dv *pvv, size_t m, const float *q, const 
     }
     return worst;
 }
+#endif
 
 int deltaf_coriolis_batch(const deltaf_params *p, size_t n, const float *q, const float *x, const float *qd, float *c) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (c == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL        || overlap(c, n * sizeof(float) * 3, p, sizeof(*p))
@@ -5331,6 +5437,7 @@ int deltaf_coriolis_batch(const deltaf_params *p, size_t n, const float *q, cons
         fill_nan(c, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(c, n * 3);
@@ -5342,6 +5449,12 @@ int deltaf_coriolis_batch(const deltaf_params *p, size_t n, const float *q, cons
         status = deltaf_coriolis_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, c + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_coriolis(p, q + 3 * i, x + 3 * i, qd + 3 * i, c + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -5881,6 +5994,7 @@ int deltaf_coriolis_matrix(const deltaf_params *p, const float q[3], const float
 }
 
 
+#if DV_VECTOR
 static int deltaf_coriolis_matrix_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -6425,12 +6539,18 @@ static int deltaf_coriolis_matrix_block(const dv *pvv, size_t m, const float *q,
     }
     return worst;
 }
+#endif
 
 int deltaf_coriolis_matrix_batch(const deltaf_params *p, size_t n, const float *q, const float *x, const float *qd, float *C) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (C == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL || qd == NULL        || overlap(C, n * sizeof(float) * 9, p, sizeof(*p))
@@ -6444,6 +6564,7 @@ int deltaf_coriolis_matrix_batch(const deltaf_params *p, size_t n, const float *
         fill_nan(C, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(C, n * 9);
@@ -6455,6 +6576,12 @@ int deltaf_coriolis_matrix_batch(const deltaf_params *p, size_t n, const float *
         status = deltaf_coriolis_matrix_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_coriolis_matrix(p, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -6755,6 +6882,7 @@ int deltaf_gravity(const deltaf_params *p, const float q[3], const float x[3], f
 }
 
 
+#if DV_VECTOR
 static int deltaf_gravity_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -7058,12 +7186,18 @@ static int deltaf_gravity_block(const dv *pvv, size_t m, const float *q, const f
     }
     return worst;
 }
+#endif
 
 int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const float *x, float *g) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (g == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || x == NULL        || overlap(g, n * sizeof(float) * 3, p, sizeof(*p))
@@ -7075,6 +7209,7 @@ int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const
         fill_nan(g, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(g, n * 3);
@@ -7086,6 +7221,12 @@ int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const
         status = deltaf_gravity_block(pvv, m, q + 3 * i, x + 3 * i, g + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_gravity(p, q + 3 * i, x + 3 * i, g + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -7577,6 +7718,7 @@ int deltaf_inverse_dynamics(const deltaf_params *p, const float q[3], const floa
 }
 
 
+#if DV_VECTOR
 static int deltaf_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -8067,12 +8209,18 @@ static int deltaf_inverse_dynamics_block(const dv *pvv, size_t m, const float *q
     }
     return worst;
 }
+#endif
 
 int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *tau) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (tau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL        || overlap(tau, n * sizeof(float) * 3, p, sizeof(*p))
@@ -8086,6 +8234,7 @@ int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float 
         fill_nan(tau, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(tau, n * 3);
@@ -8097,6 +8246,12 @@ int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float 
         status = deltaf_inverse_dynamics_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, tau + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_inverse_dynamics(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, tau + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -8724,6 +8879,7 @@ int deltaf_forward_dynamics(const deltaf_params *p, const float q[3], const floa
 }
 
 
+#if DV_VECTOR
 static int deltaf_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -9346,12 +9502,18 @@ static int deltaf_forward_dynamics_block(const dv *pvv, size_t m, const float *q
     }
     return worst;
 }
+#endif
 
 int deltaf_forward_dynamics_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *tau, float *qdd) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (qdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL        || overlap(qdd, n * sizeof(float) * 3, p, sizeof(*p))
@@ -9365,6 +9527,7 @@ int deltaf_forward_dynamics_batch(const deltaf_params *p, size_t n, const float 
         fill_nan(qdd, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(qdd, n * 3);
@@ -9376,6 +9539,12 @@ int deltaf_forward_dynamics_batch(const deltaf_params *p, size_t n, const float 
         status = deltaf_forward_dynamics_block(pvv, m, q + 3 * i, qd + 3 * i, tau + 3 * i, qdd + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_forward_dynamics(p, q + 3 * i, qd + 3 * i, tau + 3 * i, qdd + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -9841,6 +10010,7 @@ int deltaf_forearm_force(const deltaf_params *p, const float q[3], const float q
 }
 
 
+#if DV_VECTOR
 static int deltaf_forearm_force_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -10305,12 +10475,18 @@ static int deltaf_forearm_force_block(const dv *pvv, size_t m, const float *q, c
     }
     return worst;
 }
+#endif
 
 int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *f) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (f == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL        || overlap(f, n * sizeof(float) * 3, p, sizeof(*p))
@@ -10324,6 +10500,7 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
         fill_nan(f, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(f, n * 3);
@@ -10335,6 +10512,12 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
         status = deltaf_forearm_force_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, f + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_forearm_force(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, f + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -10797,6 +10980,7 @@ int deltaf_regressor(const deltaf_params *p, const float q[3], const float qd[3]
 }
 
 
+#if DV_VECTOR
 static int deltaf_regressor_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -11258,12 +11442,18 @@ static int deltaf_regressor_block(const dv *pvv, size_t m, const float *q, const
     }
     return worst;
 }
+#endif
 
 int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *Y) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (Y == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL        || overlap(Y, n * sizeof(float) * 9, p, sizeof(*p))
@@ -11277,6 +11467,7 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
         fill_nan(Y, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(Y, n * 9);
@@ -11288,6 +11479,12 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
         status = deltaf_regressor_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, Y + 9 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_regressor(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, Y + 9 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -11951,6 +12148,7 @@ int deltaf_control_terms(const deltaf_params *p, const float q[3], const float q
 }
 
 
+#if DV_VECTOR
 static int deltaf_control_terms_core_lanes(const dv **arg, dv **res) {
   dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -12602,12 +12800,18 @@ static int deltaf_control_terms_block(const dv *pvv, size_t m, const float *q, c
     }
     return worst;
 }
+#endif
 
 int deltaf_control_terms_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, float *x, float *J, float *M, float *c, float *g) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (x == NULL || J == NULL || M == NULL || c == NULL || g == NULL || q == NULL || qd == NULL
         || overlap(x, n * sizeof(float) * 3, p, sizeof(*p))
@@ -12653,6 +12857,7 @@ int deltaf_control_terms_batch(const deltaf_params *p, size_t n, const float *q,
         fill_nan(g, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(x, n * 3);
@@ -12668,6 +12873,12 @@ int deltaf_control_terms_batch(const deltaf_params *p, size_t n, const float *q,
         status = deltaf_control_terms_block(pvv, m, q + 3 * i, qd + 3 * i, x + 3 * i, J + 9 * i, M + 9 * i, c + 3 * i, g + 3 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_control_terms(p, q + 3 * i, qd + 3 * i, x + 3 * i, J + 9 * i, M + 9 * i, c + 3 * i, g + 3 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -14785,6 +14996,7 @@ int deltaf_inverse_dynamics_derivatives(const deltaf_params *p, const float q[3]
 }
 
 
+#if DV_VECTOR
 static int deltaf_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **res) {
   dv a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   dv a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -16901,12 +17113,18 @@ static int deltaf_inverse_dynamics_derivatives_block(const dv *pvv, size_t m, co
     }
     return worst;
 }
+#endif
 
 int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *dtau) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (dtau == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || qdd == NULL        || overlap(dtau, n * sizeof(float) * 27, p, sizeof(*p))
@@ -16920,6 +17138,7 @@ int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
         fill_nan(dtau, n * 27);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(dtau, n * 27);
@@ -16931,6 +17150,12 @@ int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
         status = deltaf_inverse_dynamics_derivatives_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, dtau + 27 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_inverse_dynamics_derivatives(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, dtau + 27 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
 
@@ -19456,6 +19681,7 @@ int deltaf_forward_dynamics_derivatives(const deltaf_params *p, const float q[3]
 }
 
 
+#if DV_VECTOR
 static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **res) {
   dv a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   dv a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -21976,12 +22202,18 @@ static int deltaf_forward_dynamics_derivatives_block(const dv *pvv, size_t m, co
     }
     return worst;
 }
+#endif
 
 int deltaf_forward_dynamics_derivatives_batch(const deltaf_params *p, size_t n, const float *q, const float *qd, const float *tau, float *dqdd) {
+#if DV_VECTOR
     float pv[12];
     dv pvv[12];
     size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
     if (q == NULL || qd == NULL || tau == NULL        || overlap(dqdd, n * sizeof(float) * 27, p, sizeof(*p))
@@ -21995,6 +22227,7 @@ int deltaf_forward_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
         fill_nan(dqdd, n * 27);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
     status = load_params(p, pv);
     if (status != DELTA_OK) {
         fill_nan(dqdd, n * 27);
@@ -22006,5 +22239,11 @@ int deltaf_forward_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
         status = deltaf_forward_dynamics_derivatives_block(pvv, m, q + 3 * i, qd + 3 * i, tau + 3 * i, dqdd + 27 * i);
         if (status > worst) worst = status;
     }
+#else /* plain C99: the single call state by state (no second copy of the core) */
+    for (i = 0; i < n; ++i) {
+        status = deltaf_forward_dynamics_derivatives(p, q + 3 * i, qd + 3 * i, tau + 3 * i, dqdd + 27 * i);
+        if (status > worst) worst = status;
+    }
+#endif
     return worst;
 }
