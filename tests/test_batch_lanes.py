@@ -3,7 +3,7 @@
 Every ``NAME_batch`` of the double models runs its core on blocks of DV_LANES
 states (templates/c_lanes.c.j2).  Built three ways -- the strict flags alone
 (SSE2: 2 lanes on x86-64), with AVX2 and FMA (4 lanes, where the CPU has
-them) and with -DDELTA_PORTABLE_C99 (the portable one-lane C99 path) -- each
+them) and with -DDELTA_PORTABLE_C99 (plain C99: the single call state by state) -- each
 batch must give every state the single call's result to 1e-14 (normwise,
 relative), NaN exactly where the single call's status is not OK, and return the
 largest of the single calls' statuses.  The kernels' signatures are read from
@@ -24,8 +24,8 @@ import pytest
 from conftest import (C_DIR, C_FLAGS, ROBOT_BY_NAME, DeltaParams, c_compiler, compile_c,
                       no_assembly_q, sample_states)
 
-BATCH = re.compile(r"^int (\w+)_batch\(const delta_params \*p, size_t n((?:, (?:const )?double \*\w+)+)\);",
-                   re.MULTILINE)
+BATCH = re.compile(r"^int (\w+)_batch\(const delta_params \*p, size_t n"
+                   r"((?:, (?:const )?double \*\w+)+)\);", re.MULTILINE)
 PORT = re.compile(r", (const )?double \*(\w+)")
 TOL = 1e-14
 
@@ -108,7 +108,8 @@ def test_batch_equals_single_calls(build, robot):
         sizes = _out_sizes(name)
         got, worst, _ = _call(lib, name, ports, p, ins, sizes, n, batch=True)
         want, want_worst, statuses = _call(lib, name, ports, p, ins, sizes, n, batch=False)
-        assert worst == want_worst, f"{name}: batch status {worst}, single calls' largest {want_worst}"
+        assert worst == want_worst, (f"{name}: batch status {worst}, "
+                                     f"single calls' largest {want_worst}")
         assert (statuses == 0).sum() >= n - 8, f"{name}: too few OK states to compare"
         for o in got:
             nan_rows = np.isnan(got[o]).all(axis=1)
@@ -144,8 +145,10 @@ int main(void) {
             dv_sincos(x, &s, &c);
             for (l = 0; l < DV_LANES; ++l) {
                 if (!isfinite(xs[l])) { not_nan += !isnan(s[l]) || !isnan(c[l]); continue; }
-                if (ulps(s[l], sinl((long double)xs[l])) > worst) worst = ulps(s[l], sinl((long double)xs[l]));
-                if (ulps(c[l], cosl((long double)xs[l])) > worst) worst = ulps(c[l], cosl((long double)xs[l]));
+                double es = ulps(s[l], sinl((long double)xs[l]));
+                double ec = ulps(c[l], cosl((long double)xs[l]));
+                if (es > worst) worst = es;
+                if (ec > worst) worst = ec;
             }
         }
     }
@@ -155,7 +158,8 @@ int main(void) {
 """
 
 
-@pytest.mark.skipif(platform.machine() != "x86_64", reason="the probe's reference is x86's long double")
+@pytest.mark.skipif(platform.machine() != "x86_64",
+                    reason="the probe's reference is x86's 80-bit long double")
 @pytest.mark.parametrize("flags", [[], ["-mavx2", "-mfma"]], ids=["sse2", "avx2"])
 def test_vector_sincos_within_one_ulp(tmp_path, flags):
     """dv_sincos, the lanes' own sin and cos (Cody-Waite reduction, fdlibm's kernels),
