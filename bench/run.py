@@ -14,8 +14,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import (build, ctiming, machine, pinocchio_bench, pybench, report, simd, specs, states,
-               sympy_c, tick, validation)
+from . import (build, ctiming, machine, native_bench, pinocchio_bench, pybench, report, simd,
+               specs, states, sympy_c, tick, validation)
 
 DEFAULT_ROBOT = (0.330, 0.125, 0.420, 1.055, 3.594, 0.0, 1.05, 3.696, 0.226, 0.626175,
                  2.0 / 3.0, 9.81)  # Autonox RL5 (robots/autonox_rl5.toml)
@@ -69,6 +69,7 @@ class Results:
     python: list[str] | None = None
     mujoco: list[str] | None = None
     pinocchio: list[str] | None = None
+    native: list[str] | None = None
     simd: list[str] | None = None
     generate: list[str] | None = None
 
@@ -95,7 +96,7 @@ def render(res: Results) -> str:
         lines += report.size_table(report.kernels(res.c), res.functions or {})
     if res.tick is not None:
         lines += tick.section(res.tick)
-    for part in (res.simd, res.python, res.mujoco, res.pinocchio, res.generate):
+    for part in (res.simd, res.python, res.native, res.mujoco, res.pinocchio, res.generate):
         if part:
             lines += part + [""]
     return "\n".join(lines).rstrip() + "\n"
@@ -184,7 +185,8 @@ def _later_parts(cfg: Config):
     """(attribute, function) of the parts after the C timings that the config asks for."""
     parts = [("simd", simd.section)] if cfg.simd_runs else []
     if cfg.python:
-        parts += [("python", pybench.section), ("pinocchio", pinocchio_bench.section)]
+        parts += [("python", pybench.section), ("native", native_bench.section),
+                  ("pinocchio", pinocchio_bench.section)]
     if cfg.mujoco:
         from . import mujoco_bench
         parts.append(("mujoco", mujoco_bench.section))

@@ -69,8 +69,7 @@ class Delta:
     Codourey's lumped model).
     native: evaluate through the emitted C batch kernels (ctypes, compiled once per
     process; ``checking.native``) where a C compiler is available: the same results
-    to 1e-14, 9x (inverse dynamics) to 20x (forward dynamics) faster than NumPy on
-    1e5 states (docs/performance.md).  NumPy stays the fallback: without a compiler,
+    to 1e-14, 7-10x faster than NumPy on 1e5 states (docs/performance.md).  NumPy stays the fallback: without a compiler,
     for the fused control_terms, and to name the state when one fails.
     """
 
