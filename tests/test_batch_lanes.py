@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import (C_DIR, C_FLAGS, ROBOT_BY_NAME, DeltaParams, c_compiler, compile_c,
-                      no_assembly_q, sample_states)
+from conftest import (C_DIR, C_FLAGS, LINEAR_ROBOTS, ROBOT_BY_NAME, c_compiler, compile_c,
+                      no_assembly_q, sample_linear_states, sample_states)
 
-BATCH = re.compile(r"^int (\w+)_batch\(const delta_params \*p, size_t n"
+BATCH = re.compile(r"^int (\w+)_batch\(const (\w+)_params \*p, size_t n"
                    r"((?:, (?:const )?double \*\w+)+)\);", re.MULTILINE)
 PORT = re.compile(r", (const )?double \*(\w+)")
 TOL = 1e-14
@@ -48,18 +48,19 @@ def build(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(f"lanes_{request.param}") / "liblanes.so"
     compile_c([c_compiler(), *C_FLAGS, *BUILDS[request.param], "-shared", *map(str, sources),
                "-lm", "-o", str(out)], f"generated/c/delta*_model.c ({request.param})")
-    signatures = {m[1]: [(name, not const) for const, name in PORT.findall(m[2])]
+    signatures = {m[1]: (m[2], [(name, not const) for const, name in PORT.findall(m[3])])
                   for h in headers for m in BATCH.finditer(h.read_text(encoding="utf-8"))}
     return ctypes.CDLL(str(out)), signatures
 
 
-def _states(p, n):
+def _states(family, p, n):
     """Per port name, n rows: seeded OK states with refused ones (NaN, infinity, a q
     whose loops do not close, an x off q's loops) strewn in, so blocks mix them."""
-    q, x, qd, qdd = (np.array(a) for a in sample_states(None, p, n, 11))
+    sampled = sample_states(None, p, n, 11) if family == "delta" else sample_linear_states(p, n, 11)
+    q, x, qd, qdd = (np.array(a) for a in sampled)
     tau = np.random.default_rng(5).uniform(-50.0, 50.0, (n, 3))
     q[3, 1], qd[8, 2], qdd[13, 0], tau[14, 1] = np.nan, np.inf, -np.inf, np.nan
-    q[6] = no_assembly_q()[1]
+    q[6] = no_assembly_q()[1] if family == "delta" else [0.0, 10.0, 0.0]
     x[10] += [0.0, 0.0, 0.05]
     return {"q": q, "x": x, "qd": qd, "qdd": qdd, "tau": tau}
 
@@ -67,7 +68,7 @@ def _states(p, n):
 def _out_sizes(name):
     """Values per state of each output port of kernel ``name``, from its declaration."""
     text = "".join(h.read_text(encoding="utf-8") for h in sorted(C_DIR.glob("delta*_model.h")))
-    m = re.search(rf"^int {name}\(const delta_params \*p((?:, (?:const )?double \w+\[\d+\])+)\);",
+    m = re.search(rf"^int {name}\(const \w+_params \*p((?:, (?:const )?double \w+\[\d+\])+)\);",
                   text, re.MULTILINE)
     return {port: int(size) for const, port, size in
             re.findall(r", (const )?double (\w+)\[(\d+)\]", m[1]) if not const}
@@ -76,7 +77,7 @@ def _out_sizes(name):
 def _call(lib, name, ports, p, ins, sizes, n, batch):
     dbl = ctypes.POINTER(ctypes.c_double)
     outs = {o: np.full((n, sizes[o]), 12345.0) for o, is_out in ports if is_out}
-    params = DeltaParams(*p)
+    params = (ctypes.c_double * len(p))(*p)
     if batch:
         fn = getattr(lib, name + "_batch")
         fn.restype = ctypes.c_int
@@ -97,14 +98,17 @@ def _call(lib, name, ports, p, ins, sizes, n, batch):
     return outs, max(statuses), np.array(statuses)
 
 
-@pytest.mark.parametrize("robot", ["autonox_rl5", "clavel"])
-def test_batch_equals_single_calls(build, robot):
+@pytest.mark.parametrize("family, p", [("delta", ROBOT_BY_NAME["autonox_rl5"]),
+                                       ("delta", ROBOT_BY_NAME["clavel"]),
+                                       ("delta_linear", LINEAR_ROBOTS[0][1])],
+                         ids=["autonox_rl5", "clavel", LINEAR_ROBOTS[0][0]])
+def test_batch_equals_single_calls(build, family, p):
     lib, signatures = build
-    p = ROBOT_BY_NAME[robot]
     n = 39                                     # not a multiple of 2, 4 or 8: a ragged last block
-    ins = {k: np.ascontiguousarray(v) for k, v in _states(p, n).items()}
-    assert signatures, "no batch kernels found in generated/c/delta*_model.h"
-    for name, ports in signatures.items():
+    ins = {k: np.ascontiguousarray(v) for k, v in _states(family, p, n).items()}
+    kernels = {name: ports for name, (params, ports) in signatures.items() if params == family}
+    assert kernels, f"no batch kernels of {family}_params in generated/c/delta*_model.h"
+    for name, ports in kernels.items():
         sizes = _out_sizes(name)
         got, worst, _ = _call(lib, name, ports, p, ins, sizes, n, batch=True)
         want, want_worst, statuses = _call(lib, name, ports, p, ins, sizes, n, batch=False)

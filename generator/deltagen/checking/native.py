@@ -28,9 +28,9 @@ import numpy as np
 from .check import STRICT_FLAGS, c_compiler
 from .runtime import GENERATED_DIR, check_model_name
 
-_DECL = re.compile(r"^int (\w+)_batch\(const delta_params \*p, size_t n((?:, (?:const )?double "
+_DECL = re.compile(r"^int (\w+)_batch\(const \w+_params \*p, size_t n((?:, (?:const )?double "
                    r"\*\w+)+)\);", re.MULTILINE)
-_SINGLE = re.compile(r"^int (\w+)\(const delta_params \*p((?:, (?:const )?double \w+\[\d+\])+)\);",
+_SINGLE = re.compile(r"^int (\w+)\(const \w+_params \*p((?:, (?:const )?double \w+\[\d+\])+)\);",
                      re.MULTILINE)
 _PORT = re.compile(r", (const )?double (\w+)\[(\d+)\]")
 _DBL = ctypes.POINTER(ctypes.c_double)
@@ -77,7 +77,7 @@ class NativeModel:
         flat = [np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in ins]
         n = flat[0].shape[0]
         out = np.empty((n, kernel.output))
-        params = (ctypes.c_double * 12)(*[float(v) for v in p])
+        params = (ctypes.c_double * len(p))(*[float(v) for v in p])
         worst = kernel.function(params, ctypes.c_size_t(n), *[a.ctypes.data_as(_DBL) for a in flat],
                                 out.ctypes.data_as(_DBL))
         return out.reshape(lead + kernel.shape), int(worst)
@@ -96,4 +96,4 @@ def native_model(module: str = "delta_model", root: Path = GENERATED_DIR) -> Nat
     library = folder / f"lib{module}.so"
     subprocess.run([cc, *STRICT_FLAGS, "-fPIC", "-shared", str(source), "-o", str(library),
                     "-lm"], check=True, capture_output=True, text=True)
-    return NativeModel(library, header, module.removesuffix("_model"))
+    return NativeModel(library, header, module.removesuffix("_model"))  # delta_rod_model: delta_rod

@@ -24,6 +24,8 @@ from .checks import DEFAULT_PRESET
 from .. import locations
 from ..control.plant import DivergedError
 from ..extras import MissingExtraError, import_optional
+from ..description.linear_params import CHECK_LINEAR_ROBOT, load_any_robot
+from ..checking.runtime import family_of
 from ..description.params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
                      RobotParams, load_preset, load_robot)
 
@@ -32,7 +34,7 @@ DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emit
                "each command.")
 
 #: The models of ``generate.MODELS``, named here so that --help needs no SymPy.
-GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod")
+GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod", "linear")
 SELF_CHECK_LIMIT = 1e-6
 
 
@@ -67,9 +69,11 @@ def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = Fa
     """FD self-check of the kinematics and, ``with_c``, every C kernel of every emitted
     model and precision against NumPy; ends with a one-line verdict."""
     path = _kinematics_module(out_dir)
-    errors = check.fd_self_check(check.load_module(path), robot.as_tuple())
+    module = check.load_module(path)
+    p, on = _robot_of_family(robot, family_of(module))
+    errors = check.fd_self_check(module, p)
     states = int(errors.pop("states"))
-    print(f"\nself-check of {path.name} on {label}, {states} seeded states "
+    print(f"\nself-check of {path.name} on {label}{on}, {states} seeded states "
           "(worst relative error):")
     failed = [name for name, err in errors.items() if not err < SELF_CHECK_LIMIT]
     for name, err in errors.items():
@@ -89,6 +93,16 @@ def _self_check(out_dir: Path, robot: RobotParams, label: str, with_c: bool = Fa
     return not failed
 
 
+def _robot_of_family(robot, family: str) -> tuple[tuple[float, ...], str]:
+    """The parameters to check a model of ``family`` with, and a note for the table:
+    the robot given if it is of that family, else the family's check robot."""
+    if getattr(robot, "family", "rotary") == family:
+        return robot.as_tuple(), ""
+    if family == "linear":
+        return CHECK_LINEAR_ROBOT, " on the check's linear robot (assumed numbers)"
+    return load_preset(DEFAULT_PRESET).as_tuple(), f" on the preset {DEFAULT_PRESET}"
+
+
 def _c_against_numpy(out_dir: Path, robot: RobotParams) -> tuple[int, int, list[str]]:
     """Print the C-against-NumPy table of every emitted model and precision;
     (models, kernels, names of the failed kernels)."""
@@ -100,10 +114,12 @@ def _c_against_numpy(out_dir: Path, robot: RobotParams) -> tuple[int, int, list[
         lib = check.c_library(out_dir / "c", Path(tmp))
         for m in models:
             limit = check.C_LIMITS[m.precision]
-            worst = check.c_vs_numpy(out_dir / "c", check.load_module(m.module), m.prefix,
-                                     robot.as_tuple(), precision=m.precision, lib=lib)
-            print(f"\nC ({m.prefix}_*, {m.precision}) against NumPy ({m.module.name}), worst "
-                  f"relative difference (limit {limit:g}):")
+            module = check.load_module(m.module)
+            p, on = _robot_of_family(robot, family_of(module))
+            worst = check.c_vs_numpy(out_dir / "c", module, m.prefix, p,
+                                     precision=m.precision, lib=lib)
+            print(f"\nC ({m.prefix}_*, {m.precision}) against NumPy ({m.module.name}){on}, "
+                  f"worst relative difference (limit {limit:g}):")
             for name, err in worst.items():
                 ok = err < limit
                 failed += [] if ok else [f"{m.prefix}_{name}"]
@@ -147,15 +163,18 @@ def _timed_compile(c_dir: Path) -> float:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    robot = _robot(args)
+    # a robot file of either family: a model of the other family gets its check robot
+    robot = load_any_robot(args.robot) if args.robot else load_preset(args.preset)
     return 0 if _self_check(Path(args.out), robot, args.robot or args.preset, with_c=True) else 1
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
     for path in sorted(PRESETS_DIR.glob("*.toml")):
-        robot = load_robot(path)
-        print(f"{path.stem:<16} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
-              f"l_a={robot.l_a:.4f} l_b={robot.l_b:.4f} m")
+        robot = load_any_robot(path)
+        arm = f"l_a={robot.l_a:.4f} " if hasattr(robot, "l_a") else ""
+        family = "" if arm else f"  ({robot.family} Delta)"
+        print(f"{path.stem:<24} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
+              f"{arm}l_b={robot.l_b:.4f} m{family}")
     return 0
 
 
@@ -182,14 +201,15 @@ def _add_core_commands(sub) -> None:
         if name == "generate":
             sp_.add_argument("--out", help="output folder (default in a source checkout: "
                              "the repository's generated/; required for an installed deltagen)")
-            sp_.add_argument("--models", default="lumped,rod",
+            sp_.add_argument("--models", default=",".join(GENERATE_MODELS),
                              help=f"comma-separated models of {', '.join(GENERATE_MODELS)} "
-                             "(default lumped,rod)")
+                             f"(default {','.join(GENERATE_MODELS)})")
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
 _COMMAND_MODULES: tuple[str, ...] = ("cli.bench", "cli.control", "cli.cycle", "cli.export",
-                                     "cli.tools", "cli.lumping", "cli.mjcf")
+                                     "cli.loop", "cli.tools", "cli.klipper", "cli.lumping",
+                                     "cli.mjcf")
 #: Command modules that need an extra to be imported at all, and their commands:
 #: without the extra each command is listed and answers with the pip command.
 _OPTIONAL_COMMANDS: dict[str, tuple[str, ...]] = {"cli.cycle": ("cycle",)}

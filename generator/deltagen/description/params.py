@@ -271,13 +271,34 @@ def mass_warnings(p: tuple[float, ...]) -> list[str]:
 
 
 #: Top-level tables of a robot file besides [params]: [limits] (motor torque
-#: and speed limits) is read by the tools that use it, not by RobotParams.
-OTHER_TABLES = ("limits",)
+#: and speed limits) and [gearbox] (drive compliance) are read by the tools that
+#: use them (deltagen.description.limits), not by RobotParams.
+OTHER_TABLES = ("limits", "gearbox")
+
+
+#: Values of a robot file's top-level ``family`` key (absent: "rotary").
+FAMILIES = ("rotary", "linear")
 
 
 def load_robot(path: str | Path) -> RobotParams:
     """Read a robot description (TOML: ``name``, table ``[params]``, optional
-    table ``[limits]``, which RobotParams ignores) and validate it."""
+    tables ``[limits]`` and ``[gearbox]``, which RobotParams ignores) and validate
+    it.  A file with ``family = "linear"`` is refused with a pointer to its loader
+    (``linear_params.load_linear_robot``)."""
+    path = Path(path)
+    family, data = read_robot_file(path)
+    if family != "rotary":
+        raise RobotDescriptionError(
+            f"{path}: family = {family!r}: a {family} Delta, not a rotary one; load it with "
+            "deltagen.description.linear_params.load_linear_robot (or "
+            "deltagen.linear_api.LinearDelta.from_file)")
+    return RobotParams.from_mapping(data["params"], source=str(path))
+
+
+def read_robot_file(path: str | Path) -> tuple[str, dict]:
+    """(family, contents) of a robot file, its layout checked: a table [params],
+    only ``name`` and ``family`` above it, ``family`` one of FAMILIES (absent:
+    "rotary").  The fields of [params] are the loader's of that family to check."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -288,35 +309,49 @@ def load_robot(path: str | Path) -> RobotParams:
         raise RobotDescriptionError(f"{path}: cannot read robot description: {exc}") from None
     if "params" not in data or not isinstance(data["params"], dict):
         raise RobotDescriptionError(f"{path}: missing table [params]")
-    stray = sorted(set(data) - {"name", "params", *OTHER_TABLES})
+    stray = sorted(set(data) - {"name", "family", "params", *OTHER_TABLES})
     if stray:
         raise RobotDescriptionError(
             f"{path}: top-level key(s) {', '.join(stray)} outside the table [params]; "
-            "parameters belong below [params], only 'name' may stand above it "
+            "parameters belong below [params], only 'name' and 'family' may stand above it "
             f"(other tables: {', '.join(f'[{t}]' for t in OTHER_TABLES)})")
+    family = data.get("family", "rotary")
+    if family not in FAMILIES:
+        raise RobotDescriptionError(f"{path}: family = {family!r}: must be one of "
+                                    f"{', '.join(map(repr, FAMILIES))} (absent: 'rotary')")
     if "name" in data and not isinstance(data["name"], str):
         raise RobotDescriptionError(f"{path}: name = {data['name']!r} must be a string")
     for table in OTHER_TABLES:
         if table in data and not isinstance(data[table], dict):
             raise RobotDescriptionError(f"{path}: {table} = {data[table]!r} must be a table "
                                         f"[{table}]")
-    return RobotParams.from_mapping(data["params"], source=str(path))
+    return family, data
 
 
-def preset_names() -> list[str]:
-    """The presets: stems of ``robots/*.toml``, sorted."""
-    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml"))
+def preset_family(path: Path) -> str:
+    """The family of the preset file ``path`` ("rotary" when it names none)."""
+    return read_robot_file(path)[0]
 
 
-def preset_path(name: str) -> Path:
-    """Path of the preset ``robots/NAME.toml``.  NAME is a name of ``preset_names``,
-    never a path; anything else is an error that lists the presets."""
-    known = preset_names()
+def preset_names(family: str = "rotary") -> list[str]:
+    """The presets of ``family``: stems of the ``robots/*.toml`` of that family, sorted."""
+    return sorted(q.stem for q in PRESETS_DIR.glob("*.toml") if preset_family(q) == family)
+
+
+def preset_path(name: str, family: str = "rotary") -> Path:
+    """Path of the preset ``robots/NAME.toml`` of ``family``.  NAME is a name of
+    ``preset_names(family)``, never a path; anything else is an error that lists
+    them (and says so when NAME is a preset of another family)."""
+    known = preset_names(family)
     if name not in known:
         hint = (" (a preset is a name, not a path: give a robot file with --robot FILE)"
                 if any(c in str(name) for c in "/\\.") else "")
+        other = PRESETS_DIR / f"{name}.toml"
+        if not hint and other.is_file():
+            hint = f" among the {family} Deltas (it is a {preset_family(other)} Delta's)"
         raise RobotDescriptionError(
-            f"unknown preset {name!r}{hint}; known presets: {', '.join(known)}")
+            f"unknown preset {name!r}{hint}; known "
+            f"{'presets' if family == 'rotary' else family + ' presets'}: {', '.join(known)}")
     return PRESETS_DIR / f"{name}.toml"
 
 

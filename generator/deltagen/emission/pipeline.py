@@ -25,7 +25,7 @@ from . import numpy_code as emit_numpy
 from .templating import TEMPLATE_DIR
 
 # Models that also get a single-precision C flavour, and its prefix.
-SINGLE_PRECISION: dict[str, str] = {"lumped": "deltaf"}
+SINGLE_PRECISION: dict[str, str] = {"lumped": "deltaf", "linear": "deltaf_linear"}
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 
@@ -34,7 +34,7 @@ class GenerationConfig:
     """What to generate and where."""
 
     out_dir: Path
-    models: tuple[str, ...] = ("lumped", "rod")
+    models: tuple[str, ...] = ("lumped", "rod", "linear")
 
 
 @dataclass
@@ -110,11 +110,12 @@ def _emit_c_variant(model: kernels.ModelSpec, variant: emit_c.CVariant, tmp: Pat
 
 def _emit_model(name: str, model: kernels.ModelSpec, tmp: Path, report: GenerationReport,
                 progress) -> None:
-    _emit_c_variant(model, emit_c.CVariant(model.prefix, model.module), tmp, report, progress)
+    _emit_c_variant(model, emit_c.CVariant(model.prefix, model.module,
+                                           parameters=model.parameters), tmp, report, progress)
     if name in SINGLE_PRECISION:
         prefix = SINGLE_PRECISION[name]
         variant = emit_c.CVariant(prefix, prefix + model.module.removeprefix(model.prefix),
-                                  "float", emit_c.FLOAT_TOLERANCES)
+                                  "float", emit_c.FLOAT_TOLERANCES, model.parameters)
         _emit_c_variant(model, variant, tmp, report, progress)
     report.files += _timed(report, f"emit NumPy {model.prefix}", emit_numpy.emit_numpy, model,
                            tmp / "python", progress=progress)
@@ -137,7 +138,9 @@ def generate(config: GenerationConfig, progress=None) -> GenerationReport:
             model = _timed(report, f"derive {name}", MODELS[name], progress=progress)
             _emit_model(name, model, tmp, report, progress)
         (tmp / "fuzz").mkdir()
-        report.files += emit_c.emit_fuzz(report.c_variants, tmp / "fuzz")
+        # the fuzz target and its truth are written for the rotary family's parameters
+        report.files += emit_c.emit_fuzz([(v, ks) for v, ks in report.c_variants
+                                          if v.parameters.family == "rotary"], tmp / "fuzz")
         report.files += emit_c.emit_build_files(report.c_variants, tmp / "c")
         (tmp / "manifest.json").write_text(json.dumps(manifest(), indent=2, sort_keys=True)
                                            + "\n", encoding="utf-8")
