@@ -545,3 +545,113 @@ def outputs_side_by_side(out, status):
     lead = np.shape(status)
     parts = out if isinstance(out, tuple) else (out,)
     return np.concatenate([np.reshape(a, lead + (-1,)) for a in parts], axis=-1)
+
+
+# ------------------------------------------------------------------ four-axis Delta
+#: The seven fourth-axis parameters, after the rotary twelve (delta4_params).
+SHAFT_PARAM_NAMES = ("i_motor4", "i_tool", "m_shaft_upper", "l_shaft_upper",
+                     "m_shaft_lower", "l_shaft_lower", "h_shaft")
+
+
+def _four_axis_robots(seed=20261216):
+    """Every canonical robot with a seeded fourth axis: h_shaft in [-0.1, 0.1] l_a,
+    each tube 0.6 (|r_a - r_b| + l_a + l_b + |h_shaft|) long (so the telescope reaches
+    every plate position the arms can reach), tube masses (0.05 to 1) times the size
+    scale l_a / 0.4 kg, i_motor4 and i_tool scale^2 (1e-4 to 0.05) kg m^2."""
+    rng = np.random.default_rng(seed)
+    robots = []
+    for name, p in ROBOTS:
+        v = ref.unpack(p)
+        scale = v["l_a"] / 0.4
+        h = rng.uniform(-0.1, 0.1) * v["l_a"]
+        tube = 0.6 * (abs(v["r_a"] - v["r_b"]) + v["l_a"] + v["l_b"] + abs(h))
+        shaft = (scale ** 2 * rng.uniform(1e-4, 0.05), scale ** 2 * rng.uniform(1e-4, 0.05),
+                 scale * rng.uniform(0.05, 1.0), tube, scale * rng.uniform(0.05, 1.0), tube, h)
+        robots.append((f"{name}_4axis", tuple(p) + tuple(float(s) for s in shaft)))
+    return robots
+
+
+FOUR_AXIS_ROBOTS = _four_axis_robots()
+FOUR_AXIS_IDS = [name for name, _ in FOUR_AXIS_ROBOTS]
+
+
+@pytest.fixture(params=FOUR_AXIS_ROBOTS, ids=FOUR_AXIS_IDS)
+def robot4(request):
+    """(name, p4): every canonical four-axis robot in turn (19 parameters)."""
+    return request.param
+
+
+def massless_shaft(p4, i4=1.0):
+    """p4 with both tubes massless and i_motor4 + i_tool = i4 (split in halves)."""
+    p = list(p4)
+    p[12], p[13], p[14], p[16] = 0.5 * i4, 0.5 * i4, 0.0, 0.0
+    return tuple(p)
+
+
+def sample_states4(p4, n, seed):
+    """(q, x, qd, qdd), each (n, 4), for four-axis robot p4: the first three columns
+    are ``sample_states(None, p4[:12], n, seed)`` (reference FK), q_4 uniform in
+    [-pi, pi] with psi = q_4, q_4-dot in [-3, 3] rad/s, q_4-ddot in [-30, 30] rad/s^2."""
+    q, x, qd, qdd = sample_states(None, p4[:12], n, seed)
+    rng = np.random.default_rng(seed + 104729)
+    q4 = rng.uniform(-np.pi, np.pi, size=(n, 1))
+    extra = (q4, q4, rng.uniform(-3.0, 3.0, size=(n, 1)), rng.uniform(-30.0, 30.0, size=(n, 1)))
+    out = tuple(np.concatenate([a, e], axis=1) for a, e in zip((q, x, qd, qdd), extra))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+DELTA4_NUMPY_MODEL = ROOT / "generated" / "python" / "delta4_model.py"
+#: The kernels of delta4_model.h: name -> (number of 4-vector state arguments,
+#: shapes of the outputs for one state).
+DELTA4_KERNELS = {
+    "ik": (1, ((4,),)), "fk": (1, ((4,),)), "jacobian": (2, ((4, 4),)),
+    "jacobian_inverse": (2, ((4, 4),)), "singularity_measures": (2, ((4,),)),
+    "jdot_qdot": (3, ((4,),)), "mass_matrix": (2, ((4, 4),)), "coriolis": (3, ((4,),)),
+    "coriolis_matrix": (3, ((4, 4),)), "gravity": (2, ((4,),)),
+    "inverse_dynamics": (3, ((4,),)), "forward_dynamics": (3, ((4,),)),
+    "forearm_force": (3, ((3,),)),
+    "control_terms": (2, ((4,), (4, 4), (4, 4), (4,), (4,))),
+    "inverse_dynamics_derivatives": (3, ((3, 4, 4),)),
+    "forward_dynamics_derivatives": (3, ((3, 4, 4),)),
+}
+
+
+class Delta4Params(ctypes.Structure):
+    """struct delta4_params of generated/c/delta4_model.h (field order is the ABI)."""
+    _fields_ = [(name, ctypes.c_double) for name in ref.PARAM_NAMES + SHAFT_PARAM_NAMES]
+
+
+def _wrap4(lib, name):
+    n_in, out_shapes = DELTA4_KERNELS[name]
+    fn = getattr(lib, "delta4_" + name)
+    dbl = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [ctypes.POINTER(Delta4Params)] + [dbl] * (n_in + len(out_shapes))
+    fn.restype = ctypes.c_int
+
+    def call(p4, *states):
+        params = Delta4Params(*[float(v) for v in p4])
+        ins = [np.ascontiguousarray(s, dtype=np.float64).reshape(4) for s in states]
+        outs = [np.full(int(np.prod(s)), 12345.0) for s in out_shapes]  # sentinel
+        status = fn(ctypes.byref(params), *[a.ctypes.data_as(dbl) for a in ins + outs])
+        shaped = tuple(o.reshape(s) for o, s in zip(outs, out_shapes))
+        return (shaped if len(shaped) > 1 else shaped[0]), int(status)
+
+    call.__name__ = name
+    return call
+
+
+@pytest.fixture(scope="session")
+def model4():
+    """generated/python/delta4_model.py (the four-axis Delta)."""
+    return load_numpy_model(DELTA4_NUMPY_MODEL, "delta4_model")
+
+
+@pytest.fixture(scope="session")
+def cmodel4(c_library):
+    """cmodel4.NAME(p4, *states) -> (out, status) for one state of the delta4_ C kernels."""
+    ns = types.SimpleNamespace(lib=c_library, OK=0, UNREACHABLE=1, SINGULAR=2, BAD_INPUT=3)
+    for name in DELTA4_KERNELS:
+        setattr(ns, name, _wrap4(c_library, name))
+    return ns

@@ -90,10 +90,13 @@ def sample_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: int):
         return sample_linear_states(mod, p, n, seed)
     rng = np.random.default_rng(seed)
     q = rng.uniform(-0.5, 1.2, size=(8 * n, 3))
+    if family_of(mod) == "four_axis":  # q_4 in [-pi, pi], psi = q_4
+        q = np.concatenate([q, rng.uniform(-np.pi, np.pi, size=(8 * n, 1))], axis=-1)
     x, status = mod.fk_with_status(p, q)
     mu, mu_status = mod.singularity_measures_with_status(p, q, np.where(np.isnan(x), 0.0, x))
     with np.errstate(invalid="ignore"):
-        far = np.all(mu[..., :2] > SING_MARGIN, axis=-1) & (_centres_spread(p, q) > SING_MARGIN)
+        far = (np.all(mu[..., :2] > SING_MARGIN, axis=-1)
+               & (_centres_spread(p[:12], q[..., :3]) > SING_MARGIN))
     keep = (status == mod.OK) & (mu_status == mod.OK) & far
     q, x = q[keep][:n], x[keep][:n]
     qd = rng.uniform(-3.0, 3.0, size=q.shape)
@@ -122,16 +125,18 @@ def sample_linear_states(mod: ModuleType, p: tuple[float, ...], n: int, seed: in
 
 def fd_self_check(mod: ModuleType, p: tuple[float, ...], n: int = 200,
                   seed: int = 20261213) -> dict[str, float]:
-    """Worst relative errors of J, J^-1 J - 1 and J-dot q-dot against differences of FK."""
+    """Worst relative errors of J, J^-1 J - 1 and J-dot q-dot against differences of FK
+    (states of 3 or, for the four-axis Delta, 4 entries)."""
     q, x, qd = sample_states(mod, p, n, seed)
     h = 1e-6
     jac = mod.jacobian(p, q, x)
-    cols = [(mod.fk(p, q + h * e) - mod.fk(p, q - h * e)) / (2 * h) for e in np.eye(3)]
+    size = q.shape[-1]
+    cols = [(mod.fk(p, q + h * e) - mod.fk(p, q - h * e)) / (2 * h) for e in np.eye(size)]
     jac_fd = np.stack(cols, axis=-1)
     scale = np.abs(jac).max(axis=(-2, -1), keepdims=True)
     err_j = float(np.max(np.abs(jac - jac_fd) / scale))
     eye = mod.jacobian_inverse(p, q, x) @ jac
-    err_inv = float(np.max(np.abs(eye - np.eye(3))))
+    err_inv = float(np.max(np.abs(eye - np.eye(size))))
     ht = 1e-4
     acc_fd = (mod.fk(p, q + ht * qd) - 2 * x + mod.fk(p, q - ht * qd)) / ht ** 2
     acc = mod.jdot_qdot(p, q, x, qd)

@@ -19,23 +19,26 @@ from importlib import metadata
 from pathlib import Path
 
 from ..checking import check
+from ..checking.runtime import family_of
 from . import checks as cli_checks
 from .checks import DEFAULT_PRESET
 from .. import locations
 from ..control.plant import DivergedError
-from ..extras import MissingExtraError, import_optional
 from ..description.linear_params import CHECK_LINEAR_ROBOT, load_any_robot
+from ..extras import MissingExtraError, import_optional
 from ..checking.runtime import family_of
 from ..description.params import (PRESETS_DIR, ImplausibleParameterWarning, RobotDescriptionError,
-                     RobotParams, load_preset, load_robot)
+                     RobotParams, load_preset, load_robot, preset_names)
 
 DESCRIPTION = ("deltagen: symbolic kinematics and dynamics of Delta robots, emitted as C99 and "
                "NumPy kernels, and the tools around them. `deltagen COMMAND --help` for "
                "each command.")
 
 #: The models of ``generate.MODELS``, named here so that --help needs no SymPy.
-GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod", "linear")
+GENERATE_MODELS: tuple[str, ...] = ("lumped", "rod", "linear", "delta4")
 SELF_CHECK_LIMIT = 1e-6
+#: The robot the four-axis model is checked on when the robot given is not four-axis.
+FOUR_AXIS_PRESET = "irb360_like_4axis"
 
 
 def _robot(args: argparse.Namespace) -> RobotParams:
@@ -100,6 +103,10 @@ def _robot_of_family(robot, family: str) -> tuple[tuple[float, ...], str]:
         return robot.as_tuple(), ""
     if family == "linear":
         return CHECK_LINEAR_ROBOT, " on the check's linear robot (assumed numbers)"
+    if family == "four_axis":
+        from ..description.four_axis_params import load_four_axis_robot
+        return (load_four_axis_robot(PRESETS_DIR / f"{FOUR_AXIS_PRESET}.toml").as_tuple(),
+                f" on the preset {FOUR_AXIS_PRESET}")
     return load_preset(DEFAULT_PRESET).as_tuple(), f" on the preset {DEFAULT_PRESET}"
 
 
@@ -172,7 +179,8 @@ def cmd_presets(args: argparse.Namespace) -> int:
     for path in sorted(PRESETS_DIR.glob("*.toml")):
         robot = load_any_robot(path)
         arm = f"l_a={robot.l_a:.4f} " if hasattr(robot, "l_a") else ""
-        family = "" if arm else f"  ({robot.family} Delta)"
+        kind = getattr(robot, "family", "rotary")
+        family = "" if kind == "rotary" else f"  ({kind.replace('_', '-')} Delta)"
         print(f"{path.stem:<24} r_a={robot.r_a:.4f} r_b={robot.r_b:.4f} "
               f"{arm}l_b={robot.l_b:.4f} m{family}")
     return 0

@@ -277,7 +277,13 @@ OTHER_TABLES = ("limits", "gearbox")
 
 
 #: Values of a robot file's top-level ``family`` key (absent: "rotary").
-FAMILIES = ("rotary", "linear")
+FAMILIES = ("rotary", "linear", "four_axis")
+#: The loader of each family but the rotary one (load_robot's pointer).
+FAMILY_LOADERS = {
+    "linear": ("deltagen.description.linear_params.load_linear_robot "
+               "(or deltagen.linear_api.LinearDelta.from_file)"),
+    "four_axis": "deltagen.description.four_axis_params.load_four_axis_robot",
+}
 
 
 def load_robot(path: str | Path) -> RobotParams:
@@ -290,8 +296,7 @@ def load_robot(path: str | Path) -> RobotParams:
     if family != "rotary":
         raise RobotDescriptionError(
             f"{path}: family = {family!r}: a {family} Delta, not a rotary one; load it with "
-            "deltagen.description.linear_params.load_linear_robot (or "
-            "deltagen.linear_api.LinearDelta.from_file)")
+            f"{FAMILY_LOADERS[family]}")
     return RobotParams.from_mapping(data["params"], source=str(path))
 
 
