@@ -25,7 +25,7 @@ STAGES: dict[str, int] = {
     "emission": 5,
     "checking": 6,
     "control": 7,
-    "analysis": 8, "cycle": 8, "api": 8, "linear_api": 8,
+    "analysis": 8, "cycle": 8, "api": 8, "linear_api": 8, "four_axis_api": 8,
     "peers": 9,
     "cli": 10, "__main__": 11, "__init__": 0,
 }

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike
 
 from .api import ARM_ANGLES_RAD, Array, KernelMethods
 from .checking.runtime import check_model_name, family_of, generated_model
-from .description.linear_params import LinearRobotParams, load_linear_robot
+from .description.linear_params import LinearRobotParams, load_linear_preset, load_linear_robot
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,11 @@ class LinearDelta(KernelMethods):
     def from_file(cls, path: str | Path, module: str = "delta_linear_model") -> "LinearDelta":
         """A linear Delta's robot file (TOML, ``family = "linear"``, table [params])."""
         return cls(load_linear_robot(path), module)
+
+    @classmethod
+    def from_preset(cls, name: str, module: str = "delta_linear_model") -> "LinearDelta":
+        """A linear preset of robots/ (``preset_names("linear")`` lists them)."""
+        return cls(load_linear_preset(name), module)
 
     def _reach_message(self, x: Array) -> str:
         rail, gap = rail_reach_gap(self.params, x)
