@@ -48,9 +48,9 @@ def workspace_slice_plot(cut: WorkspaceMap, title: str):
     fig.colorbar(img, ax=ax, label="1 / cond_F(J)  (0 = singular)")
     xx, yy = np.meshgrid(cut.xs * mm, cut.ys * mm)
     # Outside the workspace lies beyond the serial singularity (its measure is 0
-    # on the boundary), but not beyond a parallel one.
+    # on the boundary; not where the rails' travel ends it), but not beyond a parallel one.
     for field, outside, kind, label in (
-            (cut.serial, 0.0, "serial", "near type-1 (serial)"),
+            (cut.serial, 0.0 if cut.edge_is_serial else 1.0, "serial", "near type-1 (serial)"),
             (cut.parallel, 1.0, "parallel", "near type-2 (parallel)")):
         colour, style = OUTLINES[kind]
         data = np.nan_to_num(field[0], nan=outside)

@@ -9,7 +9,8 @@ from pathlib import Path
 from . import checks as cli_checks
 from ..analysis import workspace
 from ..extras import import_optional
-from ..description.params import load_preset, load_robot
+from ..description.linear_params import load_any_robot
+from ..description.params import PRESETS_DIR, load_preset, load_robot, preset_family, preset_path
 from ..checking.runtime import generated_model
 
 
@@ -19,24 +20,67 @@ def _robot(args: argparse.Namespace):
     return load_preset(args.preset), args.preset
 
 
+def _any_robot(args: argparse.Namespace):
+    """(params of the robot's family, name): --robot FILE or --preset NAME of any family."""
+    if args.robot:
+        return load_any_robot(args.robot), Path(args.robot).stem
+    other = PRESETS_DIR / f"{args.preset}.toml"
+    family = preset_family(other) if other.is_file() else "rotary"
+    return load_any_robot(preset_path(args.preset, family)), args.preset
+
+
+def _rails(text: str | None, family: str) -> workspace.RailTravel | None:
+    """--rails Q_MIN,Q_MAX (m) for a linear Delta; an error naming the value otherwise."""
+    if family != "linear":
+        if text is not None:
+            raise ValueError(f"--rails = {text!r}: the rails' travel is for linear Deltas "
+                             f"only; this robot is a {family} Delta")
+        return None
+    if text is None:
+        raise ValueError("--rails Q_MIN,Q_MAX is required for a linear Delta: the carriages' "
+                         "travel on the rails (m, heights of the carriage joints as q) bounds "
+                         "its workspace, and the robot file does not hold it")
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) != 2:
+        raise ValueError(f"--rails = {text!r}: must be two numbers Q_MIN,Q_MAX (m)")
+    try:
+        return workspace.RailTravel(*values)
+    except ValueError as exc:
+        raise ValueError(f"--rails = {text!r}: {exc}") from None
+
+
+FAMILY_NOTE = {"four_axis": "four-axis Delta: the workspace of the plate position X; psi = q4 "
+                            "is free at every X (the fourth axis is decoupled), so psi plays "
+                            "no part",
+               "linear": "linear Delta: carriages above the plate, within --rails"}
+
+
 def cmd_workspace(args: argparse.Namespace) -> int:
     figures = import_optional("deltagen.analysis.figures", "deltagen workspace (its figures)")
     if args.z is not None and not math.isfinite(args.z):
         raise ValueError(f"--z = {args.z!r} m: must be finite")
     n = cli_checks.count("--grid", args.grid, *cli_checks.WORKSPACE_GRID)
-    robot, name = _robot(args)
+    robot, name = _any_robot(args)
+    family = workspace.family_of_params(robot)
+    rails = _rails(args.rails, family)
     out = cli_checks.out_dir("--out", args.out, "two figures")
-    mod = generated_model("delta_model")
-    wmap = workspace.workspace_map(mod, robot, workspace.WorkspaceGrid(n, n))
+    mod = generated_model(workspace.FAMILY_MODELS[family])
+    wmap = workspace.workspace_map(mod, robot, workspace.WorkspaceGrid(n, n), rails)
     if not wmap.reachable.any():
         raise ValueError(f"no reachable plate position on the {n}^3 grid: try a finer --grid")
     z = workspace.best_height(wmap) if args.z is None else args.z
-    cut = workspace.horizontal_slice(mod, robot, z)
+    cut = workspace.horizontal_slice(mod, robot, z, rails=rails)
     if not cut.reachable.any():
         summary = wmap.summary()
         raise ValueError(f"--z = {z!r} m: the cut holds no reachable plate position "
                          f"(reachable heights on the grid: {summary['z_min_m']:.4g} to "
                          f"{summary['z_max_m']:.4g} m)")
+    if family in FAMILY_NOTE:
+        print(FAMILY_NOTE[family])
     for key, value in wmap.summary().items():
         print(f"{key:<22} {value:.4g}")
     print(figures.workspace_slice_figure(cut, name, out / f"{name}_workspace_slice.png"))
@@ -52,9 +96,13 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-HELP = {"workspace": ("reachable workspace: summary and figures",
+HELP = {"workspace": ("reachable workspace of a rotary, linear or four-axis Delta: summary "
+                      "and figures",
                       "the two figures ROBOT_workspace_slice.png and ROBOT_workspace_3d.png, "
-                      "into --out, an existing directory"),
+                      "into --out, an existing directory. The family is the robot file's "
+                      "(or preset's): a linear Delta needs --rails; a four-axis Delta's "
+                      "workspace is that of the plate position X (psi = q4 is free at every "
+                      "X)"),
         "report": ("a Markdown model report with equations, checks and figures",
                    "ROBOT.md and its figures ROBOT_*.png; --out is the .md file (figures "
                    "beside it, named after it) or an existing directory")}
@@ -90,11 +138,15 @@ def add_command(sub) -> None:
                              epilog=cli_checks.OUTPUT_RULE)
         sp_.set_defaults(func=fn)
         sp_.add_argument("--robot", help="robot description (TOML); not with --preset")
-        sp_.add_argument("--preset", default=DEFAULT_PRESET, help="robot preset name")
+        which = " (any family)" if name == "workspace" else ""
+        sp_.add_argument("--preset", default=DEFAULT_PRESET, help=f"robot preset name{which}")
         sp_.add_argument("--out", help=f"where to write (default ./{cli_checks.DEFAULT_OUT}/)")
         if name == "workspace":
             sp_.add_argument("--z", type=float, help="height of the cut (m); default: widest")
             lo, hi = cli_checks.WORKSPACE_GRID
             sp_.add_argument("--grid", type=int, default=41,
                              help=f"grid points per axis, {lo} to {hi} (default 41)")
+            sp_.add_argument("--rails", metavar="Q_MIN,Q_MAX",
+                             help="linear Deltas only (required there): the carriages' travel "
+                                  "on the rails, m, as the heights q of the model")
     _add_export_casadi(sub)
