@@ -56,6 +56,10 @@ def test_the_telescope_coming_apart_is_named_with_its_length():
     q = far.ik(x)
     with pytest.raises(UnreachableError, match=r"mass_matrix: the shaft's telescope"):
         robot.mass_matrix(q, x)
+    # a kernel that takes only q finds the plate by the rotary fk to say the same
+    with pytest.raises(UnreachableError, match=r"inverse_dynamics: the shaft's telescope would "
+                                               r"come apart: the plate centre is L = 0\.8 m"):
+        robot.inverse_dynamics(q, np.zeros(4), np.zeros(4))
 
 
 def test_the_shaft_singularity_is_named():

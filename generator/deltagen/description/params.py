@@ -282,7 +282,8 @@ FAMILIES = ("rotary", "linear", "four_axis")
 FAMILY_LOADERS = {
     "linear": ("deltagen.description.linear_params.load_linear_robot "
                "(or deltagen.linear_api.LinearDelta.from_file)"),
-    "four_axis": "deltagen.description.four_axis_params.load_four_axis_robot",
+    "four_axis": ("deltagen.description.four_axis_params.load_four_axis_robot "
+                  "(or deltagen.four_axis_api.FourAxisDelta.from_file)"),
 }
 
 
