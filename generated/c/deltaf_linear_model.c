@@ -9,6 +9,7 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "deltaf_linear_model.h"
 
@@ -84,12 +85,161 @@ static void store(float *dst, const float *src, int n, int status) {
     for (i = 0; i < n; ++i) dst[i] = (status == DELTA_OK) ? src[i] : (float)NAN;
 }
 
-/* NaN into the n values at dst, unless dst is NULL (kernels with several outputs). */
+/* NaN into the n values at dst, unless dst is NULL. */
 static void fill_nan(float *dst, size_t n) {
     size_t i;
     if (dst != NULL)
         for (i = 0; i < n; ++i) dst[i] = (float)NAN;
 }
+
+/* ---- lanes of the batch kernels ----
+ * A batch kernel runs its core on DV_LANES states at once: dv holds one value
+ * of each state (GCC and Clang vector extensions, 16 bytes, 32 with AVX), and
+ * the core's statements are the single-state core's, in the same order, on dv.
+ * Elsewhere, or compiled with -DDELTA_PORTABLE_C99, dv is float and
+ * DV_LANES 1: plain C99, each batch calls the single call state by state and
+ * the single calls' sincos_n is libm's sin and cos. */
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__SSE2__) || defined(__ARM_NEON)) \
+    && !defined(DELTA_PORTABLE_C99)
+#define DV_VECTOR 1
+#if defined(__AVX__)
+#define DV_LANES 8
+#else
+#define DV_LANES 4
+#endif
+typedef float dv __attribute__((vector_size(DV_LANES * 4)));
+typedef int dl __attribute__((vector_size(DV_LANES * 4)));
+typedef dl dm;                /* a comparison's result: all bits set in the lanes where true */
+typedef int dm_lane;
+#if DV_LANES == 8
+#define dv_splat(s) ((dv){(s), (s), (s), (s), (s), (s), (s), (s)})
+#define DV_GATHER(s, w, j) ((dv){(s)[0 * (w) + (j)], (s)[1 * (w) + (j)], (s)[2 * (w) + (j)], (s)[3 * (w) + (j)], (s)[4 * (w) + (j)], (s)[5 * (w) + (j)], (s)[6 * (w) + (j)], (s)[7 * (w) + (j)]})
+#else
+#define dv_splat(s) ((dv){(s), (s), (s), (s)})
+#define DV_GATHER(s, w, j) ((dv){(s)[0 * (w) + (j)], (s)[1 * (w) + (j)], (s)[2 * (w) + (j)], (s)[3 * (w) + (j)]})
+#endif
+#define DV_UNUSED __attribute__((unused))
+#define DV_INLINE __attribute__((always_inline)) inline
+
+/* 1 if the comparison m holds in every lane */
+static DV_INLINE int dm_all(dm m) {
+    dm_lane lane[DV_LANES];
+    int l, all = 1;
+    memcpy(lane, &m, sizeof lane);
+    for (l = 0; l < DV_LANES; ++l) all &= lane[l] != 0;
+    return all;
+}
+DV_UNUSED static dv dv_sq(dv x) { return x * x; }
+DV_UNUSED static dv dv_sel(dl m, dv a, dv b) { return (dv)(((dl)a & m) | ((dl)b & ~m)); }
+DV_UNUSED static dv dv_fabs(dv x) { return (dv)((dl)x & ~(dl)dv_splat((float)-0.0)); }
+DV_UNUSED static dv dv_sign(dv x) {
+    const dv zero = dv_splat((float)0);
+    return dv_sel(x > zero, dv_splat((float)1), dv_sel(x < zero, dv_splat((float)-1), x));
+}
+/* sqrt lane by lane in one instruction where there is one (IEEE: correctly rounded, as libm) */
+#if defined(__AVX__)
+#define DV_SQRT(x) __builtin_ia32_sqrtps256(x)
+#elif defined(__SSE2__)
+#define DV_SQRT(x) __builtin_ia32_sqrtps(x)
+#endif
+#ifdef DV_SQRT
+DV_UNUSED static dv dv_sqrt(dv x) { return DV_SQRT(x); }
+#else
+DV_UNUSED static dv dv_sqrt(dv x) {
+    dv r;
+    int l;
+    for (l = 0; l < DV_LANES; ++l) r[l] = sqrtf(x[l]);
+    return r;
+}
+#endif
+DV_UNUSED static dv dv_atan2(dv x, dv y) {
+    dv r;
+    int l;
+    for (l = 0; l < DV_LANES; ++l) r[l] = atan2f(x[l], y[l]);
+    return r;
+}
+DV_UNUSED static dv dv_fmin(dv x, dv y) {
+    dv r;
+    int l;
+    for (l = 0; l < DV_LANES; ++l) r[l] = fminf(x[l], y[l]);
+    return r;
+}
+DV_UNUSED static dv dv_fmax(dv x, dv y) {
+    dv r;
+    int l;
+    for (l = 0; l < DV_LANES; ++l) r[l] = fmaxf(x[l], y[l]);
+    return r;
+}
+
+DV_UNUSED static void dv_sincos(dv x, dv *s, dv *c) {
+    int l;
+    for (l = 0; l < DV_LANES; ++l) {
+        (*s)[l] = sinf(x[l]);
+        (*c)[l] = cosf(x[l]);
+    }
+}
+DV_UNUSED static dv dv_sin(dv x) {
+    dv r;
+    int l;
+    for (l = 0; l < DV_LANES; ++l) r[l] = sinf(x[l]);
+    return r;
+}
+DV_UNUSED static dv dv_cos(dv x) {
+    dv r;
+    int l;
+    for (l = 0; l < DV_LANES; ++l) r[l] = cosf(x[l]);
+    return r;
+}
+
+/* dst[j], lane l: src[size * l + j] for the m states of a block; 0 in the lanes of the
+ * states past m and of those refused (bad[l]), where the lane core computes harmlessly. */
+static DV_INLINE void dv_gather(dv *dst, const float *src, int size, size_t m, const int *bad, int clean) {
+    float lane[DV_LANES];
+    size_t l;
+    int j;
+    for (j = 0; j < size; ++j) {
+        if (clean) {
+            dst[j] = DV_GATHER(src, (size_t)size, (size_t)j);
+            continue;
+        }
+        for (l = 0; l < DV_LANES; ++l)
+            lane[l] = (l < m && !bad[l]) ? src[(size_t)size * l + (size_t)j] : (float)0;
+        memcpy(&dst[j], lane, sizeof dst[j]);
+    }
+}
+
+/* rows[size * l + j] = lane l of src[j]: a block's results state by state. */
+static DV_INLINE void dv_scatter(float *rows, const dv *src, int size) {
+    float lane[DV_LANES];
+    size_t l;
+    int j;
+    for (j = 0; j < size; ++j) {
+        memcpy(lane, &src[j], sizeof lane);
+        for (l = 0; l < DV_LANES; ++l) rows[(size_t)size * l + (size_t)j] = lane[l];
+    }
+}
+#else
+#define DV_VECTOR 0
+#define DV_LANES 1
+typedef float dv;
+typedef int dm;
+typedef int dm_lane;
+#define DV_INLINE
+#define dv_splat(s) (s)
+#define dm_all(m) ((m) != 0)
+#define DV_GATHER(s, w, j) ((s)[j])
+#define dv_sq(x) ((x) * (x))
+#define dv_fabs(x) fabsf(x)
+#define dv_sincos(x, s, c) (*(s) = sinf(x), *(c) = cosf(x))
+#define dv_sign(x) ((x) < 0 ? (float)-1 : ((x) > 0 ? (float)1 : (x)))
+#define dv_atan2(x, y) atan2f((x), (y))
+#define dv_fmin(x, y) fminf((x), (y))
+#define dv_fmax(x, y) fmaxf((x), (y))
+#define dv_sqrt(x) sqrtf((x))
+#define dv_sin(x) sinf((x))
+#define dv_cos(x) cosf((x))
+#endif
+
 
 /* ---- ik: Inverse kinematics: carriage heights that place the plate at x. (docs/linear-delta.md 'Kinematics') ---- */
 
@@ -213,28 +363,185 @@ int deltaf_linear_ik(const deltaf_linear_params *p, const float x[3], float q[3]
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_ik_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14;
+  a00=arg[0][2];
+  a00=dv_sq(a00);
+  a01=arg[0][1];
+  a02=arg[1][0];
+  a03=(a01+a02);
+  a04=arg[0][0];
+  a03=(a03-a04);
+  a03=dv_sq(a03);
+  a05=arg[1][1];
+  a06=dv_sq(a05);
+  a03=(a03+a06);
+  a06=(a00-a03);
+  a07=dv_sqrt(a06);
+  a08=arg[1][2];
+  a07=(a07+a08);
+  res[0][0]=a07;
+  a07=(a01-a04);
+  a09=dv_splat(-5.0000000000000000e-01f);
+  a10=(a09*a02);
+  a07=(a07+a10);
+  a10=dv_splat(8.6602540378443860e-01f);
+  a11=(a10*a05);
+  a11=(a07+a11);
+  a11=dv_sq(a11);
+  a09=(a09*a05);
+  a12=dv_splat(-8.6602540378443860e-01f);
+  a13=(a12*a02);
+  a13=(a09+a13);
+  a13=dv_sq(a13);
+  a11=(a11+a13);
+  a13=(a00-a11);
+  a14=dv_sqrt(a13);
+  a14=(a14+a08);
+  res[0][1]=a14;
+  a12=(a12*a05);
+  a07=(a07+a12);
+  a07=dv_sq(a07);
+  a10=(a10*a02);
+  a09=(a09+a10);
+  a09=dv_sq(a09);
+  a07=(a07+a09);
+  a09=(a00-a07);
+  a10=dv_sqrt(a09);
+  a10=(a10+a08);
+  res[0][2]=a10;
+  res[1][0]=a06;
+  res[1][1]=a13;
+  res[1][2]=a09;
+  a06=(a06*a00);
+  a10=dv_splat(-9.9999999999999995e-07f);
+  a03=(a03+a00);
+  a02=dv_fabs(a02);
+  a05=dv_fabs(a05);
+  a02=(a02+a05);
+  a04=(a04-a01);
+  a04=dv_fabs(a04);
+  a02=(a02+a04);
+  a02=dv_sq(a02);
+  a03=(a03+a02);
+  a03=dv_sq(a03);
+  a03=(a10*a03);
+  a06=(a06+a03);
+  res[1][3]=a06;
+  a13=(a13*a00);
+  a11=(a11+a00);
+  a11=(a11+a02);
+  a11=dv_sq(a11);
+  a11=(a10*a11);
+  a13=(a13+a11);
+  res[1][4]=a13;
+  a09=(a09*a00);
+  a07=(a07+a00);
+  a07=(a07+a02);
+  a07=dv_sq(a07);
+  a10=(a10*a07);
+  a09=(a09+a10);
+  res[1][5]=a09;
+  res[1][6]=a06;
+  res[1][7]=a13;
+  res[1][8]=a09;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_ik; the largest status. */
+static int deltaf_linear_ik_block(const dv *pvv, size_t m, const float *x, float *q) {
+    dv in_x[3];
+    dv lanes_q[3];
+    float rows_q[DV_LANES * 3];
+    dv lanes_chk[9], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 9];
+    const dv *arg[2];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(x + 3 * l, 3);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
+    arg[1] = in_x;
+    res[0] = lanes_q;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_ik_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f));
+    finite = (lanes_q[0] - lanes_q[0]) + (lanes_q[1] - lanes_q[1]) + (lanes_q[2] - lanes_q[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(q, lanes_q, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_q, lanes_q, 3);
+    dv_scatter(rows_chk, lanes_chk, 9);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_ik_status(rows_chk + 9 * l);
+            if (status == DELTA_OK && !all_finite(rows_q + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(q + 3 * l, rows_q + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_ik_batch(const deltaf_linear_params *p, size_t n, const float *x, float *q) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (q == NULL) return DELTA_BAD_INPUT;
-    if (x == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) q[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(q, n * sizeof(float) * 3, p, sizeof(*p))
+    if (x == NULL        || overlap(q, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(q, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
             && !((const void *)q == (const void *)x && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) q[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(q, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(q, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_ik_block(pvv, m, x + 3 * i, q + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_ik(p, x + 3 * i, q + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -416,28 +723,235 @@ int deltaf_linear_fk(const deltaf_linear_params *p, const float q[3], float x[3]
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_fk_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20;
+  a00=dv_splat(5.0000000000000000e-01f);
+  a01=dv_splat(8.6602540378443860e-01f);
+  a02=arg[0][0];
+  a03=arg[0][1];
+  a02=(a02-a03);
+  a01=(a01*a02);
+  a03=arg[1][2];
+  a04=arg[1][0];
+  a03=(a03-a04);
+  a05=(a01*a03);
+  a06=dv_splat(-8.6602540378443860e-01f);
+  a06=(a06*a02);
+  a07=arg[1][1];
+  a07=(a07-a04);
+  a08=(a06*a07);
+  a05=(a05-a08);
+  a08=dv_sq(a05);
+  a09=dv_splat(-5.0000000000000000e-01f);
+  a09=(a09*a02);
+  a09=(a09-a02);
+  a10=(a07*a09);
+  a11=(a09*a03);
+  a10=(a10-a11);
+  a11=dv_sq(a10);
+  a08=(a08+a11);
+  a11=(a06*a09);
+  a12=(a01*a09);
+  a11=(a11-a12);
+  a12=dv_sq(a11);
+  a08=(a08+a12);
+  a00=(a00/a08);
+  a13=dv_sq(a01);
+  a14=dv_sq(a09);
+  a13=(a13+a14);
+  a15=dv_sq(a07);
+  a13=(a13+a15);
+  a15=(a06*a11);
+  a16=(a03*a10);
+  a15=(a15-a16);
+  a15=(a13*a15);
+  a16=dv_sq(a06);
+  a16=(a16+a14);
+  a14=dv_sq(a03);
+  a16=(a16+a14);
+  a14=(a07*a10);
+  a17=(a01*a11);
+  a14=(a14-a17);
+  a14=(a16*a14);
+  a15=(a15+a14);
+  a15=(a00*a15);
+  a14=(a15+a02);
+  a17=dv_splat(1.4142135623730951e+00f);
+  a18=dv_splat(1.f);
+  a19=dv_sign(a11);
+  a18=(a18+a19);
+  a19=dv_fabs(a19);
+  a18=(a18-a19);
+  a17=(a17*a18);
+  a18=arg[0][2];
+  a19=dv_sq(a18);
+  a15=dv_sq(a15);
+  a15=(a19-a15);
+  a03=(a03*a05);
+  a20=(a09*a11);
+  a03=(a03-a20);
+  a03=(a13*a03);
+  a07=(a07*a05);
+  a20=(a20-a07);
+  a20=(a16*a20);
+  a03=(a03+a20);
+  a03=(a00*a03);
+  a20=dv_sq(a03);
+  a15=(a15-a20);
+  a09=(a09*a10);
+  a06=(a06*a05);
+  a06=(a09-a06);
+  a06=(a13*a06);
+  a01=(a01*a05);
+  a01=(a01-a09);
+  a01=(a16*a01);
+  a06=(a06+a01);
+  a06=(a00*a06);
+  a01=dv_sq(a06);
+  a15=(a15-a01);
+  a00=(a15*a00);
+  a00=dv_sqrt(a00);
+  a17=(a17*a00);
+  a05=(a05*a17);
+  a14=(a14-a05);
+  res[0][0]=a14;
+  a10=(a10*a17);
+  a03=(a03-a10);
+  res[0][1]=a03;
+  a06=(a06+a04);
+  a11=(a11*a17);
+  a06=(a06-a11);
+  res[0][2]=a06;
+  res[1][0]=a15;
+  a06=dv_splat(9.9999999999999995e-07f);
+  a06=(a06*a19);
+  a06=(a15-a06);
+  res[1][1]=a06;
+  a06=dv_splat(1.0000000000000000e-08f);
+  a11=(a13*a16);
+  a06=(a06*a11);
+  a06=(a08-a06);
+  res[1][2]=a06;
+  a08=(a15*a08);
+  a06=dv_splat(3.9999999999999998e-06f);
+  a19=(a19*a18);
+  a19=dv_sq(a19);
+  a06=(a06*a19);
+  a08=(a08-a06);
+  res[1][3]=a08;
+  a08=dv_splat(-3.9999999999999998e-06f);
+  a06=(2.f*a18);
+  a02=dv_fabs(a02);
+  a06=(a06+a02);
+  a06=dv_sq(a06);
+  a08=(a08*a06);
+  a15=(a15+a08);
+  res[1][4]=a15;
+  a15=dv_splat(-7.9999999999999996e-06f);
+  a18=(a18+a02);
+  a18=dv_sq(a18);
+  a15=(a15*a18);
+  a13=(a13+a16);
+  a15=(a15*a13);
+  a12=(a12+a15);
+  res[1][5]=a12;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_fk; the largest status. */
+static int deltaf_linear_fk_block(const dv *pvv, size_t m, const float *q, float *x) {
+    dv in_q[3];
+    dv lanes_x[3];
+    float rows_x[DV_LANES * 3];
+    dv lanes_chk[6], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 6];
+    const dv *arg[2];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    res[0] = lanes_x;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_fk_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f));
+    finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(x, lanes_x, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_x, lanes_x, 3);
+    dv_scatter(rows_chk, lanes_chk, 6);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_fk_status(rows_chk + 6 * l);
+            if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(x + 3 * l, rows_x + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_fk_batch(const deltaf_linear_params *p, size_t n, const float *q, float *x) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (x == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) x[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(x, n * sizeof(float) * 3, p, sizeof(*p))
+    if (q == NULL        || overlap(x, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(x, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
             && !((const void *)x == (const void *)q && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) x[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(x, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(x, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_fk_block(pvv, m, q + 3 * i, x + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_fk(p, q + 3 * i, x + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -657,30 +1171,279 @@ int deltaf_linear_jacobian(const deltaf_linear_params *p, const float q[3], cons
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_jacobian_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24;
+  a00=arg[2][2];
+  a01=arg[1][0];
+  a01=(a00-a01);
+  a02=dv_splat(2.f);
+  a03=arg[2][1];
+  a04=dv_splat(8.6602540378443860e-01f);
+  a05=arg[0][0];
+  a06=arg[0][1];
+  a05=(a05-a06);
+  a04=(a04*a05);
+  a04=(a03-a04);
+  a06=arg[1][2];
+  a06=(a00-a06);
+  a07=(a04*a06);
+  a08=arg[1][1];
+  a00=(a00-a08);
+  a08=dv_splat(-8.6602540378443860e-01f);
+  a08=(a08*a05);
+  a08=(a03-a08);
+  a09=(a00*a08);
+  a07=(a07-a09);
+  a09=arg[2][0];
+  a10=(a09-a05);
+  a11=(a07*a10);
+  a12=dv_splat(-5.0000000000000000e-01f);
+  a12=(a12*a05);
+  a09=(a09-a12);
+  a12=(a00*a09);
+  a05=(a09*a06);
+  a12=(a12-a05);
+  a05=(a12*a03);
+  a11=(a11+a05);
+  a05=(a09*a08);
+  a13=(a04*a09);
+  a05=(a05-a13);
+  a13=(a05*a01);
+  a11=(a11+a13);
+  a13=(2.f*a11);
+  a02=(a02/a13);
+  a13=(a01*a02);
+  a14=(a13*a07);
+  res[0][0]=a14;
+  a14=(a00*a02);
+  a15=(a01*a08);
+  a16=(a06*a03);
+  a15=(a15-a16);
+  a16=(a14*a15);
+  res[0][1]=a16;
+  a02=(a06*a02);
+  a16=(a00*a03);
+  a17=(a01*a04);
+  a16=(a16-a17);
+  a17=(a02*a16);
+  res[0][2]=a17;
+  a17=(a13*a12);
+  res[0][3]=a17;
+  a17=(a10*a06);
+  a18=(a01*a09);
+  a17=(a17-a18);
+  a19=(a14*a17);
+  res[0][4]=a19;
+  a19=(a10*a00);
+  a18=(a18-a19);
+  a19=(a02*a18);
+  res[0][5]=a19;
+  a13=(a13*a05);
+  res[0][6]=a13;
+  a13=(a09*a03);
+  a19=(a10*a08);
+  a19=(a13-a19);
+  a14=(a14*a19);
+  res[0][7]=a14;
+  a14=(a10*a04);
+  a14=(a14-a13);
+  a02=(a02*a14);
+  res[0][8]=a02;
+  a02=dv_splat(1.0000000000000000e-04f);
+  a13=arg[0][2];
+  a20=dv_sq(a13);
+  a02=(a02*a20);
+  a10=dv_sq(a10);
+  a21=dv_sq(a01);
+  a10=(a10+a21);
+  a03=dv_sq(a03);
+  a10=(a10+a03);
+  a10=(a10-a20);
+  a03=dv_fabs(a10);
+  a03=(a02-a03);
+  res[1][0]=a03;
+  a09=dv_sq(a09);
+  a04=dv_sq(a04);
+  a04=(a09+a04);
+  a03=dv_sq(a00);
+  a04=(a04+a03);
+  a04=(a04-a20);
+  a22=dv_fabs(a04);
+  a22=(a02-a22);
+  res[1][1]=a22;
+  a08=dv_sq(a08);
+  a09=(a09+a08);
+  a08=dv_sq(a06);
+  a09=(a09+a08);
+  a09=(a09-a20);
+  a22=dv_fabs(a09);
+  a02=(a02-a22);
+  res[1][2]=a02;
+  a02=dv_splat(-1.0000000000000000e-04f);
+  a22=(a20*a13);
+  a02=(a02*a22);
+  a23=dv_fabs(a11);
+  a02=(a02+a23);
+  res[1][3]=a02;
+  a11=dv_sq(a11);
+  a01=dv_fabs(a01);
+  a02=(a11*a01);
+  a23=dv_splat(-1.0000000000000000e-02f);
+  a24=dv_sq(a22);
+  a24=(a24*a13);
+  a23=(a23*a24);
+  a02=(a02+a23);
+  res[1][4]=a02;
+  a00=dv_fabs(a00);
+  a02=(a11*a00);
+  a02=(a02+a23);
+  res[1][5]=a02;
+  a06=dv_fabs(a06);
+  a02=(a11*a06);
+  a02=(a02+a23);
+  res[1][6]=a02;
+  a02=dv_splat(2.0000000000000001e-04f);
+  a02=(a02*a11);
+  a01=(a02*a01);
+  a07=(a07*a10);
+  a15=(a15*a04);
+  a07=(a07+a15);
+  a16=(a16*a09);
+  a07=(a07+a16);
+  a07=dv_fabs(a07);
+  a12=(a12*a10);
+  a17=(a17*a04);
+  a12=(a12+a17);
+  a18=(a18*a09);
+  a12=(a12+a18);
+  a12=dv_fabs(a12);
+  a07=(a07+a12);
+  a05=(a05*a10);
+  a19=(a19*a04);
+  a05=(a05+a19);
+  a14=(a14*a09);
+  a05=(a05+a14);
+  a05=dv_fabs(a05);
+  a07=(a07+a05);
+  a07=(a07*a22);
+  a01=(a01-a07);
+  res[1][7]=a01;
+  a00=(a02*a00);
+  a00=(a00-a07);
+  res[1][8]=a00;
+  a02=(a02*a06);
+  a02=(a02-a07);
+  res[1][9]=a02;
+  a21=(a21+a03);
+  a21=(a21+a08);
+  a08=dv_splat(1.0000000000000000e-08f);
+  a08=(a08*a20);
+  a21=(a21-a08);
+  res[1][10]=a21;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_jacobian; the largest status. */
+static int deltaf_linear_jacobian_block(const dv *pvv, size_t m, const float *q, const float *x, float *J) {
+    dv in_q[3];
+    dv in_x[3];
+    dv lanes_J[9];
+    float rows_J[DV_LANES * 9];
+    dv lanes_chk[11], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 11];
+    const dv *arg[3];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_x;
+    res[0] = lanes_J;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_jacobian_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    finite = (lanes_J[0] - lanes_J[0]) + (lanes_J[1] - lanes_J[1]) + (lanes_J[2] - lanes_J[2]) + (lanes_J[3] - lanes_J[3]) + (lanes_J[4] - lanes_J[4]) + (lanes_J[5] - lanes_J[5]) + (lanes_J[6] - lanes_J[6]) + (lanes_J[7] - lanes_J[7]) + (lanes_J[8] - lanes_J[8]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(J, lanes_J, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_J, lanes_J, 9);
+    dv_scatter(rows_chk, lanes_chk, 11);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_jacobian_status(rows_chk + 11 * l);
+            if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
+        store(J + 9 * l, rows_J + 9 * l, 9, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_jacobian_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *x, float *J) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (J == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || x == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 9; ++j) J[9 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(J, n * sizeof(float) * 9, p, sizeof(*p))
+    if (q == NULL || x == NULL        || overlap(J, n * sizeof(float) * 9, p, sizeof(*p))
         || (overlap(J, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
             && !((const void *)J == (const void *)q && 9 == 3))
         || (overlap(J, n * sizeof(float) * 9, x, n * sizeof(float) * 3)
             && !((const void *)J == (const void *)x && 9 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 9; ++j) J[9 * i + (size_t)j] = (float)NAN;
+        fill_nan(J, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(J, n * 9);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_jacobian_block(pvv, m, q + 3 * i, x + 3 * i, J + 9 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_jacobian(p, q + 3 * i, x + 3 * i, J + 9 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -895,30 +1658,276 @@ int deltaf_linear_jacobian_inverse(const deltaf_linear_params *p, const float q[
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_jacobian_inverse_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  a00=dv_splat(-1.f);
+  a01=arg[2][2];
+  a02=arg[1][0];
+  a02=(a01-a02);
+  a03=(a00/a02);
+  a04=arg[2][0];
+  a05=arg[0][0];
+  a06=arg[0][1];
+  a05=(a05-a06);
+  a06=(a04-a05);
+  a07=(a03*a06);
+  a07=(-a07);
+  res[0][0]=a07;
+  a07=arg[2][1];
+  a03=(a03*a07);
+  a03=(-a03);
+  res[0][1]=a03;
+  a03=dv_splat(1.f);
+  res[0][2]=a03;
+  a08=arg[1][1];
+  a08=(a01-a08);
+  a09=(a00/a08);
+  a10=dv_splat(-5.0000000000000000e-01f);
+  a10=(a10*a05);
+  a04=(a04-a10);
+  a10=(a09*a04);
+  a10=(-a10);
+  res[0][3]=a10;
+  a10=dv_splat(8.6602540378443860e-01f);
+  a10=(a10*a05);
+  a10=(a07-a10);
+  a09=(a09*a10);
+  a09=(-a09);
+  res[0][4]=a09;
+  res[0][5]=a03;
+  a09=arg[1][2];
+  a01=(a01-a09);
+  a00=(a00/a01);
+  a09=(a00*a04);
+  a09=(-a09);
+  res[0][6]=a09;
+  a09=dv_splat(-8.6602540378443860e-01f);
+  a09=(a09*a05);
+  a09=(a07-a09);
+  a00=(a00*a09);
+  a00=(-a00);
+  res[0][7]=a00;
+  res[0][8]=a03;
+  a03=dv_splat(1.0000000000000000e-04f);
+  a00=arg[0][2];
+  a05=dv_sq(a00);
+  a11=(a03*a05);
+  a12=dv_sq(a06);
+  a13=dv_sq(a02);
+  a12=(a12+a13);
+  a13=dv_sq(a07);
+  a12=(a12+a13);
+  a12=(a12-a05);
+  a13=dv_fabs(a12);
+  a13=(a11-a13);
+  res[1][0]=a13;
+  a13=dv_sq(a04);
+  a14=dv_sq(a10);
+  a14=(a13+a14);
+  a15=dv_sq(a08);
+  a14=(a14+a15);
+  a14=(a14-a05);
+  a15=dv_fabs(a14);
+  a15=(a11-a15);
+  res[1][1]=a15;
+  a15=dv_sq(a09);
+  a13=(a13+a15);
+  a15=dv_sq(a01);
+  a13=(a13+a15);
+  a13=(a13-a05);
+  a15=dv_fabs(a13);
+  a11=(a11-a15);
+  res[1][2]=a11;
+  a11=dv_fabs(a02);
+  a03=(a03*a00);
+  a15=(a11-a03);
+  res[1][3]=a15;
+  a15=dv_fabs(a08);
+  a16=(a15-a03);
+  res[1][4]=a16;
+  a16=dv_fabs(a01);
+  a03=(a16-a03);
+  res[1][5]=a03;
+  a03=(a10*a01);
+  a17=(a08*a09);
+  a03=(a03-a17);
+  a17=(a03*a06);
+  a18=(a08*a04);
+  a19=(a04*a01);
+  a18=(a18-a19);
+  a19=(a18*a07);
+  a17=(a17+a19);
+  a19=(a04*a09);
+  a20=(a10*a04);
+  a19=(a19-a20);
+  a20=(a19*a02);
+  a17=(a17+a20);
+  a20=dv_fabs(a17);
+  a21=(a11*a20);
+  a22=dv_splat(-1.0000000000000000e-03f);
+  a23=dv_sq(a05);
+  a22=(a22*a23);
+  a21=(a21+a22);
+  res[1][6]=a21;
+  a21=(a15*a20);
+  a21=(a21+a22);
+  res[1][7]=a21;
+  a20=(a16*a20);
+  a20=(a20+a22);
+  res[1][8]=a20;
+  a20=dv_splat(2.0000000000000001e-04f);
+  a17=dv_sq(a17);
+  a20=(a20*a17);
+  a11=(a20*a11);
+  a03=(a03*a12);
+  a17=(a02*a09);
+  a22=(a01*a07);
+  a17=(a17-a22);
+  a17=(a17*a14);
+  a03=(a03+a17);
+  a17=(a08*a07);
+  a22=(a02*a10);
+  a17=(a17-a22);
+  a17=(a17*a13);
+  a03=(a03+a17);
+  a03=dv_fabs(a03);
+  a18=(a18*a12);
+  a01=(a06*a01);
+  a02=(a02*a04);
+  a01=(a01-a02);
+  a01=(a01*a14);
+  a18=(a18+a01);
+  a08=(a06*a08);
+  a02=(a02-a08);
+  a02=(a02*a13);
+  a18=(a18+a02);
+  a18=dv_fabs(a18);
+  a03=(a03+a18);
+  a19=(a19*a12);
+  a04=(a04*a07);
+  a09=(a06*a09);
+  a09=(a04-a09);
+  a09=(a09*a14);
+  a19=(a19+a09);
+  a06=(a06*a10);
+  a06=(a06-a04);
+  a06=(a06*a13);
+  a19=(a19+a06);
+  a19=dv_fabs(a19);
+  a03=(a03+a19);
+  a05=(a05*a00);
+  a03=(a03*a05);
+  a11=(a11-a03);
+  res[1][9]=a11;
+  a15=(a20*a15);
+  a15=(a15-a03);
+  res[1][10]=a15;
+  a20=(a20*a16);
+  a20=(a20-a03);
+  res[1][11]=a20;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_jacobian_inverse; the largest status. */
+static int deltaf_linear_jacobian_inverse_block(const dv *pvv, size_t m, const float *q, const float *x, float *Jinv) {
+    dv in_q[3];
+    dv in_x[3];
+    dv lanes_Jinv[9];
+    float rows_Jinv[DV_LANES * 9];
+    dv lanes_chk[12], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 12];
+    const dv *arg[3];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_x;
+    res[0] = lanes_Jinv;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_jacobian_inverse_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f));
+    finite = (lanes_Jinv[0] - lanes_Jinv[0]) + (lanes_Jinv[1] - lanes_Jinv[1]) + (lanes_Jinv[2] - lanes_Jinv[2]) + (lanes_Jinv[3] - lanes_Jinv[3]) + (lanes_Jinv[4] - lanes_Jinv[4]) + (lanes_Jinv[5] - lanes_Jinv[5]) + (lanes_Jinv[6] - lanes_Jinv[6]) + (lanes_Jinv[7] - lanes_Jinv[7]) + (lanes_Jinv[8] - lanes_Jinv[8]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(Jinv, lanes_Jinv, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_Jinv, lanes_Jinv, 9);
+    dv_scatter(rows_chk, lanes_chk, 12);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_jacobian_inverse_status(rows_chk + 12 * l);
+            if (status == DELTA_OK && !all_finite(rows_Jinv + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
+        store(Jinv + 9 * l, rows_Jinv + 9 * l, 9, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_jacobian_inverse_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *x, float *Jinv) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (Jinv == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || x == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 9; ++j) Jinv[9 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(Jinv, n * sizeof(float) * 9, p, sizeof(*p))
+    if (q == NULL || x == NULL        || overlap(Jinv, n * sizeof(float) * 9, p, sizeof(*p))
         || (overlap(Jinv, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
             && !((const void *)Jinv == (const void *)q && 9 == 3))
         || (overlap(Jinv, n * sizeof(float) * 9, x, n * sizeof(float) * 3)
             && !((const void *)Jinv == (const void *)x && 9 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 9; ++j) Jinv[9 * i + (size_t)j] = (float)NAN;
+        fill_nan(Jinv, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(Jinv, n * 9);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_jacobian_inverse_block(pvv, m, q + 3 * i, x + 3 * i, Jinv + 9 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_jacobian_inverse(p, q + 3 * i, x + 3 * i, Jinv + 9 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -1143,30 +2152,288 @@ int deltaf_linear_singularity_measures(const deltaf_linear_params *p, const floa
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_singularity_measures_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26;
+  a00=arg[2][2];
+  a01=arg[1][0];
+  a01=(a00-a01);
+  a02=dv_fabs(a01);
+  a03=arg[0][2];
+  a04=(a02/a03);
+  a05=arg[1][1];
+  a05=(a00-a05);
+  a06=dv_fabs(a05);
+  a07=(a06/a03);
+  a04=dv_fmin(a04,a07);
+  a07=arg[1][2];
+  a00=(a00-a07);
+  a07=dv_fabs(a00);
+  a08=(a07/a03);
+  a04=dv_fmin(a04,a08);
+  res[0][0]=a04;
+  a04=arg[2][1];
+  a08=dv_splat(8.6602540378443860e-01f);
+  a09=arg[0][0];
+  a10=arg[0][1];
+  a09=(a09-a10);
+  a08=(a08*a09);
+  a08=(a04-a08);
+  a10=(a08*a00);
+  a11=dv_splat(-8.6602540378443860e-01f);
+  a11=(a11*a09);
+  a11=(a04-a11);
+  a12=(a05*a11);
+  a10=(a10-a12);
+  a12=arg[2][0];
+  a13=(a12-a09);
+  a14=(a10*a13);
+  a15=dv_splat(-5.0000000000000000e-01f);
+  a15=(a15*a09);
+  a12=(a12-a15);
+  a15=(a05*a12);
+  a09=(a12*a00);
+  a15=(a15-a09);
+  a09=(a15*a04);
+  a14=(a14+a09);
+  a09=(a12*a11);
+  a16=(a08*a12);
+  a09=(a09-a16);
+  a16=(a09*a01);
+  a14=(a14+a16);
+  a16=dv_fabs(a14);
+  a17=dv_sq(a03);
+  a03=(a17*a03);
+  a18=(a16/a03);
+  res[0][1]=a18;
+  a18=dv_sq(a01);
+  a19=dv_sq(a10);
+  a19=(a18*a19);
+  a20=dv_sq(a15);
+  a20=(a18*a20);
+  a19=(a19+a20);
+  a20=dv_sq(a09);
+  a20=(a18*a20);
+  a19=(a19+a20);
+  a20=dv_sq(a05);
+  a21=(a01*a11);
+  a22=(a00*a04);
+  a21=(a21-a22);
+  a22=dv_sq(a21);
+  a22=(a20*a22);
+  a19=(a19+a22);
+  a22=(a13*a00);
+  a23=(a01*a12);
+  a22=(a22-a23);
+  a24=dv_sq(a22);
+  a24=(a20*a24);
+  a19=(a19+a24);
+  a24=(a12*a04);
+  a25=(a13*a11);
+  a25=(a24-a25);
+  a26=dv_sq(a25);
+  a26=(a20*a26);
+  a19=(a19+a26);
+  a00=dv_sq(a00);
+  a26=(a05*a04);
+  a01=(a01*a08);
+  a26=(a26-a01);
+  a01=dv_sq(a26);
+  a01=(a00*a01);
+  a19=(a19+a01);
+  a05=(a13*a05);
+  a23=(a23-a05);
+  a05=dv_sq(a23);
+  a05=(a00*a05);
+  a19=(a19+a05);
+  a05=(a13*a08);
+  a05=(a05-a24);
+  a24=dv_sq(a05);
+  a24=(a00*a24);
+  a19=(a19+a24);
+  a19=dv_sqrt(a19);
+  a13=dv_sq(a13);
+  a13=(a13+a18);
+  a04=dv_sq(a04);
+  a13=(a13+a04);
+  a18=(a13/a18);
+  a12=dv_sq(a12);
+  a08=dv_sq(a08);
+  a08=(a12+a08);
+  a08=(a08+a20);
+  a20=(a08/a20);
+  a18=(a18+a20);
+  a11=dv_sq(a11);
+  a12=(a12+a11);
+  a12=(a12+a00);
+  a00=(a12/a00);
+  a18=(a18+a00);
+  a18=dv_sqrt(a18);
+  a19=(a19*a18);
+  a19=(a16/a19);
+  res[0][2]=a19;
+  a19=dv_splat(1.0000000000000000e-04f);
+  a19=(a19*a17);
+  a13=(a13-a17);
+  a18=dv_fabs(a13);
+  a18=(a19-a18);
+  res[1][0]=a18;
+  a08=(a08-a17);
+  a18=dv_fabs(a08);
+  a18=(a19-a18);
+  res[1][1]=a18;
+  a12=(a12-a17);
+  a18=dv_fabs(a12);
+  a19=(a19-a18);
+  res[1][2]=a19;
+  a19=(a02*a16);
+  a18=dv_splat(-5.0000000000000001e-04f);
+  a17=dv_sq(a17);
+  a18=(a18*a17);
+  a19=(a19+a18);
+  res[1][3]=a19;
+  a19=(a06*a16);
+  a19=(a19+a18);
+  res[1][4]=a19;
+  a16=(a07*a16);
+  a16=(a16+a18);
+  res[1][5]=a16;
+  a16=dv_splat(2.0000000000000001e-04f);
+  a14=dv_sq(a14);
+  a16=(a16*a14);
+  a02=(a16*a02);
+  a10=(a10*a13);
+  a21=(a21*a08);
+  a10=(a10+a21);
+  a26=(a26*a12);
+  a10=(a10+a26);
+  a10=dv_fabs(a10);
+  a15=(a15*a13);
+  a22=(a22*a08);
+  a15=(a15+a22);
+  a23=(a23*a12);
+  a15=(a15+a23);
+  a15=dv_fabs(a15);
+  a10=(a10+a15);
+  a09=(a09*a13);
+  a25=(a25*a08);
+  a09=(a09+a25);
+  a05=(a05*a12);
+  a09=(a09+a05);
+  a09=dv_fabs(a09);
+  a10=(a10+a09);
+  a10=(a10*a03);
+  a02=(a02-a10);
+  res[1][6]=a02;
+  a06=(a16*a06);
+  a06=(a06-a10);
+  res[1][7]=a06;
+  a16=(a16*a07);
+  a16=(a16-a10);
+  res[1][8]=a16;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_singularity_measures; the largest status. */
+static int deltaf_linear_singularity_measures_block(const dv *pvv, size_t m, const float *q, const float *x, float *mu) {
+    dv in_q[3];
+    dv in_x[3];
+    dv lanes_mu[3];
+    float rows_mu[DV_LANES * 3];
+    dv lanes_chk[9], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 9];
+    const dv *arg[3];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_x;
+    res[0] = lanes_mu;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_singularity_measures_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f));
+    finite = (lanes_mu[0] - lanes_mu[0]) + (lanes_mu[1] - lanes_mu[1]) + (lanes_mu[2] - lanes_mu[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(mu, lanes_mu, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_mu, lanes_mu, 3);
+    dv_scatter(rows_chk, lanes_chk, 9);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_singularity_measures_status(rows_chk + 9 * l);
+            if (status == DELTA_OK && !all_finite(rows_mu + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(mu + 3 * l, rows_mu + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_singularity_measures_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *x, float *mu) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (mu == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || x == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) mu[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(mu, n * sizeof(float) * 3, p, sizeof(*p))
+    if (q == NULL || x == NULL        || overlap(mu, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(mu, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
             && !((const void *)mu == (const void *)q && 3 == 3))
         || (overlap(mu, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
             && !((const void *)mu == (const void *)x && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) mu[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(mu, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(mu, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_singularity_measures_block(pvv, m, q + 3 * i, x + 3 * i, mu + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_singularity_measures(p, q + 3 * i, x + 3 * i, mu + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -1427,17 +2694,298 @@ int deltaf_linear_jdot_qdot(const deltaf_linear_params *p, const float q[3], con
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_jdot_qdot_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26;
+  a00=dv_splat(2.f);
+  a01=arg[2][1];
+  a02=dv_splat(8.6602540378443860e-01f);
+  a03=arg[0][0];
+  a04=arg[0][1];
+  a03=(a03-a04);
+  a02=(a02*a03);
+  a02=(a01-a02);
+  a04=arg[2][2];
+  a05=arg[1][2];
+  a05=(a04-a05);
+  a06=(a02*a05);
+  a07=arg[1][1];
+  a07=(a04-a07);
+  a08=dv_splat(-8.6602540378443860e-01f);
+  a08=(a08*a03);
+  a08=(a01-a08);
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a09=arg[2][0];
+  a10=(a09-a03);
+  a11=(a06*a10);
+  a12=dv_splat(-5.0000000000000000e-01f);
+  a12=(a12*a03);
+  a09=(a09-a12);
+  a12=(a07*a09);
+  a03=(a09*a05);
+  a12=(a12-a03);
+  a03=(a12*a01);
+  a11=(a11+a03);
+  a03=(a09*a08);
+  a13=(a02*a09);
+  a03=(a03-a13);
+  a13=arg[1][0];
+  a04=(a04-a13);
+  a13=(a03*a04);
+  a11=(a11+a13);
+  a13=(2.f*a11);
+  a00=(a00/a13);
+  a13=(a04*a03);
+  a14=arg[3][0];
+  a13=(a13*a14);
+  a15=(a09*a01);
+  a16=(a10*a08);
+  a16=(a15-a16);
+  a17=(a07*a16);
+  a18=arg[3][1];
+  a17=(a17*a18);
+  a13=(a13+a17);
+  a17=(a10*a02);
+  a17=(a17-a15);
+  a15=(a05*a17);
+  a19=arg[3][2];
+  a15=(a15*a19);
+  a13=(a13+a15);
+  a13=(a00*a13);
+  a15=(a13-a14);
+  a15=dv_sq(a15);
+  a20=(a04*a06);
+  a20=(a20*a14);
+  a21=(a04*a08);
+  a22=(a05*a01);
+  a21=(a21-a22);
+  a22=(a07*a21);
+  a22=(a22*a18);
+  a20=(a20+a22);
+  a22=(a07*a01);
+  a23=(a04*a02);
+  a22=(a22-a23);
+  a23=(a05*a22);
+  a23=(a23*a19);
+  a20=(a20+a23);
+  a20=(a00*a20);
+  a20=dv_sq(a20);
+  a15=(a15+a20);
+  a23=(a04*a12);
+  a23=(a23*a14);
+  a14=(a10*a05);
+  a24=(a04*a09);
+  a14=(a14-a24);
+  a25=(a07*a14);
+  a25=(a25*a18);
+  a23=(a23+a25);
+  a25=(a10*a07);
+  a24=(a24-a25);
+  a25=(a05*a24);
+  a25=(a25*a19);
+  a23=(a23+a25);
+  a23=(a00*a23);
+  a23=dv_sq(a23);
+  a15=(a15+a23);
+  a25=(a06*a15);
+  a18=(a13-a18);
+  a18=dv_sq(a18);
+  a18=(a18+a20);
+  a18=(a18+a23);
+  a26=(a21*a18);
+  a25=(a25+a26);
+  a13=(a13-a19);
+  a13=dv_sq(a13);
+  a13=(a13+a20);
+  a13=(a13+a23);
+  a23=(a22*a13);
+  a25=(a25+a23);
+  a25=(a00*a25);
+  a25=(-a25);
+  res[0][0]=a25;
+  a25=(a12*a15);
+  a23=(a14*a18);
+  a25=(a25+a23);
+  a23=(a24*a13);
+  a25=(a25+a23);
+  a25=(a00*a25);
+  a25=(-a25);
+  res[0][1]=a25;
+  a15=(a03*a15);
+  a18=(a16*a18);
+  a15=(a15+a18);
+  a13=(a17*a13);
+  a15=(a15+a13);
+  a00=(a00*a15);
+  a00=(-a00);
+  res[0][2]=a00;
+  a00=dv_splat(1.0000000000000000e-04f);
+  a15=arg[0][2];
+  a13=dv_sq(a15);
+  a00=(a00*a13);
+  a10=dv_sq(a10);
+  a18=dv_sq(a04);
+  a10=(a10+a18);
+  a01=dv_sq(a01);
+  a10=(a10+a01);
+  a10=(a10-a13);
+  a01=dv_fabs(a10);
+  a01=(a00-a01);
+  res[1][0]=a01;
+  a09=dv_sq(a09);
+  a02=dv_sq(a02);
+  a02=(a09+a02);
+  a01=dv_sq(a07);
+  a02=(a02+a01);
+  a02=(a02-a13);
+  a01=dv_fabs(a02);
+  a01=(a00-a01);
+  res[1][1]=a01;
+  a08=dv_sq(a08);
+  a09=(a09+a08);
+  a08=dv_sq(a05);
+  a09=(a09+a08);
+  a09=(a09-a13);
+  a08=dv_fabs(a09);
+  a00=(a00-a08);
+  res[1][2]=a00;
+  a00=dv_splat(-1.0000000000000000e-04f);
+  a13=(a13*a15);
+  a00=(a00*a13);
+  a08=dv_fabs(a11);
+  a00=(a00+a08);
+  res[1][3]=a00;
+  a11=dv_sq(a11);
+  a04=dv_fabs(a04);
+  a00=(a11*a04);
+  a08=dv_splat(-1.0000000000000000e-02f);
+  a01=dv_sq(a13);
+  a01=(a01*a15);
+  a08=(a08*a01);
+  a00=(a00+a08);
+  res[1][4]=a00;
+  a07=dv_fabs(a07);
+  a00=(a11*a07);
+  a00=(a00+a08);
+  res[1][5]=a00;
+  a05=dv_fabs(a05);
+  a00=(a11*a05);
+  a00=(a00+a08);
+  res[1][6]=a00;
+  a00=dv_splat(2.0000000000000001e-04f);
+  a00=(a00*a11);
+  a04=(a00*a04);
+  a06=(a06*a10);
+  a21=(a21*a02);
+  a06=(a06+a21);
+  a22=(a22*a09);
+  a06=(a06+a22);
+  a06=dv_fabs(a06);
+  a12=(a12*a10);
+  a14=(a14*a02);
+  a12=(a12+a14);
+  a24=(a24*a09);
+  a12=(a12+a24);
+  a12=dv_fabs(a12);
+  a06=(a06+a12);
+  a03=(a03*a10);
+  a16=(a16*a02);
+  a03=(a03+a16);
+  a17=(a17*a09);
+  a03=(a03+a17);
+  a03=dv_fabs(a03);
+  a06=(a06+a03);
+  a06=(a06*a13);
+  a04=(a04-a06);
+  res[1][7]=a04;
+  a07=(a00*a07);
+  a07=(a07-a06);
+  res[1][8]=a07;
+  a00=(a00*a05);
+  a00=(a00-a06);
+  res[1][9]=a00;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_jdot_qdot; the largest status. */
+static int deltaf_linear_jdot_qdot_block(const dv *pvv, size_t m, const float *q, const float *x, const float *qd, float *a) {
+    dv in_q[3];
+    dv in_x[3];
+    dv in_qd[3];
+    dv lanes_a[3];
+    float rows_a[DV_LANES * 3];
+    dv lanes_chk[10], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 10];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_x;
+    arg[3] = in_qd;
+    res[0] = lanes_a;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_jdot_qdot_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f));
+    finite = (lanes_a[0] - lanes_a[0]) + (lanes_a[1] - lanes_a[1]) + (lanes_a[2] - lanes_a[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(a, lanes_a, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_a, lanes_a, 3);
+    dv_scatter(rows_chk, lanes_chk, 10);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_jdot_qdot_status(rows_chk + 10 * l);
+            if (status == DELTA_OK && !all_finite(rows_a + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(a + 3 * l, rows_a + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_jdot_qdot_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *x, const float *qd, float *a) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (a == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || x == NULL || qd == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) a[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(a, n * sizeof(float) * 3, p, sizeof(*p))
+    if (q == NULL || x == NULL || qd == NULL        || overlap(a, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(a, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
             && !((const void *)a == (const void *)q && 3 == 3))
         || (overlap(a, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
@@ -1445,14 +2993,27 @@ int deltaf_linear_jdot_qdot_batch(const deltaf_linear_params *p, size_t n, const
         || (overlap(a, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
             && !((const void *)a == (const void *)qd && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) a[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(a, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(a, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_jdot_qdot_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, a + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_jdot_qdot(p, q + 3 * i, x + 3 * i, qd + 3 * i, a + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -1770,30 +3331,377 @@ int deltaf_linear_mass_matrix(const deltaf_linear_params *p, const float q[3], c
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_mass_matrix_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26, a27, a28, a29, a30, a31;
+  a00=arg[0][6];
+  a01=arg[0][5];
+  a02=arg[0][7];
+  a03=(a01*a02);
+  a00=(a00+a03);
+  a03=arg[0][4];
+  a04=arg[0][3];
+  a03=(a03+a04);
+  a04=dv_splat(3.f);
+  a05=dv_splat(-3.f);
+  a05=(a05*a02);
+  a04=(a04+a05);
+  a01=(a01*a04);
+  a03=(a03+a01);
+  a01=arg[2][2];
+  a04=arg[1][0];
+  a04=(a01-a04);
+  a05=dv_splat(2.f);
+  a02=arg[2][1];
+  a06=dv_splat(8.6602540378443860e-01f);
+  a07=arg[0][0];
+  a08=arg[0][1];
+  a07=(a07-a08);
+  a06=(a06*a07);
+  a06=(a02-a06);
+  a08=arg[1][2];
+  a08=(a01-a08);
+  a09=(a06*a08);
+  a10=arg[1][1];
+  a01=(a01-a10);
+  a10=dv_splat(-8.6602540378443860e-01f);
+  a10=(a10*a07);
+  a10=(a02-a10);
+  a11=(a01*a10);
+  a09=(a09-a11);
+  a11=arg[2][0];
+  a12=(a11-a07);
+  a13=(a09*a12);
+  a14=dv_splat(-5.0000000000000000e-01f);
+  a14=(a14*a07);
+  a11=(a11-a14);
+  a14=(a01*a11);
+  a07=(a11*a08);
+  a14=(a14-a07);
+  a07=(a14*a02);
+  a13=(a13+a07);
+  a07=(a11*a10);
+  a15=(a06*a11);
+  a07=(a07-a15);
+  a15=(a07*a04);
+  a13=(a13+a15);
+  a15=(2.f*a13);
+  a15=(a05/a15);
+  a16=(a04*a15);
+  a17=(a16*a09);
+  a18=dv_sq(a17);
+  a19=(a16*a14);
+  a20=dv_sq(a19);
+  a18=(a18+a20);
+  a16=(a16*a07);
+  a20=dv_sq(a16);
+  a18=(a18+a20);
+  a18=(a03*a18);
+  a18=(a00+a18);
+  res[0][0]=a18;
+  a20=(a01*a15);
+  a21=(a04*a10);
+  a22=(a08*a02);
+  a21=(a21-a22);
+  a22=(a20*a21);
+  a23=(a17*a22);
+  a24=(a12*a08);
+  a25=(a04*a11);
+  a24=(a24-a25);
+  a26=(a20*a24);
+  a27=(a19*a26);
+  a23=(a23+a27);
+  a27=(a11*a02);
+  a28=(a12*a10);
+  a28=(a27-a28);
+  a20=(a20*a28);
+  a29=(a16*a20);
+  a23=(a23+a29);
+  a23=(a03*a23);
+  res[0][1]=a23;
+  a15=(a08*a15);
+  a29=(a01*a02);
+  a30=(a04*a06);
+  a29=(a29-a30);
+  a30=(a15*a29);
+  a17=(a17*a30);
+  a31=(a12*a01);
+  a25=(a25-a31);
+  a31=(a15*a25);
+  a19=(a19*a31);
+  a17=(a17+a19);
+  a19=(a12*a06);
+  a19=(a19-a27);
+  a15=(a15*a19);
+  a16=(a16*a15);
+  a17=(a17+a16);
+  a17=(a03*a17);
+  res[0][2]=a17;
+  res[0][3]=a23;
+  a16=dv_sq(a22);
+  a27=dv_sq(a26);
+  a16=(a16+a27);
+  a27=dv_sq(a20);
+  a16=(a16+a27);
+  a16=(a03*a16);
+  a16=(a00+a16);
+  res[0][4]=a16;
+  a22=(a22*a30);
+  a26=(a26*a31);
+  a22=(a22+a26);
+  a20=(a20*a15);
+  a22=(a22+a20);
+  a22=(a03*a22);
+  res[0][5]=a22;
+  res[0][6]=a17;
+  res[0][7]=a22;
+  a30=dv_sq(a30);
+  a31=dv_sq(a31);
+  a30=(a30+a31);
+  a15=dv_sq(a15);
+  a30=(a30+a15);
+  a03=(a03*a30);
+  a00=(a00+a03);
+  res[0][8]=a00;
+  a03=dv_splat(1.0000000000000000e-04f);
+  a30=arg[0][2];
+  a15=dv_sq(a30);
+  a03=(a03*a15);
+  a12=dv_sq(a12);
+  a31=dv_sq(a04);
+  a12=(a12+a31);
+  a02=dv_sq(a02);
+  a12=(a12+a02);
+  a12=(a12-a15);
+  a02=dv_fabs(a12);
+  a02=(a03-a02);
+  res[1][0]=a02;
+  a11=dv_sq(a11);
+  a06=dv_sq(a06);
+  a06=(a11+a06);
+  a02=dv_sq(a01);
+  a06=(a06+a02);
+  a06=(a06-a15);
+  a02=dv_fabs(a06);
+  a02=(a03-a02);
+  res[1][1]=a02;
+  a10=dv_sq(a10);
+  a11=(a11+a10);
+  a10=dv_sq(a08);
+  a11=(a11+a10);
+  a11=(a11-a15);
+  a10=dv_fabs(a11);
+  a03=(a03-a10);
+  res[1][2]=a03;
+  a03=dv_splat(-1.0000000000000000e-04f);
+  a15=(a15*a30);
+  a03=(a03*a15);
+  a10=dv_fabs(a13);
+  a03=(a03+a10);
+  res[1][3]=a03;
+  a13=dv_sq(a13);
+  a04=dv_fabs(a04);
+  a03=(a13*a04);
+  a10=dv_splat(-1.0000000000000000e-02f);
+  a02=dv_sq(a15);
+  a02=(a02*a30);
+  a10=(a10*a02);
+  a03=(a03+a10);
+  res[1][4]=a03;
+  a01=dv_fabs(a01);
+  a03=(a13*a01);
+  a03=(a03+a10);
+  res[1][5]=a03;
+  a08=dv_fabs(a08);
+  a03=(a13*a08);
+  a03=(a03+a10);
+  res[1][6]=a03;
+  a03=dv_splat(2.0000000000000001e-04f);
+  a03=(a03*a13);
+  a04=(a03*a04);
+  a09=(a09*a12);
+  a21=(a21*a06);
+  a09=(a09+a21);
+  a29=(a29*a11);
+  a09=(a09+a29);
+  a09=dv_fabs(a09);
+  a14=(a14*a12);
+  a24=(a24*a06);
+  a14=(a14+a24);
+  a25=(a25*a11);
+  a14=(a14+a25);
+  a14=dv_fabs(a14);
+  a09=(a09+a14);
+  a07=(a07*a12);
+  a28=(a28*a06);
+  a07=(a07+a28);
+  a19=(a19*a11);
+  a07=(a07+a19);
+  a07=dv_fabs(a07);
+  a09=(a09+a07);
+  a09=(a09*a15);
+  a04=(a04-a09);
+  res[1][7]=a04;
+  a01=(a03*a01);
+  a01=(a01-a09);
+  res[1][8]=a01;
+  a03=(a03*a08);
+  a03=(a03-a09);
+  res[1][9]=a03;
+  a03=dv_splat(9.f);
+  a09=(2.f*a18);
+  a09=(a05/a09);
+  a08=(a23*a09);
+  a01=dv_sq(a08);
+  a01=(a18*a01);
+  a01=(a16-a01);
+  a04=(a18*a01);
+  a09=(a17*a09);
+  a15=dv_sq(a09);
+  a15=(a18*a15);
+  a15=(a00-a15);
+  a07=(2.f*a01);
+  a07=(a05/a07);
+  a08=(a18*a08);
+  a08=(a08*a09);
+  a08=(a22-a08);
+  a07=(a07*a08);
+  a07=dv_sq(a07);
+  a01=(a01*a07);
+  a15=(a15-a01);
+  a04=(a04*a15);
+  a15=(a18+a16);
+  a15=(a15+a00);
+  a15=(2.f*a15);
+  a05=(a05/a15);
+  a15=dv_sq(a05);
+  a05=(a15*a05);
+  a04=(a04*a05);
+  a03=(a03*a04);
+  a04=dv_splat(-9.9999999999999998e-13f);
+  a05=(a18*a16);
+  a05=(a05*a15);
+  a23=dv_sq(a23);
+  a23=(a23*a15);
+  a17=dv_sq(a17);
+  a17=(a17*a15);
+  a23=(a23+a17);
+  a22=dv_sq(a22);
+  a22=(a22*a15);
+  a23=(a23+a22);
+  a05=(a05-a23);
+  a18=(a18*a00);
+  a18=(a18*a15);
+  a05=(a05+a18);
+  a16=(a16*a00);
+  a16=(a16*a15);
+  a05=(a05+a16);
+  a04=(a04*a05);
+  a03=(a03+a04);
+  res[1][10]=a03;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_mass_matrix; the largest status. */
+static int deltaf_linear_mass_matrix_block(const dv *pvv, size_t m, const float *q, const float *x, float *M) {
+    dv in_q[3];
+    dv in_x[3];
+    dv lanes_M[9];
+    float rows_M[DV_LANES * 9];
+    dv lanes_chk[11], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 11];
+    const dv *arg[3];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_x;
+    res[0] = lanes_M;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_mass_matrix_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    finite = (lanes_M[0] - lanes_M[0]) + (lanes_M[1] - lanes_M[1]) + (lanes_M[2] - lanes_M[2]) + (lanes_M[3] - lanes_M[3]) + (lanes_M[4] - lanes_M[4]) + (lanes_M[5] - lanes_M[5]) + (lanes_M[6] - lanes_M[6]) + (lanes_M[7] - lanes_M[7]) + (lanes_M[8] - lanes_M[8]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(M, lanes_M, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_M, lanes_M, 9);
+    dv_scatter(rows_chk, lanes_chk, 11);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_mass_matrix_status(rows_chk + 11 * l);
+            if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
+        store(M + 9 * l, rows_M + 9 * l, 9, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_mass_matrix_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *x, float *M) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (M == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || x == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 9; ++j) M[9 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(M, n * sizeof(float) * 9, p, sizeof(*p))
+    if (q == NULL || x == NULL        || overlap(M, n * sizeof(float) * 9, p, sizeof(*p))
         || (overlap(M, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
             && !((const void *)M == (const void *)q && 9 == 3))
         || (overlap(M, n * sizeof(float) * 9, x, n * sizeof(float) * 3)
             && !((const void *)M == (const void *)x && 9 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 9; ++j) M[9 * i + (size_t)j] = (float)NAN;
+        fill_nan(M, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(M, n * 9);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_mass_matrix_block(pvv, m, q + 3 * i, x + 3 * i, M + 9 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_mass_matrix(p, q + 3 * i, x + 3 * i, M + 9 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -2109,17 +4017,351 @@ int deltaf_linear_coriolis(const deltaf_linear_params *p, const float q[3], cons
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_coriolis_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26, a27, a28, a29;
+  a00=arg[2][2];
+  a01=arg[1][0];
+  a01=(a00-a01);
+  a02=dv_splat(2.f);
+  a03=arg[2][1];
+  a04=dv_splat(8.6602540378443860e-01f);
+  a05=arg[0][0];
+  a06=arg[0][1];
+  a05=(a05-a06);
+  a04=(a04*a05);
+  a04=(a03-a04);
+  a06=arg[1][2];
+  a06=(a00-a06);
+  a07=(a04*a06);
+  a08=arg[1][1];
+  a00=(a00-a08);
+  a08=dv_splat(-8.6602540378443860e-01f);
+  a08=(a08*a05);
+  a08=(a03-a08);
+  a09=(a00*a08);
+  a07=(a07-a09);
+  a09=arg[2][0];
+  a10=(a09-a05);
+  a11=(a07*a10);
+  a12=dv_splat(-5.0000000000000000e-01f);
+  a12=(a12*a05);
+  a09=(a09-a12);
+  a12=(a00*a09);
+  a05=(a09*a06);
+  a12=(a12-a05);
+  a05=(a12*a03);
+  a11=(a11+a05);
+  a05=(a09*a08);
+  a13=(a04*a09);
+  a05=(a05-a13);
+  a13=(a05*a01);
+  a11=(a11+a13);
+  a13=(2.f*a11);
+  a02=(a02/a13);
+  a13=(a01*a02);
+  a14=(a13*a07);
+  a15=(a01*a05);
+  a16=arg[3][0];
+  a15=(a15*a16);
+  a17=(a09*a03);
+  a18=(a10*a08);
+  a18=(a17-a18);
+  a19=(a00*a18);
+  a20=arg[3][1];
+  a19=(a19*a20);
+  a15=(a15+a19);
+  a19=(a10*a04);
+  a19=(a19-a17);
+  a17=(a06*a19);
+  a21=arg[3][2];
+  a17=(a17*a21);
+  a15=(a15+a17);
+  a15=(a02*a15);
+  a17=(a15-a16);
+  a17=dv_sq(a17);
+  a22=(a01*a07);
+  a22=(a22*a16);
+  a23=(a01*a08);
+  a24=(a06*a03);
+  a23=(a23-a24);
+  a24=(a00*a23);
+  a24=(a24*a20);
+  a22=(a22+a24);
+  a24=(a00*a03);
+  a25=(a01*a04);
+  a24=(a24-a25);
+  a25=(a06*a24);
+  a25=(a25*a21);
+  a22=(a22+a25);
+  a22=(a02*a22);
+  a22=dv_sq(a22);
+  a17=(a17+a22);
+  a25=(a01*a12);
+  a25=(a25*a16);
+  a16=(a10*a06);
+  a26=(a01*a09);
+  a16=(a16-a26);
+  a27=(a00*a16);
+  a27=(a27*a20);
+  a25=(a25+a27);
+  a27=(a10*a00);
+  a26=(a26-a27);
+  a27=(a06*a26);
+  a27=(a27*a21);
+  a25=(a25+a27);
+  a25=(a02*a25);
+  a25=dv_sq(a25);
+  a17=(a17+a25);
+  a27=(a07*a17);
+  a20=(a15-a20);
+  a20=dv_sq(a20);
+  a20=(a20+a22);
+  a20=(a20+a25);
+  a28=(a23*a20);
+  a27=(a27+a28);
+  a15=(a15-a21);
+  a15=dv_sq(a15);
+  a15=(a15+a22);
+  a15=(a15+a25);
+  a25=(a24*a15);
+  a27=(a27+a25);
+  a27=(a02*a27);
+  a14=(a14*a27);
+  a25=arg[0][4];
+  a22=arg[0][3];
+  a25=(a25+a22);
+  a22=arg[0][5];
+  a21=dv_splat(3.f);
+  a28=dv_splat(-3.f);
+  a29=arg[0][7];
+  a28=(a28*a29);
+  a21=(a21+a28);
+  a22=(a22*a21);
+  a25=(a25+a22);
+  a14=(a14*a25);
+  a22=(a13*a12);
+  a21=(a12*a17);
+  a28=(a16*a20);
+  a21=(a21+a28);
+  a28=(a26*a15);
+  a21=(a21+a28);
+  a21=(a02*a21);
+  a22=(a22*a21);
+  a22=(a22*a25);
+  a14=(a14+a22);
+  a13=(a13*a05);
+  a17=(a05*a17);
+  a20=(a18*a20);
+  a17=(a17+a20);
+  a15=(a19*a15);
+  a17=(a17+a15);
+  a17=(a02*a17);
+  a13=(a13*a17);
+  a13=(a13*a25);
+  a14=(a14+a13);
+  a14=(-a14);
+  res[0][0]=a14;
+  a14=(a00*a02);
+  a13=(a14*a23);
+  a13=(a13*a27);
+  a13=(a13*a25);
+  a15=(a14*a16);
+  a15=(a15*a21);
+  a15=(a15*a25);
+  a13=(a13+a15);
+  a14=(a14*a18);
+  a14=(a14*a17);
+  a14=(a14*a25);
+  a13=(a13+a14);
+  a13=(-a13);
+  res[0][1]=a13;
+  a02=(a06*a02);
+  a13=(a02*a24);
+  a13=(a13*a27);
+  a13=(a13*a25);
+  a27=(a02*a26);
+  a27=(a27*a21);
+  a27=(a27*a25);
+  a13=(a13+a27);
+  a02=(a02*a19);
+  a02=(a02*a17);
+  a02=(a02*a25);
+  a13=(a13+a02);
+  a13=(-a13);
+  res[0][2]=a13;
+  a13=dv_splat(1.0000000000000000e-04f);
+  a02=arg[0][2];
+  a25=dv_sq(a02);
+  a13=(a13*a25);
+  a10=dv_sq(a10);
+  a17=dv_sq(a01);
+  a10=(a10+a17);
+  a03=dv_sq(a03);
+  a10=(a10+a03);
+  a10=(a10-a25);
+  a03=dv_fabs(a10);
+  a03=(a13-a03);
+  res[1][0]=a03;
+  a09=dv_sq(a09);
+  a04=dv_sq(a04);
+  a04=(a09+a04);
+  a03=dv_sq(a00);
+  a04=(a04+a03);
+  a04=(a04-a25);
+  a27=dv_fabs(a04);
+  a27=(a13-a27);
+  res[1][1]=a27;
+  a08=dv_sq(a08);
+  a09=(a09+a08);
+  a08=dv_sq(a06);
+  a09=(a09+a08);
+  a09=(a09-a25);
+  a27=dv_fabs(a09);
+  a13=(a13-a27);
+  res[1][2]=a13;
+  a13=dv_splat(-1.0000000000000000e-04f);
+  a27=(a25*a02);
+  a13=(a13*a27);
+  a21=dv_fabs(a11);
+  a13=(a13+a21);
+  res[1][3]=a13;
+  a11=dv_sq(a11);
+  a01=dv_fabs(a01);
+  a13=(a11*a01);
+  a21=dv_splat(-1.0000000000000000e-02f);
+  a14=dv_sq(a27);
+  a14=(a14*a02);
+  a21=(a21*a14);
+  a13=(a13+a21);
+  res[1][4]=a13;
+  a00=dv_fabs(a00);
+  a13=(a11*a00);
+  a13=(a13+a21);
+  res[1][5]=a13;
+  a06=dv_fabs(a06);
+  a13=(a11*a06);
+  a13=(a13+a21);
+  res[1][6]=a13;
+  a13=dv_splat(2.0000000000000001e-04f);
+  a13=(a13*a11);
+  a01=(a13*a01);
+  a07=(a07*a10);
+  a23=(a23*a04);
+  a07=(a07+a23);
+  a24=(a24*a09);
+  a07=(a07+a24);
+  a07=dv_fabs(a07);
+  a12=(a12*a10);
+  a16=(a16*a04);
+  a12=(a12+a16);
+  a26=(a26*a09);
+  a12=(a12+a26);
+  a12=dv_fabs(a12);
+  a07=(a07+a12);
+  a05=(a05*a10);
+  a18=(a18*a04);
+  a05=(a05+a18);
+  a19=(a19*a09);
+  a05=(a05+a19);
+  a05=dv_fabs(a05);
+  a07=(a07+a05);
+  a07=(a07*a27);
+  a01=(a01-a07);
+  res[1][7]=a01;
+  a00=(a13*a00);
+  a00=(a00-a07);
+  res[1][8]=a00;
+  a13=(a13*a06);
+  a13=(a13-a07);
+  res[1][9]=a13;
+  a17=(a17+a03);
+  a17=(a17+a08);
+  a08=dv_splat(1.0000000000000000e-08f);
+  a08=(a08*a25);
+  a17=(a17-a08);
+  res[1][10]=a17;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_coriolis; the largest status. */
+static int deltaf_linear_coriolis_block(const dv *pvv, size_t m, const float *q, const float *x, const float *qd, float *c) {
+    dv in_q[3];
+    dv in_x[3];
+    dv in_qd[3];
+    dv lanes_c[3];
+    float rows_c[DV_LANES * 3];
+    dv lanes_chk[11], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 11];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_x;
+    arg[3] = in_qd;
+    res[0] = lanes_c;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_coriolis_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    finite = (lanes_c[0] - lanes_c[0]) + (lanes_c[1] - lanes_c[1]) + (lanes_c[2] - lanes_c[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(c, lanes_c, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_c, lanes_c, 3);
+    dv_scatter(rows_chk, lanes_chk, 11);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_coriolis_status(rows_chk + 11 * l);
+            if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(c + 3 * l, rows_c + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_coriolis_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *x, const float *qd, float *c) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (c == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || x == NULL || qd == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) c[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(c, n * sizeof(float) * 3, p, sizeof(*p))
+    if (q == NULL || x == NULL || qd == NULL        || overlap(c, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(c, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
             && !((const void *)c == (const void *)q && 3 == 3))
         || (overlap(c, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
@@ -2127,14 +4369,27 @@ int deltaf_linear_coriolis_batch(const deltaf_linear_params *p, size_t n, const 
         || (overlap(c, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
             && !((const void *)c == (const void *)qd && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) c[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(c, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(c, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_coriolis_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, c + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_coriolis(p, q + 3 * i, x + 3 * i, qd + 3 * i, c + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -2561,17 +4816,462 @@ int deltaf_linear_coriolis_matrix(const deltaf_linear_params *p, const float q[3
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_coriolis_matrix_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  dv a36, a37, a38, a39, a40, a41, a42, a43;
+  a00=arg[2][2];
+  a01=arg[1][0];
+  a01=(a00-a01);
+  a02=dv_splat(2.f);
+  a03=arg[2][1];
+  a04=dv_splat(8.6602540378443860e-01f);
+  a05=arg[0][0];
+  a06=arg[0][1];
+  a05=(a05-a06);
+  a04=(a04*a05);
+  a04=(a03-a04);
+  a06=arg[1][2];
+  a06=(a00-a06);
+  a07=(a04*a06);
+  a08=arg[1][1];
+  a00=(a00-a08);
+  a08=dv_splat(-8.6602540378443860e-01f);
+  a08=(a08*a05);
+  a08=(a03-a08);
+  a09=(a00*a08);
+  a07=(a07-a09);
+  a09=arg[2][0];
+  a10=(a09-a05);
+  a11=(a07*a10);
+  a12=dv_splat(-5.0000000000000000e-01f);
+  a12=(a12*a05);
+  a09=(a09-a12);
+  a12=(a00*a09);
+  a05=(a09*a06);
+  a12=(a12-a05);
+  a05=(a12*a03);
+  a11=(a11+a05);
+  a05=(a09*a08);
+  a13=(a04*a09);
+  a05=(a05-a13);
+  a13=(a05*a01);
+  a11=(a11+a13);
+  a13=(2.f*a11);
+  a02=(a02/a13);
+  a13=(a01*a02);
+  a14=(a13*a07);
+  a15=arg[3][0];
+  a16=(a14*a15);
+  a17=(a00*a02);
+  a18=(a01*a08);
+  a19=(a06*a03);
+  a18=(a18-a19);
+  a19=(a17*a18);
+  a20=arg[3][1];
+  a21=(a19*a20);
+  a16=(a16+a21);
+  a21=(a06*a02);
+  a22=(a00*a03);
+  a23=(a01*a04);
+  a22=(a22-a23);
+  a23=(a21*a22);
+  a24=arg[3][2];
+  a25=(a23*a24);
+  a16=(a16+a25);
+  a25=(a14*a16);
+  a26=(a13*a05);
+  a27=(a26*a15);
+  a28=(a27-a15);
+  a29=(a09*a03);
+  a30=(a10*a08);
+  a30=(a29-a30);
+  a31=(a17*a30);
+  a32=(a31*a20);
+  a28=(a28+a32);
+  a33=(a10*a04);
+  a33=(a33-a29);
+  a29=(a21*a33);
+  a34=(a29*a24);
+  a28=(a28+a34);
+  a35=(a25-a28);
+  a13=(a13*a12);
+  a15=(a13*a15);
+  a36=(a10*a06);
+  a37=(a01*a09);
+  a36=(a36-a37);
+  a17=(a17*a36);
+  a38=(a17*a20);
+  a15=(a15+a38);
+  a38=(a10*a00);
+  a37=(a37-a38);
+  a21=(a21*a37);
+  a38=(a21*a24);
+  a15=(a15+a38);
+  a38=(a13*a15);
+  a35=(a35+a38);
+  a39=(a26*a28);
+  a35=(a35+a39);
+  a39=(a07*a35);
+  a25=(a25+a38);
+  a20=(a27-a20);
+  a20=(a20+a32);
+  a20=(a20+a34);
+  a38=(a26*a20);
+  a38=(a25+a38);
+  a40=(a18*a38);
+  a39=(a39+a40);
+  a27=(a27-a24);
+  a27=(a27+a32);
+  a27=(a27+a34);
+  a34=(a26*a27);
+  a25=(a25+a34);
+  a34=(a22*a25);
+  a39=(a39+a34);
+  a39=(a02*a39);
+  a34=(a14*a39);
+  a32=arg[0][4];
+  a24=arg[0][3];
+  a32=(a32+a24);
+  a24=arg[0][5];
+  a40=dv_splat(3.f);
+  a41=dv_splat(-3.f);
+  a42=arg[0][7];
+  a41=(a41*a42);
+  a40=(a40+a41);
+  a24=(a24*a40);
+  a32=(a32+a24);
+  a34=(a34*a32);
+  a24=(a12*a35);
+  a40=(a36*a38);
+  a24=(a24+a40);
+  a40=(a37*a25);
+  a24=(a24+a40);
+  a24=(a02*a24);
+  a40=(a13*a24);
+  a40=(a40*a32);
+  a34=(a34+a40);
+  a35=(a05*a35);
+  a38=(a30*a38);
+  a35=(a35+a38);
+  a25=(a33*a25);
+  a35=(a35+a25);
+  a35=(a02*a35);
+  a25=(a26*a35);
+  a25=(a25*a32);
+  a34=(a34+a25);
+  a34=(-a34);
+  res[0][0]=a34;
+  a34=(a19*a16);
+  a25=(a17*a15);
+  a38=(a34+a25);
+  a40=(a31*a28);
+  a40=(a38+a40);
+  a41=(a07*a40);
+  a34=(a34-a20);
+  a34=(a34+a25);
+  a25=(a31*a20);
+  a34=(a34+a25);
+  a25=(a18*a34);
+  a41=(a41+a25);
+  a25=(a31*a27);
+  a38=(a38+a25);
+  a25=(a22*a38);
+  a41=(a41+a25);
+  a41=(a02*a41);
+  a25=(a14*a41);
+  a25=(a25*a32);
+  a42=(a12*a40);
+  a43=(a36*a34);
+  a42=(a42+a43);
+  a43=(a37*a38);
+  a42=(a42+a43);
+  a42=(a02*a42);
+  a43=(a13*a42);
+  a43=(a43*a32);
+  a25=(a25+a43);
+  a40=(a05*a40);
+  a34=(a30*a34);
+  a40=(a40+a34);
+  a38=(a33*a38);
+  a40=(a40+a38);
+  a40=(a02*a40);
+  a38=(a26*a40);
+  a38=(a38*a32);
+  a25=(a25+a38);
+  a25=(-a25);
+  res[0][1]=a25;
+  a16=(a23*a16);
+  a15=(a21*a15);
+  a25=(a16+a15);
+  a28=(a29*a28);
+  a28=(a25+a28);
+  a38=(a07*a28);
+  a20=(a29*a20);
+  a25=(a25+a20);
+  a20=(a18*a25);
+  a38=(a38+a20);
+  a16=(a16-a27);
+  a16=(a16+a15);
+  a27=(a29*a27);
+  a16=(a16+a27);
+  a27=(a22*a16);
+  a38=(a38+a27);
+  a38=(a02*a38);
+  a14=(a14*a38);
+  a14=(a14*a32);
+  a27=(a12*a28);
+  a15=(a36*a25);
+  a27=(a27+a15);
+  a15=(a37*a16);
+  a27=(a27+a15);
+  a27=(a02*a27);
+  a13=(a13*a27);
+  a13=(a13*a32);
+  a14=(a14+a13);
+  a28=(a05*a28);
+  a25=(a30*a25);
+  a28=(a28+a25);
+  a16=(a33*a16);
+  a28=(a28+a16);
+  a02=(a02*a28);
+  a26=(a26*a02);
+  a26=(a26*a32);
+  a14=(a14+a26);
+  a14=(-a14);
+  res[0][2]=a14;
+  a14=(a19*a39);
+  a14=(a14*a32);
+  a26=(a17*a24);
+  a26=(a26*a32);
+  a14=(a14+a26);
+  a26=(a31*a35);
+  a26=(a26*a32);
+  a14=(a14+a26);
+  a14=(-a14);
+  res[0][3]=a14;
+  a14=(a19*a41);
+  a14=(a14*a32);
+  a26=(a17*a42);
+  a26=(a26*a32);
+  a14=(a14+a26);
+  a26=(a31*a40);
+  a26=(a26*a32);
+  a14=(a14+a26);
+  a14=(-a14);
+  res[0][4]=a14;
+  a19=(a19*a38);
+  a19=(a19*a32);
+  a17=(a17*a27);
+  a17=(a17*a32);
+  a19=(a19+a17);
+  a31=(a31*a02);
+  a31=(a31*a32);
+  a19=(a19+a31);
+  a19=(-a19);
+  res[0][5]=a19;
+  a39=(a23*a39);
+  a39=(a39*a32);
+  a24=(a21*a24);
+  a24=(a24*a32);
+  a39=(a39+a24);
+  a35=(a29*a35);
+  a35=(a35*a32);
+  a39=(a39+a35);
+  a39=(-a39);
+  res[0][6]=a39;
+  a41=(a23*a41);
+  a41=(a41*a32);
+  a42=(a21*a42);
+  a42=(a42*a32);
+  a41=(a41+a42);
+  a40=(a29*a40);
+  a40=(a40*a32);
+  a41=(a41+a40);
+  a41=(-a41);
+  res[0][7]=a41;
+  a23=(a23*a38);
+  a23=(a23*a32);
+  a21=(a21*a27);
+  a21=(a21*a32);
+  a23=(a23+a21);
+  a29=(a29*a02);
+  a29=(a29*a32);
+  a23=(a23+a29);
+  a23=(-a23);
+  res[0][8]=a23;
+  a23=dv_splat(1.0000000000000000e-04f);
+  a29=arg[0][2];
+  a32=dv_sq(a29);
+  a23=(a23*a32);
+  a10=dv_sq(a10);
+  a02=dv_sq(a01);
+  a10=(a10+a02);
+  a03=dv_sq(a03);
+  a10=(a10+a03);
+  a10=(a10-a32);
+  a03=dv_fabs(a10);
+  a03=(a23-a03);
+  res[1][0]=a03;
+  a09=dv_sq(a09);
+  a04=dv_sq(a04);
+  a04=(a09+a04);
+  a03=dv_sq(a00);
+  a04=(a04+a03);
+  a04=(a04-a32);
+  a21=dv_fabs(a04);
+  a21=(a23-a21);
+  res[1][1]=a21;
+  a08=dv_sq(a08);
+  a09=(a09+a08);
+  a08=dv_sq(a06);
+  a09=(a09+a08);
+  a09=(a09-a32);
+  a21=dv_fabs(a09);
+  a23=(a23-a21);
+  res[1][2]=a23;
+  a23=dv_splat(-1.0000000000000000e-04f);
+  a21=(a32*a29);
+  a23=(a23*a21);
+  a27=dv_fabs(a11);
+  a23=(a23+a27);
+  res[1][3]=a23;
+  a11=dv_sq(a11);
+  a01=dv_fabs(a01);
+  a23=(a11*a01);
+  a27=dv_splat(-1.0000000000000000e-02f);
+  a38=dv_sq(a21);
+  a38=(a38*a29);
+  a27=(a27*a38);
+  a23=(a23+a27);
+  res[1][4]=a23;
+  a00=dv_fabs(a00);
+  a23=(a11*a00);
+  a23=(a23+a27);
+  res[1][5]=a23;
+  a06=dv_fabs(a06);
+  a23=(a11*a06);
+  a23=(a23+a27);
+  res[1][6]=a23;
+  a23=dv_splat(2.0000000000000001e-04f);
+  a23=(a23*a11);
+  a01=(a23*a01);
+  a07=(a07*a10);
+  a18=(a18*a04);
+  a07=(a07+a18);
+  a22=(a22*a09);
+  a07=(a07+a22);
+  a07=dv_fabs(a07);
+  a12=(a12*a10);
+  a36=(a36*a04);
+  a12=(a12+a36);
+  a37=(a37*a09);
+  a12=(a12+a37);
+  a12=dv_fabs(a12);
+  a07=(a07+a12);
+  a05=(a05*a10);
+  a30=(a30*a04);
+  a05=(a05+a30);
+  a33=(a33*a09);
+  a05=(a05+a33);
+  a05=dv_fabs(a05);
+  a07=(a07+a05);
+  a07=(a07*a21);
+  a01=(a01-a07);
+  res[1][7]=a01;
+  a00=(a23*a00);
+  a00=(a00-a07);
+  res[1][8]=a00;
+  a23=(a23*a06);
+  a23=(a23-a07);
+  res[1][9]=a23;
+  a02=(a02+a03);
+  a02=(a02+a08);
+  a08=dv_splat(1.0000000000000000e-08f);
+  a08=(a08*a32);
+  a02=(a02-a08);
+  res[1][10]=a02;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_coriolis_matrix; the largest status. */
+static int deltaf_linear_coriolis_matrix_block(const dv *pvv, size_t m, const float *q, const float *x, const float *qd, float *C) {
+    dv in_q[3];
+    dv in_x[3];
+    dv in_qd[3];
+    dv lanes_C[9];
+    float rows_C[DV_LANES * 9];
+    dv lanes_chk[11], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 11];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_x;
+    arg[3] = in_qd;
+    res[0] = lanes_C;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_coriolis_matrix_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    finite = (lanes_C[0] - lanes_C[0]) + (lanes_C[1] - lanes_C[1]) + (lanes_C[2] - lanes_C[2]) + (lanes_C[3] - lanes_C[3]) + (lanes_C[4] - lanes_C[4]) + (lanes_C[5] - lanes_C[5]) + (lanes_C[6] - lanes_C[6]) + (lanes_C[7] - lanes_C[7]) + (lanes_C[8] - lanes_C[8]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(C, lanes_C, 9);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_C, lanes_C, 9);
+    dv_scatter(rows_chk, lanes_chk, 11);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_coriolis_matrix_status(rows_chk + 11 * l);
+            if (status == DELTA_OK && !all_finite(rows_C + 9 * l, 9)) status = DELTA_BAD_INPUT;
+        }
+        store(C + 9 * l, rows_C + 9 * l, 9, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_coriolis_matrix_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *x, const float *qd, float *C) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (C == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || x == NULL || qd == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 9; ++j) C[9 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(C, n * sizeof(float) * 9, p, sizeof(*p))
+    if (q == NULL || x == NULL || qd == NULL        || overlap(C, n * sizeof(float) * 9, p, sizeof(*p))
         || (overlap(C, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
             && !((const void *)C == (const void *)q && 9 == 3))
         || (overlap(C, n * sizeof(float) * 9, x, n * sizeof(float) * 3)
@@ -2579,14 +5279,27 @@ int deltaf_linear_coriolis_matrix_batch(const deltaf_linear_params *p, size_t n,
         || (overlap(C, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
             && !((const void *)C == (const void *)qd && 9 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 9; ++j) C[9 * i + (size_t)j] = (float)NAN;
+        fill_nan(C, n * 9);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(C, n * 9);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_coriolis_matrix_block(pvv, m, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_coriolis_matrix(p, q + 3 * i, x + 3 * i, qd + 3 * i, C + 9 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -2819,30 +5532,292 @@ int deltaf_linear_gravity(const deltaf_linear_params *p, const float q[3], const
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_gravity_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26;
+  a00=arg[0][8];
+  a01=arg[0][6];
+  a02=arg[0][5];
+  a03=arg[0][7];
+  a04=(a02*a03);
+  a01=(a01+a04);
+  a01=(a00*a01);
+  a04=arg[2][2];
+  a05=arg[1][0];
+  a05=(a04-a05);
+  a06=dv_splat(2.f);
+  a07=arg[2][1];
+  a08=dv_splat(8.6602540378443860e-01f);
+  a09=arg[0][0];
+  a10=arg[0][1];
+  a09=(a09-a10);
+  a08=(a08*a09);
+  a08=(a07-a08);
+  a10=arg[1][2];
+  a10=(a04-a10);
+  a11=(a08*a10);
+  a12=arg[1][1];
+  a04=(a04-a12);
+  a12=dv_splat(-8.6602540378443860e-01f);
+  a12=(a12*a09);
+  a12=(a07-a12);
+  a13=(a04*a12);
+  a11=(a11-a13);
+  a13=arg[2][0];
+  a14=(a13-a09);
+  a15=(a11*a14);
+  a16=dv_splat(-5.0000000000000000e-01f);
+  a16=(a16*a09);
+  a13=(a13-a16);
+  a16=(a04*a13);
+  a09=(a13*a10);
+  a16=(a16-a09);
+  a09=(a16*a07);
+  a15=(a15+a09);
+  a09=(a13*a12);
+  a17=(a08*a13);
+  a09=(a09-a17);
+  a17=(a09*a05);
+  a15=(a15+a17);
+  a17=(2.f*a15);
+  a06=(a06/a17);
+  a17=(a05*a06);
+  a17=(a17*a09);
+  a17=(a17*a00);
+  a18=arg[0][4];
+  a19=arg[0][3];
+  a18=(a18+a19);
+  a19=dv_splat(3.f);
+  a20=dv_splat(-3.f);
+  a20=(a20*a03);
+  a19=(a19+a20);
+  a02=(a02*a19);
+  a18=(a18+a02);
+  a17=(a17*a18);
+  a17=(a01+a17);
+  res[0][0]=a17;
+  a17=(a04*a06);
+  a02=(a13*a07);
+  a19=(a14*a12);
+  a19=(a02-a19);
+  a17=(a17*a19);
+  a17=(a17*a00);
+  a17=(a17*a18);
+  a17=(a01+a17);
+  res[0][1]=a17;
+  a06=(a10*a06);
+  a17=(a14*a08);
+  a17=(a17-a02);
+  a06=(a06*a17);
+  a06=(a06*a00);
+  a06=(a06*a18);
+  a01=(a01+a06);
+  res[0][2]=a01;
+  a01=dv_splat(1.0000000000000000e-04f);
+  a06=arg[0][2];
+  a18=dv_sq(a06);
+  a01=(a01*a18);
+  a00=dv_sq(a14);
+  a02=dv_sq(a05);
+  a00=(a00+a02);
+  a20=dv_sq(a07);
+  a00=(a00+a20);
+  a00=(a00-a18);
+  a20=dv_fabs(a00);
+  a20=(a01-a20);
+  res[1][0]=a20;
+  a20=dv_sq(a13);
+  a03=dv_sq(a08);
+  a03=(a20+a03);
+  a21=dv_sq(a04);
+  a03=(a03+a21);
+  a03=(a03-a18);
+  a22=dv_fabs(a03);
+  a22=(a01-a22);
+  res[1][1]=a22;
+  a22=dv_sq(a12);
+  a20=(a20+a22);
+  a22=dv_sq(a10);
+  a20=(a20+a22);
+  a20=(a20-a18);
+  a23=dv_fabs(a20);
+  a01=(a01-a23);
+  res[1][2]=a01;
+  a01=dv_splat(-1.0000000000000000e-04f);
+  a23=(a18*a06);
+  a01=(a01*a23);
+  a24=dv_fabs(a15);
+  a01=(a01+a24);
+  res[1][3]=a01;
+  a15=dv_sq(a15);
+  a01=dv_fabs(a05);
+  a24=(a15*a01);
+  a25=dv_splat(-1.0000000000000000e-02f);
+  a26=dv_sq(a23);
+  a26=(a26*a06);
+  a25=(a25*a26);
+  a24=(a24+a25);
+  res[1][4]=a24;
+  a24=dv_fabs(a04);
+  a26=(a15*a24);
+  a26=(a26+a25);
+  res[1][5]=a26;
+  a26=dv_fabs(a10);
+  a06=(a15*a26);
+  a06=(a06+a25);
+  res[1][6]=a06;
+  a06=dv_splat(2.0000000000000001e-04f);
+  a06=(a06*a15);
+  a01=(a06*a01);
+  a11=(a11*a00);
+  a12=(a05*a12);
+  a15=(a10*a07);
+  a12=(a12-a15);
+  a12=(a12*a03);
+  a11=(a11+a12);
+  a07=(a04*a07);
+  a08=(a05*a08);
+  a07=(a07-a08);
+  a07=(a07*a20);
+  a11=(a11+a07);
+  a11=dv_fabs(a11);
+  a16=(a16*a00);
+  a10=(a14*a10);
+  a05=(a05*a13);
+  a10=(a10-a05);
+  a10=(a10*a03);
+  a16=(a16+a10);
+  a14=(a14*a04);
+  a05=(a05-a14);
+  a05=(a05*a20);
+  a16=(a16+a05);
+  a16=dv_fabs(a16);
+  a11=(a11+a16);
+  a09=(a09*a00);
+  a19=(a19*a03);
+  a09=(a09+a19);
+  a17=(a17*a20);
+  a09=(a09+a17);
+  a09=dv_fabs(a09);
+  a11=(a11+a09);
+  a11=(a11*a23);
+  a01=(a01-a11);
+  res[1][7]=a01;
+  a24=(a06*a24);
+  a24=(a24-a11);
+  res[1][8]=a24;
+  a06=(a06*a26);
+  a06=(a06-a11);
+  res[1][9]=a06;
+  a02=(a02+a21);
+  a02=(a02+a22);
+  a22=dv_splat(1.0000000000000000e-08f);
+  a22=(a22*a18);
+  a02=(a02-a22);
+  res[1][10]=a02;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_gravity; the largest status. */
+static int deltaf_linear_gravity_block(const dv *pvv, size_t m, const float *q, const float *x, float *g) {
+    dv in_q[3];
+    dv in_x[3];
+    dv lanes_g[3];
+    float rows_g[DV_LANES * 3];
+    dv lanes_chk[11], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 11];
+    const dv *arg[3];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_x, x, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_x[0] - in_x[0]) + (in_x[1] - in_x[1]) + (in_x[2] - in_x[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(x + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_x, x, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_x;
+    res[0] = lanes_g;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_gravity_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    finite = (lanes_g[0] - lanes_g[0]) + (lanes_g[1] - lanes_g[1]) + (lanes_g[2] - lanes_g[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(g, lanes_g, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_g, lanes_g, 3);
+    dv_scatter(rows_chk, lanes_chk, 11);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_gravity_status(rows_chk + 11 * l);
+            if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(g + 3 * l, rows_g + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_gravity_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *x, float *g) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (g == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || x == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) g[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(g, n * sizeof(float) * 3, p, sizeof(*p))
+    if (q == NULL || x == NULL        || overlap(g, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(g, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
             && !((const void *)g == (const void *)q && 3 == 3))
         || (overlap(g, n * sizeof(float) * 3, x, n * sizeof(float) * 3)
             && !((const void *)g == (const void *)x && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) g[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(g, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(g, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_gravity_block(pvv, m, q + 3 * i, x + 3 * i, g + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_gravity(p, q + 3 * i, x + 3 * i, g + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -3217,17 +6192,404 @@ int deltaf_linear_inverse_dynamics(const deltaf_linear_params *p, const float q[
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  dv a36;
+  a00=dv_splat(5.0000000000000000e-01f);
+  a01=dv_splat(8.6602540378443860e-01f);
+  a02=arg[0][0];
+  a03=arg[0][1];
+  a02=(a02-a03);
+  a01=(a01*a02);
+  a03=arg[1][2];
+  a04=arg[1][0];
+  a05=(a03-a04);
+  a06=(a01*a05);
+  a07=dv_splat(-8.6602540378443860e-01f);
+  a07=(a07*a02);
+  a08=arg[1][1];
+  a09=(a08-a04);
+  a10=(a07*a09);
+  a06=(a06-a10);
+  a10=dv_sq(a06);
+  a11=dv_splat(-5.0000000000000000e-01f);
+  a11=(a11*a02);
+  a12=(a11-a02);
+  a13=(a09*a12);
+  a14=(a12*a05);
+  a13=(a13-a14);
+  a14=dv_sq(a13);
+  a10=(a10+a14);
+  a14=(a07*a12);
+  a15=(a01*a12);
+  a14=(a14-a15);
+  a15=dv_sq(a14);
+  a10=(a10+a15);
+  a00=(a00/a10);
+  a16=dv_sq(a01);
+  a17=dv_sq(a12);
+  a16=(a16+a17);
+  a18=dv_sq(a09);
+  a16=(a16+a18);
+  a18=(a12*a13);
+  a19=(a07*a06);
+  a19=(a18-a19);
+  a19=(a16*a19);
+  a20=dv_sq(a07);
+  a20=(a20+a17);
+  a17=dv_sq(a05);
+  a20=(a20+a17);
+  a17=(a01*a06);
+  a17=(a17-a18);
+  a17=(a20*a17);
+  a19=(a19+a17);
+  a19=(a00*a19);
+  a17=(a19+a04);
+  a18=dv_splat(1.4142135623730951e+00f);
+  a21=dv_splat(1.f);
+  a22=dv_sign(a14);
+  a21=(a21+a22);
+  a22=dv_fabs(a22);
+  a21=(a21-a22);
+  a18=(a18*a21);
+  a21=arg[0][2];
+  a22=dv_sq(a21);
+  a23=(a07*a14);
+  a24=(a05*a13);
+  a23=(a23-a24);
+  a23=(a16*a23);
+  a24=(a09*a13);
+  a25=(a01*a14);
+  a24=(a24-a25);
+  a24=(a20*a24);
+  a23=(a23+a24);
+  a23=(a00*a23);
+  a24=dv_sq(a23);
+  a24=(a22-a24);
+  a05=(a05*a06);
+  a12=(a12*a14);
+  a05=(a05-a12);
+  a05=(a16*a05);
+  a09=(a09*a06);
+  a12=(a12-a09);
+  a12=(a20*a12);
+  a05=(a05+a12);
+  a05=(a00*a05);
+  a12=dv_sq(a05);
+  a24=(a24-a12);
+  a19=dv_sq(a19);
+  a24=(a24-a19);
+  a00=(a24*a00);
+  a00=dv_sqrt(a00);
+  a18=(a18*a00);
+  a14=(a14*a18);
+  a17=(a17-a14);
+  a04=(a17-a04);
+  a14=dv_splat(2.f);
+  a13=(a13*a18);
+  a05=(a05-a13);
+  a01=(a05-a01);
+  a03=(a17-a03);
+  a13=(a01*a03);
+  a17=(a17-a08);
+  a07=(a05-a07);
+  a08=(a17*a07);
+  a13=(a13-a08);
+  a23=(a23+a02);
+  a06=(a06*a18);
+  a23=(a23-a06);
+  a06=(a23-a02);
+  a18=(a13*a06);
+  a23=(a23-a11);
+  a11=(a17*a23);
+  a08=(a23*a03);
+  a11=(a11-a08);
+  a08=(a11*a05);
+  a18=(a18+a08);
+  a08=(a23*a07);
+  a00=(a01*a23);
+  a08=(a08-a00);
+  a00=(a08*a04);
+  a18=(a18+a00);
+  a00=(2.f*a18);
+  a14=(a14/a00);
+  a00=arg[0][8];
+  a19=arg[0][4];
+  a12=arg[0][3];
+  a19=(a19+a12);
+  a12=arg[0][5];
+  a09=dv_splat(3.f);
+  a25=dv_splat(-3.f);
+  a26=arg[0][7];
+  a25=(a25*a26);
+  a09=(a09+a25);
+  a09=(a12*a09);
+  a19=(a19+a09);
+  a09=(a00*a19);
+  a25=(a04*a08);
+  a27=arg[2][0];
+  a25=(a25*a27);
+  a28=(a05*a23);
+  a29=(a06*a07);
+  a29=(a28-a29);
+  a30=(a17*a29);
+  a31=arg[2][1];
+  a30=(a30*a31);
+  a25=(a25+a30);
+  a30=(a06*a01);
+  a30=(a30-a28);
+  a28=(a03*a30);
+  a32=arg[2][2];
+  a28=(a28*a32);
+  a25=(a25+a28);
+  a25=(a14*a25);
+  a28=(a25-a27);
+  a28=dv_sq(a28);
+  a33=(a04*a13);
+  a33=(a33*a27);
+  a07=(a04*a07);
+  a34=(a05*a03);
+  a07=(a07-a34);
+  a34=(a17*a07);
+  a34=(a34*a31);
+  a33=(a33+a34);
+  a05=(a05*a17);
+  a01=(a04*a01);
+  a05=(a05-a01);
+  a01=(a03*a05);
+  a01=(a01*a32);
+  a33=(a33+a01);
+  a33=(a14*a33);
+  a33=dv_sq(a33);
+  a28=(a28+a33);
+  a01=(a04*a11);
+  a01=(a01*a27);
+  a27=(a06*a03);
+  a23=(a04*a23);
+  a27=(a27-a23);
+  a34=(a17*a27);
+  a34=(a34*a31);
+  a01=(a01+a34);
+  a06=(a06*a17);
+  a23=(a23-a06);
+  a06=(a03*a23);
+  a06=(a06*a32);
+  a01=(a01+a06);
+  a01=(a14*a01);
+  a01=dv_sq(a01);
+  a28=(a28+a01);
+  a06=arg[3][0];
+  a34=(a04*a06);
+  a28=(a28-a34);
+  a34=(a08*a28);
+  a31=(a25-a31);
+  a31=dv_sq(a31);
+  a31=(a31+a33);
+  a31=(a31+a01);
+  a35=arg[3][1];
+  a36=(a17*a35);
+  a31=(a31-a36);
+  a36=(a29*a31);
+  a34=(a34+a36);
+  a25=(a25-a32);
+  a25=dv_sq(a25);
+  a25=(a25+a33);
+  a25=(a25+a01);
+  a01=arg[3][2];
+  a33=(a03*a01);
+  a25=(a25-a33);
+  a33=(a30*a25);
+  a34=(a34+a33);
+  a34=(a14*a34);
+  a34=(a19*a34);
+  a09=(a09-a34);
+  a08=(a09*a08);
+  a34=(a13*a28);
+  a33=(a07*a31);
+  a34=(a34+a33);
+  a33=(a05*a25);
+  a34=(a34+a33);
+  a34=(a14*a34);
+  a34=(a19*a34);
+  a13=(a34*a13);
+  a28=(a11*a28);
+  a31=(a27*a31);
+  a28=(a28+a31);
+  a25=(a23*a25);
+  a28=(a28+a25);
+  a28=(a14*a28);
+  a19=(a19*a28);
+  a11=(a19*a11);
+  a13=(a13+a11);
+  a08=(a08-a13);
+  a08=(a14*a08);
+  a08=(a04*a08);
+  a13=arg[0][6];
+  a12=(a12*a26);
+  a13=(a13+a12);
+  a00=(a00*a13);
+  a08=(a08+a00);
+  a06=(a13*a06);
+  a08=(a08+a06);
+  res[0][0]=a08;
+  a29=(a09*a29);
+  a07=(a34*a07);
+  a27=(a19*a27);
+  a07=(a07+a27);
+  a29=(a29-a07);
+  a29=(a14*a29);
+  a29=(a17*a29);
+  a29=(a29+a00);
+  a35=(a13*a35);
+  a29=(a29+a35);
+  res[0][1]=a29;
+  a09=(a09*a30);
+  a34=(a34*a05);
+  a19=(a19*a23);
+  a34=(a34+a19);
+  a09=(a09-a34);
+  a14=(a14*a09);
+  a14=(a03*a14);
+  a14=(a14+a00);
+  a13=(a13*a01);
+  a14=(a14+a13);
+  res[0][2]=a14;
+  res[1][0]=a24;
+  a14=dv_splat(9.9999999999999995e-07f);
+  a14=(a14*a22);
+  a14=(a24-a14);
+  res[1][1]=a14;
+  a14=dv_splat(1.0000000000000000e-08f);
+  a13=(a16*a20);
+  a14=(a14*a13);
+  a14=(a10-a14);
+  res[1][2]=a14;
+  a10=(a24*a10);
+  a14=dv_splat(3.9999999999999998e-06f);
+  a22=(a22*a21);
+  a13=dv_sq(a22);
+  a14=(a14*a13);
+  a10=(a10-a14);
+  res[1][3]=a10;
+  a10=dv_splat(-3.9999999999999998e-06f);
+  a14=(2.f*a21);
+  a02=dv_fabs(a02);
+  a14=(a14+a02);
+  a14=dv_sq(a14);
+  a10=(a10*a14);
+  a24=(a24+a10);
+  res[1][4]=a24;
+  a24=dv_splat(-7.9999999999999996e-06f);
+  a02=(a21+a02);
+  a02=dv_sq(a02);
+  a24=(a24*a02);
+  a16=(a16+a20);
+  a24=(a24*a16);
+  a15=(a15+a24);
+  res[1][5]=a15;
+  a15=dv_splat(-1.0000000000000000e-04f);
+  a15=(a15*a22);
+  a22=dv_fabs(a18);
+  a15=(a15+a22);
+  res[1][6]=a15;
+  a18=dv_sq(a18);
+  a04=dv_fabs(a04);
+  a04=(a18*a04);
+  a15=dv_splat(-1.0000000000000000e-02f);
+  a13=(a13*a21);
+  a15=(a15*a13);
+  a04=(a04+a15);
+  res[1][7]=a04;
+  a17=dv_fabs(a17);
+  a17=(a18*a17);
+  a17=(a17+a15);
+  res[1][8]=a17;
+  a03=dv_fabs(a03);
+  a18=(a18*a03);
+  a18=(a18+a15);
+  res[1][9]=a18;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_inverse_dynamics; the largest status. */
+static int deltaf_linear_inverse_dynamics_block(const dv *pvv, size_t m, const float *q, const float *qd, const float *qdd, float *tau) {
+    dv in_q[3];
+    dv in_qd[3];
+    dv in_qdd[3];
+    dv lanes_tau[3];
+    float rows_tau[DV_LANES * 3];
+    dv lanes_chk[10], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 10];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_qd;
+    arg[3] = in_qdd;
+    res[0] = lanes_tau;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_inverse_dynamics_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f));
+    finite = (lanes_tau[0] - lanes_tau[0]) + (lanes_tau[1] - lanes_tau[1]) + (lanes_tau[2] - lanes_tau[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(tau, lanes_tau, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_tau, lanes_tau, 3);
+    dv_scatter(rows_chk, lanes_chk, 10);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_inverse_dynamics_status(rows_chk + 10 * l);
+            if (status == DELTA_OK && !all_finite(rows_tau + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(tau + 3 * l, rows_tau + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_inverse_dynamics_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *tau) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (tau == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || qd == NULL || qdd == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) tau[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(tau, n * sizeof(float) * 3, p, sizeof(*p))
+    if (q == NULL || qd == NULL || qdd == NULL        || overlap(tau, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(tau, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
             && !((const void *)tau == (const void *)q && 3 == 3))
         || (overlap(tau, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
@@ -3235,14 +6597,27 @@ int deltaf_linear_inverse_dynamics_batch(const deltaf_linear_params *p, size_t n
         || (overlap(tau, n * sizeof(float) * 3, qdd, n * sizeof(float) * 3)
             && !((const void *)tau == (const void *)qdd && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) tau[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(tau, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(tau, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_inverse_dynamics_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, tau + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_inverse_dynamics(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, tau + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -3749,17 +7124,532 @@ int deltaf_linear_forward_dynamics(const deltaf_linear_params *p, const float q[
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_forward_dynamics_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  dv a48, a49, a50, a51, a52, a53, a54, a55;
+  a00=dv_splat(2.f);
+  a01=arg[0][6];
+  a02=arg[0][5];
+  a03=arg[0][7];
+  a04=(a02*a03);
+  a01=(a01+a04);
+  a04=(2.f*a01);
+  a04=(a00/a04);
+  a05=arg[3][0];
+  a06=arg[0][8];
+  a07=(a06*a01);
+  a05=(a05-a07);
+  a05=(a04*a05);
+  a08=dv_splat(5.0000000000000000e-01f);
+  a09=dv_splat(8.6602540378443860e-01f);
+  a10=arg[0][0];
+  a11=arg[0][1];
+  a10=(a10-a11);
+  a09=(a09*a10);
+  a11=arg[1][2];
+  a12=arg[1][0];
+  a13=(a11-a12);
+  a14=(a09*a13);
+  a15=dv_splat(-8.6602540378443860e-01f);
+  a15=(a15*a10);
+  a16=arg[1][1];
+  a17=(a16-a12);
+  a18=(a15*a17);
+  a14=(a14-a18);
+  a18=dv_sq(a14);
+  a19=dv_splat(-5.0000000000000000e-01f);
+  a19=(a19*a10);
+  a20=(a19-a10);
+  a21=(a17*a20);
+  a22=(a20*a13);
+  a21=(a21-a22);
+  a22=dv_sq(a21);
+  a18=(a18+a22);
+  a22=(a15*a20);
+  a23=(a09*a20);
+  a22=(a22-a23);
+  a23=dv_sq(a22);
+  a18=(a18+a23);
+  a08=(a08/a18);
+  a24=dv_sq(a09);
+  a25=dv_sq(a20);
+  a24=(a24+a25);
+  a26=dv_sq(a17);
+  a24=(a24+a26);
+  a26=(a20*a21);
+  a27=(a15*a14);
+  a27=(a26-a27);
+  a27=(a24*a27);
+  a28=dv_sq(a15);
+  a28=(a28+a25);
+  a25=dv_sq(a13);
+  a28=(a28+a25);
+  a25=(a09*a14);
+  a25=(a25-a26);
+  a25=(a28*a25);
+  a27=(a27+a25);
+  a27=(a08*a27);
+  a25=(a27+a12);
+  a26=dv_splat(1.4142135623730951e+00f);
+  a29=dv_splat(1.f);
+  a30=dv_sign(a22);
+  a31=(a29+a30);
+  a30=dv_fabs(a30);
+  a31=(a31-a30);
+  a26=(a26*a31);
+  a31=arg[0][2];
+  a30=dv_sq(a31);
+  a32=(a15*a22);
+  a33=(a13*a21);
+  a32=(a32-a33);
+  a32=(a24*a32);
+  a33=(a17*a21);
+  a34=(a09*a22);
+  a33=(a33-a34);
+  a33=(a28*a33);
+  a32=(a32+a33);
+  a32=(a08*a32);
+  a33=dv_sq(a32);
+  a33=(a30-a33);
+  a13=(a13*a14);
+  a20=(a20*a22);
+  a13=(a13-a20);
+  a13=(a24*a13);
+  a17=(a17*a14);
+  a20=(a20-a17);
+  a20=(a28*a20);
+  a13=(a13+a20);
+  a13=(a08*a13);
+  a20=dv_sq(a13);
+  a33=(a33-a20);
+  a27=dv_sq(a27);
+  a33=(a33-a27);
+  a08=(a33*a08);
+  a08=dv_sqrt(a08);
+  a26=(a26*a08);
+  a22=(a22*a26);
+  a25=(a25-a22);
+  a12=(a25-a12);
+  a22=(a04*a12);
+  a08=(a12*a22);
+  a27=arg[0][4];
+  a20=arg[0][3];
+  a27=(a27+a20);
+  a20=dv_splat(3.f);
+  a17=dv_splat(-3.f);
+  a17=(a17*a03);
+  a17=(a20+a17);
+  a02=(a02*a17);
+  a27=(a27+a02);
+  a02=(2.f*a27);
+  a02=(a00/a02);
+  a32=(a32+a10);
+  a14=(a14*a26);
+  a32=(a32-a14);
+  a14=(a32-a10);
+  a17=(a02*a14);
+  a03=(a17*a14);
+  a08=(a08+a03);
+  a21=(a21*a26);
+  a13=(a13-a21);
+  a21=(a02*a13);
+  a26=(a21*a13);
+  a08=(a08+a26);
+  a26=(a02*a12);
+  a03=(a26*a12);
+  a08=(a08+a03);
+  a03=(2.f*a08);
+  a03=(a00/a03);
+  a34=(a12*a05);
+  a09=(a13-a09);
+  a11=(a25-a11);
+  a35=(a09*a11);
+  a25=(a25-a16);
+  a15=(a13-a15);
+  a16=(a25*a15);
+  a35=(a35-a16);
+  a16=(a35*a14);
+  a32=(a32-a19);
+  a19=(a25*a32);
+  a36=(a32*a11);
+  a19=(a19-a36);
+  a36=(a19*a13);
+  a16=(a16+a36);
+  a36=(a32*a15);
+  a37=(a09*a32);
+  a36=(a36-a37);
+  a37=(a36*a12);
+  a16=(a16+a37);
+  a37=(2.f*a16);
+  a37=(a00/a37);
+  a38=(a12*a36);
+  a39=arg[2][0];
+  a38=(a38*a39);
+  a40=(a13*a32);
+  a41=(a14*a15);
+  a41=(a40-a41);
+  a42=(a25*a41);
+  a43=arg[2][1];
+  a42=(a42*a43);
+  a38=(a38+a42);
+  a42=(a14*a09);
+  a42=(a42-a40);
+  a40=(a11*a42);
+  a44=arg[2][2];
+  a40=(a40*a44);
+  a38=(a38+a40);
+  a38=(a37*a38);
+  a40=(a38-a39);
+  a40=dv_sq(a40);
+  a45=(a12*a35);
+  a45=(a45*a39);
+  a46=(a12*a15);
+  a47=(a13*a11);
+  a46=(a46-a47);
+  a47=(a25*a46);
+  a47=(a47*a43);
+  a45=(a45+a47);
+  a13=(a13*a25);
+  a47=(a12*a09);
+  a13=(a13-a47);
+  a47=(a11*a13);
+  a47=(a47*a44);
+  a45=(a45+a47);
+  a45=(a37*a45);
+  a45=dv_sq(a45);
+  a40=(a40+a45);
+  a47=(a12*a19);
+  a47=(a47*a39);
+  a39=(a14*a11);
+  a48=(a12*a32);
+  a39=(a39-a48);
+  a49=(a25*a39);
+  a49=(a49*a43);
+  a47=(a47+a49);
+  a14=(a14*a25);
+  a48=(a48-a14);
+  a14=(a11*a48);
+  a14=(a14*a44);
+  a47=(a47+a14);
+  a47=(a37*a47);
+  a47=dv_sq(a47);
+  a40=(a40+a47);
+  a34=(a34-a40);
+  a06=(a06*a27);
+  a06=(a02*a06);
+  a40=(a12*a06);
+  a34=(a34+a40);
+  a40=(a03*a34);
+  a17=(a17*a32);
+  a14=(a21*a09);
+  a14=(a17+a14);
+  a49=(a26*a25);
+  a14=(a14+a49);
+  a14=(a14*a03);
+  a49=(a04*a25);
+  a50=(a25*a49);
+  a51=(a02*a32);
+  a51=(a51*a32);
+  a50=(a50+a51);
+  a32=(a02*a09);
+  a09=(a32*a09);
+  a50=(a50+a09);
+  a09=(a02*a25);
+  a52=(a09*a25);
+  a50=(a50+a52);
+  a52=dv_sq(a14);
+  a52=(a08*a52);
+  a52=(a50-a52);
+  a53=(2.f*a52);
+  a53=(a00/a53);
+  a54=arg[3][1];
+  a54=(a54-a07);
+  a54=(a04*a54);
+  a55=(a25*a54);
+  a43=(a38-a43);
+  a43=dv_sq(a43);
+  a43=(a43+a45);
+  a43=(a43+a47);
+  a55=(a55-a43);
+  a43=(a25*a06);
+  a55=(a55+a43);
+  a43=(a14*a34);
+  a55=(a55-a43);
+  a43=(a53*a55);
+  a32=(a32*a15);
+  a32=(a51+a32);
+  a09=(a09*a11);
+  a32=(a32+a09);
+  a09=(a08*a14);
+  a21=(a21*a15);
+  a17=(a17+a21);
+  a26=(a26*a11);
+  a17=(a17+a26);
+  a17=(a17*a03);
+  a09=(a09*a17);
+  a32=(a32-a09);
+  a32=(a53*a32);
+  a09=(a04*a11);
+  a26=(a11*a09);
+  a26=(a26+a51);
+  a51=(a02*a15);
+  a51=(a51*a15);
+  a26=(a26+a51);
+  a51=(a02*a11);
+  a51=(a51*a11);
+  a26=(a26+a51);
+  a51=dv_sq(a17);
+  a51=(a08*a51);
+  a51=(a26-a51);
+  a15=dv_sq(a32);
+  a15=(a52*a15);
+  a51=(a51-a15);
+  a15=(2.f*a51);
+  a00=(a00/a15);
+  a15=arg[3][2];
+  a15=(a15-a07);
+  a15=(a04*a15);
+  a07=(a11*a15);
+  a38=(a38-a44);
+  a38=dv_sq(a38);
+  a38=(a38+a45);
+  a38=(a38+a47);
+  a07=(a07-a38);
+  a06=(a11*a06);
+  a07=(a07+a06);
+  a34=(a17*a34);
+  a07=(a07-a34);
+  a55=(a32*a55);
+  a07=(a07-a55);
+  a07=(a00*a07);
+  a32=(a32*a07);
+  a43=(a43-a32);
+  a14=(a14*a43);
+  a40=(a40-a14);
+  a17=(a17*a07);
+  a40=(a40-a17);
+  a22=(a22*a40);
+  a05=(a05-a22);
+  res[0][0]=a05;
+  a49=(a49*a43);
+  a54=(a54-a49);
+  res[0][1]=a54;
+  a09=(a09*a07);
+  a15=(a15-a09);
+  res[0][2]=a15;
+  res[1][0]=a33;
+  a15=dv_splat(9.9999999999999995e-07f);
+  a15=(a15*a30);
+  a15=(a33-a15);
+  res[1][1]=a15;
+  a15=dv_splat(1.0000000000000000e-08f);
+  a09=(a24*a28);
+  a15=(a15*a09);
+  a15=(a18-a15);
+  res[1][2]=a15;
+  a18=(a33*a18);
+  a15=dv_splat(3.9999999999999998e-06f);
+  a30=(a30*a31);
+  a09=dv_sq(a30);
+  a15=(a15*a09);
+  a18=(a18-a15);
+  res[1][3]=a18;
+  a18=dv_splat(-3.9999999999999998e-06f);
+  a15=(2.f*a31);
+  a10=dv_fabs(a10);
+  a15=(a15+a10);
+  a15=dv_sq(a15);
+  a18=(a18*a15);
+  a33=(a33+a18);
+  res[1][4]=a33;
+  a33=dv_splat(-7.9999999999999996e-06f);
+  a10=(a31+a10);
+  a10=dv_sq(a10);
+  a33=(a33*a10);
+  a24=(a24+a28);
+  a33=(a33*a24);
+  a23=(a23+a33);
+  res[1][5]=a23;
+  a23=dv_splat(-1.0000000000000000e-04f);
+  a23=(a23*a30);
+  a30=dv_fabs(a16);
+  a23=(a23+a30);
+  res[1][6]=a23;
+  a16=dv_sq(a16);
+  a23=dv_fabs(a12);
+  a23=(a16*a23);
+  a30=dv_splat(-1.0000000000000000e-02f);
+  a09=(a09*a31);
+  a30=(a30*a09);
+  a23=(a23+a30);
+  res[1][7]=a23;
+  a23=dv_fabs(a25);
+  a23=(a16*a23);
+  a23=(a23+a30);
+  res[1][8]=a23;
+  a23=dv_fabs(a11);
+  a16=(a16*a23);
+  a16=(a16+a30);
+  res[1][9]=a16;
+  a16=(a04*a01);
+  a30=dv_splat(1.0000000000000000e-04f);
+  a23=(a30*a01);
+  a23=(a01-a23);
+  a16=(a16*a23);
+  res[1][10]=a16;
+  res[1][11]=a16;
+  res[1][12]=a16;
+  a02=(a02*a27);
+  a16=(a30*a27);
+  a16=(a27-a16);
+  a02=(a02*a16);
+  res[1][13]=a02;
+  res[1][14]=a02;
+  res[1][15]=a02;
+  a03=(a08*a03);
+  a02=(a30*a08);
+  a08=(a08-a02);
+  a03=(a03*a08);
+  res[1][16]=a03;
+  a53=(a52*a53);
+  a50=(a30*a50);
+  a52=(a52-a50);
+  a53=(a53*a52);
+  res[1][17]=a53;
+  a00=(a51*a00);
+  a30=(a30*a26);
+  a51=(a51-a30);
+  a00=(a00*a51);
+  res[1][18]=a00;
+  a00=dv_splat(2.0000000000000000e-03f);
+  a04=(a20*a04);
+  a20=(a20*a01);
+  a12=(a12*a37);
+  a35=(a12*a35);
+  a01=(a35*a27);
+  a35=(a35*a01);
+  a20=(a20+a35);
+  a25=(a25*a37);
+  a46=(a25*a46);
+  a35=(a46*a27);
+  a46=(a46*a35);
+  a20=(a20+a46);
+  a11=(a11*a37);
+  a13=(a11*a13);
+  a37=(a13*a27);
+  a13=(a13*a37);
+  a20=(a20+a13);
+  a19=(a12*a19);
+  a13=(a19*a27);
+  a19=(a19*a13);
+  a20=(a20+a19);
+  a39=(a25*a39);
+  a19=(a39*a27);
+  a39=(a39*a19);
+  a20=(a20+a39);
+  a48=(a11*a48);
+  a39=(a48*a27);
+  a48=(a48*a39);
+  a20=(a20+a48);
+  a12=(a12*a36);
+  a36=(a12*a27);
+  a12=(a12*a36);
+  a20=(a20+a12);
+  a25=(a25*a41);
+  a41=(a25*a27);
+  a25=(a25*a41);
+  a20=(a20+a25);
+  a11=(a11*a42);
+  a27=(a11*a27);
+  a11=(a11*a27);
+  a20=(a20+a11);
+  a04=(a04*a20);
+  a00=(a00*a04);
+  a29=(a29-a00);
+  res[1][19]=a29;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_forward_dynamics; the largest status. */
+static int deltaf_linear_forward_dynamics_block(const dv *pvv, size_t m, const float *q, const float *qd, const float *tau, float *qdd) {
+    dv in_q[3];
+    dv in_qd[3];
+    dv in_tau[3];
+    dv lanes_qdd[3];
+    float rows_qdd[DV_LANES * 3];
+    dv lanes_chk[20], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 20];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_tau, tau, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_tau[0] - in_tau[0]) + (in_tau[1] - in_tau[1]) + (in_tau[2] - in_tau[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_tau, tau, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_qd;
+    arg[3] = in_tau;
+    res[0] = lanes_qdd;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_forward_dynamics_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f));
+    finite = (lanes_qdd[0] - lanes_qdd[0]) + (lanes_qdd[1] - lanes_qdd[1]) + (lanes_qdd[2] - lanes_qdd[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(qdd, lanes_qdd, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_qdd, lanes_qdd, 3);
+    dv_scatter(rows_chk, lanes_chk, 20);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_forward_dynamics_status(rows_chk + 20 * l);
+            if (status == DELTA_OK && !all_finite(rows_qdd + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(qdd + 3 * l, rows_qdd + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_forward_dynamics_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *qd, const float *tau, float *qdd) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (qdd == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || qd == NULL || tau == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) qdd[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(qdd, n * sizeof(float) * 3, p, sizeof(*p))
+    if (q == NULL || qd == NULL || tau == NULL        || overlap(qdd, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(qdd, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
             && !((const void *)qdd == (const void *)q && 3 == 3))
         || (overlap(qdd, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
@@ -3767,14 +7657,27 @@ int deltaf_linear_forward_dynamics_batch(const deltaf_linear_params *p, size_t n
         || (overlap(qdd, n * sizeof(float) * 3, tau, n * sizeof(float) * 3)
             && !((const void *)qdd == (const void *)tau && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) qdd[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(qdd, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(qdd, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_forward_dynamics_block(pvv, m, q + 3 * i, qd + 3 * i, tau + 3 * i, qdd + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_forward_dynamics(p, q + 3 * i, qd + 3 * i, tau + 3 * i, qdd + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -4138,17 +8041,393 @@ int deltaf_linear_forearm_force(const deltaf_linear_params *p, const float q[3],
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_forearm_force_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
+  a00=dv_splat(-2.f);
+  a01=arg[0][2];
+  a00=(a00*a01);
+  a02=dv_splat(5.0000000000000000e-01f);
+  a03=dv_splat(2.f);
+  a04=dv_splat(8.6602540378443860e-01f);
+  a05=arg[0][0];
+  a06=arg[0][1];
+  a05=(a05-a06);
+  a04=(a04*a05);
+  a06=arg[1][2];
+  a07=arg[1][0];
+  a08=(a06-a07);
+  a09=(a04*a08);
+  a10=dv_splat(-8.6602540378443860e-01f);
+  a10=(a10*a05);
+  a11=arg[1][1];
+  a12=(a11-a07);
+  a13=(a10*a12);
+  a09=(a09-a13);
+  a13=dv_sq(a09);
+  a14=dv_splat(-5.0000000000000000e-01f);
+  a14=(a14*a05);
+  a15=(a14-a05);
+  a16=(a12*a15);
+  a17=(a15*a08);
+  a16=(a16-a17);
+  a17=dv_sq(a16);
+  a13=(a13+a17);
+  a17=(a10*a15);
+  a18=(a04*a15);
+  a17=(a17-a18);
+  a18=dv_sq(a17);
+  a13=(a13+a18);
+  a19=(a02/a13);
+  a20=dv_sq(a04);
+  a21=dv_sq(a15);
+  a20=(a20+a21);
+  a22=dv_sq(a12);
+  a20=(a20+a22);
+  a22=(a08*a09);
+  a23=(a15*a17);
+  a22=(a22-a23);
+  a22=(a20*a22);
+  a24=dv_sq(a10);
+  a24=(a24+a21);
+  a21=dv_sq(a08);
+  a24=(a24+a21);
+  a21=(a12*a09);
+  a23=(a23-a21);
+  a23=(a24*a23);
+  a22=(a22+a23);
+  a22=(a19*a22);
+  a23=dv_splat(1.4142135623730951e+00f);
+  a21=dv_splat(1.f);
+  a25=dv_sign(a17);
+  a21=(a21+a25);
+  a25=dv_fabs(a25);
+  a21=(a21-a25);
+  a23=(a23*a21);
+  a21=dv_sq(a01);
+  a25=(a10*a17);
+  a08=(a08*a16);
+  a25=(a25-a08);
+  a25=(a20*a25);
+  a12=(a12*a16);
+  a08=(a04*a17);
+  a12=(a12-a08);
+  a12=(a24*a12);
+  a25=(a25+a12);
+  a25=(a19*a25);
+  a12=dv_sq(a25);
+  a12=(a21-a12);
+  a08=dv_sq(a22);
+  a12=(a12-a08);
+  a15=(a15*a16);
+  a08=(a10*a09);
+  a08=(a15-a08);
+  a08=(a20*a08);
+  a26=(a04*a09);
+  a26=(a26-a15);
+  a26=(a24*a26);
+  a08=(a08+a26);
+  a08=(a19*a08);
+  a26=dv_sq(a08);
+  a12=(a12-a26);
+  a19=(a12*a19);
+  a19=dv_sqrt(a19);
+  a23=(a23*a19);
+  a16=(a16*a23);
+  a22=(a22-a16);
+  a04=(a22-a04);
+  a08=(a08+a07);
+  a17=(a17*a23);
+  a08=(a08-a17);
+  a06=(a08-a06);
+  a17=(a04*a06);
+  a11=(a08-a11);
+  a10=(a22-a10);
+  a16=(a11*a10);
+  a17=(a17-a16);
+  a25=(a25+a05);
+  a09=(a09*a23);
+  a25=(a25-a09);
+  a09=(a25-a05);
+  a23=(a17*a09);
+  a25=(a25-a14);
+  a14=(a11*a25);
+  a16=(a25*a06);
+  a14=(a14-a16);
+  a16=(a14*a22);
+  a23=(a23+a16);
+  a16=(a25*a10);
+  a19=(a04*a25);
+  a16=(a16-a19);
+  a08=(a08-a07);
+  a07=(a16*a08);
+  a23=(a23+a07);
+  a07=(2.f*a23);
+  a03=(a03/a07);
+  a02=(a02*a03);
+  a07=arg[0][4];
+  a19=arg[0][3];
+  a07=(a07+a19);
+  a19=arg[0][5];
+  a26=dv_splat(3.f);
+  a15=dv_splat(-3.f);
+  a27=arg[0][7];
+  a15=(a15*a27);
+  a26=(a26+a15);
+  a19=(a19*a26);
+  a07=(a07+a19);
+  a19=arg[3][0];
+  a19=(a08*a19);
+  a26=(a08*a16);
+  a15=arg[2][0];
+  a26=(a26*a15);
+  a27=(a22*a25);
+  a28=(a09*a10);
+  a28=(a27-a28);
+  a29=(a11*a28);
+  a30=arg[2][1];
+  a29=(a29*a30);
+  a26=(a26+a29);
+  a29=(a09*a04);
+  a29=(a29-a27);
+  a27=(a06*a29);
+  a31=arg[2][2];
+  a27=(a27*a31);
+  a26=(a26+a27);
+  a26=(a03*a26);
+  a27=(a26-a15);
+  a27=dv_sq(a27);
+  a32=(a08*a17);
+  a32=(a32*a15);
+  a10=(a08*a10);
+  a33=(a22*a06);
+  a10=(a10-a33);
+  a33=(a11*a10);
+  a33=(a33*a30);
+  a32=(a32+a33);
+  a22=(a22*a11);
+  a04=(a08*a04);
+  a22=(a22-a04);
+  a04=(a06*a22);
+  a04=(a04*a31);
+  a32=(a32+a04);
+  a32=(a03*a32);
+  a32=dv_sq(a32);
+  a27=(a27+a32);
+  a04=(a08*a14);
+  a04=(a04*a15);
+  a15=(a09*a06);
+  a25=(a08*a25);
+  a15=(a15-a25);
+  a33=(a11*a15);
+  a33=(a33*a30);
+  a04=(a04+a33);
+  a09=(a09*a11);
+  a25=(a25-a09);
+  a09=(a06*a25);
+  a09=(a09*a31);
+  a04=(a04+a09);
+  a04=(a03*a04);
+  a04=dv_sq(a04);
+  a27=(a27+a04);
+  a19=(a19-a27);
+  a27=(a17*a19);
+  a09=arg[3][1];
+  a09=(a11*a09);
+  a30=(a26-a30);
+  a30=dv_sq(a30);
+  a30=(a30+a32);
+  a30=(a30+a04);
+  a09=(a09-a30);
+  a30=(a10*a09);
+  a27=(a27+a30);
+  a30=arg[3][2];
+  a30=(a06*a30);
+  a26=(a26-a31);
+  a26=dv_sq(a26);
+  a26=(a26+a32);
+  a26=(a26+a04);
+  a30=(a30-a26);
+  a26=(a22*a30);
+  a27=(a27+a26);
+  a27=(a03*a27);
+  a27=(a07*a27);
+  a17=(a27*a17);
+  a26=(a14*a19);
+  a04=(a15*a09);
+  a26=(a26+a04);
+  a04=(a25*a30);
+  a26=(a26+a04);
+  a26=(a03*a26);
+  a26=(a07*a26);
+  a14=(a26*a14);
+  a17=(a17+a14);
+  a14=arg[0][8];
+  a14=(a14*a07);
+  a19=(a16*a19);
+  a09=(a28*a09);
+  a19=(a19+a09);
+  a30=(a29*a30);
+  a19=(a19+a30);
+  a03=(a03*a19);
+  a07=(a07*a03);
+  a14=(a14+a07);
+  a16=(a14*a16);
+  a17=(a17+a16);
+  a17=(a02*a17);
+  a17=(a00*a17);
+  res[0][0]=a17;
+  a10=(a27*a10);
+  a15=(a26*a15);
+  a10=(a10+a15);
+  a28=(a14*a28);
+  a10=(a10+a28);
+  a10=(a02*a10);
+  a10=(a00*a10);
+  res[0][1]=a10;
+  a27=(a27*a22);
+  a26=(a26*a25);
+  a27=(a27+a26);
+  a14=(a14*a29);
+  a27=(a27+a14);
+  a02=(a02*a27);
+  a00=(a00*a02);
+  res[0][2]=a00;
+  res[1][0]=a12;
+  a00=dv_splat(9.9999999999999995e-07f);
+  a00=(a00*a21);
+  a00=(a12-a00);
+  res[1][1]=a00;
+  a00=dv_splat(1.0000000000000000e-08f);
+  a02=(a20*a24);
+  a00=(a00*a02);
+  a00=(a13-a00);
+  res[1][2]=a00;
+  a13=(a12*a13);
+  a00=dv_splat(3.9999999999999998e-06f);
+  a21=(a21*a01);
+  a02=dv_sq(a21);
+  a00=(a00*a02);
+  a13=(a13-a00);
+  res[1][3]=a13;
+  a13=dv_splat(-3.9999999999999998e-06f);
+  a00=(2.f*a01);
+  a05=dv_fabs(a05);
+  a00=(a00+a05);
+  a00=dv_sq(a00);
+  a13=(a13*a00);
+  a12=(a12+a13);
+  res[1][4]=a12;
+  a12=dv_splat(-7.9999999999999996e-06f);
+  a05=(a01+a05);
+  a05=dv_sq(a05);
+  a12=(a12*a05);
+  a20=(a20+a24);
+  a12=(a12*a20);
+  a18=(a18+a12);
+  res[1][5]=a18;
+  a18=dv_splat(-1.0000000000000000e-04f);
+  a18=(a18*a21);
+  a21=dv_fabs(a23);
+  a18=(a18+a21);
+  res[1][6]=a18;
+  a23=dv_sq(a23);
+  a08=dv_fabs(a08);
+  a08=(a23*a08);
+  a18=dv_splat(-1.0000000000000000e-02f);
+  a02=(a02*a01);
+  a18=(a18*a02);
+  a08=(a08+a18);
+  res[1][7]=a08;
+  a11=dv_fabs(a11);
+  a11=(a23*a11);
+  a11=(a11+a18);
+  res[1][8]=a11;
+  a06=dv_fabs(a06);
+  a23=(a23*a06);
+  a23=(a23+a18);
+  res[1][9]=a23;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_forearm_force; the largest status. */
+static int deltaf_linear_forearm_force_block(const dv *pvv, size_t m, const float *q, const float *qd, const float *qdd, float *f) {
+    dv in_q[3];
+    dv in_qd[3];
+    dv in_qdd[3];
+    dv lanes_f[3];
+    float rows_f[DV_LANES * 3];
+    dv lanes_chk[10], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 10];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_qd;
+    arg[3] = in_qdd;
+    res[0] = lanes_f;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_forearm_force_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f));
+    finite = (lanes_f[0] - lanes_f[0]) + (lanes_f[1] - lanes_f[1]) + (lanes_f[2] - lanes_f[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(f, lanes_f, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_f, lanes_f, 3);
+    dv_scatter(rows_chk, lanes_chk, 10);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_forearm_force_status(rows_chk + 10 * l);
+            if (status == DELTA_OK && !all_finite(rows_f + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(f + 3 * l, rows_f + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_forearm_force_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *f) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (f == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || qd == NULL || qdd == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) f[3 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(f, n * sizeof(float) * 3, p, sizeof(*p))
+    if (q == NULL || qd == NULL || qdd == NULL        || overlap(f, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(f, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
             && !((const void *)f == (const void *)q && 3 == 3))
         || (overlap(f, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
@@ -4156,14 +8435,27 @@ int deltaf_linear_forearm_force_batch(const deltaf_linear_params *p, size_t n, c
         || (overlap(f, n * sizeof(float) * 3, qdd, n * sizeof(float) * 3)
             && !((const void *)f == (const void *)qdd && 3 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 3; ++j) f[3 * i + (size_t)j] = (float)NAN;
+        fill_nan(f, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(f, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_forearm_force_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, f + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_forearm_force(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, f + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -4515,17 +8807,381 @@ int deltaf_linear_regressor(const deltaf_linear_params *p, const float q[3], con
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_regressor_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26, a27, a28, a29, a30, a31, a32;
+  a00=arg[0][8];
+  a01=arg[3][0];
+  a02=(a00+a01);
+  res[0][0]=a02;
+  a02=dv_splat(5.0000000000000000e-01f);
+  a03=dv_splat(8.6602540378443860e-01f);
+  a04=arg[0][0];
+  a05=arg[0][1];
+  a04=(a04-a05);
+  a03=(a03*a04);
+  a05=arg[1][2];
+  a06=arg[1][0];
+  a07=(a05-a06);
+  a08=(a03*a07);
+  a09=dv_splat(-8.6602540378443860e-01f);
+  a09=(a09*a04);
+  a10=arg[1][1];
+  a11=(a10-a06);
+  a12=(a09*a11);
+  a08=(a08-a12);
+  a12=dv_sq(a08);
+  a13=dv_splat(-5.0000000000000000e-01f);
+  a13=(a13*a04);
+  a14=(a13-a04);
+  a15=(a11*a14);
+  a16=(a14*a07);
+  a15=(a15-a16);
+  a16=dv_sq(a15);
+  a12=(a12+a16);
+  a16=(a09*a14);
+  a17=(a03*a14);
+  a16=(a16-a17);
+  a17=dv_sq(a16);
+  a12=(a12+a17);
+  a02=(a02/a12);
+  a18=dv_sq(a03);
+  a19=dv_sq(a14);
+  a18=(a18+a19);
+  a20=dv_sq(a11);
+  a18=(a18+a20);
+  a20=(a14*a15);
+  a21=(a09*a08);
+  a21=(a20-a21);
+  a21=(a18*a21);
+  a22=dv_sq(a09);
+  a22=(a22+a19);
+  a19=dv_sq(a07);
+  a22=(a22+a19);
+  a19=(a03*a08);
+  a19=(a19-a20);
+  a19=(a22*a19);
+  a21=(a21+a19);
+  a21=(a02*a21);
+  a19=(a21+a06);
+  a20=dv_splat(1.4142135623730951e+00f);
+  a23=dv_splat(1.f);
+  a24=dv_sign(a16);
+  a23=(a23+a24);
+  a24=dv_fabs(a24);
+  a23=(a23-a24);
+  a20=(a20*a23);
+  a23=arg[0][2];
+  a24=dv_sq(a23);
+  a25=(a09*a16);
+  a26=(a07*a15);
+  a25=(a25-a26);
+  a25=(a18*a25);
+  a26=(a11*a15);
+  a27=(a03*a16);
+  a26=(a26-a27);
+  a26=(a22*a26);
+  a25=(a25+a26);
+  a25=(a02*a25);
+  a26=dv_sq(a25);
+  a26=(a24-a26);
+  a07=(a07*a08);
+  a14=(a14*a16);
+  a07=(a07-a14);
+  a07=(a18*a07);
+  a11=(a11*a08);
+  a14=(a14-a11);
+  a14=(a22*a14);
+  a07=(a07+a14);
+  a07=(a02*a07);
+  a14=dv_sq(a07);
+  a26=(a26-a14);
+  a21=dv_sq(a21);
+  a26=(a26-a21);
+  a02=(a26*a02);
+  a02=dv_sqrt(a02);
+  a20=(a20*a02);
+  a16=(a16*a20);
+  a19=(a19-a16);
+  a06=(a19-a06);
+  a16=dv_splat(2.f);
+  a15=(a15*a20);
+  a07=(a07-a15);
+  a03=(a07-a03);
+  a05=(a19-a05);
+  a15=(a03*a05);
+  a19=(a19-a10);
+  a09=(a07-a09);
+  a10=(a19*a09);
+  a15=(a15-a10);
+  a25=(a25+a04);
+  a08=(a08*a20);
+  a25=(a25-a08);
+  a08=(a25-a04);
+  a20=(a15*a08);
+  a25=(a25-a13);
+  a13=(a19*a25);
+  a10=(a25*a05);
+  a13=(a13-a10);
+  a10=(a13*a07);
+  a20=(a20+a10);
+  a10=(a25*a09);
+  a02=(a03*a25);
+  a10=(a10-a02);
+  a02=(a10*a06);
+  a20=(a20+a02);
+  a02=(2.f*a20);
+  a16=(a16/a02);
+  a01=(a06*a01);
+  a02=(a06*a10);
+  a21=arg[2][0];
+  a02=(a02*a21);
+  a14=(a07*a25);
+  a11=(a08*a09);
+  a11=(a14-a11);
+  a27=(a19*a11);
+  a28=arg[2][1];
+  a27=(a27*a28);
+  a02=(a02+a27);
+  a27=(a08*a03);
+  a27=(a27-a14);
+  a14=(a05*a27);
+  a29=arg[2][2];
+  a14=(a14*a29);
+  a02=(a02+a14);
+  a02=(a16*a02);
+  a14=(a02-a21);
+  a14=dv_sq(a14);
+  a30=(a06*a15);
+  a30=(a30*a21);
+  a09=(a06*a09);
+  a31=(a07*a05);
+  a09=(a09-a31);
+  a31=(a19*a09);
+  a31=(a31*a28);
+  a30=(a30+a31);
+  a07=(a07*a19);
+  a03=(a06*a03);
+  a07=(a07-a03);
+  a03=(a05*a07);
+  a03=(a03*a29);
+  a30=(a30+a03);
+  a30=(a16*a30);
+  a30=dv_sq(a30);
+  a14=(a14+a30);
+  a03=(a06*a13);
+  a03=(a03*a21);
+  a21=(a08*a05);
+  a25=(a06*a25);
+  a21=(a21-a25);
+  a31=(a19*a21);
+  a31=(a31*a28);
+  a03=(a03+a31);
+  a08=(a08*a19);
+  a25=(a25-a08);
+  a08=(a05*a25);
+  a08=(a08*a29);
+  a03=(a03+a08);
+  a03=(a16*a03);
+  a03=dv_sq(a03);
+  a14=(a14+a03);
+  a01=(a01-a14);
+  a14=(a10*a01);
+  a08=arg[3][1];
+  a31=(a19*a08);
+  a28=(a02-a28);
+  a28=dv_sq(a28);
+  a28=(a28+a30);
+  a28=(a28+a03);
+  a31=(a31-a28);
+  a28=(a11*a31);
+  a14=(a14+a28);
+  a28=arg[3][2];
+  a32=(a05*a28);
+  a02=(a02-a29);
+  a02=dv_sq(a02);
+  a02=(a02+a30);
+  a02=(a02+a03);
+  a32=(a32-a02);
+  a02=(a27*a32);
+  a14=(a14+a02);
+  a14=(a16*a14);
+  a14=(a00+a14);
+  a10=(a14*a10);
+  a02=(a15*a01);
+  a03=(a09*a31);
+  a02=(a02+a03);
+  a03=(a07*a32);
+  a02=(a02+a03);
+  a02=(a16*a02);
+  a15=(a15*a02);
+  a10=(a10+a15);
+  a01=(a13*a01);
+  a31=(a21*a31);
+  a01=(a01+a31);
+  a32=(a25*a32);
+  a01=(a01+a32);
+  a01=(a16*a01);
+  a13=(a13*a01);
+  a10=(a10+a13);
+  a10=(a16*a10);
+  a10=(a06*a10);
+  res[0][1]=a10;
+  a08=(a00+a08);
+  res[0][2]=a08;
+  a11=(a14*a11);
+  a09=(a09*a02);
+  a11=(a11+a09);
+  a21=(a21*a01);
+  a11=(a11+a21);
+  a11=(a16*a11);
+  a11=(a19*a11);
+  res[0][3]=a11;
+  a00=(a00+a28);
+  res[0][4]=a00;
+  a14=(a14*a27);
+  a07=(a07*a02);
+  a14=(a14+a07);
+  a25=(a25*a01);
+  a14=(a14+a25);
+  a16=(a16*a14);
+  a16=(a05*a16);
+  res[0][5]=a16;
+  res[1][0]=a26;
+  a16=dv_splat(9.9999999999999995e-07f);
+  a16=(a16*a24);
+  a16=(a26-a16);
+  res[1][1]=a16;
+  a16=dv_splat(1.0000000000000000e-08f);
+  a14=(a18*a22);
+  a16=(a16*a14);
+  a16=(a12-a16);
+  res[1][2]=a16;
+  a12=(a26*a12);
+  a16=dv_splat(3.9999999999999998e-06f);
+  a24=(a24*a23);
+  a14=dv_sq(a24);
+  a16=(a16*a14);
+  a12=(a12-a16);
+  res[1][3]=a12;
+  a12=dv_splat(-3.9999999999999998e-06f);
+  a16=(2.f*a23);
+  a04=dv_fabs(a04);
+  a16=(a16+a04);
+  a16=dv_sq(a16);
+  a12=(a12*a16);
+  a26=(a26+a12);
+  res[1][4]=a26;
+  a26=dv_splat(-7.9999999999999996e-06f);
+  a04=(a23+a04);
+  a04=dv_sq(a04);
+  a26=(a26*a04);
+  a18=(a18+a22);
+  a26=(a26*a18);
+  a17=(a17+a26);
+  res[1][5]=a17;
+  a17=dv_splat(-1.0000000000000000e-04f);
+  a17=(a17*a24);
+  a24=dv_fabs(a20);
+  a17=(a17+a24);
+  res[1][6]=a17;
+  a20=dv_sq(a20);
+  a06=dv_fabs(a06);
+  a06=(a20*a06);
+  a17=dv_splat(-1.0000000000000000e-02f);
+  a14=(a14*a23);
+  a17=(a17*a14);
+  a06=(a06+a17);
+  res[1][7]=a06;
+  a19=dv_fabs(a19);
+  a19=(a20*a19);
+  a19=(a19+a17);
+  res[1][8]=a19;
+  a05=dv_fabs(a05);
+  a20=(a20*a05);
+  a20=(a20+a17);
+  res[1][9]=a20;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_regressor; the largest status. */
+static int deltaf_linear_regressor_block(const dv *pvv, size_t m, const float *q, const float *qd, const float *qdd, float *Y) {
+    dv in_q[3];
+    dv in_qd[3];
+    dv in_qdd[3];
+    dv lanes_Y[6];
+    float rows_Y[DV_LANES * 6];
+    dv lanes_chk[10], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 10];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_qd;
+    arg[3] = in_qdd;
+    res[0] = lanes_Y;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_regressor_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f));
+    finite = (lanes_Y[0] - lanes_Y[0]) + (lanes_Y[1] - lanes_Y[1]) + (lanes_Y[2] - lanes_Y[2]) + (lanes_Y[3] - lanes_Y[3]) + (lanes_Y[4] - lanes_Y[4]) + (lanes_Y[5] - lanes_Y[5]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(Y, lanes_Y, 6);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_Y, lanes_Y, 6);
+    dv_scatter(rows_chk, lanes_chk, 10);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_regressor_status(rows_chk + 10 * l);
+            if (status == DELTA_OK && !all_finite(rows_Y + 6 * l, 6)) status = DELTA_BAD_INPUT;
+        }
+        store(Y + 6 * l, rows_Y + 6 * l, 6, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_regressor_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *Y) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (Y == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || qd == NULL || qdd == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 6; ++j) Y[6 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(Y, n * sizeof(float) * 6, p, sizeof(*p))
+    if (q == NULL || qd == NULL || qdd == NULL        || overlap(Y, n * sizeof(float) * 6, p, sizeof(*p))
         || (overlap(Y, n * sizeof(float) * 6, q, n * sizeof(float) * 3)
             && !((const void *)Y == (const void *)q && 6 == 3))
         || (overlap(Y, n * sizeof(float) * 6, qd, n * sizeof(float) * 3)
@@ -4533,14 +9189,27 @@ int deltaf_linear_regressor_batch(const deltaf_linear_params *p, size_t n, const
         || (overlap(Y, n * sizeof(float) * 6, qdd, n * sizeof(float) * 3)
             && !((const void *)Y == (const void *)qdd && 6 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 6; ++j) Y[6 * i + (size_t)j] = (float)NAN;
+        fill_nan(Y, n * 6);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(Y, n * 6);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_regressor_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, Y + 6 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_regressor(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, Y + 6 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -5076,42 +9745,588 @@ int deltaf_linear_control_terms(const deltaf_linear_params *p, const float q[3],
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_control_terms_core_lanes(const dv **arg, dv **res) {
+  dv a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  dv a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  dv a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  dv a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46;
+  a00=dv_splat(5.0000000000000000e-01f);
+  a01=dv_splat(8.6602540378443860e-01f);
+  a02=arg[0][0];
+  a03=arg[0][1];
+  a02=(a02-a03);
+  a01=(a01*a02);
+  a03=arg[1][2];
+  a04=arg[1][0];
+  a05=(a03-a04);
+  a06=(a01*a05);
+  a07=dv_splat(-8.6602540378443860e-01f);
+  a07=(a07*a02);
+  a08=arg[1][1];
+  a09=(a08-a04);
+  a10=(a07*a09);
+  a06=(a06-a10);
+  a10=dv_sq(a06);
+  a11=dv_splat(-5.0000000000000000e-01f);
+  a11=(a11*a02);
+  a12=(a11-a02);
+  a13=(a09*a12);
+  a14=(a12*a05);
+  a13=(a13-a14);
+  a14=dv_sq(a13);
+  a10=(a10+a14);
+  a14=(a07*a12);
+  a15=(a01*a12);
+  a14=(a14-a15);
+  a15=dv_sq(a14);
+  a10=(a10+a15);
+  a00=(a00/a10);
+  a16=dv_sq(a01);
+  a17=dv_sq(a12);
+  a16=(a16+a17);
+  a18=dv_sq(a09);
+  a16=(a16+a18);
+  a18=(a07*a14);
+  a19=(a05*a13);
+  a18=(a18-a19);
+  a18=(a16*a18);
+  a19=dv_sq(a07);
+  a19=(a19+a17);
+  a17=dv_sq(a05);
+  a19=(a19+a17);
+  a17=(a09*a13);
+  a20=(a01*a14);
+  a17=(a17-a20);
+  a17=(a19*a17);
+  a18=(a18+a17);
+  a18=(a00*a18);
+  a17=(a18+a02);
+  a20=dv_splat(1.4142135623730951e+00f);
+  a21=dv_splat(1.f);
+  a22=dv_sign(a14);
+  a21=(a21+a22);
+  a22=dv_fabs(a22);
+  a21=(a21-a22);
+  a20=(a20*a21);
+  a21=arg[0][2];
+  a22=dv_sq(a21);
+  a18=dv_sq(a18);
+  a18=(a22-a18);
+  a05=(a05*a06);
+  a23=(a12*a14);
+  a05=(a05-a23);
+  a05=(a16*a05);
+  a09=(a09*a06);
+  a23=(a23-a09);
+  a23=(a19*a23);
+  a05=(a05+a23);
+  a05=(a00*a05);
+  a23=dv_sq(a05);
+  a18=(a18-a23);
+  a12=(a12*a13);
+  a23=(a07*a06);
+  a23=(a12-a23);
+  a23=(a16*a23);
+  a09=(a01*a06);
+  a09=(a09-a12);
+  a09=(a19*a09);
+  a23=(a23+a09);
+  a23=(a00*a23);
+  a09=dv_sq(a23);
+  a18=(a18-a09);
+  a00=(a18*a00);
+  a00=dv_sqrt(a00);
+  a20=(a20*a00);
+  a06=(a06*a20);
+  a17=(a17-a06);
+  res[0][0]=a17;
+  a13=(a13*a20);
+  a05=(a05-a13);
+  res[0][1]=a05;
+  a23=(a23+a04);
+  a14=(a14*a20);
+  a23=(a23-a14);
+  res[0][2]=a23;
+  a04=(a23-a04);
+  a14=dv_splat(2.f);
+  a01=(a05-a01);
+  a03=(a23-a03);
+  a20=(a01*a03);
+  a23=(a23-a08);
+  a07=(a05-a07);
+  a08=(a23*a07);
+  a20=(a20-a08);
+  a08=(a17-a02);
+  a13=(a20*a08);
+  a17=(a17-a11);
+  a11=(a23*a17);
+  a06=(a17*a03);
+  a11=(a11-a06);
+  a06=(a11*a05);
+  a13=(a13+a06);
+  a06=(a17*a07);
+  a00=(a01*a17);
+  a06=(a06-a00);
+  a00=(a06*a04);
+  a13=(a13+a00);
+  a00=(2.f*a13);
+  a00=(a14/a00);
+  a09=(a04*a00);
+  a12=(a09*a20);
+  res[1][0]=a12;
+  a24=(a23*a00);
+  a25=(a04*a07);
+  a26=(a05*a03);
+  a25=(a25-a26);
+  a26=(a24*a25);
+  res[1][1]=a26;
+  a27=(a03*a00);
+  a28=(a05*a23);
+  a29=(a04*a01);
+  a28=(a28-a29);
+  a29=(a27*a28);
+  res[1][2]=a29;
+  a30=(a09*a11);
+  res[1][3]=a30;
+  a31=(a08*a03);
+  a32=(a04*a17);
+  a31=(a31-a32);
+  a33=(a24*a31);
+  res[1][4]=a33;
+  a34=(a08*a23);
+  a32=(a32-a34);
+  a34=(a27*a32);
+  res[1][5]=a34;
+  a09=(a09*a06);
+  res[1][6]=a09;
+  a05=(a05*a17);
+  a07=(a08*a07);
+  a07=(a05-a07);
+  a24=(a24*a07);
+  res[1][7]=a24;
+  a08=(a08*a01);
+  a08=(a08-a05);
+  a27=(a27*a08);
+  res[1][8]=a27;
+  a05=arg[0][6];
+  a01=arg[0][5];
+  a17=arg[0][7];
+  a35=(a01*a17);
+  a05=(a05+a35);
+  a35=arg[0][4];
+  a36=arg[0][3];
+  a35=(a35+a36);
+  a36=dv_splat(3.f);
+  a37=dv_splat(-3.f);
+  a37=(a37*a17);
+  a36=(a36+a37);
+  a01=(a01*a36);
+  a35=(a35+a01);
+  a01=dv_sq(a12);
+  a36=dv_sq(a30);
+  a01=(a01+a36);
+  a36=dv_sq(a09);
+  a01=(a01+a36);
+  a01=(a35*a01);
+  a01=(a05+a01);
+  res[2][0]=a01;
+  a36=(a12*a26);
+  a37=(a30*a33);
+  a36=(a36+a37);
+  a37=(a09*a24);
+  a36=(a36+a37);
+  a36=(a35*a36);
+  res[2][1]=a36;
+  a37=(a12*a29);
+  a17=(a30*a34);
+  a37=(a37+a17);
+  a17=(a09*a27);
+  a37=(a37+a17);
+  a37=(a35*a37);
+  res[2][2]=a37;
+  res[2][3]=a36;
+  a17=dv_sq(a26);
+  a38=dv_sq(a33);
+  a17=(a17+a38);
+  a38=dv_sq(a24);
+  a17=(a17+a38);
+  a17=(a35*a17);
+  a17=(a05+a17);
+  res[2][4]=a17;
+  a38=(a26*a29);
+  a39=(a33*a34);
+  a38=(a38+a39);
+  a39=(a24*a27);
+  a38=(a38+a39);
+  a38=(a35*a38);
+  res[2][5]=a38;
+  res[2][6]=a37;
+  res[2][7]=a38;
+  a39=dv_sq(a29);
+  a40=dv_sq(a34);
+  a39=(a39+a40);
+  a40=dv_sq(a27);
+  a39=(a39+a40);
+  a39=(a35*a39);
+  a39=(a05+a39);
+  res[2][8]=a39;
+  a40=(a04*a06);
+  a41=arg[2][0];
+  a40=(a40*a41);
+  a42=(a23*a07);
+  a43=arg[2][1];
+  a42=(a42*a43);
+  a40=(a40+a42);
+  a42=(a03*a08);
+  a44=arg[2][2];
+  a42=(a42*a44);
+  a40=(a40+a42);
+  a40=(a00*a40);
+  a42=(a40-a41);
+  a42=dv_sq(a42);
+  a45=(a04*a20);
+  a45=(a45*a41);
+  a46=(a23*a25);
+  a46=(a46*a43);
+  a45=(a45+a46);
+  a46=(a03*a28);
+  a46=(a46*a44);
+  a45=(a45+a46);
+  a45=(a00*a45);
+  a45=dv_sq(a45);
+  a42=(a42+a45);
+  a46=(a04*a11);
+  a46=(a46*a41);
+  a41=(a23*a31);
+  a41=(a41*a43);
+  a46=(a46+a41);
+  a41=(a03*a32);
+  a41=(a41*a44);
+  a46=(a46+a41);
+  a46=(a00*a46);
+  a46=dv_sq(a46);
+  a42=(a42+a46);
+  a20=(a20*a42);
+  a43=(a40-a43);
+  a43=dv_sq(a43);
+  a43=(a43+a45);
+  a43=(a43+a46);
+  a25=(a25*a43);
+  a20=(a20+a25);
+  a40=(a40-a44);
+  a40=dv_sq(a40);
+  a40=(a40+a45);
+  a40=(a40+a46);
+  a28=(a28*a40);
+  a20=(a20+a28);
+  a20=(a00*a20);
+  a12=(a12*a20);
+  a12=(a12*a35);
+  a11=(a11*a42);
+  a31=(a31*a43);
+  a11=(a11+a31);
+  a32=(a32*a40);
+  a11=(a11+a32);
+  a11=(a00*a11);
+  a30=(a30*a11);
+  a30=(a30*a35);
+  a12=(a12+a30);
+  a06=(a06*a42);
+  a07=(a07*a43);
+  a06=(a06+a07);
+  a08=(a08*a40);
+  a06=(a06+a08);
+  a00=(a00*a06);
+  a06=(a09*a00);
+  a06=(a06*a35);
+  a12=(a12+a06);
+  a12=(-a12);
+  res[3][0]=a12;
+  a26=(a26*a20);
+  a26=(a26*a35);
+  a33=(a33*a11);
+  a33=(a33*a35);
+  a26=(a26+a33);
+  a33=(a24*a00);
+  a33=(a33*a35);
+  a26=(a26+a33);
+  a26=(-a26);
+  res[3][1]=a26;
+  a29=(a29*a20);
+  a29=(a29*a35);
+  a34=(a34*a11);
+  a34=(a34*a35);
+  a29=(a29+a34);
+  a00=(a27*a00);
+  a00=(a00*a35);
+  a29=(a29+a00);
+  a29=(-a29);
+  res[3][2]=a29;
+  a29=arg[0][8];
+  a05=(a29*a05);
+  a09=(a09*a29);
+  a09=(a09*a35);
+  a09=(a05+a09);
+  res[4][0]=a09;
+  a24=(a24*a29);
+  a24=(a24*a35);
+  a24=(a05+a24);
+  res[4][1]=a24;
+  a27=(a27*a29);
+  a27=(a27*a35);
+  a05=(a05+a27);
+  res[4][2]=a05;
+  res[5][0]=a18;
+  a05=dv_splat(9.9999999999999995e-07f);
+  a05=(a05*a22);
+  a05=(a18-a05);
+  res[5][1]=a05;
+  a05=dv_splat(1.0000000000000000e-08f);
+  a27=(a16*a19);
+  a27=(a05*a27);
+  a27=(a10-a27);
+  res[5][2]=a27;
+  a10=(a18*a10);
+  a27=dv_splat(3.9999999999999998e-06f);
+  a35=(a22*a21);
+  a29=dv_sq(a35);
+  a27=(a27*a29);
+  a10=(a10-a27);
+  res[5][3]=a10;
+  a10=dv_splat(-3.9999999999999998e-06f);
+  a27=(2.f*a21);
+  a02=dv_fabs(a02);
+  a27=(a27+a02);
+  a27=dv_sq(a27);
+  a10=(a10*a27);
+  a18=(a18+a10);
+  res[5][4]=a18;
+  a18=dv_splat(-7.9999999999999996e-06f);
+  a02=(a21+a02);
+  a02=dv_sq(a02);
+  a18=(a18*a02);
+  a16=(a16+a19);
+  a18=(a18*a16);
+  a15=(a15+a18);
+  res[5][5]=a15;
+  a15=dv_splat(-1.0000000000000000e-04f);
+  a15=(a15*a35);
+  a35=dv_fabs(a13);
+  a15=(a15+a35);
+  res[5][6]=a15;
+  a13=dv_sq(a13);
+  a15=dv_fabs(a04);
+  a15=(a13*a15);
+  a35=dv_splat(-1.0000000000000000e-02f);
+  a29=(a29*a21);
+  a35=(a35*a29);
+  a15=(a15+a35);
+  res[5][7]=a15;
+  a15=dv_fabs(a23);
+  a15=(a13*a15);
+  a15=(a15+a35);
+  res[5][8]=a15;
+  a15=dv_fabs(a03);
+  a13=(a13*a15);
+  a13=(a13+a35);
+  res[5][9]=a13;
+  a04=dv_sq(a04);
+  a23=dv_sq(a23);
+  a04=(a04+a23);
+  a03=dv_sq(a03);
+  a04=(a04+a03);
+  a05=(a05*a22);
+  a04=(a04-a05);
+  res[5][10]=a04;
+  a04=dv_splat(9.f);
+  a05=(2.f*a01);
+  a05=(a14/a05);
+  a22=(a36*a05);
+  a03=dv_sq(a22);
+  a03=(a01*a03);
+  a03=(a17-a03);
+  a23=(a01*a03);
+  a05=(a37*a05);
+  a13=dv_sq(a05);
+  a13=(a01*a13);
+  a13=(a39-a13);
+  a35=(2.f*a03);
+  a35=(a14/a35);
+  a22=(a01*a22);
+  a22=(a22*a05);
+  a22=(a38-a22);
+  a35=(a35*a22);
+  a35=dv_sq(a35);
+  a03=(a03*a35);
+  a13=(a13-a03);
+  a23=(a23*a13);
+  a13=(a01+a17);
+  a13=(a13+a39);
+  a13=(2.f*a13);
+  a14=(a14/a13);
+  a13=dv_sq(a14);
+  a14=(a13*a14);
+  a23=(a23*a14);
+  a04=(a04*a23);
+  a23=dv_splat(-9.9999999999999998e-13f);
+  a14=(a01*a17);
+  a14=(a14*a13);
+  a36=dv_sq(a36);
+  a36=(a36*a13);
+  a37=dv_sq(a37);
+  a37=(a37*a13);
+  a36=(a36+a37);
+  a38=dv_sq(a38);
+  a38=(a38*a13);
+  a36=(a36+a38);
+  a14=(a14-a36);
+  a01=(a01*a39);
+  a01=(a01*a13);
+  a14=(a14+a01);
+  a17=(a17*a39);
+  a17=(a17*a13);
+  a14=(a14+a17);
+  a23=(a23*a14);
+  a04=(a04+a23);
+  res[5][11]=a04;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_control_terms; the largest status. */
+static int deltaf_linear_control_terms_block(const dv *pvv, size_t m, const float *q, const float *qd, float *x, float *J, float *M, float *c, float *g) {
+    dv in_q[3];
+    dv in_qd[3];
+    dv lanes_x[3];
+    float rows_x[DV_LANES * 3];
+    dv lanes_J[9];
+    float rows_J[DV_LANES * 9];
+    dv lanes_M[9];
+    float rows_M[DV_LANES * 9];
+    dv lanes_c[3];
+    float rows_c[DV_LANES * 3];
+    dv lanes_g[3];
+    float rows_g[DV_LANES * 3];
+    dv lanes_chk[12], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 12];
+    const dv *arg[3];
+    dv *res[6];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_qd;
+    res[0] = lanes_x;
+    res[1] = lanes_J;
+    res[2] = lanes_M;
+    res[3] = lanes_c;
+    res[4] = lanes_g;
+    res[5] = lanes_chk;
+    (void)deltaf_linear_control_terms_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f));
+    finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]) + (lanes_J[0] - lanes_J[0]) + (lanes_J[1] - lanes_J[1]) + (lanes_J[2] - lanes_J[2]) + (lanes_J[3] - lanes_J[3]) + (lanes_J[4] - lanes_J[4]) + (lanes_J[5] - lanes_J[5]) + (lanes_J[6] - lanes_J[6]) + (lanes_J[7] - lanes_J[7]) + (lanes_J[8] - lanes_J[8]) + (lanes_M[0] - lanes_M[0]) + (lanes_M[1] - lanes_M[1]) + (lanes_M[2] - lanes_M[2]) + (lanes_M[3] - lanes_M[3]) + (lanes_M[4] - lanes_M[4]) + (lanes_M[5] - lanes_M[5]) + (lanes_M[6] - lanes_M[6]) + (lanes_M[7] - lanes_M[7]) + (lanes_M[8] - lanes_M[8]) + (lanes_c[0] - lanes_c[0]) + (lanes_c[1] - lanes_c[1]) + (lanes_c[2] - lanes_c[2]) + (lanes_g[0] - lanes_g[0]) + (lanes_g[1] - lanes_g[1]) + (lanes_g[2] - lanes_g[2]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(x, lanes_x, 3);
+        dv_scatter(J, lanes_J, 9);
+        dv_scatter(M, lanes_M, 9);
+        dv_scatter(c, lanes_c, 3);
+        dv_scatter(g, lanes_g, 3);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_x, lanes_x, 3);
+    dv_scatter(rows_J, lanes_J, 9);
+    dv_scatter(rows_M, lanes_M, 9);
+    dv_scatter(rows_c, lanes_c, 3);
+    dv_scatter(rows_g, lanes_g, 3);
+    dv_scatter(rows_chk, lanes_chk, 12);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_control_terms_status(rows_chk + 12 * l);
+            if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_c + 3 * l, 3)) status = DELTA_BAD_INPUT;
+            if (status == DELTA_OK && !all_finite(rows_g + 3 * l, 3)) status = DELTA_BAD_INPUT;
+        }
+        store(x + 3 * l, rows_x + 3 * l, 3, status);
+        store(J + 9 * l, rows_J + 9 * l, 9, status);
+        store(M + 9 * l, rows_M + 9 * l, 9, status);
+        store(c + 3 * l, rows_c + 3 * l, 3, status);
+        store(g + 3 * l, rows_g + 3 * l, 3, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_control_terms_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *qd, float *x, float *J, float *M, float *c, float *g) {
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
+    int j, status, worst = DELTA_OK;
+#else
     size_t i;
     int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (x == NULL || J == NULL || M == NULL || c == NULL || g == NULL || q == NULL || qd == NULL
         || overlap(x, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(x, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
-            && (const void *)x != (const void *)q)
+            && !((const void *)x == (const void *)q && 3 == 3))
         || (overlap(x, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
-            && (const void *)x != (const void *)qd)
+            && !((const void *)x == (const void *)qd && 3 == 3))
         || overlap(x, n * sizeof(float) * 3, J, n * sizeof(float) * 9)
         || overlap(x, n * sizeof(float) * 3, M, n * sizeof(float) * 9)
         || overlap(x, n * sizeof(float) * 3, c, n * sizeof(float) * 3)
         || overlap(x, n * sizeof(float) * 3, g, n * sizeof(float) * 3)
         || overlap(J, n * sizeof(float) * 9, p, sizeof(*p))
-        || overlap(J, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
-        || overlap(J, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
+        || (overlap(J, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+            && !((const void *)J == (const void *)q && 9 == 3))
+        || (overlap(J, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
+            && !((const void *)J == (const void *)qd && 9 == 3))
         || overlap(J, n * sizeof(float) * 9, M, n * sizeof(float) * 9)
         || overlap(J, n * sizeof(float) * 9, c, n * sizeof(float) * 3)
         || overlap(J, n * sizeof(float) * 9, g, n * sizeof(float) * 3)
         || overlap(M, n * sizeof(float) * 9, p, sizeof(*p))
-        || overlap(M, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
-        || overlap(M, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
+        || (overlap(M, n * sizeof(float) * 9, q, n * sizeof(float) * 3)
+            && !((const void *)M == (const void *)q && 9 == 3))
+        || (overlap(M, n * sizeof(float) * 9, qd, n * sizeof(float) * 3)
+            && !((const void *)M == (const void *)qd && 9 == 3))
         || overlap(M, n * sizeof(float) * 9, c, n * sizeof(float) * 3)
         || overlap(M, n * sizeof(float) * 9, g, n * sizeof(float) * 3)
         || overlap(c, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(c, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
-            && (const void *)c != (const void *)q)
+            && !((const void *)c == (const void *)q && 3 == 3))
         || (overlap(c, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
-            && (const void *)c != (const void *)qd)
+            && !((const void *)c == (const void *)qd && 3 == 3))
         || overlap(c, n * sizeof(float) * 3, g, n * sizeof(float) * 3)
         || overlap(g, n * sizeof(float) * 3, p, sizeof(*p))
         || (overlap(g, n * sizeof(float) * 3, q, n * sizeof(float) * 3)
-            && (const void *)g != (const void *)q)
+            && !((const void *)g == (const void *)q && 3 == 3))
         || (overlap(g, n * sizeof(float) * 3, qd, n * sizeof(float) * 3)
-            && (const void *)g != (const void *)qd)
+            && !((const void *)g == (const void *)qd && 3 == 3))
         ) {
         fill_nan(x, n * 3);
         fill_nan(J, n * 9);
@@ -5120,10 +10335,28 @@ int deltaf_linear_control_terms_batch(const deltaf_linear_params *p, size_t n, c
         fill_nan(g, n * 3);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(x, n * 3);
+        fill_nan(J, n * 9);
+        fill_nan(M, n * 9);
+        fill_nan(c, n * 3);
+        fill_nan(g, n * 3);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_control_terms_block(pvv, m, q + 3 * i, qd + 3 * i, x + 3 * i, J + 9 * i, M + 9 * i, c + 3 * i, g + 3 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_control_terms(p, q + 3 * i, qd + 3 * i, x + 3 * i, J + 9 * i, M + 9 * i, c + 3 * i, g + 3 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -6652,17 +11885,1558 @@ int deltaf_linear_inverse_dynamics_derivatives(const deltaf_linear_params *p, co
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **res) {
+  dv a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  dv a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  dv a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  dv a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  dv a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  dv a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  dv a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  dv a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  dv a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  dv a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  dv a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  dv a132, a133, a134, a135, a136, a137, a138, a139, a140, a141, a142, a143;
+  dv a144, a145, a146;
+  a000=dv_splat(5.0000000000000000e-01f);
+  a001=dv_splat(8.6602540378443860e-01f);
+  a002=arg[0][0];
+  a003=arg[0][1];
+  a002=(a002-a003);
+  a001=(a001*a002);
+  a003=arg[1][2];
+  a004=arg[1][0];
+  a005=(a003-a004);
+  a006=(a001*a005);
+  a007=dv_splat(-8.6602540378443860e-01f);
+  a007=(a007*a002);
+  a008=arg[1][1];
+  a009=(a008-a004);
+  a010=(a007*a009);
+  a011=(a006-a010);
+  a012=dv_sq(a011);
+  a013=dv_splat(-5.0000000000000000e-01f);
+  a013=(a013*a002);
+  a014=(a013-a002);
+  a015=(a009*a014);
+  a016=(a014*a005);
+  a017=(a015-a016);
+  a018=dv_sq(a017);
+  a012=(a012+a018);
+  a018=(a007*a014);
+  a019=(a014*a001);
+  a019=(a018-a019);
+  a020=dv_sq(a019);
+  a020=(a012+a020);
+  a021=(a000/a020);
+  a022=dv_sq(a014);
+  a023=dv_sq(a009);
+  a024=(a022+a023);
+  a025=dv_sq(a001);
+  a024=(a024+a025);
+  a026=(a014*a017);
+  a027=(a007*a011);
+  a027=(a026-a027);
+  a028=(a024*a027);
+  a029=dv_sq(a007);
+  a030=(a022+a029);
+  a031=dv_sq(a005);
+  a032=(a030+a031);
+  a033=(a011*a001);
+  a033=(a033-a026);
+  a034=(a032*a033);
+  a028=(a028+a034);
+  a034=(a021*a028);
+  a035=(a034+a004);
+  a036=dv_splat(1.4142135623730951e+00f);
+  a037=dv_sign(a019);
+  a038=(a036*a037);
+  a038=(a036+a038);
+  a039=dv_splat(-1.4142135623730951e+00f);
+  a037=dv_fabs(a037);
+  a039=(a039*a037);
+  a038=(a038+a039);
+  a039=arg[0][2];
+  a037=dv_sq(a039);
+  a040=(a011*a005);
+  a041=(a014*a019);
+  a040=(a040-a041);
+  a042=(a024*a040);
+  a043=(a009*a011);
+  a041=(a041-a043);
+  a044=(a032*a041);
+  a042=(a042+a044);
+  a044=(a021*a042);
+  a045=dv_sq(a044);
+  a045=(a037-a045);
+  a046=(a007*a019);
+  a047=(a017*a005);
+  a046=(a046-a047);
+  a047=(a024*a046);
+  a048=(a009*a017);
+  a049=(a019*a001);
+  a049=(a048-a049);
+  a050=(a032*a049);
+  a047=(a047+a050);
+  a050=(a021*a047);
+  a051=dv_sq(a050);
+  a045=(a045-a051);
+  a051=dv_sq(a034);
+  a045=(a045-a051);
+  a051=(a021*a045);
+  a051=dv_sqrt(a051);
+  a052=(a038*a051);
+  a053=(a019*a052);
+  a035=(a035-a053);
+  a053=(a035-a004);
+  a054=dv_splat(2.f);
+  a055=(a002+a050);
+  a056=(a011*a052);
+  a055=(a055-a056);
+  a056=(a055-a002);
+  a057=(2.f*a056);
+  a058=(a017*a052);
+  a058=(a044-a058);
+  a059=(a058-a001);
+  a060=(a035-a003);
+  a061=(a059*a060);
+  a035=(a035-a008);
+  a062=(a058-a007);
+  a063=(a035*a062);
+  a061=(a061-a063);
+  a063=(a057*a061);
+  a055=(a055-a013);
+  a064=(a055*a035);
+  a065=(a055*a060);
+  a064=(a064-a065);
+  a065=(2.f*a064);
+  a066=(a065*a058);
+  a063=(a063+a066);
+  a066=(a055*a062);
+  a067=(a055*a059);
+  a066=(a066-a067);
+  a067=(2.f*a066);
+  a068=(a067*a053);
+  a063=(a063+a068);
+  a054=(a054/a063);
+  a068=arg[0][4];
+  a069=arg[0][3];
+  a068=(a068+a069);
+  a069=arg[0][5];
+  a070=dv_splat(3.f);
+  a071=dv_splat(-3.f);
+  a072=arg[0][7];
+  a071=(a071*a072);
+  a070=(a070+a071);
+  a070=(a069*a070);
+  a068=(a068+a070);
+  a070=arg[0][8];
+  a070=(a068*a070);
+  a071=(a054*a068);
+  a073=(a053*a061);
+  a074=arg[2][0];
+  a075=(a073*a074);
+  a076=(a053*a062);
+  a077=(a058*a060);
+  a076=(a076-a077);
+  a077=(a076*a035);
+  a078=arg[2][1];
+  a079=(a077*a078);
+  a075=(a075+a079);
+  a079=(a058*a035);
+  a080=(a053*a059);
+  a079=(a079-a080);
+  a080=(a079*a060);
+  a081=arg[2][2];
+  a082=(a080*a081);
+  a075=(a075+a082);
+  a082=(a054*a075);
+  a083=dv_sq(a082);
+  a084=(a064*a053);
+  a085=(a084*a074);
+  a086=(a056*a060);
+  a087=(a055*a053);
+  a086=(a086-a087);
+  a088=(a086*a035);
+  a089=(a088*a078);
+  a085=(a085+a089);
+  a089=(a056*a035);
+  a087=(a087-a089);
+  a089=(a087*a060);
+  a090=(a089*a081);
+  a085=(a085+a090);
+  a090=(a054*a085);
+  a091=dv_sq(a090);
+  a083=(a083+a091);
+  a091=(a066*a053);
+  a092=(a091*a074);
+  a093=(a055*a058);
+  a094=(a056*a062);
+  a094=(a093-a094);
+  a095=(a094*a035);
+  a096=(a095*a078);
+  a092=(a092+a096);
+  a096=(a056*a059);
+  a096=(a096-a093);
+  a093=(a096*a060);
+  a097=(a093*a081);
+  a092=(a092+a097);
+  a097=(a054*a092);
+  a098=(a097-a074);
+  a099=dv_sq(a098);
+  a099=(a083+a099);
+  a100=arg[3][0];
+  a101=(a053*a100);
+  a099=(a099-a101);
+  a101=(a066*a099);
+  a102=(a097-a078);
+  a103=dv_sq(a102);
+  a103=(a083+a103);
+  a104=arg[3][1];
+  a105=(a035*a104);
+  a103=(a103-a105);
+  a105=(a094*a103);
+  a101=(a101+a105);
+  a097=(a097-a081);
+  a105=dv_sq(a097);
+  a083=(a083+a105);
+  a105=arg[3][2];
+  a106=(a060*a105);
+  a083=(a083-a106);
+  a106=(a096*a083);
+  a101=(a101+a106);
+  a106=(a071*a101);
+  a070=(a070-a106);
+  a106=(a017*a024);
+  a107=(a017*a032);
+  a106=(a106-a107);
+  a107=(2.f*a005);
+  a049=(a107*a049);
+  a106=(a106-a049);
+  a108=(2.f*a009);
+  a046=(a108*a046);
+  a106=(a106-a046);
+  a106=(a021*a106);
+  a109=(a007-a001);
+  a020=(a021/a020);
+  a110=(a109*a020);
+  a111=(2.f*a011);
+  a110=(a110*a111);
+  a112=(a110*a047);
+  a106=(a106-a112);
+  a112=(a110*a045);
+  a113=(a109*a032);
+  a113=(a113*a001);
+  a033=(a107*a033);
+  a114=(a108*a027);
+  a115=(a033+a114);
+  a113=(a113-a115);
+  a115=(a007*a109);
+  a115=(a115*a024);
+  a113=(a113-a115);
+  a113=(a021*a113);
+  a115=(a110*a028);
+  a113=(a113-a115);
+  a034=(2.f*a034);
+  a115=(a113*a034);
+  a050=(2.f*a050);
+  a116=(a050*a106);
+  a115=(a115+a116);
+  a044=(2.f*a044);
+  a116=(a109*a005);
+  a116=(a116-a011);
+  a116=(a024*a116);
+  a107=(a107*a041);
+  a116=(a116-a107);
+  a108=(a108*a040);
+  a116=(a116-a108);
+  a040=(a009*a109);
+  a040=(a040-a011);
+  a040=(a032*a040);
+  a116=(a116-a040);
+  a116=(a021*a116);
+  a110=(a110*a042);
+  a116=(a116-a110);
+  a110=(a044*a116);
+  a115=(a115+a110);
+  a115=(a021*a115);
+  a112=(a112+a115);
+  a112=(a038*a112);
+  a051=(2.f*a051);
+  a112=(a112/a051);
+  a115=(a011*a112);
+  a106=(a106+a115);
+  a109=(a109*a052);
+  a106=(a106-a109);
+  a109=(a106*a062);
+  a115=(a106*a059);
+  a110=(a109-a115);
+  a040=(a070*a110);
+  a082=(2.f*a082);
+  a041=dv_splat(1.f);
+  a113=(a041+a113);
+  a117=(a019*a112);
+  a113=(a113+a117);
+  a117=(a113*a059);
+  a112=(a017*a112);
+  a116=(a116+a112);
+  a112=(a116*a060);
+  a117=(a117+a112);
+  a118=(a113*a062);
+  a117=(a117-a118);
+  a118=(a116*a035);
+  a117=(a117-a118);
+  a119=(a053*a117);
+  a120=dv_splat(-1.f);
+  a121=(a120+a113);
+  a122=(a121*a061);
+  a119=(a119+a122);
+  a119=(a074*a119);
+  a122=(a076*a113);
+  a123=(a053*a116);
+  a124=(a121*a062);
+  a124=(a123+a124);
+  a125=(a113*a058);
+  a124=(a124-a125);
+  a124=(a124-a112);
+  a112=(a124*a035);
+  a122=(a122+a112);
+  a122=(a078*a122);
+  a119=(a119+a122);
+  a122=(a079*a113);
+  a125=(a125+a118);
+  a125=(a125-a123);
+  a123=(a121*a059);
+  a125=(a125-a123);
+  a123=(a125*a060);
+  a122=(a122+a123);
+  a122=(a081*a122);
+  a119=(a119+a122);
+  a119=(a054*a119);
+  a063=(a054/a063);
+  a122=(a057*a117);
+  a123=(a065*a116);
+  a122=(a122+a123);
+  a123=(a067*a121);
+  a122=(a122+a123);
+  a123=(2.f*a053);
+  a118=(a123*a110);
+  a122=(a122+a118);
+  a118=(2.f*a106);
+  a118=(a118*a061);
+  a122=(a122+a118);
+  a118=(a106*a035);
+  a112=(a106*a060);
+  a126=(a118-a112);
+  a127=(2.f*a126);
+  a127=(a127*a058);
+  a122=(a122+a127);
+  a122=(a063*a122);
+  a127=(a075*a122);
+  a119=(a119-a127);
+  a119=(a082*a119);
+  a090=(2.f*a090);
+  a127=(a064*a121);
+  a128=(a053*a126);
+  a127=(a127+a128);
+  a127=(a074*a127);
+  a128=(a086*a113);
+  a129=(a056*a113);
+  a130=(a055*a121);
+  a131=(a053*a106);
+  a130=(a130+a131);
+  a131=(a129-a130);
+  a131=(a131+a112);
+  a112=(a131*a035);
+  a128=(a128+a112);
+  a128=(a078*a128);
+  a127=(a127+a128);
+  a128=(a087*a113);
+  a130=(a130-a129);
+  a130=(a130-a118);
+  a118=(a130*a060);
+  a128=(a128+a118);
+  a128=(a081*a128);
+  a127=(a127+a128);
+  a127=(a054*a127);
+  a128=(a085*a122);
+  a127=(a127-a128);
+  a127=(a090*a127);
+  a119=(a119+a127);
+  a098=(2.f*a098);
+  a127=(a066*a121);
+  a128=(a053*a110);
+  a127=(a127+a128);
+  a127=(a074*a127);
+  a128=(a094*a113);
+  a118=(a055*a116);
+  a106=(a106*a058);
+  a118=(a118+a106);
+  a116=(a056*a116);
+  a106=(a118-a116);
+  a106=(a106-a109);
+  a109=(a106*a035);
+  a128=(a128+a109);
+  a128=(a078*a128);
+  a127=(a127+a128);
+  a128=(a096*a113);
+  a116=(a116-a118);
+  a116=(a116+a115);
+  a115=(a116*a060);
+  a128=(a128+a115);
+  a128=(a081*a128);
+  a127=(a127+a128);
+  a127=(a054*a127);
+  a128=(a092*a122);
+  a127=(a127-a128);
+  a128=(a098*a127);
+  a128=(a119+a128);
+  a115=(a121*a100);
+  a128=(a128-a115);
+  a115=(a064*a128);
+  a102=(2.f*a102);
+  a118=(a127*a102);
+  a118=(a119+a118);
+  a109=(a113*a104);
+  a118=(a118-a109);
+  a109=(a086*a118);
+  a115=(a115+a109);
+  a097=(2.f*a097);
+  a127=(a127*a097);
+  a119=(a119+a127);
+  a127=(a113*a105);
+  a119=(a119-a127);
+  a127=(a087*a119);
+  a115=(a115+a127);
+  a127=(a099*a126);
+  a115=(a115+a127);
+  a127=(a103*a131);
+  a115=(a115+a127);
+  a127=(a083*a130);
+  a115=(a115+a127);
+  a115=(a054*a115);
+  a127=(a064*a099);
+  a109=(a086*a103);
+  a127=(a127+a109);
+  a109=(a087*a083);
+  a127=(a127+a109);
+  a109=(a127*a122);
+  a115=(a115-a109);
+  a115=(a068*a115);
+  a109=(a064*a115);
+  a040=(a040-a109);
+  a109=(a066*a128);
+  a129=(a094*a118);
+  a109=(a109+a129);
+  a129=(a096*a119);
+  a109=(a109+a129);
+  a110=(a099*a110);
+  a109=(a109+a110);
+  a110=(a103*a106);
+  a109=(a109+a110);
+  a110=(a083*a116);
+  a109=(a109+a110);
+  a109=(a054*a109);
+  a110=(a101*a122);
+  a109=(a109-a110);
+  a109=(a068*a109);
+  a110=(a066*a109);
+  a040=(a040-a110);
+  a110=(a076*a103);
+  a129=(a079*a083);
+  a110=(a110+a129);
+  a129=(a099*a061);
+  a110=(a110+a129);
+  a129=(a071*a110);
+  a112=(a129*a117);
+  a040=(a040-a112);
+  a112=(a071*a127);
+  a126=(a112*a126);
+  a040=(a040-a126);
+  a118=(a076*a118);
+  a119=(a079*a119);
+  a118=(a118+a119);
+  a117=(a099*a117);
+  a118=(a118+a117);
+  a117=(a103*a124);
+  a118=(a118+a117);
+  a117=(a083*a125);
+  a118=(a118+a117);
+  a128=(a128*a061);
+  a118=(a118+a128);
+  a118=(a054*a118);
+  a128=(a110*a122);
+  a118=(a118-a128);
+  a118=(a068*a118);
+  a128=(a118*a061);
+  a040=(a040-a128);
+  a040=(a054*a040);
+  a128=(a066*a070);
+  a117=(a064*a112);
+  a128=(a128-a117);
+  a117=(a129*a061);
+  a128=(a128-a117);
+  a117=(a128*a122);
+  a040=(a040-a117);
+  a040=(a053*a040);
+  a117=(a054*a128);
+  a121=(a117*a121);
+  a040=(a040+a121);
+  res[0][0]=a040;
+  a040=(a017+a015);
+  a040=(a032*a040);
+  a046=(a046+a040);
+  a040=(a014*a024);
+  a040=(a040*a005);
+  a046=(a046-a040);
+  a046=(a021*a046);
+  a040=(2.f*a017);
+  a040=(a014*a040);
+  a121=(a007*a111);
+  a121=(a040-a121);
+  a121=(a020*a121);
+  a119=(a121*a047);
+  a046=(a046-a119);
+  a119=(a007*a052);
+  a119=(a046+a119);
+  a046=(a050*a046);
+  a010=(a011-a010);
+  a010=(a032*a010);
+  a108=(a108-a010);
+  a010=(a007*a024);
+  a010=(a010*a005);
+  a108=(a108-a010);
+  a108=(a021*a108);
+  a010=(a042*a121);
+  a108=(a108-a010);
+  a010=(a044*a108);
+  a046=(a046+a010);
+  a030=(a024*a030);
+  a114=(a114+a030);
+  a030=(a007*a001);
+  a030=(a022+a030);
+  a010=(a032*a030);
+  a114=(a114-a010);
+  a114=(a021*a114);
+  a010=(a121*a028);
+  a114=(a114-a010);
+  a010=(a034*a114);
+  a046=(a046+a010);
+  a046=(a021*a046);
+  a121=(a121*a045);
+  a046=(a046+a121);
+  a046=(a038*a046);
+  a046=(a046/a051);
+  a121=(a011*a046);
+  a119=(a119+a121);
+  a121=(a119*a062);
+  a010=(a119*a059);
+  a126=(a121-a010);
+  a132=(a070*a126);
+  a133=(a019*a046);
+  a114=(a114+a133);
+  a133=(a114*a059);
+  a046=(a017*a046);
+  a108=(a108+a046);
+  a046=(a014*a052);
+  a108=(a108-a046);
+  a134=(a108*a060);
+  a135=(a133+a134);
+  a136=(a108*a035);
+  a135=(a135-a136);
+  a137=(a120+a114);
+  a138=(a137*a062);
+  a135=(a135-a138);
+  a138=(a053*a135);
+  a139=(a114*a061);
+  a138=(a138+a139);
+  a138=(a074*a138);
+  a139=(a076*a137);
+  a140=(a053*a108);
+  a141=(a114*a062);
+  a141=(a140+a141);
+  a142=(a114*a058);
+  a141=(a141-a142);
+  a141=(a141-a134);
+  a134=(a141*a035);
+  a139=(a139+a134);
+  a139=(a078*a139);
+  a138=(a138+a139);
+  a139=(a079*a114);
+  a134=(a137*a058);
+  a136=(a136+a134);
+  a136=(a136-a140);
+  a136=(a136-a133);
+  a133=(a136*a060);
+  a139=(a139+a133);
+  a139=(a081*a139);
+  a138=(a138+a139);
+  a138=(a054*a138);
+  a139=(a057*a135);
+  a133=(a065*a108);
+  a139=(a139+a133);
+  a133=(a067*a114);
+  a139=(a139+a133);
+  a133=(a123*a126);
+  a139=(a139+a133);
+  a133=(2.f*a119);
+  a133=(a133*a061);
+  a139=(a139+a133);
+  a133=(a055*a137);
+  a140=(a119*a035);
+  a133=(a133+a140);
+  a134=(a055*a114);
+  a133=(a133-a134);
+  a142=(a119*a060);
+  a133=(a133-a142);
+  a143=(2.f*a133);
+  a143=(a143*a058);
+  a139=(a139+a143);
+  a139=(a063*a139);
+  a143=(a075*a139);
+  a138=(a138-a143);
+  a138=(a082*a138);
+  a143=(a064*a114);
+  a144=(a053*a133);
+  a143=(a143+a144);
+  a143=(a074*a143);
+  a144=(a086*a137);
+  a145=(a056*a114);
+  a146=(a053*a119);
+  a134=(a134+a146);
+  a145=(a145-a134);
+  a145=(a145+a142);
+  a142=(a145*a035);
+  a144=(a144+a142);
+  a144=(a078*a144);
+  a143=(a143+a144);
+  a144=(a087*a114);
+  a142=(a056*a137);
+  a134=(a134-a142);
+  a134=(a134-a140);
+  a140=(a134*a060);
+  a144=(a144+a140);
+  a144=(a081*a144);
+  a143=(a143+a144);
+  a143=(a054*a143);
+  a144=(a085*a139);
+  a143=(a143-a144);
+  a143=(a090*a143);
+  a138=(a138+a143);
+  a143=(a066*a114);
+  a144=(a053*a126);
+  a143=(a143+a144);
+  a143=(a074*a143);
+  a144=(a094*a137);
+  a140=(a055*a108);
+  a119=(a119*a058);
+  a140=(a140+a119);
+  a108=(a056*a108);
+  a119=(a140-a108);
+  a119=(a119-a121);
+  a121=(a119*a035);
+  a144=(a144+a121);
+  a144=(a078*a144);
+  a143=(a143+a144);
+  a144=(a096*a114);
+  a108=(a108-a140);
+  a108=(a108+a010);
+  a010=(a108*a060);
+  a144=(a144+a010);
+  a144=(a081*a144);
+  a143=(a143+a144);
+  a143=(a054*a143);
+  a144=(a092*a139);
+  a143=(a143-a144);
+  a144=(a098*a143);
+  a144=(a138+a144);
+  a010=(a114*a100);
+  a144=(a144-a010);
+  a010=(a064*a144);
+  a140=(a102*a143);
+  a140=(a138+a140);
+  a121=(a137*a104);
+  a140=(a140-a121);
+  a121=(a086*a140);
+  a010=(a010+a121);
+  a143=(a097*a143);
+  a138=(a138+a143);
+  a143=(a114*a105);
+  a138=(a138-a143);
+  a143=(a087*a138);
+  a010=(a010+a143);
+  a143=(a099*a133);
+  a010=(a010+a143);
+  a143=(a103*a145);
+  a010=(a010+a143);
+  a143=(a083*a134);
+  a010=(a010+a143);
+  a010=(a054*a010);
+  a143=(a127*a139);
+  a010=(a010-a143);
+  a010=(a068*a010);
+  a143=(a064*a010);
+  a132=(a132-a143);
+  a143=(a066*a144);
+  a121=(a094*a140);
+  a143=(a143+a121);
+  a121=(a096*a138);
+  a143=(a143+a121);
+  a126=(a099*a126);
+  a143=(a143+a126);
+  a126=(a103*a119);
+  a143=(a143+a126);
+  a126=(a083*a108);
+  a143=(a143+a126);
+  a143=(a054*a143);
+  a126=(a101*a139);
+  a143=(a143-a126);
+  a143=(a068*a143);
+  a126=(a066*a143);
+  a132=(a132-a126);
+  a126=(a129*a135);
+  a132=(a132-a126);
+  a133=(a112*a133);
+  a132=(a132-a133);
+  a140=(a076*a140);
+  a138=(a079*a138);
+  a140=(a140+a138);
+  a135=(a099*a135);
+  a140=(a140+a135);
+  a135=(a103*a141);
+  a140=(a140+a135);
+  a135=(a083*a136);
+  a140=(a140+a135);
+  a144=(a144*a061);
+  a140=(a140+a144);
+  a140=(a054*a140);
+  a144=(a110*a139);
+  a140=(a140-a144);
+  a140=(a068*a140);
+  a144=(a140*a061);
+  a132=(a132-a144);
+  a132=(a054*a132);
+  a144=(a128*a139);
+  a132=(a132-a144);
+  a132=(a053*a132);
+  a144=(a117*a114);
+  a132=(a132+a144);
+  res[0][1]=a132;
+  a016=(a017-a016);
+  a016=(a024*a016);
+  a049=(a049-a016);
+  a015=(a015*a032);
+  a049=(a049-a015);
+  a049=(a021*a049);
+  a111=(a111*a001);
+  a111=(a111-a040);
+  a020=(a020*a111);
+  a047=(a047*a020);
+  a049=(a049-a047);
+  a050=(a050*a049);
+  a006=(a011+a006);
+  a006=(a024*a006);
+  a107=(a107+a006);
+  a009=(a009*a032);
+  a009=(a009*a001);
+  a107=(a107-a009);
+  a107=(a021*a107);
+  a042=(a042*a020);
+  a107=(a107-a042);
+  a044=(a044*a107);
+  a050=(a050+a044);
+  a044=(a022+a025);
+  a032=(a032*a044);
+  a033=(a033+a032);
+  a024=(a024*a030);
+  a033=(a033-a024);
+  a033=(a021*a033);
+  a028=(a020*a028);
+  a033=(a033-a028);
+  a034=(a034*a033);
+  a050=(a050+a034);
+  a021=(a021*a050);
+  a020=(a020*a045);
+  a021=(a021+a020);
+  a038=(a038*a021);
+  a038=(a038/a051);
+  a051=(a011*a038);
+  a049=(a049+a051);
+  a052=(a001*a052);
+  a049=(a049-a052);
+  a052=(a049*a062);
+  a051=(a049*a059);
+  a021=(a052-a051);
+  a020=(a070*a021);
+  a107=(a107+a046);
+  a046=(a017*a038);
+  a107=(a107+a046);
+  a046=(a107*a060);
+  a019=(a019*a038);
+  a033=(a033+a019);
+  a019=(a120+a033);
+  a038=(a019*a059);
+  a038=(a046+a038);
+  a062=(a033*a062);
+  a038=(a038-a062);
+  a045=(a107*a035);
+  a038=(a038-a045);
+  a050=(a053*a038);
+  a034=(a033*a061);
+  a050=(a050+a034);
+  a050=(a074*a050);
+  a034=(a076*a033);
+  a028=(a053*a107);
+  a062=(a028+a062);
+  a062=(a062-a046);
+  a046=(a019*a058);
+  a062=(a062-a046);
+  a046=(a062*a035);
+  a034=(a034+a046);
+  a034=(a078*a034);
+  a050=(a050+a034);
+  a034=(a079*a019);
+  a046=(a033*a058);
+  a046=(a046+a045);
+  a046=(a046-a028);
+  a059=(a033*a059);
+  a046=(a046-a059);
+  a059=(a046*a060);
+  a034=(a034+a059);
+  a034=(a081*a034);
+  a050=(a050+a034);
+  a050=(a054*a050);
+  a057=(a057*a038);
+  a065=(a065*a107);
+  a057=(a057+a065);
+  a067=(a067*a033);
+  a057=(a057+a067);
+  a123=(a123*a021);
+  a057=(a057+a123);
+  a123=(2.f*a049);
+  a123=(a123*a061);
+  a057=(a057+a123);
+  a123=(a055*a033);
+  a067=(a049*a035);
+  a065=(a123+a067);
+  a034=(a055*a019);
+  a065=(a065-a034);
+  a034=(a049*a060);
+  a065=(a065-a034);
+  a059=(2.f*a065);
+  a059=(a059*a058);
+  a057=(a057+a059);
+  a063=(a063*a057);
+  a075=(a075*a063);
+  a050=(a050-a075);
+  a050=(a082*a050);
+  a075=(a064*a033);
+  a057=(a053*a065);
+  a075=(a075+a057);
+  a075=(a074*a075);
+  a057=(a086*a033);
+  a059=(a056*a019);
+  a028=(a053*a049);
+  a123=(a123+a028);
+  a059=(a059-a123);
+  a059=(a059+a034);
+  a034=(a059*a035);
+  a057=(a057+a034);
+  a057=(a078*a057);
+  a075=(a075+a057);
+  a057=(a087*a019);
+  a034=(a056*a033);
+  a123=(a123-a034);
+  a123=(a123-a067);
+  a067=(a060*a123);
+  a057=(a057+a067);
+  a057=(a081*a057);
+  a075=(a075+a057);
+  a075=(a054*a075);
+  a085=(a085*a063);
+  a075=(a075-a085);
+  a075=(a090*a075);
+  a050=(a050+a075);
+  a075=(a066*a033);
+  a085=(a053*a021);
+  a075=(a075+a085);
+  a074=(a074*a075);
+  a075=(a094*a033);
+  a055=(a055*a107);
+  a049=(a049*a058);
+  a055=(a055+a049);
+  a056=(a056*a107);
+  a107=(a055-a056);
+  a107=(a107-a052);
+  a052=(a107*a035);
+  a075=(a075+a052);
+  a078=(a078*a075);
+  a074=(a074+a078);
+  a078=(a096*a019);
+  a056=(a056-a055);
+  a056=(a056+a051);
+  a051=(a056*a060);
+  a078=(a078+a051);
+  a081=(a081*a078);
+  a074=(a074+a081);
+  a074=(a054*a074);
+  a092=(a092*a063);
+  a074=(a074-a092);
+  a092=(a098*a074);
+  a092=(a050+a092);
+  a100=(a033*a100);
+  a092=(a092-a100);
+  a100=(a064*a092);
+  a081=(a102*a074);
+  a081=(a050+a081);
+  a104=(a033*a104);
+  a081=(a081-a104);
+  a104=(a086*a081);
+  a100=(a100+a104);
+  a074=(a097*a074);
+  a050=(a050+a074);
+  a105=(a019*a105);
+  a050=(a050-a105);
+  a105=(a087*a050);
+  a100=(a100+a105);
+  a105=(a099*a065);
+  a100=(a100+a105);
+  a105=(a103*a059);
+  a100=(a100+a105);
+  a105=(a083*a123);
+  a100=(a100+a105);
+  a100=(a054*a100);
+  a127=(a127*a063);
+  a100=(a100-a127);
+  a100=(a068*a100);
+  a127=(a100*a064);
+  a020=(a020-a127);
+  a127=(a066*a092);
+  a105=(a094*a081);
+  a127=(a127+a105);
+  a105=(a096*a050);
+  a127=(a127+a105);
+  a021=(a099*a021);
+  a127=(a127+a021);
+  a021=(a103*a107);
+  a127=(a127+a021);
+  a021=(a083*a056);
+  a127=(a127+a021);
+  a127=(a054*a127);
+  a101=(a101*a063);
+  a127=(a127-a101);
+  a127=(a068*a127);
+  a101=(a066*a127);
+  a020=(a020-a101);
+  a101=(a129*a038);
+  a020=(a020-a101);
+  a065=(a112*a065);
+  a020=(a020-a065);
+  a081=(a076*a081);
+  a050=(a079*a050);
+  a081=(a081+a050);
+  a099=(a099*a038);
+  a081=(a081+a099);
+  a103=(a103*a062);
+  a081=(a081+a103);
+  a083=(a083*a046);
+  a081=(a081+a083);
+  a092=(a092*a061);
+  a081=(a081+a092);
+  a081=(a054*a081);
+  a110=(a110*a063);
+  a081=(a081-a110);
+  a081=(a068*a081);
+  a110=(a061*a081);
+  a020=(a020-a110);
+  a020=(a054*a020);
+  a128=(a128*a063);
+  a020=(a020-a128);
+  a020=(a053*a020);
+  a117=(a117*a033);
+  a020=(a020+a117);
+  res[0][2]=a020;
+  a020=(a094*a070);
+  a117=(a076*a129);
+  a020=(a020-a117);
+  a117=(a086*a112);
+  a020=(a020-a117);
+  a117=(a020*a054);
+  a128=(a117*a113);
+  a106=(a070*a106);
+  a110=(a094*a109);
+  a106=(a106-a110);
+  a110=(a076*a118);
+  a106=(a106-a110);
+  a110=(a086*a115);
+  a106=(a106-a110);
+  a124=(a129*a124);
+  a106=(a106-a124);
+  a131=(a112*a131);
+  a106=(a106-a131);
+  a106=(a054*a106);
+  a131=(a020*a122);
+  a106=(a106-a131);
+  a106=(a035*a106);
+  a128=(a128+a106);
+  res[0][3]=a128;
+  a137=(a117*a137);
+  a119=(a070*a119);
+  a128=(a094*a143);
+  a119=(a119-a128);
+  a128=(a076*a140);
+  a119=(a119-a128);
+  a128=(a086*a010);
+  a119=(a119-a128);
+  a141=(a129*a141);
+  a119=(a119-a141);
+  a145=(a112*a145);
+  a119=(a119-a145);
+  a119=(a054*a119);
+  a145=(a020*a139);
+  a119=(a119-a145);
+  a119=(a035*a119);
+  a137=(a137+a119);
+  res[0][4]=a137;
+  a117=(a117*a033);
+  a107=(a070*a107);
+  a033=(a100*a086);
+  a107=(a107-a033);
+  a033=(a094*a127);
+  a107=(a107-a033);
+  a033=(a076*a081);
+  a107=(a107-a033);
+  a062=(a129*a062);
+  a107=(a107-a062);
+  a059=(a112*a059);
+  a107=(a107-a059);
+  a107=(a054*a107);
+  a020=(a020*a063);
+  a107=(a107-a020);
+  a107=(a035*a107);
+  a117=(a117+a107);
+  res[0][5]=a117;
+  a117=(a096*a070);
+  a107=(a079*a129);
+  a117=(a117-a107);
+  a107=(a087*a112);
+  a117=(a117-a107);
+  a107=(a117*a054);
+  a113=(a107*a113);
+  a116=(a070*a116);
+  a109=(a096*a109);
+  a116=(a116-a109);
+  a118=(a079*a118);
+  a116=(a116-a118);
+  a115=(a087*a115);
+  a116=(a116-a115);
+  a125=(a129*a125);
+  a116=(a116-a125);
+  a130=(a112*a130);
+  a116=(a116-a130);
+  a116=(a054*a116);
+  a122=(a117*a122);
+  a116=(a116-a122);
+  a116=(a060*a116);
+  a113=(a113+a116);
+  res[0][6]=a113;
+  a114=(a107*a114);
+  a108=(a070*a108);
+  a143=(a096*a143);
+  a108=(a108-a143);
+  a140=(a079*a140);
+  a108=(a108-a140);
+  a010=(a087*a010);
+  a108=(a108-a010);
+  a136=(a129*a136);
+  a108=(a108-a136);
+  a134=(a112*a134);
+  a108=(a108-a134);
+  a108=(a054*a108);
+  a139=(a117*a139);
+  a108=(a108-a139);
+  a108=(a060*a108);
+  a114=(a114+a108);
+  res[0][7]=a114;
+  a107=(a107*a019);
+  a070=(a070*a056);
+  a100=(a100*a087);
+  a070=(a070-a100);
+  a127=(a096*a127);
+  a070=(a070-a127);
+  a081=(a079*a081);
+  a070=(a070-a081);
+  a129=(a129*a046);
+  a070=(a070-a129);
+  a112=(a112*a123);
+  a070=(a070-a112);
+  a070=(a054*a070);
+  a117=(a117*a063);
+  a070=(a070-a117);
+  a070=(a060*a070);
+  a107=(a107+a070);
+  res[0][8]=a107;
+  a053=(a053*a054);
+  a082=(a082*a054);
+  a073=(a082*a073);
+  a090=(a090*a054);
+  a107=(a090*a084);
+  a073=(a073+a107);
+  a107=(a054*a091);
+  a070=(a120+a107);
+  a070=(a098*a070);
+  a070=(a073+a070);
+  a117=(a064*a070);
+  a063=(a107*a102);
+  a063=(a073+a063);
+  a112=(a063*a086);
+  a117=(a117+a112);
+  a107=(a107*a097);
+  a073=(a073+a107);
+  a107=(a073*a087);
+  a117=(a117+a107);
+  a117=(a071*a117);
+  a107=(a064*a117);
+  a112=(a066*a070);
+  a123=(a063*a094);
+  a112=(a112+a123);
+  a123=(a073*a096);
+  a112=(a112+a123);
+  a112=(a071*a112);
+  a123=(a066*a112);
+  a107=(a107+a123);
+  a070=(a070*a061);
+  a063=(a063*a076);
+  a070=(a070+a063);
+  a073=(a073*a079);
+  a070=(a070+a073);
+  a070=(a071*a070);
+  a073=(a070*a061);
+  a107=(a107+a073);
+  a107=(a053*a107);
+  a107=(-a107);
+  res[0][9]=a107;
+  a077=(a082*a077);
+  a088=(a090*a088);
+  a077=(a077+a088);
+  a095=(a054*a095);
+  a088=(a098*a095);
+  a088=(a077+a088);
+  a107=(a064*a088);
+  a073=(a120+a095);
+  a073=(a102*a073);
+  a073=(a077+a073);
+  a063=(a073*a086);
+  a107=(a107+a063);
+  a095=(a097*a095);
+  a077=(a077+a095);
+  a095=(a077*a087);
+  a107=(a107+a095);
+  a107=(a071*a107);
+  a095=(a064*a107);
+  a063=(a066*a088);
+  a123=(a073*a094);
+  a063=(a063+a123);
+  a123=(a077*a096);
+  a063=(a063+a123);
+  a063=(a071*a063);
+  a123=(a066*a063);
+  a095=(a095+a123);
+  a088=(a088*a061);
+  a073=(a073*a076);
+  a088=(a088+a073);
+  a077=(a077*a079);
+  a088=(a088+a077);
+  a088=(a071*a088);
+  a077=(a088*a061);
+  a095=(a095+a077);
+  a095=(a053*a095);
+  a095=(-a095);
+  res[0][10]=a095;
+  a082=(a082*a080);
+  a090=(a090*a089);
+  a082=(a082+a090);
+  a093=(a054*a093);
+  a098=(a098*a093);
+  a098=(a082+a098);
+  a090=(a064*a098);
+  a102=(a102*a093);
+  a102=(a082+a102);
+  a089=(a102*a086);
+  a090=(a090+a089);
+  a120=(a120+a093);
+  a097=(a097*a120);
+  a082=(a082+a097);
+  a097=(a082*a087);
+  a090=(a090+a097);
+  a090=(a071*a090);
+  a097=(a064*a090);
+  a120=(a066*a098);
+  a093=(a102*a094);
+  a120=(a120+a093);
+  a093=(a082*a096);
+  a120=(a120+a093);
+  a120=(a071*a120);
+  a093=(a066*a120);
+  a097=(a097+a093);
+  a098=(a098*a061);
+  a102=(a102*a076);
+  a098=(a098+a102);
+  a082=(a082*a079);
+  a098=(a098+a082);
+  a098=(a071*a098);
+  a082=(a098*a061);
+  a097=(a097+a082);
+  a097=(a053*a097);
+  a097=(-a097);
+  res[0][11]=a097;
+  a097=(a054*a035);
+  a082=(a112*a094);
+  a102=(a070*a076);
+  a082=(a082+a102);
+  a102=(a117*a086);
+  a082=(a082+a102);
+  a082=(a097*a082);
+  a082=(-a082);
+  res[0][12]=a082;
+  a082=(a063*a094);
+  a102=(a088*a076);
+  a082=(a082+a102);
+  a102=(a107*a086);
+  a082=(a082+a102);
+  a082=(a097*a082);
+  a082=(-a082);
+  res[0][13]=a082;
+  a082=(a120*a094);
+  a102=(a098*a076);
+  a082=(a082+a102);
+  a102=(a090*a086);
+  a082=(a082+a102);
+  a082=(a097*a082);
+  a082=(-a082);
+  res[0][14]=a082;
+  a082=(a054*a060);
+  a112=(a112*a096);
+  a070=(a070*a079);
+  a112=(a112+a070);
+  a117=(a117*a087);
+  a112=(a112+a117);
+  a112=(a082*a112);
+  a112=(-a112);
+  res[0][15]=a112;
+  a063=(a063*a096);
+  a088=(a088*a079);
+  a063=(a063+a088);
+  a107=(a107*a087);
+  a063=(a063+a107);
+  a063=(a082*a063);
+  a063=(-a063);
+  res[0][16]=a063;
+  a120=(a120*a096);
+  a098=(a098*a079);
+  a120=(a120+a098);
+  a090=(a090*a087);
+  a120=(a120+a090);
+  a120=(a082*a120);
+  a120=(-a120);
+  res[0][17]=a120;
+  a120=arg[0][6];
+  a069=(a069*a072);
+  a120=(a120+a069);
+  a084=(a084*a054);
+  a084=(a084*a068);
+  a069=(a064*a084);
+  a091=(a091*a054);
+  a091=(a091*a068);
+  a054=(a066*a091);
+  a069=(a069+a054);
+  a068=(a053*a068);
+  a068=(a068*a061);
+  a054=(a068*a061);
+  a069=(a069+a054);
+  a069=(a053*a069);
+  a069=(a120+a069);
+  res[0][18]=a069;
+  a069=(a071*a086);
+  a069=(a069*a035);
+  a054=(a064*a069);
+  a072=(a071*a094);
+  a072=(a072*a035);
+  a090=(a066*a072);
+  a054=(a054+a090);
+  a090=(a071*a076);
+  a090=(a090*a035);
+  a035=(a090*a061);
+  a054=(a054+a035);
+  a054=(a053*a054);
+  res[0][19]=a054;
+  a054=(a071*a087);
+  a054=(a054*a060);
+  a064=(a064*a054);
+  a035=(a071*a096);
+  a035=(a035*a060);
+  a066=(a066*a035);
+  a064=(a064+a066);
+  a071=(a071*a079);
+  a071=(a071*a060);
+  a061=(a071*a061);
+  a064=(a064+a061);
+  a053=(a053*a064);
+  res[0][20]=a053;
+  a053=(a091*a094);
+  a064=(a068*a076);
+  a053=(a053+a064);
+  a064=(a084*a086);
+  a053=(a053+a064);
+  a053=(a097*a053);
+  res[0][21]=a053;
+  a053=(a072*a094);
+  a064=(a090*a076);
+  a053=(a053+a064);
+  a064=(a069*a086);
+  a053=(a053+a064);
+  a053=(a097*a053);
+  a053=(a120+a053);
+  res[0][22]=a053;
+  a094=(a094*a035);
+  a076=(a071*a076);
+  a094=(a094+a076);
+  a086=(a054*a086);
+  a094=(a094+a086);
+  a097=(a097*a094);
+  res[0][23]=a097;
+  a091=(a091*a096);
+  a068=(a068*a079);
+  a091=(a091+a068);
+  a084=(a084*a087);
+  a091=(a091+a084);
+  a091=(a082*a091);
+  res[0][24]=a091;
+  a072=(a072*a096);
+  a090=(a090*a079);
+  a072=(a072+a090);
+  a069=(a069*a087);
+  a072=(a072+a069);
+  a072=(a082*a072);
+  res[0][25]=a072;
+  a035=(a035*a096);
+  a071=(a071*a079);
+  a035=(a035+a071);
+  a054=(a054*a087);
+  a035=(a035+a054);
+  a082=(a082*a035);
+  a120=(a120+a082);
+  res[0][26]=a120;
+  a120=(a001*a014);
+  a018=(a018-a120);
+  a120=dv_sq(a018);
+  a012=(a012+a120);
+  a000=(a000/a012);
+  a025=(a025+a022);
+  a025=(a025+a023);
+  a023=(a007*a018);
+  a082=(a005*a017);
+  a023=(a023-a082);
+  a023=(a025*a023);
+  a029=(a029+a022);
+  a029=(a029+a031);
+  a031=(a001*a018);
+  a048=(a048-a031);
+  a048=(a029*a048);
+  a023=(a023+a048);
+  a023=(a000*a023);
+  a048=dv_sq(a023);
+  a048=(a037-a048);
+  a005=(a005*a011);
+  a014=(a014*a018);
+  a005=(a005-a014);
+  a005=(a025*a005);
+  a014=(a014-a043);
+  a014=(a029*a014);
+  a005=(a005+a014);
+  a005=(a000*a005);
+  a014=dv_sq(a005);
+  a048=(a048-a014);
+  a027=(a025*a027);
+  a014=(a001*a011);
+  a014=(a014-a026);
+  a014=(a029*a014);
+  a027=(a027+a014);
+  a027=(a000*a027);
+  a014=dv_sq(a027);
+  a048=(a048-a014);
+  res[1][0]=a048;
+  a014=dv_splat(9.9999999999999995e-07f);
+  a014=(a014*a037);
+  a014=(a048-a014);
+  res[1][1]=a014;
+  a014=dv_splat(1.0000000000000000e-08f);
+  a026=(a025*a029);
+  a014=(a014*a026);
+  a014=(a012-a014);
+  res[1][2]=a014;
+  a012=(a048*a012);
+  a014=dv_splat(3.9999999999999998e-06f);
+  a037=(a037*a039);
+  a026=dv_sq(a037);
+  a014=(a014*a026);
+  a012=(a012-a014);
+  res[1][3]=a012;
+  a012=dv_splat(-3.9999999999999998e-06f);
+  a014=(2.f*a039);
+  a043=dv_fabs(a002);
+  a014=(a014+a043);
+  a014=dv_sq(a014);
+  a012=(a012*a014);
+  a012=(a048+a012);
+  res[1][4]=a012;
+  a012=dv_splat(-7.9999999999999996e-06f);
+  a043=(a039+a043);
+  a043=dv_sq(a043);
+  a012=(a012*a043);
+  a025=(a025+a029);
+  a012=(a012*a025);
+  a120=(a120+a012);
+  res[1][5]=a120;
+  a120=dv_splat(-1.0000000000000000e-04f);
+  a120=(a120*a037);
+  a037=dv_sign(a018);
+  a041=(a041+a037);
+  a037=dv_fabs(a037);
+  a041=(a041-a037);
+  a036=(a036*a041);
+  a048=(a048*a000);
+  a048=dv_sqrt(a048);
+  a036=(a036*a048);
+  a017=(a017*a036);
+  a005=(a005-a017);
+  a001=(a005-a001);
+  a027=(a027+a004);
+  a018=(a018*a036);
+  a027=(a027-a018);
+  a003=(a027-a003);
+  a018=(a001*a003);
+  a008=(a027-a008);
+  a007=(a005-a007);
+  a017=(a008*a007);
+  a018=(a018-a017);
+  a023=(a023+a002);
+  a011=(a011*a036);
+  a023=(a023-a011);
+  a002=(a023-a002);
+  a018=(a018*a002);
+  a023=(a023-a013);
+  a013=(a008*a023);
+  a002=(a023*a003);
+  a013=(a013-a002);
+  a013=(a013*a005);
+  a018=(a018+a013);
+  a007=(a023*a007);
+  a001=(a001*a023);
+  a007=(a007-a001);
+  a027=(a027-a004);
+  a007=(a007*a027);
+  a018=(a018+a007);
+  a007=dv_fabs(a018);
+  a120=(a120+a007);
+  res[1][6]=a120;
+  a018=dv_sq(a018);
+  a027=dv_fabs(a027);
+  a027=(a018*a027);
+  a120=dv_splat(-1.0000000000000000e-02f);
+  a026=(a026*a039);
+  a120=(a120*a026);
+  a027=(a027+a120);
+  res[1][7]=a027;
+  a008=dv_fabs(a008);
+  a008=(a018*a008);
+  a008=(a008+a120);
+  res[1][8]=a008;
+  a003=dv_fabs(a003);
+  a018=(a018*a003);
+  a018=(a018+a120);
+  res[1][9]=a018;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_inverse_dynamics_derivatives; the largest status. */
+static int deltaf_linear_inverse_dynamics_derivatives_block(const dv *pvv, size_t m, const float *q, const float *qd, const float *qdd, float *dtau) {
+    dv in_q[3];
+    dv in_qd[3];
+    dv in_qdd[3];
+    dv lanes_dtau[27];
+    float rows_dtau[DV_LANES * 27];
+    dv lanes_chk[10], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 10];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_qdd, qdd, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_qdd[0] - in_qdd[0]) + (in_qdd[1] - in_qdd[1]) + (in_qdd[2] - in_qdd[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(qdd + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_qdd, qdd, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_qd;
+    arg[3] = in_qdd;
+    res[0] = lanes_dtau;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_inverse_dynamics_derivatives_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f));
+    finite = (lanes_dtau[0] - lanes_dtau[0]) + (lanes_dtau[1] - lanes_dtau[1]) + (lanes_dtau[2] - lanes_dtau[2]) + (lanes_dtau[3] - lanes_dtau[3]) + (lanes_dtau[4] - lanes_dtau[4]) + (lanes_dtau[5] - lanes_dtau[5]) + (lanes_dtau[6] - lanes_dtau[6]) + (lanes_dtau[7] - lanes_dtau[7]) + (lanes_dtau[8] - lanes_dtau[8]) + (lanes_dtau[9] - lanes_dtau[9]) + (lanes_dtau[10] - lanes_dtau[10]) + (lanes_dtau[11] - lanes_dtau[11]) + (lanes_dtau[12] - lanes_dtau[12]) + (lanes_dtau[13] - lanes_dtau[13]) + (lanes_dtau[14] - lanes_dtau[14]) + (lanes_dtau[15] - lanes_dtau[15]) + (lanes_dtau[16] - lanes_dtau[16]) + (lanes_dtau[17] - lanes_dtau[17]) + (lanes_dtau[18] - lanes_dtau[18]) + (lanes_dtau[19] - lanes_dtau[19]) + (lanes_dtau[20] - lanes_dtau[20]) + (lanes_dtau[21] - lanes_dtau[21]) + (lanes_dtau[22] - lanes_dtau[22]) + (lanes_dtau[23] - lanes_dtau[23]) + (lanes_dtau[24] - lanes_dtau[24]) + (lanes_dtau[25] - lanes_dtau[25]) + (lanes_dtau[26] - lanes_dtau[26]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(dtau, lanes_dtau, 27);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_dtau, lanes_dtau, 27);
+    dv_scatter(rows_chk, lanes_chk, 10);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_inverse_dynamics_derivatives_status(rows_chk + 10 * l);
+            if (status == DELTA_OK && !all_finite(rows_dtau + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        }
+        store(dtau + 27 * l, rows_dtau + 27 * l, 27, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_inverse_dynamics_derivatives_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *qd, const float *qdd, float *dtau) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (dtau == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || qd == NULL || qdd == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 27; ++j) dtau[27 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(dtau, n * sizeof(float) * 27, p, sizeof(*p))
+    if (q == NULL || qd == NULL || qdd == NULL        || overlap(dtau, n * sizeof(float) * 27, p, sizeof(*p))
         || (overlap(dtau, n * sizeof(float) * 27, q, n * sizeof(float) * 3)
             && !((const void *)dtau == (const void *)q && 27 == 3))
         || (overlap(dtau, n * sizeof(float) * 27, qd, n * sizeof(float) * 3)
@@ -6670,14 +13444,27 @@ int deltaf_linear_inverse_dynamics_derivatives_batch(const deltaf_linear_params 
         || (overlap(dtau, n * sizeof(float) * 27, qdd, n * sizeof(float) * 3)
             && !((const void *)dtau == (const void *)qdd && 27 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 27; ++j) dtau[27 * i + (size_t)j] = (float)NAN;
+        fill_nan(dtau, n * 27);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(dtau, n * 27);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_inverse_dynamics_derivatives_block(pvv, m, q + 3 * i, qd + 3 * i, qdd + 3 * i, dtau + 27 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_inverse_dynamics_derivatives(p, q + 3 * i, qd + 3 * i, qdd + 3 * i, dtau + 27 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }
 
@@ -8526,17 +15313,1874 @@ int deltaf_linear_forward_dynamics_derivatives(const deltaf_linear_params *p, co
     return status;
 }
 
+
+#if DV_VECTOR
+static int deltaf_linear_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **res) {
+  dv a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  dv a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  dv a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  dv a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  dv a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  dv a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  dv a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  dv a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  dv a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  dv a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  dv a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  dv a132, a133, a134, a135, a136, a137, a138, a139, a140, a141, a142, a143;
+  dv a144, a145, a146, a147, a148, a149, a150, a151, a152, a153, a154, a155;
+  dv a156, a157, a158, a159, a160, a161, a162, a163, a164, a165, a166, a167;
+  dv a168, a169, a170, a171, a172, a173, a174, a175, a176, a177, a178, a179;
+  a000=dv_splat(2.f);
+  a001=arg[0][0];
+  a002=arg[0][1];
+  a001=(a001-a002);
+  a002=dv_splat(5.0000000000000000e-01f);
+  a003=dv_splat(8.6602540378443860e-01f);
+  a003=(a003*a001);
+  a004=arg[1][2];
+  a005=arg[1][0];
+  a006=(a004-a005);
+  a007=(a003*a006);
+  a008=dv_splat(-8.6602540378443860e-01f);
+  a008=(a008*a001);
+  a009=arg[1][1];
+  a010=(a009-a005);
+  a011=(a008*a010);
+  a012=(a007-a011);
+  a013=dv_sq(a012);
+  a014=dv_splat(-5.0000000000000000e-01f);
+  a014=(a014*a001);
+  a015=(a014-a001);
+  a016=(a010*a015);
+  a017=(a015*a006);
+  a018=(a016-a017);
+  a019=dv_sq(a018);
+  a013=(a013+a019);
+  a019=(a008*a015);
+  a020=(a015*a003);
+  a020=(a019-a020);
+  a021=dv_sq(a020);
+  a021=(a013+a021);
+  a022=(a002/a021);
+  a023=dv_sq(a015);
+  a024=dv_sq(a010);
+  a025=(a023+a024);
+  a026=dv_sq(a003);
+  a025=(a025+a026);
+  a027=(a008*a020);
+  a028=(a018*a006);
+  a027=(a027-a028);
+  a028=(a025*a027);
+  a029=dv_sq(a008);
+  a030=(a023+a029);
+  a031=dv_sq(a006);
+  a032=(a030+a031);
+  a033=(a010*a018);
+  a034=(a020*a003);
+  a034=(a033-a034);
+  a035=(a032*a034);
+  a028=(a028+a035);
+  a035=(a022*a028);
+  a036=(a001+a035);
+  a037=dv_splat(1.4142135623730951e+00f);
+  a038=dv_sign(a020);
+  a039=(a037*a038);
+  a039=(a037+a039);
+  a040=dv_splat(-1.4142135623730951e+00f);
+  a038=dv_fabs(a038);
+  a040=(a040*a038);
+  a039=(a039+a040);
+  a040=arg[0][2];
+  a038=dv_sq(a040);
+  a041=(a015*a018);
+  a042=(a008*a012);
+  a042=(a041-a042);
+  a043=(a025*a042);
+  a044=(a012*a003);
+  a044=(a044-a041);
+  a045=(a032*a044);
+  a043=(a043+a045);
+  a045=(a022*a043);
+  a046=dv_sq(a045);
+  a046=(a038-a046);
+  a047=dv_sq(a035);
+  a046=(a046-a047);
+  a047=(a012*a006);
+  a048=(a015*a020);
+  a047=(a047-a048);
+  a049=(a025*a047);
+  a050=(a010*a012);
+  a048=(a048-a050);
+  a051=(a032*a048);
+  a049=(a049+a051);
+  a051=(a022*a049);
+  a052=dv_sq(a051);
+  a046=(a046-a052);
+  a052=(a022*a046);
+  a052=dv_sqrt(a052);
+  a053=(a039*a052);
+  a054=(a012*a053);
+  a036=(a036-a054);
+  a054=(a036-a001);
+  a055=arg[0][4];
+  a056=arg[0][3];
+  a055=(a055+a056);
+  a056=arg[0][5];
+  a057=dv_splat(3.f);
+  a058=dv_splat(-3.f);
+  a059=arg[0][7];
+  a058=(a058*a059);
+  a058=(a057+a058);
+  a058=(a056*a058);
+  a055=(a055+a058);
+  a058=(2.f*a055);
+  a058=(a000/a058);
+  a060=(a058*a054);
+  a061=(a054*a060);
+  a062=(a018*a053);
+  a062=(a051-a062);
+  a063=(a058*a062);
+  a064=(a062*a063);
+  a061=(a061+a064);
+  a064=(a045+a005);
+  a065=(a020*a053);
+  a064=(a064-a065);
+  a065=(a064-a005);
+  a066=(a058*a065);
+  a067=(a066*a065);
+  a061=(a061+a067);
+  a067=arg[0][6];
+  a056=(a056*a059);
+  a067=(a067+a056);
+  a056=(2.f*a067);
+  a056=(a000/a056);
+  a059=(a065*a056);
+  a068=(a065*a059);
+  a061=(a061+a068);
+  a068=(2.f*a061);
+  a069=(a000/a068);
+  a070=arg[3][0];
+  a071=arg[0][8];
+  a072=(a067*a071);
+  a070=(a070-a072);
+  a070=(a056*a070);
+  a073=(a070*a065);
+  a074=(2.f*a054);
+  a075=(a062-a003);
+  a076=(a064-a004);
+  a077=(a075*a076);
+  a064=(a064-a009);
+  a078=(a062-a008);
+  a079=(a064*a078);
+  a077=(a077-a079);
+  a079=(a074*a077);
+  a080=(2.f*a062);
+  a036=(a036-a014);
+  a081=(a064*a036);
+  a082=(a076*a036);
+  a081=(a081-a082);
+  a082=(a080*a081);
+  a079=(a079+a082);
+  a082=(a078*a036);
+  a083=(a075*a036);
+  a082=(a082-a083);
+  a083=(2.f*a082);
+  a084=(a083*a065);
+  a079=(a079+a084);
+  a084=(a000/a079);
+  a085=(a077*a065);
+  a086=arg[2][0];
+  a087=(a085*a086);
+  a088=(a078*a065);
+  a089=(a062*a076);
+  a088=(a088-a089);
+  a089=(a064*a088);
+  a090=arg[2][1];
+  a091=(a089*a090);
+  a087=(a087+a091);
+  a091=(a062*a064);
+  a092=(a075*a065);
+  a091=(a091-a092);
+  a092=(a076*a091);
+  a093=arg[2][2];
+  a094=(a092*a093);
+  a087=(a087+a094);
+  a094=(a084*a087);
+  a095=dv_sq(a094);
+  a096=(a081*a065);
+  a097=(a096*a086);
+  a098=(a054*a076);
+  a099=(a036*a065);
+  a098=(a098-a099);
+  a100=(a064*a098);
+  a101=(a100*a090);
+  a097=(a097+a101);
+  a101=(a054*a064);
+  a099=(a099-a101);
+  a101=(a076*a099);
+  a102=(a101*a093);
+  a097=(a097+a102);
+  a102=(a084*a097);
+  a103=dv_sq(a102);
+  a095=(a095+a103);
+  a103=(a082*a065);
+  a104=(a103*a086);
+  a105=(a062*a036);
+  a106=(a054*a078);
+  a106=(a105-a106);
+  a107=(a064*a106);
+  a108=(a107*a090);
+  a104=(a104+a108);
+  a108=(a054*a075);
+  a108=(a108-a105);
+  a105=(a076*a108);
+  a109=(a105*a093);
+  a104=(a104+a109);
+  a109=(a084*a104);
+  a110=(a109-a086);
+  a111=dv_sq(a110);
+  a111=(a095+a111);
+  a073=(a073-a111);
+  a111=(a055*a058);
+  a111=(a111*a071);
+  a071=(a111*a065);
+  a073=(a073+a071);
+  a071=(a069*a073);
+  a112=(a060*a036);
+  a113=(a063*a075);
+  a113=(a112+a113);
+  a114=(a066*a064);
+  a113=(a113+a114);
+  a114=(a069*a113);
+  a115=(a058*a036);
+  a116=(a036*a115);
+  a117=(a058*a075);
+  a118=(a075*a117);
+  a118=(a116+a118);
+  a119=(a064*a056);
+  a120=(a064*a119);
+  a118=(a118+a120);
+  a120=(a058*a064);
+  a121=(a064*a120);
+  a118=(a118+a121);
+  a121=dv_sq(a114);
+  a122=(a061*a121);
+  a118=(a118-a122);
+  a122=(2.f*a118);
+  a123=(a000/a122);
+  a124=(a064*a111);
+  a125=(a109-a090);
+  a126=dv_sq(a125);
+  a126=(a095+a126);
+  a124=(a124-a126);
+  a126=arg[3][1];
+  a126=(a126-a072);
+  a126=(a056*a126);
+  a127=(a064*a126);
+  a124=(a124+a127);
+  a127=(a073*a114);
+  a124=(a124-a127);
+  a127=(a123*a124);
+  a128=(a076*a120);
+  a128=(a116+a128);
+  a129=(a078*a117);
+  a128=(a128+a129);
+  a129=(a061*a114);
+  a130=(a063*a078);
+  a112=(a112+a130);
+  a130=(a066*a076);
+  a112=(a112+a130);
+  a130=(a069*a112);
+  a131=(a129*a130);
+  a128=(a128-a131);
+  a131=(a123*a128);
+  a116=(2.f*a116);
+  a132=dv_splat(-2.f);
+  a133=(a132*a061);
+  a134=dv_sq(a130);
+  a135=(a133*a134);
+  a116=(a116+a135);
+  a135=(a132*a118);
+  a136=dv_sq(a131);
+  a137=(a135*a136);
+  a116=(a116+a137);
+  a137=(2.f*a076);
+  a138=(a076*a056);
+  a139=(a137*a138);
+  a116=(a116+a139);
+  a139=(a058*a076);
+  a140=(a137*a139);
+  a116=(a116+a140);
+  a140=(2.f*a078);
+  a141=(a058*a078);
+  a140=(a140*a141);
+  a116=(a116+a140);
+  a140=(a000/a116);
+  a142=(a076*a111);
+  a109=(a109-a093);
+  a143=dv_sq(a109);
+  a095=(a095+a143);
+  a142=(a142-a095);
+  a095=arg[3][2];
+  a095=(a095-a072);
+  a095=(a056*a095);
+  a072=(a076*a095);
+  a142=(a142+a072);
+  a072=(a073*a130);
+  a142=(a142-a072);
+  a072=(a124*a131);
+  a142=(a142-a072);
+  a072=(a140*a142);
+  a143=(a131*a072);
+  a127=(a127-a143);
+  a143=(a114*a127);
+  a071=(a071-a143);
+  a143=(a130*a072);
+  a071=(a071-a143);
+  a143=dv_splat(-1.f);
+  a144=dv_splat(1.f);
+  a145=(a008-a003);
+  a146=(a145*a032);
+  a146=(a146*a003);
+  a147=(2.f*a006);
+  a044=(a147*a044);
+  a148=(2.f*a010);
+  a149=(a148*a042);
+  a150=(a044+a149);
+  a146=(a146-a150);
+  a150=(a008*a145);
+  a150=(a150*a025);
+  a146=(a146-a150);
+  a146=(a022*a146);
+  a021=(a022/a021);
+  a150=(a145*a021);
+  a151=(2.f*a012);
+  a150=(a150*a151);
+  a152=(a150*a043);
+  a146=(a146-a152);
+  a152=(a144+a146);
+  a045=(2.f*a045);
+  a146=(a146*a045);
+  a035=(2.f*a035);
+  a153=(a018*a025);
+  a154=(a018*a032);
+  a153=(a153-a154);
+  a034=(a147*a034);
+  a153=(a153-a034);
+  a027=(a148*a027);
+  a153=(a153-a027);
+  a153=(a022*a153);
+  a154=(a150*a028);
+  a153=(a153-a154);
+  a154=(a035*a153);
+  a146=(a146+a154);
+  a051=(2.f*a051);
+  a154=(a145*a006);
+  a154=(a154-a012);
+  a154=(a025*a154);
+  a147=(a147*a048);
+  a154=(a154-a147);
+  a148=(a148*a047);
+  a154=(a154-a148);
+  a047=(a010*a145);
+  a047=(a047-a012);
+  a047=(a032*a047);
+  a154=(a154-a047);
+  a154=(a022*a154);
+  a047=(a150*a049);
+  a154=(a154-a047);
+  a047=(a051*a154);
+  a146=(a146+a047);
+  a146=(a022*a146);
+  a150=(a150*a046);
+  a146=(a146+a150);
+  a146=(a039*a146);
+  a052=(2.f*a052);
+  a146=(a146/a052);
+  a150=(a020*a146);
+  a152=(a152+a150);
+  a150=(a143+a152);
+  a047=(a150*a056);
+  a048=(a071*a047);
+  a155=(a070*a150);
+  a094=(2.f*a094);
+  a156=(a077*a150);
+  a157=(a075*a152);
+  a158=(a018*a146);
+  a154=(a154+a158);
+  a158=(a076*a154);
+  a157=(a157+a158);
+  a159=(a064*a154);
+  a157=(a157-a159);
+  a160=(a078*a152);
+  a157=(a157-a160);
+  a160=(a157*a065);
+  a156=(a156+a160);
+  a156=(a086*a156);
+  a160=(a078*a150);
+  a161=(a154*a065);
+  a160=(a160+a161);
+  a162=(a062*a152);
+  a160=(a160-a162);
+  a160=(a160-a158);
+  a160=(a064*a160);
+  a158=(a088*a152);
+  a160=(a160+a158);
+  a160=(a090*a160);
+  a156=(a156+a160);
+  a162=(a162+a159);
+  a159=(a075*a150);
+  a162=(a162-a159);
+  a162=(a162-a161);
+  a162=(a076*a162);
+  a161=(a091*a152);
+  a162=(a162+a161);
+  a162=(a093*a162);
+  a156=(a156+a162);
+  a156=(a084*a156);
+  a079=(a084/a079);
+  a157=(a074*a157);
+  a146=(a012*a146);
+  a153=(a153+a146);
+  a145=(a145*a053);
+  a153=(a153-a145);
+  a145=(a064*a153);
+  a146=(a076*a153);
+  a162=(a145-a146);
+  a161=(a080*a162);
+  a157=(a157+a161);
+  a161=(2.f*a077);
+  a159=(a161*a153);
+  a157=(a157+a159);
+  a159=(2.f*a081);
+  a160=(a159*a154);
+  a157=(a157+a160);
+  a160=(a083*a150);
+  a157=(a157+a160);
+  a160=(a078*a153);
+  a158=(a075*a153);
+  a163=(a160-a158);
+  a164=(2.f*a163);
+  a164=(a164*a065);
+  a157=(a157+a164);
+  a157=(a079*a157);
+  a164=(a087*a157);
+  a156=(a156-a164);
+  a156=(a094*a156);
+  a102=(2.f*a102);
+  a164=(a081*a150);
+  a162=(a162*a065);
+  a164=(a164+a162);
+  a164=(a086*a164);
+  a162=(a054*a152);
+  a165=(a036*a150);
+  a166=(a153*a065);
+  a165=(a165+a166);
+  a166=(a162-a165);
+  a166=(a166+a146);
+  a166=(a064*a166);
+  a146=(a098*a152);
+  a166=(a166+a146);
+  a166=(a090*a166);
+  a164=(a164+a166);
+  a165=(a165-a162);
+  a165=(a165-a145);
+  a165=(a076*a165);
+  a145=(a099*a152);
+  a165=(a165+a145);
+  a165=(a093*a165);
+  a164=(a164+a165);
+  a164=(a084*a164);
+  a165=(a097*a157);
+  a164=(a164-a165);
+  a164=(a102*a164);
+  a156=(a156+a164);
+  a155=(a155-a156);
+  a164=(a111*a150);
+  a155=(a155+a164);
+  a110=(2.f*a110);
+  a164=(a082*a150);
+  a163=(a163*a065);
+  a164=(a164+a163);
+  a164=(a086*a164);
+  a163=(a062*a153);
+  a165=(a036*a154);
+  a163=(a163+a165);
+  a165=(a054*a154);
+  a145=(a163-a165);
+  a145=(a145-a160);
+  a145=(a064*a145);
+  a160=(a106*a152);
+  a145=(a145+a160);
+  a145=(a090*a145);
+  a164=(a164+a145);
+  a165=(a165-a163);
+  a165=(a165+a158);
+  a165=(a076*a165);
+  a158=(a108*a152);
+  a165=(a165+a158);
+  a165=(a093*a165);
+  a164=(a164+a165);
+  a164=(a084*a164);
+  a157=(a104*a157);
+  a164=(a164-a157);
+  a157=(a110*a164);
+  a155=(a155-a157);
+  a157=(a069*a155);
+  a068=(a069/a068);
+  a165=(2.f*a068);
+  a158=(a058*a153);
+  a163=(a054*a158);
+  a145=(a060*a153);
+  a163=(a163+a145);
+  a160=(a058*a154);
+  a162=(a062*a160);
+  a163=(a163+a162);
+  a162=(a063*a154);
+  a163=(a163+a162);
+  a166=(a066*a150);
+  a163=(a163+a166);
+  a166=(a150*a059);
+  a163=(a163+a166);
+  a047=(a047*a065);
+  a163=(a163+a047);
+  a150=(a058*a150);
+  a047=(a150*a065);
+  a163=(a163+a047);
+  a047=(a165*a163);
+  a166=(a073*a047);
+  a157=(a157-a166);
+  a166=(a111*a152);
+  a166=(a166-a156);
+  a156=(a126*a152);
+  a156=(a166+a156);
+  a158=(a036*a158);
+  a145=(a145+a158);
+  a145=(a145+a162);
+  a162=(a066*a152);
+  a145=(a145+a162);
+  a162=(a075*a160);
+  a158=(a145+a162);
+  a146=(a064*a150);
+  a158=(a158+a146);
+  a158=(a069*a158);
+  a146=(a113*a047);
+  a158=(a158-a146);
+  a146=(a073*a158);
+  a156=(a156-a146);
+  a146=(a114*a155);
+  a156=(a156-a146);
+  a125=(2.f*a125);
+  a146=(a164*a125);
+  a156=(a156-a146);
+  a146=(a123*a156);
+  a122=(a123/a122);
+  a167=(2.f*a122);
+  a153=(a115*a153);
+  a168=(2.f*a153);
+  a162=(a168+a162);
+  a169=(a152*a056);
+  a170=(a064*a169);
+  a162=(a162+a170);
+  a170=(a058*a152);
+  a171=(a064*a170);
+  a162=(a162+a171);
+  a171=(a119*a152);
+  a162=(a162+a171);
+  a171=(a117*a154);
+  a162=(a162+a171);
+  a172=(a120*a152);
+  a162=(a162+a172);
+  a173=(a121*a163);
+  a162=(a162-a173);
+  a173=(a061*a158);
+  a174=(2.f*a114);
+  a175=(a173*a174);
+  a162=(a162-a175);
+  a175=(a167*a162);
+  a176=(a124*a175);
+  a146=(a146-a176);
+  a176=(a095*a152);
+  a166=(a166+a176);
+  a150=(a076*a150);
+  a145=(a145+a150);
+  a160=(a078*a160);
+  a145=(a145+a160);
+  a145=(a069*a145);
+  a047=(a112*a047);
+  a145=(a145-a047);
+  a047=(a073*a145);
+  a166=(a166-a047);
+  a170=(a076*a170);
+  a168=(a168+a170);
+  a168=(a168+a160);
+  a168=(a168+a171);
+  a168=(a168+a172);
+  a172=(a129*a145);
+  a168=(a168-a172);
+  a172=(a114*a163);
+  a173=(a173+a172);
+  a173=(a130*a173);
+  a168=(a168-a173);
+  a168=(a123*a168);
+  a175=(a128*a175);
+  a168=(a168-a175);
+  a175=(a124*a168);
+  a166=(a166-a175);
+  a155=(a130*a155);
+  a166=(a166-a155);
+  a156=(a131*a156);
+  a166=(a166-a156);
+  a109=(2.f*a109);
+  a164=(a164*a109);
+  a166=(a166-a164);
+  a166=(a140*a166);
+  a116=(a140/a116);
+  a142=(a142*a116);
+  a116=dv_splat(4.f);
+  a153=(a116*a153);
+  a164=(a132*a134);
+  a163=(a164*a163);
+  a153=(a153+a163);
+  a163=(a132*a136);
+  a162=(a163*a162);
+  a153=(a153+a162);
+  a162=(a137*a169);
+  a153=(a153+a162);
+  a162=(2.f*a138);
+  a156=(a162*a152);
+  a153=(a153+a156);
+  a156=(2.f*a141);
+  a155=(a156*a154);
+  a153=(a153+a155);
+  a155=(2.f*a139);
+  a175=(a155*a152);
+  a153=(a153+a175);
+  a175=(a133*a145);
+  a173=(2.f*a130);
+  a175=(a175*a173);
+  a153=(a153+a175);
+  a175=(a135*a168);
+  a172=(2.f*a131);
+  a175=(a175*a172);
+  a153=(a153+a175);
+  a175=(2.f*a058);
+  a171=(a175*a076);
+  a152=(a171*a152);
+  a153=(a153+a152);
+  a152=(a175*a078);
+  a154=(a152*a154);
+  a153=(a153+a154);
+  a153=(a142*a153);
+  a166=(a166-a153);
+  a153=(a131*a166);
+  a146=(a146-a153);
+  a168=(a072*a168);
+  a146=(a146-a168);
+  a168=(a114*a146);
+  a157=(a157-a168);
+  a168=(a130*a166);
+  a157=(a157-a168);
+  a145=(a072*a145);
+  a157=(a157-a145);
+  a158=(a127*a158);
+  a157=(a157-a158);
+  a157=(a059*a157);
+  a048=(a048+a157);
+  a048=(-a048);
+  res[0][0]=a048;
+  a030=(a025*a030);
+  a149=(a149+a030);
+  a030=(a008*a003);
+  a030=(a023+a030);
+  a048=(a032*a030);
+  a149=(a149-a048);
+  a149=(a022*a149);
+  a048=(2.f*a018);
+  a048=(a015*a048);
+  a157=(a008*a151);
+  a157=(a048-a157);
+  a157=(a021*a157);
+  a158=(a043*a157);
+  a149=(a149-a158);
+  a158=(a018+a016);
+  a158=(a032*a158);
+  a027=(a027+a158);
+  a158=(a015*a025);
+  a158=(a158*a006);
+  a027=(a027-a158);
+  a027=(a022*a027);
+  a158=(a028*a157);
+  a027=(a027-a158);
+  a158=(a035*a027);
+  a011=(a012-a011);
+  a011=(a032*a011);
+  a148=(a148-a011);
+  a011=(a008*a025);
+  a011=(a011*a006);
+  a148=(a148-a011);
+  a148=(a022*a148);
+  a011=(a157*a049);
+  a148=(a148-a011);
+  a011=(a051*a148);
+  a158=(a158+a011);
+  a011=(a045*a149);
+  a158=(a158+a011);
+  a158=(a022*a158);
+  a157=(a157*a046);
+  a158=(a158+a157);
+  a158=(a039*a158);
+  a158=(a158/a052);
+  a157=(a020*a158);
+  a149=(a149+a157);
+  a157=(a149*a056);
+  a011=(a071*a157);
+  a145=(a070*a149);
+  a168=(a077*a149);
+  a153=(a075*a149);
+  a154=(a018*a158);
+  a148=(a148+a154);
+  a154=(a015*a053);
+  a148=(a148-a154);
+  a160=(a076*a148);
+  a170=(a153+a160);
+  a047=(a064*a148);
+  a170=(a170-a047);
+  a150=(a143+a149);
+  a176=(a078*a150);
+  a170=(a170-a176);
+  a176=(a170*a065);
+  a168=(a168+a176);
+  a168=(a086*a168);
+  a176=(a078*a149);
+  a177=(a148*a065);
+  a176=(a176+a177);
+  a178=(a062*a149);
+  a176=(a176-a178);
+  a176=(a176-a160);
+  a176=(a064*a176);
+  a160=(a088*a150);
+  a176=(a176+a160);
+  a176=(a090*a176);
+  a168=(a168+a176);
+  a176=(a062*a150);
+  a176=(a176+a047);
+  a176=(a176-a153);
+  a176=(a176-a177);
+  a176=(a076*a176);
+  a177=(a091*a149);
+  a176=(a176+a177);
+  a176=(a093*a176);
+  a168=(a168+a176);
+  a168=(a084*a168);
+  a170=(a074*a170);
+  a176=(a008*a053);
+  a027=(a027+a176);
+  a158=(a012*a158);
+  a027=(a027+a158);
+  a158=(a064*a027);
+  a176=(a036*a150);
+  a176=(a158+a176);
+  a177=(a076*a027);
+  a176=(a176-a177);
+  a153=(a036*a149);
+  a176=(a176-a153);
+  a080=(a080*a176);
+  a170=(a170+a080);
+  a161=(a161*a027);
+  a170=(a170+a161);
+  a159=(a159*a148);
+  a170=(a170+a159);
+  a083=(a083*a149);
+  a170=(a170+a083);
+  a083=(a078*a027);
+  a159=(a075*a027);
+  a161=(a083-a159);
+  a080=(2.f*a161);
+  a080=(a080*a065);
+  a170=(a170+a080);
+  a170=(a079*a170);
+  a080=(a087*a170);
+  a168=(a168-a080);
+  a168=(a094*a168);
+  a080=(a081*a149);
+  a176=(a176*a065);
+  a080=(a080+a176);
+  a080=(a086*a080);
+  a176=(a054*a149);
+  a047=(a027*a065);
+  a153=(a153+a047);
+  a176=(a176-a153);
+  a176=(a176+a177);
+  a176=(a064*a176);
+  a177=(a098*a150);
+  a176=(a176+a177);
+  a176=(a090*a176);
+  a080=(a080+a176);
+  a176=(a054*a150);
+  a153=(a153-a176);
+  a153=(a153-a158);
+  a153=(a076*a153);
+  a158=(a099*a149);
+  a153=(a153+a158);
+  a153=(a093*a153);
+  a080=(a080+a153);
+  a080=(a084*a080);
+  a153=(a097*a170);
+  a080=(a080-a153);
+  a080=(a102*a080);
+  a168=(a168+a080);
+  a145=(a145-a168);
+  a080=(a111*a149);
+  a145=(a145+a080);
+  a153=(a082*a149);
+  a161=(a161*a065);
+  a153=(a153+a161);
+  a153=(a086*a153);
+  a161=(a062*a027);
+  a158=(a036*a148);
+  a161=(a161+a158);
+  a158=(a054*a148);
+  a176=(a161-a158);
+  a176=(a176-a083);
+  a176=(a064*a176);
+  a083=(a106*a150);
+  a176=(a176+a083);
+  a176=(a090*a176);
+  a153=(a153+a176);
+  a158=(a158-a161);
+  a158=(a158+a159);
+  a158=(a076*a158);
+  a159=(a108*a149);
+  a158=(a158+a159);
+  a158=(a093*a158);
+  a153=(a153+a158);
+  a153=(a084*a153);
+  a170=(a104*a170);
+  a153=(a153-a170);
+  a170=(a110*a153);
+  a145=(a145-a170);
+  a170=(a069*a145);
+  a080=(a080-a168);
+  a158=(a095*a149);
+  a080=(a080+a158);
+  a158=(a060*a027);
+  a159=(a058*a027);
+  a161=(a036*a159);
+  a161=(a158+a161);
+  a176=(a063*a148);
+  a161=(a161+a176);
+  a083=(a066*a149);
+  a177=(a161+a083);
+  a047=(a058*a149);
+  a160=(a076*a047);
+  a177=(a177+a160);
+  a160=(a058*a148);
+  a178=(a078*a160);
+  a177=(a177+a178);
+  a177=(a069*a177);
+  a159=(a054*a159);
+  a159=(a159+a158);
+  a158=(a062*a160);
+  a159=(a159+a158);
+  a159=(a159+a176);
+  a159=(a159+a083);
+  a083=(a149*a059);
+  a159=(a159+a083);
+  a083=(a157*a065);
+  a159=(a159+a083);
+  a083=(a047*a065);
+  a159=(a159+a083);
+  a165=(a165*a159);
+  a083=(a112*a165);
+  a177=(a177-a083);
+  a083=(a073*a177);
+  a080=(a080-a083);
+  a027=(a115*a027);
+  a083=(2.f*a027);
+  a176=(a058*a150);
+  a158=(a076*a176);
+  a158=(a083+a158);
+  a158=(a158+a178);
+  a178=(a117*a148);
+  a158=(a158+a178);
+  a179=(a120*a149);
+  a158=(a158+a179);
+  a179=(a129*a177);
+  a158=(a158-a179);
+  a179=(a066*a150);
+  a161=(a161+a179);
+  a160=(a075*a160);
+  a161=(a161+a160);
+  a047=(a064*a047);
+  a161=(a161+a047);
+  a161=(a069*a161);
+  a047=(a113*a165);
+  a161=(a161-a047);
+  a047=(a061*a161);
+  a179=(a114*a159);
+  a047=(a047+a179);
+  a047=(a130*a047);
+  a158=(a158-a047);
+  a158=(a123*a158);
+  a083=(a083+a160);
+  a160=(a150*a056);
+  a047=(a064*a160);
+  a083=(a083+a047);
+  a176=(a064*a176);
+  a083=(a083+a176);
+  a176=(a119*a150);
+  a083=(a083+a176);
+  a083=(a083+a178);
+  a178=(a120*a150);
+  a083=(a083+a178);
+  a178=(a121*a159);
+  a083=(a083-a178);
+  a178=(a061*a174);
+  a178=(a178*a161);
+  a083=(a083-a178);
+  a167=(a167*a083);
+  a178=(a128*a167);
+  a158=(a158-a178);
+  a178=(a124*a158);
+  a080=(a080-a178);
+  a178=(a130*a145);
+  a080=(a080-a178);
+  a178=(a111*a150);
+  a178=(a178-a168);
+  a150=(a126*a150);
+  a178=(a178+a150);
+  a150=(a073*a161);
+  a178=(a178-a150);
+  a145=(a114*a145);
+  a178=(a178-a145);
+  a145=(a125*a153);
+  a178=(a178-a145);
+  a145=(a131*a178);
+  a080=(a080-a145);
+  a153=(a109*a153);
+  a080=(a080-a153);
+  a080=(a140*a080);
+  a116=(a116*a027);
+  a164=(a164*a159);
+  a116=(a116+a164);
+  a163=(a163*a083);
+  a116=(a116+a163);
+  a163=(a137*a157);
+  a116=(a116+a163);
+  a162=(a162*a149);
+  a116=(a116+a162);
+  a156=(a156*a148);
+  a116=(a116+a156);
+  a155=(a155*a149);
+  a116=(a116+a155);
+  a155=(a133*a173);
+  a155=(a155*a177);
+  a116=(a116+a155);
+  a135=(a135*a172);
+  a135=(a135*a158);
+  a116=(a116+a135);
+  a171=(a171*a149);
+  a116=(a116+a171);
+  a152=(a152*a148);
+  a116=(a116+a152);
+  a116=(a142*a116);
+  a080=(a080-a116);
+  a116=(a080*a130);
+  a170=(a170-a116);
+  a178=(a123*a178);
+  a116=(a080*a131);
+  a178=(a178-a116);
+  a167=(a124*a167);
+  a178=(a178-a167);
+  a158=(a072*a158);
+  a178=(a178-a158);
+  a158=(a178*a114);
+  a170=(a170-a158);
+  a165=(a073*a165);
+  a170=(a170-a165);
+  a177=(a072*a177);
+  a170=(a170-a177);
+  a161=(a127*a161);
+  a170=(a170-a161);
+  a170=(a059*a170);
+  a011=(a011+a170);
+  a011=(-a011);
+  res[0][1]=a011;
+  a011=(a023+a026);
+  a011=(a032*a011);
+  a044=(a044+a011);
+  a030=(a025*a030);
+  a044=(a044-a030);
+  a044=(a022*a044);
+  a151=(a151*a003);
+  a151=(a151-a048);
+  a021=(a021*a151);
+  a043=(a021*a043);
+  a044=(a044-a043);
+  a046=(a021*a046);
+  a045=(a044*a045);
+  a017=(a018-a017);
+  a017=(a025*a017);
+  a034=(a034-a017);
+  a016=(a016*a032);
+  a034=(a034-a016);
+  a034=(a022*a034);
+  a028=(a021*a028);
+  a034=(a034-a028);
+  a035=(a034*a035);
+  a045=(a045+a035);
+  a007=(a012+a007);
+  a025=(a025*a007);
+  a147=(a147+a025);
+  a010=(a010*a032);
+  a010=(a010*a003);
+  a147=(a147-a010);
+  a147=(a022*a147);
+  a021=(a021*a049);
+  a147=(a147-a021);
+  a051=(a147*a051);
+  a045=(a045+a051);
+  a022=(a022*a045);
+  a046=(a046+a022);
+  a039=(a039*a046);
+  a039=(a039/a052);
+  a020=(a039*a020);
+  a044=(a044+a020);
+  a020=(a044*a056);
+  a071=(a020*a071);
+  a070=(a044*a070);
+  a052=(a044*a077);
+  a046=(a039*a018);
+  a147=(a147+a046);
+  a147=(a147+a154);
+  a154=(a147*a076);
+  a046=(a143+a044);
+  a022=(a046*a075);
+  a022=(a154+a022);
+  a045=(a044*a078);
+  a022=(a022-a045);
+  a051=(a147*a064);
+  a022=(a022-a051);
+  a021=(a022*a065);
+  a052=(a052+a021);
+  a052=(a086*a052);
+  a088=(a044*a088);
+  a021=(a147*a065);
+  a045=(a045+a021);
+  a045=(a045-a154);
+  a154=(a046*a062);
+  a045=(a045-a154);
+  a045=(a064*a045);
+  a088=(a088+a045);
+  a088=(a090*a088);
+  a052=(a052+a088);
+  a091=(a046*a091);
+  a088=(a044*a062);
+  a088=(a088+a051);
+  a051=(a044*a075);
+  a088=(a088-a051);
+  a088=(a088-a021);
+  a088=(a076*a088);
+  a091=(a091+a088);
+  a091=(a093*a091);
+  a052=(a052+a091);
+  a052=(a084*a052);
+  a091=(2.f*a044);
+  a091=(a091*a082);
+  a039=(a039*a012);
+  a034=(a034+a039);
+  a053=(a003*a053);
+  a034=(a034-a053);
+  a053=(2.f*a034);
+  a053=(a053*a077);
+  a091=(a091+a053);
+  a053=(2.f*a147);
+  a077=(a053*a081);
+  a091=(a091+a077);
+  a077=(a034*a078);
+  a039=(a034*a075);
+  a088=(a077-a039);
+  a021=(2.f*a088);
+  a021=(a021*a065);
+  a091=(a091+a021);
+  a074=(a074*a022);
+  a091=(a091+a074);
+  a074=(a044*a036);
+  a022=(a034*a064);
+  a021=(a074+a022);
+  a051=(a034*a076);
+  a021=(a021-a051);
+  a045=(a046*a036);
+  a021=(a021-a045);
+  a045=(2.f*a021);
+  a045=(a045*a062);
+  a091=(a091+a045);
+  a079=(a079*a091);
+  a087=(a079*a087);
+  a052=(a052-a087);
+  a052=(a094*a052);
+  a081=(a044*a081);
+  a021=(a021*a065);
+  a081=(a081+a021);
+  a081=(a086*a081);
+  a098=(a044*a098);
+  a021=(a034*a065);
+  a074=(a074+a021);
+  a051=(a051-a074);
+  a021=(a046*a054);
+  a051=(a051+a021);
+  a051=(a064*a051);
+  a098=(a098+a051);
+  a098=(a090*a098);
+  a081=(a081+a098);
+  a099=(a046*a099);
+  a098=(a044*a054);
+  a074=(a074-a098);
+  a074=(a074-a022);
+  a074=(a076*a074);
+  a099=(a099+a074);
+  a099=(a093*a099);
+  a081=(a081+a099);
+  a081=(a084*a081);
+  a097=(a079*a097);
+  a081=(a081-a097);
+  a081=(a102*a081);
+  a052=(a052+a081);
+  a070=(a070-a052);
+  a081=(a044*a111);
+  a070=(a070+a081);
+  a082=(a044*a082);
+  a088=(a088*a065);
+  a082=(a082+a088);
+  a086=(a086*a082);
+  a106=(a044*a106);
+  a082=(a034*a062);
+  a088=(a147*a036);
+  a082=(a082+a088);
+  a077=(a082-a077);
+  a088=(a147*a054);
+  a077=(a077-a088);
+  a077=(a064*a077);
+  a106=(a106+a077);
+  a090=(a090*a106);
+  a086=(a086+a090);
+  a108=(a046*a108);
+  a039=(a039-a082);
+  a039=(a039+a088);
+  a039=(a076*a039);
+  a108=(a108+a039);
+  a093=(a093*a108);
+  a086=(a086+a093);
+  a086=(a084*a086);
+  a079=(a079*a104);
+  a086=(a086-a079);
+  a079=(a086*a110);
+  a070=(a070-a079);
+  a079=(a070*a069);
+  a104=(a044*a066);
+  a093=(a044*a059);
+  a093=(a104+a093);
+  a108=(a020*a065);
+  a093=(a093+a108);
+  a060=(a034*a060);
+  a093=(a093+a060);
+  a063=(a147*a063);
+  a093=(a093+a063);
+  a108=(a034*a058);
+  a054=(a054*a108);
+  a093=(a093+a054);
+  a054=(a058*a147);
+  a062=(a062*a054);
+  a093=(a093+a062);
+  a062=(a044*a058);
+  a065=(a062*a065);
+  a093=(a093+a065);
+  a065=(2.f*a093);
+  a065=(a065*a068);
+  a068=(a065*a073);
+  a079=(a079-a068);
+  a108=(a108*a036);
+  a060=(a060+a108);
+  a104=(a060+a104);
+  a104=(a104+a063);
+  a075=(a054*a075);
+  a104=(a104+a075);
+  a036=(a062*a064);
+  a104=(a104+a036);
+  a104=(a069*a104);
+  a113=(a065*a113);
+  a104=(a104-a113);
+  a113=(a104*a127);
+  a079=(a079-a113);
+  a060=(a060+a063);
+  a066=(a046*a066);
+  a060=(a060+a066);
+  a054=(a054*a078);
+  a060=(a060+a054);
+  a062=(a062*a076);
+  a060=(a060+a062);
+  a060=(a069*a060);
+  a065=(a065*a112);
+  a060=(a060-a065);
+  a065=(a060*a072);
+  a079=(a079-a065);
+  a111=(a046*a111);
+  a111=(a111-a052);
+  a095=(a046*a095);
+  a111=(a111+a095);
+  a095=(a086*a109);
+  a111=(a111-a095);
+  a095=(a070*a130);
+  a111=(a111-a095);
+  a081=(a081-a052);
+  a126=(a044*a126);
+  a081=(a081+a126);
+  a086=(a086*a125);
+  a081=(a081-a086);
+  a070=(a070*a114);
+  a081=(a081-a070);
+  a070=(a104*a073);
+  a081=(a081-a070);
+  a070=(a081*a131);
+  a111=(a111-a070);
+  a073=(a060*a073);
+  a111=(a111-a073);
+  a034=(a034*a115);
+  a034=(a034+a108);
+  a117=(a147*a117);
+  a108=(a034+a117);
+  a115=(a046*a120);
+  a108=(a108+a115);
+  a108=(a108+a054);
+  a108=(a108+a062);
+  a129=(a060*a129);
+  a108=(a108-a129);
+  a129=(a093*a114);
+  a061=(a061*a104);
+  a129=(a129+a061);
+  a129=(a130*a129);
+  a108=(a108-a129);
+  a108=(a123*a108);
+  a129=(a044*a119);
+  a129=(a034+a129);
+  a044=(a044*a120);
+  a129=(a129+a044);
+  a129=(a129+a117);
+  a064=(a020*a064);
+  a129=(a129+a064);
+  a129=(a129+a075);
+  a129=(a129+a036);
+  a121=(a093*a121);
+  a129=(a129-a121);
+  a061=(a061*a174);
+  a129=(a129-a061);
+  a061=(2.f*a129);
+  a061=(a061*a122);
+  a128=(a061*a128);
+  a108=(a108-a128);
+  a128=(a108*a124);
+  a111=(a111-a128);
+  a111=(a140*a111);
+  a034=(2.f*a034);
+  a093=(a132*a093);
+  a093=(a093*a134);
+  a034=(a034+a093);
+  a129=(a132*a129);
+  a129=(a129*a136);
+  a034=(a034+a129);
+  a053=(a053*a141);
+  a034=(a034+a053);
+  a053=(2.f*a046);
+  a141=(a053*a138);
+  a034=(a034+a141);
+  a053=(a053*a139);
+  a034=(a034+a053);
+  a053=(a046*a056);
+  a137=(a137*a053);
+  a034=(a034+a137);
+  a133=(a133*a060);
+  a133=(a133*a173);
+  a034=(a034+a133);
+  a132=(a132*a108);
+  a132=(a132*a118);
+  a132=(a132*a172);
+  a034=(a034+a132);
+  a147=(a175*a147);
+  a147=(a147*a078);
+  a034=(a034+a147);
+  a175=(a175*a046);
+  a175=(a175*a076);
+  a034=(a034+a175);
+  a142=(a142*a034);
+  a111=(a111-a142);
+  a142=(a111*a130);
+  a079=(a079-a142);
+  a081=(a081*a123);
+  a061=(a061*a124);
+  a081=(a081-a061);
+  a108=(a108*a072);
+  a081=(a081-a108);
+  a108=(a111*a131);
+  a081=(a081-a108);
+  a108=(a081*a114);
+  a079=(a079-a108);
+  a079=(a059*a079);
+  a071=(a071+a079);
+  a071=(-a071);
+  res[0][2]=a071;
+  a146=(a119*a146);
+  a071=(a127*a169);
+  a146=(a146+a071);
+  a146=(-a146);
+  res[0][3]=a146;
+  a178=(a178*a119);
+  a160=(a127*a160);
+  a178=(a178+a160);
+  a178=(-a178);
+  res[0][4]=a178;
+  a020=(a020*a127);
+  a081=(a081*a119);
+  a020=(a020+a081);
+  a020=(-a020);
+  res[0][5]=a020;
+  a166=(a138*a166);
+  a169=(a072*a169);
+  a166=(a166+a169);
+  a166=(-a166);
+  res[0][6]=a166;
+  a080=(a080*a138);
+  a157=(a072*a157);
+  a080=(a080+a157);
+  a080=(-a080);
+  res[0][7]=a080;
+  a053=(a053*a072);
+  a111=(a111*a138);
+  a053=(a053+a111);
+  a053=(-a053);
+  res[0][8]=a053;
+  a094=(a094*a084);
+  a085=(a094*a085);
+  a102=(a102*a084);
+  a096=(a102*a096);
+  a085=(a085+a096);
+  a103=(a084*a103);
+  a096=(a143+a103);
+  a096=(a110*a096);
+  a096=(a085+a096);
+  a053=(a069*a096);
+  a111=(a096*a130);
+  a111=(a111-a085);
+  a072=(a103*a109);
+  a111=(a111-a072);
+  a096=(a096*a114);
+  a096=(a096-a085);
+  a103=(a103*a125);
+  a096=(a096-a103);
+  a103=(a096*a131);
+  a111=(a111-a103);
+  a111=(a140*a111);
+  a103=(a111*a130);
+  a053=(a053+a103);
+  a096=(a096*a123);
+  a103=(a111*a131);
+  a096=(a096-a103);
+  a103=(a096*a114);
+  a053=(a053+a103);
+  a053=(a059*a053);
+  res[0][9]=a053;
+  a089=(a094*a089);
+  a100=(a102*a100);
+  a089=(a089+a100);
+  a107=(a084*a107);
+  a100=(a110*a107);
+  a100=(a089+a100);
+  a053=(a069*a100);
+  a103=(a100*a130);
+  a103=(a103-a089);
+  a085=(a109*a107);
+  a103=(a103-a085);
+  a100=(a100*a114);
+  a100=(a100-a089);
+  a107=(a143+a107);
+  a107=(a125*a107);
+  a100=(a100-a107);
+  a107=(a100*a131);
+  a103=(a103-a107);
+  a103=(a140*a103);
+  a107=(a103*a130);
+  a053=(a053+a107);
+  a100=(a100*a123);
+  a107=(a103*a131);
+  a100=(a100-a107);
+  a107=(a100*a114);
+  a053=(a053+a107);
+  a053=(a059*a053);
+  res[0][10]=a053;
+  a094=(a094*a092);
+  a102=(a102*a101);
+  a094=(a094+a102);
+  a084=(a084*a105);
+  a110=(a110*a084);
+  a110=(a094+a110);
+  a105=(a069*a110);
+  a102=(a110*a130);
+  a102=(a102-a094);
+  a143=(a143+a084);
+  a109=(a109*a143);
+  a102=(a102-a109);
+  a110=(a110*a114);
+  a110=(a110-a094);
+  a125=(a125*a084);
+  a110=(a110-a125);
+  a125=(a110*a131);
+  a102=(a102-a125);
+  a102=(a140*a102);
+  a125=(a102*a130);
+  a105=(a105+a125);
+  a110=(a110*a123);
+  a125=(a102*a131);
+  a110=(a110-a125);
+  a125=(a110*a114);
+  a105=(a105+a125);
+  a105=(a059*a105);
+  res[0][11]=a105;
+  a096=(a096*a119);
+  a096=(-a096);
+  res[0][12]=a096;
+  a100=(a100*a119);
+  a100=(-a100);
+  res[0][13]=a100;
+  a110=(a110*a119);
+  a110=(-a110);
+  res[0][14]=a110;
+  a111=(a111*a138);
+  a111=(-a111);
+  res[0][15]=a111;
+  a103=(a103*a138);
+  a103=(-a103);
+  res[0][16]=a103;
+  a102=(a102*a138);
+  a102=(-a102);
+  res[0][17]=a102;
+  a069=(a069*a059);
+  a102=(a059*a114);
+  a103=(a102*a123);
+  a102=(a102*a131);
+  a111=(a059*a130);
+  a102=(a102-a111);
+  a102=(a140*a102);
+  a111=(a102*a131);
+  a103=(a103+a111);
+  a111=(a103*a114);
+  a069=(a069+a111);
+  a111=(a102*a130);
+  a069=(a069-a111);
+  a069=(a059*a069);
+  a069=(a056-a069);
+  res[0][18]=a069;
+  a069=(a119*a131);
+  a069=(a069*a140);
+  a111=(a069*a130);
+  a123=(a119*a123);
+  a110=(a069*a131);
+  a123=(a123+a110);
+  a110=(a123*a114);
+  a111=(a111-a110);
+  a111=(a059*a111);
+  a111=(-a111);
+  res[0][19]=a111;
+  a076=(a076*a140);
+  a076=(a076*a056);
+  a131=(a076*a131);
+  a114=(a131*a114);
+  a130=(a076*a130);
+  a114=(a114-a130);
+  a059=(a059*a114);
+  a059=(-a059);
+  res[0][20]=a059;
+  a103=(a103*a119);
+  res[0][21]=a103;
+  a123=(a123*a119);
+  a123=(a056-a123);
+  res[0][22]=a123;
+  a131=(a131*a119);
+  res[0][23]=a131;
+  a102=(a102*a138);
+  a102=(-a102);
+  res[0][24]=a102;
+  a069=(a069*a138);
+  res[0][25]=a069;
+  a076=(a076*a138);
+  a076=(a056-a076);
+  res[0][26]=a076;
+  a076=(a003*a015);
+  a019=(a019-a076);
+  a076=dv_sq(a019);
+  a013=(a013+a076);
+  a002=(a002/a013);
+  a026=(a026+a023);
+  a026=(a026+a024);
+  a024=(a008*a019);
+  a138=(a006*a018);
+  a024=(a024-a138);
+  a024=(a026*a024);
+  a029=(a029+a023);
+  a029=(a029+a031);
+  a031=(a003*a019);
+  a033=(a033-a031);
+  a033=(a029*a033);
+  a024=(a024+a033);
+  a024=(a002*a024);
+  a033=dv_sq(a024);
+  a033=(a038-a033);
+  a006=(a006*a012);
+  a015=(a015*a019);
+  a006=(a006-a015);
+  a006=(a026*a006);
+  a015=(a015-a050);
+  a015=(a029*a015);
+  a006=(a006+a015);
+  a006=(a002*a006);
+  a015=dv_sq(a006);
+  a033=(a033-a015);
+  a042=(a026*a042);
+  a015=(a003*a012);
+  a015=(a015-a041);
+  a015=(a029*a015);
+  a042=(a042+a015);
+  a042=(a002*a042);
+  a015=dv_sq(a042);
+  a033=(a033-a015);
+  res[1][0]=a033;
+  a015=dv_splat(9.9999999999999995e-07f);
+  a015=(a015*a038);
+  a015=(a033-a015);
+  res[1][1]=a015;
+  a015=dv_splat(1.0000000000000000e-08f);
+  a041=(a026*a029);
+  a015=(a015*a041);
+  a015=(a013-a015);
+  res[1][2]=a015;
+  a013=(a033*a013);
+  a015=dv_splat(3.9999999999999998e-06f);
+  a038=(a038*a040);
+  a041=dv_sq(a038);
+  a015=(a015*a041);
+  a013=(a013-a015);
+  res[1][3]=a013;
+  a013=dv_splat(-3.9999999999999998e-06f);
+  a015=(2.f*a040);
+  a050=dv_fabs(a001);
+  a015=(a015+a050);
+  a015=dv_sq(a015);
+  a013=(a013*a015);
+  a013=(a033+a013);
+  res[1][4]=a013;
+  a013=dv_splat(-7.9999999999999996e-06f);
+  a050=(a040+a050);
+  a050=dv_sq(a050);
+  a013=(a013*a050);
+  a026=(a026+a029);
+  a013=(a013*a026);
+  a076=(a076+a013);
+  res[1][5]=a076;
+  a076=dv_splat(-1.0000000000000000e-04f);
+  a076=(a076*a038);
+  a038=dv_sign(a019);
+  a013=(a144+a038);
+  a038=dv_fabs(a038);
+  a013=(a013-a038);
+  a037=(a037*a013);
+  a033=(a033*a002);
+  a033=dv_sqrt(a033);
+  a037=(a037*a033);
+  a018=(a018*a037);
+  a006=(a006-a018);
+  a003=(a006-a003);
+  a042=(a042+a005);
+  a019=(a019*a037);
+  a042=(a042-a019);
+  a004=(a042-a004);
+  a019=(a003*a004);
+  a009=(a042-a009);
+  a008=(a006-a008);
+  a018=(a009*a008);
+  a019=(a019-a018);
+  a024=(a024+a001);
+  a012=(a012*a037);
+  a024=(a024-a012);
+  a001=(a024-a001);
+  a012=(a019*a001);
+  a024=(a024-a014);
+  a014=(a009*a024);
+  a037=(a024*a004);
+  a014=(a014-a037);
+  a037=(a014*a006);
+  a012=(a012+a037);
+  a037=(a024*a008);
+  a018=(a003*a024);
+  a037=(a037-a018);
+  a042=(a042-a005);
+  a005=(a037*a042);
+  a012=(a012+a005);
+  a005=dv_fabs(a012);
+  a076=(a076+a005);
+  res[1][6]=a076;
+  a076=dv_sq(a012);
+  a005=dv_fabs(a042);
+  a005=(a076*a005);
+  a018=dv_splat(-1.0000000000000000e-02f);
+  a041=(a041*a040);
+  a018=(a018*a041);
+  a005=(a005+a018);
+  res[1][7]=a005;
+  a005=dv_fabs(a009);
+  a005=(a076*a005);
+  a005=(a005+a018);
+  res[1][8]=a005;
+  a005=dv_fabs(a004);
+  a076=(a076*a005);
+  a076=(a076+a018);
+  res[1][9]=a076;
+  a076=(a056*a067);
+  a018=dv_splat(1.0000000000000000e-04f);
+  a005=(a018*a067);
+  a005=(a067-a005);
+  a076=(a076*a005);
+  res[1][10]=a076;
+  res[1][11]=a076;
+  res[1][12]=a076;
+  a076=(a058*a055);
+  a005=(a018*a055);
+  a005=(a055-a005);
+  a076=(a076*a005);
+  res[1][13]=a076;
+  res[1][14]=a076;
+  res[1][15]=a076;
+  a076=(a056*a042);
+  a076=(a042*a076);
+  a005=(a058*a001);
+  a041=(a005*a001);
+  a076=(a076+a041);
+  a041=(a058*a006);
+  a040=(a041*a006);
+  a076=(a076+a040);
+  a040=(a058*a042);
+  a033=(a040*a042);
+  a076=(a076+a033);
+  a033=(2.f*a076);
+  a033=(a000/a033);
+  a002=(a076*a033);
+  a013=(a018*a076);
+  a013=(a076-a013);
+  a002=(a002*a013);
+  res[1][16]=a002;
+  a002=(a056*a009);
+  a002=(a009*a002);
+  a013=(a058*a024);
+  a013=(a013*a024);
+  a002=(a002+a013);
+  a038=(a058*a003);
+  a026=(a038*a003);
+  a002=(a002+a026);
+  a026=(a058*a009);
+  a029=(a026*a009);
+  a002=(a002+a029);
+  a005=(a005*a024);
+  a029=(a041*a003);
+  a029=(a005+a029);
+  a050=(a040*a009);
+  a029=(a029+a050);
+  a029=(a029*a033);
+  a050=dv_sq(a029);
+  a050=(a076*a050);
+  a050=(a002-a050);
+  a015=(2.f*a050);
+  a015=(a000/a015);
+  a031=(a050*a015);
+  a002=(a018*a002);
+  a002=(a050-a002);
+  a031=(a031*a002);
+  res[1][17]=a031;
+  a031=(a056*a004);
+  a031=(a004*a031);
+  a031=(a031+a013);
+  a002=(a058*a008);
+  a002=(a002*a008);
+  a031=(a031+a002);
+  a058=(a058*a004);
+  a058=(a058*a004);
+  a031=(a031+a058);
+  a041=(a041*a008);
+  a005=(a005+a041);
+  a040=(a040*a004);
+  a005=(a005+a040);
+  a005=(a005*a033);
+  a033=dv_sq(a005);
+  a033=(a076*a033);
+  a033=(a031-a033);
+  a038=(a038*a008);
+  a013=(a013+a038);
+  a026=(a026*a004);
+  a013=(a013+a026);
+  a076=(a076*a029);
+  a076=(a076*a005);
+  a013=(a013-a076);
+  a015=(a015*a013);
+  a015=dv_sq(a015);
+  a050=(a050*a015);
+  a033=(a033-a050);
+  a050=(2.f*a033);
+  a050=(a000/a050);
+  a050=(a033*a050);
+  a018=(a018*a031);
+  a033=(a033-a018);
+  a050=(a050*a033);
+  res[1][18]=a050;
+  a050=dv_splat(2.0000000000000000e-03f);
+  a056=(a057*a056);
+  a057=(a057*a067);
+  a012=(2.f*a012);
+  a000=(a000/a012);
+  a012=(a042*a000);
+  a019=(a012*a019);
+  a067=(a019*a055);
+  a019=(a019*a067);
+  a057=(a057+a019);
+  a019=(a009*a000);
+  a067=(a042*a008);
+  a033=(a006*a004);
+  a067=(a067-a033);
+  a067=(a019*a067);
+  a033=(a067*a055);
+  a067=(a067*a033);
+  a057=(a057+a067);
+  a000=(a004*a000);
+  a067=(a006*a009);
+  a033=(a042*a003);
+  a067=(a067-a033);
+  a067=(a000*a067);
+  a033=(a067*a055);
+  a067=(a067*a033);
+  a057=(a057+a067);
+  a014=(a012*a014);
+  a067=(a014*a055);
+  a014=(a014*a067);
+  a057=(a057+a014);
+  a004=(a001*a004);
+  a042=(a042*a024);
+  a004=(a004-a042);
+  a004=(a019*a004);
+  a014=(a004*a055);
+  a004=(a004*a014);
+  a057=(a057+a004);
+  a009=(a001*a009);
+  a042=(a042-a009);
+  a042=(a000*a042);
+  a009=(a042*a055);
+  a042=(a042*a009);
+  a057=(a057+a042);
+  a012=(a012*a037);
+  a037=(a012*a055);
+  a012=(a012*a037);
+  a057=(a057+a012);
+  a006=(a006*a024);
+  a008=(a001*a008);
+  a008=(a006-a008);
+  a019=(a019*a008);
+  a008=(a019*a055);
+  a019=(a019*a008);
+  a057=(a057+a019);
+  a001=(a001*a003);
+  a001=(a001-a006);
+  a000=(a000*a001);
+  a055=(a000*a055);
+  a000=(a000*a055);
+  a057=(a057+a000);
+  a056=(a056*a057);
+  a050=(a050*a056);
+  a144=(a144-a050);
+  res[1][19]=a144;
+  return 0;
+}
+
+/* The m <= DV_LANES states of a block through the lane core; then each state's
+ * status, NaN rule and store exactly as in deltaf_linear_forward_dynamics_derivatives; the largest status. */
+static int deltaf_linear_forward_dynamics_derivatives_block(const dv *pvv, size_t m, const float *q, const float *qd, const float *tau, float *dqdd) {
+    dv in_q[3];
+    dv in_qd[3];
+    dv in_tau[3];
+    dv lanes_dqdd[27];
+    float rows_dqdd[DV_LANES * 27];
+    dv lanes_chk[20], finite;
+    dm pass;
+    dm_lane passing[DV_LANES];
+    float rows_chk[DV_LANES * 20];
+    const dv *arg[4];
+    dv *res[2];
+    int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
+    size_t l;
+    arg[0] = pvv;
+    if (clean) { /* a full block: gathered as is, refused lanes looked for only if any is not finite */
+        dv_gather(in_q, q, 3, m, bad, 1);
+        dv_gather(in_qd, qd, 3, m, bad, 1);
+        dv_gather(in_tau, tau, 3, m, bad, 1);
+        finite = (in_q[0] - in_q[0]) + (in_q[1] - in_q[1]) + (in_q[2] - in_q[2]) + (in_qd[0] - in_qd[0]) + (in_qd[1] - in_qd[1]) + (in_qd[2] - in_qd[2]) + (in_tau[0] - in_tau[0]) + (in_tau[1] - in_tau[1]) + (in_tau[2] - in_tau[2]);
+        clean = dm_all(finite == dv_splat((float)0));
+    }
+    if (!clean) {
+        for (l = 0; l < m; ++l)
+            bad[l] = !all_finite(q + 3 * l, 3) || !all_finite(qd + 3 * l, 3) || !all_finite(tau + 3 * l, 3);
+        dv_gather(in_q, q, 3, m, bad, 0);
+        dv_gather(in_qd, qd, 3, m, bad, 0);
+        dv_gather(in_tau, tau, 3, m, bad, 0);
+    }
+    arg[1] = in_q;
+    arg[2] = in_qd;
+    arg[3] = in_tau;
+    res[0] = lanes_dqdd;
+    res[1] = lanes_chk;
+    (void)deltaf_linear_forward_dynamics_derivatives_core_lanes(arg, res);
+    /* lanes that pass every check with finite results (the common case), at once */
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f));
+    finite = (lanes_dqdd[0] - lanes_dqdd[0]) + (lanes_dqdd[1] - lanes_dqdd[1]) + (lanes_dqdd[2] - lanes_dqdd[2]) + (lanes_dqdd[3] - lanes_dqdd[3]) + (lanes_dqdd[4] - lanes_dqdd[4]) + (lanes_dqdd[5] - lanes_dqdd[5]) + (lanes_dqdd[6] - lanes_dqdd[6]) + (lanes_dqdd[7] - lanes_dqdd[7]) + (lanes_dqdd[8] - lanes_dqdd[8]) + (lanes_dqdd[9] - lanes_dqdd[9]) + (lanes_dqdd[10] - lanes_dqdd[10]) + (lanes_dqdd[11] - lanes_dqdd[11]) + (lanes_dqdd[12] - lanes_dqdd[12]) + (lanes_dqdd[13] - lanes_dqdd[13]) + (lanes_dqdd[14] - lanes_dqdd[14]) + (lanes_dqdd[15] - lanes_dqdd[15]) + (lanes_dqdd[16] - lanes_dqdd[16]) + (lanes_dqdd[17] - lanes_dqdd[17]) + (lanes_dqdd[18] - lanes_dqdd[18]) + (lanes_dqdd[19] - lanes_dqdd[19]) + (lanes_dqdd[20] - lanes_dqdd[20]) + (lanes_dqdd[21] - lanes_dqdd[21]) + (lanes_dqdd[22] - lanes_dqdd[22]) + (lanes_dqdd[23] - lanes_dqdd[23]) + (lanes_dqdd[24] - lanes_dqdd[24]) + (lanes_dqdd[25] - lanes_dqdd[25]) + (lanes_dqdd[26] - lanes_dqdd[26]);
+    pass &= finite == dv_splat((float)0);
+    if (clean && dm_all(pass)) {
+        dv_scatter(dqdd, lanes_dqdd, 27);
+        return DELTA_OK;
+    }
+    memcpy(passing, &pass, sizeof passing);
+    dv_scatter(rows_dqdd, lanes_dqdd, 27);
+    dv_scatter(rows_chk, lanes_chk, 20);
+    for (l = 0; l < m; ++l) {
+        if (bad[l] || passing[l]) {
+            status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
+        } else {
+            status = deltaf_linear_forward_dynamics_derivatives_status(rows_chk + 20 * l);
+            if (status == DELTA_OK && !all_finite(rows_dqdd + 27 * l, 27)) status = DELTA_BAD_INPUT;
+        }
+        store(dqdd + 27 * l, rows_dqdd + 27 * l, 27, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+#endif
+
 int deltaf_linear_forward_dynamics_derivatives_batch(const deltaf_linear_params *p, size_t n, const float *q, const float *qd, const float *tau, float *dqdd) {
-    size_t i;
+#if DV_VECTOR
+    float pv[9];
+    dv pvv[9];
+    size_t i, m;
     int j, status, worst = DELTA_OK;
+#else
+    size_t i;
+    int status, worst = DELTA_OK;
+#endif
     if (n == 0) return DELTA_OK;
     if (dqdd == NULL) return DELTA_BAD_INPUT;
-    if (q == NULL || qd == NULL || tau == NULL) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 27; ++j) dqdd[27 * i + (size_t)j] = (float)NAN;
-        return DELTA_BAD_INPUT;
-    }
-    if (overlap(dqdd, n * sizeof(float) * 27, p, sizeof(*p))
+    if (q == NULL || qd == NULL || tau == NULL        || overlap(dqdd, n * sizeof(float) * 27, p, sizeof(*p))
         || (overlap(dqdd, n * sizeof(float) * 27, q, n * sizeof(float) * 3)
             && !((const void *)dqdd == (const void *)q && 27 == 3))
         || (overlap(dqdd, n * sizeof(float) * 27, qd, n * sizeof(float) * 3)
@@ -8544,13 +17188,26 @@ int deltaf_linear_forward_dynamics_derivatives_batch(const deltaf_linear_params 
         || (overlap(dqdd, n * sizeof(float) * 27, tau, n * sizeof(float) * 3)
             && !((const void *)dqdd == (const void *)tau && 27 == 3))
         ) {
-        for (i = 0; i < n; ++i)
-            for (j = 0; j < 27; ++j) dqdd[27 * i + (size_t)j] = (float)NAN;
+        fill_nan(dqdd, n * 27);
         return DELTA_BAD_INPUT;
     }
+#if DV_VECTOR
+    status = load_params(p, pv);
+    if (status != DELTA_OK) {
+        fill_nan(dqdd, n * 27);
+        return status;
+    }
+    for (j = 0; j < 9; ++j) pvv[j] = dv_splat(pv[j]);
+    for (i = 0; i < n; i += m) {
+        m = n - i < DV_LANES ? n - i : DV_LANES;
+        status = deltaf_linear_forward_dynamics_derivatives_block(pvv, m, q + 3 * i, qd + 3 * i, tau + 3 * i, dqdd + 27 * i);
+        if (status > worst) worst = status;
+    }
+#else /* plain C99: the single call state by state (no second copy of the core) */
     for (i = 0; i < n; ++i) {
         status = deltaf_linear_forward_dynamics_derivatives(p, q + 3 * i, qd + 3 * i, tau + 3 * i, dqdd + 27 * i);
         if (status > worst) worst = status;
     }
+#endif
     return worst;
 }

@@ -20,6 +20,7 @@ from ..description import paramset
 from ..specs.kernels import KernelSpec, ModelSpec
 from ..lowering.sx import LoweredKernel
 from ..derivation.program import STATUS_NAMES, Tolerances
+from .c_lanes import hoisted_trig, lane_body
 from .templating import render
 
 _BODY = re.compile(
@@ -121,6 +122,9 @@ class CKernel:
     body: str
     n_checks: int
     checks: tuple[CheckLayout, ...]
+    lane_body: str = ""
+    core_body: str = ""                       # body with its inputs' sin and cos hoisted
+    trig: tuple[tuple[int, int], ...] = ()    # (argument, element) of each hoisted input
 
 
 def casadi_bodies(lowered: tuple[LoweredKernel, ...]) -> dict[str, str]:
@@ -160,8 +164,9 @@ def c_kernels(variant: CVariant, lowered: tuple[LoweredKernel, ...]) -> tuple[CK
             offset += len(chk.values)
         name = lk.function.name()
         body = bodies[name] if variant.real == "double" else to_single_precision(bodies[name])
+        core, trig = hoisted_trig(body, len(lk.spec.inputs))
         out.append(CKernel(lk.spec, f"{variant.prefix}_{lk.spec.name}", name, body, offset,
-                           tuple(layout)))
+                           tuple(layout), lane_body(body), core, trig))
     return tuple(out)
 
 
@@ -172,6 +177,15 @@ def _bounded_both_ways(rules: tuple[tuple[str, str, float], ...], names: tuple[s
     lower = {n for n, op, b in rules if op in (">", ">=", "0|>=") and b > float("-inf")}
     upper = {n for n, op, b in rules if op in ("<", "<=") and b < float("inf")}
     return set(names) <= (lower & upper)
+
+
+def _lane_context(variant: CVariant) -> dict[str, object]:
+    """What templates/c_lanes.c.j2 needs: the bytes of one value, the integer of the
+    same size (for the lane masks) and the libm functions applied lane by lane
+    (besides sqrt, sin and cos, which the template writes out)."""
+    size = 8 if variant.real == "double" else 4
+    return dict(real_bytes=size, lane_int="long long" if size == 8 else "int",
+                lane_libm=[("atan2", 2), ("fmin", 2), ("fmax", 2)])
 
 
 def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
@@ -187,7 +201,7 @@ def emit_c(model: ModelSpec, lowered: tuple[LoweredKernel, ...], out_dir: Path,
                param_fields=list(zip(pset.names, pset.comments)), family=pset.family,
                param_rules=[(n, op, variant.literal(b)) for n, op, b in rules],
                params_bounded=_bounded_both_ways(rules, pset.names),
-               relations=pset.relations)
+               relations=pset.relations, **_lane_context(variant))
     files = {
         "delta_common.h": render("c_common.h.j2", ctx),
         f"{variant.module}.h": render("c_header.h.j2", ctx),
