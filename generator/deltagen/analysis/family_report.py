@@ -5,9 +5,11 @@ apply: the family's parameters, its derivation printed from the SymPy
 expressions its kernels are built from, the operation counts of its lowered
 kernels, and the verification of ``deltagen check`` measured on this robot
 (Jacobians against differences of fk, the C against the NumPy kernels, M
-symmetric and positive definite).  The workspace figures of the rotary page are
-not on these pages: the workspace map (analysis/workspace.py) covers the rotary
-Delta only.  No dates: the same robot and generator give the same page.
+symmetric and positive definite), and the workspace of ``deltagen workspace``
+(analysis/workspace.py: for a four-axis Delta that of the plate position X, psi
+free; for a linear Delta within the carriages' travel on the rails, which the
+robot file does not hold: without it the page says so and has no workspace
+figures).  No dates: the same robot and generator give the same page.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from ..derivation.program import Program
 from ..derivation.symbols import Q, X
 from ..lowering import opcount
 from ..lowering import sx as lowering
-from . import report
+from . import figures, report, workspace
 
 #: family -> (emitted module, page title, joint-space units of q and tau)
 FAMILIES = {
@@ -34,9 +36,13 @@ FAMILIES = {
 }
 _NAMES = {**{Q[i]: f"q_{i + 1}" for i in range(3)}, X[0]: "x", X[1]: "y", X[2]: "z",
           shaft.Q4: "q_4", shaft.QD4: r"\dot q_4"}
-WORKSPACE_NOTE = ("No workspace figures: the workspace map of `deltagen workspace` "
-                  "(analysis/workspace.py) covers the rotary Delta only, so this page leaves "
-                  "them out.")
+RAILS_NOTE = ("No workspace figures: a linear Delta's workspace is bounded by the carriages' "
+              "travel on the rails, which the robot file does not hold. Give it as "
+              "`deltagen report --rails Q_MIN,Q_MAX` (m, the carriage heights q).")
+FAMILY_NOTE = {"four_axis": "The workspace of the plate position X; the tool angle psi = q_4 "
+                            "is free at every X (the fourth axis is decoupled).",
+               "linear": "Carriages above the plate, every carriage height q_i within the "
+                         "rails' travel [{q_min:g}, {q_max:g}] m."}
 
 
 def _eq(lhs: str, rhs: sp.Expr) -> str:
@@ -146,13 +152,47 @@ def verification_table(family: str, p) -> list[str]:
     return rows
 
 
-def write_family_report(family: str, p, name: str, out_dir: Path, stem: str | None = None
-                        ) -> Path:
-    """Write ``out_dir/<stem>.md`` (stem None: ``name``) for the ``family`` robot p."""
+def workspace_section(robot, name: str, out_dir: Path, stem: str,
+                      rails: workspace.RailTravel | None) -> list[str]:
+    """The workspace on the grid of ``deltagen workspace`` and its two figures
+    ``<stem>_workspace_slice.png``, ``<stem>_workspace_3d.png`` (a linear Delta without
+    ``rails``: the note that they need the rails' travel)."""
+    family = workspace.family_of_params(robot)
+    if family == "linear" and rails is None:
+        return [RAILS_NOTE]
+    mod = generated_model(FAMILIES[family][0])
+    wmap = workspace.workspace_map(mod, robot, workspace.WorkspaceGrid(), rails)
+    if not wmap.reachable.any():
+        return ["No reachable plate position on the grid of `deltagen workspace`"
+                + (f" within the rails' travel [{rails.q_min:g}, {rails.q_max:g}] m."
+                   if rails else ".")]
+    cut = workspace.horizontal_slice(mod, robot, workspace.best_height(wmap), rails=rails)
+    slice_png = figures.workspace_slice_figure(cut, name, out_dir / f"{stem}_workspace_slice.png")
+    view_png = figures.workspace_3d_figure(wmap, name, out_dir / f"{stem}_workspace_3d.png")
+    s, n = wmap.summary(), len(wmap.xs)
+    note = FAMILY_NOTE[family].format(**(vars(rails) if rails else {}))
+    return [f"{note} Reachable volume {s['volume_m3']:.4g} m³, z from {s['z_min_m']:.4g} to "
+            f"{s['z_max_m']:.4g} m, on a {n} × {n} × {len(wmap.zs)} grid (steps "
+            f"{1e3 * s['step_xy_m']:.0f} mm in x and y, {1e3 * s['step_z_m']:.0f} mm in z: the "
+            f"grid and numbers of `deltagen workspace`); {100 * s['near_serial_share']:.1f} % "
+            f"of it within {workspace.NEAR_SINGULAR} of a type-1 and "
+            f"{100 * s['near_parallel_share']:.1f} % within {workspace.NEAR_SINGULAR} of a "
+            "type-2 singularity.", "", f"![workspace slice]({slice_png.name})", "",
+            f"![workspace 3-D]({view_png.name})"]
+
+
+def write_family_report(robot, name: str, out_dir: Path, stem: str | None = None,
+                        rails: workspace.RailTravel | None = None) -> Path:
+    """Write ``out_dir/<stem>.md`` (stem None: ``name``) and its workspace figures for
+    ``robot``, a linear or four-axis parameter set (LinearRobotParams,
+    FourAxisRobotParams); ``rails``: a linear Delta's carriage travel."""
+    family = workspace.family_of_params(robot)
     model = model_spec(family)
-    problems = model.parameters.problems(tuple(p))
+    p = robot.as_tuple()
+    problems = model.parameters.problems(p)
     if problems:
         raise ValueError(f"{name}: " + "; ".join(problems))
+    stem = name if stem is None else stem
     module, title, (q_unit, tau_unit) = FAMILIES[family]
     eqs = linear_equations() if family == "linear" else four_axis_equations()
     lines = [f"# Model report: {name}", "",
@@ -163,8 +203,8 @@ def write_family_report(family: str, p, name: str, out_dir: Path, stem: str | No
              "## Parameters", "", *parameter_table(model, p), "",
              "## Derivation", "", *eqs, "",
              "## Operation counts of the emitted C", "", *operation_table(model), "",
-             "## Verification on this robot", "", *verification_table(family, tuple(p)), "",
-             "## Workspace", "", WORKSPACE_NOTE, ""]
-    path = out_dir / f"{name if stem is None else stem}.md"
+             "## Verification on this robot", "", *verification_table(family, p), "",
+             "## Workspace", "", *workspace_section(robot, name, out_dir, stem, rails), ""]
+    path = out_dir / f"{stem}.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path

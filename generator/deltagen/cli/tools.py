@@ -88,36 +88,14 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     return 0
 
 
-def _robot_family(args: argparse.Namespace) -> tuple[str, Path | None]:
-    """(family, file) of --robot or --preset: the family its file names ("rotary" when
-    none); the file is None for the rotary Delta (``_robot`` loads it)."""
-    from ..description.params import FAMILIES, preset_names, preset_path, read_robot_file
-
-    if args.robot:
-        family = read_robot_file(Path(args.robot))[0]
-        return family, (Path(args.robot) if family != "rotary" else None)
-    for family in FAMILIES[1:]:
-        if args.preset in preset_names(family):
-            return family, preset_path(args.preset, family)
-    return "rotary", None  # load_preset names the known presets
-
-
-def _family_robot(family: str, path: Path) -> tuple[float, ...]:
-    from ..description import four_axis_params, linear_params
-
-    if family == "linear":
-        return linear_params.load_linear_robot(path).as_tuple()
-    return four_axis_params.load_four_axis_robot(path).as_tuple()
-
-
 def cmd_report(args: argparse.Namespace) -> int:
-    family, path = _robot_family(args)
-    if path is not None:
+    robot, name = _any_robot(args)
+    family = workspace.family_of_params(robot)
+    rails = None if family == "linear" and args.rails is None else _rails(args.rails, family)
+    if family != "rotary":
         fam_report = import_optional("deltagen.analysis.family_report", "deltagen report")
-        p = _family_robot(family, path)
-        name = path.stem
         md = cli_checks.out_file("--out", args.out, f"{name}.md", (".md",))
-        print(fam_report.write_family_report(family, p, name, md.parent, md.stem))
+        print(fam_report.write_family_report(robot, name, md.parent, md.stem, rails))
         return 0
     report = import_optional("deltagen.analysis.report", "deltagen report")
     robot, name = _robot(args)
@@ -134,8 +112,8 @@ HELP = {"workspace": ("reachable workspace of a rotary, linear or four-axis Delt
                       "workspace is that of the plate position X (psi = q4 is free at every "
                       "X)"),
         "report": ("a Markdown model report with equations, checks and figures",
-                   "ROBOT.md and its figures ROBOT_*.png (a linear or four-axis robot, the "
-                   "family read from its file: the page without the workspace figures); "
+                   "ROBOT.md and its figures ROBOT_*.png (the family read from the robot file "
+                   "or preset; a linear Delta's workspace figures need --rails); "
                    "--out is the .md file (figures beside it, named after it) or an existing "
                    "directory")}
 
@@ -170,8 +148,8 @@ def add_command(sub) -> None:
                              epilog=cli_checks.OUTPUT_RULE)
         sp_.set_defaults(func=fn)
         sp_.add_argument("--robot", help="robot description (TOML); not with --preset")
-        which = " (any family)" if name == "workspace" else ""
-        sp_.add_argument("--preset", default=DEFAULT_PRESET, help=f"robot preset name{which}")
+        sp_.add_argument("--preset", default=DEFAULT_PRESET,
+                         help="robot preset name (any family)")
         sp_.add_argument("--out", help=f"where to write (default ./{cli_checks.DEFAULT_OUT}/)")
         if name == "workspace":
             sp_.add_argument("--z", type=float, help="height of the cut (m); default: widest")
@@ -181,4 +159,8 @@ def add_command(sub) -> None:
             sp_.add_argument("--rails", metavar="Q_MIN,Q_MAX",
                              help="linear Deltas only (required there): the carriages' travel "
                                   "on the rails, m, as the heights q of the model")
+        else:
+            sp_.add_argument("--rails", metavar="Q_MIN,Q_MAX",
+                             help="linear Deltas only: the carriages' travel on the rails (m, "
+                                  "the heights q), for the workspace figures of the page")
     _add_export_casadi(sub)
