@@ -110,7 +110,8 @@ def test_failed_generation_leaves_previous_output_untouched(tmp_path, monkeypatc
     """A stage that fails after every model's files were written (the fuzz harness
     here) leaves the previous output as it was, and no temporary folder."""
     out = tmp_path / "generated"
-    generate.generate(generate.GenerationConfig(out_dir=out))
+    config = generate.GenerationConfig(out_dir=out, models=("lumped",))
+    generate.generate(config)
     (out / "python" / "marker.txt").write_text("previous output")
     before = _tree(out)
 
@@ -119,7 +120,7 @@ def test_failed_generation_leaves_previous_output_untouched(tmp_path, monkeypatc
 
     monkeypatch.setattr(generate.emit_c, "emit_fuzz", fail)
     with pytest.raises(RuntimeError, match="on purpose"):
-        generate.generate(generate.GenerationConfig(out_dir=out))
+        generate.generate(config)
     assert _tree(out) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["generated"], "temporary left behind"
 
