@@ -158,6 +158,13 @@ def test_a_robot_without_arm_inertia_is_rejected():
     assert RobotParams.from_mapping(dict(zero, m_elbow=0.1)).m_elbow == 0.1
 
 
+@pytest.mark.parametrize("module", ["delta_linear_model", "delta4_model"])
+def test_delta_refuses_the_kernels_of_another_family(module):
+    with pytest.raises(ValueError, match=rf"Delta\.module = '{module}': not a rotary Delta's "
+                                         r"kernels \(its PARAMS are another family's\)"):
+        Delta(RL5, module)
+
+
 def test_presets_are_names_not_paths():
     for name in ("/tmp/x/int", "../robots/autonox_rl5", str(PRESETS_DIR / "autonox_rl5")):
         with pytest.raises(RobotDescriptionError, match=r"a preset is a name, not a path: give "

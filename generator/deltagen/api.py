@@ -16,6 +16,7 @@ import inspect
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from .description.params import RobotParams, load_preset, load_robot
 from .status import BAD_INPUT, SINGULAR, UNREACHABLE
 from .checking.native import native_model
-from .checking.runtime import check_model_name, generated_model
+from .checking.runtime import check_model_name, family_of, generated_model
 
 #: Arm angles phi_i = 0, 120, 240 degrees (rad): the doubles nearest to
 #: symbols.ARM_ANGLES (2 pi/3, 4 pi/3), written out so that this module needs no SymPy.
@@ -74,6 +75,30 @@ class KernelMethods:
     module: str
     #: What q holds, for the error messages.
     COORDINATES = "angles"
+    #: The parameter set a subclass takes, and the family (``family_of``) of the
+    #: emitted modules it runs, with the family's name for the error messages.
+    PARAMS_TYPE: ClassVar[type] = RobotParams
+    FAMILY: ClassVar[str] = "rotary"
+    FAMILY_LABEL: ClassVar[str] = "rotary Delta"
+
+    def __post_init__(self) -> None:
+        self._check_fields()
+
+    def _check_fields(self) -> None:
+        """What every subclass's ``__post_init__`` checks: ``params`` is a
+        ``PARAMS_TYPE``, ``module`` names an emitted module, and that module holds
+        this family's kernels (a module of another family raises, naming it)."""
+        cls = type(self).__name__
+        if not isinstance(self.params, self.PARAMS_TYPE):
+            raise TypeError(f"{cls}.params = {self.params!r}: must be a "
+                            f"{self.PARAMS_TYPE.__name__}")
+        try:
+            check_model_name(self.module)
+        except (ValueError, FileNotFoundError) as exc:
+            raise ValueError(f"{cls}.module: {exc}") from None
+        if family_of(self.kernels) != self.FAMILY:
+            raise ValueError(f"{cls}.module = {self.module!r}: not a {self.FAMILY_LABEL}'s "
+                             "kernels (its PARAMS are another family's)")
 
     @property
     def kernels(self) -> ModuleType:
@@ -210,14 +235,9 @@ class Delta(KernelMethods):
     native: bool = False
 
     def __post_init__(self) -> None:
-        if not isinstance(self.params, RobotParams):
-            raise TypeError(f"Delta.params = {self.params!r}: must be a RobotParams")
+        self._check_fields()
         if not isinstance(self.native, bool):
             raise TypeError(f"Delta.native = {self.native!r}: must be True or False")
-        try:
-            check_model_name(self.module)
-        except (ValueError, FileNotFoundError) as exc:
-            raise ValueError(f"Delta.module: {exc}") from None
 
     @classmethod
     def from_preset(cls, name: str, module: str = "delta_model") -> "Delta":

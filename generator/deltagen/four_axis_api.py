@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .api import Array, KernelMethods, ik_reach_gap
-from .checking.runtime import check_model_name, family_of, generated_model
+from .checking.runtime import generated_model
 from .description.four_axis_params import FourAxisRobotParams, load_four_axis_robot
 from .description.params import RobotParams, preset_path
 from .status import BAD_INPUT, SINGULAR, UNREACHABLE
@@ -50,17 +50,9 @@ class FourAxisDelta(KernelMethods):
     params: FourAxisRobotParams
     module: str = "delta4_model"
 
-    def __post_init__(self) -> None:
-        if not isinstance(self.params, FourAxisRobotParams):
-            raise TypeError(f"FourAxisDelta.params = {self.params!r}: must be a "
-                            "FourAxisRobotParams")
-        try:
-            check_model_name(self.module)
-        except (ValueError, FileNotFoundError) as exc:
-            raise ValueError(f"FourAxisDelta.module: {exc}") from None
-        if family_of(self.kernels) != "four_axis":
-            raise ValueError(f"FourAxisDelta.module = {self.module!r}: not a four-axis "
-                             "Delta's kernels (its PARAMS are another family's)")
+    PARAMS_TYPE = FourAxisRobotParams
+    FAMILY = "four_axis"
+    FAMILY_LABEL = "four-axis Delta"
 
     @classmethod
     def from_file(cls, path: str | Path, module: str = "delta4_model") -> "FourAxisDelta":

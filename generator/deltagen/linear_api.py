@@ -17,13 +17,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from .api import ARM_ANGLES_RAD, Array, KernelMethods
-from .checking.runtime import check_model_name, family_of, generated_model
 from .description.linear_params import LinearRobotParams, load_linear_preset, load_linear_robot
 
 
@@ -39,16 +36,9 @@ class LinearDelta(KernelMethods):
     module: str = "delta_linear_model"
     COORDINATES = "heights"
 
-    def __post_init__(self) -> None:
-        if not isinstance(self.params, LinearRobotParams):
-            raise TypeError(f"LinearDelta.params = {self.params!r}: must be a LinearRobotParams")
-        try:
-            check_model_name(self.module)
-        except (ValueError, FileNotFoundError) as exc:
-            raise ValueError(f"LinearDelta.module: {exc}") from None
-        if family_of(self.kernels) != "linear":
-            raise ValueError(f"LinearDelta.module = {self.module!r}: not a linear Delta's "
-                             "kernels (its PARAMS are another family's)")
+    PARAMS_TYPE = LinearRobotParams
+    FAMILY = "linear"
+    FAMILY_LABEL = "linear Delta"
 
     @classmethod
     def from_file(cls, path: str | Path, module: str = "delta_linear_model") -> "LinearDelta":
