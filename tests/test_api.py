@@ -77,7 +77,7 @@ def test_each_rule_names_field_value_and_rule(field, value, message):
 
 
 def test_unknown_and_missing_fields_are_listed(tmp_path):
-    with pytest.raises(RobotDescriptionError, match=r"unknown field\(s\) l_c; known fields"):
+    with pytest.raises(RobotDescriptionError, match=r"unknown field\(s\) l_c for a rotary Delta; known fields"):
         RobotParams.from_mapping(dict(VALID, l_c=1.0))
     partial = {k: v for k, v in VALID.items() if k not in ("m_arm", "l_b")}
     with pytest.raises(RobotDescriptionError, match=r"missing field\(s\) l_b, m_arm"):

@@ -134,3 +134,27 @@ def test_from_file_reads_the_four_axis_file(tmp_path):
     path.write_text(f"[params]\n{body}\n", encoding="utf-8")
     with pytest.raises(RobotDescriptionError, match=r"four\.toml: family = 'rotary' \(absent\)"):
         FourAxisDelta.from_file(path)
+
+
+def test_four_axis_rotary_masses_in_grams_warn_as_the_rotary_ones_do():
+    """The rotary twelve of a four-axis Delta carry the rotary mass rule: the hobby
+    Delta's masses in grams on the canonical four-axis robot's shaft warn by name."""
+    import warnings
+    from deltagen.description.params import ImplausibleParameterWarning, load_preset
+    hobby = load_preset("hobby_delta").as_tuple()
+    grams = dict(zip(FOUR_AXIS_PARAM_NAMES, hobby + tuple(P4[12:])))
+    for name in ("m_plate", "m_payload", "m_forearm", "m_arm", "m_elbow"):
+        grams[name] *= 1000.0
+    with pytest.warns(ImplausibleParameterWarning, match=r"m_plate \+ 3 .*grams given\?"):
+        robot = FourAxisRobotParams(**grams)
+    assert robot.m_arm == grams["m_arm"]  # a warning: the robot is still built
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        FourAxisRobotParams(*P4)
+
+
+def test_four_axis_fields_too_large_for_a_float_are_named():
+    values = dict(zip(FOUR_AXIS_PARAM_NAMES, P4), l_shaft_upper=10 ** 400)
+    with pytest.raises(RobotDescriptionError, match=r"l_shaft_upper = 10000000\.\.\. "
+                                                    r"\(401 digits\): too large for a float \(m\)"):
+        FourAxisRobotParams(**values)

@@ -20,8 +20,7 @@ fourth axis has inertia, so M = diag(M_3, i_4) is positive definite).
 from __future__ import annotations
 
 import math
-import numbers
-from dataclasses import astuple, dataclass, fields
+from dataclasses import dataclass
 
 from . import params
 from .paramset import ROTARY, ParameterSet, Relation, Rule
@@ -116,25 +115,13 @@ FOUR_AXIS = ParameterSet(
 
 
 @dataclass(frozen=True)
-class FourAxisRobotParams:
+class FourAxisRobotParams(params.RotaryFields, params.CheckedParams):
     """The nineteen parameters of a four-axis Delta (SI units): the rotary twelve of
-    ``RobotParams`` (same meaning, same rules), then i_motor4, i_tool (kg m^2),
-    m_shaft_upper (kg), l_shaft_upper (m), m_shaft_lower (kg), l_shaft_lower (m),
-    h_shaft (m).  Every field is required; a broken rule is a RobotDescriptionError
-    naming the field and the value."""
+    ``RobotParams`` (same meaning, same rules, the same mass warnings), then
+    i_motor4, i_tool (kg m^2), m_shaft_upper (kg), l_shaft_upper (m), m_shaft_lower
+    (kg), l_shaft_lower (m), h_shaft (m).  Every field is required; a broken rule is
+    a RobotDescriptionError naming the field and the value."""
 
-    r_a: float
-    r_b: float
-    l_a: float
-    l_b: float
-    m_plate: float
-    m_payload: float
-    m_forearm: float
-    m_arm: float
-    m_elbow: float
-    i_motor: float
-    r_forearm: float
-    g: float
     i_motor4: float
     i_tool: float
     m_shaft_upper: float
@@ -144,38 +131,17 @@ class FourAxisRobotParams:
     h_shaft: float
 
     family = "four_axis"
+    NAMES = FOUR_AXIS_PARAM_NAMES
+    UNITS = FOUR_AXIS_UNITS
+    KIND = "a four-axis Delta"
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise params.RobotDescriptionError(
-                    f"{f.name} = {value!r}: must be a number ({FOUR_AXIS_UNITS[f.name]})")
-            object.__setattr__(self, f.name, float(value))
-        for problem in four_axis_problems(self.as_tuple()):
-            raise params.RobotDescriptionError(problem)
+    @staticmethod
+    def problems(p: tuple[float, ...]) -> list[str]:
+        return four_axis_problems(p)
 
-    def as_tuple(self) -> tuple[float, ...]:
-        """The parameters in the order of FOUR_AXIS_PARAM_NAMES (the ``p`` of the kernels)."""
-        return tuple(astuple(self))
-
-    @classmethod
-    def from_mapping(cls, values: dict[str, object], source: str = "robot"
-                     ) -> "FourAxisRobotParams":
-        """Build from a mapping of field names; unknown or missing names are errors."""
-        unknown = sorted(set(values) - set(FOUR_AXIS_PARAM_NAMES))
-        if unknown:
-            raise params.RobotDescriptionError(
-                f"{source}: unknown field(s) {', '.join(unknown)} for a four-axis Delta; "
-                f"known fields are {', '.join(FOUR_AXIS_PARAM_NAMES)}")
-        missing = [n for n in FOUR_AXIS_PARAM_NAMES if n not in values]
-        if missing:
-            raise params.RobotDescriptionError(f"{source}: missing field(s) "
-                                               f"{', '.join(missing)} (every field is required)")
-        try:
-            return cls(**values)  # type: ignore[arg-type]
-        except params.RobotDescriptionError as exc:
-            raise params.RobotDescriptionError(f"{source}: {exc}") from None
+    @staticmethod
+    def warnings_of(p: tuple[float, ...]) -> list[str]:
+        return params.mass_warnings(tuple(p[:len(params.PARAM_NAMES)]))
 
 
 def load_four_axis_robot(path) -> FourAxisRobotParams:

@@ -9,11 +9,9 @@ is at height q_i (docs/linear-delta.md).
 from __future__ import annotations
 
 import math
-import numbers
-import warnings
-from dataclasses import astuple, dataclass, fields
+from dataclasses import dataclass
 
-from .params import (NONZERO_MINIMUM, PLAUSIBLE, SCALE_LIMITS, ImplausibleParameterWarning,
+from .params import (NONZERO_MINIMUM, PLAUSIBLE, SCALE_LIMITS, CheckedParams,
                      RobotDescriptionError, _OP_WORDS, _OPS)
 from .paramset import ParameterSet, Relation, Rule
 
@@ -80,18 +78,6 @@ LINEAR = ParameterSet(
     problems=lambda p: linear_parameter_problems(p),
 )
 
-def _number(name: str, value: object) -> float:
-    """``value`` as a float: any real number (int, float, NumPy scalar) but bool."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise RobotDescriptionError(f"{name} = {value!r}: must be a number "
-                                    f"({LINEAR_PARAM_UNITS[name]})")
-    try:
-        return float(value)
-    except OverflowError:
-        raise RobotDescriptionError(f"{name} = {str(value)[:12]}...: too large for a float "
-                                    f"({LINEAR_PARAM_UNITS[name]})") from None
-
-
 #: The linear Delta the checks of ``deltagen generate`` and ``deltagen check`` use when
 #: the robot given is rotary: a printer-sized machine, every number ASSUMED (no
 #: published machine): rails at 0.2 m, plate joints at 0.04 m, forearms 0.3 m,
@@ -135,7 +121,7 @@ def linear_parameter_problems(p: tuple[float, ...]) -> list[str]:
 
 
 @dataclass(frozen=True)
-class LinearRobotParams:
+class LinearRobotParams(CheckedParams):
     """The nine parameters of a linear Delta (SI units).
 
     r_a: base radius, origin to each rail (m).  r_b: plate radius, plate centre
@@ -160,35 +146,13 @@ class LinearRobotParams:
 
     family = "linear"
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(self, f.name, _number(f.name, getattr(self, f.name)))
-        for problem in linear_parameter_problems(self.as_tuple()):
-            raise RobotDescriptionError(problem)
+    NAMES = LINEAR_PARAM_NAMES
+    UNITS = LINEAR_PARAM_UNITS
+    KIND = "a linear Delta"
 
-    def as_tuple(self) -> tuple[float, ...]:
-        """The parameters in the order of ``LINEAR_PARAM_NAMES`` (the ``p`` of the kernels)."""
-        return tuple(astuple(self))
-
-    @classmethod
-    def from_mapping(cls, values: dict[str, object], source: str = "robot"
-                     ) -> "LinearRobotParams":
-        """Build from a mapping of field names; unknown or missing names are errors."""
-        unknown = sorted(set(values) - set(LINEAR_PARAM_NAMES))
-        if unknown:
-            raise RobotDescriptionError(
-                f"{source}: unknown field(s) {', '.join(unknown)} for a linear Delta; "
-                f"known fields are {', '.join(LINEAR_PARAM_NAMES)}")
-        missing = [n for n in LINEAR_PARAM_NAMES if n not in values]
-        if missing:
-            raise RobotDescriptionError(f"{source}: missing field(s) {', '.join(missing)} "
-                                        "(every field is required)")
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ImplausibleParameterWarning)
-                return cls(**values)  # type: ignore[arg-type]
-        except RobotDescriptionError as exc:
-            raise RobotDescriptionError(f"{source}: {exc}") from None
+    @staticmethod
+    def problems(p: tuple[float, ...]) -> list[str]:
+        return linear_parameter_problems(p)
 
 
 def load_linear_robot(path) -> LinearRobotParams:

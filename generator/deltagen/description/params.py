@@ -14,6 +14,7 @@ import sys
 import warnings
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
+from typing import ClassVar
 
 from ..locations import presets_dir
 
@@ -48,8 +49,88 @@ class ImplausibleParameterWarning(UserWarning):
     are usable, just probably not what was meant."""
 
 
+class CheckedParams:
+    """What the parameter dataclasses of every family share (``RobotParams``,
+    ``LinearRobotParams``, ``FourAxisRobotParams``): each field becomes a float
+    (any real number but bool), every broken rule is a RobotDescriptionError
+    naming the field and the value, and implausible values are warned of.
+
+    A subclass is a frozen dataclass and sets ``NAMES`` and ``UNITS`` (the field
+    order and units), ``problems`` (p -> sentences, empty if valid), ``warnings_of``
+    (p -> sentences for ImplausibleParameterWarning) and ``KIND`` (the family, in
+    the unknown-field message).
+    """
+
+    NAMES: ClassVar[tuple[str, ...]]
+    UNITS: ClassVar[dict[str, str]]
+    KIND: ClassVar[str] = "a rotary Delta"
+
+    @staticmethod
+    def problems(p: tuple[float, ...]) -> list[str]:
+        raise NotImplementedError
+
+    @staticmethod
+    def warnings_of(p: tuple[float, ...]) -> list[str]:
+        return []
+
+    def __post_init__(self) -> None:
+        for f in fields(self):  # type: ignore[arg-type]
+            object.__setattr__(self, f.name, as_float(f.name, getattr(self, f.name),
+                                                      self.UNITS[f.name]))
+        for problem in self.problems(self.as_tuple()):
+            raise RobotDescriptionError(problem)
+        for message in self.warnings_of(self.as_tuple()):
+            warnings.warn(ImplausibleParameterWarning(message), stacklevel=3)
+
+    def as_tuple(self) -> tuple[float, ...]:
+        """The parameters in the order of ``NAMES`` (the ``p`` of the kernels)."""
+        return tuple(astuple(self))  # type: ignore[call-overload]
+
+    @classmethod
+    def from_mapping(cls, values: dict[str, object], source: str = "robot"):
+        """Build from a mapping of field names; unknown or missing names are
+        errors, and every ImplausibleParameterWarning names ``source``."""
+        unknown = sorted(set(values) - set(cls.NAMES))
+        if unknown:
+            raise RobotDescriptionError(
+                f"{source}: unknown field(s) {', '.join(unknown)} for {cls.KIND}; "
+                f"known fields are {', '.join(cls.NAMES)}")
+        missing = [n for n in cls.NAMES if n not in values]
+        if missing:
+            raise RobotDescriptionError(f"{source}: missing field(s) {', '.join(missing)} "
+                                        "(every field is required)")
+        try:
+            with warnings.catch_warnings():  # warned below, with the source
+                warnings.simplefilter("ignore", ImplausibleParameterWarning)
+                robot = cls(**values)  # type: ignore[arg-type]
+        except RobotDescriptionError as exc:
+            raise RobotDescriptionError(f"{source}: {exc}") from None
+        for message in cls.warnings_of(robot.as_tuple()):
+            warnings.warn(ImplausibleParameterWarning(f"{source}: {message}"), stacklevel=2)
+        return robot
+
+
 @dataclass(frozen=True)
-class RobotParams:
+class RotaryFields:
+    """The twelve fields of a rotary Delta, in the order of ``PARAM_NAMES`` (no
+    checks: ``RobotParams`` and ``FourAxisRobotParams`` add them)."""
+
+    r_a: float
+    r_b: float
+    l_a: float
+    l_b: float
+    m_plate: float
+    m_payload: float
+    m_forearm: float
+    m_arm: float
+    m_elbow: float
+    i_motor: float
+    r_forearm: float
+    g: float
+
+
+@dataclass(frozen=True)
+class RobotParams(RotaryFields, CheckedParams):
     """The twelve parameters of a Delta robot (SI units).
 
     r_a: base radius, origin to each motor axis (m).
@@ -68,64 +149,29 @@ class RobotParams:
     are an ImplausibleParameterWarning.
     """
 
-    r_a: float
-    r_b: float
-    l_a: float
-    l_b: float
-    m_plate: float
-    m_payload: float
-    m_forearm: float
-    m_arm: float
-    m_elbow: float
-    i_motor: float
-    r_forearm: float
-    g: float
+    NAMES = PARAM_NAMES
+    UNITS = PARAM_UNITS
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(self, f.name, _as_float(f.name, getattr(self, f.name)))
-        for problem in parameter_problems(self.as_tuple()):
-            raise RobotDescriptionError(problem)
-        for message in mass_warnings(self.as_tuple()):
-            warnings.warn(ImplausibleParameterWarning(message), stacklevel=3)
+    @staticmethod
+    def problems(p: tuple[float, ...]) -> list[str]:
+        return parameter_problems(p)
 
-    def as_tuple(self) -> tuple[float, ...]:
-        """The parameters in the order of ``PARAM_NAMES`` (the ``p`` of the kernels)."""
-        return tuple(astuple(self))
-
-    @classmethod
-    def from_mapping(cls, values: dict[str, object], source: str = "robot") -> "RobotParams":
-        """Build from a mapping of field names; unknown or missing names are
-        errors, and every ImplausibleParameterWarning names ``source``."""
-        unknown = sorted(set(values) - set(PARAM_NAMES))
-        if unknown:
-            raise RobotDescriptionError(
-                f"{source}: unknown field(s) {', '.join(unknown)}; "
-                f"known fields are {', '.join(PARAM_NAMES)}")
-        missing = [n for n in PARAM_NAMES if n not in values]
-        if missing:
-            raise RobotDescriptionError(f"{source}: missing field(s) {', '.join(missing)} "
-                                        "(every field is required)")
-        try:
-            with warnings.catch_warnings():  # warned below, with the source
-                warnings.simplefilter("ignore", ImplausibleParameterWarning)
-                robot = cls(**values)  # type: ignore[arg-type]
-        except RobotDescriptionError as exc:
-            raise RobotDescriptionError(f"{source}: {exc}") from None
-        for message in mass_warnings(robot.as_tuple()):
-            warnings.warn(ImplausibleParameterWarning(f"{source}: {message}"), stacklevel=2)
-        return robot
+    @staticmethod
+    def warnings_of(p: tuple[float, ...]) -> list[str]:
+        return mass_warnings(p)
 
 
-def _as_float(name: str, value: object) -> float:
-    """``value`` as a float: any real number (int, float, NumPy scalar) but bool."""
+def as_float(name: str, value: object, unit: str) -> float:
+    """``value`` as a float: any real number (int, float, NumPy scalar) but bool;
+    anything else, or an integer too large for a float, is a RobotDescriptionError
+    naming ``name`` and its ``unit``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise RobotDescriptionError(f"{name} = {value!r}: must be a number ({PARAM_UNITS[name]})")
+        raise RobotDescriptionError(f"{name} = {value!r}: must be a number ({unit})")
     try:
         return float(value)
     except OverflowError:
         raise RobotDescriptionError(
-            f"{name} = {_short(value)}: too large for a float ({PARAM_UNITS[name]})") from None
+            f"{name} = {_short(value)}: too large for a float ({unit})") from None
 
 
 def _short(value: object) -> str:
