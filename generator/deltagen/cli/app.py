@@ -215,7 +215,8 @@ def _add_core_commands(sub) -> None:
 
 
 # Further commands live in their own modules, each with ``add_command(subparsers)``.
-_COMMAND_MODULES: tuple[str, ...] = ("cli.bench", "cli.control", "cli.cycle", "cli.export",
+_COMMAND_MODULES: tuple[str, ...] = ("cli.bench", "cli.control", "cli.figure", "cli.cycle",
+                                     "cli.export",
                                      "cli.loop", "cli.tools", "cli.klipper", "cli.lumping",
                                      "cli.mjcf")
 #: Command modules that need an extra to be imported at all, and their commands:

@@ -1,8 +1,8 @@
-"""Commands ``deltagen simulate`` and ``deltagen figure`` (control).
+"""Command ``deltagen simulate`` (control), and the options it shares with ``figure``.
 
 ``simulate`` runs Codourey's controllers on the pick-and-place cycle and/or
 the thesis's task-space laws on a conveyor target and prints the error
-tables (docs/control.md); ``figure`` writes the figures of docs/figures.
+tables (docs/control.md); ``cli.figure`` writes the figures of docs/figures.
 """
 
 from __future__ import annotations
@@ -17,11 +17,10 @@ import numpy as np
 from . import checks as checks
 from . import plant as cli_plant
 from ..control import feasibility
-from ..extras import import_optional
 from ..control.controllers import KINDS, PDGains
 from ..control.experiments import (CONTROLLER_MODEL, MIN_STEPS_PER_CYCLE, TrackingSetup,
                                   benchmark_cycle, default_plant_model, format_table,
-                                  mass_matrix_cut, run_tracking, thesis_sim)
+                                  run_tracking, thesis_sim)
 from ..control.robustness import compare, format_rows, sweep_cases
 from ..control.task_space import LAWS, Estimates, TaskCase, TaskGains, simulate
 from ..control.trajectories import joint_reference, pick_and_place
@@ -35,11 +34,11 @@ EXIT_CODES = ("exit codes: 0 success; 1 a closed loop of Codourey's controllers 
               "file's [limits]; 2 a bad option or robot file")
 
 
-def _robot(args) -> RobotParams:
+def robot_of(args) -> RobotParams:
     return load_robot(args.robot) if args.robot else load_preset(args.preset)
 
 
-def _check_tracking(args) -> None:
+def check_tracking(args) -> None:
     """The options of the pick-and-place runs, named in every error."""
     checks.positive("--cycle-time", args.cycle_time, "s")
     checks.positive("--omega", args.omega, "rad/s")
@@ -101,7 +100,7 @@ def _estimate_follows(args, estimate: RobotParams | None, traj, t) -> None:
                          f"follow the task: {exc}") from None
 
 
-def _run_tracking(args, robot: RobotParams, kinds):
+def run_tracking_of(args, robot: RobotParams, kinds):
     """``run_tracking`` of the options, the estimate checked first; with
     --friction-comp identify, the friction fit first (printed)."""
     setup = _tracking_setup(args, robot, kinds)
@@ -113,7 +112,7 @@ def _run_tracking(args, robot: RobotParams, kinds):
     return run_tracking(cli_plant.with_compensation(setup, comp))
 
 
-def _limits(args):
+def limits_of(args):
     """The robot file's [limits] (None, with a note on stderr, when it has none)."""
     limits, note = feasibility.file_limits(Path(args.robot) if args.robot
                                            else preset_path(args.preset), args.strict)
@@ -122,7 +121,7 @@ def _limits(args):
     return limits
 
 
-def _report(lines: list[str]) -> bool:
+def report(lines: list[str]) -> bool:
     """Print the excesses on stderr; True when there are any."""
     for line in lines:
         print(line, file=sys.stderr)
@@ -130,7 +129,7 @@ def _report(lines: list[str]) -> bool:
 
 
 def _print_tracking(args, robot: RobotParams, kinds):
-    res = _run_tracking(args, robot, kinds)
+    res = run_tracking_of(args, robot, kinds)
     pp = res.trajectory
     print(f"plant: {res.plant_model} (+{args.payload_error} kg payload unknown to the controller); "
           f"controller: delta_model; {1e3 * pp.width:.0f}/{1e3 * pp.height:.0f} mm cycle "
@@ -160,7 +159,7 @@ def _peak_torques(res, kinds, tau_max: float) -> str:
                                          for b, k in enumerate(kinds)))
 
 
-def _check_thesis(args, rate: float, gains: bool) -> None:
+def check_thesis(args, rate: float, gains: bool) -> None:
     """The options of the conveyor runs (``gains``: also --kp, --ki, --dc), named
     in every error."""
     checks.positive("--duration", args.duration, "s")
@@ -200,17 +199,17 @@ def _print_thesis(args, robot: RobotParams, laws):
     return res
 
 
-def _refused(args, robot: RobotParams, limits) -> bool:
+def refused(args, robot: RobotParams, limits) -> bool:
     """Under --strict, True (with the excess on stderr) when the pick-and-place
     reference exceeds the limits: nothing is simulated then."""
     if not (args.strict and limits is not None):
         return False
     setup = _tracking_setup(args, robot, KINDS)
-    return _report([line.replace("warning:", "refused (--strict):", 1)
+    return report([line.replace("warning:", "refused (--strict):", 1)
                     for line in feasibility.planned_reference_excess(setup, limits)])
 
 
-def _check_rate(args) -> None:
+def check_rate(args) -> None:
     if not (np.isfinite(args.rate) and args.rate > 0.0):
         raise ValueError(f"--rate = {args.rate!r} Hz: must be finite and > 0")
 
@@ -244,20 +243,20 @@ def _check_applicable(args, kinds, laws) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    _check_rate(args)
+    check_rate(args)
     chosen = args.controller or list(KINDS)
     kinds = [c for c in chosen if c in KINDS]
     laws = [c for c in chosen if c in LAWS]
     _check_applicable(args, kinds, laws)
-    robot = _robot(args)
+    robot = robot_of(args)
     if args.param_error:
         checks.scaled_robot(robot, args.param_error)
     if kinds:
-        _check_tracking(args)
+        check_tracking(args)
     if laws:
-        _check_thesis(args, args.rate, gains=not args.sweep)
-    limits = _limits(args)
-    if kinds and _refused(args, robot, limits):
+        check_thesis(args, args.rate, gains=not args.sweep)
+    limits = limits_of(args)
+    if kinds and refused(args, robot, limits):
         return 1
     excess = []
     if kinds:
@@ -266,85 +265,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if laws:
         res = _print_thesis(args, robot, laws)
         excess += feasibility.task_excess(res, limits) if limits else []
-    return 1 if _report(excess) and args.strict else 0
+    return 1 if report(excess) and args.strict else 0
 
 
-def _animation_excess(robot: RobotParams, limits) -> list[str]:
-    """The animated cycle (lumping's fast cycle, lumped model) against the limits."""
-    if limits is None:
-        return []
-    from ..analysis.lumping import cycle
-    from ..checking.runtime import generated_model
-
-    lumped = generated_model("delta_model")
-    ref, _ = cycle(lumped, robot)
-    return feasibility.reference_excess(lumped, robot.as_tuple(), ref, limits)
-
-
-#: Options each figure uses besides --robot, --preset and --out.
-FIGURE_OPTIONS = {"mass-matrix": ("grid",),
-                  "tracking": (*TRACKING_OPTIONS, "rate", "param_error", "strict"),
-                  "robustness": ("duration", "conveyor_speed", "rate", "strict"),
-                  "animation": ("strict",)}
-
-
-def cmd_figure(args: argparse.Namespace) -> int:
-    figures = import_optional("deltagen.control.figures", "deltagen figure")
-
-    own = ("robot", "preset", "out", "kind", *FIGURE_OPTIONS[args.kind])
-    checks.unused(args, sorted(checks.given(args) - set(own), key=checks.flag),
-                  f"not used by `figure {args.kind}`, which takes "
-                  + ", ".join(checks.flag(d) for d in own if d != "kind"))
-    _check_rate(args)
-    robot = _robot(args)
-    name = args.robot and Path(args.robot).stem or args.preset
-    if args.kind == "animation":
-        cycle_animation = import_optional("deltagen.analysis.animation",
-                                          "deltagen figure animation").cycle_animation
-        gif = checks.out_file("--out", args.out, f"pick_and_place_{name}.gif", (".gif",))
-        excess = _animation_excess(robot, _limits(args))
-        if args.strict and excess:
-            return int(_report([e.replace("warning:", "refused (--strict):", 1)
-                                for e in excess]))
-        print(f"wrote {cycle_animation(robot, name, gif)}")
-        _report(excess)
-        return 0
-    if args.kind == "tracking":
-        _check_tracking(args)
-    elif args.kind == "robustness":
-        _check_thesis(args, args.rate, gains=False)
-    grid = checks.count("--grid", args.grid, *checks.MASS_MATRIX_GRID)
-    out = checks.out_file("--out", args.out, f"{args.kind}_{name}.png", (".png",))
-    excess: list[str] = []
-    if args.kind == "mass-matrix":
-        cut = mass_matrix_cut(robot, n=grid)
-        out = figures.mass_matrix_figure(cut, name, out)
-        print(f"diagonal max/min {cut.diag_ratio:.3f}, max |M_ij|/M_ii {cut.coupling_ratio:.3f}, "
-              f"mean {cut.coupling_mean_ratio:.3f}")
-    elif args.kind == "tracking":
-        limits = _limits(args)
-        if _refused(args, robot, limits):
-            return 1
-        res = _run_tracking(args, robot, KINDS)
-        excess = feasibility.tracking_excess(res, limits) if limits else []
-        out = figures.tracking_figure(res, f"{name}: plant {res.plant_model}, "
-                                      f"{res.trajectory.cycle_time} s pick-and-place cycle", out)
-        print(format_table(res.table))
-    else:
-        sim = thesis_sim(robot, duration=args.duration, speed=args.conveyor_speed,
-                         dt=1.0 / args.rate)
-        res = simulate(sim, sweep_cases(sim))
-        limits = _limits(args)
-        excess = feasibility.task_excess(res, limits) if limits else []
-        rows = compare(res)
-        out = figures.robustness_figure(res, rows, f"{name}: thesis chapter 3, conveyor target",
-                                        out)
-        print(format_rows(rows))
-    print(f"wrote {out}")
-    return 1 if _report(excess) and args.strict else 0
-
-
-def _common(sp: argparse.ArgumentParser) -> None:
+def add_common_options(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--robot", help="robot description (TOML); not with --preset")
     sp.add_argument("--preset", default="autonox_rl5", help="robot preset (default autonox_rl5)")
     sp.add_argument("--strict", action="store_true",
@@ -401,7 +325,7 @@ OPTION_RULE = ("An option that would change nothing with the chosen controllers 
 
 
 def add_command(sub) -> None:
-    """Register ``simulate`` and ``figure``."""
+    """Register ``simulate``."""
     sp = sub.add_parser("simulate", help="closed-loop simulation; prints the error table",
                         description="closed-loop simulation of Codourey's controllers on a "
                         "pick-and-place cycle and/or the thesis's task-space laws on a "
@@ -410,21 +334,5 @@ def add_command(sub) -> None:
     sp.add_argument("--controller", action="append", choices=(*KINDS, *LAWS),
                     help="repeatable; default: the four controllers of Codourey's Fig. 6")
     sp.epilog = EXIT_CODES
-    _common(sp)
+    add_common_options(sp)
     sp.set_defaults(func=cmd_simulate)
-    fp = sub.add_parser("figure", help="write a figure of the documentation (PNG; GIF for "
-                        "animation)",
-                        description="write a figure of the documentation (docs/control.md): "
-                        "mass-matrix uses "
-                        "--grid, tracking the options of Codourey's controllers, robustness "
-                        "--duration, --conveyor-speed and --rate. " + OPTION_RULE)
-    fp.add_argument("kind", choices=FIGURES)
-    fp.epilog = EXIT_CODES + ". " + checks.OUTPUT_RULE
-    fp.add_argument("--out", help=f"PNG file (animation: GIF), or an existing directory to "
-                    f"write KIND_ROBOT.png (animation: pick_and_place_ROBOT.gif) into "
-                    f"(default ./{checks.DEFAULT_OUT}/)")
-    lo, hi = checks.MASS_MATRIX_GRID
-    fp.add_argument("--grid", type=int, default=26,
-                    help=f"mass-matrix grid points per side, {lo} to {hi} (default 26)")
-    _common(fp)
-    fp.set_defaults(func=cmd_figure)
