@@ -15,6 +15,7 @@ PIP_INSTALL := $(VENV)/bin/python -m pip install --quiet --disable-pip-version-c
                --no-compile -c $(CONSTRAINTS)
 GENERATE_STAMP := $(VENV)/.deltagen-generate
 TEST_STAMP := $(VENV)/.deltagen-test
+PYTEST_WORKERS := -n auto --dist loadfile
 
 .PHONY: generate test check bench wheel clean-venv
 
@@ -48,17 +49,18 @@ $(TEST_STAMP): $(GENERATE_STAMP)
 generate: $(GENERATE_STAMP)
 	$(VENV)/bin/deltagen generate
 
-# The whole suite, then the C tests once more with the library built under
+# The whole suite on every core (pytest-xdist; each test file stays on one worker,
+# so a file's module fixtures are built once), then the C tests once more with the library built under
 # AddressSanitizer and UndefinedBehaviorSanitizer (runtimes preloaded into Python).
 SANITIZED_TESTS := tests/test_c_vs_numpy.py tests/test_status.py tests/test_variants.py \
                    tests/test_fuzz.py::test_sanitized_build_is_instrumented \
                    tests/test_accuracy.py::test_batch_with_overlapping_arrays_is_in_place_or_refused \
                    "tests/test_accuracy.py::test_ok_implies_within_the_bound_near_both_singularities[rod]"
 test: $(TEST_STAMP)
-	$(VENV)/bin/python -m pytest -q -rs
+	$(VENV)/bin/python -m pytest -q -rs $(PYTEST_WORKERS)
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" \
 	ASAN_OPTIONS=detect_leaks=0 \
-	$(VENV)/bin/python -m pytest -q -rs -p no:cacheprovider --c-sanitize $(SANITIZED_TESTS)
+	$(VENV)/bin/python -m pytest -q -rs -p no:cacheprovider $(PYTEST_WORKERS) --c-sanitize $(SANITIZED_TESTS)
 
 check: $(GENERATE_STAMP)
 	$(VENV)/bin/deltagen check
