@@ -134,10 +134,7 @@ class FourAxisRobotParams(params.RotaryFields, params.CheckedParams):
     NAMES = FOUR_AXIS_PARAM_NAMES
     UNITS = FOUR_AXIS_UNITS
     KIND = "a four-axis Delta"
-
-    @staticmethod
-    def problems(p: tuple[float, ...]) -> list[str]:
-        return four_axis_problems(p)
+    problems = staticmethod(four_axis_problems)
 
     @staticmethod
     def warnings_of(p: tuple[float, ...]) -> list[str]:

@@ -149,10 +149,7 @@ class LinearRobotParams(CheckedParams):
     NAMES = LINEAR_PARAM_NAMES
     UNITS = LINEAR_PARAM_UNITS
     KIND = "a linear Delta"
-
-    @staticmethod
-    def problems(p: tuple[float, ...]) -> list[str]:
-        return linear_parameter_problems(p)
+    problems = staticmethod(linear_parameter_problems)
 
 
 def load_linear_robot(path) -> LinearRobotParams:

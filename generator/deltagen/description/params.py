@@ -154,7 +154,7 @@ class RobotParams(RotaryFields, CheckedParams):
 
     @staticmethod
     def problems(p: tuple[float, ...]) -> list[str]:
-        return parameter_problems(p)
+        return parameter_problems(p)  # defined below, with the rules
 
     @staticmethod
     def warnings_of(p: tuple[float, ...]) -> list[str]:
