@@ -29,14 +29,37 @@ def c_compiler() -> str | None:
     return next((c for c in ("cc", "gcc", "clang") if shutil.which(c)), None)
 
 
-def compile_strict(c_dir: Path, output: Path, extra_flags: tuple[str, ...] = ()) -> Path:
-    """Compile every .c of ``c_dir`` with the strict flags into the shared library ``output``."""
+def _compile_objects(cc: str, sources: list[Path], out_dir: Path,
+                     extra_flags: tuple[str, ...] = ()) -> list[Path]:
+    """Each source compiled with the strict flags to ``out_dir/<stem>.o``, one compiler
+    process per file, run concurrently; raise with the compiler's messages on failure."""
+    objects = [out_dir / f"{src.stem}.o" for src in sources]
+    cmds = [[cc, *STRICT_FLAGS, *extra_flags, "-fPIC", "-c", str(src.resolve()), "-o", str(obj)]
+            for src, obj in zip(sources, objects)]
+    with ThreadPoolExecutor(max_workers=min(len(cmds), os.cpu_count() or 1) or 1) as pool:
+        results = list(pool.map(lambda c: subprocess.run(c, capture_output=True, text=True),
+                                cmds))
+    failed = [(c, r) for c, r in zip(cmds, results) if r.returncode != 0]
+    if failed:
+        raise RuntimeError("\n".join(f"{' '.join(c)} failed:\n{r.stderr}" for c, r in failed))
+    return objects
+
+
+def _compiler() -> str:
     cc = c_compiler()
     if cc is None:
         raise RuntimeError("no C compiler found (tried cc, gcc, clang)")
-    sources = sorted(str(p.resolve()) for p in c_dir.glob("*.c"))
-    cmd = [cc, *STRICT_FLAGS, *extra_flags, "-fPIC", "-shared", *sources,
-           "-o", str(output), "-lm"]
+    return cc
+
+
+def compile_strict(c_dir: Path, output: Path, extra_flags: tuple[str, ...] = (),
+                   sources: list[Path] | None = None) -> Path:
+    """Compile ``sources`` (default: every .c of ``c_dir``) with the strict flags,
+    concurrently, and link them into the shared library ``output``."""
+    cc = _compiler()
+    sources = sorted(c_dir.glob("*.c")) if sources is None else sources
+    objects = _compile_objects(cc, sources, output.parent, extra_flags)
+    cmd = [cc, *extra_flags, "-shared", *map(str, objects), "-o", str(output), "-lm"]
     result = subprocess.run(cmd, capture_output=True, text=True, cwd=output.parent)
     if result.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{result.stderr}")
@@ -46,18 +69,8 @@ def compile_strict(c_dir: Path, output: Path, extra_flags: tuple[str, ...] = ())
 def compile_check(c_dir: Path) -> None:
     """Raise with the compiler's messages unless every .c of ``c_dir`` compiles as strict
     C99 (one compiler process per file, run concurrently)."""
-    cc = c_compiler()
-    if cc is None:
-        raise RuntimeError("no C compiler found (tried cc, gcc, clang)")
     with tempfile.TemporaryDirectory() as tmp:
-        cmds = [[cc, *STRICT_FLAGS, "-c", str(src.resolve()), "-o", str(Path(tmp) / f"{src.stem}.o")]
-                for src in sorted(c_dir.glob("*.c"))]
-        with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-            results = list(pool.map(lambda c: subprocess.run(c, capture_output=True, text=True),
-                                    cmds))
-    failed = [(c, r) for c, r in zip(cmds, results) if r.returncode != 0]
-    if failed:
-        raise RuntimeError("\n".join(f"{' '.join(c)} failed:\n{r.stderr}" for c, r in failed))
+        _compile_objects(_compiler(), sorted(c_dir.glob("*.c")), Path(tmp))
 
 
 #: Smallest accepted singularity measures (both kinds, and the spread of fk's
@@ -195,11 +208,15 @@ def _ctypes_params(p: tuple[float, ...], ctype):
     return Params(*p)
 
 
-def c_library(c_dir: Path, tmp: Path):
-    """Every .c of ``c_dir`` compiled with the strict flags into tmp, loaded (ctypes)."""
+def c_library(c_dir: Path, tmp: Path, prefixes: tuple[str, ...] | None = None):
+    """The .c of ``c_dir`` (every one, or those of the models ``prefixes``, e.g.
+    ("delta_linear",) for delta_linear_model.c) compiled with the strict flags
+    into tmp, loaded (ctypes)."""
     import ctypes
 
-    return ctypes.CDLL(str(compile_strict(c_dir, Path(tmp) / "libcheck.so")))
+    sources = None if prefixes is None else [c_dir / f"{p}_model.c" for p in prefixes]
+    return ctypes.CDLL(str(compile_strict(c_dir, Path(tmp) / "libcheck.so",
+                                          sources=sources)))
 
 
 def c_vs_numpy(c_dir: Path, mod: ModuleType, prefix: str, p: tuple[float, ...],
@@ -207,7 +224,8 @@ def c_vs_numpy(c_dir: Path, mod: ModuleType, prefix: str, p: tuple[float, ...],
                lib=None) -> dict[str, float]:
     """Worst relative difference, C batch kernel against NumPy, per kernel of ``mod``.
 
-    The C of ``c_dir`` is compiled with the strict flags (or ``lib`` is used);
+    The model's C (``c_dir/<prefix>_model.c``) is compiled with the strict flags (or
+    ``lib`` is used);
     states are seeded and valid (fk succeeds); every kernel of the module with a
     ``_with_status`` companion is compared on the same states, relative to its
     largest output over the states.  precision 'float': the C kernels get the
@@ -228,7 +246,7 @@ def c_vs_numpy(c_dir: Path, mod: ModuleType, prefix: str, p: tuple[float, ...],
     pool = {k: np.ascontiguousarray(v, dtype=dtype) for k, v in pool.items()}
     names = sorted(n[:-12] for n in dir(mod) if n.endswith("_with_status"))
     with tempfile.TemporaryDirectory() as tmp:
-        lib = lib if lib is not None else c_library(c_dir, Path(tmp))
+        lib = lib if lib is not None else c_library(c_dir, Path(tmp), (prefix,))
         params = _ctypes_params(p_c, ctype)
         worst = {}
         for name in names:
