@@ -29,7 +29,12 @@ STRICT = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Wconversion", "-Werror"
 
 
 def _sources() -> list[str]:
-    return [str(FUZZ), *map(str, sorted(C_DIR.glob("*.c")))]
+    """The target and the models it includes (``#include "X_model.h"`` -> X_model.c):
+    the other families' C is not fuzzed, and compiling it under the sanitizers
+    would double the build."""
+    models = re.findall(r'^#include "(\w+_model)\.h"', FUZZ.read_text(), flags=re.M)
+    assert models, f"{FUZZ} includes no model header"
+    return [str(FUZZ), *(str(C_DIR / f"{m}.c") for m in models)]
 
 
 def test_seeded_fuzzing_under_asan_and_ubsan_reaches_every_status(tmp_path):
