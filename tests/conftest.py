@@ -416,21 +416,42 @@ def _wrap(lib, prefix, name):
     return call
 
 
+def shared_build_dir(tmp_path_factory, config) -> Path:
+    """A folder every worker of this run sees: with pytest-xdist the run's base
+    temporary folder (the parent of each worker's), else this process's own."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if hasattr(config, "workerinput") else base
+
+
 @pytest.fixture(scope="session")
 def c_library(tmp_path_factory, request):
     """Compile every generated/c/*.c with the contract's flags into a shared library.
 
     With ``--c-sanitize`` the library is built with AddressSanitizer and
     UndefinedBehaviorSanitizer (``make test`` runs the C tests once that way,
-    with the sanitizer runtimes preloaded into Python).
+    with the sanitizer runtimes preloaded into Python).  The workers of one
+    pytest-xdist run build it once between them: the first takes a lock on the
+    shared folder and compiles; the others wait, then load the same file.
     """
+    import fcntl
+    import hashlib
+
     sources = sorted(C_DIR.glob("*.c"))
     if not C_HEADER.is_file() or not sources:
         pytest.fail(f"{C_HEADER} or the .c files next to it do not exist: run the generator")
-    out = tmp_path_factory.mktemp("cbuild") / "libdelta.so"
     sanitize = SANITIZE_FLAGS if request.config.getoption("--c-sanitize") else []
-    compile_c([c_compiler(), *C_FLAGS, *sanitize, "-shared", *map(str, sources), "-lm",
-               "-o", str(out)], "generated/c/*.c")
+    flags = [*C_FLAGS, *sanitize]
+    key = hashlib.sha256("\0".join(flags).encode()
+                         + b"".join(s.read_bytes() for s in sorted(C_DIR.glob("*.[ch]"))))
+    shared = shared_build_dir(tmp_path_factory, request.config)
+    out = shared / f"libdelta-{key.hexdigest()[:16]}.so"
+    with open(out.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not out.is_file():
+            partial = out.with_suffix(".partial")
+            compile_c([c_compiler(), *flags, "-shared", *map(str, sources), "-lm",
+                       "-o", str(partial)], "generated/c/*.c")
+            partial.rename(out)
     return ctypes.CDLL(str(out))
 
 

@@ -42,6 +42,11 @@ def _check_output(stdout: str, model) -> None:
     np.testing.assert_allclose(np.array(x, float), model.fk(p, [0.2, 0.3, 0.4]), atol=1e-11)
 
 
+#: These tests check the plumbing (targets, include folders, installed files), not
+#: the optimiser: CMake's empty build type adds no -O flag, which compiles the
+#: kernels several times faster (test_c_vs_numpy and `deltagen check` test them at -O2).
+PLUMBING_BUILD = ["-DCMAKE_BUILD_TYPE="]
+
 needs_cmake = pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake not installed")
 
 
@@ -56,7 +61,7 @@ def test_cmake_consumer_links_the_static_library_target(tmp_path, model):
         "add_executable(app main.c)\n"
         "target_link_libraries(app PRIVATE deltagen::kernels)\n")
     build = tmp_path / "build"
-    _run(["cmake", "-S", str(src), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release"])
+    _run(["cmake", "-S", str(src), "-B", str(build), *PLUMBING_BUILD])
     _run(["cmake", "--build", str(build)])
     _check_output(_run([str(build / "app")]).stdout, model)
 
@@ -70,7 +75,7 @@ def installed_prefix(tmp_path_factory) -> Path:
         pytest.skip("cmake not installed")
     root = tmp_path_factory.mktemp("install")
     build, first = root / "lib-build", root / "first-prefix"
-    _run(["cmake", "-S", str(C_DIR), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release"])
+    _run(["cmake", "-S", str(C_DIR), "-B", str(build), *PLUMBING_BUILD])
     _run(["cmake", "--build", str(build)])
     _run(["cmake", "--install", str(build), "--prefix", str(first)])
     moved = root / "moved-prefix"
@@ -110,7 +115,7 @@ def test_installed_cmake_package_gives_the_imported_target(tmp_path, model, inst
         "add_executable(app main.c)\n"
         "target_link_libraries(app PRIVATE deltagen::kernels)\n")
     build = tmp_path / "build"
-    _run(["cmake", "-S", str(src), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
+    _run(["cmake", "-S", str(src), "-B", str(build), *PLUMBING_BUILD,
           f"-DCMAKE_PREFIX_PATH={installed_prefix}"])
     _run(["cmake", "--build", str(build)])
     _check_output(_run([str(build / "app")]).stdout, model)
@@ -121,7 +126,7 @@ def test_makefile_fragment_builds_a_consumer(tmp_path, model):
     (tmp_path / "Makefile").write_text(
         f"include {C_DIR}/delta_kernels.mk\n"
         "app: main.c $(DELTA_KERNELS_SRC)\n"
-        "\t$(CC) $(DELTA_KERNELS_CFLAGS) -O2 -o $@ $^ $(DELTA_KERNELS_LIBS)\n")
+        "\t$(CC) $(DELTA_KERNELS_CFLAGS) -o $@ $^ $(DELTA_KERNELS_LIBS)\n")  # no -O: plumbing
     _run(["make", "-s", "app"], cwd=tmp_path)
     _check_output(_run([str(tmp_path / "app")]).stdout, model)
     assert not list(C_DIR.glob("*.o")), "the fragment must not write into generated/c"
