@@ -304,6 +304,35 @@ def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
     assert seen["ok"] > 0 and seen["refused"] > 0, seen
 
 
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_ik_with_both_radii_far_above_the_arms_is_refused_or_right(kind, c_library):
+    """ik's C = |x_i - R|^2 + ... expanded holds r_a^2 + r_b^2 - 2 r_a r_b, whose round-off
+    ~ eps r_a^2 dwarfs C when r_a ~ r_b >> l_a (libFuzzer: q 0.1 rad off with OK at r_a =
+    32.5 m, l_a = 4.8e-4 m).  On the canonical robots with both radii moved out by 1e3 to
+    1e7 times l_a (r_a - r_b kept), at targets x = fk(q) of seeded states, ik is refused
+    or right."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    spec = {k.name: k for k in truth.model.kernels}["ik"]
+    seen = {"ok": 0, "refused": 0}
+    for _, robot in SWEEP_ROBOTS:
+        q0, _, _, _ = sample_states(backend.module, robot, 4, 29)
+        for shift in (1e3, 1e5, 1e7):
+            p = list(robot)
+            p[0], p[1] = p[0] + shift * p[2], p[1] + shift * p[2]
+            for q in q0:
+                x, status = backend.numpy("fk", p, q)
+                if status != OK:
+                    continue
+                exact, _ = truth.evaluate("ik", p, x)
+                for out, status in (backend.c("ik", spec, p, x), backend.numpy("ik", p, x)):
+                    seen["ok" if status == OK else "refused"] += 1
+                    assert status != OK or angle_error(out, exact) <= BOUND, (
+                        p, q.tolist(), x.tolist(), angle_error(out, exact))
+    assert seen["ok"] > 0, seen
+
+
 #: States libFuzzer found (decoded from its inputs): a perturbed robot, q, x = fk(q)
 #: and q-dot = (~1e-321, 0, 0).  J-dot q-dot and c are quadratic in q-dot (true norms
 #: 3.0e-643 and 1.4e-641), C(q, q-dot) linear (7.3e-323, 4.6e-319: subnormal).

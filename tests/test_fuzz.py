@@ -63,7 +63,8 @@ def _libfuzzer_available() -> bool:
 #: bound refused until outputs below DBL_MIN / 1e-6 were held to an absolute DBL_MIN
 #: (delta_fuzz_truth.h, UNDERFLOW_FLOOR).  The third is a raw robot with arm inertia
 #: 5e-54 kg m^2 under a 1e7 kg plate: delta_forward_dynamics gave 2.7e39 for a true
-#: 7377 with DELTA_OK until the metric check (constrained.py) refused it.
+#: 7377 with DELTA_OK until the metric check (constrained.py) refused it.  The ones
+#: named below say what they broke and what fixed it.
 FORMER_CRASHES = {
     "jdot_qdot_3e-643": bytes.fromhex(
         "0a2cd2dc0000000000003232323232323232323232323232323232323232"
@@ -93,6 +94,14 @@ FORMER_CRASHES = {
         "9797979797979797979797979797979797979797979797979797979797974141"
         "414141414141414141413d413497979797979797979797979797979797979797"
         "97979797979797979797979754"),
+    # r_a ~ r_b = 32.5 m, l_a = l_b = 4.8e-4 m, plate at the origin: ik's expanded C
+    # (r_a^2 + r_b^2 - 2 r_a r_b + ...) lost every digit, q 0.1 rad off with OK, until
+    # C was formed as |x_i - R|^2 + y_i^2 + z_i^2 + (l_a - l_b)(l_a + l_b).
+    "ik_radii_32m_arms_5e-4m": bytes.fromhex(
+        "7f65b63540404040404040404040404040403f3f3f3f3f3f3fe23f3f3f3f3f3f"
+        "3f603f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f4040404040"
+        "4040000044cf4444444429"),
 }
 
 

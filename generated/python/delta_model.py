@@ -175,56 +175,58 @@ def _ik_block(shape, v, valid, x):
     valid = valid & numpy.isfinite(x).all(axis=-1)
     with numpy.errstate(all="ignore"):
         x0, x1, x2 = numpy.moveaxis(x, -1, 0)
-        _t0 = 2*l_a
-        _t1 = _t0*x2
-        _t2 = _t0*r_b
-        _t3 = l_a*x0
-        _t4 = r_a*x0
-        _t5 = r_b*x0
-        _t6 = l_a**2
-        _t7 = l_b**2
-        _t8 = _t6 - _t7 + r_a**2 - 2*r_a*r_b + r_b**2 + x0**2 + x1**2 + x2**2
-        _t9 = 2*numpy.pi
-        _t10 = 1.7320508075688773*x1
-        _t11 = _t10*l_a
-        _t12 = _t0*r_a - _t2 + _t3
-        _t13 = _t10*r_b
-        _t14 = _t10*r_a
-        _t15 = _t4 - _t5 + _t8
-        _t16 = 2*_t7
-        _t17 = -3.9999999999999996e-12*_t6*_t7
-        ik_a0 = _t1
-        ik_b0 = -_t2 - 2*_t3 + 2*l_a*r_a
-        ik_c0 = -2*_t4 + 2*_t5 + _t8
+        _t0 = r_a - r_b
+        _t1 = 2*l_a
+        _t2 = _t1*x2
+        _t3 = x2**2 + (l_a - l_b)*(l_a + l_b)
+        _t4 = 2*numpy.pi
+        _t5 = 0.86602540378443865*x1
+        _t6 = (1/2)*x0
+        _t7 = 0.86602540378443865*x0
+        _t8 = (1/2)*x1
+        _t9 = l_b**2
+        _t10 = 2*_t9
+        _t11 = -3.9999999999999996e-12*_t9*l_a**2
+        ik_R0 = _t0
+        ik_u0 = -ik_R0 + x0
+        ik_a0 = _t2
+        ik_b0 = -_t1*ik_u0
+        ik_c0 = _t3 + ik_u0**2 + x1**2
         ik_rho2_0 = ik_a0**2 + ik_b0**2
         ik_disc0 = -ik_c0**2 + ik_rho2_0
         ik_w0 = numpy.sqrt(ik_disc0)
         ik_atan0 = numpy.arctan2(-ik_a0*ik_c0 + ik_b0*ik_w0, -ik_a0*ik_w0 - ik_b0*ik_c0)
-        ik_q0 = _t9*(1 - numpy.sign(ik_atan0 + numpy.pi)) + ik_atan0
-        ik_a1 = _t1
-        ik_b1 = -_t11 + _t12
-        ik_c1 = _t13 - _t14 + _t15
+        ik_q0 = _t4*(1 - numpy.sign(ik_atan0 + numpy.pi)) + ik_atan0
+        ik_R1 = _t0
+        ik_u1 = _t5 - _t6 - ik_R1
+        ik_v1 = -_t7 - _t8
+        ik_a1 = _t2
+        ik_b1 = -_t1*ik_u1
+        ik_c1 = _t3 + ik_u1**2 + ik_v1**2
         ik_rho2_1 = ik_a1**2 + ik_b1**2
         ik_disc1 = -ik_c1**2 + ik_rho2_1
         ik_w1 = numpy.sqrt(ik_disc1)
         ik_atan1 = numpy.arctan2(-ik_a1*ik_c1 + ik_b1*ik_w1, -ik_a1*ik_w1 - ik_b1*ik_c1)
-        ik_q1 = _t9*(1 - numpy.sign(ik_atan1 + numpy.pi)) + ik_atan1
-        ik_a2 = _t1
-        ik_b2 = _t11 + _t12
-        ik_c2 = -_t13 + _t14 + _t15
+        ik_q1 = _t4*(1 - numpy.sign(ik_atan1 + numpy.pi)) + ik_atan1
+        ik_R2 = _t0
+        ik_u2 = -_t5 - _t6 - ik_R2
+        ik_v2 = _t7 - _t8
+        ik_a2 = _t2
+        ik_b2 = -_t1*ik_u2
+        ik_c2 = _t3 + ik_u2**2 + ik_v2**2
         ik_rho2_2 = ik_a2**2 + ik_b2**2
         ik_disc2 = -ik_c2**2 + ik_rho2_2
         ik_w2 = numpy.sqrt(ik_disc2)
         ik_atan2 = numpy.arctan2(-ik_a2*ik_c2 + ik_b2*ik_w2, -ik_a2*ik_w2 - ik_b2*ik_c2)
-        ik_q2 = _t9*(1 - numpy.sign(ik_atan2 + numpy.pi)) + ik_atan2
+        ik_q2 = _t4*(1 - numpy.sign(ik_atan2 + numpy.pi)) + ik_atan2
         return _finish(shape, valid, (
             ik_q0,
             ik_q1,
             ik_q2,
         ), (3,), (
             (0.0, UNREACHABLE, (ik_disc0, ik_disc1, ik_disc2, )),  # A^2 + B^2 - C^2 >= 0 on every arm (the target is reachable)
-            (0.0, SINGULAR, (ik_disc0 - 1.9999999999999998e-14*ik_rho2_0 - 9.9999999999999991e-15*(_t16 + ik_c0)**2, ik_disc1 - 1.9999999999999998e-14*ik_rho2_1 - 9.9999999999999991e-15*(_t16 + ik_c1)**2, ik_disc2 - 1.9999999999999998e-14*ik_rho2_2 - 9.9999999999999991e-15*(_t16 + ik_c2)**2, )),  # off the reach limit, where the two roots merge (a type-1 singularity): A^2 + B^2 - C^2 >= tol_reach^2 (2 (A^2 + B^2) + T^2) on every arm, T = C + 2 l_b^2 the sum of C's positive terms
-            (0.0, SINGULAR, (_t17 + ik_rho2_0, _t17 + ik_rho2_1, _t17 + ik_rho2_2, )),  # the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2
+            (0.0, SINGULAR, (ik_disc0 - 1.9999999999999998e-14*ik_rho2_0 - 9.9999999999999991e-15*(_t10 + ik_c0)**2, ik_disc1 - 1.9999999999999998e-14*ik_rho2_1 - 9.9999999999999991e-15*(_t10 + ik_c1)**2, ik_disc2 - 1.9999999999999998e-14*ik_rho2_2 - 9.9999999999999991e-15*(_t10 + ik_c2)**2, )),  # off the reach limit, where the two roots merge (a type-1 singularity): A^2 + B^2 - C^2 >= tol_reach^2 (2 (A^2 + B^2) + T^2) on every arm, T = C + 2 l_b^2 the sum of C's positive terms
+            (0.0, SINGULAR, (_t11 + ik_rho2_0, _t11 + ik_rho2_1, _t11 + ik_rho2_2, )),  # the plate point is off every motor axis: (A^2 + B^2) / (4 l_a^2 l_b^2) >= tol_singular^2
         ))
 
 

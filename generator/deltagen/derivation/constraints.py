@@ -15,7 +15,8 @@ from __future__ import annotations
 import sympy as sp
 
 from .family import RobotDescription
-from .geometry import elbow, plate_joint
+from .geometry import elbow, plate_joint, to_arm_frame
+from .program import Program
 from .symbols import PARAMS, Q, X
 
 
@@ -71,3 +72,27 @@ def trig_coefficients(i: int, x: sp.Matrix = X) -> tuple[sp.Expr, sp.Expr, sp.Ex
     b = poly.coeff_monomial(c)
     rest = sp.expand(phi - a * s - b * c)
     return sp.expand(a), sp.expand(b), rest
+
+
+def factored_trig_coefficients(prog: Program, i: int, x: sp.Matrix = X
+                               ) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(A, B, C) of arm i as ``trig_coefficients`` gives them, with the
+    differences kept factored: in arm i's frame, u = x_i - R (R = r_a - r_b, a program
+    symbol), A = 2 l_a z_i, B = -2 l_a u, C = u^2 + y_i^2 + z_i^2 + (l_a - l_b)(l_a + l_b).
+
+    The expanded C holds r_a^2 + r_b^2 - 2 r_a r_b and l_a^2 - l_b^2: with r_a ~ r_b >> l_a
+    its round-off ~ eps r_a^2 dwarfs C itself (libFuzzer found q 0.1 rad off with OK at
+    r_a = 32.5 m, l_a = 4.8e-4 m).  Factored, C carries ~ eps (C + 2 l_b^2), the size the
+    reach checks assume.  Checked against the closure by SymPy.
+    """
+    p = PARAMS
+    xi, yi, zi = to_arm_frame(i, x)
+    radial = prog.define(f"ik_R{i}", p.r_a - p.r_b)
+    u = prog.define(f"ik_u{i}", xi - radial)
+    v = prog.define(f"ik_v{i}", yi)
+    coeffs = (2 * p.l_a * zi, -2 * p.l_a * u,
+              u ** 2 + v ** 2 + zi ** 2 + (p.l_a - p.l_b) * (p.l_a + p.l_b))
+    subs = {radial: p.r_a - p.r_b, u: xi - (p.r_a - p.r_b), v: yi}
+    for mine, ref in zip(coeffs, trig_coefficients(i, x)):
+        assert sp.expand(sp.sympify(mine).subs(subs) - ref) == 0, "IK coefficients of the closure"
+    return coeffs

@@ -39,7 +39,7 @@ def inverse_kinematics(prog: Program, x: sp.Matrix
     q, disc, margin, axis, cs = [], [], [], [], []
     for i in range(3):
         a, b, c = (prog.define(f"ik_{n}{i}", e)
-                   for n, e in zip("abc", constraints.trig_coefficients(i, x)))
+                   for n, e in zip("abc", constraints.factored_trig_coefficients(prog, i, x)))
         rho2 = prog.define(f"ik_rho2_{i}", a ** 2 + b ** 2)
         d = prog.define(f"ik_disc{i}", rho2 - c ** 2)
         w = prog.define(f"ik_w{i}", sp.sqrt(d))
