@@ -274,9 +274,12 @@ def test_reported_states_are_refused_or_right(kind, c_library):
 def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
     """With r_b = r_a and l_b = l_a every sphere of fk passes through the origin, and
     the plate there has every arm folded at once (all s_i . b_i = 0): J vanishes and
-    was returned OK 60 % (up to 1e34) off.  On the canonical robots made so, with the
-    plate at fk(q) and moved off the origin by up to 1e-6 l_b, every kernel built on J
-    is refused or right."""
+    was returned OK 60 % (up to 1e34) off.  There every plate point sits on its motor
+    axis, and s_i . b_i and the q-dot_i^2 term of v_i, formed from s_i, cancelled terms
+    ~ l_a l_b: J-dot q-dot was OK 3e-5 off and the type-1 measure 4e-2 off until they
+    were formed from B_i - A_i (kinematics.closure_terms).  On the canonical robots
+    made so, with the plate at fk(q) and moved off by up to 1e-6 l_b, every kernel
+    built on J, J-dot q-dot and the singularity measures are refused or right."""
     prefix, loader = MODULES[kind]
     backend = Backend(c_library, prefix, loader())
     truth = KernelTruth.of(kind)
@@ -293,7 +296,8 @@ def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
                 continue
             x = x0 + rng.normal(size=3) * p[3] * rng.choice([0.0, 1e-9, 1e-7, 1e-6])
             qd = rng.uniform(-3, 3, 3)
-            for name in ("jacobian", "coriolis", "coriolis_matrix", "gravity", "control_terms"):
+            for name in ("jacobian", "coriolis", "coriolis_matrix", "gravity", "control_terms",
+                         "jdot_qdot", "singularity_measures"):
                 args = _inputs(name, q, x0 if name == "control_terms" else x, qd, None)
                 exact, _ = truth.evaluate(name, p, *args)
                 for out, status in (backend.c(name, specs[name], p, *args),

@@ -102,6 +102,26 @@ FORMER_CRASHES = {
         "3f603f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
         "3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f4040404040"
         "4040000044cf4444444429"),
+    # r_a ~ r_b, l_a ~ l_b, the plate near the origin: every plate point near its motor
+    # axis, where s_i . b_i and b_i . b_i + s_i . d^2 s_i/dq_i^2, formed from s_i, cancel
+    # terms ~ l_a l_b: J-dot q-dot 2e-5 off and the type-1 measure 4e-3 off with OK, until
+    # they were formed from B_i - A_i (kinematics.closure_terms).
+    "jdot_qdot_plate_on_motor_axes": bytes.fromhex(
+        "2d3f3f3f3f3f3f3f3f3f3f7f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f4646fffe677e"
+        "b635ff18464646464646468e204646464646464646464646ff3f3f7f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3fb8c01e"),
+    "singularity_measures_plate_on_motor_axes": bytes.fromhex(
+        "23004141414141003b2641000000000000007e41414141414141414138414141"
+        "413f84414141414141413d1a0a0a8a41413d41414141414141413d3d3d3d3d3d"
+        "3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d"
+        "3d3d3d3d3d0100000000000000b20e0e0e0e0e0e0e0e0e0e0e0e0e0e0e0e0ede"
+        "dededededededededededededededededededede7f65b60c000000000000000e"
+        "0e0e0e580000000e3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d"
+        "3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d003d"
+        "3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d41414300414141ffffffff414141"),
 }
 
 

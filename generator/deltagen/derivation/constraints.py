@@ -96,3 +96,21 @@ def factored_trig_coefficients(prog: Program, i: int, x: sp.Matrix = X
     for mine, ref in zip(coeffs, trig_coefficients(i, x)):
         assert sp.expand(sp.sympify(mine).subs(subs) - ref) == 0, "IK coefficients of the closure"
     return coeffs
+
+
+def centre_parts(i: int, qi: sp.Expr, desc: RobotDescription) -> tuple[sp.Matrix, sp.Matrix]:
+    """(O_i, a_i) with P_i(q_i) = O_i + a_i(q_i): O_i the terms of the sphere centre that
+    do not move with q_i (for an arm Rz(phi_i)[r_a - r_b, 0, 0], so X - O_i = B_i - A_i, the
+    plate point seen from the motor point), written in R = r_a - r_b (symbol ``RADIAL``), and
+    a_i what moves (an arm's vector Rz(phi_i)[l_a cos q_i, 0, -l_a sin q_i]) (3,) each."""
+    p = PARAMS
+    centre = desc.sphere_centre(i, qi).applyfunc(sp.expand)
+    fixed = centre.applyfunc(lambda e: sum((t for t in sp.Add.make_args(e) if not t.has(qi)),
+                                           sp.Integer(0)))
+    moving = (centre - fixed).applyfunc(sp.expand)
+    fixed = fixed.applyfunc(lambda e: sp.expand(e.subs(p.r_a, RADIAL + p.r_b)))
+    return fixed, moving
+
+
+#: R = r_a - r_b, the offset of the sphere centres' fixed part (``centre_parts``).
+RADIAL = sp.Symbol("R_radial", real=True)

@@ -153,7 +153,8 @@ class ClosureTerms:
     With Phi_i = s_i . s_i - l_b^2 and s_i = X - P_i(q_i) (= B_i - C_i, eq. 7 corrected):
     ``s`` (3, 3) has rows s_i^T = (1/2) dPhi_i/dX, ``d`` (3,) holds
     D_i = s_i . b_i = (1/2) dPhi_i/dq_i with b_i = ds_i/dq_i (eq. 11), and
-    ``b2`` rows d^2 s_i / dq_i^2.  ``inv_s`` is S^-1 as adjugate / determinant.
+    ``h`` (3,) holds H_i = b_i . b_i + s_i . d^2 s_i/dq_i^2 = (1/2) d^2 Phi_i/dq_i^2.
+    ``inv_s`` is S^-1 as adjugate / determinant.
     """
 
     q: sp.Matrix
@@ -161,7 +162,7 @@ class ClosureTerms:
     desc: RobotDescription
     s: sp.Matrix
     b: sp.Matrix
-    b2: sp.Matrix
+    h: sp.Matrix
     d: sp.Matrix
     inv_s: Inverse3
 
@@ -178,30 +179,43 @@ class ClosureTerms:
 
 def closure_terms(prog: Program, q: sp.Matrix, x: sp.Matrix, desc: RobotDescription
                   ) -> ClosureTerms:
-    """s_i, b_i, d^2 s_i/dq_i^2 and D_i from the closure by the chain rule (Codourey eq. 7-12).
+    """s_i, b_i, D_i and H_i from the closure by the chain rule (Codourey eq. 7-12).
 
-    dPhi_i/dX = (dPhi_i/ds_i) (ds_i/dX) and dPhi_i/dq_i = (dPhi_i/ds_i) (ds_i/dq_i),
-    all derivatives taken by SymPy; the factor 2 of dPhi/ds = 2 s is divided out
-    (it cancels in every solve).  The sphere centres are the description's.
+    dPhi_i/dX = (dPhi_i/ds_i) (ds_i/dX), all derivatives taken by SymPy; the factor 2
+    of dPhi/ds = 2 s is divided out (it cancels in every solve).  The sphere centres
+    are the description's.  D_i and H_i are formed from delta_i = X - O_i, the plate
+    point seen from the motor point, not from s_i: with P_i = O_i + a_i(q_i)
+    (``constraints.centre_parts``), s_i = delta_i - a_i, so D_i = delta_i . b_i - a_i . b_i
+    and H_i = delta_i . b2_i + (b_i . b_i - a_i . b2_i), the q-only terms simplified by
+    SymPy (0 and 0 for an arm, which turns at constant length; q_i and 1 for a rail).
+    From s_i they cancel terms ~ l_a l_b down to ~ l_a |delta_i|: libFuzzer found
+    J-dot q-dot 3e-5 off with OK where every plate point is near its motor axis
+    (r_a ~ r_b, l_a ~ l_b, the plate near the origin).
     """
     p = PARAMS
-    rows_s, rows_b, rows_b2, d = [], [], [], []
+    rows_s, rows_b, d, h = [], [], [], []
+    radial = prog.define("R", p.r_a - p.r_b)
     for i in range(3):
         centre = desc.centre_program(prog, i, q[i])
         s_i = prog.define_matrix(f"s{i}", x - centre)
-        sym = sp.Matrix(sp.symbols(f"_s{i}_0:3", real=True))
-        half_grad = sp.Matrix([sp.diff(sym.dot(sym) - p.l_b ** 2, v) / 2 for v in sym])
         s_expr = x - desc.sphere_centre(i, q[i])
         assert (s_expr.jacobian(x) - sp.eye(3)).is_zero_matrix
-        b_i = prog.define_matrix(f"b{i}", sp.diff(s_expr, q[i]))
-        b2_i = prog.define_matrix(f"bb{i}", sp.diff(s_expr, q[i], 2))
-        grad = half_grad.subs(dict(zip(sym, s_i)))
-        rows_s.append(grad.T * s_expr.jacobian(x))
+        b_expr, b2_expr = sp.diff(s_expr, q[i]), sp.diff(s_expr, q[i], 2)
+        b_i = prog.define_matrix(f"b{i}", b_expr)
+        fixed, arm = constraints.centre_parts(i, q[i], desc)
+        delta = prog.define_matrix(f"dl{i}", x - fixed.subs(constraints.RADIAL, radial))
+        turn = sp.simplify(-arm.dot(b_expr))
+        bend = sp.simplify(b_expr.dot(b_expr) - arm.dot(b2_expr))
+        raw = (x - fixed.subs(constraints.RADIAL, p.r_a - p.r_b))
+        assert sp.simplify(raw.dot(b_expr) + turn - s_expr.dot(b_expr)) == 0
+        assert sp.simplify(raw.dot(b2_expr) + bend - b_expr.dot(b_expr)
+                           - s_expr.dot(b2_expr)) == 0
+        rows_s.append(s_i.T)
         rows_b.append(b_i.T)
-        rows_b2.append(b2_i.T)
-        d.append(prog.define(f"D{i}", (grad.T * b_i)[0, 0]))
+        d.append(prog.define(f"D{i}", delta.dot(b_i) + turn))
+        h.append(prog.define(f"H{i}", delta.dot(prog.define_matrix(f"bb{i}", b2_expr)) + bend))
     smat = sp.Matrix.vstack(*rows_s)
-    return ClosureTerms(q, x, desc, smat, sp.Matrix.vstack(*rows_b), sp.Matrix.vstack(*rows_b2),
+    return ClosureTerms(q, x, desc, smat, sp.Matrix.vstack(*rows_b), sp.Matrix(h),
                         sp.Matrix(d), inverse3(prog, "S", smat))
 
 
@@ -305,24 +319,19 @@ def plate_velocity(prog: Program, ct: ClosureTerms, qd: sp.Matrix) -> sp.Matrix:
     return ct.inv_s.neg_solve(prog, "xd", sp.Matrix([ct.d[i] * qd[i] for i in range(3)]))
 
 
-def _closure_rates(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix):
-    """s-dot_i = (ds_i/dX) X-dot + b_i q-dot_i (eq. 10) and b-dot_i = (d^2 s_i/dq_i^2) q-dot_i (eq. 15)."""
-    sd = prog.define_matrix("sd", sp.Matrix(3, 3, lambda i, j: xd[j] + ct.b[i, j] * qd[i]))
-    bd = prog.define_matrix("bd", sp.Matrix(3, 3, lambda i, j: ct.b2[i, j] * qd[i]))
-    return sd, bd
-
-
 def velocity_products(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix
                       ) -> sp.Matrix:
     """Velocity-product part v of (1/2) Phi-ddot = S X-ddot + D q-ddot + v = 0 (3,).
 
-    (1/2) d^2 Phi_i/dt^2 = s-dot_i . s-dot_i + s_i . s-ddot_i with s-ddot_i = X-ddot +
-    b_i q-ddot_i + b-dot_i q-dot_i, so v_i = s-dot_i . s-dot_i + s_i . b-dot_i q-dot_i
-    (Codourey eq. 14, its K corrected).
+    (1/2) d^2 Phi_i/dt^2 = s-dot_i . s-dot_i + s_i . s-ddot_i with s-dot_i = X-dot +
+    b_i q-dot_i (eq. 10) and s-ddot_i = X-ddot + b_i q-ddot_i + (d^2 s_i/dq_i^2) q-dot_i^2,
+    so v_i = s-dot_i . s-dot_i + s_i . (d^2 s_i/dq_i^2) q-dot_i^2 (Codourey eq. 14, its K
+    corrected), formed as X-dot . (X-dot + 2 b_i q-dot_i) + H_i q-dot_i^2: the q-dot_i^2
+    terms b_i . b_i and s_i . d^2 s_i/dq_i^2 nearly cancel where the plate point is near
+    the motor axis, and H_i (``closure_terms``) holds their sum without that cancellation.
     """
-    sd, bd = _closure_rates(prog, ct, qd, xd)
     return prog.define_matrix("vprod", sp.Matrix(
-        [sd[i, :].dot(sd[i, :]) + ct.s[i, :].dot(bd[i, :]) * qd[i] for i in range(3)]))
+        [xd.dot(xd + 2 * qd[i] * ct.b[i, :].T) + ct.h[i] * qd[i] ** 2 for i in range(3)]))
 
 
 def velocity_bias(prog: Program, ct: ClosureTerms, qd: sp.Matrix, xd: sp.Matrix) -> sp.Matrix:
@@ -355,11 +364,12 @@ def jacobian_transpose_times(prog: Program, ct: ClosureTerms, name: str, w: sp.M
 def jacobian_rate(prog: Program, ct: ClosureTerms, jac: sp.Matrix, qd: sp.Matrix) -> sp.Matrix:
     """J-dot = -S^-1 (S-dot J + D-dot), D-dot_i = s-dot_i . b_i + s_i . b-dot_i (3, 3).
 
-    From d/dt (S J + diag D) = 0; J-dot q-dot equals ``jdot_qdot``.
+    From d/dt (S J + diag D) = 0; J-dot q-dot equals ``jdot_qdot``.  With s-dot_i =
+    X-dot + b_i q-dot_i, D-dot_i = X-dot . b_i + H_i q-dot_i (H_i: ``closure_terms``).
     """
-    sd, bd = _closure_rates(prog, ct, qd, jac * qd)
-    d_dot = [prog.define(f"Dd{i}", sd[i, :].dot(ct.b[i, :]) + ct.s[i, :].dot(bd[i, :]))
-             for i in range(3)]
+    xd = prog.define_matrix("xdj", jac * qd)
+    sd = prog.define_matrix("sd", sp.Matrix(3, 3, lambda i, j: xd[j] + ct.b[i, j] * qd[i]))
+    d_dot = [prog.define(f"Dd{i}", xd.dot(ct.b[i, :].T) + ct.h[i] * qd[i]) for i in range(3)]
     rhs = prog.define_matrix("jdot_rhs", sd * jac + sp.diag(*d_dot))
     return ct.inv_s.neg_solve(prog, "Jdot", rhs)
 
