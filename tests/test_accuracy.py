@@ -337,6 +337,36 @@ def test_ik_with_both_radii_far_above_the_arms_is_refused_or_right(kind, c_libra
     assert seen["ok"] > 0, seen
 
 
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_every_arm_near_type1_at_the_fold_is_refused_or_right(kind, c_library):
+    """With r_b = r_a and l_b = l_a and every arm near level (q_i ~ theta), the plate from
+    fk sits near the origin, every arm near type 1 and the plate near the fold at once:
+    fk's error ~ eps l_b / mu2 moved c by up to 50 times its size (and J-dot q-dot by
+    4e-3) with OK, until the rank_fold check bounded mu_r mu2.  On the canonical robots
+    made so, theta from 1e-5 to 1e-1 rad, every kernel that computes x = fk(q) is
+    refused or right."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    rng = np.random.default_rng(20261218)
+    seen = {"ok": 0, "refused": 0}
+    for _, robot in SWEEP_ROBOTS:
+        p = list(robot)
+        p[1], p[3] = p[0], p[2]
+        for theta in np.logspace(-5, -1, 9):
+            q, qd, w = rng.normal(size=3) * theta, rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3)
+            for name in ("control_terms", "inverse_dynamics", "forearm_force", "forward_dynamics"):
+                args = _inputs(name, q, None, qd, w)
+                exact, _ = truth.evaluate(name, p, *args)
+                for out, status in (backend.c(name, specs[name], p, *args),
+                                    backend.numpy(name, p, *args)):
+                    seen["ok" if status == OK else "refused"] += 1
+                    assert status != OK or relative_error(out, exact) <= BOUND, (
+                        name, p, q.tolist(), qd.tolist(), relative_error(out, exact))
+    assert seen["ok"] > 0 and seen["refused"] > 0, seen
+
+
 #: States libFuzzer found (decoded from its inputs): a perturbed robot, q, x = fk(q)
 #: and q-dot = (~1e-321, 0, 0).  J-dot q-dot and c are quadratic in q-dot (true norms
 #: 3.0e-643 and 1.4e-641), C(q, q-dot) linear (7.3e-323, 4.6e-319: subnormal).

@@ -122,6 +122,19 @@ FORMER_CRASHES = {
         "0e0e0e580000000e3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d"
         "3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d003d"
         "3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d41414300414141ffffffff414141"),
+    # every length 4.8e-4 m, arms near level: the plate from fk near the origin, every arm
+    # near type 1 and the plate near the fold at once, where fk's error moved c (7e-5) and
+    # tau (6e-5) with OK, until the rank_fold check bounded mu_r mu2.
+    "control_terms_c_every_arm_level_at_the_fold": bytes.fromhex(
+        "3f3f3f3f3f3f3f3f3f3f7f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3fd93f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f1e"),
+    "inverse_dynamics_every_arm_level_at_the_fold": bytes.fromhex(
+        "3f3f3f3f3f3f3f3f3f3f7f3f3f3f3f3f3f00983f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3fe73f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f46b73f3f3f1e"),
 }
 
 

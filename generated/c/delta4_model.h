@@ -24,6 +24,8 @@
  *   tol_reach    = 1e-07: smallest accepted sqrt(A^2 + B^2 - C^2) / sqrt(A^2 + B^2) of ik;
  *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
  *                  kernel computes x = fk(q) itself;
+ *   tol_rank_fold = 0.0003: smallest accepted sqrt(sum_i |s_i.b_i|^2) |det S| / (s l_b^3),
+ *                  s the scale of s_i.b_i, where the kernel computes x = fk(q) itself;
  *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix;
  *   tol_metric   = 1e-08: smallest accepted 1 / (tr M * tr (A^-1)_qq) of forward_dynamics.
  * The accuracy measured for these kernels is in docs/four-axis-delta.md.
@@ -262,6 +264,7 @@ int delta4_gravity_batch(const delta4_params *p, size_t n, const double *q, cons
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -281,6 +284,7 @@ int delta4_inverse_dynamics_batch(const delta4_params *p, size_t n, const double
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
@@ -302,6 +306,7 @@ int delta4_forward_dynamics_batch(const delta4_params *p, size_t n, const double
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -325,6 +330,7 @@ int delta4_forearm_force_batch(const delta4_params *p, size_t n, const double *q
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
@@ -346,6 +352,7 @@ int delta4_control_terms_batch(const delta4_params *p, size_t n, const double *q
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -365,6 +372,7 @@ int delta4_inverse_dynamics_derivatives_batch(const delta4_params *p, size_t n, 
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_SINGULAR unless the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;

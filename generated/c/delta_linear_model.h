@@ -23,6 +23,8 @@
  *                  above the plate point; T_i: the size of the terms of w_i^2);
  *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
  *                  kernel computes x = fk(q) itself;
+ *   tol_rank_fold = 0.0003: smallest accepted sqrt(sum_i |s_i.b_i|^2) |det S| / (s l_b^3),
+ *                  s the scale of s_i.b_i, where the kernel computes x = fk(q) itself;
  *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix;
  *   tol_metric   = 1e-08: smallest accepted 1 / (tr M * tr (A^-1)_qq) of forward_dynamics.
  * A result with DELTA_OK has a normwise relative error of at most 1e-6
@@ -229,6 +231,7 @@ int delta_linear_gravity_batch(const delta_linear_params *p, size_t n, const dou
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_linear_inverse_dynamics(const delta_linear_params *p, const double q[3], const double qd[3], const double qdd[3], double tau[3]);
@@ -246,6 +249,7 @@ int delta_linear_inverse_dynamics_batch(const delta_linear_params *p, size_t n, 
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
  *   DELTA_SINGULAR unless the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -265,6 +269,7 @@ int delta_linear_forward_dynamics_batch(const delta_linear_params *p, size_t n, 
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_linear_forearm_force(const delta_linear_params *p, const double q[3], const double qd[3], const double qdd[3], double f[3]);
@@ -282,6 +287,7 @@ int delta_linear_forearm_force_batch(const delta_linear_params *p, size_t n, con
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_linear_regressor(const delta_linear_params *p, const double q[3], const double qd[3], const double qdd[3], double Y[6]);
@@ -303,6 +309,7 @@ int delta_linear_regressor_batch(const delta_linear_params *p, size_t n, const d
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -322,6 +329,7 @@ int delta_linear_control_terms_batch(const delta_linear_params *p, size_t n, con
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_linear_inverse_dynamics_derivatives(const delta_linear_params *p, const double q[3], const double qd[3], const double qdd[3], double dtau[27]);
@@ -339,6 +347,7 @@ int delta_linear_inverse_dynamics_derivatives_batch(const delta_linear_params *p
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
  *   DELTA_SINGULAR unless the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.

@@ -23,6 +23,8 @@
  *                  above the plate point; T_i: the size of the terms of w_i^2);
  *   tol_parallel_fk = 0.0001: smallest accepted |det S| / l_b^3 where the
  *                  kernel computes x = fk(q) itself;
+ *   tol_rank_fold = 0.0003: smallest accepted sqrt(sum_i |s_i.b_i|^2) |det S| / (s l_b^3),
+ *                  s the scale of s_i.b_i, where the kernel computes x = fk(q) itself;
  *   tol_definite = 1e-12: smallest accepted 9 det M / (tr M * minors) of mass_matrix;
  *   tol_metric   = 0.002: smallest accepted 1 / (tr M * tr (A^-1)_qq) of forward_dynamics.
  *
@@ -247,6 +249,7 @@ int deltaf_linear_gravity_batch(const deltaf_linear_params *p, size_t n, const f
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -268,6 +271,7 @@ int deltaf_linear_inverse_dynamics_batch(const deltaf_linear_params *p, size_t n
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
  *   DELTA_SINGULAR unless the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric;
@@ -291,6 +295,7 @@ int deltaf_linear_forward_dynamics_batch(const deltaf_linear_params *p, size_t n
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -312,6 +317,7 @@ int deltaf_linear_forearm_force_batch(const deltaf_linear_params *p, size_t n, c
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -337,6 +343,7 @@ int deltaf_linear_regressor_batch(const deltaf_linear_params *p, size_t n, const
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
@@ -360,6 +367,7 @@ int deltaf_linear_control_terms_batch(const deltaf_linear_params *p, size_t n, c
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -381,6 +389,7 @@ int deltaf_linear_inverse_dynamics_derivatives_batch(const deltaf_linear_params 
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
+ *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
  *   DELTA_SINGULAR unless the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric;

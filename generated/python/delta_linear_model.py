@@ -1252,6 +1252,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -1458,6 +1459,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, SINGULAR, (A_inv_d0*_t24, A_inv_d1*_t24, A_inv_d2*_t24, A_inv_d3*_t25, A_inv_d4*_t25, A_inv_d5*_t25, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
@@ -1598,6 +1600,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -1738,6 +1741,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -1847,6 +1851,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t16 = D0*qd0
         _t17 = D1*qd1
         _t18 = D2*qd2
+        _t26 = D0**2 + D1**2 + D2**2
         J_neg_inv_det = _t12
         xd_neg_inv_det = _t12
         xd_0 = xd_neg_inv_det*(S_adj_00*_t16 + S_adj_01*_t17 + S_adj_02*_t18)
@@ -1894,8 +1899,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t21 = jdqd_0*m_nt
         _t22 = jdqd_1*m_nt
         _t23 = jdqd_2*m_nt
-        _t26 = 9.9999999999999998e-13*Mchk_inv_tr**2
-        _t27 = M_00*_t26
+        _t27 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t28 = M_00*_t27
         c_0 = J_00*_t21 + J_10*_t22 + J_20*_t23
         c_1 = J_01*_t21 + J_11*_t22 + J_21*_t23
         c_2 = J_02*_t21 + J_12*_t22 + J_22*_t23
@@ -1932,8 +1937,9 @@ def _control_terms_block(shape, v, valid, q, qd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
-            (0.0, SINGULAR, (M_01**2*_t26 + M_02**2*_t26 - M_11*M_22*_t26 - M_11*_t27 + M_12**2*_t26 - M_22*_t27 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (S_det**2*_t26 - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
+            (0.0, SINGULAR, (_t26 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
+            (0.0, SINGULAR, (M_01**2*_t27 + M_02**2*_t27 - M_11*M_22*_t27 - M_11*_t28 + M_12**2*_t27 - M_22*_t28 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
@@ -2050,12 +2056,15 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t43 = ad12**2
         _t92 = ad12*ad6
         s0_2 = _t9
+        D0 = -_t9
         s1_0 = -P1_0_2 - _t10
         s1_1 = -P1_1_2 - _t11
         s1_2 = _t12
+        D1 = -_t12
         s2_0 = -P2_0_2 - _t10
         s2_1 = -P2_1_2 - _t11
         s2_2 = _t15
+        D2 = -_t15
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
         S_adj_20 = s1_0*s2_1 - s1_1*s2_0
@@ -2435,6 +2444,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t6 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -3106,6 +3116,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t6 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, SINGULAR, (A_inv_d0*_t175, A_inv_d1*_t175, A_inv_d2*_t175, A_inv_d3*_t176, A_inv_d4*_t176, A_inv_d5*_t176, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))

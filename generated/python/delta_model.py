@@ -1428,9 +1428,10 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t15 = -_t14
         _t17 = l_b**2
         _t23 = m_elbow + m_forearm*r_forearm
-        _t28 = 2*qd0
-        _t29 = 2*qd1
-        _t30 = 2*qd2
+        _t24 = l_a**2
+        _t29 = 2*qd0
+        _t30 = 2*qd1
+        _t31 = 2*qd2
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1473,10 +1474,10 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         bb2_2 = _t15
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
         mb_rgb = l_a*(_t23 + (1/2)*m_arm)
-        i_b = i_motor + l_a**2*(_t23 + (1/3)*m_arm)
+        i_b = _t24*(_t23 + (1/3)*m_arm) + i_motor
         _t16 = -rho0
         _t22 = 0.86602540378443865*R
-        _t34 = g*mb_rgb
+        _t35 = g*mb_rgb
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1529,25 +1530,25 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         S_adj_22 = -fk_x_1*s1_0 + s0_0*s1_1
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
-        _t24 = -S_inv_det
-        _t25 = D0*qd0
-        _t26 = D1*qd1
-        _t27 = D2*qd2
-        xd_neg_inv_det = _t24
-        xd_0 = xd_neg_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
-        xd_1 = xd_neg_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
-        xd_2 = xd_neg_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
-        vprod_0 = H0*qd0**2 + xd_0*(_t28*b0_0 + xd_0) + xd_1**2 + xd_2*(_t28*b0_2 + xd_2)
-        vprod_1 = H1*qd1**2 + xd_0*(_t29*b1_0 + xd_0) + xd_1*(_t29*b1_1 + xd_1) + xd_2*(_t29*b1_2 + xd_2)
-        vprod_2 = H2*qd2**2 + xd_0*(_t30*b2_0 + xd_0) + xd_1*(_t30*b2_1 + xd_1) + xd_2*(_t30*b2_2 + xd_2)
-        xdd_neg_inv_det = _t24
-        JtF_neg_inv_det = _t24
-        _t31 = D0*qdd0 + vprod_0
-        _t32 = D1*qdd1 + vprod_1
-        _t33 = D2*qdd2 + vprod_2
-        xdd_0 = xdd_neg_inv_det*(S_adj_00*_t31 + S_adj_01*_t32 + S_adj_02*_t33)
-        xdd_1 = xdd_neg_inv_det*(S_adj_10*_t31 + S_adj_11*_t32 + S_adj_12*_t33)
-        xdd_2 = xdd_neg_inv_det*(S_adj_20*_t31 + S_adj_21*_t32 + S_adj_22*_t33)
+        _t25 = -S_inv_det
+        _t26 = D0*qd0
+        _t27 = D1*qd1
+        _t28 = D2*qd2
+        xd_neg_inv_det = _t25
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t26 + S_adj_01*_t27 + S_adj_02*_t28)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t26 + S_adj_11*_t27 + S_adj_12*_t28)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t26 + S_adj_21*_t27 + S_adj_22*_t28)
+        vprod_0 = H0*qd0**2 + xd_0*(_t29*b0_0 + xd_0) + xd_1**2 + xd_2*(_t29*b0_2 + xd_2)
+        vprod_1 = H1*qd1**2 + xd_0*(_t30*b1_0 + xd_0) + xd_1*(_t30*b1_1 + xd_1) + xd_2*(_t30*b1_2 + xd_2)
+        vprod_2 = H2*qd2**2 + xd_0*(_t31*b2_0 + xd_0) + xd_1*(_t31*b2_1 + xd_1) + xd_2*(_t31*b2_2 + xd_2)
+        xdd_neg_inv_det = _t25
+        JtF_neg_inv_det = _t25
+        _t32 = D0*qdd0 + vprod_0
+        _t33 = D1*qdd1 + vprod_1
+        _t34 = D2*qdd2 + vprod_2
+        xdd_0 = xdd_neg_inv_det*(S_adj_00*_t32 + S_adj_01*_t33 + S_adj_02*_t34)
+        xdd_1 = xdd_neg_inv_det*(S_adj_10*_t32 + S_adj_11*_t33 + S_adj_12*_t34)
+        xdd_2 = xdd_neg_inv_det*(S_adj_20*_t32 + S_adj_21*_t33 + S_adj_22*_t34)
         F_0 = m_nt*xdd_0
         F_1 = m_nt*xdd_1
         F_2 = g*m_nt + m_nt*xdd_2
@@ -1557,9 +1558,9 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         JtF_0 = D0*JtF_st_0
         JtF_1 = D1*JtF_st_1
         JtF_2 = D2*JtF_st_2
-        tau_0 = JtF_0 - _t0*_t34 + i_b*qdd0
-        tau_1 = JtF_1 - _t34*_t6 + i_b*qdd1
-        tau_2 = JtF_2 - _t11*_t34 + i_b*qdd2
+        tau_0 = JtF_0 - _t0*_t35 + i_b*qdd0
+        tau_1 = JtF_1 - _t35*_t6 + i_b*qdd1
+        tau_2 = JtF_2 - _t11*_t35 + i_b*qdd2
         return _finish(shape, valid, (
             tau_0,
             tau_1,
@@ -1569,6 +1570,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -1618,9 +1620,10 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t15 = -_t14
         _t17 = l_b**2
         _t23 = m_elbow + m_forearm*r_forearm
-        _t29 = 2*qd0
-        _t30 = 2*qd1
-        _t31 = 2*qd2
+        _t24 = l_a**2
+        _t30 = 2*qd0
+        _t31 = 2*qd1
+        _t32 = 2*qd2
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1663,16 +1666,16 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         bb2_2 = _t15
         m_nt = m_forearm*(3 - 3*r_forearm) + m_payload + m_plate
         mb_rgb = l_a*(_t23 + (1/2)*m_arm)
-        i_b = i_motor + l_a**2*(_t23 + (1/3)*m_arm)
+        i_b = _t24*(_t23 + (1/3)*m_arm) + i_motor
         dV_5 = g*m_nt
         Fy_5 = -dV_5
         _t16 = -rho0
         _t22 = 0.86602540378443865*R
-        _t24 = g*mb_rgb
-        _t32 = 1/i_b
-        _t33 = 1/m_nt
-        _t37 = 0.999999*i_b**2
-        _t38 = 0.999999*m_nt**2
+        _t25 = g*mb_rgb
+        _t33 = 1/i_b
+        _t34 = 1/m_nt
+        _t38 = 0.999999*i_b**2
+        _t39 = 0.999999*m_nt**2
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1693,18 +1696,18 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
         dl2_1 = _t22 + fk_x_1
-        dV_0 = -_t0*_t24
-        dV_1 = -_t24*_t6
-        dV_2 = -_t11*_t24
+        dV_0 = -_t0*_t25
+        dV_1 = -_t25*_t6
+        dV_2 = -_t11*_t25
         Fy_0 = -dV_0 + tau0
         Fy_1 = -dV_1 + tau1
         Fy_2 = -dV_2 + tau2
-        A_inv_d0 = _t32
-        A_inv_d1 = _t32
-        A_inv_d2 = _t32
-        A_inv_d3 = _t33
-        A_inv_d4 = _t33
-        A_inv_d5 = _t33
+        A_inv_d0 = _t33
+        A_inv_d1 = _t33
+        A_inv_d2 = _t33
+        A_inv_d3 = _t34
+        A_inv_d4 = _t34
+        A_inv_d5 = _t34
         Y_40 = A_inv_d4*fk_x_1
         Y_30 = A_inv_d3*s0_0
         z_50 = A_inv_d5*Fy_5
@@ -1768,17 +1771,17 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         W_l21 = W_inv_d1*(-W_00*W_l10*W_l20 + W_21)
         W_d2 = -W_00*W_l20**2 + W_22 - W_d1*W_l21**2
         W_inv_d2 = 1/W_d2
-        _t25 = -S_inv_det
-        _t26 = D0*qd0
-        _t27 = D1*qd1
-        _t28 = D2*qd2
-        xd_neg_inv_det = _t25
-        xd_0 = xd_neg_inv_det*(S_adj_00*_t26 + S_adj_01*_t27 + S_adj_02*_t28)
-        xd_1 = xd_neg_inv_det*(S_adj_10*_t26 + S_adj_11*_t27 + S_adj_12*_t28)
-        xd_2 = xd_neg_inv_det*(S_adj_20*_t26 + S_adj_21*_t27 + S_adj_22*_t28)
-        vprod_0 = H0*qd0**2 + xd_0*(_t29*b0_0 + xd_0) + xd_1**2 + xd_2*(_t29*b0_2 + xd_2)
-        vprod_1 = H1*qd1**2 + xd_0*(_t30*b1_0 + xd_0) + xd_1*(_t30*b1_1 + xd_1) + xd_2*(_t30*b1_2 + xd_2)
-        vprod_2 = H2*qd2**2 + xd_0*(_t31*b2_0 + xd_0) + xd_1*(_t31*b2_1 + xd_1) + xd_2*(_t31*b2_2 + xd_2)
+        _t26 = -S_inv_det
+        _t27 = D0*qd0
+        _t28 = D1*qd1
+        _t29 = D2*qd2
+        xd_neg_inv_det = _t26
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t27 + S_adj_01*_t28 + S_adj_02*_t29)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t27 + S_adj_11*_t28 + S_adj_12*_t29)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t27 + S_adj_21*_t28 + S_adj_22*_t29)
+        vprod_0 = H0*qd0**2 + xd_0*(_t30*b0_0 + xd_0) + xd_1**2 + xd_2*(_t30*b0_2 + xd_2)
+        vprod_1 = H1*qd1**2 + xd_0*(_t31*b1_0 + xd_0) + xd_1*(_t31*b1_1 + xd_1) + xd_2*(_t31*b1_2 + xd_2)
+        vprod_2 = H2*qd2**2 + xd_0*(_t32*b2_0 + xd_0) + xd_1*(_t32*b2_1 + xd_1) + xd_2*(_t32*b2_2 + xd_2)
         r_0 = -D0*z_00 - s0_2*z_50 - vprod_0
         r_1 = -D1*z_10 - s1_2*z_50 - vprod_1
         r_2 = -D2*z_20 - s2_2*z_50 - vprod_2
@@ -1790,19 +1793,19 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         qdd_0 = Y_00*lam_00 + z_00
         qdd_1 = Y_11*lam_10 + z_10
         qdd_2 = Y_22*lam_20 + z_20
-        Jm_neg_inv_det = _t25
-        _t34 = D0*Jm_neg_inv_det
-        _t35 = D1*Jm_neg_inv_det
-        _t36 = D2*Jm_neg_inv_det
-        Jm_00 = S_adj_00*_t34
-        Jm_01 = S_adj_01*_t35
-        Jm_02 = S_adj_02*_t36
-        Jm_10 = S_adj_10*_t34
-        Jm_11 = S_adj_11*_t35
-        Jm_12 = S_adj_12*_t36
-        Jm_20 = S_adj_20*_t34
-        Jm_21 = S_adj_21*_t35
-        Jm_22 = S_adj_22*_t36
+        Jm_neg_inv_det = _t26
+        _t35 = D0*Jm_neg_inv_det
+        _t36 = D1*Jm_neg_inv_det
+        _t37 = D2*Jm_neg_inv_det
+        Jm_00 = S_adj_00*_t35
+        Jm_01 = S_adj_01*_t36
+        Jm_02 = S_adj_02*_t37
+        Jm_10 = S_adj_10*_t35
+        Jm_11 = S_adj_11*_t36
+        Jm_12 = S_adj_12*_t37
+        Jm_20 = S_adj_20*_t35
+        Jm_21 = S_adj_21*_t36
+        Jm_22 = S_adj_22*_t37
         Mm_ag_30 = Jm_00*m_nt
         Mm_ag_31 = Jm_01*m_nt
         Mm_ag_32 = Jm_02*m_nt
@@ -1822,7 +1825,8 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (A_inv_d0*_t37, A_inv_d1*_t37, A_inv_d2*_t37, A_inv_d3*_t38, A_inv_d4*_t38, A_inv_d5*_t38, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
+            (0.0, SINGULAR, (A_inv_d0*_t38, A_inv_d1*_t38, A_inv_d2*_t38, A_inv_d3*_t39, A_inv_d4*_t39, A_inv_d5*_t39, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
 
@@ -1872,10 +1876,11 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t14 = l_a*numpy.sin(q2)
         _t15 = -_t14
         _t17 = l_b**2
-        _t28 = 2*qd0
-        _t29 = 2*qd1
-        _t30 = 2*qd2
-        _t35 = 2*l_b
+        _t24 = l_a**2
+        _t29 = 2*qd0
+        _t30 = 2*qd1
+        _t31 = 2*qd2
+        _t36 = 2*l_b
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1973,31 +1978,31 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         S_det = S_adj_00*s0_0 + S_adj_10*fk_x_1 + S_adj_20*s0_2
         S_inv_det = 1/S_det
         xd_neg_inv_det = -S_inv_det
-        _t25 = D0*qd0
-        _t26 = D1*qd1
-        _t27 = D2*qd2
-        _t34 = (1/2)*S_inv_det
-        xd_0 = xd_neg_inv_det*(S_adj_00*_t25 + S_adj_01*_t26 + S_adj_02*_t27)
-        xd_1 = xd_neg_inv_det*(S_adj_10*_t25 + S_adj_11*_t26 + S_adj_12*_t27)
-        xd_2 = xd_neg_inv_det*(S_adj_20*_t25 + S_adj_21*_t26 + S_adj_22*_t27)
-        vprod_0 = H0*qd0**2 + xd_0*(_t28*b0_0 + xd_0) + xd_1**2 + xd_2*(_t28*b0_2 + xd_2)
-        vprod_1 = H1*qd1**2 + xd_0*(_t29*b1_0 + xd_0) + xd_1*(_t29*b1_1 + xd_1) + xd_2*(_t29*b1_2 + xd_2)
-        vprod_2 = H2*qd2**2 + xd_0*(_t30*b2_0 + xd_0) + xd_1*(_t30*b2_1 + xd_1) + xd_2*(_t30*b2_2 + xd_2)
-        _t31 = -D0*qdd0 - vprod_0
-        _t32 = -D1*qdd1 - vprod_1
-        _t33 = -D2*qdd2 - vprod_2
-        xdd_0 = S_inv_det*(S_adj_00*_t31 + S_adj_01*_t32 + S_adj_02*_t33)
-        xdd_1 = S_inv_det*(S_adj_10*_t31 + S_adj_11*_t32 + S_adj_12*_t33)
-        xdd_2 = S_inv_det*(S_adj_20*_t31 + S_adj_21*_t32 + S_adj_22*_t33)
+        _t26 = D0*qd0
+        _t27 = D1*qd1
+        _t28 = D2*qd2
+        _t35 = (1/2)*S_inv_det
+        xd_0 = xd_neg_inv_det*(S_adj_00*_t26 + S_adj_01*_t27 + S_adj_02*_t28)
+        xd_1 = xd_neg_inv_det*(S_adj_10*_t26 + S_adj_11*_t27 + S_adj_12*_t28)
+        xd_2 = xd_neg_inv_det*(S_adj_20*_t26 + S_adj_21*_t27 + S_adj_22*_t28)
+        vprod_0 = H0*qd0**2 + xd_0*(_t29*b0_0 + xd_0) + xd_1**2 + xd_2*(_t29*b0_2 + xd_2)
+        vprod_1 = H1*qd1**2 + xd_0*(_t30*b1_0 + xd_0) + xd_1*(_t30*b1_1 + xd_1) + xd_2*(_t30*b1_2 + xd_2)
+        vprod_2 = H2*qd2**2 + xd_0*(_t31*b2_0 + xd_0) + xd_1*(_t31*b2_1 + xd_1) + xd_2*(_t31*b2_2 + xd_2)
+        _t32 = -D0*qdd0 - vprod_0
+        _t33 = -D1*qdd1 - vprod_1
+        _t34 = -D2*qdd2 - vprod_2
+        xdd_0 = S_inv_det*(S_adj_00*_t32 + S_adj_01*_t33 + S_adj_02*_t34)
+        xdd_1 = S_inv_det*(S_adj_10*_t32 + S_adj_11*_t33 + S_adj_12*_t34)
+        xdd_2 = S_inv_det*(S_adj_20*_t32 + S_adj_21*_t33 + S_adj_22*_t34)
         Fy_3 = m_nt*xdd_0
         Fy_4 = m_nt*xdd_1
         Fy_5 = dV_5 + m_nt*xdd_2
-        lam_0 = _t34*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
-        lam_1 = _t34*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
-        lam_2 = _t34*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
-        f_0 = -_t35*lam_0
-        f_1 = -_t35*lam_1
-        f_2 = -_t35*lam_2
+        lam_0 = _t35*(Fy_3*S_adj_00 + Fy_4*S_adj_10 + Fy_5*S_adj_20)
+        lam_1 = _t35*(Fy_3*S_adj_01 + Fy_4*S_adj_11 + Fy_5*S_adj_21)
+        lam_2 = _t35*(Fy_3*S_adj_02 + Fy_4*S_adj_12 + Fy_5*S_adj_22)
+        f_0 = -_t36*lam_0
+        f_1 = -_t36*lam_1
+        f_2 = -_t36*lam_2
         return _finish(shape, valid, (
             f_0,
             f_1,
@@ -2007,6 +2012,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -2195,6 +2201,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_a**2*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -2354,6 +2361,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t29 = D0*qd0
         _t30 = D1*qd1
         _t31 = D2*qd2
+        _t40 = D0**2 + D1**2 + D2**2
         J_neg_inv_det = _t25
         xd_neg_inv_det = _t25
         xd_0 = xd_neg_inv_det*(S_adj_00*_t29 + S_adj_01*_t30 + S_adj_02*_t31)
@@ -2402,8 +2410,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
         Mchk_inv_tr = 1/(M_00 + M_11 + M_22)
         Mchk_det = M_00*Mchk_d1*Mchk_d2*Mchk_inv_tr**3
-        _t40 = 9.9999999999999998e-13*Mchk_inv_tr**2
-        _t41 = M_00*_t40
+        _t41 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t42 = M_00*_t41
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
@@ -2437,8 +2445,9 @@ def _control_terms_block(shape, v, valid, q, qd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t17*_t24, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
-            (0.0, SINGULAR, (M_01**2*_t40 + M_02**2*_t40 - M_11*M_22*_t40 - M_11*_t41 + M_12**2*_t40 - M_22*_t41 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (S_det**2*_t40 - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t17*_t24 + _t40, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
+            (0.0, SINGULAR, (M_01**2*_t41 + M_02**2*_t41 - M_11*M_22*_t41 - M_11*_t42 + M_12**2*_t41 - M_22*_t42 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
@@ -2514,16 +2523,25 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         fk_a_2 = -P0_2 + P1_2
         fk_b_2 = -P0_2 + P2_2
         fk_n_0 = P1_1*fk_b_2 - P2_1*fk_a_2
+        R = _t2
         rho0_2 = _t3
         P0_2_2 = _t6
+        b0_0 = _t5
+        b0_2 = _t1
         rho1_2 = _t9
         P1_0_2 = -1/2*rho1_2
         P1_1_2 = 0.86602540378443865*rho1_2
         P1_2_2 = _t12
+        b1_0 = -1/2*_t11
+        b1_1 = 0.86602540378443865*_t11
+        b1_2 = _t8
         rho2_2 = _t15
         P2_0_2 = -1/2*rho2_2
         P2_1_2 = -0.86602540378443865*rho2_2
         P2_2_2 = _t18
+        b2_0 = -1/2*_t17
+        b2_1 = -0.86602540378443865*_t17
+        b2_2 = _t14
         ad9 = _t28
         ad14 = _t4
         ad20 = _t2
@@ -2596,6 +2614,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         ad1286 = ad1148*ad170
         ad1290 = ad1148*ad192
         _t19 = -rho0
+        _t26 = 0.86602540378443865*R
         _t45 = ad9 + m_elbow
         _t46 = -ad48
         _t47 = -ad51
@@ -2619,6 +2638,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
+        dl2_1 = _t26 + fk_x_1
         ad12 = g*l_a*(_t45 + 0.5*m_arm)
         ad49 = _t46 + ad45
         ad52 = -_t47 - ad48
@@ -2655,17 +2675,25 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t22 = -fk_x_2
         _t23 = -fk_x_0
         _t24 = -fk_x_1
+        _t25 = (1/2)*R + fk_x_0
         _t48 = 1/ad61
         _t65 = ad341*ad54
         _t66 = ad341*ad42 - ad344*ad59
         _t67 = ad344*ad54
         s0_2 = -P0_2_2 - _t22
+        dl0_0 = -R - _t23
+        D0 = b0_0*dl0_0 + b0_2*fk_x_2
         s1_0 = -P1_0_2 - _t23
         s1_1 = -P1_1_2 - _t24
         s1_2 = -P1_2_2 - _t22
+        dl1_0 = _t25
+        dl1_1 = -_t24 - _t26
+        D1 = b1_0*dl1_0 + b1_1*dl1_1 + b1_2*fk_x_2
         s2_0 = -P2_0_2 - _t23
         s2_1 = -P2_1_2 - _t24
         s2_2 = -P2_2_2 - _t22
+        dl2_0 = _t25
+        D2 = b2_0*dl2_0 + b2_1*dl2_1 + b2_2*fk_x_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
         S_adj_20 = s1_0*s2_1 - s1_1*s2_0
@@ -2994,6 +3022,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t30*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -3723,6 +3752,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t30*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, SINGULAR, (A_inv_d0*_t131, A_inv_d1*_t131, A_inv_d2*_t131, A_inv_d3*_t132, A_inv_d4*_t132, A_inv_d5*_t132, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))

@@ -1848,6 +1848,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -2238,6 +2239,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, SINGULAR, (0.999999*A_00**2*A_inv_d0, 0.999999*A_11**2*A_inv_d1, 0.999999*A_22**2*A_inv_d2, A_d3*A_inv_d3*(-9.9999999999999995e-7*A_33 + A_d3), A_d4*A_inv_d4*(-9.9999999999999995e-7*A_44 + A_d4), A_d5*A_inv_d5*(-9.9999999999999995e-7*A_55 + A_d5), 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
@@ -2290,6 +2292,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t17 = l_b**2
         _t23 = (1/2)*_t7
         _t24 = (1/2)*_t12
+        _t25 = l_a**2
         _t27 = (1/6)*m_forearm
         _t28 = _t27*_t4
         _t29 = -_t28
@@ -2474,6 +2477,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -2527,22 +2531,23 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         _t29 = 2*qd0
         _t30 = 2*qd1
         _t31 = 2*qd2
-        _t35 = (1/3)*l_a**2
-        _t36 = (1/6)*_t4
-        _t37 = -_t36
-        _t38 = -1/6*_t1
-        _t39 = (1/12)*_t9
-        _t40 = -0.14433756729740644*_t9
-        _t41 = -1/6*_t7
-        _t42 = (1/12)*_t14
-        _t43 = 0.14433756729740644*_t14
-        _t44 = -1/6*_t12
-        _t45 = (1/12)*_t7
-        _t46 = -0.14433756729740644*_t7
-        _t47 = (1/6)*_t9
-        _t48 = (1/12)*_t12
-        _t49 = 0.14433756729740644*_t12
-        _t50 = (1/6)*_t14
+        _t35 = l_a**2
+        _t36 = (1/3)*_t35
+        _t37 = (1/6)*_t4
+        _t38 = -_t37
+        _t39 = -1/6*_t1
+        _t40 = (1/12)*_t9
+        _t41 = -0.14433756729740644*_t9
+        _t42 = -1/6*_t7
+        _t43 = (1/12)*_t14
+        _t44 = 0.14433756729740644*_t14
+        _t45 = -1/6*_t12
+        _t46 = (1/12)*_t7
+        _t47 = -0.14433756729740644*_t7
+        _t48 = (1/6)*_t9
+        _t49 = (1/12)*_t12
+        _t50 = 0.14433756729740644*_t12
+        _t51 = (1/6)*_t14
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2583,41 +2588,41 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         bb2_0 = -_t24
         bb2_1 = -0.86602540378443865*_t12
         bb2_2 = _t15
-        A_00 = _t35
-        A_03 = _t37
-        A_05 = _t38
-        A_11 = _t35
-        A_13 = _t39
-        A_14 = _t40
-        A_15 = _t41
-        A_22 = _t35
-        A_23 = _t42
-        A_24 = _t43
-        A_25 = _t44
-        A_30 = _t37
-        A_31 = _t39
-        A_32 = _t42
-        A_41 = _t40
-        A_42 = _t43
-        A_50 = _t38
-        A_51 = _t41
-        A_52 = _t44
-        dA0_03 = _t38
-        dA0_05 = _t36
-        dA0_30 = _t38
-        dA0_50 = _t36
-        dA1_13 = _t45
-        dA1_14 = _t46
-        dA1_15 = _t47
-        dA1_31 = _t45
-        dA1_41 = _t46
-        dA1_51 = _t47
-        dA2_23 = _t48
-        dA2_24 = _t49
-        dA2_25 = _t50
-        dA2_32 = _t48
-        dA2_42 = _t49
-        dA2_52 = _t50
+        A_00 = _t36
+        A_03 = _t38
+        A_05 = _t39
+        A_11 = _t36
+        A_13 = _t40
+        A_14 = _t41
+        A_15 = _t42
+        A_22 = _t36
+        A_23 = _t43
+        A_24 = _t44
+        A_25 = _t45
+        A_30 = _t38
+        A_31 = _t40
+        A_32 = _t43
+        A_41 = _t41
+        A_42 = _t44
+        A_50 = _t39
+        A_51 = _t42
+        A_52 = _t45
+        dA0_03 = _t39
+        dA0_05 = _t37
+        dA0_30 = _t39
+        dA0_50 = _t37
+        dA1_13 = _t46
+        dA1_14 = _t47
+        dA1_15 = _t48
+        dA1_31 = _t46
+        dA1_41 = _t47
+        dA1_51 = _t48
+        dA2_23 = _t49
+        dA2_24 = _t50
+        dA2_25 = _t51
+        dA2_32 = _t49
+        dA2_42 = _t50
+        dA2_52 = _t51
         dV_0 = -1/2*_t1*g
         dV_1 = -_t23*g
         dV_2 = -_t24*g
@@ -2754,6 +2759,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t35*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -2994,6 +3000,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t57 = D0*qd0
         _t58 = D1*qd1
         _t59 = D2*qd2
+        _t64 = D0**2 + D1**2 + D2**2
         J_neg_inv_det = _t50
         xd_neg_inv_det = _t50
         xd_0 = xd_neg_inv_det*(S_adj_00*_t57 + S_adj_01*_t58 + S_adj_02*_t59)
@@ -3053,8 +3060,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t54 = A_33*J_00
         _t55 = A_44*J_10
         _t56 = A_55*J_20
-        _t64 = 9.9999999999999998e-13*Mchk_inv_tr**2
-        _t65 = M_00*_t64
+        _t65 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t66 = M_00*_t65
         M_01 = A_03*J_01 + A_05*J_21 + A_31*J_00 + A_41*J_10 + A_51*J_20 + J_01*_t54 + J_11*_t55 + J_21*_t56
         M_02 = A_03*J_02 + A_05*J_22 + A_32*J_00 + A_42*J_10 + A_52*J_20 + J_02*_t54 + J_12*_t55 + J_22*_t56
         Mchk_l10 = M_01*Mchk_inv_d0
@@ -3097,8 +3104,9 @@ def _control_terms_block(shape, v, valid, q, qd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (D0**2 + D1**2 + D2**2 - 9.9999999999999991e-13*_t17*_t25, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
-            (0.0, SINGULAR, (M_01**2*_t64 + M_02**2*_t64 - M_11*M_22*_t64 - M_11*_t65 + M_12**2*_t64 - M_22*_t65 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (S_det**2*_t64 - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t17*_t25 + _t64, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
+            (0.0, SINGULAR, (M_01**2*_t65 + M_02**2*_t65 - M_11*M_22*_t65 - M_11*_t66 + M_12**2*_t65 - M_22*_t66 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
@@ -3177,16 +3185,25 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         fk_a_2 = -P0_2 + P1_2
         fk_b_2 = -P0_2 + P2_2
         fk_n_0 = P1_1*fk_b_2 - P2_1*fk_a_2
+        R = _t2
         rho0_2 = _t3
         P0_2_2 = _t6
+        b0_0 = _t5
+        b0_2 = _t1
         rho1_2 = _t9
         P1_0_2 = -1/2*rho1_2
         P1_1_2 = 0.86602540378443865*rho1_2
         P1_2_2 = _t12
+        b1_0 = -1/2*_t11
+        b1_1 = 0.86602540378443865*_t11
+        b1_2 = _t8
         rho2_2 = _t15
         P2_0_2 = -1/2*rho2_2
         P2_1_2 = -0.86602540378443865*rho2_2
         P2_2_2 = _t18
+        b2_0 = -1/2*_t17
+        b2_1 = -0.86602540378443865*_t17
+        b2_2 = _t14
         ad8 = g*l_a*(0.5*m_arm + m_elbow)
         ad10 = _t4
         ad16 = -_t54*_t68
@@ -3301,6 +3318,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         ad2365 = _t29
         ad2373 = 0.33333333333333331*ad2365*m_forearm + ad2365*(0.33333333333333331*m_arm + m_elbow) + i_motor
         _t19 = -rho0
+        _t26 = 0.86602540378443865*R
         _t69 = -ad50
         _t70 = -ad53
         _t78 = 0.8660254037844386*ad23
@@ -3324,6 +3342,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         s0_0 = fk_x_0 - rho0_2
+        dl2_1 = _t26 + fk_x_1
         ad51 = _t69 + ad47
         ad54 = -_t70 - ad50
         ad56 = -ad34*ad54 + ad43*ad51
@@ -3358,17 +3377,25 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t22 = -fk_x_2
         _t23 = -fk_x_0
         _t24 = -fk_x_1
+        _t25 = (1/2)*R + fk_x_0
         _t71 = 1/ad63
         _t89 = ad318*ad61 - ad321*ad45
         _t90 = ad321*ad56
         _t91 = ad318*ad56
         s0_2 = -P0_2_2 - _t22
+        dl0_0 = -R - _t23
+        D0 = b0_0*dl0_0 + b0_2*fk_x_2
         s1_0 = -P1_0_2 - _t23
         s1_1 = -P1_1_2 - _t24
         s1_2 = -P1_2_2 - _t22
+        dl1_0 = _t25
+        dl1_1 = -_t24 - _t26
+        D1 = b1_0*dl1_0 + b1_1*dl1_1 + b1_2*fk_x_2
         s2_0 = -P2_0_2 - _t23
         s2_1 = -P2_1_2 - _t24
         s2_2 = -P2_2_2 - _t22
+        dl2_0 = _t25
+        D2 = b2_0*dl2_0 + b2_1*dl2_1 + b2_2*fk_x_2
         S_adj_00 = s1_1*s2_2 - s1_2*s2_1
         S_adj_10 = -s1_0*s2_2 + s1_2*s2_0
         S_adj_20 = s1_0*s2_1 - s1_1*s2_0
@@ -3726,6 +3753,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t29*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
 
 
@@ -4799,6 +4827,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
             (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
+            (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t29*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, SINGULAR, (0.999999*A_00**2*A_inv_d0, 0.999999*A_11**2*A_inv_d1, 0.999999*A_22**2*A_inv_d2, A_d3*A_inv_d3*(-9.9999999999999995e-7*A_33 + A_d3), A_d4*A_inv_d4*(-9.9999999999999995e-7*A_44 + A_d4), A_d5*A_inv_d5*(-9.9999999999999995e-7*A_55 + A_d5), 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))

@@ -241,6 +241,16 @@ def closure_checks(prog: Program, ct: ClosureTerms, serial: bool, parallel: bool
         checks.append(Check("parallel", (sp.Abs(ct.inv_s.det) - tol_parallel * p.l_b ** 3,),
                             0.0, SINGULAR, "away from a type-2 (parallel) singularity: "
                             f"|det[s_1 s_2 s_3]| / l_b^3 >= {name}"))
+    if parallel and not residual:
+        # x = fk(q) carries ~ eps l_b / mu2 along the fold's normal; where every arm is
+        # near type 1 as well (mu_r = |D| / (l_a l_b) small: r_a ~ r_b, l_a ~ l_b, arms
+        # level) J-dot q-dot and c move by up to 36 eps / (mu_r mu2)^2 (measured).
+        scale = ct.desc.serial_scale * p.l_b ** 3
+        checks.append(Check("rank_fold", (sum(d ** 2 for d in ct.d) * ct.inv_s.det ** 2
+                                          - (TOL.rank_fold * scale) ** 2,), 0.0, SINGULAR,
+                            "not near type 1 on every arm and type 2 at once: sqrt(sum_i "
+                            f"|s_i.b_i|^2) / ({ct.desc.serial_scale_text}) |det S| / l_b^3 >= "
+                            "tol_rank_fold"))
     if serial:
         checks.append(Check("serial", tuple(sp.Abs(ct.d[i]) - TOL.singular * ct.desc.serial_scale
                                             for i in range(3)),

@@ -121,6 +121,7 @@ class ToleranceSymbols:
     fold: sp.Symbol = sp.Symbol("tol_fold", positive=True)
     reach: sp.Symbol = sp.Symbol("tol_reach", positive=True)
     parallel_fk: sp.Symbol = sp.Symbol("tol_parallel_fk", positive=True)
+    rank_fold: sp.Symbol = sp.Symbol("tol_rank_fold", positive=True)
     definite: sp.Symbol = sp.Symbol("tol_definite", positive=True)
     metric: sp.Symbol = sp.Symbol("tol_metric", positive=True)
     ik_reach: sp.Symbol = sp.Symbol("tol_ik_reach", positive=True)
@@ -163,6 +164,10 @@ class Tolerances:
     smallest singular value of S (~ mu_2 l_b) by a relative eps / mu_2^2, and
     every quantity that goes through S^-1 (J, X-dot, J-dot q-dot) inherits it:
     2.2e-8 at 1e-4.
+    rank_fold: smallest accepted product mu_r mu2 of a kernel that computes x = fk(q),
+    mu_r = sqrt(sum_i (s_i.b_i)^2) / (l_a l_b): where every arm is near type 1 and the
+    plate near the fold at once, c and J-dot q-dot move with fk's error by up to
+    36 eps / (mu_r mu2)^2 (measured), 9e-8 at 3e-4.
     definite: smallest accepted 9 det M / (tr M * sum of principal 2x2 minors) in
     ``mass_matrix`` (between 1/cond(M) and 9/cond(M)): the smallest eigenvalue
     is then >= 1.1e-13 times the largest, far above the round-off of M's
@@ -187,6 +192,7 @@ class Tolerances:
     fold: float = 1e-7
     reach: float = 1e-7
     parallel_fk: float = 1e-4
+    rank_fold: float = 3e-4
     definite: float = 1e-12
     metric: float = 1e-8
     ik_reach: float | None = None
@@ -198,6 +204,7 @@ class Tolerances:
         """Values for the symbols of ``TOL`` in kernel ``kernel`` (None: check left out)."""
         return {TOL.singular: self.singular, TOL.closure: self.closure, TOL.fold: self.fold,
                 TOL.reach: self.reach, TOL.parallel_fk: self.parallel_fk,
+                TOL.rank_fold: self.rank_fold,
                 TOL.definite: self.definite, TOL.metric: self.metric,
                 TOL.ik_reach: self.ik_reach, TOL.fk_parallel: self.fk_parallel,
                 TOL.consistency: self.consistency,
