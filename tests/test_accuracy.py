@@ -367,6 +367,35 @@ def test_every_arm_near_type1_at_the_fold_is_refused_or_right(kind, c_library):
     assert seen["ok"] > 0 and seen["refused"] > 0, seen
 
 
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_fk_with_nearly_coincident_sphere_centres_is_refused_or_right(kind, c_library):
+    """With r_b = r_a + l_a a level arm puts its sphere centre at the origin: with the arms
+    near level (q_i ~ theta) the centres nearly coincide while their coordinates carry
+    ~ eps (|r_a - r_b| + l_a), and the collinearity check passed on noise (libFuzzer: x
+    2e-5 l_b off with OK) until the centres_scaled check.  On the canonical robots made
+    so, theta from 1e-12 to 1e-1 rad, fk and the kernels that call it are refused or right."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    rng = np.random.default_rng(20261219)
+    seen = {"ok": 0, "refused": 0}
+    for _, robot in SWEEP_ROBOTS:
+        p = list(robot)
+        p[1] = p[0] + p[2]
+        for theta in np.logspace(-12, -1, 12):
+            q = rng.normal(size=3) * theta
+            for name in ("fk", "inverse_dynamics"):
+                args = _inputs(name, q, None, rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3))
+                exact, _ = truth.evaluate(name, p, *args)
+                for out, status in (backend.c(name, specs[name], p, *args),
+                                    backend.numpy(name, p, *args)):
+                    seen["ok" if status == OK else "refused"] += 1
+                    err = relative_error(out, exact, floor=p[3] if name == "fk" else 0.0)
+                    assert status != OK or err <= BOUND, (name, p, q.tolist(), err)
+    assert seen["ok"] > 0 and seen["refused"] > 0, seen
+
+
 #: States libFuzzer found (decoded from its inputs): a perturbed robot, q, x = fk(q)
 #: and q-dot = (~1e-321, 0, 0).  J-dot q-dot and c are quadratic in q-dot (true norms
 #: 3.0e-643 and 1.4e-641), C(q, q-dot) linear (7.3e-323, 4.6e-319: subnormal).

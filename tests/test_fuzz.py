@@ -135,6 +135,26 @@ FORMER_CRASHES = {
         "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
         "3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3fe73f3f3f3f3f3f3f3f3f3f"
         "3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f46b73f3f3f1e"),
+    # r_a ~ 0, r_b = l_a, arms level: the sphere centres within 1e-31 m of each other while
+    # their coordinates carry ~ eps l_a; the collinearity check passed on noise, x 5e-6 l_b
+    # off with OK, until the centres_scaled check.  Then a perturbed robot with nearly
+    # collinear centres near the fold: h^2 computed +2.5e-14 l_b^2 for a true -2.3e-15
+    # (spheres that miss) passed the fold check, until the fold_centres check.
+    "fk_sphere_centres_nearly_coincident": bytes.fromhex(
+        "3b00000000000040003f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3ffc3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f7e3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f"
+        "3f3f3f3f3f3f3f3f3a3f3f3f3f3f3fd93f3f3f3f3f3f2f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f403f3f1e3fbdbdbdbdbdbdbd8250"),
+    "fk_collinear_centres_spheres_miss": bytes.fromhex(
+        "a881ff7f65b65c5c5c5c5c35483dfe7f00005ce85c5c5c5ca8215c5c5c5c5c5c"
+        "5c5c5c5c5c5c5c5c5c5c5c5c3a5c0000bdbdbdbd7c5c2f5c5c5c5c5cffffffff"
+        "5c54315c5c5c5c3c817fa3ffabffffbb0083e748487f65b634fe3d7ffffd3dff"
+        "ffffffffffff3d3d3dc2ffff3d238e580100ffffffffffffffffffffffffffff"
+        "ffffffffffffffffffffffffffffffffffffffffffffffffffffffffffffffff"
+        "ffffffffffffffffffffffffffffffffffffffffffffffffffffffffffffffff"
+        "ffffffffffffffffffffffffffffffffffffffffffffffffffffff0000000c00"
+        "000000000000000000a85101260012a8a8060606a8503d000054a8e7a8a8"),
 }
 
 

@@ -107,6 +107,8 @@ int delta4_ik_batch(const delta4_params *p, size_t n, const double *x, double *q
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
@@ -263,6 +265,8 @@ int delta4_gravity_batch(const delta4_params *p, size_t n, const double *q, cons
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
@@ -283,6 +287,8 @@ int delta4_inverse_dynamics_batch(const delta4_params *p, size_t n, const double
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
@@ -305,6 +311,8 @@ int delta4_forward_dynamics_batch(const delta4_params *p, size_t n, const double
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
@@ -329,6 +337,8 @@ int delta4_forearm_force_batch(const delta4_params *p, size_t n, const double *q
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
@@ -351,6 +361,8 @@ int delta4_control_terms_batch(const delta4_params *p, size_t n, const double *q
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;
@@ -371,6 +383,8 @@ int delta4_inverse_dynamics_derivatives_batch(const delta4_params *p, size_t n, 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_UNREACHABLE unless the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower;

@@ -95,6 +95,8 @@ int delta_linear_ik_batch(const delta_linear_params *p, size_t n, const double *
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int delta_linear_fk(const delta_linear_params *p, const double q[3], double x[3]);
@@ -230,6 +232,8 @@ int delta_linear_gravity_batch(const delta_linear_params *p, size_t n, const dou
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -248,6 +252,8 @@ int delta_linear_inverse_dynamics_batch(const delta_linear_params *p, size_t n, 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;
@@ -268,6 +274,8 @@ int delta_linear_forward_dynamics_batch(const delta_linear_params *p, size_t n, 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -286,6 +294,8 @@ int delta_linear_forearm_force_batch(const delta_linear_params *p, size_t n, con
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -308,6 +318,8 @@ int delta_linear_regressor_batch(const delta_linear_params *p, size_t n, const d
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular;
@@ -328,6 +340,8 @@ int delta_linear_control_terms_batch(const delta_linear_params *p, size_t n, con
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
@@ -346,6 +360,8 @@ int delta_linear_inverse_dynamics_derivatives_batch(const delta_linear_params *p
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold;
  *   DELTA_SINGULAR unless the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry;

@@ -649,37 +649,46 @@ static int deltaf_linear_fk_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][2]=a06;
   if (res[1]!=0) res[1][0]=a15;
   a06=9.9999999999999995e-07f;
-  a06=(a06*a19);
-  a06=(a15-a06);
-  if (res[1]!=0) res[1][1]=a06;
-  a06=1.0000000000000000e-08f;
-  a11=(a13*a16);
-  a06=(a06*a11);
-  a06=(a08-a06);
-  if (res[1]!=0) res[1][2]=a06;
+  a11=(a06*a19);
+  a11=(a15-a11);
+  if (res[1]!=0) res[1][1]=a11;
+  a11=1.0000000000000000e-08f;
+  a17=(a13*a16);
+  a11=(a11*a17);
+  a11=(a08-a11);
+  if (res[1]!=0) res[1][2]=a11;
+  a11=-2.0000000000000000e-08f;
+  a02=casadi_fabs(a02);
+  a04=(a18+a02);
+  a04=casadi_sq(a04);
+  a11=(a11*a04);
+  a13=(a13+a16);
+  a11=(a11*a13);
+  a11=(a08+a11);
+  if (res[1]!=0) res[1][3]=a11;
   a08=(a15*a08);
+  a17=(a17*a19);
+  a06=(a06*a17);
+  a06=(a08-a06);
+  if (res[1]!=0) res[1][4]=a06;
   a06=3.9999999999999998e-06f;
   a19=(a19*a18);
   a19=casadi_sq(a19);
   a06=(a06*a19);
   a08=(a08-a06);
-  if (res[1]!=0) res[1][3]=a08;
+  if (res[1]!=0) res[1][5]=a08;
   a08=-3.9999999999999998e-06f;
-  a06=(2.f*a18);
-  a02=casadi_fabs(a02);
-  a06=(a06+a02);
-  a06=casadi_sq(a06);
-  a08=(a08*a06);
-  a15=(a15+a08);
-  if (res[1]!=0) res[1][4]=a15;
-  a15=-7.9999999999999996e-06f;
+  a18=(2.f*a18);
   a18=(a18+a02);
   a18=casadi_sq(a18);
-  a15=(a15*a18);
-  a13=(a13+a16);
+  a08=(a08*a18);
+  a15=(a15+a08);
+  if (res[1]!=0) res[1][6]=a15;
+  a15=-7.9999999999999996e-06f;
+  a15=(a15*a04);
   a15=(a15*a13);
   a12=(a12+a15);
-  if (res[1]!=0) res[1][5]=a12;
+  if (res[1]!=0) res[1][7]=a12;
   return 0;
 }
 
@@ -690,19 +699,23 @@ static int deltaf_linear_fk_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_linear_fk(const deltaf_linear_params *p, const float q[3], float x[3]) {
     float pv[9];
     float out[3];
-    float chk[6];
+    float chk[8];
     const float *arg[2];
     float *res[2];
     int status;
@@ -827,37 +840,46 @@ static int deltaf_linear_fk_core_lanes(const dv **arg, dv **res) {
   res[0][2]=a06;
   res[1][0]=a15;
   a06=dv_splat(9.9999999999999995e-07f);
-  a06=(a06*a19);
-  a06=(a15-a06);
-  res[1][1]=a06;
-  a06=dv_splat(1.0000000000000000e-08f);
-  a11=(a13*a16);
-  a06=(a06*a11);
-  a06=(a08-a06);
-  res[1][2]=a06;
+  a11=(a06*a19);
+  a11=(a15-a11);
+  res[1][1]=a11;
+  a11=dv_splat(1.0000000000000000e-08f);
+  a17=(a13*a16);
+  a11=(a11*a17);
+  a11=(a08-a11);
+  res[1][2]=a11;
+  a11=dv_splat(-2.0000000000000000e-08f);
+  a02=dv_fabs(a02);
+  a04=(a18+a02);
+  a04=dv_sq(a04);
+  a11=(a11*a04);
+  a13=(a13+a16);
+  a11=(a11*a13);
+  a11=(a08+a11);
+  res[1][3]=a11;
   a08=(a15*a08);
+  a17=(a17*a19);
+  a06=(a06*a17);
+  a06=(a08-a06);
+  res[1][4]=a06;
   a06=dv_splat(3.9999999999999998e-06f);
   a19=(a19*a18);
   a19=dv_sq(a19);
   a06=(a06*a19);
   a08=(a08-a06);
-  res[1][3]=a08;
+  res[1][5]=a08;
   a08=dv_splat(-3.9999999999999998e-06f);
-  a06=(2.f*a18);
-  a02=dv_fabs(a02);
-  a06=(a06+a02);
-  a06=dv_sq(a06);
-  a08=(a08*a06);
-  a15=(a15+a08);
-  res[1][4]=a15;
-  a15=dv_splat(-7.9999999999999996e-06f);
+  a18=(2.f*a18);
   a18=(a18+a02);
   a18=dv_sq(a18);
-  a15=(a15*a18);
-  a13=(a13+a16);
+  a08=(a08*a18);
+  a15=(a15+a08);
+  res[1][6]=a15;
+  a15=dv_splat(-7.9999999999999996e-06f);
+  a15=(a15*a04);
   a15=(a15*a13);
   a12=(a12+a15);
-  res[1][5]=a12;
+  res[1][7]=a12;
   return 0;
 }
 
@@ -867,10 +889,10 @@ static int deltaf_linear_fk_block(const dv *pvv, size_t m, const float *q, float
     dv in_q[3];
     dv lanes_x[3];
     float rows_x[DV_LANES * 3];
-    dv lanes_chk[6], finite;
+    dv lanes_chk[8], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 6];
+    float rows_chk[DV_LANES * 8];
     const dv *arg[2];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -891,7 +913,7 @@ static int deltaf_linear_fk_block(const dv *pvv, size_t m, const float *q, float
     res[1] = lanes_chk;
     (void)deltaf_linear_fk_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f));
     finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -900,12 +922,12 @@ static int deltaf_linear_fk_block(const dv *pvv, size_t m, const float *q, float
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_x, lanes_x, 3);
-    dv_scatter(rows_chk, lanes_chk, 6);
+    dv_scatter(rows_chk, lanes_chk, 8);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_linear_fk_status(rows_chk + 6 * l);
+            status = deltaf_linear_fk_status(rows_chk + 8 * l);
             if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
         }
         store(x + 3 * l, rows_x + 3 * l, 3, status);
@@ -6204,70 +6226,79 @@ static int deltaf_linear_inverse_dynamics_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][2]=a04;
   if (res[1]!=0) res[1][0]=a29;
   a04=9.9999999999999995e-07f;
-  a04=(a04*a27);
-  a04=(a29-a04);
-  if (res[1]!=0) res[1][1]=a04;
-  a04=1.0000000000000000e-08f;
-  a01=(a21*a25);
-  a04=(a04*a01);
-  a04=(a15-a04);
-  if (res[1]!=0) res[1][2]=a04;
+  a01=(a04*a27);
+  a01=(a29-a01);
+  if (res[1]!=0) res[1][1]=a01;
+  a01=1.0000000000000000e-08f;
+  a17=(a21*a25);
+  a01=(a01*a17);
+  a01=(a15-a01);
+  if (res[1]!=0) res[1][2]=a01;
+  a01=-2.0000000000000000e-08f;
+  a08=casadi_fabs(a08);
+  a06=(a26+a08);
+  a06=casadi_sq(a06);
+  a01=(a01*a06);
+  a21=(a21+a25);
+  a01=(a01*a21);
+  a01=(a15+a01);
+  if (res[1]!=0) res[1][3]=a01;
   a15=(a29*a15);
-  a04=3.9999999999999998e-06f;
-  a01=(a27*a26);
-  a17=casadi_sq(a01);
+  a17=(a17*a27);
   a04=(a04*a17);
+  a04=(a15-a04);
+  if (res[1]!=0) res[1][4]=a04;
+  a04=3.9999999999999998e-06f;
+  a17=(a27*a26);
+  a01=casadi_sq(a17);
+  a04=(a04*a01);
   a15=(a15-a04);
-  if (res[1]!=0) res[1][3]=a15;
+  if (res[1]!=0) res[1][5]=a15;
   a15=-3.9999999999999998e-06f;
   a04=(2.f*a26);
-  a08=casadi_fabs(a08);
   a04=(a04+a08);
   a04=casadi_sq(a04);
   a15=(a15*a04);
   a29=(a29+a15);
-  if (res[1]!=0) res[1][4]=a29;
+  if (res[1]!=0) res[1][6]=a29;
   a29=-7.9999999999999996e-06f;
-  a08=(a26+a08);
-  a08=casadi_sq(a08);
-  a29=(a29*a08);
-  a21=(a21+a25);
+  a29=(a29*a06);
   a29=(a29*a21);
   a20=(a20+a29);
-  if (res[1]!=0) res[1][5]=a20;
+  if (res[1]!=0) res[1][7]=a20;
   a20=-1.0000000000000000e-04f;
-  a20=(a20*a01);
-  a01=casadi_fabs(a23);
-  a20=(a20+a01);
-  if (res[1]!=0) res[1][6]=a20;
+  a20=(a20*a17);
+  a17=casadi_fabs(a23);
+  a20=(a20+a17);
+  if (res[1]!=0) res[1][8]=a20;
   a23=casadi_sq(a23);
   a20=casadi_sq(a19);
-  a01=casadi_sq(a13);
-  a20=(a20+a01);
-  a01=casadi_sq(a09);
-  a20=(a20+a01);
+  a17=casadi_sq(a13);
+  a20=(a20+a17);
+  a17=casadi_sq(a09);
+  a20=(a20+a17);
   a20=(a23*a20);
-  a01=8.9999999999999985e-08f;
+  a17=8.9999999999999985e-08f;
   a27=casadi_sq(a27);
   a27=casadi_sq(a27);
-  a01=(a01*a27);
-  a20=(a20-a01);
-  if (res[1]!=0) res[1][7]=a20;
+  a17=(a17*a27);
+  a20=(a20-a17);
+  if (res[1]!=0) res[1][9]=a20;
   a19=casadi_fabs(a19);
   a19=(a23*a19);
   a20=-1.0000000000000000e-02f;
-  a17=(a17*a26);
-  a20=(a20*a17);
+  a01=(a01*a26);
+  a20=(a20*a01);
   a19=(a19+a20);
-  if (res[1]!=0) res[1][8]=a19;
+  if (res[1]!=0) res[1][10]=a19;
   a13=casadi_fabs(a13);
   a13=(a23*a13);
   a13=(a13+a20);
-  if (res[1]!=0) res[1][9]=a13;
+  if (res[1]!=0) res[1][11]=a13;
   a09=casadi_fabs(a09);
   a23=(a23*a09);
   a23=(a23+a20);
-  if (res[1]!=0) res[1][10]=a23;
+  if (res[1]!=0) res[1][12]=a23;
   return 0;
 }
 
@@ -6278,25 +6309,29 @@ static int deltaf_linear_inverse_dynamics_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_linear_inverse_dynamics(const deltaf_linear_params *p, const float q[3], const float qd[3], const float qdd[3], float tau[3]) {
     float pv[9];
     float out[3];
-    float chk[11];
+    float chk[13];
     const float *arg[4];
     float *res[2];
     int status;
@@ -6602,70 +6637,79 @@ static int deltaf_linear_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   res[0][2]=a04;
   res[1][0]=a29;
   a04=dv_splat(9.9999999999999995e-07f);
-  a04=(a04*a27);
-  a04=(a29-a04);
-  res[1][1]=a04;
-  a04=dv_splat(1.0000000000000000e-08f);
-  a01=(a21*a25);
-  a04=(a04*a01);
-  a04=(a15-a04);
-  res[1][2]=a04;
+  a01=(a04*a27);
+  a01=(a29-a01);
+  res[1][1]=a01;
+  a01=dv_splat(1.0000000000000000e-08f);
+  a17=(a21*a25);
+  a01=(a01*a17);
+  a01=(a15-a01);
+  res[1][2]=a01;
+  a01=dv_splat(-2.0000000000000000e-08f);
+  a08=dv_fabs(a08);
+  a06=(a26+a08);
+  a06=dv_sq(a06);
+  a01=(a01*a06);
+  a21=(a21+a25);
+  a01=(a01*a21);
+  a01=(a15+a01);
+  res[1][3]=a01;
   a15=(a29*a15);
-  a04=dv_splat(3.9999999999999998e-06f);
-  a01=(a27*a26);
-  a17=dv_sq(a01);
+  a17=(a17*a27);
   a04=(a04*a17);
+  a04=(a15-a04);
+  res[1][4]=a04;
+  a04=dv_splat(3.9999999999999998e-06f);
+  a17=(a27*a26);
+  a01=dv_sq(a17);
+  a04=(a04*a01);
   a15=(a15-a04);
-  res[1][3]=a15;
+  res[1][5]=a15;
   a15=dv_splat(-3.9999999999999998e-06f);
   a04=(2.f*a26);
-  a08=dv_fabs(a08);
   a04=(a04+a08);
   a04=dv_sq(a04);
   a15=(a15*a04);
   a29=(a29+a15);
-  res[1][4]=a29;
+  res[1][6]=a29;
   a29=dv_splat(-7.9999999999999996e-06f);
-  a08=(a26+a08);
-  a08=dv_sq(a08);
-  a29=(a29*a08);
-  a21=(a21+a25);
+  a29=(a29*a06);
   a29=(a29*a21);
   a20=(a20+a29);
-  res[1][5]=a20;
+  res[1][7]=a20;
   a20=dv_splat(-1.0000000000000000e-04f);
-  a20=(a20*a01);
-  a01=dv_fabs(a23);
-  a20=(a20+a01);
-  res[1][6]=a20;
+  a20=(a20*a17);
+  a17=dv_fabs(a23);
+  a20=(a20+a17);
+  res[1][8]=a20;
   a23=dv_sq(a23);
   a20=dv_sq(a19);
-  a01=dv_sq(a13);
-  a20=(a20+a01);
-  a01=dv_sq(a09);
-  a20=(a20+a01);
+  a17=dv_sq(a13);
+  a20=(a20+a17);
+  a17=dv_sq(a09);
+  a20=(a20+a17);
   a20=(a23*a20);
-  a01=dv_splat(8.9999999999999985e-08f);
+  a17=dv_splat(8.9999999999999985e-08f);
   a27=dv_sq(a27);
   a27=dv_sq(a27);
-  a01=(a01*a27);
-  a20=(a20-a01);
-  res[1][7]=a20;
+  a17=(a17*a27);
+  a20=(a20-a17);
+  res[1][9]=a20;
   a19=dv_fabs(a19);
   a19=(a23*a19);
   a20=dv_splat(-1.0000000000000000e-02f);
-  a17=(a17*a26);
-  a20=(a20*a17);
+  a01=(a01*a26);
+  a20=(a20*a01);
   a19=(a19+a20);
-  res[1][8]=a19;
+  res[1][10]=a19;
   a13=dv_fabs(a13);
   a13=(a23*a13);
   a13=(a13+a20);
-  res[1][9]=a13;
+  res[1][11]=a13;
   a09=dv_fabs(a09);
   a23=(a23*a09);
   a23=(a23+a20);
-  res[1][10]=a23;
+  res[1][12]=a23;
   return 0;
 }
 
@@ -6677,10 +6721,10 @@ static int deltaf_linear_inverse_dynamics_block(const dv *pvv, size_t m, const f
     dv in_qdd[3];
     dv lanes_tau[3];
     float rows_tau[DV_LANES * 3];
-    dv lanes_chk[11], finite;
+    dv lanes_chk[13], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 11];
+    float rows_chk[DV_LANES * 13];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -6707,7 +6751,7 @@ static int deltaf_linear_inverse_dynamics_block(const dv *pvv, size_t m, const f
     res[1] = lanes_chk;
     (void)deltaf_linear_inverse_dynamics_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
     finite = (lanes_tau[0] - lanes_tau[0]) + (lanes_tau[1] - lanes_tau[1]) + (lanes_tau[2] - lanes_tau[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -6716,12 +6760,12 @@ static int deltaf_linear_inverse_dynamics_block(const dv *pvv, size_t m, const f
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_tau, lanes_tau, 3);
-    dv_scatter(rows_chk, lanes_chk, 11);
+    dv_scatter(rows_chk, lanes_chk, 13);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_linear_inverse_dynamics_status(rows_chk + 11 * l);
+            status = deltaf_linear_inverse_dynamics_status(rows_chk + 13 * l);
             if (status == DELTA_OK && !all_finite(rows_tau + 3 * l, 3)) status = DELTA_BAD_INPUT;
         }
         store(tau + 3 * l, rows_tau + 3 * l, 3, status);
@@ -7108,100 +7152,109 @@ static int deltaf_linear_forward_dynamics_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][2]=a50;
   if (res[1]!=0) res[1][0]=a33;
   a50=9.9999999999999995e-07f;
-  a50=(a50*a30);
-  a50=(a33-a50);
-  if (res[1]!=0) res[1][1]=a50;
-  a50=1.0000000000000000e-08f;
-  a10=(a24*a28);
-  a50=(a50*a10);
-  a50=(a18-a50);
-  if (res[1]!=0) res[1][2]=a50;
+  a10=(a50*a30);
+  a10=(a33-a10);
+  if (res[1]!=0) res[1][1]=a10;
+  a10=1.0000000000000000e-08f;
+  a38=(a24*a28);
+  a10=(a10*a38);
+  a10=(a18-a10);
+  if (res[1]!=0) res[1][2]=a10;
+  a10=-2.0000000000000000e-08f;
+  a11=casadi_fabs(a11);
+  a47=(a31+a11);
+  a47=casadi_sq(a47);
+  a10=(a10*a47);
+  a24=(a24+a28);
+  a10=(a10*a24);
+  a10=(a18+a10);
+  if (res[1]!=0) res[1][3]=a10;
   a18=(a33*a18);
-  a50=3.9999999999999998e-06f;
-  a10=(a30*a31);
-  a38=casadi_sq(a10);
+  a38=(a38*a30);
   a50=(a50*a38);
+  a50=(a18-a50);
+  if (res[1]!=0) res[1][4]=a50;
+  a50=3.9999999999999998e-06f;
+  a38=(a30*a31);
+  a10=casadi_sq(a38);
+  a50=(a50*a10);
   a18=(a18-a50);
-  if (res[1]!=0) res[1][3]=a18;
+  if (res[1]!=0) res[1][5]=a18;
   a18=-3.9999999999999998e-06f;
   a50=(2.f*a31);
-  a11=casadi_fabs(a11);
   a50=(a50+a11);
   a50=casadi_sq(a50);
   a18=(a18*a50);
   a33=(a33+a18);
-  if (res[1]!=0) res[1][4]=a33;
+  if (res[1]!=0) res[1][6]=a33;
   a33=-7.9999999999999996e-06f;
-  a11=(a31+a11);
-  a11=casadi_sq(a11);
-  a33=(a33*a11);
-  a24=(a24+a28);
+  a33=(a33*a47);
   a33=(a33*a24);
   a23=(a23+a33);
-  if (res[1]!=0) res[1][5]=a23;
+  if (res[1]!=0) res[1][7]=a23;
   a23=-1.0000000000000000e-04f;
-  a23=(a23*a10);
-  a10=casadi_fabs(a41);
-  a23=(a23+a10);
-  if (res[1]!=0) res[1][6]=a23;
+  a23=(a23*a38);
+  a38=casadi_fabs(a41);
+  a23=(a23+a38);
+  if (res[1]!=0) res[1][8]=a23;
   a41=casadi_sq(a41);
   a23=casadi_sq(a22);
-  a10=casadi_sq(a16);
-  a23=(a23+a10);
-  a10=casadi_sq(a12);
-  a23=(a23+a10);
+  a38=casadi_sq(a16);
+  a23=(a23+a38);
+  a38=casadi_sq(a12);
+  a23=(a23+a38);
   a23=(a41*a23);
-  a10=8.9999999999999985e-08f;
+  a38=8.9999999999999985e-08f;
   a30=casadi_sq(a30);
   a30=casadi_sq(a30);
-  a10=(a10*a30);
-  a23=(a23-a10);
-  if (res[1]!=0) res[1][7]=a23;
+  a38=(a38*a30);
+  a23=(a23-a38);
+  if (res[1]!=0) res[1][9]=a23;
   a23=casadi_fabs(a22);
   a23=(a41*a23);
-  a10=-1.0000000000000000e-02f;
-  a38=(a38*a31);
-  a10=(a10*a38);
-  a23=(a23+a10);
-  if (res[1]!=0) res[1][8]=a23;
+  a38=-1.0000000000000000e-02f;
+  a10=(a10*a31);
+  a38=(a38*a10);
+  a23=(a23+a38);
+  if (res[1]!=0) res[1][10]=a23;
   a23=casadi_fabs(a16);
   a23=(a41*a23);
-  a23=(a23+a10);
-  if (res[1]!=0) res[1][9]=a23;
+  a23=(a23+a38);
+  if (res[1]!=0) res[1][11]=a23;
   a23=casadi_fabs(a12);
   a41=(a41*a23);
-  a41=(a41+a10);
-  if (res[1]!=0) res[1][10]=a41;
+  a41=(a41+a38);
+  if (res[1]!=0) res[1][12]=a41;
   a41=(a04*a01);
-  a10=1.0000000000000000e-04f;
-  a23=(a10*a01);
+  a38=1.0000000000000000e-04f;
+  a23=(a38*a01);
   a23=(a01-a23);
   a41=(a41*a23);
-  if (res[1]!=0) res[1][11]=a41;
-  if (res[1]!=0) res[1][12]=a41;
   if (res[1]!=0) res[1][13]=a41;
+  if (res[1]!=0) res[1][14]=a41;
+  if (res[1]!=0) res[1][15]=a41;
   a02=(a02*a20);
-  a41=(a10*a20);
+  a41=(a38*a20);
   a41=(a20-a41);
   a02=(a02*a41);
-  if (res[1]!=0) res[1][14]=a02;
-  if (res[1]!=0) res[1][15]=a02;
   if (res[1]!=0) res[1][16]=a02;
+  if (res[1]!=0) res[1][17]=a02;
+  if (res[1]!=0) res[1][18]=a02;
   a03=(a27*a03);
-  a02=(a10*a27);
+  a02=(a38*a27);
   a27=(a27-a02);
   a03=(a03*a27);
-  if (res[1]!=0) res[1][17]=a03;
+  if (res[1]!=0) res[1][19]=a03;
   a56=(a55*a56);
-  a53=(a10*a53);
+  a53=(a38*a53);
   a55=(a55-a53);
   a56=(a56*a55);
-  if (res[1]!=0) res[1][18]=a56;
+  if (res[1]!=0) res[1][20]=a56;
   a00=(a54*a00);
-  a10=(a10*a26);
-  a54=(a54-a10);
+  a38=(a38*a26);
+  a54=(a54-a38);
   a00=(a00*a54);
-  if (res[1]!=0) res[1][19]=a00;
+  if (res[1]!=0) res[1][21]=a00;
   a00=2.0000000000000000e-03f;
   a04=(a17*a04);
   a17=(a17*a01);
@@ -7247,7 +7300,7 @@ static int deltaf_linear_forward_dynamics_core(const float **arg, float **res) {
   a04=(a04*a17);
   a00=(a00*a04);
   a29=(a29-a00);
-  if (res[1]!=0) res[1][20]=a29;
+  if (res[1]!=0) res[1][22]=a29;
   return 0;
 }
 
@@ -7258,29 +7311,33 @@ static int deltaf_linear_forward_dynamics_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     /* the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry */
-    if (!all_at_least(chk + 11, 9, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 13, 9, 0.0f)) return DELTA_SINGULAR;
     /* the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric */
-    if (!all_at_least(chk + 20, 1, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 22, 1, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_linear_forward_dynamics(const deltaf_linear_params *p, const float q[3], const float qd[3], const float tau[3], float qdd[3]) {
     float pv[9];
     float out[3];
-    float chk[21];
+    float chk[23];
     const float *arg[4];
     float *res[2];
     int status;
@@ -7638,100 +7695,109 @@ static int deltaf_linear_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   res[0][2]=a50;
   res[1][0]=a33;
   a50=dv_splat(9.9999999999999995e-07f);
-  a50=(a50*a30);
-  a50=(a33-a50);
-  res[1][1]=a50;
-  a50=dv_splat(1.0000000000000000e-08f);
-  a10=(a24*a28);
-  a50=(a50*a10);
-  a50=(a18-a50);
-  res[1][2]=a50;
+  a10=(a50*a30);
+  a10=(a33-a10);
+  res[1][1]=a10;
+  a10=dv_splat(1.0000000000000000e-08f);
+  a38=(a24*a28);
+  a10=(a10*a38);
+  a10=(a18-a10);
+  res[1][2]=a10;
+  a10=dv_splat(-2.0000000000000000e-08f);
+  a11=dv_fabs(a11);
+  a47=(a31+a11);
+  a47=dv_sq(a47);
+  a10=(a10*a47);
+  a24=(a24+a28);
+  a10=(a10*a24);
+  a10=(a18+a10);
+  res[1][3]=a10;
   a18=(a33*a18);
-  a50=dv_splat(3.9999999999999998e-06f);
-  a10=(a30*a31);
-  a38=dv_sq(a10);
+  a38=(a38*a30);
   a50=(a50*a38);
+  a50=(a18-a50);
+  res[1][4]=a50;
+  a50=dv_splat(3.9999999999999998e-06f);
+  a38=(a30*a31);
+  a10=dv_sq(a38);
+  a50=(a50*a10);
   a18=(a18-a50);
-  res[1][3]=a18;
+  res[1][5]=a18;
   a18=dv_splat(-3.9999999999999998e-06f);
   a50=(2.f*a31);
-  a11=dv_fabs(a11);
   a50=(a50+a11);
   a50=dv_sq(a50);
   a18=(a18*a50);
   a33=(a33+a18);
-  res[1][4]=a33;
+  res[1][6]=a33;
   a33=dv_splat(-7.9999999999999996e-06f);
-  a11=(a31+a11);
-  a11=dv_sq(a11);
-  a33=(a33*a11);
-  a24=(a24+a28);
+  a33=(a33*a47);
   a33=(a33*a24);
   a23=(a23+a33);
-  res[1][5]=a23;
+  res[1][7]=a23;
   a23=dv_splat(-1.0000000000000000e-04f);
-  a23=(a23*a10);
-  a10=dv_fabs(a41);
-  a23=(a23+a10);
-  res[1][6]=a23;
+  a23=(a23*a38);
+  a38=dv_fabs(a41);
+  a23=(a23+a38);
+  res[1][8]=a23;
   a41=dv_sq(a41);
   a23=dv_sq(a22);
-  a10=dv_sq(a16);
-  a23=(a23+a10);
-  a10=dv_sq(a12);
-  a23=(a23+a10);
+  a38=dv_sq(a16);
+  a23=(a23+a38);
+  a38=dv_sq(a12);
+  a23=(a23+a38);
   a23=(a41*a23);
-  a10=dv_splat(8.9999999999999985e-08f);
+  a38=dv_splat(8.9999999999999985e-08f);
   a30=dv_sq(a30);
   a30=dv_sq(a30);
-  a10=(a10*a30);
-  a23=(a23-a10);
-  res[1][7]=a23;
+  a38=(a38*a30);
+  a23=(a23-a38);
+  res[1][9]=a23;
   a23=dv_fabs(a22);
   a23=(a41*a23);
-  a10=dv_splat(-1.0000000000000000e-02f);
-  a38=(a38*a31);
-  a10=(a10*a38);
-  a23=(a23+a10);
-  res[1][8]=a23;
+  a38=dv_splat(-1.0000000000000000e-02f);
+  a10=(a10*a31);
+  a38=(a38*a10);
+  a23=(a23+a38);
+  res[1][10]=a23;
   a23=dv_fabs(a16);
   a23=(a41*a23);
-  a23=(a23+a10);
-  res[1][9]=a23;
+  a23=(a23+a38);
+  res[1][11]=a23;
   a23=dv_fabs(a12);
   a41=(a41*a23);
-  a41=(a41+a10);
-  res[1][10]=a41;
+  a41=(a41+a38);
+  res[1][12]=a41;
   a41=(a04*a01);
-  a10=dv_splat(1.0000000000000000e-04f);
-  a23=(a10*a01);
+  a38=dv_splat(1.0000000000000000e-04f);
+  a23=(a38*a01);
   a23=(a01-a23);
   a41=(a41*a23);
-  res[1][11]=a41;
-  res[1][12]=a41;
   res[1][13]=a41;
+  res[1][14]=a41;
+  res[1][15]=a41;
   a02=(a02*a20);
-  a41=(a10*a20);
+  a41=(a38*a20);
   a41=(a20-a41);
   a02=(a02*a41);
-  res[1][14]=a02;
-  res[1][15]=a02;
   res[1][16]=a02;
+  res[1][17]=a02;
+  res[1][18]=a02;
   a03=(a27*a03);
-  a02=(a10*a27);
+  a02=(a38*a27);
   a27=(a27-a02);
   a03=(a03*a27);
-  res[1][17]=a03;
+  res[1][19]=a03;
   a56=(a55*a56);
-  a53=(a10*a53);
+  a53=(a38*a53);
   a55=(a55-a53);
   a56=(a56*a55);
-  res[1][18]=a56;
+  res[1][20]=a56;
   a00=(a54*a00);
-  a10=(a10*a26);
-  a54=(a54-a10);
+  a38=(a38*a26);
+  a54=(a54-a38);
   a00=(a00*a54);
-  res[1][19]=a00;
+  res[1][21]=a00;
   a00=dv_splat(2.0000000000000000e-03f);
   a04=(a17*a04);
   a17=(a17*a01);
@@ -7777,7 +7843,7 @@ static int deltaf_linear_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   a04=(a04*a17);
   a00=(a00*a04);
   a29=(a29-a00);
-  res[1][20]=a29;
+  res[1][22]=a29;
   return 0;
 }
 
@@ -7789,10 +7855,10 @@ static int deltaf_linear_forward_dynamics_block(const dv *pvv, size_t m, const f
     dv in_tau[3];
     dv lanes_qdd[3];
     float rows_qdd[DV_LANES * 3];
-    dv lanes_chk[21], finite;
+    dv lanes_chk[23], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 21];
+    float rows_chk[DV_LANES * 23];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -7819,7 +7885,7 @@ static int deltaf_linear_forward_dynamics_block(const dv *pvv, size_t m, const f
     res[1] = lanes_chk;
     (void)deltaf_linear_forward_dynamics_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f)) & (lanes_chk[20] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f)) & (lanes_chk[20] >= dv_splat(0.0f)) & (lanes_chk[21] >= dv_splat(0.0f)) & (lanes_chk[22] >= dv_splat(0.0f));
     finite = (lanes_qdd[0] - lanes_qdd[0]) + (lanes_qdd[1] - lanes_qdd[1]) + (lanes_qdd[2] - lanes_qdd[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -7828,12 +7894,12 @@ static int deltaf_linear_forward_dynamics_block(const dv *pvv, size_t m, const f
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_qdd, lanes_qdd, 3);
-    dv_scatter(rows_chk, lanes_chk, 21);
+    dv_scatter(rows_chk, lanes_chk, 23);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_linear_forward_dynamics_status(rows_chk + 21 * l);
+            status = deltaf_linear_forward_dynamics_status(rows_chk + 23 * l);
             if (status == DELTA_OK && !all_finite(rows_qdd + 3 * l, 3)) status = DELTA_BAD_INPUT;
         }
         store(qdd + 3 * l, rows_qdd + 3 * l, 3, status);
@@ -8157,70 +8223,79 @@ static int deltaf_linear_forearm_force_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][2]=a02;
   if (res[1]!=0) res[1][0]=a13;
   a02=9.9999999999999995e-07f;
-  a02=(a02*a22);
-  a02=(a13-a02);
-  if (res[1]!=0) res[1][1]=a02;
-  a02=1.0000000000000000e-08f;
-  a03=(a21*a25);
-  a02=(a02*a03);
-  a02=(a14-a02);
-  if (res[1]!=0) res[1][2]=a02;
+  a03=(a02*a22);
+  a03=(a13-a03);
+  if (res[1]!=0) res[1][1]=a03;
+  a03=1.0000000000000000e-08f;
+  a28=(a21*a25);
+  a03=(a03*a28);
+  a03=(a14-a03);
+  if (res[1]!=0) res[1][2]=a03;
+  a03=-2.0000000000000000e-08f;
+  a06=casadi_fabs(a06);
+  a30=(a01+a06);
+  a30=casadi_sq(a30);
+  a03=(a03*a30);
+  a21=(a21+a25);
+  a03=(a03*a21);
+  a03=(a14+a03);
+  if (res[1]!=0) res[1][3]=a03;
   a14=(a13*a14);
-  a02=3.9999999999999998e-06f;
-  a03=(a22*a01);
-  a28=casadi_sq(a03);
+  a28=(a28*a22);
   a02=(a02*a28);
+  a02=(a14-a02);
+  if (res[1]!=0) res[1][4]=a02;
+  a02=3.9999999999999998e-06f;
+  a28=(a22*a01);
+  a03=casadi_sq(a28);
+  a02=(a02*a03);
   a14=(a14-a02);
-  if (res[1]!=0) res[1][3]=a14;
+  if (res[1]!=0) res[1][5]=a14;
   a14=-3.9999999999999998e-06f;
   a02=(2.f*a01);
-  a06=casadi_fabs(a06);
   a02=(a02+a06);
   a02=casadi_sq(a02);
   a14=(a14*a02);
   a13=(a13+a14);
-  if (res[1]!=0) res[1][4]=a13;
+  if (res[1]!=0) res[1][6]=a13;
   a13=-7.9999999999999996e-06f;
-  a06=(a01+a06);
-  a06=casadi_sq(a06);
-  a13=(a13*a06);
-  a21=(a21+a25);
+  a13=(a13*a30);
   a13=(a13*a21);
   a19=(a19+a13);
-  if (res[1]!=0) res[1][5]=a19;
+  if (res[1]!=0) res[1][7]=a19;
   a19=-1.0000000000000000e-04f;
-  a19=(a19*a03);
-  a03=casadi_fabs(a24);
-  a19=(a19+a03);
-  if (res[1]!=0) res[1][6]=a19;
+  a19=(a19*a28);
+  a28=casadi_fabs(a24);
+  a19=(a19+a28);
+  if (res[1]!=0) res[1][8]=a19;
   a24=casadi_sq(a24);
   a19=casadi_sq(a08);
-  a03=casadi_sq(a12);
-  a19=(a19+a03);
-  a03=casadi_sq(a07);
-  a19=(a19+a03);
+  a28=casadi_sq(a12);
+  a19=(a19+a28);
+  a28=casadi_sq(a07);
+  a19=(a19+a28);
   a19=(a24*a19);
-  a03=8.9999999999999985e-08f;
+  a28=8.9999999999999985e-08f;
   a22=casadi_sq(a22);
   a22=casadi_sq(a22);
-  a03=(a03*a22);
-  a19=(a19-a03);
-  if (res[1]!=0) res[1][7]=a19;
+  a28=(a28*a22);
+  a19=(a19-a28);
+  if (res[1]!=0) res[1][9]=a19;
   a08=casadi_fabs(a08);
   a08=(a24*a08);
   a19=-1.0000000000000000e-02f;
-  a28=(a28*a01);
-  a19=(a19*a28);
+  a03=(a03*a01);
+  a19=(a19*a03);
   a08=(a08+a19);
-  if (res[1]!=0) res[1][8]=a08;
+  if (res[1]!=0) res[1][10]=a08;
   a12=casadi_fabs(a12);
   a12=(a24*a12);
   a12=(a12+a19);
-  if (res[1]!=0) res[1][9]=a12;
+  if (res[1]!=0) res[1][11]=a12;
   a07=casadi_fabs(a07);
   a24=(a24*a07);
   a24=(a24+a19);
-  if (res[1]!=0) res[1][10]=a24;
+  if (res[1]!=0) res[1][12]=a24;
   return 0;
 }
 
@@ -8231,25 +8306,29 @@ static int deltaf_linear_forearm_force_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_linear_forearm_force(const deltaf_linear_params *p, const float q[3], const float qd[3], const float qdd[3], float f[3]) {
     float pv[9];
     float out[3];
-    float chk[11];
+    float chk[13];
     const float *arg[4];
     float *res[2];
     int status;
@@ -8544,70 +8623,79 @@ static int deltaf_linear_forearm_force_core_lanes(const dv **arg, dv **res) {
   res[0][2]=a02;
   res[1][0]=a13;
   a02=dv_splat(9.9999999999999995e-07f);
-  a02=(a02*a22);
-  a02=(a13-a02);
-  res[1][1]=a02;
-  a02=dv_splat(1.0000000000000000e-08f);
-  a03=(a21*a25);
-  a02=(a02*a03);
-  a02=(a14-a02);
-  res[1][2]=a02;
+  a03=(a02*a22);
+  a03=(a13-a03);
+  res[1][1]=a03;
+  a03=dv_splat(1.0000000000000000e-08f);
+  a28=(a21*a25);
+  a03=(a03*a28);
+  a03=(a14-a03);
+  res[1][2]=a03;
+  a03=dv_splat(-2.0000000000000000e-08f);
+  a06=dv_fabs(a06);
+  a30=(a01+a06);
+  a30=dv_sq(a30);
+  a03=(a03*a30);
+  a21=(a21+a25);
+  a03=(a03*a21);
+  a03=(a14+a03);
+  res[1][3]=a03;
   a14=(a13*a14);
-  a02=dv_splat(3.9999999999999998e-06f);
-  a03=(a22*a01);
-  a28=dv_sq(a03);
+  a28=(a28*a22);
   a02=(a02*a28);
+  a02=(a14-a02);
+  res[1][4]=a02;
+  a02=dv_splat(3.9999999999999998e-06f);
+  a28=(a22*a01);
+  a03=dv_sq(a28);
+  a02=(a02*a03);
   a14=(a14-a02);
-  res[1][3]=a14;
+  res[1][5]=a14;
   a14=dv_splat(-3.9999999999999998e-06f);
   a02=(2.f*a01);
-  a06=dv_fabs(a06);
   a02=(a02+a06);
   a02=dv_sq(a02);
   a14=(a14*a02);
   a13=(a13+a14);
-  res[1][4]=a13;
+  res[1][6]=a13;
   a13=dv_splat(-7.9999999999999996e-06f);
-  a06=(a01+a06);
-  a06=dv_sq(a06);
-  a13=(a13*a06);
-  a21=(a21+a25);
+  a13=(a13*a30);
   a13=(a13*a21);
   a19=(a19+a13);
-  res[1][5]=a19;
+  res[1][7]=a19;
   a19=dv_splat(-1.0000000000000000e-04f);
-  a19=(a19*a03);
-  a03=dv_fabs(a24);
-  a19=(a19+a03);
-  res[1][6]=a19;
+  a19=(a19*a28);
+  a28=dv_fabs(a24);
+  a19=(a19+a28);
+  res[1][8]=a19;
   a24=dv_sq(a24);
   a19=dv_sq(a08);
-  a03=dv_sq(a12);
-  a19=(a19+a03);
-  a03=dv_sq(a07);
-  a19=(a19+a03);
+  a28=dv_sq(a12);
+  a19=(a19+a28);
+  a28=dv_sq(a07);
+  a19=(a19+a28);
   a19=(a24*a19);
-  a03=dv_splat(8.9999999999999985e-08f);
+  a28=dv_splat(8.9999999999999985e-08f);
   a22=dv_sq(a22);
   a22=dv_sq(a22);
-  a03=(a03*a22);
-  a19=(a19-a03);
-  res[1][7]=a19;
+  a28=(a28*a22);
+  a19=(a19-a28);
+  res[1][9]=a19;
   a08=dv_fabs(a08);
   a08=(a24*a08);
   a19=dv_splat(-1.0000000000000000e-02f);
-  a28=(a28*a01);
-  a19=(a19*a28);
+  a03=(a03*a01);
+  a19=(a19*a03);
   a08=(a08+a19);
-  res[1][8]=a08;
+  res[1][10]=a08;
   a12=dv_fabs(a12);
   a12=(a24*a12);
   a12=(a12+a19);
-  res[1][9]=a12;
+  res[1][11]=a12;
   a07=dv_fabs(a07);
   a24=(a24*a07);
   a24=(a24+a19);
-  res[1][10]=a24;
+  res[1][12]=a24;
   return 0;
 }
 
@@ -8619,10 +8707,10 @@ static int deltaf_linear_forearm_force_block(const dv *pvv, size_t m, const floa
     dv in_qdd[3];
     dv lanes_f[3];
     float rows_f[DV_LANES * 3];
-    dv lanes_chk[11], finite;
+    dv lanes_chk[13], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 11];
+    float rows_chk[DV_LANES * 13];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -8649,7 +8737,7 @@ static int deltaf_linear_forearm_force_block(const dv *pvv, size_t m, const floa
     res[1] = lanes_chk;
     (void)deltaf_linear_forearm_force_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
     finite = (lanes_f[0] - lanes_f[0]) + (lanes_f[1] - lanes_f[1]) + (lanes_f[2] - lanes_f[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -8658,12 +8746,12 @@ static int deltaf_linear_forearm_force_block(const dv *pvv, size_t m, const floa
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_f, lanes_f, 3);
-    dv_scatter(rows_chk, lanes_chk, 11);
+    dv_scatter(rows_chk, lanes_chk, 13);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_linear_forearm_force_status(rows_chk + 11 * l);
+            status = deltaf_linear_forearm_force_status(rows_chk + 13 * l);
             if (status == DELTA_OK && !all_finite(rows_f + 3 * l, 3)) status = DELTA_BAD_INPUT;
         }
         store(f + 3 * l, rows_f + 3 * l, 3, status);
@@ -8978,70 +9066,79 @@ static int deltaf_linear_regressor_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][5]=a03;
   if (res[1]!=0) res[1][0]=a26;
   a03=9.9999999999999995e-07f;
-  a03=(a03*a24);
-  a03=(a26-a03);
-  if (res[1]!=0) res[1][1]=a03;
-  a03=1.0000000000000000e-08f;
-  a01=(a18*a22);
-  a03=(a03*a01);
-  a03=(a12-a03);
-  if (res[1]!=0) res[1][2]=a03;
+  a01=(a03*a24);
+  a01=(a26-a01);
+  if (res[1]!=0) res[1][1]=a01;
+  a01=1.0000000000000000e-08f;
+  a02=(a18*a22);
+  a01=(a01*a02);
+  a01=(a12-a01);
+  if (res[1]!=0) res[1][2]=a01;
+  a01=-2.0000000000000000e-08f;
+  a05=casadi_fabs(a05);
+  a28=(a23+a05);
+  a28=casadi_sq(a28);
+  a01=(a01*a28);
+  a18=(a18+a22);
+  a01=(a01*a18);
+  a01=(a12+a01);
+  if (res[1]!=0) res[1][3]=a01;
   a12=(a26*a12);
-  a03=3.9999999999999998e-06f;
-  a01=(a24*a23);
-  a02=casadi_sq(a01);
+  a02=(a02*a24);
   a03=(a03*a02);
+  a03=(a12-a03);
+  if (res[1]!=0) res[1][4]=a03;
+  a03=3.9999999999999998e-06f;
+  a02=(a24*a23);
+  a01=casadi_sq(a02);
+  a03=(a03*a01);
   a12=(a12-a03);
-  if (res[1]!=0) res[1][3]=a12;
+  if (res[1]!=0) res[1][5]=a12;
   a12=-3.9999999999999998e-06f;
   a03=(2.f*a23);
-  a05=casadi_fabs(a05);
   a03=(a03+a05);
   a03=casadi_sq(a03);
   a12=(a12*a03);
   a26=(a26+a12);
-  if (res[1]!=0) res[1][4]=a26;
+  if (res[1]!=0) res[1][6]=a26;
   a26=-7.9999999999999996e-06f;
-  a05=(a23+a05);
-  a05=casadi_sq(a05);
-  a26=(a26*a05);
-  a18=(a18+a22);
+  a26=(a26*a28);
   a26=(a26*a18);
   a17=(a17+a26);
-  if (res[1]!=0) res[1][5]=a17;
+  if (res[1]!=0) res[1][7]=a17;
   a17=-1.0000000000000000e-04f;
-  a17=(a17*a01);
-  a01=casadi_fabs(a20);
-  a17=(a17+a01);
-  if (res[1]!=0) res[1][6]=a17;
+  a17=(a17*a02);
+  a02=casadi_fabs(a20);
+  a17=(a17+a02);
+  if (res[1]!=0) res[1][8]=a17;
   a20=casadi_sq(a20);
   a17=casadi_sq(a16);
-  a01=casadi_sq(a10);
-  a17=(a17+a01);
-  a01=casadi_sq(a06);
-  a17=(a17+a01);
+  a02=casadi_sq(a10);
+  a17=(a17+a02);
+  a02=casadi_sq(a06);
+  a17=(a17+a02);
   a17=(a20*a17);
-  a01=8.9999999999999985e-08f;
+  a02=8.9999999999999985e-08f;
   a24=casadi_sq(a24);
   a24=casadi_sq(a24);
-  a01=(a01*a24);
-  a17=(a17-a01);
-  if (res[1]!=0) res[1][7]=a17;
+  a02=(a02*a24);
+  a17=(a17-a02);
+  if (res[1]!=0) res[1][9]=a17;
   a16=casadi_fabs(a16);
   a16=(a20*a16);
   a17=-1.0000000000000000e-02f;
-  a02=(a02*a23);
-  a17=(a17*a02);
+  a01=(a01*a23);
+  a17=(a17*a01);
   a16=(a16+a17);
-  if (res[1]!=0) res[1][8]=a16;
+  if (res[1]!=0) res[1][10]=a16;
   a10=casadi_fabs(a10);
   a10=(a20*a10);
   a10=(a10+a17);
-  if (res[1]!=0) res[1][9]=a10;
+  if (res[1]!=0) res[1][11]=a10;
   a06=casadi_fabs(a06);
   a20=(a20*a06);
   a20=(a20+a17);
-  if (res[1]!=0) res[1][10]=a20;
+  if (res[1]!=0) res[1][12]=a20;
   return 0;
 }
 
@@ -9052,25 +9149,29 @@ static int deltaf_linear_regressor_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_linear_regressor(const deltaf_linear_params *p, const float q[3], const float qd[3], const float qdd[3], float Y[6]) {
     float pv[9];
     float out[6];
-    float chk[11];
+    float chk[13];
     const float *arg[4];
     float *res[2];
     int status;
@@ -9356,70 +9457,79 @@ static int deltaf_linear_regressor_core_lanes(const dv **arg, dv **res) {
   res[0][5]=a03;
   res[1][0]=a26;
   a03=dv_splat(9.9999999999999995e-07f);
-  a03=(a03*a24);
-  a03=(a26-a03);
-  res[1][1]=a03;
-  a03=dv_splat(1.0000000000000000e-08f);
-  a01=(a18*a22);
-  a03=(a03*a01);
-  a03=(a12-a03);
-  res[1][2]=a03;
+  a01=(a03*a24);
+  a01=(a26-a01);
+  res[1][1]=a01;
+  a01=dv_splat(1.0000000000000000e-08f);
+  a02=(a18*a22);
+  a01=(a01*a02);
+  a01=(a12-a01);
+  res[1][2]=a01;
+  a01=dv_splat(-2.0000000000000000e-08f);
+  a05=dv_fabs(a05);
+  a28=(a23+a05);
+  a28=dv_sq(a28);
+  a01=(a01*a28);
+  a18=(a18+a22);
+  a01=(a01*a18);
+  a01=(a12+a01);
+  res[1][3]=a01;
   a12=(a26*a12);
-  a03=dv_splat(3.9999999999999998e-06f);
-  a01=(a24*a23);
-  a02=dv_sq(a01);
+  a02=(a02*a24);
   a03=(a03*a02);
+  a03=(a12-a03);
+  res[1][4]=a03;
+  a03=dv_splat(3.9999999999999998e-06f);
+  a02=(a24*a23);
+  a01=dv_sq(a02);
+  a03=(a03*a01);
   a12=(a12-a03);
-  res[1][3]=a12;
+  res[1][5]=a12;
   a12=dv_splat(-3.9999999999999998e-06f);
   a03=(2.f*a23);
-  a05=dv_fabs(a05);
   a03=(a03+a05);
   a03=dv_sq(a03);
   a12=(a12*a03);
   a26=(a26+a12);
-  res[1][4]=a26;
+  res[1][6]=a26;
   a26=dv_splat(-7.9999999999999996e-06f);
-  a05=(a23+a05);
-  a05=dv_sq(a05);
-  a26=(a26*a05);
-  a18=(a18+a22);
+  a26=(a26*a28);
   a26=(a26*a18);
   a17=(a17+a26);
-  res[1][5]=a17;
+  res[1][7]=a17;
   a17=dv_splat(-1.0000000000000000e-04f);
-  a17=(a17*a01);
-  a01=dv_fabs(a20);
-  a17=(a17+a01);
-  res[1][6]=a17;
+  a17=(a17*a02);
+  a02=dv_fabs(a20);
+  a17=(a17+a02);
+  res[1][8]=a17;
   a20=dv_sq(a20);
   a17=dv_sq(a16);
-  a01=dv_sq(a10);
-  a17=(a17+a01);
-  a01=dv_sq(a06);
-  a17=(a17+a01);
+  a02=dv_sq(a10);
+  a17=(a17+a02);
+  a02=dv_sq(a06);
+  a17=(a17+a02);
   a17=(a20*a17);
-  a01=dv_splat(8.9999999999999985e-08f);
+  a02=dv_splat(8.9999999999999985e-08f);
   a24=dv_sq(a24);
   a24=dv_sq(a24);
-  a01=(a01*a24);
-  a17=(a17-a01);
-  res[1][7]=a17;
+  a02=(a02*a24);
+  a17=(a17-a02);
+  res[1][9]=a17;
   a16=dv_fabs(a16);
   a16=(a20*a16);
   a17=dv_splat(-1.0000000000000000e-02f);
-  a02=(a02*a23);
-  a17=(a17*a02);
+  a01=(a01*a23);
+  a17=(a17*a01);
   a16=(a16+a17);
-  res[1][8]=a16;
+  res[1][10]=a16;
   a10=dv_fabs(a10);
   a10=(a20*a10);
   a10=(a10+a17);
-  res[1][9]=a10;
+  res[1][11]=a10;
   a06=dv_fabs(a06);
   a20=(a20*a06);
   a20=(a20+a17);
-  res[1][10]=a20;
+  res[1][12]=a20;
   return 0;
 }
 
@@ -9431,10 +9541,10 @@ static int deltaf_linear_regressor_block(const dv *pvv, size_t m, const float *q
     dv in_qdd[3];
     dv lanes_Y[6];
     float rows_Y[DV_LANES * 6];
-    dv lanes_chk[11], finite;
+    dv lanes_chk[13], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 11];
+    float rows_chk[DV_LANES * 13];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -9461,7 +9571,7 @@ static int deltaf_linear_regressor_block(const dv *pvv, size_t m, const float *q
     res[1] = lanes_chk;
     (void)deltaf_linear_regressor_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
     finite = (lanes_Y[0] - lanes_Y[0]) + (lanes_Y[1] - lanes_Y[1]) + (lanes_Y[2] - lanes_Y[2]) + (lanes_Y[3] - lanes_Y[3]) + (lanes_Y[4] - lanes_Y[4]) + (lanes_Y[5] - lanes_Y[5]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -9470,12 +9580,12 @@ static int deltaf_linear_regressor_block(const dv *pvv, size_t m, const float *q
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_Y, lanes_Y, 6);
-    dv_scatter(rows_chk, lanes_chk, 11);
+    dv_scatter(rows_chk, lanes_chk, 13);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_linear_regressor_status(rows_chk + 11 * l);
+            status = deltaf_linear_regressor_status(rows_chk + 13 * l);
             if (status == DELTA_OK && !all_finite(rows_Y + 6 * l, 6)) status = DELTA_BAD_INPUT;
         }
         store(Y + 6 * l, rows_Y + 6 * l, 6, status);
@@ -9883,42 +9993,51 @@ static int deltaf_linear_control_terms_core(const float **arg, float **res) {
   if (res[4]!=0) res[4][2]=a05;
   if (res[5]!=0) res[5][0]=a18;
   a05=9.9999999999999995e-07f;
-  a05=(a05*a22);
-  a05=(a18-a05);
-  if (res[5]!=0) res[5][1]=a05;
-  a05=1.0000000000000000e-08f;
-  a23=(a16*a19);
-  a23=(a05*a23);
-  a23=(a10-a23);
-  if (res[5]!=0) res[5][2]=a23;
+  a23=(a05*a22);
+  a23=(a18-a23);
+  if (res[5]!=0) res[5][1]=a23;
+  a23=1.0000000000000000e-08f;
+  a35=(a16*a19);
+  a32=(a23*a35);
+  a32=(a10-a32);
+  if (res[5]!=0) res[5][2]=a32;
+  a32=-2.0000000000000000e-08f;
+  a02=casadi_fabs(a02);
+  a28=(a21+a02);
+  a28=casadi_sq(a28);
+  a32=(a32*a28);
+  a16=(a16+a19);
+  a32=(a32*a16);
+  a32=(a10+a32);
+  if (res[5]!=0) res[5][3]=a32;
   a10=(a18*a10);
-  a23=3.9999999999999998e-06f;
+  a35=(a35*a22);
+  a05=(a05*a35);
+  a05=(a10-a05);
+  if (res[5]!=0) res[5][4]=a05;
+  a05=3.9999999999999998e-06f;
   a35=(a22*a21);
   a32=casadi_sq(a35);
-  a23=(a23*a32);
-  a10=(a10-a23);
-  if (res[5]!=0) res[5][3]=a10;
+  a05=(a05*a32);
+  a10=(a10-a05);
+  if (res[5]!=0) res[5][5]=a10;
   a10=-3.9999999999999998e-06f;
-  a23=(2.f*a21);
-  a02=casadi_fabs(a02);
-  a23=(a23+a02);
-  a23=casadi_sq(a23);
-  a10=(a10*a23);
+  a05=(2.f*a21);
+  a05=(a05+a02);
+  a05=casadi_sq(a05);
+  a10=(a10*a05);
   a18=(a18+a10);
-  if (res[5]!=0) res[5][4]=a18;
+  if (res[5]!=0) res[5][6]=a18;
   a18=-7.9999999999999996e-06f;
-  a02=(a21+a02);
-  a02=casadi_sq(a02);
-  a18=(a18*a02);
-  a16=(a16+a19);
+  a18=(a18*a28);
   a18=(a18*a16);
   a15=(a15+a18);
-  if (res[5]!=0) res[5][5]=a15;
+  if (res[5]!=0) res[5][7]=a15;
   a15=-1.0000000000000000e-04f;
   a15=(a15*a35);
   a35=casadi_fabs(a12);
   a15=(a15+a35);
-  if (res[5]!=0) res[5][6]=a15;
+  if (res[5]!=0) res[5][8]=a15;
   a12=casadi_sq(a12);
   a15=casadi_sq(a14);
   a35=casadi_sq(a08);
@@ -9931,41 +10050,41 @@ static int deltaf_linear_control_terms_core(const float **arg, float **res) {
   a16=casadi_sq(a16);
   a18=(a18*a16);
   a35=(a35-a18);
-  if (res[5]!=0) res[5][7]=a35;
+  if (res[5]!=0) res[5][9]=a35;
   a14=casadi_fabs(a14);
   a14=(a12*a14);
   a35=-1.0000000000000000e-02f;
   a32=(a32*a21);
   a35=(a35*a32);
   a14=(a14+a35);
-  if (res[5]!=0) res[5][8]=a14;
+  if (res[5]!=0) res[5][10]=a14;
   a08=casadi_fabs(a08);
   a08=(a12*a08);
   a08=(a08+a35);
-  if (res[5]!=0) res[5][9]=a08;
+  if (res[5]!=0) res[5][11]=a08;
   a03=casadi_fabs(a03);
   a12=(a12*a03);
   a12=(a12+a35);
-  if (res[5]!=0) res[5][10]=a12;
-  a05=(a05*a22);
-  a15=(a15-a05);
-  if (res[5]!=0) res[5][11]=a15;
+  if (res[5]!=0) res[5][12]=a12;
+  a23=(a23*a22);
+  a15=(a15-a23);
+  if (res[5]!=0) res[5][13]=a15;
   a15=9.f;
-  a05=(2.f*a01);
-  a05=(a20/a05);
-  a22=(a36*a05);
+  a23=(2.f*a01);
+  a23=(a20/a23);
+  a22=(a36*a23);
   a12=casadi_sq(a22);
   a12=(a01*a12);
   a12=(a17-a12);
   a35=(a01*a12);
-  a05=(a37*a05);
-  a03=casadi_sq(a05);
+  a23=(a37*a23);
+  a03=casadi_sq(a23);
   a03=(a01*a03);
   a03=(a39-a03);
   a08=(2.f*a12);
   a08=(a20/a08);
   a22=(a01*a22);
-  a22=(a22*a05);
+  a22=(a22*a23);
   a22=(a38-a22);
   a08=(a08*a22);
   a08=casadi_sq(a08);
@@ -10000,7 +10119,7 @@ static int deltaf_linear_control_terms_core(const float **arg, float **res) {
   a20=(a20+a17);
   a35=(a35*a20);
   a15=(a15+a35);
-  if (res[5]!=0) res[5][12]=a15;
+  if (res[5]!=0) res[5][14]=a15;
   return 0;
 }
 
@@ -10011,22 +10130,26 @@ static int deltaf_linear_control_terms_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     /* J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular */
-    if (!all_at_least(chk + 11, 1, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 13, 1, 0.0f)) return DELTA_SINGULAR;
     /* M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots */
-    if (!all_at_least(chk + 12, 1, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 14, 1, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
@@ -10037,7 +10160,7 @@ int deltaf_linear_control_terms(const deltaf_linear_params *p, const float q[3],
     float out_M[9];
     float out_c[3];
     float out_g[3];
-    float chk[13];
+    float chk[15];
     const float *arg[3];
     float *res[6];
     int status;
@@ -10443,42 +10566,51 @@ static int deltaf_linear_control_terms_core_lanes(const dv **arg, dv **res) {
   res[4][2]=a05;
   res[5][0]=a18;
   a05=dv_splat(9.9999999999999995e-07f);
-  a05=(a05*a22);
-  a05=(a18-a05);
-  res[5][1]=a05;
-  a05=dv_splat(1.0000000000000000e-08f);
-  a23=(a16*a19);
-  a23=(a05*a23);
-  a23=(a10-a23);
-  res[5][2]=a23;
+  a23=(a05*a22);
+  a23=(a18-a23);
+  res[5][1]=a23;
+  a23=dv_splat(1.0000000000000000e-08f);
+  a35=(a16*a19);
+  a32=(a23*a35);
+  a32=(a10-a32);
+  res[5][2]=a32;
+  a32=dv_splat(-2.0000000000000000e-08f);
+  a02=dv_fabs(a02);
+  a28=(a21+a02);
+  a28=dv_sq(a28);
+  a32=(a32*a28);
+  a16=(a16+a19);
+  a32=(a32*a16);
+  a32=(a10+a32);
+  res[5][3]=a32;
   a10=(a18*a10);
-  a23=dv_splat(3.9999999999999998e-06f);
+  a35=(a35*a22);
+  a05=(a05*a35);
+  a05=(a10-a05);
+  res[5][4]=a05;
+  a05=dv_splat(3.9999999999999998e-06f);
   a35=(a22*a21);
   a32=dv_sq(a35);
-  a23=(a23*a32);
-  a10=(a10-a23);
-  res[5][3]=a10;
+  a05=(a05*a32);
+  a10=(a10-a05);
+  res[5][5]=a10;
   a10=dv_splat(-3.9999999999999998e-06f);
-  a23=(2.f*a21);
-  a02=dv_fabs(a02);
-  a23=(a23+a02);
-  a23=dv_sq(a23);
-  a10=(a10*a23);
+  a05=(2.f*a21);
+  a05=(a05+a02);
+  a05=dv_sq(a05);
+  a10=(a10*a05);
   a18=(a18+a10);
-  res[5][4]=a18;
+  res[5][6]=a18;
   a18=dv_splat(-7.9999999999999996e-06f);
-  a02=(a21+a02);
-  a02=dv_sq(a02);
-  a18=(a18*a02);
-  a16=(a16+a19);
+  a18=(a18*a28);
   a18=(a18*a16);
   a15=(a15+a18);
-  res[5][5]=a15;
+  res[5][7]=a15;
   a15=dv_splat(-1.0000000000000000e-04f);
   a15=(a15*a35);
   a35=dv_fabs(a12);
   a15=(a15+a35);
-  res[5][6]=a15;
+  res[5][8]=a15;
   a12=dv_sq(a12);
   a15=dv_sq(a14);
   a35=dv_sq(a08);
@@ -10491,41 +10623,41 @@ static int deltaf_linear_control_terms_core_lanes(const dv **arg, dv **res) {
   a16=dv_sq(a16);
   a18=(a18*a16);
   a35=(a35-a18);
-  res[5][7]=a35;
+  res[5][9]=a35;
   a14=dv_fabs(a14);
   a14=(a12*a14);
   a35=dv_splat(-1.0000000000000000e-02f);
   a32=(a32*a21);
   a35=(a35*a32);
   a14=(a14+a35);
-  res[5][8]=a14;
+  res[5][10]=a14;
   a08=dv_fabs(a08);
   a08=(a12*a08);
   a08=(a08+a35);
-  res[5][9]=a08;
+  res[5][11]=a08;
   a03=dv_fabs(a03);
   a12=(a12*a03);
   a12=(a12+a35);
-  res[5][10]=a12;
-  a05=(a05*a22);
-  a15=(a15-a05);
-  res[5][11]=a15;
+  res[5][12]=a12;
+  a23=(a23*a22);
+  a15=(a15-a23);
+  res[5][13]=a15;
   a15=dv_splat(9.f);
-  a05=(2.f*a01);
-  a05=(a20/a05);
-  a22=(a36*a05);
+  a23=(2.f*a01);
+  a23=(a20/a23);
+  a22=(a36*a23);
   a12=dv_sq(a22);
   a12=(a01*a12);
   a12=(a17-a12);
   a35=(a01*a12);
-  a05=(a37*a05);
-  a03=dv_sq(a05);
+  a23=(a37*a23);
+  a03=dv_sq(a23);
   a03=(a01*a03);
   a03=(a39-a03);
   a08=(2.f*a12);
   a08=(a20/a08);
   a22=(a01*a22);
-  a22=(a22*a05);
+  a22=(a22*a23);
   a22=(a38-a22);
   a08=(a08*a22);
   a08=dv_sq(a08);
@@ -10560,7 +10692,7 @@ static int deltaf_linear_control_terms_core_lanes(const dv **arg, dv **res) {
   a20=(a20+a17);
   a35=(a35*a20);
   a15=(a15+a35);
-  res[5][12]=a15;
+  res[5][14]=a15;
   return 0;
 }
 
@@ -10579,10 +10711,10 @@ static int deltaf_linear_control_terms_block(const dv *pvv, size_t m, const floa
     float rows_c[DV_LANES * 3];
     dv lanes_g[3];
     float rows_g[DV_LANES * 3];
-    dv lanes_chk[13], finite;
+    dv lanes_chk[15], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 13];
+    float rows_chk[DV_LANES * 15];
     const dv *arg[3];
     dv *res[6];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -10610,7 +10742,7 @@ static int deltaf_linear_control_terms_block(const dv *pvv, size_t m, const floa
     res[5] = lanes_chk;
     (void)deltaf_linear_control_terms_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f));
     finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]) + (lanes_J[0] - lanes_J[0]) + (lanes_J[1] - lanes_J[1]) + (lanes_J[2] - lanes_J[2]) + (lanes_J[3] - lanes_J[3]) + (lanes_J[4] - lanes_J[4]) + (lanes_J[5] - lanes_J[5]) + (lanes_J[6] - lanes_J[6]) + (lanes_J[7] - lanes_J[7]) + (lanes_J[8] - lanes_J[8]) + (lanes_M[0] - lanes_M[0]) + (lanes_M[1] - lanes_M[1]) + (lanes_M[2] - lanes_M[2]) + (lanes_M[3] - lanes_M[3]) + (lanes_M[4] - lanes_M[4]) + (lanes_M[5] - lanes_M[5]) + (lanes_M[6] - lanes_M[6]) + (lanes_M[7] - lanes_M[7]) + (lanes_M[8] - lanes_M[8]) + (lanes_c[0] - lanes_c[0]) + (lanes_c[1] - lanes_c[1]) + (lanes_c[2] - lanes_c[2]) + (lanes_g[0] - lanes_g[0]) + (lanes_g[1] - lanes_g[1]) + (lanes_g[2] - lanes_g[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -10627,12 +10759,12 @@ static int deltaf_linear_control_terms_block(const dv *pvv, size_t m, const floa
     dv_scatter(rows_M, lanes_M, 9);
     dv_scatter(rows_c, lanes_c, 3);
     dv_scatter(rows_g, lanes_g, 3);
-    dv_scatter(rows_chk, lanes_chk, 13);
+    dv_scatter(rows_chk, lanes_chk, 15);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_linear_control_terms_status(rows_chk + 13 * l);
+            status = deltaf_linear_control_terms_status(rows_chk + 15 * l);
             if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
             if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
             if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
@@ -12144,43 +12276,52 @@ static int deltaf_linear_inverse_dynamics_derivatives_core(const float **arg, fl
   a048=(a048-a014);
   if (res[1]!=0) res[1][0]=a048;
   a014=9.9999999999999995e-07f;
-  a014=(a014*a037);
-  a014=(a048-a014);
-  if (res[1]!=0) res[1][1]=a014;
-  a014=1.0000000000000000e-08f;
-  a026=(a025*a029);
-  a014=(a014*a026);
-  a014=(a012-a014);
-  if (res[1]!=0) res[1][2]=a014;
+  a026=(a014*a037);
+  a026=(a048-a026);
+  if (res[1]!=0) res[1][1]=a026;
+  a026=1.0000000000000000e-08f;
+  a043=(a025*a029);
+  a026=(a026*a043);
+  a026=(a012-a026);
+  if (res[1]!=0) res[1][2]=a026;
+  a026=-2.0000000000000000e-08f;
+  a031=casadi_fabs(a003);
+  a022=(a039+a031);
+  a022=casadi_sq(a022);
+  a026=(a026*a022);
+  a025=(a025+a029);
+  a026=(a026*a025);
+  a026=(a012+a026);
+  if (res[1]!=0) res[1][3]=a026;
   a012=(a048*a012);
-  a014=3.9999999999999998e-06f;
-  a026=(a037*a039);
-  a043=casadi_sq(a026);
+  a043=(a043*a037);
   a014=(a014*a043);
+  a014=(a012-a014);
+  if (res[1]!=0) res[1][4]=a014;
+  a014=3.9999999999999998e-06f;
+  a043=(a037*a039);
+  a026=casadi_sq(a043);
+  a014=(a014*a026);
   a012=(a012-a014);
-  if (res[1]!=0) res[1][3]=a012;
+  if (res[1]!=0) res[1][5]=a012;
   a012=-3.9999999999999998e-06f;
   a014=(2.f*a039);
-  a031=casadi_fabs(a003);
   a014=(a014+a031);
   a014=casadi_sq(a014);
   a012=(a012*a014);
   a012=(a048+a012);
-  if (res[1]!=0) res[1][4]=a012;
+  if (res[1]!=0) res[1][6]=a012;
   a012=-7.9999999999999996e-06f;
-  a031=(a039+a031);
-  a031=casadi_sq(a031);
-  a012=(a012*a031);
-  a025=(a025+a029);
+  a012=(a012*a022);
   a012=(a012*a025);
   a103=(a103+a012);
-  if (res[1]!=0) res[1][5]=a103;
+  if (res[1]!=0) res[1][7]=a103;
   a103=-1.0000000000000000e-04f;
-  a103=(a103*a026);
-  a026=casadi_sign(a018);
-  a041=(a041+a026);
-  a026=casadi_fabs(a026);
-  a041=(a041-a026);
+  a103=(a103*a043);
+  a043=casadi_sign(a018);
+  a041=(a041+a043);
+  a043=casadi_fabs(a043);
+  a041=(a041-a043);
   a036=(a036*a041);
   a048=(a048*a001);
   a048=sqrtf(a048);
@@ -12216,7 +12357,7 @@ static int deltaf_linear_inverse_dynamics_derivatives_core(const float **arg, fl
   a017=(a017+a007);
   a007=casadi_fabs(a017);
   a103=(a103+a007);
-  if (res[1]!=0) res[1][6]=a103;
+  if (res[1]!=0) res[1][8]=a103;
   a017=casadi_sq(a017);
   a000=(a000-a027);
   a103=casadi_sq(a000);
@@ -12232,22 +12373,22 @@ static int deltaf_linear_inverse_dynamics_derivatives_core(const float **arg, fl
   a037=casadi_sq(a037);
   a027=(a027*a037);
   a103=(a103-a027);
-  if (res[1]!=0) res[1][7]=a103;
+  if (res[1]!=0) res[1][9]=a103;
   a000=casadi_fabs(a000);
   a000=(a017*a000);
   a103=-1.0000000000000000e-02f;
-  a043=(a043*a039);
-  a103=(a103*a043);
+  a026=(a026*a039);
+  a103=(a103*a026);
   a000=(a000+a103);
-  if (res[1]!=0) res[1][8]=a000;
+  if (res[1]!=0) res[1][10]=a000;
   a008=casadi_fabs(a008);
   a008=(a017*a008);
   a008=(a008+a103);
-  if (res[1]!=0) res[1][9]=a008;
+  if (res[1]!=0) res[1][11]=a008;
   a004=casadi_fabs(a004);
   a017=(a017*a004);
   a017=(a017+a103);
-  if (res[1]!=0) res[1][10]=a017;
+  if (res[1]!=0) res[1][12]=a017;
   return 0;
 }
 
@@ -12258,25 +12399,29 @@ static int deltaf_linear_inverse_dynamics_derivatives_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_linear_inverse_dynamics_derivatives(const deltaf_linear_params *p, const float q[3], const float qd[3], const float qdd[3], float dtau[27]) {
     float pv[9];
     float out[27];
-    float chk[11];
+    float chk[13];
     const float *arg[4];
     float *res[2];
     int status;
@@ -13715,43 +13860,52 @@ static int deltaf_linear_inverse_dynamics_derivatives_core_lanes(const dv **arg,
   a048=(a048-a014);
   res[1][0]=a048;
   a014=dv_splat(9.9999999999999995e-07f);
-  a014=(a014*a037);
-  a014=(a048-a014);
-  res[1][1]=a014;
-  a014=dv_splat(1.0000000000000000e-08f);
-  a026=(a025*a029);
-  a014=(a014*a026);
-  a014=(a012-a014);
-  res[1][2]=a014;
+  a026=(a014*a037);
+  a026=(a048-a026);
+  res[1][1]=a026;
+  a026=dv_splat(1.0000000000000000e-08f);
+  a043=(a025*a029);
+  a026=(a026*a043);
+  a026=(a012-a026);
+  res[1][2]=a026;
+  a026=dv_splat(-2.0000000000000000e-08f);
+  a031=dv_fabs(a003);
+  a022=(a039+a031);
+  a022=dv_sq(a022);
+  a026=(a026*a022);
+  a025=(a025+a029);
+  a026=(a026*a025);
+  a026=(a012+a026);
+  res[1][3]=a026;
   a012=(a048*a012);
-  a014=dv_splat(3.9999999999999998e-06f);
-  a026=(a037*a039);
-  a043=dv_sq(a026);
+  a043=(a043*a037);
   a014=(a014*a043);
+  a014=(a012-a014);
+  res[1][4]=a014;
+  a014=dv_splat(3.9999999999999998e-06f);
+  a043=(a037*a039);
+  a026=dv_sq(a043);
+  a014=(a014*a026);
   a012=(a012-a014);
-  res[1][3]=a012;
+  res[1][5]=a012;
   a012=dv_splat(-3.9999999999999998e-06f);
   a014=(2.f*a039);
-  a031=dv_fabs(a003);
   a014=(a014+a031);
   a014=dv_sq(a014);
   a012=(a012*a014);
   a012=(a048+a012);
-  res[1][4]=a012;
+  res[1][6]=a012;
   a012=dv_splat(-7.9999999999999996e-06f);
-  a031=(a039+a031);
-  a031=dv_sq(a031);
-  a012=(a012*a031);
-  a025=(a025+a029);
+  a012=(a012*a022);
   a012=(a012*a025);
   a103=(a103+a012);
-  res[1][5]=a103;
+  res[1][7]=a103;
   a103=dv_splat(-1.0000000000000000e-04f);
-  a103=(a103*a026);
-  a026=dv_sign(a018);
-  a041=(a041+a026);
-  a026=dv_fabs(a026);
-  a041=(a041-a026);
+  a103=(a103*a043);
+  a043=dv_sign(a018);
+  a041=(a041+a043);
+  a043=dv_fabs(a043);
+  a041=(a041-a043);
   a036=(a036*a041);
   a048=(a048*a001);
   a048=dv_sqrt(a048);
@@ -13787,7 +13941,7 @@ static int deltaf_linear_inverse_dynamics_derivatives_core_lanes(const dv **arg,
   a017=(a017+a007);
   a007=dv_fabs(a017);
   a103=(a103+a007);
-  res[1][6]=a103;
+  res[1][8]=a103;
   a017=dv_sq(a017);
   a000=(a000-a027);
   a103=dv_sq(a000);
@@ -13803,22 +13957,22 @@ static int deltaf_linear_inverse_dynamics_derivatives_core_lanes(const dv **arg,
   a037=dv_sq(a037);
   a027=(a027*a037);
   a103=(a103-a027);
-  res[1][7]=a103;
+  res[1][9]=a103;
   a000=dv_fabs(a000);
   a000=(a017*a000);
   a103=dv_splat(-1.0000000000000000e-02f);
-  a043=(a043*a039);
-  a103=(a103*a043);
+  a026=(a026*a039);
+  a103=(a103*a026);
   a000=(a000+a103);
-  res[1][8]=a000;
+  res[1][10]=a000;
   a008=dv_fabs(a008);
   a008=(a017*a008);
   a008=(a008+a103);
-  res[1][9]=a008;
+  res[1][11]=a008;
   a004=dv_fabs(a004);
   a017=(a017*a004);
   a017=(a017+a103);
-  res[1][10]=a017;
+  res[1][12]=a017;
   return 0;
 }
 
@@ -13830,10 +13984,10 @@ static int deltaf_linear_inverse_dynamics_derivatives_block(const dv *pvv, size_
     dv in_qdd[3];
     dv lanes_dtau[27];
     float rows_dtau[DV_LANES * 27];
-    dv lanes_chk[11], finite;
+    dv lanes_chk[13], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 11];
+    float rows_chk[DV_LANES * 13];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -13860,7 +14014,7 @@ static int deltaf_linear_inverse_dynamics_derivatives_block(const dv *pvv, size_
     res[1] = lanes_chk;
     (void)deltaf_linear_inverse_dynamics_derivatives_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
     finite = (lanes_dtau[0] - lanes_dtau[0]) + (lanes_dtau[1] - lanes_dtau[1]) + (lanes_dtau[2] - lanes_dtau[2]) + (lanes_dtau[3] - lanes_dtau[3]) + (lanes_dtau[4] - lanes_dtau[4]) + (lanes_dtau[5] - lanes_dtau[5]) + (lanes_dtau[6] - lanes_dtau[6]) + (lanes_dtau[7] - lanes_dtau[7]) + (lanes_dtau[8] - lanes_dtau[8]) + (lanes_dtau[9] - lanes_dtau[9]) + (lanes_dtau[10] - lanes_dtau[10]) + (lanes_dtau[11] - lanes_dtau[11]) + (lanes_dtau[12] - lanes_dtau[12]) + (lanes_dtau[13] - lanes_dtau[13]) + (lanes_dtau[14] - lanes_dtau[14]) + (lanes_dtau[15] - lanes_dtau[15]) + (lanes_dtau[16] - lanes_dtau[16]) + (lanes_dtau[17] - lanes_dtau[17]) + (lanes_dtau[18] - lanes_dtau[18]) + (lanes_dtau[19] - lanes_dtau[19]) + (lanes_dtau[20] - lanes_dtau[20]) + (lanes_dtau[21] - lanes_dtau[21]) + (lanes_dtau[22] - lanes_dtau[22]) + (lanes_dtau[23] - lanes_dtau[23]) + (lanes_dtau[24] - lanes_dtau[24]) + (lanes_dtau[25] - lanes_dtau[25]) + (lanes_dtau[26] - lanes_dtau[26]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -13869,12 +14023,12 @@ static int deltaf_linear_inverse_dynamics_derivatives_block(const dv *pvv, size_
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_dtau, lanes_dtau, 27);
-    dv_scatter(rows_chk, lanes_chk, 11);
+    dv_scatter(rows_chk, lanes_chk, 13);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_linear_inverse_dynamics_derivatives_status(rows_chk + 11 * l);
+            status = deltaf_linear_inverse_dynamics_derivatives_status(rows_chk + 13 * l);
             if (status == DELTA_OK && !all_finite(rows_dtau + 27 * l, 27)) status = DELTA_BAD_INPUT;
         }
         store(dtau + 27 * l, rows_dtau + 27 * l, 27, status);
@@ -15502,43 +15656,52 @@ static int deltaf_linear_forward_dynamics_derivatives_core(const float **arg, fl
   a033=(a033-a015);
   if (res[1]!=0) res[1][0]=a033;
   a015=9.9999999999999995e-07f;
-  a015=(a015*a038);
-  a015=(a033-a015);
-  if (res[1]!=0) res[1][1]=a015;
-  a015=1.0000000000000000e-08f;
-  a041=(a026*a029);
-  a015=(a015*a041);
-  a015=(a013-a015);
-  if (res[1]!=0) res[1][2]=a015;
+  a041=(a015*a038);
+  a041=(a033-a041);
+  if (res[1]!=0) res[1][1]=a041;
+  a041=1.0000000000000000e-08f;
+  a050=(a026*a029);
+  a041=(a041*a050);
+  a041=(a013-a041);
+  if (res[1]!=0) res[1][2]=a041;
+  a041=-2.0000000000000000e-08f;
+  a031=casadi_fabs(a001);
+  a023=(a040+a031);
+  a023=casadi_sq(a023);
+  a041=(a041*a023);
+  a026=(a026+a029);
+  a041=(a041*a026);
+  a041=(a013+a041);
+  if (res[1]!=0) res[1][3]=a041;
   a013=(a033*a013);
-  a015=3.9999999999999998e-06f;
-  a041=(a038*a040);
-  a050=casadi_sq(a041);
+  a050=(a050*a038);
   a015=(a015*a050);
+  a015=(a013-a015);
+  if (res[1]!=0) res[1][4]=a015;
+  a015=3.9999999999999998e-06f;
+  a050=(a038*a040);
+  a041=casadi_sq(a050);
+  a015=(a015*a041);
   a013=(a013-a015);
-  if (res[1]!=0) res[1][3]=a013;
+  if (res[1]!=0) res[1][5]=a013;
   a013=-3.9999999999999998e-06f;
   a015=(2.f*a040);
-  a031=casadi_fabs(a001);
   a015=(a015+a031);
   a015=casadi_sq(a015);
   a013=(a013*a015);
   a013=(a033+a013);
-  if (res[1]!=0) res[1][4]=a013;
+  if (res[1]!=0) res[1][6]=a013;
   a013=-7.9999999999999996e-06f;
-  a031=(a040+a031);
-  a031=casadi_sq(a031);
-  a013=(a013*a031);
-  a026=(a026+a029);
+  a013=(a013*a023);
   a013=(a013*a026);
   a064=(a064+a013);
-  if (res[1]!=0) res[1][5]=a064;
+  if (res[1]!=0) res[1][7]=a064;
   a064=-1.0000000000000000e-04f;
-  a064=(a064*a041);
-  a041=casadi_sign(a019);
-  a013=(a148+a041);
-  a041=casadi_fabs(a041);
-  a013=(a013-a041);
+  a064=(a064*a050);
+  a050=casadi_sign(a019);
+  a013=(a148+a050);
+  a050=casadi_fabs(a050);
+  a013=(a013-a050);
   a037=(a037*a013);
   a033=(a033*a002);
   a033=sqrtf(a033);
@@ -15574,13 +15737,13 @@ static int deltaf_linear_forward_dynamics_derivatives_core(const float **arg, fl
   a012=(a012+a013);
   a013=casadi_fabs(a012);
   a064=(a064+a013);
-  if (res[1]!=0) res[1][6]=a064;
+  if (res[1]!=0) res[1][8]=a064;
   a064=casadi_sq(a012);
   a005=(a005-a042);
   a013=casadi_sq(a005);
   a009=(a009-a042);
-  a041=casadi_sq(a009);
-  a013=(a013+a041);
+  a050=casadi_sq(a009);
+  a013=(a013+a050);
   a004=(a004-a042);
   a042=casadi_sq(a004);
   a013=(a013+a042);
@@ -15590,118 +15753,118 @@ static int deltaf_linear_forward_dynamics_derivatives_core(const float **arg, fl
   a038=casadi_sq(a038);
   a042=(a042*a038);
   a013=(a013-a042);
-  if (res[1]!=0) res[1][7]=a013;
+  if (res[1]!=0) res[1][9]=a013;
   a013=casadi_fabs(a005);
   a013=(a064*a013);
   a042=-1.0000000000000000e-02f;
-  a050=(a050*a040);
-  a042=(a042*a050);
+  a041=(a041*a040);
+  a042=(a042*a041);
   a013=(a013+a042);
-  if (res[1]!=0) res[1][8]=a013;
+  if (res[1]!=0) res[1][10]=a013;
   a013=casadi_fabs(a009);
   a013=(a064*a013);
   a013=(a013+a042);
-  if (res[1]!=0) res[1][9]=a013;
+  if (res[1]!=0) res[1][11]=a013;
   a013=casadi_fabs(a004);
   a064=(a064*a013);
   a064=(a064+a042);
-  if (res[1]!=0) res[1][10]=a064;
+  if (res[1]!=0) res[1][12]=a064;
   a064=(a056*a068);
   a042=1.0000000000000000e-04f;
   a013=(a042*a068);
   a013=(a068-a013);
   a064=(a064*a013);
-  if (res[1]!=0) res[1][11]=a064;
-  if (res[1]!=0) res[1][12]=a064;
   if (res[1]!=0) res[1][13]=a064;
+  if (res[1]!=0) res[1][14]=a064;
+  if (res[1]!=0) res[1][15]=a064;
   a064=(a058*a055);
   a013=(a042*a055);
   a013=(a055-a013);
   a064=(a064*a013);
-  if (res[1]!=0) res[1][14]=a064;
-  if (res[1]!=0) res[1][15]=a064;
   if (res[1]!=0) res[1][16]=a064;
+  if (res[1]!=0) res[1][17]=a064;
+  if (res[1]!=0) res[1][18]=a064;
   a064=(a056*a005);
   a064=(a005*a064);
   a013=(a058*a001);
-  a050=(a013*a001);
-  a064=(a064+a050);
-  a050=(a058*a006);
-  a040=(a050*a006);
+  a041=(a013*a001);
+  a064=(a064+a041);
+  a041=(a058*a006);
+  a040=(a041*a006);
   a064=(a064+a040);
   a040=(a058*a002);
   a038=(a040*a002);
   a064=(a064+a038);
   a038=(2.f*a064);
   a038=(a000/a038);
-  a041=(a064*a038);
+  a050=(a064*a038);
   a026=(a042*a064);
   a026=(a064-a026);
-  a041=(a041*a026);
-  if (res[1]!=0) res[1][17]=a041;
-  a041=(a056*a009);
-  a041=(a009*a041);
+  a050=(a050*a026);
+  if (res[1]!=0) res[1][19]=a050;
+  a050=(a056*a009);
+  a050=(a009*a050);
   a026=(a058*a024);
   a026=(a026*a024);
-  a041=(a041+a026);
-  a029=(a058*a003);
-  a031=(a029*a003);
-  a041=(a041+a031);
-  a031=(a058*a033);
-  a015=(a031*a033);
-  a041=(a041+a015);
+  a050=(a050+a026);
+  a023=(a058*a003);
+  a015=(a023*a003);
+  a050=(a050+a015);
+  a015=(a058*a033);
+  a031=(a015*a033);
+  a050=(a050+a031);
   a013=(a013*a024);
-  a015=(a050*a003);
-  a015=(a013+a015);
-  a023=(a040*a033);
-  a015=(a015+a023);
-  a015=(a015*a038);
-  a023=casadi_sq(a015);
-  a023=(a064*a023);
-  a023=(a041-a023);
-  a144=(2.f*a023);
+  a031=(a041*a003);
+  a031=(a013+a031);
+  a029=(a040*a033);
+  a031=(a031+a029);
+  a031=(a031*a038);
+  a029=casadi_sq(a031);
+  a029=(a064*a029);
+  a029=(a050-a029);
+  a144=(2.f*a029);
   a144=(a000/a144);
-  a070=(a023*a144);
-  a041=(a042*a041);
-  a041=(a023-a041);
-  a070=(a070*a041);
-  if (res[1]!=0) res[1][18]=a070;
+  a070=(a029*a144);
+  a050=(a042*a050);
+  a050=(a029-a050);
+  a070=(a070*a050);
+  if (res[1]!=0) res[1][20]=a070;
   a070=(a056*a004);
   a070=(a004*a070);
   a070=(a070+a026);
-  a041=(a058*a008);
-  a041=(a041*a008);
-  a070=(a070+a041);
+  a050=(a058*a008);
+  a050=(a050*a008);
+  a070=(a070+a050);
   a058=(a058*a019);
   a058=(a058*a019);
   a070=(a070+a058);
-  a050=(a050*a008);
-  a013=(a013+a050);
+  a041=(a041*a008);
+  a013=(a013+a041);
   a040=(a040*a019);
   a013=(a013+a040);
   a013=(a013*a038);
   a038=casadi_sq(a013);
   a038=(a064*a038);
   a038=(a070-a038);
-  a029=(a029*a008);
-  a026=(a026+a029);
-  a031=(a031*a019);
-  a026=(a026+a031);
-  a064=(a064*a015);
+  a023=(a023*a008);
+  a026=(a026+a023);
+  a015=(a015*a019);
+  a026=(a026+a015);
+  a064=(a064*a031);
   a064=(a064*a013);
   a026=(a026-a064);
   a144=(a144*a026);
   a144=casadi_sq(a144);
-  a023=(a023*a144);
-  a038=(a038-a023);
-  a023=(2.f*a038);
-  a023=(a000/a023);
-  a023=(a038*a023);
+  a029=(a029*a144);
+  a038=(a038-a029);
+  a029=(2.f*a038);
+  a029=(a000/a029);
+  a029=(a038*a029);
   a042=(a042*a070);
   a038=(a038-a042);
-  a023=(a023*a038);
-  if (res[1]!=0) res[1][19]=a023;
-  a023=2.0000000000000000e-03f;
+  a029=(a029*a038);
+  if (res[1]!=0) res[1][21]=a029;
+  a029=2.0000000000000000e-03f;
   a056=(a057*a056);
   a057=(a057*a068);
   a012=(2.f*a012);
@@ -15762,9 +15925,9 @@ static int deltaf_linear_forward_dynamics_derivatives_core(const float **arg, fl
   a004=(a004*a055);
   a057=(a057+a004);
   a056=(a056*a057);
-  a023=(a023*a056);
-  a148=(a148-a023);
-  if (res[1]!=0) res[1][20]=a148;
+  a029=(a029*a056);
+  a148=(a148-a029);
+  if (res[1]!=0) res[1][22]=a148;
   return 0;
 }
 
@@ -15775,29 +15938,33 @@ static int deltaf_linear_forward_dynamics_derivatives_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     /* the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry */
-    if (!all_at_least(chk + 11, 9, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 13, 9, 0.0f)) return DELTA_SINGULAR;
     /* the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric */
-    if (!all_at_least(chk + 20, 1, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 22, 1, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_linear_forward_dynamics_derivatives(const deltaf_linear_params *p, const float q[3], const float qd[3], const float tau[3], float dqdd[27]) {
     float pv[9];
     float out[27];
-    float chk[21];
+    float chk[23];
     const float *arg[4];
     float *res[2];
     int status;
@@ -17396,43 +17563,52 @@ static int deltaf_linear_forward_dynamics_derivatives_core_lanes(const dv **arg,
   a033=(a033-a015);
   res[1][0]=a033;
   a015=dv_splat(9.9999999999999995e-07f);
-  a015=(a015*a038);
-  a015=(a033-a015);
-  res[1][1]=a015;
-  a015=dv_splat(1.0000000000000000e-08f);
-  a041=(a026*a029);
-  a015=(a015*a041);
-  a015=(a013-a015);
-  res[1][2]=a015;
+  a041=(a015*a038);
+  a041=(a033-a041);
+  res[1][1]=a041;
+  a041=dv_splat(1.0000000000000000e-08f);
+  a050=(a026*a029);
+  a041=(a041*a050);
+  a041=(a013-a041);
+  res[1][2]=a041;
+  a041=dv_splat(-2.0000000000000000e-08f);
+  a031=dv_fabs(a001);
+  a023=(a040+a031);
+  a023=dv_sq(a023);
+  a041=(a041*a023);
+  a026=(a026+a029);
+  a041=(a041*a026);
+  a041=(a013+a041);
+  res[1][3]=a041;
   a013=(a033*a013);
-  a015=dv_splat(3.9999999999999998e-06f);
-  a041=(a038*a040);
-  a050=dv_sq(a041);
+  a050=(a050*a038);
   a015=(a015*a050);
+  a015=(a013-a015);
+  res[1][4]=a015;
+  a015=dv_splat(3.9999999999999998e-06f);
+  a050=(a038*a040);
+  a041=dv_sq(a050);
+  a015=(a015*a041);
   a013=(a013-a015);
-  res[1][3]=a013;
+  res[1][5]=a013;
   a013=dv_splat(-3.9999999999999998e-06f);
   a015=(2.f*a040);
-  a031=dv_fabs(a001);
   a015=(a015+a031);
   a015=dv_sq(a015);
   a013=(a013*a015);
   a013=(a033+a013);
-  res[1][4]=a013;
+  res[1][6]=a013;
   a013=dv_splat(-7.9999999999999996e-06f);
-  a031=(a040+a031);
-  a031=dv_sq(a031);
-  a013=(a013*a031);
-  a026=(a026+a029);
+  a013=(a013*a023);
   a013=(a013*a026);
   a064=(a064+a013);
-  res[1][5]=a064;
+  res[1][7]=a064;
   a064=dv_splat(-1.0000000000000000e-04f);
-  a064=(a064*a041);
-  a041=dv_sign(a019);
-  a013=(a148+a041);
-  a041=dv_fabs(a041);
-  a013=(a013-a041);
+  a064=(a064*a050);
+  a050=dv_sign(a019);
+  a013=(a148+a050);
+  a050=dv_fabs(a050);
+  a013=(a013-a050);
   a037=(a037*a013);
   a033=(a033*a002);
   a033=dv_sqrt(a033);
@@ -17468,13 +17644,13 @@ static int deltaf_linear_forward_dynamics_derivatives_core_lanes(const dv **arg,
   a012=(a012+a013);
   a013=dv_fabs(a012);
   a064=(a064+a013);
-  res[1][6]=a064;
+  res[1][8]=a064;
   a064=dv_sq(a012);
   a005=(a005-a042);
   a013=dv_sq(a005);
   a009=(a009-a042);
-  a041=dv_sq(a009);
-  a013=(a013+a041);
+  a050=dv_sq(a009);
+  a013=(a013+a050);
   a004=(a004-a042);
   a042=dv_sq(a004);
   a013=(a013+a042);
@@ -17484,118 +17660,118 @@ static int deltaf_linear_forward_dynamics_derivatives_core_lanes(const dv **arg,
   a038=dv_sq(a038);
   a042=(a042*a038);
   a013=(a013-a042);
-  res[1][7]=a013;
+  res[1][9]=a013;
   a013=dv_fabs(a005);
   a013=(a064*a013);
   a042=dv_splat(-1.0000000000000000e-02f);
-  a050=(a050*a040);
-  a042=(a042*a050);
+  a041=(a041*a040);
+  a042=(a042*a041);
   a013=(a013+a042);
-  res[1][8]=a013;
+  res[1][10]=a013;
   a013=dv_fabs(a009);
   a013=(a064*a013);
   a013=(a013+a042);
-  res[1][9]=a013;
+  res[1][11]=a013;
   a013=dv_fabs(a004);
   a064=(a064*a013);
   a064=(a064+a042);
-  res[1][10]=a064;
+  res[1][12]=a064;
   a064=(a056*a068);
   a042=dv_splat(1.0000000000000000e-04f);
   a013=(a042*a068);
   a013=(a068-a013);
   a064=(a064*a013);
-  res[1][11]=a064;
-  res[1][12]=a064;
   res[1][13]=a064;
+  res[1][14]=a064;
+  res[1][15]=a064;
   a064=(a058*a055);
   a013=(a042*a055);
   a013=(a055-a013);
   a064=(a064*a013);
-  res[1][14]=a064;
-  res[1][15]=a064;
   res[1][16]=a064;
+  res[1][17]=a064;
+  res[1][18]=a064;
   a064=(a056*a005);
   a064=(a005*a064);
   a013=(a058*a001);
-  a050=(a013*a001);
-  a064=(a064+a050);
-  a050=(a058*a006);
-  a040=(a050*a006);
+  a041=(a013*a001);
+  a064=(a064+a041);
+  a041=(a058*a006);
+  a040=(a041*a006);
   a064=(a064+a040);
   a040=(a058*a002);
   a038=(a040*a002);
   a064=(a064+a038);
   a038=(2.f*a064);
   a038=(a000/a038);
-  a041=(a064*a038);
+  a050=(a064*a038);
   a026=(a042*a064);
   a026=(a064-a026);
-  a041=(a041*a026);
-  res[1][17]=a041;
-  a041=(a056*a009);
-  a041=(a009*a041);
+  a050=(a050*a026);
+  res[1][19]=a050;
+  a050=(a056*a009);
+  a050=(a009*a050);
   a026=(a058*a024);
   a026=(a026*a024);
-  a041=(a041+a026);
-  a029=(a058*a003);
-  a031=(a029*a003);
-  a041=(a041+a031);
-  a031=(a058*a033);
-  a015=(a031*a033);
-  a041=(a041+a015);
+  a050=(a050+a026);
+  a023=(a058*a003);
+  a015=(a023*a003);
+  a050=(a050+a015);
+  a015=(a058*a033);
+  a031=(a015*a033);
+  a050=(a050+a031);
   a013=(a013*a024);
-  a015=(a050*a003);
-  a015=(a013+a015);
-  a023=(a040*a033);
-  a015=(a015+a023);
-  a015=(a015*a038);
-  a023=dv_sq(a015);
-  a023=(a064*a023);
-  a023=(a041-a023);
-  a144=(2.f*a023);
+  a031=(a041*a003);
+  a031=(a013+a031);
+  a029=(a040*a033);
+  a031=(a031+a029);
+  a031=(a031*a038);
+  a029=dv_sq(a031);
+  a029=(a064*a029);
+  a029=(a050-a029);
+  a144=(2.f*a029);
   a144=(a000/a144);
-  a070=(a023*a144);
-  a041=(a042*a041);
-  a041=(a023-a041);
-  a070=(a070*a041);
-  res[1][18]=a070;
+  a070=(a029*a144);
+  a050=(a042*a050);
+  a050=(a029-a050);
+  a070=(a070*a050);
+  res[1][20]=a070;
   a070=(a056*a004);
   a070=(a004*a070);
   a070=(a070+a026);
-  a041=(a058*a008);
-  a041=(a041*a008);
-  a070=(a070+a041);
+  a050=(a058*a008);
+  a050=(a050*a008);
+  a070=(a070+a050);
   a058=(a058*a019);
   a058=(a058*a019);
   a070=(a070+a058);
-  a050=(a050*a008);
-  a013=(a013+a050);
+  a041=(a041*a008);
+  a013=(a013+a041);
   a040=(a040*a019);
   a013=(a013+a040);
   a013=(a013*a038);
   a038=dv_sq(a013);
   a038=(a064*a038);
   a038=(a070-a038);
-  a029=(a029*a008);
-  a026=(a026+a029);
-  a031=(a031*a019);
-  a026=(a026+a031);
-  a064=(a064*a015);
+  a023=(a023*a008);
+  a026=(a026+a023);
+  a015=(a015*a019);
+  a026=(a026+a015);
+  a064=(a064*a031);
   a064=(a064*a013);
   a026=(a026-a064);
   a144=(a144*a026);
   a144=dv_sq(a144);
-  a023=(a023*a144);
-  a038=(a038-a023);
-  a023=(2.f*a038);
-  a023=(a000/a023);
-  a023=(a038*a023);
+  a029=(a029*a144);
+  a038=(a038-a029);
+  a029=(2.f*a038);
+  a029=(a000/a029);
+  a029=(a038*a029);
   a042=(a042*a070);
   a038=(a038-a042);
-  a023=(a023*a038);
-  res[1][19]=a023;
-  a023=dv_splat(2.0000000000000000e-03f);
+  a029=(a029*a038);
+  res[1][21]=a029;
+  a029=dv_splat(2.0000000000000000e-03f);
   a056=(a057*a056);
   a057=(a057*a068);
   a012=(2.f*a012);
@@ -17656,9 +17832,9 @@ static int deltaf_linear_forward_dynamics_derivatives_core_lanes(const dv **arg,
   a004=(a004*a055);
   a057=(a057+a004);
   a056=(a056*a057);
-  a023=(a023*a056);
-  a148=(a148-a023);
-  res[1][20]=a148;
+  a029=(a029*a056);
+  a148=(a148-a029);
+  res[1][22]=a148;
   return 0;
 }
 
@@ -17670,10 +17846,10 @@ static int deltaf_linear_forward_dynamics_derivatives_block(const dv *pvv, size_
     dv in_tau[3];
     dv lanes_dqdd[27];
     float rows_dqdd[DV_LANES * 27];
-    dv lanes_chk[21], finite;
+    dv lanes_chk[23], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 21];
+    float rows_chk[DV_LANES * 23];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -17700,7 +17876,7 @@ static int deltaf_linear_forward_dynamics_derivatives_block(const dv *pvv, size_
     res[1] = lanes_chk;
     (void)deltaf_linear_forward_dynamics_derivatives_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f)) & (lanes_chk[20] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f)) & (lanes_chk[20] >= dv_splat(0.0f)) & (lanes_chk[21] >= dv_splat(0.0f)) & (lanes_chk[22] >= dv_splat(0.0f));
     finite = (lanes_dqdd[0] - lanes_dqdd[0]) + (lanes_dqdd[1] - lanes_dqdd[1]) + (lanes_dqdd[2] - lanes_dqdd[2]) + (lanes_dqdd[3] - lanes_dqdd[3]) + (lanes_dqdd[4] - lanes_dqdd[4]) + (lanes_dqdd[5] - lanes_dqdd[5]) + (lanes_dqdd[6] - lanes_dqdd[6]) + (lanes_dqdd[7] - lanes_dqdd[7]) + (lanes_dqdd[8] - lanes_dqdd[8]) + (lanes_dqdd[9] - lanes_dqdd[9]) + (lanes_dqdd[10] - lanes_dqdd[10]) + (lanes_dqdd[11] - lanes_dqdd[11]) + (lanes_dqdd[12] - lanes_dqdd[12]) + (lanes_dqdd[13] - lanes_dqdd[13]) + (lanes_dqdd[14] - lanes_dqdd[14]) + (lanes_dqdd[15] - lanes_dqdd[15]) + (lanes_dqdd[16] - lanes_dqdd[16]) + (lanes_dqdd[17] - lanes_dqdd[17]) + (lanes_dqdd[18] - lanes_dqdd[18]) + (lanes_dqdd[19] - lanes_dqdd[19]) + (lanes_dqdd[20] - lanes_dqdd[20]) + (lanes_dqdd[21] - lanes_dqdd[21]) + (lanes_dqdd[22] - lanes_dqdd[22]) + (lanes_dqdd[23] - lanes_dqdd[23]) + (lanes_dqdd[24] - lanes_dqdd[24]) + (lanes_dqdd[25] - lanes_dqdd[25]) + (lanes_dqdd[26] - lanes_dqdd[26]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -17709,12 +17885,12 @@ static int deltaf_linear_forward_dynamics_derivatives_block(const dv *pvv, size_
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_dqdd, lanes_dqdd, 27);
-    dv_scatter(rows_chk, lanes_chk, 21);
+    dv_scatter(rows_chk, lanes_chk, 23);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_linear_forward_dynamics_derivatives_status(rows_chk + 21 * l);
+            status = deltaf_linear_forward_dynamics_derivatives_status(rows_chk + 23 * l);
             if (status == DELTA_OK && !all_finite(rows_dqdd + 27 * l, 27)) status = DELTA_BAD_INPUT;
         }
         store(dqdd + 27 * l, rows_dqdd + 27 * l, 27, status);

@@ -91,6 +91,8 @@ int deltaf_linear_ik_batch(const deltaf_linear_params *p, size_t n, const float 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -245,6 +247,8 @@ int deltaf_linear_gravity_batch(const deltaf_linear_params *p, size_t n, const f
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -267,6 +271,8 @@ int deltaf_linear_inverse_dynamics_batch(const deltaf_linear_params *p, size_t n
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -291,6 +297,8 @@ int deltaf_linear_forward_dynamics_batch(const deltaf_linear_params *p, size_t n
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -313,6 +321,8 @@ int deltaf_linear_forearm_force_batch(const deltaf_linear_params *p, size_t n, c
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -339,6 +349,8 @@ int deltaf_linear_regressor_batch(const deltaf_linear_params *p, size_t n, const
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -363,6 +375,8 @@ int deltaf_linear_control_terms_batch(const deltaf_linear_params *p, size_t n, c
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -385,6 +399,8 @@ int deltaf_linear_inverse_dynamics_derivatives_batch(const deltaf_linear_params 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_b) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;

@@ -862,37 +862,46 @@ static int deltaf_fk_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][2]=a08;
   if (res[1]!=0) res[1][0]=a17;
   a08=9.9999999999999995e-07f;
-  a08=(a08*a21);
-  a08=(a17-a08);
-  if (res[1]!=0) res[1][1]=a08;
-  a08=1.0000000000000000e-08f;
-  a05=(a16*a18);
-  a08=(a08*a05);
-  a08=(a12-a08);
-  if (res[1]!=0) res[1][2]=a08;
+  a05=(a08*a21);
+  a05=(a17-a05);
+  if (res[1]!=0) res[1][1]=a05;
+  a05=1.0000000000000000e-08f;
+  a19=(a16*a18);
+  a05=(a05*a19);
+  a05=(a12-a05);
+  if (res[1]!=0) res[1][2]=a05;
+  a05=-2.0000000000000000e-08f;
+  a02=casadi_fabs(a02);
+  a07=(a03+a02);
+  a07=casadi_sq(a07);
+  a05=(a05*a07);
+  a16=(a16+a18);
+  a05=(a05*a16);
+  a05=(a12+a05);
+  if (res[1]!=0) res[1][3]=a05;
   a12=(a17*a12);
+  a19=(a19*a21);
+  a08=(a08*a19);
+  a08=(a12-a08);
+  if (res[1]!=0) res[1][4]=a08;
   a08=3.9999999999999998e-06f;
   a21=(a21*a20);
   a21=casadi_sq(a21);
   a08=(a08*a21);
   a12=(a12-a08);
-  if (res[1]!=0) res[1][3]=a12;
+  if (res[1]!=0) res[1][5]=a12;
   a12=-3.9999999999999998e-06f;
-  a20=(a03+a20);
-  a02=casadi_fabs(a02);
-  a20=(a20+a02);
-  a20=casadi_sq(a20);
-  a12=(a12*a20);
-  a17=(a17+a12);
-  if (res[1]!=0) res[1][4]=a17;
-  a17=-7.9999999999999996e-06f;
+  a03=(a03+a20);
   a03=(a03+a02);
   a03=casadi_sq(a03);
-  a17=(a17*a03);
-  a16=(a16+a18);
+  a12=(a12*a03);
+  a17=(a17+a12);
+  if (res[1]!=0) res[1][6]=a17;
+  a17=-7.9999999999999996e-06f;
+  a17=(a17*a07);
   a17=(a17*a16);
   a15=(a15+a17);
-  if (res[1]!=0) res[1][5]=a15;
+  if (res[1]!=0) res[1][7]=a15;
   return 0;
 }
 
@@ -903,19 +912,23 @@ static int deltaf_fk_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_fk(const deltaf_params *p, const float q[3], float x[3]) {
     float pv[12];
     float out[3];
-    float chk[6];
+    float chk[8];
     const float *arg[4];
     float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
@@ -1070,37 +1083,46 @@ static int deltaf_fk_core_lanes(const dv **arg, dv **res) {
   res[0][2]=a08;
   res[1][0]=a17;
   a08=dv_splat(9.9999999999999995e-07f);
-  a08=(a08*a21);
-  a08=(a17-a08);
-  res[1][1]=a08;
-  a08=dv_splat(1.0000000000000000e-08f);
-  a05=(a16*a18);
-  a08=(a08*a05);
-  a08=(a12-a08);
-  res[1][2]=a08;
+  a05=(a08*a21);
+  a05=(a17-a05);
+  res[1][1]=a05;
+  a05=dv_splat(1.0000000000000000e-08f);
+  a19=(a16*a18);
+  a05=(a05*a19);
+  a05=(a12-a05);
+  res[1][2]=a05;
+  a05=dv_splat(-2.0000000000000000e-08f);
+  a02=dv_fabs(a02);
+  a07=(a03+a02);
+  a07=dv_sq(a07);
+  a05=(a05*a07);
+  a16=(a16+a18);
+  a05=(a05*a16);
+  a05=(a12+a05);
+  res[1][3]=a05;
   a12=(a17*a12);
+  a19=(a19*a21);
+  a08=(a08*a19);
+  a08=(a12-a08);
+  res[1][4]=a08;
   a08=dv_splat(3.9999999999999998e-06f);
   a21=(a21*a20);
   a21=dv_sq(a21);
   a08=(a08*a21);
   a12=(a12-a08);
-  res[1][3]=a12;
+  res[1][5]=a12;
   a12=dv_splat(-3.9999999999999998e-06f);
-  a20=(a03+a20);
-  a02=dv_fabs(a02);
-  a20=(a20+a02);
-  a20=dv_sq(a20);
-  a12=(a12*a20);
-  a17=(a17+a12);
-  res[1][4]=a17;
-  a17=dv_splat(-7.9999999999999996e-06f);
+  a03=(a03+a20);
   a03=(a03+a02);
   a03=dv_sq(a03);
-  a17=(a17*a03);
-  a16=(a16+a18);
+  a12=(a12*a03);
+  a17=(a17+a12);
+  res[1][6]=a17;
+  a17=dv_splat(-7.9999999999999996e-06f);
+  a17=(a17*a07);
   a17=(a17*a16);
   a15=(a15+a17);
-  res[1][5]=a15;
+  res[1][7]=a15;
   return 0;
 }
 
@@ -1110,10 +1132,10 @@ static int deltaf_fk_block(const dv *pvv, size_t m, const float *q, float *x) {
     dv in_q[3];
     dv lanes_x[3];
     float rows_x[DV_LANES * 3];
-    dv lanes_chk[6], finite;
+    dv lanes_chk[8], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 6];
+    float rows_chk[DV_LANES * 8];
     const dv *arg[2];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -1134,7 +1156,7 @@ static int deltaf_fk_block(const dv *pvv, size_t m, const float *q, float *x) {
     res[1] = lanes_chk;
     (void)deltaf_fk_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f));
     finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -1143,12 +1165,12 @@ static int deltaf_fk_block(const dv *pvv, size_t m, const float *q, float *x) {
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_x, lanes_x, 3);
-    dv_scatter(rows_chk, lanes_chk, 6);
+    dv_scatter(rows_chk, lanes_chk, 8);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_fk_status(rows_chk + 6 * l);
+            status = deltaf_fk_status(rows_chk + 8 * l);
             if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
         }
         store(x + 3 * l, rows_x + 3 * l, 3, status);
@@ -7755,72 +7777,81 @@ static int deltaf_inverse_dynamics_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a42;
   a00=9.9999999999999995e-07f;
-  a00=(a00*a47);
-  a00=(a42-a00);
-  if (res[1]!=0) res[1][1]=a00;
-  a00=1.0000000000000000e-08f;
-  a51=(a41*a43);
-  a00=(a00*a51);
-  a00=(a31-a00);
-  if (res[1]!=0) res[1][2]=a00;
+  a51=(a00*a47);
+  a51=(a42-a51);
+  if (res[1]!=0) res[1][1]=a51;
+  a51=1.0000000000000000e-08f;
+  a20=(a41*a43);
+  a51=(a51*a20);
+  a51=(a31-a51);
+  if (res[1]!=0) res[1][2]=a51;
+  a51=-2.0000000000000000e-08f;
+  a14=casadi_fabs(a14);
+  a38=(a01+a14);
+  a38=casadi_sq(a38);
+  a51=(a51*a38);
+  a41=(a41+a43);
+  a51=(a51*a41);
+  a51=(a31+a51);
+  if (res[1]!=0) res[1][3]=a51;
   a31=(a42*a31);
-  a00=3.9999999999999998e-06f;
-  a51=(a47*a46);
-  a20=casadi_sq(a51);
+  a20=(a20*a47);
   a00=(a00*a20);
+  a00=(a31-a00);
+  if (res[1]!=0) res[1][4]=a00;
+  a00=3.9999999999999998e-06f;
+  a20=(a47*a46);
+  a51=casadi_sq(a20);
+  a00=(a00*a51);
   a31=(a31-a00);
-  if (res[1]!=0) res[1][3]=a31;
+  if (res[1]!=0) res[1][5]=a31;
   a31=-3.9999999999999998e-06f;
   a00=(a01+a46);
-  a14=casadi_fabs(a14);
   a00=(a00+a14);
   a00=casadi_sq(a00);
   a31=(a31*a00);
   a42=(a42+a31);
-  if (res[1]!=0) res[1][4]=a42;
+  if (res[1]!=0) res[1][6]=a42;
   a42=-7.9999999999999996e-06f;
-  a14=(a01+a14);
-  a14=casadi_sq(a14);
-  a42=(a42*a14);
-  a41=(a41+a43);
+  a42=(a42*a38);
   a42=(a42*a41);
   a39=(a39+a42);
-  if (res[1]!=0) res[1][5]=a39;
+  if (res[1]!=0) res[1][7]=a39;
   a39=-1.0000000000000000e-04f;
-  a39=(a39*a51);
-  a51=casadi_fabs(a37);
-  a39=(a39+a51);
-  if (res[1]!=0) res[1][6]=a39;
+  a39=(a39*a20);
+  a20=casadi_fabs(a37);
+  a39=(a39+a20);
+  if (res[1]!=0) res[1][8]=a39;
   a37=casadi_sq(a37);
   a39=casadi_sq(a40);
-  a51=casadi_sq(a55);
-  a39=(a39+a51);
-  a51=casadi_sq(a61);
-  a39=(a39+a51);
+  a20=casadi_sq(a55);
+  a39=(a39+a20);
+  a20=casadi_sq(a61);
+  a39=(a39+a20);
   a39=(a37*a39);
-  a51=8.9999999999999985e-08f;
+  a20=8.9999999999999985e-08f;
   a47=casadi_sq(a47);
   a47=casadi_sq(a47);
   a02=(a02*a47);
-  a51=(a51*a02);
-  a39=(a39-a51);
-  if (res[1]!=0) res[1][7]=a39;
+  a20=(a20*a02);
+  a39=(a39-a20);
+  if (res[1]!=0) res[1][9]=a39;
   a40=casadi_fabs(a40);
   a40=(a37*a40);
   a39=1.0000000000000000e-02f;
   a39=(a39*a01);
-  a20=(a20*a46);
-  a39=(a39*a20);
+  a51=(a51*a46);
+  a39=(a39*a51);
   a40=(a40-a39);
-  if (res[1]!=0) res[1][8]=a40;
+  if (res[1]!=0) res[1][10]=a40;
   a55=casadi_fabs(a55);
   a55=(a37*a55);
   a55=(a55-a39);
-  if (res[1]!=0) res[1][9]=a55;
+  if (res[1]!=0) res[1][11]=a55;
   a61=casadi_fabs(a61);
   a37=(a37*a61);
   a37=(a37-a39);
-  if (res[1]!=0) res[1][10]=a37;
+  if (res[1]!=0) res[1][12]=a37;
   return 0;
 }
 
@@ -7831,25 +7862,29 @@ static int deltaf_inverse_dynamics_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_inverse_dynamics(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float tau[3]) {
     float pv[12];
     float out[3];
-    float chk[11];
+    float chk[13];
     const float *arg[6];
     float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
@@ -8270,72 +8305,81 @@ static int deltaf_inverse_dynamics_core_lanes(const dv **arg, dv **res) {
   res[0][2]=a00;
   res[1][0]=a42;
   a00=dv_splat(9.9999999999999995e-07f);
-  a00=(a00*a47);
-  a00=(a42-a00);
-  res[1][1]=a00;
-  a00=dv_splat(1.0000000000000000e-08f);
-  a51=(a41*a43);
-  a00=(a00*a51);
-  a00=(a31-a00);
-  res[1][2]=a00;
+  a51=(a00*a47);
+  a51=(a42-a51);
+  res[1][1]=a51;
+  a51=dv_splat(1.0000000000000000e-08f);
+  a20=(a41*a43);
+  a51=(a51*a20);
+  a51=(a31-a51);
+  res[1][2]=a51;
+  a51=dv_splat(-2.0000000000000000e-08f);
+  a14=dv_fabs(a14);
+  a38=(a01+a14);
+  a38=dv_sq(a38);
+  a51=(a51*a38);
+  a41=(a41+a43);
+  a51=(a51*a41);
+  a51=(a31+a51);
+  res[1][3]=a51;
   a31=(a42*a31);
-  a00=dv_splat(3.9999999999999998e-06f);
-  a51=(a47*a46);
-  a20=dv_sq(a51);
+  a20=(a20*a47);
   a00=(a00*a20);
+  a00=(a31-a00);
+  res[1][4]=a00;
+  a00=dv_splat(3.9999999999999998e-06f);
+  a20=(a47*a46);
+  a51=dv_sq(a20);
+  a00=(a00*a51);
   a31=(a31-a00);
-  res[1][3]=a31;
+  res[1][5]=a31;
   a31=dv_splat(-3.9999999999999998e-06f);
   a00=(a01+a46);
-  a14=dv_fabs(a14);
   a00=(a00+a14);
   a00=dv_sq(a00);
   a31=(a31*a00);
   a42=(a42+a31);
-  res[1][4]=a42;
+  res[1][6]=a42;
   a42=dv_splat(-7.9999999999999996e-06f);
-  a14=(a01+a14);
-  a14=dv_sq(a14);
-  a42=(a42*a14);
-  a41=(a41+a43);
+  a42=(a42*a38);
   a42=(a42*a41);
   a39=(a39+a42);
-  res[1][5]=a39;
+  res[1][7]=a39;
   a39=dv_splat(-1.0000000000000000e-04f);
-  a39=(a39*a51);
-  a51=dv_fabs(a37);
-  a39=(a39+a51);
-  res[1][6]=a39;
+  a39=(a39*a20);
+  a20=dv_fabs(a37);
+  a39=(a39+a20);
+  res[1][8]=a39;
   a37=dv_sq(a37);
   a39=dv_sq(a40);
-  a51=dv_sq(a55);
-  a39=(a39+a51);
-  a51=dv_sq(a61);
-  a39=(a39+a51);
+  a20=dv_sq(a55);
+  a39=(a39+a20);
+  a20=dv_sq(a61);
+  a39=(a39+a20);
   a39=(a37*a39);
-  a51=dv_splat(8.9999999999999985e-08f);
+  a20=dv_splat(8.9999999999999985e-08f);
   a47=dv_sq(a47);
   a47=dv_sq(a47);
   a02=(a02*a47);
-  a51=(a51*a02);
-  a39=(a39-a51);
-  res[1][7]=a39;
+  a20=(a20*a02);
+  a39=(a39-a20);
+  res[1][9]=a39;
   a40=dv_fabs(a40);
   a40=(a37*a40);
   a39=dv_splat(1.0000000000000000e-02f);
   a39=(a39*a01);
-  a20=(a20*a46);
-  a39=(a39*a20);
+  a51=(a51*a46);
+  a39=(a39*a51);
   a40=(a40-a39);
-  res[1][8]=a40;
+  res[1][10]=a40;
   a55=dv_fabs(a55);
   a55=(a37*a55);
   a55=(a55-a39);
-  res[1][9]=a55;
+  res[1][11]=a55;
   a61=dv_fabs(a61);
   a37=(a37*a61);
   a37=(a37-a39);
-  res[1][10]=a37;
+  res[1][12]=a37;
   return 0;
 }
 
@@ -8347,10 +8391,10 @@ static int deltaf_inverse_dynamics_block(const dv *pvv, size_t m, const float *q
     dv in_qdd[3];
     dv lanes_tau[3];
     float rows_tau[DV_LANES * 3];
-    dv lanes_chk[11], finite;
+    dv lanes_chk[13], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 11];
+    float rows_chk[DV_LANES * 13];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -8377,7 +8421,7 @@ static int deltaf_inverse_dynamics_block(const dv *pvv, size_t m, const float *q
     res[1] = lanes_chk;
     (void)deltaf_inverse_dynamics_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
     finite = (lanes_tau[0] - lanes_tau[0]) + (lanes_tau[1] - lanes_tau[1]) + (lanes_tau[2] - lanes_tau[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -8386,12 +8430,12 @@ static int deltaf_inverse_dynamics_block(const dv *pvv, size_t m, const float *q
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_tau, lanes_tau, 3);
-    dv_scatter(rows_chk, lanes_chk, 11);
+    dv_scatter(rows_chk, lanes_chk, 13);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_inverse_dynamics_status(rows_chk + 11 * l);
+            status = deltaf_inverse_dynamics_status(rows_chk + 13 * l);
             if (status == DELTA_OK && !all_finite(rows_tau + 3 * l, 3)) status = DELTA_BAD_INPUT;
         }
         store(tau + 3 * l, rows_tau + 3 * l, 3, status);
@@ -8888,102 +8932,111 @@ static int deltaf_forward_dynamics_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][2]=a09;
   if (res[1]!=0) res[1][0]=a41;
   a09=9.9999999999999995e-07f;
-  a09=(a09*a46);
-  a09=(a41-a09);
-  if (res[1]!=0) res[1][1]=a09;
-  a09=1.0000000000000000e-08f;
-  a19=(a40*a42);
-  a09=(a09*a19);
-  a09=(a31-a09);
-  if (res[1]!=0) res[1][2]=a09;
+  a19=(a09*a46);
+  a19=(a41-a19);
+  if (res[1]!=0) res[1][1]=a19;
+  a19=1.0000000000000000e-08f;
+  a52=(a40*a42);
+  a19=(a19*a52);
+  a19=(a31-a19);
+  if (res[1]!=0) res[1][2]=a19;
+  a19=-2.0000000000000000e-08f;
+  a14=casadi_fabs(a14);
+  a17=(a02+a14);
+  a17=casadi_sq(a17);
+  a19=(a19*a17);
+  a40=(a40+a42);
+  a19=(a19*a40);
+  a19=(a31+a19);
+  if (res[1]!=0) res[1][3]=a19;
   a31=(a41*a31);
-  a09=3.9999999999999998e-06f;
-  a19=(a46*a47);
-  a52=casadi_sq(a19);
+  a52=(a52*a46);
   a09=(a09*a52);
+  a09=(a31-a09);
+  if (res[1]!=0) res[1][4]=a09;
+  a09=3.9999999999999998e-06f;
+  a52=(a46*a47);
+  a19=casadi_sq(a52);
+  a09=(a09*a19);
   a31=(a31-a09);
-  if (res[1]!=0) res[1][3]=a31;
+  if (res[1]!=0) res[1][5]=a31;
   a31=-3.9999999999999998e-06f;
   a09=(a02+a47);
-  a14=casadi_fabs(a14);
   a09=(a09+a14);
   a09=casadi_sq(a09);
   a31=(a31*a09);
   a41=(a41+a31);
-  if (res[1]!=0) res[1][4]=a41;
+  if (res[1]!=0) res[1][6]=a41;
   a41=-7.9999999999999996e-06f;
-  a14=(a02+a14);
-  a14=casadi_sq(a14);
-  a41=(a41*a14);
-  a40=(a40+a42);
+  a41=(a41*a17);
   a41=(a41*a40);
   a38=(a38+a41);
-  if (res[1]!=0) res[1][5]=a38;
+  if (res[1]!=0) res[1][7]=a38;
   a38=-1.0000000000000000e-04f;
-  a38=(a38*a19);
-  a19=casadi_fabs(a55);
-  a38=(a38+a19);
-  if (res[1]!=0) res[1][6]=a38;
+  a38=(a38*a52);
+  a52=casadi_fabs(a55);
+  a38=(a38+a52);
+  if (res[1]!=0) res[1][8]=a38;
   a55=casadi_sq(a55);
   a38=casadi_sq(a39);
-  a19=casadi_sq(a12);
-  a38=(a38+a19);
-  a19=casadi_sq(a67);
-  a38=(a38+a19);
+  a52=casadi_sq(a12);
+  a38=(a38+a52);
+  a52=casadi_sq(a67);
+  a38=(a38+a52);
   a38=(a55*a38);
-  a19=8.9999999999999985e-08f;
+  a52=8.9999999999999985e-08f;
   a46=casadi_sq(a46);
   a46=casadi_sq(a46);
   a03=(a03*a46);
-  a19=(a19*a03);
-  a38=(a38-a19);
-  if (res[1]!=0) res[1][7]=a38;
+  a52=(a52*a03);
+  a38=(a38-a52);
+  if (res[1]!=0) res[1][9]=a38;
   a38=casadi_fabs(a39);
   a38=(a55*a38);
-  a19=1.0000000000000000e-02f;
-  a19=(a19*a02);
-  a52=(a52*a47);
-  a19=(a19*a52);
-  a38=(a38-a19);
-  if (res[1]!=0) res[1][8]=a38;
+  a52=1.0000000000000000e-02f;
+  a52=(a52*a02);
+  a19=(a19*a47);
+  a52=(a52*a19);
+  a38=(a38-a52);
+  if (res[1]!=0) res[1][10]=a38;
   a38=casadi_fabs(a12);
   a38=(a55*a38);
-  a38=(a38-a19);
-  if (res[1]!=0) res[1][9]=a38;
+  a38=(a38-a52);
+  if (res[1]!=0) res[1][11]=a38;
   a38=casadi_fabs(a67);
   a55=(a55*a38);
-  a55=(a55-a19);
-  if (res[1]!=0) res[1][10]=a55;
+  a55=(a55-a52);
+  if (res[1]!=0) res[1][12]=a55;
   a55=(a05*a01);
-  a19=1.0000000000000000e-04f;
-  a38=(a19*a01);
+  a52=1.0000000000000000e-04f;
+  a38=(a52*a01);
   a38=(a01-a38);
   a55=(a55*a38);
-  if (res[1]!=0) res[1][11]=a55;
-  if (res[1]!=0) res[1][12]=a55;
   if (res[1]!=0) res[1][13]=a55;
+  if (res[1]!=0) res[1][14]=a55;
+  if (res[1]!=0) res[1][15]=a55;
   a07=(a07*a36);
-  a55=(a19*a36);
+  a55=(a52*a36);
   a55=(a36-a55);
   a07=(a07*a55);
-  if (res[1]!=0) res[1][14]=a07;
-  if (res[1]!=0) res[1][15]=a07;
   if (res[1]!=0) res[1][16]=a07;
+  if (res[1]!=0) res[1][17]=a07;
+  if (res[1]!=0) res[1][18]=a07;
   a50=(a48*a50);
-  a07=(a19*a48);
+  a07=(a52*a48);
   a48=(a48-a07);
   a50=(a50*a48);
-  if (res[1]!=0) res[1][17]=a50;
+  if (res[1]!=0) res[1][19]=a50;
   a75=(a74*a75);
-  a23=(a19*a23);
+  a23=(a52*a23);
   a74=(a74-a23);
   a75=(a75*a74);
-  if (res[1]!=0) res[1][18]=a75;
+  if (res[1]!=0) res[1][20]=a75;
   a00=(a35*a00);
-  a19=(a19*a08);
-  a35=(a35-a19);
+  a52=(a52*a08);
+  a35=(a35-a52);
   a00=(a00*a35);
-  if (res[1]!=0) res[1][19]=a00;
+  if (res[1]!=0) res[1][21]=a00;
   a00=2.0000000000000000e-03f;
   a05=(a30*a05);
   a30=(a30*a01);
@@ -9029,7 +9082,7 @@ static int deltaf_forward_dynamics_core(const float **arg, float **res) {
   a05=(a05*a30);
   a00=(a00*a05);
   a45=(a45-a00);
-  if (res[1]!=0) res[1][20]=a45;
+  if (res[1]!=0) res[1][22]=a45;
   return 0;
 }
 
@@ -9040,29 +9093,33 @@ static int deltaf_forward_dynamics_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     /* the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry */
-    if (!all_at_least(chk + 11, 9, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 13, 9, 0.0f)) return DELTA_SINGULAR;
     /* the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric */
-    if (!all_at_least(chk + 20, 1, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 22, 1, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_forward_dynamics(const deltaf_params *p, const float q[3], const float qd[3], const float tau[3], float qdd[3]) {
     float pv[12];
     float out[3];
-    float chk[21];
+    float chk[23];
     const float *arg[6];
     float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
@@ -9539,102 +9596,111 @@ static int deltaf_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   res[0][2]=a09;
   res[1][0]=a41;
   a09=dv_splat(9.9999999999999995e-07f);
-  a09=(a09*a46);
-  a09=(a41-a09);
-  res[1][1]=a09;
-  a09=dv_splat(1.0000000000000000e-08f);
-  a19=(a40*a42);
-  a09=(a09*a19);
-  a09=(a31-a09);
-  res[1][2]=a09;
+  a19=(a09*a46);
+  a19=(a41-a19);
+  res[1][1]=a19;
+  a19=dv_splat(1.0000000000000000e-08f);
+  a52=(a40*a42);
+  a19=(a19*a52);
+  a19=(a31-a19);
+  res[1][2]=a19;
+  a19=dv_splat(-2.0000000000000000e-08f);
+  a14=dv_fabs(a14);
+  a17=(a02+a14);
+  a17=dv_sq(a17);
+  a19=(a19*a17);
+  a40=(a40+a42);
+  a19=(a19*a40);
+  a19=(a31+a19);
+  res[1][3]=a19;
   a31=(a41*a31);
-  a09=dv_splat(3.9999999999999998e-06f);
-  a19=(a46*a47);
-  a52=dv_sq(a19);
+  a52=(a52*a46);
   a09=(a09*a52);
+  a09=(a31-a09);
+  res[1][4]=a09;
+  a09=dv_splat(3.9999999999999998e-06f);
+  a52=(a46*a47);
+  a19=dv_sq(a52);
+  a09=(a09*a19);
   a31=(a31-a09);
-  res[1][3]=a31;
+  res[1][5]=a31;
   a31=dv_splat(-3.9999999999999998e-06f);
   a09=(a02+a47);
-  a14=dv_fabs(a14);
   a09=(a09+a14);
   a09=dv_sq(a09);
   a31=(a31*a09);
   a41=(a41+a31);
-  res[1][4]=a41;
+  res[1][6]=a41;
   a41=dv_splat(-7.9999999999999996e-06f);
-  a14=(a02+a14);
-  a14=dv_sq(a14);
-  a41=(a41*a14);
-  a40=(a40+a42);
+  a41=(a41*a17);
   a41=(a41*a40);
   a38=(a38+a41);
-  res[1][5]=a38;
+  res[1][7]=a38;
   a38=dv_splat(-1.0000000000000000e-04f);
-  a38=(a38*a19);
-  a19=dv_fabs(a55);
-  a38=(a38+a19);
-  res[1][6]=a38;
+  a38=(a38*a52);
+  a52=dv_fabs(a55);
+  a38=(a38+a52);
+  res[1][8]=a38;
   a55=dv_sq(a55);
   a38=dv_sq(a39);
-  a19=dv_sq(a12);
-  a38=(a38+a19);
-  a19=dv_sq(a67);
-  a38=(a38+a19);
+  a52=dv_sq(a12);
+  a38=(a38+a52);
+  a52=dv_sq(a67);
+  a38=(a38+a52);
   a38=(a55*a38);
-  a19=dv_splat(8.9999999999999985e-08f);
+  a52=dv_splat(8.9999999999999985e-08f);
   a46=dv_sq(a46);
   a46=dv_sq(a46);
   a03=(a03*a46);
-  a19=(a19*a03);
-  a38=(a38-a19);
-  res[1][7]=a38;
+  a52=(a52*a03);
+  a38=(a38-a52);
+  res[1][9]=a38;
   a38=dv_fabs(a39);
   a38=(a55*a38);
-  a19=dv_splat(1.0000000000000000e-02f);
-  a19=(a19*a02);
-  a52=(a52*a47);
-  a19=(a19*a52);
-  a38=(a38-a19);
-  res[1][8]=a38;
+  a52=dv_splat(1.0000000000000000e-02f);
+  a52=(a52*a02);
+  a19=(a19*a47);
+  a52=(a52*a19);
+  a38=(a38-a52);
+  res[1][10]=a38;
   a38=dv_fabs(a12);
   a38=(a55*a38);
-  a38=(a38-a19);
-  res[1][9]=a38;
+  a38=(a38-a52);
+  res[1][11]=a38;
   a38=dv_fabs(a67);
   a55=(a55*a38);
-  a55=(a55-a19);
-  res[1][10]=a55;
+  a55=(a55-a52);
+  res[1][12]=a55;
   a55=(a05*a01);
-  a19=dv_splat(1.0000000000000000e-04f);
-  a38=(a19*a01);
+  a52=dv_splat(1.0000000000000000e-04f);
+  a38=(a52*a01);
   a38=(a01-a38);
   a55=(a55*a38);
-  res[1][11]=a55;
-  res[1][12]=a55;
   res[1][13]=a55;
+  res[1][14]=a55;
+  res[1][15]=a55;
   a07=(a07*a36);
-  a55=(a19*a36);
+  a55=(a52*a36);
   a55=(a36-a55);
   a07=(a07*a55);
-  res[1][14]=a07;
-  res[1][15]=a07;
   res[1][16]=a07;
+  res[1][17]=a07;
+  res[1][18]=a07;
   a50=(a48*a50);
-  a07=(a19*a48);
+  a07=(a52*a48);
   a48=(a48-a07);
   a50=(a50*a48);
-  res[1][17]=a50;
+  res[1][19]=a50;
   a75=(a74*a75);
-  a23=(a19*a23);
+  a23=(a52*a23);
   a74=(a74-a23);
   a75=(a75*a74);
-  res[1][18]=a75;
+  res[1][20]=a75;
   a00=(a35*a00);
-  a19=(a19*a08);
-  a35=(a35-a19);
+  a52=(a52*a08);
+  a35=(a35-a52);
   a00=(a00*a35);
-  res[1][19]=a00;
+  res[1][21]=a00;
   a00=dv_splat(2.0000000000000000e-03f);
   a05=(a30*a05);
   a30=(a30*a01);
@@ -9680,7 +9746,7 @@ static int deltaf_forward_dynamics_core_lanes(const dv **arg, dv **res) {
   a05=(a05*a30);
   a00=(a00*a05);
   a45=(a45-a00);
-  res[1][20]=a45;
+  res[1][22]=a45;
   return 0;
 }
 
@@ -9692,10 +9758,10 @@ static int deltaf_forward_dynamics_block(const dv *pvv, size_t m, const float *q
     dv in_tau[3];
     dv lanes_qdd[3];
     float rows_qdd[DV_LANES * 3];
-    dv lanes_chk[21], finite;
+    dv lanes_chk[23], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 21];
+    float rows_chk[DV_LANES * 23];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -9722,7 +9788,7 @@ static int deltaf_forward_dynamics_block(const dv *pvv, size_t m, const float *q
     res[1] = lanes_chk;
     (void)deltaf_forward_dynamics_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f)) & (lanes_chk[20] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f)) & (lanes_chk[20] >= dv_splat(0.0f)) & (lanes_chk[21] >= dv_splat(0.0f)) & (lanes_chk[22] >= dv_splat(0.0f));
     finite = (lanes_qdd[0] - lanes_qdd[0]) + (lanes_qdd[1] - lanes_qdd[1]) + (lanes_qdd[2] - lanes_qdd[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -9731,12 +9797,12 @@ static int deltaf_forward_dynamics_block(const dv *pvv, size_t m, const float *q
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_qdd, lanes_qdd, 3);
-    dv_scatter(rows_chk, lanes_chk, 21);
+    dv_scatter(rows_chk, lanes_chk, 23);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_forward_dynamics_status(rows_chk + 21 * l);
+            status = deltaf_forward_dynamics_status(rows_chk + 23 * l);
             if (status == DELTA_OK && !all_finite(rows_qdd + 3 * l, 3)) status = DELTA_BAD_INPUT;
         }
         store(qdd + 3 * l, rows_qdd + 3 * l, 3, status);
@@ -10151,73 +10217,82 @@ static int deltaf_forearm_force_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][2]=a00;
   if (res[1]!=0) res[1][0]=a24;
   a00=9.9999999999999995e-07f;
-  a00=(a00*a38);
-  a00=(a24-a00);
-  if (res[1]!=0) res[1][1]=a00;
-  a00=1.0000000000000000e-08f;
-  a40=(a34*a36);
-  a00=(a00*a40);
-  a00=(a25-a00);
-  if (res[1]!=0) res[1][2]=a00;
+  a40=(a00*a38);
+  a40=(a24-a40);
+  if (res[1]!=0) res[1][1]=a40;
+  a40=1.0000000000000000e-08f;
+  a41=(a34*a36);
+  a40=(a40*a41);
+  a40=(a25-a40);
+  if (res[1]!=0) res[1][2]=a40;
+  a40=-2.0000000000000000e-08f;
+  a05=casadi_fabs(a05);
+  a12=(a06+a05);
+  a12=casadi_sq(a12);
+  a40=(a40*a12);
+  a34=(a34+a36);
+  a40=(a40*a34);
+  a40=(a25+a40);
+  if (res[1]!=0) res[1][3]=a40;
   a25=(a24*a25);
-  a00=3.9999999999999998e-06f;
-  a40=(a38*a01);
-  a41=casadi_sq(a40);
+  a41=(a41*a38);
   a00=(a00*a41);
+  a00=(a25-a00);
+  if (res[1]!=0) res[1][4]=a00;
+  a00=3.9999999999999998e-06f;
+  a41=(a38*a01);
+  a40=casadi_sq(a41);
+  a00=(a00*a40);
   a25=(a25-a00);
-  if (res[1]!=0) res[1][3]=a25;
+  if (res[1]!=0) res[1][5]=a25;
   a25=-3.9999999999999998e-06f;
   a00=(a06+a01);
-  a05=casadi_fabs(a05);
   a00=(a00+a05);
   a00=casadi_sq(a00);
   a25=(a25*a00);
   a24=(a24+a25);
-  if (res[1]!=0) res[1][4]=a24;
+  if (res[1]!=0) res[1][6]=a24;
   a24=-7.9999999999999996e-06f;
-  a05=(a06+a05);
-  a05=casadi_sq(a05);
-  a24=(a24*a05);
-  a34=(a34+a36);
+  a24=(a24*a12);
   a24=(a24*a34);
   a32=(a32+a24);
-  if (res[1]!=0) res[1][5]=a32;
+  if (res[1]!=0) res[1][7]=a32;
   a32=-1.0000000000000000e-04f;
-  a32=(a32*a40);
-  a40=casadi_fabs(a18);
-  a32=(a32+a40);
-  if (res[1]!=0) res[1][6]=a32;
+  a32=(a32*a41);
+  a41=casadi_fabs(a18);
+  a32=(a32+a41);
+  if (res[1]!=0) res[1][8]=a32;
   a18=casadi_sq(a18);
   a32=casadi_sq(a44);
-  a40=casadi_sq(a02);
-  a32=(a32+a40);
-  a40=casadi_sq(a53);
-  a32=(a32+a40);
+  a41=casadi_sq(a02);
+  a32=(a32+a41);
+  a41=casadi_sq(a53);
+  a32=(a32+a41);
   a32=(a18*a32);
-  a40=8.9999999999999985e-08f;
+  a41=8.9999999999999985e-08f;
   a24=casadi_sq(a06);
   a38=casadi_sq(a38);
   a38=casadi_sq(a38);
   a24=(a24*a38);
-  a40=(a40*a24);
-  a32=(a32-a40);
-  if (res[1]!=0) res[1][7]=a32;
+  a41=(a41*a24);
+  a32=(a32-a41);
+  if (res[1]!=0) res[1][9]=a32;
   a44=casadi_fabs(a44);
   a44=(a18*a44);
   a32=1.0000000000000000e-02f;
   a32=(a32*a06);
-  a41=(a41*a01);
-  a32=(a32*a41);
+  a40=(a40*a01);
+  a32=(a32*a40);
   a44=(a44-a32);
-  if (res[1]!=0) res[1][8]=a44;
+  if (res[1]!=0) res[1][10]=a44;
   a02=casadi_fabs(a02);
   a02=(a18*a02);
   a02=(a02-a32);
-  if (res[1]!=0) res[1][9]=a02;
+  if (res[1]!=0) res[1][11]=a02;
   a53=casadi_fabs(a53);
   a18=(a18*a53);
   a18=(a18-a32);
-  if (res[1]!=0) res[1][10]=a18;
+  if (res[1]!=0) res[1][12]=a18;
   return 0;
 }
 
@@ -10228,25 +10303,29 @@ static int deltaf_forearm_force_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_forearm_force(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float f[3]) {
     float pv[12];
     float out[3];
-    float chk[11];
+    float chk[13];
     const float *arg[6];
     float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
@@ -10641,73 +10720,82 @@ static int deltaf_forearm_force_core_lanes(const dv **arg, dv **res) {
   res[0][2]=a00;
   res[1][0]=a24;
   a00=dv_splat(9.9999999999999995e-07f);
-  a00=(a00*a38);
-  a00=(a24-a00);
-  res[1][1]=a00;
-  a00=dv_splat(1.0000000000000000e-08f);
-  a40=(a34*a36);
-  a00=(a00*a40);
-  a00=(a25-a00);
-  res[1][2]=a00;
+  a40=(a00*a38);
+  a40=(a24-a40);
+  res[1][1]=a40;
+  a40=dv_splat(1.0000000000000000e-08f);
+  a41=(a34*a36);
+  a40=(a40*a41);
+  a40=(a25-a40);
+  res[1][2]=a40;
+  a40=dv_splat(-2.0000000000000000e-08f);
+  a05=dv_fabs(a05);
+  a12=(a06+a05);
+  a12=dv_sq(a12);
+  a40=(a40*a12);
+  a34=(a34+a36);
+  a40=(a40*a34);
+  a40=(a25+a40);
+  res[1][3]=a40;
   a25=(a24*a25);
-  a00=dv_splat(3.9999999999999998e-06f);
-  a40=(a38*a01);
-  a41=dv_sq(a40);
+  a41=(a41*a38);
   a00=(a00*a41);
+  a00=(a25-a00);
+  res[1][4]=a00;
+  a00=dv_splat(3.9999999999999998e-06f);
+  a41=(a38*a01);
+  a40=dv_sq(a41);
+  a00=(a00*a40);
   a25=(a25-a00);
-  res[1][3]=a25;
+  res[1][5]=a25;
   a25=dv_splat(-3.9999999999999998e-06f);
   a00=(a06+a01);
-  a05=dv_fabs(a05);
   a00=(a00+a05);
   a00=dv_sq(a00);
   a25=(a25*a00);
   a24=(a24+a25);
-  res[1][4]=a24;
+  res[1][6]=a24;
   a24=dv_splat(-7.9999999999999996e-06f);
-  a05=(a06+a05);
-  a05=dv_sq(a05);
-  a24=(a24*a05);
-  a34=(a34+a36);
+  a24=(a24*a12);
   a24=(a24*a34);
   a32=(a32+a24);
-  res[1][5]=a32;
+  res[1][7]=a32;
   a32=dv_splat(-1.0000000000000000e-04f);
-  a32=(a32*a40);
-  a40=dv_fabs(a18);
-  a32=(a32+a40);
-  res[1][6]=a32;
+  a32=(a32*a41);
+  a41=dv_fabs(a18);
+  a32=(a32+a41);
+  res[1][8]=a32;
   a18=dv_sq(a18);
   a32=dv_sq(a44);
-  a40=dv_sq(a02);
-  a32=(a32+a40);
-  a40=dv_sq(a53);
-  a32=(a32+a40);
+  a41=dv_sq(a02);
+  a32=(a32+a41);
+  a41=dv_sq(a53);
+  a32=(a32+a41);
   a32=(a18*a32);
-  a40=dv_splat(8.9999999999999985e-08f);
+  a41=dv_splat(8.9999999999999985e-08f);
   a24=dv_sq(a06);
   a38=dv_sq(a38);
   a38=dv_sq(a38);
   a24=(a24*a38);
-  a40=(a40*a24);
-  a32=(a32-a40);
-  res[1][7]=a32;
+  a41=(a41*a24);
+  a32=(a32-a41);
+  res[1][9]=a32;
   a44=dv_fabs(a44);
   a44=(a18*a44);
   a32=dv_splat(1.0000000000000000e-02f);
   a32=(a32*a06);
-  a41=(a41*a01);
-  a32=(a32*a41);
+  a40=(a40*a01);
+  a32=(a32*a40);
   a44=(a44-a32);
-  res[1][8]=a44;
+  res[1][10]=a44;
   a02=dv_fabs(a02);
   a02=(a18*a02);
   a02=(a02-a32);
-  res[1][9]=a02;
+  res[1][11]=a02;
   a53=dv_fabs(a53);
   a18=(a18*a53);
   a18=(a18-a32);
-  res[1][10]=a18;
+  res[1][12]=a18;
   return 0;
 }
 
@@ -10719,10 +10807,10 @@ static int deltaf_forearm_force_block(const dv *pvv, size_t m, const float *q, c
     dv in_qdd[3];
     dv lanes_f[3];
     float rows_f[DV_LANES * 3];
-    dv lanes_chk[11], finite;
+    dv lanes_chk[13], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 11];
+    float rows_chk[DV_LANES * 13];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -10749,7 +10837,7 @@ static int deltaf_forearm_force_block(const dv *pvv, size_t m, const float *q, c
     res[1] = lanes_chk;
     (void)deltaf_forearm_force_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
     finite = (lanes_f[0] - lanes_f[0]) + (lanes_f[1] - lanes_f[1]) + (lanes_f[2] - lanes_f[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -10758,12 +10846,12 @@ static int deltaf_forearm_force_block(const dv *pvv, size_t m, const float *q, c
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_f, lanes_f, 3);
-    dv_scatter(rows_chk, lanes_chk, 11);
+    dv_scatter(rows_chk, lanes_chk, 13);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_forearm_force_status(rows_chk + 11 * l);
+            status = deltaf_forearm_force_status(rows_chk + 13 * l);
             if (status == DELTA_OK && !all_finite(rows_f + 3 * l, 3)) status = DELTA_BAD_INPUT;
         }
         store(f + 3 * l, rows_f + 3 * l, 3, status);
@@ -11175,73 +11263,82 @@ static int deltaf_regressor_core(const float **arg, float **res) {
   if (res[0]!=0) res[0][8]=a43;
   if (res[1]!=0) res[1][0]=a34;
   a43=9.9999999999999995e-07f;
-  a43=(a43*a39);
-  a43=(a34-a43);
-  if (res[1]!=0) res[1][1]=a43;
-  a43=1.0000000000000000e-08f;
-  a12=(a33*a35);
-  a43=(a43*a12);
-  a43=(a23-a43);
-  if (res[1]!=0) res[1][2]=a43;
+  a12=(a43*a39);
+  a12=(a34-a12);
+  if (res[1]!=0) res[1][1]=a12;
+  a12=1.0000000000000000e-08f;
+  a30=(a33*a35);
+  a12=(a12*a30);
+  a12=(a23-a12);
+  if (res[1]!=0) res[1][2]=a12;
+  a12=-2.0000000000000000e-08f;
+  a06=casadi_fabs(a06);
+  a00=(a01+a06);
+  a00=casadi_sq(a00);
+  a12=(a12*a00);
+  a33=(a33+a35);
+  a12=(a12*a33);
+  a12=(a23+a12);
+  if (res[1]!=0) res[1][3]=a12;
   a23=(a34*a23);
-  a43=3.9999999999999998e-06f;
-  a12=(a39*a38);
-  a30=casadi_sq(a12);
+  a30=(a30*a39);
   a43=(a43*a30);
+  a43=(a23-a43);
+  if (res[1]!=0) res[1][4]=a43;
+  a43=3.9999999999999998e-06f;
+  a30=(a39*a38);
+  a12=casadi_sq(a30);
+  a43=(a43*a12);
   a23=(a23-a43);
-  if (res[1]!=0) res[1][3]=a23;
+  if (res[1]!=0) res[1][5]=a23;
   a23=-3.9999999999999998e-06f;
   a43=(a01+a38);
-  a06=casadi_fabs(a06);
   a43=(a43+a06);
   a43=casadi_sq(a43);
   a23=(a23*a43);
   a34=(a34+a23);
-  if (res[1]!=0) res[1][4]=a34;
+  if (res[1]!=0) res[1][6]=a34;
   a34=-7.9999999999999996e-06f;
-  a06=(a01+a06);
-  a06=casadi_sq(a06);
-  a34=(a34*a06);
-  a33=(a33+a35);
+  a34=(a34*a00);
   a34=(a34*a33);
   a31=(a31+a34);
-  if (res[1]!=0) res[1][5]=a31;
+  if (res[1]!=0) res[1][7]=a31;
   a31=-1.0000000000000000e-04f;
-  a31=(a31*a12);
-  a12=casadi_fabs(a29);
-  a31=(a31+a12);
-  if (res[1]!=0) res[1][6]=a31;
+  a31=(a31*a30);
+  a30=casadi_fabs(a29);
+  a31=(a31+a30);
+  if (res[1]!=0) res[1][8]=a31;
   a29=casadi_sq(a29);
   a31=casadi_sq(a32);
-  a12=casadi_sq(a04);
-  a31=(a31+a12);
-  a12=casadi_sq(a52);
-  a31=(a31+a12);
+  a30=casadi_sq(a04);
+  a31=(a31+a30);
+  a30=casadi_sq(a52);
+  a31=(a31+a30);
   a31=(a29*a31);
-  a12=8.9999999999999985e-08f;
+  a30=8.9999999999999985e-08f;
   a34=casadi_sq(a01);
   a39=casadi_sq(a39);
   a39=casadi_sq(a39);
   a34=(a34*a39);
-  a12=(a12*a34);
-  a31=(a31-a12);
-  if (res[1]!=0) res[1][7]=a31;
+  a30=(a30*a34);
+  a31=(a31-a30);
+  if (res[1]!=0) res[1][9]=a31;
   a32=casadi_fabs(a32);
   a32=(a29*a32);
   a31=1.0000000000000000e-02f;
   a31=(a31*a01);
-  a30=(a30*a38);
-  a31=(a31*a30);
+  a12=(a12*a38);
+  a31=(a31*a12);
   a32=(a32-a31);
-  if (res[1]!=0) res[1][8]=a32;
+  if (res[1]!=0) res[1][10]=a32;
   a04=casadi_fabs(a04);
   a04=(a29*a04);
   a04=(a04-a31);
-  if (res[1]!=0) res[1][9]=a04;
+  if (res[1]!=0) res[1][11]=a04;
   a52=casadi_fabs(a52);
   a29=(a29*a52);
   a29=(a29-a31);
-  if (res[1]!=0) res[1][10]=a29;
+  if (res[1]!=0) res[1][12]=a29;
   return 0;
 }
 
@@ -11252,25 +11349,29 @@ static int deltaf_regressor_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_regressor(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float Y[9]) {
     float pv[12];
     float out[9];
-    float chk[11];
+    float chk[13];
     const float *arg[6];
     float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
@@ -11662,73 +11763,82 @@ static int deltaf_regressor_core_lanes(const dv **arg, dv **res) {
   res[0][8]=a43;
   res[1][0]=a34;
   a43=dv_splat(9.9999999999999995e-07f);
-  a43=(a43*a39);
-  a43=(a34-a43);
-  res[1][1]=a43;
-  a43=dv_splat(1.0000000000000000e-08f);
-  a12=(a33*a35);
-  a43=(a43*a12);
-  a43=(a23-a43);
-  res[1][2]=a43;
+  a12=(a43*a39);
+  a12=(a34-a12);
+  res[1][1]=a12;
+  a12=dv_splat(1.0000000000000000e-08f);
+  a30=(a33*a35);
+  a12=(a12*a30);
+  a12=(a23-a12);
+  res[1][2]=a12;
+  a12=dv_splat(-2.0000000000000000e-08f);
+  a06=dv_fabs(a06);
+  a00=(a01+a06);
+  a00=dv_sq(a00);
+  a12=(a12*a00);
+  a33=(a33+a35);
+  a12=(a12*a33);
+  a12=(a23+a12);
+  res[1][3]=a12;
   a23=(a34*a23);
-  a43=dv_splat(3.9999999999999998e-06f);
-  a12=(a39*a38);
-  a30=dv_sq(a12);
+  a30=(a30*a39);
   a43=(a43*a30);
+  a43=(a23-a43);
+  res[1][4]=a43;
+  a43=dv_splat(3.9999999999999998e-06f);
+  a30=(a39*a38);
+  a12=dv_sq(a30);
+  a43=(a43*a12);
   a23=(a23-a43);
-  res[1][3]=a23;
+  res[1][5]=a23;
   a23=dv_splat(-3.9999999999999998e-06f);
   a43=(a01+a38);
-  a06=dv_fabs(a06);
   a43=(a43+a06);
   a43=dv_sq(a43);
   a23=(a23*a43);
   a34=(a34+a23);
-  res[1][4]=a34;
+  res[1][6]=a34;
   a34=dv_splat(-7.9999999999999996e-06f);
-  a06=(a01+a06);
-  a06=dv_sq(a06);
-  a34=(a34*a06);
-  a33=(a33+a35);
+  a34=(a34*a00);
   a34=(a34*a33);
   a31=(a31+a34);
-  res[1][5]=a31;
+  res[1][7]=a31;
   a31=dv_splat(-1.0000000000000000e-04f);
-  a31=(a31*a12);
-  a12=dv_fabs(a29);
-  a31=(a31+a12);
-  res[1][6]=a31;
+  a31=(a31*a30);
+  a30=dv_fabs(a29);
+  a31=(a31+a30);
+  res[1][8]=a31;
   a29=dv_sq(a29);
   a31=dv_sq(a32);
-  a12=dv_sq(a04);
-  a31=(a31+a12);
-  a12=dv_sq(a52);
-  a31=(a31+a12);
+  a30=dv_sq(a04);
+  a31=(a31+a30);
+  a30=dv_sq(a52);
+  a31=(a31+a30);
   a31=(a29*a31);
-  a12=dv_splat(8.9999999999999985e-08f);
+  a30=dv_splat(8.9999999999999985e-08f);
   a34=dv_sq(a01);
   a39=dv_sq(a39);
   a39=dv_sq(a39);
   a34=(a34*a39);
-  a12=(a12*a34);
-  a31=(a31-a12);
-  res[1][7]=a31;
+  a30=(a30*a34);
+  a31=(a31-a30);
+  res[1][9]=a31;
   a32=dv_fabs(a32);
   a32=(a29*a32);
   a31=dv_splat(1.0000000000000000e-02f);
   a31=(a31*a01);
-  a30=(a30*a38);
-  a31=(a31*a30);
+  a12=(a12*a38);
+  a31=(a31*a12);
   a32=(a32-a31);
-  res[1][8]=a32;
+  res[1][10]=a32;
   a04=dv_fabs(a04);
   a04=(a29*a04);
   a04=(a04-a31);
-  res[1][9]=a04;
+  res[1][11]=a04;
   a52=dv_fabs(a52);
   a29=(a29*a52);
   a29=(a29-a31);
-  res[1][10]=a29;
+  res[1][12]=a29;
   return 0;
 }
 
@@ -11740,10 +11850,10 @@ static int deltaf_regressor_block(const dv *pvv, size_t m, const float *q, const
     dv in_qdd[3];
     dv lanes_Y[9];
     float rows_Y[DV_LANES * 9];
-    dv lanes_chk[11], finite;
+    dv lanes_chk[13], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 11];
+    float rows_chk[DV_LANES * 13];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -11770,7 +11880,7 @@ static int deltaf_regressor_block(const dv *pvv, size_t m, const float *q, const
     res[1] = lanes_chk;
     (void)deltaf_regressor_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
     finite = (lanes_Y[0] - lanes_Y[0]) + (lanes_Y[1] - lanes_Y[1]) + (lanes_Y[2] - lanes_Y[2]) + (lanes_Y[3] - lanes_Y[3]) + (lanes_Y[4] - lanes_Y[4]) + (lanes_Y[5] - lanes_Y[5]) + (lanes_Y[6] - lanes_Y[6]) + (lanes_Y[7] - lanes_Y[7]) + (lanes_Y[8] - lanes_Y[8]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -11779,12 +11889,12 @@ static int deltaf_regressor_block(const dv *pvv, size_t m, const float *q, const
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_Y, lanes_Y, 9);
-    dv_scatter(rows_chk, lanes_chk, 11);
+    dv_scatter(rows_chk, lanes_chk, 13);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_regressor_status(rows_chk + 11 * l);
+            status = deltaf_regressor_status(rows_chk + 13 * l);
             if (status == DELTA_OK && !all_finite(rows_Y + 9 * l, 9)) status = DELTA_BAD_INPUT;
         }
         store(Y + 9 * l, rows_Y + 9 * l, 9, status);
@@ -12301,42 +12411,51 @@ static int deltaf_control_terms_core(const float **arg, float **res) {
   if (res[4]!=0) res[4][2]=a54;
   if (res[5]!=0) res[5][0]=a33;
   a54=9.9999999999999995e-07f;
-  a54=(a54*a38);
-  a54=(a33-a54);
-  if (res[5]!=0) res[5][1]=a54;
-  a54=1.0000000000000000e-08f;
-  a08=(a32*a34);
-  a08=(a54*a08);
-  a08=(a22-a08);
-  if (res[5]!=0) res[5][2]=a08;
+  a08=(a54*a38);
+  a08=(a33-a08);
+  if (res[5]!=0) res[5][1]=a08;
+  a08=1.0000000000000000e-08f;
+  a11=(a32*a34);
+  a19=(a08*a11);
+  a19=(a22-a19);
+  if (res[5]!=0) res[5][2]=a19;
+  a19=-2.0000000000000000e-08f;
+  a02=casadi_fabs(a02);
+  a56=(a03+a02);
+  a56=casadi_sq(a56);
+  a19=(a19*a56);
+  a32=(a32+a34);
+  a19=(a19*a32);
+  a19=(a22+a19);
+  if (res[5]!=0) res[5][3]=a19;
   a22=(a33*a22);
-  a08=3.9999999999999998e-06f;
+  a11=(a11*a38);
+  a54=(a54*a11);
+  a54=(a22-a54);
+  if (res[5]!=0) res[5][4]=a54;
+  a54=3.9999999999999998e-06f;
   a11=(a38*a37);
   a19=casadi_sq(a11);
-  a08=(a08*a19);
-  a22=(a22-a08);
-  if (res[5]!=0) res[5][3]=a22;
+  a54=(a54*a19);
+  a22=(a22-a54);
+  if (res[5]!=0) res[5][5]=a22;
   a22=-3.9999999999999998e-06f;
-  a08=(a03+a37);
-  a02=casadi_fabs(a02);
-  a08=(a08+a02);
-  a08=casadi_sq(a08);
-  a22=(a22*a08);
+  a54=(a03+a37);
+  a54=(a54+a02);
+  a54=casadi_sq(a54);
+  a22=(a22*a54);
   a33=(a33+a22);
-  if (res[5]!=0) res[5][4]=a33;
+  if (res[5]!=0) res[5][6]=a33;
   a33=-7.9999999999999996e-06f;
-  a02=(a03+a02);
-  a02=casadi_sq(a02);
-  a33=(a33*a02);
-  a32=(a32+a34);
+  a33=(a33*a56);
   a33=(a33*a32);
   a30=(a30+a33);
-  if (res[5]!=0) res[5][5]=a30;
+  if (res[5]!=0) res[5][7]=a30;
   a30=-1.0000000000000000e-04f;
   a30=(a30*a11);
   a11=casadi_fabs(a28);
   a30=(a30+a11);
-  if (res[5]!=0) res[5][6]=a30;
+  if (res[5]!=0) res[5][8]=a30;
   a28=casadi_sq(a28);
   a30=casadi_sq(a36);
   a11=casadi_sq(a46);
@@ -12350,7 +12469,7 @@ static int deltaf_control_terms_core(const float **arg, float **res) {
   a32=(a07*a32);
   a33=(a33*a32);
   a11=(a11-a33);
-  if (res[5]!=0) res[5][7]=a11;
+  if (res[5]!=0) res[5][9]=a11;
   a36=casadi_fabs(a36);
   a36=(a28*a36);
   a11=1.0000000000000000e-02f;
@@ -12358,35 +12477,35 @@ static int deltaf_control_terms_core(const float **arg, float **res) {
   a19=(a19*a37);
   a11=(a11*a19);
   a36=(a36-a11);
-  if (res[5]!=0) res[5][8]=a36;
+  if (res[5]!=0) res[5][10]=a36;
   a46=casadi_fabs(a46);
   a46=(a28*a46);
   a46=(a46-a11);
-  if (res[5]!=0) res[5][9]=a46;
+  if (res[5]!=0) res[5][11]=a46;
   a53=casadi_fabs(a53);
   a28=(a28*a53);
   a28=(a28-a11);
-  if (res[5]!=0) res[5][10]=a28;
+  if (res[5]!=0) res[5][12]=a28;
   a07=(a07*a38);
-  a54=(a54*a07);
-  a30=(a30-a54);
-  if (res[5]!=0) res[5][11]=a30;
+  a08=(a08*a07);
+  a30=(a30-a08);
+  if (res[5]!=0) res[5][13]=a30;
   a30=9.f;
-  a54=(2.f*a60);
-  a54=(a27/a54);
-  a07=(a63*a54);
+  a08=(2.f*a60);
+  a08=(a27/a08);
+  a07=(a63*a08);
   a38=casadi_sq(a07);
   a38=(a60*a38);
   a38=(a61-a38);
   a28=(a60*a38);
-  a54=(a64*a54);
-  a11=casadi_sq(a54);
+  a08=(a64*a08);
+  a11=casadi_sq(a08);
   a11=(a60*a11);
   a11=(a14-a11);
   a53=(2.f*a38);
   a53=(a27/a53);
   a07=(a60*a07);
-  a07=(a07*a54);
+  a07=(a07*a08);
   a07=(a65-a07);
   a53=(a53*a07);
   a53=casadi_sq(a53);
@@ -12421,7 +12540,7 @@ static int deltaf_control_terms_core(const float **arg, float **res) {
   a27=(a27+a61);
   a28=(a28*a27);
   a30=(a30+a28);
-  if (res[5]!=0) res[5][12]=a30;
+  if (res[5]!=0) res[5][14]=a30;
   return 0;
 }
 
@@ -12432,22 +12551,26 @@ static int deltaf_control_terms_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     /* J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular */
-    if (!all_at_least(chk + 11, 1, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 13, 1, 0.0f)) return DELTA_SINGULAR;
     /* M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots */
-    if (!all_at_least(chk + 12, 1, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 14, 1, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
@@ -12458,7 +12581,7 @@ int deltaf_control_terms(const deltaf_params *p, const float q[3], const float q
     float out_M[9];
     float out_c[3];
     float out_g[3];
-    float chk[13];
+    float chk[15];
     const float *arg[5];
     float trig_in[3], trig_s[3], trig_c[3];
     float *res[6];
@@ -12982,42 +13105,51 @@ static int deltaf_control_terms_core_lanes(const dv **arg, dv **res) {
   res[4][2]=a54;
   res[5][0]=a33;
   a54=dv_splat(9.9999999999999995e-07f);
-  a54=(a54*a38);
-  a54=(a33-a54);
-  res[5][1]=a54;
-  a54=dv_splat(1.0000000000000000e-08f);
-  a08=(a32*a34);
-  a08=(a54*a08);
-  a08=(a22-a08);
-  res[5][2]=a08;
+  a08=(a54*a38);
+  a08=(a33-a08);
+  res[5][1]=a08;
+  a08=dv_splat(1.0000000000000000e-08f);
+  a11=(a32*a34);
+  a19=(a08*a11);
+  a19=(a22-a19);
+  res[5][2]=a19;
+  a19=dv_splat(-2.0000000000000000e-08f);
+  a02=dv_fabs(a02);
+  a56=(a03+a02);
+  a56=dv_sq(a56);
+  a19=(a19*a56);
+  a32=(a32+a34);
+  a19=(a19*a32);
+  a19=(a22+a19);
+  res[5][3]=a19;
   a22=(a33*a22);
-  a08=dv_splat(3.9999999999999998e-06f);
+  a11=(a11*a38);
+  a54=(a54*a11);
+  a54=(a22-a54);
+  res[5][4]=a54;
+  a54=dv_splat(3.9999999999999998e-06f);
   a11=(a38*a37);
   a19=dv_sq(a11);
-  a08=(a08*a19);
-  a22=(a22-a08);
-  res[5][3]=a22;
+  a54=(a54*a19);
+  a22=(a22-a54);
+  res[5][5]=a22;
   a22=dv_splat(-3.9999999999999998e-06f);
-  a08=(a03+a37);
-  a02=dv_fabs(a02);
-  a08=(a08+a02);
-  a08=dv_sq(a08);
-  a22=(a22*a08);
+  a54=(a03+a37);
+  a54=(a54+a02);
+  a54=dv_sq(a54);
+  a22=(a22*a54);
   a33=(a33+a22);
-  res[5][4]=a33;
+  res[5][6]=a33;
   a33=dv_splat(-7.9999999999999996e-06f);
-  a02=(a03+a02);
-  a02=dv_sq(a02);
-  a33=(a33*a02);
-  a32=(a32+a34);
+  a33=(a33*a56);
   a33=(a33*a32);
   a30=(a30+a33);
-  res[5][5]=a30;
+  res[5][7]=a30;
   a30=dv_splat(-1.0000000000000000e-04f);
   a30=(a30*a11);
   a11=dv_fabs(a28);
   a30=(a30+a11);
-  res[5][6]=a30;
+  res[5][8]=a30;
   a28=dv_sq(a28);
   a30=dv_sq(a36);
   a11=dv_sq(a46);
@@ -13031,7 +13163,7 @@ static int deltaf_control_terms_core_lanes(const dv **arg, dv **res) {
   a32=(a07*a32);
   a33=(a33*a32);
   a11=(a11-a33);
-  res[5][7]=a11;
+  res[5][9]=a11;
   a36=dv_fabs(a36);
   a36=(a28*a36);
   a11=dv_splat(1.0000000000000000e-02f);
@@ -13039,35 +13171,35 @@ static int deltaf_control_terms_core_lanes(const dv **arg, dv **res) {
   a19=(a19*a37);
   a11=(a11*a19);
   a36=(a36-a11);
-  res[5][8]=a36;
+  res[5][10]=a36;
   a46=dv_fabs(a46);
   a46=(a28*a46);
   a46=(a46-a11);
-  res[5][9]=a46;
+  res[5][11]=a46;
   a53=dv_fabs(a53);
   a28=(a28*a53);
   a28=(a28-a11);
-  res[5][10]=a28;
+  res[5][12]=a28;
   a07=(a07*a38);
-  a54=(a54*a07);
-  a30=(a30-a54);
-  res[5][11]=a30;
+  a08=(a08*a07);
+  a30=(a30-a08);
+  res[5][13]=a30;
   a30=dv_splat(9.f);
-  a54=(2.f*a60);
-  a54=(a27/a54);
-  a07=(a63*a54);
+  a08=(2.f*a60);
+  a08=(a27/a08);
+  a07=(a63*a08);
   a38=dv_sq(a07);
   a38=(a60*a38);
   a38=(a61-a38);
   a28=(a60*a38);
-  a54=(a64*a54);
-  a11=dv_sq(a54);
+  a08=(a64*a08);
+  a11=dv_sq(a08);
   a11=(a60*a11);
   a11=(a14-a11);
   a53=(2.f*a38);
   a53=(a27/a53);
   a07=(a60*a07);
-  a07=(a07*a54);
+  a07=(a07*a08);
   a07=(a65-a07);
   a53=(a53*a07);
   a53=dv_sq(a53);
@@ -13102,7 +13234,7 @@ static int deltaf_control_terms_core_lanes(const dv **arg, dv **res) {
   a27=(a27+a61);
   a28=(a28*a27);
   a30=(a30+a28);
-  res[5][12]=a30;
+  res[5][14]=a30;
   return 0;
 }
 
@@ -13121,10 +13253,10 @@ static int deltaf_control_terms_block(const dv *pvv, size_t m, const float *q, c
     float rows_c[DV_LANES * 3];
     dv lanes_g[3];
     float rows_g[DV_LANES * 3];
-    dv lanes_chk[13], finite;
+    dv lanes_chk[15], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 13];
+    float rows_chk[DV_LANES * 15];
     const dv *arg[3];
     dv *res[6];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -13152,7 +13284,7 @@ static int deltaf_control_terms_block(const dv *pvv, size_t m, const float *q, c
     res[5] = lanes_chk;
     (void)deltaf_control_terms_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f));
     finite = (lanes_x[0] - lanes_x[0]) + (lanes_x[1] - lanes_x[1]) + (lanes_x[2] - lanes_x[2]) + (lanes_J[0] - lanes_J[0]) + (lanes_J[1] - lanes_J[1]) + (lanes_J[2] - lanes_J[2]) + (lanes_J[3] - lanes_J[3]) + (lanes_J[4] - lanes_J[4]) + (lanes_J[5] - lanes_J[5]) + (lanes_J[6] - lanes_J[6]) + (lanes_J[7] - lanes_J[7]) + (lanes_J[8] - lanes_J[8]) + (lanes_M[0] - lanes_M[0]) + (lanes_M[1] - lanes_M[1]) + (lanes_M[2] - lanes_M[2]) + (lanes_M[3] - lanes_M[3]) + (lanes_M[4] - lanes_M[4]) + (lanes_M[5] - lanes_M[5]) + (lanes_M[6] - lanes_M[6]) + (lanes_M[7] - lanes_M[7]) + (lanes_M[8] - lanes_M[8]) + (lanes_c[0] - lanes_c[0]) + (lanes_c[1] - lanes_c[1]) + (lanes_c[2] - lanes_c[2]) + (lanes_g[0] - lanes_g[0]) + (lanes_g[1] - lanes_g[1]) + (lanes_g[2] - lanes_g[2]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -13169,12 +13301,12 @@ static int deltaf_control_terms_block(const dv *pvv, size_t m, const float *q, c
     dv_scatter(rows_M, lanes_M, 9);
     dv_scatter(rows_c, lanes_c, 3);
     dv_scatter(rows_g, lanes_g, 3);
-    dv_scatter(rows_chk, lanes_chk, 13);
+    dv_scatter(rows_chk, lanes_chk, 15);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_control_terms_status(rows_chk + 13 * l);
+            status = deltaf_control_terms_status(rows_chk + 15 * l);
             if (status == DELTA_OK && !all_finite(rows_x + 3 * l, 3)) status = DELTA_BAD_INPUT;
             if (status == DELTA_OK && !all_finite(rows_J + 9 * l, 9)) status = DELTA_BAD_INPUT;
             if (status == DELTA_OK && !all_finite(rows_M + 9 * l, 9)) status = DELTA_BAD_INPUT;
@@ -15300,45 +15432,54 @@ static int deltaf_inverse_dynamics_derivatives_core(const float **arg, float **r
   a005=(a005-a095);
   if (res[1]!=0) res[1][0]=a005;
   a095=9.9999999999999995e-07f;
-  a095=(a095*a048);
-  a095=(a005-a095);
-  if (res[1]!=0) res[1][1]=a095;
-  a095=1.0000000000000000e-08f;
-  a165=(a129*a007);
-  a095=(a095*a165);
-  a095=(a096-a095);
-  if (res[1]!=0) res[1][2]=a095;
+  a165=(a095*a048);
+  a165=(a005-a165);
+  if (res[1]!=0) res[1][1]=a165;
+  a165=1.0000000000000000e-08f;
+  a102=(a129*a007);
+  a165=(a165*a102);
+  a165=(a096-a165);
+  if (res[1]!=0) res[1][2]=a165;
+  a165=-2.0000000000000000e-08f;
+  a093=casadi_fabs(a012);
+  a113=(a001+a093);
+  a113=casadi_sq(a113);
+  a165=(a165*a113);
+  a129=(a129+a007);
+  a165=(a165*a129);
+  a165=(a096+a165);
+  if (res[1]!=0) res[1][3]=a165;
   a096=(a005*a096);
-  a095=3.9999999999999998e-06f;
-  a165=(a048*a047);
-  a102=casadi_sq(a165);
+  a102=(a102*a048);
   a095=(a095*a102);
+  a095=(a096-a095);
+  if (res[1]!=0) res[1][4]=a095;
+  a095=3.9999999999999998e-06f;
+  a102=(a048*a047);
+  a165=casadi_sq(a102);
+  a095=(a095*a165);
   a096=(a096-a095);
-  if (res[1]!=0) res[1][3]=a096;
+  if (res[1]!=0) res[1][5]=a096;
   a096=-3.9999999999999998e-06f;
   a095=(a001+a047);
-  a093=casadi_fabs(a012);
   a095=(a095+a093);
   a095=casadi_sq(a095);
   a096=(a096*a095);
   a096=(a005+a096);
-  if (res[1]!=0) res[1][4]=a096;
+  if (res[1]!=0) res[1][6]=a096;
   a096=-7.9999999999999996e-06f;
-  a093=(a001+a093);
-  a093=casadi_sq(a093);
-  a096=(a096*a093);
-  a129=(a129+a007);
+  a096=(a096*a113);
   a096=(a096*a129);
   a081=(a081+a096);
-  if (res[1]!=0) res[1][5]=a081;
+  if (res[1]!=0) res[1][7]=a081;
   a081=-1.0000000000000000e-04f;
-  a081=(a081*a165);
-  a165=1.f;
+  a081=(a081*a102);
+  a102=1.f;
   a096=casadi_sign(a088);
-  a165=(a165+a096);
+  a102=(a102+a096);
   a096=casadi_fabs(a096);
-  a165=(a165-a096);
-  a059=(a059*a165);
+  a102=(a102-a096);
+  a059=(a059*a102);
   a005=(a005*a006);
   a005=sqrtf(a005);
   a059=(a059*a005);
@@ -15374,7 +15515,7 @@ static int deltaf_inverse_dynamics_derivatives_core(const float **arg, float **r
   a088=(a088+a011);
   a011=casadi_fabs(a088);
   a081=(a081+a011);
-  if (res[1]!=0) res[1][6]=a081;
+  if (res[1]!=0) res[1][8]=a081;
   a088=casadi_sq(a088);
   a012=(a066-a012);
   a020=(a020*a012);
@@ -15405,23 +15546,23 @@ static int deltaf_inverse_dynamics_derivatives_core(const float **arg, float **r
   a083=(a083*a048);
   a014=(a014*a083);
   a008=(a008-a014);
-  if (res[1]!=0) res[1][7]=a008;
+  if (res[1]!=0) res[1][9]=a008;
   a020=casadi_fabs(a020);
   a020=(a088*a020);
   a008=1.0000000000000000e-02f;
   a008=(a008*a001);
-  a102=(a102*a047);
-  a008=(a008*a102);
+  a165=(a165*a047);
+  a008=(a008*a165);
   a020=(a020-a008);
-  if (res[1]!=0) res[1][8]=a020;
+  if (res[1]!=0) res[1][10]=a020;
   a086=casadi_fabs(a086);
   a086=(a088*a086);
   a086=(a086-a008);
-  if (res[1]!=0) res[1][9]=a086;
+  if (res[1]!=0) res[1][11]=a086;
   a097=casadi_fabs(a097);
   a088=(a088*a097);
   a088=(a088-a008);
-  if (res[1]!=0) res[1][10]=a088;
+  if (res[1]!=0) res[1][12]=a088;
   return 0;
 }
 
@@ -15432,25 +15573,29 @@ static int deltaf_inverse_dynamics_derivatives_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_inverse_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float dtau[27]) {
     float pv[12];
     float out[27];
-    float chk[11];
+    float chk[13];
     const float *arg[6];
     float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
@@ -17512,45 +17657,54 @@ static int deltaf_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a005=(a005-a095);
   res[1][0]=a005;
   a095=dv_splat(9.9999999999999995e-07f);
-  a095=(a095*a048);
-  a095=(a005-a095);
-  res[1][1]=a095;
-  a095=dv_splat(1.0000000000000000e-08f);
-  a165=(a129*a007);
-  a095=(a095*a165);
-  a095=(a096-a095);
-  res[1][2]=a095;
+  a165=(a095*a048);
+  a165=(a005-a165);
+  res[1][1]=a165;
+  a165=dv_splat(1.0000000000000000e-08f);
+  a102=(a129*a007);
+  a165=(a165*a102);
+  a165=(a096-a165);
+  res[1][2]=a165;
+  a165=dv_splat(-2.0000000000000000e-08f);
+  a093=dv_fabs(a012);
+  a113=(a001+a093);
+  a113=dv_sq(a113);
+  a165=(a165*a113);
+  a129=(a129+a007);
+  a165=(a165*a129);
+  a165=(a096+a165);
+  res[1][3]=a165;
   a096=(a005*a096);
-  a095=dv_splat(3.9999999999999998e-06f);
-  a165=(a048*a047);
-  a102=dv_sq(a165);
+  a102=(a102*a048);
   a095=(a095*a102);
+  a095=(a096-a095);
+  res[1][4]=a095;
+  a095=dv_splat(3.9999999999999998e-06f);
+  a102=(a048*a047);
+  a165=dv_sq(a102);
+  a095=(a095*a165);
   a096=(a096-a095);
-  res[1][3]=a096;
+  res[1][5]=a096;
   a096=dv_splat(-3.9999999999999998e-06f);
   a095=(a001+a047);
-  a093=dv_fabs(a012);
   a095=(a095+a093);
   a095=dv_sq(a095);
   a096=(a096*a095);
   a096=(a005+a096);
-  res[1][4]=a096;
+  res[1][6]=a096;
   a096=dv_splat(-7.9999999999999996e-06f);
-  a093=(a001+a093);
-  a093=dv_sq(a093);
-  a096=(a096*a093);
-  a129=(a129+a007);
+  a096=(a096*a113);
   a096=(a096*a129);
   a081=(a081+a096);
-  res[1][5]=a081;
+  res[1][7]=a081;
   a081=dv_splat(-1.0000000000000000e-04f);
-  a081=(a081*a165);
-  a165=dv_splat(1.f);
+  a081=(a081*a102);
+  a102=dv_splat(1.f);
   a096=dv_sign(a088);
-  a165=(a165+a096);
+  a102=(a102+a096);
   a096=dv_fabs(a096);
-  a165=(a165-a096);
-  a059=(a059*a165);
+  a102=(a102-a096);
+  a059=(a059*a102);
   a005=(a005*a006);
   a005=dv_sqrt(a005);
   a059=(a059*a005);
@@ -17586,7 +17740,7 @@ static int deltaf_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a088=(a088+a011);
   a011=dv_fabs(a088);
   a081=(a081+a011);
-  res[1][6]=a081;
+  res[1][8]=a081;
   a088=dv_sq(a088);
   a012=(a066-a012);
   a020=(a020*a012);
@@ -17617,23 +17771,23 @@ static int deltaf_inverse_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a083=(a083*a048);
   a014=(a014*a083);
   a008=(a008-a014);
-  res[1][7]=a008;
+  res[1][9]=a008;
   a020=dv_fabs(a020);
   a020=(a088*a020);
   a008=dv_splat(1.0000000000000000e-02f);
   a008=(a008*a001);
-  a102=(a102*a047);
-  a008=(a008*a102);
+  a165=(a165*a047);
+  a008=(a008*a165);
   a020=(a020-a008);
-  res[1][8]=a020;
+  res[1][10]=a020;
   a086=dv_fabs(a086);
   a086=(a088*a086);
   a086=(a086-a008);
-  res[1][9]=a086;
+  res[1][11]=a086;
   a097=dv_fabs(a097);
   a088=(a088*a097);
   a088=(a088-a008);
-  res[1][10]=a088;
+  res[1][12]=a088;
   return 0;
 }
 
@@ -17645,10 +17799,10 @@ static int deltaf_inverse_dynamics_derivatives_block(const dv *pvv, size_t m, co
     dv in_qdd[3];
     dv lanes_dtau[27];
     float rows_dtau[DV_LANES * 27];
-    dv lanes_chk[11], finite;
+    dv lanes_chk[13], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 11];
+    float rows_chk[DV_LANES * 13];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -17675,7 +17829,7 @@ static int deltaf_inverse_dynamics_derivatives_block(const dv *pvv, size_t m, co
     res[1] = lanes_chk;
     (void)deltaf_inverse_dynamics_derivatives_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f));
     finite = (lanes_dtau[0] - lanes_dtau[0]) + (lanes_dtau[1] - lanes_dtau[1]) + (lanes_dtau[2] - lanes_dtau[2]) + (lanes_dtau[3] - lanes_dtau[3]) + (lanes_dtau[4] - lanes_dtau[4]) + (lanes_dtau[5] - lanes_dtau[5]) + (lanes_dtau[6] - lanes_dtau[6]) + (lanes_dtau[7] - lanes_dtau[7]) + (lanes_dtau[8] - lanes_dtau[8]) + (lanes_dtau[9] - lanes_dtau[9]) + (lanes_dtau[10] - lanes_dtau[10]) + (lanes_dtau[11] - lanes_dtau[11]) + (lanes_dtau[12] - lanes_dtau[12]) + (lanes_dtau[13] - lanes_dtau[13]) + (lanes_dtau[14] - lanes_dtau[14]) + (lanes_dtau[15] - lanes_dtau[15]) + (lanes_dtau[16] - lanes_dtau[16]) + (lanes_dtau[17] - lanes_dtau[17]) + (lanes_dtau[18] - lanes_dtau[18]) + (lanes_dtau[19] - lanes_dtau[19]) + (lanes_dtau[20] - lanes_dtau[20]) + (lanes_dtau[21] - lanes_dtau[21]) + (lanes_dtau[22] - lanes_dtau[22]) + (lanes_dtau[23] - lanes_dtau[23]) + (lanes_dtau[24] - lanes_dtau[24]) + (lanes_dtau[25] - lanes_dtau[25]) + (lanes_dtau[26] - lanes_dtau[26]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -17684,12 +17838,12 @@ static int deltaf_inverse_dynamics_derivatives_block(const dv *pvv, size_t m, co
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_dtau, lanes_dtau, 27);
-    dv_scatter(rows_chk, lanes_chk, 11);
+    dv_scatter(rows_chk, lanes_chk, 13);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_inverse_dynamics_derivatives_status(rows_chk + 11 * l);
+            status = deltaf_inverse_dynamics_derivatives_status(rows_chk + 13 * l);
             if (status == DELTA_OK && !all_finite(rows_dtau + 27 * l, 27)) status = DELTA_BAD_INPUT;
         }
         store(dtau + 27 * l, rows_dtau + 27 * l, 27, status);
@@ -19995,42 +20149,51 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a001=(a001-a156);
   if (res[1]!=0) res[1][0]=a001;
   a156=9.9999999999999995e-07f;
-  a156=(a156*a042);
-  a156=(a001-a156);
-  if (res[1]!=0) res[1][1]=a156;
-  a156=1.0000000000000000e-08f;
-  a061=(a111*a137);
-  a156=(a156*a061);
-  a156=(a173-a156);
-  if (res[1]!=0) res[1][2]=a156;
+  a061=(a156*a042);
+  a061=(a001-a061);
+  if (res[1]!=0) res[1][1]=a061;
+  a061=1.0000000000000000e-08f;
+  a210=(a111*a137);
+  a061=(a061*a210);
+  a061=(a173-a061);
+  if (res[1]!=0) res[1][2]=a061;
+  a061=-2.0000000000000000e-08f;
+  a153=casadi_fabs(a004);
+  a135=(a002+a153);
+  a135=casadi_sq(a135);
+  a061=(a061*a135);
+  a111=(a111+a137);
+  a061=(a061*a111);
+  a061=(a173+a061);
+  if (res[1]!=0) res[1][3]=a061;
   a173=(a001*a173);
-  a156=3.9999999999999998e-06f;
-  a061=(a042*a041);
-  a210=casadi_sq(a061);
+  a210=(a210*a042);
   a156=(a156*a210);
+  a156=(a173-a156);
+  if (res[1]!=0) res[1][4]=a156;
+  a156=3.9999999999999998e-06f;
+  a210=(a042*a041);
+  a061=casadi_sq(a210);
+  a156=(a156*a061);
   a173=(a173-a156);
-  if (res[1]!=0) res[1][3]=a173;
+  if (res[1]!=0) res[1][5]=a173;
   a173=-3.9999999999999998e-06f;
   a156=(a002+a041);
-  a153=casadi_fabs(a004);
   a156=(a156+a153);
   a156=casadi_sq(a156);
   a173=(a173*a156);
   a173=(a001+a173);
-  if (res[1]!=0) res[1][4]=a173;
+  if (res[1]!=0) res[1][6]=a173;
   a173=-7.9999999999999996e-06f;
-  a153=(a002+a153);
-  a153=casadi_sq(a153);
-  a173=(a173*a153);
-  a111=(a111+a137);
+  a173=(a173*a135);
   a173=(a173*a111);
   a168=(a168+a173);
-  if (res[1]!=0) res[1][5]=a168;
+  if (res[1]!=0) res[1][7]=a168;
   a168=-1.0000000000000000e-04f;
-  a168=(a168*a061);
-  a061=1.f;
+  a168=(a168*a210);
+  a210=1.f;
   a173=casadi_sign(a209);
-  a111=(a061+a173);
+  a111=(a210+a173);
   a173=casadi_fabs(a173);
   a111=(a111-a173);
   a053=(a053*a111);
@@ -20069,7 +20232,7 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a079=(a079+a006);
   a006=casadi_fabs(a079);
   a168=(a168+a006);
-  if (res[1]!=0) res[1][6]=a168;
+  if (res[1]!=0) res[1][8]=a168;
   a168=casadi_sq(a079);
   a004=(a182-a004);
   a013=(a013*a004);
@@ -20102,23 +20265,23 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a042=(a062*a042);
   a014=(a014*a042);
   a080=(a080-a014);
-  if (res[1]!=0) res[1][7]=a080;
+  if (res[1]!=0) res[1][9]=a080;
   a080=casadi_fabs(a013);
   a080=(a168*a080);
   a014=1.0000000000000000e-02f;
   a014=(a014*a002);
-  a210=(a210*a041);
-  a014=(a014*a210);
+  a061=(a061*a041);
+  a014=(a014*a061);
   a080=(a080-a014);
-  if (res[1]!=0) res[1][8]=a080;
+  if (res[1]!=0) res[1][10]=a080;
   a080=casadi_fabs(a115);
   a080=(a168*a080);
   a080=(a080-a014);
-  if (res[1]!=0) res[1][9]=a080;
+  if (res[1]!=0) res[1][11]=a080;
   a080=casadi_fabs(a114);
   a168=(a168*a080);
   a168=(a168-a014);
-  if (res[1]!=0) res[1][10]=a168;
+  if (res[1]!=0) res[1][12]=a168;
   a067=(a067+a069);
   a067=(a067+a066);
   a062=(a062*a067);
@@ -20130,16 +20293,16 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a069=(a066*a060);
   a069=(a060-a069);
   a067=(a067*a069);
-  if (res[1]!=0) res[1][11]=a067;
-  if (res[1]!=0) res[1][12]=a067;
   if (res[1]!=0) res[1][13]=a067;
+  if (res[1]!=0) res[1][14]=a067;
+  if (res[1]!=0) res[1][15]=a067;
   a067=(a064*a072);
   a069=(a066*a072);
   a069=(a072-a069);
   a067=(a067*a069);
-  if (res[1]!=0) res[1][14]=a067;
-  if (res[1]!=0) res[1][15]=a067;
   if (res[1]!=0) res[1][16]=a067;
+  if (res[1]!=0) res[1][17]=a067;
+  if (res[1]!=0) res[1][18]=a067;
   a067=(a062*a013);
   a067=(a013*a067);
   a069=(a064*a176);
@@ -20153,22 +20316,22 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a067=(a067+a080);
   a080=(2.f*a067);
   a080=(a059/a080);
-  a210=(a067*a080);
+  a061=(a067*a080);
   a041=(a066*a067);
   a041=(a067-a041);
-  a210=(a210*a041);
-  if (res[1]!=0) res[1][17]=a210;
-  a210=(a062*a115);
-  a210=(a115*a210);
+  a061=(a061*a041);
+  if (res[1]!=0) res[1][19]=a061;
+  a061=(a062*a115);
+  a061=(a115*a061);
   a041=(a064*a026);
   a002=(a041*a026);
-  a210=(a210+a002);
+  a061=(a061+a002);
   a002=(a064*a007);
   a042=(a002*a007);
-  a210=(a210+a042);
+  a061=(a061+a042);
   a042=(a064*a008);
   a122=(a042*a008);
-  a210=(a210+a122);
+  a061=(a061+a122);
   a122=(a069*a026);
   a128=(a168*a007);
   a122=(a122+a128);
@@ -20177,22 +20340,22 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a122=(a122*a080);
   a128=casadi_sq(a122);
   a128=(a067*a128);
-  a128=(a210-a128);
+  a128=(a061-a128);
   a130=(2.f*a128);
   a130=(a059/a130);
   a015=(a128*a130);
-  a210=(a066*a210);
-  a210=(a128-a210);
-  a015=(a015*a210);
-  if (res[1]!=0) res[1][18]=a015;
+  a061=(a066*a061);
+  a061=(a128-a061);
+  a015=(a015*a061);
+  if (res[1]!=0) res[1][20]=a015;
   a015=(a062*a114);
   a015=(a114*a015);
-  a210=(a064*a224);
-  a210=(a210*a224);
-  a015=(a015+a210);
-  a210=(a064*a019);
-  a210=(a210*a019);
-  a015=(a015+a210);
+  a061=(a064*a224);
+  a061=(a061*a224);
+  a015=(a015+a061);
+  a061=(a064*a019);
+  a061=(a061*a019);
+  a015=(a015+a061);
   a064=(a064*a221);
   a064=(a064*a221);
   a015=(a015+a064);
@@ -20223,7 +20386,7 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a066=(a066*a015);
   a080=(a080-a066);
   a128=(a128*a080);
-  if (res[1]!=0) res[1][19]=a128;
+  if (res[1]!=0) res[1][21]=a128;
   a128=2.0000000000000000e-03f;
   a062=(a073*a062);
   a073=(a073*a060);
@@ -20288,8 +20451,8 @@ static int deltaf_forward_dynamics_derivatives_core(const float **arg, float **r
   a073=(a073+a114);
   a062=(a062*a073);
   a128=(a128*a062);
-  a061=(a061-a128);
-  if (res[1]!=0) res[1][20]=a061;
+  a210=(a210-a128);
+  if (res[1]!=0) res[1][22]=a210;
   return 0;
 }
 
@@ -20300,29 +20463,33 @@ static int deltaf_forward_dynamics_derivatives_status(const float *chk) {
     if (!all_at_least(chk + 1, 1, 0.0f)) return DELTA_SINGULAR;
     /* the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2 */
     if (!all_at_least(chk + 2, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
+    /* the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular */
     if (!all_at_least(chk + 3, 1, 0.0f)) return DELTA_SINGULAR;
-    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
+    /* off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold */
     if (!all_at_least(chk + 4, 1, 0.0f)) return DELTA_SINGULAR;
-    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
+    /* away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel */
     if (!all_at_least(chk + 5, 1, 0.0f)) return DELTA_SINGULAR;
-    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    /* off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel */
     if (!all_at_least(chk + 6, 1, 0.0f)) return DELTA_SINGULAR;
-    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    /* the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel */
     if (!all_at_least(chk + 7, 1, 0.0f)) return DELTA_SINGULAR;
+    /* away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk */
+    if (!all_at_least(chk + 8, 1, 0.0f)) return DELTA_SINGULAR;
+    /* not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold */
+    if (!all_at_least(chk + 9, 1, 0.0f)) return DELTA_SINGULAR;
     /* round-off bound: mu1 mu2^2 >= tol_accuracy */
-    if (!all_at_least(chk + 8, 3, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 10, 3, 0.0f)) return DELTA_SINGULAR;
     /* the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry */
-    if (!all_at_least(chk + 11, 9, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 13, 9, 0.0f)) return DELTA_SINGULAR;
     /* the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric */
-    if (!all_at_least(chk + 20, 1, 0.0f)) return DELTA_SINGULAR;
+    if (!all_at_least(chk + 22, 1, 0.0f)) return DELTA_SINGULAR;
     return DELTA_OK;
 }
 
 int deltaf_forward_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float tau[3], float dqdd[27]) {
     float pv[12];
     float out[27];
-    float chk[21];
+    float chk[23];
     const float *arg[6];
     float trig_in[3], trig_s[3], trig_c[3];
     float *res[2];
@@ -22608,42 +22775,51 @@ static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a001=(a001-a156);
   res[1][0]=a001;
   a156=dv_splat(9.9999999999999995e-07f);
-  a156=(a156*a042);
-  a156=(a001-a156);
-  res[1][1]=a156;
-  a156=dv_splat(1.0000000000000000e-08f);
-  a061=(a111*a137);
-  a156=(a156*a061);
-  a156=(a173-a156);
-  res[1][2]=a156;
+  a061=(a156*a042);
+  a061=(a001-a061);
+  res[1][1]=a061;
+  a061=dv_splat(1.0000000000000000e-08f);
+  a210=(a111*a137);
+  a061=(a061*a210);
+  a061=(a173-a061);
+  res[1][2]=a061;
+  a061=dv_splat(-2.0000000000000000e-08f);
+  a153=dv_fabs(a004);
+  a135=(a002+a153);
+  a135=dv_sq(a135);
+  a061=(a061*a135);
+  a111=(a111+a137);
+  a061=(a061*a111);
+  a061=(a173+a061);
+  res[1][3]=a061;
   a173=(a001*a173);
-  a156=dv_splat(3.9999999999999998e-06f);
-  a061=(a042*a041);
-  a210=dv_sq(a061);
+  a210=(a210*a042);
   a156=(a156*a210);
+  a156=(a173-a156);
+  res[1][4]=a156;
+  a156=dv_splat(3.9999999999999998e-06f);
+  a210=(a042*a041);
+  a061=dv_sq(a210);
+  a156=(a156*a061);
   a173=(a173-a156);
-  res[1][3]=a173;
+  res[1][5]=a173;
   a173=dv_splat(-3.9999999999999998e-06f);
   a156=(a002+a041);
-  a153=dv_fabs(a004);
   a156=(a156+a153);
   a156=dv_sq(a156);
   a173=(a173*a156);
   a173=(a001+a173);
-  res[1][4]=a173;
+  res[1][6]=a173;
   a173=dv_splat(-7.9999999999999996e-06f);
-  a153=(a002+a153);
-  a153=dv_sq(a153);
-  a173=(a173*a153);
-  a111=(a111+a137);
+  a173=(a173*a135);
   a173=(a173*a111);
   a168=(a168+a173);
-  res[1][5]=a168;
+  res[1][7]=a168;
   a168=dv_splat(-1.0000000000000000e-04f);
-  a168=(a168*a061);
-  a061=dv_splat(1.f);
+  a168=(a168*a210);
+  a210=dv_splat(1.f);
   a173=dv_sign(a209);
-  a111=(a061+a173);
+  a111=(a210+a173);
   a173=dv_fabs(a173);
   a111=(a111-a173);
   a053=(a053*a111);
@@ -22682,7 +22858,7 @@ static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a079=(a079+a006);
   a006=dv_fabs(a079);
   a168=(a168+a006);
-  res[1][6]=a168;
+  res[1][8]=a168;
   a168=dv_sq(a079);
   a004=(a182-a004);
   a013=(a013*a004);
@@ -22715,23 +22891,23 @@ static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a042=(a062*a042);
   a014=(a014*a042);
   a080=(a080-a014);
-  res[1][7]=a080;
+  res[1][9]=a080;
   a080=dv_fabs(a013);
   a080=(a168*a080);
   a014=dv_splat(1.0000000000000000e-02f);
   a014=(a014*a002);
-  a210=(a210*a041);
-  a014=(a014*a210);
+  a061=(a061*a041);
+  a014=(a014*a061);
   a080=(a080-a014);
-  res[1][8]=a080;
+  res[1][10]=a080;
   a080=dv_fabs(a115);
   a080=(a168*a080);
   a080=(a080-a014);
-  res[1][9]=a080;
+  res[1][11]=a080;
   a080=dv_fabs(a114);
   a168=(a168*a080);
   a168=(a168-a014);
-  res[1][10]=a168;
+  res[1][12]=a168;
   a067=(a067+a069);
   a067=(a067+a066);
   a062=(a062*a067);
@@ -22743,16 +22919,16 @@ static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a069=(a066*a060);
   a069=(a060-a069);
   a067=(a067*a069);
-  res[1][11]=a067;
-  res[1][12]=a067;
   res[1][13]=a067;
+  res[1][14]=a067;
+  res[1][15]=a067;
   a067=(a064*a072);
   a069=(a066*a072);
   a069=(a072-a069);
   a067=(a067*a069);
-  res[1][14]=a067;
-  res[1][15]=a067;
   res[1][16]=a067;
+  res[1][17]=a067;
+  res[1][18]=a067;
   a067=(a062*a013);
   a067=(a013*a067);
   a069=(a064*a176);
@@ -22766,22 +22942,22 @@ static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a067=(a067+a080);
   a080=(2.f*a067);
   a080=(a059/a080);
-  a210=(a067*a080);
+  a061=(a067*a080);
   a041=(a066*a067);
   a041=(a067-a041);
-  a210=(a210*a041);
-  res[1][17]=a210;
-  a210=(a062*a115);
-  a210=(a115*a210);
+  a061=(a061*a041);
+  res[1][19]=a061;
+  a061=(a062*a115);
+  a061=(a115*a061);
   a041=(a064*a026);
   a002=(a041*a026);
-  a210=(a210+a002);
+  a061=(a061+a002);
   a002=(a064*a007);
   a042=(a002*a007);
-  a210=(a210+a042);
+  a061=(a061+a042);
   a042=(a064*a008);
   a122=(a042*a008);
-  a210=(a210+a122);
+  a061=(a061+a122);
   a122=(a069*a026);
   a128=(a168*a007);
   a122=(a122+a128);
@@ -22790,22 +22966,22 @@ static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a122=(a122*a080);
   a128=dv_sq(a122);
   a128=(a067*a128);
-  a128=(a210-a128);
+  a128=(a061-a128);
   a130=(2.f*a128);
   a130=(a059/a130);
   a015=(a128*a130);
-  a210=(a066*a210);
-  a210=(a128-a210);
-  a015=(a015*a210);
-  res[1][18]=a015;
+  a061=(a066*a061);
+  a061=(a128-a061);
+  a015=(a015*a061);
+  res[1][20]=a015;
   a015=(a062*a114);
   a015=(a114*a015);
-  a210=(a064*a224);
-  a210=(a210*a224);
-  a015=(a015+a210);
-  a210=(a064*a019);
-  a210=(a210*a019);
-  a015=(a015+a210);
+  a061=(a064*a224);
+  a061=(a061*a224);
+  a015=(a015+a061);
+  a061=(a064*a019);
+  a061=(a061*a019);
+  a015=(a015+a061);
   a064=(a064*a221);
   a064=(a064*a221);
   a015=(a015+a064);
@@ -22836,7 +23012,7 @@ static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a066=(a066*a015);
   a080=(a080-a066);
   a128=(a128*a080);
-  res[1][19]=a128;
+  res[1][21]=a128;
   a128=dv_splat(2.0000000000000000e-03f);
   a062=(a073*a062);
   a073=(a073*a060);
@@ -22901,8 +23077,8 @@ static int deltaf_forward_dynamics_derivatives_core_lanes(const dv **arg, dv **r
   a073=(a073+a114);
   a062=(a062*a073);
   a128=(a128*a062);
-  a061=(a061-a128);
-  res[1][20]=a061;
+  a210=(a210-a128);
+  res[1][22]=a210;
   return 0;
 }
 
@@ -22914,10 +23090,10 @@ static int deltaf_forward_dynamics_derivatives_block(const dv *pvv, size_t m, co
     dv in_tau[3];
     dv lanes_dqdd[27];
     float rows_dqdd[DV_LANES * 27];
-    dv lanes_chk[21], finite;
+    dv lanes_chk[23], finite;
     dm pass;
     dm_lane passing[DV_LANES];
-    float rows_chk[DV_LANES * 21];
+    float rows_chk[DV_LANES * 23];
     const dv *arg[4];
     dv *res[2];
     int bad[DV_LANES] = {0}, clean = m == DV_LANES, status, worst = DELTA_OK;
@@ -22944,7 +23120,7 @@ static int deltaf_forward_dynamics_derivatives_block(const dv *pvv, size_t m, co
     res[1] = lanes_chk;
     (void)deltaf_forward_dynamics_derivatives_core_lanes(arg, res);
     /* lanes that pass every check with finite results (the common case), at once */
-    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f)) & (lanes_chk[20] >= dv_splat(0.0f));
+    pass = (lanes_chk[0] >= dv_splat(0.0f)) & (lanes_chk[1] >= dv_splat(0.0f)) & (lanes_chk[2] >= dv_splat(0.0f)) & (lanes_chk[3] >= dv_splat(0.0f)) & (lanes_chk[4] >= dv_splat(0.0f)) & (lanes_chk[5] >= dv_splat(0.0f)) & (lanes_chk[6] >= dv_splat(0.0f)) & (lanes_chk[7] >= dv_splat(0.0f)) & (lanes_chk[8] >= dv_splat(0.0f)) & (lanes_chk[9] >= dv_splat(0.0f)) & (lanes_chk[10] >= dv_splat(0.0f)) & (lanes_chk[11] >= dv_splat(0.0f)) & (lanes_chk[12] >= dv_splat(0.0f)) & (lanes_chk[13] >= dv_splat(0.0f)) & (lanes_chk[14] >= dv_splat(0.0f)) & (lanes_chk[15] >= dv_splat(0.0f)) & (lanes_chk[16] >= dv_splat(0.0f)) & (lanes_chk[17] >= dv_splat(0.0f)) & (lanes_chk[18] >= dv_splat(0.0f)) & (lanes_chk[19] >= dv_splat(0.0f)) & (lanes_chk[20] >= dv_splat(0.0f)) & (lanes_chk[21] >= dv_splat(0.0f)) & (lanes_chk[22] >= dv_splat(0.0f));
     finite = (lanes_dqdd[0] - lanes_dqdd[0]) + (lanes_dqdd[1] - lanes_dqdd[1]) + (lanes_dqdd[2] - lanes_dqdd[2]) + (lanes_dqdd[3] - lanes_dqdd[3]) + (lanes_dqdd[4] - lanes_dqdd[4]) + (lanes_dqdd[5] - lanes_dqdd[5]) + (lanes_dqdd[6] - lanes_dqdd[6]) + (lanes_dqdd[7] - lanes_dqdd[7]) + (lanes_dqdd[8] - lanes_dqdd[8]) + (lanes_dqdd[9] - lanes_dqdd[9]) + (lanes_dqdd[10] - lanes_dqdd[10]) + (lanes_dqdd[11] - lanes_dqdd[11]) + (lanes_dqdd[12] - lanes_dqdd[12]) + (lanes_dqdd[13] - lanes_dqdd[13]) + (lanes_dqdd[14] - lanes_dqdd[14]) + (lanes_dqdd[15] - lanes_dqdd[15]) + (lanes_dqdd[16] - lanes_dqdd[16]) + (lanes_dqdd[17] - lanes_dqdd[17]) + (lanes_dqdd[18] - lanes_dqdd[18]) + (lanes_dqdd[19] - lanes_dqdd[19]) + (lanes_dqdd[20] - lanes_dqdd[20]) + (lanes_dqdd[21] - lanes_dqdd[21]) + (lanes_dqdd[22] - lanes_dqdd[22]) + (lanes_dqdd[23] - lanes_dqdd[23]) + (lanes_dqdd[24] - lanes_dqdd[24]) + (lanes_dqdd[25] - lanes_dqdd[25]) + (lanes_dqdd[26] - lanes_dqdd[26]);
     pass &= finite == dv_splat((float)0);
     if (clean && dm_all(pass)) {
@@ -22953,12 +23129,12 @@ static int deltaf_forward_dynamics_derivatives_block(const dv *pvv, size_t m, co
     }
     memcpy(passing, &pass, sizeof passing);
     dv_scatter(rows_dqdd, lanes_dqdd, 27);
-    dv_scatter(rows_chk, lanes_chk, 21);
+    dv_scatter(rows_chk, lanes_chk, 23);
     for (l = 0; l < m; ++l) {
         if (bad[l] || passing[l]) {
             status = bad[l] ? DELTA_BAD_INPUT : DELTA_OK;
         } else {
-            status = deltaf_forward_dynamics_derivatives_status(rows_chk + 21 * l);
+            status = deltaf_forward_dynamics_derivatives_status(rows_chk + 23 * l);
             if (status == DELTA_OK && !all_finite(rows_dqdd + 27 * l, 27)) status = DELTA_BAD_INPUT;
         }
         store(dqdd + 27 * l, rows_dqdd + 27 * l, 27, status);

@@ -77,6 +77,8 @@ int deltaf_ik_batch(const deltaf_params *p, size_t n, const float *x, float *q);
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -231,6 +233,8 @@ int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -253,6 +257,8 @@ int deltaf_inverse_dynamics_batch(const deltaf_params *p, size_t n, const float 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -277,6 +283,8 @@ int deltaf_forward_dynamics_batch(const deltaf_params *p, size_t n, const float 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -299,6 +307,8 @@ int deltaf_forearm_force_batch(const deltaf_params *p, size_t n, const float *q,
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -325,6 +335,8 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -349,6 +361,8 @@ int deltaf_control_terms_batch(const deltaf_params *p, size_t n, const float *q,
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
@@ -371,6 +385,8 @@ int deltaf_inverse_dynamics_derivatives_batch(const deltaf_params *p, size_t n, 
  *   DELTA_UNREACHABLE unless the three forearm spheres meet (the loops close for this q);
  *   DELTA_SINGULAR unless the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold;
  *   DELTA_SINGULAR unless the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2;
+ *   DELTA_SINGULAR unless the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular;
+ *   DELTA_SINGULAR unless off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold;
  *   DELTA_SINGULAR unless away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= tol_fk_parallel;
  *   DELTA_SINGULAR unless off the fold on the scale of the coordinates: h / (l_b + |r_a - r_b| + l_a) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;

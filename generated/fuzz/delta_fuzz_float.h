@@ -50,7 +50,7 @@ static int checks_pass(const long double *chk, size_t n) {
 /* x = fk(q) in long double at the float parameters and q; 0 if fk's checks
  * fail there (the float fk said OK at this q). */
 static int truth_x(const long double *pv, const long double *q, long double *x) {
-    long double chk[3];
+    long double chk[5];
     const long double *arg[2];
     long double *res[2];
     arg[0] = pv;
@@ -58,7 +58,7 @@ static int truth_x(const long double *pv, const long double *q, long double *x) 
     res[0] = x;
     res[1] = chk;
     (void)ld_delta_fk_core(arg, res);
-    return checks_pass(chk, 3);
+    return checks_pass(chk, 5);
 }
 
 /* deltaf_ik returned DELTA_OK with out: a violation unless
@@ -88,7 +88,7 @@ static void accuratef_deltaf_ik(const deltaf_params *pf, const float *x, const f
 /* deltaf_fk returned DELTA_OK with out: a violation unless
  * delta_fk in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_fk(const deltaf_params *pf, const float *q, const float *out) {
-    long double pv[12], ref[3], chk[3];
+    long double pv[12], ref[3], chk[5];
     double got[3];
     long double q_l[3];
     const long double *arg[2];
@@ -100,7 +100,7 @@ static void accuratef_deltaf_fk(const deltaf_params *pf, const float *q, const f
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_fk_core(arg, res);
-    if (!checks_pass(chk, 3)) {
+    if (!checks_pass(chk, 5)) {
         ACCURACY_VIOLATION("deltaf_fk (refused in long double)");
         return;
     }
@@ -361,7 +361,7 @@ static void accuratef_deltaf_gravity(const deltaf_params *pf, const float *q, co
 /* deltaf_inverse_dynamics returned DELTA_OK with out: a violation unless
  * delta_inverse_dynamics in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_inverse_dynamics(const deltaf_params *pf, const float *q, const float *qd, const float *qdd, const float *out) {
-    long double pv[12], ref[3], chk[5];
+    long double pv[12], ref[3], chk[7];
     double got[3];
     long double q_l[3];
     long double qd_l[3];
@@ -379,7 +379,7 @@ static void accuratef_deltaf_inverse_dynamics(const deltaf_params *pf, const flo
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_inverse_dynamics_core(arg, res);
-    if (!checks_pass(chk, 5)) {
+    if (!checks_pass(chk, 7)) {
         ACCURACY_VIOLATION("deltaf_inverse_dynamics (refused in long double)");
         return;
     }
@@ -391,7 +391,7 @@ static void accuratef_deltaf_inverse_dynamics(const deltaf_params *pf, const flo
 /* deltaf_forward_dynamics returned DELTA_OK with out: a violation unless
  * delta_forward_dynamics in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_forward_dynamics(const deltaf_params *pf, const float *q, const float *qd, const float *tau, const float *out) {
-    long double pv[12], ref[3], chk[15];
+    long double pv[12], ref[3], chk[17];
     double got[3];
     long double q_l[3];
     long double qd_l[3];
@@ -409,7 +409,7 @@ static void accuratef_deltaf_forward_dynamics(const deltaf_params *pf, const flo
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_forward_dynamics_core(arg, res);
-    if (!checks_pass(chk, 15)) {
+    if (!checks_pass(chk, 17)) {
         ACCURACY_VIOLATION("deltaf_forward_dynamics (refused in long double)");
         return;
     }
@@ -421,7 +421,7 @@ static void accuratef_deltaf_forward_dynamics(const deltaf_params *pf, const flo
 /* deltaf_forearm_force returned DELTA_OK with out: a violation unless
  * delta_forearm_force in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_forearm_force(const deltaf_params *pf, const float *q, const float *qd, const float *qdd, const float *out) {
-    long double pv[12], ref[3], chk[5];
+    long double pv[12], ref[3], chk[7];
     double got[3];
     long double q_l[3];
     long double qd_l[3];
@@ -439,7 +439,7 @@ static void accuratef_deltaf_forearm_force(const deltaf_params *pf, const float 
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_forearm_force_core(arg, res);
-    if (!checks_pass(chk, 5)) {
+    if (!checks_pass(chk, 7)) {
         ACCURACY_VIOLATION("deltaf_forearm_force (refused in long double)");
         return;
     }
@@ -451,7 +451,7 @@ static void accuratef_deltaf_forearm_force(const deltaf_params *pf, const float 
 /* deltaf_regressor returned DELTA_OK with out: a violation unless
  * delta_regressor in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_regressor(const deltaf_params *pf, const float *q, const float *qd, const float *qdd, const float *out) {
-    long double pv[12], ref[9], chk[5];
+    long double pv[12], ref[9], chk[7];
     double got[9];
     long double q_l[3];
     long double qd_l[3];
@@ -469,7 +469,7 @@ static void accuratef_deltaf_regressor(const deltaf_params *pf, const float *q, 
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_regressor_core(arg, res);
-    if (!checks_pass(chk, 5)) {
+    if (!checks_pass(chk, 7)) {
         ACCURACY_VIOLATION("deltaf_regressor (refused in long double)");
         return;
     }
@@ -481,7 +481,7 @@ static void accuratef_deltaf_regressor(const deltaf_params *pf, const float *q, 
 /* deltaf_control_terms returned DELTA_OK with out: a violation unless
  * delta_control_terms in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_control_terms(const deltaf_params *pf, const float *q, const float *qd, const float *out) {
-    long double pv[12], ref[27], chk[7];
+    long double pv[12], ref[27], chk[9];
     double got[27];
     long double q_l[3];
     long double qd_l[3];
@@ -500,7 +500,7 @@ static void accuratef_deltaf_control_terms(const deltaf_params *pf, const float 
     res[4] = ref + 24;
     res[5] = chk;
     (void)ld_delta_control_terms_core(arg, res);
-    if (!checks_pass(chk, 7)) {
+    if (!checks_pass(chk, 9)) {
         ACCURACY_VIOLATION("deltaf_control_terms (refused in long double)");
         return;
     }
@@ -516,7 +516,7 @@ static void accuratef_deltaf_control_terms(const deltaf_params *pf, const float 
 /* deltaf_inverse_dynamics_derivatives returned DELTA_OK with out: a violation unless
  * delta_inverse_dynamics_derivatives in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_inverse_dynamics_derivatives(const deltaf_params *pf, const float *q, const float *qd, const float *qdd, const float *out) {
-    long double pv[12], ref[27], chk[5];
+    long double pv[12], ref[27], chk[7];
     double got[27];
     long double q_l[3];
     long double qd_l[3];
@@ -534,7 +534,7 @@ static void accuratef_deltaf_inverse_dynamics_derivatives(const deltaf_params *p
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_inverse_dynamics_derivatives_core(arg, res);
-    if (!checks_pass(chk, 5)) {
+    if (!checks_pass(chk, 7)) {
         ACCURACY_VIOLATION("deltaf_inverse_dynamics_derivatives (refused in long double)");
         return;
     }
@@ -546,7 +546,7 @@ static void accuratef_deltaf_inverse_dynamics_derivatives(const deltaf_params *p
 /* deltaf_forward_dynamics_derivatives returned DELTA_OK with out: a violation unless
  * delta_forward_dynamics_derivatives in long double at the same numbers passes its checks and is within 1e-3. */
 static void accuratef_deltaf_forward_dynamics_derivatives(const deltaf_params *pf, const float *q, const float *qd, const float *tau, const float *out) {
-    long double pv[12], ref[27], chk[15];
+    long double pv[12], ref[27], chk[17];
     double got[27];
     long double q_l[3];
     long double qd_l[3];
@@ -564,7 +564,7 @@ static void accuratef_deltaf_forward_dynamics_derivatives(const deltaf_params *p
     res[0] = ref + 0;
     res[1] = chk;
     (void)ld_delta_forward_dynamics_derivatives_core(arg, res);
-    if (!checks_pass(chk, 15)) {
+    if (!checks_pass(chk, 17)) {
         ACCURACY_VIOLATION("deltaf_forward_dynamics_derivatives (refused in long double)");
         return;
     }

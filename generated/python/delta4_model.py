@@ -273,6 +273,7 @@ def _fk_block(shape, v, valid, q):
         q0, q1, q2, q3 = numpy.moveaxis(q, -1, 0)
         _t0 = r_a - r_b
         _t2 = l_b**2
+        _t3 = 9.9999999999999991e-15*_t2
         rho0 = _t0 + l_a*numpy.cos(q0)
         P0_2 = -l_a*numpy.sin(q0)
         rho1 = _t0 + l_a*numpy.cos(q1)
@@ -306,6 +307,7 @@ def _fk_block(shape, v, valid, q):
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
         shaft_L2 = fk_x_0**2 + fk_x_1**2 + (fk_x_2 - h_shaft)**2
+        _t4 = fk_aa*fk_bb
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
@@ -313,8 +315,10 @@ def _fk_block(shape, v, valid, q):
             q3,
         ), (4,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t2 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t3 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t4 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t3*_t4 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, UNREACHABLE, (-shaft_L2 + (l_shaft_lower + l_shaft_upper)**2, )),  # the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower
         ))
 
@@ -1921,6 +1925,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t117 = 2*qd0
         _t118 = 2*qd1
         _t119 = 2*qd2
+        _t138 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2001,6 +2006,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t21 = (1/2)*R + fk_x_0
         _t23 = fk_x_2 - h_shaft
         _t24 = fk_x_0**2 + fk_x_1**2
+        _t139 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2211,8 +2217,10 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
             i_4*qdd3,
         ), (4,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t138 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t139 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t138*_t139 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t26*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, UNREACHABLE, (-shaft_L2 + (l_shaft_lower + l_shaft_upper)**2, )),  # the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower
@@ -2278,6 +2286,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t132 = 2*qd0
         _t133 = 2*qd1
         _t134 = 2*qd2
+        _t139 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2328,7 +2337,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t41 = m_nt + m_shaft_lower
         _t104 = g*mb_rgb
         _t135 = 1/i_b
-        _t139 = 0.999999*i_b**2
+        _t141 = 0.999999*i_b**2
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -2368,6 +2377,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t21 = (1/2)*R + fk_x_0
         _t23 = fk_x_2 - h_shaft
         _t24 = fk_x_0**2 + fk_x_1**2
+        _t140 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2641,13 +2651,15 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             inv_i_4*tau3,
         ), (4,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t139 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t140 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t139*_t140 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t26*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, UNREACHABLE, (-shaft_L2 + (l_shaft_lower + l_shaft_upper)**2, )),  # the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower
             (0.0, SINGULAR, (-9.9999999999999991e-13*_t17 + shaft_L2, )),  # the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular
-            (0.0, SINGULAR, (A_inv_d0*_t139, A_inv_d1*_t139, A_inv_d2*_t139, 0.999999*A_33**2*A_inv_d3, A_d4*A_inv_d4*(-9.9999999999999995e-7*A_44 + A_d4), A_d5*A_inv_d5*(-9.9999999999999995e-7*A_55 + A_d5), 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
+            (0.0, SINGULAR, (A_inv_d0*_t141, A_inv_d1*_t141, A_inv_d2*_t141, 0.999999*A_33**2*A_inv_d3, A_d4*A_inv_d4*(-9.9999999999999995e-7*A_44 + A_d4), A_d5*A_inv_d5*(-9.9999999999999995e-7*A_55 + A_d5), 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
 
@@ -2710,6 +2722,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t117 = 2*qd1
         _t118 = 2*qd2
         _t138 = 2*l_b
+        _t139 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2780,6 +2793,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t21 = (1/2)*R + fk_x_0
         _t23 = fk_x_2 - h_shaft
         _t24 = fk_x_0**2 + fk_x_1**2
+        _t140 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2985,8 +2999,10 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
             f_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t139 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t140 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t139*_t140 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t26*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, UNREACHABLE, (-shaft_L2 + (l_shaft_lower + l_shaft_upper)**2, )),  # the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower
@@ -3055,7 +3071,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t141 = 2*qd0
         _t142 = 2*qd1
         _t143 = 2*qd2
-        _t160 = 9.9999999999999991e-13*_t17
+        _t159 = 9.9999999999999991e-15*_t17
+        _t162 = 9.9999999999999991e-13*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -3133,6 +3150,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t21 = (1/2)*R + fk_x_0
         _t23 = fk_x_2 - h_shaft
         _t24 = fk_x_0**2 + fk_x_1**2
+        _t160 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -3247,7 +3265,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t138 = D0*qd0
         _t139 = D1*qd1
         _t140 = D2*qd2
-        _t159 = D0**2 + D1**2 + D2**2
+        _t161 = D0**2 + D1**2 + D2**2
         A_33 = _t30 - _t36 - _t40 + _t42
         A_34 = _t44
         A_35 = _t46
@@ -3390,8 +3408,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
         Mchk_inv_tr = 1/(M_00 + M_11 + M_22)
         Mchk_det = M_00*Mchk_d1*Mchk_d2*Mchk_inv_tr**3
-        _t161 = 9.9999999999999998e-13*Mchk_inv_tr**2
-        _t162 = M_00*_t161
+        _t163 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t164 = M_00*_t163
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
@@ -3439,14 +3457,16 @@ def _control_terms_block(shape, v, valid, q, qd):
             0,
         ), (44,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t159 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t160 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t159*_t160 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (S_det**2*_t159 - 8.9999999999999984e-8*_t26*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
+            (0.0, SINGULAR, (S_det**2*_t161 - 8.9999999999999984e-8*_t26*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, UNREACHABLE, (-shaft_L2 + (l_shaft_lower + l_shaft_upper)**2, )),  # the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower
-            (0.0, SINGULAR, (-_t160 + shaft_L2, )),  # the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular
-            (0.0, SINGULAR, (_t159 - _t160*_t26, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
-            (0.0, SINGULAR, (M_01**2*_t161 + M_02**2*_t161 - M_11*M_22*_t161 - M_11*_t162 + M_12**2*_t161 - M_22*_t162 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (-_t162 + shaft_L2, )),  # the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular
+            (0.0, SINGULAR, (_t161 - _t162*_t26, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
+            (0.0, SINGULAR, (M_01**2*_t163 + M_02**2*_t163 - M_11*M_22*_t163 - M_11*_t164 + M_12**2*_t163 - M_22*_t164 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
@@ -3525,6 +3545,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t182 = 1.3333333333333333*m_shaft_upper
         _t188 = 0.66666666666666663*m_shaft_lower
         _t190 = 0.66666666666666663*m_shaft_upper
+        _t340 = 9.9999999999999991e-15*_t20
         rho0 = _t3
         P0_2 = _t6
         rho1 = _t9
@@ -3735,6 +3756,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t210 = ad54*ad897
         _t211 = ad42*ad897 - ad59*ad900
         _t212 = ad54*ad900
+        _t341 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t22
         dl0_0 = -R - _t23
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -4771,8 +4793,10 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
             ad5519,
         ), (3, 4, 4,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t340 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t341 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t340*_t341 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t33*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, UNREACHABLE, (-shaft_L2 + (l_shaft_lower + l_shaft_upper)**2, )),  # the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower
@@ -4857,6 +4881,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t189 = 0.8660254037844386*l_a
         _t191 = 0.66666666666666663*m_shaft_lower
         _t193 = 0.66666666666666663*m_shaft_upper
+        _t396 = 9.9999999999999991e-15*_t20
         rho0 = _t3
         P0_2 = _t6
         rho1 = _t9
@@ -4996,7 +5021,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t190 = 0.8660254037844386*ad9
         _t192 = ad161*ad410
         _t194 = ad170*ad415
-        _t396 = 0.999999*i_b**2
+        _t398 = 0.999999*i_b**2
         fk_a_0 = P1_0 + _t19
         fk_b_0 = P2_0 + _t19
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -5082,6 +5107,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t221 = ad1045*ad29 - ad1049*ad46
         _t222 = ad1049*ad41
         _t279 = ad132*ad866
+        _t397 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t22
         dl0_0 = -R - _t23
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -6385,13 +6411,15 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             ad6260,
         ), (3, 4, 4,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t396 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t397 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t396*_t397 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t33*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, UNREACHABLE, (-shaft_L2 + (l_shaft_lower + l_shaft_upper)**2, )),  # the telescopic shaft holds together: |X - B_s| <= l_shaft_upper + l_shaft_lower
             (0.0, SINGULAR, (-9.9999999999999991e-13*_t20 + shaft_L2, )),  # the plate joint of the shaft is away from its base joint: |X - B_s| / l_b >= tol_singular
-            (0.0, SINGULAR, (A_inv_d0*_t396, A_inv_d1*_t396, A_inv_d2*_t396, 0.999999*A_33**2*A_inv_d3, A_d4*A_inv_d4*(-9.9999999999999995e-7*A_44 + A_d4), A_d5*A_inv_d5*(-9.9999999999999995e-7*A_55 + A_d5), 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
+            (0.0, SINGULAR, (A_inv_d0*_t398, A_inv_d1*_t398, A_inv_d2*_t398, 0.999999*A_33**2*A_inv_d3, A_d4*A_inv_d4*(-9.9999999999999995e-7*A_44 + A_d4), A_d5*A_inv_d5*(-9.9999999999999995e-7*A_55 + A_d5), 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
 

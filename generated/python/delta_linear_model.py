@@ -228,6 +228,7 @@ def _fk_block(shape, v, valid, q):
         q0, q1, q2 = numpy.moveaxis(q, -1, 0)
         _t0 = r_a - r_b
         _t2 = l_b**2
+        _t3 = 9.9999999999999991e-15*_t2
         rho0 = _t0
         rho1 = _t0
         P1_0 = -1/2*rho1
@@ -257,14 +258,17 @@ def _fk_block(shape, v, valid, q):
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = -fk_n_2*fk_t + fk_o_2 + q0
+        _t4 = fk_aa*fk_bb
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
             fk_x_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t2 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t3 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t4 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_b + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t3*_t4 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
         ))
 
 
@@ -1144,6 +1148,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t2 = -q1
         _t3 = -q2
         _t4 = l_b**2
+        _t22 = 9.9999999999999991e-15*_t4
         rho0 = _t0
         rho1 = _t0
         P1_0 = -1/2*rho1
@@ -1189,6 +1194,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t7 = -fk_x_1
         _t8 = _t2 + fk_x_2
         _t11 = _t3 + fk_x_2
+        _t23 = fk_aa*fk_bb
         s0_2 = _t5
         D0 = -_t5
         s1_0 = -P1_0_2 - _t6
@@ -1249,8 +1255,10 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
             tau_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t22 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t23 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_b + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t22*_t23 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -1288,6 +1296,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t2 = -q1
         _t3 = -q2
         _t4 = l_b**2
+        _t24 = 9.9999999999999991e-15*_t4
         rho0 = _t0
         rho1 = _t0
         P1_0 = -1/2*rho1
@@ -1313,8 +1322,8 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t12 = g*m_c
         _t19 = 1/m_c
         _t20 = 1/m_nt
-        _t24 = 0.999999*m_c**2
-        _t25 = 0.999999*m_nt**2
+        _t26 = 0.999999*m_c**2
+        _t27 = 0.999999*m_nt**2
         fk_a_0 = P1_0 + _t1
         fk_b_0 = P2_0 + _t1
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1358,6 +1367,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t7 = -fk_x_1
         _t8 = _t2 + fk_x_2
         _t11 = _t3 + fk_x_2
+        _t25 = fk_aa*fk_bb
         s0_2 = _t5
         D0 = -_t5
         s1_0 = -P1_0_2 - _t6
@@ -1456,11 +1466,13 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             qdd_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t24 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t25 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_b + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t24*_t25 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
-            (0.0, SINGULAR, (A_inv_d0*_t24, A_inv_d1*_t24, A_inv_d2*_t24, A_inv_d3*_t25, A_inv_d4*_t25, A_inv_d5*_t25, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
+            (0.0, SINGULAR, (A_inv_d0*_t26, A_inv_d1*_t26, A_inv_d2*_t26, A_inv_d3*_t27, A_inv_d4*_t27, A_inv_d5*_t27, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
 
@@ -1498,6 +1510,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t3 = -q2
         _t4 = l_b**2
         _t22 = 2*l_b
+        _t23 = 9.9999999999999991e-15*_t4
         rho0 = _t0
         rho1 = _t0
         P1_0 = -1/2*rho1
@@ -1542,6 +1555,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t7 = -fk_x_1
         _t8 = _t2 + fk_x_2
         _t11 = _t3 + fk_x_2
+        _t24 = fk_aa*fk_bb
         s0_2 = _t5
         D0 = -_t5
         s1_0 = -P1_0_2 - _t6
@@ -1597,8 +1611,10 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
             f_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t23 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t24 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_b + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t23*_t24 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -1636,6 +1652,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         _t2 = -q1
         _t3 = -q2
         _t4 = l_b**2
+        _t21 = 9.9999999999999991e-15*_t4
         rho0 = _t0
         rho1 = _t0
         P1_0 = -1/2*rho1
@@ -1681,6 +1698,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         _t7 = -fk_x_1
         _t8 = _t2 + fk_x_2
         _t11 = _t3 + fk_x_2
+        _t22 = fk_aa*fk_bb
         s0_2 = _t5
         D0 = -_t5
         s1_0 = -P1_0_2 - _t6
@@ -1738,8 +1756,10 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
             Y1_JtF_2,
         ), (3, 2,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t21 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t22 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_b + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t21*_t22 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -1780,6 +1800,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t2 = -q1
         _t3 = -q2
         _t4 = l_b**2
+        _t26 = 9.9999999999999991e-15*_t4
         rho0 = _t0
         rho1 = _t0
         P1_0 = -1/2*rho1
@@ -1826,6 +1847,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t7 = -fk_x_1
         _t8 = _t2 + fk_x_2
         _t11 = _t3 + fk_x_2
+        _t27 = fk_aa*fk_bb
         s0_2 = _t5
         D0 = -_t5
         s1_0 = -P1_0_2 - _t6
@@ -1851,7 +1873,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t16 = D0*qd0
         _t17 = D1*qd1
         _t18 = D2*qd2
-        _t26 = D0**2 + D1**2 + D2**2
+        _t28 = D0**2 + D1**2 + D2**2
         J_neg_inv_det = _t12
         xd_neg_inv_det = _t12
         xd_0 = xd_neg_inv_det*(S_adj_00*_t16 + S_adj_01*_t17 + S_adj_02*_t18)
@@ -1899,8 +1921,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t21 = jdqd_0*m_nt
         _t22 = jdqd_1*m_nt
         _t23 = jdqd_2*m_nt
-        _t27 = 9.9999999999999998e-13*Mchk_inv_tr**2
-        _t28 = M_00*_t27
+        _t29 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t30 = M_00*_t29
         c_0 = J_00*_t21 + J_10*_t22 + J_20*_t23
         c_1 = J_01*_t21 + J_11*_t22 + J_21*_t23
         c_2 = J_02*_t21 + J_12*_t22 + J_22*_t23
@@ -1934,12 +1956,14 @@ def _control_terms_block(shape, v, valid, q, qd):
             g_2,
         ), (27,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t4 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t26 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t27 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_b + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t26*_t27 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (S_det**2*_t26 - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
-            (0.0, SINGULAR, (_t26 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
-            (0.0, SINGULAR, (M_01**2*_t27 + M_02**2*_t27 - M_11*M_22*_t27 - M_11*_t28 + M_12**2*_t27 - M_22*_t28 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (S_det**2*_t28 - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
+            (0.0, SINGULAR, (_t28 - 9.9999999999999991e-13*_t4, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_b) >= tol_singular
+            (0.0, SINGULAR, (M_01**2*_t29 + M_02**2*_t29 - M_11*M_22*_t29 - M_11*_t30 + M_12**2*_t29 - M_22*_t30 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
@@ -1987,6 +2011,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t27 = 2*qd1
         _t28 = qd2**2
         _t29 = 2*qd2
+        _t132 = 9.9999999999999991e-15*_t6
         rho0 = _t0
         rho1 = _t0
         P1_0 = -1/2*rho1
@@ -2055,6 +2080,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t42 = -ad38
         _t43 = ad12**2
         _t92 = ad12*ad6
+        _t133 = fk_aa*fk_bb
         s0_2 = _t9
         D0 = -_t9
         s1_0 = -P1_0_2 - _t10
@@ -2441,8 +2467,10 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
             ad1469,
         ), (3, 3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t6 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t132 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t133 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_b + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t132*_t133 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -2495,6 +2523,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t31 = 2*qd1
         _t32 = qd2**2
         _t33 = 2*qd2
+        _t175 = 9.9999999999999991e-15*_t6
         rho0 = _t0
         rho1 = _t0
         P1_0 = -1/2*rho1
@@ -2535,8 +2564,8 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t39 = 0.8660254037844386*ad6
         _t41 = -ad6
         _t174 = -ad97
-        _t175 = 0.999999*m_c**2
-        _t176 = 0.999999*m_nt**2
+        _t177 = 0.999999*m_c**2
+        _t178 = 0.999999*m_nt**2
         fk_a_0 = P1_0 + _t1
         fk_b_0 = P2_0 + _t1
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -2586,6 +2615,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t49 = -ad73
         _t54 = -ad7
         _t114 = ad12*ad7
+        _t176 = fk_aa*fk_bb
         s0_2 = _t9
         D0 = -_t9
         s1_0 = -P1_0_2 - _t10
@@ -3113,11 +3143,13 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             ad1610,
         ), (3, 3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t6 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t175 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t176 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_b + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t175*_t176 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_b) |det S| / l_b^3 >= tol_rank_fold
-            (0.0, SINGULAR, (A_inv_d0*_t175, A_inv_d1*_t175, A_inv_d2*_t175, A_inv_d3*_t176, A_inv_d4*_t176, A_inv_d5*_t176, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
+            (0.0, SINGULAR, (A_inv_d0*_t177, A_inv_d1*_t177, A_inv_d2*_t177, A_inv_d3*_t178, A_inv_d4*_t178, A_inv_d5*_t178, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
 

@@ -254,6 +254,7 @@ def _fk_block(shape, v, valid, q):
         q0, q1, q2 = numpy.moveaxis(q, -1, 0)
         _t0 = r_a - r_b
         _t2 = l_b**2
+        _t3 = 9.9999999999999991e-15*_t2
         rho0 = _t0 + l_a*numpy.cos(q0)
         P0_2 = -l_a*numpy.sin(q0)
         rho1 = _t0 + l_a*numpy.cos(q1)
@@ -286,14 +287,17 @@ def _fk_block(shape, v, valid, q):
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
+        _t4 = fk_aa*fk_bb
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
             fk_x_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t2 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t3 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t4 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t3*_t4 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
         ))
 
 
@@ -1432,6 +1436,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t29 = 2*qd0
         _t30 = 2*qd1
         _t31 = 2*qd2
+        _t36 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1502,6 +1507,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t37 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -1567,8 +1573,10 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
             tau_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t36 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t37 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t36*_t37 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -1624,6 +1632,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t30 = 2*qd0
         _t31 = 2*qd1
         _t32 = 2*qd2
+        _t38 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1674,8 +1683,8 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t25 = g*mb_rgb
         _t33 = 1/i_b
         _t34 = 1/m_nt
-        _t38 = 0.999999*i_b**2
-        _t39 = 0.999999*m_nt**2
+        _t40 = 0.999999*i_b**2
+        _t41 = 0.999999*m_nt**2
         fk_a_0 = P1_0 + _t16
         fk_b_0 = P2_0 + _t16
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -1719,6 +1728,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t39 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -1822,11 +1832,13 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             qdd_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t38 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t39 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t38*_t39 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
-            (0.0, SINGULAR, (A_inv_d0*_t38, A_inv_d1*_t38, A_inv_d2*_t38, A_inv_d3*_t39, A_inv_d4*_t39, A_inv_d5*_t39, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
+            (0.0, SINGULAR, (A_inv_d0*_t40, A_inv_d1*_t40, A_inv_d2*_t40, A_inv_d3*_t41, A_inv_d4*_t41, A_inv_d5*_t41, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
 
@@ -1881,6 +1893,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t30 = 2*qd1
         _t31 = 2*qd2
         _t36 = 2*l_b
+        _t37 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1949,6 +1962,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t38 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2009,8 +2023,10 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
             f_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t37 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t38 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t37*_t38 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -2064,6 +2080,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         _t27 = 2*qd0
         _t28 = 2*qd1
         _t29 = 2*qd2
+        _t33 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2133,6 +2150,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t34 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2198,8 +2216,10 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
             dV_2,
         ), (3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t33 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t34 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t33*_t34 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*l_a**2*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -2258,6 +2278,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t32 = 2*qd0
         _t33 = 2*qd1
         _t34 = 2*qd2
+        _t40 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2329,6 +2350,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t41 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2361,7 +2383,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t29 = D0*qd0
         _t30 = D1*qd1
         _t31 = D2*qd2
-        _t40 = D0**2 + D1**2 + D2**2
+        _t42 = D0**2 + D1**2 + D2**2
         J_neg_inv_det = _t25
         xd_neg_inv_det = _t25
         xd_0 = xd_neg_inv_det*(S_adj_00*_t29 + S_adj_01*_t30 + S_adj_02*_t31)
@@ -2410,8 +2432,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         Mchk_d2 = -M_00*Mchk_l20**2 + M_22 - Mchk_d1*Mchk_l21**2
         Mchk_inv_tr = 1/(M_00 + M_11 + M_22)
         Mchk_det = M_00*Mchk_d1*Mchk_d2*Mchk_inv_tr**3
-        _t41 = 9.9999999999999998e-13*Mchk_inv_tr**2
-        _t42 = M_00*_t41
+        _t43 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t44 = M_00*_t43
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
@@ -2442,12 +2464,14 @@ def _control_terms_block(shape, v, valid, q, qd):
             g_2,
         ), (27,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t40 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t41 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t40*_t41 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (S_det**2*_t40 - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*_t17*_t24 + _t40, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
-            (0.0, SINGULAR, (M_01**2*_t41 + M_02**2*_t41 - M_11*M_22*_t41 - M_11*_t42 + M_12**2*_t41 - M_22*_t42 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (S_det**2*_t42 - 8.9999999999999984e-8*_t24*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t17*_t24 + _t42, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
+            (0.0, SINGULAR, (M_01**2*_t43 + M_02**2*_t43 - M_11*M_22*_t43 - M_11*_t44 + M_12**2*_t43 - M_22*_t44 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
@@ -2510,6 +2534,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t39 = qd2**2
         _t40 = 2*qd2
         _t54 = 0.8660254037844386*l_a
+        _t99 = 9.9999999999999991e-15*_t20
         rho0 = _t3
         P0_2 = _t6
         rho1 = _t9
@@ -2680,6 +2705,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t65 = ad341*ad54
         _t66 = ad341*ad42 - ad344*ad59
         _t67 = ad344*ad54
+        _t100 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t22
         dl0_0 = -R - _t23
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -3019,8 +3045,10 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
             ad1998,
         ), (3, 3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t99 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t100 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t100*_t99 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t30*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -3086,6 +3114,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t40 = qd2**2
         _t41 = 2*qd2
         _t59 = 0.8660254037844386*l_a
+        _t131 = 9.9999999999999991e-15*_t20
         rho0 = _t3
         P0_2 = _t6
         rho1 = _t9
@@ -3195,8 +3224,8 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t49 = -ad38
         _t51 = ad127 + m_elbow
         _t60 = 0.8660254037844386*ad9
-        _t131 = 0.999999*i_b**2
-        _t132 = 0.999999*m_nt**2
+        _t133 = 0.999999*i_b**2
+        _t134 = 0.999999*m_nt**2
         fk_a_0 = P1_0 + _t19
         fk_b_0 = P2_0 + _t19
         fk_n_1 = -fk_a_0*fk_b_2 + fk_a_2*fk_b_0
@@ -3279,6 +3308,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t74 = ad29*ad423 - ad427*ad46
         _t75 = ad41*ad427
         _t88 = ad132*ad280
+        _t132 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t22
         dl0_0 = -R - _t23
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -3749,11 +3779,13 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             ad2187,
         ), (3, 3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t131 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t132 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t131*_t132 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t30*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
-            (0.0, SINGULAR, (A_inv_d0*_t131, A_inv_d1*_t131, A_inv_d2*_t131, A_inv_d3*_t132, A_inv_d4*_t132, A_inv_d5*_t132, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
+            (0.0, SINGULAR, (A_inv_d0*_t133, A_inv_d1*_t133, A_inv_d2*_t133, A_inv_d3*_t134, A_inv_d4*_t134, A_inv_d5*_t134, 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
             (0.0, SINGULAR, (-1.0e-8*Ainv_q_tr*Mm_tr + 1, )),  # the arms carry enough of the inertia: tr M * tr (A^-1)_qq <= 1 / tol_metric
         ))
 

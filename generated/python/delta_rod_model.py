@@ -254,6 +254,7 @@ def _fk_block(shape, v, valid, q):
         q0, q1, q2 = numpy.moveaxis(q, -1, 0)
         _t0 = r_a - r_b
         _t2 = l_b**2
+        _t3 = 9.9999999999999991e-15*_t2
         rho0 = _t0 + l_a*numpy.cos(q0)
         P0_2 = -l_a*numpy.sin(q0)
         rho1 = _t0 + l_a*numpy.cos(q1)
@@ -286,14 +287,17 @@ def _fk_block(shape, v, valid, q):
         fk_x_0 = -fk_n_0*fk_t + fk_o_0 + rho0
         fk_x_1 = -fk_n_1*fk_t + fk_o_1
         fk_x_2 = P0_2 - fk_n_2*fk_t + fk_o_2
+        _t4 = fk_aa*fk_bb
         return _finish(shape, valid, (
             fk_x_0,
             fk_x_1,
             fk_x_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t2 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t3 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t4 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t0))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t3*_t4 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
         ))
 
 
@@ -1648,6 +1652,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t54 = 2*qd0
         _t55 = 2*qd1
         _t56 = 2*qd2
+        _t60 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -1778,6 +1783,7 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t61 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -1845,8 +1851,10 @@ def _inverse_dynamics_block(shape, v, valid, q, qd, qdd):
             tau_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t60 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t61 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t60*_t61 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -1924,6 +1932,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t54 = 2*qd0
         _t55 = 2*qd1
         _t56 = 2*qd2
+        _t62 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2075,6 +2084,7 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
         _t21 = (1/2)*R + fk_x_0
         _t57 = A_11*A_l31
         _t58 = A_22*A_l32
+        _t63 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2236,8 +2246,10 @@ def _forward_dynamics_block(shape, v, valid, q, qd, tau):
             qdd_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t62 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t63 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t62*_t63 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, SINGULAR, (0.999999*A_00**2*A_inv_d0, 0.999999*A_11**2*A_inv_d1, 0.999999*A_22**2*A_inv_d2, A_d3*A_inv_d3*(-9.9999999999999995e-7*A_33 + A_d3), A_d4*A_inv_d4*(-9.9999999999999995e-7*A_44 + A_d4), A_d5*A_inv_d5*(-9.9999999999999995e-7*A_55 + A_d5), 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry
@@ -2318,6 +2330,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t54 = 2*qd1
         _t55 = 2*qd2
         _t60 = 2*l_b
+        _t61 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2414,6 +2427,7 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t62 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2474,8 +2488,10 @@ def _forearm_force_block(shape, v, valid, q, qd, qdd):
             f_2,
         ), (3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t61 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t62 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t61*_t62 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -2548,6 +2564,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         _t49 = (1/12)*_t12
         _t50 = 0.14433756729740644*_t12
         _t51 = (1/6)*_t14
+        _t52 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2672,6 +2689,7 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t53 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -2756,8 +2774,10 @@ def _regressor_block(shape, v, valid, q, qd, qdd):
             dV_2_2,
         ), (3, 4,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t52 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t53 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t52*_t53 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t35*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -2838,6 +2858,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t60 = 2*qd0
         _t61 = 2*qd1
         _t62 = 2*qd2
+        _t64 = 9.9999999999999991e-15*_t17
         rho0 = _t3
         P0_2 = _t5
         rho1 = _t8
@@ -2968,6 +2989,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t19 = -fk_x_0
         _t20 = -fk_x_1
         _t21 = (1/2)*R + fk_x_0
+        _t65 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t18
         dl0_0 = -R - _t19
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -3000,7 +3022,7 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t57 = D0*qd0
         _t58 = D1*qd1
         _t59 = D2*qd2
-        _t64 = D0**2 + D1**2 + D2**2
+        _t66 = D0**2 + D1**2 + D2**2
         J_neg_inv_det = _t50
         xd_neg_inv_det = _t50
         xd_0 = xd_neg_inv_det*(S_adj_00*_t57 + S_adj_01*_t58 + S_adj_02*_t59)
@@ -3060,8 +3082,8 @@ def _control_terms_block(shape, v, valid, q, qd):
         _t54 = A_33*J_00
         _t55 = A_44*J_10
         _t56 = A_55*J_20
-        _t65 = 9.9999999999999998e-13*Mchk_inv_tr**2
-        _t66 = M_00*_t65
+        _t67 = 9.9999999999999998e-13*Mchk_inv_tr**2
+        _t68 = M_00*_t67
         M_01 = A_03*J_01 + A_05*J_21 + A_31*J_00 + A_41*J_10 + A_51*J_20 + J_01*_t54 + J_11*_t55 + J_21*_t56
         M_02 = A_03*J_02 + A_05*J_22 + A_32*J_00 + A_42*J_10 + A_52*J_20 + J_02*_t54 + J_12*_t55 + J_22*_t56
         Mchk_l10 = M_01*Mchk_inv_d0
@@ -3101,12 +3123,14 @@ def _control_terms_block(shape, v, valid, q, qd):
             g_2,
         ), (27,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t17 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t64 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t65 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t64*_t65 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
-            (0.0, SINGULAR, (S_det**2*_t64 - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*_t17*_t25 + _t64, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
-            (0.0, SINGULAR, (M_01**2*_t65 + M_02**2*_t65 - M_11*M_22*_t65 - M_11*_t66 + M_12**2*_t65 - M_22*_t66 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
+            (0.0, SINGULAR, (S_det**2*_t66 - 8.9999999999999984e-8*_t25*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t17*_t25 + _t66, )),  # J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular
+            (0.0, SINGULAR, (M_01**2*_t67 + M_02**2*_t67 - M_11*M_22*_t67 - M_11*_t68 + M_12**2*_t67 - M_22*_t68 + 9*Mchk_det, )),  # M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots
         ))
 
 
@@ -3172,6 +3196,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t77 = 0.8660254037844386*l_a
         _t87 = l_a*m_forearm
         _t88 = 0.16666666666666666*_t87
+        _t124 = 9.9999999999999991e-15*_t20
         rho0 = _t3
         P0_2 = _t6
         rho1 = _t9
@@ -3382,6 +3407,7 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
         _t89 = ad318*ad61 - ad321*ad45
         _t90 = ad321*ad56
         _t91 = ad318*ad56
+        _t125 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t22
         dl0_0 = -R - _t23
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -3750,8 +3776,10 @@ def _inverse_dynamics_derivatives_block(shape, v, valid, q, qd, qdd):
             ad2528,
         ), (3, 3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t124 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t125 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t124*_t125 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t29*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
         ))
@@ -3831,6 +3859,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t71 = 0.16666666666666666*_t70
         _t85 = 0.5*l_a
         _t86 = 0.8660254037844386*l_a
+        _t179 = 9.9999999999999991e-15*_t20
         rho0 = _t3
         P0_2 = _t6
         rho1 = _t9
@@ -4117,6 +4146,7 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
         _t108 = ad14*ad511
         _t154 = ad14*ad662
         _t167 = ad14*ad666
+        _t180 = fk_aa*fk_bb
         s0_2 = -P0_2_2 - _t22
         dl0_0 = -R - _t23
         D0 = b0_0*dl0_0 + b0_2*fk_x_2
@@ -4824,8 +4854,10 @@ def _forward_dynamics_derivatives_block(shape, v, valid, q, qd, tau):
             ad4318,
         ), (3, 3, 3,), (
             (0.0, UNREACHABLE, (fk_h2, )),  # the three forearm spheres meet (the loops close for this q)
-            (0.0, SINGULAR, (-9.9999999999999991e-15*_t20 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
-            (0.0, SINGULAR, (-9.9999999999999991e-13*fk_aa*fk_bb + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (-_t179 + fk_h2, )),  # the plate is off the plane of the sphere centres, where the two assembly modes merge (a type-2 singularity): h / l_b >= tol_fold
+            (0.0, SINGULAR, (-9.9999999999999991e-13*_t180 + fk_nn, )),  # the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= tol_singular^2
+            (0.0, SINGULAR, (fk_nn - 1.9999999999999998e-12*(fk_aa + fk_bb)*(l_a + abs(_t2))**2, )),  # the sphere centres are apart on the scale of their coordinates: |a x b| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular
+            (0.0, SINGULAR, (-_t179*_t180 + fk_h2*fk_nn, )),  # off the fold on the scale of the circumcentre's round-off: (h / l_b) |a x b| / (|a| |b|) >= tol_fold
             (0.0, SINGULAR, (-0.0001*l_b**3 + abs(S_det), )),  # away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk
             (0.0, SINGULAR, (S_det**2*(D0**2 + D1**2 + D2**2) - 8.9999999999999984e-8*_t29*l_b**8, )),  # not near type 1 on every arm and type 2 at once: sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) |det S| / l_b^3 >= tol_rank_fold
             (0.0, SINGULAR, (0.999999*A_00**2*A_inv_d0, 0.999999*A_11**2*A_inv_d1, 0.999999*A_22**2*A_inv_d2, A_d3*A_inv_d3*(-9.9999999999999995e-7*A_33 + A_d3), A_d4*A_inv_d4*(-9.9999999999999995e-7*A_44 + A_d4), A_d5*A_inv_d5*(-9.9999999999999995e-7*A_55 + A_d5), 0.999999*W_00**2*W_inv_d0, W_d1*W_inv_d1*(-9.9999999999999995e-7*W_11 + W_d1), W_d2*W_inv_d2*(-9.9999999999999995e-7*W_22 + W_d2), )),  # the constrained equations are regular: every LDL^T pivot of the metric A and of W = C A^-1 C^T is >= tol_singular times its diagonal entry

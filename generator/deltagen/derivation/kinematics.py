@@ -125,6 +125,19 @@ def forward_kinematics(prog: Program, q: sp.Matrix, desc: RobotDescription
         Check("centres", (nn - TOL.singular ** 2 * aa * bb,), 0.0, SINGULAR,
               "the sphere centres are not collinear: |a x b|^2 / (|a|^2 |b|^2) >= "
               "tol_singular^2"),
+        # The centres' coordinates carry ~ eps reach (reach: the centre scale below), so
+        # n = a x b carries ~ eps reach (|a| + |b|): where the centres nearly coincide
+        # (|a|, |b| << reach; r_a ~ 0, r_b ~ l_a, arms level) the check above passes on
+        # noise (libFuzzer: x 2e-5 l_b off with OK).
+        Check("centres_scaled", (nn - TOL.singular ** 2 * desc.centre_scale ** 2 * 2 * (aa + bb),),
+              0.0, SINGULAR, "the sphere centres are apart on the scale of their coordinates: "
+              f"|a x b| / (({desc.centre_scale_text}) sqrt(2 (|a|^2 + |b|^2))) >= tol_singular"),
+        # h^2 = l_b^2 - |o|^2 carries ~ eps l_b^2 / sin(a, b) (the circumcentre o divides
+        # by |a x b|^2), not eps l_b^2: with nearly collinear centres the fold check admitted
+        # a computed h^2 = +2.5e-14 l_b^2 for a true -2.3e-15 (spheres that miss).
+        Check("fold_centres", (h2 * nn - TOL.fold ** 2 * p.l_b ** 2 * aa * bb,), 0.0, SINGULAR,
+              "off the fold on the scale of the circumcentre's round-off: (h / l_b) "
+              "|a x b| / (|a| |b|) >= tol_fold"),
         # |det S| = h |n| at the solution (s_i = X - P_i, det S = s_1 . (a x b))
         Check("fk_parallel", (h2 * nn - TOL.fk_parallel ** 2 * p.l_b ** 6,), 0.0, SINGULAR,
               "away from the assembly limit: |det S| / l_b^3 = h |a x b| / l_b^3 >= "
