@@ -274,9 +274,12 @@ def test_reported_states_are_refused_or_right(kind, c_library):
 def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
     """With r_b = r_a and l_b = l_a every sphere of fk passes through the origin, and
     the plate there has every arm folded at once (all s_i . b_i = 0): J vanishes and
-    was returned OK 60 % (up to 1e34) off.  On the canonical robots made so, with the
-    plate at fk(q) and moved off the origin by up to 1e-6 l_b, every kernel built on J
-    is refused or right."""
+    was returned OK 60 % (up to 1e34) off.  There every plate point sits on its motor
+    axis, and s_i . b_i and the q-dot_i^2 term of v_i, formed from s_i, cancelled terms
+    ~ l_a l_b: J-dot q-dot was OK 3e-5 off and the type-1 measure 4e-2 off until they
+    were formed from B_i - A_i (kinematics.closure_terms).  On the canonical robots
+    made so, with the plate at fk(q) and moved off by up to 1e-6 l_b, every kernel
+    built on J, J-dot q-dot and the singularity measures are refused or right."""
     prefix, loader = MODULES[kind]
     backend = Backend(c_library, prefix, loader())
     truth = KernelTruth.of(kind)
@@ -293,7 +296,8 @@ def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
                 continue
             x = x0 + rng.normal(size=3) * p[3] * rng.choice([0.0, 1e-9, 1e-7, 1e-6])
             qd = rng.uniform(-3, 3, 3)
-            for name in ("jacobian", "coriolis", "coriolis_matrix", "gravity", "control_terms"):
+            for name in ("jacobian", "coriolis", "coriolis_matrix", "gravity", "control_terms",
+                         "jdot_qdot", "singularity_measures"):
                 args = _inputs(name, q, x0 if name == "control_terms" else x, qd, None)
                 exact, _ = truth.evaluate(name, p, *args)
                 for out, status in (backend.c(name, specs[name], p, *args),
@@ -301,6 +305,94 @@ def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
                     seen["ok" if status == OK else "refused"] += 1
                     assert status != OK or relative_error(out, exact) <= BOUND, (
                         name, p, q.tolist(), x.tolist(), relative_error(out, exact))
+    assert seen["ok"] > 0 and seen["refused"] > 0, seen
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_ik_with_both_radii_far_above_the_arms_is_refused_or_right(kind, c_library):
+    """ik's C = |x_i - R|^2 + ... expanded holds r_a^2 + r_b^2 - 2 r_a r_b, whose round-off
+    ~ eps r_a^2 dwarfs C when r_a ~ r_b >> l_a (libFuzzer: q 0.1 rad off with OK at r_a =
+    32.5 m, l_a = 4.8e-4 m).  On the canonical robots with both radii moved out by 1e3 to
+    1e7 times l_a (r_a - r_b kept), at targets x = fk(q) of seeded states, ik is refused
+    or right."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    spec = {k.name: k for k in truth.model.kernels}["ik"]
+    seen = {"ok": 0, "refused": 0}
+    for _, robot in SWEEP_ROBOTS:
+        q0, _, _, _ = sample_states(backend.module, robot, 4, 29)
+        for shift in (1e3, 1e5, 1e7):
+            p = list(robot)
+            p[0], p[1] = p[0] + shift * p[2], p[1] + shift * p[2]
+            for q in q0:
+                x, status = backend.numpy("fk", p, q)
+                if status != OK:
+                    continue
+                exact, _ = truth.evaluate("ik", p, x)
+                for out, status in (backend.c("ik", spec, p, x), backend.numpy("ik", p, x)):
+                    seen["ok" if status == OK else "refused"] += 1
+                    assert status != OK or angle_error(out, exact) <= BOUND, (
+                        p, q.tolist(), x.tolist(), angle_error(out, exact))
+    assert seen["ok"] > 0, seen
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_every_arm_near_type1_at_the_fold_is_refused_or_right(kind, c_library):
+    """With r_b = r_a and l_b = l_a and every arm near level (q_i ~ theta), the plate from
+    fk sits near the origin, every arm near type 1 and the plate near the fold at once:
+    fk's error ~ eps l_b / mu2 moved c by up to 50 times its size (and J-dot q-dot by
+    4e-3) with OK, until the rank_fold check bounded mu_r mu2.  On the canonical robots
+    made so, theta from 1e-5 to 1e-1 rad, every kernel that computes x = fk(q) is
+    refused or right."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    rng = np.random.default_rng(20261218)
+    seen = {"ok": 0, "refused": 0}
+    for _, robot in SWEEP_ROBOTS:
+        p = list(robot)
+        p[1], p[3] = p[0], p[2]
+        for theta in np.logspace(-5, -1, 9):
+            q, qd, w = rng.normal(size=3) * theta, rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3)
+            for name in ("control_terms", "inverse_dynamics", "forearm_force", "forward_dynamics"):
+                args = _inputs(name, q, None, qd, w)
+                exact, _ = truth.evaluate(name, p, *args)
+                for out, status in (backend.c(name, specs[name], p, *args),
+                                    backend.numpy(name, p, *args)):
+                    seen["ok" if status == OK else "refused"] += 1
+                    assert status != OK or relative_error(out, exact) <= BOUND, (
+                        name, p, q.tolist(), qd.tolist(), relative_error(out, exact))
+    assert seen["ok"] > 0 and seen["refused"] > 0, seen
+
+
+@pytest.mark.parametrize("kind", ["lumped", "rod"])
+def test_fk_with_nearly_coincident_sphere_centres_is_refused_or_right(kind, c_library):
+    """With r_b = r_a + l_a a level arm puts its sphere centre at the origin: with the arms
+    near level (q_i ~ theta) the centres nearly coincide while their coordinates carry
+    ~ eps (|r_a - r_b| + l_a), and the collinearity check passed on noise (libFuzzer: x
+    2e-5 l_b off with OK) until the centres_scaled check.  On the canonical robots made
+    so, theta from 1e-12 to 1e-1 rad, fk and the kernels that call it are refused or right."""
+    prefix, loader = MODULES[kind]
+    backend = Backend(c_library, prefix, loader())
+    truth = KernelTruth.of(kind)
+    specs = {k.name: k for k in truth.model.kernels}
+    rng = np.random.default_rng(20261219)
+    seen = {"ok": 0, "refused": 0}
+    for _, robot in SWEEP_ROBOTS:
+        p = list(robot)
+        p[1] = p[0] + p[2]
+        for theta in np.logspace(-12, -1, 12):
+            q = rng.normal(size=3) * theta
+            for name in ("fk", "inverse_dynamics"):
+                args = _inputs(name, q, None, rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3))
+                exact, _ = truth.evaluate(name, p, *args)
+                for out, status in (backend.c(name, specs[name], p, *args),
+                                    backend.numpy(name, p, *args)):
+                    seen["ok" if status == OK else "refused"] += 1
+                    err = relative_error(out, exact, floor=p[3] if name == "fk" else 0.0)
+                    assert status != OK or err <= BOUND, (name, p, q.tolist(), err)
     assert seen["ok"] > 0 and seen["refused"] > 0, seen
 
 

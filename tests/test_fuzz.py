@@ -68,7 +68,8 @@ def _libfuzzer_available() -> bool:
 #: bound refused until outputs below DBL_MIN / 1e-6 were held to an absolute DBL_MIN
 #: (delta_fuzz_truth.h, UNDERFLOW_FLOOR).  The third is a raw robot with arm inertia
 #: 5e-54 kg m^2 under a 1e7 kg plate: delta_forward_dynamics gave 2.7e39 for a true
-#: 7377 with DELTA_OK until the metric check (constrained.py) refused it.
+#: 7377 with DELTA_OK until the metric check (constrained.py) refused it.  The ones
+#: named below say what they broke and what fixed it.
 FORMER_CRASHES = {
     "jdot_qdot_3e-643": bytes.fromhex(
         "0a2cd2dc0000000000003232323232323232323232323232323232323232"
@@ -98,6 +99,67 @@ FORMER_CRASHES = {
         "9797979797979797979797979797979797979797979797979797979797974141"
         "414141414141414141413d413497979797979797979797979797979797979797"
         "97979797979797979797979754"),
+    # r_a ~ r_b = 32.5 m, l_a = l_b = 4.8e-4 m, plate at the origin: ik's expanded C
+    # (r_a^2 + r_b^2 - 2 r_a r_b + ...) lost every digit, q 0.1 rad off with OK, until
+    # C was formed as |x_i - R|^2 + y_i^2 + z_i^2 + (l_a - l_b)(l_a + l_b).
+    "ik_radii_32m_arms_5e-4m": bytes.fromhex(
+        "7f65b63540404040404040404040404040403f3f3f3f3f3f3fe23f3f3f3f3f3f"
+        "3f603f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f4040404040"
+        "4040000044cf4444444429"),
+    # r_a ~ r_b, l_a ~ l_b, the plate near the origin: every plate point near its motor
+    # axis, where s_i . b_i and b_i . b_i + s_i . d^2 s_i/dq_i^2, formed from s_i, cancel
+    # terms ~ l_a l_b: J-dot q-dot 2e-5 off and the type-1 measure 4e-3 off with OK, until
+    # they were formed from B_i - A_i (kinematics.closure_terms).
+    "jdot_qdot_plate_on_motor_axes": bytes.fromhex(
+        "2d3f3f3f3f3f3f3f3f3f3f7f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f4646fffe677e"
+        "b635ff18464646464646468e204646464646464646464646ff3f3f7f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3fb8c01e"),
+    "singularity_measures_plate_on_motor_axes": bytes.fromhex(
+        "23004141414141003b2641000000000000007e41414141414141414138414141"
+        "413f84414141414141413d1a0a0a8a41413d41414141414141413d3d3d3d3d3d"
+        "3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d"
+        "3d3d3d3d3d0100000000000000b20e0e0e0e0e0e0e0e0e0e0e0e0e0e0e0e0ede"
+        "dededededededededededededededededededede7f65b60c000000000000000e"
+        "0e0e0e580000000e3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d"
+        "3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d003d"
+        "3d3d3d3d3d3d3d3d3d3d3d3d3d3d3d41414300414141ffffffff414141"),
+    # every length 4.8e-4 m, arms near level: the plate from fk near the origin, every arm
+    # near type 1 and the plate near the fold at once, where fk's error moved c (7e-5) and
+    # tau (6e-5) with OK, until the rank_fold check bounded mu_r mu2.
+    "control_terms_c_every_arm_level_at_the_fold": bytes.fromhex(
+        "3f3f3f3f3f3f3f3f3f3f7f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3fd93f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f1e"),
+    "inverse_dynamics_every_arm_level_at_the_fold": bytes.fromhex(
+        "3f3f3f3f3f3f3f3f3f3f7f3f3f3f3f3f3f00983f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f"
+        "3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3fe73f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f46b73f3f3f1e"),
+    # r_a ~ 0, r_b = l_a, arms level: the sphere centres within 1e-31 m of each other while
+    # their coordinates carry ~ eps l_a; the collinearity check passed on noise, x 5e-6 l_b
+    # off with OK, until the centres_scaled check.  Then a perturbed robot with nearly
+    # collinear centres near the fold: h^2 computed +2.5e-14 l_b^2 for a true -2.3e-15
+    # (spheres that miss) passed the fold check, until the fold_centres check.
+    "fk_sphere_centres_nearly_coincident": bytes.fromhex(
+        "3b00000000000040003f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3f3ffc3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f7e3f3f3f3f"
+        "3f3f3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f3f3f3f1e3f3f"
+        "3f3f3f3f3f3f3f3f3a3f3f3f3f3f3fd93f3f3f3f3f3f2f3f3f3f3f3f3f3f3f3f"
+        "3f3f3f3f3f3f1e3f3f3f3f3f3f3f3f3f3f3f403f3f1e3fbdbdbdbdbdbdbd8250"),
+    "fk_collinear_centres_spheres_miss": bytes.fromhex(
+        "a881ff7f65b65c5c5c5c5c35483dfe7f00005ce85c5c5c5ca8215c5c5c5c5c5c"
+        "5c5c5c5c5c5c5c5c5c5c5c5c3a5c0000bdbdbdbd7c5c2f5c5c5c5c5cffffffff"
+        "5c54315c5c5c5c3c817fa3ffabffffbb0083e748487f65b634fe3d7ffffd3dff"
+        "ffffffffffff3d3d3dc2ffff3d238e580100ffffffffffffffffffffffffffff"
+        "ffffffffffffffffffffffffffffffffffffffffffffffffffffffffffffffff"
+        "ffffffffffffffffffffffffffffffffffffffffffffffffffffffffffffffff"
+        "ffffffffffffffffffffffffffffffffffffffffffffffffffffff0000000c00"
+        "000000000000000000a85101260012a8a8060606a8503d000054a8e7a8a8"),
 }
 
 
