@@ -10,12 +10,19 @@ of docs/accuracy-float.md with its float thresholds), far below the 1e-3 to
 be shown; tests/test_float_accuracy.py checks the double truth against the
 50-digit reference on the reproducers.
 
-Errors are normwise (2-norm over the output) relative to a scale: |truth| for
-most kernels; max(|q|, 1 rad) for ik (an angle near 0 has no relative error);
-the sum of the norms of the terms for the kernels that sum terms that may
-cancel: |M qdd| + |c| + |g| (inverse dynamics), |M^-1 tau| + |M^-1 c| +
-|M^-1 g| (forward dynamics), |dV/dq| + |J^T dV/dX| (gravity); per (3, 3) block
-for the derivative kernels.
+Errors are normwise (2-norm over the output) relative to the size of the exact
+output the user gets, the measure of the fuzz target (generated/fuzz/
+delta_fuzz_float.h) and of docs/accuracy-float.md: |truth| for every kernel
+(a sum of terms that cancel is no exception: the kernel computes it to 1e-3 of
+its own size or refuses), except ik, relative to max(|q|, 1 rad) (an angle near 0
+has no relative error), fk, relative to max(|x|, l_b) (a position near the
+base's origin has none either), and the two kernels whose output balances the
+user's input against the robot's own terms, relative to the larger of the output
+and that input's share of it: forward dynamics to max(|q-ddot|, |M^-1 tau|) (at
+rest tau = g gives q-ddot = 0, which has no relative error), inverse dynamics to
+max(|tau|, |M q-ddot|) (a q-ddot that balances the weight gives tau = 0); per
+(3, 3) block for the derivative kernels; an
+output below FLOAT_FLOOR = FLT_MIN / 1e-3 is held to an absolute FLT_MIN.
 """
 
 from __future__ import annotations
@@ -80,25 +87,32 @@ def _norm(a):
     return np.linalg.norm(a, axis=-1)
 
 
+#: an output whose exact size is below this is held to an absolute error of FLT_MIN
+FLOAT_FLOOR = float(np.finfo(np.float32).tiny) / 1e-3
+
+
 def _relative(a, b, scale):
-    with np.errstate(all="ignore"):
-        return np.where(scale > 0, _norm(a - b) / scale, np.where(_norm(a - b) == 0, 0.0, np.inf))
+    """|a - b| / max(scale, FLOAT_FLOOR) per row."""
+    return _norm(a - b) / np.maximum(scale, FLOAT_FLOOR)
 
 
-def _scales(lib, p, q, x, qd, qdd, tau):
-    """The error scales of the kernels that sum terms (see the module docstring)."""
-    m, ok = call(lib, "delta", "mass_matrix", p, q, x)
-    m = m.reshape(-1, 3, 3)
-    c = call(lib, "delta", "coriolis", p, q, x, qd)[0]
-    g = call(lib, "delta", "gravity", p, q, x)[0]
-    jac = call(lib, "delta", "jacobian", p, q, x)[0].reshape(-1, 3, 3)
-    with np.errstate(all="ignore"):
-        m_inv = np.linalg.inv(np.where(ok[:, None, None], m, np.eye(3)))
-    v = ref.unpack(p)
-    m_nt, m_b, r_gb, _ = ref.lumped(p)
-    return {"inverse_dynamics": _norm(np.einsum("nij,nj->ni", m, qdd)) + _norm(c) + _norm(g),
-            "forward_dynamics": sum(_norm(np.einsum("nij,nj->ni", m_inv, t)) for t in (tau, c, g)),
-            "gravity": _norm(m_b * r_gb * v["g"] * np.cos(q)) + _norm(m_nt * v["g"] * jac[:, 2])}
+def input_share(lib, name: str, p, q, u) -> np.ndarray:
+    """|M^-1 tau| (forward dynamics, u = tau) or |M q-ddot| (inverse dynamics, u =
+    q-ddot) per state: the double kernel with g = 0 at q-dot = 0."""
+    share, _ = call(lib, "delta", name, tuple(p[:11]) + (0.0,), q, 0 * q, u)
+    return _norm(share)
+
+
+def error_scale(name: str, p, want: np.ndarray, share=None) -> np.ndarray:
+    """The size an error of kernel ``name`` is measured against, per row of ``want``
+    (``share``: ``input_share`` for forward and inverse dynamics)."""
+    if share is not None:
+        return np.maximum(_norm(want), share)
+    if name == "ik":
+        return np.maximum(_norm(want), 1.0)
+    if name == "fk":
+        return np.maximum(_norm(want), p[3])
+    return _norm(want)
 
 
 def float_errors(lib, p, q, qd, qdd) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -109,7 +123,6 @@ def float_errors(lib, p, q, qd, qdd) -> dict[str, tuple[np.ndarray, np.ndarray, 
     x, _ = call(lib, "delta", "fk", p, q)
     tau = as_float(call(lib, "delta", "inverse_dynamics", p, q, qd, qdd)[0])
     xf, xf_ok = call(lib, "deltaf", "fk", p, q)
-    scales = _scales(lib, p, q, x, qd, qdd, tau)
     result = {}
     for name, names in INPUTS.items():
         pool_d = dict(q=q, x=as_float(x) if name == "ik" else x, qd=qd, qdd=qdd, tau=tau)
@@ -120,9 +133,9 @@ def float_errors(lib, p, q, qd, qdd) -> dict[str, tuple[np.ndarray, np.ndarray, 
             err = np.max([_relative(got[:, b:b + 9], want[:, b:b + 9], _norm(want[:, b:b + 9]))
                           for b in (0, 9, 18)], axis=0)
         else:
-            scale = (np.maximum(_norm(want), 1.0) if name == "ik"
-                     else scales.get(name, _norm(want)))
-            err = _relative(got, want, scale)
+            share = (input_share(lib, name, p, q, pool_d[names[2]])
+                     if name in ("forward_dynamics", "inverse_dynamics") else None)
+            err = _relative(got, want, error_scale(name, p, want, share))
         if "x" in names and name != "ik":
             ok_f = ok_f & xf_ok
         result[name] = (err, ok_f, ok_d)

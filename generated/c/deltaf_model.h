@@ -213,6 +213,7 @@ int deltaf_coriolis_matrix_batch(const deltaf_params *p, size_t n, const float *
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless x is close enough to the closure at q: |S^-1 Phi|_1 / (2 l_b) <= tol_consistency mu1 mu2;
  *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
+ *   DELTA_SINGULAR unless g = dV/dq + J^T dV/dX is not a cancellation beyond the round-off bound: mu1 mu2^2 |y|_1 >= tol_accuracy |terms|_1;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_gravity(const deltaf_params *p, const float q[3], const float x[3], float g[3]);
@@ -234,6 +235,7 @@ int deltaf_gravity_batch(const deltaf_params *p, size_t n, const float *q, const
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX) is not a cancellation beyond the round-off bound: mu1 mu2^2 |y|_1 >= tol_accuracy |terms|_1;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_inverse_dynamics(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float tau[3]);
@@ -326,6 +328,7 @@ int deltaf_regressor_batch(const deltaf_params *p, size_t n, const float *q, con
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
  *   DELTA_SINGULAR unless J does not vanish (not every arm at a type-1 singularity): sqrt(sum_i |s_i.b_i|^2) / (l_a l_b) >= tol_singular;
  *   DELTA_SINGULAR unless M is positive definite: 9 det M / (tr M * sum of its principal 2x2 minors) >= tol_definite, det M from the LDL^T pivots;
+ *   DELTA_SINGULAR unless g = dV/dq + J^T dV/dX is not a cancellation beyond the round-off bound: mu1 mu2^2 |y|_1 >= tol_accuracy |terms|_1;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_control_terms(const deltaf_params *p, const float q[3], const float qd[3], float x[3], float J[9], float M[9], float c[3], float g[3]);
@@ -347,6 +350,7 @@ int deltaf_control_terms_batch(const deltaf_params *p, size_t n, const float *q,
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_a) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
+ *   DELTA_SINGULAR unless tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX) is not a cancellation beyond the round-off bound: mu1 mu2^2 |y|_1 >= tol_accuracy |terms|_1;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_inverse_dynamics_derivatives(const deltaf_params *p, const float q[3], const float qd[3], const float qdd[3], float dtau[27]);

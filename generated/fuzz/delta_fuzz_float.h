@@ -6,7 +6,11 @@
  * fuzz target for the single-precision kernels: each DELTA_OK result of a
  * deltaf_ kernel against the long-double core of the double kernel of the same
  * name at the same float numbers (widened exactly), within a normwise relative
- * error of 1e-3, the norms of the double check (ACCURACY_VIOLATION otherwise).  A kernel
+ * error of 1e-3 (ACCURACY_VIOLATION otherwise) on the measure of docs/accuracy-float.md
+ * and tests/float_truth.py: each output against its own size, as the user gets it
+ * (fk against max(|x|, l_b), ik modulo 2 pi against max(|q|, 1 rad), forward dynamics
+ * against max(|q-ddot|, |M^-1 tau|), inverse dynamics against max(|tau|, |M q-ddot|),
+ * the derivative kernels per 3x3 block).  A kernel
  * that takes x gets x = deltaf_fk(q), as a float controller has it, and its
  * truth x = fk(q) in long double.  The long-double core must pass its own
  * checks: each double threshold lies below the float one on the same measure
@@ -385,7 +389,21 @@ static void accuratef_deltaf_inverse_dynamics(const deltaf_params *pf, const flo
     }
     widen_d(out, got, 3);
     COUNT_FLOAT_ACCURACY();
-    if (!within(got, ref, 3, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_inverse_dynamics");
+    /* against the larger of the output and the user's input's share of it, the same
+     * core with g = 0 and q-dot = 0: |M^-1 tau| (forward dynamics: at rest tau = g
+     * gives q-ddot = 0, which has no relative error), |M q-ddot| (inverse dynamics: a
+     * q-ddot that balances the weight gives tau = 0) */
+    {
+        long double share[3], rest[3] = {0, 0, 0}, size = 0;
+        size_t i;
+        pv[11] = 0;
+        arg[2] = rest;
+        res[0] = share;
+        (void)ld_delta_inverse_dynamics_core(arg, res);
+        for (i = 0; i < 3; ++i) size += share[i] * share[i];
+        size = sqrtl(size);
+        if (!within(got, ref, 3, FLOAT_BOUND, size > FLOAT_FLOOR ? size : FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_inverse_dynamics");
+    }
 }
 
 /* deltaf_forward_dynamics returned DELTA_OK with out: a violation unless
@@ -415,7 +433,21 @@ static void accuratef_deltaf_forward_dynamics(const deltaf_params *pf, const flo
     }
     widen_d(out, got, 3);
     COUNT_FLOAT_ACCURACY();
-    if (!within(got, ref, 3, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_forward_dynamics");
+    /* against the larger of the output and the user's input's share of it, the same
+     * core with g = 0 and q-dot = 0: |M^-1 tau| (forward dynamics: at rest tau = g
+     * gives q-ddot = 0, which has no relative error), |M q-ddot| (inverse dynamics: a
+     * q-ddot that balances the weight gives tau = 0) */
+    {
+        long double share[3], rest[3] = {0, 0, 0}, size = 0;
+        size_t i;
+        pv[11] = 0;
+        arg[2] = rest;
+        res[0] = share;
+        (void)ld_delta_forward_dynamics_core(arg, res);
+        for (i = 0; i < 3; ++i) size += share[i] * share[i];
+        size = sqrtl(size);
+        if (!within(got, ref, 3, FLOAT_BOUND, size > FLOAT_FLOOR ? size : FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_forward_dynamics");
+    }
 }
 
 /* deltaf_forearm_force returned DELTA_OK with out: a violation unless
@@ -540,7 +572,9 @@ static void accuratef_deltaf_inverse_dynamics_derivatives(const deltaf_params *p
     }
     widen_d(out, got, 27);
     COUNT_FLOAT_ACCURACY();
-    if (!within(got, ref, 27, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_inverse_dynamics_derivatives");
+    /* each 3x3 block (d/dq, d/dq-dot, d/dq-ddot) against its own size */
+    if (!within(got, ref, 9, FLOAT_BOUND, FLOAT_FLOOR, 0) || !within(got + 9, ref + 9, 9, FLOAT_BOUND, FLOAT_FLOOR, 0)
+        || !within(got + 18, ref + 18, 9, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_inverse_dynamics_derivatives");
 }
 
 /* deltaf_forward_dynamics_derivatives returned DELTA_OK with out: a violation unless
@@ -570,7 +604,9 @@ static void accuratef_deltaf_forward_dynamics_derivatives(const deltaf_params *p
     }
     widen_d(out, got, 27);
     COUNT_FLOAT_ACCURACY();
-    if (!within(got, ref, 27, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_forward_dynamics_derivatives");
+    /* each 3x3 block (d/dq, d/dq-dot, d/dq-ddot) against its own size */
+    if (!within(got, ref, 9, FLOAT_BOUND, FLOAT_FLOOR, 0) || !within(got + 9, ref + 9, 9, FLOAT_BOUND, FLOAT_FLOOR, 0)
+        || !within(got + 18, ref + 18, 9, FLOAT_BOUND, FLOAT_FLOOR, 0)) ACCURACY_VIOLATION("deltaf_forward_dynamics_derivatives");
 }
 
 /* 1 if float kernel number `which` (modulo 16, over those that take q) is

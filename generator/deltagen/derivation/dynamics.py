@@ -18,6 +18,8 @@ J^T J-dot) is skew-symmetric.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import sympy as sp
 
 from . import kinematics
@@ -74,6 +76,16 @@ def gravity(prog: Program, lm: LumpedMasses, q: sp.Matrix, x: sp.Matrix,
     return prog.define_matrix("g", dv_dq + jac.T * dv_dx)
 
 
+def gravity_terms_bound(lm: LumpedMasses, q: sp.Matrix, x: sp.Matrix,
+                        jac: sp.Matrix) -> sp.Matrix:
+    """|dV/dq| + |J|^T |dV/dX| componentwise (3,), N m: the sum of the absolute values
+    of the terms of g (eq. 27c), which cancel where the arms' weight balances the
+    plate's (kinematics.cancellation_check)."""
+    dv_dq, dv_dx = potential_gradients(lm, q, x)
+    return sp.Matrix([sp.Abs(dv_dq[i]) + sum(sp.Abs(jac[k, i]) * sp.Abs(dv_dx[k]) for k in range(3))
+                      for i in range(3)])
+
+
 def potential_gradients(lm: LumpedMasses, q: sp.Matrix, x: sp.Matrix
                         ) -> tuple[sp.Matrix, sp.Matrix]:
     """(dV/dq, dV/dX), each (3,), by SymPy from ``potential_energy``."""
@@ -81,9 +93,19 @@ def potential_gradients(lm: LumpedMasses, q: sp.Matrix, x: sp.Matrix
     return (sp.Matrix([sp.diff(v, qi) for qi in q]), sp.Matrix([sp.diff(v, xi) for xi in x]))
 
 
-def inverse_dynamics_virtual_work(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
-                                  qd: sp.Matrix, qdd: sp.Matrix) -> sp.Matrix:
-    """tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX) (Codourey eq. 24), (3,).
+@dataclass(frozen=True)
+class VirtualWorkTerms:
+    """The terms of tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX) (3,) each."""
+
+    xdd: sp.Matrix
+    dv_dq: sp.Matrix
+    dv_dx: sp.Matrix
+    tau: sp.Matrix
+
+
+def virtual_work_terms(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
+                       qd: sp.Matrix, qdd: sp.Matrix) -> VirtualWorkTerms:
+    """tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX) (Codourey eq. 24) and its terms.
 
     X-ddot = S^-1 (bias - D q-ddot) (eq. 25) and J^T w = -D S^-T w: J itself is
     never formed, which makes this the cheapest form of eq. 24/27.
@@ -92,7 +114,36 @@ def inverse_dynamics_virtual_work(prog: Program, lm: LumpedMasses, ct: kinematic
     dv_dq, dv_dx = potential_gradients(lm, ct.q, ct.x)
     force = prog.define_matrix("F", lm.m_nt * xdd + dv_dx)
     jtf = kinematics.jacobian_transpose_times(prog, ct, "JtF", force)
-    return prog.define_matrix("tau", lm.i_b * qdd + dv_dq + jtf)
+    return VirtualWorkTerms(xdd, dv_dq, dv_dx,
+                            prog.define_matrix("tau", lm.i_b * qdd + dv_dq + jtf))
+
+
+def inverse_dynamics_virtual_work(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
+                                  qd: sp.Matrix, qdd: sp.Matrix) -> sp.Matrix:
+    """tau (3,) of ``virtual_work_terms``."""
+    return virtual_work_terms(prog, lm, ct, qd, qdd).tau
+
+
+def inverse_dynamics_sizes(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
+                           qdd: sp.Matrix, t: VirtualWorkTerms) -> tuple[sp.Expr, sp.Matrix]:
+    """(size, bound) of tau for ``kinematics.cancellation_check``.
+
+    size = max(|tau|_1, |M q-ddot|_1), M q-ddot = I_b q-ddot + m_nt J^T J q-ddot: the
+    torque the commanded acceleration alone takes (a tau of 0 for a q-ddot that
+    balances the weight is measured against it, as forward dynamics against M^-1 tau).
+    bound = |I_b q-ddot| + |dV/dq| + |J|^T (m_nt (|X-ddot| + |J| |q-ddot|) + |dV/dX|)
+    componentwise, >= the sum of the absolute values of tau's terms (J-dot q-dot =
+    X-ddot - J q-ddot).  J = -S^-1 D is formed here for the check only.
+    """
+    jac = kinematics.jacobian(prog, ct)
+    jqdd = jac * qdd
+    m_qdd = lm.i_b * qdd + lm.m_nt * jac.T * jqdd
+    size = sp.Max(sum(sp.Abs(v) for v in t.tau), sum(sp.Abs(v) for v in m_qdd))
+    aj = jac.applyfunc(sp.Abs)
+    plate = lm.m_nt * (t.xdd.applyfunc(sp.Abs) + aj * qdd.applyfunc(sp.Abs)) \
+        + t.dv_dx.applyfunc(sp.Abs)
+    bound = (lm.i_b * qdd).applyfunc(sp.Abs) + t.dv_dq.applyfunc(sp.Abs) + aj.T * plate
+    return size, bound
 
 
 def inverse_dynamics(prog: Program, m: sp.Matrix, c: sp.Matrix, g: sp.Matrix,

@@ -285,6 +285,28 @@ def accuracy_checks(prog: Program, ct: ClosureTerms, power: int,
     return checks
 
 
+def cancellation_check(ct: ClosureTerms, size: sp.Expr, bound: sp.Matrix,
+                       what: str) -> Check:
+    """The round-off bound of single precision for an output that sums terms which may
+    cancel (SINGULAR when it fails).
+
+    Each term carries a relative error up to ~ K eps / (mu1 mu2^2) (``accuracy_checks``),
+    so the output carries ~ K eps / (mu1 mu2^2) |bound|_1, bound the componentwise sum
+    of the terms' absolute values; relative to ``size`` (the 1-norm the error is
+    measured against, <= |bound|_1) it loses a further |bound|_1 / size.  The product
+    is checked: mu1 mu2^2 size >= tol_accuracy |bound|_1 (mu1 mu2^2 as in the accuracy
+    check, divided by its parameter product, so both sides keep the output's units).
+    """
+    p = PARAMS
+    det = ct.inv_s.det
+    parts = sum(bound)
+    scale = ct.desc.serial_scale * p.l_b ** 6
+    return Check("cancellation", tuple(sp.Abs(ct.d[i]) * det ** 2 / scale * size
+                                       - TOL.accuracy * parts for i in range(3)),
+                 0.0, SINGULAR, f"{what} is not a cancellation beyond the round-off bound: "
+                 "mu1 mu2^2 |y|_1 >= tol_accuracy |terms|_1")
+
+
 def jacobian(prog: Program, ct: ClosureTerms) -> sp.Matrix:
     """J = -(dPhi/dX)^-1 dPhi/dq = -S^-1 diag(D), X-dot = J q-dot (Codourey eq. 13, whose
     printed form lacks the inverse), (3, 3)."""

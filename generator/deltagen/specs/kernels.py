@@ -184,8 +184,16 @@ def _coriolis_matrix(prog: Program, desc: RobotDescription = ROTARY):
 def _gravity(prog: Program, desc: RobotDescription = ROTARY):
     ct, checks = _closure(prog, desc=desc)
     jac = kinematics.jacobian(prog, ct)
-    g = dynamics.gravity(prog, desc.lumped_masses(prog), Q, X, jac)
-    return g, checks + [kinematics.rank_check(ct)]
+    lm = desc.lumped_masses(prog)
+    g = dynamics.gravity(prog, lm, Q, X, jac)
+    return g, checks + [kinematics.rank_check(ct), _gravity_cancellation(ct, lm, g, jac)]
+
+
+def _gravity_cancellation(ct, lm, g, jac):
+    """g is not the cancelling sum of the arms' and the plate's weight (float only)."""
+    return kinematics.cancellation_check(
+        ct, sum(sp.Abs(v) for v in g), dynamics.gravity_terms_bound(lm, ct.q, ct.x, jac),
+        "g = dV/dq + J^T dV/dX")
 
 
 def _fk_closure(prog: Program, accuracy: int = 2, desc: RobotDescription = ROTARY):
@@ -199,7 +207,10 @@ def _fk_closure(prog: Program, accuracy: int = 2, desc: RobotDescription = ROTAR
 
 def _inverse_dynamics(prog: Program, desc: RobotDescription = ROTARY):
     ct, lm, checks = _fk_closure(prog, desc=desc)
-    return dynamics.inverse_dynamics_virtual_work(prog, lm, ct, QD, QDD), checks
+    terms = dynamics.virtual_work_terms(prog, lm, ct, QD, QDD)
+    size, bound = dynamics.inverse_dynamics_sizes(prog, lm, ct, QDD, terms)
+    return terms.tau, checks + [kinematics.cancellation_check(
+        ct, size, bound, "tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX)")]
 
 
 def _control_terms(prog: Program, desc: RobotDescription = ROTARY):
@@ -218,7 +229,8 @@ def _control_terms(prog: Program, desc: RobotDescription = ROTARY):
     c = dynamics.coriolis(prog, lm, jac, jdqd)
     g = dynamics.gravity(prog, lm, Q, ct.x, jac)
     return (ct.x, jac, m, c, g), checks + [kinematics.rank_check(ct),
-                                           constrained.mass_matrix_check(prog, m)]
+                                           constrained.mass_matrix_check(prog, m),
+                                           _gravity_cancellation(ct, lm, g, jac)]
 
 
 def _forward_dynamics(prog: Program):
