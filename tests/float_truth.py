@@ -140,3 +140,24 @@ def float_errors(lib, p, q, qd, qdd) -> dict[str, tuple[np.ndarray, np.ndarray, 
             ok_f = ok_f & xf_ok
         result[name] = (err, ok_f, ok_d)
     return result
+
+
+def cancellation_ratio(lib, p, q, qd, qdd) -> dict[str, np.ndarray]:
+    """size / T of the cancellation check (docs/accuracy-float.md), 1-norms, per state:
+    gravity |g| / (|dV/dq| + |J^T dV/dX|), inverse dynamics max(|tau|, |M q-ddot|) /
+    (|M q-ddot| + |c| + |dV/dq| + |J^T dV/dX|), from the double kernels."""
+    def n1(a):
+        return np.abs(a).sum(-1)
+
+    x, _ = call(lib, "delta", "fk", p, q)
+    jac = call(lib, "delta", "jacobian", p, q, x)[0].reshape(-1, 3, 3)
+    g = call(lib, "delta", "gravity", p, q, x)[0]
+    c = call(lib, "delta", "coriolis", p, q, x, qd)[0]
+    tau = call(lib, "delta", "inverse_dynamics", p, q, qd, qdd)[0]
+    m_qdd = call(lib, "delta", "inverse_dynamics", tuple(p[:11]) + (0.0,), q, 0 * q, qdd)[0]
+    m_nt, m_b, r_gb, _ = ref.lumped(p)
+    dv_dq = n1(m_b * r_gb * p[11] * np.cos(q))
+    jt_dv_dx = n1(m_nt * p[11] * jac[:, 2])
+    return {"gravity": n1(g) / (dv_dq + jt_dv_dx),
+            "inverse_dynamics": np.maximum(n1(tau), n1(m_qdd))
+            / (n1(m_qdd) + n1(c) + dv_dq + jt_dv_dx)}

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import float_truth as ft
+import reference as ref
 from conftest import ROBOTS, boundary_states, sample_states
 from deltagen.control import experiments, trajectories
 from deltagen.control.workspace import usable_disc
@@ -104,14 +105,20 @@ def test_reported_states_are_refused_or_right(c_library, label, q):
 
 def test_ordinary_states_stay_ok_in_float(c_library, model):
     """The suite's sampled states (1e-3 from both singularities) with mu1 mu2^2 >= 2e-2,
-    where the round-off model promises 100 times less than the bound: all OK."""
+    where the round-off model promises 100 times less than the bound: all OK (gravity
+    and inverse dynamics where mu1 mu2^2 size / T >= 2e-2, their cancellation check's
+    product)."""
     for _, p in ROBOTS:
         q, x, qd, qdd = sample_states(model, p, 100, 11)
         mu = model.singularity_measures(p, q, x)
-        far = mu[:, 0] * mu[:, 1] ** 2 >= 2e-2
+        product = mu[:, 0] * mu[:, 1] ** 2
+        far = product >= 2e-2
         errors = ft.float_errors(c_library, p, q[far], qd[far], qdd[far])
+        ratio = ft.cancellation_ratio(c_library, p, q[far], qd[far], qdd[far])
         for name, (err, ok_f, _) in errors.items():
-            assert ok_f.all(), (p, name)
+            promised = (product[far] * ratio[name] >= 2e-2 if name in ratio
+                        else np.ones_like(ok_f))
+            assert ok_f[promised].all(), (p, name)
 
 
 def test_float_kernels_use_no_double_arithmetic(tmp_path):
@@ -272,3 +279,43 @@ def test_fuzz_dynamics_states_are_refused_or_right(c_library, name, p, q, qd, qd
     err, ok_f, ok_d = errors[name]
     assert ok_d[0]
     assert not ok_f[0] or err[0] <= BOUND, err[0]
+
+
+def _payload_balancing_weight(c_library, p, a):
+    """p with the payload that makes g vanish at q = (a, a, a), or None where no
+    payload >= 0 does: the plate's weight through J_z balances the arms'
+    (g_i = -m_b r_Gb g cos a + m_nt g J_zi, the same for every arm on this line)."""
+    q = np.full((1, 3), a)
+    x, ok = ft.call(c_library, "delta", "fk", p, q)
+    jac, ok_j = ft.call(c_library, "delta", "jacobian", p, q, x)
+    m_nt, m_b, r_gb, _ = ref.lumped(p)
+    payload = m_b * r_gb * np.cos(a) / jac[0, 6] - (m_nt - p[5])
+    if not (ok[0] and ok_j[0] and payload > 0):
+        return None
+    return tuple(float(v) for v in ft.as_float(p[:5] + (payload,) + p[6:]))
+
+
+def test_gravity_that_cancels_is_refused_or_right(c_library):
+    """Every canonical robot with a payload that balances the arms' weight at a seeded
+    q = (a, a, a), states 1e-8 to 0.3 rad from it, q-dot = q-ddot = 0: gravity and
+    inverse dynamics (tau = g there) OK only within 1e-3 of their own size.  Before
+    the cancellation check gravity was OK 25 times its size off (the fuzz target's
+    plate-on-axis states); the check refuses near the balance, not 0.3 rad away."""
+    rng = np.random.default_rng(20261216)
+    off = np.concatenate([[0.0], -np.logspace(-0.5, -8, 16), np.logspace(-8, -0.5, 16)])
+    counts = {"gravity": [0, 0], "inverse_dynamics": [0, 0]}
+    for _, p in ROBOTS:
+        p = tuple(float(v) for v in ft.as_float(p))
+        for a in rng.uniform(-1.5, 1.5, 40):
+            pb = _payload_balancing_weight(c_library, p, a)
+            if pb is None:
+                continue
+            q = np.repeat((a + off)[:, None], 3, 1)
+            errors = ft.float_errors(c_library, pb, q, 0 * q, 0 * q)
+            for name, n in counts.items():
+                err, ok_f, ok_d = errors[name]
+                assert np.all(ok_d[ok_f]) and np.all(err[ok_f] <= BOUND), (
+                    name, pb, a, float(np.max(err[ok_f])))
+                n[0] += int(ok_f.sum())
+                n[1] += int((~ok_f).sum())
+    assert all(ok > 0 and refused > 0 for ok, refused in counts.values()), counts

@@ -93,6 +93,25 @@ FORMER_CRASHES = {
         "9797979797979797979797979797979797979797979797979797979797974141"
         "414141414141414141413d413497979797979797979797979797979797979797"
         "97979797979797979797979754"),
+    # deltaf_gravity (and deltaf_inverse_dynamics at q-dot = q-ddot = 0, tau = g) OK
+    # and 1.2e-3 to 3.4e-3 of |g| off: plate on the axis, arms up (q = -2.2 and
+    # -2.75 rad), where the arms' weight and the plate's cancel to 6.6e-4 and 2.2e-3
+    # of the sum of the terms' sizes; the cancellation check refuses them now.
+    "float_gravity_cancels_on_axis": bytes.fromhex("0a0a0a8a0a010000000000001b0a0a8a"),
+    "float_gravity_cancels_arms_up": bytes.fromhex(
+        "2c719e9ea59e9e9e9e9e9e9ef3f327f3f37d7d7d7d7d7d7d7dffff7efd8f17fed033"),
+    # deltaf_inverse_dynamics 1.2e-3 of |tau| off: tau = 3.7 N m from terms of 60;
+    # the cancellation check refuses it now.
+    "float_inverse_dynamics_cancels": bytes.fromhex(
+        "981a8e8e4646464646464646464646464646adadadadadadadadadadadadadadadadfcad"
+        "adadadadadadadad25adadadadadadadadad680c00010020adadadadadadadadadadadad"
+        "adadadadadadadadadadadadadadadadadadadadadadadadadad5352adadadadadadadad"
+        "adadadadadadadadadadad11adadadadadadadadadadadadadadadadadadadadadadadad"
+        "adadadad0025000000d80100d0d050003a04000035"),
+    # deltaf_inverse_dynamics 2.4e-3 of |tau| = 2.7e-3 N m off, 5.8e-7 of |M q-ddot| =
+    # 11 N m: q-ddot = -100 rad/s^2 commanded against the weight.  Not a kernel fix:
+    # inverse dynamics is measured against max(|tau|, |M q-ddot|) (docs/accuracy-float.md).
+    "float_inverse_dynamics_commanded_qdd_balances": bytes.fromhex("282b0000000d00000000000000"),
 }
 
 

@@ -126,24 +126,26 @@ def inverse_dynamics_virtual_work(prog: Program, lm: LumpedMasses, ct: kinematic
 
 def inverse_dynamics_sizes(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
                            qdd: sp.Matrix, t: VirtualWorkTerms) -> tuple[sp.Expr, sp.Matrix]:
-    """(size, bound) of tau for ``kinematics.cancellation_check``.
+    """(size, terms) of tau for ``kinematics.cancellation_check``, 1-norms.
 
-    size = max(|tau|_1, |M q-ddot|_1), M q-ddot = I_b q-ddot + m_nt J^T J q-ddot: the
-    torque the commanded acceleration alone takes (a tau of 0 for a q-ddot that
-    balances the weight is measured against it, as forward dynamics against M^-1 tau).
-    bound = |I_b q-ddot| + |dV/dq| + |J|^T (m_nt (|X-ddot| + |J| |q-ddot|) + |dV/dX|)
-    componentwise, >= the sum of the absolute values of tau's terms (J-dot q-dot =
-    X-ddot - J q-ddot).  J = -S^-1 D is formed here for the check only.
+    size = max(|tau|, |M q-ddot|), M q-ddot = I_b q-ddot + m_nt J^T J q-ddot: the torque
+    the commanded acceleration alone takes (a tau of 0 for a q-ddot that balances the
+    weight is measured against it, as forward dynamics against M^-1 tau).  terms =
+    |M q-ddot| + |c| + |dV/dq| + |J^T dV/dX|, c = m_nt J^T (X-ddot - J q-ddot): the
+    scale the round-off model's K was measured on, with g's two terms apart (they
+    cancel where the arms' weight balances the plate's).  J = -S^-1 D is formed here
+    for the check only.
     """
+    def norm1(v: sp.Matrix) -> sp.Expr:
+        return sum(sp.Abs(e) for e in v)
+
     jac = kinematics.jacobian(prog, ct)
     jqdd = jac * qdd
     m_qdd = lm.i_b * qdd + lm.m_nt * jac.T * jqdd
-    size = sp.Max(sum(sp.Abs(v) for v in t.tau), sum(sp.Abs(v) for v in m_qdd))
-    aj = jac.applyfunc(sp.Abs)
-    plate = lm.m_nt * (t.xdd.applyfunc(sp.Abs) + aj * qdd.applyfunc(sp.Abs)) \
-        + t.dv_dx.applyfunc(sp.Abs)
-    bound = (lm.i_b * qdd).applyfunc(sp.Abs) + t.dv_dq.applyfunc(sp.Abs) + aj.T * plate
-    return size, bound
+    c = lm.m_nt * jac.T * (t.xdd - jqdd)
+    size = sp.Max(norm1(t.tau), norm1(m_qdd))
+    terms = norm1(m_qdd) + norm1(c) + norm1(t.dv_dq) + norm1(jac.T * t.dv_dx)
+    return size, sp.Matrix([terms])
 
 
 def inverse_dynamics(prog: Program, m: sp.Matrix, c: sp.Matrix, g: sp.Matrix,
