@@ -364,7 +364,6 @@ int deltaf_linear_control_terms_batch(const deltaf_linear_params *p, size_t n, c
  *   DELTA_SINGULAR unless the assembly mode is decided: |n_z| / ((|r_a - r_b| + l_b) sqrt(2 (|a|^2 + |b|^2))) >= tol_fk_parallel;
  *   DELTA_SINGULAR unless away from a type-2 (parallel) singularity: |det[s_1 s_2 s_3]| / l_b^3 >= tol_parallel_fk;
  *   DELTA_SINGULAR unless round-off bound: mu1 mu2^2 >= tol_accuracy;
- *   DELTA_SINGULAR unless tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX) is not a cancellation beyond the round-off bound: mu1 mu2^2 |y|_1 >= tol_accuracy |terms|_1;
  *   DELTA_BAD_INPUT also when inputs this large make the result overflow.
  */
 int deltaf_linear_inverse_dynamics_derivatives(const deltaf_linear_params *p, const float q[3], const float qd[3], const float qdd[3], float dtau[27]);

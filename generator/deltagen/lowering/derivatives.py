@@ -105,8 +105,9 @@ def sx_program(fun: ca.Function, input_symbols: Sequence[Sequence[sp.Symbol]],
 
 def derivative_kernel(base: KernelSpec, name: str, doc: str, port: Port) -> KernelSpec:
     """The Jacobian of ``base``'s output with respect to its three state inputs,
-    as a kernel with the base's inputs and checks; output (3, 3, 3), [k][i][j] =
-    d out_i / d input_k,j."""
+    as a kernel with the base's inputs and checks (but the base's ``cancellation``
+    check, which bounds the error relative to the base's output, not to its
+    derivatives); output (3, 3, 3), [k][i][j] = d out_i / d input_k,j."""
     fun = lowering.lower_kernel(base, f"{name}_base").function
     args = [ca.SX.sym(pt.name, pt.size) for pt in base.inputs]
     out = fun(*args)[0]
@@ -119,7 +120,8 @@ def derivative_kernel(base: KernelSpec, name: str, doc: str, port: Port) -> Kern
     assert len(entries) == port.size, (name, len(entries))
     return replace(base, name=name, doc=doc, equation="CasADi AD of " + base.name,
                    outputs=(port,), steps=base.steps + tuple(prog.steps),
-                   output_exprs=tuple(entries))
+                   output_exprs=tuple(entries),
+                   checks=tuple(c for c in base.checks if c.name != "cancellation"))
 
 
 DTAU_PORT = Port("dtau", (3, 3, 3), "SI",
