@@ -84,12 +84,16 @@ def test_batch_rejects_null_arrays_but_accepts_zero_states(c_library, model):
 def _float_against_double(c_library, model, p, name, n):
     """Worst |deltaf_ - delta_| relative to each state's largest double output, on the
     sampled states with mu1 mu2^2 >= 2e-2 (twice the float kernels' round-off
-    threshold, docs/accuracy-float.md: closer, float refuses by design): the float
-    kernel gets float inputs and its x from deltaf_fk (as a float controller would).
-    Both must return OK on every such state."""
+    threshold, docs/accuracy-float.md: closer, float refuses by design; for gravity
+    and inverse dynamics mu1 mu2^2 size / T >= 2e-2, their cancellation check's
+    product): the float kernel gets float inputs and its x from deltaf_fk (as a
+    float controller would).  Both must return OK on every such state."""
     q, x, qd, qdd = sample_states(model, p, n, 11)
     mu = model.singularity_measures(p, q, x)
-    far = mu[:, 0] * mu[:, 1] ** 2 >= 2e-2
+    product = mu[:, 0] * mu[:, 1] ** 2
+    if name in ("gravity", "inverse_dynamics"):
+        product = product * ft.cancellation_ratio(c_library, p, q, qd, qdd)[name]
+    far = product >= 2e-2
     assert far.sum() >= n // 4, (p, int(far.sum()))
     tau = model.inverse_dynamics(p, q, qd, qdd)
     pool = dict(q=q[far], x=x[far], qd=qd[far], qdd=qdd[far], tau=tau[far])
