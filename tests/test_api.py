@@ -77,7 +77,7 @@ def test_each_rule_names_field_value_and_rule(field, value, message):
 
 
 def test_unknown_and_missing_fields_are_listed(tmp_path):
-    with pytest.raises(RobotDescriptionError, match=r"unknown field\(s\) l_c; known fields"):
+    with pytest.raises(RobotDescriptionError, match=r"unknown field\(s\) l_c for a rotary Delta; known fields"):
         RobotParams.from_mapping(dict(VALID, l_c=1.0))
     partial = {k: v for k, v in VALID.items() if k not in ("m_arm", "l_b")}
     with pytest.raises(RobotDescriptionError, match=r"missing field\(s\) l_b, m_arm"):
@@ -156,6 +156,13 @@ def test_a_robot_without_arm_inertia_is_rejected():
     assert RobotParams.from_mapping(dict(zero, i_motor=1e-4)).i_motor == 1e-4
     assert RobotParams.from_mapping(dict(zero, m_arm=0.1)).m_arm == 0.1
     assert RobotParams.from_mapping(dict(zero, m_elbow=0.1)).m_elbow == 0.1
+
+
+@pytest.mark.parametrize("module", ["delta_linear_model", "delta4_model"])
+def test_delta_refuses_the_kernels_of_another_family(module):
+    with pytest.raises(ValueError, match=rf"Delta\.module = '{module}': not a rotary Delta's "
+                                         r"kernels \(its PARAMS are another family's\)"):
+        Delta(RL5, module)
 
 
 def test_presets_are_names_not_paths():
