@@ -158,8 +158,10 @@ def test_out_directory_and_out_file(capsys, tmp_path):
 
 
 def test_check_fails_with_exit_1_and_a_one_line_verdict(tmp_path):
-    """A copy of generated/ whose NumPy gravity is 0.1 % off: both C flavours of the
-    lumped gravity kernel (double and float) fail, named on the last line."""
+    """A copy of the lumped model's files of generated/ (C double and float, NumPy)
+    whose NumPy gravity is 0.1 % off: both C flavours of the gravity kernel fail,
+    named on the last line.  (The other models need not be compiled for this: the
+    check of all six is test_generation's.)"""
     import shutil
 
     from deltagen.checking.check import c_compiler
@@ -168,8 +170,12 @@ def test_check_fails_with_exit_1_and_a_one_line_verdict(tmp_path):
     if c_compiler() is None:
         pytest.skip("no C compiler")
     out = tmp_path / "g"
-    for sub in ("c", "python"):
-        shutil.copytree(GENERATED_DIR / sub, out / sub)
+    for sub, names in (("c", ("delta_common.h", "delta_model.c", "delta_model.h",
+                               "deltaf_model.c", "deltaf_model.h")),
+                       ("python", ("delta_model.py",))):
+        (out / sub).mkdir(parents=True)
+        for name in names:
+            shutil.copyfile(GENERATED_DIR / sub / name, out / sub / name)
     module = out / "python" / "delta_model.py"
     text = module.read_text()
     good = "    return gravity_with_status(p, q, x)[0]\n"
@@ -178,10 +184,9 @@ def test_check_fails_with_exit_1_and_a_one_line_verdict(tmp_path):
     res = subprocess.run([sys.executable, "-m", "deltagen", "check", "--out", str(out)],
                          cwd=tmp_path, capture_output=True, text=True)
     assert res.returncode == 1, res.stdout + res.stderr
-    # every C kernel of the six models (double, rod, float, linear and its float,
-    # four-axis), each model emitting the kernels of the NumPy module it is checked
-    # against but the four-axis one, which has no regressor
-    kernels = 6 * len(re.findall(r"^def \w+_with_status\(", text, re.MULTILINE)) - 1
+    # every C kernel of the two models (double and float), each emitting the kernels of
+    # the NumPy module it is checked against
+    kernels = 2 * len(re.findall(r"^def \w+_with_status\(", text, re.MULTILINE))
     assert res.stdout.splitlines()[-1] == (
-        f"check: FAILED 2 of {kernels + 3} (6 models, {kernels} kernels and 3 "
+        f"check: FAILED 2 of {kernels + 3} (2 models, {kernels} kernels and 3 "
         "finite-difference checks): delta_gravity, deltaf_gravity")
