@@ -84,12 +84,15 @@ PROGRAMS = _programs()
 
 @pytest.fixture(scope="module")
 def kernel_objects(tmp_path_factory):
-    """generated/c/*.c compiled once with the strict flags, for every C snippet."""
+    """generated/c/*.c compiled once with the strict flags, for every C snippet; without
+    -O2 (the snippets test what the pages print, not the optimiser; test_c_vs_numpy
+    tests the kernels at -O2), which compiles them several times faster."""
     out = tmp_path_factory.mktemp("kernels")
     objects = []
+    flags = [f for f in STRICT if not f.startswith("-O")]
     for src in sorted(C_DIR.glob("*.c")):
         obj = out / f"{src.stem}.o"
-        compile_c([c_compiler(), *STRICT, f"-I{C_DIR}", "-c", str(src), "-o", str(obj)],
+        compile_c([c_compiler(), *flags, f"-I{C_DIR}", "-c", str(src), "-o", str(obj)],
                   src.name)
         objects.append(str(obj))
     return objects
