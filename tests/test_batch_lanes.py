@@ -44,12 +44,14 @@ def build(request, tmp_path_factory):
     if request.param == "avx2" and not (platform.machine() == "x86_64" and _has_avx2()):
         pytest.skip("the AVX2 build needs an x86-64 CPU with AVX2 and FMA (not this one)")
     headers = [h for h in sorted(C_DIR.glob("delta*_model.h")) if not h.name.startswith("deltaf")]
+    signatures = {m[1]: (m[2], [(name, not const) for const, name in PORT.findall(m[3])])
+                  for h in headers for m in BATCH.finditer(h.read_text(encoding="utf-8"))}
+    if not BUILDS[request.param]:  # the suite's own library is this build (C_FLAGS alone)
+        return request.getfixturevalue("c_library"), signatures
     sources = [h.with_suffix(".c") for h in headers]
     out = tmp_path_factory.mktemp(f"lanes_{request.param}") / "liblanes.so"
     compile_c([c_compiler(), *C_FLAGS, *BUILDS[request.param], "-shared", *map(str, sources),
                "-lm", "-o", str(out)], f"generated/c/delta*_model.c ({request.param})")
-    signatures = {m[1]: (m[2], [(name, not const) for const, name in PORT.findall(m[3])])
-                  for h in headers for m in BATCH.finditer(h.read_text(encoding="utf-8"))}
     return ctypes.CDLL(str(out)), signatures
 
 
