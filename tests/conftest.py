@@ -12,6 +12,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import importlib.util
+import os
 import shutil
 import subprocess
 import types
@@ -447,10 +448,17 @@ def c_library(tmp_path_factory, request):
     out = shared / f"libdelta-{key.hexdigest()[:16]}.so"
     with open(out.with_suffix(".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if not out.is_file():
+        if not out.is_file():  # one compiler per file, concurrently, then one link
+            from concurrent.futures import ThreadPoolExecutor
+
+            objects = [out.with_name(f"{out.stem}-{src.stem}.o") for src in sources]
+            with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+                list(pool.map(lambda so: compile_c([c_compiler(), *flags, "-c", str(so[0]),
+                                                    "-o", str(so[1])], so[0].name),
+                              zip(sources, objects)))
             partial = out.with_suffix(".partial")
-            compile_c([c_compiler(), *flags, "-shared", *map(str, sources), "-lm",
-                       "-o", str(partial)], "generated/c/*.c")
+            compile_c([c_compiler(), *flags, "-shared", *map(str, objects), "-lm",
+                       "-o", str(partial)], "generated/c/*.o")
             partial.rename(out)
     return ctypes.CDLL(str(out))
 
