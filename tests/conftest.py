@@ -395,6 +395,22 @@ def compile_c(args, what):
         pytest.fail(f"compiling {what} failed ({' '.join(exc.cmd)}):\n{exc.stderr}")
 
 
+def compile_and_link(cc, flags, sources, out, libs=("-lm",)):
+    """Each source compiled with ``flags`` to an object next to ``out``, one compiler
+    per core at a time, then linked into ``out`` with the same flags: the wall time of
+    a build of the large generated files is then that of the largest one."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    compile_only = [f for f in flags if f != "-shared"]
+    objects = [out.with_name(f"{out.name}-{Path(src).stem}.o") for src in sources]
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        list(pool.map(lambda so: compile_c([cc, *compile_only, "-c", str(so[0]),
+                                            "-o", str(so[1])], Path(so[0]).name),
+                      zip(sources, objects)))
+    compile_c([cc, *flags, *map(str, objects), *libs, "-o", str(out)], f"linking {out.name}")
+    return out
+
+
 def _wrap(lib, prefix, name):
     n_in, out_shape = ref.KERNELS[name]
     fn = getattr(lib, prefix + name)
@@ -448,17 +464,9 @@ def c_library(tmp_path_factory, request):
     out = shared / f"libdelta-{key.hexdigest()[:16]}.so"
     with open(out.with_suffix(".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if not out.is_file():  # one compiler per file, concurrently, then one link
-            from concurrent.futures import ThreadPoolExecutor
-
-            objects = [out.with_name(f"{out.stem}-{src.stem}.o") for src in sources]
-            with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-                list(pool.map(lambda so: compile_c([c_compiler(), *flags, "-c", str(so[0]),
-                                                    "-o", str(so[1])], so[0].name),
-                              zip(sources, objects)))
+        if not out.is_file():
             partial = out.with_suffix(".partial")
-            compile_c([c_compiler(), *flags, "-shared", *map(str, objects), "-lm",
-                       "-o", str(partial)], "generated/c/*.o")
+            compile_and_link(c_compiler(), [*flags, "-shared"], sources, partial)
             partial.rename(out)
     return ctypes.CDLL(str(out))
 

@@ -46,8 +46,9 @@ def build(request, tmp_path_factory):
     headers = [h for h in sorted(C_DIR.glob("delta*_model.h")) if not h.name.startswith("deltaf")]
     signatures = {m[1]: (m[2], [(name, not const) for const, name in PORT.findall(m[3])])
                   for h in headers for m in BATCH.finditer(h.read_text(encoding="utf-8"))}
-    if not BUILDS[request.param]:  # the suite's own library is this build (C_FLAGS alone)
-        return request.getfixturevalue("c_library"), signatures
+    if not BUILDS[request.param]:  # the suite's own library is this build (C_FLAGS alone);
+        # a CDLL of its own, so that the argtypes cmodel sets are not these functions'
+        return ctypes.CDLL(request.getfixturevalue("c_library")._name), signatures
     sources = [h.with_suffix(".c") for h in headers]
     out = tmp_path_factory.mktemp(f"lanes_{request.param}") / "liblanes.so"
     compile_c([c_compiler(), *C_FLAGS, *BUILDS[request.param], "-shared", *map(str, sources),

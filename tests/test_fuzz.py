@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import C_DIR, compile_c
+from conftest import C_DIR, compile_and_link
 
 FUZZ = Path(__file__).resolve().parents[1] / "generated" / "fuzz" / "delta_fuzz.c"
 SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O1"]
@@ -40,8 +40,8 @@ def _sources() -> list[str]:
 def test_seeded_fuzzing_under_asan_and_ubsan_reaches_every_status(tmp_path):
     """gcc, AddressSanitizer + UndefinedBehaviorSanitizer, 20 000 seeded inputs."""
     exe = tmp_path / "fuzz_standalone"
-    compile_c(["gcc", *STRICT, *SANITIZE, "-DDELTA_FUZZ_MAIN", f"-I{C_DIR}", *_sources(),
-               "-lm", "-o", str(exe)], "fuzz target (standalone)")
+    compile_and_link("gcc", [*STRICT, *SANITIZE, "-DDELTA_FUZZ_MAIN", f"-I{C_DIR}"],
+                     _sources(), exe)
     res = subprocess.run([str(exe), "20000"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-4000:]
     counts = dict(re.findall(r"(\w+)=(\d+)", res.stdout))
@@ -186,8 +186,8 @@ FORMER_CRASHES = {
 def libfuzzer_target(tmp_path_factory) -> Path:
     """The fuzz target built with clang -fsanitize=fuzzer, ASan and UBSan."""
     exe = tmp_path_factory.mktemp("libfuzzer") / "fuzz_libfuzzer"
-    compile_c(["clang", *STRICT, "-fsanitize=fuzzer", *SANITIZE, "-DDELTA_FUZZ_REPORT_ACCURACY",
-               f"-I{C_DIR}", *_sources(), "-lm", "-o", str(exe)], "fuzz target (libFuzzer)")
+    compile_and_link("clang", [*STRICT, "-fsanitize=fuzzer", *SANITIZE,
+                               "-DDELTA_FUZZ_REPORT_ACCURACY", f"-I{C_DIR}"], _sources(), exe)
     return exe
 
 
