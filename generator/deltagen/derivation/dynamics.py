@@ -80,7 +80,7 @@ def gravity_terms_bound(lm: LumpedMasses, q: sp.Matrix, x: sp.Matrix,
                         jac: sp.Matrix) -> sp.Matrix:
     """|dV/dq| + |J|^T |dV/dX| componentwise (3,), N m: the sum of the absolute values
     of the terms of g (eq. 27c), which cancel where the arms' weight balances the
-    plate's (kinematics.cancellation_check)."""
+    plate's (closure_checks.cancellation_check)."""
     dv_dq, dv_dx = potential_gradients(lm, q, x)
     return sp.Matrix([sp.Abs(dv_dq[i]) + sum(sp.Abs(jac[k, i]) * sp.Abs(dv_dx[k]) for k in range(3))
                       for i in range(3)])
@@ -126,7 +126,7 @@ def inverse_dynamics_virtual_work(prog: Program, lm: LumpedMasses, ct: kinematic
 
 def inverse_dynamics_sizes(prog: Program, lm: LumpedMasses, ct: kinematics.ClosureTerms,
                            qdd: sp.Matrix, t: VirtualWorkTerms) -> tuple[sp.Expr, sp.Matrix]:
-    """(size, terms) of tau for ``kinematics.cancellation_check``, 1-norms.
+    """(size, terms) of tau for ``closure_checks.cancellation_check``, 1-norms.
 
     size = max(|tau|, |M q-ddot|), M q-ddot = I_b q-ddot + m_nt J^T J q-ddot: the torque
     the commanded acceleration alone takes (a tau of 0 for a q-ddot that balances the

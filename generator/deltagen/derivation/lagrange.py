@@ -32,7 +32,7 @@ from typing import Callable, Mapping
 
 import sympy as sp
 
-from . import constrained, dynamics, kinematics
+from . import closure_checks, constrained, dynamics, kinematics
 from .descriptions import ROTARY
 from .family import RobotDescription
 from .program import Check, Program
@@ -284,7 +284,7 @@ def closure_at_x(prog: Program, desc: RobotDescription = ROTARY
                  ) -> tuple[kinematics.ClosureTerms, list[Check]]:
     """Closure terms at the (q, x) inputs, with the residual and type-2 checks."""
     ct = kinematics.closure_terms(prog, Q, X, desc)
-    return ct, kinematics.closure_checks(prog, ct, serial=False, parallel=True, accuracy=2)
+    return ct, closure_checks.closure_checks(prog, ct, serial=False, parallel=True, accuracy=2)
 
 
 def closure_at_fk(prog: Program, desc: RobotDescription = ROTARY
@@ -292,7 +292,7 @@ def closure_at_fk(prog: Program, desc: RobotDescription = ROTARY
     """x = fk(q), then the closure terms there and the type-2 check."""
     x, checks = kinematics.forward_kinematics(prog, Q, desc)
     ct = kinematics.closure_terms(prog, Q, x, desc)
-    checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
+    checks += closure_checks.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
                                         accuracy=2)
     return ct, checks
 
@@ -309,7 +309,7 @@ def build_coriolis(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of c(q, x, q-dot)."""
     ct, checks = closure_at_x(prog, model.description)
     c = coriolis(prog, energy_terms(prog, model, ct.x), ct)
-    return c, checks + [kinematics.rank_check(ct)]
+    return c, checks + [closure_checks.rank_check(ct)]
 
 
 def build_coriolis_matrix(model: EnergyModel, prog: Program) -> Built:
@@ -317,14 +317,14 @@ def build_coriolis_matrix(model: EnergyModel, prog: Program) -> Built:
     ct, checks = closure_at_x(prog, model.description)
     et = energy_terms(prog, model, ct.x)
     cmat = coriolis_matrix(prog, et, ct, kinematics.jacobian(prog, ct))
-    return cmat, checks + [kinematics.rank_check(ct)]
+    return cmat, checks + [closure_checks.rank_check(ct)]
 
 
 def build_gravity(model: EnergyModel, prog: Program) -> Built:
     """Kernel body of g(q, x)."""
     ct, checks = closure_at_x(prog, model.description)
     g = gravity(prog, energy_terms(prog, model, ct.x), ct)
-    return g, checks + [kinematics.rank_check(ct)]
+    return g, checks + [closure_checks.rank_check(ct)]
 
 
 def build_inverse_dynamics(model: EnergyModel, prog: Program) -> Built:
@@ -364,7 +364,7 @@ def build_control_terms(model: EnergyModel, prog: Program
     jac = kinematics.jacobian(prog, ct)
     m = mass_matrix(prog, et, jac)
     terms = (ct.x, jac, m, coriolis(prog, et, ct), gravity(prog, et, ct))
-    return terms, checks + [kinematics.rank_check(ct), constrained.mass_matrix_check(prog, m)]
+    return terms, checks + [closure_checks.rank_check(ct), constrained.mass_matrix_check(prog, m)]
 
 
 DYNAMICS_BUILDERS: dict[str, Callable[[EnergyModel, Program], Built]] = {

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..derivation import constrained, forces, kinematics, lagrange, shaft
+from ..derivation import closure_checks, constrained, forces, kinematics, lagrange, shaft
 from ..derivation.program import BAD_INPUT, TOL, Check, Program
 from ..derivation.shaft import PSI, Q4, QD4, QDD4, TAU4
 from ..derivation.symbols import PARAMS, QD, QDD, TAU, Q, X
@@ -147,7 +147,7 @@ def _control_terms(prog: Program):
     m = lagrange.mass_matrix(prog, et, jac)
     terms = (diag4(ct.x, Q4), diag4(jac, 1), diag4(m, i4),
              diag4(lagrange.coriolis(prog, et, ct), 0), diag4(lagrange.gravity(prog, et, ct), 0))
-    return terms, checks + [kinematics.rank_check(ct), constrained.mass_matrix_check(prog, m)]
+    return terms, checks + [closure_checks.rank_check(ct), constrained.mass_matrix_check(prog, m)]
 
 
 _ROTARY = {k.name: k for k in kernels.LUMPED_KERNELS}

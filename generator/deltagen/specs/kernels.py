@@ -14,7 +14,8 @@ from typing import Callable
 
 import sympy as sp
 
-from ..derivation import constrained, dynamics, forces, identification, kinematics, lagrange
+from ..derivation import (closure_checks, constrained, dynamics, forces, identification,
+                          kinematics, lagrange)
 from ..derivation.descriptions import ROTARY
 from ..derivation.family import RobotDescription
 from ..derivation.program import Check, Program
@@ -125,7 +126,7 @@ Builder = Callable[[Program], tuple[sp.Matrix | tuple[sp.Matrix, ...], list[Chec
 def _closure(prog: Program, serial: bool = False, parallel: bool = True, accuracy: int = 2,
              desc: RobotDescription = ROTARY):
     ct = kinematics.closure_terms(prog, Q, X, desc)
-    return ct, kinematics.closure_checks(prog, ct, serial=serial, parallel=parallel,
+    return ct, closure_checks.closure_checks(prog, ct, serial=serial, parallel=parallel,
                                          accuracy=accuracy)
 
 
@@ -139,7 +140,7 @@ def _fk(prog: Program, desc: RobotDescription = ROTARY):
 
 def _jacobian(prog: Program, desc: RobotDescription = ROTARY):
     ct, checks = _closure(prog, desc=desc)
-    return kinematics.jacobian(prog, ct), checks + [kinematics.rank_check(ct)]
+    return kinematics.jacobian(prog, ct), checks + [closure_checks.rank_check(ct)]
 
 
 def _jacobian_inverse(prog: Program, desc: RobotDescription = ROTARY):
@@ -149,7 +150,7 @@ def _jacobian_inverse(prog: Program, desc: RobotDescription = ROTARY):
 
 def _singularity_measures(prog: Program, desc: RobotDescription = ROTARY):
     ct = kinematics.closure_terms(prog, Q, X, desc)
-    checks = kinematics.closure_checks(prog, ct, serial=False, parallel=False, accuracy=1)
+    checks = closure_checks.closure_checks(prog, ct, serial=False, parallel=False, accuracy=1)
     return kinematics.singularity_measures(prog, ct), checks
 
 
@@ -170,7 +171,7 @@ def _coriolis(prog: Program, desc: RobotDescription = ROTARY):
     jac = kinematics.jacobian(prog, ct)
     jdqd = kinematics.jdot_qdot(prog, ct, jac, QD)
     c = dynamics.coriolis(prog, desc.lumped_masses(prog), jac, jdqd)
-    return c, checks + [kinematics.rank_check(ct)]
+    return c, checks + [closure_checks.rank_check(ct)]
 
 
 def _coriolis_matrix(prog: Program, desc: RobotDescription = ROTARY):
@@ -178,7 +179,7 @@ def _coriolis_matrix(prog: Program, desc: RobotDescription = ROTARY):
     jac = kinematics.jacobian(prog, ct)
     jdot = kinematics.jacobian_rate(prog, ct, jac, QD)
     cmat = dynamics.coriolis_matrix(prog, desc.lumped_masses(prog), jac, jdot)
-    return cmat, checks + [kinematics.rank_check(ct)]
+    return cmat, checks + [closure_checks.rank_check(ct)]
 
 
 def _gravity(prog: Program, desc: RobotDescription = ROTARY):
@@ -186,12 +187,12 @@ def _gravity(prog: Program, desc: RobotDescription = ROTARY):
     jac = kinematics.jacobian(prog, ct)
     lm = desc.lumped_masses(prog)
     g = dynamics.gravity(prog, lm, Q, X, jac)
-    return g, checks + [kinematics.rank_check(ct), _gravity_cancellation(ct, lm, g, jac)]
+    return g, checks + [closure_checks.rank_check(ct), _gravity_cancellation(ct, lm, g, jac)]
 
 
 def _gravity_cancellation(ct, lm, g, jac):
     """g is not the cancelling sum of the arms' and the plate's weight (float only)."""
-    return kinematics.cancellation_check(
+    return closure_checks.cancellation_check(
         ct, sum(sp.Abs(v) for v in g), dynamics.gravity_terms_bound(lm, ct.q, ct.x, jac),
         "g = dV/dq + J^T dV/dX")
 
@@ -200,7 +201,7 @@ def _fk_closure(prog: Program, accuracy: int = 2, desc: RobotDescription = ROTAR
     """FK, then the closure terms at (q, fk(q)): the start of both dynamics kernels."""
     x, checks = kinematics.forward_kinematics(prog, Q, desc)
     ct = kinematics.closure_terms(prog, Q, x, desc)
-    checks += kinematics.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
+    checks += closure_checks.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
                                         accuracy=accuracy)
     return ct, desc.lumped_masses(prog), checks
 
@@ -209,7 +210,7 @@ def _inverse_dynamics(prog: Program, desc: RobotDescription = ROTARY):
     ct, lm, checks = _fk_closure(prog, desc=desc)
     terms = dynamics.virtual_work_terms(prog, lm, ct, QD, QDD)
     size, bound = dynamics.inverse_dynamics_sizes(prog, lm, ct, QDD, terms)
-    return terms.tau, checks + [kinematics.cancellation_check(
+    return terms.tau, checks + [closure_checks.cancellation_check(
         ct, size, bound, "tau = I_b q-ddot + dV/dq + J^T (m_nt X-ddot + dV/dX)")]
 
 
@@ -228,7 +229,7 @@ def _control_terms(prog: Program, desc: RobotDescription = ROTARY):
     jdqd = kinematics.jdot_qdot(prog, ct, jac, QD)
     c = dynamics.coriolis(prog, lm, jac, jdqd)
     g = dynamics.gravity(prog, lm, Q, ct.x, jac)
-    return (ct.x, jac, m, c, g), checks + [kinematics.rank_check(ct),
+    return (ct.x, jac, m, c, g), checks + [closure_checks.rank_check(ct),
                                            constrained.mass_matrix_check(prog, m),
                                            _gravity_cancellation(ct, lm, g, jac)]
 
