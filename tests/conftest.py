@@ -374,7 +374,9 @@ def c_compiler():
     pytest.fail("no C compiler (cc or gcc) on PATH")
 
 
-SANITIZE_FLAGS = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g"]
+#: -O1 after C_FLAGS' -O2, as the sanitizers' own documentation advises (and the fuzz
+#: builds use): the instrumented library compiles about a third faster.
+SANITIZE_FLAGS = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O1"]
 
 
 def pytest_addoption(parser):
