@@ -82,6 +82,35 @@ class Backend:
             out = outputs_side_by_side(out, status)
         return np.asarray(out), int(status)
 
+    def assert_refused_or_right(self, truth, name, spec, p, states, seen, error=None,
+                                context=()):
+        """C and NumPy each: a status other than OK, or ``error(out, exact)`` (default
+        the normwise relative error; exact from the 50-digit ``truth``) within BOUND;
+        ``seen`` counts OK and refused."""
+        error = error or relative_error
+        exact, _ = truth.evaluate(name, p, *states)
+        for out, status in (self.c(name, spec, p, *states), self.numpy(name, p, *states)):
+            seen["ok" if status == OK else "refused"] += 1
+            assert status != OK or error(out, exact) <= BOUND, (
+                name, *context, error(out, exact))
+
+
+def _model(kind, c_library):
+    """(Backend, KernelTruth, specs by name) of the model ``kind`` ("lumped", "rod")."""
+    prefix, loader = MODULES[kind]
+    truth = KernelTruth.of(kind)
+    return (Backend(c_library, prefix, loader()), truth,
+            {k.name: k for k in truth.model.kernels})
+
+
+def _robots_that_fold_every_arm():
+    """The canonical sweep robots with r_b = r_a and l_b = l_a: the plate at the origin
+    puts every arm at a type-1 singularity at once."""
+    for _, robot in SWEEP_ROBOTS:
+        p = list(robot)
+        p[1], p[3] = p[0], p[2]
+        yield p
+
 
 def _states(rng, p, backend, n_dirs):
     """(q, x) pairs bisected towards the FK limit and towards the reach limit."""
@@ -122,10 +151,7 @@ def _inputs(name, q, x, qd, w):
 
 @pytest.mark.parametrize("kind", ["lumped", "rod"])
 def test_ok_implies_within_the_bound_near_both_singularities(kind, c_library):
-    prefix, loader = MODULES[kind]
-    backend = Backend(c_library, prefix, loader())
-    truth = KernelTruth.of(kind)
-    specs = {k.name: k for k in truth.model.kernels}
+    backend, truth, specs = _model(kind, c_library)
     rng = np.random.default_rng(20261216)
     worst: dict[str, float] = {}
     failures = []
@@ -241,10 +267,7 @@ def test_reported_states_are_refused_or_right(kind, c_library):
     (M with a negative eigenvalue): each is refused or right."""
     from deltagen.description.params import load_preset
 
-    prefix, loader = MODULES[kind]
-    backend = Backend(c_library, prefix, loader())
-    truth = KernelTruth.of(kind)
-    specs = {k.name: k for k in truth.model.kernels}
+    backend, truth, specs = _model(kind, c_library)
     irb = load_preset("irb360_like").as_tuple()
     q = np.array([2.385210367417, -0.006000505297, 0.917183770421])
     zero = np.zeros(3)
@@ -280,15 +303,10 @@ def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
     were formed from B_i - A_i (kinematics.closure_terms).  On the canonical robots
     made so, with the plate at fk(q) and moved off by up to 1e-6 l_b, every kernel
     built on J, J-dot q-dot and the singularity measures are refused or right."""
-    prefix, loader = MODULES[kind]
-    backend = Backend(c_library, prefix, loader())
-    truth = KernelTruth.of(kind)
-    specs = {k.name: k for k in truth.model.kernels}
+    backend, truth, specs = _model(kind, c_library)
     rng = np.random.default_rng(20261217)
     seen = {"ok": 0, "refused": 0}
-    for _, robot in SWEEP_ROBOTS:
-        p = list(robot)
-        p[1], p[3] = p[0], p[2]
+    for p in _robots_that_fold_every_arm():
         for _ in range(12):
             q = rng.uniform(-1.4, 1.4, 3)
             x0, status = backend.numpy("fk", p, q)
@@ -299,12 +317,8 @@ def test_every_arm_at_a_type1_singularity_is_refused_or_right(kind, c_library):
             for name in ("jacobian", "coriolis", "coriolis_matrix", "gravity", "control_terms",
                          "jdot_qdot", "singularity_measures"):
                 args = _inputs(name, q, x0 if name == "control_terms" else x, qd, None)
-                exact, _ = truth.evaluate(name, p, *args)
-                for out, status in (backend.c(name, specs[name], p, *args),
-                                    backend.numpy(name, p, *args)):
-                    seen["ok" if status == OK else "refused"] += 1
-                    assert status != OK or relative_error(out, exact) <= BOUND, (
-                        name, p, q.tolist(), x.tolist(), relative_error(out, exact))
+                backend.assert_refused_or_right(truth, name, specs[name], p, args, seen,
+                                                context=(p, q.tolist(), x.tolist()))
     assert seen["ok"] > 0 and seen["refused"] > 0, seen
 
 
@@ -315,10 +329,8 @@ def test_ik_with_both_radii_far_above_the_arms_is_refused_or_right(kind, c_libra
     32.5 m, l_a = 4.8e-4 m).  On the canonical robots with both radii moved out by 1e3 to
     1e7 times l_a (r_a - r_b kept), at targets x = fk(q) of seeded states, ik is refused
     or right."""
-    prefix, loader = MODULES[kind]
-    backend = Backend(c_library, prefix, loader())
-    truth = KernelTruth.of(kind)
-    spec = {k.name: k for k in truth.model.kernels}["ik"]
+    backend, truth, specs = _model(kind, c_library)
+    spec = specs["ik"]
     seen = {"ok": 0, "refused": 0}
     for _, robot in SWEEP_ROBOTS:
         q0, _, _, _ = sample_states(backend.module, robot, 4, 29)
@@ -329,11 +341,8 @@ def test_ik_with_both_radii_far_above_the_arms_is_refused_or_right(kind, c_libra
                 x, status = backend.numpy("fk", p, q)
                 if status != OK:
                     continue
-                exact, _ = truth.evaluate("ik", p, x)
-                for out, status in (backend.c("ik", spec, p, x), backend.numpy("ik", p, x)):
-                    seen["ok" if status == OK else "refused"] += 1
-                    assert status != OK or angle_error(out, exact) <= BOUND, (
-                        p, q.tolist(), x.tolist(), angle_error(out, exact))
+                backend.assert_refused_or_right(truth, "ik", spec, p, (x,), seen, angle_error,
+                                                (p, q.tolist(), x.tolist()))
     assert seen["ok"] > 0, seen
 
 
@@ -345,25 +354,16 @@ def test_every_arm_near_type1_at_the_fold_is_refused_or_right(kind, c_library):
     4e-3) with OK, until the rank_fold check bounded mu_r mu2.  On the canonical robots
     made so, theta from 1e-5 to 1e-1 rad, every kernel that computes x = fk(q) is
     refused or right."""
-    prefix, loader = MODULES[kind]
-    backend = Backend(c_library, prefix, loader())
-    truth = KernelTruth.of(kind)
-    specs = {k.name: k for k in truth.model.kernels}
+    backend, truth, specs = _model(kind, c_library)
     rng = np.random.default_rng(20261218)
     seen = {"ok": 0, "refused": 0}
-    for _, robot in SWEEP_ROBOTS:
-        p = list(robot)
-        p[1], p[3] = p[0], p[2]
+    for p in _robots_that_fold_every_arm():
         for theta in np.logspace(-5, -1, 9):
             q, qd, w = rng.normal(size=3) * theta, rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3)
             for name in ("control_terms", "inverse_dynamics", "forearm_force", "forward_dynamics"):
                 args = _inputs(name, q, None, qd, w)
-                exact, _ = truth.evaluate(name, p, *args)
-                for out, status in (backend.c(name, specs[name], p, *args),
-                                    backend.numpy(name, p, *args)):
-                    seen["ok" if status == OK else "refused"] += 1
-                    assert status != OK or relative_error(out, exact) <= BOUND, (
-                        name, p, q.tolist(), qd.tolist(), relative_error(out, exact))
+                backend.assert_refused_or_right(truth, name, specs[name], p, args, seen,
+                                                context=(p, q.tolist(), qd.tolist()))
     assert seen["ok"] > 0 and seen["refused"] > 0, seen
 
 
@@ -374,10 +374,7 @@ def test_fk_with_nearly_coincident_sphere_centres_is_refused_or_right(kind, c_li
     ~ eps (|r_a - r_b| + l_a), and the collinearity check passed on noise (libFuzzer: x
     2e-5 l_b off with OK) until the centres_scaled check.  On the canonical robots made
     so, theta from 1e-12 to 1e-1 rad, fk and the kernels that call it are refused or right."""
-    prefix, loader = MODULES[kind]
-    backend = Backend(c_library, prefix, loader())
-    truth = KernelTruth.of(kind)
-    specs = {k.name: k for k in truth.model.kernels}
+    backend, truth, specs = _model(kind, c_library)
     rng = np.random.default_rng(20261219)
     seen = {"ok": 0, "refused": 0}
     for _, robot in SWEEP_ROBOTS:
@@ -387,12 +384,11 @@ def test_fk_with_nearly_coincident_sphere_centres_is_refused_or_right(kind, c_li
             q = rng.normal(size=3) * theta
             for name in ("fk", "inverse_dynamics"):
                 args = _inputs(name, q, None, rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3))
-                exact, _ = truth.evaluate(name, p, *args)
-                for out, status in (backend.c(name, specs[name], p, *args),
-                                    backend.numpy(name, p, *args)):
-                    seen["ok" if status == OK else "refused"] += 1
-                    err = relative_error(out, exact, floor=p[3] if name == "fk" else 0.0)
-                    assert status != OK or err <= BOUND, (name, p, q.tolist(), err)
+                floor = p[3] if name == "fk" else 0.0
+                backend.assert_refused_or_right(
+                    truth, name, specs[name], p, args, seen,
+                    lambda out, ref, floor=floor: relative_error(out, ref, floor=floor),
+                    (p, q.tolist()))
     assert seen["ok"] > 0 and seen["refused"] > 0, seen
 
 
@@ -419,10 +415,7 @@ def test_underflowing_outputs_are_ok_and_within_dbl_min(kind, c_library):
     """At q-dot ~ 1e-321 the rate kernels are OK and within DBL_MIN of the truth
     (their true outputs lie below DBL_MIN / 1e-6, where the bound is absolute);
     the same states at q-dot scaled to 1 are within the relative bound."""
-    prefix, loader = MODULES[kind]
-    backend = Backend(c_library, prefix, loader())
-    truth = KernelTruth.of(kind)
-    specs = {k.name: k for k in truth.model.kernels}
+    backend, truth, specs = _model(kind, c_library)
     for p, q, x, qd in UNDERFLOW_STATES:
         q, x, qd = np.array(q), np.array(x), np.array(qd)
         for name in ("jdot_qdot", "coriolis", "coriolis_matrix"):
