@@ -292,8 +292,8 @@ def closure_at_fk(prog: Program, desc: RobotDescription = ROTARY
     """x = fk(q), then the closure terms there and the type-2 check."""
     x, checks = kinematics.forward_kinematics(prog, Q, desc)
     ct = kinematics.closure_terms(prog, Q, x, desc)
-    checks += closure_checks.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
-                                        accuracy=2)
+    checks += closure_checks.closure_checks(prog, ct, serial=False, parallel=True,
+                                            residual=False, accuracy=2)
     return ct, checks
 
 

@@ -127,7 +127,7 @@ def _closure(prog: Program, serial: bool = False, parallel: bool = True, accurac
              desc: RobotDescription = ROTARY):
     ct = kinematics.closure_terms(prog, Q, X, desc)
     return ct, closure_checks.closure_checks(prog, ct, serial=serial, parallel=parallel,
-                                         accuracy=accuracy)
+                                             accuracy=accuracy)
 
 
 def _ik(prog: Program, desc: RobotDescription = ROTARY):
@@ -201,8 +201,8 @@ def _fk_closure(prog: Program, accuracy: int = 2, desc: RobotDescription = ROTAR
     """FK, then the closure terms at (q, fk(q)): the start of both dynamics kernels."""
     x, checks = kinematics.forward_kinematics(prog, Q, desc)
     ct = kinematics.closure_terms(prog, Q, x, desc)
-    checks += closure_checks.closure_checks(prog, ct, serial=False, parallel=True, residual=False,
-                                        accuracy=accuracy)
+    checks += closure_checks.closure_checks(prog, ct, serial=False, parallel=True,
+                                            residual=False, accuracy=accuracy)
     return ct, desc.lumped_masses(prog), checks
 
 
